@@ -1,0 +1,26 @@
+"""kinsieve: kinetic-sieving size segregation in granular flows.
+
+A bit-packed, parallel cellular automaton of the segregation rule, an exact balanced
+initialiser, and the observables researchers ask of it (φ profiles, 90% gate timings, plots).
+
+>>> import kinsieve as ks
+>>> run = ks.simulate(200, 2000, phi0=0.32, profile="bagnold", k=0.5, seed=1)
+>>> run.phi.shape[1]
+200
+"""
+
+from . import plotting, profiles
+from ._core import BUILD_PROFILE, __version__
+from .automaton import Run, initial_lattice, simulate
+from .profiles import PROFILE_NAMES
+
+__all__ = [
+    "BUILD_PROFILE",
+    "PROFILE_NAMES",
+    "Run",
+    "__version__",
+    "initial_lattice",
+    "plotting",
+    "profiles",
+    "simulate",
+]

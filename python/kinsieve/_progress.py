@@ -1,0 +1,30 @@
+"""Progress bars for long calls: tqdm, shown only when a call lasts longer than a second."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+from tqdm.auto import tqdm
+
+
+@contextmanager
+def progress_bar(
+    total: int, desc: str, enabled: bool | None
+) -> Iterator[Callable[[int, int], None] | None]:
+    """Yield a ``callback(done, total)`` that drives a tqdm bar, or None when disabled.
+
+    ``enabled=None`` shows the bar when standard error is a terminal.
+    """
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        yield None
+        return
+    with tqdm(total=total, desc=desc, unit="step", delay=1.0, leave=False) as bar:
+
+        def update(done: int, _total: int) -> None:
+            bar.update(done - bar.n)
+
+        yield update

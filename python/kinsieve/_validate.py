@@ -1,0 +1,90 @@
+"""Argument checks shared by the public functions: one place for every error message."""
+
+from __future__ import annotations
+
+import math
+import numbers
+import operator
+import secrets
+
+import numpy as np
+
+UINT64_MAX = 2**64 - 1
+
+
+def integer(name: str, value: object, *, minimum: int | None = None) -> int:
+    """Return ``value`` as an ``int``; reject bools, floats and anything below ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral | np.integer):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
+    result = operator.index(value)
+    if minimum is not None and result < minimum:
+        raise ValueError(f"{name} must be at least {minimum}, got {result}")
+    return result
+
+
+def fraction(name: str, value: object) -> float:
+    """Return ``value`` as a float in [0, 1]."""
+    number = real(name, value)
+    if not 0.0 <= number <= 1.0:
+        raise ValueError(f"{name} must lie in [0, 1], got {number}")
+    return number
+
+
+def real(name: str, value: object) -> float:
+    """Return ``value`` as a finite float."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real | np.floating | np.integer):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
+    number = float(value)
+    if not math.isfinite(number):
+        raise ValueError(f"{name} must be finite, got {number}")
+    return number
+
+
+def seed(value: object) -> int:
+    """Return a seed in [0, 2**64); draw a fresh one when ``value`` is None."""
+    if value is None:
+        return secrets.randbits(64)
+    result = integer("seed", value, minimum=0)
+    if result > UINT64_MAX:
+        raise ValueError(f"seed must be below 2**64, got {result}")
+    return result
+
+
+def threads(value: object) -> int | None:
+    """Return a thread count (None = all cores)."""
+    return None if value is None else integer("threads", value, minimum=1)
+
+
+def choice(name: str, value: object, allowed: tuple[str, ...]) -> str:
+    """Return ``value`` if it is one of ``allowed``."""
+    if not isinstance(value, str) or value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
+    return value
+
+
+def finite_array(name: str, value: object, *, ndim: int | None = None) -> np.ndarray:
+    """Return ``value`` as a float64 array with no NaN or infinity."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise TypeError(f"{name} must be an array of numbers: {err}") from None
+    if ndim is not None and array.ndim != ndim:
+        raise ValueError(f"{name} must be {ndim}-dimensional, got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must not contain NaN or infinity")
+    return array
+
+
+def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
+    """Return an explicit start as a C-contiguous uint8 ``(height, columns)`` array of 0/1."""
+    array = np.asarray(value)
+    if array.shape != (height, columns):
+        raise ValueError(
+            f"init array must have shape (height, columns) = ({height}, {columns}), "
+            f"got {array.shape}"
+        )
+    if not (array.dtype == np.bool_ or np.issubdtype(array.dtype, np.number)):
+        raise TypeError(f"init array must hold numbers 0 and 1, got dtype {array.dtype}")
+    if not np.all((array == 0) | (array == 1)):
+        raise ValueError("init array must hold only 0 (large) and 1 (small)")
+    return np.ascontiguousarray(array, dtype=np.uint8)

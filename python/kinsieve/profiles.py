@@ -1,0 +1,102 @@
+"""Shear profiles: a name, a shape function g(ζ), or explicit values, turned into swap rates.
+
+The percolation frequency is ``f(ζ) = k g(ζ)``. Built-in shapes (Table 4.1 of the thesis):
+
+========== ===================
+name       g(ζ)
+========== ===================
+plug       0
+simple     1 (constant f = k)
+linear     1 - ζ
+bagnold    √(1 - ζ)
+shear_band ζ(1 - ζ)
+========== ===================
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Union
+
+import numpy as np
+
+from . import _core, _validate
+
+#: Names of the built-in shapes.
+PROFILE_NAMES: tuple[str, ...] = tuple(_core.shape_names())
+
+#: What ``profile=`` accepts: a name, a vectorised shape g(ζ), or explicit values.
+Profile = Union[str, Callable[[np.ndarray], np.ndarray], np.ndarray]
+
+
+def shape_values(profile: str | Callable[[np.ndarray], np.ndarray], zeta: np.ndarray) -> np.ndarray:
+    """Evaluate the shape g at heights ``zeta``.
+
+    Parameters
+    ----------
+    profile
+        A name from :data:`PROFILE_NAMES` or a vectorised callable ``g(zeta)``.
+    zeta
+        Heights in [0, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        g(ζ), same shape as ``zeta``, finite.
+    """
+    zeta = np.asarray(zeta, dtype=np.float64)
+    if isinstance(profile, str):
+        _validate.choice("profile", profile, PROFILE_NAMES)
+        return _core.shape_values(profile, np.ascontiguousarray(zeta.ravel())).reshape(zeta.shape)
+    if callable(profile):
+        values = np.broadcast_to(np.asarray(profile(zeta), dtype=np.float64), zeta.shape)
+        if not np.all(np.isfinite(values)):
+            raise ValueError("profile: the shape function returned NaN or infinity")
+        return np.array(values)
+    raise TypeError(
+        f"profile must be one of {PROFILE_NAMES}, a callable g(zeta) or an array; "
+        f"got {type(profile).__name__}"
+    )
+
+
+def bond_probabilities(profile: Profile, k: float, height: int, seed_compat: bool) -> np.ndarray:
+    """Swap probability of each bond of a ``height``-row column.
+
+    Bond ``i`` joins rows ``i`` and ``i + 1`` and is evaluated at ζ = (i + 1)/height, or, with
+    ``seed_compat``, at the seed script's ζ = (i + 1)/(height - 1) with the top bond never tried.
+    An array profile gives the probabilities directly (``k`` then only sets the time scale).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(height - 1,)`` float64 in [0, 1].
+    """
+    if isinstance(profile, str) or callable(profile):
+        zeta = _core.bond_heights(height, seed_compat)
+        p = k * shape_values(profile, zeta)
+        what = "k * g(zeta)"
+    else:
+        p = _validate.finite_array("profile", profile, ndim=1).copy()
+        if p.shape != (height - 1,):
+            raise ValueError(
+                f"a profile array gives one probability per bond: length height - 1 = "
+                f"{height - 1}, got {p.shape[0]}"
+            )
+        what = "the profile array"
+    bad = np.flatnonzero((p < 0.0) | (p > 1.0))
+    if bad.size:
+        raise ValueError(
+            f"{what} must lie in [0, 1] on every bond; bond {bad[0]} has {p[bad[0]]:.6g}"
+        )
+    if seed_compat:
+        p[-1] = 0.0
+    return p
+
+
+def describe(profile: Profile) -> str:
+    """A short label for a profile (its name, the callable's name, or ``"array"``)."""
+    if isinstance(profile, str):
+        return profile
+    if callable(profile):
+        return getattr(profile, "__name__", "callable")
+    return "array"

@@ -1,0 +1,167 @@
+//! Exact Bernoulli(p) masks for 64 lanes at once.
+//!
+//! A lane succeeds when a uniform number U in [0, 1) is below p. U is drawn one binary digit at
+//! a time, most significant first, for all 64 lanes in one `u64`: at digit j a lane whose digit
+//! differs from p's digit is decided (U < p where p has a 1 and U a 0, U > p the other way round),
+//! a lane whose digit agrees stays undecided. Only the lanes the caller asks about start out
+//! undecided, and the loop stops as soon as none is left, so a word costs about
+//! log2(lanes asked) + 1.3 random words, and exactly one for p = 1/2. Because every double is a
+//! finite binary fraction, the comparison is exact: no bias at any p, however small or close to 1.
+
+use rand::Rng;
+
+/// A swap probability prepared for digit-by-digit comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Threshold {
+    /// The odd integer `m` with p = m / 2^`last` (unused for the always/never cases).
+    mantissa: u64,
+    /// Position of p's last 1 digit (p = 0.b1 b2 ... b_last); 0 for p = 0, and 0 marks p = 1
+    /// together with `mantissa == 1`.
+    last: u32,
+    /// Digits 1..=64 of p, digit 1 in the most significant bit: the fast path.
+    head: u64,
+}
+
+impl Threshold {
+    /// Never succeeds.
+    pub const NEVER: Threshold = Threshold {
+        mantissa: 0,
+        last: 0,
+        head: 0,
+    };
+    /// Always succeeds.
+    pub const ALWAYS: Threshold = Threshold {
+        mantissa: 1,
+        last: 0,
+        head: u64::MAX,
+    };
+
+    /// Prepare `p`, which must lie in [0, 1] (values outside are clamped; NaN never succeeds).
+    pub fn new(p: f64) -> Threshold {
+        if p.is_nan() || p <= 0.0 {
+            return Threshold::NEVER;
+        }
+        if p >= 1.0 {
+            return Threshold::ALWAYS;
+        }
+        // p = significand * 2^exponent with an integer significand; strip trailing zeros so
+        // `mantissa` is odd and `last` is the position of the final 1 digit.
+        let bits = p.to_bits();
+        let raw_exp = ((bits >> 52) & 0x7ff) as i32;
+        let frac = bits & ((1u64 << 52) - 1);
+        let (significand, exponent) = if raw_exp == 0 {
+            (frac, -1074)
+        } else {
+            (frac | (1u64 << 52), raw_exp - 1075)
+        };
+        let shift = significand.trailing_zeros();
+        let mut threshold = Threshold {
+            mantissa: significand >> shift,
+            last: (-(exponent + shift as i32)) as u32,
+            head: 0,
+        };
+        threshold.head = (1..=64).fold(0u64, |head, j| {
+            head | (u64::from(threshold.last >= j && threshold.digit(j)) << (64 - j))
+        });
+        threshold
+    }
+
+    /// The probability this threshold stands for.
+    pub fn probability(self) -> f64 {
+        match (self.mantissa, self.last) {
+            (0, _) => 0.0,
+            (_, 0) => 1.0,
+            (m, last) => m as f64 * 2f64.powi(-(last as i32)),
+        }
+    }
+
+    /// True when no lane can ever succeed.
+    pub fn is_never(self) -> bool {
+        self.mantissa == 0
+    }
+
+    /// Digit j (1-based) of p's binary expansion.
+    #[inline]
+    fn digit(self, j: u32) -> bool {
+        let from_end = self.last - j;
+        from_end < 64 && (self.mantissa >> from_end) & 1 == 1
+    }
+
+    /// A mask whose set bits are the lanes of `lanes` that succeeded, each independently with
+    /// probability p. Draws nothing when `lanes` is empty or p is 0 or 1.
+    #[inline]
+    pub fn mask<R: Rng + ?Sized>(self, lanes: u64, rng: &mut R) -> u64 {
+        if lanes == 0 || self.mantissa == 0 {
+            return 0;
+        }
+        if self.last == 0 {
+            return lanes;
+        }
+        let mut undecided = lanes;
+        let mut success = 0u64;
+        let mut digits = self.head;
+        for _ in 0..self.last.min(64) {
+            let u = rng.next_u64();
+            // all ones where p's digit is 1: a lane with u's digit 0 there is below p; a lane
+            // stays undecided where u's digit equals p's.
+            let one = ((digits as i64) >> 63) as u64;
+            digits <<= 1;
+            success |= undecided & !u & one;
+            undecided &= !(u ^ one);
+            if undecided == 0 {
+                return success;
+            }
+        }
+        // Digits past the 64th (reached with probability below 2^-58 per word): same rule.
+        for j in 65..=self.last {
+            let u = rng.next_u64();
+            if self.digit(j) {
+                success |= undecided & !u;
+                undecided &= u;
+            } else {
+                undecided &= !u;
+            }
+            if undecided == 0 {
+                break;
+            }
+        }
+        // Lanes still undecided agree with p on every digit it has, so U ≥ p: they fail.
+        success
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{stream, Purpose};
+
+    #[test]
+    fn probability_round_trips_exactly() {
+        for p in [0.0, 1.0, 0.5, 0.1, 0.3, 1e-300, 5e-324, 1.0 - f64::EPSILON / 2.0, 0.75] {
+            assert_eq!(Threshold::new(p).probability(), p, "p = {p}");
+        }
+    }
+
+    #[test]
+    fn half_needs_one_word() {
+        let t = Threshold::new(0.5);
+        assert_eq!(t.last, 1);
+        let mut rng = stream(1, Purpose::Swaps, 0);
+        let mut copy = rng.clone();
+        let m = t.mask(u64::MAX, &mut rng);
+        assert_eq!(m, !copy.next_u64());
+        // the stream moved by exactly one word
+        assert_eq!(rng.next_u64(), copy.next_u64());
+    }
+
+    #[test]
+    fn only_requested_lanes_succeed() {
+        let mut rng = stream(2, Purpose::Swaps, 0);
+        for _ in 0..1000 {
+            let lanes = rng.next_u64() & rng.next_u64();
+            assert_eq!(Threshold::new(0.9).mask(lanes, &mut rng) & !lanes, 0);
+        }
+        assert_eq!(Threshold::ALWAYS.mask(0b1011, &mut rng), 0b1011);
+        assert_eq!(Threshold::NEVER.mask(u64::MAX, &mut rng), 0);
+    }
+}

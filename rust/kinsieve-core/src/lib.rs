@@ -1,0 +1,27 @@
+//! kinsieve-core: the kinetic-sieving segregation automaton of the thesis, bit-packed and
+//! parallel, with an exact balanced initialiser, and continuum solvers that survive shocks.
+//!
+//! Data flow: a [`profile`] gives every bond its swap probability, an [`init`] routine builds
+//! the starting [`lattice`], [`automaton`] advances it in half-steps while [`observe`] records
+//! only what was asked for.
+
+pub mod automaton;
+pub mod bernoulli;
+pub mod bitmatrix;
+pub mod continuum;
+pub mod error;
+pub mod init;
+pub mod lattice;
+pub mod observe;
+pub mod profile;
+pub mod rng;
+pub mod run;
+pub mod simulate;
+
+pub use error::{Error, Result};
+pub use automaton::Automaton;
+pub use lattice::Lattice;
+pub use observe::{Gates, Species};
+pub use profile::{BondRule, Shape};
+pub use run::{Progress, RunPlan, RunRecord, Stop};
+pub use simulate::{initial_lattice, simulate, Simulation, Start};

@@ -1,0 +1,129 @@
+//! From a description of a run to its record: the one entry point a front end needs.
+
+use std::ops::ControlFlow;
+
+use crate::automaton::Automaton;
+use crate::bitmatrix::BitMatrix;
+use crate::error::{Error, Result};
+use crate::init::{balanced, count_for_fraction, layered};
+use crate::lattice::Lattice;
+use crate::observe::{Gates, Species};
+use crate::run::{run, Progress, RunPlan, RunRecord};
+
+/// How the lattice starts.
+#[derive(Debug, Clone)]
+pub enum Start {
+    /// Exactly balanced margins: every row and every column holds the same share of small
+    /// particles (see [`crate::init::balanced`]).
+    Balanced {
+        /// Fraction of small particles.
+        phi0: f64,
+    },
+    /// Pure small in the top `round(phi0 · height)` rows, pure large below.
+    Layered {
+        /// Fraction of rows that are small.
+        phi0: f64,
+    },
+    /// A given lattice.
+    Given(Lattice),
+}
+
+/// Build the starting lattice.
+pub fn initial_lattice(height: usize, columns: usize, start: Start, seed: u64) -> Result<Lattice> {
+    match start {
+        Start::Balanced { phi0 } => {
+            let matrix = balanced(height, columns, phi0, seed)?;
+            lattice_from_matrix(&matrix)
+        }
+        Start::Layered { phi0 } => {
+            check_fraction("phi0", phi0)?;
+            Lattice::new(height, columns)?;
+            let matrix = layered(height, columns, count_for_fraction(phi0, height));
+            lattice_from_matrix(&matrix)
+        }
+        Start::Given(lattice) => {
+            if (lattice.height(), lattice.columns()) != (height, columns) {
+                return Err(Error::invalid(
+                    "init",
+                    format!(
+                        "the lattice is {} × {}, expected height × columns = {height} × {columns}",
+                        lattice.height(),
+                        lattice.columns()
+                    ),
+                ));
+            }
+            Ok(lattice)
+        }
+    }
+}
+
+fn lattice_from_matrix(matrix: &BitMatrix) -> Result<Lattice> {
+    Lattice::from_fn(matrix.rows(), matrix.cols(), |r, c| matrix.get(r, c))
+}
+
+/// Check that a fraction is a finite number in [0, 1].
+pub fn check_fraction(name: &'static str, value: f64) -> Result<()> {
+    if value.is_finite() && (0.0..=1.0).contains(&value) {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            name,
+            format!("must be a number in [0, 1], got {value}"),
+        ))
+    }
+}
+
+/// The gate race's start: the contaminant `species` as a pure layer of `contaminant · height`
+/// rows where it starts (large at the bottom, small on top) and pure other species elsewhere.
+pub fn contaminant_layer(
+    height: usize,
+    columns: usize,
+    species: Species,
+    contaminant: f64,
+) -> Result<Lattice> {
+    check_fraction("contaminant", contaminant)?;
+    Lattice::new(height, columns)?;
+    let rows = count_for_fraction(contaminant, height);
+    let small_rows_on_top = match species {
+        Species::Small => rows,
+        Species::Large => height - rows,
+    };
+    lattice_from_matrix(&layered(height, columns, small_rows_on_top))
+}
+
+/// Everything one automaton run needs.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    /// The starting lattice.
+    pub lattice: Lattice,
+    /// Swap probability of each bond (`height - 1` values).
+    pub probabilities: Vec<f64>,
+    /// 1 for the seed script's parity, else 0.
+    pub parity_offset: usize,
+    /// Master seed of the swap streams.
+    pub seed: u64,
+    /// Steps, records, gates, threads.
+    pub plan: RunPlan,
+}
+
+/// Run a simulation; returns the record and the final lattice.
+pub fn simulate(
+    simulation: Simulation,
+    progress: impl FnMut(Progress) -> ControlFlow<()>,
+) -> Result<(RunRecord, Lattice)> {
+    let watched = simulation
+        .plan
+        .gates
+        .as_ref()
+        .map(Gates::watched_bonds)
+        .unwrap_or_default();
+    let mut automaton = Automaton::new(
+        simulation.lattice,
+        &simulation.probabilities,
+        &watched,
+        simulation.parity_offset,
+        simulation.seed,
+    )?;
+    let record = run(&mut automaton, simulation.plan, progress)?;
+    Ok((record, automaton.into_lattice()))
+}

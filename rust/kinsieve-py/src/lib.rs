@@ -1,0 +1,29 @@
+//! `kinsieve._core`: the thin PyO3 layer over kinsieve-core. Every function extracts its
+//! inputs, releases the interpreter for the compute, and returns numpy arrays without copying.
+
+use pyo3::prelude::*;
+
+mod automaton;
+mod error;
+mod profile;
+mod progress;
+
+/// The extension module.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    let build = if cfg!(debug_assertions) {
+        "debug"
+    } else {
+        "release"
+    };
+    m.add("BUILD_PROFILE", build)?;
+    m.add_function(wrap_pyfunction!(automaton::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(automaton::initial_lattice, m)?)?;
+    m.add_function(wrap_pyfunction!(automaton::check_shape, m)?)?;
+    m.add_function(wrap_pyfunction!(profile::shape_values, m)?)?;
+    m.add_function(wrap_pyfunction!(profile::bond_heights, m)?)?;
+    m.add_function(wrap_pyfunction!(profile::seed_run_length, m)?)?;
+    m.add_function(wrap_pyfunction!(profile::shape_names, m)?)?;
+    Ok(())
+}
