@@ -75,6 +75,11 @@ def bond_probabilities(profile: Profile, k: float, height: int, seed_compat: boo
         zeta = _core.bond_heights(height, seed_compat)
         p = k * shape_values(profile, zeta)
         what = "k * g(zeta)"
+    elif np.ndim(profile) == 0:
+        raise TypeError(
+            f"profile must be one of {PROFILE_NAMES}, a callable g(zeta) or an array of "
+            f"height - 1 probabilities; got {type(profile).__name__} {profile!r}"
+        )
     else:
         p = _validate.finite_array("profile", profile, ndim=1).copy()
         if p.shape != (height - 1,):

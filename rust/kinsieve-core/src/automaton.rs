@@ -97,11 +97,13 @@ pub fn bond_parity(class: usize, step: u64, offset: usize) -> usize {
     ((class as u64 + step + offset as u64) & 1) as usize
 }
 
-/// Per column word: its random stream and how many half-steps in a row it had no candidate.
+/// Per column word: its random stream, how many half-steps in a row it had no candidate, and
+/// the step count at which that made it frozen.
 #[derive(Debug, Clone)]
 struct WordState {
     rng: StreamRng,
     quiet_half_steps: u8,
+    frozen_at: Option<u64>,
 }
 
 impl WordState {
@@ -175,6 +177,7 @@ impl Automaton {
             .map(|w| WordState {
                 rng: stream(seed, Purpose::Swaps, w),
                 quiet_half_steps: 0,
+                frozen_at: None,
             })
             .collect();
         Ok(Automaton {
@@ -205,6 +208,15 @@ impl Automaton {
     /// True when no column can change any more.
     pub fn is_frozen(&self) -> bool {
         self.words.iter().all(WordState::is_frozen)
+    }
+
+    /// When no column can change any more: the step count at which the last column word was
+    /// seen to be frozen (the lattice has not changed since at least two steps before).
+    pub fn frozen_since(&self) -> Option<u64> {
+        self.words
+            .iter()
+            .map(|w| w.frozen_at)
+            .try_fold(0, |latest, at| at.map(|a| a.max(latest)))
     }
 
     /// Take `steps` steps. Row counts are tallied after each step listed in `record_after`
@@ -280,6 +292,9 @@ impl WordRun<'_> {
                 } else {
                     state.quiet_half_steps.saturating_add(1)
                 };
+                if state.is_frozen() {
+                    state.frozen_at = Some(t + 1);
+                }
             }
             while let Some((r, _)) = records.next_if(|(_, &s)| s == t + 1) {
                 add_row_counts(column, &mut tally.row_counts[r * height..(r + 1) * height]);

@@ -137,7 +137,17 @@ mod tests {
 
     #[test]
     fn probability_round_trips_exactly() {
-        for p in [0.0, 1.0, 0.5, 0.1, 0.3, 1e-300, 5e-324, 1.0 - f64::EPSILON / 2.0, 0.75] {
+        for p in [
+            0.0,
+            1.0,
+            0.5,
+            0.1,
+            0.3,
+            1e-300,
+            5e-324,
+            1.0 - f64::EPSILON / 2.0,
+            0.75,
+        ] {
             assert_eq!(Threshold::new(p).probability(), p, "p = {p}");
         }
     }

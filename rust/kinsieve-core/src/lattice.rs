@@ -208,7 +208,9 @@ mod tests {
     #[test]
     fn layout_round_trips() {
         for columns in [1, 2, 3, 64, 127, 128, 129, 300] {
-            let bytes: Vec<u8> = (0..5 * columns).map(|i| ((i * 7 + i / 3) % 2) as u8).collect();
+            let bytes: Vec<u8> = (0..5 * columns)
+                .map(|i| ((i * 7 + i / 3) % 2) as u8)
+                .collect();
             let lattice = Lattice::from_bytes(5, columns, &bytes).unwrap();
             assert_eq!(lattice.to_bytes(), bytes, "columns = {columns}");
             let ones = bytes.iter().filter(|&&b| b == 1).count() as u64;

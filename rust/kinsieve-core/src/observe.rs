@@ -178,7 +178,9 @@ impl Gates {
 
 /// Number of rows whose centre (i + ½)/h satisfies `keep` (a prefix of the rows).
 fn rows_with_centre(h: usize, keep: impl Fn(f64) -> bool) -> usize {
-    (0..h).filter(|&i| keep((i as f64 + 0.5) / h as f64)).count()
+    (0..h)
+        .filter(|&i| keep((i as f64 + 0.5) / h as f64))
+        .count()
 }
 
 /// Smallest count that is at least a fraction `passed` of `total`, robust to round-off
@@ -230,7 +232,8 @@ mod tests {
         // past 0.75 at most 2 of 10 rows, short of 90% of 8 particles; row 8's centre 0.85
         // is not above a gate at 0.85.
         let lattice = Lattice::from_fn(10, 4, |r, _| r >= 2).unwrap();
-        let gates = Gates::new(Species::Large, &[0.0, 0.1, 0.5, 0.75, 0.85], 0.9, &lattice).unwrap();
+        let gates =
+            Gates::new(Species::Large, &[0.0, 0.1, 0.5, 0.75, 0.85], 0.9, &lattice).unwrap();
         assert_eq!(gates.reached_at(), vec![Some(0), None, None, None, None]);
         assert_eq!(gates.reachable(), vec![true, true, true, true, false]);
         assert_eq!(gates.watched_bonds(), vec![0, 4, 7, 8]);

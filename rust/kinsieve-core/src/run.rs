@@ -15,8 +15,9 @@ use crate::observe::{record_steps, Gates};
 /// progress bars, long enough that a column word stays in cache for many steps.
 const CHUNK_SITE_UPDATES: u64 = 1 << 27;
 
-/// Largest chunk in steps, which bounds the per-chunk flux tally.
-const MAX_CHUNK_STEPS: u64 = 4096;
+/// Largest chunk in steps: bounds the per-chunk flux tally and how far a run overshoots the
+/// step at which its answer became known.
+const MAX_CHUNK_STEPS: u64 = 256;
 
 /// What to run and what to record.
 #[derive(Debug, Clone)]
@@ -62,7 +63,9 @@ pub struct RunRecord {
     pub row_counts: Vec<u64>,
     /// The gates as they ended, if any were asked for.
     pub gates: Option<Gates>,
-    /// Steps actually taken.
+    /// Steps it took to know the answer: all planned steps, the step of the last gate's chunk,
+    /// or the step at which the lattice was seen to be frozen (chunks after that cost nothing
+    /// but the records).
     pub steps_taken: u64,
     /// Why the run ended.
     pub stop: Stop,
@@ -125,11 +128,23 @@ pub fn run(
         }
         recorded = schedule.len();
     }
+    // The run is over, however it ended: let a progress bar reach its end.
+    let done = Progress {
+        step: plan.steps,
+        steps: plan.steps,
+    };
+    if progress(done).is_break() {
+        return Err(Error::Interrupted);
+    }
+    let steps_taken = match stop {
+        Stop::Frozen => automaton.frozen_since().unwrap_or(automaton.step()),
+        _ => automaton.step(),
+    };
     Ok(RunRecord {
         record_steps: schedule[..recorded].to_vec(),
         row_counts,
         gates: plan.gates,
-        steps_taken: automaton.step(),
+        steps_taken,
         stop,
     })
 }

@@ -4,6 +4,9 @@
 //! candidate swap fires. The scalar version loops over columns and bonds in the most obvious way;
 //! the packed lattice must match it site for site after every step.
 
+// The scalar reference indexes sites by (row, column) exactly as the rule is stated.
+#![allow(clippy::needless_range_loop)]
+
 use kinsieve_core::automaton::{active_bonds, bond_parity, half_step};
 use kinsieve_core::lattice::Lattice;
 use kinsieve_core::rng::mix64;
@@ -34,11 +37,7 @@ fn packed_step(lattice: &mut Lattice, p: &[f64], step: u64, offset: usize) {
     let columns = lattice.columns();
     let words = lattice.column_words();
     let lane_columns: Vec<Vec<usize>> = (0..words)
-        .map(|w| {
-            (0..columns)
-                .filter(|&c| lattice.locate(c).0 == w)
-                .collect()
-        })
+        .map(|w| (0..columns).filter(|&c| lattice.locate(c).0 == w).collect())
         .collect();
     for w in 0..words {
         let class = lattice.class_of_word(w);
@@ -88,7 +87,15 @@ fn matches_scalar_rule_constant_p() {
 
 #[test]
 fn matches_scalar_rule_with_seed_parity_and_zero_bonds() {
-    let p: Vec<f64> = (0..11).map(|i| if i % 4 == 3 { 0.0 } else { 0.2 + 0.07 * i as f64 }).collect();
+    let p: Vec<f64> = (0..11)
+        .map(|i| {
+            if i % 4 == 3 {
+                0.0
+            } else {
+                0.2 + 0.07 * i as f64
+            }
+        })
+        .collect();
     check(12, 131, p, 1, 40);
 }
 

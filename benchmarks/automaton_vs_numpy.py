@@ -1,0 +1,58 @@
+"""Whole-run speed of kinsieve's automaton against the plain numpy implementation of the rule.
+
+Both run in this process on the same lattice and profile; the ratio is what to compare across
+machines. Usage:  python benchmarks/automaton_vs_numpy.py [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import kinsieve as ks
+from kinsieve.baselines import numpy_automaton
+from kinsieve.profiles import bond_probabilities
+
+CASES = [("simple", 200, 8192, 600), ("bagnold", 200, 8192, 600)]
+
+
+def best_of(repeats: int, run) -> float:
+    times = []
+    for _ in range(repeats):
+        began = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - began)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    if ks.BUILD_PROFILE != "release":
+        raise SystemExit("refusing to time a debug build; install with pip install .")
+    print(f"kinsieve {ks.__version__}, {os.cpu_count()} cores, median of {args.repeats}")
+    print("| profile | height × columns × steps | kinsieve s | updates/s | numpy s | ratio |")
+    print("|---|---|---|---|---|---|")
+    for profile, height, columns, steps in CASES:
+        start = ks.initial_lattice(height, columns, phi0=0.5, seed=1)
+        p = bond_probabilities(profile, 0.5, height, False)
+
+        def ours(profile=profile, height=height, columns=columns, steps=steps, start=start):
+            ks.simulate(height, columns, profile=profile, k=0.5, steps=steps, init=start,
+                        seed=2, record_every=steps, progress=False)
+
+        def numpy_peer(start=start, p=p, steps=steps):
+            numpy_automaton(start, p, steps, seed=2, record_every=steps)
+
+        t_ours = best_of(args.repeats, ours)
+        t_numpy = best_of(1, numpy_peer)
+        updates = height * columns * steps
+        print(f"| {profile} | {height} × {columns} × {steps} | {t_ours:.3f} | "
+              f"{updates / t_ours:.2e} | {t_numpy:.2f} | {t_numpy / t_ours:.0f}× |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,75 @@
+"""Types of the compiled extension ``kinsieve._core`` (thin bindings of kinsieve-core)."""
+
+from collections.abc import Callable
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "BUILD_PROFILE",
+    "__version__",
+    "bond_heights",
+    "check_shape",
+    "initial_lattice",
+    "seed_run_length",
+    "shape_names",
+    "shape_values",
+    "simulate",
+]
+
+__version__: str
+BUILD_PROFILE: Literal["debug", "release"]
+
+def simulate(
+    height: int,
+    columns: int,
+    probabilities: npt.NDArray[np.float64],
+    *,
+    start: str,
+    fraction: float,
+    seed: int,
+    steps: int,
+    record_every: int,
+    parity_offset: int = 0,
+    threads: int | None = None,
+    lattice: npt.NDArray[np.uint8] | None = None,
+    gate_heights: npt.NDArray[np.float64] | None = None,
+    gate_passed: float = 0.9,
+    stop_when_frozen: bool = True,
+    keep_lattice: bool = False,
+    progress: Callable[[int, int], Any] | None = None,
+) -> dict[str, Any]:
+    """Run the automaton.
+
+    Returns a dict: ``steps`` (int64, step of each record), ``row_counts`` ((records, height)
+    uint64 small particles per row), ``steps_taken`` (int), ``stop`` ("completed", "frozen" or
+    "gates_settled"), with gates also ``gate_steps`` (int64, -1 where not passed) and
+    ``gate_reachable`` (bool), with ``keep_lattice`` also ``lattice`` ((height, columns) uint8).
+    """
+
+def initial_lattice(
+    height: int,
+    columns: int,
+    *,
+    start: str,
+    fraction: float,
+    seed: int,
+    lattice: npt.NDArray[np.uint8] | None = None,
+) -> npt.NDArray[np.uint8]:
+    """The starting lattice, ``(height, columns)`` uint8, row 0 at the bottom, 1 = small."""
+
+def check_shape(height: int, columns: int) -> None:
+    """Raise ValueError/MemoryError if a ``height × columns`` lattice cannot be built."""
+
+def shape_values(name: str, zeta: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """g(ζ) of a named shape."""
+
+def bond_heights(height: int, seed_compat: bool) -> npt.NDArray[np.float64]:
+    """Height ζ at which each of the ``height - 1`` bonds is evaluated."""
+
+def seed_run_length(name: str) -> float:
+    """The seed script's run length of a named profile, in units of t_c = 2N/k."""
+
+def shape_names() -> list[str]:
+    """Names of the built-in shapes."""

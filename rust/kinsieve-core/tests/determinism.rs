@@ -1,0 +1,72 @@
+//! One seed, one result: independent of the thread count, of chunking, and of the release.
+
+use std::ops::ControlFlow;
+
+use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
+use kinsieve_core::rng::mix64;
+use kinsieve_core::{initial_lattice, simulate, Automaton, Lattice, RunPlan, Simulation, Start};
+
+fn fingerprint(lattice: &Lattice) -> u64 {
+    lattice
+        .to_bytes()
+        .iter()
+        .enumerate()
+        .fold(0u64, |h, (i, &b)| mix64(h ^ (i as u64) << 1 ^ u64::from(b)))
+}
+
+fn run(threads: usize) -> (Vec<u64>, Lattice) {
+    let (height, columns) = (40, 700);
+    let simulation = Simulation {
+        lattice: initial_lattice(height, columns, Start::Balanced { phi0: 0.37 }, 5).unwrap(),
+        probabilities: bond_probabilities(Shape::Bagnold, 0.8, height, BondRule::Centred),
+        parity_offset: 0,
+        seed: 11,
+        plan: RunPlan {
+            steps: 150,
+            record_every: 10,
+            gates: None,
+            stop_when_frozen: true,
+            threads: Some(threads),
+        },
+    };
+    let (record, lattice) = simulate(simulation, |_| ControlFlow::Continue(())).unwrap();
+    (record.row_counts, lattice)
+}
+
+#[test]
+fn thread_count_does_not_change_the_result() {
+    let (counts, lattice) = run(1);
+    for threads in [2, 3, 16] {
+        let (c, l) = run(threads);
+        assert_eq!(c, counts, "{threads} threads");
+        assert_eq!(l, lattice, "{threads} threads");
+    }
+}
+
+#[test]
+fn golden_values_pin_the_random_streams() {
+    // Any change to the generator, the stream keys, the mask algorithm, the initialiser or the
+    // update order changes these numbers; such a change must be deliberate.
+    let (counts, lattice) = run(2);
+    assert_eq!(fingerprint(&lattice), GOLDEN_FINGERPRINT);
+    assert_eq!(
+        &counts[counts.len() - 26..counts.len() - 20],
+        &GOLDEN_MIDDLE_ROWS
+    );
+}
+
+const GOLDEN_FINGERPRINT: u64 = 2562273835530157618;
+const GOLDEN_MIDDLE_ROWS: [u64; 6] = [512, 7, 11, 10, 9, 5];
+
+#[test]
+fn chunking_does_not_change_the_result() {
+    let lattice = initial_lattice(30, 200, Start::Balanced { phi0: 0.5 }, 1).unwrap();
+    let p = bond_probabilities(Shape::Linear, 0.6, 30, BondRule::Centred);
+    let mut whole = Automaton::new(lattice.clone(), &p, &[], 0, 9).unwrap();
+    let mut pieces = Automaton::new(lattice, &p, &[], 0, 9).unwrap();
+    whole.advance(90, &[]);
+    for n in [1, 7, 30, 52] {
+        pieces.advance(n, &[]);
+    }
+    assert_eq!(whole.lattice(), pieces.lattice());
+}

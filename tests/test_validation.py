@@ -1,0 +1,87 @@
+"""Bad input gets a clear ValueError/TypeError/MemoryError, never a crash."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import kinsieve as ks
+
+GOOD = {"height": 10, "columns": 20, "steps": 2, "seed": 1}
+
+
+def run(**changes):
+    kwargs = {**GOOD, **changes}
+    return ks.simulate(kwargs.pop("height"), kwargs.pop("columns"), **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("changes", "error", "message"),
+    [
+        ({"phi0": -0.1}, ValueError, "phi0"),
+        ({"phi0": 1.5}, ValueError, "phi0"),
+        ({"phi0": float("nan")}, ValueError, "phi0"),
+        ({"k": 1.01}, ValueError, "k must"),
+        ({"k": float("inf")}, ValueError, "k must"),
+        ({"k": "0.5"}, TypeError, "k must"),
+        ({"height": 1}, ValueError, "height"),
+        ({"height": 2.5}, TypeError, "height"),
+        ({"columns": 0}, ValueError, "columns"),
+        ({"steps": -1}, ValueError, "steps"),
+        ({"record_every": 0}, ValueError, "record_every"),
+        ({"profile": "bagnlod"}, ValueError, "profile"),
+        ({"profile": 3}, TypeError, "profile"),
+        ({"profile": np.full(5, 0.5)}, ValueError, "height - 1 = 9"),
+        ({"profile": np.full(9, 1.5)}, ValueError, "bond 0"),
+        ({"profile": np.r_[np.full(8, 0.5), np.nan]}, ValueError, "NaN"),
+        ({"profile": lambda z: 3 * z}, ValueError, r"k \* g"),
+        ({"profile": lambda z: np.full_like(z, np.nan)}, ValueError, "NaN"),
+        ({"init": "random"}, ValueError, "init"),
+        ({"init": np.zeros((9, 20))}, ValueError, "shape"),
+        ({"init": np.full((10, 20), 2)}, ValueError, "only 0"),
+        ({"init": np.full((10, 20), 0.5)}, ValueError, "only 0"),
+        ({"init": np.full((10, 20), "a")}, TypeError, "dtype"),
+        ({"threads": 0}, ValueError, "threads"),
+        ({"seed": -1}, ValueError, "seed"),
+        ({"seed": 1.5}, TypeError, "seed"),
+        ({"seed": 2**64}, ValueError, "seed"),
+        ({"k": 0.0, "steps": None}, ValueError, "k = 0"),
+    ],
+)
+def test_bad_input_is_refused_with_a_clear_message(changes, error, message):
+    with pytest.raises(error, match=message):
+        run(**changes)
+
+
+def test_impossible_lattice_is_a_memory_error_before_allocation():
+    with pytest.raises(MemoryError, match="GiB"):
+        ks.simulate(1_000_000, 10_000_000, steps=1, seed=1)
+    with pytest.raises(MemoryError, match="GiB"):
+        ks.initial_lattice(2**40, 2**40, seed=1)
+
+
+def test_too_many_records_is_a_memory_error():
+    with pytest.raises(MemoryError, match="record_every"):
+        ks.simulate(10_000, 10, steps=10**12, seed=1)
+
+
+def test_numpy_integers_are_accepted():
+    r = ks.simulate(np.int64(10), np.int32(20), steps=np.int64(2), seed=np.uint64(3))
+    assert r.height == 10
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    height=st.integers(-3, 12),
+    columns=st.integers(-3, 80),
+    phi0=st.floats(allow_nan=True, allow_infinity=True),
+    k=st.floats(-1, 2),
+    steps=st.integers(-2, 20),
+)
+def test_any_scalar_input_either_runs_or_raises_cleanly(height, columns, phi0, k, steps):
+    try:
+        result = ks.simulate(height, columns, phi0=phi0, k=k, steps=steps, seed=0)
+    except (ValueError, TypeError):
+        return
+    assert result.phi.shape == (steps + 1, height)
+    assert np.all((result.phi >= 0) & (result.phi <= 1))
