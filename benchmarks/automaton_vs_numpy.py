@@ -41,8 +41,17 @@ def main() -> None:
         p = bond_probabilities(profile, 0.5, height, False)
 
         def ours(profile=profile, height=height, columns=columns, steps=steps, start=start):
-            ks.simulate(height, columns, profile=profile, k=0.5, steps=steps, init=start,
-                        seed=2, record_every=steps, progress=False)
+            ks.simulate(
+                height,
+                columns,
+                profile=profile,
+                k=0.5,
+                steps=steps,
+                init=start,
+                seed=2,
+                record_every=steps,
+                progress=False,
+            )
 
         def numpy_peer(start=start, p=p, steps=steps):
             numpy_automaton(start, p, steps, seed=2, record_every=steps)
@@ -50,8 +59,10 @@ def main() -> None:
         t_ours = best_of(args.repeats, ours)
         t_numpy = best_of(1, numpy_peer)
         updates = height * columns * steps
-        print(f"| {profile} | {height} × {columns} × {steps} | {t_ours:.3f} | "
-              f"{updates / t_ours:.2e} | {t_numpy:.2f} | {t_numpy / t_ours:.0f}× |")
+        print(
+            f"| {profile} | {height} × {columns} × {steps} | {t_ours:.3f} | "
+            f"{updates / t_ours:.2e} | {t_numpy:.2f} | {t_numpy / t_ours:.0f}× |"
+        )
 
 
 if __name__ == "__main__":

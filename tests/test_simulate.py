@@ -139,8 +139,15 @@ def test_segregated_run_stops_early_with_exact_records():
 
 def test_results_come_back_without_copies():
     out = _core.simulate(
-        10, 64, np.full(9, 0.5), start="balanced", fraction=0.5, seed=1, steps=5,
-        record_every=1, keep_lattice=True,
+        10,
+        64,
+        np.full(9, 0.5),
+        start="balanced",
+        fraction=0.5,
+        seed=1,
+        steps=5,
+        record_every=1,
+        keep_lattice=True,
     )
     for name in ("steps", "row_counts", "lattice"):
         assert out[name].base is not None, name
@@ -152,8 +159,15 @@ def test_results_come_back_without_copies():
 def test_progress_callback_sees_the_run():
     seen = []
     _core.simulate(
-        10, 64, np.full(9, 0.5), start="balanced", fraction=0.5, seed=1, steps=300,
-        record_every=300, progress=lambda done, total: seen.append((done, total)),
+        10,
+        64,
+        np.full(9, 0.5),
+        start="balanced",
+        fraction=0.5,
+        seed=1,
+        steps=300,
+        record_every=300,
+        progress=lambda done, total: seen.append((done, total)),
     )
     assert seen
     assert seen[-1] == (300, 300)
@@ -166,8 +180,15 @@ def test_an_exception_in_the_callback_stops_the_run():
 
     with pytest.raises(KeyboardInterrupt):
         _core.simulate(
-            10, 64, np.full(9, 0.5), start="balanced", fraction=0.5, seed=1, steps=10_000,
-            record_every=10_000, progress=stop,
+            10,
+            64,
+            np.full(9, 0.5),
+            start="balanced",
+            fraction=0.5,
+            seed=1,
+            steps=10_000,
+            record_every=10_000,
+            progress=stop,
         )
 
 
@@ -178,8 +199,16 @@ def test_ctrl_c_interrupts_a_long_run():
     try:
         with pytest.raises(KeyboardInterrupt):
             # about a minute of work: only the interrupt can end it this soon
-            ks.simulate(400, 65536, profile="bagnold", k=0.5, steps=20_000, record_every=20_000,
-                        seed=1, progress=False)
+            ks.simulate(
+                400,
+                65536,
+                profile="bagnold",
+                k=0.5,
+                steps=20_000,
+                record_every=20_000,
+                seed=1,
+                progress=False,
+            )
     finally:
         timer.cancel()
 
@@ -190,7 +219,7 @@ def test_plot_returns_axes_and_accepts_one():
     run = ks.simulate(20, 100, steps=40, seed=1)
     ax = run.plot()
     assert ax.get_xlabel().startswith("τ")
-    fig, given = plt.subplots()
+    _, given = plt.subplots()
     assert run.plot(ax=given) is given
     plt.close("all")
 

@@ -9,18 +9,22 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 200
 """
 
-from . import plotting, profiles
+from . import plotting, profiles, scenes
 from ._core import BUILD_PROFILE, __version__
 from .automaton import Run, initial_lattice, simulate
+from .gates import GateResult, gate_times
 from .profiles import PROFILE_NAMES
 
 __all__ = [
     "BUILD_PROFILE",
     "PROFILE_NAMES",
+    "GateResult",
     "Run",
     "__version__",
+    "gate_times",
     "initial_lattice",
     "plotting",
     "profiles",
+    "scenes",
     "simulate",
 ]

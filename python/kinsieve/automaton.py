@@ -119,9 +119,7 @@ def _check_memory(height: int, columns: int, records: int, keep_lattice: bool) -
     _core.check_shape(height, columns)
     packed = 2 * height * -(-columns // 64) * 8
     needed = 2 * packed + records * height * 16 + (height * columns if keep_lattice else 0)
-    _memory.ensure_fits(
-        "this run", needed, "use fewer rows or columns, or a larger record_every"
-    )
+    _memory.ensure_fits("this run", needed, "use fewer rows or columns, or a larger record_every")
 
 
 def initial_lattice(

@@ -19,7 +19,7 @@ def numpy_automaton(
     Returns the record steps and φ per row at each, like :func:`kinsieve.simulate`.
     """
     sites = np.array(lattice, dtype=bool)
-    height, columns = sites.shape
+    height = sites.shape[0]
     p = np.asarray(probabilities, dtype=np.float64)
     rng = np.random.default_rng(seed)
     record_steps = [0]

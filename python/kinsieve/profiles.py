@@ -16,7 +16,7 @@ shear_band ζ(1 - ζ)
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Union
+from typing import TypeAlias
 
 import numpy as np
 
@@ -26,7 +26,7 @@ from . import _core, _validate
 PROFILE_NAMES: tuple[str, ...] = tuple(_core.shape_names())
 
 #: What ``profile=`` accepts: a name, a vectorised shape g(ζ), or explicit values.
-Profile = Union[str, Callable[[np.ndarray], np.ndarray], np.ndarray]
+Profile: TypeAlias = str | Callable[[np.ndarray], np.ndarray] | np.ndarray
 
 
 def shape_values(profile: str | Callable[[np.ndarray], np.ndarray], zeta: np.ndarray) -> np.ndarray:

@@ -1,0 +1,32 @@
+"""Scenes: declared studies, their TOML files, and the thesis's figures as built-ins.
+
+>>> from kinsieve import scenes
+>>> scene = scenes.builtin("fig4_06")
+>>> [phi0 for _, phi0 in scene.panels]
+[0.3, 0.5, 0.8]
+"""
+
+from .builtin import BUILTIN, builtin
+from .loading import dumps, from_dict, load, loads, to_dict
+from .model import KINDS, ContinuumSpec, GateSpec, QuickSpec, Scene, SceneError
+from .render import Rendered, render
+from .report import write_report
+
+__all__ = [
+    "BUILTIN",
+    "KINDS",
+    "ContinuumSpec",
+    "GateSpec",
+    "QuickSpec",
+    "Rendered",
+    "Scene",
+    "SceneError",
+    "builtin",
+    "dumps",
+    "from_dict",
+    "load",
+    "loads",
+    "render",
+    "to_dict",
+    "write_report",
+]

@@ -1,0 +1,151 @@
+"""The thesis's figures (chapter 4) as built-in scenes.
+
+Sizes follow the seed script (200 rows, k = 0.5) with larger ensembles; ``--quick`` runs use
+100 rows and fewer columns. Fig. 4.14 uses k = 1 as the thesis does.
+"""
+
+from __future__ import annotations
+
+from .model import ContinuumSpec, GateSpec, QuickSpec, Scene
+
+_THREE = (0.3, 0.5, 0.8)
+
+BUILTIN: dict[str, Scene] = {
+    scene.name: scene
+    for scene in (
+        Scene(
+            name="fig4_05",
+            title="Fig. 4.5: Bagnold shear, φ0 = 32%",
+            kind="evolution",
+            profiles=("bagnold",),
+            phi0=(0.32,),
+            columns=20000,
+            show_frequency=True,
+            thesis=(
+                "A shock at the bottom only; no robust definition of complete segregation "
+                "at the top, where f = 0."
+            ),
+        ),
+        Scene(
+            name="fig4_06",
+            title="Fig. 4.6: simple shear (f = k), φ0 = 30, 50, 80%",
+            kind="evolution",
+            profiles=("simple",),
+            phi0=_THREE,
+            columns=20000,
+            thesis=(
+                "Linear characteristics; the shocks move towards a triple point at fixed "
+                "speed (at t = t_c, i.e. τ = 1, in the thesis's scaling)."
+            ),
+        ),
+        Scene(
+            name="fig4_07",
+            title="Fig. 4.7: linear shear (f = k(1 - ζ)), φ0 = 30, 50, 80%",
+            kind="evolution",
+            profiles=("linear",),
+            phi0=_THREE,
+            columns=20000,
+            thesis="One shock, at the bottom; full segregation takes an infinite time.",
+        ),
+        Scene(
+            name="fig4_08",
+            title="Fig. 4.8: shear band (f = kζ(1 - ζ)), φ0 = 30, 50, 80%",
+            kind="evolution",
+            profiles=("shear_band",),
+            phi0=_THREE,
+            columns=20000,
+            thesis=(
+                "No shock at the top or bottom; a sharp shock develops late; segregation "
+                "never fully occurs."
+            ),
+        ),
+        Scene(
+            name="fig4_09",
+            title="Fig. 4.9: Bagnold shear (f = k√(1 - ζ)), φ0 = 30, 50, 80%",
+            kind="evolution",
+            profiles=("bagnold",),
+            phi0=_THREE,
+            columns=20000,
+            thesis="A concentration shock builds at the bottom of the flow only.",
+        ),
+        Scene(
+            name="fig4_10",
+            title="Fig. 4.10: simple against Bagnold shear, φ0 = 50%",
+            kind="evolution",
+            profiles=("simple", "bagnold"),
+            phi0=(0.5,),
+            columns=20000,
+            surfaces=True,
+            thesis=(
+                "Simple shear: shocks at top and bottom. Bagnold: a shock at the bottom only, "
+                "continuous at the top."
+            ),
+        ),
+        Scene(
+            name="fig4_11",
+            title="Fig. 4.11: Bagnold shear, φ0 = 50%, and the slice at ζ = 0.5",
+            kind="evolution",
+            profiles=("bagnold",),
+            phi0=(0.5,),
+            columns=20000,
+            slices_at=(0.5,),
+            thesis=(
+                "At ζ = 0.5 the small fraction drops before returning to its initial value; "
+                "the thesis reads this as large particles moving faster than small ones."
+            ),
+        ),
+        Scene(
+            name="fig4_12",
+            title="Fig. 4.12: 90% gate race (Bagnold), and the symmetry test for all shears",
+            kind="gates",
+            profiles=("bagnold", "simple", "shear_band", "linear"),
+            height=100,
+            columns=40000,
+            gates=GateSpec(),
+            quick=QuickSpec(height=100, columns=4000),
+            continuum=ContinuumSpec(cells=400, closures=("automaton", "mean_field")),
+            thesis=(
+                "For any distance moved, the small particles take longer to reach the gate: "
+                "'large particles segregate faster'."
+            ),
+        ),
+        Scene(
+            name="fig4_14",
+            title="Fig. 4.14: continuum shocks, simple shear, k = 1, φ0 = 30, 50, 80%",
+            kind="continuum",
+            profiles=("simple",),
+            phi0=_THREE,
+            k=1.0,
+            tau_max=1.5,
+            continuum=ContinuumSpec(cells=400, closures=("mean_field", "automaton")),
+            thesis=(
+                "Shocks split the domain into three regions and meet at a triple point; "
+                "with the thesis's flux φ(1 - φ) the meeting is at τ = 1, height φ0."
+            ),
+        ),
+        Scene(
+            name="fig4_16",
+            title="Fig. 4.16: automaton against continuum, shear band f = ζ(1 - ζ), φ0 = 50%",
+            kind="comparison",
+            profiles=("shear_band",),
+            phi0=(0.5,),
+            k=1.0,
+            columns=20000,
+            continuum=ContinuumSpec(cells=400, closures=("automaton", "mean_field")),
+            thesis=(
+                "Agreement within 5% until a discontinuity forms near (ζ = 1/2, τ = 1), "
+                "where the finite-difference solver failed."
+            ),
+        ),
+    )
+}
+
+
+def builtin(name: str) -> Scene:
+    """The built-in scene ``name`` (one of :data:`BUILTIN`)."""
+    try:
+        return BUILTIN[name]
+    except KeyError:
+        raise ValueError(
+            f"scene must be one of {', '.join(map(repr, BUILTIN))}; got {name!r}"
+        ) from None

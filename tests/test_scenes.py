@@ -1,0 +1,209 @@
+"""Scenes: the model's validation, strict TOML loading, round trips, and the observables."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from kinsieve import scenes
+from kinsieve.scenes import observe
+
+BASE = """
+name = "tiny"
+title = "Tiny"
+kind = "evolution"
+profiles = ["simple"]
+phi0 = [0.3, 0.5]
+height = 20
+columns = 64
+"""
+
+
+def test_builtin_scenes_cover_the_thesis_figures():
+    names = set(scenes.BUILTIN)
+    expected = {"fig4_05", "fig4_06", "fig4_07", "fig4_08", "fig4_09", "fig4_10", "fig4_11"}
+    assert expected | {"fig4_12", "fig4_14", "fig4_16"} == names
+    assert [p for p, _ in scenes.builtin("fig4_10").panels] == ["simple", "bagnold"]
+    assert scenes.builtin("fig4_14").k == 1.0
+    with pytest.raises(ValueError, match="fig4_05"):
+        scenes.builtin("fig9")
+
+
+@pytest.mark.parametrize("name", sorted(scenes.BUILTIN))
+def test_round_trip(name):
+    scene = scenes.builtin(name)
+    text = scenes.dumps(scene)
+    assert scenes.loads(text) == scene
+    assert scenes.loads(scenes.dumps(scene.sized(True))) == scene.sized(True)
+
+
+def test_round_trip_of_every_optional_key(tmp_path):
+    scene = scenes.Scene(
+        name="all_keys",
+        title='Quotes " and unicode φ ζ',
+        kind="evolution",
+        profiles=("linear",),
+        phi0=(0.25,),
+        tau_max=0.75,
+        seed=2**63,
+        slices_at=(0.25, 0.5),
+        profiles_at=(0.1,),
+        surfaces=True,
+        show_frequency=True,
+        quick=scenes.QuickSpec(height=10, columns=8, cells=16),
+    )
+    path = tmp_path / "s.toml"
+    path.write_text(scenes.dumps(scene), encoding="utf-8")
+    assert scenes.load(path) == scene
+
+
+def test_panels_pair_or_broadcast():
+    scene = scenes.loads(BASE)
+    assert scene.panels == (("simple", 0.3), ("simple", 0.5))
+    with pytest.raises(scenes.SceneError, match=r"phi0: has 3 entries for 2 profiles"):
+        scenes.loads(
+            BASE.replace('["simple"]', '["simple", "linear"]').replace(
+                "[0.3, 0.5]", "[0.1, 0.2, 0.3]"
+            )
+        )
+
+
+@pytest.mark.parametrize(
+    ("edit", "pattern"),
+    [
+        ("colour = 'red'", r"colour: unknown key; allowed keys: .*columns.*profiles"),
+        ("surfaces = 1", r"surfaces: must be true or false"),
+        ("[gates]\nheights = [0.5]", r"gates: not used by kind 'evolution'; allowed keys"),
+        (
+            "[quick]\nheigth = 10",
+            r"quick\.heigth: unknown key; allowed keys: cells, columns, height",
+        ),
+        ("[quick]\nheight = 11", r"quick\.height: must be even"),
+        ("records = 1", r"records: must be an integer ≥ 2"),
+        ("seed = -1", r"seed: must be an integer ≥ 0"),
+        ("k = 1.5", r"k: must lie in \(0, 1\]"),
+        ("slices_at = [1.5]", r"slices_at\[0\]: must lie in \[0, 1\]"),
+        ("tau_max = -1", r"tau_max: must be a positive number"),
+    ],
+)
+def test_bad_keys_name_the_key_and_the_allowed_values(edit, pattern):
+    with pytest.raises(scenes.SceneError, match=pattern):
+        scenes.loads(BASE + edit + "\n", source="x.toml")
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "pattern"),
+    [
+        (
+            'profiles = ["simple"]',
+            'profiles = ["bagnol"]',
+            r"profiles\[0\]: must be one of .*'bagnold'.*'shear_band'; got 'bagnol'",
+        ),
+        (
+            'kind = "evolution"',
+            'kind = "movie"',
+            r"kind: must be one of 'evolution', 'gates', 'continuum', 'comparison'; got 'movie'",
+        ),
+        ("height = 20", "height = 21", r"height: must be even"),
+        ("height = 20", 'height = "20"', r"height: must be an integer ≥ 2"),
+        ("phi0 = [0.3, 0.5]", "phi0 = [0.3, 1.5]", r"phi0\[1\]: must lie in \[0, 1\]"),
+        ("phi0 = [0.3, 0.5]", "phi0 = 0.3", r"phi0: must be a list"),
+        ('name = "tiny"', 'name = "Tiny scene"', r"name: must be lower-case"),
+        ('name = "tiny"', "", r"missing required key 'name'"),
+        ("phi0 = [0.3, 0.5]", "", r"phi0: kind 'evolution' needs at least one"),
+    ],
+)
+def test_bad_values(old, new, pattern):
+    with pytest.raises(scenes.SceneError, match=pattern):
+        scenes.loads(BASE.replace(old, new))
+
+
+def test_kind_specific_keys():
+    gates = """
+name = "g"
+title = "g"
+kind = "gates"
+profiles = ["simple"]
+[gates]
+heights = [0.2, 0.8]
+replicas = 2
+"""
+    scene = scenes.loads(gates)
+    assert scene.gates.heights == (0.2, 0.8)
+    with pytest.raises(scenes.SceneError, match=r"phi0: not used by kind 'gates'"):
+        scenes.loads(gates.replace('kind = "gates"', 'kind = "gates"\nphi0 = [0.5]'))
+    with pytest.raises(scenes.SceneError, match=r"gates\.replicas: must be an integer ≥ 2"):
+        scenes.loads(gates.replace("replicas = 2", "replicas = 1"))
+    with pytest.raises(scenes.SceneError, match=r"gates\.heights\[1\]: must lie in \[0, 1\]"):
+        scenes.loads(gates.replace("0.8]", "1.8]"))
+    with pytest.raises(scenes.SceneError, match=r"gates: kind 'gates' needs a \[gates\] table"):
+        scenes.loads(gates.split("[gates]")[0])
+    cont = BASE.replace('kind = "evolution"', 'kind = "continuum"').replace(
+        "height = 20\ncolumns = 64\n", ""
+    )
+    with pytest.raises(scenes.SceneError, match=r"continuum: kind 'continuum' needs"):
+        scenes.loads(cont)
+    with pytest.raises(
+        scenes.SceneError,
+        match=r"continuum\.closures\[0\]: must be one of "
+        r"'mean_field', 'automaton'; got 'exact'",
+    ):
+        scenes.loads(cont + '[continuum]\nclosures = ["exact"]\n')
+    with pytest.raises(scenes.SceneError, match=r"continuum\.scheme: must be one of 'godunov'"):
+        scenes.loads(cont + '[continuum]\nscheme = "upwind"\n')
+    with pytest.raises(scenes.SceneError, match=r"height: not used by kind 'continuum'"):
+        scenes.loads(cont + "height = 20\n")
+
+
+def test_invalid_toml_and_file_names_in_messages(tmp_path):
+    with pytest.raises(scenes.SceneError, match=r"scene: not valid TOML"):
+        scenes.loads("name = ")
+    path = tmp_path / "broken.toml"
+    path.write_text(BASE + "extra = 1\n", encoding="utf-8")
+    with pytest.raises(scenes.SceneError, match=r"^broken\.toml: extra: unknown key"):
+        scenes.load(path)
+
+
+def test_scene_is_frozen_and_validated_in_python():
+    scene = scenes.loads(BASE)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        scene.k = 0.1  # type: ignore[misc]
+    with pytest.raises(scenes.SceneError, match=r"profiles: must be a list"):
+        scenes.Scene(name="a", title="a", kind="evolution", profiles="simple", phi0=(0.5,))
+    quick = scenes.builtin("fig4_06").sized(True)
+    assert (quick.height, quick.columns) == (100, scenes.builtin("fig4_06").quick.columns)
+
+
+def test_fronts_and_triple_point_on_the_closed_form():
+    zeta = (np.arange(400) + 0.5) / 400
+    tau = np.linspace(0.0, 1.5, 151)
+    for phi0, meeting in ((0.3, 1.0), (0.8, 0.6)):
+        phi = observe.three_regions(zeta, tau, phi0, meeting)
+        bottom, top = observe.fronts(phi, phi0)
+        early = tau < meeting
+        np.testing.assert_allclose(bottom[early], phi0 * tau[early] / meeting, atol=1e-12)
+        np.testing.assert_allclose(top[early], 1 - (1 - phi0) * tau[early] / meeting, atol=1e-12)
+        t, z = observe.triple_point(tau, phi, phi0)
+        assert t == pytest.approx(meeting, rel=1e-9)
+        assert z == pytest.approx(phi0, rel=1e-9)
+        degree = observe.segregation_degree(phi)
+        assert degree[0] == pytest.approx(0.0, abs=1e-12)
+        assert degree[-1] == pytest.approx(1.0, abs=1e-9)
+
+
+def test_pair_and_block_averages():
+    phi = np.array([[1.0, 0.0, 0.5, 0.5, 0.2, 0.4]])
+    pairs, zeta = observe.pair_average(phi)
+    np.testing.assert_allclose(pairs, [[0.5, 0.5, 0.3]])
+    np.testing.assert_allclose(zeta, [1 / 6, 0.5, 5 / 6])
+    np.testing.assert_allclose(observe.block_average(phi, 3), [[0.5, 11 / 30]])
+
+
+def test_exact_current_limits_and_predicted_meeting():
+    assert observe.exact_current(0.5, 1.0) == pytest.approx(1.0)
+    assert observe.exact_current(0.3, 1e-6) == pytest.approx(1e-6 * 0.21, rel=1e-5)
+    assert observe.predicted_triple_point(0.5, 0.5, "mean_field") == (1.0, 0.5)
+    t, _ = observe.predicted_triple_point(0.5, 0.5, "automaton")
+    assert t == pytest.approx(0.5 * 0.25 / (1.5 - np.sqrt(2.0)) * 0.5, rel=1e-12)
