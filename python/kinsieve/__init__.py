@@ -9,7 +9,7 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 200
 """
 
-from . import plotting, profiles, scenes
+from . import compare, continuum, exact, plotting, profiles, scenes
 from ._core import BUILD_PROFILE, __version__
 from .automaton import Run, initial_lattice, simulate
 from .gates import GateResult, gate_times
@@ -21,6 +21,9 @@ __all__ = [
     "GateResult",
     "Run",
     "__version__",
+    "compare",
+    "continuum",
+    "exact",
     "gate_times",
     "initial_lattice",
     "plotting",

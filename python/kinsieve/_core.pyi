@@ -11,6 +11,7 @@ __all__ = [
     "__version__",
     "bond_heights",
     "check_shape",
+    "continuum_solve",
     "initial_lattice",
     "seed_run_length",
     "shape_names",
@@ -61,6 +62,20 @@ def initial_lattice(
 
 def check_shape(height: int, columns: int) -> None:
     """Raise ValueError/MemoryError if a ``height × columns`` lattice cannot be built."""
+
+def continuum_solve(
+    f: npt.NDArray[np.float64],
+    phi0: npt.NDArray[np.float64],
+    tau: npt.NDArray[np.float64],
+    *,
+    scheme: str,
+    closure: str,
+    k: float,
+    length: float = 1.0,
+    cfl: float | None = None,
+) -> npt.NDArray[np.float64]:
+    """Solve the continuum equation on ``len(phi0)`` cells with interface frequencies ``f``;
+    returns φ at each ``tau``, ``(len(tau), cells)``."""
 
 def shape_values(name: str, zeta: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """g(ζ) of a named shape."""

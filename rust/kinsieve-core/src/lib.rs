@@ -18,8 +18,8 @@ pub mod rng;
 pub mod run;
 pub mod simulate;
 
-pub use error::{Error, Result};
 pub use automaton::Automaton;
+pub use error::{Error, Result};
 pub use lattice::Lattice;
 pub use observe::{Gates, Species};
 pub use profile::{BondRule, Shape};

@@ -4,11 +4,16 @@
 //! stationary on small rings (transfer matrix), the formula follows from that measure, and the
 //! bit-packed automaton's bulk swap rate and shock speed agree with it.
 
+use kinsieve_core::continuum::tasep_current;
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::{initial_lattice, Automaton, Start};
 
+/// The closure the continuum solver uses, checked against the textbook form of the formula.
 fn exact_current(rho: f64, p: f64) -> f64 {
-    ((2.0 - p) - ((2.0 - p).powi(2) - 4.0 * p * p * rho * (1.0 - rho)).sqrt()) / p
+    let textbook = ((2.0 - p) - ((2.0 - p).powi(2) - 4.0 * p * p * rho * (1.0 - rho)).sqrt()) / p;
+    let closure = tasep_current(rho, p);
+    assert!((closure - textbook).abs() <= 1e-13, "ρ = {rho}, p = {p}");
+    closure
 }
 
 fn mean_field_current(rho: f64, p: f64) -> f64 {

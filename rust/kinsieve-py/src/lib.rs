@@ -4,6 +4,7 @@
 use pyo3::prelude::*;
 
 mod automaton;
+mod continuum;
 mod error;
 mod profile;
 mod progress;
@@ -21,6 +22,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(automaton::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::initial_lattice, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_shape, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::continuum_solve, m)?)?;
     m.add_function(wrap_pyfunction!(profile::shape_values, m)?)?;
     m.add_function(wrap_pyfunction!(profile::bond_heights, m)?)?;
     m.add_function(wrap_pyfunction!(profile::seed_run_length, m)?)?;

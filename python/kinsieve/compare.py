@@ -1,0 +1,278 @@
+"""Put an automaton run and a continuum solution on one grid and measure how far apart they are.
+
+The automaton's row profiles oscillate between even and odd rows (the sending and receiving
+sublattices of the brick-wall update carry densities ρ ± J/2), so rows are averaged in adjacent
+pairs (0, 1), (2, 3), ... before comparing; the continuum's cell averages are integrated over
+the same pairs of rows. Times must match: solve the continuum at ``run.tau``
+(:func:`continuum_for` does that with the run's own profile, k and start).
+
+Fronts: the bottom front is where φ, going up from the base, first falls below ``(1 + φ0)/2``
+(the top of the pure-small layer); the top front is where φ, going down from the surface,
+first rises above ``φ0 / 2`` (the bottom of the pure-large layer). Both are interpolated
+linearly between pair centres; they are the two shocks of a constant profile.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import continuum, plotting
+from .profiles import PROFILE_NAMES
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .automaton import Run
+
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """An automaton run and a continuum solution on the same grid.
+
+    Attributes
+    ----------
+    tau : (n,) float64
+        Common times.
+    zeta : (m,) float64
+        Centres of the row pairs, m = height // 2.
+    automaton, continuum : (n, m) float64
+        Pair-averaged φ of the run and of the solution.
+    l1 : (n,) float64
+        ∫ |automaton - continuum| dζ at each time.
+    mean_l1 : float
+        Mean of ``l1`` over the times.
+    fronts_automaton, fronts_continuum : (n, 2) float64
+        Bottom and top fronts (see the module notes) of each, in ζ.
+    phi0 : float
+        Mean fraction used for the front levels.
+    height : int
+        Rows of the run (one row is 1/height in ζ).
+    """
+
+    tau: np.ndarray
+    zeta: np.ndarray
+    automaton: np.ndarray
+    continuum: np.ndarray
+    l1: np.ndarray
+    mean_l1: float
+    fronts_automaton: np.ndarray
+    fronts_continuum: np.ndarray
+    phi0: float
+    height: int
+
+    @property
+    def front_gap_rows(self) -> np.ndarray:
+        """(n, 2) |front difference| in rows (bottom, top)."""
+        return np.abs(self.fronts_automaton - self.fronts_continuum) * self.height
+
+    def plot(self, fig: Figure | None = None) -> Figure:
+        """Three panels like the thesis's Fig. 4.16: automaton, continuum, difference.
+
+        Parameters
+        ----------
+        fig
+            Figure to draw on; a new one when None.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        if fig is None:
+            import matplotlib.pyplot as plt
+
+            fig = plt.figure(figsize=(11, 7), layout="constrained")
+        axes = fig.subplots(2, 2).ravel()
+        plotting.phi_contour(self.tau, self.zeta, self.automaton, ax=axes[0], title="automaton")
+        plotting.phi_contour(self.tau, self.zeta, self.continuum, ax=axes[1], title="continuum")
+        diff = self.automaton - self.continuum
+        scale = max(float(np.abs(diff).max()), 1e-12)
+        plotting.phi_contour(
+            self.tau,
+            self.zeta,
+            diff,
+            ax=axes[2],
+            title="automaton − continuum",
+            cmap="cividis",
+            vmin=-scale,
+            vmax=scale,
+            label="Δφ",
+        )
+        ax = axes[3]
+        for j, name in enumerate(("bottom", "top")):
+            ax.plot(self.tau, self.fronts_automaton[:, j], "o", ms=3, label=f"{name}, automaton")
+            ax.plot(self.tau, self.fronts_continuum[:, j], "-", label=f"{name}, continuum")
+        ax.set_xlabel(plotting.TAU_LABEL)
+        ax.set_ylabel(plotting.ZETA_LABEL)
+        ax.set_ylim(0.0, 1.0)
+        ax.legend(fontsize="small")
+        ax.set_title("fronts")
+        return fig
+
+
+def pair_rows(phi: np.ndarray) -> np.ndarray:
+    """Average adjacent rows (0, 1), (2, 3), ... of ``(n, height)`` profiles (a lone top row is
+    dropped).
+
+    Returns
+    -------
+    (n, height // 2) numpy.ndarray
+    """
+    phi = np.atleast_2d(np.asarray(phi, dtype=np.float64))
+    pairs = phi.shape[1] // 2
+    return 0.5 * (phi[:, 0 : 2 * pairs : 2] + phi[:, 1 : 2 * pairs : 2])
+
+
+def block_average(phi: np.ndarray, factor: int) -> np.ndarray:
+    """Average ``factor`` adjacent cells along the last axis (which must divide by ``factor``):
+    a fine uniform grid onto a coarser one."""
+    phi = np.asarray(phi, dtype=np.float64)
+    return phi.reshape(*phi.shape[:-1], phi.shape[-1] // factor, factor).mean(axis=-1)
+
+
+def onto_pairs(sol: continuum.Solution, height: int) -> np.ndarray:
+    """Average a continuum solution over the row pairs of a ``height``-row column.
+
+    The solution's cell averages are integrated exactly (piecewise constant in the conserved
+    coordinate, so with a velocity they are u-weighted) over [2i/height, (2i+2)/height].
+
+    Returns
+    -------
+    (len(sol.tau), height // 2) numpy.ndarray
+    """
+    pairs = height // 2
+    targets = np.arange(pairs + 1) * 2.0 / height
+    # Cumulative ∫ φ dζ at the cell edges, interpolated linearly within each cell.
+    widths = np.diff(sol.edges)
+    cumulative = np.concatenate(
+        [np.zeros((sol.phi.shape[0], 1)), np.cumsum(sol.phi * widths, axis=1)], axis=1
+    )
+    at = np.stack([np.interp(targets, sol.edges, row) for row in cumulative])
+    return np.diff(at, axis=1) / np.diff(targets)
+
+
+def fronts(zeta: np.ndarray, phi: np.ndarray, phi0: float) -> np.ndarray:
+    """Bottom and top fronts of ``(n, m)`` profiles at centres ``zeta`` (see module notes).
+
+    Returns
+    -------
+    (n, 2) numpy.ndarray
+        The bottom front is 0 where there is no pure-small layer yet, the top front 1 where
+        there is no pure-large layer yet.
+    """
+    phi = np.atleast_2d(phi)
+    out = np.empty((phi.shape[0], 2))
+    for i, row in enumerate(phi):
+        out[i, 0] = _crossing(zeta, row, (1.0 + phi0) / 2.0, from_top=False, default=0.0)
+        out[i, 1] = _crossing(zeta, row, phi0 / 2.0, from_top=True, default=1.0)
+    return out
+
+
+def _crossing(
+    zeta: np.ndarray, row: np.ndarray, level: float, *, from_top: bool, default: float
+) -> float:
+    """First crossing of ``level`` scanning from one end, interpolated between centres."""
+    if from_top:
+        zeta, row = zeta[::-1], row[::-1]
+        beyond = row > level
+    else:
+        beyond = row < level
+    hit = np.flatnonzero(beyond)
+    if hit.size == 0 or hit[0] == 0:
+        return default
+    i = int(hit[0])
+    z0, z1, v0, v1 = zeta[i - 1], zeta[i], row[i - 1], row[i]
+    return float(z0 + (level - v0) / (v1 - v0) * (z1 - z0))
+
+
+def compare(run: Run, sol: continuum.Solution) -> Comparison:
+    """Compare an automaton run with a continuum solution at the run's record times.
+
+    Parameters
+    ----------
+    run
+        A :class:`kinsieve.Run` (from :func:`kinsieve.simulate`).
+    sol
+        A :class:`kinsieve.continuum.Solution` solved at ``run.tau`` (any number of cells).
+
+    Returns
+    -------
+    Comparison
+
+    Raises
+    ------
+    ValueError
+        When the times differ or the run has fewer than two rows.
+    """
+    height = int(run.phi.shape[1])
+    if height < 2:
+        raise ValueError("the run needs at least two rows")
+    run_tau = np.asarray(run.tau, dtype=np.float64)
+    if sol.tau.shape != run_tau.shape or not np.allclose(sol.tau, run_tau, rtol=1e-12, atol=0):
+        raise ValueError(
+            "the solution must be solved at the run's times: pass tau=run.tau "
+            "(or use kinsieve.compare.continuum_for)"
+        )
+    automaton = pair_rows(run.phi)
+    cont = onto_pairs(sol, height)
+    zeta = (np.arange(automaton.shape[1]) + 0.5) * 2.0 / height
+    width = 2.0 / height
+    l1 = np.abs(automaton - cont).sum(axis=1) * width
+    phi0 = float(np.mean(run.phi[0]))
+    return Comparison(
+        tau=run_tau.copy(),
+        zeta=zeta,
+        automaton=automaton,
+        continuum=cont,
+        l1=l1,
+        mean_l1=float(l1.mean()),
+        fronts_automaton=fronts(zeta, automaton, phi0),
+        fronts_continuum=fronts(zeta, cont, phi0),
+        phi0=phi0,
+        height=height,
+    )
+
+
+def continuum_for(run: Run, **kwargs: Any) -> continuum.Solution:
+    """Solve the continuum for a run: same swap frequencies, k, start and times.
+
+    With one cell per row (the default) the run's own bond probabilities become the interface
+    frequencies, so the two see exactly the same f at the same heights; with another number of
+    cells the run's named profile is used.
+
+    Parameters
+    ----------
+    run
+        An automaton run.
+    **kwargs
+        Passed to :func:`kinsieve.continuum.solve` (``scheme``, ``closure``, ``cells``...).
+
+    Returns
+    -------
+    kinsieve.continuum.Solution
+
+    Raises
+    ------
+    ValueError
+        For a different number of cells with a callable or array profile.
+    """
+    height = int(run.phi.shape[1])
+    kwargs.setdefault("cells", height)
+    if "profile" not in kwargs and "velocity" not in kwargs:
+        if kwargs["cells"] == height:
+            kwargs["profile"] = np.asarray(run.probabilities)
+        elif run.profile in PROFILE_NAMES:
+            kwargs["profile"] = run.profile
+        else:
+            raise ValueError(
+                "a run with a callable or array profile can only be matched cell for row: "
+                "leave cells at the run's height or pass profile="
+            )
+    kwargs.setdefault("init", "layered" if run.init == "layered" else "uniform")
+    kwargs.setdefault("phi0", float(np.mean(run.phi[0])))
+    return continuum.solve(k=run.k, tau=run.tau, **kwargs)
+
+
+__all__ = ["Comparison", "compare", "continuum_for", "fronts", "onto_pairs", "pair_rows"]

@@ -1,0 +1,390 @@
+"""Shock-capturing solvers of the continuum segregation equation (the Rust core does the work).
+
+Without a velocity the equation is the thesis's ``∂φ/∂τ = ∂/∂ζ (g φ(1-φ))`` (``closure=
+"mean_field"``, g = f/k) or the automaton's exact hydrodynamic limit ``∂φ/∂τ = ∂/∂ζ
+(J(φ; f)/k)`` (``closure="automaton"``, J the sublattice-parallel TASEP current), in the same
+τ = k t / (2N) as :func:`kinsieve.simulate`: one full automaton step advances τ by k/N and J is
+the current per bond per full step, so a row changes by ΔJ per k/N of τ, i.e. by ∂_ζ(J/k) per
+unit τ. The constant-profile triple point sits at τ = 1 in mean field.
+
+With a velocity u(ζ) it is the thesis's "final theory" ``u ∂φ/∂τ = ∂/∂ζ (k u' φ(1-φ))`` with
+f = k u'. In the units of τ the k is absorbed (τ_thesis = τ / k), and the equation is solved in
+the stream-function coordinate ψ = ∫₀^ζ u dζ', where it reads ``∂φ/∂τ = ∂/∂ψ (u' φ(1-φ))``:
+the cells are equal in ψ (narrow in ζ where u is large, wide where u → 0, so u = ζ at the base
+is harmless), ``phi`` holds u-weighted cell averages and ∫ u φ dζ = Σ φ Δψ is conserved.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import _core, _validate, plotting
+from .profiles import PROFILE_NAMES, Profile, describe, shape_values
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+SCHEMES = ("godunov", "muscl", "weno5")
+CLOSURES = ("mean_field", "automaton")
+#: Named velocities, scaled so that u' is the same-named shape g (f = k u' = k g).
+VELOCITY_NAMES = ("plug", "simple", "linear", "bagnold", "shear_band")
+INIT_NAMES = ("uniform", "layered")
+#: Output times when none are given.
+DEFAULT_TAU = np.linspace(0.0, 3.0, 61)
+#: Points of the table from which ψ(ζ) of a callable velocity is integrated and inverted.
+_VELOCITY_TABLE = 1 << 16
+#: Step of the centred difference that gives u' of a callable velocity.
+_DERIVATIVE_STEP = 1e-6
+
+Velocity = str | Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """A continuum solution on ``cells`` cells.
+
+    Attributes
+    ----------
+    phi : (len(tau), cells) float64
+        Cell averages of the small-particle fraction (u-weighted with a velocity), row 0 of
+        each record is the bottom cell. Zero copy from the core.
+    tau : (len(tau),) float64
+        Output times τ = k t / (2N), exactly as requested.
+    zeta : (cells,) float64
+        Cell-centre heights: ``(j + ½)/cells`` without a velocity, the height at the middle of
+        each cell's ψ range with one.
+    edges : (cells + 1,) float64
+        Cell edges in ζ (0 and 1 at the walls).
+    weights : (cells,) float64
+        ∫ u dζ over each cell (the cell width without a velocity); ``phi @ weights`` is the
+        conserved amount at each time.
+    frequencies : (cells - 1,) float64
+        Swap frequency f on each interior interface, as given to the solver.
+    phi0 : float
+        Initial fraction (for ``init="uniform"``/``"layered"``; the mean of an array start).
+    profile : str
+        Profile label (name, callable's name, ``"array"``), or ``"velocity"``.
+    velocity : str or None
+        Velocity label, None without one.
+    k : float
+        Frequency scale.
+    cells : int
+        Number of cells.
+    scheme, closure, init : str
+        Scheme, closure and kind of start used.
+    elapsed : float
+        Wall time of the solve in seconds.
+    """
+
+    phi: np.ndarray
+    tau: np.ndarray
+    zeta: np.ndarray
+    edges: np.ndarray
+    weights: np.ndarray
+    frequencies: np.ndarray
+    phi0: float
+    profile: str
+    velocity: str | None
+    k: float
+    cells: int
+    scheme: str
+    closure: str
+    init: str
+    elapsed: float
+
+    @property
+    def mass(self) -> np.ndarray:
+        """(len(tau),) conserved amount ∫ u φ dζ (∫ φ dζ without a velocity) at each time."""
+        return self.phi @ self.weights
+
+    def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
+        """Filled contour of φ over (τ, ζ): τ across, ζ up, labelled colour bar.
+
+        Parameters
+        ----------
+        ax
+            Axes to draw on; a new figure when None.
+        **kwargs
+            Passed to :func:`kinsieve.plotting.phi_contour` (``title``, ``cmap``, ...).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
+        kwargs.setdefault(
+            "title", f"continuum: {self.profile}, {self.closure}, {self.scheme}, {self.cells} cells"
+        )
+        return plotting.phi_contour(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
+
+
+def solve(
+    phi0: float = 0.5,
+    profile: Profile | None = None,
+    k: float = 0.5,
+    cells: int = 400,
+    tau: np.ndarray | float | None = None,
+    scheme: str = "weno5",
+    closure: str = "mean_field",
+    velocity: Velocity | None = None,
+    init: str | np.ndarray = "uniform",
+    *,
+    cfl: float | None = None,
+) -> Solution:
+    """Solve the continuum segregation equation through its shocks.
+
+    Parameters
+    ----------
+    phi0
+        Fraction of small particles in [0, 1] (uniform start), or the thickness of the pure
+        small top layer (``init="layered"``). Ignored for an array ``init``.
+    profile
+        Shape of f = k g: a name from :data:`kinsieve.PROFILE_NAMES`, a vectorised callable
+        ``g(zeta)``, or an array of ``cells - 1`` frequencies f on the interior interfaces
+        ζ = j/cells (then ``k`` only sets the time scale). None means ``"simple"`` (constant f).
+        Must be None when ``velocity`` is given (f = k u' then).
+    k
+        Frequency scale, > 0 (≤ 1 where f must be a probability, ``closure="automaton"``).
+    cells
+        Number of cells, ≥ 1.
+    tau
+        Output times: ≥ 0, strictly increasing; a scalar is one output. None: 61 times on
+        [0, 3].
+    scheme
+        ``"godunov"`` (first order), ``"muscl"`` (MC-limited, SSP-RK2) or ``"weno5"``
+        (WENO-Z, SSP-RK3). All are bound-preserving and conservative to round-off.
+    closure
+        ``"mean_field"`` (g φ(1-φ)) or ``"automaton"`` (J(φ; f)/k, the automaton's own flux).
+    velocity
+        None, a name (``"plug"`` u = 1, ``"simple"`` u = ζ, ``"linear"`` u = ζ - ζ²/2,
+        ``"bagnold"`` u = ⅔(1 - (1-ζ)^{3/2}), ``"shear_band"`` u = ζ²/2 - ζ³/3: scaled so
+        that u' is the same-named shape), or a vectorised callable ``u(zeta)``, non-negative
+        and non-decreasing. Solves ``u φ_τ = ∂_ζ(u' φ(1-φ))`` (f = k u'). The scale of u does
+        not matter in mean field.
+    init
+        ``"uniform"``, ``"layered"`` (pure small above ζ = 1 - phi0) or an array of ``cells``
+        initial cell averages in [0, 1].
+    cfl
+        CFL number in (0, 1]; None takes the scheme's default (0.9, 0.45, 0.5).
+
+    Returns
+    -------
+    Solution
+
+    Raises
+    ------
+    ValueError
+        Negative or zero ``cells``; ``tau`` negative, not increasing or NaN; unknown
+        ``scheme``, ``closure``, ``velocity`` or ``init``; NaN in any input; f outside its
+        domain.
+    """
+    cells = _validate.integer("cells", cells, minimum=1)
+    phi0 = _validate.fraction("phi0", phi0)
+    k = _validate.real("k", k)
+    if k <= 0.0:
+        raise ValueError(f"k must be > 0 (τ = k t / 2N), got {k}")
+    _validate.choice("scheme", scheme, SCHEMES)
+    _validate.choice("closure", closure, CLOSURES)
+    times = _output_times(tau, profile if velocity is None else None)
+    if cfl is not None:
+        cfl = _validate.real("cfl", cfl)
+
+    if velocity is None:
+        label = describe("simple" if profile is None else profile)
+        edges = np.linspace(0.0, 1.0, cells + 1)
+        psi_edges = edges
+        frequencies = _interface_frequencies("simple" if profile is None else profile, k, cells)
+        velocity_label = None
+    else:
+        if profile is not None:
+            raise ValueError(
+                "give either profile or velocity: with a velocity the profile is f = k u'"
+            )
+        label = "velocity"
+        velocity_label, psi_edges, edges, frequencies, centres = _velocity_grid(velocity, k, cells)
+
+    start, init_label, phi0 = _initial(init, phi0, psi_edges, edges, cells)
+    began = time.perf_counter()
+    phi = _core.continuum_solve(
+        np.ascontiguousarray(frequencies),
+        np.ascontiguousarray(start),
+        np.ascontiguousarray(times),
+        scheme=scheme,
+        closure=closure,
+        k=k,
+        length=float(psi_edges[-1]),
+        cfl=cfl,
+    )
+    elapsed = time.perf_counter() - began
+    if velocity is None:
+        centres = 0.5 * (edges[:-1] + edges[1:])
+    return Solution(
+        phi=phi,
+        tau=_frozen(times),
+        zeta=_frozen(centres),
+        edges=_frozen(edges),
+        weights=_frozen(np.diff(psi_edges)),
+        frequencies=_frozen(frequencies),
+        phi0=phi0,
+        profile=label,
+        velocity=velocity_label,
+        k=k,
+        cells=cells,
+        scheme=scheme,
+        closure=closure,
+        init=init_label,
+        elapsed=elapsed,
+    )
+
+
+def _output_times(tau: object, profile: object) -> np.ndarray:
+    """Validated output times (a fresh float64 array)."""
+    if tau is None:
+        if isinstance(profile, str) and profile in PROFILE_NAMES and profile != "plug":
+            end = float(_core.seed_run_length(profile))
+            return np.linspace(0.0, end, 61)
+        return DEFAULT_TAU.copy()
+    times = np.atleast_1d(_validate.finite_array("tau", tau)).astype(np.float64)
+    if times.ndim != 1 or times.size == 0:
+        raise ValueError(f"tau must be a scalar or a non-empty 1-D array, got shape {times.shape}")
+    if np.any(times < 0.0):
+        raise ValueError(f"tau must be >= 0, got {times.min()}")
+    if np.any(np.diff(times) <= 0.0):
+        raise ValueError("tau must be strictly increasing")
+    return times
+
+
+def _interface_frequencies(profile: Profile, k: float, cells: int) -> np.ndarray:
+    """f on the interior interfaces ζ = j/cells, j = 1..cells-1."""
+    if isinstance(profile, str) or callable(profile):
+        zeta = np.arange(1, cells, dtype=np.float64) / cells
+        f = k * shape_values(profile, zeta)
+    elif np.ndim(profile) == 0:
+        raise TypeError(
+            f"profile must be one of {PROFILE_NAMES}, a callable g(zeta) or an array of "
+            f"cells - 1 frequencies; got {type(profile).__name__} {profile!r}"
+        )
+    else:
+        f = _validate.finite_array("profile", profile, ndim=1).copy()
+        if f.shape != (cells - 1,):
+            raise ValueError(
+                f"a profile array gives one frequency per interior interface: length "
+                f"cells - 1 = {cells - 1}, got {f.shape[0]}"
+            )
+    if np.any(f < 0.0):
+        bad = int(np.flatnonzero(f < 0.0)[0])
+        raise ValueError(f"profile: f must be >= 0; interface {bad} has {f[bad]:.6g}")
+    return f
+
+
+def _named_velocity(name: str) -> tuple[Callable, Callable, Callable]:
+    """(u, u', ψ) of a named velocity, vectorised."""
+    if name == "plug":
+        return (np.ones_like, np.zeros_like, lambda z: z.copy())
+    if name == "simple":
+        return (lambda z: z.copy(), np.ones_like, lambda z: 0.5 * z * z)
+    if name == "linear":
+        return (lambda z: z - 0.5 * z * z, lambda z: 1.0 - z, lambda z: 0.5 * z * z - z**3 / 6.0)
+    if name == "bagnold":
+        return (
+            lambda z: 2.0 / 3.0 * (1.0 - (1.0 - z) ** 1.5),
+            lambda z: np.sqrt(1.0 - z),
+            lambda z: 2.0 / 3.0 * (z + 0.4 * ((1.0 - z) ** 2.5 - 1.0)),
+        )
+    return (
+        lambda z: 0.5 * z * z - z**3 / 3.0,
+        lambda z: z * (1.0 - z),
+        lambda z: z**3 / 6.0 - z**4 / 12.0,
+    )
+
+
+def _velocity_grid(
+    velocity: Velocity, k: float, cells: int
+) -> tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Label, ψ edges (equal cells), ζ edges, interface frequencies f = k u', cell centres."""
+    if isinstance(velocity, str):
+        _validate.choice("velocity", velocity, VELOCITY_NAMES)
+        u, du, psi = _named_velocity(velocity)
+        total = float(psi(np.array(1.0)))
+        psi_edges = np.linspace(0.0, total, cells + 1)
+        edges = _bisect_inverse(psi, psi_edges)
+        edges[0], edges[-1] = 0.0, 1.0
+        centres = _bisect_inverse(psi, 0.5 * (psi_edges[:-1] + psi_edges[1:]))
+        f = k * du(edges[1:-1])
+        return velocity, psi_edges, edges, np.clip(f, 0.0, None), centres
+    if not callable(velocity):
+        raise ValueError(
+            f"velocity must be None, one of {VELOCITY_NAMES} or a callable u(zeta); "
+            f"got {type(velocity).__name__} {velocity!r}"
+        )
+    table = np.linspace(0.0, 1.0, _VELOCITY_TABLE + 1)
+    u = _evaluate_velocity(velocity, table)
+    if np.any(np.diff(u) < -1e-12 * max(1.0, float(np.abs(u).max()))):
+        raise ValueError("velocity: u must be non-decreasing (f = k u' is a frequency)")
+    psi_table = np.concatenate([[0.0], np.cumsum(0.5 * (u[1:] + u[:-1]) * np.diff(table))])
+    total = float(psi_table[-1])
+    if not total > 0.0:
+        raise ValueError("velocity: u must be positive somewhere in (0, 1]")
+    psi_edges = np.linspace(0.0, total, cells + 1)
+    edges = np.interp(psi_edges, psi_table, table)
+    edges[0], edges[-1] = 0.0, 1.0
+    inner = edges[1:-1]
+    lo = np.clip(inner - _DERIVATIVE_STEP, 0.0, 1.0)
+    hi = np.clip(inner + _DERIVATIVE_STEP, 0.0, 1.0)
+    du = (_evaluate_velocity(velocity, hi) - _evaluate_velocity(velocity, lo)) / (hi - lo)
+    f = k * np.clip(du, 0.0, None)
+    centres = np.interp(0.5 * (psi_edges[:-1] + psi_edges[1:]), psi_table, table)
+    return describe(velocity), psi_edges, edges, f, centres
+
+
+def _evaluate_velocity(velocity: Callable, zeta: np.ndarray) -> np.ndarray:
+    values = np.broadcast_to(np.asarray(velocity(zeta), dtype=np.float64), zeta.shape)
+    if not np.all(np.isfinite(values)):
+        raise ValueError("velocity: u(zeta) returned NaN or infinity")
+    if np.any(values < 0.0):
+        raise ValueError("velocity: u(zeta) must be >= 0")
+    return np.array(values)
+
+
+def _bisect_inverse(psi: Callable, targets: np.ndarray) -> np.ndarray:
+    """ζ with ψ(ζ) = target, for an increasing ψ on [0, 1]."""
+    lo = np.zeros(targets.shape)
+    hi = np.ones(targets.shape)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        below = psi(mid) < targets
+        lo = np.where(below, mid, lo)
+        hi = np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def _initial(
+    init: object, phi0: float, psi_edges: np.ndarray, edges: np.ndarray, cells: int
+) -> tuple[np.ndarray, str, float]:
+    """Initial cell averages, the init label and the initial mean fraction."""
+    if isinstance(init, str):
+        _validate.choice("init", init, INIT_NAMES)
+        if init == "uniform":
+            return np.full(cells, phi0), init, phi0
+        # Pure small above ζ = 1 - phi0: the fraction of each cell's ψ range above it.
+        cut = float(np.interp(1.0 - phi0, edges, psi_edges))
+        width = np.diff(psi_edges)
+        above = np.clip(psi_edges[1:] - np.maximum(psi_edges[:-1], cut), 0.0, None)
+        return np.clip(above / width, 0.0, 1.0), init, phi0
+    start = _validate.finite_array("init", init, ndim=1).astype(np.float64)
+    if start.shape != (cells,):
+        raise ValueError(f"init array must have one value per cell ({cells}), got {start.shape}")
+    if np.any((start < 0.0) | (start > 1.0)):
+        raise ValueError("init array values must lie in [0, 1]")
+    mean = float(start @ np.diff(psi_edges) / psi_edges[-1])
+    return start, "array", mean
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array = np.asarray(array)
+    array.flags.writeable = False
+    return array

@@ -1,0 +1,81 @@
+//! The bound-preserving flux limiter: blend high-order and first-order interface fluxes so
+//! that every forward-Euler stage keeps 0 ≤ φ ≤ 1, without giving up conservation.
+//!
+//! The first-order Godunov update `φ^L = φ + λ (D^L_{j+½} - D^L_{j-½})` is in [0, 1] (monotone
+//! under λ max|F'| ≤ 1). The limited flux is `D = D^L + θ (D^H - D^L)` with one θ ∈ [0, 1] per
+//! interface (so the flux leaving one cell is the flux entering the next: conservative). For each
+//! cell, the corrections that push it up are scaled together so their sum fits the room
+//! `(1 - φ^L)/λ` left below 1, and likewise for the corrections that push it down and the room
+//! `φ^L/λ` above 0 (Zalesak's flux-corrected transport, in the maximum-principle form of Xu and
+//! of Hu, Adams & Shu). An interface takes the smaller of the two factors its neighbours allow.
+//! Where the solution is smooth and away from 0 and 1, θ = 1 and the high order is untouched.
+
+/// Limit `high` in place against `low` (both of length `cells + 1`, walls at both ends) for a
+/// forward-Euler stage with `lambda = Δτ / h` from the cell averages `phi`.
+///
+/// `up` and `down` are scratch space of length `cells`.
+pub fn limit(
+    phi: &[f64],
+    lambda: f64,
+    low: &[f64],
+    high: &mut [f64],
+    up: &mut [f64],
+    down: &mut [f64],
+) {
+    let n = phi.len();
+    debug_assert!(low.len() == n + 1 && high.len() == n + 1);
+    debug_assert!(up.len() == n && down.len() == n);
+    if lambda <= 0.0 {
+        return;
+    }
+    for j in 0..n {
+        let phi_low = (phi[j] + lambda * (low[j + 1] - low[j])).clamp(0.0, 1.0);
+        let room_up = (1.0 - phi_low) / lambda;
+        let room_down = phi_low / lambda;
+        // Cell j gains +ΔD at its top face (index j + 1) and -ΔD at its bottom face (index j).
+        let d_top = high[j + 1] - low[j + 1];
+        let d_bottom = high[j] - low[j];
+        let push_up = d_top.max(0.0) + (-d_bottom).max(0.0);
+        let push_down = (-d_top).max(0.0) + d_bottom.max(0.0);
+        up[j] = if push_up > room_up {
+            room_up / push_up
+        } else {
+            1.0
+        };
+        down[j] = if push_down > room_down {
+            room_down / push_down
+        } else {
+            1.0
+        };
+    }
+    for i in 1..n {
+        // Interface between cell i-1 (below) and cell i (above).
+        let d = high[i] - low[i];
+        let theta = if d >= 0.0 {
+            // More downward flux: the lower cell gains, the upper cell loses.
+            up[i - 1].min(down[i])
+        } else {
+            down[i - 1].min(up[i])
+        };
+        high[i] = low[i] + theta * d;
+    }
+    high[0] = 0.0;
+    high[n] = 0.0;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clips_an_overshooting_correction_and_keeps_a_harmless_one() {
+        // Cell 0 is full: nothing more may enter it.
+        let phi = [1.0, 0.5, 0.5];
+        let low = [0.0, 0.0, 0.1, 0.0];
+        let mut high = [0.0, 0.2, 0.12, 0.0];
+        let (mut up, mut down) = ([0.0; 3], [0.0; 3]);
+        limit(&phi, 0.5, &low, &mut high, &mut up, &mut down);
+        assert_eq!(high[1], 0.0);
+        assert_eq!(high[2], 0.12);
+    }
+}

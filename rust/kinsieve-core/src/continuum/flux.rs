@@ -1,0 +1,234 @@
+//! Flux closures: the downward flux of small particles across an interface, as a function of
+//! the concentration φ there, in the units of τ = k t / (2N).
+//!
+//! # Scaling
+//!
+//! One step of the automaton is a half-step; two of them (a full step) try every bond of a
+//! column exactly once. Let `J_i` be the number of small particles that cross bond `i` (between
+//! rows `i` and `i + 1`) downwards per full step, per column. Row `i` gains `J_i` from above and
+//! loses `J_{i-1}` below, so per full step `Δφ_i = J_i - J_{i-1}`. With rows of height
+//! `Δζ = 1/N`, `J_i - J_{i-1} ≈ Δζ ∂J/∂ζ`, hence
+//!
+//! ```text
+//! ∂φ/∂t_full = (1/N) ∂J/∂ζ .
+//! ```
+//!
+//! The model's time is `τ = k t / (2N)` with `t` in half-steps, so one full step (`t` += 2)
+//! advances τ by `k/N`: `∂/∂t_full = (k/N) ∂/∂τ`. Substituting,
+//!
+//! ```text
+//! ∂φ/∂τ = ∂/∂ζ [ J(φ; f(ζ)) / k ] .
+//! ```
+//!
+//! * Mean field: a bond swaps when its upper site is small, its lower site large, and the
+//!   Bernoulli(f) trial succeeds: `J = f φ(1-φ)`, so the flux is `g φ(1-φ)` with `g = f/k`, the
+//!   thesis's equation in which the constant-f triple point lies at τ = 1 (t = 2N/k half-steps).
+//! * Automaton: the exact stationary current of the sublattice-parallel TASEP per bond per full
+//!   step, `J(ρ, p) = [(2-p) - √((2-p)² - 4p²ρ(1-ρ))] / p`. It is evaluated in the rationalised
+//!   form `J/k = 4 g s / [(2-p) + √((2-p)² - 4p²s)]`, `s = ρ(1-ρ)`, `p = k g`, which has no
+//!   cancellation for small p and tends to the mean-field `g s` as k → 0.
+//!
+//! Both fluxes depend on φ only through `s = φ(1-φ)`, increase with s, and are concave in φ with
+//! their maximum at φ = ½; the Godunov flux relies on that.
+
+use crate::error::{Error, Result};
+
+/// Which flux law closes the continuum equation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Closure {
+    /// The thesis's mean-field flux `g φ(1-φ)`.
+    #[default]
+    MeanField,
+    /// The exact hydrodynamic current of the automaton, `J(φ; f) / k`.
+    Automaton,
+}
+
+impl Closure {
+    /// Every closure.
+    pub const ALL: [Closure; 2] = [Closure::MeanField, Closure::Automaton];
+
+    /// The user-facing name (`"mean_field"`, `"automaton"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Closure::MeanField => "mean_field",
+            Closure::Automaton => "automaton",
+        }
+    }
+
+    /// Parse a user-facing name.
+    pub fn from_name(name: &str) -> Result<Closure> {
+        Closure::ALL
+            .into_iter()
+            .find(|c| c.name() == name)
+            .ok_or_else(|| {
+                Error::invalid(
+                    "closure",
+                    format!("unknown closure {name:?}; expected \"mean_field\" or \"automaton\""),
+                )
+            })
+    }
+}
+
+/// The exact stationary current of the sublattice-parallel TASEP, per bond per full step, at
+/// density `rho` and hopping probability `p` (both in [0, 1]).
+///
+/// `J = [(2-p) - √((2-p)² - 4p²ρ(1-ρ))] / p`, evaluated without cancellation; `J(ρ, 0) = 0` and
+/// `J(ρ, 1) = 2 min(ρ, 1-ρ)`.
+pub fn tasep_current(rho: f64, p: f64) -> f64 {
+    let s = rho * (1.0 - rho);
+    let a = 2.0 - p;
+    let root = (a * a - 4.0 * p * p * s).max(0.0).sqrt();
+    4.0 * p * s / (a + root)
+}
+
+/// The flux law of every interior interface of a grid.
+///
+/// Interface `i` (0-based) separates cell `i` below from cell `i + 1` above; the walls below
+/// cell 0 and above the last cell carry no flux and are not stored.
+#[derive(Debug, Clone)]
+pub struct Flux {
+    closure: Closure,
+    /// `g = f / k` per interface.
+    g: Vec<f64>,
+    /// `p = f` per interface (used by the automaton closure).
+    p: Vec<f64>,
+    /// Largest `|∂F/∂φ|` over all interfaces and all φ in [0, 1].
+    max_speed: f64,
+}
+
+impl Flux {
+    /// Build the flux law from the swap frequency `f` of every interior interface and the
+    /// frequency scale `k` of τ = k t/(2N).
+    ///
+    /// `f` must be finite and non-negative, and at most 1 for the automaton closure (it is a
+    /// probability there); `k` must be finite and positive.
+    pub fn new(f: &[f64], k: f64, closure: Closure) -> Result<Flux> {
+        if !(k.is_finite() && k > 0.0) {
+            return Err(Error::invalid(
+                "k",
+                format!("k = {k}; it must be a finite number greater than 0"),
+            ));
+        }
+        let cap = match closure {
+            Closure::MeanField => f64::INFINITY,
+            Closure::Automaton => 1.0,
+        };
+        if let Some((i, v)) = f
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && **v >= 0.0 && **v <= cap))
+        {
+            let allowed = match closure {
+                Closure::MeanField => "finite and >= 0",
+                Closure::Automaton => "in [0, 1] (a swap probability)",
+            };
+            return Err(Error::invalid(
+                "profile",
+                format!("interface {i} has frequency f = {v}; every value must be {allowed}"),
+            ));
+        }
+        let g: Vec<f64> = f.iter().map(|&v| v / k).collect();
+        let max_speed = f
+            .iter()
+            .zip(&g)
+            .map(|(&p, &g)| match closure {
+                Closure::MeanField => g,
+                // F is concave, so |F'| peaks at φ = 0 (and 1): J'(0)/k = 2g/(2-p).
+                Closure::Automaton => 2.0 * g / (2.0 - p),
+            })
+            .fold(0.0, f64::max);
+        Ok(Flux {
+            closure,
+            g,
+            p: f.to_vec(),
+            max_speed,
+        })
+    }
+
+    /// Number of interior interfaces.
+    pub fn len(&self) -> usize {
+        self.g.len()
+    }
+
+    /// True when the grid has a single cell (no interior interface).
+    pub fn is_empty(&self) -> bool {
+        self.g.is_empty()
+    }
+
+    /// The closure in use.
+    pub fn closure(&self) -> Closure {
+        self.closure
+    }
+
+    /// Largest characteristic speed `max |∂F/∂φ|` in units of ζ per τ (before any change of
+    /// coordinate); 0 when nothing can move.
+    pub fn max_speed(&self) -> f64 {
+        self.max_speed
+    }
+
+    /// Downward flux across interface `i` at concentration `phi` (in [0, 1]).
+    #[inline]
+    pub fn eval(&self, i: usize, phi: f64) -> f64 {
+        let s = phi * (1.0 - phi);
+        let g = self.g[i];
+        match self.closure {
+            Closure::MeanField => g * s,
+            Closure::Automaton => {
+                let p = self.p[i];
+                let a = 2.0 - p;
+                let root = (a * a - 4.0 * p * p * s).max(0.0).sqrt();
+                4.0 * g * s / (a + root)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tasep_current_limits() {
+        for &rho in &[0.0, 0.1, 0.3, 0.5, 0.8, 1.0] {
+            let j1 = tasep_current(rho, 1.0);
+            assert!((j1 - 2.0 * f64::min(rho, 1.0 - rho)).abs() < 1e-15);
+            assert_eq!(tasep_current(rho, 0.0), 0.0);
+            // Small p: close to mean field p ρ(1-ρ).
+            let p = 1e-6;
+            let mf = p * rho * (1.0 - rho);
+            assert!((tasep_current(rho, p) - mf).abs() <= 1e-6 * mf + 1e-300);
+        }
+    }
+
+    #[test]
+    fn tasep_current_matches_unrationalised_form() {
+        for &p in &[0.1, 0.5, 0.9] {
+            for &rho in &[0.05, 0.3, 0.5] {
+                let a: f64 = 2.0 - p;
+                let direct = (a - (a * a - 4.0 * p * p * rho * (1.0 - rho)).sqrt()) / p;
+                assert!((tasep_current(rho, p) - direct).abs() < 1e-14);
+            }
+        }
+    }
+
+    #[test]
+    fn automaton_flux_is_current_over_k() {
+        let k = 0.5;
+        let flux = Flux::new(&[0.5, 0.25], k, Closure::Automaton).unwrap();
+        for &phi in &[0.0, 0.2, 0.5, 0.9] {
+            assert!((flux.eval(0, phi) - tasep_current(phi, 0.5) / k).abs() < 1e-15);
+            assert!((flux.eval(1, phi) - tasep_current(phi, 0.25) / k).abs() < 1e-15);
+        }
+        assert!((flux.max_speed() - 2.0 * 1.0 / 1.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rejects_bad_input() {
+        assert!(Flux::new(&[0.5], 0.0, Closure::MeanField).is_err());
+        assert!(Flux::new(&[f64::NAN], 0.5, Closure::MeanField).is_err());
+        assert!(Flux::new(&[-0.1], 0.5, Closure::MeanField).is_err());
+        assert!(Flux::new(&[1.5], 0.5, Closure::Automaton).is_err());
+        assert!(Flux::new(&[1.5], 0.5, Closure::MeanField).is_ok());
+        assert!(Closure::from_name("meanfield").is_err());
+    }
+}

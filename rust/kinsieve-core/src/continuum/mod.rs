@@ -1,0 +1,469 @@
+//! Continuum solvers for `∂φ/∂τ = ∂/∂ψ F(φ; f(ψ))` on ψ ∈ [0, length] with no-flux walls.
+//!
+//! This one conservation law covers every continuum model of kinsieve:
+//!
+//! * the thesis's equation `∂φ/∂τ = ∂/∂ζ (g φ(1-φ))` (length 1, ψ = ζ, mean-field closure);
+//! * the exact hydrodynamic limit of the automaton, the same with the TASEP current (see
+//!   [`flux`] for the closures and the derivation of the scaling τ = k t/(2N));
+//! * the thesis's "final theory" `u ∂φ/∂τ = ∂/∂ζ (u' φ(1-φ))` with a downslope velocity u(ζ):
+//!   in the stream-function coordinate `ψ = ∫₀^ζ u dζ'` it reads `∂φ/∂τ = ∂/∂ψ (u'(ζ(ψ)) φ(1-φ))`
+//!   on ψ ∈ [0, ψ(1)]. Cells of equal width in ψ are narrow in ζ where u is large and wide where
+//!   u → 0, so a base velocity of zero (u = ζ) costs nothing in the time step, and the conserved
+//!   quantity `Σ φ_j Δψ` is `∫ u φ dζ`. The caller maps its velocity to ψ, samples `f = k u'` at
+//!   the interfaces and passes `length = ψ(1)`.
+//!
+//! The grid has `cells` equal cells; the profile enters only as the swap frequency `f` on each
+//! of the `cells - 1` interior interfaces (so named shapes, callables and arrays all reduce to
+//! the same input) together with the scale `k`. Schemes ([`Scheme`]): first-order Godunov,
+//! MUSCL with SSP-RK2, WENO5 with SSP-RK3, all with the demand–supply Godunov flux
+//! ([`godunov`]) at the interfaces and the bound-preserving flux limiter ([`bounds`]), so that
+//! 0 ≤ φ ≤ 1 always and mass is conserved to round-off. The time step is the largest the CFL
+//! number allows, shortened to land exactly on every requested output time.
+
+pub mod bounds;
+pub mod flux;
+pub mod godunov;
+pub mod muscl;
+pub mod weno5;
+
+pub use flux::{tasep_current, Closure, Flux};
+
+use crate::error::{check_size, Error, Result};
+use ndarray::Array2;
+
+/// Spatial reconstruction and time integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scheme {
+    /// First-order Godunov, forward Euler.
+    Godunov,
+    /// MUSCL (monotonised-central limiter), SSP-RK2.
+    Muscl,
+    /// WENO5 (WENO-Z weights), SSP-RK3.
+    #[default]
+    Weno5,
+}
+
+impl Scheme {
+    /// Every scheme.
+    pub const ALL: [Scheme; 3] = [Scheme::Godunov, Scheme::Muscl, Scheme::Weno5];
+
+    /// The user-facing name (`"godunov"`, `"muscl"`, `"weno5"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Godunov => "godunov",
+            Scheme::Muscl => "muscl",
+            Scheme::Weno5 => "weno5",
+        }
+    }
+
+    /// Parse a user-facing name.
+    pub fn from_name(name: &str) -> Result<Scheme> {
+        Scheme::ALL
+            .into_iter()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| {
+                Error::invalid(
+                    "scheme",
+                    format!(
+                        "unknown scheme {name:?}; expected \"godunov\", \"muscl\" or \"weno5\""
+                    ),
+                )
+            })
+    }
+
+    /// The CFL number used when none is given: `Δτ max|F'| / h`.
+    pub fn default_cfl(self) -> f64 {
+        match self {
+            Scheme::Godunov => 0.9,
+            Scheme::Muscl => 0.45,
+            Scheme::Weno5 => 0.5,
+        }
+    }
+}
+
+/// Everything about a continuum problem except the profile, the start and the output times.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Spatial scheme and integrator.
+    pub scheme: Scheme,
+    /// Flux closure.
+    pub closure: Closure,
+    /// Frequency scale k of τ = k t/(2N); the profile is `f = k g`.
+    pub k: f64,
+    /// Length of the domain in the conserved coordinate (1 for ψ = ζ, ψ(1) for a velocity).
+    pub length: f64,
+    /// CFL number in (0, 1]; `None` takes [`Scheme::default_cfl`].
+    pub cfl: Option<f64>,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            scheme: Scheme::default(),
+            closure: Closure::default(),
+            k: 0.5,
+            length: 1.0,
+            cfl: None,
+        }
+    }
+}
+
+/// Scratch arrays of one forward-Euler stage.
+#[derive(Debug, Clone)]
+struct Work {
+    low: Vec<f64>,
+    high: Vec<f64>,
+    bottom: Vec<f64>,
+    top: Vec<f64>,
+    up: Vec<f64>,
+    down: Vec<f64>,
+    transfer: Vec<f64>,
+    stage1: Vec<f64>,
+    stage2: Vec<f64>,
+}
+
+impl Work {
+    fn new(n: usize) -> Work {
+        Work {
+            low: vec![0.0; n + 1],
+            high: vec![0.0; n + 1],
+            bottom: vec![0.0; n],
+            top: vec![0.0; n],
+            up: vec![0.0; n],
+            down: vec![0.0; n],
+            transfer: vec![0.0; n + 1],
+            stage1: vec![0.0; n],
+            stage2: vec![0.0; n],
+        }
+    }
+}
+
+/// Cell updates between two calls of the progress callback (about a few milliseconds of work).
+const CELL_UPDATES_PER_CHECK: u64 = 1 << 22;
+
+/// A time-stepping continuum solver holding the current state.
+#[derive(Debug, Clone)]
+pub struct Solver {
+    flux: Flux,
+    scheme: Scheme,
+    /// Cell width in the conserved coordinate.
+    h: f64,
+    /// Largest stable time step.
+    dt_max: f64,
+    phi: Vec<f64>,
+    tau: f64,
+    steps: u64,
+    work: Work,
+}
+
+impl Solver {
+    /// A solver for the interface frequencies `f` (length `cells - 1`) starting from the cell
+    /// averages `phi0` (length `cells`, each in [0, 1]) at τ = 0.
+    pub fn new(f: &[f64], phi0: &[f64], config: &Config) -> Result<Solver> {
+        let n = phi0.len();
+        if n == 0 {
+            return Err(Error::invalid("cells", "the grid needs at least one cell"));
+        }
+        if f.len() + 1 != n {
+            return Err(Error::invalid(
+                "profile",
+                format!(
+                    "the profile needs one frequency per interior interface, cells - 1 = {}, got {}",
+                    n - 1,
+                    f.len()
+                ),
+            ));
+        }
+        check_size("the continuum state", (n as u128) * 8 * 16)?;
+        if let Some((j, v)) = phi0
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && (0.0..=1.0).contains(*v)))
+        {
+            return Err(Error::invalid(
+                "phi0",
+                format!("cell {j} starts at {v}; every concentration must lie in [0, 1]"),
+            ));
+        }
+        if !(config.length.is_finite() && config.length > 0.0) {
+            return Err(Error::invalid(
+                "length",
+                format!("length = {}; it must be finite and > 0", config.length),
+            ));
+        }
+        let cfl = config.cfl.unwrap_or(config.scheme.default_cfl());
+        if !(cfl > 0.0 && cfl <= 1.0) {
+            return Err(Error::invalid(
+                "cfl",
+                format!("cfl = {cfl}; it must lie in (0, 1]"),
+            ));
+        }
+        let flux = Flux::new(f, config.k, config.closure)?;
+        let h = config.length / n as f64;
+        let speed = flux.max_speed();
+        let dt_max = if speed > 0.0 {
+            cfl * h / speed
+        } else {
+            f64::INFINITY
+        };
+        Ok(Solver {
+            flux,
+            scheme: config.scheme,
+            h,
+            dt_max,
+            phi: phi0.to_vec(),
+            tau: 0.0,
+            steps: 0,
+            work: Work::new(n),
+        })
+    }
+
+    /// Current cell averages.
+    pub fn phi(&self) -> &[f64] {
+        &self.phi
+    }
+
+    /// Current time.
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
+
+    /// Time steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The largest time step the CFL condition allows (infinite when nothing moves).
+    pub fn dt_max(&self) -> f64 {
+        self.dt_max
+    }
+
+    /// The conserved quantity `Σ φ_j h` (∫ φ dψ; ∫ u φ dζ for a velocity), summed with
+    /// Neumaier's compensation so that it resolves changes of one ulp per cell.
+    pub fn mass(&self) -> f64 {
+        compensated_sum(&self.phi) * self.h
+    }
+
+    /// Advance to exactly `target` (≥ the current τ).
+    pub fn advance_to(&mut self, target: f64) -> Result<()> {
+        self.advance_to_with(target, &mut |_| true)
+    }
+
+    /// Advance to exactly `target`, calling `progress(τ)` every few million cell updates; a
+    /// `false` from it stops the run with [`Error::Interrupted`].
+    pub fn advance_to_with(
+        &mut self,
+        target: f64,
+        progress: &mut dyn FnMut(f64) -> bool,
+    ) -> Result<()> {
+        if !(target.is_finite() && target >= self.tau) {
+            return Err(Error::invalid(
+                "tau",
+                format!(
+                    "cannot advance from τ = {} to τ = {target}; output times must be finite \
+                     and increasing",
+                    self.tau
+                ),
+            ));
+        }
+        if self.dt_max.is_infinite() {
+            self.tau = target;
+            return Ok(());
+        }
+        let stages = match self.scheme {
+            Scheme::Godunov => 1,
+            Scheme::Muscl => 2,
+            Scheme::Weno5 => 3,
+        };
+        let steps_per_check = (CELL_UPDATES_PER_CHECK / (stages * self.phi.len() as u64)).max(1);
+        let mut since_check = 0;
+        while self.tau < target {
+            let remaining = target - self.tau;
+            let dt = if remaining <= self.dt_max {
+                remaining
+            } else {
+                self.dt_max
+            };
+            self.step(dt);
+            self.steps += 1;
+            self.tau = if dt == remaining {
+                target
+            } else {
+                self.tau + dt
+            };
+            since_check += 1;
+            if since_check == steps_per_check {
+                since_check = 0;
+                if !progress(self.tau) {
+                    return Err(Error::Interrupted);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One time step of length `dt` with the scheme's SSP Runge–Kutta method. The convex
+    /// combinations are written as `a + w (b - a)`, which returns `a` exactly where a stage
+    /// changed nothing, so steady regions do not drift by an ulp per step.
+    fn step(&mut self, dt: f64) {
+        let lambda = dt / self.h;
+        let (flux, scheme) = (&self.flux, self.scheme);
+        let w = &mut self.work;
+        let mut s1 = std::mem::take(&mut w.stage1);
+        let mut s2 = std::mem::take(&mut w.stage2);
+        match scheme {
+            Scheme::Godunov => {
+                euler(flux, scheme, lambda, &self.phi, &mut s1, w);
+                std::mem::swap(&mut self.phi, &mut s1);
+            }
+            Scheme::Muscl => {
+                euler(flux, scheme, lambda, &self.phi, &mut s1, w);
+                euler(flux, scheme, lambda, &s1, &mut s2, w);
+                for (p, &b) in self.phi.iter_mut().zip(&s2) {
+                    *p = (*p + 0.5 * (b - *p)).clamp(0.0, 1.0);
+                }
+            }
+            Scheme::Weno5 => {
+                euler(flux, scheme, lambda, &self.phi, &mut s1, w);
+                euler(flux, scheme, lambda, &s1, &mut s2, w);
+                for (b, &p) in s2.iter_mut().zip(&self.phi) {
+                    *b = (p + 0.25 * (*b - p)).clamp(0.0, 1.0);
+                }
+                euler(flux, scheme, lambda, &s2, &mut s1, w);
+                for (p, &c) in self.phi.iter_mut().zip(&s1) {
+                    *p = (*p + (2.0 / 3.0) * (c - *p)).clamp(0.0, 1.0);
+                }
+            }
+        }
+        w.stage1 = s1;
+        w.stage2 = s2;
+    }
+}
+
+/// One forward-Euler stage `dst = src + λ (D_{j+½} - D_{j-½})` with limited fluxes.
+fn euler(flux: &Flux, scheme: Scheme, lambda: f64, src: &[f64], dst: &mut [f64], w: &mut Work) {
+    godunov::fluxes(flux, src, &mut w.low);
+    let limited = match scheme {
+        Scheme::Godunov => &w.low,
+        Scheme::Muscl | Scheme::Weno5 => {
+            if scheme == Scheme::Muscl {
+                muscl::reconstruct(src, &mut w.bottom, &mut w.top);
+            } else {
+                weno5::reconstruct(src, &mut w.bottom, &mut w.top);
+            }
+            godunov::fluxes_from_faces(flux, &w.bottom, &w.top, &mut w.high);
+            bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
+            &w.high
+        }
+    };
+    let n = src.len();
+    let q = &mut w.transfer;
+    q[0] = 0.0;
+    q[n] = 0.0;
+    for i in 1..n {
+        q[i] = representable(lambda * limited[i], src[i - 1], src[i]);
+    }
+    for (j, d) in dst.iter_mut().enumerate() {
+        // Clamping only removes round-off (the limiter guarantees the bounds exactly).
+        *d = (src[j] + (q[j + 1] - q[j])).clamp(0.0, 1.0);
+    }
+}
+
+/// `amount` truncated towards zero to a whole number of ulps of the larger of the two cell
+/// values `a, b ≥ 0` it moves between.
+///
+/// Both cells then change by exactly representable amounts: a cell stuck one ulp below 1 can
+/// no longer swallow (by rounding) the tiny transfers that its neighbour, with a finer ulp,
+/// does lose, which would leak mass at every step forever. The flux changes by less than one
+/// ulp of φ, far below any truncation error.
+#[inline]
+fn representable(amount: f64, a: f64, b: f64) -> f64 {
+    let exponent = (a.max(b).to_bits() >> 52) & 0x7ff;
+    if exponent <= 52 {
+        // Cell values below 2^-970: nothing to protect.
+        return amount;
+    }
+    let ulp = f64::from_bits((exponent - 52) << 52);
+    (amount / ulp).trunc() * ulp
+}
+
+/// Σ x with Neumaier's compensated summation.
+pub fn compensated_sum(x: &[f64]) -> f64 {
+    let (mut sum, mut comp) = (0.0f64, 0.0f64);
+    for &v in x {
+        let t = sum + v;
+        comp += if sum.abs() >= v.abs() {
+            (sum - t) + v
+        } else {
+            (v - t) + sum
+        };
+        sum = t;
+    }
+    sum + comp
+}
+
+/// Check output times: finite, ≥ 0, strictly increasing, at least one.
+pub fn validate_tau(tau: &[f64]) -> Result<()> {
+    if tau.is_empty() {
+        return Err(Error::invalid("tau", "give at least one output time"));
+    }
+    if let Some((i, t)) = tau
+        .iter()
+        .enumerate()
+        .find(|(_, t)| !(t.is_finite() && **t >= 0.0))
+    {
+        return Err(Error::invalid(
+            "tau",
+            format!("tau[{i}] = {t}; output times must be finite and >= 0"),
+        ));
+    }
+    if let Some(i) = (1..tau.len()).find(|&i| tau[i] <= tau[i - 1]) {
+        return Err(Error::invalid(
+            "tau",
+            format!(
+                "tau[{}] = {} does not exceed tau[{}] = {}; output times must be strictly increasing",
+                i,
+                tau[i],
+                i - 1,
+                tau[i - 1]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Solve from `phi0` with interface frequencies `f` and return the cell averages at every
+/// output time, shape `(tau.len(), cells)`.
+pub fn solve(f: &[f64], phi0: &[f64], tau: &[f64], config: &Config) -> Result<Array2<f64>> {
+    solve_with(f, phi0, tau, config, &mut |_| true)
+}
+
+/// [`solve`] with a progress callback, called with the current τ every few million cell
+/// updates and at every output; returning `false` stops with [`Error::Interrupted`].
+pub fn solve_with(
+    f: &[f64],
+    phi0: &[f64],
+    tau: &[f64],
+    config: &Config,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<Array2<f64>> {
+    validate_tau(tau)?;
+    check_size(
+        "the continuum output",
+        (tau.len() as u128) * (phi0.len() as u128) * 8,
+    )?;
+    let mut solver = Solver::new(f, phi0, config)?;
+    let n = phi0.len();
+    let mut out = Array2::<f64>::zeros((tau.len(), n));
+    for (row, &t) in tau.iter().enumerate() {
+        solver.advance_to_with(t, progress)?;
+        out.row_mut(row)
+            .iter_mut()
+            .zip(solver.phi())
+            .for_each(|(o, &p)| *o = p);
+        if !progress(t) {
+            return Err(Error::Interrupted);
+        }
+    }
+    Ok(out)
+}
