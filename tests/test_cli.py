@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kinsieve import cli, scenes
-from kinsieve.scenes import _io
+from kinsieve import _io, cli, scenes
 
 SCENE = """
 name = "small_run"

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from kinsieve import scenes
+from kinsieve import compare, exact, scenes
 from kinsieve.scenes import observe
 
 BASE = """
@@ -177,10 +177,16 @@ def test_scene_is_frozen_and_validated_in_python():
 
 
 def test_fronts_and_triple_point_on_the_closed_form():
-    zeta = (np.arange(400) + 0.5) / 400
+    edges = np.linspace(0.0, 1.0, 401)
     tau = np.linspace(0.0, 1.5, 151)
-    for phi0, meeting in ((0.3, 1.0), (0.8, 0.6)):
-        phi = observe.three_regions(zeta, tau, phi0, meeting)
+    for phi0, closure in ((0.3, "mean_field"), (0.8, "automaton")):
+        meeting, _ = exact.triple_point(phi0, closure=closure, k=0.5)
+        phi = np.stack(
+            [
+                np.diff(exact.homogeneous_mass(edges, t, phi0, closure=closure, k=0.5)) * 400
+                for t in tau
+            ]
+        )
         bottom, top = observe.fronts(phi, phi0)
         early = tau < meeting
         np.testing.assert_allclose(bottom[early], phi0 * tau[early] / meeting, atol=1e-12)
@@ -198,12 +204,4 @@ def test_pair_and_block_averages():
     pairs, zeta = observe.pair_average(phi)
     np.testing.assert_allclose(pairs, [[0.5, 0.5, 0.3]])
     np.testing.assert_allclose(zeta, [1 / 6, 0.5, 5 / 6])
-    np.testing.assert_allclose(observe.block_average(phi, 3), [[0.5, 11 / 30]])
-
-
-def test_exact_current_limits_and_predicted_meeting():
-    assert observe.exact_current(0.5, 1.0) == pytest.approx(1.0)
-    assert observe.exact_current(0.3, 1e-6) == pytest.approx(1e-6 * 0.21, rel=1e-5)
-    assert observe.predicted_triple_point(0.5, 0.5, "mean_field") == (1.0, 0.5)
-    t, _ = observe.predicted_triple_point(0.5, 0.5, "automaton")
-    assert t == pytest.approx(0.5 * 0.25 / (1.5 - np.sqrt(2.0)) * 0.5, rel=1e-12)
+    np.testing.assert_allclose(compare.block_average(phi, 3), [[0.5, 11 / 30]])

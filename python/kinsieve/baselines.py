@@ -55,14 +55,15 @@ def finite_difference(
     dt_max = cfl * dz / max(float(np.max(np.abs(g))), 1e-300)
     out = np.empty((len(tau), cells))
     now = 0.0
-    for i, target in enumerate(tau):
-        while now < target - 1e-15:
-            dt = min(dt_max, target - now)
-            # centred flux at each interface from the average of the two cells
-            mid = 0.5 * (phi[1:] + phi[:-1])
-            flux = np.concatenate(([0.0], g * mid * (1.0 - mid), [0.0]))
-            with np.errstate(over="ignore", invalid="ignore"):
+    # the method overflows once it has blown up; that is the result, not an accident
+    with np.errstate(over="ignore", invalid="ignore"):
+        for i, target in enumerate(tau):
+            while now < target - 1e-15:
+                dt = min(dt_max, target - now)
+                # centred flux at each interface from the average of the two cells
+                mid = 0.5 * (phi[1:] + phi[:-1])
+                flux = np.concatenate(([0.0], g * mid * (1.0 - mid), [0.0]))
                 phi = phi + dt / dz * (flux[1:] - flux[:-1])
-            now += dt
-        out[i] = phi if np.all(np.isfinite(phi)) else np.nan
+                now += dt
+            out[i] = phi if np.all(np.isfinite(phi)) else np.nan
     return out

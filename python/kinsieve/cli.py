@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import bench
+
 EXIT_INTERRUPTED = 130
 EXIT_USAGE = 2
 
@@ -132,7 +134,7 @@ def _heights(text: str) -> np.ndarray:
 
 def _gates(args: argparse.Namespace) -> int:
     from . import gates
-    from .scenes._io import save_figure, save_json
+    from ._io import save_figure, save_json
 
     species = gates.SPECIES if args.species == "both" else (args.species,)
     results = []
@@ -235,7 +237,12 @@ def add_gates(subparsers: argparse._SubParsersAction) -> None:
 
 
 #: Functions that register one subcommand each.
-SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [add_figures, add_run, add_gates]
+SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
+    add_figures,
+    add_run,
+    add_gates,
+    bench.add_parser,
+]
 
 
 def parser() -> argparse.ArgumentParser:

@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from .. import compare
+
 
 def pair_average(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Average rows (2j, 2j+1), removing the sublattice staggering of the automaton.
@@ -19,17 +21,9 @@ def pair_average(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     (phi_pairs, zeta_pairs)
         ``(n, height // 2)`` profiles and the pair-centre heights ``(j + 0.5) / (height / 2)``.
     """
-    phi = np.asarray(phi, dtype=np.float64)
-    height = phi.shape[1] - phi.shape[1] % 2
-    pairs = 0.5 * (phi[:, 0:height:2] + phi[:, 1:height:2])
+    pairs = compare.pair_rows(phi)
     m = pairs.shape[1]
     return pairs, (np.arange(m) + 0.5) / m
-
-
-def block_average(phi: np.ndarray, factor: int) -> np.ndarray:
-    """Average ``factor`` adjacent cells (the last axis must divide by ``factor``)."""
-    phi = np.asarray(phi, dtype=np.float64)
-    return phi.reshape(*phi.shape[:-1], phi.shape[-1] // factor, factor).mean(axis=-1)
 
 
 def fronts(phi: np.ndarray, phi0: float) -> tuple[np.ndarray, np.ndarray]:
@@ -96,48 +90,3 @@ def first_time(tau: np.ndarray, values: np.ndarray, level: float) -> float:
         return float(tau[0])
     v0, v1 = values[i - 1], values[i]
     return float(tau[i - 1] + (level - v0) / (v1 - v0) * (tau[i] - tau[i - 1]))
-
-
-def exact_current(rho: float, p: float) -> float:
-    """Stationary current per bond per full step of the sublattice-parallel TASEP.
-
-    ``J = [(2 - p) - √((2 - p)² - 4 p² ρ(1 - ρ))] / p`` (→ p ρ(1 - ρ) as p → 0).
-    """
-    if p == 0.0:
-        return 0.0
-    # rationalised, so that small p loses no digits to cancellation
-    a = 2.0 - p
-    return 4.0 * p * rho * (1.0 - rho) / (a + math.sqrt(a * a - 4.0 * p * p * rho * (1.0 - rho)))
-
-
-def predicted_triple_point(phi0: float, k: float, closure: str) -> tuple[float, float]:
-    """Triple point (τ, ζ) of a homogeneous start under constant f = k.
-
-    Any flux F gives fronts of speeds F(φ0)/(1 - φ0) (up) and F(φ0)/φ0 (down), so they meet at
-    height φ0 and τ* = φ0(1 - φ0)/F(φ0): τ* = 1 for the mean-field flux φ(1 - φ) and
-    k φ0(1 - φ0)/J(φ0; k) for the automaton's exact current (τ per full step is k/N).
-    """
-    if closure == "mean_field":
-        return 1.0, phi0
-    flux = exact_current(phi0, k) / k
-    return phi0 * (1.0 - phi0) / flux, phi0
-
-
-def three_regions(zeta: np.ndarray, tau: np.ndarray, phi0: float, meeting: float) -> np.ndarray:
-    """Closed-form solution of a homogeneous start under constant f, any concave flux.
-
-    Pure small below ``ζ_b = φ0 τ / τ*``, pure large above ``ζ_t = 1 - (1 - φ0) τ / τ*``,
-    φ0 between, where τ* is the meeting time (``meeting``); after τ* one stationary shock at
-    ζ = φ0. Returns cell-centre values ``(len(tau), len(zeta))`` (cells cut by a front get
-    their exact average).
-    """
-    zeta = np.asarray(zeta, dtype=np.float64)
-    tau = np.asarray(tau, dtype=np.float64)
-    dz = 1.0 / zeta.size
-    lo, hi = zeta - dz / 2, zeta + dz / 2
-    frac = np.minimum(tau / meeting, 1.0)[:, None]
-    bottom = phi0 * frac
-    top = 1.0 - (1.0 - phi0) * frac
-    small = np.clip(np.minimum(hi, bottom) - lo, 0.0, dz)
-    middle = np.clip(np.minimum(hi, top) - np.maximum(lo, bottom), 0.0, dz)
-    return (small + phi0 * middle) / dz

@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core, automaton, gates, plotting
+from .. import _core, automaton, compare, continuum, exact, gates, plotting
+from .._io import save_figure, save_json, save_npz
 from ..profiles import shape_values
 from . import observe
-from ._io import save_figure, save_json, save_npz
 from .loading import to_dict
 from .model import ContinuumSpec, Scene
 
@@ -290,7 +290,7 @@ def _evolution_numbers(run: automaton.Run, profile: str, phi0: float, k: float):
     differences = []
     if profile == "simple" and 0 < phi0 < 1:
         tau_meet, _ = observe.triple_point(run.tau, pairs, run.phi0_realised)
-        predicted, _ = observe.predicted_triple_point(run.phi0_realised, k, "automaton")
+        predicted, _ = exact.triple_point(run.phi0_realised, closure="automaton", k=k)
         entry.update(
             triple_point_tau=tau_meet,
             triple_point_tau_mean_field=1.0,
@@ -622,7 +622,6 @@ def _race_numbers(profile, large, small, flipped, mirror, heights):
 
 
 def _continuum(context: _Context):
-    from .. import continuum
 
     s = context.scene
     spec = s.continuum
@@ -666,11 +665,9 @@ def _continuum(context: _Context):
             entry: dict[str, Any] = {"profile": profile, "phi0": phi0, "closure": closure}
             if profile == "simple" and 0 < phi0 < 1:
                 measured = observe.triple_point(np.asarray(sol.tau), phi, phi0)
-                predicted = observe.predicted_triple_point(phi0, s.k, closure)
+                predicted = exact.triple_point(phi0, closure=closure, k=s.k)
                 _shock_lines(ax, phi0, predicted, float(tau[-1]))
-                closed = observe.three_regions(
-                    np.asarray(sol.zeta), np.asarray(sol.tau), phi0, predicted[0]
-                )
+                closed = _closed_form_cells(sol, phi0, closure, s.k)
                 l1 = np.abs(phi - closed).mean(axis=1)
                 entry.update(
                     triple_point_tau=measured[0],
@@ -695,6 +692,17 @@ def _continuum(context: _Context):
     return figure, arrays, numbers, differences
 
 
+def _closed_form_cells(sol: Any, phi0: float, closure: str, k: float) -> np.ndarray:
+    """Exact cell averages of the homogeneous constant-f solution at every output time."""
+    widths = np.diff(sol.edges)
+    return np.stack(
+        [
+            np.diff(exact.homogeneous_mass(sol.edges, t, phi0, closure=closure, k=k)) / widths
+            for t in sol.tau
+        ]
+    )
+
+
 def _shock_lines(ax: Any, phi0: float, meeting: tuple[float, float], tau_end: float) -> None:
     """Closed-form constant-f fronts: straight to the triple point, then one stationary shock."""
     t_meet, z_meet = meeting
@@ -707,7 +715,6 @@ def _shock_lines(ax: Any, phi0: float, meeting: tuple[float, float], tau_end: fl
 
 
 def _comparison(context: _Context):
-    from .. import continuum
 
     s = context.scene
     spec = s.continuum
@@ -747,7 +754,7 @@ def _comparison(context: _Context):
             closure=closure,
             init="uniform",
         )
-        cont = observe.block_average(np.asarray(sol.phi), factor)
+        cont = compare.block_average(np.asarray(sol.phi), factor)
         diffs[closure] = (cont, auto - cont)
         limit = max(limit, float(np.max(np.abs(auto - cont))))
     limit = max(limit, 1e-6)

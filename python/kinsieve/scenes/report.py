@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import _core
-from ._io import save_text
+from .._io import save_text
 from .render import MIRROR_SE, Rendered
 
 

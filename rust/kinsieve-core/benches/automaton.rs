@@ -8,7 +8,9 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
+use kinsieve_core::bernoulli::Threshold;
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
+use kinsieve_core::rng::{stream, Purpose, StreamRng};
 use kinsieve_core::{initial_lattice, Automaton, Start};
 
 fn automaton(height: usize, columns: usize, shape: Shape) -> Automaton {
@@ -47,5 +49,18 @@ fn initialiser(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, half_steps, initialiser);
+/// Masks over all 64 lanes at a non-dyadic p (about 7 random words each).
+fn masks(c: &mut Criterion) {
+    let mut group = c.benchmark_group("bernoulli");
+    let threshold = Threshold::new(0.3);
+    group.throughput(Throughput::Elements(64 * 1024));
+    fn draw(threshold: Threshold, rng: &mut StreamRng) -> u64 {
+        (0..1024).fold(0, |acc, _| acc ^ threshold.mask(u64::MAX, rng))
+    }
+    let mut rng = stream(1, Purpose::Swaps, 0);
+    group.bench_function("mask/p=0.3", |b| b.iter(|| draw(threshold, &mut rng)));
+    group.finish();
+}
+
+criterion_group!(benches, half_steps, initialiser, masks);
 criterion_main!(benches);

@@ -1,0 +1,76 @@
+"""kinsieve bench --quick: every method measured, errors falling with cost."""
+
+import csv
+import itertools
+
+import numpy as np
+import pytest
+
+from kinsieve import bench
+from kinsieve.cli import main
+
+CONVERGING = ("automaton", "numpy_automaton", "godunov", "muscl", "weno5")
+
+
+@pytest.fixture(scope="module")
+def rows(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    assert main(["bench", "--quick", "--out", str(out)]) == 0
+    with open(out / "speed_vs_error.csv", newline="") as handle:
+        table = list(csv.DictReader(handle))
+    assert (out / "pareto.png").stat().st_size > 10_000
+    assert "speed against error" in (out / "bench.md").read_text()
+    return table
+
+
+def test_every_method_is_measured_on_both_scenes(rows):
+    for scene in bench.SCENES:
+        assert {r["method"] for r in rows if r["scene"] == scene} == set(bench.METHODS)
+    assert all(float(r["seconds"]) > 0 for r in rows)
+
+
+@pytest.mark.parametrize("scene", list(bench.SCENES))
+@pytest.mark.parametrize("method", CONVERGING)
+def test_error_falls_as_cost_grows(rows, scene, method):
+    mine = sorted(
+        (r for r in rows if r["scene"] == scene and r["method"] == method),
+        key=lambda r: int(r["size"]),
+    )
+    errors = [float(r["l1_error"]) for r in mine]
+    assert len(errors) >= 2
+    assert all(b < a for a, b in itertools.pairwise(errors)), errors
+
+
+def test_ensemble_error_follows_one_over_root_columns(rows):
+    auto = sorted(
+        (r for r in rows if r["scene"] == "constant" and r["method"] == "automaton"),
+        key=lambda r: int(r["size"]),
+    )
+    # 4x the columns halves the error, up to the reference's own noise (it is 4x the largest)
+    first, second = float(auto[0]["l1_error"]), float(auto[1]["l1_error"])
+    assert 1.6 < first / second < 2.5
+
+
+def test_the_thesis_method_is_reported_as_failing(rows):
+    fd = [r for r in rows if r["method"] == "finite_difference"]
+    assert fd
+    assert all(r["note"] for r in fd)
+
+
+def test_mean_field_leaves_a_floor_the_exact_current_removes(rows):
+    for scene in bench.SCENES:
+        mf = [
+            float(r["l1_error"])
+            for r in rows
+            if r["scene"] == scene and r["method"] == "continuum_mean_field"
+        ]
+        exact = [
+            float(r["l1_error"])
+            for r in rows
+            if r["scene"] == scene and r["method"] == "continuum_automaton"
+        ]
+        # refinement does not remove the mean-field error ...
+        assert min(mf) > 0.9 * max(mf)
+        # ... which is several times what the automaton's own current leaves
+        assert min(mf) > 3 * max(exact)
+        assert np.isfinite(mf).all()
