@@ -148,24 +148,13 @@ impl BitMatrix {
         t
     }
 
-    /// Mutable words of two distinct rows at once.
+    /// Every row's words, mutable, for trading disjoint pairs of rows in parallel.
     ///
-    /// Callers must keep the padding bits 0; moving bits between the rows only at positions
+    /// Callers must keep the padding bits 0; moving bits between two rows only at positions
     /// where one of them already has a one does.
-    pub(crate) fn two_rows_mut(&mut self, a: usize, b: usize) -> (&mut [u64], &mut [u64]) {
-        assert!(
-            a != b && a < self.rows && b < self.rows,
-            "two distinct rows"
-        );
-        let w = self.words_per_row();
-        let (lo, hi) = (a.min(b), a.max(b));
-        let (head, tail) = self.words.split_at_mut(hi * w);
-        let (row_lo, row_hi) = (&mut head[lo * w..(lo + 1) * w], &mut tail[..w]);
-        if a < b {
-            (row_lo, row_hi)
-        } else {
-            (row_hi, row_lo)
-        }
+    pub(crate) fn rows_mut(&mut self) -> std::slice::ChunksExactMut<'_, u64> {
+        let w = self.words_per_row().max(1);
+        self.words.chunks_exact_mut(w)
     }
 
     /// Call `f(j)` for every column `j` where row `r` has a one, in increasing order.
@@ -265,14 +254,6 @@ mod tests {
         bad[1] |= 1 << 6;
         assert!(BitMatrix::from_words(3, 70, bad).is_none());
         assert!(BitMatrix::from_words(2, 64, vec![u64::MAX; 2]).is_some());
-    }
-
-    #[test]
-    fn two_rows_mut_returns_rows_in_argument_order() {
-        let mut m = sample(4, 10);
-        let (r3, r1) = (m.row_words(3).to_vec(), m.row_words(1).to_vec());
-        let (a, b) = m.two_rows_mut(3, 1);
-        assert_eq!((a.to_vec(), b.to_vec()), (r3, r1));
     }
 
     #[test]

@@ -17,12 +17,13 @@ use crate::bitmatrix::BitMatrix;
 use crate::error::{check_size, Error, Result};
 use crate::rng::{stream, Purpose, StreamRng};
 use rand::Rng;
+use rayon::prelude::*;
 
 /// Default number of Curveball trades per line, applied along rows (`trades_per_line × height`
 /// trades) and then along columns (`trades_per_line × columns` trades).
 ///
-/// Every trade involves two lines, so each line takes part in about `2 × trades_per_line`
-/// trades per direction. On the exactly enumerated small cases (6 × 6 with all sums 2 has
+/// Every trade involves two lines, so each line takes part in `2 × trades_per_line` trades per
+/// direction. On the exactly enumerated small cases (6 × 6 with all sums 2 has
 /// 67,950 matrices) the chi-square test already rejects one trade per line but accepts two;
 /// ten leaves a wide margin for larger lattices at a cost of tens of milliseconds for
 /// 200 × 8192.
@@ -200,10 +201,15 @@ fn band(row_sums: &[usize], column_of: &[usize]) -> BitMatrix {
 /// Randomise `m` in place keeping every row and column sum: `trades_per_line × rows`
 /// Curveball trades between rows, then `trades_per_line × cols` between columns.
 ///
-/// Each trade is a symmetric move on the set of matrices with the given margins and the row
-/// trades alone already connect that set (Carstens 2015), so the chain is uniform in the
-/// limit; the column trades (the same move on the transpose) add in one step rearrangements
-/// that row trades reach only through several.
+/// The trades come in global rounds (Carstens, Berger & Strona 2018): each round pairs all
+/// lines at random and trades every pair, in parallel. A round is a product of commuting
+/// symmetric moves, so the chain is symmetric and uniform in the limit, and the row trades
+/// alone already connect the set of matrices with these margins (Carstens 2015); the column
+/// trades (the same move on the transpose) add in one step rearrangements that row trades
+/// reach only through several. `2 × trades_per_line` rounds give every line the same number of
+/// trades, on average, as `trades_per_line × lines` trades between random pairs. Each pair
+/// trades with its own stream keyed by a word of `rng`, so the result does not depend on the
+/// number of threads.
 pub fn curveball(m: &mut BitMatrix, trades_per_line: usize, rng: &mut StreamRng) {
     trade_rows(m, trades_per_line, rng);
     let mut t = m.transpose();
@@ -211,21 +217,52 @@ pub fn curveball(m: &mut BitMatrix, trades_per_line: usize, rng: &mut StreamRng)
     *m = t.transpose();
 }
 
-/// `trades_per_line × rows` Curveball trades between uniformly chosen pairs of distinct rows.
+/// `2 × trades_per_line` global rounds of Curveball trades between the rows of `m`.
 fn trade_rows(m: &mut BitMatrix, trades_per_line: usize, rng: &mut StreamRng) {
     let rows = m.rows();
-    let trades = trades_per_line.saturating_mul(rows);
     if rows < 2 {
         return;
     }
-    let mut scratch = Vec::new();
-    for _ in 0..trades {
-        let a = below(rng, rows);
-        let b = (a + 1 + below(rng, rows - 1)) % rows;
-        let (row_a, row_b) = m.two_rows_mut(a, b);
-        trade(row_a, row_b, &mut scratch, rng);
+    let words = m.words().len();
+    let mut order: Vec<usize> = (0..rows).collect();
+    for _ in 0..2 * trades_per_line {
+        shuffle(&mut order, rng);
+        let round_key = rng.next_u64();
+        let mut lines: Vec<Option<&mut [u64]>> = m.rows_mut().map(Some).collect();
+        let pairs: Vec<(&mut [u64], &mut [u64])> = order
+            .chunks_exact(2)
+            .map(|ab| {
+                let a = lines[ab[0]].take().expect("each row is paired once");
+                let b = lines[ab[1]].take().expect("each row is paired once");
+                (a, b)
+            })
+            .collect();
+        let trade_pair = |scratch: &mut Vec<usize>, (i, (a, b)): (usize, (&mut [u64], _))| {
+            trade(
+                a,
+                b,
+                scratch,
+                &mut stream(round_key, Purpose::Init, i as u64),
+            );
+        };
+        if words < PARALLEL_WORDS {
+            let mut scratch = Vec::new();
+            pairs
+                .into_iter()
+                .enumerate()
+                .for_each(|pair| trade_pair(&mut scratch, pair));
+        } else {
+            pairs
+                .into_par_iter()
+                .enumerate()
+                .for_each_init(Vec::new, trade_pair);
+        }
     }
 }
+
+/// Below this many words a round is traded on the calling thread: waking the pool would cost
+/// more than the trades. Either way every pair uses the same stream, so the result is the same.
+const PARALLEL_WORDS: usize = 1 << 14;
 
 /// One Curveball trade between rows `a` and `b`: the common ones stay, and the columns where
 /// exactly one row has a one are dealt back uniformly at random in the old counts.

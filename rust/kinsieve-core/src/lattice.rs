@@ -9,6 +9,7 @@
 //! thread owns for a whole chunk of steps. Lanes past the last column hold large particles
 //! (0 bits) and therefore never move.
 
+use crate::bitmatrix::BitMatrix;
 use crate::error::{check_size, Error, Result};
 
 /// Lanes per column word.
@@ -63,10 +64,17 @@ impl Lattice {
         mut small: impl FnMut(usize, usize) -> bool,
     ) -> Result<Lattice> {
         let mut lattice = Lattice::new(height, columns)?;
+        // Where each column lives, worked out once rather than once per site.
+        let places: Vec<(usize, u64)> = (0..columns)
+            .map(|c| {
+                let (word, lane) = lattice.locate(c);
+                (word * height, 1u64 << lane)
+            })
+            .collect();
         for row in 0..height {
-            for column in 0..columns {
+            for (column, &(base, bit)) in places.iter().enumerate() {
                 if small(row, column) {
-                    lattice.set(row, column, true);
+                    lattice.data[base + row] |= bit;
                 }
             }
         }
@@ -157,14 +165,35 @@ impl Lattice {
     /// Row-major `height × columns` bytes, 1 = small.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = vec![0u8; self.height * self.columns];
-        for column in 0..self.columns {
-            let (word, lane) = self.locate(column);
-            let rows = self.column_word(word);
-            for (row, bits) in rows.iter().enumerate() {
-                out[row * self.columns + column] = (bits >> lane & 1) as u8;
+        for (row, sites) in out.chunks_exact_mut(self.columns).enumerate() {
+            for (column, site) in sites.iter_mut().enumerate() {
+                let (word, lane) = self.locate(column);
+                *site = (self.data[word * self.height + row] >> lane & 1) as u8;
             }
         }
         out
+    }
+
+    /// The lattice holding the same particles as a row-major bit matrix (bit j of row r =
+    /// column j), moving 64 columns per step instead of one.
+    pub fn from_bitmatrix(matrix: &BitMatrix) -> Result<Lattice> {
+        let height = matrix.rows();
+        let mut lattice = Lattice::new(height, matrix.cols())?;
+        let odd_first = lattice.even_words;
+        for row in 0..height {
+            for (k, &bits) in matrix.row_words(row).iter().enumerate() {
+                // columns 64k + 2i go to lane 32k + i of class 0, 64k + 2i + 1 of class 1
+                let split = unshuffle(bits);
+                let (word, shift) = (k / 2, 32 * (k % 2));
+                // padding bits are 0, so a half is non-zero only where its columns exist
+                for (first, half) in [(0, split & 0xffff_ffff), (odd_first, split >> 32)] {
+                    if half != 0 {
+                        lattice.data[(first + word) * height + row] |= half << shift;
+                    }
+                }
+            }
+        }
+        Ok(lattice)
     }
 
     /// Build from row-major `height × columns` bytes; anything but 0 or 1 is an error.
@@ -190,8 +219,39 @@ impl Lattice {
                 ),
             ));
         }
-        Lattice::from_fn(height, columns, |r, c| bytes[r * columns + c] == 1)
+        let mut lattice = Lattice::new(height, columns)?;
+        for (row, sites) in bytes.chunks_exact(columns).enumerate() {
+            for class in 0..2 {
+                // the columns of this class, 64 at a time: one word of this row each
+                let class_sites: Vec<u8> = sites.iter().skip(class).step_by(2).copied().collect();
+                let first_word = if class == 0 { 0 } else { lattice.even_words };
+                for (w, lanes) in class_sites.chunks(LANES).enumerate() {
+                    let word = lanes
+                        .iter()
+                        .enumerate()
+                        .fold(0u64, |acc, (lane, &b)| acc | u64::from(b) << lane);
+                    lattice.data[(first_word + w) * height + row] = word;
+                }
+            }
+        }
+        Ok(lattice)
     }
+}
+
+/// Bits 0, 2, 4, … of `x` gathered into the low half and bits 1, 3, 5, … into the high half
+/// (the "unshuffle" of Hacker's Delight, §7-2).
+fn unshuffle(mut x: u64) -> u64 {
+    for (mask, shift) in [
+        (0x2222_2222_2222_2222u64, 1),
+        (0x0c0c_0c0c_0c0c_0c0c, 2),
+        (0x00f0_00f0_00f0_00f0, 4),
+        (0x0000_ff00_0000_ff00, 8),
+        (0x0000_0000_ffff_0000, 16),
+    ] {
+        let t = (x ^ (x >> shift)) & mask;
+        x ^= t ^ (t << shift);
+    }
+    x
 }
 
 /// Add the popcount of every row of one column word to `counts`.
@@ -216,6 +276,16 @@ mod tests {
             let ones = bytes.iter().filter(|&&b| b == 1).count() as u64;
             assert_eq!(lattice.count_small(), ones);
             assert_eq!(lattice.row_counts().iter().sum::<u64>(), ones);
+        }
+    }
+
+    #[test]
+    fn bit_matrices_convert_column_for_column() {
+        for columns in [1, 2, 63, 64, 65, 127, 128, 129, 300] {
+            let matrix = BitMatrix::from_fn(7, columns, |r, c| (r * 31 + c * 7 + c / 5) % 3 == 0);
+            let direct = Lattice::from_bitmatrix(&matrix).unwrap();
+            let site_by_site = Lattice::from_fn(7, columns, |r, c| matrix.get(r, c)).unwrap();
+            assert_eq!(direct, site_by_site, "columns = {columns}");
         }
     }
 

@@ -58,7 +58,7 @@ pub fn initial_lattice(height: usize, columns: usize, start: Start, seed: u64) -
 }
 
 fn lattice_from_matrix(matrix: &BitMatrix) -> Result<Lattice> {
-    Lattice::from_fn(matrix.rows(), matrix.cols(), |r, c| matrix.get(r, c))
+    Lattice::from_bitmatrix(matrix)
 }
 
 /// Check that a fraction is a finite number in [0, 1].

@@ -55,8 +55,8 @@ fn golden_values_pin_the_random_streams() {
     );
 }
 
-const GOLDEN_FINGERPRINT: u64 = 2562273835530157618;
-const GOLDEN_MIDDLE_ROWS: [u64; 6] = [512, 7, 11, 10, 9, 5];
+const GOLDEN_FINGERPRINT: u64 = 2999953253486410065;
+const GOLDEN_MIDDLE_ROWS: [u64; 6] = [520, 4, 5, 7, 7, 10];
 
 #[test]
 fn chunking_does_not_change_the_result() {

@@ -404,5 +404,5 @@ fn lattices_stay_the_same_across_releases() {
         .words()
         .iter()
         .fold(0u64, |h, &w| kinsieve_core::rng::mix64(h ^ w));
-    assert_eq!(fingerprint, 13_113_399_650_314_737_411);
+    assert_eq!(fingerprint, 6_783_193_279_040_079_010);
 }
