@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -185,3 +186,11 @@ def test_subcommands_are_listed():
     with pytest.raises(SystemExit) as info:
         cli.main(["--version"])
     assert info.value.code == 0
+
+
+def test_written_files_get_ordinary_permissions(tmp_path):
+    target = tmp_path / "out.txt"
+    _io.save_text("x\n", target)
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~mask

@@ -6,7 +6,9 @@ same process, so its seconds can be set against its error and against its peers'
 * ``automaton``: kinsieve's automaton at growing ensembles (columns 2^8 … 2^18); error = L1
   distance of its pair-averaged profile from a reference run 4× larger than the largest
   (so the 1/√columns law and the reference's own noise floor both show);
-* ``numpy_automaton``: the peer, the same rule in plain numpy, measured the same way;
+* ``numpy_automaton``: the peer, the same rule in plain numpy, measured the same way. Both
+  start from the same balanced lattice, built outside the timing (the initialiser has its own
+  criterion bench), so their ratio is the ratio of the two implementations of the rule;
 * ``godunov``, ``muscl``, ``weno5``: the continuum solvers (mean-field closure) at growing
   cells; error against the closed form (constant f) or a 4× finer WENO5 solution (Bagnold);
 * ``finite_difference``: the thesis's method, centred differences without shock capturing,
@@ -63,6 +65,7 @@ class Sizes:
     columns: tuple[int, ...]
     numpy_columns: tuple[int, ...]
     cells: tuple[int, ...]
+    closure_cells: tuple[int, ...]
     fd_cells: tuple[int, ...]
     repeats: int
 
@@ -74,15 +77,17 @@ class Sizes:
                 columns=(2**8, 2**10, 2**12, 2**14),
                 numpy_columns=(2**8, 2**10),
                 cells=(100, 200, 400, 800),
+                closure_cells=(100, 200, 400),
                 fd_cells=(50, 100, 200),
                 repeats=3,
             )
         return cls(
             columns=tuple(2**e for e in range(8, 19, 2)),
             numpy_columns=(2**8, 2**10, 2**12),
-            cells=(100, 200, 400, 800, 1600, 3200, 6400),
+            cells=(100, 200, 400, 800, 1600, 3200),
+            closure_cells=(100, 200, 400, 800, 1600),
             fd_cells=(50, 100, 200, 400, 800),
-            repeats=5,
+            repeats=3,
         )
 
 
@@ -150,7 +155,10 @@ class SceneBench:
         self.height, self.tau = spec["height"], spec["tau"]
         self.steps = round(self.tau * 2 * self.height / self.k)
         self.reference_columns = 4 * max(sizes.columns)
-        self.automaton_reference = self._automaton_pairs(self.reference_columns, seed + 10**6)
+        reference_seed = seed + 10**6
+        self.automaton_reference = self._automaton_pairs(
+            self._start(self.reference_columns, reference_seed), reference_seed
+        )
 
     def measurements(self) -> Iterator[Measurement]:
         """Every measurement of this scene, method by method."""
@@ -161,11 +169,15 @@ class SceneBench:
         yield from self._closure_rows()
 
     # -- the automaton and its peer ------------------------------------------------------
-    def _automaton_pairs(self, columns: int, seed: int) -> np.ndarray:
+    def _start(self, columns: int, seed: int) -> np.ndarray:
+        """The balanced start both automata run from (built outside the timing)."""
+        return initial_lattice(self.height, columns, phi0=self.phi0, seed=seed)
+
+    def _automaton_pairs(self, start: np.ndarray, seed: int) -> np.ndarray:
         run = simulate(
             self.height,
-            columns,
-            phi0=self.phi0,
+            start.shape[1],
+            init=start,
             profile=self.profile,
             k=self.k,
             steps=self.steps,
@@ -200,8 +212,9 @@ class SceneBench:
     def _automaton_rows(self) -> Iterator[Measurement]:
         reference = f"automaton, {self.reference_columns} columns"
         for i, columns in enumerate(self.sizes.columns):
+            start = self._start(columns, self.seed + i)
             seconds, pairs = timed(
-                self.sizes.repeats, lambda c=columns, s=self.seed + i: self._automaton_pairs(c, s)
+                self.sizes.repeats, lambda a=start, s=self.seed + i: self._automaton_pairs(a, s)
             )
             yield self._row(
                 "automaton",
@@ -216,8 +229,8 @@ class SceneBench:
         reference = f"automaton, {self.reference_columns} columns"
         p = bond_probabilities(self.profile, self.k, self.height, False)
         for i, columns in enumerate(self.sizes.numpy_columns):
-            # the same balanced start as the automaton's, so only the rule's speed differs
-            start = initial_lattice(self.height, columns, phi0=self.phi0, seed=self.seed + i)
+            # the automaton's own start, so only the rule's speed differs
+            start = self._start(columns, self.seed + i)
 
             def peer(start: np.ndarray = start, i: int = i) -> np.ndarray:
                 _, phi = numpy_automaton(
@@ -233,7 +246,6 @@ class SceneBench:
                 seconds,
                 l1(pairs, self.automaton_reference),
                 reference,
-                "random (not balanced) start",
             )
 
     # -- continuum against the closed form -------------------------------------------------
@@ -292,7 +304,7 @@ class SceneBench:
     def _closure_rows(self) -> Iterator[Measurement]:
         reference = f"automaton, {self.reference_columns} columns"
         for closure in ("mean_field", "automaton"):
-            for cells in self.sizes.cells:
+            for cells in self.sizes.closure_cells:
                 seconds, sol = timed(
                     self.sizes.repeats, lambda c=cells, cl=closure: self._solve("weno5", c, cl)
                 )
