@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _core, _validate, plotting
-from .profiles import PROFILE_NAMES, Profile, describe, shape_values
+from .profiles import PROFILE_NAMES, Profile, describe, frequencies
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -260,21 +260,8 @@ def _output_times(tau: object, profile: object) -> np.ndarray:
 
 def _interface_frequencies(profile: Profile, k: float, cells: int) -> np.ndarray:
     """f on the interior interfaces ζ = j/cells, j = 1..cells-1."""
-    if isinstance(profile, str) or callable(profile):
-        zeta = np.arange(1, cells, dtype=np.float64) / cells
-        f = k * shape_values(profile, zeta)
-    elif np.ndim(profile) == 0:
-        raise TypeError(
-            f"profile must be one of {PROFILE_NAMES}, a callable g(zeta) or an array of "
-            f"cells - 1 frequencies; got {type(profile).__name__} {profile!r}"
-        )
-    else:
-        f = _validate.finite_array("profile", profile, ndim=1).copy()
-        if f.shape != (cells - 1,):
-            raise ValueError(
-                f"a profile array gives one frequency per interior interface: length "
-                f"cells - 1 = {cells - 1}, got {f.shape[0]}"
-            )
+    zeta = np.arange(1, cells, dtype=np.float64) / cells
+    f = frequencies(profile, k, zeta, per="interior interface", count="cells - 1")
     if np.any(f < 0.0):
         bad = int(np.flatnonzero(f < 0.0)[0])
         raise ValueError(f"profile: f must be >= 0; interface {bad} has {f[bad]:.6g}")

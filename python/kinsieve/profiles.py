@@ -59,6 +59,31 @@ def shape_values(profile: str | Callable[[np.ndarray], np.ndarray], zeta: np.nda
     )
 
 
+def frequencies(
+    profile: Profile, k: float, zeta: np.ndarray, *, per: str, count: str
+) -> np.ndarray:
+    """f at heights ``zeta``: ``k * g(zeta)`` for a name or a shape, the values themselves for
+    an array (which must have one value per height).
+
+    ``per`` names what each value belongs to and ``count`` how many there must be, for the
+    error message (e.g. ``per="bond"``, ``count="height - 1"``).
+    """
+    if isinstance(profile, str) or callable(profile):
+        return k * shape_values(profile, zeta)
+    if np.ndim(profile) == 0:
+        raise TypeError(
+            f"profile must be one of {PROFILE_NAMES}, a callable g(zeta) or an array of "
+            f"{count} values; got {type(profile).__name__} {profile!r}"
+        )
+    f = _validate.finite_array("profile", profile, ndim=1).copy()
+    if f.shape != np.shape(zeta):
+        raise ValueError(
+            f"a profile array gives one value per {per}: length {count} = {np.size(zeta)}, "
+            f"got {f.shape[0]}"
+        )
+    return f
+
+
 def bond_probabilities(profile: Profile, k: float, height: int, seed_compat: bool) -> np.ndarray:
     """Swap probability of each bond of a ``height``-row column.
 
@@ -71,31 +96,21 @@ def bond_probabilities(profile: Profile, k: float, height: int, seed_compat: boo
     numpy.ndarray
         ``(height - 1,)`` float64 in [0, 1].
     """
-    if isinstance(profile, str) or callable(profile):
-        zeta = _core.bond_heights(height, seed_compat)
-        p = k * shape_values(profile, zeta)
-        what = "k * g(zeta)"
-    elif np.ndim(profile) == 0:
-        raise TypeError(
-            f"profile must be one of {PROFILE_NAMES}, a callable g(zeta) or an array of "
-            f"height - 1 probabilities; got {type(profile).__name__} {profile!r}"
-        )
-    else:
-        p = _validate.finite_array("profile", profile, ndim=1).copy()
-        if p.shape != (height - 1,):
-            raise ValueError(
-                f"a profile array gives one probability per bond: length height - 1 = "
-                f"{height - 1}, got {p.shape[0]}"
-            )
-        what = "the profile array"
+    zeta = _core.bond_heights(height, seed_compat)
+    p = frequencies(profile, k, zeta, per="bond", count="height - 1")
     bad = np.flatnonzero((p < 0.0) | (p > 1.0))
     if bad.size:
+        what = "the profile array" if _is_array(profile) else "k * g(zeta)"
         raise ValueError(
             f"{what} must lie in [0, 1] on every bond; bond {bad[0]} has {p[bad[0]]:.6g}"
         )
     if seed_compat:
         p[-1] = 0.0
     return p
+
+
+def _is_array(profile: Profile) -> bool:
+    return not (isinstance(profile, str) or callable(profile))
 
 
 def describe(profile: Profile) -> str:
