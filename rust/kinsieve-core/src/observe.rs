@@ -16,7 +16,7 @@ pub fn record_steps(steps: u64, record_every: u64, height: usize) -> Result<Vec<
             "must be at least 1 (record every step)",
         ));
     }
-    let records = steps / record_every + 2;
+    let records = (steps / record_every).saturating_add(2);
     check_size(
         "the recorded profiles",
         records as u128 * height as u128 * 8,
