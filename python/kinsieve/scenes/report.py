@@ -8,7 +8,8 @@ from typing import Any
 
 from .. import _core
 from .._io import save_text
-from .render import MIRROR_SE, Rendered
+from .gate_race import MIRROR_SE
+from .render import Rendered
 
 
 def _fmt(value: Any) -> str:

@@ -1,0 +1,58 @@
+"""Seeds, sizes and progress shared by the runs of one scene."""
+
+from __future__ import annotations
+
+import zlib
+from typing import Any
+
+import numpy as np
+
+from .. import automaton
+from .model import Scene
+
+
+class RunContext:
+    """Seeds, sizes and progress shared by one scene's runs."""
+
+    def __init__(self, scene: Scene, base_seed: int, progress: bool | None) -> None:
+        self.scene = scene
+        self.base_seed = base_seed
+        self.progress = progress
+        self.seeds: dict[str, int] = {}
+        self._salt = zlib.crc32(scene.name.encode())
+
+    def seed(self, label: str) -> int:
+        """A seed for the run ``label``, independent of every other run of every scene."""
+        sequence = np.random.SeedSequence(
+            self.base_seed, spawn_key=(self._salt, zlib.crc32(label.encode()))
+        )
+        value = int(sequence.generate_state(1, np.uint64)[0])
+        self.seeds[label] = value
+        return value
+
+    def tau_max(self, profile: str) -> float:
+        s = self.scene
+        if s.tau_max is not None:
+            return s.tau_max
+        return automaton.default_steps(profile, s.k, s.height) * s.k / (2.0 * s.height)
+
+    def steps_for(self, tau: float) -> int:
+        return max(1, round(tau * 2 * self.scene.height / self.scene.k))
+
+    def simulate(
+        self, label: str, profile: str, phi0: float, tau: float, init: Any = "balanced"
+    ) -> automaton.Run:
+        s = self.scene
+        steps = self.steps_for(tau)
+        return automaton.simulate(
+            s.height,
+            s.columns,
+            phi0=phi0,
+            profile=profile,
+            k=s.k,
+            steps=steps,
+            init=init,
+            seed=self.seed(label),
+            record_every=max(1, steps // s.records),
+            progress=self.progress,
+        )

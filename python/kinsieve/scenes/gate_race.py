@@ -1,0 +1,305 @@
+"""The 90% gate race (thesis Fig. 4.12) and the mirror-symmetry test of every shear."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .. import _core, gates, plotting
+from ..profiles import shape_values
+from ._context import RunContext
+from ._layout import add_colorbar, figure_grid
+from .model import ContinuumSpec
+
+#: Stated tolerance of the mirror test in the report, in standard errors.
+MIRROR_SE = 4.0
+
+
+def _symmetric(profile: str) -> bool:
+    """Whether f(ζ) = f(1 - ζ) (checked on a grid)."""
+    z = np.linspace(0.0, 1.0, 101)
+    return bool(np.allclose(shape_values(profile, z), shape_values(profile, 1.0 - z)))
+
+
+def _flipped(profile: str):
+    """The shape g(1 - ζ) of a named profile, as a callable."""
+
+    def flipped(zeta: np.ndarray) -> np.ndarray:
+        return shape_values(profile, 1.0 - np.asarray(zeta))
+
+    flipped.__name__ = f"{profile}_flipped"
+    return flipped
+
+
+def _gate_curves(
+    context: RunContext, profile: Any, species: str, label: str | None = None
+) -> dict[str, np.ndarray]:
+    s = context.scene
+    spec = s.gates
+    assert spec is not None
+    columns = max(1, s.columns // spec.replicas)
+    steps = np.array(
+        [
+            gates.gate_times(
+                spec.heights,
+                species=species,
+                profile=profile,
+                k=s.k,
+                height=s.height,
+                columns=columns,
+                contaminant=spec.contaminant,
+                passed=spec.passed,
+                seed=context.seed(f"gates/{label or profile}/{species}/{r}"),
+                progress=context.progress,
+            ).steps
+            for r in range(spec.replicas)
+        ]
+    )
+    mean = steps.mean(axis=0)
+    se = steps.std(axis=0, ddof=1) / math.sqrt(spec.replicas)
+    scale = s.k / (2.0 * s.height)
+    return {"steps": steps, "tau": mean * scale, "tau_se": se * scale}
+
+
+def _continuum_curves(context: RunContext, profile: str, species: str, closure: str) -> np.ndarray:
+    s = context.scene
+    spec = s.gates
+    cont = s.continuum or ContinuumSpec()
+    assert spec is not None
+    return gates.gate_times(
+        spec.heights,
+        species=species,
+        profile=profile,
+        k=s.k,
+        height=s.height,
+        contaminant=spec.contaminant,
+        passed=spec.passed,
+        method="continuum",
+        closure=closure,
+        cells=cont.cells,
+        scheme=cont.scheme,
+        progress=context.progress,
+    ).tau
+
+
+def _mirror_pairs(heights: tuple[float, ...]) -> list[tuple[int, int]]:
+    """Index pairs (i, j) with heights[j] = 1 - heights[i]."""
+    h = np.asarray(heights)
+    pairs = []
+    for i, d in enumerate(h):
+        j = np.flatnonzero(np.abs(h - (1.0 - d)) < 1e-9)
+        if j.size:
+            pairs.append((i, int(j[0])))
+    return pairs
+
+
+def render_gate_race(context: RunContext):
+    s = context.scene
+    spec = s.gates
+    assert spec is not None
+    heights = np.asarray(spec.heights)
+    closures = (s.continuum or ContinuumSpec()).closures if spec.continuum else ()
+    curves: dict[str, dict[str, dict[str, np.ndarray]]] = {}
+    for profile in s.profiles:
+        curves[profile] = {}
+        for species in gates.SPECIES:
+            entry = _gate_curves(context, profile, species)
+            for closure in closures:
+                entry[f"continuum_{closure}"] = _continuum_curves(
+                    context, profile, species, closure
+                )
+            curves[profile][species] = entry
+        if not _symmetric(profile):
+            curves[profile]["small_flipped"] = _gate_curves(
+                context, _flipped(profile), "small", label=f"{profile}_flipped"
+            )
+    first = s.profiles[0]
+    # Contours of the first profile's two runs, long enough to show every gate being passed.
+    evolutions = {}
+    for species in gates.SPECIES:
+        finite = curves[first][species]["tau"][np.isfinite(curves[first][species]["tau"])]
+        tau_end = 1.15 * float(finite.max()) if finite.size else context.tau_max(first)
+        start = "large_bottom" if species == "large" else "small_top"
+        lattice = _core.initial_lattice(
+            s.height, s.columns, start=start, fraction=spec.contaminant, seed=0
+        )
+        evolutions[species] = context.simulate(
+            f"evolution/{species}", first, 0.5, tau_end, init=lattice
+        )
+    n_race = len(s.profiles)
+    figure = figure_grid(max(2, n_race), 3, height=3.4)
+    grid = figure.add_gridspec(3, 2 * max(2, n_race))
+    figure.suptitle(s.title)
+    half = max(2, n_race)
+    top_axes = []
+    for col, species in enumerate(gates.SPECIES):
+        ax = figure.add_subplot(grid[0, col * half : (col + 1) * half])
+        run = evolutions[species]
+        verb = "rising" if species == "large" else "sinking"
+        plotting.phi_contour(
+            run.tau, run.zeta, run.phi, ax=ax, colorbar=False, title=f"{species} {verb}, {first}"
+        )
+        ax.plot(curves[first][species]["tau"], heights, "w.", ms=6, label="90% gate passed")
+        ax.legend(loc="upper right", fontsize="small")
+        top_axes.append(ax)
+    add_colorbar(figure, top_axes)
+    ax = figure.add_subplot(grid[1, 1 : 2 * half - 1])
+    colours = {"large": "tab:blue", "small": "tab:orange"}
+    for species in gates.SPECIES:
+        c = curves[first][species]
+        ax.errorbar(
+            heights,
+            c["tau"],
+            yerr=c["tau_se"],
+            fmt="o-",
+            color=colours[species],
+            label=f"{species} ({'rising' if species == 'large' else 'sinking'}), automaton",
+        )
+        for closure in closures:
+            style = "-" if closure == "automaton" else ":"
+            ax.plot(
+                heights,
+                c[f"continuum_{closure}"],
+                style,
+                color=colours[species],
+                alpha=0.7,
+                label=f"{species}, continuum ({closure})",
+            )
+    ax.set(
+        xlabel="gate height d",
+        ylabel=f"τ for {spec.passed:.0%} past d",
+        xlim=(0, 1),
+        title=f"{spec.passed:.0%} gate times, {first} (thesis layout)",
+    )
+    ax.legend(fontsize="small", ncol=2)
+    numbers: dict[str, Any] = {"heights": heights.tolist(), "profiles": {}}
+    differences: list[str] = []
+    mirror = _mirror_pairs(spec.heights)
+    for col, profile in enumerate(s.profiles):
+        ax = figure.add_subplot(grid[2, 2 * col : 2 * col + 2] if n_race > 1 else grid[2, :])
+        large, small = curves[profile]["large"], curves[profile]["small"]
+        distance_large, distance_small = heights, 1.0 - heights
+        ax.errorbar(
+            distance_large,
+            large["tau"],
+            yerr=large["tau_se"],
+            fmt="o",
+            color=colours["large"],
+            label="large rising",
+        )
+        ax.errorbar(
+            distance_small,
+            small["tau"],
+            yerr=small["tau_se"],
+            fmt="s",
+            mfc="none",
+            color=colours["small"],
+            label="small sinking",
+        )
+        if "continuum_automaton" in large:
+            order = np.argsort(distance_small)
+            ax.plot(
+                distance_large, large["continuum_automaton"], "-", color=colours["large"], alpha=0.6
+            )
+            ax.plot(
+                distance_small[order],
+                small["continuum_automaton"][order],
+                "--",
+                color=colours["small"],
+                alpha=0.6,
+            )
+        if "small_flipped" in curves[profile]:
+            fl = curves[profile]["small_flipped"]
+            ax.plot(
+                distance_small, fl["tau"], "+", color="0.3", ms=9, label="small sinking, f(1 - ζ)"
+            )
+        ax.set(
+            xlabel="distance from the starting wall",
+            ylabel="τ",
+            title=f"race: {profile}",
+            xlim=(0, 1),
+        )
+        ax.legend(fontsize="small")
+        flipped = curves[profile].get("small_flipped")
+        entry, diff = _race_numbers(profile, large, small, flipped, mirror, heights)
+        numbers["profiles"][profile] = entry
+        differences.extend(diff)
+    arrays: dict[str, np.ndarray] = {"heights": heights}
+    for profile, by_species in curves.items():
+        for species, entry in by_species.items():
+            for key, value in entry.items():
+                arrays[f"{profile}/{species}/{key}"] = np.asarray(value)
+    for species, run in evolutions.items():
+        arrays[f"evolution/{species}/tau"] = np.asarray(run.tau)
+        arrays[f"evolution/{species}/phi"] = np.asarray(run.phi, dtype=np.float32)
+    arrays["zeta"] = np.asarray(evolutions["large"].zeta)
+    return figure, arrays, numbers, differences
+
+
+def _mirror_rows(first, second, mirror, heights):
+    """Rows comparing ``first`` at d with ``second`` at 1 - d, in standard errors."""
+    rows = []
+    for i, j in mirror:
+        diff = first["tau"][i] - second["tau"][j]
+        se = math.hypot(first["tau_se"][i], second["tau_se"][j])
+        z = diff / se if se > 0 else (0.0 if diff == 0 else math.copysign(math.inf, diff))
+        rows.append(
+            {
+                "distance": float(heights[i]),
+                "large_tau": float(first["tau"][i]),
+                "large_se": float(first["tau_se"][i]),
+                "small_tau": float(second["tau"][j]),
+                "small_se": float(second["tau_se"][j]),
+                "difference_in_se": z,
+            }
+        )
+    finite = [
+        abs(r["difference_in_se"]) for r in rows if math.isfinite(r["large_tau"] - r["small_tau"])
+    ]
+    return rows, max(finite, default=math.nan)
+
+
+def _race_numbers(profile, large, small, flipped, mirror, heights):
+    """Mirror test: large at d against small at 1 - d, in standard errors."""
+    rows, worst = _mirror_rows(large, small, mirror, heights)
+    symmetric = bool(worst <= MIRROR_SE)
+    entry: dict[str, Any] = {
+        "mirror": rows,
+        "max_difference_in_se": worst,
+        "mirror_images": symmetric,
+        "large_first_at": [r["distance"] for r in rows if r["difference_in_se"] < -MIRROR_SE],
+        "small_first_at": [r["distance"] for r in rows if r["difference_in_se"] > MIRROR_SE],
+    }
+    if flipped is not None:
+        _, worst_flipped = _mirror_rows(large, flipped, mirror, heights)
+        entry["max_difference_in_se_against_flipped_profile"] = worst_flipped
+    differences = []
+    if symmetric:
+        differences.append(
+            f"{profile}: the large-rising and small-sinking gate curves are mirror images "
+            f"(large at d against small at 1 - d: at most {worst:.1f} standard errors apart, "
+            f"tolerance {MIRROR_SE:g}), so neither species is faster. Swapping the species and "
+            "flipping the column is a symmetry of the rule, and this profile is symmetric "
+            "about ζ = 1/2."
+        )
+    else:
+        lead = ", ".join(f"{d:g}" for d in entry["large_first_at"]) or "none"
+        trail = ", ".join(f"{d:g}" for d in entry["small_first_at"]) or "none"
+        text = (
+            f"{profile}: the curves are not mirror images (up to {worst:.0f} standard errors "
+            f"apart). The large are faster over distances {lead}; the small over {trail}; the "
+            "rest are ties."
+        )
+        if flipped is not None:
+            text += (
+                " This is the profile, not the species: the small sinking under the flipped "
+                f"profile f(1 - ζ) take the large-rising times to within "
+                f"{entry['max_difference_in_se_against_flipped_profile']:.1f} standard errors. "
+                "The large start where f is "
+                f"{'largest' if profile in ('bagnold', 'linear') else 'smallest'}, the small "
+                "where it is smallest."
+            )
+        differences.append(text)
+    return entry, differences
