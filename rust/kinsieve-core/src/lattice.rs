@@ -103,7 +103,11 @@ impl Lattice {
 
     /// Column word and lane of a column.
     pub fn locate(&self, column: usize) -> (usize, usize) {
-        let class_offset = if column % 2 == 0 { 0 } else { self.even_words };
+        let class_offset = if column.is_multiple_of(2) {
+            0
+        } else {
+            self.even_words
+        };
         let j = column / 2;
         (class_offset + j / LANES, j % LANES)
     }

@@ -70,3 +70,18 @@ fn chunking_does_not_change_the_result() {
     }
     assert_eq!(whole.lattice(), pieces.lattice());
 }
+
+#[test]
+fn initialiser_does_not_depend_on_threads() {
+    // Large enough that the Curveball rounds run on the pool.
+    let build = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| initial_lattice(200, 8192, Start::Balanced { phi0: 0.3 }, 9).unwrap())
+    };
+    let one = build(1);
+    assert_eq!(one, build(2));
+    assert_eq!(one, build(5));
+}
