@@ -116,7 +116,7 @@ def _start(init: object, height: int, columns: int) -> tuple[str, np.ndarray | N
 
 
 def _check_memory(height: int, columns: int, records: int, keep_lattice: bool) -> None:
-    _core.check_shape(height, columns)
+    """MemoryError, before anything is allocated, when a run cannot fit in this machine."""
     packed = 2 * height * -(-columns // 64) * 8
     needed = 2 * packed + records * height * 16 + (height * columns if keep_lattice else 0)
     _memory.ensure_fits("this run", needed, "use fewer rows or columns, or a larger record_every")
@@ -151,6 +151,7 @@ def initial_lattice(
     columns = _validate.integer("columns", columns, minimum=1)
     phi0 = _validate.fraction("phi0", phi0)
     kind = _validate.choice("init", init, INIT_NAMES)
+    _core.check_shape(height, columns)
     _check_memory(height, columns, 0, True)
     return _core.initial_lattice(
         height, columns, start=kind, fraction=phi0, seed=_validate.seed(seed)
