@@ -137,18 +137,14 @@ def test_segregated_run_stops_early_with_exact_records():
     np.testing.assert_array_equal(early.phi[-1], final)
 
 
+def core_run(**options):
+    """A small run straight through the extension, with ``options`` for the call."""
+    kwargs = {"start": "balanced", "fraction": 0.5, "seed": 1, "steps": 5, "record_every": 1}
+    return _core.simulate(10, 64, np.full(9, 0.5), **{**kwargs, **options})
+
+
 def test_results_come_back_without_copies():
-    out = _core.simulate(
-        10,
-        64,
-        np.full(9, 0.5),
-        start="balanced",
-        fraction=0.5,
-        seed=1,
-        steps=5,
-        record_every=1,
-        keep_lattice=True,
-    )
+    out = core_run(keep_lattice=True)
     for name in ("steps", "row_counts", "lattice"):
         assert out[name].base is not None, name
     run = ks.simulate(10, 64, steps=5, seed=1, keep_lattice=True)
@@ -158,17 +154,7 @@ def test_results_come_back_without_copies():
 
 def test_progress_callback_sees_the_run():
     seen = []
-    _core.simulate(
-        10,
-        64,
-        np.full(9, 0.5),
-        start="balanced",
-        fraction=0.5,
-        seed=1,
-        steps=300,
-        record_every=300,
-        progress=lambda done, total: seen.append((done, total)),
-    )
+    core_run(steps=300, record_every=300, progress=lambda done, total: seen.append((done, total)))
     assert seen
     assert seen[-1] == (300, 300)
     assert [d for d, _ in seen] == sorted(d for d, _ in seen)
@@ -179,17 +165,7 @@ def test_an_exception_in_the_callback_stops_the_run():
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        _core.simulate(
-            10,
-            64,
-            np.full(9, 0.5),
-            start="balanced",
-            fraction=0.5,
-            seed=1,
-            steps=10_000,
-            record_every=10_000,
-            progress=stop,
-        )
+        core_run(steps=10_000, record_every=10_000, progress=stop)
 
 
 @pytest.mark.skipif(not hasattr(signal, "SIGINT"), reason="needs POSIX signals")
