@@ -336,22 +336,14 @@ def _automaton(
     reachable = np.asarray(out["gate_reachable"], dtype=bool)
     step_times = np.where(reached >= 0, reached.astype(np.float64), np.nan)
     layer_rows = int(np.round(contaminant * height))
-    notes = _notes(
+    return _result(
         gates,
         step_times,
+        k * step_times / (2.0 * height),
         reachable,
-        species=species,
-        passed=passed,
-        stop=out["stop"],
+        stop=str(out["stop"]),
         limit_text=f"{steps_limit} steps (τ = {k * steps_limit / (2 * height):.3g})",
         layer_text=f"a layer of {layer_rows} of {height} rows",
-    )
-    return GateResult(
-        gates=_frozen(gates.copy()),
-        steps=_frozen(step_times),
-        tau=_frozen(k * step_times / (2.0 * height)),
-        reachable=_frozen(reachable),
-        notes=notes,
         species=species,
         profile=describe(profile),
         k=k,
@@ -367,7 +359,6 @@ def _automaton(
         seed_compat=seed_compat,
         steps_limit=steps_limit,
         steps_taken=float(out["steps_taken"]),
-        stop=str(out["stop"]),
         elapsed=elapsed,
         threads=threads,
     )
@@ -532,22 +523,14 @@ def _continuum(
     elapsed = time.perf_counter() - began
     step_times = tau_hit * 2.0 * height / k
     stop = "completed" if np.any(reachable & np.isnan(tau_hit)) else "gates_settled"
-    notes = _notes(
+    return _result(
         gates,
         step_times,
+        tau_hit,
         reachable,
-        species=species,
-        passed=passed,
         stop=stop,
         limit_text=f"τ = {tau_limit:.3g} ({steps_limit} steps)",
         layer_text=f"a layer of thickness {contaminant:g}",
-    )
-    return GateResult(
-        gates=_frozen(gates.copy()),
-        steps=_frozen(step_times),
-        tau=_frozen(tau_hit),
-        reachable=_frozen(reachable),
-        notes=notes,
         species=species,
         profile=describe(profile),
         k=k,
@@ -563,9 +546,41 @@ def _continuum(
         seed_compat=False,
         steps_limit=steps_limit,
         steps_taken=now * 2.0 * height / k,
-        stop=stop,
         elapsed=elapsed,
         threads=None,
+    )
+
+
+def _result(
+    gates: np.ndarray,
+    step_times: np.ndarray,
+    tau: np.ndarray,
+    reachable: np.ndarray,
+    *,
+    stop: str,
+    limit_text: str,
+    layer_text: str,
+    **fields: Any,
+) -> GateResult:
+    """The result of either method: frozen arrays, the notes on every NaN, the other fields."""
+    notes = _notes(
+        gates,
+        step_times,
+        reachable,
+        species=fields["species"],
+        passed=fields["passed"],
+        stop=stop,
+        limit_text=limit_text,
+        layer_text=layer_text,
+    )
+    return GateResult(
+        gates=_frozen(gates.copy()),
+        steps=_frozen(step_times),
+        tau=_frozen(tau),
+        reachable=_frozen(reachable),
+        notes=notes,
+        stop=stop,
+        **fields,
     )
 
 
