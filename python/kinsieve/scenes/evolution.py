@@ -67,9 +67,7 @@ def render_evolution(context: RunContext):
         ax = figure.add_subplot(grid[0, col])
         for run, (profile, phi0) in zip(runs, panels, strict=True):
             for z in s.slices_at:
-                row = min(int(z * s.height), s.height - 2) // 2 * 2
-                values = 0.5 * (run.phi[:, row] + run.phi[:, row + 1])
-                ax.plot(run.tau, values, label=f"{panel_label(profile, phi0)}, ζ = {z:g}")
+                ax.plot(run.tau, _slice(run, z), label=f"{panel_label(profile, phi0)}, ζ = {z:g}")
         ax.set(xlabel=plotting.TAU_LABEL, ylabel="φ", title="slice", ylim=(0, 1))
         ax.legend(fontsize="small")
         col += 1
@@ -96,7 +94,31 @@ def render_evolution(context: RunContext):
         entry, diff = _evolution_numbers(run, profile, phi0, s.k)
         numbers["panels"].append(entry)
         differences.extend(diff)
+    for run, (profile, _) in zip(runs, panels, strict=True):
+        differences.extend(_slice_notes(run, profile, s.slices_at))
     return figure, arrays, numbers, unique(differences)
+
+
+def _slice(run: automaton.Run, z: float) -> np.ndarray:
+    """φ(τ) at height z: the mean of the two rows whose centres straddle z (adjacent rows, so
+    the even/odd staggering cancels too)."""
+    row = int(np.clip(np.floor(z * run.height - 0.5), 0, run.height - 2))
+    return 0.5 * (run.phi[:, row] + run.phi[:, row + 1])
+
+
+def _slice_notes(run: automaton.Run, profile: str, heights: tuple[float, ...]) -> list[str]:
+    """Explain a slice that ends on the final interface (where it reads half small)."""
+    notes = []
+    for z in heights:
+        if abs(z - run.phi0_realised) <= 1.0 / run.height:
+            notes.append(
+                f"{profile}, φ0 = {run.phi0_realised:.0%}: the slice at ζ = {z:g} ends on the "
+                f"interface of the segregated state (small below, large above), so it reads "
+                f"{_slice(run, z)[-1]:.2f} there: the dip and 'return to the initial value' the "
+                "thesis sees is the mixture draining and then the interface arriving, not the "
+                "mixture coming back."
+            )
+    return notes
 
 
 def _evolution_numbers(run: automaton.Run, profile: str, phi0: float, k: float):
