@@ -61,39 +61,24 @@ def render_comparison(context: RunContext):
     limit = max(limit, 1e-6)
     for r, closure in enumerate(closures):
         cont, diff = diffs[closure]
-        ax = figure.add_subplot(grid[r, 0])
-        plotting.phi_contour(
-            run.tau,
-            zeta_pairs,
-            auto,
-            ax=ax,
-            colorbar=False,
-            title=f"automaton ({s.height}×{s.columns}), rows paired",
-        )
-        phi_axes.append(ax)
-        ax = figure.add_subplot(grid[r, 1])
-        plotting.phi_contour(
-            run.tau,
-            zeta_pairs,
-            cont,
-            ax=ax,
-            colorbar=False,
-            title=f"continuum, {closure}, {spec.scheme}",
-        )
-        phi_axes.append(ax)
-        ax = figure.add_subplot(grid[r, 2])
-        plotting.phi_contour(
-            run.tau,
-            zeta_pairs,
-            diff,
-            ax=ax,
-            colorbar=False,
-            cmap=DIFF_CMAP,
-            vmin=-limit,
-            vmax=limit,
-            title=f"difference ({closure})",
-        )
-        diff_axes.append(ax)
+        panels = [
+            (auto, phi_axes, {"title": f"automaton ({s.height}×{s.columns}), rows paired"}),
+            (cont, phi_axes, {"title": f"continuum, {closure}, {spec.scheme}"}),
+            (
+                diff,
+                diff_axes,
+                {
+                    "title": f"difference ({closure})",
+                    "cmap": DIFF_CMAP,
+                    "vmin": -limit,
+                    "vmax": limit,
+                },
+            ),
+        ]
+        for c, (values, axes, style) in enumerate(panels):
+            ax = figure.add_subplot(grid[r, c])
+            plotting.phi_contour(run.tau, zeta_pairs, values, ax=ax, colorbar=False, **style)
+            axes.append(ax)
         l1 = np.abs(diff).mean(axis=1)
         # Binomial scatter of a row-pair mean over 2 × columns sites, for scale.
         noise = np.sqrt(2.0 / np.pi * np.clip(cont * (1.0 - cont), 0.0, None) / (2 * s.columns))
