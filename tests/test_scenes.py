@@ -59,15 +59,23 @@ def test_round_trip_of_every_optional_key(tmp_path):
     assert scenes.load(path) == scene
 
 
-def test_panels_pair_or_broadcast():
+def test_panels_are_the_grid_of_profiles_and_phi0_unless_paired():
     scene = scenes.loads(BASE)
     assert scene.panels == (("simple", 0.3), ("simple", 0.5))
+    two = BASE.replace('["simple"]', '["simple", "bagnold"]')
+    assert scenes.loads(two).panels == (
+        ("simple", 0.3),
+        ("simple", 0.5),
+        ("bagnold", 0.3),
+        ("bagnold", 0.5),
+    )
+    assert scenes.loads(two + 'combine = "pairs"\n').panels == (("simple", 0.3), ("bagnold", 0.5))
+    three = two.replace("[0.3, 0.5]", "[0.1, 0.2, 0.3]")
+    assert len(scenes.loads(three).panels) == 6
     with pytest.raises(scenes.SceneError, match=r"phi0: has 3 entries for 2 profiles"):
-        scenes.loads(
-            BASE.replace('["simple"]', '["simple", "linear"]').replace(
-                "[0.3, 0.5]", "[0.1, 0.2, 0.3]"
-            )
-        )
+        scenes.loads(three + 'combine = "pairs"\n')
+    with pytest.raises(scenes.SceneError, match=r"combine: must be one of 'grid', 'pairs'"):
+        scenes.loads(BASE + 'combine = "zip"\n')
 
 
 @pytest.mark.parametrize(
@@ -112,7 +120,7 @@ def test_bad_keys_name_the_key_and_the_allowed_values(edit, pattern):
         ("phi0 = [0.3, 0.5]", "phi0 = 0.3", r"phi0: must be a list"),
         ('name = "tiny"', 'name = "Tiny scene"', r"name: must be lower-case"),
         ('name = "tiny"', "", r"missing required key 'name'"),
-        ("phi0 = [0.3, 0.5]", "", r"phi0: kind 'evolution' needs at least one"),
+        ("phi0 = [0.3, 0.5]", "", r"missing required key 'phi0'"),
     ],
 )
 def test_bad_values(old, new, pattern):
@@ -138,12 +146,12 @@ replicas = 2
         scenes.loads(gates.replace("replicas = 2", "replicas = 1"))
     with pytest.raises(scenes.SceneError, match=r"gates\.heights\[1\]: must lie in \[0, 1\]"):
         scenes.loads(gates.replace("0.8]", "1.8]"))
-    with pytest.raises(scenes.SceneError, match=r"gates: kind 'gates' needs a \[gates\] table"):
+    with pytest.raises(scenes.SceneError, match=r"missing required key 'gates' \(a \[gates\] table"):
         scenes.loads(gates.split("[gates]")[0])
     cont = BASE.replace('kind = "evolution"', 'kind = "continuum"').replace(
         "height = 20\ncolumns = 64\n", ""
     )
-    with pytest.raises(scenes.SceneError, match=r"continuum: kind 'continuum' needs"):
+    with pytest.raises(scenes.SceneError, match=r"missing required key 'continuum'"):
         scenes.loads(cont)
     with pytest.raises(
         scenes.SceneError,

@@ -37,7 +37,7 @@ class RunContext:
         return automaton.default_steps(profile, s.k, s.height) * s.k / (2.0 * s.height)
 
     def steps_for(self, tau: float) -> int:
-        return max(1, round(tau * 2 * self.scene.height / self.scene.k))
+        return max(1, round(self.scene.steps_for(tau)))
 
     def simulate(
         self, label: str, profile: str, phi0: float, tau: float, init: Any = "balanced"

@@ -1,4 +1,4 @@
-"""Scenes as TOML files: strict loading (unknown keys are errors) and writing.
+"""Scenes as TOML files: strict loading, writing, the key reference and templates.
 
 A scene file holds the scene's keys at the top level and up to three tables::
 
@@ -16,37 +16,28 @@ A scene file holds the scene's keys at the top level and up to three tables::
 
 ``[gates]`` (kind ``"gates"``) and ``[continuum]`` (kinds ``"continuum"``, ``"comparison"``,
 optionally ``"gates"``) take the fields of :class:`GateSpec` and :class:`ContinuumSpec`.
+Which keys each kind accepts, their types, defaults and meanings come from the registry in
+:mod:`kinsieve.scenes.model`; :func:`reference` and :func:`template` print it.
 """
 
 from __future__ import annotations
 
 import json
 import tomllib
-from dataclasses import fields
+from dataclasses import MISSING, Field, fields
 from pathlib import Path
 from typing import Any
 
-from .model import ContinuumSpec, GateSpec, QuickSpec, Scene, SceneError
+from .model import KINDS, ContinuumSpec, GateSpec, QuickSpec, Scene, SceneError, scene_keys
 
-_TABLES = {"gates": GateSpec, "continuum": ContinuumSpec, "quick": QuickSpec}
-_COMMON = ("name", "title", "kind", "profiles", "k", "records", "seed", "thesis", "quick")
-_AUTOMATON = ("height", "columns", "tau_max")
+_TABLES: dict[str, type] = {"gates": GateSpec, "continuum": ContinuumSpec, "quick": QuickSpec}
 #: Top-level keys each kind accepts.
 KIND_KEYS: dict[str, tuple[str, ...]] = {
-    "evolution": (
-        *_COMMON,
-        "phi0",
-        *_AUTOMATON,
-        "surfaces",
-        "slices_at",
-        "profiles_at",
-        "show_frequency",
-    ),
-    "gates": (*_COMMON, *_AUTOMATON, "gates", "continuum"),
-    "continuum": (*_COMMON, "phi0", "tau_max", "continuum"),
-    "comparison": (*_COMMON, "phi0", *_AUTOMATON, "continuum"),
+    kind: tuple(f.name for f in scene_keys(Scene, kind)) for kind in KINDS
 }
-_REQUIRED = ("name", "title", "kind", "profiles")
+_ALL_KEYS = tuple(f.name for f in fields(Scene))
+#: Keys every scene needs, whatever its kind (the kind decides the rest).
+_ALWAYS_REQUIRED = tuple(f.name for f in fields(Scene) if set(f.metadata["required"]) == set(KINDS))
 
 
 def _allowed(keys: tuple[str, ...]) -> str:
@@ -59,25 +50,14 @@ def from_dict(data: dict[str, Any], *, source: str = "scene") -> Scene:
     Raises
     ------
     SceneError
-        On a missing, unknown or ill-typed key; the message names the key and the allowed
-        keys or values.
+        On missing, unknown or ill-typed keys. Every missing and unknown key is named in one
+        error, with the allowed keys; then the first bad value is named with what it accepts.
     """
     if not isinstance(data, dict):
         raise SceneError(f"{source}: a scene must be a table of keys, got {type(data).__name__}")
-    for key in _REQUIRED:
-        if key not in data:
-            raise SceneError(f"{source}: missing required key {key!r}")
-    kind = data["kind"]
-    if kind not in KIND_KEYS:
-        raise SceneError(
-            f"{source}: kind: must be one of {', '.join(map(repr, KIND_KEYS))}; got {kind!r}"
-        )
-    allowed = KIND_KEYS[kind]
-    all_keys = {k for keys in KIND_KEYS.values() for k in keys}
-    for key in data:
-        if key not in allowed:
-            why = f"not used by kind {kind!r}" if key in all_keys else "unknown key"
-            raise SceneError(f"{source}: {key}: {why}; allowed keys: {_allowed(allowed)}")
+    problems = _key_problems(data)
+    if problems:
+        raise SceneError(f"{source}: " + "; ".join(problems))
     values: dict[str, Any] = {}
     for key, value in data.items():
         if key in _TABLES:
@@ -92,23 +72,52 @@ def from_dict(data: dict[str, Any], *, source: str = "scene") -> Scene:
         raise SceneError(f"{source}: {err}") from None
 
 
-def _table(key: str, value: Any, source: str) -> Any:
-    spec = _TABLES[key]
+def _key_problems(data: dict[str, Any]) -> list[str]:
+    """Every missing, unknown or misplaced key of ``data``, each as ``"key: why"``."""
+    kind = data.get("kind")
+    known = isinstance(kind, str) and kind in KINDS
+    problems = []
+    if "kind" in data and not known:
+        problems.append(f"kind: must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")
+    allowed = KIND_KEYS[kind] if known else _ALL_KEYS
+    required = [f.name for f in fields(Scene) if kind in f.metadata["required"]]
+    missing = [k for k in (required if known else _ALWAYS_REQUIRED) if k not in data]
+    if missing:
+        names = ", ".join(f"{k!r} (a [{k}] table)" if k in _TABLES else repr(k) for k in missing)
+        problems.append(f"missing required key{'s' if len(missing) > 1 else ''} {names}")
+    misplaced = [
+        f"{key}: {f'not used by kind {kind!r}' if key in _ALL_KEYS else 'unknown key'}"
+        for key in data
+        if key not in allowed
+    ]
+    if misplaced:
+        problems += [*misplaced, f"allowed keys: {_allowed(allowed)}"]
+    for key, spec in _TABLES.items():
+        if key in data and key in allowed:
+            problems += _table_problems(key, data[key], spec)
+    return problems
+
+
+def _table_problems(key: str, value: Any, spec: type) -> list[str]:
     names = tuple(f.name for f in fields(spec))
     if not isinstance(value, dict):
-        raise SceneError(f"{source}: {key}: must be a table with keys {_allowed(names)}")
-    for sub in value:
-        if sub not in names:
-            raise SceneError(f"{source}: {key}.{sub}: unknown key; allowed keys: {_allowed(names)}")
+        return [f"{key}: must be a table with keys {_allowed(names)}, got {value!r}"]
+    unknown = [f"{key}.{sub}: unknown key" for sub in value if sub not in names]
+    return [*unknown, f"allowed keys: {_allowed(names)}"] if unknown else []
+
+
+def _table(key: str, value: dict[str, Any], source: str) -> Any:
     converted = {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
     try:
-        return spec(**converted)
+        return _TABLES[key](**converted)
     except SceneError as err:
         raise SceneError(f"{source}: {err}") from None
 
 
 def loads(text: str, *, source: str = "scene") -> Scene:
     """Parse a scene from TOML text (see :func:`from_dict` for the errors)."""
+    if not isinstance(text, str):
+        raise SceneError(f"{source}: a scene must be TOML text, got {type(text).__name__}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -122,7 +131,7 @@ def load(path: str | Path) -> Scene:
     Parameters
     ----------
     path
-        A TOML file.
+        A TOML file (UTF-8 text).
 
     Returns
     -------
@@ -131,10 +140,21 @@ def load(path: str | Path) -> Scene:
     Raises
     ------
     SceneError
-        When the file is not a valid scene (the message starts with the file name).
+        When the file is not a valid scene, or not UTF-8 text (the message starts with the file
+        name).
+    OSError
+        When the file cannot be read.
     """
     path = Path(path)
-    return loads(path.read_text(encoding="utf-8"), source=path.name)
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise SceneError(
+            f"{path.name}: not a scene file: byte {err.start} (0x{raw[err.start]:02x}) is not "
+            "UTF-8 text; scene files are TOML text"
+        ) from None
+    return loads(text, source=path.name)
 
 
 def to_dict(scene: Scene) -> dict[str, Any]:
@@ -182,3 +202,89 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, list):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {type(value).__name__} {value!r} to TOML")
+
+
+def _default(entry: Field) -> Any:
+    if entry.default_factory is not MISSING:
+        return entry.default_factory()
+    return entry.default
+
+
+def _default_text(entry: Field, kind: str) -> str:
+    if kind in entry.metadata["required"]:
+        return "required"
+    if entry.metadata["default_text"]:
+        return entry.metadata["default_text"]
+    return f"`{_toml_value(_plain(_default(entry)))}`"
+
+
+def _reference_rows(entries: tuple[Field, ...], kind: str) -> list[str]:
+    rows = ["| key | type | default | meaning |", "|---|---|---|---|"]
+    rows += [
+        f"| `{f.name}` | {f.metadata['type']} | {_default_text(f, kind)} | {f.metadata['doc']} |"
+        for f in entries
+    ]
+    return rows
+
+
+def reference() -> str:
+    """The key reference of every kind and table, as Markdown (the body of ``docs/scenes.md``).
+
+    Generated from the registry in :mod:`kinsieve.scenes.model`, so it lists exactly the keys
+    the loader accepts.
+    """
+    lines: list[str] = []
+    for kind in KINDS:
+        lines += [f'### kind = "{kind}"', "", *_reference_rows(scene_keys(Scene, kind), kind), ""]
+    for name, spec in _TABLES.items():
+        lines += [f"### [{name}]", "", *_reference_rows(scene_keys(spec), ""), ""]
+    return "\n".join(lines)
+
+
+def template(kind: str) -> str:
+    """A commented scene file of ``kind`` listing every key it accepts; it loads as it is.
+
+    Required keys hold an example value, optional ones their default (commented out where the
+    default cannot be written in TOML).
+    """
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")
+    lines = [
+        f"# A kinsieve scene of kind {kind!r}: every key it accepts, with its type and meaning.",
+        "# Run it with: kinsieve run FILE --out DIR (reference: docs/scenes.md).",
+    ]
+    tables = []
+    for entry in scene_keys(Scene, kind):
+        if entry.name in _TABLES:
+            tables.append(entry)
+            continue
+        lines += ["", *_comment(entry, kind), _template_line(entry, kind)]
+    for entry in tables:
+        lines += ["", *_comment(entry, kind), f"[{entry.name}]"]
+        for sub in scene_keys(_TABLES[entry.name]):
+            lines += [*_comment(sub, ""), _template_line(sub, "")]
+    return "\n".join(lines) + "\n"
+
+
+def _template_line(entry: Field, kind: str) -> str:
+    """``key = value``: the kind itself, an example of a required key, else the default
+    (an example, commented out, where the default is None)."""
+    if entry.name == "kind":
+        return f"kind = {_toml_value(kind)}"
+    meta = entry.metadata
+    if kind in meta["required"]:
+        return f"{entry.name} = {_toml_value(meta['example'])}"
+    if _default(entry) is None:
+        return f"# {entry.name} = {_toml_value(meta['example'])}"
+    return f"{entry.name} = {_toml_value(_plain(_default(entry)))}"
+
+
+def _comment(entry: Field, kind: str) -> list[str]:
+    import textwrap
+
+    meta = entry.metadata
+    default = _default_text(entry, kind).strip("`")
+    text = (
+        f"{meta['doc']} ({meta['type']}; {'' if default == 'required' else 'default: '}{default})"
+    )
+    return textwrap.wrap(text, 92, initial_indent="# ", subsequent_indent="# ")

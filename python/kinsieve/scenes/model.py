@@ -1,26 +1,89 @@
 """The scene model: one declared study, validated when it is built.
 
-A scene names what to model (profiles, φ0 values, sizes, run length) and the observables it
-needs (profiles at chosen τ, slices at chosen ζ, gate curves, a continuum comparison). The
-renderer runs only that: profiles recorded at the plot's resolution, runs that stop when the
-answer is known.
+A scene names what to model (profiles, φ0 values, sizes, run length) and, through its kind and
+kind-specific keys, what to measure (profiles at chosen τ, slices at chosen ζ, gate curves, a
+continuum comparison). There is no separate list of observables: each kind records exactly what
+its figure draws, at the plot's resolution, in runs that stop when the answer is known.
+
+Every key lives in one registry: the dataclass fields below, whose metadata give the kinds that
+accept the key, whether it is required, its TOML type and its meaning. The loader, the key
+reference (``docs/scenes.md``) and ``kinsieve scene template`` are all generated from it.
 """
 
 from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, Field, dataclass, field, fields
+from typing import Any
 
+from .._validate import UINT64_MAX
+from ..automaton import default_steps
+from ..continuum import CLOSURES, SCHEMES
 from ..profiles import PROFILE_NAMES
 
 #: Figure kinds, each with its own renderer and layout.
 KINDS = ("evolution", "gates", "continuum", "comparison")
-SCHEMES = ("godunov", "muscl", "weno5")
-CLOSURES = ("mean_field", "automaton")
+#: How ``profiles`` and ``phi0`` form the panels.
+COMBINES = ("grid", "pairs")
 #: Records kept per run: enough for a smooth contour, far fewer than the steps.
 DEFAULT_RECORDS = 300
+#: Longest scene name: outputs are ``.<name>.<ext>.<random>.part`` while written, and file
+#: names are limited to 255 bytes on common file systems.
+MAX_NAME_LENGTH = 80
+#: Row pairs the comparison averages over: at least two, so its maps are two-dimensional.
+MIN_COMPARISON_HEIGHT = 4
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_]*$")
+_AUTOMATON_KINDS = ("evolution", "gates", "comparison")
+_PANEL_KINDS = ("evolution", "continuum", "comparison")
+
+
+def key(
+    doc: str,
+    toml_type: str,
+    *,
+    kinds: tuple[str, ...] = KINDS,
+    required: tuple[str, ...] = (),
+    default: Any = MISSING,
+    default_factory: Any = MISSING,
+    default_text: str | None = None,
+    example: Any = None,
+) -> Any:
+    """A scene key: a dataclass field with its reference entry as metadata.
+
+    Parameters
+    ----------
+    doc
+        What the key means (one sentence or two, for the reference and the template).
+    toml_type
+        How it is written in TOML (``"integer"``, ``"list of float"``, ``"table"``...).
+    kinds
+        Scene kinds that accept the key.
+    required
+        Kinds for which the key must be given.
+    default, default_factory
+        The dataclass default.
+    default_text
+        How to describe a default that TOML cannot write (``None``).
+    example
+        A value for the template when the key has no usable default.
+    """
+    metadata = {
+        "doc": doc,
+        "type": toml_type,
+        "kinds": kinds,
+        "required": required,
+        "default_text": default_text,
+        "example": example,
+    }
+    if default_factory is not MISSING:
+        return field(default_factory=default_factory, metadata=metadata)
+    return field(default=default, metadata=metadata)
+
+
+def scene_keys(spec: type, kind: str | None = None) -> tuple[Field, ...]:
+    """The registry entries (fields) of ``spec`` that ``kind`` accepts (all when None)."""
+    return tuple(f for f in fields(spec) if kind is None or kind in f.metadata["kinds"])
 
 
 class SceneError(ValueError):
@@ -69,28 +132,33 @@ def _check_tuple(key: str, value: object) -> tuple:
 
 @dataclass(frozen=True)
 class GateSpec:
-    """Gate curves of a scene (thesis Fig. 4.12).
+    """Gate curves of a scene, thesis Fig. 4.12 (the ``[gates]`` table; keys in the metadata)."""
 
-    Attributes
-    ----------
-    heights : tuple of float
-        Gate heights d in [0, 1].
-    contaminant : float
-        Thickness of the contaminant layer, in (0, 1).
-    passed : float
-        Fraction of the contaminant that must be past a gate, in (0, 1].
-    replicas : int
-        Independent automaton runs per curve (their spread gives the standard error); each
-        uses ``columns // replicas`` columns.
-    continuum : bool
-        Also draw the continuum's gate curves (closures from the scene's ``continuum``).
-    """
-
-    heights: tuple[float, ...] = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
-    contaminant: float = 0.1
-    passed: float = 0.9
-    replicas: int = 8
-    continuum: bool = True
+    heights: tuple[float, ...] = key(
+        "Gate heights d in [0, 1].",
+        "list of float",
+        default=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9),
+    )
+    contaminant: float = key(
+        "Thickness of the contaminant layer (large at the bottom, or small on top), in (0, 1).",
+        "float",
+        default=0.1,
+    )
+    passed: float = key(
+        "Fraction of the contaminant that must be past a gate, in (0, 1].", "float", default=0.9
+    )
+    replicas: int = key(
+        "Independent automaton runs per curve (their spread gives the standard error); each "
+        "uses columns // replicas columns, so columns (and quick.columns) must be at least "
+        "replicas.",
+        "integer ≥ 2",
+        default=8,
+    )
+    continuum: bool = key(
+        "Also draw the continuum's gate curves (closures and cells from [continuum]).",
+        "boolean",
+        default=True,
+    )
 
     def __post_init__(self) -> None:
         heights = _check_tuple("gates.heights", self.heights)
@@ -107,22 +175,18 @@ class GateSpec:
 
 @dataclass(frozen=True)
 class ContinuumSpec:
-    """The continuum solutions a scene needs.
+    """The continuum solutions a scene needs (the ``[continuum]`` table; keys in the metadata)."""
 
-    Attributes
-    ----------
-    cells : int
-        Finite-volume cells.
-    scheme : str
-        ``"godunov"``, ``"muscl"`` or ``"weno5"``.
-    closures : tuple of str
-        Flux closures to solve with, each drawn in its own row: ``"mean_field"`` (the thesis's
-        φ(1-φ)) and/or ``"automaton"`` (the automaton's exact current).
-    """
-
-    cells: int = 400
-    scheme: str = "godunov"
-    closures: tuple[str, ...] = ("automaton", "mean_field")
+    cells: int = key("Finite-volume cells.", "integer ≥ 4", default=400)
+    scheme: str = key(
+        f"Finite-volume scheme: {', '.join(map(repr, SCHEMES))}.", "string", default="godunov"
+    )
+    closures: tuple[str, ...] = key(
+        "Flux closures, each drawn in its own row: 'mean_field' (the thesis's φ(1-φ)) and/or "
+        "'automaton' (the automaton's exact current).",
+        "list of string",
+        default=("automaton", "mean_field"),
+    )
 
     def __post_init__(self) -> None:
         _check_int("continuum.cells", self.cells, 4)
@@ -141,9 +205,21 @@ class ContinuumSpec:
 class QuickSpec:
     """Smaller sizes for ``--quick`` runs (same physics, a smaller ensemble)."""
 
-    height: int = 100
-    columns: int = 2000
-    cells: int = 200
+    height: int = key(
+        "Automaton rows in quick runs (at most the scene's height is used); even.",
+        "integer ≥ 2",
+        default=100,
+    )
+    columns: int = key(
+        "Automaton columns in quick runs (at most the scene's columns are used).",
+        "integer ≥ 1",
+        default=2000,
+    )
+    cells: int = key(
+        "Continuum cells in quick runs (at most [continuum] cells are used).",
+        "integer ≥ 4",
+        default=200,
+    )
 
     def __post_init__(self) -> None:
         _check_int("quick.height", self.height, 2)
@@ -157,75 +233,136 @@ class QuickSpec:
 class Scene:
     """One declared study and the figure that shows it.
 
-    Attributes
-    ----------
-    name : str
-        File stem of the outputs: lower-case letters, digits and ``_``.
-    title : str
-        Figure title.
-    kind : str
-        ``"evolution"`` (automaton φ(τ, ζ) panels), ``"gates"`` (gate race),
-        ``"continuum"`` (continuum solutions with the closed-form shocks) or
-        ``"comparison"`` (automaton against continuum, and their difference).
-    profiles : tuple of str
-        Shear profiles (built-in names). With ``phi0`` they form the panels: equal lengths are
-        paired, a single entry of either is repeated.
-    phi0 : tuple of float
-        Initial fractions of small particles (not used by ``"gates"``).
-    k : float
-        Frequency scale in (0, 1].
-    height, columns : int
-        Automaton lattice (height even). Not used by ``"continuum"``.
-    tau_max : float or None
-        Run length in τ; None uses the seed script's run length for each profile.
-    records : int
-        Profiles kept per run (the plot's resolution).
-    seed : int or None
-        Base seed; None takes the command's ``--seed``.
-    thesis : str
-        What the thesis says about this figure (quoted in the report).
-    surfaces : bool
-        Add a row of 3-D surfaces (Fig. 4.10).
-    slices_at : tuple of float
-        Heights ζ at which φ(τ) is drawn beside the contours (Fig. 4.11).
-    profiles_at : tuple of float
-        Times τ at which φ(ζ) is drawn beside the contours.
-    show_frequency : bool
-        Add the velocity u(ζ) and frequency f(ζ) panels of the first profile (Fig. 4.5 A, B).
-    gates : GateSpec or None
-        Gate curves (required by ``"gates"``, not allowed elsewhere).
-    continuum : ContinuumSpec or None
-        Continuum solutions (required by ``"continuum"`` and ``"comparison"``; optional for
-        ``"gates"``; not allowed for ``"evolution"``).
-    quick : QuickSpec
-        Sizes for ``--quick``.
+    Each field is a top-level scene key; its meaning, TOML type, default and the kinds that
+    accept it are the field's metadata (:func:`kinsieve.scenes.reference` prints them all,
+    as does ``docs/scenes.md``). ``gates``, ``continuum`` and ``quick`` hold a
+    :class:`GateSpec`, :class:`ContinuumSpec` and :class:`QuickSpec`.
     """
 
-    name: str
-    title: str
-    kind: str
-    profiles: tuple[str, ...]
-    phi0: tuple[float, ...] = ()
-    k: float = 0.5
-    height: int = 200
-    columns: int = 4000
-    tau_max: float | None = None
-    records: int = DEFAULT_RECORDS
-    seed: int | None = None
-    thesis: str = ""
-    surfaces: bool = False
-    slices_at: tuple[float, ...] = ()
-    profiles_at: tuple[float, ...] = ()
-    show_frequency: bool = False
-    gates: GateSpec | None = None
-    continuum: ContinuumSpec | None = None
-    quick: QuickSpec = field(default_factory=QuickSpec)
+    name: str = key(
+        f"File stem of the outputs: lower-case letters, digits and '_', at most "
+        f"{MAX_NAME_LENGTH} characters; unique within one run.",
+        "string",
+        required=KINDS,
+        example="my_scene",
+    )
+    title: str = key("Figure title.", "string", required=KINDS, example="My scene")
+    kind: str = key(
+        "What the figure shows: 'evolution' (automaton φ(τ, ζ) panels), 'gates' (gate race), "
+        "'continuum' (continuum solutions with the closed-form shocks) or 'comparison' "
+        "(automaton against continuum, and their difference).",
+        "string",
+        required=KINDS,
+    )
+    profiles: tuple[str, ...] = key(
+        f"Shear profiles, from {', '.join(map(repr, PROFILE_NAMES))}.",
+        "list of string",
+        required=KINDS,
+        example=["simple"],
+    )
+    phi0: tuple[float, ...] = key(
+        "Initial fractions of small particles, each in [0, 1]; with profiles they form the "
+        "panels (see combine).",
+        "list of float",
+        kinds=_PANEL_KINDS,
+        required=_PANEL_KINDS,
+        default=(),
+        example=[0.5],
+    )
+    combine: str = key(
+        "How profiles and phi0 form the panels: 'grid' (every profile with every φ0, "
+        "profiles outermost) or 'pairs' (the i-th profile with the i-th φ0; equal lengths).",
+        "string",
+        kinds=_PANEL_KINDS,
+        default="grid",
+    )
+    k: float = key("Frequency scale in (0, 1]: f = k g(ζ).", "float", default=0.5)
+    height: int = key(
+        "Automaton rows (even; at least 4 for 'comparison', which averages row pairs).",
+        "integer ≥ 2",
+        kinds=_AUTOMATON_KINDS,
+        default=200,
+    )
+    columns: int = key(
+        "Automaton columns (the ensemble).", "integer ≥ 1", kinds=_AUTOMATON_KINDS, default=4000
+    )
+    tau_max: float | None = key(
+        "Run length in τ = k t / (2 height).",
+        "float > 0",
+        default=None,
+        default_text="the seed script's run length for each profile",
+        example=1.5,
+    )
+    records: int = key(
+        "Profiles kept per run (the plot's time resolution).",
+        "integer ≥ 2",
+        default=DEFAULT_RECORDS,
+    )
+    seed: int | None = key(
+        "Base seed in [0, 2**64); each run derives its own from it.",
+        "integer",
+        default=None,
+        default_text="the command's --seed",
+        example=1,
+    )
+    thesis: str = key(
+        "What the thesis says about this figure (quoted in the report).", "string", default=""
+    )
+    surfaces: bool = key(
+        "Add a row of 3-D surfaces (Fig. 4.10).", "boolean", kinds=("evolution",), default=False
+    )
+    slices_at: tuple[float, ...] = key(
+        "Heights ζ in [0, 1] at which φ(τ) is drawn beside the contours (Fig. 4.11).",
+        "list of float",
+        kinds=("evolution",),
+        default=(),
+    )
+    profiles_at: tuple[float, ...] = key(
+        "Times τ ≥ 0 at which φ(ζ) is drawn beside the contours.",
+        "list of float",
+        kinds=("evolution",),
+        default=(),
+    )
+    show_frequency: bool = key(
+        "Add the velocity u(ζ) and frequency f(ζ) panels of the first profile (Fig. 4.5 A, B).",
+        "boolean",
+        kinds=("evolution",),
+        default=False,
+    )
+    gates: GateSpec | None = key(  # noqa: RUF009 (key is dataclasses.field)
+        "Gate curves: a [gates] table (keys below).",
+        "table",
+        kinds=("gates",),
+        required=("gates",),
+        default=None,
+    )
+    continuum: ContinuumSpec | None = key(  # noqa: RUF009 (key is dataclasses.field)
+        "Continuum solutions: a [continuum] table (keys below); optional for 'gates', where "
+        "it sets the continuum gate curves.",
+        "table",
+        kinds=("gates", "continuum", "comparison"),
+        required=("continuum", "comparison"),
+        default=None,
+        default_text="none (for 'gates': the [continuum] defaults)",
+    )
+    quick: QuickSpec = key(  # noqa: RUF009 (key is dataclasses.field)
+        "Sizes for --quick runs: a [quick] table (keys below).",
+        "table",
+        default_factory=QuickSpec,
+        default_text="the [quick] defaults",
+    )
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
             raise _fail(
                 "name",
                 f"must be lower-case letters, digits and '_' (a file stem), got {self.name!r}",
+            )
+        if len(self.name) > MAX_NAME_LENGTH:
+            raise _fail(
+                "name",
+                f"must be at most {MAX_NAME_LENGTH} characters (a file stem), got "
+                f"{len(self.name)}: {self.name[:20]}...",
             )
         if not isinstance(self.title, str):
             raise _fail("title", f"must be a string, got {self.title!r}")
@@ -238,22 +375,7 @@ class Scene:
         for i, p in enumerate(profiles):
             _check_choice(f"profiles[{i}]", p, PROFILE_NAMES)
         object.__setattr__(self, "profiles", profiles)
-        phi0 = tuple(
-            _check_fraction(f"phi0[{i}]", v) for i, v in enumerate(_check_tuple("phi0", self.phi0))
-        )
-        object.__setattr__(self, "phi0", phi0)
-        if self.kind == "gates":
-            if phi0:
-                raise _fail("phi0", "is not used by kind 'gates' (set gates.contaminant)")
-        else:
-            if not phi0:
-                raise _fail("phi0", f"kind {self.kind!r} needs at least one initial fraction")
-            if len(profiles) > 1 and len(phi0) > 1 and len(profiles) != len(phi0):
-                raise _fail(
-                    "phi0",
-                    f"has {len(phi0)} entries for {len(profiles)} profiles; give one, or one "
-                    "per profile",
-                )
+        self._check_panels()
         k = _check_fraction("k", self.k, open_low=True)
         object.__setattr__(self, "k", k)
         _check_int("height", self.height, 2)
@@ -267,7 +389,7 @@ class Scene:
         _check_int("records", self.records, 2)
         if self.seed is not None:
             _check_int("seed", self.seed, 0)
-            if self.seed >= 2**64:
+            if self.seed > UINT64_MAX:
                 raise _fail("seed", f"must be below 2**64, got {self.seed}")
         for flag in ("surfaces", "show_frequency"):
             if not isinstance(getattr(self, flag), bool):
@@ -283,6 +405,78 @@ class Scene:
                 raise _fail(f"profiles_at[{i}]", f"must be a time τ ≥ 0, got {v!r}")
         object.__setattr__(self, "profiles_at", tuple(float(v) for v in at))
         self._check_kind()
+        self._check_sizes()
+
+    def _check_panels(self) -> None:
+        phi0 = tuple(
+            _check_fraction(f"phi0[{i}]", v) for i, v in enumerate(_check_tuple("phi0", self.phi0))
+        )
+        object.__setattr__(self, "phi0", phi0)
+        if self.kind == "gates":
+            if phi0:
+                raise _fail("phi0", "is not used by kind 'gates' (set gates.contaminant)")
+            if self.combine != "grid":
+                raise _fail("combine", "is not used by kind 'gates'")
+            return
+        if not phi0:
+            raise _fail("phi0", f"kind {self.kind!r} needs at least one initial fraction")
+        _check_choice("combine", self.combine, COMBINES)
+        if self.combine == "pairs" and len(self.profiles) != len(phi0):
+            raise _fail(
+                "phi0",
+                f"has {len(phi0)} entries for {len(self.profiles)} profiles; combine = 'pairs' "
+                "needs one per profile (or use combine = 'grid' for every combination)",
+            )
+        if self.kind == "comparison" and len(self.panels) != 1:
+            raise _fail(
+                "phi0",
+                f"kind 'comparison' draws one profile at one φ0; got {len(self.panels)} "
+                "panels (give one profile and one phi0)",
+            )
+
+    def _check_sizes(self) -> None:
+        """Sizes that pass the per-key checks but cannot be run, at full and quick sizes."""
+        kind = self.kind
+        if kind == "comparison":
+            for name, height in (("height", self.height), ("quick.height", self.quick.height)):
+                if height < MIN_COMPARISON_HEIGHT:
+                    raise _fail(
+                        name,
+                        f"kind 'comparison' averages row pairs and needs at least "
+                        f"{MIN_COMPARISON_HEIGHT} rows, got {height}",
+                    )
+        if kind == "gates" and self.gates is not None:
+            replicas = self.gates.replicas
+            for name, columns in (("columns", self.columns), ("quick.columns", self.quick.columns)):
+                if min(columns, self.columns) < replicas:
+                    raise _fail(
+                        name,
+                        f"must be at least gates.replicas = {replicas} (each replica runs "
+                        f"columns // replicas columns), got {min(columns, self.columns)}",
+                    )
+        if kind in _AUTOMATON_KINDS:
+            for profile in self.profiles:
+                steps = self.run_steps(profile)
+                if steps > UINT64_MAX:
+                    raise _fail(
+                        "k",
+                        f"k = {self.k:g} makes a run of {steps:.3g} steps for {profile!r} "
+                        "(τ · 2 height / k), more than any run can take; raise k or lower "
+                        "tau_max",
+                    )
+
+    def steps_for(self, tau: float) -> float:
+        """Automaton half-steps that make ``tau`` at this scene's height and k (unrounded)."""
+        return tau * 2 * self.height / self.k
+
+    def run_steps(self, profile: str) -> float:
+        """Half-steps of this scene's run with ``profile`` (a float: it may be huge or inf)."""
+        if self.tau_max is not None:
+            return self.steps_for(self.tau_max)
+        try:
+            return float(default_steps(profile, self.k, self.height))
+        except OverflowError:  # k so small that the step count is not even a float
+            return math.inf
 
     def _check_kind(self) -> None:
         kind = self.kind
@@ -313,13 +507,10 @@ class Scene:
 
     @property
     def panels(self) -> tuple[tuple[str, float], ...]:
-        """The (profile, φ0) pairs, one per panel (empty for ``"gates"``)."""
-        if not self.phi0:
-            return ()
-        n = max(len(self.profiles), len(self.phi0))
-        profiles = self.profiles * n if len(self.profiles) == 1 else self.profiles
-        phi0 = self.phi0 * n if len(self.phi0) == 1 else self.phi0
-        return tuple(zip(profiles, phi0, strict=True))
+        """The (profile, φ0) pairs, one per panel, as ``combine`` says (empty for ``"gates"``)."""
+        if self.combine == "pairs":
+            return tuple(zip(self.profiles, self.phi0, strict=True))
+        return tuple((p, phi0) for p in self.profiles for phi0 in self.phi0)
 
     def sized(self, quick: bool) -> Scene:
         """This scene at ``--quick`` sizes (itself when ``quick`` is False)."""
