@@ -1,9 +1,15 @@
-"""Files that are either complete or absent: write to a temporary name, then rename."""
+"""Files that are either complete or absent: write to a temporary name, then rename.
+
+A group of files that belong together (a figure, its numbers and their sidecar) is written the
+same way, all under temporary names first and then renamed together, so an interrupt never
+leaves a new figure beside old numbers.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import signal
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -11,6 +17,22 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
+
+#: Resolution of PNG figures unless asked otherwise (print quality).
+DEFAULT_DPI = 200
+#: Figure formats matplotlib writes that this package offers.
+FIGURE_FORMATS = ("png", "pdf", "svg")
+
+#: Writes the content of one file into an open binary handle.
+Writer = Callable[[IO[bytes]], None]
+
+
+def _temporary(path: Path) -> Path:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    os.close(fd)
+    # mkstemp makes the file private; give it the permissions a plain open() would
+    os.chmod(tmp, 0o666 & ~_umask())
+    return Path(tmp)
 
 
 @contextmanager
@@ -22,16 +44,83 @@ def atomic_path(path: Path) -> Iterator[IO[bytes]]:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    tmp = _temporary(path)
     try:
-        with os.fdopen(fd, "wb") as handle:
+        with open(tmp, "wb") as handle:
             yield handle
-        # mkstemp makes the file private; give it the permissions a plain open() would
-        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
+
+
+def write_group(writers: dict[Path, Writer]) -> tuple[Path, ...]:
+    """Write several files that belong together, replacing all of them or none.
+
+    Every file is written under a temporary name first; only when all are complete are they
+    renamed, with Ctrl-C held back during the renames (a few system calls) so that it cannot
+    fall between two of them. On any exception while writing, every temporary file is removed
+    and the old files are left as they were.
+    """
+    paths = tuple(Path(p) for p in writers)
+    for path in paths:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    written: dict[Path, Path] = {}
+    try:
+        for path in paths:
+            written[path] = _temporary(path)
+            with open(written[path], "wb") as handle:
+                writers[path](handle)
+        with _sigint_held():
+            for path, tmp in written.items():
+                os.replace(tmp, path)
+    except BaseException:
+        for tmp in written.values():
+            tmp.unlink(missing_ok=True)
+        raise
+    return paths
+
+
+@contextmanager
+def _sigint_held() -> Iterator[None]:
+    """Delay SIGINT until the block ends (where the platform and thread allow it)."""
+    import threading
+
+    can_block = (
+        hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread()
+    )
+    if not can_block:
+        yield
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def ensure_writable_folder(path: str | Path, *, flag: str = "--out") -> Path:
+    """Create the folder ``path`` if needed and prove it writable with a probe file.
+
+    Called before any computing, so that a bad output folder costs nothing.
+
+    Raises
+    ------
+    OSError
+        With a one-line message naming ``flag`` and the folder: an existing file, a parent
+        that is not a folder, no permission, a read-only file system.
+    """
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise OSError(f"{flag} {folder}: exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        _temporary(folder / "probe").unlink()
+    except NotADirectoryError:
+        raise OSError(f"{flag} {folder}: a parent of it is not a folder") from None
+    except OSError as err:
+        raise OSError(f"{flag} {folder}: cannot write there ({err.strerror or err})") from None
+    return folder
 
 
 def _umask() -> int:
@@ -41,27 +130,42 @@ def _umask() -> int:
     return mask
 
 
-def write_bytes_with(path: Path, writer: Callable[[IO[bytes]], None]) -> Path:
+def write_bytes_with(path: Path, writer: Writer) -> Path:
     """Write ``path`` atomically with ``writer(handle)``."""
     with atomic_path(path) as handle:
         writer(handle)
     return Path(path)
 
 
-def save_figure(figure: Any, path: Path, dpi: int = 110) -> Path:
+def figure_writer(figure: Any, fmt: str = "png", dpi: int = DEFAULT_DPI) -> Writer:
+    """A writer of ``figure`` in ``fmt`` (one of :data:`FIGURE_FORMATS`; ``dpi`` for rasters)."""
+    return lambda handle: figure.savefig(handle, format=fmt, dpi=dpi)
+
+
+def npz_writer(arrays: dict[str, np.ndarray]) -> Writer:
+    """A writer of ``arrays`` as a compressed ``.npz``."""
+    return lambda handle: np.savez_compressed(handle, **arrays)
+
+
+def json_writer(data: dict[str, Any]) -> Writer:
+    """A writer of ``data`` as indented UTF-8 JSON."""
+    text = json.dumps(data, indent=2, ensure_ascii=False, default=_plain) + "\n"
+    return lambda handle: handle.write(text.encode("utf-8"))
+
+
+def save_figure(figure: Any, path: Path, dpi: int = DEFAULT_DPI) -> Path:
     """Save a matplotlib figure as PNG, atomically."""
-    return write_bytes_with(path, lambda h: figure.savefig(h, format="png", dpi=dpi))
+    return write_bytes_with(path, figure_writer(figure, "png", dpi))
 
 
 def save_npz(arrays: dict[str, np.ndarray], path: Path) -> Path:
     """Save arrays to a compressed ``.npz``, atomically."""
-    return write_bytes_with(path, lambda h: np.savez_compressed(h, **arrays))
+    return write_bytes_with(path, npz_writer(arrays))
 
 
 def save_json(data: dict[str, Any], path: Path) -> Path:
     """Save JSON (UTF-8, indented), atomically."""
-    text = json.dumps(data, indent=2, ensure_ascii=False, default=_plain) + "\n"
-    return write_bytes_with(path, lambda h: h.write(text.encode("utf-8")))
+    return write_bytes_with(path, json_writer(data))
 
 
 def save_text(text: str, path: Path) -> Path:

@@ -7,7 +7,7 @@
 """
 
 from .builtin import BUILTIN, builtin
-from .loading import dumps, from_dict, load, loads, to_dict
+from .loading import dumps, from_dict, load, loads, reference, template, to_dict
 from .model import KINDS, ContinuumSpec, GateSpec, QuickSpec, Scene, SceneError
 from .render import Rendered, render
 from .report import write_report
@@ -26,7 +26,9 @@ __all__ = [
     "from_dict",
     "load",
     "loads",
+    "reference",
     "render",
+    "template",
     "to_dict",
     "write_report",
 ]

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from .._io import save_figure, save_json, save_npz
+from .._io import DEFAULT_DPI, FIGURE_FORMATS, figure_writer, json_writer, npz_writer, write_group
 from ._context import RunContext
 from .comparison import render_comparison
 from .continuum_shocks import render_continuum
@@ -34,8 +34,10 @@ class Rendered:
     ----------
     scene : Scene
         The scene as run (quick sizes applied).
-    png, npz, json : Path
-        The figure, its numbers, and the sidecar (parameters, seeds, version, key numbers).
+    png : Path
+        The figure shown in the report: the PNG, or the first format asked for without PNG.
+    npz, json : Path
+        The figure's numbers, and the sidecar (parameters, seeds, version, key numbers).
     numbers : dict
         Key numbers for the report (JSON-ready; NaN written as null).
     differences : tuple of str
@@ -51,6 +53,7 @@ class Rendered:
     numbers: dict[str, Any]
     differences: tuple[str, ...]
     elapsed: float
+    figures: tuple[Path, ...] = ()
 
 
 def render(
@@ -60,6 +63,8 @@ def render(
     quick: bool = False,
     seed: int = 1,
     progress: bool | None = None,
+    formats: tuple[str, ...] = ("png",),
+    dpi: int = DEFAULT_DPI,
 ) -> Rendered:
     """Run ``scene`` and write ``<name>.png``, ``<name>.npz`` and ``<name>.json`` into ``out``.
 
@@ -68,14 +73,20 @@ def render(
     scene
         What to run.
     out
-        Output folder (created if needed). Every file is written to a temporary name and
-        renamed, so an interrupted run leaves no half-written file.
+        Output folder (created if needed). The figure(s), the ``.npz`` and the ``.json`` are
+        written under temporary names and renamed together, so an interrupted run leaves the
+        previous group of files, complete, or no file at all.
     quick
         Use the scene's ``quick`` sizes.
     seed
         Base seed, used when the scene sets none; each run derives its own from it.
     progress
         Progress bars (None: when standard error is a terminal).
+    formats
+        Figure formats, from :data:`kinsieve._io.FIGURE_FORMATS` (``"pdf"`` and ``"svg"`` are
+        vector formats for papers).
+    dpi
+        Resolution of raster formats.
 
     Returns
     -------
@@ -85,6 +96,7 @@ def render(
 
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
+    formats = figure_formats(formats)
     began = time.perf_counter()
     sized = scene.sized(quick)
     base = scene.seed if scene.seed is not None else seed
@@ -92,11 +104,10 @@ def render(
     renderer = _RENDERERS[sized.kind]
     figure, arrays, numbers, differences = renderer(context)
     out = Path(out)
-    try:
-        png = save_figure(figure, out / f"{sized.name}.png")
-    finally:
-        plt.close(figure)
-    npz = save_npz(arrays, out / f"{sized.name}.npz")
+    figures = tuple(out / f"{sized.name}.{fmt}" for fmt in formats)
+    npz = out / f"{sized.name}.npz"
+    js = out / f"{sized.name}.json"
+    shown = out / f"{sized.name}.png" if "png" in formats else figures[0]
     elapsed = time.perf_counter() - began
     numbers = _json_safe(numbers)
     sidecar = {
@@ -107,14 +118,34 @@ def render(
         "version": _core.__version__,
         "build": _core.BUILD_PROFILE,
         "elapsed_seconds": round(elapsed, 3),
-        "png": png.name,
+        "png": shown.name,
+        "figures": [f.name for f in figures],
         "npz": npz.name,
         "arrays": {k: {"shape": list(v.shape), "dtype": str(v.dtype)} for k, v in arrays.items()},
         "numbers": numbers,
         "differences_from_thesis": list(differences),
     }
-    js = save_json(sidecar, out / f"{sized.name}.json")
-    return Rendered(sized, png, npz, js, numbers, tuple(differences), elapsed)
+    writers = {f: figure_writer(figure, f.suffix[1:], dpi) for f in figures}
+    writers.update({npz: npz_writer(arrays), js: json_writer(sidecar)})
+    try:
+        write_group(writers)
+    finally:
+        plt.close(figure)
+    return Rendered(sized, shown, npz, js, numbers, tuple(differences), elapsed, figures)
+
+
+def figure_formats(formats: object) -> tuple[str, ...]:
+    """Check a list of figure formats (each once, from :data:`kinsieve._io.FIGURE_FORMATS`)."""
+    if isinstance(formats, str) or not isinstance(formats, list | tuple) or not formats:
+        raise TypeError(f"formats must be a non-empty tuple of format names, got {formats!r}")
+    for fmt in formats:
+        if fmt not in FIGURE_FORMATS:
+            raise ValueError(
+                f"formats: must be among {', '.join(map(repr, FIGURE_FORMATS))}; got {fmt!r}"
+            )
+    if len(set(formats)) != len(formats):
+        raise ValueError(f"formats: lists a format twice: {', '.join(formats)}")
+    return tuple(formats)
 
 
 def _json_safe(value: Any) -> Any:
