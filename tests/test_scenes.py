@@ -146,7 +146,9 @@ replicas = 2
         scenes.loads(gates.replace("replicas = 2", "replicas = 1"))
     with pytest.raises(scenes.SceneError, match=r"gates\.heights\[1\]: must lie in \[0, 1\]"):
         scenes.loads(gates.replace("0.8]", "1.8]"))
-    with pytest.raises(scenes.SceneError, match=r"missing required key 'gates' \(a \[gates\] table"):
+    with pytest.raises(
+        scenes.SceneError, match=r"missing required key 'gates' \(a \[gates\] table"
+    ):
         scenes.loads(gates.split("[gates]")[0])
     cont = BASE.replace('kind = "evolution"', 'kind = "continuum"').replace(
         "height = 20\ncolumns = 64\n", ""

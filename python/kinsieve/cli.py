@@ -1,34 +1,88 @@
 """The ``kinsieve`` command.
 
-``kinsieve figures --out DIR [--quick] [--seed N]``
-    Regenerate every thesis figure of chapter 4: a PNG, the numbers (``.npz``) and a JSON
+``kinsieve figures --out DIR [--quick] [--seed N] [--format png,pdf,svg] [--dpi N]``
+    Regenerate every thesis figure of chapter 4: the figure, the numbers (``.npz``) and a JSON
     sidecar per figure, and ``report.md``.
 ``kinsieve run SCENE.toml [...] --out DIR``
     Run scene files.
+``kinsieve scene template KIND`` / ``kinsieve scene reference``
+    A commented scene file of one kind; the reference of every scene key.
 ``kinsieve gates --profile NAME ...``
     A one-off 90% gate study.
 
-Every file is written to a temporary name and renamed, so Ctrl-C (exit status 130) leaves no
-half-written file. To add a subcommand, write ``add_parser(subparsers)`` that registers it and
-sets ``handler=`` with :meth:`argparse.ArgumentParser.set_defaults`, then list it in
-:data:`SUBCOMMANDS`.
+Bad input never shows a traceback: :func:`main` turns the errors of bad input (ValueError,
+TypeError, MemoryError, OSError, OverflowError) into one line and exit status 2, naming
+command-line flags instead of the API's parameter names; any other exception is a bug and
+surfaces. ``--out`` is created and proven writable before anything is computed. Every file is
+written to a temporary name and renamed (a figure with its numbers as one group), so Ctrl-C
+(exit status 130) leaves no half-written file. To add a subcommand, write
+``add_parser(subparsers)`` that registers it and sets ``handler=`` with
+:meth:`argparse.ArgumentParser.set_defaults`, then list it in :data:`SUBCOMMANDS`.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from . import bench
+from . import _validate, bench
+from ._io import DEFAULT_DPI, FIGURE_FORMATS, ensure_writable_folder
+from .continuum import CLOSURES, SCHEMES
+from .gates import METHODS, SPECIES
+from .profiles import PROFILE_NAMES
 
 EXIT_INTERRUPTED = 130
 EXIT_USAGE = 2
+#: Errors that bad input raises; anything else is a bug and keeps its traceback.
+#: OverflowError is what the binding raises for an integer beyond 64 bits.
+BAD_INPUT = (ValueError, TypeError, MemoryError, OSError, OverflowError)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (exit status 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+
+
+def _seed(text: str) -> int:
+    """``--seed``: the API's seed rule (an integer in [0, 2**64))."""
+    try:
+        return _validate.seed(_integer(text))
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    """``--format png,pdf``: figure formats, each once."""
+    from .scenes.render import figure_formats
+
+    try:
+        return figure_formats(tuple(f.strip().lower() for f in text.split(",")))
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err).removeprefix("formats: ")) from None
+
+
+def _dpi(text: str) -> int:
+    try:
+        return _validate.integer("dpi", _integer(text), minimum=1)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def _progress_flag(parser: argparse.ArgumentParser) -> None:
@@ -40,24 +94,69 @@ def _progress_flag(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _render_all(scenes: Sequence, out: Path, quick: bool, seed: int, progress: bool | None):
+def _output_flags(parser: argparse.ArgumentParser) -> None:
+    """``--format`` and ``--dpi`` of the commands that draw scenes."""
+    parser.add_argument(
+        "--format",
+        type=_formats,
+        default=("png",),
+        dest="formats",
+        metavar="FMT[,FMT]",
+        help=f"figure formats, comma-separated, from {', '.join(FIGURE_FORMATS)} (pdf and "
+        "svg are vector formats for papers; default png)",
+    )
+    parser.add_argument(
+        "--dpi",
+        type=_dpi,
+        default=DEFAULT_DPI,
+        help=f"resolution of PNG figures (default {DEFAULT_DPI})",
+    )
+
+
+def _check_unique_names(scenes: Sequence, sources: Sequence[str]) -> None:
+    """Two scenes of one name would write the same files: refuse before computing."""
+    counts = Counter(scene.name for scene in scenes)
+    for name, count in counts.items():
+        if count > 1:
+            where = ", ".join(src for src, s in zip(sources, scenes, strict=True) if s.name == name)
+            raise ValueError(
+                f"{count} scenes are named {name!r} ({where}); each writes {name}.png, .npz and "
+                ".json, so names must differ within one run"
+            )
+
+
+def _render_all(scenes: Sequence, args: argparse.Namespace) -> int:
     from tqdm.auto import tqdm
 
-    from .scenes import render, write_report
+    from . import scenes as scene_module
 
+    out = Path(args.out)
     began = time.perf_counter()
     results = []
-    enabled = sys.stderr.isatty() if progress is None else progress
+    enabled = sys.stderr.isatty() if args.progress is None else args.progress
     with tqdm(total=len(scenes), desc="figures", unit="figure", disable=not enabled) as bar:
         for scene in scenes:
             bar.set_postfix_str(scene.name)
-            results.append(render(scene, out, quick=quick, seed=seed, progress=progress))
+            rendered = scene_module.render(
+                scene,
+                out,
+                quick=args.quick,
+                seed=args.seed,
+                progress=args.progress,
+                formats=args.formats,
+                dpi=args.dpi,
+            )
+            results.append(rendered)
             bar.update()
-    report = write_report(
-        results, out / "report.md", quick=quick, seed=seed, elapsed=time.perf_counter() - began
+    report = scene_module.write_report(
+        results,
+        out / "report.md",
+        quick=args.quick,
+        seed=args.seed,
+        elapsed=time.perf_counter() - began,
     )
     for result in results:
-        print(f"{result.png}  ({result.elapsed:.1f} s)")
+        print(f"{', '.join(map(str, result.figures))}  ({result.elapsed:.1f} s)")
     print(f"{report}  ({time.perf_counter() - began:.1f} s in all)")
     return 0
 
@@ -71,22 +170,24 @@ def _figures(args: argparse.Namespace) -> int:
     names = args.only or list(BUILTIN)
     unknown = [n for n in names if n not in BUILTIN]
     if unknown:
-        print(
-            f"kinsieve figures: unknown scene {unknown[0]!r}; choose from {', '.join(BUILTIN)}",
-            file=sys.stderr,
-        )
-        return EXIT_USAGE
+        raise ValueError(f"--only: unknown scene {unknown[0]!r}; choose from {', '.join(BUILTIN)}")
     scenes = [BUILTIN[n] for n in names]
-    return _render_all(scenes, Path(args.out), args.quick, args.seed, args.progress)
+    _check_unique_names(scenes, names)
+    return _render_all(scenes, args)
 
 
 def add_figures(subparsers: argparse._SubParsersAction) -> None:
     """Register ``kinsieve figures``."""
     p = subparsers.add_parser("figures", help="regenerate every thesis figure of chapter 4")
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--quick", action="store_true", help="smaller ensembles (under two minutes)")
-    p.add_argument("--seed", type=int, default=1, help="base seed (default 1)")
+    p.add_argument("--out", required=True, help="output folder (created if needed)")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="smaller lattices and ensembles: a check that everything runs, not the figures",
+    )
+    p.add_argument("--seed", type=_seed, default=1, help="base seed in [0, 2**64) (default 1)")
     p.add_argument("--only", nargs="+", metavar="SCENE", help="render only these scenes")
+    _output_flags(p)
     _progress_flag(p)
     p.set_defaults(handler=_figures)
 
@@ -95,25 +196,57 @@ def add_figures(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .scenes import SceneError, load
+    from .scenes import load
 
-    try:
-        scenes = [load(path) for path in args.scene]
-    except (SceneError, OSError) as err:
-        print(f"kinsieve run: {err}", file=sys.stderr)
-        return EXIT_USAGE
-    return _render_all(scenes, Path(args.out), args.quick, args.seed, args.progress)
+    scenes = [load(path) for path in args.scene]
+    _check_unique_names(scenes, args.scene)
+    return _render_all(scenes, args)
 
 
 def add_run(subparsers: argparse._SubParsersAction) -> None:
     """Register ``kinsieve run``."""
-    p = subparsers.add_parser("run", help="run scene files (TOML)")
+    p = subparsers.add_parser("run", help="run scene files (TOML; see kinsieve scene)")
     p.add_argument("scene", nargs="+", help="scene file(s)")
-    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--out", required=True, help="output folder (created if needed)")
     p.add_argument("--quick", action="store_true", help="use each scene's quick sizes")
-    p.add_argument("--seed", type=int, default=1, help="base seed when a scene sets none")
+    p.add_argument(
+        "--seed", type=_seed, default=1, help="base seed when a scene sets none (default 1)"
+    )
+    _output_flags(p)
     _progress_flag(p)
     p.set_defaults(handler=_run)
+
+
+# --- scene ----------------------------------------------------------------------------------
+
+
+def _scene_template(args: argparse.Namespace) -> int:
+    from .scenes import template
+
+    print(template(args.kind), end="")
+    return 0
+
+
+def _scene_reference(args: argparse.Namespace) -> int:
+    from .scenes import reference
+
+    print(reference(), end="")
+    return 0
+
+
+def add_scene(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``kinsieve scene template KIND`` and ``kinsieve scene reference``."""
+    from .scenes import KINDS
+
+    p = subparsers.add_parser("scene", help="scene files: a commented template, the key reference")
+    actions = p.add_subparsers(dest="action", required=True, metavar="ACTION")
+    t = actions.add_parser(
+        "template", help="print a commented scene file of one kind (it loads as it is)"
+    )
+    t.add_argument("kind", choices=KINDS, help=f"scene kind: {', '.join(KINDS)}")
+    t.set_defaults(handler=_scene_template)
+    r = actions.add_parser("reference", help="print every key of every kind (Markdown)")
+    r.set_defaults(handler=_scene_reference)
 
 
 # --- gates ----------------------------------------------------------------------------------
@@ -137,31 +270,26 @@ def _gates(args: argparse.Namespace) -> int:
     from ._io import save_figure, save_json
 
     species = gates.SPECIES if args.species == "both" else (args.species,)
-    results = []
-    for sp in species:
-        try:
-            results.append(
-                gates.gate_times(
-                    args.gates,
-                    species=sp,
-                    profile=args.profile,
-                    k=args.k,
-                    height=args.height,
-                    columns=args.columns,
-                    contaminant=args.contaminant,
-                    passed=args.passed,
-                    steps=args.steps,
-                    seed=args.seed,
-                    method=args.method,
-                    closure=args.closure,
-                    cells=args.cells,
-                    scheme=args.scheme,
-                    progress=args.progress,
-                )
-            )
-        except (TypeError, ValueError) as err:
-            print(f"kinsieve gates: {err}", file=sys.stderr)
-            return EXIT_USAGE
+    results = [
+        gates.gate_times(
+            args.gates,
+            species=sp,
+            profile=args.profile,
+            k=args.k,
+            height=args.height,
+            columns=args.columns,
+            contaminant=args.contaminant,
+            passed=args.passed,
+            steps=args.steps,
+            seed=args.seed,
+            method=args.method,
+            closure=args.closure,
+            cells=args.cells,
+            scheme=args.scheme,
+            progress=args.progress,
+        )
+        for sp in species
+    ]
     header = "d".rjust(6) + "".join(f"{r.species + ' τ':>14}{'steps':>10}" for r in results)
     print(f"{args.passed:.0%} gate times, {args.profile}, k = {args.k:g}, method {args.method}")
     print(header)
@@ -169,7 +297,7 @@ def _gates(args: argparse.Namespace) -> int:
         print(f"{d:6.3f}" + "".join(f"{r.tau[i]:14.4f}{r.steps[i]:10.0f}" for r in results))
     for r in results:
         for note in r.notes:
-            print(f"note ({r.species}): {note}")
+            print(f"note ({r.species}): {cli_names(note, args.cli_flags)}")
     if args.out:
         out = Path(args.out)
         import matplotlib.pyplot as plt
@@ -184,11 +312,10 @@ def _gates(args: argparse.Namespace) -> int:
             plt.close(fig)
         from . import __version__
 
+        skipped = ("handler", "gates", "out", "cli_flags")
         data = {
             "version": __version__,
-            "parameters": {
-                k: v for k, v in vars(args).items() if k not in ("handler", "gates", "out")
-            },
+            "parameters": {k: v for k, v in vars(args).items() if k not in skipped},
             "results": [
                 {
                     "species": r.species,
@@ -211,35 +338,130 @@ def _gates(args: argparse.Namespace) -> int:
 
 def add_gates(subparsers: argparse._SubParsersAction) -> None:
     """Register ``kinsieve gates``."""
-    p = subparsers.add_parser("gates", help="90%% gate times of a contaminant layer")
-    p.add_argument("--profile", default="simple", help="shear profile name (default simple)")
-    p.add_argument("--species", choices=("large", "small", "both"), default="both")
+    p = subparsers.add_parser(
+        "gates",
+        help="90%% gate times of a contaminant layer",
+        description="Time at which a fraction --passed of a contaminant layer (large particles "
+        "at the bottom, or small on top) is past each gate height d.",
+    )
+    choices = ", ".join
+    p.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        default="simple",
+        metavar="NAME",
+        help=f"shear profile f = k g(ζ): {choices(PROFILE_NAMES)} (default %(default)s)",
+    )
+    p.add_argument(
+        "--species",
+        choices=(*SPECIES, "both"),
+        default="both",
+        help="contaminant: large (rising from the bottom), small (sinking from the top) or "
+        "both (default %(default)s)",
+    )
     p.add_argument(
         "--gates",
         type=_heights,
-        default=np.linspace(0.1, 0.9, 9),
-        help="gate heights: 'd1,d2,...' or 'start:stop:count' (default 0.1:0.9:9)",
+        default="0.1:0.9:9",
+        help="gate heights d in [0, 1]: 'd1,d2,...' or 'start:stop:count' (inclusive; "
+        "default 0.1:0.9:9)",
     )
-    p.add_argument("--k", type=float, default=0.5)
-    p.add_argument("--height", type=int, default=100)
-    p.add_argument("--columns", type=int, default=10000)
-    p.add_argument("--contaminant", type=float, default=0.1)
-    p.add_argument("--passed", type=float, default=0.9)
-    p.add_argument("--steps", type=int, default=None, help="step limit (default 40 t_c)")
-    p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--method", choices=("automaton", "continuum"), default="automaton")
-    p.add_argument("--closure", default="mean_field", help="continuum closure")
-    p.add_argument("--cells", type=int, default=400, help="continuum cells")
-    p.add_argument("--scheme", default="godunov", help="continuum scheme")
-    p.add_argument("--out", default=None, help="also write a PNG and JSON here")
+    p.add_argument(
+        "--k", type=float, default=0.5, help="frequency scale k in (0, 1] (default %(default)s)"
+    )
+    p.add_argument("--height", type=int, default=100, help="automaton rows (default %(default)s)")
+    p.add_argument(
+        "--columns",
+        type=int,
+        default=10000,
+        help="automaton columns, the ensemble (default %(default)s)",
+    )
+    p.add_argument(
+        "--contaminant",
+        type=float,
+        default=0.1,
+        help="thickness of the layer, in (0, 1) (default %(default)s)",
+    )
+    p.add_argument(
+        "--passed",
+        type=float,
+        default=0.9,
+        help="fraction of the layer past a gate that counts, in (0, 1] (default %(default)s)",
+    )
+    p.add_argument(
+        "--steps", type=int, default=None, help="step limit in half-steps (default 40 t_c)"
+    )
+    p.add_argument(
+        "--seed", type=_seed, default=None, help="seed in [0, 2**64) (default: a fresh one)"
+    )
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="automaton",
+        help="automaton runs, or the continuum theory (default %(default)s)",
+    )
+    p.add_argument(
+        "--closure",
+        choices=CLOSURES,
+        default="mean_field",
+        help=f"continuum flux closure: {choices(CLOSURES)} (default %(default)s)",
+    )
+    p.add_argument("--cells", type=int, default=400, help="continuum cells (default %(default)s)")
+    p.add_argument(
+        "--scheme",
+        choices=SCHEMES,
+        default="godunov",
+        help=f"continuum scheme: {choices(SCHEMES)} (default %(default)s)",
+    )
+    p.add_argument("--out", default=None, help="also write a PNG and JSON into this folder")
     _progress_flag(p)
     p.set_defaults(handler=_gates)
+
+
+# --- the boundary between the command line and the API --------------------------------------
+
+
+def _flag_names(parser: argparse.ArgumentParser) -> dict[str, str]:
+    """API parameter name -> command-line flag, for every option of ``parser``."""
+    return {
+        action.dest: action.option_strings[-1]
+        for action in parser._actions
+        if action.option_strings and action.option_strings[-1].startswith("--")
+    }
+
+
+def cli_names(text: str, flags: dict[str, str]) -> str:
+    """``text`` (an API message) with parameter names as the command-line flags that set them.
+
+    ``pass steps= explicitly`` becomes ``pass --steps explicitly``, ``k must ...`` becomes
+    ``--k must ...`` and ``'columns'`` becomes ``--columns``.
+    """
+    for name, flag in flags.items():
+        word = re.escape(name)
+        text = re.sub(rf"(?<![\w-]){word}=", flag, text)
+        text = re.sub(rf"^{word} (must )", rf"{flag} \1", text)
+        text = re.sub(rf"^{word} = ", f"{flag} ", text)
+        text = re.sub(rf"'{word}'", flag, text)
+    return text
+
+
+def _one_line(err: BaseException, flags: dict[str, str]) -> str:
+    """The message of a bad-input error on one line, in the command line's names."""
+    if isinstance(err, OSError) and err.strerror and err.filename:
+        text = f"{err.filename}: {err.strerror}"
+    elif isinstance(err, MemoryError) and not str(err):
+        text = "out of memory; ask for a smaller run"
+    else:
+        text = str(err) or type(err).__name__
+    text = " ".join([text, *getattr(err, "__notes__", ())])
+    return cli_names(" ".join(text.split()), flags)
 
 
 #: Functions that register one subcommand each.
 SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
     add_figures,
     add_run,
+    add_scene,
     add_gates,
     bench.add_parser,
 ]
@@ -249,24 +471,31 @@ def parser() -> argparse.ArgumentParser:
     """The argument parser of ``kinsieve``."""
     from . import __version__
 
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="kinsieve", description="Kinetic-sieving size segregation: figures and studies."
     )
     p.add_argument("--version", action="version", version=f"kinsieve {__version__}")
     subparsers = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add in SUBCOMMANDS:
         add(subparsers)
+    for sub in subparsers.choices.values():
+        sub.set_defaults(cli_flags=_flag_names(sub))
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (130 after Ctrl-C)."""
+    """Run the command line; returns the exit status (2 for bad input, 130 after Ctrl-C)."""
     args = parser().parse_args(argv)
     try:
+        if getattr(args, "out", None) is not None:
+            ensure_writable_folder(args.out)
         return int(args.handler(args))
     except KeyboardInterrupt:
         print("kinsieve: interrupted; no partial files were left", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BAD_INPUT as err:
+        print(f"kinsieve {args.command}: {_one_line(err, args.cli_flags)}", file=sys.stderr)
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":
