@@ -278,3 +278,24 @@ def test_bad_format_or_dpi_exits_2(flags, needle, tmp_path, capsys):
         cli.main(["figures", "--out", str(tmp_path), *flags])
     assert info.value.code == 2
     _one_line_error(capsys, needle)
+
+
+def test_ctrl_c_during_the_renames_of_a_group_is_delivered_after_them(tmp_path, monkeypatch):
+    import signal
+
+    first, second = tmp_path / "a.txt", tmp_path / "b.txt"
+    _io.write_group({first: lambda h: h.write(b"old"), second: lambda h: h.write(b"old")})
+    replace = os.replace
+    calls = []
+
+    def replace_then_interrupt(source, target):
+        replace(source, target)
+        calls.append(target)
+        if len(calls) == 1:
+            signal.raise_signal(signal.SIGINT)  # Ctrl-C between the two renames
+
+    monkeypatch.setattr(_io.os, "replace", replace_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        _io.write_group({first: lambda h: h.write(b"new"), second: lambda h: h.write(b"new")})
+    assert (first.read_bytes(), second.read_bytes()) == (b"new", b"new")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]

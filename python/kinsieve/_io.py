@@ -83,20 +83,24 @@ def write_group(writers: dict[Path, Writer]) -> tuple[Path, ...]:
 
 @contextmanager
 def _sigint_held() -> Iterator[None]:
-    """Delay SIGINT until the block ends (where the platform and thread allow it)."""
+    """Hold Ctrl-C (SIGINT) back until the block ends, then deliver it.
+
+    The handler is swapped rather than the signal masked: a signal masked in this thread would
+    still reach Python through any other thread.
+    """
     import threading
 
-    can_block = (
-        hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread()
-    )
-    if not can_block:
-        yield
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread receives KeyboardInterrupt
         return
-    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    received: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda number, frame: received.append(number))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        signal.signal(signal.SIGINT, previous)
+        if received:
+            signal.raise_signal(signal.SIGINT)
 
 
 def ensure_writable_folder(path: str | Path, *, flag: str = "--out") -> Path:

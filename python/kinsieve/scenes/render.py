@@ -43,7 +43,10 @@ class Rendered:
     differences : tuple of str
         Where the result differs from the thesis.
     elapsed : float
-        Wall-clock seconds.
+        Wall-clock seconds, the drawing and writing of the files included (the sidecar's
+        ``elapsed_seconds`` stops before them).
+    figures : tuple of Path
+        Every figure file, one per format asked for.
     """
 
     scene: Scene
@@ -117,7 +120,7 @@ def render(
         "run_seeds": context.seeds,
         "version": _core.__version__,
         "build": _core.BUILD_PROFILE,
-        "elapsed_seconds": round(elapsed, 3),
+        "elapsed_seconds": round(elapsed, 3),  # the runs, before the files are drawn
         "png": shown.name,
         "figures": [f.name for f in figures],
         "npz": npz.name,
@@ -131,6 +134,7 @@ def render(
         write_group(writers)
     finally:
         plt.close(figure)
+    elapsed = time.perf_counter() - began  # now with the drawing and writing of the files
     return Rendered(sized, shown, npz, js, numbers, tuple(differences), elapsed, figures)
 
 
