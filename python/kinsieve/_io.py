@@ -24,7 +24,7 @@ DEFAULT_DPI = 200
 FIGURE_FORMATS = ("png", "pdf", "svg")
 
 #: Writes the content of one file into an open binary handle.
-Writer = Callable[[IO[bytes]], None]
+Writer = Callable[[IO[bytes]], object]
 
 
 def _temporary(path: Path) -> Path:

@@ -30,6 +30,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -49,7 +50,7 @@ BAD_INPUT = (ValueError, TypeError, MemoryError, OSError, OverflowError)
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line (exit status 2)."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
 

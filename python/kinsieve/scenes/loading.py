@@ -79,7 +79,7 @@ def _key_problems(data: dict[str, Any]) -> list[str]:
     problems = []
     if "kind" in data and not known:
         problems.append(f"kind: must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")
-    allowed = KIND_KEYS[kind] if known else _ALL_KEYS
+    allowed = KIND_KEYS[str(kind)] if known else _ALL_KEYS
     required = [f.name for f in fields(Scene) if kind in f.metadata["required"]]
     missing = [k for k in (required if known else _ALWAYS_REQUIRED) if k not in data]
     if missing:
