@@ -92,9 +92,10 @@ class Run:
     threads: int | None
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
-        """Contour of φ over (τ, ζ), thesis style; returns the Axes (accepts ``ax=``)."""
+        """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the
+        Axes (accepts ``ax=``)."""
         kwargs.setdefault("title", f"{self.profile}, φ0 = {self.phi0_realised:.2f}, k = {self.k:g}")
-        return plotting.phi_contour(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
+        return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 
 def default_steps(profile: Profile, k: float, height: int) -> int:

@@ -85,19 +85,17 @@ class Comparison:
 
             fig = plt.figure(figsize=(11, 7), layout="constrained")
         axes = fig.subplots(2, 2).ravel()
-        plotting.phi_contour(self.tau, self.zeta, self.automaton, ax=axes[0], title="automaton")
-        plotting.phi_contour(self.tau, self.zeta, self.continuum, ax=axes[1], title="continuum")
+        plotting.phi_map(self.tau, self.zeta, self.automaton, ax=axes[0], title="automaton")
+        plotting.phi_map(self.tau, self.zeta, self.continuum, ax=axes[1], title="continuum")
         diff = self.automaton - self.continuum
-        scale = max(float(np.abs(diff).max()), 1e-12)
-        plotting.phi_contour(
+        plotting.phi_map(
             self.tau,
             self.zeta,
             diff,
             ax=axes[2],
             title="automaton − continuum",
-            cmap="cividis",
-            vmin=-scale,
-            vmax=scale,
+            cmap=plotting.DIFF_CMAP,
+            norm=plotting.difference_norm(diff),
             label="Δφ",
         )
         ax = axes[3]

@@ -103,14 +103,14 @@ class Solution:
         return self.phi @ self.weights
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
-        """Filled contour of φ over (τ, ζ): τ across, ζ up, labelled colour bar.
+        """φ over (τ, ζ) cell by cell: τ across, ζ up, labelled colour bar.
 
         Parameters
         ----------
         ax
             Axes to draw on; a new figure when None.
         **kwargs
-            Passed to :func:`kinsieve.plotting.phi_contour` (``title``, ``cmap``, ...).
+            Passed to :func:`kinsieve.plotting.phi_map` (``title``, ``cmap``, ...).
 
         Returns
         -------
@@ -119,7 +119,7 @@ class Solution:
         kwargs.setdefault(
             "title", f"continuum: {self.profile}, {self.closure}, {self.scheme}, {self.cells} cells"
         )
-        return plotting.phi_contour(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
+        return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 
 def solve(

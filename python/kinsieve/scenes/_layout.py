@@ -7,13 +7,19 @@ from typing import Any
 from .. import plotting
 
 
-def add_colorbar(figure: Any, axes: Any, *, label: str = plotting.PHI_LABEL, **kw: Any) -> None:
-    """One labelled colour bar for several panels drawn on the same scale (vmin/vmax/cmap)."""
+def add_colorbar(
+    figure: Any,
+    axes: Any,
+    *,
+    label: str = plotting.PHI_LABEL,
+    norm: Any = None,
+    cmap: str = plotting.CMAP,
+) -> None:
+    """One labelled colour bar for several panels drawn on the same scale (``norm``, ``cmap``;
+    φ's fixed [0, 1] scale by default)."""
     from matplotlib.cm import ScalarMappable
-    from matplotlib.colors import Normalize
 
-    vmin, vmax = kw.get("vmin", 0.0), kw.get("vmax", 1.0)
-    mappable = ScalarMappable(Normalize(vmin, vmax), cmap=kw.get("cmap", plotting.CMAP))
+    mappable = ScalarMappable(norm or plotting.phi_norm(), cmap=cmap)
     figure.colorbar(mappable, ax=axes, label=label, shrink=0.9)
 
 

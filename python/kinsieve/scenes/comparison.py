@@ -12,7 +12,7 @@ from . import observe
 from ._context import RunContext
 from ._layout import add_colorbar, figure_grid
 
-DIFF_CMAP = "cividis"
+DIFF_CMAP = plotting.DIFF_CMAP
 
 
 def render_comparison(context: RunContext):
@@ -70,14 +70,13 @@ def render_comparison(context: RunContext):
                 {
                     "title": f"difference ({closure})",
                     "cmap": DIFF_CMAP,
-                    "vmin": -limit,
-                    "vmax": limit,
+                    "norm": plotting.phi_norm(-limit, limit),
                 },
             ),
         ]
         for c, (values, axes, style) in enumerate(panels):
             ax = figure.add_subplot(grid[r, c])
-            plotting.phi_contour(run.tau, zeta_pairs, values, ax=ax, colorbar=False, **style)
+            plotting.phi_map(run.tau, zeta_pairs, values, ax=ax, colorbar=False, **style)
             axes.append(ax)
         l1 = np.abs(diff).mean(axis=1)
         # Binomial scatter of a row-pair mean over 2 × columns sites, for scale.
@@ -97,8 +96,7 @@ def render_comparison(context: RunContext):
         diff_axes,
         label="φ automaton − φ continuum",
         cmap=DIFF_CMAP,
-        vmin=-limit,
-        vmax=limit,
+        norm=plotting.phi_norm(-limit, limit),
     )
     c = numbers["closures"]
     differences.append(

@@ -41,7 +41,7 @@ def render_continuum(context: RunContext):
             )
             phi = np.asarray(sol.phi)
             ax = figure.add_subplot(grid[r, c])
-            plotting.phi_contour(
+            plotting.phi_map(
                 np.asarray(sol.tau),
                 np.asarray(sol.zeta),
                 phi,

@@ -50,7 +50,7 @@ def render_evolution(context: RunContext):
     for i, (run, (profile, phi0)) in enumerate(zip(runs, panels, strict=True)):
         ax = figure.add_subplot(grid[0, extra_left + i])
         letter = "C: " if s.show_frequency else ""
-        plotting.phi_contour(
+        plotting.phi_map(
             run.tau,
             run.zeta,
             run.phi,

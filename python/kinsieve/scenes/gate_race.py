@@ -138,7 +138,7 @@ def render_gate_race(context: RunContext):
         ax = figure.add_subplot(grid[0, col * half : (col + 1) * half])
         run = evolutions[species]
         verb = "rising" if species == "large" else "sinking"
-        plotting.phi_contour(
+        plotting.phi_map(
             run.tau, run.zeta, run.phi, ax=ax, colorbar=False, title=f"{species} {verb}, {first}"
         )
         ax.plot(curves[first][species]["tau"], heights, "w.", ms=6, label="90% gate passed")

@@ -1,0 +1,73 @@
+"""Figures draw the data as they are: one cell per record and row, on a fixed [0, 1] scale."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.collections import QuadMesh
+from matplotlib.colors import BoundaryNorm
+
+from kinsieve import plotting
+
+
+@pytest.fixture
+def axes():
+    figure, ax = plt.subplots()
+    yield ax
+    plt.close(figure)
+
+
+def _mesh(ax) -> QuadMesh:
+    meshes = [c for c in ax.collections if isinstance(c, QuadMesh)]
+    assert len(meshes) == 1
+    return meshes[0]
+
+
+def test_the_drawn_array_is_the_data(axes):
+    rng = np.random.default_rng(3)
+    tau, zeta = np.linspace(0.0, 1.5, 7), (np.arange(5) + 0.5) / 5
+    phi = rng.random((7, 5))
+    plotting.phi_map(tau, zeta, phi, ax=axes, colorbar=False)
+    drawn = np.asarray(_mesh(axes).get_array())
+    assert drawn.shape == (5, 7)
+    np.testing.assert_array_equal(drawn, phi.T)
+    assert axes.get_xlim() == (0.0, 1.5)
+    assert axes.get_ylim() == (0.0, 1.0)
+
+
+def test_zero_and_a_tiny_fraction_differ_only_through_the_continuous_norm(axes):
+    # φ = 0 above the top shock and φ = 1e-26 from round-off, and φ0 = 0.8 next to a value a
+    # hair away: contour levels split these; a continuous norm gives them one colour.
+    tau, zeta = np.array([0.0, 1.0]), np.array([0.25, 0.75])
+    phi = np.array([[0.0, 0.8], [1e-26, 0.8 + 1e-9]])
+    plotting.phi_map(tau, zeta, phi, ax=axes, colorbar=False)
+    mesh = _mesh(axes)
+    assert not isinstance(mesh.norm, BoundaryNorm)
+    assert (mesh.norm.vmin, mesh.norm.vmax) == (0.0, 1.0)
+    colours = mesh.to_rgba(mesh.get_array())
+    np.testing.assert_array_equal(colours[0, 0], colours[0, 1])  # φ = 0 and 1e-26
+    np.testing.assert_array_equal(colours[1, 0], colours[1, 1])  # φ0 = 0.8 and 0.8 + 1e-9
+    assert not np.array_equal(colours[0, 0], colours[1, 0])
+    # the scale is the data's, not the panel's: a panel without φ = 1 keeps the [0, 1] norm
+    assert mesh.norm(0.5) == 0.5
+
+
+def test_the_old_name_still_works(axes):
+    assert plotting.phi_contour is plotting.phi_map
+    ax = plotting.phi_contour(np.array([0.0, 1.0]), np.array([0.5]), np.ones((2, 1)), ax=axes)
+    assert ax is axes
+
+
+def test_a_signed_difference_is_centred_on_zero(axes):
+    diff = np.array([[-0.02, 0.05], [0.01, 0.0]])
+    norm = plotting.difference_norm(diff)
+    assert (norm.vmin, norm.vmax) == (-0.05, 0.05)
+    assert norm(0.0) == 0.5
+
+
+def test_shape_mismatch_is_a_value_error(axes):
+    with pytest.raises(ValueError, match="shape"):
+        plotting.phi_map(np.arange(3.0), np.arange(2.0), np.zeros((2, 3)), ax=axes)
