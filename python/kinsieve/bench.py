@@ -29,6 +29,7 @@ import os
 import platform
 import statistics
 import time
+import zlib
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -40,7 +41,7 @@ from . import BUILD_PROFILE, __version__, compare, continuum, exact, plotting
 from ._io import save_figure, save_text
 from .automaton import initial_lattice, simulate
 from .baselines import finite_difference, numpy_automaton
-from .profiles import bond_probabilities, shape_values
+from .profiles import bond_probabilities, display_name, shape_values
 
 #: The two scenes: the headline (constant f) and Bagnold shear.
 SCENES = {
@@ -354,25 +355,87 @@ def to_csv(rows: list[Measurement]) -> str:
     return out.getvalue()
 
 
+#: Errors above this are a method that left the physical range (∫|φ - φ_ref| dζ ≤ 1 for any
+#: φ in [0, 1]): drawn as diverged on the plot edge, never allowed to set the axis.
+DIVERGED_L1 = 1.0
+
+
+def method_colour(method: str) -> str:
+    """The one colour of ``method`` in every panel (fixed by its place in :data:`METHODS`)."""
+    palette = [f"C{i}" for i in range(10)]
+    if method in METHODS:
+        place = METHODS.index(method)
+    else:  # a method added without a place: stable across runs, unlike hash()
+        place = len(METHODS) + zlib.crc32(method.encode())
+    return palette[place % len(palette)]
+
+
+def _diverged(row: Measurement) -> bool:
+    return not (np.isfinite(row.l1_error) and row.l1_error <= DIVERGED_L1)
+
+
+def _pareto_panel(ax: Any, rows: list[Measurement], scene: str) -> set[str]:
+    """One scene's methods on ``ax``; returns the methods that diverged somewhere."""
+    diverged: set[str] = set()
+    edge = ax.get_xaxis_transform()  # x in seconds, y in axes fractions
+    for method in _methods(rows):
+        mine = [r for r in rows if r.scene == scene and r.method == method]
+        good = [r for r in mine if not _diverged(r)]
+        bad = [r for r in mine if _diverged(r)]
+        style = {"color": method_colour(method), "gid": method}
+        if good:
+            ax.loglog([r.seconds for r in good], [r.l1_error for r in good], "o-", ms=4, **style)
+        if bad:
+            diverged.add(method)
+            ax.plot(
+                [r.seconds for r in bad],
+                [0.97] * len(bad),
+                "^",
+                ms=8,
+                transform=edge,
+                clip_on=False,
+                **{**style, "gid": f"{method}/diverged"},
+            )
+    finite = [r.l1_error for r in rows if r.scene == scene and not _diverged(r)]
+    if finite:
+        ax.set_ylim(min(finite) / 2.0, max(finite) * 2.0)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    return diverged
+
+
+def _methods(rows: list[Measurement]) -> list[str]:
+    """Methods present in ``rows``, in :data:`METHODS` order (others after, in first-seen order)."""
+    seen = list(dict.fromkeys(r.method for r in rows))
+    return [m for m in METHODS if m in seen] + [m for m in seen if m not in METHODS]
+
+
 def pareto_figure(rows: list[Measurement]) -> Any:
-    """Log seconds against log error, one line per method, one panel per scene."""
-    fig, axes = plotting.new_figure(1, len(SCENES), figsize=(12, 4.5))
+    """Log seconds against log error, one line per method, one panel per scene.
+
+    Each method keeps one colour in every panel (:func:`method_colour`). A measurement whose
+    error is not finite or above :data:`DIVERGED_L1` is drawn as a triangle on the top edge at
+    its cost and marked "diverged" in the legend; the error axis is set by the others only.
+    The legend sits outside the panels.
+    """
+    from matplotlib.lines import Line2D
+
+    fig, axes = plotting.new_figure(1, len(SCENES), figsize=(13, 4.5))
+    diverged: set[str] = set()
     for ax, scene in zip(np.atleast_1d(axes), SCENES, strict=True):
-        for method in METHODS:
-            mine = [
-                r
-                for r in rows
-                if r.scene == scene and r.method == method and np.isfinite(r.l1_error)
-            ]
-            if mine:
-                ax.loglog(
-                    [r.seconds for r in mine], [r.l1_error for r in mine], "o-", label=method, ms=4
-                )
+        diverged |= _pareto_panel(ax, rows, scene)
         ax.set_xlabel("seconds (median)")
         ax.set_ylabel("L1 error at τ = 0.5")
-        ax.set_title(f"{scene}: {SCENES[scene]['profile']}, φ0 = {SCENES[scene]['phi0']}")
+        spec = SCENES[scene]
+        ax.set_title(f"{display_name(spec['profile'])}, φ0 = {spec['phi0']}")
         ax.grid(True, which="both", alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=8)
+    handles = [
+        Line2D([], [], color=method_colour(m), marker="o", ms=4, label=m) for m in _methods(rows)
+    ]
+    for handle in handles:
+        if handle.get_label() in diverged:
+            handle.set_label(f"{handle.get_label()} (▲ diverged: error not finite or > 1)")
+    fig.legend(handles=handles, loc="outside right upper", fontsize=8)
     return fig
 
 

@@ -25,6 +25,15 @@ from . import _core, _validate
 #: Names of the built-in shapes.
 PROFILE_NAMES: tuple[str, ...] = tuple(_core.shape_names())
 
+#: How figures and reports name the built-in shapes (identifiers stay in code and files).
+DISPLAY_NAMES: dict[str, str] = {
+    "plug": "plug flow",
+    "simple": "simple shear",
+    "linear": "linear shear",
+    "bagnold": "Bagnold",
+    "shear_band": "shear band",
+}
+
 #: What ``profile=`` accepts: a name, a vectorised shape g(ζ), or explicit values.
 Profile: TypeAlias = str | Callable[[np.ndarray], np.ndarray] | np.ndarray
 
@@ -111,6 +120,12 @@ def bond_probabilities(profile: Profile, k: float, height: int, seed_compat: boo
 
 def _is_array(profile: Profile) -> bool:
     return not (isinstance(profile, str) or callable(profile))
+
+
+def display_name(profile: str) -> str:
+    """The name of a profile for titles and reports: ``"Bagnold"`` for ``"bagnold"``,
+    ``"shear band"`` for ``"shear_band"``; any other label is returned unchanged."""
+    return DISPLAY_NAMES.get(profile, profile)
 
 
 def describe(profile: Profile) -> str:
