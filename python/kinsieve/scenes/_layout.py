@@ -4,7 +4,20 @@ from __future__ import annotations
 
 from typing import Any
 
-from .. import plotting
+import numpy as np
+
+from .. import compare, continuum, exact, plotting
+from ..profiles import display_name
+
+#: How figures name the continuum closures.
+CLOSURE_NAMES = {"automaton": "automaton's exact current", "mean_field": "mean field (thesis)"}
+
+#: Line style of each theory overlay, by closure (readable on every colour of the φ map: a
+#: contrasting outline around each line).
+THEORY_STYLE = {
+    "automaton": {"color": "tab:red", "ls": "-", "lw": 1.4, "outline": "white"},
+    "mean_field": {"color": "black", "ls": "--", "lw": 1.2, "outline": "white"},
+}
 
 
 def add_colorbar(
@@ -24,8 +37,83 @@ def add_colorbar(
 
 
 def panel_label(profile: str, phi0: float) -> str:
-    """A panel title: the profile and φ0."""
-    return f"{profile}, φ0 = {phi0:.0%}"
+    """A panel title: the profile's display name and φ0."""
+    return f"{display_name(profile)}, φ0 = {phi0:.0%}"
+
+
+def closure_name(closure: str) -> str:
+    """The display name of a continuum closure."""
+    return CLOSURE_NAMES.get(closure, closure)
+
+
+def _theory_line(ax: Any, tau: Any, zeta: Any, closure: str, **extra: Any) -> None:
+    from matplotlib import patheffects
+
+    style = dict(THEORY_STYLE[closure])
+    outline = style.pop("outline")
+    effects = [patheffects.withStroke(linewidth=style["lw"] + 1.6, foreground=outline)]
+    ax.plot(tau, zeta, path_effects=effects, **style, **extra)
+
+
+def overlay_exact_shocks(
+    ax: Any, phi0: float, k: float, tau_end: float, closures: tuple[str, ...]
+) -> None:
+    """The closed-form constant-f shocks of a uniform start (``kinsieve.exact``) for each
+    closure, up to ``tau_end``, with their triple point marked."""
+    for closure in closures:
+        t_meet, z_meet = exact.triple_point(phi0, closure=closure, k=k)
+        tau = np.union1d(np.linspace(0.0, tau_end, 2), [min(t_meet, tau_end)])
+        bottom, top = exact.homogeneous_shocks(tau, phi0, closure=closure, k=k)
+        _theory_line(ax, tau, bottom, closure)
+        _theory_line(ax, tau[tau <= t_meet], top[tau <= t_meet], closure)
+        if t_meet <= tau_end:
+            colour = THEORY_STYLE[closure]["color"]
+            ax.plot([t_meet], [z_meet], "o", ms=6, mfc=colour, mec="white", zorder=5)
+
+
+def overlay_continuum_bottom_shock(
+    ax: Any, profile: str, phi0: float, k: float, tau: np.ndarray, cells: int = 400
+) -> None:
+    """The bottom shock of the continuum with the automaton's exact current (where φ, going
+    up from the base, first falls below (1 + φ0)/2), for profiles without a closed form."""
+    sol = continuum.solve(
+        phi0=phi0, profile=profile, k=k, cells=cells, tau=np.asarray(tau), closure="automaton"
+    )
+    bottom = compare.fronts(np.asarray(sol.zeta), np.asarray(sol.phi), phi0)[:, 0]
+    _theory_line(ax, np.asarray(sol.tau), np.where(bottom > 0, bottom, np.nan), "automaton")
+
+
+def theory_legend(figure: Any, drawn: set[str]) -> None:
+    """A figure legend (below the panels, off the data) naming each overlay in ``drawn``:
+    ``"exact"`` (:func:`overlay_exact_shocks` with both closures) and ``"bottom"``
+    (:func:`overlay_continuum_bottom_shock`)."""
+    from matplotlib.lines import Line2D
+
+    def line(closure: str, label: str) -> Line2D:
+        style = {k: v for k, v in THEORY_STYLE[closure].items() if k != "outline"}
+        return Line2D([], [], **style, label=f"{label}, {closure_name(closure)}")
+
+    def point(closure: str) -> Line2D:
+        colour = THEORY_STYLE[closure]["color"]
+        return Line2D(
+            [],
+            [],
+            ls="",
+            marker="o",
+            mfc=colour,
+            mec="white",
+            label=f"triple point, {closure_name(closure)}",
+        )
+
+    handles = []
+    if "exact" in drawn:
+        for closure in ("automaton", "mean_field"):
+            handles += [line(closure, "closed-form shocks"), point(closure)]
+    if "bottom" in drawn:
+        handles.append(line("automaton", "continuum bottom shock"))
+    if handles:
+        ncol = 2 if figure.get_figwidth() < 10 else len(handles)
+        figure.legend(handles=handles, loc="outside lower center", ncol=ncol, fontsize="small")
 
 
 def figure_grid(ncols: int, nrows: int, *, wide: list[float] | None = None, height: float = 3.6):

@@ -10,7 +10,15 @@ from .. import automaton, exact, plotting
 from ..profiles import shape_values
 from . import observe
 from ._context import RunContext
-from ._layout import add_colorbar, figure_grid, panel_label, unique
+from ._layout import (
+    add_colorbar,
+    figure_grid,
+    overlay_continuum_bottom_shock,
+    overlay_exact_shocks,
+    panel_label,
+    theory_legend,
+    unique,
+)
 
 
 def _velocity(profile: str, zeta: np.ndarray) -> np.ndarray:
@@ -20,33 +28,32 @@ def _velocity(profile: str, zeta: np.ndarray) -> np.ndarray:
     return u / u[-1] if u[-1] > 0 else np.ones_like(zeta)
 
 
+#: Profiles whose φ maps carry a theory overlay: closed-form shocks for constant f, the
+#: continuum's bottom shock where f has no closed form but one shock at the base.
+_EXACT_SHOCKS = ("simple",)
+_BOTTOM_SHOCK = ("bagnold", "linear")
+#: Times of the φ(ζ) profiles of the second row (Fig. 4.10), as fractions of the τ range.
+_PROFILE_FRACTIONS = (0.05, 0.15, 0.3, 0.6)
+
+
 def render_evolution(context: RunContext):
     s = context.scene
     panels = s.panels
-    runs = [
-        context.simulate(f"panel{i}", p, phi0, context.tau_max(p))
-        for i, (p, phi0) in enumerate(panels)
-    ]
+    # One τ range for every panel, so panels side by side can be read against each other.
+    tau_end = max(context.tau_max(p) for p, _ in panels)
+    runs = [context.simulate(f"panel{i}", p, phi0, tau_end) for i, (p, phi0) in enumerate(panels)]
     extra_left = 2 if s.show_frequency else 0
     extra_right = int(bool(s.slices_at)) + int(bool(s.profiles_at))
     ncols = extra_left + len(runs) + extra_right
     rows = 2 if s.surfaces else 1
-    figure = figure_grid(ncols, rows, wide=[0.6] * extra_left + [1.0] * (ncols - extra_left))
-    grid = figure.add_gridspec(
-        rows, ncols, width_ratios=[0.6] * extra_left + [1.0] * (ncols - extra_left)
-    )
+    widths = [0.6] * extra_left + [1.0] * (ncols - extra_left)
+    figure = figure_grid(ncols, rows, wide=widths)
+    grid = figure.add_gridspec(rows, ncols, width_ratios=widths)
     figure.suptitle(s.title)
     if s.show_frequency:
-        z = np.linspace(0.0, 1.0, 201)
-        profile = panels[0][0]
-        ax = figure.add_subplot(grid[0, 0])
-        ax.plot(_velocity(profile, z), z)
-        ax.set(xlabel="u / u(1)", ylabel=plotting.ZETA_LABEL, title="A: velocity", ylim=(0, 1))
-        ax = figure.add_subplot(grid[0, 1])
-        ax.plot(s.k * shape_values(profile, z), z)
-        ax.set(xlabel="f = k u'", ylabel=plotting.ZETA_LABEL, title="B: frequency", ylim=(0, 1))
-        ax.set_xlim(0.0, max(s.k * 1.05, 1e-3))
-    contour_axes = []
+        _frequency_panels(figure, grid, panels[0][0], s.k)
+    map_axes = []
+    overlays: set[str] = set()
     for i, (run, (profile, phi0)) in enumerate(zip(runs, panels, strict=True)):
         ax = figure.add_subplot(grid[0, extra_left + i])
         letter = "C: " if s.show_frequency else ""
@@ -58,33 +65,26 @@ def render_evolution(context: RunContext):
             colorbar=False,
             title=letter + panel_label(profile, phi0),
         )
+        overlays |= _overlay_theory(ax, run, profile, s.k)
         for z in s.slices_at:
-            ax.axhline(z, color="white", lw=0.8, ls="--")
-        contour_axes.append(ax)
-    add_colorbar(figure, contour_axes)
+            ax.axhline(z, color="white", lw=0.8, ls=":")
+        map_axes.append(ax)
+    add_colorbar(figure, map_axes)
+    theory_legend(figure, overlays)
     col = extra_left + len(runs)
     if s.slices_at:
-        ax = figure.add_subplot(grid[0, col])
-        for run, (profile, phi0) in zip(runs, panels, strict=True):
-            for z in s.slices_at:
-                ax.plot(run.tau, _slice(run, z), label=f"{panel_label(profile, phi0)}, ζ = {z:g}")
-        ax.set(xlabel=plotting.TAU_LABEL, ylabel="φ", title="slice", ylim=(0, 1))
-        ax.legend(fontsize="small")
+        _slice_panel(figure.add_subplot(grid[0, col]), runs, panels, s.slices_at)
         col += 1
     if s.profiles_at:
         ax = figure.add_subplot(grid[0, col])
-        for run, (profile, phi0) in zip(runs, panels, strict=True):
-            for t in s.profiles_at:
-                j = int(np.argmin(np.abs(run.tau - t)))
-                pairs, zp = observe.pair_average(run.phi[j : j + 1])
-                ax.plot(pairs[0], zp, label=f"{panel_label(profile, phi0)}, τ = {run.tau[j]:.2f}")
-        ax.set(xlabel="φ", ylabel=plotting.ZETA_LABEL, title="profiles", xlim=(0, 1), ylim=(0, 1))
-        ax.legend(fontsize="small")
+        _profile_panel(ax, runs, panels, s.profiles_at, "profiles")
     if s.surfaces:
-        for i, run in enumerate(runs):
-            ax = figure.add_subplot(grid[1, extra_left + i], projection="3d")
-            stride = max(1, len(run.tau) // 120)
-            plotting.phi_surface(run.tau[::stride], run.zeta, run.phi[::stride], ax=ax)
+        times = tuple(round(f * tau_end, 2) for f in _PROFILE_FRACTIONS)
+        for i, (run, panel) in enumerate(zip(runs, panels, strict=True)):
+            ax = figure.add_subplot(grid[1, extra_left + i])
+            _profile_panel(ax, [run], [panel], times, f"{panel_label(*panel)}: φ(ζ) at fixed τ")
+            for t in times:
+                map_axes[i].axvline(t, color="white", lw=0.7, ls=":")
     arrays: dict[str, np.ndarray] = {"zeta": np.asarray(runs[0].zeta)}
     numbers: dict[str, Any] = {"panels": []}
     differences: list[str] = []
@@ -99,9 +99,55 @@ def render_evolution(context: RunContext):
     return figure, arrays, numbers, unique(differences)
 
 
+def _frequency_panels(figure: Any, grid: Any, profile: str, k: float) -> None:
+    """Fig. 4.5 A and B: the velocity and the percolation frequency of ``profile``."""
+    z = np.linspace(0.0, 1.0, 201)
+    ax = figure.add_subplot(grid[0, 0])
+    ax.plot(_velocity(profile, z), z)
+    ax.set(xlabel="u / u(1)", ylabel=plotting.ZETA_LABEL, title="A: velocity", ylim=(0, 1))
+    ax = figure.add_subplot(grid[0, 1])
+    ax.plot(k * shape_values(profile, z), z)
+    ax.set(xlabel="f = k u'", ylabel=plotting.ZETA_LABEL, title="B: frequency", ylim=(0, 1))
+    ax.set_xlim(0.0, max(k * 1.05, 1e-3))
+
+
+def _overlay_theory(ax: Any, run: automaton.Run, profile: str, k: float) -> set[str]:
+    """Draw the theory the thesis reasons with over a φ map; returns what was drawn."""
+    phi0 = run.phi0_realised
+    if not 0.0 < phi0 < 1.0:
+        return set()
+    if profile in _EXACT_SHOCKS:
+        overlay_exact_shocks(ax, phi0, k, float(run.tau[-1]), ("automaton", "mean_field"))
+        return {"exact"}
+    if profile in _BOTTOM_SHOCK:
+        overlay_continuum_bottom_shock(ax, profile, phi0, k, run.tau)
+        return {"bottom"}
+    return set()
+
+
+def _slice_panel(ax: Any, runs: list, panels: list, heights: tuple[float, ...]) -> None:
+    for run, (profile, phi0) in zip(runs, panels, strict=True):
+        for z in heights:
+            ax.plot(run.tau, _slice(run, z), label=f"{panel_label(profile, phi0)}, ζ = {z:g}")
+    ax.set(xlabel=plotting.TAU_LABEL, ylabel="φ", title="slice", ylim=(0, 1))
+    ax.legend(fontsize="small")
+
+
+def _profile_panel(ax: Any, runs: list, panels: list, times: tuple[float, ...], title: str):
+    """φ(ζ) (rows paired) at the records nearest to ``times``, one line per run and time."""
+    several = len(runs) > 1
+    for run, (profile, phi0) in zip(runs, panels, strict=True):
+        for t in times:
+            j = int(np.argmin(np.abs(run.tau - t)))
+            pairs, zp = observe.pair_average(run.phi[j : j + 1])
+            name = f"{panel_label(profile, phi0)}, " if several else ""
+            ax.plot(pairs[0], zp, label=f"{name}τ = {run.tau[j]:.2f}")
+    ax.set(xlabel="φ", ylabel=plotting.ZETA_LABEL, title=title, xlim=(0, 1), ylim=(0, 1))
+    ax.legend(fontsize="small")
+
+
 def _slice(run: automaton.Run, z: float) -> np.ndarray:
-    """φ(τ) at height z: the mean of the two rows whose centres straddle z (adjacent rows, so
-    the even/odd staggering cancels too)."""
+    """φ(τ) at height z: the mean of the two rows whose centres straddle z."""
     row = int(np.clip(np.floor(z * run.height - 0.5), 0, run.height - 2))
     return 0.5 * (run.phi[:, row] + run.phi[:, row + 1])
 
