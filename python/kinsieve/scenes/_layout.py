@@ -41,8 +41,10 @@ def panel_label(profile: str, phi0: float) -> str:
     return f"{display_name(profile)}, φ0 = {phi0:.0%}"
 
 
-def closure_name(closure: str) -> str:
-    """The display name of a continuum closure."""
+def closure_name(closure: str, *, short: bool = False) -> str:
+    """The display name of a continuum closure (``short``: without the source)."""
+    if short:
+        return {"automaton": "exact current", "mean_field": "mean field"}.get(closure, closure)
     return CLOSURE_NAMES.get(closure, closure)
 
 
@@ -83,9 +85,11 @@ def overlay_continuum_bottom_shock(
     _theory_line(ax, np.asarray(sol.tau), np.where(bottom > 0, bottom, np.nan), "automaton")
 
 
-def theory_legend(figure: Any, drawn: set[str]) -> None:
+def theory_legend(
+    figure: Any, drawn: set[str], closures: tuple[str, ...] = ("automaton", "mean_field")
+) -> None:
     """A figure legend (below the panels, off the data) naming each overlay in ``drawn``:
-    ``"exact"`` (:func:`overlay_exact_shocks` with both closures) and ``"bottom"``
+    ``"exact"`` (:func:`overlay_exact_shocks` of ``closures``) and ``"bottom"``
     (:func:`overlay_continuum_bottom_shock`)."""
     from matplotlib.lines import Line2D
 
@@ -107,7 +111,7 @@ def theory_legend(figure: Any, drawn: set[str]) -> None:
 
     handles = []
     if "exact" in drawn:
-        for closure in ("automaton", "mean_field"):
+        for closure in closures:
             handles += [line(closure, "closed-form shocks"), point(closure)]
     if "bottom" in drawn:
         handles.append(line("automaton", "continuum bottom shock"))

@@ -10,9 +10,7 @@ import numpy as np
 from .. import compare, continuum, plotting
 from . import observe
 from ._context import RunContext
-from ._layout import add_colorbar, figure_grid
-
-DIFF_CMAP = plotting.DIFF_CMAP
+from ._layout import THEORY_STYLE, add_colorbar, closure_name, figure_grid
 
 
 def render_comparison(context: RunContext):
@@ -26,9 +24,13 @@ def render_comparison(context: RunContext):
     bins = auto.shape[1]
     factor = max(1, math.ceil(spec.cells / bins))
     closures = spec.closures
-    figure = figure_grid(3, len(closures))
-    grid = figure.add_gridspec(len(closures), 3)
-    figure.suptitle(s.title)
+    ncols = 1 + len(closures)
+    figure = figure_grid(ncols, 2)
+    grid = figure.add_gridspec(2, ncols)
+    figure.suptitle(
+        f"{s.title}\nk = {s.k:g}; automaton {s.height} × {s.columns} (rows paired) and the "
+        f"continuum ({spec.scheme}) with each closure; bottom: their differences"
+    )
     arrays: dict[str, np.ndarray] = {
         "tau": np.asarray(run.tau),
         "zeta": zeta_pairs,
@@ -41,9 +43,7 @@ def render_comparison(context: RunContext):
         "grid": f"{len(run.tau)} times × {bins} row pairs",
     }
     differences: list[str] = []
-    phi_axes, diff_axes = [], []
-    limit = 0.0
-    diffs = {}
+    conts = {}
     for closure in closures:
         sol = continuum.solve(
             phi0=run.phi0_realised,
@@ -55,32 +55,47 @@ def render_comparison(context: RunContext):
             closure=closure,
             init="uniform",
         )
-        cont = compare.block_average(np.asarray(sol.phi), factor)
-        diffs[closure] = (cont, auto - cont)
-        limit = max(limit, float(np.max(np.abs(auto - cont))))
-    limit = max(limit, 1e-6)
-    for r, closure in enumerate(closures):
-        cont, diff = diffs[closure]
-        panels = [
-            (auto, phi_axes, {"title": f"automaton ({s.height}×{s.columns}), rows paired"}),
-            (cont, phi_axes, {"title": f"continuum, {closure}, {spec.scheme}"}),
-            (
-                diff,
-                diff_axes,
-                {
-                    "title": f"difference ({closure})",
-                    "cmap": DIFF_CMAP,
-                    "norm": plotting.phi_norm(-limit, limit),
-                },
-            ),
-        ]
-        for c, (values, axes, style) in enumerate(panels):
-            ax = figure.add_subplot(grid[r, c])
-            plotting.phi_map(run.tau, zeta_pairs, values, ax=ax, colorbar=False, **style)
-            axes.append(ax)
+        conts[closure] = compare.block_average(np.asarray(sol.phi), factor)
+    diff_norm = plotting.difference_norm(np.stack([auto - c for c in conts.values()]))
+    phi_axes = [figure.add_subplot(grid[0, 0])]
+    plotting.phi_map(run.tau, zeta_pairs, auto, ax=phi_axes[0], colorbar=False, title="automaton")
+    l1_ax = figure.add_subplot(grid[1, 0])
+    diff_axes = []
+    for c, closure in enumerate(closures, start=1):
+        cont = conts[closure]
+        diff = auto - cont
+        ax = figure.add_subplot(grid[0, c])
+        plotting.phi_map(
+            run.tau,
+            zeta_pairs,
+            cont,
+            ax=ax,
+            colorbar=False,
+            title=f"continuum, {closure_name(closure)}",
+        )
+        phi_axes.append(ax)
+        ax = figure.add_subplot(grid[1, c])
+        plotting.phi_map(
+            run.tau,
+            zeta_pairs,
+            diff,
+            ax=ax,
+            colorbar=False,
+            cmap=plotting.DIFF_CMAP,
+            norm=diff_norm,
+            title=f"automaton − continuum, {closure_name(closure, short=True)}",
+        )
+        diff_axes.append(ax)
         l1 = np.abs(diff).mean(axis=1)
         # Binomial scatter of a row-pair mean over 2 × columns sites, for scale.
         noise = np.sqrt(2.0 / np.pi * np.clip(cont * (1.0 - cont), 0.0, None) / (2 * s.columns))
+        l1_ax.plot(
+            run.tau,
+            l1,
+            color=THEORY_STYLE[closure]["color"],
+            ls=THEORY_STYLE[closure]["ls"],
+            label=closure_name(closure),
+        )
         numbers["closures"][closure] = {
             "noise_floor_l1": float(noise.mean()),
             "l1_mean_over_tau": float(l1.mean()),
@@ -90,13 +105,23 @@ def render_comparison(context: RunContext):
         }
         arrays[f"continuum_{closure}"] = cont.astype(np.float32)
         arrays[f"difference_{closure}"] = diff.astype(np.float32)
+    floor = numbers["closures"][closures[0]]["noise_floor_l1"]
+    l1_ax.axhline(floor, color="0.5", lw=0.8, ls=":", label="sampling noise (binomial)")
+    l1_ax.set(
+        xlabel=plotting.TAU_LABEL,
+        ylabel="∫|φ automaton − φ continuum| dζ",
+        title="L1 distance",
+        xlim=(float(run.tau[0]), float(run.tau[-1])),
+    )
+    l1_ax.set_ylim(bottom=0.0)
+    l1_ax.legend(fontsize="small", loc="upper left")
     add_colorbar(figure, phi_axes)
     add_colorbar(
         figure,
         diff_axes,
         label="φ automaton − φ continuum",
-        cmap=DIFF_CMAP,
-        norm=plotting.phi_norm(-limit, limit),
+        cmap=plotting.DIFF_CMAP,
+        norm=diff_norm,
     )
     c = numbers["closures"]
     differences.append(

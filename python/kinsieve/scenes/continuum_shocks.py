@@ -9,7 +9,14 @@ import numpy as np
 from .. import continuum, exact, plotting
 from . import observe
 from ._context import RunContext
-from ._layout import add_colorbar, figure_grid, panel_label
+from ._layout import (
+    add_colorbar,
+    closure_name,
+    figure_grid,
+    overlay_exact_shocks,
+    panel_label,
+    theory_legend,
+)
 
 
 def render_continuum(context: RunContext):
@@ -26,6 +33,7 @@ def render_continuum(context: RunContext):
     numbers: dict[str, Any] = {"panels": []}
     differences: list[str] = []
     axes = []
+    drawn: set[str] = set()
     for r, closure in enumerate(closures):
         for c, (profile, phi0) in enumerate(panels):
             tau = np.linspace(0.0, context.tau_max(profile), s.records + 1)
@@ -47,7 +55,7 @@ def render_continuum(context: RunContext):
                 phi,
                 ax=ax,
                 colorbar=False,
-                title=f"{panel_label(profile, phi0)}, {closure}",
+                title=f"{panel_label(profile, phi0)}\n{closure_name(closure)}",
             )
             axes.append(ax)
             arrays[f"{closure}/phi_{c}"] = phi.astype(np.float32)
@@ -57,7 +65,8 @@ def render_continuum(context: RunContext):
             if profile == "simple" and 0 < phi0 < 1:
                 measured = observe.triple_point(np.asarray(sol.tau), phi, phi0)
                 predicted = exact.triple_point(phi0, closure=closure, k=s.k)
-                _shock_lines(ax, phi0, predicted, float(tau[-1]))
+                overlay_exact_shocks(ax, phi0, s.k, float(tau[-1]), (closure,))
+                drawn.add(closure)
                 closed = _closed_form_cells(sol, phi0, closure, s.k)
                 l1 = np.abs(phi - closed).mean(axis=1)
                 entry.update(
@@ -75,10 +84,12 @@ def render_continuum(context: RunContext):
                     )
             numbers["panels"].append(entry)
     add_colorbar(figure, axes)
+    theory_legend(figure, {"exact"} if drawn else set(), closures=tuple(sorted(drawn)))
     if any(p == "simple" for p, _ in panels) and "mean_field" in closures:
         differences.append(
             "Shocks captured by a finite-volume scheme (no breakdown at the first shock, "
-            "unlike the thesis's finite differences); black lines: closed-form shocks."
+            "unlike the thesis's finite differences); lines: the closed-form shocks of each "
+            "panel's closure, dots: their triple point."
         )
     return figure, arrays, numbers, differences
 
@@ -92,11 +103,3 @@ def _closed_form_cells(sol: Any, phi0: float, closure: str, k: float) -> np.ndar
             for t in sol.tau
         ]
     )
-
-
-def _shock_lines(ax: Any, phi0: float, meeting: tuple[float, float], tau_end: float) -> None:
-    """Closed-form constant-f fronts: straight to the triple point, then one stationary shock."""
-    t_meet, z_meet = meeting
-    ax.plot([0.0, t_meet], [0.0, z_meet], "k-", lw=1.2)
-    ax.plot([0.0, t_meet], [1.0, z_meet], "k-", lw=1.2)
-    ax.plot([t_meet, max(tau_end, t_meet)], [z_meet, z_meet], "k-", lw=1.2)
