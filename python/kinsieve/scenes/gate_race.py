@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 
 from .. import _core, gates, plotting
-from ..profiles import shape_values
+from ..profiles import display_name, shape_values
 from ._context import RunContext
-from ._layout import add_colorbar, figure_grid
+from ._layout import THEORY_STYLE, add_colorbar, closure_name, figure_grid
 from .model import ContinuumSpec
 
 #: Stated tolerance of the mirror test in the report, in standard errors.
@@ -128,104 +128,36 @@ def render_gate_race(context: RunContext):
         evolutions[species] = context.simulate(
             f"evolution/{species}", first, 0.5, tau_end, init=lattice
         )
-    n_race = len(s.profiles)
-    figure = figure_grid(max(2, n_race), 3, height=3.4)
-    grid = figure.add_gridspec(3, 2 * max(2, n_race))
+    figure = figure_grid(2, 2, wide=[1.6, 1.6], height=4.2)
+    grid = figure.add_gridspec(2, 2)
     figure.suptitle(s.title)
-    half = max(2, n_race)
     top_axes = []
     for col, species in enumerate(gates.SPECIES):
-        ax = figure.add_subplot(grid[0, col * half : (col + 1) * half])
+        ax = figure.add_subplot(grid[0, col])
         run = evolutions[species]
-        verb = "rising" if species == "large" else "sinking"
         plotting.phi_map(
-            run.tau, run.zeta, run.phi, ax=ax, colorbar=False, title=f"{species} {verb}, {first}"
+            run.tau,
+            run.zeta,
+            run.phi,
+            ax=ax,
+            colorbar=False,
+            title=f"{_MOTION[species]}, {display_name(first)} (dots: {spec.passed:.0%} past d)",
         )
-        ax.plot(curves[first][species]["tau"], heights, "w.", ms=6, label="90% gate passed")
-        ax.legend(loc="upper right", fontsize="small")
+        ax.plot(curves[first][species]["tau"], heights, "o", ms=4, mfc="white", mec="black")
         top_axes.append(ax)
     add_colorbar(figure, top_axes)
-    ax = figure.add_subplot(grid[1, 1 : 2 * half - 1])
-    colours = {"large": "tab:blue", "small": "tab:orange"}
-    for species in gates.SPECIES:
-        c = curves[first][species]
-        ax.errorbar(
-            heights,
-            c["tau"],
-            yerr=c["tau_se"],
-            fmt="o-",
-            color=colours[species],
-            label=f"{species} ({'rising' if species == 'large' else 'sinking'}), automaton",
-        )
-        for closure in closures:
-            style = "-" if closure == "automaton" else ":"
-            ax.plot(
-                heights,
-                c[f"continuum_{closure}"],
-                style,
-                color=colours[species],
-                alpha=0.7,
-                label=f"{species}, continuum ({closure})",
-            )
-    ax.set(
-        xlabel="gate height d",
-        ylabel=f"τ for {spec.passed:.0%} past d",
-        xlim=(0, 1),
-        title=f"{spec.passed:.0%} gate times, {first} (thesis layout)",
-    )
-    ax.legend(fontsize="small", ncol=2)
+    _gate_time_panel(figure.add_subplot(grid[1, 0]), curves[first], heights, closures, spec)
+    ax = figure.add_subplot(grid[1, 1])
     numbers: dict[str, Any] = {"heights": heights.tolist(), "profiles": {}}
     differences: list[str] = []
     mirror = _mirror_pairs(spec.heights)
-    for col, profile in enumerate(s.profiles):
-        ax = figure.add_subplot(grid[2, 2 * col : 2 * col + 2] if n_race > 1 else grid[2, :])
+    for profile in s.profiles:
         large, small = curves[profile]["large"], curves[profile]["small"]
-        distance_large, distance_small = heights, 1.0 - heights
-        ax.errorbar(
-            distance_large,
-            large["tau"],
-            yerr=large["tau_se"],
-            fmt="o",
-            color=colours["large"],
-            label="large rising",
-        )
-        ax.errorbar(
-            distance_small,
-            small["tau"],
-            yerr=small["tau_se"],
-            fmt="s",
-            mfc="none",
-            color=colours["small"],
-            label="small sinking",
-        )
-        if "continuum_automaton" in large:
-            order = np.argsort(distance_small)
-            ax.plot(
-                distance_large, large["continuum_automaton"], "-", color=colours["large"], alpha=0.6
-            )
-            ax.plot(
-                distance_small[order],
-                small["continuum_automaton"][order],
-                "--",
-                color=colours["small"],
-                alpha=0.6,
-            )
-        if "small_flipped" in curves[profile]:
-            fl = curves[profile]["small_flipped"]
-            ax.plot(
-                distance_small, fl["tau"], "+", color="0.3", ms=9, label="small sinking, f(1 - ζ)"
-            )
-        ax.set(
-            xlabel="distance from the starting wall",
-            ylabel="τ",
-            title=f"race: {profile}",
-            xlim=(0, 1),
-        )
-        ax.legend(fontsize="small")
         flipped = curves[profile].get("small_flipped")
         entry, diff = _race_numbers(profile, large, small, flipped, mirror, heights)
         numbers["profiles"][profile] = entry
         differences.extend(diff)
+    _mirror_panel(ax, curves, mirror, heights)
     arrays: dict[str, np.ndarray] = {"heights": heights}
     for profile, by_species in curves.items():
         for species, entry in by_species.items():
@@ -236,6 +168,87 @@ def render_gate_race(context: RunContext):
         arrays[f"evolution/{species}/phi"] = np.asarray(run.phi, dtype=np.float32)
     arrays["zeta"] = np.asarray(evolutions["large"].zeta)
     return figure, arrays, numbers, differences
+
+
+_MOTION = {"large": "large rising", "small": "small sinking"}
+_SPECIES_COLOURS = {"large": "tab:blue", "small": "tab:orange"}
+
+
+def _gate_time_panel(ax: Any, curves: dict, heights: np.ndarray, closures, spec) -> None:
+    """The thesis's layout: τ to pass each gate against its height, both species, with the
+    continuum of each closure as labelled lines."""
+    for species in gates.SPECIES:
+        c = curves[species]
+        colour = _SPECIES_COLOURS[species]
+        ax.errorbar(
+            heights,
+            c["tau"],
+            yerr=c["tau_se"],
+            fmt="o",
+            ms=4,
+            color=colour,
+            label=f"{species}, automaton (± SE)",
+        )
+        for closure in closures:
+            ax.plot(
+                heights,
+                c[f"continuum_{closure}"],
+                THEORY_STYLE[closure]["ls"],
+                color=colour,
+                label=f"{species}, continuum ({closure_name(closure, short=True)})",
+            )
+    ax.set(
+        xlabel="gate height d",
+        ylabel=f"τ for {spec.passed:.0%} past d",
+        xlim=(0, 1),
+        title=f"{spec.passed:.0%} gate times (thesis layout)",
+    )
+    ax.legend(fontsize="small", ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
+
+
+def _relative(first: dict, second: dict, mirror) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distance, (τ₁(d) − τ₂(1 − d)) / τ₂(1 − d) and its standard error, at mirror pairs."""
+    i, j = (np.array(idx, dtype=int) for idx in zip(*mirror, strict=True))
+    a, b = first["tau"][i], second["tau"][j]
+    se = np.hypot(first["tau_se"][i], second["tau_se"][j]) / b
+    return i, (a - b) / b, se
+
+
+def _mirror_panel(ax: Any, curves: dict, mirror, heights: np.ndarray) -> None:
+    """The symmetry test of every shear in one panel: how much later the small sinking a
+    distance reach it than the large rising the same distance (0: mirror images)."""
+    ax.axhline(0.0, color="0.4", lw=0.8)
+    for n, (profile, by_species) in enumerate(curves.items()):
+        colour = f"C{n + 2}"
+        i, rel, se = _relative(by_species["large"], by_species["small"], mirror)
+        ax.errorbar(
+            heights[i],
+            100 * rel,
+            yerr=100 * se,
+            fmt="o-",
+            ms=4,
+            color=colour,
+            label=display_name(profile),
+        )
+        if "small_flipped" in by_species:
+            i, rel, se = _relative(by_species["large"], by_species["small_flipped"], mirror)
+            ax.errorbar(
+                heights[i],
+                100 * rel,
+                yerr=100 * se,
+                fmt="s--",
+                ms=5,
+                mfc="none",
+                color=colour,
+                label=f"{display_name(profile)}, small under f(1 − ζ)",
+            )
+    ax.set(
+        xlabel="distance from the starting wall",
+        ylabel="(τ large − τ small) / τ small, %\n(hollow: small under the flipped f)",
+        xlim=(0, 1),
+        title="mirror test: large rising a distance against small sinking it",
+    )
+    ax.legend(fontsize="small", ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
 
 
 def _mirror_rows(first, second, mirror, heights):
