@@ -130,13 +130,16 @@ def render_comparison(context: RunContext):
     )
     if "automaton" in c and "mean_field" in c:
         a, m = c["automaton"], c["mean_field"]
-        closer = "automaton" if a["l1_mean_over_tau"] < m["l1_mean_over_tau"] else "mean_field"
+        closer = "exact current" if a["l1_mean_over_tau"] < m["l1_mean_over_tau"] else "mean field"
         differences.append(
             f"Mean L1 distance to the automaton: {a['l1_mean_over_tau']:.4f} with the "
             f"automaton's exact current (worst {a['l1_max_over_tau']:.4f} at τ = "
             f"{a['tau_of_l1_max']:.2f}), {m['l1_mean_over_tau']:.4f} with the thesis's "
             f"mean-field flux (worst {m['l1_max_over_tau']:.4f} at τ = "
             f"{m['tau_of_l1_max']:.2f}); sampling noise alone gives about "
-            f"{a['noise_floor_l1']:.4f}. The {closer} closure is closer."
+            f"{a['noise_floor_l1']:.4f}. The closure with the {closer} is closer. The excess "
+            "over the noise is systematic: the automaton's shocks at finite N are smeared "
+            "by the diffusive wandering of each column's shock, which the continuum does not "
+            "have."
         )
     return figure, arrays, numbers, differences

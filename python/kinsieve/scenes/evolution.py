@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from .. import automaton, exact, plotting
-from ..profiles import shape_values
+from ..profiles import display_name, shape_values
 from . import observe
 from ._context import RunContext
 from ._layout import (
@@ -88,12 +88,11 @@ def render_evolution(context: RunContext):
     arrays: dict[str, np.ndarray] = {"zeta": np.asarray(runs[0].zeta)}
     numbers: dict[str, Any] = {"panels": []}
     differences: list[str] = []
-    for i, (run, (profile, phi0)) in enumerate(zip(runs, panels, strict=True)):
+    for i, (run, (profile, _)) in enumerate(zip(runs, panels, strict=True)):
         arrays[f"tau_{i}"] = np.asarray(run.tau)
         arrays[f"phi_{i}"] = np.asarray(run.phi, dtype=np.float32)
-        entry, diff = _evolution_numbers(run, profile, phi0, s.k)
-        numbers["panels"].append(entry)
-        differences.extend(diff)
+        numbers["panels"].append(_evolution_numbers(run, profile, s.k))
+    differences += _evolution_differences(numbers["panels"], s.height, s.k)
     for run, (profile, _) in zip(runs, panels, strict=True):
         differences.extend(_slice_notes(run, profile, s.slices_at))
     return figure, arrays, numbers, unique(differences)
@@ -129,7 +128,7 @@ def _slice_panel(ax: Any, runs: list, panels: list, heights: tuple[float, ...]) 
     for run, (profile, phi0) in zip(runs, panels, strict=True):
         for z in heights:
             ax.plot(run.tau, _slice(run, z), label=f"{panel_label(profile, phi0)}, ζ = {z:g}")
-    ax.set(xlabel=plotting.TAU_LABEL, ylabel="φ", title="slice", ylim=(0, 1))
+    ax.set(xlabel=plotting.TAU_LABEL, ylabel="φ", title="φ(τ) at fixed height", ylim=(0, 1))
     ax.legend(fontsize="small")
 
 
@@ -158,7 +157,7 @@ def _slice_notes(run: automaton.Run, profile: str, heights: tuple[float, ...]) -
     for z in heights:
         if abs(z - run.phi0_realised) <= 1.0 / run.height:
             notes.append(
-                f"{profile}, φ0 = {run.phi0_realised:.0%}: the slice at ζ = {z:g} ends on the "
+                f"{panel_label(profile, run.phi0_realised)}: the slice at ζ = {z:g} ends on the "
                 f"interface of the segregated state (small below, large above), so it reads "
                 f"{_slice(run, z)[-1]:.2f} there: the dip and 'return to the initial value' the "
                 "thesis sees is the mixture draining and then the interface arriving, not the "
@@ -167,7 +166,7 @@ def _slice_notes(run: automaton.Run, profile: str, heights: tuple[float, ...]) -
     return notes
 
 
-def _evolution_numbers(run: automaton.Run, profile: str, phi0: float, k: float):
+def _evolution_numbers(run: automaton.Run, profile: str, k: float) -> dict[str, Any]:
     pairs, _ = observe.pair_average(run.phi)
     degree = observe.segregation_degree(pairs)
     frozen_tau = run.k * run.steps_taken / (2.0 * run.height) if run.stopped_early else None
@@ -179,8 +178,7 @@ def _evolution_numbers(run: automaton.Run, profile: str, phi0: float, k: float):
         "tau_90_segregated": observe.first_time(run.tau, degree, 0.9),
         "tau_fully_segregated": frozen_tau,
     }
-    differences = []
-    if profile == "simple" and 0 < phi0 < 1:
+    if profile == "simple" and 0 < run.phi0_realised < 1:
         tau_meet, _ = observe.triple_point(run.tau, pairs, run.phi0_realised)
         predicted, _ = exact.triple_point(run.phi0_realised, closure="automaton", k=k)
         entry.update(
@@ -188,18 +186,43 @@ def _evolution_numbers(run: automaton.Run, profile: str, phi0: float, k: float):
             triple_point_tau_mean_field=1.0,
             triple_point_tau_exact_current=predicted,
         )
+    return entry
+
+
+def _listing(entries: list[dict[str, Any]], key: str) -> str:
+    """``0.720, 0.717 (φ0 = 30%, 50%)``: one value per panel, then the panels."""
+    values = ", ".join(f"{e[key]:.3f}" for e in entries)
+    phi0s = ", ".join(f"{e['phi0']:.0%}" for e in entries)
+    return f"{values} (φ0 = {phi0s})"
+
+
+def _evolution_differences(entries: list[dict[str, Any]], height: int, k: float) -> list[str]:
+    """Where the panels differ from the thesis: one sentence per fact, all panels in it."""
+    differences = []
+    simple = [e for e in entries if "triple_point_tau" in e]
+    if simple:
         differences.append(
-            f"Simple shear, φ0 = {phi0:.0%}: the shocks meet at τ = {tau_meet:.3f}, not at "
-            f"the thesis's τ = 1 (t = t_c). The automaton's current is that of the "
-            f"sublattice-parallel TASEP, which puts the meeting at τ = {predicted:.3f} for "
-            f"k = {k:g}; the mean-field flux φ(1 - φ) holds only as k → 0. (The meeting height "
-            "is φ0 by conservation.)"
+            f"Simple shear: the shocks meet at τ = {_listing(simple, 'triple_point_tau')}, not "
+            "at the thesis's τ = 1 (t = t_c). The automaton's current is that of the "
+            "sublattice-parallel TASEP, which puts the meeting at τ = "
+            f"{_listing(simple, 'triple_point_tau_exact_current')} for k = {k:g}; the "
+            "mean-field flux φ(1 - φ) holds only as k → 0. The meeting height is φ0 by "
+            "conservation."
         )
-    if profile in ("linear", "bagnold", "shear_band") and frozen_tau is not None:
-        differences.append(
-            f"{profile}, φ0 = {phi0:.0%}: every column of this {run.height}-row lattice was "
-            f"fully segregated, so the run stopped, at τ = {frozen_tau:.2f}. f vanishes only at "
-            "a wall, and every bond of a finite column has f > 0, so complete segregation is "
-            "reached in finite time; the thesis says it is never reached."
-        )
-    return entry, differences
+    for profile in unique([e["profile"] for e in entries]):
+        frozen = [
+            e
+            for e in entries
+            if e["profile"] == profile
+            and e["tau_fully_segregated"] is not None
+            and profile in ("linear", "bagnold", "shear_band")
+        ]
+        if frozen:
+            differences.append(
+                f"{display_name(profile)}: every column of this {height}-row lattice was fully "
+                f"segregated, so the run stopped, at τ = "
+                f"{_listing(frozen, 'tau_fully_segregated')}. f vanishes only at a wall and "
+                "every bond of a finite column has f > 0, so complete segregation is reached "
+                "in finite time; the thesis says it is never reached."
+            )
+    return differences

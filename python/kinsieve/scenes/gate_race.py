@@ -154,9 +154,16 @@ def render_gate_race(context: RunContext):
     for profile in s.profiles:
         large, small = curves[profile]["large"], curves[profile]["small"]
         flipped = curves[profile].get("small_flipped")
-        entry, diff = _race_numbers(profile, large, small, flipped, mirror, heights)
-        numbers["profiles"][profile] = entry
-        differences.extend(diff)
+        numbers["profiles"][profile] = _race_numbers(
+            profile, large, small, flipped, mirror, heights
+        )
+    differences += _race_differences(numbers["profiles"])
+    if "automaton" in closures:
+        cells = (s.continuum or ContinuumSpec()).cells
+        gap = _continuum_gap(curves, "automaton", s.height, cells)
+        if gap is not None:
+            numbers["continuum_gap"] = gap
+            differences.append(_gap_sentence(gap))
     _mirror_panel(ax, curves, mirror, heights)
     arrays: dict[str, np.ndarray] = {"heights": heights}
     for profile, by_species in curves.items():
@@ -274,45 +281,102 @@ def _mirror_rows(first, second, mirror, heights):
     return rows, max(finite, default=math.nan)
 
 
-def _race_numbers(profile, large, small, flipped, mirror, heights):
+def _race_numbers(profile, large, small, flipped, mirror, heights) -> dict[str, Any]:
     """Mirror test: large at d against small at 1 - d, in standard errors."""
     rows, worst = _mirror_rows(large, small, mirror, heights)
-    symmetric = bool(worst <= MIRROR_SE)
     entry: dict[str, Any] = {
         "mirror": rows,
         "max_difference_in_se": worst,
-        "mirror_images": symmetric,
+        "mirror_images": bool(worst <= MIRROR_SE),
         "large_first_at": [r["distance"] for r in rows if r["difference_in_se"] < -MIRROR_SE],
         "small_first_at": [r["distance"] for r in rows if r["difference_in_se"] > MIRROR_SE],
     }
     if flipped is not None:
         _, worst_flipped = _mirror_rows(large, flipped, mirror, heights)
         entry["max_difference_in_se_against_flipped_profile"] = worst_flipped
+    return entry
+
+
+def _names(profiles) -> str:
+    return ", ".join(display_name(p) for p in profiles)
+
+
+def _race_differences(entries: dict[str, dict[str, Any]]) -> list[str]:
+    """The mirror test in words: one sentence for the symmetric shears, one per other shear,
+    and the reason once."""
+    symmetric = {p: e for p, e in entries.items() if e["mirror_images"]}
+    other = {p: e for p, e in entries.items() if not e["mirror_images"]}
     differences = []
     if symmetric:
+        worst = ", ".join(f"{e['max_difference_in_se']:.1f}" for e in symmetric.values())
         differences.append(
-            f"{profile}: the large-rising and small-sinking gate curves are mirror images "
-            f"(large at d against small at 1 - d: at most {worst:.1f} standard errors apart, "
-            f"tolerance {MIRROR_SE:g}), so neither species is faster. Swapping the species and "
-            "flipping the column is a symmetry of the rule, and this profile is symmetric "
-            "about ζ = 1/2."
+            f"{_names(symmetric)}: the large-rising and small-sinking gate curves are mirror "
+            f"images (large at d against small at 1 - d: at most {worst} standard errors "
+            f"apart, tolerance {MIRROR_SE:g}), so neither species is faster. Swapping the "
+            "species and flipping the column is a symmetry of the rule, and these profiles "
+            "are symmetric about ζ = 1/2."
         )
-    else:
-        lead = ", ".join(f"{d:g}" for d in entry["large_first_at"]) or "none"
-        trail = ", ".join(f"{d:g}" for d in entry["small_first_at"]) or "none"
-        text = (
-            f"{profile}: the curves are not mirror images (up to {worst:.0f} standard errors "
-            f"apart). The large are faster over distances {lead}; the small over {trail}; the "
-            "rest are ties."
+    for profile, e in other.items():
+        lead = ", ".join(f"{d:g}" for d in e["large_first_at"]) or "none"
+        trail = ", ".join(f"{d:g}" for d in e["small_first_at"]) or "none"
+        differences.append(
+            f"{display_name(profile)}: the curves are not mirror images (up to "
+            f"{e['max_difference_in_se']:.0f} standard errors apart). The large are faster "
+            f"over distances {lead}; the small over {trail}; the rest are ties."
         )
-        if flipped is not None:
-            text += (
-                " This is the profile, not the species: the small sinking under the flipped "
-                f"profile f(1 - ζ) take the large-rising times to within "
-                f"{entry['max_difference_in_se_against_flipped_profile']:.1f} standard errors. "
-                "The large start where f is "
-                f"{'largest' if profile in ('bagnold', 'linear') else 'smallest'}, the small "
-                "where it is smallest."
-            )
-        differences.append(text)
-    return entry, differences
+    flipped = {
+        p: e for p, e in other.items() if "max_difference_in_se_against_flipped_profile" in e
+    }
+    if flipped:
+        within = ", ".join(
+            f"{e['max_difference_in_se_against_flipped_profile']:.1f} ({display_name(p)})"
+            for p, e in flipped.items()
+        )
+        differences.append(
+            "This is the profile, not the species: the small sinking under the flipped "
+            f"profile f(1 - ζ) take the large-rising times to within {within} standard "
+            "errors. Under these shears f is largest at the bottom, where the large start, and "
+            "smallest at the top, where the small start."
+        )
+    return differences
+
+
+def _continuum_gap(curves, closure: str, height: int, cells: int) -> dict[str, Any] | None:
+    """How far the continuum's gate times (``closure``) are from the automaton's, per shear:
+    the range of (τ automaton − τ continuum) / τ continuum over the gates and species."""
+    key = f"continuum_{closure}"
+    gaps: dict[str, list[float]] = {}
+    for profile, by_species in curves.items():
+        for species in gates.SPECIES:
+            c = by_species[species]
+            if key not in c:
+                return None
+            rel = (c["tau"] - c[key]) / c[key]
+            gaps.setdefault(profile, []).extend(rel[np.isfinite(rel)].tolist())
+    ranges = {p: (min(g), max(g)) for p, g in gaps.items() if g}
+    return {"closure": closure, "height": height, "cells": cells, "relative_gap": ranges}
+
+
+def _gap_sentence(gap: dict[str, Any]) -> str:
+    parts = ", ".join(
+        f"{display_name(p)} {100 * lo:+.0f}% to {100 * hi:+.0f}%"
+        for p, (lo, hi) in gap["relative_gap"].items()
+    )
+    early = all(hi < 0 for _, hi in gap["relative_gap"].values())
+    if not early:
+        return (
+            "The continuum with the automaton's exact current does not give the automaton's "
+            f"gate times at N = {gap['height']} rows: (τ automaton − τ continuum) / τ "
+            f"continuum over the gates of both species is {parts}."
+        )
+    return (
+        f"The continuum with the automaton's exact current does not give the automaton's gate "
+        f"times at N = {gap['height']} rows: (τ automaton − τ continuum) / τ continuum over "
+        f"the gates of both species is {parts}. The gap is a finite-size effect, not the "
+        "closure: each column of the automaton is a finite exclusion process whose shocks "
+        "wander diffusively, so the ensemble profile is the sharp continuum solution smeared "
+        "over the spread of shock positions (a width ∝ N^(-1/2) in ζ). A 90% mark is reached "
+        "when the leading tail of that spread gets there, so the automaton passes gates early, "
+        "by an amount that depends on the gate and shrinks as N^(-1/2); the continuum is the "
+        "N → ∞ limit."
+    )

@@ -1,0 +1,79 @@
+"""report.md: readable columns defined once, thesis sections only for the thesis's scenes."""
+
+import re
+
+import pytest
+
+from kinsieve import scenes
+from kinsieve.scenes import report
+
+
+@pytest.fixture(scope="module")
+def reports(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    mine = scenes.Scene(
+        name="my_study",
+        title="Mixing under simple shear, two fractions",
+        kind="evolution",
+        profiles=("simple",),
+        phi0=(0.3, 0.6),
+        height=20,
+        columns=256,
+    )
+    thesis = scenes.builtin("fig4_06").sized(True)
+    written = {}
+    for label, scene in (("mine", mine), ("thesis", thesis)):
+        result = scenes.render(scene, out / label, seed=3, progress=False)
+        path = scenes.write_report(
+            [result], out / label / "report.md", quick=True, seed=3, elapsed=1.0
+        )
+        written[label] = path.read_text(encoding="utf-8")
+    return written
+
+
+def test_a_user_scene_report_has_its_own_title_and_no_thesis_sections(reports):
+    text = reports["mine"]
+    assert text.startswith("# Mixing under simple shear, two fractions\n")
+    assert "thesis figures" not in text
+    assert "Thesis:" not in text
+    assert "differs from the thesis" not in text
+    assert "Notes:" in text  # the triple-point note is still worth reading
+
+
+def test_the_thesis_report_quotes_the_thesis(reports):
+    text = reports["thesis"]
+    assert text.startswith("# kinsieve: the thesis figures of chapter 4, regenerated\n")
+    assert "Thesis:" in text
+    assert "Where this differs from the thesis:" in text
+
+
+@pytest.mark.parametrize("which", ["mine", "thesis"])
+def test_columns_are_readable_and_defined_once(reports, which):
+    text = reports[which]
+    header = next(line for line in text.splitlines() if line.startswith("| shear"))
+    for identifier in ("segregation_at_end", "tau_90_segregated", "phi0", "triple_point"):
+        assert identifier not in header
+    heading, definition = report.COLUMNS["segregation_at_end"]
+    assert heading in header
+    assert text.count(definition) == 1
+    assert "degree of segregation" in definition
+    assert report.COLUMNS["tau_90_segregated"][1] in text
+
+
+def test_sentences_are_not_repeated_per_panel(reports):
+    bullets = [line for line in reports["mine"].splitlines() if line.startswith("- ")]
+    assert len(bullets) == len(set(bullets))
+    assert sum("sublattice-parallel TASEP" in b for b in bullets) == 1
+    assert re.search(r"τ = [0-9.]+, [0-9.]+ \(φ0 = 30%, 60%\)", reports["mine"])
+
+
+def test_no_plus_minus_zero():
+    assert report._with_se(0.25, 0.0) == "0.25"
+    assert report._with_se(0.25, 0.004) == "0.25 ± 0.004"
+
+
+def test_every_table_key_has_a_definition():
+    for heading, definition in report.COLUMNS.values():
+        assert heading
+        assert definition
+        assert "|" not in heading + definition  # would break a Markdown table
