@@ -1,9 +1,11 @@
 """Put an automaton run and a continuum solution on one grid and measure how far apart they are.
 
-The automaton's row profiles oscillate between even and odd rows (the sending and receiving
-sublattices of the brick-wall update carry densities ρ ± J/2), so rows are averaged in adjacent
-pairs (0, 1), (2, 3), ... before comparing; the continuum's cell averages are integrated over
-the same pairs of rows. Times must match: solve the continuum at ``run.tau``
+Rows are averaged in adjacent pairs (0, 1), (2, 3), ... before comparing, and the continuum's
+cell averages are integrated over the same pairs of rows. This only halves the resolution (and
+the sampling noise of each value): the column-averaged φ does not stagger between even and odd
+rows. At every step half of the columns try the even bonds and half the odd ones, so the
+densities ρ ± J/2 of the sending and receiving sublattices, which a single column in one phase
+shows, average out over the ensemble. Times must match: solve the continuum at ``run.tau``
 (:func:`continuum_for` does that with the run's own profile, k and start).
 
 Fronts: the bottom front is where φ, going up from the base, first falls below ``(1 + φ0)/2``

@@ -14,7 +14,8 @@ from .. import compare
 
 
 def pair_average(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Average rows (2j, 2j+1), removing the sublattice staggering of the automaton.
+    """Average rows (2j, 2j+1): half the resolution, half the sampling variance per value
+    (column-averaged φ has no even/odd staggering to remove; see :mod:`kinsieve.compare`).
 
     Returns
     -------
