@@ -10,6 +10,7 @@ import numpy as np
 
 from . import _core, _memory, _validate, plotting
 from ._progress import progress_bar
+from ._repr import summary
 from .profiles import Profile, bond_probabilities, describe
 
 if TYPE_CHECKING:
@@ -90,6 +91,23 @@ class Run:
     stopped_early: bool
     elapsed: float
     threads: int | None
+
+    def __repr__(self) -> str:
+        return summary(
+            self,
+            (
+                "profile",
+                "height",
+                "columns",
+                "phi0_realised",
+                "k",
+                "init",
+                "seed",
+                "steps_taken",
+                "stopped_early",
+                "phi",
+            ),
+        )
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
         """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import continuum, plotting
+from ._repr import summary
 from .profiles import PROFILE_NAMES
 
 if TYPE_CHECKING:
@@ -64,6 +65,9 @@ class Comparison:
     fronts_continuum: np.ndarray
     phi0: float
     height: int
+
+    def __repr__(self) -> str:
+        return summary(self, ("height", "phi0", "mean_l1", "automaton"))
 
     @property
     def front_gap_rows(self) -> np.ndarray:

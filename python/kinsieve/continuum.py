@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _core, _validate, plotting
+from ._repr import summary
 from .profiles import PROFILE_NAMES, Profile, describe, frequencies
 
 if TYPE_CHECKING:
@@ -96,6 +97,11 @@ class Solution:
     closure: str
     init: str
     elapsed: float
+
+    def __repr__(self) -> str:
+        return summary(
+            self, ("profile", "velocity", "closure", "scheme", "cells", "phi0", "k", "init", "phi")
+        )
 
     @property
     def mass(self) -> np.ndarray:

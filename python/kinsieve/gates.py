@@ -27,6 +27,7 @@ import numpy as np
 
 from . import _core, _validate
 from ._progress import progress_bar
+from ._repr import summary
 from .profiles import Profile, bond_probabilities, describe
 
 if TYPE_CHECKING:
@@ -123,6 +124,25 @@ class GateResult:
     stop: str
     elapsed: float
     threads: int | None
+
+    def __repr__(self) -> str:
+        return summary(
+            self,
+            (
+                "species",
+                "profile",
+                "method",
+                "k",
+                "height",
+                "columns",
+                "contaminant",
+                "passed",
+                "gates",
+                "stop",
+                "notes",
+            ),
+            times=None,
+        )
 
     def plot(self, ax: Axes | None = None, **style: Any) -> Axes:
         """Gate curve: τ at which each gate is passed (across) against the gate height d (up).
