@@ -44,7 +44,7 @@ class Comparison:
     automaton, continuum : (n, m) float64
         Pair-averaged φ of the run and of the solution.
     l1 : (n,) float64
-        ∫ |automaton - continuum| dζ at each time.
+        ∫ abs(automaton - continuum) dζ at each time.
     mean_l1 : float
         Mean of ``l1`` over the times.
     fronts_automaton, fronts_continuum : (n, 2) float64
@@ -71,7 +71,7 @@ class Comparison:
 
     @property
     def front_gap_rows(self) -> np.ndarray:
-        """(n, 2) |front difference| in rows (bottom, top)."""
+        """(n, 2) absolute difference of the fronts, in rows (bottom, top)."""
         return np.abs(self.fronts_automaton - self.fronts_continuum) * self.height
 
     def plot(self, fig: Figure | None = None) -> Figure:
