@@ -57,14 +57,7 @@ def render_evolution(context: RunContext):
     for i, (run, (profile, phi0)) in enumerate(zip(runs, panels, strict=True)):
         ax = figure.add_subplot(grid[0, extra_left + i])
         letter = "C: " if s.show_frequency else ""
-        plotting.phi_map(
-            run.tau,
-            run.zeta,
-            run.phi,
-            ax=ax,
-            colorbar=False,
-            title=letter + panel_label(profile, phi0),
-        )
+        run.plot(ax=ax, colorbar=False, title=letter + panel_label(profile, phi0))
         overlays |= _overlay_theory(ax, run, profile, s.k)
         for z in s.slices_at:
             ax.axhline(z, color="white", lw=0.8, ls=":")

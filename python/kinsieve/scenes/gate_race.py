@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core, gates, plotting
+from .. import _core, gates
 from ..profiles import display_name, shape_values
 from ._context import RunContext
 from ._layout import THEORY_STYLE, add_colorbar, closure_name, figure_grid
@@ -135,10 +135,7 @@ def render_gate_race(context: RunContext):
     for col, species in enumerate(gates.SPECIES):
         ax = figure.add_subplot(grid[0, col])
         run = evolutions[species]
-        plotting.phi_map(
-            run.tau,
-            run.zeta,
-            run.phi,
+        run.plot(
             ax=ax,
             colorbar=False,
             title=f"{_MOTION[species]}, {display_name(first)} (dots: {spec.passed:.0%} past d)",
@@ -227,28 +224,13 @@ def _mirror_panel(ax: Any, curves: dict, mirror, heights: np.ndarray) -> None:
     ax.axhline(0.0, color="0.4", lw=0.8)
     for n, (profile, by_species) in enumerate(curves.items()):
         colour = f"C{n + 2}"
-        i, rel, se = _relative(by_species["large"], by_species["small"], mirror)
-        ax.errorbar(
-            heights[i],
-            100 * rel,
-            yerr=100 * se,
-            fmt="o-",
-            ms=4,
-            color=colour,
-            label=display_name(profile),
-        )
+        series = [("small", {"fmt": "o-", "ms": 4}, display_name(profile))]
         if "small_flipped" in by_species:
-            i, rel, se = _relative(by_species["large"], by_species["small_flipped"], mirror)
-            ax.errorbar(
-                heights[i],
-                100 * rel,
-                yerr=100 * se,
-                fmt="s--",
-                ms=5,
-                mfc="none",
-                color=colour,
-                label=f"{display_name(profile)}, small under f(1 − ζ)",
-            )
+            flipped_label = f"{display_name(profile)}, small under f(1 − ζ)"
+            series.append(("small_flipped", {"fmt": "s--", "ms": 5, "mfc": "none"}, flipped_label))
+        for key, style, label in series:
+            i, rel, se = _relative(by_species["large"], by_species[key], mirror)
+            ax.errorbar(heights[i], 100 * rel, yerr=100 * se, color=colour, label=label, **style)
     ax.set(
         xlabel="distance from the starting wall",
         ylabel="(τ large − τ small) / τ small, %\n(hollow: small under the flipped f)",
