@@ -143,31 +143,6 @@ def profile_lines(
     return ax
 
 
-def phi_surface(
-    tau: np.ndarray,
-    zeta: np.ndarray,
-    phi: np.ndarray,
-    *,
-    ax: Any = None,
-    title: str | None = None,
-    cmap: str = CMAP,
-) -> Any:
-    """3-D surface of φ over (τ, ζ) (thesis Fig. 4.10, bottom). ``ax`` must be a 3-D Axes."""
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        ax = plt.figure(figsize=(6, 5)).add_subplot(projection="3d")
-    t, z = np.meshgrid(tau, zeta, indexing="ij")
-    ax.plot_surface(t, z, np.asarray(phi), cmap=cmap, vmin=0.0, vmax=1.0, linewidth=0)
-    ax.set_xlabel(TAU_LABEL)
-    ax.set_ylabel(ZETA_LABEL)
-    ax.set_zlabel("φ")
-    ax.set_zlim(0.0, 1.0)
-    if title:
-        ax.set_title(title)
-    return ax
-
-
 def new_figure(nrows: int = 1, ncols: int = 1, **kwargs: Any) -> tuple[Figure, Any]:
     """A figure with a grid of Axes, constrained layout."""
     import matplotlib.pyplot as plt
