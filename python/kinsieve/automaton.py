@@ -10,6 +10,7 @@ import numpy as np
 
 from . import _core, _memory, _validate, plotting
 from ._progress import progress_bar
+from ._repr import summary
 from .profiles import Profile, bond_probabilities, describe
 
 if TYPE_CHECKING:
@@ -91,10 +92,28 @@ class Run:
     elapsed: float
     threads: int | None
 
+    def __repr__(self) -> str:
+        return summary(
+            self,
+            (
+                "profile",
+                "height",
+                "columns",
+                "phi0_realised",
+                "k",
+                "init",
+                "seed",
+                "steps_taken",
+                "stopped_early",
+                "phi",
+            ),
+        )
+
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
-        """Contour of φ over (τ, ζ), thesis style; returns the Axes (accepts ``ax=``)."""
+        """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the
+        Axes (accepts ``ax=``)."""
         kwargs.setdefault("title", f"{self.profile}, φ0 = {self.phi0_realised:.2f}, k = {self.k:g}")
-        return plotting.phi_contour(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
+        return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 
 def default_steps(profile: Profile, k: float, height: int) -> int:

@@ -1,9 +1,11 @@
 """Put an automaton run and a continuum solution on one grid and measure how far apart they are.
 
-The automaton's row profiles oscillate between even and odd rows (the sending and receiving
-sublattices of the brick-wall update carry densities ρ ± J/2), so rows are averaged in adjacent
-pairs (0, 1), (2, 3), ... before comparing; the continuum's cell averages are integrated over
-the same pairs of rows. Times must match: solve the continuum at ``run.tau``
+Rows are averaged in adjacent pairs (0, 1), (2, 3), ... before comparing, and the continuum's
+cell averages are integrated over the same pairs of rows. This only halves the resolution (and
+the sampling noise of each value): the column-averaged φ does not stagger between even and odd
+rows. At every step half of the columns try the even bonds and half the odd ones, so the
+densities ρ ± J/2 of the sending and receiving sublattices, which a single column in one phase
+shows, average out over the ensemble. Times must match: solve the continuum at ``run.tau``
 (:func:`continuum_for` does that with the run's own profile, k and start).
 
 Fronts: the bottom front is where φ, going up from the base, first falls below ``(1 + φ0)/2``
@@ -20,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import continuum, plotting
+from ._repr import summary
 from .profiles import PROFILE_NAMES
 
 if TYPE_CHECKING:
@@ -41,7 +44,7 @@ class Comparison:
     automaton, continuum : (n, m) float64
         Pair-averaged φ of the run and of the solution.
     l1 : (n,) float64
-        ∫ |automaton - continuum| dζ at each time.
+        ∫ abs(automaton - continuum) dζ at each time.
     mean_l1 : float
         Mean of ``l1`` over the times.
     fronts_automaton, fronts_continuum : (n, 2) float64
@@ -63,9 +66,12 @@ class Comparison:
     phi0: float
     height: int
 
+    def __repr__(self) -> str:
+        return summary(self, ("height", "phi0", "mean_l1", "automaton"))
+
     @property
     def front_gap_rows(self) -> np.ndarray:
-        """(n, 2) |front difference| in rows (bottom, top)."""
+        """(n, 2) absolute difference of the fronts, in rows (bottom, top)."""
         return np.abs(self.fronts_automaton - self.fronts_continuum) * self.height
 
     def plot(self, fig: Figure | None = None) -> Figure:
@@ -85,19 +91,17 @@ class Comparison:
 
             fig = plt.figure(figsize=(11, 7), layout="constrained")
         axes = fig.subplots(2, 2).ravel()
-        plotting.phi_contour(self.tau, self.zeta, self.automaton, ax=axes[0], title="automaton")
-        plotting.phi_contour(self.tau, self.zeta, self.continuum, ax=axes[1], title="continuum")
+        plotting.phi_map(self.tau, self.zeta, self.automaton, ax=axes[0], title="automaton")
+        plotting.phi_map(self.tau, self.zeta, self.continuum, ax=axes[1], title="continuum")
         diff = self.automaton - self.continuum
-        scale = max(float(np.abs(diff).max()), 1e-12)
-        plotting.phi_contour(
+        plotting.phi_map(
             self.tau,
             self.zeta,
             diff,
             ax=axes[2],
             title="automaton − continuum",
-            cmap="cividis",
-            vmin=-scale,
-            vmax=scale,
+            cmap=plotting.DIFF_CMAP,
+            norm=plotting.difference_norm(diff),
             label="Δφ",
         )
         ax = axes[3]

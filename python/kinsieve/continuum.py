@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _core, _validate, plotting
+from ._repr import summary
 from .profiles import PROFILE_NAMES, Profile, describe, frequencies
 
 if TYPE_CHECKING:
@@ -97,20 +98,25 @@ class Solution:
     init: str
     elapsed: float
 
+    def __repr__(self) -> str:
+        return summary(
+            self, ("profile", "velocity", "closure", "scheme", "cells", "phi0", "k", "init", "phi")
+        )
+
     @property
     def mass(self) -> np.ndarray:
         """(len(tau),) conserved amount ∫ u φ dζ (∫ φ dζ without a velocity) at each time."""
         return self.phi @ self.weights
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
-        """Filled contour of φ over (τ, ζ): τ across, ζ up, labelled colour bar.
+        """φ over (τ, ζ) cell by cell: τ across, ζ up, labelled colour bar.
 
         Parameters
         ----------
         ax
             Axes to draw on; a new figure when None.
         **kwargs
-            Passed to :func:`kinsieve.plotting.phi_contour` (``title``, ``cmap``, ...).
+            Passed to :func:`kinsieve.plotting.phi_map` (``title``, ``cmap``, ...).
 
         Returns
         -------
@@ -119,7 +125,7 @@ class Solution:
         kwargs.setdefault(
             "title", f"continuum: {self.profile}, {self.closure}, {self.scheme}, {self.cells} cells"
         )
-        return plotting.phi_contour(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
+        return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 
 def solve(

@@ -7,10 +7,18 @@ from typing import Any
 import numpy as np
 
 from .. import automaton, exact, plotting
-from ..profiles import shape_values
+from ..profiles import display_name, shape_values
 from . import observe
 from ._context import RunContext
-from ._layout import add_colorbar, figure_grid, panel_label, unique
+from ._layout import (
+    add_colorbar,
+    figure_grid,
+    overlay_continuum_bottom_shock,
+    overlay_exact_shocks,
+    panel_label,
+    theory_legend,
+    unique,
+)
 
 
 def _velocity(profile: str, zeta: np.ndarray) -> np.ndarray:
@@ -20,88 +28,118 @@ def _velocity(profile: str, zeta: np.ndarray) -> np.ndarray:
     return u / u[-1] if u[-1] > 0 else np.ones_like(zeta)
 
 
+#: Profiles whose φ maps carry a theory overlay: closed-form shocks for constant f, the
+#: continuum's bottom shock where f has no closed form but one shock at the base.
+_EXACT_SHOCKS = ("simple",)
+_BOTTOM_SHOCK = ("bagnold", "linear")
+#: Times of the φ(ζ) profiles of the second row (Fig. 4.10), as fractions of the τ range.
+_PROFILE_FRACTIONS = (0.05, 0.15, 0.3, 0.6)
+
+
 def render_evolution(context: RunContext):
     s = context.scene
     panels = s.panels
-    runs = [
-        context.simulate(f"panel{i}", p, phi0, context.tau_max(p))
-        for i, (p, phi0) in enumerate(panels)
-    ]
+    # One τ range for every panel, so panels side by side can be read against each other.
+    tau_end = max(context.tau_max(p) for p, _ in panels)
+    runs = [context.simulate(f"panel{i}", p, phi0, tau_end) for i, (p, phi0) in enumerate(panels)]
     extra_left = 2 if s.show_frequency else 0
     extra_right = int(bool(s.slices_at)) + int(bool(s.profiles_at))
     ncols = extra_left + len(runs) + extra_right
     rows = 2 if s.surfaces else 1
-    figure = figure_grid(ncols, rows, wide=[0.6] * extra_left + [1.0] * (ncols - extra_left))
-    grid = figure.add_gridspec(
-        rows, ncols, width_ratios=[0.6] * extra_left + [1.0] * (ncols - extra_left)
-    )
+    widths = [0.6] * extra_left + [1.0] * (ncols - extra_left)
+    figure = figure_grid(ncols, rows, wide=widths)
+    grid = figure.add_gridspec(rows, ncols, width_ratios=widths)
     figure.suptitle(s.title)
     if s.show_frequency:
-        z = np.linspace(0.0, 1.0, 201)
-        profile = panels[0][0]
-        ax = figure.add_subplot(grid[0, 0])
-        ax.plot(_velocity(profile, z), z)
-        ax.set(xlabel="u / u(1)", ylabel=plotting.ZETA_LABEL, title="A: velocity", ylim=(0, 1))
-        ax = figure.add_subplot(grid[0, 1])
-        ax.plot(s.k * shape_values(profile, z), z)
-        ax.set(xlabel="f = k u'", ylabel=plotting.ZETA_LABEL, title="B: frequency", ylim=(0, 1))
-        ax.set_xlim(0.0, max(s.k * 1.05, 1e-3))
-    contour_axes = []
+        _frequency_panels(figure, grid, panels[0][0], s.k)
+    map_axes = []
+    overlays: set[str] = set()
     for i, (run, (profile, phi0)) in enumerate(zip(runs, panels, strict=True)):
         ax = figure.add_subplot(grid[0, extra_left + i])
         letter = "C: " if s.show_frequency else ""
-        plotting.phi_contour(
-            run.tau,
-            run.zeta,
-            run.phi,
-            ax=ax,
-            colorbar=False,
-            title=letter + panel_label(profile, phi0),
-        )
+        run.plot(ax=ax, colorbar=False, title=letter + panel_label(profile, phi0))
+        overlays |= _overlay_theory(ax, run, profile, s.k)
         for z in s.slices_at:
-            ax.axhline(z, color="white", lw=0.8, ls="--")
-        contour_axes.append(ax)
-    add_colorbar(figure, contour_axes)
+            ax.axhline(z, color="white", lw=0.8, ls=":")
+        map_axes.append(ax)
+    add_colorbar(figure, map_axes)
+    theory_legend(figure, overlays)
     col = extra_left + len(runs)
     if s.slices_at:
-        ax = figure.add_subplot(grid[0, col])
-        for run, (profile, phi0) in zip(runs, panels, strict=True):
-            for z in s.slices_at:
-                ax.plot(run.tau, _slice(run, z), label=f"{panel_label(profile, phi0)}, ζ = {z:g}")
-        ax.set(xlabel=plotting.TAU_LABEL, ylabel="φ", title="slice", ylim=(0, 1))
-        ax.legend(fontsize="small")
+        _slice_panel(figure.add_subplot(grid[0, col]), runs, panels, s.slices_at)
         col += 1
     if s.profiles_at:
         ax = figure.add_subplot(grid[0, col])
-        for run, (profile, phi0) in zip(runs, panels, strict=True):
-            for t in s.profiles_at:
-                j = int(np.argmin(np.abs(run.tau - t)))
-                pairs, zp = observe.pair_average(run.phi[j : j + 1])
-                ax.plot(pairs[0], zp, label=f"{panel_label(profile, phi0)}, τ = {run.tau[j]:.2f}")
-        ax.set(xlabel="φ", ylabel=plotting.ZETA_LABEL, title="profiles", xlim=(0, 1), ylim=(0, 1))
-        ax.legend(fontsize="small")
+        _profile_panel(ax, runs, panels, s.profiles_at, "profiles")
     if s.surfaces:
-        for i, run in enumerate(runs):
-            ax = figure.add_subplot(grid[1, extra_left + i], projection="3d")
-            stride = max(1, len(run.tau) // 120)
-            plotting.phi_surface(run.tau[::stride], run.zeta, run.phi[::stride], ax=ax)
+        times = tuple(round(f * tau_end, 2) for f in _PROFILE_FRACTIONS)
+        for i, (run, panel) in enumerate(zip(runs, panels, strict=True)):
+            ax = figure.add_subplot(grid[1, extra_left + i])
+            _profile_panel(ax, [run], [panel], times, f"{panel_label(*panel)}: φ(ζ) at fixed τ")
+            for t in times:
+                map_axes[i].axvline(t, color="white", lw=0.7, ls=":")
     arrays: dict[str, np.ndarray] = {"zeta": np.asarray(runs[0].zeta)}
     numbers: dict[str, Any] = {"panels": []}
     differences: list[str] = []
-    for i, (run, (profile, phi0)) in enumerate(zip(runs, panels, strict=True)):
+    for i, (run, (profile, _)) in enumerate(zip(runs, panels, strict=True)):
         arrays[f"tau_{i}"] = np.asarray(run.tau)
         arrays[f"phi_{i}"] = np.asarray(run.phi, dtype=np.float32)
-        entry, diff = _evolution_numbers(run, profile, phi0, s.k)
-        numbers["panels"].append(entry)
-        differences.extend(diff)
+        numbers["panels"].append(_evolution_numbers(run, profile, s.k))
+    differences += _evolution_differences(numbers["panels"], s.height, s.k)
     for run, (profile, _) in zip(runs, panels, strict=True):
         differences.extend(_slice_notes(run, profile, s.slices_at))
     return figure, arrays, numbers, unique(differences)
 
 
+def _frequency_panels(figure: Any, grid: Any, profile: str, k: float) -> None:
+    """Fig. 4.5 A and B: the velocity and the percolation frequency of ``profile``."""
+    z = np.linspace(0.0, 1.0, 201)
+    ax = figure.add_subplot(grid[0, 0])
+    ax.plot(_velocity(profile, z), z)
+    ax.set(xlabel="u / u(1)", ylabel=plotting.ZETA_LABEL, title="A: velocity", ylim=(0, 1))
+    ax = figure.add_subplot(grid[0, 1])
+    ax.plot(k * shape_values(profile, z), z)
+    ax.set(xlabel="f = k u'", ylabel=plotting.ZETA_LABEL, title="B: frequency", ylim=(0, 1))
+    ax.set_xlim(0.0, max(k * 1.05, 1e-3))
+
+
+def _overlay_theory(ax: Any, run: automaton.Run, profile: str, k: float) -> set[str]:
+    """Draw the theory the thesis reasons with over a φ map; returns what was drawn."""
+    phi0 = run.phi0_realised
+    if not 0.0 < phi0 < 1.0:
+        return set()
+    if profile in _EXACT_SHOCKS:
+        overlay_exact_shocks(ax, phi0, k, float(run.tau[-1]), ("automaton", "mean_field"))
+        return {"exact"}
+    if profile in _BOTTOM_SHOCK:
+        overlay_continuum_bottom_shock(ax, profile, phi0, k, run.tau)
+        return {"bottom"}
+    return set()
+
+
+def _slice_panel(ax: Any, runs: list, panels: list, heights: tuple[float, ...]) -> None:
+    for run, (profile, phi0) in zip(runs, panels, strict=True):
+        for z in heights:
+            ax.plot(run.tau, _slice(run, z), label=f"{panel_label(profile, phi0)}, ζ = {z:g}")
+    ax.set(xlabel=plotting.TAU_LABEL, ylabel="φ", title="φ(τ) at fixed height", ylim=(0, 1))
+    ax.legend(fontsize="small")
+
+
+def _profile_panel(ax: Any, runs: list, panels: list, times: tuple[float, ...], title: str):
+    """φ(ζ) (rows paired) at the records nearest to ``times``, one line per run and time."""
+    several = len(runs) > 1
+    for run, (profile, phi0) in zip(runs, panels, strict=True):
+        for t in times:
+            j = int(np.argmin(np.abs(run.tau - t)))
+            pairs, zp = observe.pair_average(run.phi[j : j + 1])
+            name = f"{panel_label(profile, phi0)}, " if several else ""
+            ax.plot(pairs[0], zp, label=f"{name}τ = {run.tau[j]:.2f}")
+    ax.set(xlabel="φ", ylabel=plotting.ZETA_LABEL, title=title, xlim=(0, 1), ylim=(0, 1))
+    ax.legend(fontsize="small")
+
+
 def _slice(run: automaton.Run, z: float) -> np.ndarray:
-    """φ(τ) at height z: the mean of the two rows whose centres straddle z (adjacent rows, so
-    the even/odd staggering cancels too)."""
+    """φ(τ) at height z: the mean of the two rows whose centres straddle z."""
     row = int(np.clip(np.floor(z * run.height - 0.5), 0, run.height - 2))
     return 0.5 * (run.phi[:, row] + run.phi[:, row + 1])
 
@@ -112,7 +150,7 @@ def _slice_notes(run: automaton.Run, profile: str, heights: tuple[float, ...]) -
     for z in heights:
         if abs(z - run.phi0_realised) <= 1.0 / run.height:
             notes.append(
-                f"{profile}, φ0 = {run.phi0_realised:.0%}: the slice at ζ = {z:g} ends on the "
+                f"{panel_label(profile, run.phi0_realised)}: the slice at ζ = {z:g} ends on the "
                 f"interface of the segregated state (small below, large above), so it reads "
                 f"{_slice(run, z)[-1]:.2f} there: the dip and 'return to the initial value' the "
                 "thesis sees is the mixture draining and then the interface arriving, not the "
@@ -121,7 +159,7 @@ def _slice_notes(run: automaton.Run, profile: str, heights: tuple[float, ...]) -
     return notes
 
 
-def _evolution_numbers(run: automaton.Run, profile: str, phi0: float, k: float):
+def _evolution_numbers(run: automaton.Run, profile: str, k: float) -> dict[str, Any]:
     pairs, _ = observe.pair_average(run.phi)
     degree = observe.segregation_degree(pairs)
     frozen_tau = run.k * run.steps_taken / (2.0 * run.height) if run.stopped_early else None
@@ -133,8 +171,7 @@ def _evolution_numbers(run: automaton.Run, profile: str, phi0: float, k: float):
         "tau_90_segregated": observe.first_time(run.tau, degree, 0.9),
         "tau_fully_segregated": frozen_tau,
     }
-    differences = []
-    if profile == "simple" and 0 < phi0 < 1:
+    if profile == "simple" and 0 < run.phi0_realised < 1:
         tau_meet, _ = observe.triple_point(run.tau, pairs, run.phi0_realised)
         predicted, _ = exact.triple_point(run.phi0_realised, closure="automaton", k=k)
         entry.update(
@@ -142,18 +179,43 @@ def _evolution_numbers(run: automaton.Run, profile: str, phi0: float, k: float):
             triple_point_tau_mean_field=1.0,
             triple_point_tau_exact_current=predicted,
         )
+    return entry
+
+
+def _listing(entries: list[dict[str, Any]], key: str) -> str:
+    """``0.720, 0.717 (φ0 = 30%, 50%)``: one value per panel, then the panels."""
+    values = ", ".join(f"{e[key]:.3f}" for e in entries)
+    phi0s = ", ".join(f"{e['phi0']:.0%}" for e in entries)
+    return f"{values} (φ0 = {phi0s})"
+
+
+def _evolution_differences(entries: list[dict[str, Any]], height: int, k: float) -> list[str]:
+    """Where the panels differ from the thesis: one sentence per fact, all panels in it."""
+    differences = []
+    simple = [e for e in entries if "triple_point_tau" in e]
+    if simple:
         differences.append(
-            f"Simple shear, φ0 = {phi0:.0%}: the shocks meet at τ = {tau_meet:.3f}, not at "
-            f"the thesis's τ = 1 (t = t_c). The automaton's current is that of the "
-            f"sublattice-parallel TASEP, which puts the meeting at τ = {predicted:.3f} for "
-            f"k = {k:g}; the mean-field flux φ(1 - φ) holds only as k → 0. (The meeting height "
-            "is φ0 by conservation.)"
+            f"Simple shear: the shocks meet at τ = {_listing(simple, 'triple_point_tau')}, not "
+            "at the thesis's τ = 1 (t = t_c). The automaton's current is that of the "
+            "sublattice-parallel TASEP, which puts the meeting at τ = "
+            f"{_listing(simple, 'triple_point_tau_exact_current')} for k = {k:g}; the "
+            "mean-field flux φ(1 - φ) holds only as k → 0. The meeting height is φ0 by "
+            "conservation."
         )
-    if profile in ("linear", "bagnold", "shear_band") and frozen_tau is not None:
-        differences.append(
-            f"{profile}, φ0 = {phi0:.0%}: every column of this {run.height}-row lattice was "
-            f"fully segregated, so the run stopped, at τ = {frozen_tau:.2f}. f vanishes only at "
-            "a wall, and every bond of a finite column has f > 0, so complete segregation is "
-            "reached in finite time; the thesis says it is never reached."
-        )
-    return entry, differences
+    for profile in unique([e["profile"] for e in entries]):
+        frozen = [
+            e
+            for e in entries
+            if e["profile"] == profile
+            and e["tau_fully_segregated"] is not None
+            and profile in ("linear", "bagnold", "shear_band")
+        ]
+        if frozen:
+            differences.append(
+                f"{display_name(profile)}: every column of this {height}-row lattice was fully "
+                f"segregated, so the run stopped, at τ = "
+                f"{_listing(frozen, 'tau_fully_segregated')}. f vanishes only at a wall and "
+                "every bond of a finite column has f > 0, so complete segregation is reached "
+                "in finite time; the thesis says it is never reached."
+            )
+    return differences
