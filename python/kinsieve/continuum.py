@@ -134,6 +134,7 @@ def solve(
     init: str | np.ndarray = "uniform",
     *,
     cfl: float | None = None,
+    height: int | None = None,
 ) -> Solution:
     """Solve the continuum segregation equation through its shocks.
 
@@ -170,6 +171,10 @@ def solve(
         initial cell averages in [0, 1].
     cfl
         CFL number in (0, 1]; None takes the scheme's default (0.9, 0.45, 0.5).
+    height
+        None: the N → ∞ limit. An integer N ≥ 2 (``closure="automaton"``, no velocity): the
+        ensemble mean of an automaton with N rows, with the finite-depth corrections of
+        :mod:`kinsieve.finite_depth` (shock wandering, hopping noise, canonical current).
 
     Returns
     -------
@@ -182,6 +187,10 @@ def solve(
         ``scheme``, ``closure``, ``velocity`` or ``init``; NaN in any input; f outside its
         domain.
     """
+    if height is not None:
+        return _finite_depth(
+            phi0, profile, k, cells, tau, scheme, closure, velocity, init, cfl, height
+        )
     cells = _validate.integer("cells", cells, minimum=1)
     phi0 = _validate.fraction("phi0", phi0)
     k = _validate.real("k", k)
@@ -239,6 +248,30 @@ def solve(
         init=init_label,
         elapsed=elapsed,
     )
+
+
+def _finite_depth(
+    phi0: float,
+    profile: Profile | None,
+    k: float,
+    cells: int,
+    tau: np.ndarray | float | None,
+    scheme: str,
+    closure: str,
+    velocity: Velocity | None,
+    init: str | np.ndarray,
+    cfl: float | None,
+    height: int,
+) -> Solution:
+    """Delegate ``height=N`` to :mod:`kinsieve.finite_depth` (automaton closure only)."""
+    from . import finite_depth
+
+    if closure != "automaton" or velocity is not None:
+        raise ValueError(
+            'height= needs closure="automaton" and no velocity (the finite-depth model '
+            "corrects the automaton's own current); pass height=None otherwise"
+        )
+    return finite_depth.solve(phi0, profile, k, cells, tau, scheme, init, cfl, height)
 
 
 def _output_times(tau: object, profile: object) -> np.ndarray:

@@ -180,6 +180,7 @@ def gate_times(
     cells: int = 400,
     scheme: str = "godunov",
     progress: bool | None = None,
+    finite_height: bool = False,
 ) -> GateResult:
     """Time for a fraction ``passed`` of a contaminant layer to get past each gate height.
 
@@ -218,6 +219,9 @@ def gate_times(
         Continuum flux closure (``"mean_field"`` or ``"automaton"``), cells and scheme.
     progress
         Progress bar for runs longer than a second (None: when standard error is a terminal).
+    finite_height
+        Continuum with ``closure="automaton"`` only: predict the automaton of ``height`` rows
+        (:mod:`kinsieve.finite_depth`) instead of the N → ∞ limit.
 
     Returns
     -------
@@ -283,6 +287,7 @@ def gate_times(
         cells=cells,
         scheme=scheme,
         progress=progress,
+        model_height=height if finite_height else None,
     )
 
 
@@ -481,6 +486,7 @@ def _continuum(
     cells: int,
     scheme: str,
     progress: bool | None,
+    model_height: int | None,
 ) -> GateResult:
     from . import continuum
 
@@ -495,6 +501,7 @@ def _continuum(
             scheme=scheme,
             closure=closure,
             init=phi,
+            height=model_height,
         )
         return np.asarray(sol.phi)
 

@@ -1,0 +1,383 @@
+"""The ensemble mean of an automaton of finite depth N: the exact-current continuum plus its
+leading finite-N corrections, each derived from the rule (nothing is fitted to automaton runs).
+
+:func:`kinsieve.continuum.solve` with ``closure="automaton", height=N`` calls :func:`solve`.
+Each column is a totally asymmetric exclusion process (small = particle hopping down into
+holes = large) with the sublattice-parallel (brick-wall) update and hop probability p = f(ζ)
+per tried bond. Its N → ∞ limit is ``∂φ/∂τ = ∂_ζ [J(φ; f)/k]`` with the exact current
+J(ρ, p) = [(2-p) - √((2-p)² - 4p²ρ(1-ρ))]/p per bond per full step (see
+``rust/kinsieve-core/src/continuum/flux.rs``); τ = k t/(2N), one full step is Δτ = k/N.
+At finite N three effects change the ensemble mean; the model adds each at leading order.
+
+1. Shock wandering from the random start (Ferrari & Fontes 1994; Derrida, Lebowitz & Speer
+   1997). The balanced start fixes n = round(φ0 N) small particles per column, uniformly
+   arranged, so the number in y sites is hypergeometric with variance
+   y φ0(1-φ0)(N-y)/(N-1). Write h(ζ, τ) = ∫₀^ζ φ for the mass below ζ; it obeys
+   ``h_τ = F(h_ζ, ζ)`` with F = J/k and h = 0 at the base, h = φ0 at the top (no flux through
+   the walls). A small perturbation δh of the start is carried unchanged along the
+   characteristics dζ/dτ = -∂F/∂φ (linearise the equation: ``δh_τ = F_φ δh_ζ``). At a shock
+   between ρ⁻ (below) and ρ⁺ (above) h stays continuous, so the shock moves by
+   ``δX = [δh₀(a⁺) - δh₀(a⁻)] / (ρ⁻ - ρ⁺)``, where a^± are the initial heights (feet) of the
+   characteristics that reach the shock from either side: the shock's position is set by the
+   initial number of particles between the two feet, which it has swallowed. Hence
+   ``Var X = d(1-d) φ0(1-φ0) / ((N-1)(ρ⁻-ρ⁺)²)``, d = |a⁺ - a⁻|. For constant f this is the
+   Ferrari–Fontes result Σ χ|c - V| t/(ρ⁺-ρ⁻)² (χ = φ0(1-φ0) on the mixed side, 0 on a pure
+   side), with the hypergeometric factor (1 - d) that makes a column's final interface exact:
+   when all characteristics have been swallowed, d = 1 and X = φ0 without error. The feet are
+   computed by transporting a label field a(ζ, τ) (a = ζ at τ = 0, a = 0 and 1 at the walls)
+   along the characteristics of the sharp solution; X is placed by the mass of the numerical
+   shock and its own width is added to the spread. The ensemble mean replaces each shock by
+   its Gaussian average (mass reflected at a wall). Approximate: Gaussian, linear in the
+   initial noise, and overlapping shocks are averaged one at a time.
+
+2. Hopping noise (the discreteness of the steps). A lone particle among holes (or hole among
+   particles) is a random walk: when the bond below it is tried it hops with probability p and
+   stays on the active sublattice; when it fails it waits one half-step. The renewal cycle
+   (one half-step and one site with probability p, two half-steps and no site otherwise) gives
+   the velocity 2p/(2-p) per full step (= ∂J/∂ρ at ρ = 0) and the diffusivity
+   ``D = 4p(1-p)/(2-p)³`` sites² per full step (:func:`free_diffusivity`), which is
+   ``D/(kN)`` in (ζ, τ). The model adds ``∂_ζ(D/(kN) ∂_ζ φ)`` to the equation (operator
+   splitting, Strang). It is exact where one species is dilute (the edges of fans, a dilute
+   contaminant crossing the column, weak shocks), which is where a gate is decided. At interior
+   densities it is approximate: there the dynamic current noise of a TASEP is super-diffusive
+   (KPZ, height fluctuations ∝ t^{1/3}; Spohn 2014), i.e. a relative effect ∝ N^{-2/3} that
+   the model does not describe beyond this diffusion.
+
+3. The current of a column with a fixed particle count (the canonical ensemble). The stationary
+   state of the sublattice-parallel TASEP just before a half-step is a product over the pairs
+   about to be updated with weights w(00) = w(11) = √(1-p) (times fugacities z^∓1),
+   w(10) = 1, w(01) = 1-p (Schütz 1993; Rajewsky, Santen, Schadschneider & Schreckenberg 1998).
+   Its number variance per site is χ(ρ, p) (:func:`pair_compressibility`). Fixing the number
+   of particles shifts the mean of a local observable A(ρ) by -χ A''(ρ)/(2N) (Lebowitz, Percus
+   & Verlet 1967), so a column's current is ``J + χ |J''| / (2N)``. At ρ = ½ this is exactly
+   J (1 + 1/N) for every p (:func:`canonical_current_gain`), and between ρ = 0.05 and 0.5 the
+   relative gain stays within 10% of 1/N for p ≤ ½. The model applies the factor 1 + 1/N to
+   the flux, which is a rescaling of τ, for the balanced (random) start only; a deterministic
+   start (``init="layered"`` or an array, e.g. a gate's contaminant layer) gets none.
+
+The O(1/N) wall layers come out of (1) and (2) (mass reflected at the walls, zero diffusive
+flux through them). Not modelled: the KPZ t^{1/3} noise of the currents and the mean shift it
+brings to a rarefaction fan (a lead ∝ N^{-2/3}), non-Gaussian shock statistics, and the
+deterministic k = 1 rule (p = 1: D = 0, jams).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import _validate
+from .exact import tasep_current
+
+if TYPE_CHECKING:
+    from .continuum import Solution
+
+#: Largest τ step of the operator splitting (the hyperbolic solve and the diffusion alternate).
+_SPLIT_STEP = 0.01
+#: CFL number of the explicit diffusion and of the label transport.
+_SUB_CFL = 0.45
+#: A shock is a run of compressive interfaces, each steeper than this (|∂φ/∂ζ|)...
+_STEEP = 4.0
+#: ...whose total jump is at least this.
+_SHOCK = 0.05
+#: Distance in ζ (at least three cells) kept on either side of a detected shock, where its
+#: side states and the feet of its characteristics are read.
+_MARGIN = 0.0075
+
+
+def pair_compressibility(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
+    """Number variance per site χ(ρ, p) of the sublattice-parallel TASEP's stationary state.
+
+    The state before a half-step is a product over pairs with weights (by number of particles
+    n = 0, 1, 2) √(1-p)/z, 1 + (1-p), √(1-p) z; z is fixed by the mean 2ρ per pair and
+    χ = Var(n)/2. χ = ρ(1-ρ) at p = 0; χ(½, p) = √(1-p)/(2√(1-p) + 2 - p).
+
+    Parameters
+    ----------
+    rho
+        Density in [0, 1].
+    p
+        Hopping probability in [0, 1).
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    rho = np.asarray(rho, dtype=np.float64)
+    s = np.sqrt(1.0 - np.asarray(p, dtype=np.float64))
+    c = 1.0 + s * s
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = (
+            (2.0 * rho - 1.0) * c
+            + np.sqrt(((2.0 * rho - 1.0) * c) ** 2 + 16.0 * s * s * rho * (1.0 - rho))
+        ) / (4.0 * s * (1.0 - rho))
+        weight = s / z + c + s * z
+        mean = (c + 2.0 * s * z) / weight
+        square = (c + 4.0 * s * z) / weight
+        chi = 0.5 * (square - mean * mean)
+    return np.where((rho <= 0.0) | (rho >= 1.0), 0.0, chi)
+
+
+def current_curvature(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
+    """∂²J/∂ρ² of the exact current (J depends on ρ through s = ρ(1-ρ))."""
+    rho = np.asarray(rho, dtype=np.float64)
+    p = np.asarray(p, dtype=np.float64)
+    root = np.sqrt((2.0 - p) ** 2 - 4.0 * p * p * rho * (1.0 - rho))
+    return 4.0 * p**3 / root**3 * (1.0 - 2.0 * rho) ** 2 - 4.0 * p / root
+
+
+def canonical_current_gain(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
+    """Relative current gain ε of a column with a fixed particle count: J_N = J (1 + ε/N).
+
+    ε = χ |J''| / (2J) (Lebowitz–Percus–Verlet); exactly 1 at ρ = ½ for every p.
+    """
+    return pair_compressibility(rho, p) * -current_curvature(rho, p) / (2.0 * tasep_current(rho, p))
+
+
+def free_diffusivity(p: np.ndarray | float) -> np.ndarray:
+    """Diffusivity 4p(1-p)/(2-p)³ (sites² per full step) of a lone particle under the rule."""
+    p = np.asarray(p, dtype=np.float64)
+    return 4.0 * p * (1.0 - p) / (2.0 - p) ** 3
+
+
+def shock_spread(
+    distance: np.ndarray | float, jump: np.ndarray | float, phi0: float, height: int
+) -> np.ndarray:
+    """Standard deviation (in ζ) of a shock's position from the randomness of the start.
+
+    ``Var X = d(1-d) φ0(1-φ0) / ((N-1)(ρ⁻-ρ⁺)²)``: the hypergeometric variance of the number of
+    small particles between the feet of the two characteristics that reach the shock,
+    ``d = |a⁺ - a⁻|`` apart, divided by the jump ``ρ⁻ - ρ⁺``.
+    """
+    d = np.clip(np.asarray(distance, dtype=np.float64), 0.0, 1.0)
+    variance = d * (1.0 - d) * phi0 * (1.0 - phi0) / (height - 1)
+    return np.sqrt(variance) / np.abs(np.asarray(jump, dtype=np.float64))
+
+
+def solve(
+    phi0: float,
+    profile: object,
+    k: float,
+    cells: int,
+    tau: np.ndarray,
+    scheme: str,
+    init: object,
+    cfl: float | None,
+    height: int,
+) -> Solution:
+    """The ensemble-mean profile of an automaton with ``height`` rows (see the module notes).
+
+    Called by :func:`kinsieve.continuum.solve` for ``closure="automaton"`` with a ``height``;
+    the other parameters mean what they mean there (no velocity).
+
+    Returns
+    -------
+    kinsieve.continuum.Solution
+        ``phi`` holds the predicted ensemble mean at each τ.
+    """
+    from . import continuum
+
+    height = _validate.integer("height", height, minimum=2)
+    began = time.perf_counter()
+    base = continuum.solve(phi0, profile, k, cells, 0.0, scheme, "automaton", init=init, cfl=cfl)
+    times = continuum._output_times(tau, profile)
+    f = np.asarray(base.frequencies)
+    random_start = base.init == "uniform"
+    # The canonical current gain is a uniform factor on the flux: a rescaling of time.
+    gain = 1.0 + 1.0 / height if random_start else 1.0
+    column_phi0 = round(base.phi0 * height) / height
+    evolution = _Evolution(f, k, cells, height, scheme, cfl, np.array(base.phi[0]))
+    out = np.empty((times.size, cells))
+    for i, target in enumerate(times * gain):
+        evolution.advance_to(target)
+        state = evolution.phi
+        if random_start and 0.0 < column_phi0 < 1.0:
+            state = _average_shocks(state, evolution, column_phi0, height)
+        out[i] = state
+    return dataclasses.replace(
+        base,
+        phi=_frozen(out),
+        tau=_frozen(times),
+        elapsed=time.perf_counter() - began,
+    )
+
+
+class _Evolution:
+    """The sharp solution with hopping diffusion, and the feet of its characteristics."""
+
+    def __init__(
+        self,
+        f: np.ndarray,
+        k: float,
+        cells: int,
+        height: int,
+        scheme: str,
+        cfl: float | None,
+        start: np.ndarray,
+    ) -> None:
+        self.f, self.k, self.cells, self.scheme, self.cfl = f, k, cells, scheme, cfl
+        self.dz = 1.0 / cells
+        self.phi = start.astype(np.float64)
+        self.labels = (np.arange(cells) + 0.5) * self.dz
+        self.now = 0.0
+        # Diffusivity in (ζ, τ) on each interior interface: D/(kN).
+        self.diffusivity = free_diffusivity(f) / (k * height)
+        # f at cell centres (nearest interface at the walls), for the characteristic speeds.
+        padded = np.concatenate([f[:1], f, f[-1:]]) if f.size else np.zeros(2)
+        self.f_cells = 0.5 * (padded[:-1] + padded[1:])
+
+    def advance_to(self, target: float) -> None:
+        while self.now < target - 1e-15:
+            step = min(_SPLIT_STEP, target - self.now)
+            self._diffuse(0.5 * step)
+            self._transport_labels(step)
+            self._hyperbolic(step)
+            self._diffuse(0.5 * step)
+            self.now += step
+
+    def _hyperbolic(self, step: float) -> None:
+        from . import continuum
+
+        sol = continuum.solve(
+            0.5,
+            self.f,
+            self.k,
+            self.cells,
+            np.array([0.0, step]),
+            self.scheme,
+            "automaton",
+            init=self.phi,
+            cfl=self.cfl,
+        )
+        self.phi = np.array(sol.phi[-1])
+
+    def _diffuse(self, step: float) -> None:
+        if self.diffusivity.size == 0 or not np.any(self.diffusivity > 0.0):
+            return
+        limit = _SUB_CFL * self.dz * self.dz / float(self.diffusivity.max())
+        substeps = max(1, int(np.ceil(step / limit)))
+        ratio = (step / substeps) / (self.dz * self.dz)
+        phi = self.phi
+        for _ in range(substeps):
+            upward = self.diffusivity * (phi[:-1] - phi[1:])  # flux × dz, walls carry none
+            # Small particles never rise: the net current stays downward (capped by the
+            # demand-supply flux, so a pure-small cell under anything stays put).
+            upward = np.minimum(upward, self._downward_flux(phi) * self.dz)
+            change = np.zeros_like(phi)
+            change[:-1] -= upward
+            change[1:] += upward
+            phi = phi + ratio * change
+        self.phi = np.clip(phi, 0.0, 1.0)
+
+    def _downward_flux(self, phi: np.ndarray) -> np.ndarray:
+        """Demand-supply (Godunov) flux J/k on each interior interface (see physics §4)."""
+        above, below = phi[1:], phi[:-1]
+        demand = tasep_current(np.minimum(above, 0.5), self.f)
+        supply = tasep_current(np.maximum(below, 0.5), self.f)
+        return np.minimum(demand, supply) / self.k
+
+    def speeds(self, phi: np.ndarray) -> np.ndarray:
+        """Upward characteristic speed -∂F/∂φ at each cell (F = J/k, downward)."""
+        p = self.f_cells
+        root = np.sqrt((2.0 - p) ** 2 - 4.0 * p * p * phi * (1.0 - phi))
+        return -2.0 * p / root * (1.0 - 2.0 * phi) / self.k
+
+    def _transport_labels(self, step: float) -> None:
+        """Upwind transport of the feet a along the characteristics (a = 0, 1 at the walls)."""
+        c = self.speeds(self.phi)
+        top = float(np.abs(c).max())
+        substeps = max(1, int(np.ceil(step * top / (_SUB_CFL * self.dz)))) if top > 0 else 1
+        ratio = step / substeps / self.dz
+        up, down = np.maximum(c, 0.0), np.minimum(c, 0.0)
+        a = self.labels
+        for _ in range(substeps):
+            below = np.concatenate([[0.0], a[:-1]])
+            above = np.concatenate([a[1:], [1.0]])
+            a = a - ratio * (up * (a - below) + down * (above - a))
+        self.labels = a
+
+
+def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height: int) -> np.ndarray:
+    """Replace every shock of ``phi`` by its average over the random shock displacement.
+
+    A shock between ρ⁻ and ρ⁺ at X becomes ``ρ⁺ + (ρ⁻ - ρ⁺) P(X' > ζ)`` with X' ~ N(X, σ²);
+    X keeps the mass of the numerical shock, σ² adds the numerical shock's own width to the
+    spread of :func:`shock_spread`. What falls beyond a wall is reflected back into the column.
+    """
+    cells = phi.size
+    dz = 1.0 / cells
+    c = evolution.speeds(phi)
+    drop = phi[:-1] - phi[1:]
+    compressive = (c[:-1] > c[1:]) & (np.abs(drop) > _STEEP * dz)
+    margin = max(3, math.ceil(_MARGIN * cells))
+    # Correction on the column and one column's worth of cells beyond each wall.
+    correction = np.zeros(3 * cells)
+    edges = np.arange(-cells, 2 * cells + 1) * dz
+    for first, last in _runs(np.flatnonzero(compressive)):
+        lo, hi = max(first - margin, 0), min(last + 1 + margin, cells - 1)
+        below, above = phi[lo], phi[hi]
+        jump = below - above
+        if abs(jump) < _SHOCK:
+            continue
+        # The step position that keeps the window's mass, and the numerical shock's width.
+        z_lo, z_hi = lo * dz, (hi + 1) * dz
+        mass = float(phi[lo : hi + 1].sum()) * dz
+        x = (mass - above * z_hi + below * z_lo) / jump
+        weights = drop[lo:hi] / jump
+        own = float(np.sum(weights * ((np.arange(lo, hi) + 1) * dz - x) ** 2))
+        distance = abs(evolution.labels[hi] - evolution.labels[lo])
+        spread = float(shock_spread(distance, jump, phi0, height))
+        sigma = np.sqrt(spread * spread + max(own, dz * dz / 12.0))
+        # The numerical shock's normalised shape (1 below, 0 above), and its average.
+        shape = np.zeros(3 * cells)
+        shape[: cells + lo] = 1.0
+        shape[cells + lo : cells + hi + 1] = (phi[lo : hi + 1] - above) / jump
+        correction += jump * (_gaussian_step_average(edges, x, sigma) - shape)
+    inside = (
+        correction[cells : 2 * cells] + correction[:cells][::-1] + correction[2 * cells :][::-1]
+    )
+    return np.clip(phi + inside, 0.0, 1.0)
+
+
+def _gaussian_step_average(edges: np.ndarray, x: float, sigma: float) -> np.ndarray:
+    """Cell averages of P(X > ζ) for X ~ N(x, σ²): 1 far below x, 0 far above."""
+    u = (x - edges) / sigma
+    antiderivative = u * _normal_cdf(u) + np.exp(-0.5 * u * u) / np.sqrt(2.0 * np.pi)
+    return -np.diff(antiderivative) * sigma / np.diff(edges)
+
+
+_ERF = np.vectorize(math.erf, otypes=[np.float64])
+
+
+def _normal_cdf(u: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + _ERF(u / math.sqrt(2.0)))
+
+
+def _runs(indices: np.ndarray) -> list[tuple[int, int]]:
+    """Group sorted interface indices into runs, allowing gaps of up to two interfaces."""
+    runs: list[tuple[int, int]] = []
+    for i in indices:
+        if runs and i - runs[-1][1] <= 3:
+            runs[-1] = (runs[-1][0], int(i))
+        else:
+            runs.append((int(i), int(i)))
+    return runs
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
+
+
+__all__ = [
+    "canonical_current_gain",
+    "current_curvature",
+    "free_diffusivity",
+    "pair_compressibility",
+    "shock_spread",
+    "solve",
+]
