@@ -8,6 +8,8 @@ per tried bond. Its N → ∞ limit is ``∂φ/∂τ = ∂_ζ [J(φ; f)/k]`` wit
 J(ρ, p) = [(2-p) - √((2-p)² - 4p²ρ(1-ρ))]/p per bond per full step (see
 ``rust/kinsieve-core/src/continuum/flux.rs``); τ = k t/(2N), one full step is Δτ = k/N.
 At finite N three effects change the ensemble mean; the model adds each at leading order.
+The O(1/N) wall layers come out of them (the Gaussian mass reflected at a wall, a fan's
+excess handed to the pure layer at a wall).
 
 1. Shock wandering from the random start (Ferrari & Fontes 1994; Derrida, Lebowitz & Speer
    1997). The balanced start fixes n = round(φ0 N) small particles per column, uniformly
@@ -30,18 +32,21 @@ At finite N three effects change the ensemble mean; the model adds each at leadi
    its Gaussian average (mass reflected at a wall). Approximate: Gaussian, linear in the
    initial noise, and overlapping shocks are averaged one at a time.
 
-2. Hopping noise (the discreteness of the steps). A lone particle among holes (or hole among
-   particles) is a random walk: when the bond below it is tried it hops with probability p and
-   stays on the active sublattice; when it fails it waits one half-step. The renewal cycle
-   (one half-step and one site with probability p, two half-steps and no site otherwise) gives
-   the velocity 2p/(2-p) per full step (= ∂J/∂ρ at ρ = 0) and the diffusivity
-   ``D = 4p(1-p)/(2-p)³`` sites² per full step (:func:`free_diffusivity`), which is
-   ``D/(kN)`` in (ζ, τ). The model adds ``∂_ζ(D/(kN) ∂_ζ φ)`` to the equation (operator
-   splitting, Strang). It is exact where one species is dilute (the edges of fans, a dilute
-   contaminant crossing the column, weak shocks), which is where a gate is decided. At interior
-   densities it is approximate: there the dynamic current noise of a TASEP is super-diffusive
-   (KPZ, height fluctuations ∝ t^{1/3}; Spohn 2014), i.e. a relative effect ∝ N^{-2/3} that
-   the model does not describe beyond this diffusion.
+2. The mean excess current of a fan (dynamic noise; Johansson 2000, KPZ scaling theory of
+   Krug, Meakin & Halpin-Healy 1992 and Spohn 2014). A deterministic start (``init=
+   "layered"``, an array such as a gate's contaminant layer) has no initial noise; its
+   finite-N effect comes from the hopping noise. Along every ray of a rarefaction fan from a
+   step, the number of particles that crossed is ``J-hydrodynamics - (Γ t)^{1/3} ξ_GUE`` with
+   ξ_GUE Tracy–Widom (mean -1.7711) and the model-specific constant ``Γ = ½|J''| χ²``
+   (:func:`kpz_gamma`; J'' from :func:`current_curvature`, χ from item 3, t in full steps).
+   So the mean of h is higher by 1.7711 (Γ t)^{1/3}/N: more small particles have sunk, the
+   large lead. Γ vanishes in pure regions, and where a fan ends on a shock (a pure layer
+   growing at a wall) the excess is handed to the shock, which moves by excess/jump (mass
+   pushed above φ = 1 moves up, a deficit below 0 moves down). A random start gets no such
+   term: for stationary-like initial data the KPZ mean shift is zero (Baik–Rains).
+   Approximate: the law is asymptotic in t, and the automaton approaches it from below (for
+   k = ½ the measured excess of a free step is 0.81 of it at t = 40 full steps and 0.88 at
+   t = 200), so at N = 100 the model overshoots the gate leads by about a third.
 
 3. The current of a column with a fixed particle count (the canonical ensemble). The stationary
    state of the sublattice-parallel TASEP just before a half-step is a product over the pairs
@@ -50,15 +55,20 @@ At finite N three effects change the ensemble mean; the model adds each at leadi
    Its number variance per site is χ(ρ, p) (:func:`pair_compressibility`). Fixing the number
    of particles shifts the mean of a local observable A(ρ) by -χ A''(ρ)/(2N) (Lebowitz, Percus
    & Verlet 1967), so a column's current is ``J + χ |J''| / (2N)``. At ρ = ½ this is exactly
-   J (1 + 1/N) for every p (:func:`canonical_current_gain`), and between ρ = 0.05 and 0.5 the
+   J (1 + 1/N) for every p (:func:`canonical_current_gain`), and between ρ = 0.05 and 0.95 the
    relative gain stays within 10% of 1/N for p ≤ ½. The model applies the factor 1 + 1/N to
-   the flux, which is a rescaling of τ, for the balanced (random) start only; a deterministic
-   start (``init="layered"`` or an array, e.g. a gate's contaminant layer) gets none.
+   the flux, which is a rescaling of τ, for the balanced (random) start only. Approximate: it
+   holds once the start (a product-like measure, whose current is mean field) has relaxed to
+   the pair measure; at constant f, k = ½, φ0 = ½ the automaton's gain through ζ = ½ is
+   measured at 0.8/N by τ = 0.5.
 
-The O(1/N) wall layers come out of (1) and (2) (mass reflected at the walls, zero diffusive
-flux through them). Not modelled: the KPZ t^{1/3} noise of the currents and the mean shift it
-brings to a rarefaction fan (a lead ∝ N^{-2/3}), non-Gaussian shock statistics, and the
-deterministic k = 1 rule (p = 1: D = 0, jams).
+Not modelled: the free diffusion of a lone particle (exact where a species is dilute: a random
+walk with velocity 2p/(2-p) and diffusivity 4p(1-p)/(2-p)³ sites² per full step, from the
+renewal cycle of the brick-wall update; added as a viscous term it double counts the KPZ excess
+of item 2 and overshoots the gate leads), the KPZ t^{2/3} variance that the dynamic noise adds
+to a shock's position, the smoothing of a compression wave by the initial noise before its
+shock forms (the mean of a realisation that breaks early or late), non-Gaussian shock
+statistics, and the deterministic k = 1 rule (p = 1: jams).
 """
 
 from __future__ import annotations
@@ -76,10 +86,12 @@ from .exact import tasep_current
 if TYPE_CHECKING:
     from .continuum import Solution
 
-#: Largest τ step of the operator splitting (the hyperbolic solve and the diffusion alternate).
-_SPLIT_STEP = 0.01
-#: CFL number of the explicit diffusion and of the label transport.
-_SUB_CFL = 0.45
+#: Largest τ step between updates of the feet of the characteristics.
+_LABEL_STEP = 0.01
+#: -E[ξ] of the GUE Tracy–Widom distribution.
+_TW_MEAN_EXCESS = 1.7710868074
+#: CFL number of the transport of the feet.
+_LABEL_CFL = 0.45
 #: A shock is a run of compressive interfaces, each steeper than this (|∂φ/∂ζ|)...
 _STEEP = 4.0
 #: ...whose total jump is at least this.
@@ -138,10 +150,9 @@ def canonical_current_gain(rho: np.ndarray | float, p: np.ndarray | float) -> np
     return pair_compressibility(rho, p) * -current_curvature(rho, p) / (2.0 * tasep_current(rho, p))
 
 
-def free_diffusivity(p: np.ndarray | float) -> np.ndarray:
-    """Diffusivity 4p(1-p)/(2-p)³ (sites² per full step) of a lone particle under the rule."""
-    p = np.asarray(p, dtype=np.float64)
-    return 4.0 * p * (1.0 - p) / (2.0 - p) ** 3
+def kpz_gamma(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
+    """KPZ scaling constant Γ = ½ |J''| χ² (particles³ per full step) of the rule."""
+    return 0.5 * np.abs(current_curvature(rho, p)) * pair_compressibility(rho, p) ** 2
 
 
 def shock_spread(
@@ -186,18 +197,11 @@ def solve(
     base = continuum.solve(phi0, profile, k, cells, 0.0, scheme, "automaton", init=init, cfl=cfl)
     times = continuum._output_times(tau, profile)
     f = np.asarray(base.frequencies)
-    random_start = base.init == "uniform"
-    # The canonical current gain is a uniform factor on the flux: a rescaling of time.
-    gain = 1.0 + 1.0 / height if random_start else 1.0
-    column_phi0 = round(base.phi0 * height) / height
-    evolution = _Evolution(f, k, cells, height, scheme, cfl, np.array(base.phi[0]))
-    out = np.empty((times.size, cells))
-    for i, target in enumerate(times * gain):
-        evolution.advance_to(target)
-        state = evolution.phi
-        if random_start and 0.0 < column_phi0 < 1.0:
-            state = _average_shocks(state, evolution, column_phi0, height)
-        out[i] = state
+    start = np.array(base.phi[0])
+    if base.init == "uniform":
+        out = _random_start(f, k, cells, scheme, cfl, start, times, base.phi0, height)
+    else:
+        out = _sharp_start(f, k, cells, scheme, cfl, start, times, height)
     return dataclasses.replace(
         base,
         phi=_frozen(out),
@@ -207,14 +211,13 @@ def solve(
 
 
 class _Evolution:
-    """The sharp solution with hopping diffusion, and the feet of its characteristics."""
+    """The sharp solution and the feet of its characteristics, advanced together."""
 
     def __init__(
         self,
         f: np.ndarray,
         k: float,
         cells: int,
-        height: int,
         scheme: str,
         cfl: float | None,
         start: np.ndarray,
@@ -224,73 +227,26 @@ class _Evolution:
         self.phi = start.astype(np.float64)
         self.labels = (np.arange(cells) + 0.5) * self.dz
         self.now = 0.0
-        # Diffusivity in (ζ, τ) on each interior interface: D/(kN).
-        self.diffusivity = free_diffusivity(f) / (k * height)
-        # f at cell centres (nearest interface at the walls), for the characteristic speeds.
-        padded = np.concatenate([f[:1], f, f[-1:]]) if f.size else np.zeros(2)
-        self.f_cells = 0.5 * (padded[:-1] + padded[1:])
+        self.f_cells = cell_frequencies(f)
 
     def advance_to(self, target: float) -> None:
         while self.now < target - 1e-15:
-            step = min(_SPLIT_STEP, target - self.now)
-            self._diffuse(0.5 * step)
+            step = min(_LABEL_STEP, target - self.now)
             self._transport_labels(step)
-            self._hyperbolic(step)
-            self._diffuse(0.5 * step)
+            self.phi = _sharp(self.f, self.k, self.cells, self.scheme, self.cfl, self.phi, [step])[
+                -1
+            ]
             self.now += step
-
-    def _hyperbolic(self, step: float) -> None:
-        from . import continuum
-
-        sol = continuum.solve(
-            0.5,
-            self.f,
-            self.k,
-            self.cells,
-            np.array([0.0, step]),
-            self.scheme,
-            "automaton",
-            init=self.phi,
-            cfl=self.cfl,
-        )
-        self.phi = np.array(sol.phi[-1])
-
-    def _diffuse(self, step: float) -> None:
-        if self.diffusivity.size == 0 or not np.any(self.diffusivity > 0.0):
-            return
-        limit = _SUB_CFL * self.dz * self.dz / float(self.diffusivity.max())
-        substeps = max(1, int(np.ceil(step / limit)))
-        ratio = (step / substeps) / (self.dz * self.dz)
-        phi = self.phi
-        for _ in range(substeps):
-            upward = self.diffusivity * (phi[:-1] - phi[1:])  # flux × dz, walls carry none
-            # Small particles never rise: the net current stays downward (capped by the
-            # demand-supply flux, so a pure-small cell under anything stays put).
-            upward = np.minimum(upward, self._downward_flux(phi) * self.dz)
-            change = np.zeros_like(phi)
-            change[:-1] -= upward
-            change[1:] += upward
-            phi = phi + ratio * change
-        self.phi = np.clip(phi, 0.0, 1.0)
-
-    def _downward_flux(self, phi: np.ndarray) -> np.ndarray:
-        """Demand-supply (Godunov) flux J/k on each interior interface (see physics §4)."""
-        above, below = phi[1:], phi[:-1]
-        demand = tasep_current(np.minimum(above, 0.5), self.f)
-        supply = tasep_current(np.maximum(below, 0.5), self.f)
-        return np.minimum(demand, supply) / self.k
 
     def speeds(self, phi: np.ndarray) -> np.ndarray:
         """Upward characteristic speed -∂F/∂φ at each cell (F = J/k, downward)."""
-        p = self.f_cells
-        root = np.sqrt((2.0 - p) ** 2 - 4.0 * p * p * phi * (1.0 - phi))
-        return -2.0 * p / root * (1.0 - 2.0 * phi) / self.k
+        return characteristic_speed(phi, self.f_cells, self.k)
 
     def _transport_labels(self, step: float) -> None:
         """Upwind transport of the feet a along the characteristics (a = 0, 1 at the walls)."""
         c = self.speeds(self.phi)
         top = float(np.abs(c).max())
-        substeps = max(1, int(np.ceil(step * top / (_SUB_CFL * self.dz)))) if top > 0 else 1
+        substeps = max(1, int(np.ceil(step * top / (_LABEL_CFL * self.dz)))) if top > 0 else 1
         ratio = step / substeps / self.dz
         up, down = np.maximum(c, 0.0), np.minimum(c, 0.0)
         a = self.labels
@@ -299,6 +255,84 @@ class _Evolution:
             above = np.concatenate([a[1:], [1.0]])
             a = a - ratio * (up * (a - below) + down * (above - a))
         self.labels = a
+
+
+def cell_frequencies(f: np.ndarray) -> np.ndarray:
+    """f at cell centres from the interior interfaces (the nearest interface at the walls)."""
+    padded = np.concatenate([f[:1], f, f[-1:]]) if f.size else np.zeros(2)
+    return 0.5 * (padded[:-1] + padded[1:])
+
+
+def characteristic_speed(phi: np.ndarray, p: np.ndarray, k: float) -> np.ndarray:
+    """Upward characteristic speed -∂(J/k)/∂φ of the exact current at swap probability p."""
+    root = np.sqrt((2.0 - p) ** 2 - 4.0 * p * p * phi * (1.0 - phi))
+    return -2.0 * p / root * (1.0 - 2.0 * phi) / k
+
+
+def _sharp(
+    f: np.ndarray,
+    k: float,
+    cells: int,
+    scheme: str,
+    cfl: float | None,
+    start: np.ndarray,
+    times: object,
+) -> np.ndarray:
+    """The N → ∞ (exact-current) solution from ``start`` at ``times`` (τ after the start)."""
+    from . import continuum
+
+    sol = continuum.solve(
+        0.5,
+        f,
+        k,
+        cells,
+        np.asarray(times, dtype=np.float64),
+        scheme,
+        "automaton",
+        init=start,
+        cfl=cfl,
+    )
+    return np.asarray(sol.phi)
+
+
+def _random_start(
+    f: np.ndarray,
+    k: float,
+    cells: int,
+    scheme: str,
+    cfl: float | None,
+    start: np.ndarray,
+    times: np.ndarray,
+    phi0: float,
+    height: int,
+) -> np.ndarray:
+    """The balanced start: canonical current gain, then every shock averaged over its spread."""
+    column_phi0 = round(phi0 * height) / height
+    evolution = _Evolution(f, k, cells, scheme, cfl, start)
+    out = np.empty((times.size, cells))
+    # The canonical gain 1 + 1/N multiplies the flux everywhere: a rescaling of time.
+    for i, target in enumerate(times * (1.0 + 1.0 / height)):
+        evolution.advance_to(target)
+        out[i] = evolution.phi
+        if 0.0 < column_phi0 < 1.0:
+            out[i] = _average_shocks(evolution.phi, evolution, column_phi0, height)
+    return out
+
+
+def _sharp_start(
+    f: np.ndarray,
+    k: float,
+    cells: int,
+    scheme: str,
+    cfl: float | None,
+    start: np.ndarray,
+    times: np.ndarray,
+    height: int,
+) -> np.ndarray:
+    """A deterministic start: the sharp solution plus the mean KPZ excess of its fans."""
+    sharp = _sharp(f, k, cells, scheme, cfl, start, times)
+    p = cell_frequencies(f)
+    return np.stack([_fan_shift(row, p, k, height, t) for row, t in zip(sharp, times, strict=True)])
 
 
 def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height: int) -> np.ndarray:
@@ -343,6 +377,37 @@ def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height:
     return np.clip(phi + inside, 0.0, 1.0)
 
 
+def _fan_shift(phi: np.ndarray, p: np.ndarray, k: float, height: int, tau: float) -> np.ndarray:
+    """Add the mean Tracy–Widom excess of the current through the fans of a sharp start.
+
+    Along every ray of a fan from a step, h exceeds its hydrodynamic value by
+    ``-E[ξ_GUE] (Γ t)^{1/3}`` particles on average (Johansson 2000; KPZ scaling theory,
+    Spohn 2014), Γ = ½|J''| χ², t in full steps; Γ vanishes in pure regions. Where a fan ends
+    on a shock the excess is handed to the shock (h stays continuous), so it moves the shock:
+    mass pushed above φ = 1 moves up, a deficit below φ = 0 moves down.
+    """
+    steps = tau * height / k
+    gamma = kpz_gamma(phi, p)
+    excess = _TW_MEAN_EXCESS * np.cbrt(gamma * steps) / height
+    at_interfaces = np.concatenate([[0.0], 0.5 * (excess[:-1] + excess[1:]), [0.0]])
+    shifted = phi + np.diff(at_interfaces) * phi.size
+    return _push_into_range(shifted)
+
+
+def _push_into_range(phi: np.ndarray) -> np.ndarray:
+    """Move mass above 1 upwards and mass below 0 downwards until 0 ≤ φ ≤ 1 (mass kept)."""
+    phi = phi.copy()
+    for j in range(phi.size - 1):
+        if phi[j] > 1.0:
+            phi[j + 1] += phi[j] - 1.0
+            phi[j] = 1.0
+    for j in range(phi.size - 1, 0, -1):
+        if phi[j] < 0.0:
+            phi[j - 1] += phi[j]
+            phi[j] = 0.0
+    return np.clip(phi, 0.0, 1.0)
+
+
 def _gaussian_step_average(edges: np.ndarray, x: float, sigma: float) -> np.ndarray:
     """Cell averages of P(X > ζ) for X ~ N(x, σ²): 1 far below x, 0 far above."""
     u = (x - edges) / sigma
@@ -376,7 +441,7 @@ def _frozen(array: np.ndarray) -> np.ndarray:
 __all__ = [
     "canonical_current_gain",
     "current_curvature",
-    "free_diffusivity",
+    "kpz_gamma",
     "pair_compressibility",
     "shock_spread",
     "solve",

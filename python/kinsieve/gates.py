@@ -492,6 +492,9 @@ def _continuum(
 
     def solve(phi: np.ndarray, taus: np.ndarray) -> np.ndarray:
         # The solver starts from ``init`` at τ = 0: ask for times relative to the chunk start.
+        if model_height is not None:
+            # A finite-depth mean is not a state to restart from: solve from the layer itself.
+            return _finite_depth_from_start(taus)
         sol = continuum.solve(
             phi0=contaminant,
             profile=profile,
@@ -501,9 +504,23 @@ def _continuum(
             scheme=scheme,
             closure=closure,
             init=phi,
-            height=model_height,
         )
         return np.asarray(sol.phi)
+
+    def _finite_depth_from_start(taus: np.ndarray) -> np.ndarray:
+        times = taus if taus[0] == 0.0 else np.concatenate([[0.0], taus])
+        sol = continuum.solve(
+            phi0=contaminant,
+            profile=profile,
+            k=k,
+            cells=cells,
+            tau=times,
+            scheme=scheme,
+            closure=closure,
+            init=layer_profile(species, contaminant, cells),
+            height=model_height,
+        )
+        return np.asarray(sol.phi)[times.size - taus.size :]
 
     began = time.perf_counter()
     tau_limit = k * steps_limit / (2.0 * height)
