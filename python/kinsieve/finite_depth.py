@@ -76,6 +76,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -198,10 +199,11 @@ def solve(
     times = continuum._output_times(tau, profile)
     f = np.asarray(base.frequencies)
     start = np.array(base.phi[0])
+    setup = _Setup(f, k, cells, scheme, cfl)
     if base.init == "uniform":
-        out = _random_start(f, k, cells, scheme, cfl, start, times, base.phi0, height)
+        out = _random_start(setup, start, times, base.phi0, height)
     else:
-        out = _sharp_start(f, k, cells, scheme, cfl, start, times, height)
+        out = _sharp_start(setup, start, times, height)
     return dataclasses.replace(
         base,
         phi=_frozen(out),
@@ -210,32 +212,50 @@ def solve(
     )
 
 
+@dataclass(frozen=True)
+class _Setup:
+    """What every sharp solve shares: interface frequencies, k, cells, scheme, CFL number."""
+
+    f: np.ndarray
+    k: float
+    cells: int
+    scheme: str
+    cfl: float | None
+
+    def sharp(self, start: np.ndarray, times: object) -> np.ndarray:
+        """The N → ∞ (exact-current) solution from ``start`` at ``times`` (τ after it)."""
+        from . import continuum
+
+        sol = continuum.solve(
+            0.5,
+            self.f,
+            self.k,
+            self.cells,
+            np.asarray(times, dtype=np.float64),
+            self.scheme,
+            "automaton",
+            init=start,
+            cfl=self.cfl,
+        )
+        return np.asarray(sol.phi)
+
+
 class _Evolution:
     """The sharp solution and the feet of its characteristics, advanced together."""
 
-    def __init__(
-        self,
-        f: np.ndarray,
-        k: float,
-        cells: int,
-        scheme: str,
-        cfl: float | None,
-        start: np.ndarray,
-    ) -> None:
-        self.f, self.k, self.cells, self.scheme, self.cfl = f, k, cells, scheme, cfl
-        self.dz = 1.0 / cells
+    def __init__(self, setup: _Setup, start: np.ndarray) -> None:
+        self.setup, self.k = setup, setup.k
+        self.dz = 1.0 / setup.cells
         self.phi = start.astype(np.float64)
-        self.labels = (np.arange(cells) + 0.5) * self.dz
+        self.labels = (np.arange(setup.cells) + 0.5) * self.dz
         self.now = 0.0
-        self.f_cells = cell_frequencies(f)
+        self.f_cells = cell_frequencies(setup.f)
 
     def advance_to(self, target: float) -> None:
         while self.now < target - 1e-15:
             step = min(_LABEL_STEP, target - self.now)
             self._transport_labels(step)
-            self.phi = _sharp(self.f, self.k, self.cells, self.scheme, self.cfl, self.phi, [step])[
-                -1
-            ]
+            self.phi = self.setup.sharp(self.phi, [step])[-1]
             self.now += step
 
     def speeds(self, phi: np.ndarray) -> np.ndarray:
@@ -269,47 +289,13 @@ def characteristic_speed(phi: np.ndarray, p: np.ndarray, k: float) -> np.ndarray
     return -2.0 * p / root * (1.0 - 2.0 * phi) / k
 
 
-def _sharp(
-    f: np.ndarray,
-    k: float,
-    cells: int,
-    scheme: str,
-    cfl: float | None,
-    start: np.ndarray,
-    times: object,
-) -> np.ndarray:
-    """The N → ∞ (exact-current) solution from ``start`` at ``times`` (τ after the start)."""
-    from . import continuum
-
-    sol = continuum.solve(
-        0.5,
-        f,
-        k,
-        cells,
-        np.asarray(times, dtype=np.float64),
-        scheme,
-        "automaton",
-        init=start,
-        cfl=cfl,
-    )
-    return np.asarray(sol.phi)
-
-
 def _random_start(
-    f: np.ndarray,
-    k: float,
-    cells: int,
-    scheme: str,
-    cfl: float | None,
-    start: np.ndarray,
-    times: np.ndarray,
-    phi0: float,
-    height: int,
+    setup: _Setup, start: np.ndarray, times: np.ndarray, phi0: float, height: int
 ) -> np.ndarray:
     """The balanced start: canonical current gain, then every shock averaged over its spread."""
     column_phi0 = round(phi0 * height) / height
-    evolution = _Evolution(f, k, cells, scheme, cfl, start)
-    out = np.empty((times.size, cells))
+    evolution = _Evolution(setup, start)
+    out = np.empty((times.size, setup.cells))
     # The canonical gain 1 + 1/N multiplies the flux everywhere: a rescaling of time.
     for i, target in enumerate(times * (1.0 + 1.0 / height)):
         evolution.advance_to(target)
@@ -319,20 +305,13 @@ def _random_start(
     return out
 
 
-def _sharp_start(
-    f: np.ndarray,
-    k: float,
-    cells: int,
-    scheme: str,
-    cfl: float | None,
-    start: np.ndarray,
-    times: np.ndarray,
-    height: int,
-) -> np.ndarray:
+def _sharp_start(setup: _Setup, start: np.ndarray, times: np.ndarray, height: int) -> np.ndarray:
     """A deterministic start: the sharp solution plus the mean KPZ excess of its fans."""
-    sharp = _sharp(f, k, cells, scheme, cfl, start, times)
-    p = cell_frequencies(f)
-    return np.stack([_fan_shift(row, p, k, height, t) for row, t in zip(sharp, times, strict=True)])
+    sharp = setup.sharp(start, times)
+    p = cell_frequencies(setup.f)
+    return np.stack(
+        [_fan_shift(row, p, setup.k, height, t) for row, t in zip(sharp, times, strict=True)]
+    )
 
 
 def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height: int) -> np.ndarray:
