@@ -83,6 +83,7 @@ import numpy as np
 
 from . import _validate
 from .exact import tasep_current
+from .profiles import Profile
 
 if TYPE_CHECKING:
     from .continuum import Solution
@@ -172,12 +173,12 @@ def shock_spread(
 
 def solve(
     phi0: float,
-    profile: object,
+    profile: Profile | None,
     k: float,
     cells: int,
-    tau: np.ndarray,
+    tau: np.ndarray | float | None,
     scheme: str,
-    init: object,
+    init: str | np.ndarray,
     cfl: float | None,
     height: int,
 ) -> Solution:
