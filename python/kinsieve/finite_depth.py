@@ -69,6 +69,14 @@ of item 2 and overshoots the gate leads), the KPZ t^{2/3} variance that the dyna
 to a shock's position, the smoothing of a compression wave by the initial noise before its
 shock forms (the mean of a realisation that breaks early or late), non-Gaussian shock
 statistics, and the deterministic k = 1 rule (p = 1: jams).
+
+Measured against automaton ensembles (``tests/test_finite_depth.py`` checks the first three):
+Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0019 (N → ∞: 0.0071). Gate leads over the
+N → ∞ continuum, constant f, k = ½, d = 0.1 … 0.9: N = 400 measured 8.5 … 3.4%, predicted
+9.8 … 4.1% (within 1.3 points); N = 100 measured 17.8 … 7.3%, predicted 23.4 … 10.0% (up to 5.6
+points off). Fig. 4.16's scene (shear band, k = 1, N = 200): 0.0034 (N → ∞: 0.0038; the
+8-run mean's own noise 0.0007); there the automaton lags the sharp solution around ζ = ½
+before the shock forms, which the model does not have, and the canonical gain costs 0.0006.
 """
 
 from __future__ import annotations
