@@ -200,6 +200,7 @@ def gate_times(
     cells: int = 400,
     scheme: str = "godunov",
     progress: bool | None = None,
+    finite_height: bool = False,
 ) -> GateResult:
     """Time for a fraction ``passed`` of a contaminant layer to get past each gate height.
 
@@ -238,6 +239,9 @@ def gate_times(
         Continuum flux closure (``"mean_field"`` or ``"automaton"``), cells and scheme.
     progress
         Progress bar for runs longer than a second (None: when standard error is a terminal).
+    finite_height
+        Continuum with ``closure="automaton"`` only: predict the automaton of ``height`` rows
+        (:mod:`kinsieve.finite_depth`) instead of the N → ∞ limit.
 
     Returns
     -------
@@ -303,6 +307,7 @@ def gate_times(
         cells=cells,
         scheme=scheme,
         progress=progress,
+        model_height=height if finite_height else None,
     )
 
 
@@ -501,11 +506,15 @@ def _continuum(
     cells: int,
     scheme: str,
     progress: bool | None,
+    model_height: int | None,
 ) -> GateResult:
     from . import continuum
 
     def solve(phi: np.ndarray, taus: np.ndarray) -> np.ndarray:
         # The solver starts from ``init`` at τ = 0: ask for times relative to the chunk start.
+        if model_height is not None:
+            # A finite-depth mean is not a state to restart from: solve from the layer itself.
+            return _finite_depth_from_start(taus)
         sol = continuum.solve(
             phi0=contaminant,
             profile=profile,
@@ -517,6 +526,21 @@ def _continuum(
             init=phi,
         )
         return np.asarray(sol.phi)
+
+    def _finite_depth_from_start(taus: np.ndarray) -> np.ndarray:
+        times = taus if taus[0] == 0.0 else np.concatenate([[0.0], taus])
+        sol = continuum.solve(
+            phi0=contaminant,
+            profile=profile,
+            k=k,
+            cells=cells,
+            tau=times,
+            scheme=scheme,
+            closure=closure,
+            init=layer_profile(species, contaminant, cells),
+            height=model_height,
+        )
+        return np.asarray(sol.phi)[times.size - taus.size :]
 
     began = time.perf_counter()
     tau_limit = k * steps_limit / (2.0 * height)
