@@ -12,12 +12,16 @@ pub enum Error {
         /// What is wrong and what would be accepted.
         reason: String,
     },
-    /// The request would need more memory than is sensible to allocate.
+    /// The request would need more memory than is available (see [`crate::memory`]).
     TooLarge {
         /// What would be allocated.
         what: &'static str,
+        /// The parameter to reduce, as the user spells it.
+        reduce: &'static str,
         /// How many bytes it would take.
         bytes: u128,
+        /// How many bytes were available when it was asked for.
+        available: u128,
     },
     /// The caller's progress callback asked the run to stop.
     Interrupted,
@@ -33,28 +37,20 @@ impl Error {
     }
 }
 
-/// Largest allocation the core agrees to make in one piece (64 GiB); beyond it the
-/// request is refused up front instead of failing deep inside the allocator.
-pub const MAX_BYTES: u128 = 64 << 30;
-
-/// Refuse a request of `bytes` bytes for `what` when it exceeds [`MAX_BYTES`].
-pub fn check_size(what: &'static str, bytes: u128) -> Result<()> {
-    if bytes > MAX_BYTES {
-        Err(Error::TooLarge { what, bytes })
-    } else {
-        Ok(())
-    }
-}
-
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::InvalidParameter { name, reason } => write!(f, "{name}: {reason}"),
-            Error::TooLarge { what, bytes } => write!(
+            Error::TooLarge {
+                what,
+                reduce,
+                bytes,
+                available,
+            } => write!(
                 f,
-                "{what} would need {:.1} GiB (limit {} GiB); use fewer rows, columns or records",
-                *bytes as f64 / (1u64 << 30) as f64,
-                MAX_BYTES >> 30
+                "{what} would need {} but only {} of memory is available; reduce {reduce}",
+                human_bytes(*bytes),
+                human_bytes(*available)
             ),
             Error::Interrupted => write!(f, "the run was interrupted"),
         }
@@ -62,6 +58,16 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// Bytes as GiB (one decimal), or MiB below a GiB.
+fn human_bytes(bytes: u128) -> String {
+    let gib = bytes as f64 / (1u64 << 30) as f64;
+    if gib >= 1.0 {
+        format!("{gib:.1} GiB")
+    } else {
+        format!("{:.0} MiB", gib * 1024.0)
+    }
+}
 
 /// Result alias of the core.
 pub type Result<T> = std::result::Result<T, Error>;

@@ -14,7 +14,8 @@
 //! distribution helpers, so a seed keeps giving the same lattice across `rand` releases.
 
 use crate::bitmatrix::BitMatrix;
-use crate::error::{check_size, Error, Result};
+use crate::error::{Error, Result};
+use crate::memory::check_size;
 use crate::rng::{stream, Purpose, StreamRng};
 use rand::Rng;
 use rayon::prelude::*;
@@ -172,7 +173,7 @@ fn validate(height: usize, columns: usize, phi0: f64) -> Result<()> {
     // The lattice and its transpose (used for the column trades) are alive together.
     let words = |rows: usize, cols: usize| rows as u128 * cols.div_ceil(64) as u128;
     let bytes = 8 * (words(height, columns) + words(columns, height));
-    check_size("initial lattice", bytes)
+    check_size("initial lattice", "columns", bytes)
 }
 
 /// The band construction: row `i` holds `row_sums[i]` ones at consecutive cyclic positions

@@ -10,7 +10,8 @@
 //! (0 bits) and therefore never move.
 
 use crate::bitmatrix::BitMatrix;
-use crate::error::{check_size, Error, Result};
+use crate::error::{Error, Result};
+use crate::memory::{check_size, zeroed_vec};
 
 /// Lanes per column word.
 pub const LANES: usize = 64;
@@ -34,7 +35,7 @@ impl Lattice {
             height,
             columns,
             even_words,
-            data: vec![0; words],
+            data: zeroed_vec("the lattice", "columns or height", words)?,
         })
     }
 
@@ -50,11 +51,14 @@ impl Lattice {
         if columns < 1 {
             return Err(Error::invalid("columns", "need at least 1 column, got 0"));
         }
-        let even_words = columns.div_ceil(2).div_ceil(LANES);
-        let odd_words = (columns / 2).div_ceil(LANES);
-        let words = (even_words + odd_words) as u128 * height as u128;
-        check_size("the lattice", words * 8)?;
+        let words = Lattice::column_words_for(columns) as u128 * height as u128;
+        check_size("the lattice", "columns or height", words * 8)?;
         Ok(words as usize)
+    }
+
+    /// Column words of a lattice with this many columns (each is `height` words long).
+    pub fn column_words_for(columns: usize) -> usize {
+        columns.div_ceil(2).div_ceil(LANES) + (columns / 2).div_ceil(LANES)
     }
 
     /// A lattice whose site (row, column) is small where `small(row, column)` is true.
@@ -169,13 +173,25 @@ impl Lattice {
     /// Row-major `height × columns` bytes, 1 = small.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = vec![0u8; self.height * self.columns];
+        self.write_bytes(&mut out);
+        out
+    }
+
+    /// [`Lattice::to_bytes`], refused with [`Error::TooLarge`] when the bytes do not fit in
+    /// memory (`height × columns` bytes; the lattice itself takes 64 times less).
+    pub fn try_to_bytes(&self) -> Result<Vec<u8>> {
+        let mut out = zeroed_vec("the final lattice", "columns", self.height * self.columns)?;
+        self.write_bytes(&mut out);
+        Ok(out)
+    }
+
+    fn write_bytes(&self, out: &mut [u8]) {
         for (row, sites) in out.chunks_exact_mut(self.columns).enumerate() {
             for (column, site) in sites.iter_mut().enumerate() {
                 let (word, lane) = self.locate(column);
                 *site = (self.data[word * self.height + row] >> lane & 1) as u8;
             }
         }
-        out
     }
 
     /// The lattice holding the same particles as a row-major bit matrix (bit j of row r =

@@ -12,6 +12,7 @@ pub mod continuum;
 pub mod error;
 pub mod init;
 pub mod lattice;
+pub mod memory;
 pub mod observe;
 pub mod profile;
 pub mod rng;

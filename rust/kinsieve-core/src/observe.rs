@@ -4,24 +4,46 @@
 //! gates are counted from the swaps across one bond per gate, since a swap is the only way a
 //! particle crosses a bond and every swap moves a small particle down and a large one up.
 
-use crate::error::{check_size, Error, Result};
+use crate::error::{Error, Result};
 use crate::lattice::Lattice;
+use crate::memory::{check_size, empty_vec};
 
-/// The steps at which a run of `steps` steps records its state: 0, every `record_every`
-/// steps, and the last step.
-pub fn record_steps(steps: u64, record_every: u64, height: usize) -> Result<Vec<u64>> {
+/// Largest number of steps a run may take: record steps are handed out as signed 64-bit
+/// integers.
+pub const MAX_STEPS: u64 = i64::MAX as u64;
+
+/// Bytes one gate takes, in the core and in the arrays handed back per gate.
+pub const BYTES_PER_GATE: u128 = 128;
+
+/// Number of records of a run of `steps` steps recording every `record_every` steps: the
+/// start, every `record_every` steps, and the last step (at most this many).
+pub fn record_count(steps: u64, record_every: u64) -> Result<u64> {
     if record_every == 0 {
         return Err(Error::invalid(
             "record_every",
             "must be at least 1 (record every step)",
         ));
     }
-    let records = (steps / record_every).saturating_add(2);
+    if steps > MAX_STEPS {
+        return Err(Error::invalid(
+            "steps",
+            format!("must be at most 2**63 - 1 = {MAX_STEPS}, got {steps}"),
+        ));
+    }
+    Ok((steps / record_every).saturating_add(2))
+}
+
+/// The steps at which a run of `steps` steps records its state: 0, every `record_every`
+/// steps, and the last step. Refused when the records of `height` rows would not fit in memory.
+pub fn record_steps(steps: u64, record_every: u64, height: usize) -> Result<Vec<u64>> {
+    let records = record_count(steps, record_every)?;
     check_size(
         "the recorded profiles",
-        records as u128 * height as u128 * 8,
+        "record_every",
+        records as u128 * (height as u128 + 1) * 8,
     )?;
-    let mut out: Vec<u64> = (0..=steps).step_by(record_every as usize).collect();
+    let mut out = empty_vec("the record steps", "record_every", records as usize)?;
+    out.extend((0..=steps).step_by(record_every as usize));
     if out.last() != Some(&steps) {
         out.push(steps);
     }
@@ -56,6 +78,8 @@ impl Species {
 struct Gate {
     /// Bond whose swaps carry particles past the gate; `None` when the gate is beyond a wall.
     bond: Option<usize>,
+    /// Position of `bond` among the watched bonds, whose flux this gate reads.
+    slot: Option<usize>,
     past: u64,
     required: u64,
     reached_at: Option<u64>,
@@ -63,9 +87,14 @@ struct Gate {
 }
 
 /// A set of gates for one species, advanced by the swap flux of each step.
+///
+/// Several gates may sit on the same bond (gates closer than a row apart); the bond is then
+/// watched once and every one of those gates reads its flux.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gates {
     gates: Vec<Gate>,
+    /// The distinct bonds the gates sit on, ascending.
+    watched: Vec<usize>,
 }
 
 impl Gates {
@@ -78,6 +107,11 @@ impl Gates {
                 format!("must lie in (0, 1], got {passed}"),
             ));
         }
+        check_size(
+            "the gates",
+            "the number of gates",
+            heights.len() as u128 * BYTES_PER_GATE,
+        )?;
         let (h, columns) = (lattice.height(), lattice.columns() as u64);
         let small_rows = lattice.row_counts();
         let species_in_row: Vec<u64> = match species {
@@ -85,7 +119,7 @@ impl Gates {
             Species::Large => small_rows.iter().map(|s| columns - s).collect(),
         };
         let total: u64 = species_in_row.iter().sum();
-        let per_column = species_per_column(species, lattice);
+        let columns_holding = columns_holding(species, lattice);
         let gates = heights
             .iter()
             .map(|&d| {
@@ -108,12 +142,14 @@ impl Gates {
                     }
                 };
                 let required = required_count(passed, total);
-                let most_possible: u64 = per_column
-                    .iter()
-                    .map(|&c| c.min(past_rows.len() as u64))
+                let room = past_rows.len() as u64;
+                let most_possible: u64 = (0u64..)
+                    .zip(&columns_holding)
+                    .map(|(held, &count)| count * held.min(room))
                     .sum();
                 Ok(Gate {
                     bond: (split > 0 && split < h).then(|| split - 1),
+                    slot: None,
                     past: species_in_row[past_rows].iter().sum(),
                     required,
                     reached_at: None,
@@ -121,29 +157,43 @@ impl Gates {
                 })
             })
             .collect::<Result<Vec<Gate>>>()?;
-        let mut gates = Gates { gates };
+        let mut gates = Gates::watching_each_bond_once(gates);
         gates.mark_reached(0);
         Ok(gates)
     }
 
-    /// The bonds to watch, one per gate (gates beyond a wall watch nothing).
+    /// Watch every bond that carries a gate exactly once, and point each gate at its slot.
+    fn watching_each_bond_once(mut gates: Vec<Gate>) -> Gates {
+        let mut watched: Vec<usize> = gates.iter().filter_map(|g| g.bond).collect();
+        watched.sort_unstable();
+        watched.dedup();
+        for gate in &mut gates {
+            gate.slot = gate.bond.map(|b| {
+                watched
+                    .binary_search(&b)
+                    .expect("every gate's bond is watched")
+            });
+        }
+        Gates { gates, watched }
+    }
+
+    /// The bonds to watch, each once, ascending (gates beyond a wall watch nothing). At most
+    /// `height - 1` whatever the number of gates.
     pub fn watched_bonds(&self) -> Vec<usize> {
-        self.gates.iter().filter_map(|g| g.bond).collect()
+        self.watched.clone()
     }
 
     /// Feed the flux of consecutive steps starting after step `first`: `flux` is
     /// `steps × watched_bonds().len()`, as tallied by the automaton.
     pub fn absorb(&mut self, first: u64, flux: &[u64]) {
-        let watched = self.watched_bonds().len();
+        let watched = self.watched.len();
         if watched == 0 {
             return;
         }
         for (i, step_flux) in flux.chunks_exact(watched).enumerate() {
-            let mut slot = 0;
             for gate in self.gates.iter_mut() {
-                if gate.bond.is_some() {
+                if let Some(slot) = gate.slot {
                     gate.past += step_flux[slot];
-                    slot += 1;
                 }
             }
             self.mark_reached(first + i as u64 + 1);
@@ -195,16 +245,20 @@ fn required_count(passed: f64, total: u64) -> u64 {
     }
 }
 
-fn species_per_column(species: Species, lattice: &Lattice) -> Vec<u64> {
-    let h = lattice.height() as u64;
-    lattice
-        .column_counts()
-        .into_iter()
-        .map(|small| match species {
+/// How many columns hold 0, 1, …, height particles of `species`: what the reachability of
+/// every gate needs, in memory that grows with the height only (not one count per column).
+fn columns_holding(species: Species, lattice: &Lattice) -> Vec<u64> {
+    let h = lattice.height();
+    let mut histogram = vec![0u64; h + 1];
+    for column in 0..lattice.columns() {
+        let small = (0..h).filter(|&row| lattice.get(row, column)).count();
+        let held = match species {
             Species::Small => small,
             Species::Large => h - small,
-        })
-        .collect()
+        };
+        histogram[held] += 1;
+    }
+    histogram
 }
 
 #[cfg(test)]
@@ -242,5 +296,26 @@ mod tests {
         let gates = Gates::new(Species::Small, &[0.95, 0.5, 0.05], 0.5, &lattice).unwrap();
         assert_eq!(gates.reached_at(), vec![Some(0), None, None]);
         assert_eq!(gates.reachable(), vec![true, true, false]);
+    }
+
+    #[test]
+    fn gates_sharing_a_bond_each_get_their_own_time() {
+        // 20 rows: gates at 0.5 and 0.52 both sit on bond 9 (the row centres 0.475 and 0.525
+        // straddle both); the bond is watched once and both gates read its flux.
+        let lattice = Lattice::from_fn(20, 8, |r, _| r >= 2).unwrap();
+        let mut gates = Gates::new(Species::Large, &[0.5, 0.52, 0.3], 0.5, &lattice).unwrap();
+        assert_eq!(gates.watched_bonds(), vec![5, 9]);
+        let alone = |d: f64| Gates::new(Species::Large, &[d], 0.5, &lattice).unwrap();
+        let (mut at_half, mut at_052) = (alone(0.5), alone(0.52));
+        assert_eq!(at_half.watched_bonds(), vec![9]);
+        // 8 large particles must cross bond 9 (half of the 16 in the bottom two rows); bond 5
+        // carries 9 at step 1, bond 9 carries 4 at steps 2 and 3.
+        let shared = [9, 0, 0, 4, 0, 4];
+        gates.absorb(0, &shared);
+        at_half.absorb(0, &[0, 4, 4]);
+        at_052.absorb(0, &[0, 4, 4]);
+        assert_eq!(gates.reached_at(), vec![Some(3), Some(3), Some(1)]);
+        assert_eq!(at_half.reached_at(), vec![Some(3)]);
+        assert_eq!(at_052.reached_at(), vec![Some(3)]);
     }
 }

@@ -6,9 +6,13 @@
 //! size or the number of threads.
 
 use std::ops::ControlFlow;
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
+
+use rayon::ThreadPool;
 
 use crate::automaton::Automaton;
 use crate::error::{Error, Result};
+use crate::memory::empty_vec;
 use crate::observe::{record_steps, Gates};
 
 /// Work per chunk, in site updates; a chunk takes about 10 ms, short enough for Ctrl-C and
@@ -18,6 +22,20 @@ const CHUNK_SITE_UPDATES: u64 = 1 << 27;
 /// Largest chunk in steps: bounds the per-chunk flux tally and how far a run overshoots the
 /// step at which its answer became known.
 const MAX_CHUNK_STEPS: u64 = 256;
+
+/// Largest tally (fluxes and records of one chunk) a worker fills, in bytes, unless a single
+/// step needs more; every worker of a chunk fills one.
+pub const TALLY_BYTES: u64 = 4 << 20;
+
+/// Most worker threads a run may ask for. Results never depend on the thread count, so more
+/// threads than cores only cost time; the bound keeps a typo from spawning a million threads.
+pub const MAX_THREADS: usize = 1024;
+
+/// Thread pools kept alive for reuse, most recently used last.
+const CACHED_POOLS: usize = 4;
+
+/// The cached pools with their thread counts, least recently used first.
+type PoolCache = Mutex<Vec<(usize, Arc<ThreadPool>)>>;
 
 /// What to run and what to record.
 #[derive(Debug, Clone)]
@@ -30,7 +48,7 @@ pub struct RunPlan {
     pub gates: Option<Gates>,
     /// Stop when no column can change any more (the remaining records repeat the final state).
     pub stop_when_frozen: bool,
-    /// Worker threads; `None` uses rayon's global pool.
+    /// Worker threads, at most [`MAX_THREADS`]; `None` uses rayon's global pool.
     pub threads: Option<usize>,
 }
 
@@ -83,8 +101,19 @@ pub fn run(
     let height = automaton.lattice().height();
     let schedule = record_steps(plan.steps, plan.record_every, height)?;
     let pool = thread_pool(plan.threads)?;
-    let chunk = chunk_steps(height, automaton.lattice().columns());
-    let mut row_counts = automaton.lattice().row_counts();
+    let watched = plan.gates.as_ref().map_or(0, |g| g.watched_bonds().len());
+    let chunk = chunk_steps(
+        height,
+        automaton.lattice().columns(),
+        watched,
+        plan.record_every,
+    );
+    let mut row_counts = empty_vec(
+        "the recorded profiles",
+        "record_every",
+        schedule.len() * height,
+    )?;
+    row_counts.extend_from_slice(&automaton.lattice().row_counts());
     let mut next_record = 1;
     let mut stop = Stop::Completed;
     while automaton.step() < plan.steps {
@@ -160,19 +189,99 @@ fn known_answer(automaton: &Automaton, plan: &RunPlan) -> Option<Stop> {
     }
 }
 
-/// Steps per chunk for a lattice of this size.
-fn chunk_steps(height: usize, columns: usize) -> u64 {
-    (CHUNK_SITE_UPDATES / (height as u64 * columns as u64).max(1)).clamp(1, MAX_CHUNK_STEPS)
+/// Steps per chunk for a lattice of this size, watching `watched` bonds and recording every
+/// `record_every` steps: about [`CHUNK_SITE_UPDATES`] of work, and a tally of at most
+/// [`TALLY_BYTES`] per worker unless one step alone needs more.
+fn chunk_steps(height: usize, columns: usize, watched: usize, record_every: u64) -> u64 {
+    let by_work =
+        (CHUNK_SITE_UPDATES / (height as u64 * columns as u64).max(1)).clamp(1, MAX_CHUNK_STEPS);
+    let mut steps = by_work;
+    while steps > 1 && tally_bytes(steps, height, watched, record_every) > TALLY_BYTES as u128 {
+        steps /= 2;
+    }
+    steps
 }
 
-fn thread_pool(threads: Option<usize>) -> Result<Option<rayon::ThreadPool>> {
+/// Bytes of one worker's tally over `steps` steps: the flux of every watched bond at every
+/// step and the row counts of every record in the chunk.
+pub fn tally_bytes(steps: u64, height: usize, watched: usize, record_every: u64) -> u128 {
+    let records = steps / record_every.max(1) + 1;
+    8 * (steps as u128 * watched as u128 + records as u128 * height as u128)
+}
+
+/// Check a thread count: `None` (rayon's global pool) or 1 to [`MAX_THREADS`].
+pub fn check_threads(threads: Option<usize>) -> Result<()> {
     match threads {
-        None => Ok(None),
         Some(0) => Err(Error::invalid("threads", "must be at least 1")),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map(Some)
-            .map_err(|e| Error::invalid("threads", format!("cannot start {n} threads: {e}"))),
+        Some(n) if n > MAX_THREADS => Err(Error::invalid(
+            "threads",
+            format!("must be at most {MAX_THREADS}, got {n}; results do not depend on it"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The pool of `threads` workers, built once per thread count and reused by later runs
+/// (starting threads costs far more than a short run).
+fn thread_pool(threads: Option<usize>) -> Result<Option<Arc<ThreadPool>>> {
+    check_threads(threads)?;
+    let Some(n) = threads else {
+        return Ok(None);
+    };
+    static POOLS: OnceLock<PoolCache> = OnceLock::new();
+    let mut pools = POOLS
+        .get_or_init(Mutex::default)
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner);
+    if let Some(at) = pools.iter().position(|&(count, _)| count == n) {
+        let entry = pools.remove(at);
+        let pool = Arc::clone(&entry.1);
+        pools.push(entry);
+        return Ok(Some(pool));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map(Arc::new)
+        .map_err(|e| Error::invalid("threads", format!("cannot start {n} threads: {e}")))?;
+    if pools.len() == CACHED_POOLS {
+        pools.remove(0);
+    }
+    pools.push((n, Arc::clone(&pool)));
+    Ok(Some(pool))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thread_pools_are_built_once_per_thread_count() {
+        let first = thread_pool(Some(3)).unwrap().unwrap();
+        let again = thread_pool(Some(3)).unwrap().unwrap();
+        assert!(Arc::ptr_eq(&first, &again));
+        assert_eq!(first.current_num_threads(), 3);
+        assert!(thread_pool(None).unwrap().is_none());
+    }
+
+    #[test]
+    fn thread_counts_are_bounded() {
+        assert!(check_threads(Some(0)).is_err());
+        assert!(check_threads(Some(MAX_THREADS)).is_ok());
+        let err = check_threads(Some(MAX_THREADS + 1)).unwrap_err();
+        assert!(err.to_string().contains("threads"), "{err}");
+    }
+
+    #[test]
+    fn chunks_keep_each_tally_small() {
+        // 100 000 rows of 64 columns recording every step: one step's records are 0.8 MB, so
+        // a chunk is a few steps, not 256.
+        let steps = chunk_steps(100_000, 64, 0, 1);
+        assert!(tally_bytes(steps, 100_000, 0, 1) <= TALLY_BYTES as u128);
+        assert!(steps < 8, "{steps}");
+        // one step that alone is larger than the budget still runs
+        assert_eq!(chunk_steps(10_000_000, 1, 9_999_999, 1), 1);
+        // ordinary lattices keep the chunk the work asks for
+        assert_eq!(chunk_steps(200, 1024, 199, 1), 256);
     }
 }

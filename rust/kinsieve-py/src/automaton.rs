@@ -1,5 +1,6 @@
 //! `simulate` and `initial_lattice`: extract, detach, run the core, hand arrays back.
 
+use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::run::{RunPlan, Stop};
 use kinsieve_core::simulate::{contaminant_layer, initial_lattice as core_initial_lattice};
@@ -57,15 +58,43 @@ fn build_lattice(
     }
 }
 
-fn bytes_to_array(lattice: &Lattice) -> Array2<u8> {
-    Array2::from_shape_vec((lattice.height(), lattice.columns()), lattice.to_bytes())
-        .expect("to_bytes has height × columns entries")
+fn bytes_to_array(lattice: &Lattice) -> PyResult<Array2<u8>> {
+    let bytes = lattice.try_to_bytes().map_err(CoreError)?;
+    Ok(
+        Array2::from_shape_vec((lattice.height(), lattice.columns()), bytes)
+            .expect("to_bytes has height × columns entries"),
+    )
 }
 
 /// Refuse a lattice shape the core could not build (bad sizes, or too much memory).
 #[pyfunction]
 pub fn check_shape(height: usize, columns: usize) -> PyResult<()> {
     Lattice::check_shape(height, columns).map_err(CoreError)?;
+    Ok(())
+}
+
+/// Refuse a run that cannot fit in the memory available (see `_core.pyi`).
+#[pyfunction]
+#[pyo3(signature = (height, columns, *, steps, record_every, gates=0, keep_lattice=false, threads=None))]
+pub fn check_run_memory(
+    height: usize,
+    columns: usize,
+    steps: u64,
+    record_every: u64,
+    gates: usize,
+    keep_lattice: bool,
+    threads: Option<usize>,
+) -> PyResult<()> {
+    let size = RunSize {
+        height,
+        columns,
+        steps,
+        record_every,
+        gates,
+        keep_lattice,
+        threads,
+    };
+    check_run(&size).map_err(CoreError)?;
     Ok(())
 }
 
@@ -85,7 +114,7 @@ pub fn initial_lattice<'py>(
     let built = py
         .detach(|| build_lattice(height, columns, start, contaminant, seed))
         .map_err(CoreError)?;
-    Ok(bytes_to_array(&built).into_pyarray(py))
+    Ok(bytes_to_array(&built)?.into_pyarray(py))
 }
 
 /// Run the automaton. Returns a dict of arrays and run facts (see `_core.pyi`).
@@ -119,7 +148,17 @@ pub fn simulate<'py>(
     let probabilities = probabilities.as_array().to_vec();
     let gate_heights = gate_heights.map(|g| g.as_array().to_vec());
     let mut bridge = Bridge::new(progress);
+    let size = RunSize {
+        height,
+        columns,
+        steps,
+        record_every,
+        gates: gate_heights.as_ref().map_or(0, Vec::len),
+        keep_lattice,
+        threads,
+    };
     let result = py.detach(|| {
+        check_run(&size)?;
         let lattice = build_lattice(height, columns, start, contaminant, seed)?;
         let gates = match (&gate_heights, contaminant) {
             (Some(heights), Some(species)) => {
@@ -169,7 +208,7 @@ pub fn simulate<'py>(
         out.set_item("gate_reachable", PyArray1::from_vec(py, reachable))?;
     }
     if keep_lattice {
-        out.set_item("lattice", bytes_to_array(&lattice).into_pyarray(py))?;
+        out.set_item("lattice", bytes_to_array(&lattice)?.into_pyarray(py))?;
     }
     Ok(out)
 }

@@ -19,9 +19,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "release"
     };
     m.add("BUILD_PROFILE", build)?;
+    m.add("MAX_THREADS", kinsieve_core::run::MAX_THREADS)?;
+    m.add("MAX_STEPS", kinsieve_core::observe::MAX_STEPS)?;
     m.add_function(wrap_pyfunction!(automaton::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::initial_lattice, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_shape, m)?)?;
+    m.add_function(wrap_pyfunction!(automaton::check_run_memory, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::continuum_solve, m)?)?;
     m.add_function(wrap_pyfunction!(profile::shape_values, m)?)?;
     m.add_function(wrap_pyfunction!(profile::bond_heights, m)?)?;

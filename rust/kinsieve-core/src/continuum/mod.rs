@@ -28,7 +28,8 @@ pub mod weno5;
 
 pub use flux::{tasep_current, Closure, Flux};
 
-use crate::error::{check_size, Error, Result};
+use crate::error::{Error, Result};
+use crate::memory::{check_size, zeroed_vec};
 use ndarray::Array2;
 
 /// Spatial reconstruction and time integrator.
@@ -174,7 +175,7 @@ impl Solver {
                 ),
             ));
         }
-        check_size("the continuum state", (n as u128) * 8 * 16)?;
+        check_size("the continuum state", "cells", (n as u128) * 8 * 16)?;
         if let Some((j, v)) = phi0
             .iter()
             .enumerate()
@@ -448,13 +449,14 @@ pub fn solve_with(
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Array2<f64>> {
     validate_tau(tau)?;
-    check_size(
-        "the continuum output",
-        (tau.len() as u128) * (phi0.len() as u128) * 8,
-    )?;
     let mut solver = Solver::new(f, phi0, config)?;
     let n = phi0.len();
-    let mut out = Array2::<f64>::zeros((tau.len(), n));
+    let values = zeroed_vec(
+        "the continuum output",
+        "len(tau) or cells",
+        tau.len().saturating_mul(n),
+    )?;
+    let mut out = Array2::from_shape_vec((tau.len(), n), values).expect("len(tau) × cells values");
     for (row, &t) in tau.iter().enumerate() {
         solver.advance_to_with(t, progress)?;
         out.row_mut(row)
