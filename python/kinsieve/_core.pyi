@@ -8,8 +8,11 @@ import numpy.typing as npt
 
 __all__ = [
     "BUILD_PROFILE",
+    "MAX_STEPS",
+    "MAX_THREADS",
     "__version__",
     "bond_heights",
+    "check_run_memory",
     "check_shape",
     "continuum_solve",
     "initial_lattice",
@@ -21,6 +24,10 @@ __all__ = [
 
 __version__: str
 BUILD_PROFILE: Literal["debug", "release"]
+#: Most worker threads a run may ask for.
+MAX_THREADS: int
+#: Most steps a run may take (2**63 - 1: record steps are int64).
+MAX_STEPS: int
 
 def simulate(
     height: int,
@@ -62,6 +69,20 @@ def initial_lattice(
 
 def check_shape(height: int, columns: int) -> None:
     """Raise ValueError/MemoryError if a ``height × columns`` lattice cannot be built."""
+
+def check_run_memory(
+    height: int,
+    columns: int,
+    *,
+    steps: int,
+    record_every: int,
+    gates: int = 0,
+    keep_lattice: bool = False,
+    threads: int | None = None,
+) -> None:
+    """Raise MemoryError, naming the parameter to reduce, when a run's lattice, state,
+    records, gates, tallies and final lattice cannot fit in the memory available now;
+    ValueError for a bad ``threads`` or ``steps``."""
 
 def continuum_solve(
     f: npt.NDArray[np.float64],

@@ -9,17 +9,51 @@ import secrets
 
 import numpy as np
 
+from . import _core
+
 UINT64_MAX = 2**64 - 1
+#: Largest size (rows, columns, cells) the core can address.
+SIZE_MAX = 2**64 - 1
+#: Array element kinds accepted where numbers are expected: signed, unsigned, float.
+_NUMBER_KINDS = "iuf"
 
 
-def integer(name: str, value: object, *, minimum: int | None = None) -> int:
-    """Return ``value`` as an ``int``; reject bools, floats and anything below ``minimum``."""
+def integer(
+    name: str, value: object, *, minimum: int | None = None, maximum: int | None = None
+) -> int:
+    """Return ``value`` as an ``int``; reject bools, floats and anything outside
+    [``minimum``, ``maximum``]."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral | np.integer):
         raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
     result = operator.index(value)
     if minimum is not None and result < minimum:
         raise ValueError(f"{name} must be at least {minimum}, got {result}")
+    if maximum is not None and result > maximum:
+        raise ValueError(f"{name} must be at most {maximum}, got {result}")
     return result
+
+
+def size(name: str, value: object, *, minimum: int) -> int:
+    """Return a size (rows, columns) as an ``int`` the core can address."""
+    return integer(name, value, minimum=minimum, maximum=SIZE_MAX)
+
+
+def steps(value: object) -> int:
+    """Return a step count in [0, 2**63 - 1] (record steps are int64)."""
+    return integer("steps", value, minimum=0, maximum=_core.MAX_STEPS)
+
+
+def flag(name: str, value: object) -> bool:
+    """Return ``value`` if it is a real boolean (``bool`` or ``numpy.bool_``), so that a
+    string such as ``"false"`` is refused instead of being taken as true."""
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be True or False, got {type(value).__name__} {value!r}")
+    return bool(value)
+
+
+def optional_flag(name: str, value: object) -> bool | None:
+    """Return ``value`` if it is None or a real boolean (see :func:`flag`)."""
+    return None if value is None else flag(name, value)
 
 
 def fraction(name: str, value: object) -> float:
@@ -51,8 +85,10 @@ def seed(value: object) -> int:
 
 
 def threads(value: object) -> int | None:
-    """Return a thread count (None = all cores)."""
-    return None if value is None else integer("threads", value, minimum=1)
+    """Return a thread count in [1, ``kinsieve._core.MAX_THREADS``] (None = all cores)."""
+    if value is None:
+        return None
+    return integer("threads", value, minimum=1, maximum=_core.MAX_THREADS)
 
 
 def choice(name: str, value: object, allowed: tuple[str, ...]) -> str:
@@ -63,15 +99,24 @@ def choice(name: str, value: object, allowed: tuple[str, ...]) -> str:
 
 
 def finite_array(name: str, value: object, *, ndim: int | None = None) -> np.ndarray:
-    """Return ``value`` as a float64 array with no NaN or infinity."""
+    """Return ``value`` as a float64 array with no NaN or infinity; strings, objects, bools
+    and complex numbers are refused rather than converted."""
     try:
-        array = np.asarray(value, dtype=np.float64)
+        given = np.asarray(value)
     except (TypeError, ValueError) as err:
         raise TypeError(f"{name} must be an array of numbers: {err}") from None
+    array = real_values(name, given).astype(np.float64)
     if ndim is not None and array.ndim != ndim:
         raise ValueError(f"{name} must be {ndim}-dimensional, got shape {array.shape}")
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name} must not contain NaN or infinity")
+    return array
+
+
+def real_values(name: str, array: np.ndarray) -> np.ndarray:
+    """Return ``array`` if it holds real numbers (integers or floats), else raise TypeError."""
+    if array.dtype.kind not in _NUMBER_KINDS:
+        raise TypeError(f"{name} must hold real numbers (int or float), got dtype {array.dtype}")
     return array
 
 

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import _core, _memory, _validate, plotting
+from . import _core, _validate, plotting
 from ._progress import progress_bar
 from .profiles import Profile, bond_probabilities, describe
 
@@ -100,10 +100,22 @@ class Run:
 def default_steps(profile: Profile, k: float, height: int) -> int:
     """The seed script's run length for ``profile``: 1.5, 3, 2.5, 2.5 t_c for simple, Bagnold,
     linear, shear band (one t_c for plug, three for custom profiles), with t_c = 2 height / k."""
+    length = _core.seed_run_length(profile) if isinstance(profile, str) else CUSTOM_RUN_LENGTH
+    return steps_for_length(length, k, height)
+
+
+def steps_for_length(length: float, k: float, height: int) -> int:
+    """Steps of a run ``length`` t_c long (t_c = 2 height / k), refused with a ValueError that
+    names ``k`` and ``steps`` when that is beyond the 2**63 - 1 steps a run can take."""
     if k == 0.0:
         raise ValueError("k = 0 sets no time scale; pass steps= explicitly")
-    length = _core.seed_run_length(profile) if isinstance(profile, str) else CUSTOM_RUN_LENGTH
-    return round(length * 2 * height / k)
+    steps = length * 2 * height / k
+    if not steps < _core.MAX_STEPS:
+        raise ValueError(
+            f"k = {k:g} makes the default run of {length:g} t_c {steps:.3g} steps long, more "
+            f"than a run can take (2**63 - 1); raise k or pass steps= explicitly"
+        )
+    return round(steps)
 
 
 def _start(init: object, height: int, columns: int) -> tuple[str, np.ndarray | None]:
@@ -113,13 +125,6 @@ def _start(init: object, height: int, columns: int) -> tuple[str, np.ndarray | N
     if init is None:
         raise TypeError("init must be 'balanced', 'layered' or a (height, columns) array")
     return "array", _validate.binary_lattice(init, height, columns)
-
-
-def _check_memory(height: int, columns: int, records: int, keep_lattice: bool) -> None:
-    """MemoryError, before anything is allocated, when a run cannot fit in this machine."""
-    packed = 2 * height * -(-columns // 64) * 8
-    needed = 2 * packed + records * height * 16 + (height * columns if keep_lattice else 0)
-    _memory.ensure_fits("this run", needed, "use fewer rows or columns, or a larger record_every")
 
 
 def initial_lattice(
@@ -147,12 +152,12 @@ def initial_lattice(
     seed
         Seed of the balanced initialiser (drawn when None).
     """
-    height = _validate.integer("height", height, minimum=2)
-    columns = _validate.integer("columns", columns, minimum=1)
+    height = _validate.size("height", height, minimum=2)
+    columns = _validate.size("columns", columns, minimum=1)
     phi0 = _validate.fraction("phi0", phi0)
     kind = _validate.choice("init", init, INIT_NAMES)
     _core.check_shape(height, columns)
-    _check_memory(height, columns, 0, True)
+    _core.check_run_memory(height, columns, steps=0, record_every=1, keep_lattice=True)
     return _core.initial_lattice(
         height, columns, start=kind, fraction=phi0, seed=_validate.seed(seed)
     )
@@ -201,7 +206,8 @@ def simulate(
     record_every
         Record φ every this many steps (and at the first and last step).
     threads
-        Worker threads (None = all cores).
+        Worker threads, 1 to ``kinsieve._core.MAX_THREADS`` = 1024 (None = all cores). A
+        pool is started once per thread count and reused by later calls.
     seed_compat
         Reproduce the seed script's rule: f on ``linspace(0, 1, height)`` at the upper row of
         each pair, the top bond never tried, the seed's column/step parity.
@@ -214,23 +220,30 @@ def simulate(
     -------
     Run
     """
-    height = _validate.integer("height", height, minimum=2)
-    columns = _validate.integer("columns", columns, minimum=1)
+    height = _validate.size("height", height, minimum=2)
+    columns = _validate.size("columns", columns, minimum=1)
     phi0 = _validate.fraction("phi0", phi0)
     k = _validate.fraction("k", k)
-    seed_compat = bool(seed_compat)
+    seed_compat = _validate.flag("seed_compat", seed_compat)
+    keep_lattice = _validate.flag("keep_lattice", keep_lattice)
+    progress = _validate.optional_flag("progress", progress)
     _core.check_shape(height, columns)
     probabilities = bond_probabilities(profile, k, height, seed_compat)
-    steps = (
-        default_steps(profile, k, height)
-        if steps is None
-        else _validate.integer("steps", steps, minimum=0)
+    steps = default_steps(profile, k, height) if steps is None else _validate.steps(steps)
+    record_every = _validate.integer(
+        "record_every", record_every, minimum=1, maximum=_validate.UINT64_MAX
     )
-    record_every = _validate.integer("record_every", record_every, minimum=1)
     n_threads = _validate.threads(threads)
     seed = _validate.seed(seed)
     kind, array = _start(init, height, columns)
-    _check_memory(height, columns, steps // record_every + 2, keep_lattice)
+    _core.check_run_memory(
+        height,
+        columns,
+        steps=steps,
+        record_every=record_every,
+        keep_lattice=keep_lattice,
+        threads=n_threads,
+    )
     began = time.perf_counter()
     with progress_bar(steps, "automaton", progress) as callback:
         out = _core.simulate(

@@ -27,6 +27,7 @@ import numpy as np
 
 from . import _core, _validate
 from ._progress import progress_bar
+from .automaton import steps_for_length
 from .profiles import Profile, bond_probabilities, describe
 
 if TYPE_CHECKING:
@@ -209,7 +210,8 @@ def gate_times(
     seed
         Automaton seed (drawn when None, recorded in the result).
     threads
-        Automaton worker threads (None = all cores); results do not depend on it.
+        Automaton worker threads, 1 to ``kinsieve._core.MAX_THREADS`` = 1024 (None = all
+        cores); results do not depend on it.
     seed_compat
         Use the seed script's variant of the rule (automaton).
     method
@@ -234,22 +236,21 @@ def gate_times(
     species = _validate.choice("species", species, SPECIES)
     method = _validate.choice("method", method, METHODS)
     k = _validate.fraction("k", k)
-    height = _validate.integer("height", height, minimum=2)
-    columns = _validate.integer("columns", columns, minimum=1)
+    height = _validate.size("height", height, minimum=2)
+    columns = _validate.size("columns", columns, minimum=1)
     contaminant = _validate.fraction("contaminant", contaminant)
     if not 0.0 < contaminant < 1.0:
         raise ValueError(f"contaminant must lie strictly between 0 and 1, got {contaminant}")
     passed = _validate.fraction("passed", passed)
     if passed == 0.0:
         raise ValueError("passed must lie in (0, 1], got 0.0")
-    seed_compat = bool(seed_compat)
+    seed_compat = _validate.flag("seed_compat", seed_compat)
+    progress = _validate.optional_flag("progress", progress)
     n_threads = _validate.threads(threads)
     if steps is None:
-        if k == 0.0:
-            raise ValueError("k = 0 sets no time scale; pass steps= explicitly")
-        steps_limit = round(GATE_RUN_LENGTH * 2 * height / k)
+        steps_limit = steps_for_length(GATE_RUN_LENGTH, k, height)
     else:
-        steps_limit = _validate.integer("steps", steps, minimum=0)
+        steps_limit = _validate.steps(steps)
     if method == "automaton":
         return _automaton(
             gates_arr,
@@ -313,6 +314,14 @@ def _automaton(
     progress: bool | None,
 ) -> GateResult:
     _core.check_shape(height, columns)
+    _core.check_run_memory(
+        height,
+        columns,
+        steps=steps_limit,
+        record_every=max(steps_limit, 1),
+        gates=gates.size,
+        threads=threads,
+    )
     probabilities = bond_probabilities(profile, k, height, seed_compat)
     began = time.perf_counter()
     with progress_bar(steps_limit, f"gates ({species})", progress) as callback:

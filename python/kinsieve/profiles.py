@@ -49,14 +49,30 @@ def shape_values(profile: str | Callable[[np.ndarray], np.ndarray], zeta: np.nda
         _validate.choice("profile", profile, PROFILE_NAMES)
         return _core.shape_values(profile, np.ascontiguousarray(zeta.ravel())).reshape(zeta.shape)
     if callable(profile):
-        values = np.broadcast_to(np.asarray(profile(zeta), dtype=np.float64), zeta.shape)
-        if not np.all(np.isfinite(values)):
-            raise ValueError("profile: the shape function returned NaN or infinity")
-        return np.array(values)
+        return _shape_function_values(profile, zeta)
     raise TypeError(
         f"profile must be one of {PROFILE_NAMES}, a callable g(zeta) or an array; "
         f"got {type(profile).__name__}"
     )
+
+
+def _shape_function_values(
+    shape: Callable[[np.ndarray], np.ndarray], zeta: np.ndarray
+) -> np.ndarray:
+    """g(ζ) from a user's shape function, checked: real, finite, one value per height (or a
+    single value for all)."""
+    returned = shape(zeta)
+    if returned is None:
+        raise TypeError("profile: the shape function returned None; it must return g(zeta)")
+    values = _validate.real_values("profile: the shape function's result", np.asarray(returned))
+    if values.shape not in ((), zeta.shape):
+        raise ValueError(
+            f"profile: the shape function must return one value per height, shape "
+            f"{zeta.shape}, or a single number; got shape {values.shape}"
+        )
+    if not np.all(np.isfinite(values)):
+        raise ValueError("profile: the shape function returned NaN or infinity")
+    return np.array(np.broadcast_to(values.astype(np.float64), zeta.shape))
 
 
 def frequencies(
