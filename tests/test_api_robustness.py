@@ -146,6 +146,7 @@ def test_gate_times_refuse_integers_too_big():
         ({"profile": lambda z: z[:3]}, ValueError, "one value per height"),
         ({"profile": lambda z: np.ones((2, z.size))}, ValueError, "one value per height"),
         ({"profile": lambda z: "1"}, TypeError, "shape function's result"),
+        ({"profile": lambda z: [[1], [1, 2]]}, ValueError, "result is not an array"),
         ({"phi0": True}, TypeError, "phi0"),
         ({"phi0": None}, TypeError, "phi0"),
         ({"k": np.True_}, TypeError, "k must"),

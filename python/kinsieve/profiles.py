@@ -64,7 +64,11 @@ def _shape_function_values(
     returned = shape(zeta)
     if returned is None:
         raise TypeError("profile: the shape function returned None; it must return g(zeta)")
-    values = _validate.real_values("profile: the shape function's result", np.asarray(returned))
+    try:
+        values = np.asarray(returned)
+    except ValueError as err:
+        raise ValueError(f"profile: the shape function's result is not an array: {err}") from None
+    values = _validate.real_values("profile: the shape function's result", values)
     if values.shape not in ((), zeta.shape):
         raise ValueError(
             f"profile: the shape function must return one value per height, shape "
