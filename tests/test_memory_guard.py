@@ -5,6 +5,7 @@ already uses plus 1 GiB, so that an allocation the guard let through would abort
 instead of succeeding on a large machine.
 """
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -45,7 +46,7 @@ def run_limited(call: str) -> str:
         capture_output=True,
         text=True,
         timeout=120,
-        env={"RUST_BACKTRACE": "0", "PATH": "/usr/bin:/bin"},
+        env={**os.environ, "RUST_BACKTRACE": "0"},
     )
     assert child.returncode == 0, f"{call} aborted ({child.returncode}): {child.stderr[-500:]}"
     return child.stdout.strip()
@@ -69,8 +70,9 @@ def test_huge_requests_under_a_memory_limit_are_memory_errors_naming_what_to_red
 
 
 def test_many_gates_need_no_more_memory_than_their_bonds():
-    # 100 000 gates on 100 rows sit on at most 99 bonds: the per-step flux is that small.
-    call = "ks.gate_times(np.linspace(0, 1, 100_000), height=100, columns=10_000, steps=20)"
+    # 100 000 gates on 100 rows sit on at most 99 bonds, so the flux of a chunk of 256 steps
+    # is 200 kB per worker, not 200 MB.
+    call = "ks.gate_times(np.linspace(0, 1, 100_000), height=100, columns=1000, steps=600)"
     assert run_limited(call) == "ran"
 
 
