@@ -17,8 +17,8 @@ import re
 from dataclasses import MISSING, Field, dataclass, field, fields
 from typing import Any
 
+from .. import _core
 from .._validate import UINT64_MAX
-from ..automaton import default_steps
 from ..continuum import CLOSURES, SCHEMES
 from ..profiles import PROFILE_NAMES
 
@@ -457,12 +457,12 @@ class Scene:
         if kind in _AUTOMATON_KINDS:
             for profile in self.profiles:
                 steps = self.run_steps(profile)
-                if steps > UINT64_MAX:
+                if not steps < _core.MAX_STEPS:
                     raise _fail(
                         "k",
                         f"k = {self.k:g} makes a run of {steps:.3g} steps for {profile!r} "
-                        "(τ · 2 height / k), more than any run can take; raise k or lower "
-                        "tau_max",
+                        "(τ · 2 height / k), more than a run can take (2**63 - 1); raise k or "
+                        "lower tau_max",
                     )
 
     def steps_for(self, tau: float) -> float:
@@ -471,12 +471,9 @@ class Scene:
 
     def run_steps(self, profile: str) -> float:
         """Half-steps of this scene's run with ``profile`` (a float: it may be huge or inf)."""
-        if self.tau_max is not None:
-            return self.steps_for(self.tau_max)
-        try:
-            return float(default_steps(profile, self.k, self.height))
-        except OverflowError:  # k so small that the step count is not even a float
-            return math.inf
+        # Without tau_max a run lasts the seed script's length, in units of t_c (τ = 1).
+        tau = self.tau_max if self.tau_max is not None else _core.seed_run_length(profile)
+        return self.steps_for(tau)
 
     def _check_kind(self) -> None:
         kind = self.kind
