@@ -9,6 +9,7 @@ import numpy.typing as npt
 __all__ = [
     "BUILD_PROFILE",
     "__version__",
+    "available_kernels",
     "bond_heights",
     "check_shape",
     "continuum_solve",
@@ -45,9 +46,14 @@ def simulate(
 
     Returns a dict: ``steps`` (int64, step of each record), ``row_counts`` ((records, height)
     uint64 small particles per row), ``steps_taken`` (int), ``stop`` ("completed", "frozen" or
-    "gates_settled"), with gates also ``gate_steps`` (int64, -1 where not passed) and
-    ``gate_reachable`` (bool), with ``keep_lattice`` also ``lattice`` ((height, columns) uint8).
+    "gates_settled"), ``kernel`` (the kernel that ran: "scalar", "avx2" or "avx512"), with
+    gates also ``gate_steps`` (int64, -1 where not passed) and ``gate_reachable`` (bool), with
+    ``keep_lattice`` also ``lattice`` ((height, columns) uint8).
     """
+
+def available_kernels() -> list[str]:
+    """The automaton kernels this CPU can run, fastest first (``"scalar"`` is always last);
+    ``KINSIEVE_KERNEL`` may name any of them, or ``"auto"``."""
 
 def initial_lattice(
     height: int,

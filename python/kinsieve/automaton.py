@@ -67,6 +67,9 @@ class Run:
         Wall-clock seconds of the run (initialiser included).
     threads : int or None
         Worker threads (None = all cores).
+    kernel : str
+        The automaton kernel that ran (``"scalar"``, ``"avx2"`` or ``"avx512"``); every kernel
+        gives the same result. The environment variable ``KINSIEVE_KERNEL`` forces one.
     """
 
     phi: np.ndarray
@@ -90,6 +93,7 @@ class Run:
     stopped_early: bool
     elapsed: float
     threads: int | None
+    kernel: str
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
         """Contour of φ over (τ, ζ), thesis style; returns the Axes (accepts ``ax=``)."""
@@ -273,6 +277,7 @@ def simulate(
         stopped_early=out["stop"] == "frozen",
         elapsed=elapsed,
         threads=n_threads,
+        kernel=str(out["kernel"]),
     )
 
 

@@ -98,6 +98,9 @@ class GateResult:
         Wall-clock seconds.
     threads : int or None
         Worker threads of the automaton (None = all cores).
+    kernel : str or None
+        The automaton kernel that ran (``"scalar"``, ``"avx2"``, ``"avx512"``; see
+        ``Run.kernel``); None for the continuum.
     """
 
     gates: np.ndarray
@@ -123,6 +126,7 @@ class GateResult:
     stop: str
     elapsed: float
     threads: int | None
+    kernel: str | None
 
     def plot(self, ax: Axes | None = None, **style: Any) -> Axes:
         """Gate curve: τ at which each gate is passed (across) against the gate height d (up).
@@ -361,6 +365,7 @@ def _automaton(
         steps_taken=float(out["steps_taken"]),
         elapsed=elapsed,
         threads=threads,
+        kernel=str(out["kernel"]),
     )
 
 
@@ -548,6 +553,7 @@ def _continuum(
         steps_taken=now * 2.0 * height / k,
         elapsed=elapsed,
         threads=None,
+        kernel=None,
     )
 
 

@@ -3,40 +3,123 @@
 //! Each sample starts from the same balanced lattice (cloned outside the timing) and takes a
 //! fixed number of steps, so the work is the same in every sample. Both a dyadic probability
 //! (k = 0.5 constant: one random word per candidate word) and a non-dyadic profile (Bagnold:
-//! the exact comparison needs several) are measured.
+//! the exact comparison needs several) are measured, with every kernel this CPU supports in
+//! the same run (the scalar one included), so their ratios are meaningful.
+//!
+//! Before timing, an instrumented scalar pass counts the random words each profile draws per
+//! candidate word. That count is fixed by the exact, bit-identical algorithm (a lane is decided
+//! by the first digit of its own uniform that differs from p's), so no kernel can change it.
 
 use std::hint::black_box;
 
+use std::convert::Infallible;
+
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
+use kinsieve_core::automaton::{active_bonds, bond_parity, half_step};
 use kinsieve_core::bernoulli::Threshold;
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::rng::{stream, Purpose, StreamRng};
-use kinsieve_core::{initial_lattice, Automaton, Start};
+use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, Start};
+use rand::{Rng, TryRng};
 
-fn automaton(height: usize, columns: usize, shape: Shape) -> Automaton {
-    let lattice = initial_lattice(height, columns, Start::Balanced { phi0: 0.5 }, 1).unwrap();
-    let p = bond_probabilities(shape, 0.5, height, BondRule::Centred);
-    Automaton::new(lattice, &p, &[], 0, 7).unwrap()
+fn start(height: usize, columns: usize) -> Lattice {
+    initial_lattice(height, columns, Start::Balanced { phi0: 0.5 }, 1).unwrap()
+}
+
+fn probabilities(shape: Shape, height: usize) -> Vec<f64> {
+    bond_probabilities(shape, 0.5, height, BondRule::Centred)
 }
 
 fn half_steps(c: &mut Criterion) {
     let mut group = c.benchmark_group("automaton");
     group.sample_size(10);
     for &(height, columns, steps) in &[(100, 1024, 400), (200, 8192, 600), (400, 32768, 200)] {
+        let lattice = start(height, columns);
         for shape in [Shape::Simple, Shape::Bagnold] {
-            let start = automaton(height, columns, shape);
-            group.throughput(Throughput::Elements((height * columns) as u64 * steps));
-            let id = BenchmarkId::new(shape.name(), format!("{height}x{columns}x{steps}"));
-            group.bench_with_input(id, &start, |b, start| {
-                b.iter_batched(
-                    || start.clone(),
-                    |mut a| black_box(a.advance(steps, &[])),
-                    BatchSize::LargeInput,
-                )
-            });
+            let p = probabilities(shape, height);
+            for kernel in Kernel::available() {
+                let automaton = Automaton::new(lattice.clone(), &p, &[], 0, 7)
+                    .unwrap()
+                    .with_kernel(kernel);
+                group.throughput(Throughput::Elements((height * columns) as u64 * steps));
+                let id = BenchmarkId::new(
+                    format!("{}/{}", shape.name(), kernel.name()),
+                    format!("{height}x{columns}x{steps}"),
+                );
+                group.bench_with_input(id, &automaton, |b, start| {
+                    b.iter_batched(
+                        || start.clone(),
+                        |mut a| black_box(a.advance(steps, &[])),
+                        BatchSize::LargeInput,
+                    )
+                });
+            }
         }
     }
     group.finish();
+}
+
+/// A stream that counts the words drawn from it.
+struct Counting<'a> {
+    rng: &'a mut StreamRng,
+    words: u64,
+}
+
+impl TryRng for Counting<'_> {
+    type Error = Infallible;
+    fn try_next_u32(&mut self) -> Result<u32, Infallible> {
+        Ok((self.try_next_u64()? >> 32) as u32)
+    }
+    fn try_next_u64(&mut self) -> Result<u64, Infallible> {
+        self.words += 1;
+        Ok(self.rng.next_u64())
+    }
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
+        dst.iter_mut().for_each(|b| *b = self.rng.next_u64() as u8);
+        Ok(())
+    }
+}
+
+/// Random words per candidate word over `steps` steps of the scalar rule from `lattice`.
+fn words_per_candidate_word(lattice: &Lattice, p: &[f64], steps: u64) -> f64 {
+    let bonds = active_bonds(p, &[]);
+    let mut lattice = lattice.clone();
+    let classes: Vec<usize> = (0..lattice.column_words())
+        .map(|w| lattice.class_of_word(w))
+        .collect();
+    let (mut candidates, mut words) = (0u64, 0u64);
+    for (w, column) in lattice.column_words_mut().enumerate() {
+        let mut counting = Counting {
+            rng: &mut stream(7, Purpose::Swaps, w as u64),
+            words: 0,
+        };
+        for t in 0..steps {
+            let bonds = &bonds[bond_parity(classes[w], t, 0)];
+            half_step(
+                column,
+                bonds,
+                |bond, lanes| {
+                    candidates += 1;
+                    bond.threshold.mask(lanes, &mut counting)
+                },
+                |_, _| {},
+            );
+        }
+        words += counting.words;
+    }
+    words as f64 / candidates as f64
+}
+
+fn random_words(_: &mut Criterion) {
+    let (height, columns, steps) = (200, 8192, 600);
+    let lattice = start(height, columns);
+    for shape in [Shape::Simple, Shape::Bagnold] {
+        let ratio = words_per_candidate_word(&lattice, &probabilities(shape, height), steps);
+        println!(
+            "random words per candidate word, {} {height}x{columns}x{steps}: {ratio:.3}",
+            shape.name()
+        );
+    }
 }
 
 fn initialiser(c: &mut Criterion) {
@@ -62,5 +145,5 @@ fn masks(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, half_steps, initialiser, masks);
+criterion_group!(benches, random_words, half_steps, initialiser, masks);
 criterion_main!(benches);

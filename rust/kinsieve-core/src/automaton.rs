@@ -10,14 +10,21 @@
 //! Bonds with p = 0 are never visited, words without candidates draw no random numbers, and a
 //! column word that has had no candidate for two half-steps in a row (one of each parity) can
 //! never change again and is skipped from then on.
+//!
+//! The lockstep kernel ([`Kernel::Avx512`]) runs 8 column words of one
+//! class through the same bonds at once, one word per vector lane. Each word keeps its own
+//! stream and draws from it exactly when the scalar kernel would, so every kernel gives the
+//! same lattice, records, fluxes and stream states.
 
 use rayon::prelude::*;
 
 use crate::bernoulli::Threshold;
 use crate::error::{Error, Result};
+use crate::kernel::Kernel;
 use crate::lattice::{add_row_counts, Lattice};
 use crate::profile::validate_bond_probabilities;
-use crate::rng::{stream, Purpose, StreamRng};
+use crate::rng::{stream, LaneStreams, Purpose, StreamRng};
+use crate::simd::{Lanes, LockstepJob, MAX_WIDTH};
 
 /// Marks a bond whose swaps nobody counts.
 const UNWATCHED: u32 = u32::MAX;
@@ -110,6 +117,18 @@ impl WordState {
     fn is_frozen(&self) -> bool {
         self.quiet_half_steps >= 2
     }
+
+    /// Count the half-step that ends at step `t + 1`; a word frozen by it records when.
+    fn note_half_step(&mut self, had_candidate: bool, t: u64) {
+        self.quiet_half_steps = if had_candidate {
+            0
+        } else {
+            self.quiet_half_steps.saturating_add(1)
+        };
+        if self.is_frozen() {
+            self.frozen_at = Some(t + 1);
+        }
+    }
 }
 
 /// What one call of [`Automaton::advance`] should tally, besides moving the lattice.
@@ -153,12 +172,14 @@ pub struct Automaton {
     parity_offset: usize,
     words: Vec<WordState>,
     step: u64,
+    kernel: Kernel,
 }
 
 impl Automaton {
     /// An automaton over `lattice` with one swap probability per bond (`height - 1` values in
     /// [0, 1]). Swaps across the bonds listed in `watched` are tallied per step.
-    /// `parity_offset` 1 reproduces the seed script's column/step parity.
+    /// `parity_offset` 1 reproduces the seed script's column/step parity. The kernel is the
+    /// one `KINSIEVE_KERNEL` asks for (see [`Kernel::from_env`]), else the fastest.
     pub fn new(
         lattice: Lattice,
         probabilities: &[f64],
@@ -187,7 +208,27 @@ impl Automaton {
             lattice,
             words,
             step: 0,
+            kernel: Kernel::from_env()?,
         })
+    }
+
+    /// The same automaton, advanced by `kernel` from now on (results do not change).
+    pub fn with_kernel(mut self, kernel: Kernel) -> Automaton {
+        self.kernel = kernel;
+        self
+    }
+
+    /// The kernel that advances the lattice.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// The state words of every column word's random stream, in word order.
+    pub fn stream_states(&self) -> Vec<[u64; 4]> {
+        self.words
+            .iter()
+            .map(|w| crate::rng::state_words(&w.rng))
+            .collect()
     }
 
     /// The current lattice.
@@ -225,30 +266,54 @@ impl Automaton {
     pub fn advance(&mut self, steps: u64, record_after: &[u64]) -> Tally {
         let height = self.lattice.height();
         let start = self.step;
-        let classes: Vec<usize> = (0..self.lattice.column_words())
-            .map(|w| self.lattice.class_of_word(w))
-            .collect();
         let (bonds, offset, watched) = (&self.bonds, self.parity_offset, self.watched);
+        let kernel = self.kernel;
+        let group = kernel.width();
         let new_tally = || Tally::zeros(record_after.len(), height, steps as usize, watched);
-        let tally = self
-            .lattice
-            .column_words_par_mut()
-            .zip(self.words.par_iter_mut())
-            .zip(classes.par_iter())
-            .fold(new_tally, |mut tally, ((column, state), &class)| {
-                let words = WordRun {
+        let [even_rows, odd_rows] = self.lattice.class_words_mut();
+        let (even_words, odd_words) = self.words.split_at_mut(even_rows.len() / height);
+        // Groups never mix the classes: every word of a group must try the same bonds.
+        let tally = groups(even_rows, even_words, group, 0)
+            .chain(groups(odd_rows, odd_words, group, 1))
+            .fold(new_tally, |mut tally, (rows, words, class)| {
+                let context = WordRun {
                     bonds,
                     offset,
                     class,
                     watched,
                 };
-                words.run(column, state, start, steps, record_after, &mut tally);
+                let steps = Steps {
+                    start,
+                    steps,
+                    record_after,
+                };
+                context.run_group(kernel, rows, words, &steps, &mut tally);
                 tally
             })
             .reduce(new_tally, Tally::merge);
         self.step += steps;
         tally
     }
+}
+
+/// The words of one class in groups of `group` (the last one may be short), with the class.
+fn groups<'a>(
+    rows: &'a mut [u64],
+    words: &'a mut [WordState],
+    group: usize,
+    class: usize,
+) -> impl IndexedParallelIterator<Item = (&'a mut [u64], &'a mut [WordState], usize)> {
+    let height = rows.len() / words.len().max(1);
+    rows.par_chunks_mut((group * height).max(1))
+        .zip(words.par_chunks_mut(group))
+        .map(move |(rows, words)| (rows, words, class))
+}
+
+/// The steps of one call of [`Automaton::advance`] and the records it takes.
+struct Steps<'a> {
+    start: u64,
+    steps: u64,
+    record_after: &'a [u64],
 }
 
 /// The fixed context of one column word's run through a chunk of steps.
@@ -260,16 +325,42 @@ struct WordRun<'a> {
 }
 
 impl WordRun<'_> {
-    fn run(
+    /// Advance a group of column words (`words.len()` of them, one after another in `rows`):
+    /// in lockstep when the kernel is a SIMD one and the group is full, else word by word.
+    fn run_group(
         &self,
-        column: &mut [u64],
-        state: &mut WordState,
-        start: u64,
-        steps: u64,
-        record_after: &[u64],
+        kernel: Kernel,
+        rows: &mut [u64],
+        words: &mut [WordState],
+        steps: &Steps<'_>,
         tally: &mut Tally,
     ) {
+        let full = words.len() == kernel.width();
+        let lockstep = Lockstep {
+            context: self,
+            rows: &mut *rows,
+            words: &mut *words,
+            steps,
+            tally: &mut *tally,
+        };
+        match kernel {
+            Kernel::Avx512(cpu) if full => return cpu.run(lockstep),
+            _ => {}
+        }
+        let height = rows.len() / words.len();
+        for (column, state) in rows.chunks_exact_mut(height).zip(words) {
+            self.run(column, state, steps, tally);
+        }
+    }
+
+    /// The scalar kernel: one column word through the steps.
+    fn run(&self, column: &mut [u64], state: &mut WordState, steps: &Steps<'_>, tally: &mut Tally) {
         let height = column.len();
+        let Steps {
+            start,
+            steps,
+            record_after,
+        } = *steps;
         let mut records = record_after.iter().enumerate().peekable();
         for t in start..start + steps {
             if !state.is_frozen() {
@@ -287,19 +378,132 @@ impl WordRun<'_> {
                         }
                     },
                 );
-                state.quiet_half_steps = if had_candidate {
-                    0
-                } else {
-                    state.quiet_half_steps.saturating_add(1)
-                };
-                if state.is_frozen() {
-                    state.frozen_at = Some(t + 1);
-                }
+                state.note_half_step(had_candidate, t);
             }
             while let Some((r, _)) = records.next_if(|(_, &s)| s == t + 1) {
                 add_row_counts(column, &mut tally.row_counts[r * height..(r + 1) * height]);
             }
         }
         tally.frozen_words += usize::from(state.is_frozen());
+    }
+}
+
+/// A full group of column words, advanced in lockstep: lane j of every vector is word j.
+struct Lockstep<'a> {
+    context: &'a WordRun<'a>,
+    rows: &'a mut [u64],
+    words: &'a mut [WordState],
+    steps: &'a Steps<'a>,
+    tally: &'a mut Tally,
+}
+
+impl LockstepJob for Lockstep<'_> {
+    /// The lockstep kernel: the scalar kernel's loop with a vector in place of each word.
+    /// Frozen words need no skipping: they have no candidates, so they draw nothing and do not
+    /// change; only their bookkeeping stands still, as in the scalar kernel.
+    #[inline(always)]
+    fn run<V: Lanes>(self) {
+        let Lockstep {
+            context,
+            rows,
+            words,
+            steps,
+            tally,
+        } = self;
+        let height = rows.len() / V::WIDTH;
+        // Row r of word j at `interleaved[r * WIDTH + j]`: one vector per row.
+        let mut interleaved = interleave(rows, V::WIDTH);
+        let mut streams = LaneStreams::<V>::load(words.iter().map(|w| &w.rng));
+        let Steps {
+            start,
+            steps,
+            record_after,
+        } = *steps;
+        let mut records = record_after.iter().enumerate().peekable();
+        for t in start..start + steps {
+            if !words.iter().all(WordState::is_frozen) {
+                let bonds = &context.bonds[bond_parity(context.class, t, context.offset)];
+                let flux = &mut tally.flux[(t - start) as usize * context.watched..];
+                let had_candidate =
+                    half_step_lanes(&mut interleaved, bonds, &mut streams, flux).to_array();
+                for (state, &lanes) in words.iter_mut().zip(&had_candidate) {
+                    if !state.is_frozen() {
+                        state.note_half_step(lanes != 0, t);
+                    }
+                }
+            }
+            while let Some((r, _)) = records.next_if(|(_, &s)| s == t + 1) {
+                let counts = &mut tally.row_counts[r * height..(r + 1) * height];
+                for (count, row) in counts.iter_mut().zip(interleaved.chunks_exact(V::WIDTH)) {
+                    *count += row.iter().map(|w| u64::from(w.count_ones())).sum::<u64>();
+                }
+            }
+        }
+        streams.store(words.iter_mut().map(|w| &mut w.rng));
+        deinterleave(&interleaved, rows, V::WIDTH);
+        tally.frozen_words += words.iter().filter(|w| w.is_frozen()).count();
+    }
+}
+
+/// [`half_step`] for `V::WIDTH` column words at once (`rows` interleaved, one vector per row),
+/// each drawing from its own lane of `streams`; swaps across watched bonds are added to
+/// `flux[slot]`. Returns the lanes that had a candidate, per word.
+#[inline(always)]
+fn half_step_lanes<V: Lanes>(
+    rows: &mut [u64],
+    bonds: &[ActiveBond],
+    streams: &mut LaneStreams<V>,
+    flux: &mut [u64],
+) -> V {
+    let mut any_candidate = V::zero();
+    for bond in bonds {
+        let at = bond.bond as usize * V::WIDTH;
+        let (down_row, up_row) = rows[at..at + 2 * V::WIDTH].split_at_mut(V::WIDTH);
+        let (down, up) = (V::load(down_row), V::load(up_row));
+        let candidates = up.and_not(down);
+        if candidates.is_zero() {
+            continue;
+        }
+        any_candidate = any_candidate.or(candidates);
+        let swap = bond
+            .threshold
+            .mask_lanes(candidates, streams)
+            .and(candidates);
+        if !swap.is_zero() {
+            down.xor(swap).store(down_row);
+            up.xor(swap).store(up_row);
+            if let Some(slot) = bond.watch_slot() {
+                let swapped = swap.to_array();
+                flux[slot] += swapped
+                    .iter()
+                    .map(|w| u64::from(w.count_ones()))
+                    .sum::<u64>();
+            }
+        }
+    }
+    any_candidate
+}
+
+/// Column words stored one after another (`width` of them) → row by row, word j of row r at
+/// `r * width + j`.
+fn interleave(rows: &[u64], width: usize) -> Vec<u64> {
+    debug_assert!(width <= MAX_WIDTH);
+    let height = rows.len() / width;
+    let mut out = vec![0u64; rows.len()];
+    for (j, column) in rows.chunks_exact(height).enumerate() {
+        for (r, &bits) in column.iter().enumerate() {
+            out[r * width + j] = bits;
+        }
+    }
+    out
+}
+
+/// The inverse of [`interleave`].
+fn deinterleave(interleaved: &[u64], rows: &mut [u64], width: usize) {
+    let height = rows.len() / width;
+    for (j, column) in rows.chunks_exact_mut(height).enumerate() {
+        for (r, bits) in column.iter_mut().enumerate() {
+            *bits = interleaved[r * width + j];
+        }
     }
 }

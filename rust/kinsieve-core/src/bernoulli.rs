@@ -10,6 +10,9 @@
 
 use rand::Rng;
 
+use crate::rng::LaneStreams;
+use crate::simd::Lanes;
+
 /// A swap probability prepared for digit-by-digit comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Threshold {
@@ -112,7 +115,17 @@ impl Threshold {
                 return success;
             }
         }
-        // Digits past the 64th (reached with probability below 2^-58 per word): same rule.
+        self.past_64th_digit(undecided, success, rng)
+    }
+
+    /// Digits past the 64th (reached with probability below 2^-58 per word): same rule.
+    #[cold]
+    fn past_64th_digit<R: Rng + ?Sized>(
+        self,
+        mut undecided: u64,
+        mut success: u64,
+        rng: &mut R,
+    ) -> u64 {
         for j in 65..=self.last {
             let u = rng.next_u64();
             if self.digit(j) {
@@ -127,6 +140,55 @@ impl Threshold {
         }
         // Lanes still undecided agree with p on every digit it has, so U ≥ p: they fail.
         success
+    }
+
+    /// [`Threshold::mask`] for several column words at once, lane j of `lanes` belonging to
+    /// the word whose stream is lane j of `streams`. Bit-identical to calling `mask` on each
+    /// word with its own stream: a lane draws a word exactly when `mask` would, that is while
+    /// it has undecided bits; the others' streams stand still.
+    #[inline(always)]
+    pub(crate) fn mask_lanes<V: Lanes>(self, lanes: V, streams: &mut LaneStreams<V>) -> V {
+        if self.mantissa == 0 {
+            return V::zero();
+        }
+        if self.last == 0 {
+            return lanes;
+        }
+        let mut undecided = lanes;
+        let mut success = V::zero();
+        let mut digits = self.head;
+        for _ in 0..self.last.min(64) {
+            let drawing = undecided.nonzero();
+            if !V::any(drawing) {
+                return success;
+            }
+            let u = streams.next_where(drawing);
+            let one = V::splat(((digits as i64) >> 63) as u64);
+            digits <<= 1;
+            success = success.or(undecided.and_not(u).and(one));
+            undecided = undecided.and_not(u.xor(one));
+        }
+        if self.last > 64 && !undecided.is_zero() {
+            success = self.past_64th_digit_lanes(undecided, success, streams);
+        }
+        success
+    }
+
+    /// The lanes still undecided after 64 digits, one at a time with their own streams.
+    #[cold]
+    fn past_64th_digit_lanes<V: Lanes>(
+        self,
+        undecided: V,
+        success: V,
+        streams: &mut LaneStreams<V>,
+    ) -> V {
+        let (undecided, mut success) = (undecided.to_array(), success.to_array());
+        for lane in (0..V::WIDTH).filter(|&lane| undecided[lane] != 0) {
+            let mut rng = streams.lane(lane);
+            success[lane] = self.past_64th_digit(undecided[lane], success[lane], &mut rng);
+            streams.set_lane(lane, &rng);
+        }
+        V::load(&success)
     }
 }
 

@@ -139,10 +139,16 @@ impl Lattice {
         self.data.chunks_exact_mut(self.height)
     }
 
-    /// All column words, each `height` long, as a parallel iterator.
-    pub fn column_words_par_mut(&mut self) -> rayon::slice::ChunksExactMut<'_, u64> {
-        use rayon::slice::ParallelSliceMut;
-        self.data.par_chunks_exact_mut(self.height)
+    /// The column words of each parity class (even columns, odd columns), each a run of
+    /// `height`-long words, so that words of one class can be advanced together.
+    pub fn class_words_mut(&mut self) -> [&mut [u64]; 2] {
+        let (even, odd) = self.data.split_at_mut(self.even_words * self.height);
+        [even, odd]
+    }
+
+    /// Number of column words of the even class (they come first).
+    pub fn even_words(&self) -> usize {
+        self.even_words
     }
 
     /// Small particles in each row, bottom first.

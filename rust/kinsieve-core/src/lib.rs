@@ -11,15 +11,18 @@ pub mod bitmatrix;
 pub mod continuum;
 pub mod error;
 pub mod init;
+pub mod kernel;
 pub mod lattice;
 pub mod observe;
 pub mod profile;
 pub mod rng;
 pub mod run;
+pub mod simd;
 pub mod simulate;
 
 pub use automaton::Automaton;
 pub use error::{Error, Result};
+pub use kernel::Kernel;
 pub use lattice::Lattice;
 pub use observe::{Gates, Species};
 pub use profile::{BondRule, Shape};

@@ -11,6 +11,8 @@
 use rand_xoshiro::rand_core::SeedableRng;
 pub use rand_xoshiro::Xoshiro256PlusPlus as StreamRng;
 
+use crate::simd::Lanes;
+
 /// What a stream is used for; keeps the streams of different jobs apart under one seed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u64)]
@@ -35,10 +37,101 @@ pub fn stream(seed: u64, purpose: Purpose, index: u64) -> StreamRng {
     StreamRng::seed_from_u64(key)
 }
 
+/// The four state words of a stream (s0..s3 of Xoshiro256++).
+pub fn state_words(rng: &StreamRng) -> [u64; 4] {
+    let bytes = rng.state();
+    std::array::from_fn(|i| u64::from_le_bytes(bytes[8 * i..8 * i + 8].try_into().unwrap()))
+}
+
+/// The stream whose state words are `words` (as returned by [`state_words`]; never all zero).
+pub fn from_state_words(words: [u64; 4]) -> StreamRng {
+    let mut bytes = [0u8; 32];
+    for (chunk, word) in bytes.chunks_exact_mut(8).zip(words) {
+        chunk.copy_from_slice(&word.to_le_bytes());
+    }
+    StreamRng::from_seed(bytes)
+}
+
+/// Xoshiro256++ run in every lane of a vector at once: lane j is an independent stream,
+/// bit-identical to the [`StreamRng`] its state was loaded from.
+#[derive(Clone, Copy)]
+pub(crate) struct LaneStreams<V: Lanes> {
+    s: [V; 4],
+}
+
+impl<V: Lanes> LaneStreams<V> {
+    /// Gather the states of `V::WIDTH` streams, one per lane.
+    #[inline(always)]
+    pub(crate) fn load<'a>(streams: impl Iterator<Item = &'a StreamRng>) -> Self {
+        let mut words = [[0u64; crate::simd::MAX_WIDTH]; 4];
+        for (lane, rng) in streams.enumerate() {
+            for (k, w) in state_words(rng).into_iter().enumerate() {
+                words[k][lane] = w;
+            }
+        }
+        LaneStreams {
+            s: words.map(|k| V::load(&k)),
+        }
+    }
+
+    /// Scatter the lane states back into the streams they came from.
+    #[inline(always)]
+    pub(crate) fn store<'a>(&self, streams: impl Iterator<Item = &'a mut StreamRng>) {
+        let words = self.s.map(V::to_array);
+        for (lane, rng) in streams.enumerate() {
+            *rng = from_state_words(std::array::from_fn(|k| words[k][lane]));
+        }
+    }
+
+    /// The stream of one lane, for the rare scalar continuation of a mask.
+    pub(crate) fn lane(&self, lane: usize) -> StreamRng {
+        from_state_words(self.s.map(|k| V::to_array(k)[lane]))
+    }
+
+    /// Put the stream of one lane back.
+    pub(crate) fn set_lane(&mut self, lane: usize, rng: &StreamRng) {
+        for (k, w) in self.s.iter_mut().zip(state_words(rng)) {
+            let mut words = k.to_array();
+            words[lane] = w;
+            *k = V::load(&words);
+        }
+    }
+
+    /// The next output of every lane in `drawing`; the other lanes' streams do not move.
+    #[inline(always)]
+    pub(crate) fn next_where(&mut self, drawing: V::Mask) -> V {
+        let [s0, s1, s2, s3] = self.s;
+        // xoshiro256++, step for step as its reference implementation.
+        let result = s0.add(s3).rotl(23).add(s0);
+        let t = s1.shl(17);
+        let s2 = s2.xor(s0);
+        let s3 = s3.xor(s1);
+        let s1 = s1.xor(s2);
+        let s0 = s0.xor(s3);
+        let s2 = s2.xor(t);
+        let s3 = s3.rotl(45);
+        let new = [s0, s1, s2, s3];
+        self.s = std::array::from_fn(|k| V::select(drawing, new[k], self.s[k]));
+        result
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::Rng;
+
+    #[test]
+    fn state_words_round_trip() {
+        for index in 0..100 {
+            let mut rng = stream(3, Purpose::Swaps, index);
+            rng.next_u64();
+            let mut copy = from_state_words(state_words(&rng));
+            for _ in 0..10 {
+                assert_eq!(copy.next_u64(), rng.next_u64());
+            }
+        }
+    }
 
     #[test]
     fn streams_are_reproducible_and_distinct() {

@@ -69,6 +69,8 @@ pub struct RunRecord {
     pub steps_taken: u64,
     /// Why the run ended.
     pub stop: Stop,
+    /// The kernel that advanced the lattice (`"scalar"`, `"avx2"` or `"avx512"`).
+    pub kernel: &'static str,
 }
 
 /// Run `automaton` through `plan`, calling `progress` between chunks.
@@ -146,6 +148,7 @@ pub fn run(
         gates: plan.gates,
         steps_taken,
         stop,
+        kernel: automaton.kernel().name(),
     })
 }
 

@@ -4,7 +4,10 @@ use std::ops::ControlFlow;
 
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::rng::mix64;
-use kinsieve_core::{initial_lattice, simulate, Automaton, Lattice, RunPlan, Simulation, Start};
+use kinsieve_core::run::run as run_plan;
+use kinsieve_core::{
+    initial_lattice, simulate, Automaton, Kernel, Lattice, RunPlan, Simulation, Start,
+};
 
 fn fingerprint(lattice: &Lattice) -> u64 {
     lattice
@@ -14,9 +17,9 @@ fn fingerprint(lattice: &Lattice) -> u64 {
         .fold(0u64, |h, (i, &b)| mix64(h ^ (i as u64) << 1 ^ u64::from(b)))
 }
 
-fn run(threads: usize) -> (Vec<u64>, Lattice) {
+fn golden_simulation(threads: usize) -> Simulation {
     let (height, columns) = (40, 700);
-    let simulation = Simulation {
+    Simulation {
         lattice: initial_lattice(height, columns, Start::Balanced { phi0: 0.37 }, 5).unwrap(),
         probabilities: bond_probabilities(Shape::Bagnold, 0.8, height, BondRule::Centred),
         parity_offset: 0,
@@ -28,9 +31,22 @@ fn run(threads: usize) -> (Vec<u64>, Lattice) {
             stop_when_frozen: true,
             threads: Some(threads),
         },
-    };
+    }
+}
+
+fn run(threads: usize) -> (Vec<u64>, Lattice) {
+    let simulation = golden_simulation(threads);
     let (record, lattice) = simulate(simulation, |_| ControlFlow::Continue(())).unwrap();
     (record.row_counts, lattice)
+}
+
+/// The golden run with `kernel` forced.
+fn run_with(kernel: Kernel) -> (Vec<u64>, Lattice) {
+    let s = golden_simulation(2);
+    let automaton = Automaton::new(s.lattice, &s.probabilities, &[], s.parity_offset, s.seed);
+    let mut automaton = automaton.unwrap().with_kernel(kernel);
+    let record = run_plan(&mut automaton, s.plan, |_| ControlFlow::Continue(())).unwrap();
+    (record.row_counts, automaton.into_lattice())
 }
 
 #[test]
@@ -53,6 +69,25 @@ fn golden_values_pin_the_random_streams() {
         &counts[counts.len() - 26..counts.len() - 20],
         &GOLDEN_MIDDLE_ROWS
     );
+}
+
+#[test]
+fn golden_values_hold_for_every_kernel() {
+    for kernel in Kernel::available() {
+        let (counts, lattice) = run_with(kernel);
+        assert_eq!(
+            fingerprint(&lattice),
+            GOLDEN_FINGERPRINT,
+            "{}",
+            kernel.name()
+        );
+        assert_eq!(
+            &counts[counts.len() - 26..counts.len() - 20],
+            &GOLDEN_MIDDLE_ROWS,
+            "{}",
+            kernel.name()
+        );
+    }
 }
 
 const GOLDEN_FINGERPRINT: u64 = 2999953253486410065;

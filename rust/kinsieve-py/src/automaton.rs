@@ -3,7 +3,7 @@
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::run::{RunPlan, Stop};
 use kinsieve_core::simulate::{contaminant_layer, initial_lattice as core_initial_lattice};
-use kinsieve_core::{simulate as core_simulate, Lattice, Simulation, Start};
+use kinsieve_core::{simulate as core_simulate, Kernel, Lattice, Simulation, Start};
 use ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -60,6 +60,12 @@ fn build_lattice(
 fn bytes_to_array(lattice: &Lattice) -> Array2<u8> {
     Array2::from_shape_vec((lattice.height(), lattice.columns()), lattice.to_bytes())
         .expect("to_bytes has height × columns entries")
+}
+
+/// The automaton kernels this CPU can run, fastest first (`"scalar"` is always last).
+#[pyfunction]
+pub fn available_kernels() -> Vec<&'static str> {
+    Kernel::available().into_iter().map(Kernel::name).collect()
 }
 
 /// Refuse a lattice shape the core could not build (bad sizes, or too much memory).
@@ -158,6 +164,7 @@ pub fn simulate<'py>(
     out.set_item("row_counts", counts.into_pyarray(py))?;
     out.set_item("steps_taken", record.steps_taken)?;
     out.set_item("stop", stop_name(record.stop))?;
+    out.set_item("kernel", record.kernel)?;
     if let Some(gates) = &record.gates {
         let reached: Vec<i64> = gates
             .reached_at()

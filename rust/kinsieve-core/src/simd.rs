@@ -1,0 +1,204 @@
+//! Vector lanes for the lockstep kernels: the only module of the crate that may use `unsafe`.
+//!
+//! A [`Lanes`] value holds one `u64` per lane, and each lane belongs to a different column word:
+//! the lockstep kernel runs [`Lanes::WIDTH`] column words through the same bonds at once, every
+//! word keeping its own random stream. The kernel itself ([`crate::automaton`]) is safe generic
+//! code; this module supplies the vector types and the entry points that switch the CPU
+//! features on.
+//!
+//! Soundness rests on one invariant: the vector type ([`V512`]) are private to this
+//! module, so generic code can only ever be instantiated with them through [`Avx512::run`], and
+//! the token [`Avx512`] can only be made by `detect`, which checks that the running CPU has the
+//! features. Every intrinsic below is therefore executed on
+//! a CPU that supports it.
+
+#![allow(unsafe_code)]
+
+/// Widest vector, in `u64` lanes.
+pub const MAX_WIDTH: usize = 8;
+
+/// One `u64` per lane, with the handful of operations the kernel and the generator need.
+pub trait Lanes: Copy {
+    /// Lanes per vector.
+    const WIDTH: usize;
+    /// One flag per lane.
+    type Mask: Copy;
+    /// All lanes 0.
+    fn zero() -> Self;
+    /// Every lane `x`.
+    fn splat(x: u64) -> Self;
+    /// Lanes from the first `WIDTH` words of `words` (panics if there are fewer).
+    fn load(words: &[u64]) -> Self;
+    /// Write the lanes to the first `WIDTH` words of `words` (panics if there are fewer).
+    fn store(self, words: &mut [u64]);
+    /// The lanes, then zeros up to [`MAX_WIDTH`].
+    fn to_array(self) -> [u64; MAX_WIDTH];
+    /// `self & other`.
+    fn and(self, other: Self) -> Self;
+    /// `self | other`.
+    fn or(self, other: Self) -> Self;
+    /// `self ^ other`.
+    fn xor(self, other: Self) -> Self;
+    /// `self & !other`.
+    fn and_not(self, other: Self) -> Self;
+    /// Lane-wise wrapping addition.
+    fn add(self, other: Self) -> Self;
+    /// Lane-wise shift left by `n` (< 64).
+    fn shl(self, n: u32) -> Self;
+    /// Lane-wise rotation left by `n` (0 < n < 64).
+    fn rotl(self, n: u32) -> Self;
+    /// The lanes that are not 0.
+    fn nonzero(self) -> Self::Mask;
+    /// Whether any lane of the mask is set.
+    fn any(mask: Self::Mask) -> bool;
+    /// Lane-wise `if mask { if_set } else { otherwise }`.
+    fn select(mask: Self::Mask, if_set: Self, otherwise: Self) -> Self;
+    /// Whether every lane is 0.
+    fn is_zero(self) -> bool;
+}
+
+/// Work that runs generically over the lanes of whichever vector the CPU has.
+pub trait LockstepJob {
+    /// Do the work with vector type `V`.
+    fn run<V: Lanes>(self);
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use std::arch::x86_64::*;
+
+    use super::{Lanes, LockstepJob, MAX_WIDTH};
+
+    /// Proof that the CPU has AVX-512F: only [`Avx512::detect`] makes one.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub struct Avx512(());
+
+    impl Avx512 {
+        /// The token, if this CPU has AVX-512F.
+        pub fn detect() -> Option<Avx512> {
+            is_x86_feature_detected!("avx512f").then_some(Avx512(()))
+        }
+
+        /// Run `job` with 8-lane AVX-512 vectors.
+        pub fn run<J: LockstepJob>(self, job: J) {
+            // SAFETY: `self` exists, so `detect` saw AVX-512F on this CPU.
+            unsafe { run_avx512(job) }
+        }
+    }
+
+    /// Compiles the job with AVX-512F enabled, so the lane operations inline into it.
+    #[target_feature(enable = "avx512f")]
+    fn run_avx512<J: LockstepJob>(job: J) {
+        job.run::<V512>();
+    }
+
+    /// Eight `u64` lanes in one AVX-512 register.
+    #[derive(Clone, Copy)]
+    struct V512(__m512i);
+
+    // SAFETY (every `unsafe` block in this impl): a `V512` is only ever used inside
+    // `run_avx512`, reached only through an `Avx512` token, so the CPU has AVX-512F. Loads and
+    // stores go through a slice of exactly 8 words (taken with a bounds-checked index first),
+    // and `loadu`/`storeu` need no alignment.
+    impl Lanes for V512 {
+        const WIDTH: usize = 8;
+        type Mask = __mmask8;
+
+        #[inline(always)]
+        fn zero() -> Self {
+            V512(unsafe { _mm512_setzero_si512() })
+        }
+        #[inline(always)]
+        fn splat(x: u64) -> Self {
+            V512(unsafe { _mm512_set1_epi64(x as i64) })
+        }
+        #[inline(always)]
+        fn load(words: &[u64]) -> Self {
+            let words = &words[..8];
+            V512(unsafe { _mm512_loadu_si512(words.as_ptr().cast()) })
+        }
+        #[inline(always)]
+        fn store(self, words: &mut [u64]) {
+            let words = &mut words[..8];
+            unsafe { _mm512_storeu_si512(words.as_mut_ptr().cast(), self.0) }
+        }
+        #[inline(always)]
+        fn to_array(self) -> [u64; MAX_WIDTH] {
+            let mut out = [0u64; MAX_WIDTH];
+            self.store(&mut out);
+            out
+        }
+        #[inline(always)]
+        fn and(self, other: Self) -> Self {
+            V512(unsafe { _mm512_and_si512(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn or(self, other: Self) -> Self {
+            V512(unsafe { _mm512_or_si512(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn xor(self, other: Self) -> Self {
+            V512(unsafe { _mm512_xor_si512(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn and_not(self, other: Self) -> Self {
+            // andnot(a, b) computes !a & b
+            V512(unsafe { _mm512_andnot_si512(other.0, self.0) })
+        }
+        #[inline(always)]
+        fn add(self, other: Self) -> Self {
+            V512(unsafe { _mm512_add_epi64(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn shl(self, n: u32) -> Self {
+            V512(unsafe { _mm512_sllv_epi64(self.0, _mm512_set1_epi64(i64::from(n))) })
+        }
+        #[inline(always)]
+        fn rotl(self, n: u32) -> Self {
+            V512(unsafe { _mm512_rolv_epi64(self.0, _mm512_set1_epi64(i64::from(n))) })
+        }
+        #[inline(always)]
+        fn nonzero(self) -> Self::Mask {
+            unsafe { _mm512_test_epi64_mask(self.0, self.0) }
+        }
+        #[inline(always)]
+        fn any(mask: Self::Mask) -> bool {
+            mask != 0
+        }
+        #[inline(always)]
+        fn select(mask: Self::Mask, if_set: Self, otherwise: Self) -> Self {
+            V512(unsafe { _mm512_mask_blend_epi64(mask, otherwise.0, if_set.0) })
+        }
+        #[inline(always)]
+        fn is_zero(self) -> bool {
+            self.nonzero() == 0
+        }
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+mod x86 {
+    //! Elsewhere the tokens cannot be made: their payload has no values.
+
+    use super::LockstepJob;
+
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum Absent {}
+
+    /// AVX-512 does not exist on this architecture.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub struct Avx512(Absent);
+
+    impl Avx512 {
+        /// Never available here.
+        pub fn detect() -> Option<Avx512> {
+            None
+        }
+        /// Unreachable: no token exists.
+        pub fn run<J: LockstepJob>(self, _job: J) {
+            match self.0 {}
+        }
+    }
+}
+
+pub use x86::Avx512;
