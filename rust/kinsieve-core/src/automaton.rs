@@ -11,7 +11,7 @@
 //! column word that has had no candidate for two half-steps in a row (one of each parity) can
 //! never change again and is skipped from then on.
 //!
-//! The lockstep kernel ([`Kernel::Avx512`]) runs 8 column words of one
+//! The lockstep kernels ([`Kernel::Avx2`], [`Kernel::Avx512`]) run 4 or 8 column words of one
 //! class through the same bonds at once, one word per vector lane. Each word keeps its own
 //! stream and draws from it exactly when the scalar kernel would, so every kernel gives the
 //! same lattice, records, fluxes and stream states.
@@ -345,6 +345,7 @@ impl WordRun<'_> {
         };
         match kernel {
             Kernel::Avx512(cpu) if full => return cpu.run(lockstep),
+            Kernel::Avx2(cpu) if full => return cpu.run(lockstep),
             _ => {}
         }
         let height = rows.len() / words.len();

@@ -2,22 +2,24 @@
 //!
 //! Every kernel gives bit-identical results (same lattice, records, gate fluxes and stream
 //! states); they differ only in speed. The fastest one the CPU supports runs by default, and
-//! the environment variable `KINSIEVE_KERNEL` (`scalar`, `avx512` or `auto`) forces one.
+//! the environment variable `KINSIEVE_KERNEL` (`scalar`, `avx2`, `avx512` or `auto`) forces one.
 
 use crate::error::{Error, Result};
-use crate::simd::Avx512;
+use crate::simd::{Avx2, Avx512};
 
 /// The environment variable that forces a kernel.
 pub const KERNEL_VARIABLE: &str = "KINSIEVE_KERNEL";
 
 /// The names `KINSIEVE_KERNEL` accepts.
-pub const KERNEL_NAMES: [&str; 3] = ["scalar", "avx512", "auto"];
+pub const KERNEL_NAMES: [&str; 4] = ["scalar", "avx2", "avx512", "auto"];
 
 /// An automaton kernel this CPU can run (a SIMD variant carries the proof that it can).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
     /// One column word at a time, portable.
     Scalar,
+    /// Four column words in lockstep (AVX2).
+    Avx2(Avx2),
     /// Eight column words in lockstep (AVX-512F).
     Avx512(Avx512),
 }
@@ -31,7 +33,12 @@ impl Kernel {
     /// Every kernel this CPU supports, fastest first; the scalar kernel is always last.
     pub fn available() -> Vec<Kernel> {
         let avx512 = Avx512::detect().map(Kernel::Avx512);
-        avx512.into_iter().chain([Kernel::Scalar]).collect()
+        let avx2 = Avx2::detect().map(Kernel::Avx2);
+        avx512
+            .into_iter()
+            .chain(avx2)
+            .chain([Kernel::Scalar])
+            .collect()
     }
 
     /// The kernel called `name` (one of [`KERNEL_NAMES`]; `auto` is [`Kernel::best`]).
@@ -81,6 +88,7 @@ impl Kernel {
     pub fn name(self) -> &'static str {
         match self {
             Kernel::Scalar => "scalar",
+            Kernel::Avx2(_) => "avx2",
             Kernel::Avx512(_) => "avx512",
         }
     }
@@ -89,6 +97,7 @@ impl Kernel {
     pub fn width(self) -> usize {
         match self {
             Kernel::Scalar => 1,
+            Kernel::Avx2(_) => 4,
             Kernel::Avx512(_) => 8,
         }
     }

@@ -6,10 +6,10 @@
 //! code; this module supplies the vector types and the entry points that switch the CPU
 //! features on.
 //!
-//! Soundness rests on one invariant: the vector type ([`V512`]) are private to this
-//! module, so generic code can only ever be instantiated with them through [`Avx512::run`], and
-//! the token [`Avx512`] can only be made by `detect`, which checks that the running CPU has the
-//! features. Every intrinsic below is therefore executed on
+//! Soundness rests on one invariant: the vector types ([`V512`], [`V256`]) are private to this
+//! module, so generic code can only ever be instantiated with them through [`Avx512::run`] and
+//! [`Avx2::run`], and the tokens [`Avx512`] and [`Avx2`] can only be made by `detect`, which
+//! checks that the running CPU has the features. Every intrinsic below is therefore executed on
 //! a CPU that supports it.
 
 #![allow(unsafe_code)]
@@ -73,6 +73,10 @@ mod x86 {
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     pub struct Avx512(());
 
+    /// Proof that the CPU has AVX2: only [`Avx2::detect`] makes one.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub struct Avx2(());
+
     impl Avx512 {
         /// The token, if this CPU has AVX-512F.
         pub fn detect() -> Option<Avx512> {
@@ -86,10 +90,29 @@ mod x86 {
         }
     }
 
+    impl Avx2 {
+        /// The token, if this CPU has AVX2.
+        pub fn detect() -> Option<Avx2> {
+            is_x86_feature_detected!("avx2").then_some(Avx2(()))
+        }
+
+        /// Run `job` with 4-lane AVX2 vectors.
+        pub fn run<J: LockstepJob>(self, job: J) {
+            // SAFETY: `self` exists, so `detect` saw AVX2 on this CPU.
+            unsafe { run_avx2(job) }
+        }
+    }
+
     /// Compiles the job with AVX-512F enabled, so the lane operations inline into it.
     #[target_feature(enable = "avx512f")]
     fn run_avx512<J: LockstepJob>(job: J) {
         job.run::<V512>();
+    }
+
+    /// Compiles the job with AVX2 enabled, so the lane operations inline into it.
+    #[target_feature(enable = "avx2")]
+    fn run_avx2<J: LockstepJob>(job: J) {
+        job.run::<V256>();
     }
 
     /// Eight `u64` lanes in one AVX-512 register.
@@ -174,6 +197,97 @@ mod x86 {
             self.nonzero() == 0
         }
     }
+
+    /// Four `u64` lanes in one AVX2 register.
+    #[derive(Clone, Copy)]
+    struct V256(__m256i);
+
+    // SAFETY (every `unsafe` block in this impl): a `V256` is only ever used inside `run_avx2`,
+    // reached only through an `Avx2` token, so the CPU has AVX2 (and the AVX it implies).
+    // Loads and stores go through a slice of exactly 4 words (taken with a bounds-checked
+    // index first), and `loadu`/`storeu` need no alignment.
+    impl Lanes for V256 {
+        const WIDTH: usize = 4;
+        /// All ones in the lanes that are set.
+        type Mask = __m256i;
+
+        #[inline(always)]
+        fn zero() -> Self {
+            V256(unsafe { _mm256_setzero_si256() })
+        }
+        #[inline(always)]
+        fn splat(x: u64) -> Self {
+            V256(unsafe { _mm256_set1_epi64x(x as i64) })
+        }
+        #[inline(always)]
+        fn load(words: &[u64]) -> Self {
+            let words = &words[..4];
+            V256(unsafe { _mm256_loadu_si256(words.as_ptr().cast()) })
+        }
+        #[inline(always)]
+        fn store(self, words: &mut [u64]) {
+            let words = &mut words[..4];
+            unsafe { _mm256_storeu_si256(words.as_mut_ptr().cast(), self.0) }
+        }
+        #[inline(always)]
+        fn to_array(self) -> [u64; MAX_WIDTH] {
+            let mut out = [0u64; MAX_WIDTH];
+            self.store(&mut out);
+            out
+        }
+        #[inline(always)]
+        fn and(self, other: Self) -> Self {
+            V256(unsafe { _mm256_and_si256(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn or(self, other: Self) -> Self {
+            V256(unsafe { _mm256_or_si256(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn xor(self, other: Self) -> Self {
+            V256(unsafe { _mm256_xor_si256(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn and_not(self, other: Self) -> Self {
+            // andnot(a, b) computes !a & b
+            V256(unsafe { _mm256_andnot_si256(other.0, self.0) })
+        }
+        #[inline(always)]
+        fn add(self, other: Self) -> Self {
+            V256(unsafe { _mm256_add_epi64(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn shl(self, n: u32) -> Self {
+            V256(unsafe { _mm256_sllv_epi64(self.0, _mm256_set1_epi64x(i64::from(n))) })
+        }
+        #[inline(always)]
+        fn rotl(self, n: u32) -> Self {
+            let right = self.0;
+            V256(unsafe {
+                let count = _mm256_set1_epi64x(i64::from(64 - n));
+                _mm256_or_si256(self.shl(n).0, _mm256_srlv_epi64(right, count))
+            })
+        }
+        #[inline(always)]
+        fn nonzero(self) -> Self::Mask {
+            unsafe {
+                let zero = _mm256_cmpeq_epi64(self.0, _mm256_setzero_si256());
+                _mm256_xor_si256(zero, _mm256_set1_epi64x(-1))
+            }
+        }
+        #[inline(always)]
+        fn any(mask: Self::Mask) -> bool {
+            unsafe { _mm256_testz_si256(mask, mask) == 0 }
+        }
+        #[inline(always)]
+        fn select(mask: Self::Mask, if_set: Self, otherwise: Self) -> Self {
+            V256(unsafe { _mm256_blendv_epi8(otherwise.0, if_set.0, mask) })
+        }
+        #[inline(always)]
+        fn is_zero(self) -> bool {
+            unsafe { _mm256_testz_si256(self.0, self.0) == 1 }
+        }
+    }
 }
 
 #[cfg(not(target_arch = "x86_64"))]
@@ -189,6 +303,10 @@ mod x86 {
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     pub struct Avx512(Absent);
 
+    /// AVX2 does not exist on this architecture.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub struct Avx2(Absent);
+
     impl Avx512 {
         /// Never available here.
         pub fn detect() -> Option<Avx512> {
@@ -199,6 +317,17 @@ mod x86 {
             match self.0 {}
         }
     }
+
+    impl Avx2 {
+        /// Never available here.
+        pub fn detect() -> Option<Avx2> {
+            None
+        }
+        /// Unreachable: no token exists.
+        pub fn run<J: LockstepJob>(self, _job: J) {
+            match self.0 {}
+        }
+    }
 }
 
-pub use x86::Avx512;
+pub use x86::{Avx2, Avx512};
