@@ -85,6 +85,12 @@ def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
         )
     if not (array.dtype == np.bool_ or np.issubdtype(array.dtype, np.number)):
         raise TypeError(f"init array must hold numbers 0 and 1, got dtype {array.dtype}")
-    if not np.all((array == 0) | (array == 1)):
+    # uint8 (the type initial_lattice returns) needs one pass without temporaries; other
+    # types must be checked before the conversion can wrap or truncate them.
+    if array.dtype == np.uint8:
+        valid = array.size == 0 or int(array.max()) <= 1
+    else:
+        valid = bool(np.all((array == 0) | (array == 1)))
+    if not valid:
         raise ValueError("init array must hold only 0 (large) and 1 (small)")
     return np.ascontiguousarray(array, dtype=np.uint8)

@@ -176,12 +176,35 @@ impl Lattice {
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = vec![0u8; self.height * self.columns];
         for (row, sites) in out.chunks_exact_mut(self.columns).enumerate() {
-            for (column, site) in sites.iter_mut().enumerate() {
-                let (word, lane) = self.locate(column);
-                *site = (self.data[word * self.height + row] >> lane & 1) as u8;
+            for (k, block) in sites.chunks_mut(LANES).enumerate() {
+                let bits = shuffle(self.split_block(row, k));
+                for (j, eight) in block.chunks_mut(8).enumerate() {
+                    let bytes = spread_bits((bits >> (8 * j)) as u8).to_le_bytes();
+                    eight.copy_from_slice(&bytes[..eight.len()]);
+                }
             }
         }
         out
+    }
+
+    /// Columns 64k..64k+64 of `row` as [`unshuffle`] leaves them: the even columns in the low
+    /// half, the odd ones in the high half (0 past the last column).
+    fn split_block(&self, row: usize, k: usize) -> u64 {
+        let (word, shift) = (k / 2, 32 * (k % 2));
+        let half = |first: usize| {
+            let w = first + word;
+            let words = if first == 0 {
+                self.even_words
+            } else {
+                self.column_words()
+            };
+            if w < words {
+                (self.data[w * self.height + row] >> shift) & 0xffff_ffff
+            } else {
+                0
+            }
+        };
+        half(0) | half(self.even_words) << 32
     }
 
     /// The lattice holding the same particles as a row-major bit matrix (bit j of row r =
@@ -229,35 +252,63 @@ impl Lattice {
                 ),
             ));
         }
-        let mut lattice = Lattice::new(height, columns)?;
-        for (row, sites) in bytes.chunks_exact(columns).enumerate() {
-            for class in 0..2 {
-                // the columns of this class, 64 at a time: one word of this row each
-                let class_sites: Vec<u8> = sites.iter().skip(class).step_by(2).copied().collect();
-                let first_word = if class == 0 { 0 } else { lattice.even_words };
-                for (w, lanes) in class_sites.chunks(LANES).enumerate() {
-                    let word = lanes
-                        .iter()
-                        .enumerate()
-                        .fold(0u64, |acc, (lane, &b)| acc | u64::from(b) << lane);
-                    lattice.data[(first_word + w) * height + row] = word;
-                }
+        Lattice::check_shape(height, columns)?;
+        let words_per_row = columns.div_ceil(LANES);
+        let mut words = vec![0u64; height * words_per_row];
+        for (sites, row) in bytes
+            .chunks_exact(columns)
+            .zip(words.chunks_exact_mut(words_per_row))
+        {
+            for (block, word) in sites.chunks(LANES).zip(row) {
+                *word = pack_bits(block);
             }
         }
-        Ok(lattice)
+        let matrix = BitMatrix::from_words(height, columns, words)
+            .expect("one word per 64 columns, padding clear");
+        Lattice::from_bitmatrix(&matrix)
     }
 }
+
+/// Up to 64 sites (each 0 or 1) as the bits of a word, site j at bit j.
+fn pack_bits(sites: &[u8]) -> u64 {
+    sites.chunks(8).enumerate().fold(0u64, |word, (j, eight)| {
+        let mut bytes = [0u8; 8];
+        bytes[..eight.len()].copy_from_slice(eight);
+        // bytes that are 0 or 1: the product gathers byte i's low bit into bit 56 + i
+        let gathered = u64::from_le_bytes(bytes).wrapping_mul(0x0102_0408_1020_4080) >> 56;
+        word | gathered << (8 * j)
+    })
+}
+
+/// The 8 bits of `bits` as 8 bytes of 0 or 1, bit i in byte i.
+fn spread_bits(bits: u8) -> u64 {
+    // byte i keeps bit i of `bits`; adding 0x7f carries a non-zero byte into its top bit
+    let isolated = (u64::from(bits) * 0x0101_0101_0101_0101) & 0x8040_2010_0804_0201;
+    ((isolated + 0x7f7f_7f7f_7f7f_7f7f) >> 7) & 0x0101_0101_0101_0101
+}
+
+/// The inverse of [`unshuffle`]: its exchanges, which are their own inverses, in reverse.
+fn shuffle(mut x: u64) -> u64 {
+    for &(mask, shift) in UNSHUFFLE_STAGES.iter().rev() {
+        let t = (x ^ (x >> shift)) & mask;
+        x ^= t ^ (t << shift);
+    }
+    x
+}
+
+/// The bit exchanges of [`unshuffle`], in order: (mask, shift).
+const UNSHUFFLE_STAGES: [(u64, u32); 5] = [
+    (0x2222_2222_2222_2222, 1),
+    (0x0c0c_0c0c_0c0c_0c0c, 2),
+    (0x00f0_00f0_00f0_00f0, 4),
+    (0x0000_ff00_0000_ff00, 8),
+    (0x0000_0000_ffff_0000, 16),
+];
 
 /// Bits 0, 2, 4, … of `x` gathered into the low half and bits 1, 3, 5, … into the high half
 /// (the "unshuffle" of Hacker's Delight, §7-2).
 fn unshuffle(mut x: u64) -> u64 {
-    for (mask, shift) in [
-        (0x2222_2222_2222_2222u64, 1),
-        (0x0c0c_0c0c_0c0c_0c0c, 2),
-        (0x00f0_00f0_00f0_00f0, 4),
-        (0x0000_ff00_0000_ff00, 8),
-        (0x0000_0000_ffff_0000, 16),
-    ] {
+    for (mask, shift) in UNSHUFFLE_STAGES {
         let t = (x ^ (x >> shift)) & mask;
         x ^= t ^ (t << shift);
     }
@@ -286,6 +337,22 @@ mod tests {
             let ones = bytes.iter().filter(|&&b| b == 1).count() as u64;
             assert_eq!(lattice.count_small(), ones);
             assert_eq!(lattice.row_counts().iter().sum::<u64>(), ones);
+        }
+    }
+
+    #[test]
+    fn bytes_convert_site_for_site() {
+        for columns in [1, 2, 7, 63, 64, 65, 127, 128, 129, 300] {
+            let site = |r: usize, c: usize| (r * 13 + c * 5 + c / 7).is_multiple_of(3);
+            let bytes: Vec<u8> = (0..6 * columns)
+                .map(|i| u8::from(site(i / columns, i % columns)))
+                .collect();
+            let direct = Lattice::from_bytes(6, columns, &bytes).unwrap();
+            assert_eq!(direct, Lattice::from_fn(6, columns, site).unwrap());
+            let read_back: Vec<u8> = (0..6 * columns)
+                .map(|i| u8::from(direct.get(i / columns, i % columns)))
+                .collect();
+            assert_eq!(direct.to_bytes(), read_back, "columns = {columns}");
         }
     }
 

@@ -28,11 +28,16 @@ fn start_from(
                 pyo3::exceptions::PyValueError::new_err("init: an array start needs the array")
             })?;
             let (h, c) = array.as_array().dim();
-            let bytes: Vec<u8> = array.as_array().iter().copied().collect();
-            (
-                Start::Given(Lattice::from_bytes(h, c, &bytes).map_err(CoreError)?),
-                None,
-            )
+            // The Python layer passes a C-contiguous array: read it in place.
+            let lattice = match array.as_slice() {
+                Ok(bytes) => Lattice::from_bytes(h, c, bytes),
+                Err(_) => Lattice::from_bytes(
+                    h,
+                    c,
+                    &array.as_array().iter().copied().collect::<Vec<u8>>(),
+                ),
+            };
+            (Start::Given(lattice.map_err(CoreError)?), None)
         }
         other => {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
