@@ -210,23 +210,28 @@ impl Lattice {
     /// The lattice holding the same particles as a row-major bit matrix (bit j of row r =
     /// column j), moving 64 columns per step instead of one.
     pub fn from_bitmatrix(matrix: &BitMatrix) -> Result<Lattice> {
-        let height = matrix.rows();
-        let mut lattice = Lattice::new(height, matrix.cols())?;
-        let odd_first = lattice.even_words;
-        for row in 0..height {
-            for (k, &bits) in matrix.row_words(row).iter().enumerate() {
-                // columns 64k + 2i go to lane 32k + i of class 0, 64k + 2i + 1 of class 1
-                let split = unshuffle(bits);
-                let (word, shift) = (k / 2, 32 * (k % 2));
-                // padding bits are 0, so a half is non-zero only where its columns exist
-                for (first, half) in [(0, split & 0xffff_ffff), (odd_first, split >> 32)] {
-                    if half != 0 {
-                        lattice.data[(first + word) * height + row] |= half << shift;
-                    }
+        let mut lattice = Lattice::new(matrix.rows(), matrix.cols())?;
+        for row in 0..matrix.rows() {
+            lattice.place_row(row, matrix.row_words(row).iter().copied());
+        }
+        Ok(lattice)
+    }
+
+    /// Put row `row` of an all-large lattice in place from its row-major words (bit j of
+    /// word k = column 64k + j; bits past the last column 0).
+    fn place_row(&mut self, row: usize, words: impl Iterator<Item = u64>) {
+        let (height, odd_first) = (self.height, self.even_words);
+        for (k, bits) in words.enumerate() {
+            // columns 64k + 2i go to lane 32k + i of class 0, 64k + 2i + 1 of class 1
+            let split = unshuffle(bits);
+            let (word, shift) = (k / 2, 32 * (k % 2));
+            // padding bits are 0, so a half is non-zero only where its columns exist
+            for (first, half) in [(0, split & 0xffff_ffff), (odd_first, split >> 32)] {
+                if half != 0 {
+                    self.data[(first + word) * height + row] |= half << shift;
                 }
             }
         }
-        Ok(lattice)
     }
 
     /// Build from row-major `height × columns` bytes; anything but 0 or 1 is an error.
@@ -241,7 +246,18 @@ impl Lattice {
                 ),
             ));
         }
-        if let Some(i) = bytes.iter().position(|&b| b > 1) {
+        let mut lattice = Lattice::new(height, columns)?;
+        // Packing ORs every 8 sites together on the way, so one pass both converts and tells
+        // whether any site is above 1; only a bad lattice is searched for the culprit.
+        let mut seen = 0u64;
+        for (row, sites) in bytes.chunks_exact(columns).enumerate() {
+            lattice.place_row(row, sites.chunks(LANES).map(|b| pack_bits(b, &mut seen)));
+        }
+        let above_one = seen & 0xfefe_fefe_fefe_fefe != 0;
+        if let Some(i) = above_one
+            .then(|| bytes.iter().position(|&b| b > 1))
+            .flatten()
+        {
             return Err(Error::invalid(
                 "init",
                 format!(
@@ -252,32 +268,24 @@ impl Lattice {
                 ),
             ));
         }
-        Lattice::check_shape(height, columns)?;
-        let words_per_row = columns.div_ceil(LANES);
-        let mut words = vec![0u64; height * words_per_row];
-        for (sites, row) in bytes
-            .chunks_exact(columns)
-            .zip(words.chunks_exact_mut(words_per_row))
-        {
-            for (block, word) in sites.chunks(LANES).zip(row) {
-                *word = pack_bits(block);
-            }
-        }
-        let matrix = BitMatrix::from_words(height, columns, words)
-            .expect("one word per 64 columns, padding clear");
-        Lattice::from_bitmatrix(&matrix)
+        Ok(lattice)
     }
 }
 
-/// Up to 64 sites (each 0 or 1) as the bits of a word, site j at bit j.
-fn pack_bits(sites: &[u8]) -> u64 {
-    sites.chunks(8).enumerate().fold(0u64, |word, (j, eight)| {
-        let mut bytes = [0u8; 8];
-        bytes[..eight.len()].copy_from_slice(eight);
-        // bytes that are 0 or 1: the product gathers byte i's low bit into bit 56 + i
-        let gathered = u64::from_le_bytes(bytes).wrapping_mul(0x0102_0408_1020_4080) >> 56;
-        word | gathered << (8 * j)
-    })
+/// Up to 64 sites (each 0 or 1) as the bits of a word, site j at bit j; the raw bytes are
+/// ORed into `seen`.
+fn pack_bits(sites: &[u8], seen: &mut u64) -> u64 {
+    let mut block = [0u8; LANES];
+    block[..sites.len()].copy_from_slice(sites);
+    block
+        .chunks_exact(8)
+        .enumerate()
+        .fold(0u64, |word, (j, eight)| {
+            let eight = u64::from_le_bytes(eight.try_into().expect("8 bytes"));
+            *seen |= eight;
+            // bytes that are 0 or 1: the product gathers byte i's low bit into bit 56 + i
+            word | (eight.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * j)
+        })
 }
 
 /// The 8 bits of `bits` as 8 bytes of 0 or 1, bit i in byte i.
