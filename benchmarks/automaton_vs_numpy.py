@@ -34,14 +34,16 @@ def main() -> None:
     if ks.BUILD_PROFILE != "release":
         raise SystemExit("refusing to time a debug build; install with pip install .")
     print(f"kinsieve {ks.__version__}, {os.cpu_count()} cores, median of {args.repeats}")
-    print("| profile | height × columns × steps | kinsieve s | updates/s | numpy s | ratio |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| profile | height × columns × steps | kernel | kinsieve s | updates/s | numpy s | ratio |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for profile, height, columns, steps in CASES:
         start = ks.initial_lattice(height, columns, phi0=0.5, seed=1)
         p = bond_probabilities(profile, 0.5, height, False)
 
         def ours(profile=profile, height=height, columns=columns, steps=steps, start=start):
-            ks.simulate(
+            return ks.simulate(
                 height,
                 columns,
                 profile=profile,
@@ -57,10 +59,11 @@ def main() -> None:
             numpy_automaton(start, p, steps, seed=2, record_every=steps)
 
         t_ours = best_of(args.repeats, ours)
+        kernel = ours().kernel
         t_numpy = best_of(1, numpy_peer)
         updates = height * columns * steps
         print(
-            f"| {profile} | {height} × {columns} × {steps} | {t_ours:.3f} | "
+            f"| {profile} | {height} × {columns} × {steps} | {kernel} | {t_ours:.3f} | "
             f"{updates / t_ours:.2e} | {t_numpy:.2f} | {t_numpy / t_ours:.0f}× |"
         )
 

@@ -9,10 +9,13 @@ use std::ops::ControlFlow;
 
 use crate::automaton::Automaton;
 use crate::error::{Error, Result};
+use crate::kernel::Kernel;
 use crate::observe::{record_steps, Gates};
 
-/// Work per chunk, in site updates; a chunk takes about 10 ms, short enough for Ctrl-C and
-/// progress bars, long enough that a column word stays in cache for many steps.
+/// Work per chunk, in site updates, for a kernel that advances one column word at a time
+/// (lockstep kernels get as many times more as they advance words at once); a chunk takes
+/// about 10 ms, short enough for Ctrl-C and progress bars, long enough that a column word
+/// stays in cache for many steps and the per-chunk costs stay small.
 const CHUNK_SITE_UPDATES: u64 = 1 << 27;
 
 /// Largest chunk in steps: bounds the per-chunk flux tally and how far a run overshoots the
@@ -85,7 +88,7 @@ pub fn run(
     let height = automaton.lattice().height();
     let schedule = record_steps(plan.steps, plan.record_every, height)?;
     let pool = thread_pool(plan.threads)?;
-    let chunk = chunk_steps(height, automaton.lattice().columns());
+    let chunk = chunk_steps(height, automaton.lattice().columns(), automaton.kernel());
     let mut row_counts = automaton.lattice().row_counts();
     let mut next_record = 1;
     let mut stop = Stop::Completed;
@@ -163,9 +166,10 @@ fn known_answer(automaton: &Automaton, plan: &RunPlan) -> Option<Stop> {
     }
 }
 
-/// Steps per chunk for a lattice of this size.
-fn chunk_steps(height: usize, columns: usize) -> u64 {
-    (CHUNK_SITE_UPDATES / (height as u64 * columns as u64).max(1)).clamp(1, MAX_CHUNK_STEPS)
+/// Steps per chunk for a lattice of this size under `kernel`.
+fn chunk_steps(height: usize, columns: usize, kernel: Kernel) -> u64 {
+    let work = CHUNK_SITE_UPDATES * kernel.width() as u64;
+    (work / (height as u64 * columns as u64).max(1)).clamp(1, MAX_CHUNK_STEPS)
 }
 
 fn thread_pool(threads: Option<usize>) -> Result<Option<rayon::ThreadPool>> {
