@@ -146,11 +146,6 @@ impl Lattice {
         [even, odd]
     }
 
-    /// Number of column words of the even class (they come first).
-    pub fn even_words(&self) -> usize {
-        self.even_words
-    }
-
     /// Small particles in each row, bottom first.
     pub fn row_counts(&self) -> Vec<u64> {
         let mut counts = vec![0u64; self.height];
