@@ -68,6 +68,9 @@ class Run:
         Wall-clock seconds of the run (initialiser included).
     threads : int or None
         Worker threads (None = all cores).
+    kernel : str
+        The automaton kernel that ran (``"scalar"``, ``"avx2"`` or ``"avx512"``); every kernel
+        gives the same result. The environment variable ``KINSIEVE_KERNEL`` forces one.
     """
 
     phi: np.ndarray
@@ -91,6 +94,7 @@ class Run:
     stopped_early: bool
     elapsed: float
     threads: int | None
+    kernel: str
 
     def __repr__(self) -> str:
         return summary(
@@ -305,6 +309,7 @@ def simulate(
         stopped_early=out["stop"] == "frozen",
         elapsed=elapsed,
         threads=n_threads,
+        kernel=str(out["kernel"]),
     )
 
 

@@ -100,6 +100,9 @@ class GateResult:
         Wall-clock seconds.
     threads : int or None
         Worker threads of the automaton (None = all cores).
+    kernel : str or None
+        The automaton kernel that ran (``"scalar"``, ``"avx2"``, ``"avx512"``; see
+        ``Run.kernel``); None for the continuum.
     """
 
     gates: np.ndarray
@@ -125,6 +128,7 @@ class GateResult:
     stop: str
     elapsed: float
     threads: int | None
+    kernel: str | None
 
     def __repr__(self) -> str:
         return summary(
@@ -395,6 +399,7 @@ def _automaton(
         steps_taken=float(out["steps_taken"]),
         elapsed=elapsed,
         threads=threads,
+        kernel=str(out["kernel"]),
     )
 
 
@@ -601,6 +606,7 @@ def _continuum(
         steps_taken=now * 2.0 * height / k,
         elapsed=elapsed,
         threads=None,
+        kernel=None,
     )
 
 

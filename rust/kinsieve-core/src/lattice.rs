@@ -143,10 +143,11 @@ impl Lattice {
         self.data.chunks_exact_mut(self.height)
     }
 
-    /// All column words, each `height` long, as a parallel iterator.
-    pub fn column_words_par_mut(&mut self) -> rayon::slice::ChunksExactMut<'_, u64> {
-        use rayon::slice::ParallelSliceMut;
-        self.data.par_chunks_exact_mut(self.height)
+    /// The column words of each parity class (even columns, odd columns), each a run of
+    /// `height`-long words, so that words of one class can be advanced together.
+    pub fn class_words_mut(&mut self) -> [&mut [u64]; 2] {
+        let (even, odd) = self.data.split_at_mut(self.even_words * self.height);
+        [even, odd]
     }
 
     /// Small particles in each row, bottom first.
@@ -187,33 +188,61 @@ impl Lattice {
 
     fn write_bytes(&self, out: &mut [u8]) {
         for (row, sites) in out.chunks_exact_mut(self.columns).enumerate() {
-            for (column, site) in sites.iter_mut().enumerate() {
-                let (word, lane) = self.locate(column);
-                *site = (self.data[word * self.height + row] >> lane & 1) as u8;
+            for (k, block) in sites.chunks_mut(LANES).enumerate() {
+                let bits = shuffle(self.split_block(row, k));
+                for (j, eight) in block.chunks_mut(8).enumerate() {
+                    let bytes = spread_bits((bits >> (8 * j)) as u8).to_le_bytes();
+                    eight.copy_from_slice(&bytes[..eight.len()]);
+                }
             }
         }
+    }
+
+    /// Columns 64k..64k+64 of `row` as [`unshuffle`] leaves them: the even columns in the low
+    /// half, the odd ones in the high half (0 past the last column).
+    fn split_block(&self, row: usize, k: usize) -> u64 {
+        let (word, shift) = (k / 2, 32 * (k % 2));
+        let half = |first: usize| {
+            let w = first + word;
+            let words = if first == 0 {
+                self.even_words
+            } else {
+                self.column_words()
+            };
+            if w < words {
+                (self.data[w * self.height + row] >> shift) & 0xffff_ffff
+            } else {
+                0
+            }
+        };
+        half(0) | half(self.even_words) << 32
     }
 
     /// The lattice holding the same particles as a row-major bit matrix (bit j of row r =
     /// column j), moving 64 columns per step instead of one.
     pub fn from_bitmatrix(matrix: &BitMatrix) -> Result<Lattice> {
-        let height = matrix.rows();
-        let mut lattice = Lattice::new(height, matrix.cols())?;
-        let odd_first = lattice.even_words;
-        for row in 0..height {
-            for (k, &bits) in matrix.row_words(row).iter().enumerate() {
-                // columns 64k + 2i go to lane 32k + i of class 0, 64k + 2i + 1 of class 1
-                let split = unshuffle(bits);
-                let (word, shift) = (k / 2, 32 * (k % 2));
-                // padding bits are 0, so a half is non-zero only where its columns exist
-                for (first, half) in [(0, split & 0xffff_ffff), (odd_first, split >> 32)] {
-                    if half != 0 {
-                        lattice.data[(first + word) * height + row] |= half << shift;
-                    }
+        let mut lattice = Lattice::new(matrix.rows(), matrix.cols())?;
+        for row in 0..matrix.rows() {
+            lattice.place_row(row, matrix.row_words(row).iter().copied());
+        }
+        Ok(lattice)
+    }
+
+    /// Put row `row` of an all-large lattice in place from its row-major words (bit j of
+    /// word k = column 64k + j; bits past the last column 0).
+    fn place_row(&mut self, row: usize, words: impl Iterator<Item = u64>) {
+        let (height, odd_first) = (self.height, self.even_words);
+        for (k, bits) in words.enumerate() {
+            // columns 64k + 2i go to lane 32k + i of class 0, 64k + 2i + 1 of class 1
+            let split = unshuffle(bits);
+            let (word, shift) = (k / 2, 32 * (k % 2));
+            // padding bits are 0, so a half is non-zero only where its columns exist
+            for (first, half) in [(0, split & 0xffff_ffff), (odd_first, split >> 32)] {
+                if half != 0 {
+                    self.data[(first + word) * height + row] |= half << shift;
                 }
             }
         }
-        Ok(lattice)
     }
 
     /// Build from row-major `height × columns` bytes; anything but 0 or 1 is an error.
@@ -228,7 +257,18 @@ impl Lattice {
                 ),
             ));
         }
-        if let Some(i) = bytes.iter().position(|&b| b > 1) {
+        let mut lattice = Lattice::new(height, columns)?;
+        // Packing ORs every 8 sites together on the way, so one pass both converts and tells
+        // whether any site is above 1; only a bad lattice is searched for the culprit.
+        let mut seen = 0u64;
+        for (row, sites) in bytes.chunks_exact(columns).enumerate() {
+            lattice.place_row(row, sites.chunks(LANES).map(|b| pack_bits(b, &mut seen)));
+        }
+        let above_one = seen & 0xfefe_fefe_fefe_fefe != 0;
+        if let Some(i) = above_one
+            .then(|| bytes.iter().position(|&b| b > 1))
+            .flatten()
+        {
             return Err(Error::invalid(
                 "init",
                 format!(
@@ -239,35 +279,55 @@ impl Lattice {
                 ),
             ));
         }
-        let mut lattice = Lattice::new(height, columns)?;
-        for (row, sites) in bytes.chunks_exact(columns).enumerate() {
-            for class in 0..2 {
-                // the columns of this class, 64 at a time: one word of this row each
-                let class_sites: Vec<u8> = sites.iter().skip(class).step_by(2).copied().collect();
-                let first_word = if class == 0 { 0 } else { lattice.even_words };
-                for (w, lanes) in class_sites.chunks(LANES).enumerate() {
-                    let word = lanes
-                        .iter()
-                        .enumerate()
-                        .fold(0u64, |acc, (lane, &b)| acc | u64::from(b) << lane);
-                    lattice.data[(first_word + w) * height + row] = word;
-                }
-            }
-        }
         Ok(lattice)
     }
 }
 
+/// Up to 64 sites (each 0 or 1) as the bits of a word, site j at bit j; the raw bytes are
+/// ORed into `seen`.
+fn pack_bits(sites: &[u8], seen: &mut u64) -> u64 {
+    let mut block = [0u8; LANES];
+    block[..sites.len()].copy_from_slice(sites);
+    block
+        .chunks_exact(8)
+        .enumerate()
+        .fold(0u64, |word, (j, eight)| {
+            let eight = u64::from_le_bytes(eight.try_into().expect("8 bytes"));
+            *seen |= eight;
+            // bytes that are 0 or 1: the product gathers byte i's low bit into bit 56 + i
+            word | (eight.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * j)
+        })
+}
+
+/// The 8 bits of `bits` as 8 bytes of 0 or 1, bit i in byte i.
+fn spread_bits(bits: u8) -> u64 {
+    // byte i keeps bit i of `bits`; adding 0x7f carries a non-zero byte into its top bit
+    let isolated = (u64::from(bits) * 0x0101_0101_0101_0101) & 0x8040_2010_0804_0201;
+    ((isolated + 0x7f7f_7f7f_7f7f_7f7f) >> 7) & 0x0101_0101_0101_0101
+}
+
+/// The inverse of [`unshuffle`]: its exchanges, which are their own inverses, in reverse.
+fn shuffle(mut x: u64) -> u64 {
+    for &(mask, shift) in UNSHUFFLE_STAGES.iter().rev() {
+        let t = (x ^ (x >> shift)) & mask;
+        x ^= t ^ (t << shift);
+    }
+    x
+}
+
+/// The bit exchanges of [`unshuffle`], in order: (mask, shift).
+const UNSHUFFLE_STAGES: [(u64, u32); 5] = [
+    (0x2222_2222_2222_2222, 1),
+    (0x0c0c_0c0c_0c0c_0c0c, 2),
+    (0x00f0_00f0_00f0_00f0, 4),
+    (0x0000_ff00_0000_ff00, 8),
+    (0x0000_0000_ffff_0000, 16),
+];
+
 /// Bits 0, 2, 4, … of `x` gathered into the low half and bits 1, 3, 5, … into the high half
 /// (the "unshuffle" of Hacker's Delight, §7-2).
 fn unshuffle(mut x: u64) -> u64 {
-    for (mask, shift) in [
-        (0x2222_2222_2222_2222u64, 1),
-        (0x0c0c_0c0c_0c0c_0c0c, 2),
-        (0x00f0_00f0_00f0_00f0, 4),
-        (0x0000_ff00_0000_ff00, 8),
-        (0x0000_0000_ffff_0000, 16),
-    ] {
+    for (mask, shift) in UNSHUFFLE_STAGES {
         let t = (x ^ (x >> shift)) & mask;
         x ^= t ^ (t << shift);
     }
@@ -296,6 +356,22 @@ mod tests {
             let ones = bytes.iter().filter(|&&b| b == 1).count() as u64;
             assert_eq!(lattice.count_small(), ones);
             assert_eq!(lattice.row_counts().iter().sum::<u64>(), ones);
+        }
+    }
+
+    #[test]
+    fn bytes_convert_site_for_site() {
+        for columns in [1, 2, 7, 63, 64, 65, 127, 128, 129, 300] {
+            let site = |r: usize, c: usize| (r * 13 + c * 5 + c / 7).is_multiple_of(3);
+            let bytes: Vec<u8> = (0..6 * columns)
+                .map(|i| u8::from(site(i / columns, i % columns)))
+                .collect();
+            let direct = Lattice::from_bytes(6, columns, &bytes).unwrap();
+            assert_eq!(direct, Lattice::from_fn(6, columns, site).unwrap());
+            let read_back: Vec<u8> = (0..6 * columns)
+                .map(|i| u8::from(direct.get(i / columns, i % columns)))
+                .collect();
+            assert_eq!(direct.to_bytes(), read_back, "columns = {columns}");
         }
     }
 

@@ -12,11 +12,14 @@ use rayon::ThreadPool;
 
 use crate::automaton::Automaton;
 use crate::error::{Error, Result};
+use crate::kernel::Kernel;
 use crate::memory::empty_vec;
 use crate::observe::{record_steps, Gates};
 
-/// Work per chunk, in site updates; a chunk takes about 10 ms, short enough for Ctrl-C and
-/// progress bars, long enough that a column word stays in cache for many steps.
+/// Work per chunk, in site updates, for a kernel that advances one column word at a time
+/// (lockstep kernels get as many times more as they advance words at once); a chunk takes
+/// about 10 ms, short enough for Ctrl-C and progress bars, long enough that a column word
+/// stays in cache for many steps and the per-chunk costs stay small.
 const CHUNK_SITE_UPDATES: u64 = 1 << 27;
 
 /// Largest chunk in steps: bounds the per-chunk flux tally and how far a run overshoots the
@@ -87,6 +90,8 @@ pub struct RunRecord {
     pub steps_taken: u64,
     /// Why the run ended.
     pub stop: Stop,
+    /// The kernel that advanced the lattice (`"scalar"`, `"avx2"` or `"avx512"`).
+    pub kernel: &'static str,
 }
 
 /// Run `automaton` through `plan`, calling `progress` between chunks.
@@ -105,6 +110,7 @@ pub fn run(
     let chunk = chunk_steps(
         height,
         automaton.lattice().columns(),
+        automaton.kernel(),
         watched,
         plan.record_every,
     );
@@ -175,6 +181,7 @@ pub fn run(
         gates: plan.gates,
         steps_taken,
         stop,
+        kernel: automaton.kernel().name(),
     })
 }
 
@@ -189,13 +196,19 @@ fn known_answer(automaton: &Automaton, plan: &RunPlan) -> Option<Stop> {
     }
 }
 
-/// Steps per chunk for a lattice of this size, watching `watched` bonds and recording every
-/// `record_every` steps: about [`CHUNK_SITE_UPDATES`] of work, and a tally of at most
-/// [`TALLY_BYTES`] per worker unless one step alone needs more.
-fn chunk_steps(height: usize, columns: usize, watched: usize, record_every: u64) -> u64 {
-    let by_work =
-        (CHUNK_SITE_UPDATES / (height as u64 * columns as u64).max(1)).clamp(1, MAX_CHUNK_STEPS);
-    let mut steps = by_work;
+/// Steps per chunk for a lattice of this size under `kernel`, watching `watched` bonds and
+/// recording every `record_every` steps: about [`CHUNK_SITE_UPDATES`] of work per word the
+/// kernel advances at once, and a tally of at most [`TALLY_BYTES`] per worker unless one step
+/// alone needs more.
+fn chunk_steps(
+    height: usize,
+    columns: usize,
+    kernel: Kernel,
+    watched: usize,
+    record_every: u64,
+) -> u64 {
+    let work = CHUNK_SITE_UPDATES * kernel.width() as u64;
+    let mut steps = (work / (height as u64 * columns as u64).max(1)).clamp(1, MAX_CHUNK_STEPS);
     while steps > 1 && tally_bytes(steps, height, watched, record_every) > TALLY_BYTES as u128 {
         steps /= 2;
     }
@@ -276,12 +289,12 @@ mod tests {
     fn chunks_keep_each_tally_small() {
         // 100 000 rows of 64 columns recording every step: one step's records are 0.8 MB, so
         // a chunk is a few steps, not 256.
-        let steps = chunk_steps(100_000, 64, 0, 1);
+        let steps = chunk_steps(100_000, 64, Kernel::Scalar, 0, 1);
         assert!(tally_bytes(steps, 100_000, 0, 1) <= TALLY_BYTES as u128);
         assert!(steps < 8, "{steps}");
         // one step that alone is larger than the budget still runs
-        assert_eq!(chunk_steps(10_000_000, 1, 9_999_999, 1), 1);
+        assert_eq!(chunk_steps(10_000_000, 1, Kernel::Scalar, 9_999_999, 1), 1);
         // ordinary lattices keep the chunk the work asks for
-        assert_eq!(chunk_steps(200, 1024, 199, 1), 256);
+        assert_eq!(chunk_steps(200, 1024, Kernel::Scalar, 199, 1), 256);
     }
 }
