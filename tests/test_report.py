@@ -2,6 +2,7 @@
 
 import re
 
+import numpy as np
 import pytest
 
 from kinsieve import scenes
@@ -21,8 +22,9 @@ def reports(tmp_path_factory):
         columns=256,
     )
     thesis = scenes.builtin("fig4_06").sized(True)
+    comparison = scenes.builtin("fig4_16").sized(True)
     written = {}
-    for label, scene in (("mine", mine), ("thesis", thesis)):
+    for label, scene in (("mine", mine), ("thesis", thesis), ("comparison", comparison)):
         result = scenes.render(scene, out / label, seed=3, progress=False)
         path = scenes.write_report(
             [result], out / label / "report.md", quick=True, seed=3, elapsed=1.0
@@ -65,6 +67,25 @@ def test_sentences_are_not_repeated_per_panel(reports):
     assert len(bullets) == len(set(bullets))
     assert sum("sublattice-parallel TASEP" in b for b in bullets) == 1
     assert re.search(r"τ = [0-9.]+, [0-9.]+ \(φ0 = 30%, 60%\)", reports["mine"])
+
+
+def _l1_means(text: str) -> dict[str, float]:
+    """The comparison table's mean L1 by closure heading."""
+    lines = [line for line in text.splitlines() if line.startswith("| ")]
+    head = [c.strip() for c in lines[0].strip("|").split("|")]
+    column = head.index(report.COLUMNS["l1_mean_over_tau"][0])
+    cells = [[c.strip() for c in line.strip("|").split("|")] for line in lines[1:]]
+    return {row[0]: float(row[column]) for row in cells}
+
+
+def test_the_comparison_lists_the_finite_depth_continuum_beside_the_limits(reports):
+    text = reports["comparison"]
+    means = _l1_means(text)
+    assert list(means) == ["exact current", "exact current, finite depth", "mean field"]
+    assert np.isfinite(means["exact current, finite depth"])
+    assert means["exact current, finite depth"] < means["mean field"]
+    assert "automaton_finite_depth" not in text
+    assert "the ensemble mean of an automaton of the scene's height N" in text
 
 
 def test_no_plus_minus_zero():

@@ -9,14 +9,28 @@ import numpy as np
 from .. import compare, continuum, exact, plotting
 from ..profiles import display_name
 
-#: How figures name the continuum closures.
-CLOSURE_NAMES = {"automaton": "automaton's exact current", "mean_field": "mean field (thesis)"}
+#: The key of the exact-current continuum at the automaton's finite depth N (``continuum.solve``
+#: with ``height=N``), drawn beside the closures' N → ∞ limits where a figure compares them.
+FINITE_DEPTH = "automaton_finite_depth"
+
+#: How figures name the continuum closures (and the finite-depth continuum).
+CLOSURE_NAMES = {
+    "automaton": "automaton's exact current",
+    "mean_field": "mean field (thesis)",
+    FINITE_DEPTH: "exact current, finite depth",
+}
+_SHORT_NAMES = {
+    "automaton": "exact current",
+    "mean_field": "mean field",
+    FINITE_DEPTH: "exact current, finite depth",
+}
 
 #: Line style of each theory overlay, by closure (readable on every colour of the φ map: a
 #: contrasting outline around each line).
 THEORY_STYLE = {
     "automaton": {"color": "tab:red", "ls": "-", "lw": 1.4, "outline": "white"},
     "mean_field": {"color": "black", "ls": "--", "lw": 1.2, "outline": "white"},
+    FINITE_DEPTH: {"color": "tab:blue", "ls": "-.", "lw": 1.4, "outline": "white"},
 }
 
 
@@ -44,7 +58,7 @@ def panel_label(profile: str, phi0: float) -> str:
 def closure_name(closure: str, *, short: bool = False) -> str:
     """The display name of a continuum closure (``short``: without the source)."""
     if short:
-        return {"automaton": "exact current", "mean_field": "mean field"}.get(closure, closure)
+        return _SHORT_NAMES.get(closure, closure)
     return CLOSURE_NAMES.get(closure, closure)
 
 

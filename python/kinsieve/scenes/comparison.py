@@ -10,7 +10,25 @@ import numpy as np
 from .. import compare, continuum, plotting
 from . import observe
 from ._context import RunContext
-from ._layout import THEORY_STYLE, add_colorbar, closure_name, figure_grid
+from ._layout import FINITE_DEPTH, THEORY_STYLE, add_colorbar, closure_name, figure_grid
+
+
+def _continuum_entries(closures: tuple[str, ...], height: int) -> dict[str, dict[str, Any]]:
+    """The continua drawn against the automaton, by key: the N → ∞ limit of each closure and,
+    after the exact current's, the same at the automaton's depth N (:mod:`kinsieve.finite_depth`:
+    the ensemble mean of an automaton with N rows). Values are ``continuum.solve`` arguments."""
+    entries: dict[str, dict[str, Any]] = {}
+    for closure in closures:
+        entries[closure] = {"closure": closure}
+        if closure == "automaton":
+            entries[FINITE_DEPTH] = {"closure": closure, "height": height}
+    return entries
+
+
+def _label(key: str, height: int, *, short: bool = False) -> str:
+    """A continuum's display name; the finite-depth one names its N."""
+    name = closure_name(key, short=short)
+    return f"{name} N = {height}" if key == FINITE_DEPTH else name
 
 
 def render_comparison(context: RunContext):
@@ -23,8 +41,8 @@ def render_comparison(context: RunContext):
     auto, zeta_pairs = observe.pair_average(run.phi)
     bins = auto.shape[1]
     factor = max(1, math.ceil(spec.cells / bins))
-    closures = spec.closures
-    ncols = 1 + len(closures)
+    entries = _continuum_entries(spec.closures, s.height)
+    ncols = 1 + len(entries)
     figure = figure_grid(ncols, 2)
     grid = figure.add_gridspec(2, ncols)
     figure.suptitle(
@@ -44,7 +62,7 @@ def render_comparison(context: RunContext):
     }
     differences: list[str] = []
     conts = {}
-    for closure in closures:
+    for key, which in entries.items():
         sol = continuum.solve(
             phi0=run.phi0_realised,
             profile=profile,
@@ -52,17 +70,16 @@ def render_comparison(context: RunContext):
             cells=bins * factor,
             tau=np.asarray(run.tau),
             scheme=spec.scheme,
-            closure=closure,
             init="uniform",
+            **which,
         )
-        conts[closure] = compare.block_average(np.asarray(sol.phi), factor)
+        conts[key] = compare.block_average(np.asarray(sol.phi), factor)
     diff_norm = plotting.difference_norm(np.stack([auto - c for c in conts.values()]))
     phi_axes = [figure.add_subplot(grid[0, 0])]
     plotting.phi_map(run.tau, zeta_pairs, auto, ax=phi_axes[0], colorbar=False, title="automaton")
     l1_ax = figure.add_subplot(grid[1, 0])
     diff_axes = []
-    for c, closure in enumerate(closures, start=1):
-        cont = conts[closure]
+    for c, (closure, cont) in enumerate(conts.items(), start=1):
         diff = auto - cont
         ax = figure.add_subplot(grid[0, c])
         plotting.phi_map(
@@ -71,7 +88,7 @@ def render_comparison(context: RunContext):
             cont,
             ax=ax,
             colorbar=False,
-            title=f"continuum, {closure_name(closure)}",
+            title=f"continuum, {_label(closure, s.height)}",
         )
         phi_axes.append(ax)
         ax = figure.add_subplot(grid[1, c])
@@ -83,7 +100,7 @@ def render_comparison(context: RunContext):
             colorbar=False,
             cmap=plotting.DIFF_CMAP,
             norm=diff_norm,
-            title=f"automaton − continuum, {closure_name(closure, short=True)}",
+            title=f"automaton − continuum,\n{_label(closure, s.height, short=True)}",
         )
         diff_axes.append(ax)
         l1 = np.abs(diff).mean(axis=1)
@@ -94,7 +111,7 @@ def render_comparison(context: RunContext):
             l1,
             color=THEORY_STYLE[closure]["color"],
             ls=THEORY_STYLE[closure]["ls"],
-            label=closure_name(closure),
+            label=_label(closure, s.height),
         )
         numbers["closures"][closure] = {
             "noise_floor_l1": float(noise.mean()),
@@ -105,7 +122,7 @@ def render_comparison(context: RunContext):
         }
         arrays[f"continuum_{closure}"] = cont.astype(np.float32)
         arrays[f"difference_{closure}"] = diff.astype(np.float32)
-    floor = numbers["closures"][closures[0]]["noise_floor_l1"]
+    floor = numbers["closures"][next(iter(entries))]["noise_floor_l1"]
     l1_ax.axhline(floor, color="0.5", lw=0.8, ls=":", label="sampling noise (binomial)")
     l1_ax.set(
         xlabel=plotting.TAU_LABEL,
@@ -139,7 +156,15 @@ def render_comparison(context: RunContext):
             f"{m['tau_of_l1_max']:.2f}); sampling noise alone gives about "
             f"{a['noise_floor_l1']:.4f}. The closure with the {closer} is closer. The excess "
             "over the noise is systematic: the automaton's shocks at finite N are smeared "
-            "by the diffusive wandering of each column's shock, which the continuum does not "
-            "have."
+            "by the diffusive wandering of each column's shock, which the N → ∞ continuum "
+            "does not have."
+        )
+    if FINITE_DEPTH in c:
+        f = c[FINITE_DEPTH]
+        differences.append(
+            f"The exact-current continuum at the automaton's depth N = {s.height} (each "
+            "shock averaged over its wandering, the fans' excess current and a column's "
+            f"canonical current; no fitted parameter) has mean L1 {f['l1_mean_over_tau']:.4f} "
+            f"(worst {f['l1_max_over_tau']:.4f} at τ = {f['tau_of_l1_max']:.2f})."
         )
     return figure, arrays, numbers, differences

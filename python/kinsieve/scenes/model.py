@@ -183,7 +183,8 @@ class ContinuumSpec:
     )
     closures: tuple[str, ...] = key(
         "Flux closures, each drawn in its own row: 'mean_field' (the thesis's φ(1-φ)) and/or "
-        "'automaton' (the automaton's exact current).",
+        "'automaton' (the automaton's exact current; a 'comparison' draws it also at the "
+        "automaton's depth, the finite-depth continuum).",
         "list of string",
         default=("automaton", "mean_field"),
     )
