@@ -74,3 +74,17 @@ def test_mean_field_leaves_a_floor_the_exact_current_removes(rows):
         # ... which is several times what the automaton's own current leaves
         assert min(mf) > 3 * max(exact)
         assert np.isfinite(mf).all()
+
+
+def test_the_finite_depth_continuum_removes_most_of_what_the_exact_current_leaves(rows):
+    def errors(scene: str, method: str) -> list[float]:
+        return [float(r["l1_error"]) for r in rows if r["scene"] == scene and r["method"] == method]
+
+    for scene in bench.SCENES:
+        limit = errors(scene, "continuum_automaton")
+        finite = errors(scene, "continuum_finite_depth")
+        assert len(finite) == len(bench.Sizes.for_mode(True).closure_cells)
+        assert np.isfinite(finite).all()
+        # the automaton reference has 200 rows: at that depth its mean is several times closer
+        # to the finite-depth continuum than to the N → ∞ limit, at every resolution
+        assert 3 * max(finite) < min(limit), (finite, limit)

@@ -15,7 +15,10 @@ same process, so its seconds can be set against its error and against its peers'
   against the same reference; it is reported with how it fails;
 * ``continuum_mean_field`` and ``continuum_automaton``: the continuum (WENO5) against the
   automaton reference. Mean field leaves an error floor no resolution removes; the automaton's
-  exact current removes most of it.
+  exact current removes most of it;
+* ``continuum_finite_depth``: the exact-current continuum at the scene's 200 rows
+  (``height=``, :mod:`kinsieve.finite_depth`), which predicts what is left: the finite-depth
+  smearing of the automaton's ensemble mean.
 
 Each time is the median of several repeats. Figures are comparable only within one run.
 """
@@ -56,6 +59,7 @@ METHODS = (
     "finite_difference",
     "continuum_mean_field",
     "continuum_automaton",
+    "continuum_finite_depth",
 )
 
 
@@ -262,7 +266,9 @@ class SceneBench:
             self._fine = self._solve("weno5", fine, "mean_field").phi[-1]
         return compare.block_average(self._fine, fine // cells), f"weno5, {fine} cells"
 
-    def _solve(self, scheme: str, cells: int, closure: str) -> continuum.Solution:
+    def _solve(
+        self, scheme: str, cells: int, closure: str, height: int | None = None
+    ) -> continuum.Solution:
         return continuum.solve(
             phi0=self.phi0,
             profile=self.profile,
@@ -271,6 +277,7 @@ class SceneBench:
             tau=np.array([0.0, self.tau]),
             scheme=scheme,
             closure=closure,
+            height=height,
         )
 
     def _continuum_rows(self) -> Iterator[Measurement]:
@@ -304,14 +311,21 @@ class SceneBench:
     # -- the price of the closure ----------------------------------------------------------
     def _closure_rows(self) -> Iterator[Measurement]:
         reference = f"automaton, {self.reference_columns} columns"
-        for closure in ("mean_field", "automaton"):
+        # each closure's N → ∞ limit, and the exact current at the automaton's own depth
+        variants = (
+            ("continuum_mean_field", "mean_field", None),
+            ("continuum_automaton", "automaton", None),
+            ("continuum_finite_depth", "automaton", self.height),
+        )
+        for method, closure, height in variants:
             for cells in self.sizes.closure_cells:
                 seconds, sol = timed(
-                    self.sizes.repeats, lambda c=cells, cl=closure: self._solve("weno5", c, cl)
+                    self.sizes.repeats,
+                    lambda c=cells, cl=closure, h=height: self._solve("weno5", c, cl, h),
                 )
                 pairs = compare.onto_pairs(sol, self.height)[-1]
                 yield self._row(
-                    f"continuum_{closure}",
+                    method,
                     "cells",
                     cells,
                     seconds,
