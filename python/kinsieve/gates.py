@@ -147,7 +147,7 @@ class GateResult:
     def plot(self, ax: Axes | None = None, **style: Any) -> Axes:
         """Gate curve: τ at which each gate is passed (across) against the gate height d (up).
 
-        Thesis-style axes (τ across, height up), so the curve can be drawn over a φ contour.
+        Thesis-style axes (τ across, height up), so the curve can be drawn over a φ map.
         Gates never passed are left out. Returns the Axes (accepts ``ax=``).
         """
         if ax is None:

@@ -116,7 +116,7 @@ def render_gate_race(context: RunContext):
                 context, _flipped(profile), "small", label=f"{profile}_flipped"
             )
     first = s.profiles[0]
-    # Contours of the first profile's two runs, long enough to show every gate being passed.
+    # φ maps of the first profile's two runs, long enough to show every gate being passed.
     evolutions = {}
     for species in gates.SPECIES:
         finite = curves[first][species]["tau"][np.isfinite(curves[first][species]["tau"])]

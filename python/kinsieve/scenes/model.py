@@ -26,7 +26,7 @@ from ..profiles import PROFILE_NAMES
 KINDS = ("evolution", "gates", "continuum", "comparison")
 #: How ``profiles`` and ``phi0`` form the panels.
 COMBINES = ("grid", "pairs")
-#: Records kept per run: enough for a smooth contour, far fewer than the steps.
+#: Records kept per run: enough to resolve the φ maps in time, far fewer than the steps.
 DEFAULT_RECORDS = 300
 #: Longest scene name: outputs are ``.<name>.<ext>.<random>.part`` while written, and file
 #: names are limited to 255 bytes on common file systems.
@@ -309,16 +309,21 @@ class Scene:
         "What the thesis says about this figure (quoted in the report).", "string", default=""
     )
     surfaces: bool = key(
-        "Add a row of 3-D surfaces (Fig. 4.10).", "boolean", kinds=("evolution",), default=False
+        "Add a second row (Fig. 4.10): under each panel, φ(ζ) (rows paired) at a few fixed "
+        "times τ on the panels' one τ range, those times marked on the map. (The thesis drew "
+        "3-D surfaces here; the key keeps its name.)",
+        "boolean",
+        kinds=("evolution",),
+        default=False,
     )
     slices_at: tuple[float, ...] = key(
-        "Heights ζ in [0, 1] at which φ(τ) is drawn beside the contours (Fig. 4.11).",
+        "Heights ζ in [0, 1] at which φ(τ) is drawn beside the φ maps (Fig. 4.11).",
         "list of float",
         kinds=("evolution",),
         default=(),
     )
     profiles_at: tuple[float, ...] = key(
-        "Times τ ≥ 0 at which φ(ζ) is drawn beside the contours.",
+        "Times τ ≥ 0 at which φ(ζ) is drawn beside the φ maps.",
         "list of float",
         kinds=("evolution",),
         default=(),
