@@ -35,25 +35,6 @@ def _temporary(path: Path) -> Path:
     return Path(tmp)
 
 
-@contextmanager
-def atomic_path(path: Path) -> Iterator[IO[bytes]]:
-    """Yield a binary file in ``path``'s folder; on success it replaces ``path``.
-
-    On any exception (Ctrl-C included) the temporary file is removed and ``path`` is left as
-    it was.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _temporary(path)
-    try:
-        with open(tmp, "wb") as handle:
-            yield handle
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
 def write_group(writers: dict[Path, Writer]) -> tuple[Path, ...]:
     """Write several files that belong together, replacing all of them or none.
 
@@ -135,10 +116,8 @@ def _umask() -> int:
 
 
 def write_bytes_with(path: Path, writer: Writer) -> Path:
-    """Write ``path`` atomically with ``writer(handle)``."""
-    with atomic_path(path) as handle:
-        writer(handle)
-    return Path(path)
+    """Write ``path`` atomically with ``writer(handle)`` (a group of one file)."""
+    return write_group({Path(path): writer})[0]
 
 
 def figure_writer(figure: Any, fmt: str = "png", dpi: int = DEFAULT_DPI) -> Writer:
