@@ -30,7 +30,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -61,29 +61,30 @@ def _integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
 
 
-def _seed(text: str) -> int:
-    """``--seed``: the API's seed rule (an integer in [0, 2**64))."""
-    try:
-        return _validate.seed(_integer(text))
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
+def _argument(check: Callable[[str], Any]) -> Callable[[str], Any]:
+    """An argparse ``type=`` from an API check: its ValueError becomes a one-line usage error
+    (exit status 2) that keeps the API's message."""
+
+    def parse(text: str) -> Any:
+        try:
+            return check(text)
+        except ValueError as err:
+            raise argparse.ArgumentTypeError(str(err)) from None
+
+    return parse
 
 
-def _formats(text: str) -> tuple[str, ...]:
-    """``--format png,pdf``: figure formats, each once."""
+def _figure_formats(text: str) -> tuple[str, ...]:
     from .scenes.render import figure_formats
 
-    try:
-        return figure_formats(tuple(f.strip().lower() for f in text.split(",")))
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err).removeprefix("formats: ")) from None
+    return figure_formats(tuple(f.strip().lower() for f in text.split(",")))
 
 
-def _dpi(text: str) -> int:
-    try:
-        return _validate.integer("dpi", _integer(text), minimum=1)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
+#: ``--seed``: the API's seed rule (an integer in [0, 2**64)).
+_seed = _argument(lambda text: _validate.seed(_integer(text)))
+#: ``--format png,pdf``: figure formats, each once.
+_formats = _argument(_figure_formats)
+_dpi = _argument(lambda text: _validate.integer("dpi", _integer(text), minimum=1))
 
 
 def _progress_flag(parser: argparse.ArgumentParser) -> None:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core
+from .. import _core, _validate
 from .._io import DEFAULT_DPI, FIGURE_FORMATS, figure_writer, json_writer, npz_writer, write_group
 from ._context import RunContext
 from .comparison import render_comparison
@@ -143,12 +143,9 @@ def figure_formats(formats: object) -> tuple[str, ...]:
     if isinstance(formats, str) or not isinstance(formats, list | tuple) or not formats:
         raise TypeError(f"formats must be a non-empty tuple of format names, got {formats!r}")
     for fmt in formats:
-        if fmt not in FIGURE_FORMATS:
-            raise ValueError(
-                f"formats: must be among {', '.join(map(repr, FIGURE_FORMATS))}; got {fmt!r}"
-            )
+        _validate.choice("formats", fmt, FIGURE_FORMATS)
     if len(set(formats)) != len(formats):
-        raise ValueError(f"formats: lists a format twice: {', '.join(formats)}")
+        raise ValueError(f"formats lists a format twice: {', '.join(formats)}")
     return tuple(formats)
 
 
