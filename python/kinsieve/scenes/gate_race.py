@@ -344,21 +344,19 @@ def _gap_sentence(gap: dict[str, Any]) -> str:
         f"{display_name(p)} {100 * lo:+.0f}% to {100 * hi:+.0f}%"
         for p, (lo, hi) in gap["relative_gap"].items()
     )
-    early = all(hi < 0 for _, hi in gap["relative_gap"].values())
-    if not early:
-        return (
-            "The continuum with the automaton's exact current does not give the automaton's "
-            f"gate times at N = {gap['height']} rows: (τ automaton − τ continuum) / τ "
-            f"continuum over the gates of both species is {parts}."
-        )
-    return (
-        f"The continuum with the automaton's exact current does not give the automaton's gate "
+    sentence = (
+        "The continuum with the automaton's exact current does not give the automaton's gate "
         f"times at N = {gap['height']} rows: (τ automaton − τ continuum) / τ continuum over "
-        f"the gates of both species is {parts}. The gap is a finite-size effect, not the "
-        "closure: each column of the automaton is a finite exclusion process whose shocks "
-        "wander diffusively, so the ensemble profile is the sharp continuum solution smeared "
-        "over the spread of shock positions (a width ∝ N^(-1/2) in ζ). A 90% mark is reached "
-        "when the leading tail of that spread gets there, so the automaton passes gates early, "
-        "by an amount that depends on the gate and shrinks as N^(-1/2); the continuum is the "
-        "N → ∞ limit."
+        f"the gates of both species is {parts}."
+    )
+    if not all(hi < 0 for _, hi in gap["relative_gap"].values()):
+        return sentence
+    # Every gate passed early: the signature of the finite-size smearing explained here.
+    return sentence + (
+        " The gap is a finite-size effect, not the closure: each column of the automaton is a "
+        "finite exclusion process whose shocks wander diffusively, so the ensemble profile is "
+        "the sharp continuum solution smeared over the spread of shock positions (a width "
+        "∝ N^(-1/2) in ζ). A 90% mark is reached when the leading tail of that spread gets "
+        "there, so the automaton passes gates early, by an amount that depends on the gate and "
+        "shrinks as N^(-1/2); the continuum is the N → ∞ limit."
     )
