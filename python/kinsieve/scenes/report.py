@@ -124,10 +124,11 @@ def _table(
     if not rows:
         return []
     keys = list(rows[0])
+    cells = cells or {}
     head = [COLUMNS.get(k, (k, ""))[0] for k in keys]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(keys)]
     for i, r in enumerate(rows):
-        values = [(cells or {}).get(k, [None] * len(rows))[i] or _cell(k, r.get(k)) for k in keys]
+        values = [cells[k][i] if k in cells else _cell(k, r.get(k)) for k in keys]
         lines.append("| " + " | ".join(values) + " |")
     new = [k for k in keys if k in COLUMNS and k not in defined]
     defined.update(new)
