@@ -29,7 +29,6 @@ import os
 import platform
 import statistics
 import time
-import zlib
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -362,12 +361,7 @@ DIVERGED_L1 = 1.0
 
 def method_colour(method: str) -> str:
     """The one colour of ``method`` in every panel (fixed by its place in :data:`METHODS`)."""
-    palette = [f"C{i}" for i in range(10)]
-    if method in METHODS:
-        place = METHODS.index(method)
-    else:  # a method added without a place: stable across runs, unlike hash()
-        place = len(METHODS) + zlib.crc32(method.encode())
-    return palette[place % len(palette)]
+    return f"C{METHODS.index(method)}"
 
 
 def _diverged(row: Measurement) -> bool:
@@ -405,9 +399,9 @@ def _pareto_panel(ax: Any, rows: list[Measurement], scene: str) -> set[str]:
 
 
 def _methods(rows: list[Measurement]) -> list[str]:
-    """Methods present in ``rows``, in :data:`METHODS` order (others after, in first-seen order)."""
-    seen = list(dict.fromkeys(r.method for r in rows))
-    return [m for m in METHODS if m in seen] + [m for m in seen if m not in METHODS]
+    """Methods present in ``rows``, in :data:`METHODS` order."""
+    seen = {r.method for r in rows}
+    return [m for m in METHODS if m in seen]
 
 
 def pareto_figure(rows: list[Measurement]) -> Any:
