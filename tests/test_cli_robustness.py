@@ -55,7 +55,7 @@ def no_rendering(monkeypatch):
         (('kind = "continuum"', 'kind = ["continuum"]'), "kind: must be one of"),
         (('kind = "continuum"', "[kind]\na = 1\n"), "kind: must be one of"),
         (('name = "tiny"', f'name = "{"a" * 300}"'), "name: must be at most 80 characters"),
-        (("records = 20", "records = 20\ncolumns = 1e11"), "columns"),
+        (("records = 20", "records = 20\ncolumns = 1e11"), "columns: must be an integer"),
     ],
     ids=["kind_list", "kind_table", "long_name", "float_columns"],
 )
