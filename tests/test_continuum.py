@@ -233,4 +233,5 @@ def test_plot_returns_labelled_axes():
     ax = sol.plot()
     assert ax.get_xlabel().startswith("τ")
     assert ax.get_ylabel().startswith("ζ")
+    assert ax.get_title().startswith("continuum: shear band, ")  # the display name
     assert ax.figure.axes[-1].get_ylabel().startswith("φ")  # the colour bar

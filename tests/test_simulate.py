@@ -192,9 +192,10 @@ def test_ctrl_c_interrupts_a_long_run():
 def test_plot_returns_axes_and_accepts_one():
     import matplotlib.pyplot as plt
 
-    run = ks.simulate(20, 100, steps=40, seed=1)
+    run = ks.simulate(20, 100, profile="shear_band", steps=40, seed=1)
     ax = run.plot()
     assert ax.get_xlabel().startswith("τ")
+    assert ax.get_title().startswith("shear band, φ0 = 0.50")  # the display name
     _, given = plt.subplots()
     assert run.plot(ax=given) is given
     plt.close("all")

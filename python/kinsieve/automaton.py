@@ -11,7 +11,7 @@ import numpy as np
 from . import _core, _memory, _validate, plotting
 from ._progress import progress_bar
 from ._repr import summary
-from .profiles import Profile, bond_probabilities, describe
+from .profiles import Profile, bond_probabilities, describe, display_name
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -112,7 +112,8 @@ class Run:
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
         """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the
         Axes (accepts ``ax=``)."""
-        kwargs.setdefault("title", f"{self.profile}, φ0 = {self.phi0_realised:.2f}, k = {self.k:g}")
+        title = f"{display_name(self.profile)}, φ0 = {self.phi0_realised:.2f}, k = {self.k:g}"
+        kwargs.setdefault("title", title)
         return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 

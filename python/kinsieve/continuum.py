@@ -25,7 +25,7 @@ import numpy as np
 
 from . import _core, _validate, plotting
 from ._repr import summary
-from .profiles import PROFILE_NAMES, Profile, describe, frequencies
+from .profiles import PROFILE_NAMES, Profile, describe, display_name, frequencies
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -122,9 +122,8 @@ class Solution:
         -------
         matplotlib.axes.Axes
         """
-        kwargs.setdefault(
-            "title", f"continuum: {self.profile}, {self.closure}, {self.scheme}, {self.cells} cells"
-        )
+        title = f"continuum: {display_name(self.profile)}, {self.closure}, {self.scheme}"
+        kwargs.setdefault("title", f"{title}, {self.cells} cells")
         return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 

@@ -93,7 +93,7 @@ def phi_map(
     Returns
     -------
     matplotlib.axes.Axes
-        The Axes; the drawn mesh is ``ax.collections[0]`` (its array is ``phi.T``).
+        The Axes; the drawn mesh is the last of ``ax.collections`` (its array is ``phi.T``).
     """
     ax = _axes(ax)
     phi = np.asarray(phi, dtype=float)
