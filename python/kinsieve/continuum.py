@@ -180,7 +180,10 @@ def solve(
     ValueError
         Negative or zero ``cells``; ``tau`` negative, not increasing or NaN; unknown
         ``scheme``, ``closure``, ``velocity`` or ``init``; NaN in any input; f outside its
-        domain.
+        domain. Also a last output time that needs more than the core's budget of cell updates
+        (``MAX_CELL_UPDATES`` = 2^34, cells × stages × time steps) when the column does not
+        settle first: a settled column (unchanged to the last bit over a full step) returns
+        its final state at any later time without stepping.
     """
     cells = _validate.integer("cells", cells, minimum=1)
     phi0 = _validate.fraction("phi0", phi0)

@@ -92,8 +92,8 @@ class GateResult:
         Steps computed (the continuum reports the τ reached, converted to steps).
     stop : str
         Why the run ended: ``"gates_settled"``, ``"frozen"`` (nothing could move any more),
-        ``"completed"`` (the step limit) for the automaton; ``"gates_settled"`` or
-        ``"completed"`` for the continuum.
+        ``"completed"`` (the step limit); the same for the continuum, whose column is frozen
+        once the solver returns it unchanged over a whole chunk of τ.
     elapsed : float
         Wall-clock seconds.
     threads : int or None
@@ -506,11 +506,14 @@ def _continuum(
     start_past = fraction_past(state, gates, species)[0]
     tau_hit[reachable & (start_past >= passed)] = 0.0
     now, chunk = 0.0, _FIRST_CHUNK
+    frozen = False
     with progress_bar(steps_limit, f"continuum gates ({species})", progress) as callback:
-        while np.any(reachable & np.isnan(tau_hit)) and now < tau_limit:
+        while np.any(reachable & np.isnan(tau_hit)) and now < tau_limit and not frozen:
             end = min(now + chunk, tau_limit)
             taus = np.linspace(now, end, _CHUNK_SAMPLES + 1)
             phi = solve(state, taus)
+            # The solver returns a settled column bit for bit: nothing will cross any more.
+            frozen = bool(np.all(phi == phi[0]))
             past = fraction_past(phi, gates, species)
             for g in np.flatnonzero(reachable & np.isnan(tau_hit)):
                 tau_hit[g] = _refined_crossing(
@@ -522,7 +525,10 @@ def _continuum(
                 callback(min(steps_limit, round(now * 2 * height / k)), steps_limit)
     elapsed = time.perf_counter() - began
     step_times = tau_hit * 2.0 * height / k
-    stop = "completed" if np.any(reachable & np.isnan(tau_hit)) else "gates_settled"
+    if not np.any(reachable & np.isnan(tau_hit)):
+        stop = "gates_settled"
+    else:
+        stop = "frozen" if frozen else "completed"
     return _result(
         gates,
         step_times,

@@ -128,6 +128,16 @@ impl Flux {
             ));
         }
         let g: Vec<f64> = f.iter().map(|&v| v / k).collect();
+        if let Some((i, v)) = g.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::invalid(
+                "profile",
+                format!(
+                    "interface {i}: f / k = {:e} / {k:e} = {v} overflows; give smaller \
+                     frequencies or a larger k",
+                    f[i]
+                ),
+            ));
+        }
         let max_speed = f
             .iter()
             .zip(&g)

@@ -19,6 +19,24 @@
 //! ([`godunov`]) at the interfaces and the bound-preserving flux limiter ([`bounds`]), so that
 //! 0 ≤ φ ≤ 1 always and mass is conserved to round-off. The time step is the largest the CFL
 //! number allows, shortened to land exactly on every requested output time.
+//!
+//! # Steady states and the work budget
+//!
+//! Every column settles: segregated, or held apart by a band with f = 0. When a full time step
+//! leaves every cell unchanged to the last bit, the state is a fixed point of the step, so every
+//! further full step would leave it unchanged too: the dynamics has stopped, and every later
+//! output time returns that state, bit for bit, without stepping. (A step shortened to land on
+//! an output time could still move an ulp or two, through the limiter's rounding; it is not
+//! taken.) The test is exact, not a tolerance: a state that still changes by one ulp anywhere
+//! is stepped as usual, so runs that have not settled are unchanged.
+//!
+//! Before stepping towards an output the solver counts the cell updates it needs (cells ×
+//! Runge–Kutta stages × time steps, the steps being the distance to the output over the largest
+//! stable step). Up to [`MAX_CELL_UPDATES`] it simply steps. Beyond that it steps for at most
+//! [`STEADY_SEARCH_UPDATES`] cell updates looking for a steady state, and refuses the request
+//! with [`Error::InvalidParameter`] (naming `tau`, and the `cfl` and `cells` that set the step)
+//! when the state is still changing. So a late output time costs nothing once the column has
+//! settled, and an impossible one (a CFL number of 1e-12, say) fails within a second or so.
 
 pub mod bounds;
 pub mod flux;
@@ -141,6 +159,16 @@ impl Work {
 /// Cell updates between two calls of the progress callback (about a few milliseconds of work).
 const CELL_UPDATES_PER_CHECK: u64 = 1 << 22;
 
+/// Most cell updates (cells × Runge–Kutta stages × time steps) the solver takes on its way to
+/// an output time without further ado: 2^34 ≈ 1.7e10, a few minutes of work.
+pub const MAX_CELL_UPDATES: u64 = 1 << 34;
+
+/// Cell updates that a request beyond [`MAX_CELL_UPDATES`] may spend looking for a steady
+/// state before it is refused: 2^26 ≈ 6.7e7, about a second of work. Enough for constant f and
+/// Bagnold on the default 400 cells to settle; columns whose f vanishes at a wall (the shear
+/// band) approach their final state geometrically slowly there and need explicit times.
+pub const STEADY_SEARCH_UPDATES: u64 = 1 << 26;
+
 /// A time-stepping continuum solver holding the current state.
 #[derive(Debug, Clone)]
 pub struct Solver {
@@ -153,6 +181,10 @@ pub struct Solver {
     phi: Vec<f64>,
     tau: f64,
     steps: u64,
+    /// The current state is a fixed point of a full step of `dt_max`, bit for bit.
+    steady: bool,
+    /// Steps left to find a steady state once a request exceeded the budget (None: no limit).
+    search_steps_left: Option<u64>,
     work: Work,
 }
 
@@ -214,6 +246,8 @@ impl Solver {
             phi: phi0.to_vec(),
             tau: 0.0,
             steps: 0,
+            steady: false,
+            search_steps_left: None,
             work: Work::new(n),
         })
     }
@@ -231,6 +265,12 @@ impl Solver {
     /// Time steps taken so far.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// True once a full time step has left every cell unchanged to the last bit: the state is
+    /// then final, and later output times are reached without stepping.
+    pub fn is_steady(&self) -> bool {
+        self.steady || self.dt_max.is_infinite()
     }
 
     /// The largest time step the CFL condition allows (infinite when nothing moves).
@@ -251,6 +291,10 @@ impl Solver {
 
     /// Advance to exactly `target`, calling `progress(τ)` every few million cell updates; a
     /// `false` from it stops the run with [`Error::Interrupted`].
+    ///
+    /// Full steps over a steady state are skipped (exactly: see the module notes); a request
+    /// beyond [`MAX_CELL_UPDATES`] that does not settle within [`STEADY_SEARCH_UPDATES`] is
+    /// refused with [`Error::InvalidParameter`] naming `tau`.
     pub fn advance_to_with(
         &mut self,
         target: f64,
@@ -270,27 +314,34 @@ impl Solver {
             self.tau = target;
             return Ok(());
         }
-        let stages = match self.scheme {
-            Scheme::Godunov => 1,
-            Scheme::Muscl => 2,
-            Scheme::Weno5 => 3,
-        };
-        let steps_per_check = (CELL_UPDATES_PER_CHECK / (stages * self.phi.len() as u64)).max(1);
+        self.plan(target);
+        let steps_per_check = (CELL_UPDATES_PER_CHECK / self.updates_per_step()).max(1);
         let mut since_check = 0;
         while self.tau < target {
+            if self.steady {
+                self.jump_to(target);
+                break;
+            }
             let remaining = target - self.tau;
             let dt = if remaining <= self.dt_max {
                 remaining
             } else {
                 self.dt_max
             };
-            self.step(dt);
-            self.steps += 1;
-            self.tau = if dt == remaining {
+            let next = if dt == remaining {
                 target
             } else {
                 self.tau + dt
             };
+            if next == self.tau {
+                return Err(self.step_below_resolution());
+            }
+            self.spend_search_step(target)?;
+            let changed = self.step(dt);
+            // Only an unchanged full step proves a fixed point of the full step.
+            self.steady = !changed && dt == self.dt_max;
+            self.steps += 1;
+            self.tau = next;
             since_check += 1;
             if since_check == steps_per_check {
                 since_check = 0;
@@ -302,26 +353,95 @@ impl Solver {
         Ok(())
     }
 
-    /// One time step of length `dt` with the scheme's SSP Runge–Kutta method. The convex
-    /// combinations are written as `a + w (b - a)`, which returns `a` exactly where a stage
-    /// changed nothing, so steady regions do not drift by an ulp per step.
-    fn step(&mut self, dt: f64) {
+    /// Cell updates of one time step: cells × Runge–Kutta stages.
+    fn updates_per_step(&self) -> u64 {
+        let stages = match self.scheme {
+            Scheme::Godunov => 1,
+            Scheme::Muscl => 2,
+            Scheme::Weno5 => 3,
+        };
+        stages * self.phi.len() as u64
+    }
+
+    /// Cell updates needed to reach `target` from the current τ by stepping.
+    fn updates_to(&self, target: f64) -> f64 {
+        ((target - self.tau) / self.dt_max).ceil() * self.updates_per_step() as f64
+    }
+
+    /// Enter the steady-state search when reaching `target` would exceed the budget.
+    fn plan(&mut self, target: f64) {
+        if self.search_steps_left.is_none() && self.updates_to(target) > MAX_CELL_UPDATES as f64 {
+            self.search_steps_left = Some((STEADY_SEARCH_UPDATES / self.updates_per_step()).max(1));
+        }
+    }
+
+    /// Count one step against the search allowance; refuse once it is spent.
+    fn spend_search_step(&mut self, target: f64) -> Result<()> {
+        match self.search_steps_left.as_mut() {
+            None => Ok(()),
+            Some(0) => Err(self.over_budget(target)),
+            Some(left) => {
+                *left -= 1;
+                Ok(())
+            }
+        }
+    }
+
+    /// Move a steady state to `target` without stepping, counting the steps it stands for.
+    fn jump_to(&mut self, target: f64) {
+        let skipped = ((target - self.tau) / self.dt_max).ceil();
+        self.steps = self.steps.saturating_add(skipped as u64);
+        self.tau = target;
+    }
+
+    fn over_budget(&self, target: f64) -> Error {
+        let steps = (target - self.tau) / self.dt_max;
+        Error::invalid(
+            "tau",
+            format!(
+                "reaching τ = {target:e} from τ = {:e} needs about {steps:.2e} time steps of \
+                 {:.3e} ({} cells, {} stage(s) per step), more than the budget of {MAX_CELL_UPDATES} \
+                 cell updates, and the state is still changing at τ = {:e}; ask for an earlier tau, \
+                 or use fewer cells or a larger cfl",
+                self.tau,
+                self.dt_max,
+                self.phi.len(),
+                self.updates_per_step() / self.phi.len() as u64,
+                self.tau
+            ),
+        )
+    }
+
+    fn step_below_resolution(&self) -> Error {
+        Error::invalid(
+            "tau",
+            format!(
+                "the time step {:.3e} is below the resolution of τ = {:e}, so τ cannot advance; \
+                 ask for earlier output times, or use fewer cells or a larger cfl",
+                self.dt_max, self.tau
+            ),
+        )
+    }
+
+    /// One time step of length `dt` with the scheme's SSP Runge–Kutta method; true when any
+    /// cell changed. The convex combinations are written as `a + w (b - a)`, which returns `a`
+    /// exactly where a stage changed nothing, so steady regions do not drift by an ulp per step.
+    fn step(&mut self, dt: f64) -> bool {
         let lambda = dt / self.h;
         let (flux, scheme) = (&self.flux, self.scheme);
         let w = &mut self.work;
         let mut s1 = std::mem::take(&mut w.stage1);
         let mut s2 = std::mem::take(&mut w.stage2);
-        match scheme {
+        let changed = match scheme {
             Scheme::Godunov => {
                 euler(flux, scheme, lambda, &self.phi, &mut s1, w);
                 std::mem::swap(&mut self.phi, &mut s1);
+                differs(&self.phi, &s1)
             }
             Scheme::Muscl => {
                 euler(flux, scheme, lambda, &self.phi, &mut s1, w);
                 euler(flux, scheme, lambda, &s1, &mut s2, w);
-                for (p, &b) in self.phi.iter_mut().zip(&s2) {
-                    *p = (*p + 0.5 * (b - *p)).clamp(0.0, 1.0);
-                }
+                blend(&mut self.phi, &s2, 0.5)
             }
             Scheme::Weno5 => {
                 euler(flux, scheme, lambda, &self.phi, &mut s1, w);
@@ -330,14 +450,31 @@ impl Solver {
                     *b = (p + 0.25 * (*b - p)).clamp(0.0, 1.0);
                 }
                 euler(flux, scheme, lambda, &s2, &mut s1, w);
-                for (p, &c) in self.phi.iter_mut().zip(&s1) {
-                    *p = (*p + (2.0 / 3.0) * (c - *p)).clamp(0.0, 1.0);
-                }
+                blend(&mut self.phi, &s1, 2.0 / 3.0)
             }
-        }
+        };
         w.stage1 = s1;
         w.stage2 = s2;
+        changed
     }
+}
+
+/// `phi += weight (stage - phi)`, clamped to [0, 1]; true when any cell changed.
+fn blend(phi: &mut [f64], stage: &[f64], weight: f64) -> bool {
+    let mut changed = false;
+    for (p, &b) in phi.iter_mut().zip(stage) {
+        let new = (*p + weight * (b - *p)).clamp(0.0, 1.0);
+        changed |= new.to_bits() != p.to_bits();
+        *p = new;
+    }
+    changed
+}
+
+/// True when the two states differ in any bit of any cell.
+fn differs(a: &[f64], b: &[f64]) -> bool {
+    a.iter()
+        .zip(b)
+        .fold(false, |any, (x, y)| any | (x.to_bits() != y.to_bits()))
 }
 
 /// One forward-Euler stage `dst = src + λ (D_{j+½} - D_{j-½})` with limited fluxes.
@@ -453,6 +590,11 @@ pub fn solve_with(
         (tau.len() as u128) * (phi0.len() as u128) * 8,
     )?;
     let mut solver = Solver::new(f, phi0, config)?;
+    // Budget the whole request at once, so that a late last output fails before the early
+    // ones are computed.
+    if solver.dt_max.is_finite() {
+        solver.plan(tau[tau.len() - 1]);
+    }
     let n = phi0.len();
     let mut out = Array2::<f64>::zeros((tau.len(), n));
     for (row, &t) in tau.iter().enumerate() {
