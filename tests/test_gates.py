@@ -241,3 +241,31 @@ def test_bad_input(kwargs, error, match):
     heights = kwargs.pop("gates")
     with pytest.raises(error, match=match):
         gates.gate_times(heights, **kwargs)
+
+
+def test_default_continuum_gate_times_are_within_0_05_percent_of_the_closed_form():
+    # Constant f, mean field, small sinking: the closed form is exact. 400 cells alone are
+    # 0.35-0.45% early; the converged default must be within 5e-4.
+    from kinsieve import exact
+
+    heights = np.linspace(0.1, 0.8, 8)
+    g = gates.gate_times(heights, species="small", method="continuum")
+    expected = exact.gate_time(heights, 0.1, passed=0.9)
+    np.testing.assert_allclose(g.tau, expected, rtol=5e-4)
+    assert g.cells > 400
+
+
+def test_default_continuum_gate_times_for_bagnold_match_a_much_finer_grid():
+    # Reference: 3200 and 6400 cells, Richardson-extrapolated (their own gap is < 0.02%).
+    heights = np.linspace(0.1, 0.8, 8)
+    fixed = {
+        n: gates.gate_times(
+            heights, species="small", profile="bagnold", method="continuum", cells=n
+        )
+        for n in (3200, 6400)
+    }
+    reference = 2.0 * fixed[6400].tau - fixed[3200].tau
+    g = gates.gate_times(heights, species="small", profile="bagnold", method="continuum")
+    np.testing.assert_allclose(g.tau, reference, rtol=5e-4)
+    with pytest.raises(ValueError, match="rtol"):
+        gates.gate_times(heights, method="continuum", rtol=0.0)

@@ -229,7 +229,9 @@ def add_gates(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--method", choices=("automaton", "continuum"), default="automaton")
     p.add_argument("--closure", default="mean_field", help="continuum closure")
-    p.add_argument("--cells", type=int, default=400, help="continuum cells")
+    p.add_argument(
+        "--cells", type=int, default=None, help="continuum cells (default: converged to 0.05%%)"
+    )
     p.add_argument("--scheme", default="godunov", help="continuum scheme")
     p.add_argument("--out", default=None, help="also write a PNG and JSON here")
     _progress_flag(p)

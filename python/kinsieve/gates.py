@@ -18,6 +18,7 @@ large start where f is largest, the small where it is smallest.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -41,6 +42,9 @@ _CHUNK_SAMPLES = 200
 _REFINE_SAMPLES = 64
 #: First continuum chunk length in τ; later chunks double.
 _FIRST_CHUNK = 1.0
+#: Coarsest and finest grids of the converged continuum gate times.
+_FIRST_CELLS = 400
+_MAX_CELLS = 12_800
 
 _START = {"large": "large_bottom", "small": "small_top"}
 
@@ -177,8 +181,9 @@ def gate_times(
     seed_compat: bool = False,
     method: str = "automaton",
     closure: str = "mean_field",
-    cells: int = 400,
+    cells: int | None = None,
     scheme: str = "godunov",
+    rtol: float = 5e-4,
     progress: bool | None = None,
 ) -> GateResult:
     """Time for a fraction ``passed`` of a contaminant layer to get past each gate height.
@@ -215,7 +220,13 @@ def gate_times(
     method
         ``"automaton"`` or ``"continuum"`` (:func:`kinsieve.continuum.solve`).
     closure, cells, scheme
-        Continuum flux closure (``"mean_field"`` or ``"automaton"``), cells and scheme.
+        Continuum flux closure (``"mean_field"`` or ``"automaton"``), cells and scheme. With
+        ``cells=None`` the resolution is converged (see ``rtol``); an integer fixes it.
+    rtol
+        Relative accuracy of the continuum gate times when ``cells`` is None: the grid is
+        doubled from 400 cells, each pair of grids Richardson-extrapolated (the error is first
+        order in the cell width), until two successive extrapolations agree within ``rtol``
+        at every gate. The default 5e-4 keeps the times within 0.05% of the converged ones.
     progress
         Progress bar for runs longer than a second (None: when standard error is a terminal).
 
@@ -268,7 +279,11 @@ def gate_times(
         )
     if k == 0.0:
         raise ValueError("the continuum needs k > 0 (τ = k t / 2N sets its time)")
-    cells = _validate.integer("cells", cells, minimum=2)
+    if cells is not None:
+        cells = _validate.integer("cells", cells, minimum=2)
+    rtol = _validate.real("rtol", rtol)
+    if not 0.0 < rtol < 1.0:
+        raise ValueError(f"rtol must lie strictly between 0 and 1, got {rtol}")
     return _continuum(
         gates_arr,
         species=species,
@@ -282,6 +297,7 @@ def gate_times(
         closure=closure,
         cells=cells,
         scheme=scheme,
+        rtol=rtol,
         progress=progress,
     )
 
@@ -466,7 +482,43 @@ def first_crossing(tau: np.ndarray, values: np.ndarray, level: float) -> float:
     return float(tau[i - 1] + weight * (tau[i] - tau[i - 1]))
 
 
-def _continuum(
+def _continuum(gates: np.ndarray, *, cells: int | None, rtol: float, **options: Any) -> GateResult:
+    """Continuum gate times on ``cells`` cells, or converged to ``rtol`` when it is None.
+
+    The gate time's error is first order in the cell width (measured: it halves with every
+    doubling of the grid), so ``2 t(2n) - t(n)`` removes it; the grid doubles until two
+    successive extrapolations agree within ``rtol`` everywhere (NaN gates must agree too).
+    """
+    if cells is not None:
+        return _continuum_on(gates, cells=cells, **options)
+    began = time.perf_counter()
+    coarse = _continuum_on(gates, cells=_FIRST_CELLS, **options)
+    previous = None
+    n = _FIRST_CELLS
+    while True:
+        n *= 2
+        fine = _continuum_on(gates, cells=n, **options)
+        estimate = 2.0 * fine.tau - coarse.tau
+        if previous is not None and (_agree(estimate, previous, rtol) or n >= _MAX_CELLS):
+            break
+        previous, coarse = estimate, fine
+    tau = np.maximum(estimate, 0.0)
+    return dataclasses.replace(
+        fine,
+        tau=_frozen(tau),
+        steps=_frozen(tau * 2.0 * fine.height / fine.k),
+        elapsed=time.perf_counter() - began,
+    )
+
+
+def _agree(a: np.ndarray, b: np.ndarray, rtol: float) -> bool:
+    """True when the two estimates agree within ``rtol`` at every gate, NaN with NaN."""
+    same_nan = np.array_equal(np.isnan(a), np.isnan(b))
+    ok = np.isfinite(a)
+    return same_nan and bool(np.all(np.abs(a[ok] - b[ok]) <= rtol * np.abs(a[ok])))
+
+
+def _continuum_on(
     gates: np.ndarray,
     *,
     species: str,
