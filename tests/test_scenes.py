@@ -191,9 +191,7 @@ def test_fronts_and_triple_point_on_the_closed_form():
         early = tau < meeting
         np.testing.assert_allclose(bottom[early], phi0 * tau[early] / meeting, atol=1e-12)
         np.testing.assert_allclose(top[early], 1 - (1 - phi0) * tau[early] / meeting, atol=1e-12)
-        t, z = observe.triple_point(tau, phi, phi0)
-        assert t == pytest.approx(meeting, rel=1e-9)
-        assert z == pytest.approx(phi0, rel=1e-9)
+        assert observe.triple_point(tau, phi, phi0) == pytest.approx(meeting, rel=1e-9)
         degree = observe.segregation_degree(phi)
         assert degree[0] == pytest.approx(0.0, abs=1e-12)
         assert degree[-1] == pytest.approx(1.0, abs=1e-9)

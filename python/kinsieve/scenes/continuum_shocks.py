@@ -61,9 +61,9 @@ def render_continuum(context: RunContext):
                 closed = _closed_form_cells(sol, phi0, closure, s.k)
                 l1 = np.abs(phi - closed).mean(axis=1)
                 entry.update(
-                    triple_point_tau=measured[0],
+                    triple_point_tau=measured,
                     closed_form_tau=predicted[0],
-                    relative_error=abs(measured[0] - predicted[0]) / predicted[0],
+                    relative_error=abs(measured - predicted[0]) / predicted[0],
                     l1_vs_closed_form_mean=float(l1.mean()),
                     l1_vs_closed_form_max=float(l1.max()),
                 )

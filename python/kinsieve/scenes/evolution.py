@@ -135,7 +135,7 @@ def _evolution_numbers(run: automaton.Run, profile: str, phi0: float, k: float):
     }
     differences = []
     if profile == "simple" and 0 < phi0 < 1:
-        tau_meet, _ = observe.triple_point(run.tau, pairs, run.phi0_realised)
+        tau_meet = observe.triple_point(run.tau, pairs, run.phi0_realised)
         predicted, _ = exact.triple_point(run.phi0_realised, closure="automaton", k=k)
         entry.update(
             triple_point_tau=tau_meet,

@@ -40,26 +40,117 @@ def fronts(phi: np.ndarray, phi0: float) -> tuple[np.ndarray, np.ndarray]:
     return bottom, top
 
 
-def triple_point(tau: np.ndarray, phi: np.ndarray, phi0: float) -> tuple[float, float]:
-    """Where the two constant-speed fronts of a homogeneous start meet: ``(τ, ζ)``.
+def mass_below(phi: np.ndarray, height: float) -> np.ndarray:
+    """∫₀^height φ dζ of profiles on equal cells of [0, 1], the cell containing ``height``
+    split exactly (piecewise-constant cells).
 
-    Fits ``ζ_b = v_b τ`` and ``1 - ζ_t = v_t τ`` (least squares through the origin) while the
-    mixed region is still wider than 30% of its initial extent and τ > 0, then intersects the
-    lines: τ* = 1 / (v_b + v_t), ζ* = v_b τ*. NaN when there is too little data.
+    Parameters
+    ----------
+    phi : (n, cells) array
+        Profiles, row 0 of each at the bottom.
+    height
+        Upper limit in [0, 1].
+
+    Returns
+    -------
+    (n,) numpy.ndarray
+    """
+    phi = np.atleast_2d(np.asarray(phi, dtype=np.float64))
+    cells = phi.shape[1]
+    position = min(max(float(height), 0.0), 1.0) * cells
+    whole = min(math.floor(position), cells)
+    below = phi[:, :whole].sum(axis=1)
+    if whole < cells:
+        below = below + phi[:, whole] * (position - whole)
+    return below / cells
+
+
+#: The flux through ζ = φ0 is fitted over the records up to this fraction of a first estimate
+#: of τ*, far from the shocks' arrival (which bends the excess mass off its line).
+_TRIPLE_POINT_WINDOW = 0.75
+
+
+def triple_point(tau: np.ndarray, phi: np.ndarray, phi0: float) -> float:
+    """Time τ* at which the two shocks of a homogeneous start meet, linear in φ.
+
+    Until the shocks arrive at ζ = φ0 the mixture there is uniform, so the flux F(φ0) through
+    it is constant and the small mass below it grows as ``M(τ) = M(0) + F τ``; the shocks meet
+    (at ζ = φ0, by conservation) when that flux has carried ``φ0(1 - φ0)`` across, i.e. all the
+    small particles are below φ0. ``M`` is taken from each record (:func:`mass_below`, the cell
+    containing φ0 split exactly), a straight line ``a + F τ`` is fitted by least squares to the
+    records with ``τ ≤ 0.75 τ̂`` (τ̂ a first estimate from the records whose excess is below
+    half of ``φ0(1 - φ0)``), and τ* is where that line reaches ``M(0) + φ0(1 - φ0)``.
+
+    ``M`` is linear in φ, so zero-mean noise in the profiles does not bias F (unlike the fronts'
+    clipped ``(φ - φ0)₊``), and the intercept absorbs a start-up transient. For the exact
+    solution, and for a finite-volume solution whose interface lies at φ0, the result is exact
+    to round-off. Standard error from replicas: :func:`triple_point_se`.
+
+    Parameters
+    ----------
+    tau : (n,) array
+        Record times, ``tau[0]`` the start (its profile is the initial state).
+    phi : (n, cells) array
+        Profiles (ensemble or pair averages for the automaton, cell averages for the continuum).
+    phi0
+        Initial fraction, in (0, 1).
+
+    Returns
+    -------
+    float
+        τ*; NaN when fewer than three records lie in the fitting window.
     """
     tau = np.asarray(tau, dtype=np.float64)
-    bottom, top = fronts(phi, phi0)
-    gap = top - bottom
-    use = (tau > 0) & (gap > 0.3)
+    mass = mass_below(phi, phi0)
+    level = phi0 * (1.0 - phi0)
+    excess = mass - mass[0]
+    rough = _line_crossing(tau, mass, (tau >= tau[0]) & (excess < 0.5 * level), mass[0] + level)
+    if not np.isfinite(rough):
+        return math.nan
+    window = tau <= tau[0] + _TRIPLE_POINT_WINDOW * (rough - tau[0])
+    return _line_crossing(tau, mass, window, mass[0] + level)
+
+
+def _line_crossing(tau: np.ndarray, mass: np.ndarray, use: np.ndarray, level: float) -> float:
+    """τ at which the least-squares line through ``(tau, mass)[use]`` reaches ``level``."""
     if np.count_nonzero(use) < 3:
-        return math.nan, math.nan
-    t = tau[use]
-    v_b = float(np.dot(t, bottom[use]) / np.dot(t, t))
-    v_t = float(np.dot(t, 1.0 - top[use]) / np.dot(t, t))
-    if v_b + v_t <= 0:
-        return math.nan, math.nan
-    meet = 1.0 / (v_b + v_t)
-    return meet, v_b * meet
+        return math.nan
+    slope, intercept = np.polyfit(tau[use], mass[use], 1)
+    if not slope > 0.0:
+        return math.nan
+    return float((level - intercept) / slope)
+
+
+def triple_point_se(tau: np.ndarray, replicas: np.ndarray, phi0: float) -> float:
+    """Standard error of :func:`triple_point` on the mean profile of independent replicas.
+
+    The estimator is applied to each replica's profiles and the SE is their sample standard
+    deviation over √R (R replicas). Because the estimator is linear in φ up to the ratio that
+    turns the fitted flux into a time, the estimate from the replicas' mean profile equals the
+    mean of the per-replica estimates to first order, so this is its SE. The automaton's
+    columns are independent, so R replicas of L/R columns each (or L columns split into R
+    groups) give the SE of a run with L columns.
+
+    Parameters
+    ----------
+    tau : (n,) array
+        Record times shared by the replicas.
+    replicas : (R, n, cells) array
+        Each replica's profiles, R ≥ 2.
+    phi0
+        Initial fraction.
+
+    Returns
+    -------
+    float
+    """
+    replicas = np.asarray(replicas, dtype=np.float64)
+    if replicas.ndim != 3 or replicas.shape[0] < 2:
+        raise ValueError(
+            f"replicas must have shape (R, n_records, cells) with R >= 2, got {replicas.shape}"
+        )
+    estimates = np.array([triple_point(tau, r, phi0) for r in replicas])
+    return float(estimates.std(ddof=1) / math.sqrt(len(estimates)))
 
 
 def segregation_degree(phi: np.ndarray) -> np.ndarray:
