@@ -123,3 +123,42 @@ def test_gray_thornton_plug_and_simple_shear_by_hand():
 def test_bad_input(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: exact.tasep_current(2.0, 0.5), "rho"),
+        (lambda: exact.tasep_current(-0.1, 0.5), "rho"),
+        (lambda: exact.tasep_current(0.5, 2.0), "p"),
+        (lambda: exact.tasep_current(0.5, np.nan), "p"),
+        (lambda: exact.tasep_current([0.2, np.inf], 0.5), "rho"),
+        (lambda: exact.tasep_current("0.5", 0.5), "rho"),
+        (lambda: exact.flux(1.5), "phi"),
+        (lambda: exact.flux(0.5, k=np.nan), "k"),
+        (lambda: exact.flux(0.5, k=0.0), "k"),
+        (lambda: exact.homogeneous(np.nan, 0.5, 0.3), "zeta"),
+        (lambda: exact.homogeneous(1.5, 0.5, 0.3), "zeta"),
+        (lambda: exact.homogeneous_mass(-0.5, 0.5, 0.3), "zeta"),
+        (lambda: exact.homogeneous_shocks(np.inf, 0.3), "tau"),
+        (lambda: exact.layered(np.nan, 0.5, 0.3), "zeta"),
+        (lambda: exact.layered(2.0, 0.5, 0.3), "zeta"),
+        (lambda: exact.layered_mass(np.nan, 0.5, 0.3), "zeta"),
+        (lambda: exact.layered_shocks(0.5, 1.5), "thickness"),
+        (lambda: exact.layered_completion(np.nan), "thickness"),
+        (lambda: exact.gate_time(0.5, 0.1, passed=1.5), "passed"),
+        (lambda: exact.gate_time(np.nan, 0.1), "gate"),
+        (lambda: exact.triple_point(-0.2), "phi0"),
+        (lambda: exact.stream_function(1.5, "simple"), "z"),
+        (lambda: exact.stream_function(np.nan, "bagnold"), "z"),
+        (lambda: exact.stream_function(0.5, "linear", slip=2.0), "slip"),
+        (lambda: exact.gray_thornton(0.5, np.nan, 0.3), "z"),
+        (lambda: exact.gray_thornton_shocks(-1.0, 0.3), "x"),
+        (lambda: exact.gray_thornton_shocks(1e308, 0.3, sr=10.0), "overflows"),
+    ],
+)
+def test_exact_functions_refuse_inputs_outside_their_domain(call, match):
+    # Each of these used to return a number (tasep_current(2, .5) = -1.12, (.5, 2) = inf,
+    # layered(nan) = 0) or failed deep inside numpy.
+    with pytest.raises((ValueError, TypeError), match=match):
+        call()

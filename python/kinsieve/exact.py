@@ -49,8 +49,8 @@ def tasep_current(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
     numpy.ndarray
         J, broadcast over ``rho`` and ``p``.
     """
-    rho = np.asarray(rho, dtype=np.float64)
-    p = np.asarray(p, dtype=np.float64)
+    rho = _unit_interval("rho", rho)
+    p = _unit_interval("p", p)
     s = rho * (1.0 - rho)
     a = 2.0 - p
     root = np.sqrt(np.maximum(a * a - 4.0 * p * p * s, 0.0))
@@ -74,10 +74,10 @@ def flux(phi: np.ndarray | float, *, closure: str = "mean_field", k: float = 0.5
     numpy.ndarray
     """
     _validate.choice("closure", closure, CLOSURES)
-    phi = np.asarray(phi, dtype=np.float64)
+    phi = _unit_interval("phi", phi)
+    k = _k(k)
     if closure == "mean_field":
         return phi * (1.0 - phi)
-    k = _k(k)
     return tasep_current(phi, k) / k
 
 
@@ -164,7 +164,7 @@ def homogeneous(
     numpy.ndarray
         1 below the bottom shock, φ0 between the shocks, 0 above the top shock.
     """
-    zeta = np.asarray(zeta, dtype=np.float64)
+    zeta = _unit_interval("zeta", zeta)
     bottom, top = homogeneous_shocks(tau, phi0, closure=closure, k=k)
     return np.where(zeta < bottom, 1.0, np.where(zeta < top, phi0, 0.0))
 
@@ -184,7 +184,7 @@ def homogeneous_mass(
     numpy.ndarray
         Shaped like ``zeta``.
     """
-    zeta = np.clip(np.asarray(zeta, dtype=np.float64), 0.0, 1.0)
+    zeta = _unit_interval("zeta", zeta)
     bottom, top = (float(v) for v in homogeneous_shocks(tau, phi0, closure=closure, k=k))
     return np.minimum(zeta, bottom) + phi0 * np.clip(zeta - bottom, 0.0, max(top - bottom, 0.0))
 
@@ -266,7 +266,7 @@ def layered(zeta: np.ndarray | float, tau: float, thickness: float) -> np.ndarra
     numpy.ndarray
         The fan, the pure regions and the shocks (see the module notes).
     """
-    zeta = np.asarray(zeta, dtype=np.float64)
+    zeta = _unit_interval("zeta", zeta)
     out = np.zeros(zeta.shape)
     phi0 = _validate.fraction("thickness", thickness)
     for a, b, va, vb in _layered_pieces(float(_times(tau)), phi0):
@@ -284,7 +284,7 @@ def layered_mass(zeta: np.ndarray | float, tau: float, thickness: float) -> np.n
     numpy.ndarray
         Shaped like ``zeta``.
     """
-    zeta = np.clip(np.asarray(zeta, dtype=np.float64), 0.0, 1.0)
+    zeta = _unit_interval("zeta", zeta)
     phi0 = _validate.fraction("thickness", thickness)
     total = np.zeros(zeta.shape)
     for a, b, va, vb in _layered_pieces(float(_times(tau)), phi0):
@@ -368,7 +368,7 @@ def stream_function(
         ψ in [0, 1], increasing, ψ(1) = 1.
     """
     _validate.choice("velocity", velocity, GT_VELOCITIES)
-    z = np.clip(np.asarray(z, dtype=np.float64), 0.0, 1.0)
+    z = _unit_interval("z", z)
     if velocity == "plug":
         return z.copy()
     if velocity == "linear":
@@ -426,10 +426,7 @@ def gray_thornton(
     """
     phi0 = _validate.fraction("phi0", phi0)
     sr = _positive("sr", sr)
-    x = np.asarray(x, dtype=np.float64)
-    if np.any(~np.isfinite(x)) or np.any(x < 0.0):
-        raise ValueError("x must be finite and >= 0")
-    x, z = np.broadcast_arrays(x, np.asarray(z, dtype=np.float64))
+    x, z = np.broadcast_arrays(_distance(x, sr), np.asarray(z, dtype=np.float64))
     psi = stream_function(z, velocity, slip=slip)
     bottom, top = homogeneous_shocks(sr * x, phi0)
     return np.where(psi < bottom, 1.0, np.where(psi < top, phi0, 0.0))
@@ -454,11 +451,34 @@ def gray_thornton_shocks(
     phi0 = _validate.fraction("phi0", phi0)
     sr = _positive("sr", sr)
     _validate.choice("velocity", velocity, GT_VELOCITIES)
-    bottom, top = homogeneous_shocks(sr * np.asarray(x, dtype=np.float64), phi0)
+    bottom, top = homogeneous_shocks(sr * _distance(x, sr), phi0)
     return (
         _inverse_stream_function(bottom, velocity, slip),
         _inverse_stream_function(top, velocity, slip),
     )
+
+
+def _distance(x: object, sr: float) -> np.ndarray:
+    """Downstream distances: finite, >= 0, and with S_r x finite."""
+    x = _validate.finite_array("x", x)
+    if np.any(x < 0.0):
+        raise ValueError("x must be >= 0")
+    with np.errstate(over="ignore"):
+        reach = sr * x
+    if not np.all(np.isfinite(reach)):
+        raise ValueError(f"x: S_r x overflows (S_r = {sr:g}); give smaller distances")
+    return x
+
+
+def _unit_interval(name: str, value: object) -> np.ndarray:
+    """``value`` as a float64 array whose every entry is finite and in [0, 1]."""
+    if np.asarray(value).dtype.kind not in "biuf":
+        raise TypeError(f"{name} must be a number or an array of numbers, got {value!r}")
+    array = _validate.finite_array(name, value)
+    if np.any((array < 0.0) | (array > 1.0)):
+        bad = array[(array < 0.0) | (array > 1.0)].flat[0]
+        raise ValueError(f"{name} must lie in [0, 1], got {bad:g}")
+    return array
 
 
 def _times(tau: np.ndarray | float) -> np.ndarray:
