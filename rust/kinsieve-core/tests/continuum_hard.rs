@@ -202,3 +202,21 @@ fn long_times_reach_the_segregated_state() {
         }
     }
 }
+
+#[test]
+fn no_subnormal_tails_in_the_pure_regions() {
+    // The high-order schemes used to leave ever smaller values (down to subnormal numbers,
+    // ~100× slower per operation) spreading through the pure regions: MUSCL on 3200 cells
+    // had 759 of them at τ = 0.5 and cost 2.4× more per cell and step than on 400 cells.
+    // Concentrations below 1e-150 are now zero, and the state keeps its mass.
+    let n = 3200;
+    let f = profile(n, 0.5, |_| 1.0);
+    let start = vec![0.3; n];
+    for scheme in [Scheme::Muscl, Scheme::Weno5] {
+        let cfg = config(scheme, Closure::MeanField, 0.5);
+        let out = continuum::solve(&f, &start, &[0.5], &cfg).unwrap();
+        check(&out, &start, &format!("{scheme:?}"));
+        let tiny = out.iter().filter(|&&p| p > 0.0 && p < 1e-150).count();
+        assert_eq!(tiny, 0, "{scheme:?}");
+    }
+}

@@ -447,7 +447,7 @@ impl Solver {
                 euler(flux, scheme, lambda, &self.phi, &mut s1, w);
                 euler(flux, scheme, lambda, &s1, &mut s2, w);
                 for (b, &p) in s2.iter_mut().zip(&self.phi) {
-                    *b = (p + 0.25 * (*b - p)).clamp(0.0, 1.0);
+                    *b = settle(p + 0.25 * (*b - p));
                 }
                 euler(flux, scheme, lambda, &s2, &mut s1, w);
                 blend(&mut self.phi, &s1, 2.0 / 3.0)
@@ -463,7 +463,7 @@ impl Solver {
 fn blend(phi: &mut [f64], stage: &[f64], weight: f64) -> bool {
     let mut changed = false;
     for (p, &b) in phi.iter_mut().zip(stage) {
-        let new = (*p + weight * (b - *p)).clamp(0.0, 1.0);
+        let new = settle(*p + weight * (b - *p));
         changed |= new.to_bits() != p.to_bits();
         *p = new;
     }
@@ -501,8 +501,25 @@ fn euler(flux: &Flux, scheme: Scheme, lambda: f64, src: &[f64], dst: &mut [f64],
         q[i] = representable(lambda * limited[i], src[i - 1], src[i]);
     }
     for (j, d) in dst.iter_mut().enumerate() {
-        // Clamping only removes round-off (the limiter guarantees the bounds exactly).
-        *d = (src[j] + (q[j + 1] - q[j])).clamp(0.0, 1.0);
+        *d = settle(src[j] + (q[j + 1] - q[j]));
+    }
+}
+
+/// Concentrations below this are set to 0. The high-order schemes would otherwise leave
+/// tails of ever smaller values in the pure regions (down to subnormal numbers, which cost
+/// about a hundred times more per operation, and squares of them in WENO's indicators), which
+/// made their cost grow faster than the cells. The mass this drops is below 1e-150 per cell.
+const NEGLIGIBLE: f64 = 1e-150;
+
+/// A stage value clamped to [0, 1] (which only removes round-off: the limiter guarantees the
+/// bounds) with negligible concentrations flushed to 0.
+#[inline]
+fn settle(v: f64) -> f64 {
+    let v = v.clamp(0.0, 1.0);
+    if v < NEGLIGIBLE {
+        0.0
+    } else {
+        v
     }
 }
 
