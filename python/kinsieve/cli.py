@@ -408,7 +408,12 @@ def add_gates(subparsers: argparse._SubParsersAction) -> None:
         default="mean_field",
         help=f"continuum flux closure: {choices(CLOSURES)} (default %(default)s)",
     )
-    p.add_argument("--cells", type=int, default=400, help="continuum cells (default %(default)s)")
+    p.add_argument(
+        "--cells",
+        type=int,
+        default=None,
+        help="continuum cells (default: doubled until the gate times agree to 0.05%%)",
+    )
     p.add_argument(
         "--scheme",
         choices=SCHEMES,

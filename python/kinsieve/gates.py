@@ -18,6 +18,7 @@ large start where f is largest, the small where it is smallest.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -43,6 +44,9 @@ _CHUNK_SAMPLES = 200
 _REFINE_SAMPLES = 64
 #: First continuum chunk length in τ; later chunks double.
 _FIRST_CHUNK = 1.0
+#: Coarsest and finest grids of the converged continuum gate times.
+_FIRST_CELLS = 400
+_MAX_CELLS = 12_800
 
 _START = {"large": "large_bottom", "small": "small_top"}
 
@@ -94,8 +98,8 @@ class GateResult:
         Steps computed (the continuum reports the τ reached, converted to steps).
     stop : str
         Why the run ended: ``"gates_settled"``, ``"frozen"`` (nothing could move any more),
-        ``"completed"`` (the step limit) for the automaton; ``"gates_settled"`` or
-        ``"completed"`` for the continuum.
+        ``"completed"`` (the step limit); the same for the continuum, whose column is frozen
+        once the solver returns it unchanged over a whole chunk of τ.
     elapsed : float
         Wall-clock seconds.
     threads : int or None
@@ -202,8 +206,9 @@ def gate_times(
     seed_compat: bool = False,
     method: str = "automaton",
     closure: str = "mean_field",
-    cells: int = 400,
+    cells: int | None = None,
     scheme: str = "godunov",
+    rtol: float = 5e-4,
     progress: bool | None = None,
     finite_height: bool = False,
 ) -> GateResult:
@@ -242,7 +247,13 @@ def gate_times(
     method
         ``"automaton"`` or ``"continuum"`` (:func:`kinsieve.continuum.solve`).
     closure, cells, scheme
-        Continuum flux closure (``"mean_field"`` or ``"automaton"``), cells and scheme.
+        Continuum flux closure (``"mean_field"`` or ``"automaton"``), cells and scheme. With
+        ``cells=None`` the resolution is converged (see ``rtol``); an integer fixes it.
+    rtol
+        Relative accuracy of the continuum gate times when ``cells`` is None: the grid is
+        doubled from 400 cells, each pair of grids Richardson-extrapolated (the error is first
+        order in the cell width), until two successive extrapolations agree within ``rtol``
+        at every gate. The default 5e-4 keeps the times within 0.05% of the converged ones.
     progress
         Progress bar for runs longer than a second (None: when standard error is a terminal).
     finite_height
@@ -297,7 +308,11 @@ def gate_times(
         )
     if k == 0.0:
         raise ValueError("the continuum needs k > 0 (τ = k t / 2N sets its time)")
-    cells = _validate.integer("cells", cells, minimum=2)
+    if cells is not None:
+        cells = _validate.integer("cells", cells, minimum=2)
+    rtol = _validate.real("rtol", rtol)
+    if not 0.0 < rtol < 1.0:
+        raise ValueError(f"rtol must lie strictly between 0 and 1, got {rtol}")
     return _continuum(
         gates_arr,
         species=species,
@@ -311,6 +326,7 @@ def gate_times(
         closure=closure,
         cells=cells,
         scheme=scheme,
+        rtol=rtol,
         progress=progress,
         model_height=height if finite_height else None,
     )
@@ -505,7 +521,43 @@ def first_crossing(tau: np.ndarray, values: np.ndarray, level: float) -> float:
     return float(tau[i - 1] + weight * (tau[i] - tau[i - 1]))
 
 
-def _continuum(
+def _continuum(gates: np.ndarray, *, cells: int | None, rtol: float, **options: Any) -> GateResult:
+    """Continuum gate times on ``cells`` cells, or converged to ``rtol`` when it is None.
+
+    The gate time's error is first order in the cell width (measured: it halves with every
+    doubling of the grid), so ``2 t(2n) - t(n)`` removes it; the grid doubles until two
+    successive extrapolations agree within ``rtol`` everywhere (NaN gates must agree too).
+    """
+    if cells is not None:
+        return _continuum_on(gates, cells=cells, **options)
+    began = time.perf_counter()
+    coarse = _continuum_on(gates, cells=_FIRST_CELLS, **options)
+    previous = None
+    n = _FIRST_CELLS
+    while True:
+        n *= 2
+        fine = _continuum_on(gates, cells=n, **options)
+        estimate = 2.0 * fine.tau - coarse.tau
+        if previous is not None and (_agree(estimate, previous, rtol) or n >= _MAX_CELLS):
+            break
+        previous, coarse = estimate, fine
+    tau = np.maximum(estimate, 0.0)
+    return dataclasses.replace(
+        fine,
+        tau=_frozen(tau),
+        steps=_frozen(tau * 2.0 * fine.height / fine.k),
+        elapsed=time.perf_counter() - began,
+    )
+
+
+def _agree(a: np.ndarray, b: np.ndarray, rtol: float) -> bool:
+    """True when the two estimates agree within ``rtol`` at every gate, NaN with NaN."""
+    same_nan = np.array_equal(np.isnan(a), np.isnan(b))
+    ok = np.isfinite(a)
+    return same_nan and bool(np.all(np.abs(a[ok] - b[ok]) <= rtol * np.abs(a[ok])))
+
+
+def _continuum_on(
     gates: np.ndarray,
     *,
     species: str,
@@ -564,11 +616,14 @@ def _continuum(
     start_past = fraction_past(state, gates, species)[0]
     tau_hit[reachable & (start_past >= passed)] = 0.0
     now, chunk = 0.0, _FIRST_CHUNK
+    frozen = False
     with progress_bar(steps_limit, f"continuum gates ({species})", progress) as callback:
-        while np.any(reachable & np.isnan(tau_hit)) and now < tau_limit:
+        while np.any(reachable & np.isnan(tau_hit)) and now < tau_limit and not frozen:
             end = min(now + chunk, tau_limit)
             taus = np.linspace(now, end, _CHUNK_SAMPLES + 1)
             phi = solve(state, taus)
+            # The solver returns a settled column bit for bit: nothing will cross any more.
+            frozen = bool(np.all(phi == phi[0]))
             past = fraction_past(phi, gates, species)
             for g in np.flatnonzero(reachable & np.isnan(tau_hit)):
                 tau_hit[g] = _refined_crossing(
@@ -580,7 +635,10 @@ def _continuum(
                 callback(min(steps_limit, round(now * 2 * height / k)), steps_limit)
     elapsed = time.perf_counter() - began
     step_times = tau_hit * 2.0 * height / k
-    stop = "completed" if np.any(reachable & np.isnan(tau_hit)) else "gates_settled"
+    if not np.any(reachable & np.isnan(tau_hit)):
+        stop = "gates_settled"
+    else:
+        stop = "frozen" if frozen else "completed"
     return _result(
         gates,
         step_times,
