@@ -40,8 +40,13 @@ def simulate(
     stop_when_frozen: bool = True,
     keep_lattice: bool = False,
     progress: Callable[[int, int], Any] | None = None,
+    init_progress: Callable[[int, int], Any] | None = None,
 ) -> dict[str, Any]:
     """Run the automaton.
+
+    ``progress(step, steps)`` is called between chunks of steps, ``init_progress(rounds_done,
+    rounds)`` between the balanced initialiser's Curveball rounds; both are where Ctrl-C is
+    noticed.
 
     Returns a dict: ``steps`` (int64, step of each record), ``row_counts`` ((records, height)
     uint64 small particles per row), ``steps_taken`` (int), ``stop`` ("completed", "frozen" or
@@ -57,8 +62,13 @@ def initial_lattice(
     fraction: float,
     seed: int,
     lattice: npt.NDArray[np.uint8] | None = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> npt.NDArray[np.uint8]:
-    """The starting lattice, ``(height, columns)`` uint8, row 0 at the bottom, 1 = small."""
+    """The starting lattice, ``(height, columns)`` uint8, row 0 at the bottom, 1 = small.
+
+    ``progress(rounds_done, rounds)`` is called between the balanced initialiser's Curveball
+    rounds, where Ctrl-C is noticed.
+    """
 
 def check_shape(height: int, columns: int) -> None:
     """Raise ValueError/MemoryError if a ``height × columns`` lattice cannot be built."""

@@ -11,20 +11,23 @@ from tqdm.auto import tqdm
 
 @contextmanager
 def progress_bar(
-    total: int, desc: str, enabled: bool | None
+    total: int | None, desc: str, enabled: bool | None, unit: str = "step"
 ) -> Iterator[Callable[[int, int], None] | None]:
     """Yield a ``callback(done, total)`` that drives a tqdm bar, or None when disabled.
 
-    ``enabled=None`` shows the bar when standard error is a terminal.
+    ``enabled=None`` shows the bar when standard error is a terminal. ``total=None`` takes
+    the total from the callback (for work whose size the core decides).
     """
     if enabled is None:
         enabled = sys.stderr.isatty()
     if not enabled:
         yield None
         return
-    with tqdm(total=total, desc=desc, unit="step", delay=1.0, leave=False) as bar:
+    with tqdm(total=total, desc=desc, unit=unit, delay=1.0, leave=False) as bar:
 
-        def update(done: int, _total: int) -> None:
+        def update(done: int, total: int) -> None:
+            if bar.total != total:
+                bar.total = total
             bar.update(done - bar.n)
 
         yield update

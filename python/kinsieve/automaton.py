@@ -129,8 +129,11 @@ def initial_lattice(
     phi0: float = 0.5,
     init: str = "balanced",
     seed: int | None = None,
+    progress: bool | None = None,
 ) -> np.ndarray:
     """The starting lattice as a ``(height, columns)`` uint8 array (row 0 = bottom, 1 = small).
+
+    Ctrl-C stops a long balanced initialiser (KeyboardInterrupt).
 
     Parameters
     ----------
@@ -146,6 +149,9 @@ def initial_lattice(
         rows, pure large below.
     seed
         Seed of the balanced initialiser (drawn when None).
+    progress
+        Show a progress bar of the Curveball rounds when they take longer than a second
+        (None: when stderr is a terminal).
     """
     height = _validate.integer("height", height, minimum=2)
     columns = _validate.integer("columns", columns, minimum=1)
@@ -153,9 +159,15 @@ def initial_lattice(
     kind = _validate.choice("init", init, INIT_NAMES)
     _core.check_shape(height, columns)
     _check_memory(height, columns, 0, True)
-    return _core.initial_lattice(
-        height, columns, start=kind, fraction=phi0, seed=_validate.seed(seed)
-    )
+    with progress_bar(None, "initial lattice", progress, unit="round") as callback:
+        return _core.initial_lattice(
+            height,
+            columns,
+            start=kind,
+            fraction=phi0,
+            seed=_validate.seed(seed),
+            progress=callback,
+        )
 
 
 def simulate(
@@ -232,7 +244,10 @@ def simulate(
     kind, array = _start(init, height, columns)
     _check_memory(height, columns, steps // record_every + 2, keep_lattice)
     began = time.perf_counter()
-    with progress_bar(steps, "automaton", progress) as callback:
+    with (
+        progress_bar(None, "initial lattice", progress, unit="round") as init_callback,
+        progress_bar(steps, "automaton", progress) as callback,
+    ):
         out = _core.simulate(
             height,
             columns,
@@ -247,6 +262,7 @@ def simulate(
             lattice=array,
             keep_lattice=keep_lattice,
             progress=callback,
+            init_progress=init_callback,
         )
     elapsed = time.perf_counter() - began
     counts = out["row_counts"]

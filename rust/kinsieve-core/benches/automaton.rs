@@ -42,10 +42,13 @@ fn half_steps(c: &mut Criterion) {
 fn initialiser(c: &mut Criterion) {
     let mut group = c.benchmark_group("init");
     group.sample_size(10);
-    group.throughput(Throughput::Elements(200 * 8192));
-    group.bench_function("balanced/200x8192", |b| {
-        b.iter(|| initial_lattice(200, 8192, Start::Balanced { phi0: 0.3 }, black_box(1)))
-    });
+    // Two sizes 32× apart in columns: equal cells/s means the cost is linear in the cells.
+    for &(height, columns) in &[(200, 8192), (200, 262_144)] {
+        group.throughput(Throughput::Elements((height * columns) as u64));
+        group.bench_function(format!("balanced/{height}x{columns}"), |b| {
+            b.iter(|| initial_lattice(height, columns, Start::Balanced { phi0: 0.3 }, black_box(1)))
+        });
+    }
     group.finish();
 }
 

@@ -4,8 +4,46 @@
 //! `cols` in the last word of a row (the padding) are always 0, so popcounts over whole words
 //! are exact and rows can be compared word by word.
 
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+
+/// A vector of `len` copies of `value`, or [`Error::TooLarge`] naming `what` when the memory
+/// is not there (instead of aborting the process).
+pub(crate) fn try_filled<T: Clone>(len: usize, value: T, what: &'static str) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| Error::TooLarge {
+        what,
+        bytes: len as u128 * std::mem::size_of::<T>() as u128,
+    })?;
+    v.resize(len, value);
+    Ok(v)
+}
+
 /// Bits per storage word.
 const WORD: usize = 64;
+
+/// Below this many words a transpose runs on the calling thread: waking the pool would cost
+/// more than the work.
+const PARALLEL_WORDS: usize = 1 << 14;
+
+/// Transpose a 64 × 64 bit block in place: bit `j` of word `i` becomes bit `i` of word `j`.
+///
+/// Six rounds swap the off-diagonal halves of ever smaller sub-blocks (32, 16, …, 1 bits),
+/// the recursive block transpose done on whole words at once.
+fn transpose_64(block: &mut [u64; WORD]) {
+    let mut size = WORD / 2;
+    let mut low = u64::MAX >> 32;
+    while size != 0 {
+        for k in (0..WORD).filter(|k| k & size == 0) {
+            let t = ((block[k] >> size) ^ block[k + size]) & low;
+            block[k] ^= t << size;
+            block[k + size] ^= t;
+        }
+        size /= 2;
+        low ^= low << size;
+    }
+}
 
 /// A `rows × cols` matrix of bits stored row by row in `u64` words.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -35,6 +73,21 @@ impl BitMatrix {
             cols,
             words: vec![0; rows * words_per_row],
         }
+    }
+
+    /// An all-zero matrix, or [`Error::TooLarge`] naming `what` when the memory is not there.
+    pub fn try_new(rows: usize, cols: usize, what: &'static str) -> Result<Self> {
+        let words = rows
+            .checked_mul(cols.div_ceil(WORD))
+            .ok_or(Error::TooLarge {
+                what,
+                bytes: 8 * rows as u128 * cols.div_ceil(WORD) as u128,
+            })?;
+        Ok(BitMatrix {
+            rows,
+            cols,
+            words: try_filled(words, 0, what)?,
+        })
     }
 
     /// The matrix whose entry `(r, j)` is `f(r, j)`, evaluated row by row.
@@ -139,13 +192,64 @@ impl BitMatrix {
     }
 
     /// The `cols × rows` transpose.
+    ///
+    /// # Panics
+    /// When the memory for it cannot be allocated.
     pub fn transpose(&self) -> BitMatrix {
-        let mut t = BitMatrix::new(self.cols, self.rows);
-        for r in 0..self.rows {
-            // Visiting only the ones keeps sparse and dense matrices alike cheap.
-            self.for_each_one(r, |j| t.set(j, r, true));
+        self.transpose_rows_in_order(|r| r, "a transpose")
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The transpose of the matrix whose row `r` is row `row_at(r)` of `self`: the result has
+    /// `self.cols()` rows, and its entry `(j, r)` is `self.get(row_at(r), j)`.
+    ///
+    /// `row_at` must be a permutation of `0..self.rows()` for the result to be a transpose of a
+    /// reordering; it lets a caller that keeps its rows shuffled undo the shuffle for free.
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] naming `what` when the memory for the result is not there.
+    pub fn transpose_rows_in_order(
+        &self,
+        row_at: impl Fn(usize) -> usize + Sync,
+        what: &'static str,
+    ) -> Result<BitMatrix> {
+        let mut t = BitMatrix::try_new(self.cols, self.rows, what)?;
+        let (in_words, out_words) = (self.words_per_row(), t.words_per_row());
+        if t.words.is_empty() {
+            return Ok(t);
         }
-        t
+        // 64 output rows (one word column of the input) per task, 64 × 64 blocks inside it:
+        // every block is read and written once, in registers.
+        let transpose_band = |(band, out): (usize, &mut [u64])| {
+            let mut block = [0u64; WORD];
+            for word in 0..out_words {
+                let first = word * WORD;
+                let rows = (self.rows - first).min(WORD);
+                for (i, slot) in block.iter_mut().enumerate() {
+                    *slot = if i < rows {
+                        self.words[row_at(first + i) * in_words + band]
+                    } else {
+                        0
+                    };
+                }
+                transpose_64(&mut block);
+                for (j, row) in out.chunks_exact_mut(out_words).enumerate() {
+                    row[word] = block[j];
+                }
+            }
+        };
+        if self.words.len() < PARALLEL_WORDS {
+            t.words
+                .chunks_mut(WORD * out_words)
+                .enumerate()
+                .for_each(transpose_band);
+        } else {
+            t.words
+                .par_chunks_mut(WORD * out_words)
+                .enumerate()
+                .for_each(transpose_band);
+        }
+        Ok(t)
     }
 
     /// Every row's words, mutable, for trading disjoint pairs of rows in parallel.
@@ -155,6 +259,11 @@ impl BitMatrix {
     pub(crate) fn rows_mut(&mut self) -> std::slice::ChunksExactMut<'_, u64> {
         let w = self.words_per_row().max(1);
         self.words.chunks_exact_mut(w)
+    }
+
+    /// All words, mutable, for moving whole rows; callers keep the padding bits 0.
+    pub(crate) fn words_mut(&mut self) -> &mut [u64] {
+        &mut self.words
     }
 
     /// Call `f(j)` for every column `j` where row `r` has a one, in increasing order.
@@ -254,6 +363,33 @@ mod tests {
         bad[1] |= 1 << 6;
         assert!(BitMatrix::from_words(3, 70, bad).is_none());
         assert!(BitMatrix::from_words(2, 64, vec![u64::MAX; 2]).is_some());
+    }
+
+    #[test]
+    fn block_transpose_matches_bit_by_bit_on_ragged_shapes() {
+        for (rows, cols) in [(1, 1), (63, 65), (64, 64), (129, 3), (3, 200), (200, 130)] {
+            let m = sample(rows, cols);
+            let t = m.transpose();
+            let expected = BitMatrix::from_fn(cols, rows, |j, r| m.get(r, j));
+            assert_eq!(t, expected, "{rows} x {cols}");
+            assert!(BitMatrix::from_words(cols, rows, t.words().to_vec()).is_some());
+        }
+    }
+
+    #[test]
+    fn transpose_rows_in_order_reads_rows_through_the_map() {
+        let m = sample(70, 90);
+        let reversed = |r: usize| 69 - r;
+        let t = m.transpose_rows_in_order(reversed, "test").unwrap();
+        let expected = BitMatrix::from_fn(90, 70, |j, r| m.get(69 - r, j));
+        assert_eq!(t, expected);
+    }
+
+    #[test]
+    fn a_large_transpose_on_the_pool_matches_the_small_path() {
+        let m = sample(300, 4000);
+        let t = m.transpose();
+        assert_eq!(t, BitMatrix::from_fn(4000, 300, |j, r| m.get(r, j)));
     }
 
     #[test]

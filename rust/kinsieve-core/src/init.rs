@@ -13,7 +13,9 @@
 //! explicit code (Lemire's multiply-and-reject, Fisher–Yates), not through `rand`'s
 //! distribution helpers, so a seed keeps giving the same lattice across `rand` releases.
 
-use crate::bitmatrix::BitMatrix;
+use std::ops::ControlFlow;
+
+use crate::bitmatrix::{try_filled, BitMatrix};
 use crate::error::{check_size, Error, Result};
 use crate::rng::{stream, Purpose, StreamRng};
 use rand::Rng;
@@ -84,14 +86,27 @@ impl Margins {
     }
 }
 
-/// `total` split over `lines` as evenly as possible: the first `total mod lines` lines get
-/// the ceiling of `total / lines`, the rest the floor.
+/// Line `i`'s share when `total` is split over `lines` as evenly as possible: the first
+/// `total mod lines` lines get the ceiling of `total / lines`, the rest the floor.
+fn even_share(total: usize, lines: usize, i: usize) -> usize {
+    total / lines + usize::from(i < total % lines)
+}
+
+/// `total` split over `lines` by [`even_share`].
 fn even_split(total: usize, lines: usize) -> Vec<usize> {
-    if lines == 0 {
-        return Vec::new();
+    (0..lines).map(|i| even_share(total, lines, i)).collect()
+}
+
+/// Total number of ones of the balanced start; see [`balanced_margins`].
+fn balanced_total(height: usize, columns: usize, phi0: f64) -> usize {
+    let r = count_for_fraction(phi0, columns);
+    let c = count_for_fraction(phi0, height);
+    // Wide products: this function takes any shape, not only validated ones.
+    if height as u128 * r as u128 == columns as u128 * c as u128 {
+        height.saturating_mul(r)
+    } else {
+        count_for_fraction(phi0, height.saturating_mul(columns))
     }
-    let (base, extra) = (total / lines, total % lines);
-    (0..lines).map(|i| base + usize::from(i < extra)).collect()
 }
 
 /// The margins of the balanced start of a `height × columns` lattice at small fraction `phi0`.
@@ -107,20 +122,21 @@ fn even_split(total: usize, lines: usize) -> Vec<usize> {
 ///
 /// `phi0` outside `[0, 1]` is clamped by [`count_for_fraction`]; [`balanced`] rejects it.
 pub fn balanced_margins(height: usize, columns: usize, phi0: f64) -> Margins {
-    let r = count_for_fraction(phi0, columns);
-    let c = count_for_fraction(phi0, height);
-    // Wide products: this function takes any shape, not only validated ones.
-    if height as u128 * r as u128 == columns as u128 * c as u128 {
-        return Margins {
-            row_sums: vec![r; height],
-            col_sums: vec![c; columns],
-        };
-    }
-    let total = count_for_fraction(phi0, height.saturating_mul(columns));
+    let total = balanced_total(height, columns, phi0);
     Margins {
         row_sums: even_split(total, height),
         col_sums: even_split(total, columns),
     }
+}
+
+/// Where the balanced initialiser is, handed to its progress callback between Curveball
+/// rounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InitProgress {
+    /// Rounds of trades done.
+    pub rounds_done: u64,
+    /// Rounds of trades in all (row rounds and column rounds).
+    pub rounds: u64,
 }
 
 /// A balanced start with the default [`TRADES_PER_LINE`]; see [`balanced_with_trades`].
@@ -144,16 +160,60 @@ pub fn balanced_with_trades(
     seed: u64,
     trades_per_line: usize,
 ) -> Result<BitMatrix> {
+    balanced_with_progress(height, columns, phi0, seed, trades_per_line, |_| {
+        ControlFlow::Continue(())
+    })
+}
+
+/// [`balanced_with_trades`], calling `progress` before the first Curveball round and after
+/// every round; a `Break` stops the work with [`Error::Interrupted`].
+///
+/// # Errors
+/// Those of [`balanced_with_trades`], and [`Error::Interrupted`].
+pub fn balanced_with_progress(
+    height: usize,
+    columns: usize,
+    phi0: f64,
+    seed: u64,
+    trades_per_line: usize,
+    mut progress: impl FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<BitMatrix> {
     validate(height, columns, phi0)?;
-    let margins = balanced_margins(height, columns, phi0);
+    if fits_u32(height, columns) {
+        build::<u32>(height, columns, phi0, seed, trades_per_line, &mut progress)
+    } else {
+        build::<usize>(height, columns, phi0, seed, trades_per_line, &mut progress)
+    }
+}
+
+/// The balanced start with line indices stored as `I` (`u32` whenever they fit: half the
+/// memory and cache traffic of `usize`, the same numbers).
+fn build<I: LineIndex>(
+    height: usize,
+    columns: usize,
+    phi0: f64,
+    seed: u64,
+    trades_per_line: usize,
+    progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<BitMatrix> {
+    let total = balanced_total(height, columns, phi0);
     let mut rng = stream(seed, Purpose::Init, 0);
-    let mut row_sums = margins.row_sums;
+    let mut row_sums = try_filled(height, I::new(0), WHAT)?;
+    for (i, sum) in row_sums.iter_mut().enumerate() {
+        *sum = I::new(even_share(total, height, i));
+    }
     shuffle(&mut row_sums, &mut rng);
-    let mut column_of = (0..columns).collect::<Vec<_>>();
+    let mut column_of = identity::<I>(columns)?;
     shuffle(&mut column_of, &mut rng);
-    let mut m = band(&row_sums, &column_of);
-    curveball(&mut m, trades_per_line, &mut rng);
+    let mut m = band(&row_sums, &column_of)?;
+    drop((row_sums, column_of));
+    curveball_with_progress::<I>(&mut m, trades_per_line, &mut rng, progress)?;
     Ok(m)
+}
+
+/// Whether every line index and count of a `height × columns` start fits in a `u32`.
+fn fits_u32(height: usize, columns: usize) -> bool {
+    height.max(columns) <= u32::MAX as usize
 }
 
 fn validate(height: usize, columns: usize, phi0: f64) -> Result<()> {
@@ -169,10 +229,42 @@ fn validate(height: usize, columns: usize, phi0: f64) -> Result<()> {
     if columns == 0 {
         return Err(Error::invalid("columns", "must be at least 1, got 0"));
     }
-    // The lattice and its transpose (used for the column trades) are alive together.
-    let words = |rows: usize, cols: usize| rows as u128 * cols.div_ceil(64) as u128;
-    let bytes = 8 * (words(height, columns) + words(columns, height));
-    check_size("initial lattice", bytes)
+    check_size(
+        WHAT,
+        peak_bytes(height, columns, rayon::current_num_threads()),
+    )
+}
+
+/// The most memory the balanced initialiser holds at once for a `height × columns` start
+/// traded on `threads` threads: the largest sum over the allocations alive together in any
+/// of its phases.
+pub fn peak_bytes(height: usize, columns: usize, threads: usize) -> u128 {
+    let index = if fits_u32(height, columns) { 4 } else { 8 };
+    let (h, c) = (height as u128, columns as u128);
+    // The row-major lattice and its transpose, in bytes.
+    let matrix = 8 * h * columns.div_ceil(64) as u128;
+    let transpose = 8 * c * height.div_ceil(64) as u128;
+    // Trading `lines` lines of `line_words` words: their order (and its inverse afterwards),
+    // the pairing of rows that are traded where they lie, and one list of disputed positions
+    // per thread.
+    let trading = |lines: u128, line_words: usize, line_bits: u128| {
+        let pairing = if line_words > PHYSICAL_MAX_WORDS {
+            lines * 16 + lines / 2 * 32
+        } else {
+            0
+        };
+        2 * lines * index + pairing + threads as u128 * line_bits * index
+    };
+    let band = matrix + (h + c) * index;
+    let rows = matrix + trading(h, columns.div_ceil(64), c);
+    let columns_phase = transpose + trading(c, height.div_ceil(64), h);
+    // Each transpose holds the source (and its line order) and the result.
+    let to_columns = matrix + 2 * h * index + transpose;
+    let back = transpose + 2 * c * index + matrix;
+    [band, rows, columns_phase, to_columns, back]
+        .into_iter()
+        .max()
+        .unwrap_or(0)
 }
 
 /// The band construction: row `i` holds `row_sums[i]` ones at consecutive cyclic positions
@@ -181,13 +273,14 @@ fn validate(height: usize, columns: usize, phi0: f64) -> Result<()> {
 /// The band wraps around the positions `total / columns` times and covers the first
 /// `total mod columns` once more, so position sums are the even split of the total.
 /// Requires every `row_sums[i] <= column_of.len()` (a row never meets a position twice).
-fn band(row_sums: &[usize], column_of: &[usize]) -> BitMatrix {
+fn band<I: LineIndex>(row_sums: &[I], column_of: &[I]) -> Result<BitMatrix> {
     let columns = column_of.len();
-    let mut m = BitMatrix::new(row_sums.len(), columns);
+    let mut m = BitMatrix::try_new(row_sums.len(), columns, WHAT)?;
     let mut position = 0;
-    for (row, &count) in row_sums.iter().enumerate() {
-        for _ in 0..count {
-            m.set(row, column_of[position], true);
+    for (row, &count) in m.rows_mut().zip(row_sums) {
+        for _ in 0..count.get() {
+            let column = column_of[position].get();
+            row[column / 64] |= 1 << (column % 64);
             position = if position + 1 == columns {
                 0
             } else {
@@ -195,7 +288,7 @@ fn band(row_sums: &[usize], column_of: &[usize]) -> BitMatrix {
             };
         }
     }
-    m
+    Ok(m)
 }
 
 /// Randomise `m` in place keeping every row and column sum: `trades_per_line × rows`
@@ -210,107 +303,300 @@ fn band(row_sums: &[usize], column_of: &[usize]) -> BitMatrix {
 /// trades, on average, as `trades_per_line × lines` trades between random pairs. Each pair
 /// trades with its own stream keyed by a word of `rng`, so the result does not depend on the
 /// number of threads.
-pub fn curveball(m: &mut BitMatrix, trades_per_line: usize, rng: &mut StreamRng) {
-    trade_rows(m, trades_per_line, rng);
-    let mut t = m.transpose();
-    trade_rows(&mut t, trades_per_line, rng);
-    *m = t.transpose();
+///
+/// # Errors
+/// [`Error::TooLarge`] when the transpose or the line orders cannot be allocated.
+pub fn curveball(m: &mut BitMatrix, trades_per_line: usize, rng: &mut StreamRng) -> Result<()> {
+    let mut go_on = |_| ControlFlow::Continue(());
+    if fits_u32(m.rows(), m.cols()) {
+        curveball_with_progress::<u32>(m, trades_per_line, rng, &mut go_on)
+    } else {
+        curveball_with_progress::<usize>(m, trades_per_line, rng, &mut go_on)
+    }
 }
 
-/// `2 × trades_per_line` global rounds of Curveball trades between the rows of `m`.
-fn trade_rows(m: &mut BitMatrix, trades_per_line: usize, rng: &mut StreamRng) {
-    let rows = m.rows();
-    if rows < 2 {
-        return;
+/// [`curveball`] with progress reports between rounds.
+fn curveball_with_progress<I: LineIndex>(
+    m: &mut BitMatrix,
+    trades_per_line: usize,
+    rng: &mut StreamRng,
+    progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<()> {
+    let rounds_per_direction = 2 * trades_per_line as u64;
+    let directions = u64::from(m.rows() >= 2) + u64::from(m.cols() >= 2);
+    let mut rounds = Rounds {
+        done: 0,
+        total: rounds_per_direction * directions,
+        progress,
+    };
+    rounds.report()?;
+    let row_order = trade_lines::<I>(m, trades_per_line, rng, &mut rounds)?;
+    if m.cols() < 2 || trades_per_line == 0 {
+        // No column trades: the rows only need to go back in their order.
+        if let Some(order) = row_order {
+            let position_of = inverse(&order)?;
+            drop(order);
+            let t = m.transpose_rows_in_order(|r| position_of[r].get(), WHAT)?;
+            *m = t.transpose_rows_in_order(|r| r, WHAT)?;
+        }
+        return Ok(());
     }
-    let words = m.words().len();
-    let mut order: Vec<usize> = (0..rows).collect();
-    for _ in 0..2 * trades_per_line {
-        shuffle(&mut order, rng);
-        let round_key = rng.next_u64();
-        let mut lines: Vec<Option<&mut [u64]>> = m.rows_mut().map(Some).collect();
-        let pairs: Vec<(&mut [u64], &mut [u64])> = order
-            .chunks_exact(2)
-            .map(|ab| {
-                let a = lines[ab[0]].take().expect("each row is paired once");
-                let b = lines[ab[1]].take().expect("each row is paired once");
-                (a, b)
-            })
-            .collect();
-        let trade_pair = |scratch: &mut Vec<usize>, (i, (a, b)): (usize, (&mut [u64], _))| {
-            trade(
-                a,
-                b,
-                scratch,
-                &mut stream(round_key, Purpose::Init, i as u64),
-            );
+    let mut t = transpose_in_line_order(m, row_order)?;
+    let column_order = trade_lines::<I>(&mut t, trades_per_line, rng, &mut rounds)?;
+    *m = transpose_in_line_order(&mut t, column_order)?;
+    Ok(())
+}
+
+/// What the initialiser's allocations are called in a [`Error::TooLarge`].
+const WHAT: &str = "the balanced initial lattice";
+
+/// The transpose of `m` with its rows put back in line order (`order[p]` is the line held in
+/// row `p`; `None` when they are in order). Frees `m`'s storage before returning.
+fn transpose_in_line_order<I: LineIndex>(
+    m: &mut BitMatrix,
+    order: Option<Vec<I>>,
+) -> Result<BitMatrix> {
+    let t = match order {
+        Some(order) => {
+            let position_of = inverse(&order)?;
+            drop(order);
+            m.transpose_rows_in_order(|r| position_of[r].get(), WHAT)?
+        }
+        None => m.transpose_rows_in_order(|r| r, WHAT)?,
+    };
+    *m = BitMatrix::new(0, 0);
+    Ok(t)
+}
+
+/// Counts rounds and hands them to the progress callback.
+struct Rounds<'a> {
+    done: u64,
+    total: u64,
+    progress: &'a mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+}
+
+impl Rounds<'_> {
+    fn report(&mut self) -> Result<()> {
+        let at = InitProgress {
+            rounds_done: self.done,
+            rounds: self.total,
         };
-        if words < PARALLEL_WORDS {
-            let mut scratch = Vec::new();
-            pairs
-                .into_iter()
-                .enumerate()
-                .for_each(|pair| trade_pair(&mut scratch, pair));
-        } else {
-            pairs
-                .into_par_iter()
-                .enumerate()
-                .for_each_init(Vec::new, trade_pair);
+        match (self.progress)(at) {
+            ControlFlow::Continue(()) => Ok(()),
+            ControlFlow::Break(()) => Err(Error::Interrupted),
         }
     }
+
+    fn finish_one(&mut self) -> Result<()> {
+        self.done += 1;
+        self.report()
+    }
+}
+
+/// Rows of at most this many words are moved along with their line order, so that the pairs
+/// of a round lie next to each other; longer rows are traded where they lie (few of them).
+const PHYSICAL_MAX_WORDS: usize = 32;
+
+/// Pairs of rows traded per parallel task when the rows lie in pair order.
+const PAIRS_PER_TASK: usize = 1024;
+
+/// `2 × trades_per_line` global rounds of Curveball trades between the rows of `m`.
+///
+/// Round by round the line order is shuffled and the lines at positions `2i` and `2i + 1`
+/// trade with stream `i` of the round's key. Short rows are moved with the order, so that row
+/// `p` holds line `order[p]` and every pair is adjacent in memory; the returned order says
+/// where each line ended up (`None`: rows were traded in place and are still in order).
+fn trade_lines<I: LineIndex>(
+    m: &mut BitMatrix,
+    trades_per_line: usize,
+    rng: &mut StreamRng,
+    rounds: &mut Rounds<'_>,
+) -> Result<Option<Vec<I>>> {
+    let (lines, line_words) = (m.rows(), m.words_per_row());
+    if lines < 2 {
+        return Ok(None);
+    }
+    let mut order = identity::<I>(lines)?;
+    let physical = line_words <= PHYSICAL_MAX_WORDS;
+    for _ in 0..2 * trades_per_line {
+        if physical {
+            shuffle_rows(m, &mut order, rng);
+            trade_adjacent_pairs::<I>(m, rng.next_u64());
+        } else {
+            shuffle(&mut order, rng);
+            trade_pairs_in_place(m, &order, rng.next_u64());
+        }
+        rounds.finish_one()?;
+    }
+    Ok(physical.then_some(order))
 }
 
 /// Below this many words a round is traded on the calling thread: waking the pool would cost
 /// more than the trades. Either way every pair uses the same stream, so the result is the same.
 const PARALLEL_WORDS: usize = 1 << 14;
 
+/// Trade rows `2i` and `2i + 1` of `m` for every `i`, pair `i` with stream `i` of `round_key`.
+fn trade_adjacent_pairs<I: LineIndex>(m: &mut BitMatrix, round_key: u64) {
+    let w = m.words_per_row();
+    let parallel = m.words().len() >= PARALLEL_WORDS;
+    let trade_task = |scratch: &mut Vec<I>, (task, rows): (usize, &mut [u64])| {
+        for (k, pair) in rows.chunks_exact_mut(2 * w).enumerate() {
+            let (a, b) = pair.split_at_mut(w);
+            let i = task * PAIRS_PER_TASK + k;
+            trade(
+                a,
+                b,
+                scratch,
+                &mut stream(round_key, Purpose::Init, i as u64),
+            );
+        }
+    };
+    let task_words = 2 * w * PAIRS_PER_TASK;
+    if parallel {
+        m.words_mut()
+            .par_chunks_mut(task_words)
+            .enumerate()
+            .for_each_init(Vec::new, trade_task);
+    } else {
+        let mut scratch = Vec::new();
+        m.words_mut()
+            .chunks_mut(task_words)
+            .enumerate()
+            .for_each(|task| trade_task(&mut scratch, task));
+    }
+}
+
+/// Trade rows `order[2i]` and `order[2i + 1]` of `m` where they lie, pair `i` with stream `i`
+/// of `round_key`.
+fn trade_pairs_in_place<I: LineIndex>(m: &mut BitMatrix, order: &[I], round_key: u64) {
+    let parallel = m.words().len() >= PARALLEL_WORDS;
+    let mut lines: Vec<Option<&mut [u64]>> = m.rows_mut().map(Some).collect();
+    let pairs: Vec<(&mut [u64], &mut [u64])> = order
+        .chunks_exact(2)
+        .map(|ab| {
+            let a = lines[ab[0].get()].take().expect("each row is paired once");
+            let b = lines[ab[1].get()].take().expect("each row is paired once");
+            (a, b)
+        })
+        .collect();
+    let trade_pair = |scratch: &mut Vec<I>, (i, (a, b)): (usize, (&mut [u64], _))| {
+        trade(
+            a,
+            b,
+            scratch,
+            &mut stream(round_key, Purpose::Init, i as u64),
+        );
+    };
+    if parallel {
+        pairs
+            .into_par_iter()
+            .enumerate()
+            .for_each_init(Vec::new, trade_pair);
+    } else {
+        let mut scratch = Vec::new();
+        pairs
+            .into_iter()
+            .enumerate()
+            .for_each(|pair| trade_pair(&mut scratch, pair));
+    }
+}
+
 /// One Curveball trade between rows `a` and `b`: the common ones stay, and the columns where
 /// exactly one row has a one are dealt back uniformly at random in the old counts.
 ///
 /// Only the smaller share is drawn (a uniform subset of the disputed columns by a partial
 /// Fisher–Yates shuffle); the other row receives the complement.
-fn trade(a: &mut [u64], b: &mut [u64], positions: &mut Vec<usize>, rng: &mut StreamRng) {
-    let only_a: usize = a
+fn trade<I: LineIndex>(a: &mut [u64], b: &mut [u64], positions: &mut Vec<I>, rng: &mut StreamRng) {
+    let (only_a, disputed) = a
         .iter()
         .zip(&*b)
-        .map(|(x, y)| (x & !y).count_ones() as usize)
-        .sum();
-    let disputed = disputed_positions(a, b, positions);
+        .fold((0, 0), |(only_a, disputed), (x, y)| {
+            (
+                only_a + (x & !y).count_ones() as usize,
+                disputed + (x ^ y).count_ones() as usize,
+            )
+        });
     if only_a == 0 || only_a == disputed {
         // One row owns every disputed column: each deal reproduces the current rows.
         return;
     }
+    disputed_positions(a, b, disputed, positions);
     let drawn = only_a.min(disputed - only_a);
     for i in 0..drawn {
         let j = i + below(rng, disputed - i);
         positions.swap(i, j);
     }
-    // The receiver of the drawn columns starts with the common ones, the giver with all.
-    let (receiver, giver) = if drawn == only_a { (a, b) } else { (b, a) };
-    for (r, g) in receiver.iter_mut().zip(giver.iter_mut()) {
-        let both = *r & *g;
-        *g |= *r;
-        *r = both;
+    // The receiver of the drawn columns ends with the common ones C plus the drawn S, the
+    // giver with C plus the other disputed D \ S. With a := D and b := C, setting the drawn
+    // bits in b (one write each) makes b = C | S, and then a ^ b = C | (D \ S).
+    for (x, y) in a.iter_mut().zip(b.iter_mut()) {
+        let common = *x & *y;
+        *x ^= *y;
+        *y = common;
     }
-    for &p in &positions[..drawn] {
-        let (word, bit) = (p / 64, p % 64);
-        receiver[word] |= 1 << bit;
-        giver[word] &= !(1 << bit);
+    for p in &positions[..drawn] {
+        let p = p.get();
+        b[p / 64] |= 1 << (p % 64);
+    }
+    if drawn == only_a {
+        // a receives.
+        for (x, y) in a.iter_mut().zip(b.iter_mut()) {
+            let giver = *x ^ *y;
+            *x = *y;
+            *y = giver;
+        }
+    } else {
+        for (x, y) in a.iter_mut().zip(b.iter()) {
+            *x ^= *y;
+        }
     }
 }
 
-/// Fill `positions` with the columns where exactly one of `a`, `b` has a one; return how many.
-fn disputed_positions(a: &[u64], b: &[u64], positions: &mut Vec<usize>) -> usize {
+/// Fill `positions` with the `disputed` columns where exactly one of `a`, `b` has a one, in
+/// increasing order.
+///
+/// A byte at a time: a table gives the offsets of the byte's ones, all eight slots are
+/// written (the unused ones are overwritten next), and the count advances. That is a few
+/// instructions per byte instead of a dependent chain per one.
+fn disputed_positions<I: LineIndex>(a: &[u64], b: &[u64], disputed: usize, positions: &mut Vec<I>) {
     positions.clear();
+    positions.resize(disputed + 8, I::new(0));
+    let mut n = 0;
     for (k, (x, y)) in a.iter().zip(b).enumerate() {
-        let mut d = x ^ y;
-        while d != 0 {
-            positions.push(k * 64 + d.trailing_zeros() as usize);
-            d &= d - 1;
+        let d = x ^ y;
+        if d == 0 {
+            continue;
+        }
+        for (byte, value) in d.to_le_bytes().into_iter().enumerate() {
+            let base = k * 64 + byte * 8;
+            let slots = &mut positions[n..n + 8];
+            for (slot, &offset) in slots.iter_mut().zip(&ONES_OF_BYTE[value as usize]) {
+                *slot = I::new(base + offset as usize);
+            }
+            n += value.count_ones() as usize;
         }
     }
-    positions.len()
+    positions.truncate(disputed);
 }
+
+/// For every byte value, the positions of its ones, lowest first (the rest of the entry is
+/// unused padding).
+const ONES_OF_BYTE: [[u8; 8]; 256] = {
+    let mut table = [[0u8; 8]; 256];
+    let mut value = 0;
+    while value < 256 {
+        let (mut bit, mut n) = (0, 0);
+        while bit < 8 {
+            if value >> bit & 1 == 1 {
+                table[value][n] = bit as u8;
+                n += 1;
+            }
+            bit += 1;
+        }
+        value += 1;
+    }
+    table
+};
 
 /// A uniform integer in `0..n` (`n >= 1`), exact: Lemire's multiply-and-reject method, which
 /// needs a division only in the rare draws that land near a rejection.
@@ -332,6 +618,66 @@ fn shuffle<T>(items: &mut [T], rng: &mut StreamRng) {
     for i in (1..items.len()).rev() {
         items.swap(i, below(rng, i + 1));
     }
+}
+
+/// [`shuffle`] of `order`, moving the rows of `m` along: the same draws, and afterwards row
+/// `p` holds the line `order[p]` names.
+fn shuffle_rows<I: LineIndex>(m: &mut BitMatrix, order: &mut [I], rng: &mut StreamRng) {
+    let w = m.words_per_row();
+    let words = m.words_mut();
+    for i in (1..order.len()).rev() {
+        let j = below(rng, i + 1);
+        order.swap(i, j);
+        if w == 1 {
+            words.swap(i, j);
+        } else if j != i {
+            let (low, high) = words.split_at_mut(i * w);
+            low[j * w..(j + 1) * w].swap_with_slice(&mut high[..w]);
+        }
+    }
+}
+
+/// A line index stored as compactly as the lattice allows.
+trait LineIndex: Copy + Send + Sync {
+    /// `i` as an index; `i` fits (checked by [`fits_u32`] for `u32`).
+    fn new(i: usize) -> Self;
+    /// The index as a `usize`.
+    fn get(self) -> usize;
+}
+
+impl LineIndex for u32 {
+    fn new(i: usize) -> Self {
+        debug_assert!(i <= u32::MAX as usize);
+        i as u32
+    }
+    fn get(self) -> usize {
+        self as usize
+    }
+}
+
+impl LineIndex for usize {
+    fn new(i: usize) -> Self {
+        i
+    }
+    fn get(self) -> usize {
+        self
+    }
+}
+
+/// `0, 1, …, n - 1`.
+fn identity<I: LineIndex>(n: usize) -> Result<Vec<I>> {
+    let mut v = try_filled(n, I::new(0), WHAT)?;
+    v.iter_mut().enumerate().for_each(|(i, x)| *x = I::new(i));
+    Ok(v)
+}
+
+/// The inverse permutation: `position_of[order[p]] = p`.
+fn inverse<I: LineIndex>(order: &[I]) -> Result<Vec<I>> {
+    let mut position_of = try_filled(order.len(), I::new(0), WHAT)?;
+    for (p, line) in order.iter().enumerate() {
+        position_of[line.get()] = I::new(p);
+    }
+    Ok(position_of)
 }
 
 /// Pure small particles in the top `small_rows_on_top` rows, pure large below.
@@ -414,7 +760,7 @@ mod tests {
     fn band_realises_even_column_sums_under_any_column_order() {
         let row_sums = [5, 4, 5, 4, 5];
         let column_of = [3, 0, 6, 1, 5, 2, 4];
-        let m = band(&row_sums, &column_of);
+        let m = band::<usize>(&row_sums, &column_of).unwrap();
         for (r, &s) in row_sums.iter().enumerate() {
             assert_eq!(m.row_count(r), s);
         }
@@ -428,7 +774,7 @@ mod tests {
     #[test]
     fn trade_keeps_counts_and_common_ones() {
         let mut rng = stream(3, Purpose::Init, 0);
-        let mut scratch = Vec::new();
+        let mut scratch: Vec<u32> = Vec::new();
         let (a0, b0) = ([0b1011_0110u64, 0xF0F0], [0b0110_1101u64, 0x0FF0]);
         let (mut a, mut b) = (a0, b0);
         let mut outcomes = std::collections::HashSet::new();

@@ -24,4 +24,4 @@ pub use lattice::Lattice;
 pub use observe::{Gates, Species};
 pub use profile::{BondRule, Shape};
 pub use run::{Progress, RunPlan, RunRecord, Stop};
-pub use simulate::{initial_lattice, simulate, Simulation, Start};
+pub use simulate::{initial_lattice, initial_lattice_with_progress, simulate, Simulation, Start};

@@ -5,7 +5,9 @@ use std::ops::ControlFlow;
 use crate::automaton::Automaton;
 use crate::bitmatrix::BitMatrix;
 use crate::error::{Error, Result};
-use crate::init::{balanced, count_for_fraction, layered};
+use crate::init::{
+    balanced_with_progress, count_for_fraction, layered, InitProgress, TRADES_PER_LINE,
+};
 use crate::lattice::Lattice;
 use crate::observe::{Gates, Species};
 use crate::run::{run, Progress, RunPlan, RunRecord};
@@ -30,9 +32,23 @@ pub enum Start {
 
 /// Build the starting lattice.
 pub fn initial_lattice(height: usize, columns: usize, start: Start, seed: u64) -> Result<Lattice> {
+    initial_lattice_with_progress(height, columns, start, seed, |_| ControlFlow::Continue(()))
+}
+
+/// [`initial_lattice`], calling `progress` between the balanced initialiser's Curveball rounds
+/// (the other starts are quick and never call it); a `Break` stops the work with
+/// [`Error::Interrupted`].
+pub fn initial_lattice_with_progress(
+    height: usize,
+    columns: usize,
+    start: Start,
+    seed: u64,
+    progress: impl FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<Lattice> {
     match start {
         Start::Balanced { phi0 } => {
-            let matrix = balanced(height, columns, phi0, seed)?;
+            let matrix =
+                balanced_with_progress(height, columns, phi0, seed, TRADES_PER_LINE, progress)?;
             lattice_from_matrix(&matrix)
         }
         Start::Layered { phi0 } => {

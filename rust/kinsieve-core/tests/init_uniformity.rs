@@ -4,9 +4,11 @@
 use std::collections::HashMap;
 
 use kinsieve_core::bitmatrix::BitMatrix;
+use std::ops::ControlFlow;
+
 use kinsieve_core::init::{
-    balanced, balanced_margins, balanced_with_trades, count_for_fraction, curveball, Margins,
-    TRADES_PER_LINE,
+    balanced, balanced_margins, balanced_with_progress, balanced_with_trades, count_for_fraction,
+    curveball, peak_bytes, InitProgress, Margins, TRADES_PER_LINE,
 };
 use kinsieve_core::rng::{stream, Purpose};
 use kinsieve_core::Error;
@@ -223,7 +225,7 @@ fn curveball_is_uniform_on_fixed_margins_one_two_one() {
     assert_eq!(states.len(), 5);
     assert_uniform("3x3 sums 1,2,1", &states, 5 * 5000, |seed| {
         let mut m = start.clone();
-        curveball(&mut m, TRADES_PER_LINE, &mut stream(seed, Purpose::Init, 0));
+        curveball(&mut m, TRADES_PER_LINE, &mut stream(seed, Purpose::Init, 0)).unwrap();
         m
     });
 }
@@ -405,4 +407,59 @@ fn lattices_stay_the_same_across_releases() {
         .iter()
         .fold(0u64, |h, &w| kinsieve_core::rng::mix64(h ^ w));
     assert_eq!(fingerprint, 6_783_193_279_040_079_010);
+}
+
+// ---- progress, interruption, memory ----------------------------------------------------------
+
+/// Every report the initialiser makes for a `height × columns` start, and its result.
+fn reports(height: usize, columns: usize) -> (Vec<InitProgress>, BitMatrix) {
+    let mut seen = Vec::new();
+    let m = balanced_with_progress(height, columns, 0.3, 4, TRADES_PER_LINE, |p| {
+        seen.push(p);
+        ControlFlow::Continue(())
+    })
+    .unwrap();
+    (seen, m)
+}
+
+#[test]
+fn progress_reports_every_curveball_round_and_changes_nothing() {
+    let (seen, m) = reports(30, 200);
+    // Row rounds and column rounds, 2 per trade per line each, after a report at the start.
+    let rounds = 2 * 2 * TRADES_PER_LINE as u64;
+    let expected: Vec<InitProgress> = (0..=rounds)
+        .map(|rounds_done| InitProgress {
+            rounds_done,
+            rounds,
+        })
+        .collect();
+    assert_eq!(seen, expected);
+    assert_eq!(m, balanced(30, 200, 0.3, 4).unwrap());
+    // One row: only the column rounds happen.
+    let (seen, _) = reports(1, 200);
+    assert_eq!(seen.last().unwrap().rounds, rounds / 2);
+}
+
+#[test]
+fn a_break_from_progress_stops_the_initialiser_with_interrupted() {
+    let mut calls = 0;
+    let outcome = balanced_with_progress(40, 5000, 0.3, 1, TRADES_PER_LINE, |p| {
+        calls += 1;
+        if p.rounds_done == 3 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    assert_eq!(outcome.unwrap_err(), Error::Interrupted);
+    assert_eq!(calls, 4, "no round runs after the break");
+}
+
+#[test]
+fn the_memory_estimate_refuses_what_cannot_be_allocated() {
+    // 2^33 columns at height 2 would need far more than the lattice's 2 GiB: refused by size.
+    let err = balanced(2, 1 << 33, 0.5, 0).unwrap_err();
+    assert!(matches!(err, Error::TooLarge { .. }), "{err}");
+    let estimate = peak_bytes(2, 1 << 33, 2);
+    assert!(estimate > 16 << 33, "{estimate}");
 }

@@ -2,7 +2,7 @@
 
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::run::{RunPlan, Stop};
-use kinsieve_core::simulate::{contaminant_layer, initial_lattice as core_initial_lattice};
+use kinsieve_core::simulate::{contaminant_layer, initial_lattice_with_progress};
 use kinsieve_core::{simulate as core_simulate, Lattice, Simulation, Start};
 use ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -42,18 +42,22 @@ fn start_from(
     })
 }
 
+/// Build the start; `bridge` sees the balanced initialiser's rounds (Ctrl-C, progress).
 fn build_lattice(
     height: usize,
     columns: usize,
     start: Start,
     contaminant: Option<Species>,
     seed: u64,
+    bridge: &mut Bridge,
 ) -> kinsieve_core::Result<Lattice> {
     match (contaminant, start) {
         (Some(species), Start::Balanced { phi0 }) => {
             contaminant_layer(height, columns, species, phi0)
         }
-        (_, start) => core_initial_lattice(height, columns, start, seed),
+        (_, start) => initial_lattice_with_progress(height, columns, start, seed, |p| {
+            bridge.check(p.rounds_done, p.rounds)
+        }),
     }
 }
 
@@ -71,7 +75,8 @@ pub fn check_shape(height: usize, columns: usize) -> PyResult<()> {
 
 /// The starting lattice as a `(height, columns)` uint8 array.
 #[pyfunction]
-#[pyo3(signature = (height, columns, *, start, fraction, seed, lattice=None))]
+#[pyo3(signature = (height, columns, *, start, fraction, seed, lattice=None, progress=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn initial_lattice<'py>(
     py: Python<'py>,
     height: usize,
@@ -80,11 +85,12 @@ pub fn initial_lattice<'py>(
     fraction: f64,
     seed: u64,
     lattice: Option<PyReadonlyArray2<'py, u8>>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let (start, contaminant) = start_from(start, fraction, lattice)?;
-    let built = py
-        .detach(|| build_lattice(height, columns, start, contaminant, seed))
-        .map_err(CoreError)?;
+    let mut bridge = Bridge::new(progress);
+    let built = py.detach(|| build_lattice(height, columns, start, contaminant, seed, &mut bridge));
+    let built = finish(built, bridge.raised.take())?;
     Ok(bytes_to_array(&built).into_pyarray(py))
 }
 
@@ -93,7 +99,7 @@ pub fn initial_lattice<'py>(
 #[pyo3(signature = (
     height, columns, probabilities, *, start, fraction, seed, steps, record_every,
     parity_offset=0, threads=None, lattice=None, gate_heights=None, gate_passed=0.9,
-    stop_when_frozen=true, keep_lattice=false, progress=None
+    stop_when_frozen=true, keep_lattice=false, progress=None, init_progress=None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
@@ -114,13 +120,15 @@ pub fn simulate<'py>(
     stop_when_frozen: bool,
     keep_lattice: bool,
     progress: Option<Py<PyAny>>,
+    init_progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (start, contaminant) = start_from(start, fraction, lattice)?;
     let probabilities = probabilities.as_array().to_vec();
     let gate_heights = gate_heights.map(|g| g.as_array().to_vec());
     let mut bridge = Bridge::new(progress);
+    let mut init_bridge = Bridge::new(init_progress);
     let result = py.detach(|| {
-        let lattice = build_lattice(height, columns, start, contaminant, seed)?;
+        let lattice = build_lattice(height, columns, start, contaminant, seed, &mut init_bridge)?;
         let gates = match (&gate_heights, contaminant) {
             (Some(heights), Some(species)) => {
                 Some(Gates::new(species, heights, gate_passed, &lattice)?)
@@ -148,7 +156,8 @@ pub fn simulate<'py>(
         };
         core_simulate(simulation, |p| bridge.check(p.step, p.steps))
     });
-    let (record, lattice) = finish(result, bridge.raised.take())?;
+    let raised = init_bridge.raised.take().or(bridge.raised.take());
+    let (record, lattice) = finish(result, raised)?;
     let out = PyDict::new(py);
     let records = record.record_steps.len();
     let record_steps: Vec<i64> = record.record_steps.iter().map(|&s| s as i64).collect();

@@ -1,0 +1,89 @@
+"""The balanced initialiser reports its Curveball rounds and stops on Ctrl-C."""
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import kinsieve as ks
+from kinsieve import _core
+
+# Row rounds and column rounds: 2 per trade per line in each direction.
+ROUNDS = 2 * 2 * 10
+
+# A start that takes many seconds (hundreds of millions of cells); only an interrupt ends
+# it within the bound below.
+LONG = (200, 1 << 21)
+
+# From the signal to the KeyboardInterrupt: a few Curveball rounds of LONG.
+BOUND_S = 3.0
+
+
+def test_initial_lattice_reports_every_round():
+    seen = []
+    lattice = _core.initial_lattice(
+        30,
+        200,
+        start="balanced",
+        fraction=0.3,
+        seed=2,
+        progress=lambda done, total: seen.append((done, total)),
+    )
+    assert seen == [(i, ROUNDS) for i in range(ROUNDS + 1)]
+    np.testing.assert_array_equal(lattice, ks.initial_lattice(30, 200, phi0=0.3, seed=2))
+
+
+def test_a_progress_bar_changes_nothing():
+    shown = ks.initial_lattice(20, 100, phi0=0.4, seed=3, progress=True)
+    np.testing.assert_array_equal(shown, ks.initial_lattice(20, 100, phi0=0.4, seed=3))
+
+
+def test_an_exception_in_the_init_callback_stops_the_simulation():
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _core.simulate(
+            10,
+            64,
+            np.full(9, 0.5),
+            start="balanced",
+            fraction=0.5,
+            seed=1,
+            steps=5,
+            record_every=1,
+            init_progress=stop,
+        )
+
+
+def interrupted_after(delay_s, call):
+    """Send SIGINT after ``delay_s`` and return how long after it ``call`` raised
+    KeyboardInterrupt."""
+    timer = threading.Timer(delay_s, os.kill, (os.getpid(), signal.SIGINT))
+    began = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            call()
+    finally:
+        timer.cancel()
+    return time.perf_counter() - began - delay_s
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGINT"), reason="needs POSIX signals")
+def test_ctrl_c_interrupts_the_balanced_initialiser():
+    late = interrupted_after(
+        0.3, lambda: ks.initial_lattice(*LONG, phi0=0.3, seed=1, progress=False)
+    )
+    assert late < BOUND_S, f"KeyboardInterrupt {late:.2f} s after the signal"
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGINT"), reason="needs POSIX signals")
+def test_ctrl_c_interrupts_the_start_of_a_simulation():
+    late = interrupted_after(
+        0.3, lambda: ks.simulate(*LONG, phi0=0.3, steps=1, seed=1, progress=False)
+    )
+    assert late < BOUND_S, f"KeyboardInterrupt {late:.2f} s after the signal"
