@@ -253,7 +253,7 @@ pub fn peak_bytes(height: usize, columns: usize, threads: usize) -> u128 {
         } else {
             0
         };
-        2 * lines * index + pairing + threads as u128 * line_bits * index
+        2 * lines * index + pairing + threads as u128 * (line_bits + 8) * index
     };
     let band = matrix + (h + c) * index;
     let rows = matrix + trading(h, columns.div_ceil(64), c);
@@ -330,17 +330,12 @@ fn curveball_with_progress<I: LineIndex>(
         progress,
     };
     rounds.report()?;
-    let row_order = trade_lines::<I>(m, trades_per_line, rng, &mut rounds)?;
-    if m.cols() < 2 || trades_per_line == 0 {
-        // No column trades: the rows only need to go back in their order.
-        if let Some(order) = row_order {
-            let position_of = inverse(&order)?;
-            drop(order);
-            let t = m.transpose_rows_in_order(|r| position_of[r].get(), WHAT)?;
-            *m = t.transpose_rows_in_order(|r| r, WHAT)?;
-        }
+    if trades_per_line == 0 {
         return Ok(());
     }
+    let row_order = trade_lines::<I>(m, trades_per_line, rng, &mut rounds)?;
+    // With fewer than two columns the transpose has nothing to trade, but it still puts the
+    // rows back in their order on the way back.
     let mut t = transpose_in_line_order(m, row_order)?;
     let column_order = trade_lines::<I>(&mut t, trades_per_line, rng, &mut rounds)?;
     *m = transpose_in_line_order(&mut t, column_order)?;
@@ -522,10 +517,14 @@ fn trade<I: LineIndex>(a: &mut [u64], b: &mut [u64], positions: &mut Vec<I>, rng
     }
     disputed_positions(a, b, disputed, positions);
     let drawn = only_a.min(disputed - only_a);
+    // The generator and the slice in locals: the hot loop keeps them in registers.
+    let mut local = rng.clone();
+    let shuffled = &mut positions[..disputed];
     for i in 0..drawn {
-        let j = i + below(rng, disputed - i);
-        positions.swap(i, j);
+        let j = i + below(&mut local, disputed - i);
+        shuffled.swap(i, j);
     }
+    *rng = local;
     // The receiver of the drawn columns ends with the common ones C plus the drawn S, the
     // giver with C plus the other disputed D \ S. With a := D and b := C, setting the drawn
     // bits in b (one write each) makes b = C | S, and then a ^ b = C | (D \ S).
@@ -560,6 +559,8 @@ fn trade<I: LineIndex>(a: &mut [u64], b: &mut [u64], positions: &mut Vec<I>, rng
 /// instructions per byte instead of a dependent chain per one.
 fn disputed_positions<I: LineIndex>(a: &[u64], b: &[u64], disputed: usize, positions: &mut Vec<I>) {
     positions.clear();
+    // Exactly: the memory estimate counts one line's worth of positions per thread.
+    positions.reserve_exact(disputed + 8);
     positions.resize(disputed + 8, I::new(0));
     let mut n = 0;
     for (k, (x, y)) in a.iter().zip(b).enumerate() {
@@ -615,8 +616,29 @@ fn below(rng: &mut StreamRng, n: usize) -> usize {
 
 /// Fisher–Yates shuffle with [`below`].
 fn shuffle<T>(items: &mut [T], rng: &mut StreamRng) {
-    for i in (1..items.len()).rev() {
-        items.swap(i, below(rng, i + 1));
+    fisher_yates(items.len(), rng, |i, j| items.swap(i, j));
+}
+
+/// The swaps of a Fisher–Yates shuffle of `n` items: `swap(i, below(rng, i + 1))` for `i`
+/// from `n - 1` down to 1, in that order.
+///
+/// The draws are made a batch at a time before the batch's swaps: the same numbers in the
+/// same order, but the swaps' scattered memory accesses no longer wait behind the generator,
+/// so many of them are in flight at once.
+fn fisher_yates(n: usize, rng: &mut StreamRng, mut swap: impl FnMut(usize, usize)) {
+    const BATCH: usize = 64;
+    let mut partners = [0usize; BATCH];
+    // Items above `top` are settled.
+    let mut top = n;
+    while top > 1 {
+        let count = (top - 1).min(BATCH);
+        for (k, partner) in partners[..count].iter_mut().enumerate() {
+            *partner = below(rng, top - k);
+        }
+        for (k, &partner) in partners[..count].iter().enumerate() {
+            swap(top - 1 - k, partner);
+        }
+        top -= count;
     }
 }
 
@@ -625,8 +647,7 @@ fn shuffle<T>(items: &mut [T], rng: &mut StreamRng) {
 fn shuffle_rows<I: LineIndex>(m: &mut BitMatrix, order: &mut [I], rng: &mut StreamRng) {
     let w = m.words_per_row();
     let words = m.words_mut();
-    for i in (1..order.len()).rev() {
-        let j = below(rng, i + 1);
+    fisher_yates(order.len(), rng, |i, j| {
         order.swap(i, j);
         if w == 1 {
             words.swap(i, j);
@@ -634,7 +655,7 @@ fn shuffle_rows<I: LineIndex>(m: &mut BitMatrix, order: &mut [I], rng: &mut Stre
             let (low, high) = words.split_at_mut(i * w);
             low[j * w..(j + 1) * w].swap_with_slice(&mut high[..w]);
         }
-    }
+    });
 }
 
 /// A line index stored as compactly as the lattice allows.
@@ -716,6 +737,7 @@ pub fn layered_small_bottom(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::mix64;
 
     #[test]
     fn count_for_fraction_absorbs_float_artefacts() {
@@ -789,6 +811,51 @@ mod tests {
             outcomes.insert(a);
         }
         assert!(outcomes.len() > 50, "trades explore the deals");
+    }
+
+    #[test]
+    fn batched_fisher_yates_is_the_plain_shuffle() {
+        // The plain loop the batches must reproduce, draw for draw.
+        fn plain(items: &mut [u32], rng: &mut StreamRng) {
+            for i in (1..items.len()).rev() {
+                items.swap(i, below(rng, i + 1));
+            }
+        }
+        for n in [0, 1, 2, 63, 64, 65, 66, 129, 1000] {
+            let (mut a, mut b): (Vec<u32>, Vec<u32>) = ((0..n).collect(), (0..n).collect());
+            let (mut ra, mut rb) = (
+                stream(5, Purpose::Init, n.into()),
+                stream(5, Purpose::Init, n.into()),
+            );
+            shuffle(&mut a, &mut ra);
+            plain(&mut b, &mut rb);
+            assert_eq!(a, b, "n = {n}");
+            assert_eq!(ra.next_u64(), rb.next_u64(), "n = {n}: same draws consumed");
+        }
+    }
+
+    #[test]
+    fn shuffled_rows_follow_their_order() {
+        let mut m = BitMatrix::from_fn(70, 130, |r, j| (r * 13 + j * 7) % 5 == 0);
+        let original = m.clone();
+        let mut order: Vec<u32> = (0..70).collect();
+        shuffle_rows(&mut m, &mut order, &mut stream(2, Purpose::Init, 0));
+        for (p, &line) in order.iter().enumerate() {
+            assert_eq!(m.row_words(p), original.row_words(line as usize));
+        }
+    }
+
+    #[test]
+    fn disputed_positions_decode_every_byte_pattern() {
+        let a: Vec<u64> = (0..40u64).map(|k| mix64(k).wrapping_mul(k)).collect();
+        let b: Vec<u64> = (0..40u64).map(|k| mix64(k + 99) & mix64(k + 7)).collect();
+        let expected: Vec<u32> = (0..40 * 64)
+            .filter(|&p| (a[p / 64] ^ b[p / 64]) >> (p % 64) & 1 == 1)
+            .map(|p| p as u32)
+            .collect();
+        let mut got: Vec<u32> = Vec::new();
+        disputed_positions(&a, &b, expected.len(), &mut got);
+        assert_eq!(got, expected);
     }
 
     #[test]
