@@ -10,16 +10,18 @@ import pytest
 
 import kinsieve as ks
 from kinsieve import _core
+from test_simulate import core_run
 
 # Row rounds and column rounds: 2 per trade per line in each direction.
 ROUNDS = 2 * 2 * 10
 
-# A start that takes many seconds (hundreds of millions of cells); only an interrupt ends
-# it within the bound below.
-LONG = (200, 1 << 21)
+# A start of 8e8 cells, many seconds of work (about 20 ns per cell of CPU time); only an
+# interrupt ends it within the bound below.
+LONG = (400, 1 << 21)
 
-# From the signal to the KeyboardInterrupt: a few Curveball rounds of LONG.
-BOUND_S = 3.0
+# From the signal to the KeyboardInterrupt: the band construction and a Curveball round of
+# LONG, with room for a busy machine.
+BOUND_S = 2.0
 
 
 def test_initial_lattice_reports_every_round():
@@ -46,17 +48,7 @@ def test_an_exception_in_the_init_callback_stops_the_simulation():
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        _core.simulate(
-            10,
-            64,
-            np.full(9, 0.5),
-            start="balanced",
-            fraction=0.5,
-            seed=1,
-            steps=5,
-            record_every=1,
-            init_progress=stop,
-        )
+        core_run(init_progress=stop)
 
 
 def interrupted_after(delay_s, call):
@@ -75,8 +67,10 @@ def interrupted_after(delay_s, call):
 
 @pytest.mark.skipif(not hasattr(signal, "SIGINT"), reason="needs POSIX signals")
 def test_ctrl_c_interrupts_the_balanced_initialiser():
+    # Straight to the extension: the Python wrapper would first reserve room for the
+    # (never built) uint8 array of 8e8 bytes.
     late = interrupted_after(
-        0.3, lambda: ks.initial_lattice(*LONG, phi0=0.3, seed=1, progress=False)
+        0.3, lambda: _core.initial_lattice(*LONG, start="balanced", fraction=0.3, seed=1)
     )
     assert late < BOUND_S, f"KeyboardInterrupt {late:.2f} s after the signal"
 

@@ -255,7 +255,8 @@ pub fn peak_bytes(height: usize, columns: usize, threads: usize) -> u128 {
         };
         2 * lines * index + pairing + threads as u128 * (line_bits + 8) * index
     };
-    let band = matrix + (h + c) * index;
+    // The band: row sums, column order, and one start position per task of rows.
+    let band = matrix + (h + c) * index + h / BAND_ROWS_PER_TASK as u128 * 8 + 8;
     let rows = matrix + trading(h, columns.div_ceil(64), c);
     let columns_phase = transpose + trading(c, height.div_ceil(64), h);
     // Each transpose holds the source (and its line order) and the result.
@@ -276,20 +277,49 @@ pub fn peak_bytes(height: usize, columns: usize, threads: usize) -> u128 {
 fn band<I: LineIndex>(row_sums: &[I], column_of: &[I]) -> Result<BitMatrix> {
     let columns = column_of.len();
     let mut m = BitMatrix::try_new(row_sums.len(), columns, WHAT)?;
+    let w = m.words_per_row();
+    // Where each task's first row starts: the ones before it, counted cyclically.
+    let mut starts = try_filled(row_sums.len().div_ceil(BAND_ROWS_PER_TASK), 0, WHAT)?;
     let mut position = 0;
-    for (row, &count) in m.rows_mut().zip(row_sums) {
-        for _ in 0..count.get() {
-            let column = column_of[position].get();
-            row[column / 64] |= 1 << (column % 64);
-            position = if position + 1 == columns {
-                0
-            } else {
-                position + 1
-            };
+    for (start, sums) in starts.iter_mut().zip(row_sums.chunks(BAND_ROWS_PER_TASK)) {
+        *start = position;
+        for &count in sums {
+            position = (position + count.get()) % columns;
         }
+    }
+    let fill = |((rows, sums), &start): ((&mut [u64], &[I]), &usize)| {
+        let mut position = start;
+        for (row, &count) in rows.chunks_exact_mut(w).zip(sums) {
+            for _ in 0..count.get() {
+                let column = column_of[position].get();
+                row[column / 64] |= 1 << (column % 64);
+                position = if position + 1 == columns {
+                    0
+                } else {
+                    position + 1
+                };
+            }
+        }
+    };
+    let task_words = w * BAND_ROWS_PER_TASK;
+    if m.words().len() < PARALLEL_WORDS {
+        m.words_mut()
+            .chunks_mut(task_words)
+            .zip(row_sums.chunks(BAND_ROWS_PER_TASK))
+            .zip(&starts)
+            .for_each(fill);
+    } else {
+        m.words_mut()
+            .par_chunks_mut(task_words)
+            .zip(row_sums.par_chunks(BAND_ROWS_PER_TASK))
+            .zip(&starts)
+            .for_each(fill);
     }
     Ok(m)
 }
+
+/// Rows of the band built per parallel task; each task needs its start position stored.
+const BAND_ROWS_PER_TASK: usize = 64;
 
 /// Randomise `m` in place keeping every row and column sum: `trades_per_line × rows`
 /// Curveball trades between rows, then `trades_per_line × cols` between columns.
