@@ -158,8 +158,11 @@ def initial_lattice(
     phi0: float = 0.5,
     init: str = "balanced",
     seed: int | None = None,
+    progress: bool | None = None,
 ) -> np.ndarray:
     """The starting lattice as a ``(height, columns)`` uint8 array (row 0 = bottom, 1 = small).
+
+    Ctrl-C stops a long balanced initialiser (KeyboardInterrupt).
 
     Parameters
     ----------
@@ -175,6 +178,9 @@ def initial_lattice(
         rows, pure large below.
     seed
         Seed of the balanced initialiser (drawn when None).
+    progress
+        Show a progress bar of the Curveball rounds when they take longer than a second
+        (None: when stderr is a terminal).
     """
     height = _validate.size("height", height, minimum=2)
     columns = _validate.size("columns", columns, minimum=1)
@@ -182,9 +188,15 @@ def initial_lattice(
     kind = _validate.choice("init", init, INIT_NAMES)
     _core.check_shape(height, columns)
     _core.check_run_memory(height, columns, steps=0, record_every=1, keep_lattice=True)
-    return _core.initial_lattice(
-        height, columns, start=kind, fraction=phi0, seed=_validate.seed(seed)
-    )
+    with progress_bar(None, "initial lattice", progress, unit="round") as callback:
+        return _core.initial_lattice(
+            height,
+            columns,
+            start=kind,
+            fraction=phi0,
+            seed=_validate.seed(seed),
+            progress=callback,
+        )
 
 
 def simulate(
@@ -269,7 +281,10 @@ def simulate(
         threads=n_threads,
     )
     began = time.perf_counter()
-    with progress_bar(steps, "automaton", progress) as callback:
+    with (
+        progress_bar(None, "initial lattice", progress, unit="round") as init_callback,
+        progress_bar(steps, "automaton", progress) as callback,
+    ):
         out = _core.simulate(
             height,
             columns,
@@ -284,6 +299,7 @@ def simulate(
             lattice=array,
             keep_lattice=keep_lattice,
             progress=callback,
+            init_progress=init_callback,
         )
     elapsed = time.perf_counter() - began
     counts = out["row_counts"]

@@ -68,8 +68,18 @@ pub fn zeroed_vec<T: Clone + Default>(
     reduce: &'static str,
     len: usize,
 ) -> Result<Vec<T>> {
+    filled_vec(what, reduce, len, T::default())
+}
+
+/// A vector of `len` copies of `value`, checked and allocated like [`zeroed_vec`].
+pub fn filled_vec<T: Clone>(
+    what: &'static str,
+    reduce: &'static str,
+    len: usize,
+    value: T,
+) -> Result<Vec<T>> {
     let mut out = empty_vec(what, reduce, len)?;
-    out.resize(len, T::default());
+    out.resize(len, value);
     Ok(out)
 }
 

@@ -3,7 +3,7 @@
 use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::run::{RunPlan, Stop};
-use kinsieve_core::simulate::{contaminant_layer, initial_lattice as core_initial_lattice};
+use kinsieve_core::simulate::{contaminant_layer, initial_lattice_with_progress};
 use kinsieve_core::{simulate as core_simulate, Kernel, Lattice, Simulation, Start};
 use ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -48,18 +48,22 @@ fn start_from(
     })
 }
 
+/// Build the start; `bridge` sees the balanced initialiser's rounds (Ctrl-C, progress).
 fn build_lattice(
     height: usize,
     columns: usize,
     start: Start,
     contaminant: Option<Species>,
     seed: u64,
+    bridge: &mut Bridge,
 ) -> kinsieve_core::Result<Lattice> {
     match (contaminant, start) {
         (Some(species), Start::Balanced { phi0 }) => {
             contaminant_layer(height, columns, species, phi0)
         }
-        (_, start) => core_initial_lattice(height, columns, start, seed),
+        (_, start) => initial_lattice_with_progress(height, columns, start, seed, |p| {
+            bridge.check(p.rounds_done, p.rounds)
+        }),
     }
 }
 
@@ -111,7 +115,8 @@ pub fn check_run_memory(
 
 /// The starting lattice as a `(height, columns)` uint8 array.
 #[pyfunction]
-#[pyo3(signature = (height, columns, *, start, fraction, seed, lattice=None))]
+#[pyo3(signature = (height, columns, *, start, fraction, seed, lattice=None, progress=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn initial_lattice<'py>(
     py: Python<'py>,
     height: usize,
@@ -120,11 +125,12 @@ pub fn initial_lattice<'py>(
     fraction: f64,
     seed: u64,
     lattice: Option<PyReadonlyArray2<'py, u8>>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let (start, contaminant) = start_from(start, fraction, lattice)?;
-    let built = py
-        .detach(|| build_lattice(height, columns, start, contaminant, seed))
-        .map_err(CoreError)?;
+    let mut bridge = Bridge::new(progress);
+    let built = py.detach(|| build_lattice(height, columns, start, contaminant, seed, &mut bridge));
+    let built = finish(built, bridge.raised.take())?;
     Ok(bytes_to_array(&built)?.into_pyarray(py))
 }
 
@@ -133,7 +139,7 @@ pub fn initial_lattice<'py>(
 #[pyo3(signature = (
     height, columns, probabilities, *, start, fraction, seed, steps, record_every,
     parity_offset=0, threads=None, lattice=None, gate_heights=None, gate_passed=0.9,
-    stop_when_frozen=true, keep_lattice=false, progress=None
+    stop_when_frozen=true, keep_lattice=false, progress=None, init_progress=None
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
@@ -154,6 +160,7 @@ pub fn simulate<'py>(
     stop_when_frozen: bool,
     keep_lattice: bool,
     progress: Option<Py<PyAny>>,
+    init_progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (start, contaminant) = start_from(start, fraction, lattice)?;
     let probabilities = probabilities.as_array().to_vec();
@@ -168,9 +175,10 @@ pub fn simulate<'py>(
         keep_lattice,
         threads,
     };
+    let mut init_bridge = Bridge::new(init_progress);
     let result = py.detach(|| {
         check_run(&size)?;
-        let lattice = build_lattice(height, columns, start, contaminant, seed)?;
+        let lattice = build_lattice(height, columns, start, contaminant, seed, &mut init_bridge)?;
         let gates = match (&gate_heights, contaminant) {
             (Some(heights), Some(species)) => {
                 Some(Gates::new(species, heights, gate_passed, &lattice)?)
@@ -198,7 +206,8 @@ pub fn simulate<'py>(
         };
         core_simulate(simulation, |p| bridge.check(p.step, p.steps))
     });
-    let (record, lattice) = finish(result, bridge.raised.take())?;
+    let raised = init_bridge.raised.take().or(bridge.raised.take());
+    let (record, lattice) = finish(result, raised)?;
     let out = PyDict::new(py);
     let records = record.record_steps.len();
     let record_steps: Vec<i64> = record.record_steps.iter().map(|&s| s as i64).collect();
