@@ -33,9 +33,17 @@ pub fn available_bytes() -> u128 {
         .unwrap_or(FALLBACK_BYTES)
 }
 
+/// Requests up to this size pass [`check_size`] without asking the system: reading its figures
+/// costs three file reads, more than such an allocation, and small lattices are built by the
+/// million in the statistical tests. They are still allocated fallibly.
+pub const UNCHECKED_BYTES: u128 = 1 << 20;
+
 /// Refuse a request of `bytes` bytes for `what` when it exceeds the memory available; the
 /// error tells the caller to reduce the parameter `reduce`.
 pub fn check_size(what: &'static str, reduce: &'static str, bytes: u128) -> Result<()> {
+    if bytes <= UNCHECKED_BYTES {
+        return Ok(());
+    }
     let available = available_bytes();
     if bytes > available {
         Err(Error::TooLarge {
