@@ -127,7 +127,8 @@ def figure_writer(figure: Any, fmt: str = "png", dpi: int = DEFAULT_DPI) -> Writ
 
 def npz_writer(arrays: dict[str, np.ndarray]) -> Writer:
     """A writer of ``arrays`` as a compressed ``.npz``."""
-    return lambda handle: np.savez_compressed(handle, **arrays)
+    # numpy's stub reads any ``**`` mapping as possibly holding its ``allow_pickle`` flag
+    return lambda handle: np.savez_compressed(handle, **arrays)  # type: ignore[arg-type]
 
 
 def json_writer(data: dict[str, Any]) -> Writer:

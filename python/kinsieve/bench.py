@@ -34,6 +34,7 @@ import statistics
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, fields
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -45,10 +46,36 @@ from .automaton import initial_lattice, simulate
 from .baselines import finite_difference, numpy_automaton
 from .profiles import bond_probabilities, display_name, shape_values
 
+
+@dataclass(frozen=True)
+class BenchScene:
+    """What every method of one scene solves: a named profile, its parameters and the end time.
+
+    Attributes
+    ----------
+    profile : str
+        A named profile shape (:data:`kinsieve.profiles` names).
+    k : float
+        Swap probability scale.
+    phi0 : float
+        Uniform starting concentration of small particles.
+    height : int
+        Rows of the automaton's column.
+    tau : float
+        Final dimensionless time.
+    """
+
+    profile: str
+    k: float
+    phi0: float
+    height: int
+    tau: float
+
+
 #: The two scenes: the headline (constant f) and Bagnold shear.
 SCENES = {
-    "constant": {"profile": "simple", "k": 0.5, "phi0": 0.3, "height": 200, "tau": 0.5},
-    "bagnold": {"profile": "bagnold", "k": 0.5, "phi0": 0.3, "height": 200, "tau": 0.5},
+    "constant": BenchScene(profile="simple", k=0.5, phi0=0.3, height=200, tau=0.5),
+    "bagnold": BenchScene(profile="bagnold", k=0.5, phi0=0.3, height=200, tau=0.5),
 }
 SCHEMES = ("godunov", "muscl", "weno5")
 METHODS = (
@@ -154,9 +181,9 @@ class SceneBench:
         self.name = name
         self.sizes = sizes
         self.seed = seed
-        spec = SCENES[name]
-        self.profile, self.k, self.phi0 = spec["profile"], spec["k"], spec["phi0"]
-        self.height, self.tau = spec["height"], spec["tau"]
+        scene = SCENES[name]
+        self.profile, self.k, self.phi0 = scene.profile, scene.k, scene.phi0
+        self.height, self.tau = scene.height, scene.tau
         self.steps = round(self.tau * 2 * self.height / self.k)
         self.reference_columns = 4 * max(sizes.columns)
         reference_seed = seed + 10**6
@@ -218,7 +245,7 @@ class SceneBench:
         for i, columns in enumerate(self.sizes.columns):
             start = self._start(columns, self.seed + i)
             seconds, pairs = timed(
-                self.sizes.repeats, lambda a=start, s=self.seed + i: self._automaton_pairs(a, s)
+                self.sizes.repeats, partial(self._automaton_pairs, start, self.seed + i)
             )
             yield self._row(
                 "automaton",
@@ -283,7 +310,7 @@ class SceneBench:
         for scheme in SCHEMES:
             for cells in self.sizes.cells:
                 seconds, sol = timed(
-                    self.sizes.repeats, lambda s=scheme, c=cells: self._solve(s, c, "mean_field")
+                    self.sizes.repeats, partial(self._solve, scheme, cells, "mean_field")
                 )
                 target, reference = self._continuum_reference(cells)
                 yield self._row(scheme, "cells", cells, seconds, l1(sol.phi[-1], target), reference)
@@ -292,10 +319,7 @@ class SceneBench:
         for cells in self.sizes.fd_cells:
             g = shape_values(self.profile, np.arange(1, cells) / cells)
             start = np.full(cells, self.phi0)
-            seconds, phi = timed(
-                self.sizes.repeats,
-                lambda s=start, g=g: finite_difference(s, g, np.array([self.tau]))[0],
-            )
+            seconds, phi = timed(self.sizes.repeats, partial(_final_profile, start, g, self.tau))
             target, reference = self._continuum_reference(cells)
             yield self._row(
                 "finite_difference",
@@ -319,8 +343,7 @@ class SceneBench:
         for method, closure, height in variants:
             for cells in self.sizes.closure_cells:
                 seconds, sol = timed(
-                    self.sizes.repeats,
-                    lambda c=cells, cl=closure, h=height: self._solve("weno5", c, cl, h),
+                    self.sizes.repeats, partial(self._solve, "weno5", cells, closure, height)
                 )
                 pairs = compare.onto_pairs(sol, self.height)[-1]
                 yield self._row(
@@ -331,6 +354,11 @@ class SceneBench:
                     l1(pairs, self.automaton_reference),
                     reference,
                 )
+
+
+def _final_profile(start: np.ndarray, g: np.ndarray, tau: float) -> np.ndarray:
+    """The finite-difference profile at ``tau`` (the timed call of that method)."""
+    return finite_difference(start, g, np.array([tau]))[0]
 
 
 def _failure(phi: np.ndarray) -> str:
@@ -434,8 +462,8 @@ def pareto_figure(rows: list[Measurement]) -> Any:
         diverged |= _pareto_panel(ax, rows, scene)
         ax.set_xlabel("seconds (median)")
         ax.set_ylabel("L1 error at τ = 0.5")
-        spec = SCENES[scene]
-        ax.set_title(f"{display_name(spec['profile'])}, φ0 = {spec['phi0']}")
+        setup = SCENES[scene]
+        ax.set_title(f"{display_name(setup.profile)}, φ0 = {setup.phi0}")
         ax.grid(True, which="both", alpha=0.3)
     handles = [
         Line2D([], [], color=method_colour(m), marker="o", ms=4, label=m) for m in _methods(rows)
@@ -462,7 +490,7 @@ def report_markdown(rows: list[Measurement], quick: bool, elapsed: float) -> str
     ]
     for scene in SCENES:
         lines += [
-            f"## {scene} ({SCENES[scene]['profile']})",
+            f"## {scene} ({SCENES[scene].profile})",
             "",
             "| method | setting | seconds | L1 error | against | note |",
             "|---|---|---|---|---|---|",

@@ -336,7 +336,7 @@ def _velocity_grid(
     """Label, ψ edges (equal cells), ζ edges, interface frequencies f = k u', cell centres."""
     if isinstance(velocity, str):
         _validate.choice("velocity", velocity, VELOCITY_NAMES)
-        u, du, psi = _named_velocity(velocity)
+        _, du, psi = _named_velocity(velocity)
         total = float(psi(np.array(1.0)))
         psi_edges = np.linspace(0.0, total, cells + 1)
         edges = _bisect_inverse(psi, psi_edges)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 
@@ -25,9 +25,19 @@ _SHORT_NAMES = {
     FINITE_DEPTH: "exact current, finite depth",
 }
 
+
+class TheoryStyle(TypedDict):
+    """How one theory overlay is drawn: matplotlib colour, line style and width, outline."""
+
+    color: str
+    ls: Literal["-", "--", "-.", ":"]
+    lw: float
+    outline: str
+
+
 #: Line style of each theory overlay, by closure (readable on every colour of the φ map: a
 #: contrasting outline around each line).
-THEORY_STYLE = {
+THEORY_STYLE: dict[str, TheoryStyle] = {
     "automaton": {"color": "tab:red", "ls": "-", "lw": 1.4, "outline": "white"},
     "mean_field": {"color": "black", "ls": "--", "lw": 1.2, "outline": "white"},
     FINITE_DEPTH: {"color": "tab:blue", "ls": "-.", "lw": 1.4, "outline": "white"},
@@ -65,10 +75,17 @@ def closure_name(closure: str, *, short: bool = False) -> str:
 def _theory_line(ax: Any, tau: Any, zeta: Any, closure: str, **extra: Any) -> None:
     from matplotlib import patheffects
 
-    style = dict(THEORY_STYLE[closure])
-    outline = style.pop("outline")
-    effects = [patheffects.withStroke(linewidth=style["lw"] + 1.6, foreground=outline)]
-    ax.plot(tau, zeta, path_effects=effects, **style, **extra)
+    style = THEORY_STYLE[closure]
+    effects = [patheffects.withStroke(linewidth=style["lw"] + 1.6, foreground=style["outline"])]
+    ax.plot(
+        tau,
+        zeta,
+        path_effects=effects,
+        color=style["color"],
+        ls=style["ls"],
+        lw=style["lw"],
+        **extra,
+    )
 
 
 def overlay_exact_shocks(
@@ -108,8 +125,15 @@ def theory_legend(
     from matplotlib.lines import Line2D
 
     def line(closure: str, label: str) -> Line2D:
-        style = {k: v for k, v in THEORY_STYLE[closure].items() if k != "outline"}
-        return Line2D([], [], **style, label=f"{label}, {closure_name(closure)}")
+        style = THEORY_STYLE[closure]
+        return Line2D(
+            [],
+            [],
+            color=style["color"],
+            ls=style["ls"],
+            lw=style["lw"],
+            label=f"{label}, {closure_name(closure)}",
+        )
 
     def point(closure: str) -> Line2D:
         colour = THEORY_STYLE[closure]["color"]

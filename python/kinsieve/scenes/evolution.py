@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -117,7 +118,12 @@ def _overlay_theory(ax: Any, run: automaton.Run, profile: str, k: float) -> set[
     return set()
 
 
-def _slice_panel(ax: Any, runs: list, panels: list, heights: tuple[float, ...]) -> None:
+def _slice_panel(
+    ax: Any,
+    runs: Sequence[automaton.Run],
+    panels: Sequence[tuple[str, float]],
+    heights: tuple[float, ...],
+) -> None:
     for run, (profile, phi0) in zip(runs, panels, strict=True):
         for z in heights:
             ax.plot(run.tau, _slice(run, z), label=f"{panel_label(profile, phi0)}, ζ = {z:g}")
@@ -125,7 +131,13 @@ def _slice_panel(ax: Any, runs: list, panels: list, heights: tuple[float, ...]) 
     ax.legend(fontsize="small")
 
 
-def _profile_panel(ax: Any, runs: list, panels: list, times: tuple[float, ...], title: str):
+def _profile_panel(
+    ax: Any,
+    runs: Sequence[automaton.Run],
+    panels: Sequence[tuple[str, float]],
+    times: tuple[float, ...],
+    title: str,
+) -> None:
     """φ(ζ) (rows paired) at the records nearest to ``times``, one line per run and time."""
     several = len(runs) > 1
     for run, (profile, phi0) in zip(runs, panels, strict=True):
