@@ -1,6 +1,8 @@
 """kinsieve bench --quick: every method measured, errors falling with cost."""
 
+import contextlib
 import csv
+import io
 import itertools
 
 import numpy as np
@@ -13,14 +15,47 @@ CONVERGING = ("automaton", "numpy_automaton", "godunov", "muscl", "weno5")
 
 
 @pytest.fixture(scope="module")
-def rows(tmp_path_factory):
+def bench_run(tmp_path_factory):
+    """One quick bench through the command line: its CSV rows and what it wrote to stderr."""
     out = tmp_path_factory.mktemp("bench")
-    assert main(["bench", "--quick", "--out", str(out)]) == 0
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr):
+        assert main(["bench", "--quick", "--progress", "--out", str(out)]) == 0
     with open(out / "speed_vs_error.csv", newline="") as handle:
         table = list(csv.DictReader(handle))
     assert (out / "pareto.png").stat().st_size > 10_000
     assert "speed against error" in (out / "bench.md").read_text()
-    return table
+    return table, stderr.getvalue()
+
+
+@pytest.fixture(scope="module")
+def rows(bench_run):
+    return bench_run[0]
+
+
+def test_progress_bar_counts_every_measurement(bench_run):
+    table, stderr = bench_run
+    # the total is counted up front from the sizes, so it must equal the rows measured
+    total = 2 * bench.Sizes.for_mode(quick=True).measurements_per_scene()
+    assert len(table) == total
+    assert "bench:" in stderr
+    assert f" {total}/{total} " in stderr
+
+
+@pytest.mark.parametrize(
+    ("flags", "progress"), [([], None), (["--progress"], True), (["--no-progress"], False)]
+)
+def test_progress_flags_reach_the_bench(monkeypatch, tmp_path, flags, progress):
+    seen = {}
+
+    def record(out, quick, *, seed, progress):
+        seen["progress"] = progress
+        return []
+
+    monkeypatch.setattr(bench, "write_bench", record)
+    assert main(["bench", "--quick", "--out", str(tmp_path), *flags]) == 0
+    # None: the bar shows exactly when standard error is a terminal
+    assert seen == {"progress": progress}
 
 
 def test_every_method_is_measured_on_both_scenes(rows):

@@ -42,6 +42,7 @@ import numpy as np
 
 from . import BUILD_PROFILE, __version__, compare, continuum, exact, plotting
 from ._io import save_figure, save_text
+from ._progress import progress_bar, progress_flag
 from .automaton import initial_lattice, simulate
 from .baselines import finite_difference, numpy_automaton
 from .profiles import bond_probabilities, display_name, shape_values
@@ -87,6 +88,13 @@ METHODS = (
     "continuum_automaton",
     "continuum_finite_depth",
 )
+#: The price of the closure: (method, closure, at the automaton's finite depth?). Each
+#: closure's N → ∞ limit, and the exact current at the scene's own number of rows.
+CLOSURE_VARIANTS = (
+    ("continuum_mean_field", "mean_field", False),
+    ("continuum_automaton", "automaton", False),
+    ("continuum_finite_depth", "automaton", True),
+)
 
 
 @dataclass(frozen=True)
@@ -99,6 +107,16 @@ class Sizes:
     closure_cells: tuple[int, ...]
     fd_cells: tuple[int, ...]
     repeats: int
+
+    def measurements_per_scene(self) -> int:
+        """How many rows :meth:`SceneBench.measurements` yields with these sizes."""
+        return (
+            len(self.columns)
+            + len(self.numpy_columns)
+            + len(SCHEMES) * len(self.cells)
+            + len(self.fd_cells)
+            + len(CLOSURE_VARIANTS) * len(self.closure_cells)
+        )
 
     @classmethod
     def for_mode(cls, quick: bool) -> Sizes:
@@ -334,13 +352,8 @@ class SceneBench:
     # -- the price of the closure ----------------------------------------------------------
     def _closure_rows(self) -> Iterator[Measurement]:
         reference = f"automaton, {self.reference_columns} columns"
-        # each closure's N → ∞ limit, and the exact current at the automaton's own depth
-        variants = (
-            ("continuum_mean_field", "mean_field", None),
-            ("continuum_automaton", "automaton", None),
-            ("continuum_finite_depth", "automaton", self.height),
-        )
-        for method, closure, height in variants:
+        for method, closure, finite_depth in CLOSURE_VARIANTS:
+            height = self.height if finite_depth else None
             for cells in self.sizes.closure_cells:
                 seconds, sol = timed(
                     self.sizes.repeats, partial(self._solve, "weno5", cells, closure, height)
@@ -372,15 +385,21 @@ def _failure(phi: np.ndarray) -> str:
 
 
 def run_bench(
-    quick: bool = False, *, seed: int = 1, progress: Callable[[str], None] | None = None
+    quick: bool = False, *, seed: int = 1, progress: bool | None = False
 ) -> list[Measurement]:
-    """Measure every method on both scenes; returns the rows of ``speed_vs_error.csv``."""
+    """Measure every method on both scenes; returns the rows of ``speed_vs_error.csv``.
+
+    ``progress``: a bar over the measurements (``None``: when standard error is a terminal).
+    """
     sizes = Sizes.for_mode(quick)
+    total = len(SCENES) * sizes.measurements_per_scene()
     rows: list[Measurement] = []
-    for name in SCENES:
-        if progress:
-            progress(name)
-        rows.extend(SceneBench(name, sizes, seed).measurements())
+    with progress_bar(total, "bench", progress, unit="measurement", leave=True) as callback:
+        for name in SCENES:
+            for row in SceneBench(name, sizes, seed).measurements():
+                rows.append(row)
+                if callback:
+                    callback(len(rows), total)
     return rows
 
 
@@ -518,9 +537,10 @@ def _speedups(rows: list[Measurement], scene: str) -> list[str]:
 
 
 def write_bench(
-    out: Path, quick: bool = False, *, seed: int = 1, progress: Callable[[str], None] | None = None
+    out: Path, quick: bool = False, *, seed: int = 1, progress: bool | None = False
 ) -> list[Measurement]:
-    """Run the benchmark and write ``speed_vs_error.csv``, ``pareto.png`` and ``bench.md``."""
+    """Run the benchmark and write ``speed_vs_error.csv``, ``pareto.png`` and ``bench.md``
+    (``progress`` as in :func:`run_bench`)."""
     if BUILD_PROFILE != "release":
         raise RuntimeError("refusing to time a debug build of kinsieve; install with pip install .")
     began = time.perf_counter()
@@ -537,7 +557,7 @@ def _bench(args: argparse.Namespace) -> int:
         Path(args.out),
         args.quick,
         seed=args.seed,
-        progress=lambda scene: print(f"kinsieve bench: scene {scene}"),
+        progress=args.progress,
     )
     print(f"kinsieve bench: {len(rows)} measurements written to {args.out}")
     return 0
@@ -551,4 +571,5 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--quick", action="store_true", help="smaller sizes (a few minutes)")
     p.add_argument("--seed", type=int, default=1, help="base seed of the automaton runs")
+    progress_flag(p)
     p.set_defaults(handler=_bench)

@@ -36,6 +36,7 @@ import numpy as np
 
 from . import _validate, bench
 from ._io import DEFAULT_DPI, FIGURE_FORMATS, ensure_writable_folder
+from ._progress import progress_flag
 from .continuum import CLOSURES, SCHEMES
 from .gates import METHODS, SPECIES
 from .profiles import PROFILE_NAMES
@@ -85,15 +86,6 @@ _seed = _argument(lambda text: _validate.seed(_integer(text)))
 #: ``--format png,pdf``: figure formats, each once.
 _formats = _argument(_figure_formats)
 _dpi = _argument(lambda text: _validate.integer("dpi", _integer(text), minimum=1))
-
-
-def _progress_flag(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="progress bars (default: when standard error is a terminal)",
-    )
 
 
 def _output_flags(parser: argparse.ArgumentParser) -> None:
@@ -190,7 +182,7 @@ def add_figures(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=_seed, default=1, help="base seed in [0, 2**64) (default 1)")
     p.add_argument("--only", nargs="+", metavar="SCENE", help="render only these scenes")
     _output_flags(p)
-    _progress_flag(p)
+    progress_flag(p)
     p.set_defaults(handler=_figures)
 
 
@@ -215,7 +207,7 @@ def add_run(subparsers: argparse._SubParsersAction) -> None:
         "--seed", type=_seed, default=1, help="base seed when a scene sets none (default 1)"
     )
     _output_flags(p)
-    _progress_flag(p)
+    progress_flag(p)
     p.set_defaults(handler=_run)
 
 
@@ -421,7 +413,7 @@ def add_gates(subparsers: argparse._SubParsersAction) -> None:
         help=f"continuum scheme: {choices(SCHEMES)} (default %(default)s)",
     )
     p.add_argument("--out", default=None, help="also write a PNG and JSON into this folder")
-    _progress_flag(p)
+    progress_flag(p)
     p.set_defaults(handler=_gates)
 
 
