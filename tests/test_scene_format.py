@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
-from kinsieve import cli, scenes
-from kinsieve.scenes import loading, model
+from kinsieve import cli, gates, scenes
+from kinsieve.scenes import gate_race, loading, model
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples" / "scenes").glob("*.toml"))
@@ -160,3 +162,22 @@ def test_binary_or_non_utf8_file_is_a_scene_error_naming_the_file(content, tmp_p
     path.write_bytes(content)
     with pytest.raises(scenes.SceneError, match=r"^odd\.toml: "):
         scenes.load(path)
+
+
+@pytest.mark.parametrize(("table", "cells"), [("", None), ("cells = 64\n", 64)])
+def test_gate_race_converges_the_continuum_grid_unless_cells_are_set(monkeypatch, table, cells):
+    scene = scenes.loads(GATES + "[continuum]\n" + table)
+    seen = {}
+
+    def record(gates_at, **kwargs):
+        seen.update(kwargs)
+        return SimpleNamespace(tau=np.zeros(len(gates_at)))
+
+    monkeypatch.setattr(gates, "gate_times", record)
+    context = SimpleNamespace(scene=scene, progress=False)
+    gate_race._continuum_curves(context, "simple", "large", "automaton")
+    assert seen["method"] == "continuum"
+    assert seen["cells"] == cells  # None: gate_times converges the grid itself
+    # quick runs fix the grid at the quick size, at most the scene's (or the map default)
+    expected = min(model.MAP_CELLS if cells is None else cells, scene.quick.cells)
+    assert scene.sized(True).continuum.cells == expected

@@ -103,7 +103,8 @@ BUILTIN: dict[str, Scene] = {
             columns=40000,
             gates=GateSpec(),
             quick=QuickSpec(height=100, columns=4000),
-            continuum=ContinuumSpec(cells=400, closures=("automaton", "mean_field")),
+            # cells unset: each gate time on a converged grid
+            continuum=ContinuumSpec(closures=("automaton", "mean_field")),
             thesis=(
                 "For any distance moved, the small particles take longer to reach the gate: "
                 "'large particles segregate faster'."

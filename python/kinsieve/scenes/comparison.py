@@ -40,7 +40,7 @@ def render_comparison(context: RunContext):
     run = context.simulate("automaton", profile, phi0, context.tau_max(profile))
     auto, zeta_pairs = observe.pair_average(run.phi)
     bins = auto.shape[1]
-    factor = max(1, math.ceil(spec.cells / bins))
+    factor = max(1, math.ceil(spec.map_cells / bins))
     entries = _continuum_entries(spec.closures, s.height)
     ncols = 1 + len(entries)
     figure = figure_grid(ncols, 2)

@@ -41,7 +41,7 @@ def render_continuum(context: RunContext):
                 phi0=phi0,
                 profile=profile,
                 k=s.k,
-                cells=spec.cells,
+                cells=spec.map_cells,
                 tau=tau,
                 scheme=spec.scheme,
                 closure=closure,

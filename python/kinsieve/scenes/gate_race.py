@@ -323,9 +323,10 @@ def _race_differences(entries: dict[str, dict[str, Any]]) -> list[str]:
     return differences
 
 
-def _continuum_gap(curves, closure: str, height: int, cells: int) -> dict[str, Any] | None:
+def _continuum_gap(curves, closure: str, height: int, cells: int | None) -> dict[str, Any] | None:
     """How far the continuum's gate times (``closure``) are from the automaton's, per shear:
-    the range of (τ automaton − τ continuum) / τ continuum over the gates and species."""
+    the range of (τ automaton − τ continuum) / τ continuum over the gates and species
+    (``cells`` None: each gate time on a converged grid)."""
     key = f"continuum_{closure}"
     gaps: dict[str, list[float]] = {}
     for profile, by_species in curves.items():
@@ -336,7 +337,8 @@ def _continuum_gap(curves, closure: str, height: int, cells: int) -> dict[str, A
             rel = (c["tau"] - c[key]) / c[key]
             gaps.setdefault(profile, []).extend(rel[np.isfinite(rel)].tolist())
     ranges = {p: (min(g), max(g)) for p, g in gaps.items() if g}
-    return {"closure": closure, "height": height, "cells": cells, "relative_gap": ranges}
+    grid = "converged" if cells is None else cells
+    return {"closure": closure, "height": height, "cells": grid, "relative_gap": ranges}
 
 
 def _gap_sentence(gap: dict[str, Any]) -> str:

@@ -168,7 +168,8 @@ def to_dict(scene: Scene) -> dict[str, Any]:
         if value is None:
             continue
         if key in _TABLES:
-            out[key] = {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
+            table = {f.name: getattr(value, f.name) for f in fields(value)}
+            out[key] = {name: _plain(v) for name, v in table.items() if v is not None}
         else:
             out[key] = _plain(value)
     return out

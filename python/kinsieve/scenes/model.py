@@ -31,6 +31,9 @@ DEFAULT_RECORDS = 300
 #: Longest scene name: outputs are ``.<name>.<ext>.<random>.part`` while written, and file
 #: names are limited to 255 bytes on common file systems.
 MAX_NAME_LENGTH = 80
+#: Finite-volume cells of a continuum map (a "continuum" or "comparison" figure) when the
+#: ``[continuum]`` table leaves ``cells`` unset.
+MAP_CELLS = 400
 #: Row pairs the comparison averages over: at least two, so its maps are two-dimensional.
 MIN_COMPARISON_HEIGHT = 4
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_]*$")
@@ -177,7 +180,14 @@ class GateSpec:
 class ContinuumSpec:
     """The continuum solutions a scene needs (the ``[continuum]`` table; keys in the metadata)."""
 
-    cells: int = key("Finite-volume cells.", "integer ≥ 4", default=400)
+    cells: int | None = key(
+        f"Finite-volume cells. Unset: {MAP_CELLS} for continuum maps, and gate races converge "
+        "the grid of each gate time (kinsieve.gate_times' default) instead of fixing it.",
+        "integer ≥ 4",
+        default=None,
+        default_text=f"unset ({MAP_CELLS} for maps, converged for gates)",
+        example=MAP_CELLS,
+    )
     scheme: str = key(
         f"Finite-volume scheme: {', '.join(map(repr, SCHEMES))}.", "string", default="godunov"
     )
@@ -189,8 +199,14 @@ class ContinuumSpec:
         default=("automaton", "mean_field"),
     )
 
+    @property
+    def map_cells(self) -> int:
+        """The cells of a continuum map: ``cells``, or :data:`MAP_CELLS` when unset."""
+        return MAP_CELLS if self.cells is None else self.cells
+
     def __post_init__(self) -> None:
-        _check_int("continuum.cells", self.cells, 4)
+        if self.cells is not None:
+            _check_int("continuum.cells", self.cells, 4)
         _check_choice("continuum.scheme", self.scheme, SCHEMES)
         closures = _check_tuple("continuum.closures", self.closures)
         if not closures:
@@ -217,7 +233,8 @@ class QuickSpec:
         default=2000,
     )
     cells: int = key(
-        "Continuum cells in quick runs (at most [continuum] cells are used).",
+        "Continuum cells in quick runs, gate races included (at most [continuum] cells, or "
+        f"{MAP_CELLS} where those are unset, are used).",
         "integer ≥ 4",
         default=200,
     )
@@ -522,7 +539,7 @@ class Scene:
         continuum = self.continuum
         if continuum is not None:
             continuum = ContinuumSpec(
-                cells=min(continuum.cells, self.quick.cells),
+                cells=min(continuum.map_cells, self.quick.cells),
                 scheme=continuum.scheme,
                 closures=continuum.closures,
             )

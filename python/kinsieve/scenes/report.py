@@ -182,7 +182,7 @@ def _numbers(result: Rendered, defined: set[str]) -> list[str]:
 
 def _sizes(scene: Any) -> str:
     if scene.kind == "continuum" and scene.continuum is not None:
-        return f"continuum, {scene.continuum.cells} cells, {scene.continuum.scheme}"
+        return f"continuum, {scene.continuum.map_cells} cells, {scene.continuum.scheme}"
     return f"lattice {scene.height} × {scene.columns}"
 
 
