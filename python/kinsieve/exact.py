@@ -472,8 +472,6 @@ def _distance(x: object, sr: float) -> np.ndarray:
 
 def _unit_interval(name: str, value: object) -> np.ndarray:
     """``value`` as a float64 array whose every entry is finite and in [0, 1]."""
-    if np.asarray(value).dtype.kind not in "biuf":
-        raise TypeError(f"{name} must be a number or an array of numbers, got {value!r}")
     array = _validate.finite_array(name, value)
     if np.any((array < 0.0) | (array > 1.0)):
         bad = array[(array < 0.0) | (array > 1.0)].flat[0]
