@@ -215,8 +215,8 @@ def solve(
         out = _sharp_start(setup, start, times, height)
     return dataclasses.replace(
         base,
-        phi=_frozen(out),
-        tau=_frozen(times),
+        phi=continuum._frozen(out),
+        tau=continuum._frozen(times),
         elapsed=time.perf_counter() - began,
     )
 
@@ -419,11 +419,6 @@ def _runs(indices: np.ndarray) -> list[tuple[int, int]]:
         else:
             runs.append((int(i), int(i)))
     return runs
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.flags.writeable = False
-    return array
 
 
 __all__ = [
