@@ -136,6 +136,11 @@ def test_bad_input_names_the_parameter():
         ks.gate_times(
             [0.5], method="continuum", closure="mean_field", height=100, finite_height=True
         )
+    # The automaton has finite depth already: the flag must not be silently ignored.
+    with pytest.raises(ValueError, match=r'finite_height.*method="continuum"'):
+        ks.gate_times([0.5], method="automaton", height=100, finite_height=True)
+    with pytest.raises(TypeError, match="finite_height"):
+        ks.gate_times([0.5], method="continuum", closure="automaton", finite_height="yes")
 
 
 def _automaton_mean_l1(profile, k, height, columns, seeds, tau_end, record):

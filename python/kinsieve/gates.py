@@ -285,6 +285,13 @@ def gate_times(
         raise ValueError("passed must lie in (0, 1], got 0.0")
     seed_compat = _validate.flag("seed_compat", seed_compat)
     progress = _validate.optional_flag("progress", progress)
+    finite_height = _validate.flag("finite_height", finite_height)
+    if finite_height and (method != "continuum" or closure != "automaton"):
+        raise ValueError(
+            'finite_height=True needs method="continuum" and closure="automaton" (the '
+            "finite-depth model corrects the automaton's own current; the automaton itself "
+            f'has {height} rows already); got method="{method}", closure="{closure}"'
+        )
     n_threads = _validate.threads(threads)
     if steps is None:
         steps_limit = steps_for_length(GATE_RUN_LENGTH, k, height)
