@@ -193,7 +193,8 @@ def solve(
         domain. Also a last output time that needs more than the core's budget of cell updates
         (``MAX_CELL_UPDATES`` = 2^34, cells × stages × time steps) when the column does not
         settle first: a settled column (unchanged to the last bit over a full step) returns
-        its final state at any later time without stepping.
+        its final state at any later time without stepping. ``height`` below 2, or given
+        with another closure or with a velocity.
     """
     if height is not None:
         return _finite_depth(

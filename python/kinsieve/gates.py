@@ -87,7 +87,8 @@ class GateResult:
     closure, scheme : str or None
         Continuum flux closure and scheme (None for the automaton).
     cells : int or None
-        Continuum cells (None for the automaton).
+        Continuum cells (None for the automaton); with converged times (``cells=None``), the
+        finest grid of the extrapolation.
     seed : int or None
         Seed used by the automaton (None for the continuum).
     seed_compat : bool
@@ -253,7 +254,9 @@ def gate_times(
         Relative accuracy of the continuum gate times when ``cells`` is None: the grid is
         doubled from 400 cells, each pair of grids Richardson-extrapolated (the error is first
         order in the cell width), until two successive extrapolations agree within ``rtol``
-        at every gate. The default 5e-4 keeps the times within 0.05% of the converged ones.
+        at every gate, or the grid reaches 12,800 cells (``GateResult.cells`` then says so).
+        Measured, the default 5e-4 puts the times within 0.05% of the closed form (constant
+        f) and of a 3200/6400-cell extrapolation (Bagnold).
     progress
         Progress bar for runs longer than a second (None: when standard error is a terminal).
     finite_height
