@@ -84,8 +84,9 @@ def triple_point(tau: np.ndarray, phi: np.ndarray, phi0: float) -> float:
 
     ``M`` is linear in φ, so zero-mean noise in the profiles does not bias F (unlike the fronts'
     clipped ``(φ - φ0)₊``), and the intercept absorbs a start-up transient. For the exact
-    solution, and for a finite-volume solution whose interface lies at φ0, the result is exact
-    to round-off. Standard error from replicas: :func:`triple_point_se`.
+    solution, and for a finite-volume solution (whether ζ = φ0 is a cell interface or falls
+    inside a cell), the result is exact to round-off. Standard error from replicas:
+    :func:`triple_point_se`.
 
     Parameters
     ----------
@@ -105,7 +106,7 @@ def triple_point(tau: np.ndarray, phi: np.ndarray, phi0: float) -> float:
     mass = mass_below(phi, phi0)
     level = phi0 * (1.0 - phi0)
     excess = mass - mass[0]
-    rough = _line_crossing(tau, mass, (tau >= tau[0]) & (excess < 0.5 * level), mass[0] + level)
+    rough = _line_crossing(tau, mass, excess < 0.5 * level, mass[0] + level)
     if not np.isfinite(rough):
         return math.nan
     window = tau <= tau[0] + _TRIPLE_POINT_WINDOW * (rough - tau[0])
