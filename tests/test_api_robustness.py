@@ -86,6 +86,8 @@ def test_progress_accepts_only_a_boolean_or_none():
         ks.gate_times([0.5], height=10, columns=20, seed_compat="false")
     with pytest.raises(TypeError, match="progress"):
         ks.gate_times([0.5], height=10, columns=20, progress=1)
+    with pytest.raises(TypeError, match="progress must be True or False"):
+        ks.initial_lattice(10, 20, seed=1, progress="no")
 
 
 def test_numpy_booleans_are_flags():

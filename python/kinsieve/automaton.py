@@ -186,6 +186,7 @@ def initial_lattice(
     columns = _validate.size("columns", columns, minimum=1)
     phi0 = _validate.fraction("phi0", phi0)
     kind = _validate.choice("init", init, INIT_NAMES)
+    progress = _validate.optional_flag("progress", progress)
     _core.check_shape(height, columns)
     _core.check_run_memory(height, columns, steps=0, record_every=1, keep_lattice=True)
     with progress_bar(None, "initial lattice", progress, unit="round") as callback:
@@ -250,7 +251,8 @@ def simulate(
     keep_lattice
         Return the final lattice in ``Run.lattice``.
     progress
-        Show a progress bar for runs longer than a second (None: when stderr is a terminal).
+        Show a progress bar for runs longer than a second, and one for the Curveball rounds of
+        a balanced start that take longer (None: when stderr is a terminal).
 
     Returns
     -------
