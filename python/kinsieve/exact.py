@@ -67,7 +67,8 @@ def flux(phi: np.ndarray | float, *, closure: str = "mean_field", k: float = 0.5
     closure
         ``"mean_field"`` (φ(1-φ)) or ``"automaton"`` (J(φ; k)/k).
     k
-        Frequency scale in (0, 1]; only the automaton closure depends on it.
+        Frequency scale in (0, 1], checked for both closures; only the automaton closure
+        depends on it.
 
     Returns
     -------
@@ -489,7 +490,7 @@ def _times(tau: np.ndarray | float) -> np.ndarray:
 def _k(k: float) -> float:
     k = _validate.real("k", k)
     if not 0.0 < k <= 1.0:
-        raise ValueError(f"k must lie in (0, 1] for the automaton closure, got {k}")
+        raise ValueError(f"k must lie in (0, 1] (a swap probability), got {k}")
     return k
 
 
