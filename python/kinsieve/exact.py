@@ -67,7 +67,8 @@ def flux(phi: np.ndarray | float, *, closure: str = "mean_field", k: float = 0.5
     closure
         ``"mean_field"`` (φ(1-φ)) or ``"automaton"`` (J(φ; k)/k).
     k
-        Frequency scale in (0, 1]; only the automaton closure depends on it.
+        Frequency scale in (0, 1], checked for both closures; only the automaton closure
+        depends on it.
 
     Returns
     -------
@@ -472,8 +473,6 @@ def _distance(x: object, sr: float) -> np.ndarray:
 
 def _unit_interval(name: str, value: object) -> np.ndarray:
     """``value`` as a float64 array whose every entry is finite and in [0, 1]."""
-    if np.asarray(value).dtype.kind not in "biuf":
-        raise TypeError(f"{name} must be a number or an array of numbers, got {value!r}")
     array = _validate.finite_array(name, value)
     if np.any((array < 0.0) | (array > 1.0)):
         bad = array[(array < 0.0) | (array > 1.0)].flat[0]
@@ -491,7 +490,7 @@ def _times(tau: np.ndarray | float) -> np.ndarray:
 def _k(k: float) -> float:
     k = _validate.real("k", k)
     if not 0.0 < k <= 1.0:
-        raise ValueError(f"k must lie in (0, 1] for the automaton closure, got {k}")
+        raise ValueError(f"k must lie in (0, 1] (a swap probability), got {k}")
     return k
 
 

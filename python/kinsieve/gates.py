@@ -87,7 +87,8 @@ class GateResult:
     closure, scheme : str or None
         Continuum flux closure and scheme (None for the automaton).
     cells : int or None
-        Continuum cells (None for the automaton).
+        Continuum cells (None for the automaton); with converged times (``cells=None``), the
+        finest grid of the extrapolation.
     seed : int or None
         Seed used by the automaton (None for the continuum).
     seed_compat : bool
@@ -253,7 +254,9 @@ def gate_times(
         Relative accuracy of the continuum gate times when ``cells`` is None: the grid is
         doubled from 400 cells, each pair of grids Richardson-extrapolated (the error is first
         order in the cell width), until two successive extrapolations agree within ``rtol``
-        at every gate. The default 5e-4 keeps the times within 0.05% of the converged ones.
+        at every gate, or the grid reaches 12,800 cells (``GateResult.cells`` then says so).
+        Measured, the default 5e-4 puts the times within 0.05% of the closed form (constant
+        f) and of a 3200/6400-cell extrapolation (Bagnold).
     progress
         Progress bar for runs longer than a second (None: when standard error is a terminal).
     finite_height
@@ -285,6 +288,13 @@ def gate_times(
         raise ValueError("passed must lie in (0, 1], got 0.0")
     seed_compat = _validate.flag("seed_compat", seed_compat)
     progress = _validate.optional_flag("progress", progress)
+    finite_height = _validate.flag("finite_height", finite_height)
+    if finite_height and (method != "continuum" or closure != "automaton"):
+        raise ValueError(
+            'finite_height=True needs method="continuum" and closure="automaton" (the '
+            "finite-depth model corrects the automaton's own current; the automaton itself "
+            f'has {height} rows already); got method="{method}", closure="{closure}"'
+        )
     n_threads = _validate.threads(threads)
     if steps is None:
         steps_limit = steps_for_length(GATE_RUN_LENGTH, k, height)
