@@ -149,6 +149,7 @@ def test_bad_input(call, match):
         (lambda: exact.gate_time(0.5, 0.1, passed=1.5), "passed"),
         (lambda: exact.gate_time(np.nan, 0.1), "gate"),
         (lambda: exact.triple_point(-0.2), "phi0"),
+        (lambda: exact.triple_point(0.0, closure="automaton", k=5.0), "k"),
         (lambda: exact.stream_function(1.5, "simple"), "z"),
         (lambda: exact.stream_function(np.nan, "bagnold"), "z"),
         (lambda: exact.stream_function(0.5, "linear", slip=2.0), "slip"),

@@ -100,9 +100,9 @@ def triple_point(
         ``τ* = φ0(1-φ0)/F(φ0)`` (1 in mean field) and ``ζ* = φ0``.
     """
     phi0 = _validate.fraction("phi0", phi0)
+    q = float(flux(phi0, closure=closure, k=k))  # checks closure and k for every phi0
     if phi0 in (0.0, 1.0):
         return 0.0, phi0
-    q = float(flux(phi0, closure=closure, k=k))
     return phi0 * (1.0 - phi0) / q, phi0
 
 
