@@ -53,7 +53,7 @@ pub fn initial_lattice_with_progress(
         }
         Start::Layered { phi0 } => {
             check_fraction("phi0", phi0)?;
-            Lattice::new(height, columns)?;
+            Lattice::check_shape(height, columns)?;
             let matrix = layered(height, columns, count_for_fraction(phi0, height));
             lattice_from_matrix(&matrix)
         }
@@ -98,7 +98,7 @@ pub fn contaminant_layer(
     contaminant: f64,
 ) -> Result<Lattice> {
     check_fraction("contaminant", contaminant)?;
-    Lattice::new(height, columns)?;
+    Lattice::check_shape(height, columns)?;
     let rows = count_for_fraction(contaminant, height);
     let small_rows_on_top = match species {
         Species::Small => rows,
