@@ -12,9 +12,11 @@
 //! never change again and is skipped from then on.
 //!
 //! The lockstep kernels ([`Kernel::Avx2`], [`Kernel::Avx512`]) run 4 or 8 column words of one
-//! class through the same bonds at once, one word per vector lane. Each word keeps its own
-//! stream and draws from it exactly when the scalar kernel would, so every kernel gives the
-//! same lattice, records, fluxes and stream states.
+//! class through the same bonds at once, one word per vector lane (a class's last, short group
+//! runs word by word). Each word keeps its own stream and draws from it exactly when the scalar
+//! kernel would, so every kernel gives the same lattice, records, fluxes and stream states. A
+//! frozen word is skipped only once every word of its group is; until then it rides along,
+//! drawing nothing and changing nothing.
 
 use rayon::prelude::*;
 

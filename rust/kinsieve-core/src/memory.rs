@@ -106,7 +106,7 @@ pub fn empty_vec<T>(what: &'static str, reduce: &'static str, len: usize) -> Res
 }
 
 /// Bytes per column word besides its `height` lattice words: the automaton's random stream
-/// (32) and freeze state (16), and the parity class it looks up every chunk (8); rounded up.
+/// (32) and freeze state (16); rounded up.
 const STATE_BYTES_PER_WORD: u128 = 64;
 
 /// Bytes per bond: its height and probability (in the caller and in the core) and the

@@ -6,7 +6,7 @@
 //! code; this module supplies the vector types and the entry points that switch the CPU
 //! features on.
 //!
-//! Soundness rests on one invariant: the vector types ([`V512`], [`V256`]) are private to this
+//! Soundness rests on one invariant: the vector types (`V512`, `V256`) are private to this
 //! module, so generic code can only ever be instantiated with them through [`Avx512::run`] and
 //! [`Avx2::run`], and the tokens [`Avx512`] and [`Avx2`] can only be made by `detect`, which
 //! checks that the running CPU has the features. Every intrinsic below is therefore executed on
@@ -119,8 +119,11 @@ mod x86 {
     #[derive(Clone, Copy)]
     struct V512(__m512i);
 
-    // SAFETY (every `unsafe` block in this impl): a `V512` is only ever used inside
-    // `run_avx512`, reached only through an `Avx512` token, so the CPU has AVX-512F. Loads and
+    // SAFETY (every `unsafe` block in this impl): the intrinsics need only that the CPU has
+    // AVX-512F. `V512` is private, so its methods run only in code instantiated by
+    // `run_avx512`, which only an `Avx512` token reaches, and the token exists only if
+    // `detect` saw the feature. (Generic helpers outside `run_avx512`'s features, such as the
+    // cold paths of the mask, still run on that CPU; they are merely not inlined.) Loads and
     // stores go through a slice of exactly 8 words (taken with a bounds-checked index first),
     // and `loadu`/`storeu` need no alignment.
     impl Lanes for V512 {
@@ -202,8 +205,10 @@ mod x86 {
     #[derive(Clone, Copy)]
     struct V256(__m256i);
 
-    // SAFETY (every `unsafe` block in this impl): a `V256` is only ever used inside `run_avx2`,
-    // reached only through an `Avx2` token, so the CPU has AVX2 (and the AVX it implies).
+    // SAFETY (every `unsafe` block in this impl): the intrinsics need only that the CPU has
+    // AVX2 (and the AVX it implies). `V256` is private, so its methods run only in code
+    // instantiated by `run_avx2`, which only an `Avx2` token reaches, and the token exists
+    // only if `detect` saw the feature.
     // Loads and stores go through a slice of exactly 4 words (taken with a bounds-checked
     // index first), and `loadu`/`storeu` need no alignment.
     impl Lanes for V256 {
