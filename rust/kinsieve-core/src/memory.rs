@@ -15,6 +15,7 @@ use crate::error::{Error, Result};
 use crate::lattice::Lattice;
 use crate::observe::{record_count, BYTES_PER_GATE};
 use crate::run::{check_threads, tally_bytes, TALLY_BYTES};
+use crate::simd::MAX_WIDTH;
 
 /// The limit where the system does not say how much memory is available (64 GiB).
 pub const FALLBACK_BYTES: u128 = 64 << 30;
@@ -136,9 +137,10 @@ pub struct RunSize {
     pub threads: Option<usize>,
 }
 
-/// Refuse, before anything is allocated, a run whose lattice, automaton state, records, gates,
-/// chunk tallies and final lattice together exceed the memory available; the error names the
-/// parameter behind the largest part. (The balanced initialiser checks its own working memory.)
+/// Refuse, before anything is allocated, a run whose lattice, automaton state, lockstep
+/// copies, records, gates, chunk tallies and final lattice together exceed the memory
+/// available; the error names the parameter behind the largest part. (The balanced
+/// initialiser checks its own working memory.)
 pub fn check_run(size: &RunSize) -> Result<()> {
     check_threads(size.threads)?;
     let records = record_count(size.steps, size.record_every)? as u128;
@@ -149,6 +151,8 @@ pub fn check_run(size: &RunSize) -> Result<()> {
     let watched = size.gates.min(size.height.saturating_sub(1));
     let tally = tally_bytes(1, size.height, watched, size.record_every).max(TALLY_BYTES as u128);
     let tallies = words.min(4 * workers + 1);
+    // every worker copies the group of column words it advances in lockstep (row-interleaved)
+    let lockstep_copies = words.min(workers * MAX_WIDTH as u128) * 8 * h;
     let final_lattice = if size.keep_lattice {
         h * size.columns as u128
     } else {
@@ -158,6 +162,7 @@ pub fn check_run(size: &RunSize) -> Result<()> {
         "this run",
         &[
             ("columns or height", words * (8 * h + STATE_BYTES_PER_WORD)),
+            ("columns or height", lockstep_copies),
             ("height", h * BYTES_PER_BOND),
             ("record_every", records * (h * BYTES_PER_RECORDED_ROW + 16)),
             ("the number of gates", size.gates as u128 * BYTES_PER_GATE),
