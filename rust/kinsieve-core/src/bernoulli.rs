@@ -195,7 +195,9 @@ impl Threshold {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kernel::Kernel;
     use crate::rng::{stream, Purpose};
+    use crate::simd::{LockstepJob, MAX_WIDTH};
 
     #[test]
     fn probability_round_trips_exactly() {
@@ -235,5 +237,68 @@ mod tests {
         }
         assert_eq!(Threshold::ALWAYS.mask(0b1011, &mut rng), 0b1011);
         assert_eq!(Threshold::NEVER.mask(u64::MAX, &mut rng), 0);
+    }
+
+    /// Compares the lockstep mask with the scalar one lane by lane, streams included.
+    struct LanesMatchScalar;
+
+    impl LockstepJob for LanesMatchScalar {
+        fn run<V: Lanes>(self) {
+            let mut source = stream(9, Purpose::Swaps, 0);
+            // some lanes empty, so their streams must stand still
+            let mut lanes = [0u64; MAX_WIDTH];
+            for (j, lane) in lanes.iter_mut().enumerate().take(V::WIDTH) {
+                *lane = if j % 3 == 1 { 0 } else { source.next_u64() };
+            }
+            let rngs: Vec<_> = (0..V::WIDTH as u64)
+                .map(|j| stream(4, Purpose::Swaps, j))
+                .collect();
+            for p in [0.0, 1.0, 0.5, 0.3, 0.9, 1e-300, 1.0 - f64::EPSILON / 2.0] {
+                let t = Threshold::new(p);
+                let mut scalar = rngs.clone();
+                let expected: Vec<u64> = (0..V::WIDTH)
+                    .map(|j| t.mask(lanes[j], &mut scalar[j]))
+                    .collect();
+                let mut streams = LaneStreams::<V>::load(rngs.iter());
+                let got = t.mask_lanes(V::load(&lanes), &mut streams).to_array();
+                assert_eq!(&got[..V::WIDTH], &expected[..], "p = {p}");
+                let mut after = rngs.clone();
+                streams.store(after.iter_mut());
+                assert_eq!(after, scalar, "streams, p = {p}");
+                // the digits past the 64th, reached with probability 2^-58 in the automaton
+                let success = [0b1010u64; MAX_WIDTH];
+                let mut scalar = rngs.clone();
+                // `mask` continues only the lanes still undecided, as the lockstep version must
+                let expected: Vec<u64> = (0..V::WIDTH)
+                    .map(|j| match lanes[j] {
+                        0 => success[j],
+                        undecided => t.past_64th_digit(undecided, success[j], &mut scalar[j]),
+                    })
+                    .collect();
+                let mut streams = LaneStreams::<V>::load(rngs.iter());
+                let undecided = V::load(&lanes);
+                let got = t
+                    .past_64th_digit_lanes(undecided, V::load(&success), &mut streams)
+                    .to_array();
+                assert_eq!(&got[..V::WIDTH], &expected[..], "past 64, p = {p}");
+                let mut after = rngs.clone();
+                streams.store(after.iter_mut());
+                assert_eq!(after, scalar, "streams past 64, p = {p}");
+            }
+        }
+    }
+
+    #[test]
+    fn lockstep_masks_match_the_scalar_mask_lane_by_lane() {
+        let mut checked = 0;
+        for kernel in Kernel::available() {
+            match kernel {
+                Kernel::Avx512(cpu) => cpu.run(LanesMatchScalar),
+                Kernel::Avx2(cpu) => cpu.run(LanesMatchScalar),
+                Kernel::Scalar => continue,
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, Kernel::available().len() - 1);
     }
 }
