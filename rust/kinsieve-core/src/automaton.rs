@@ -190,7 +190,8 @@ impl Automaton {
         seed: u64,
     ) -> Result<Automaton> {
         validate_bond_probabilities(probabilities, lattice.height())?;
-        if let Some(&bad) = watched.iter().find(|&&b| b + 1 >= lattice.height()) {
+        // bonds are 0..height - 1 (height is at least 2); `b + 1` would overflow on usize::MAX
+        if let Some(&bad) = watched.iter().find(|&&b| b >= lattice.height() - 1) {
             return Err(Error::invalid(
                 "watched",
                 format!("bond {bad} does not exist in {} rows", lattice.height()),

@@ -133,3 +133,14 @@ fn write_word(lattice: &mut Lattice, word: usize, rows: &[u64]) {
         }
     }
 }
+
+#[test]
+fn watched_bonds_beyond_the_lattice_are_refused() {
+    let lattice = Lattice::new(4, 10).unwrap();
+    let p = [0.5; 3];
+    assert!(Automaton::new(lattice.clone(), &p, &[0, 2], 0, 1).is_ok());
+    for bad in [3, usize::MAX] {
+        let err = Automaton::new(lattice.clone(), &p, &[bad], 0, 1).unwrap_err();
+        assert!(err.to_string().contains("watched"), "{err}");
+    }
+}
