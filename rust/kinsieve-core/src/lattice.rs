@@ -5,9 +5,10 @@
 //! separate words: a *column word* holds 64 columns of one class (lane = bit), one `u64` per row,
 //! and every lane of a column word always does the same thing. Column `x` lives in class `x % 2`,
 //! at lane `(x / 2) % 64` of that class's word `(x / 2) / 64`. Column words are stored one after
-//! another (`height` words each, row 0 first), so a column word is one contiguous slice that a
-//! thread owns for a whole chunk of steps. Lanes past the last column hold large particles
-//! (0 bits) and therefore never move.
+//! another (`height` words each, row 0 first), the even class's words before the odd class's,
+//! so each class is one contiguous run that a kernel cuts into groups of 1, 4 or 8 column
+//! words, each owned by one thread for a whole chunk of steps. Lanes past the last column hold
+//! large particles (0 bits) and therefore never move.
 
 use crate::bitmatrix::BitMatrix;
 use crate::error::{Error, Result};

@@ -2,8 +2,9 @@
 //!
 //! A run advances the automaton chunk by chunk. Between chunks it hands control to the caller's
 //! progress callback (which may stop the run) and checks whether the answer is already known:
-//! every gate passed, or no column able to change any more. Results never depend on the chunk
-//! size or the number of threads.
+//! every gate passed, or no column able to change any more. A chunk's length follows the
+//! kernel's width and the size of its tallies (see `chunk_steps`); results never depend on
+//! the chunk size, the number of threads or the kernel.
 
 use std::ops::ControlFlow;
 use std::sync::{Arc, Mutex, OnceLock, PoisonError};
