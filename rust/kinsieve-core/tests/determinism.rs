@@ -71,6 +71,10 @@ fn golden_values_pin_the_random_streams() {
     );
 }
 
+/// At 700 columns each class has 6 column words: the AVX2 kernel advances one full group of 4
+/// in lockstep, but every AVX-512 group is short and runs word by word, so this pins the
+/// AVX-512 kernel's dispatch only. Its full groups are held to the scalar kernel bit for bit
+/// in `tests/kernels.rs` (every case there has at least 8 words per class).
 #[test]
 fn golden_values_hold_for_every_kernel() {
     for kernel in Kernel::available() {

@@ -6,10 +6,12 @@
 
 use std::ops::ControlFlow;
 
+use kinsieve_core::lattice::LANES;
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::rng::mix64;
 use kinsieve_core::run::{run, RunPlan};
+use kinsieve_core::simd::MAX_WIDTH;
 use kinsieve_core::simulate::contaminant_layer;
 use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, RunRecord, Start};
 
@@ -70,6 +72,9 @@ fn outcome(case: &Case, kernel: Kernel) -> Outcome {
 }
 
 fn check_every_kernel(case: Case) {
+    // at least one full group of the widest kernel per class, or it would only run word by word
+    let columns_per_group = 2 * LANES * MAX_WIDTH;
+    assert!(case.lattice.columns() >= columns_per_group, "{}", case.name);
     let scalar = outcome(&case, Kernel::Scalar);
     for kernel in Kernel::available() {
         let other = outcome(&case, kernel);
