@@ -9,12 +9,7 @@ use kinsieve_core::continuum::{self, Closure, Config, Scheme, Solver, STEADY_SEA
 
 /// Most time steps the solver may take on a request beyond the budget before refusing it.
 fn search_steps(cfg: &Config, cells: usize) -> u64 {
-    let stages = match cfg.scheme {
-        Scheme::Godunov => 1,
-        Scheme::Muscl => 2,
-        Scheme::Weno5 => 3,
-    };
-    STEADY_SEARCH_UPDATES / (stages * cells as u64)
+    STEADY_SEARCH_UPDATES / (cfg.scheme.stages() * cells as u64)
 }
 
 /// L1 distance from the fully segregated column holding `phi0` of small at the bottom.

@@ -90,6 +90,15 @@ impl Scheme {
             })
     }
 
+    /// Runge–Kutta stages per time step: the cell updates of one step are cells × stages.
+    pub fn stages(self) -> u64 {
+        match self {
+            Scheme::Godunov => 1,
+            Scheme::Muscl => 2,
+            Scheme::Weno5 => 3,
+        }
+    }
+
     /// The CFL number used when none is given: `Δτ max|F'| / h`.
     pub fn default_cfl(self) -> f64 {
         match self {
@@ -356,12 +365,7 @@ impl Solver {
 
     /// Cell updates of one time step: cells × Runge–Kutta stages.
     fn updates_per_step(&self) -> u64 {
-        let stages = match self.scheme {
-            Scheme::Godunov => 1,
-            Scheme::Muscl => 2,
-            Scheme::Weno5 => 3,
-        };
-        stages * self.phi.len() as u64
+        self.scheme.stages() * self.phi.len() as u64
     }
 
     /// Cell updates needed to reach `target` from the current τ by stepping.
@@ -407,7 +411,7 @@ impl Solver {
                 self.tau,
                 self.dt_max,
                 self.phi.len(),
-                self.updates_per_step() / self.phi.len() as u64,
+                self.scheme.stages(),
                 self.tau
             ),
         )
