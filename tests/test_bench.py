@@ -4,28 +4,39 @@ import contextlib
 import csv
 import io
 import itertools
+import sys
 
 import numpy as np
 import pytest
 
 from kinsieve import bench
 from kinsieve.cli import main
+from kinsieve.peers import pyclaw as pyclaw_peer
 
 CONVERGING = ("automaton", "numpy_automaton", "godunov", "muscl", "weno5")
 
 
+def _block_pyclaw(patch: pytest.MonkeyPatch) -> None:
+    """Make clawpack unimportable (``import`` raises ImportError), as if not installed."""
+    for module in ("clawpack", "clawpack.pyclaw", "clawpack.riemann"):
+        patch.setitem(sys.modules, module, None)
+
+
 @pytest.fixture(scope="module")
 def bench_run(tmp_path_factory):
-    """One quick bench through the command line: its CSV rows and what it wrote to stderr."""
+    """One quick bench through the command line, with PyClaw made unimportable (the skip path
+    runs whether or not clawpack is installed): its CSV rows, stderr and bench.md."""
     out = tmp_path_factory.mktemp("bench")
     stderr = io.StringIO()
-    with contextlib.redirect_stderr(stderr):
+    with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stderr(stderr):
+        _block_pyclaw(patch)
         assert main(["bench", "--quick", "--progress", "--out", str(out)]) == 0
+        report = (out / "bench.md").read_text()
     with open(out / "speed_vs_error.csv", newline="") as handle:
         table = list(csv.DictReader(handle))
     assert (out / "pareto.png").stat().st_size > 10_000
-    assert "speed against error" in (out / "bench.md").read_text()
-    return table, stderr.getvalue()
+    assert "speed against error" in report
+    return table, stderr.getvalue(), report
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +44,9 @@ def rows(bench_run):
     return bench_run[0]
 
 
-def test_progress_bar_counts_every_measurement(bench_run):
-    table, stderr = bench_run
+def test_progress_bar_counts_every_measurement(bench_run, monkeypatch):
+    table, stderr, _ = bench_run
+    _block_pyclaw(monkeypatch)  # as in the run
     # the total is counted up front from the sizes, so it must equal the rows measured
     total = 2 * bench.Sizes.for_mode(quick=True).measurements_per_scene()
     assert len(table) == total
@@ -59,9 +71,42 @@ def test_progress_flags_reach_the_bench(monkeypatch, tmp_path, flags, progress):
 
 
 def test_every_method_is_measured_on_both_scenes(rows):
+    ours = set(bench.METHODS) - set(pyclaw_peer.METHODS)
     for scene in bench.SCENES:
-        assert {r["method"] for r in rows if r["scene"] == scene} == set(bench.METHODS)
+        assert {r["method"] for r in rows if r["scene"] == scene} == ours
     assert all(float(r["seconds"]) > 0 for r in rows)
+
+
+def test_a_missing_pyclaw_is_skipped_with_how_to_install_it(bench_run):
+    _, _, report = bench_run
+    assert "PyClaw was skipped: clawpack is not installed" in report
+    assert "apt-get install gfortran" in report
+    assert 'pip install "kinsieve[peers]"' in report
+
+
+def test_every_method_has_its_own_colour():
+    colours = [bench.method_colour(m) for m in bench.METHODS]
+    assert len(set(colours)) == len(bench.METHODS)
+
+
+def test_pyclaw_first_order_converges_like_our_godunov():
+    pytest.importorskip("clawpack.pyclaw")
+    sizes = bench.Sizes(
+        columns=(2**6,),
+        numpy_columns=(),
+        cells=(100, 200, 400),
+        closure_cells=(),
+        fd_cells=(),
+        repeats=1,
+    )
+    scene = bench.SceneBench("constant", sizes, seed=1)
+    peer = {r.size: r.l1_error for r in pyclaw_peer.rows(scene) if r.method == "pyclaw_classic1"}
+    ours = {r.size: r.l1_error for r in scene.measurements() if r.method == "godunov"}
+    # shocks only: first order, the error halves as the cells double (as ours does) ...
+    assert all(1.6 < peer[n] / peer[2 * n] < 2.5 for n in (100, 200)), peer
+    assert all(1.6 < ours[n] / ours[2 * n] < 2.5 for n in (100, 200)), ours
+    # ... and is within a factor 2 of our Godunov's at the same cells
+    assert all(0.5 < peer[n] / ours[n] < 2.0 for n in sizes.cells), (peer, ours)
 
 
 @pytest.mark.parametrize("scene", list(bench.SCENES))

@@ -19,6 +19,10 @@ same process, so its seconds can be set against its error and against its peers'
 * ``continuum_finite_depth``: the exact-current continuum at the scene's 200 rows
   (``height=``, :mod:`kinsieve.finite_depth`), which predicts what is left: the finite-depth
   smearing of the automaton's ensemble mean.
+* ``pyclaw_classic1``, ``pyclaw_classic2_mc``, ``pyclaw_sharpclaw``: the optional peer,
+  Clawpack's PyClaw on the same mean-field problem at the same cells, against the same
+  reference (:mod:`kinsieve.peers.pyclaw`); skipped, with a note in ``bench.md``, when
+  clawpack is not installed.
 
 Each time is the median of several repeats. Figures are comparable only within one run.
 """
@@ -45,6 +49,7 @@ from ._io import save_figure, save_text
 from ._progress import progress_bar, progress_flag
 from .automaton import initial_lattice, simulate
 from .baselines import finite_difference, numpy_automaton
+from .peers import pyclaw as pyclaw_peer
 from .profiles import bond_probabilities, display_name, shape_values
 
 
@@ -87,6 +92,7 @@ METHODS = (
     "continuum_mean_field",
     "continuum_automaton",
     "continuum_finite_depth",
+    *pyclaw_peer.METHODS,
 )
 #: The price of the closure: (method, closure, at the automaton's finite depth?). Each
 #: closure's N → ∞ limit, and the exact current at the scene's own number of rows.
@@ -116,6 +122,7 @@ class Sizes:
             + len(SCHEMES) * len(self.cells)
             + len(self.fd_cells)
             + len(CLOSURE_VARIANTS) * len(self.closure_cells)
+            + (len(pyclaw_peer.METHODS) * len(self.cells) if pyclaw_peer.missing() is None else 0)
         )
 
     @classmethod
@@ -216,6 +223,8 @@ class SceneBench:
         yield from self._continuum_rows()
         yield from self._finite_difference_rows()
         yield from self._closure_rows()
+        if pyclaw_peer.missing() is None:
+            yield from pyclaw_peer.rows(self)
 
     # -- the automaton and its peer ------------------------------------------------------
     def _start(self, columns: int, seed: int) -> np.ndarray:
@@ -236,7 +245,7 @@ class SceneBench:
         )
         return compare.pair_rows(run.phi[-1])[0]
 
-    def _row(
+    def row(
         self,
         method: str,
         name: str,
@@ -265,7 +274,7 @@ class SceneBench:
             seconds, pairs = timed(
                 self.sizes.repeats, partial(self._automaton_pairs, start, self.seed + i)
             )
-            yield self._row(
+            yield self.row(
                 "automaton",
                 "columns",
                 columns,
@@ -288,7 +297,7 @@ class SceneBench:
                 return compare.pair_rows(phi[-1])[0]
 
             seconds, pairs = timed(self.sizes.repeats, peer)
-            yield self._row(
+            yield self.row(
                 "numpy_automaton",
                 "columns",
                 columns,
@@ -298,7 +307,7 @@ class SceneBench:
             )
 
     # -- continuum against the closed form -------------------------------------------------
-    def _continuum_reference(self, cells: int) -> tuple[np.ndarray, str]:
+    def continuum_reference(self, cells: int) -> tuple[np.ndarray, str]:
         """The mean-field solution on ``cells`` cells: exact cell averages where a closed form
         exists (constant f), else a WENO5 solution 4× finer than the finest grid."""
         if self.profile == "simple":
@@ -330,16 +339,16 @@ class SceneBench:
                 seconds, sol = timed(
                     self.sizes.repeats, partial(self._solve, scheme, cells, "mean_field")
                 )
-                target, reference = self._continuum_reference(cells)
-                yield self._row(scheme, "cells", cells, seconds, l1(sol.phi[-1], target), reference)
+                target, reference = self.continuum_reference(cells)
+                yield self.row(scheme, "cells", cells, seconds, l1(sol.phi[-1], target), reference)
 
     def _finite_difference_rows(self) -> Iterator[Measurement]:
         for cells in self.sizes.fd_cells:
             g = shape_values(self.profile, np.arange(1, cells) / cells)
             start = np.full(cells, self.phi0)
             seconds, phi = timed(self.sizes.repeats, partial(_final_profile, start, g, self.tau))
-            target, reference = self._continuum_reference(cells)
-            yield self._row(
+            target, reference = self.continuum_reference(cells)
+            yield self.row(
                 "finite_difference",
                 "cells",
                 cells,
@@ -359,7 +368,7 @@ class SceneBench:
                     self.sizes.repeats, partial(self._solve, "weno5", cells, closure, height)
                 )
                 pairs = compare.onto_pairs(sol, self.height)[-1]
-                yield self._row(
+                yield self.row(
                     method,
                     "cells",
                     cells,
@@ -420,9 +429,13 @@ def to_csv(rows: list[Measurement]) -> str:
 DIVERGED_L1 = 1.0
 
 
+#: One colour per method of :data:`METHODS`, in order: matplotlib's ten, then two more.
+COLOURS = (*(f"C{i}" for i in range(10)), "black", "darkgoldenrod")
+
+
 def method_colour(method: str) -> str:
     """The one colour of ``method`` in every panel (fixed by its place in :data:`METHODS`)."""
-    return f"C{METHODS.index(method)}"
+    return COLOURS[METHODS.index(method)]
 
 
 def _diverged(row: Measurement) -> bool:
@@ -520,7 +533,15 @@ def report_markdown(rows: list[Measurement], quick: bool, elapsed: float) -> str
                 f"{r.reference} | {r.note} |"
             )
         lines += ["", *_speedups(rows, scene), ""]
-    return "\n".join(lines) + "\n"
+    return "\n".join([*lines, *_peer_note()]) + "\n"
+
+
+def _peer_note() -> list[str]:
+    """Whether the optional PyClaw peer ran, and how to add it when it did not."""
+    reason = pyclaw_peer.missing()
+    if reason is None:
+        return ["PyClaw ran as a peer: the same mean-field problem in x = 1 - ζ (traffic_vc)."]
+    return [f"PyClaw was skipped: {reason}. To include it: {pyclaw_peer.INSTALL}."]
 
 
 def _speedups(rows: list[Measurement], scene: str) -> list[str]:

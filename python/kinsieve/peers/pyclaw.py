@@ -1,0 +1,120 @@
+"""PyClaw (Clawpack) as a peer of the continuum solvers in ``kinsieve bench``.
+
+The mean-field equation ``∂φ/∂τ = ∂/∂ζ (g φ(1-φ))`` is, in x = 1 - ζ, the variable-coefficient
+traffic equation ``q_t + (u q(1-q))_x = 0`` with u(x) = g(1 - x), which Clawpack's ``traffic_vc``
+Riemann solver handles (u in each cell's aux). The walls need no flux: the ghost cells copy the
+interior state and carry u = 0, so every Riemann problem at a wall has zero flux and no wave.
+
+Clawpack is optional (``pip install "kinsieve[peers]"``, which compiles Fortran: it needs
+``apt-get install gfortran`` first); :func:`missing` says why it cannot run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from functools import partial
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..profiles import shape_values
+
+if TYPE_CHECKING:
+    from ..bench import Measurement, SceneBench
+
+#: The peer's methods (rows of ``speed_vs_error.csv``), each with its solver settings.
+METHODS = ("pyclaw_classic1", "pyclaw_classic2_mc", "pyclaw_sharpclaw")
+
+#: How to install the peer, for the report's skip note.
+INSTALL = 'apt-get install gfortran, then pip install "kinsieve[peers]" (clawpack)'
+
+
+def missing() -> str | None:
+    """Why PyClaw cannot run here (``None`` when it can)."""
+    try:
+        from clawpack import pyclaw, riemann  # noqa: F401
+    except ImportError as error:
+        return f"clawpack is not installed ({error})"
+    return None
+
+
+def final_profile(method: str, cells: int, profile: str, phi0: float, tau: float) -> np.ndarray:
+    """φ at ``tau`` on ``cells`` equal cells of ζ in [0, 1] (bottom first), solved by PyClaw.
+
+    Parameters
+    ----------
+    method
+        One of :data:`METHODS`.
+    cells
+        Number of cells.
+    profile
+        A named shape g (:data:`kinsieve.profiles` names).
+    phi0
+        Uniform starting concentration.
+    tau
+        Final time.
+    """
+    claw = _controller(_solver(method), cells, profile, phi0, tau)
+    claw.run()
+    q = claw.frames[-1].q[0]
+    return np.ascontiguousarray(q[::-1])  # x = 1 - ζ: PyClaw's first cell is the top
+
+
+def _solver(method: str) -> Any:
+    from clawpack import pyclaw, riemann
+
+    if method == "pyclaw_sharpclaw":
+        solver = pyclaw.SharpClawSolver1D(riemann.traffic_vc_1D)
+    else:
+        solver = pyclaw.ClawSolver1D(riemann.traffic_vc_1D)
+        if method == "pyclaw_classic1":
+            solver.order = 1
+        elif method == "pyclaw_classic2_mc":
+            solver.order = 2
+            solver.limiters = pyclaw.limiters.tvd.MC
+        else:
+            raise ValueError(f"method must be one of {METHODS}; got {method!r}")
+    solver.bc_lower[0] = solver.bc_upper[0] = pyclaw.BC.extrap
+    solver.aux_bc_lower[0] = solver.aux_bc_upper[0] = pyclaw.BC.custom
+    solver.user_aux_bc_lower = solver.user_aux_bc_upper = _still_beyond_the_walls
+    return solver
+
+
+def _still_beyond_the_walls(
+    state: Any, dim: Any, t: float, qbc: np.ndarray, auxbc: np.ndarray, num_ghost: int
+) -> None:
+    """u = 0 in every ghost cell (both walls: the upper call sees the same array)."""
+    auxbc[:, :num_ghost] = 0.0
+    auxbc[:, -num_ghost:] = 0.0
+
+
+def _controller(solver: Any, cells: int, profile: str, phi0: float, tau: float) -> Any:
+    from clawpack import pyclaw
+
+    x = pyclaw.Dimension(0.0, 1.0, cells, name="x")
+    domain = pyclaw.Domain([x])
+    state = pyclaw.State(domain, num_eqn=1, num_aux=1)
+    state.aux[0, :] = shape_values(profile, 1.0 - x.centers)
+    state.q[0, :] = phi0
+    solver.dt_initial = 0.5 / cells  # wave speeds are at most max|u| ≤ 1
+    claw = pyclaw.Controller()
+    claw.solution = pyclaw.Solution(state, domain)
+    claw.solver = solver
+    claw.tfinal = tau
+    claw.num_output_times = 1
+    claw.output_format = None
+    claw.keep_copy = True
+    claw.verbosity = 0
+    return claw
+
+
+def rows(bench: SceneBench) -> Iterator[Measurement]:
+    """PyClaw's rows for one scene, at the cells of our schemes, timed and measured like them."""
+    from ..bench import l1, timed
+
+    for method in METHODS:
+        for cells in bench.sizes.cells:
+            solve = partial(final_profile, method, cells, bench.profile, bench.phi0, bench.tau)
+            seconds, phi = timed(bench.sizes.repeats, solve)
+            target, reference = bench.continuum_reference(cells)
+            yield bench.row(method, "cells", cells, seconds, l1(phi, target), reference)
