@@ -90,7 +90,7 @@ def test_every_method_has_its_own_colour():
 
 
 def test_pyclaw_first_order_converges_like_our_godunov():
-    pytest.importorskip("clawpack.pyclaw")
+    pytest.importorskip("clawpack")  # the peer imports clawpack.pyclaw away from its log file
     sizes = bench.Sizes(
         columns=(2**6,),
         numpy_columns=(),

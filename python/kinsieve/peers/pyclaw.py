@@ -11,6 +11,11 @@ Clawpack is optional (``pip install "kinsieve[peers]"``, which compiles Fortran:
 
 from __future__ import annotations
 
+import contextlib
+import logging
+import sys
+import tempfile
+import warnings
 from collections.abc import Iterator
 from functools import partial
 from typing import TYPE_CHECKING, Any
@@ -32,10 +37,38 @@ INSTALL = 'apt-get install gfortran, then pip install "kinsieve[peers]" (clawpac
 def missing() -> str | None:
     """Why PyClaw cannot run here (``None`` when it can)."""
     try:
-        from clawpack import pyclaw, riemann  # noqa: F401
+        _clawpack()
     except ImportError as error:
         return f"clawpack is not installed ({error})"
     return None
+
+
+def _clawpack() -> tuple[Any, Any]:
+    """PyClaw and its Riemann solvers.
+
+    PyClaw's first import configures logging: a ``pyclaw.log`` in the working folder (made in
+    a scratch folder instead, so that a bench leaves nothing beside its report), handlers on
+    the root logger (removed again: the process's logging is not PyClaw's) and a syslog
+    socket it never uses (its ResourceWarning silenced).
+    """
+    if "clawpack.pyclaw" in sys.modules:
+        from clawpack import pyclaw, riemann
+
+        return pyclaw, riemann
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
+    with (
+        tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as scratch,
+        contextlib.chdir(scratch),
+        warnings.catch_warnings(),
+    ):
+        warnings.simplefilter("ignore", ResourceWarning)
+        try:
+            from clawpack import pyclaw, riemann
+        finally:
+            root.handlers[:] = handlers
+            root.setLevel(level)
+    return pyclaw, riemann
 
 
 def final_profile(method: str, cells: int, profile: str, phi0: float, tau: float) -> np.ndarray:
@@ -61,7 +94,7 @@ def final_profile(method: str, cells: int, profile: str, phi0: float, tau: float
 
 
 def _solver(method: str) -> Any:
-    from clawpack import pyclaw, riemann
+    pyclaw, riemann = _clawpack()
 
     if method == "pyclaw_sharpclaw":
         solver = pyclaw.SharpClawSolver1D(riemann.traffic_vc_1D)
@@ -89,7 +122,7 @@ def _still_beyond_the_walls(
 
 
 def _controller(solver: Any, cells: int, profile: str, phi0: float, tau: float) -> Any:
-    from clawpack import pyclaw
+    pyclaw, _ = _clawpack()
 
     x = pyclaw.Dimension(0.0, 1.0, cells, name="x")
     domain = pyclaw.Domain([x])
