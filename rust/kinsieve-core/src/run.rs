@@ -22,9 +22,14 @@ use crate::observe::{record_steps, Gates};
 /// stays in cache for many steps and the per-chunk costs stay small.
 const CHUNK_SITE_UPDATES: u64 = 1 << 27;
 
-/// Largest chunk in steps: bounds the per-chunk flux tally and how far a run overshoots the
-/// step at which its answer became known.
-const MAX_CHUNK_STEPS: u64 = 256;
+/// Largest chunk in steps when gates are watched: bounds the per-chunk flux tally and how far a
+/// run overshoots the step at which its gates settled.
+const MAX_GATED_CHUNK_STEPS: u64 = 256;
+
+/// Largest chunk in steps without gates: only the work bound matters then (a frozen lattice
+/// costs next to nothing per step), but a tiny lattice must still come back for Ctrl-C often.
+/// Fewer chunks mean fewer thread hand-offs and lockstep regroupings per run.
+const MAX_CHUNK_STEPS: u64 = 4096;
 
 /// Largest tally (fluxes and records of one chunk) a worker fills, in bytes, unless a single
 /// step needs more; every worker of a chunk fills one.
@@ -208,7 +213,12 @@ fn chunk_steps(
     record_every: u64,
 ) -> u64 {
     let work = CHUNK_SITE_UPDATES * kernel.width() as u64;
-    let mut steps = (work / (height as u64 * columns as u64).max(1)).clamp(1, MAX_CHUNK_STEPS);
+    let most = if watched > 0 {
+        MAX_GATED_CHUNK_STEPS
+    } else {
+        MAX_CHUNK_STEPS
+    };
+    let mut steps = (work / (height as u64 * columns as u64).max(1)).clamp(1, most);
     while steps > 1 && tally_bytes(steps, height, watched, record_every) > TALLY_BYTES as u128 {
         steps /= 2;
     }
@@ -294,7 +304,13 @@ mod tests {
         assert!(steps < 8, "{steps}");
         // one step that alone is larger than the budget still runs
         assert_eq!(chunk_steps(10_000_000, 1, Kernel::Scalar, 9_999_999, 1), 1);
-        // ordinary lattices keep the chunk the work asks for
+        // ordinary lattices keep the chunk the work asks for, at most 256 steps with gates
         assert_eq!(chunk_steps(200, 1024, Kernel::Scalar, 199, 1), 256);
+        assert_eq!(chunk_steps(200, 1024, Kernel::Scalar, 0, 1000), 655);
+        // without gates a tiny lattice still comes back between chunks
+        assert_eq!(
+            chunk_steps(2, 1, Kernel::Scalar, 0, 1 << 20),
+            MAX_CHUNK_STEPS
+        );
     }
 }
