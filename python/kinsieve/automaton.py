@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _core, _validate, plotting
+from ._arrays import readonly
 from ._progress import progress_bar
 from ._repr import summary
 from .profiles import Profile, bond_probabilities, describe, display_name
@@ -307,12 +308,12 @@ def simulate(
     counts = out["row_counts"]
     record_steps = out["steps"]
     return Run(
-        phi=_frozen(counts / columns),
-        steps=_frozen(record_steps),
-        tau=_frozen(k * record_steps / (2.0 * height)),
-        zeta=_frozen((np.arange(height) + 0.5) / height),
-        lattice=_frozen(out["lattice"]) if keep_lattice else None,
-        probabilities=_frozen(probabilities),
+        phi=readonly(counts / columns),
+        steps=readonly(record_steps),
+        tau=readonly(k * record_steps / (2.0 * height)),
+        zeta=readonly((np.arange(height) + 0.5) / height),
+        lattice=readonly(out["lattice"]) if keep_lattice else None,
+        probabilities=readonly(probabilities),
         height=height,
         columns=columns,
         phi0=phi0,
@@ -330,9 +331,3 @@ def simulate(
         threads=n_threads,
         kernel=str(out["kernel"]),
     )
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    """Mark a result array read-only, so a Run cannot be changed behind its back."""
-    array.flags.writeable = False
-    return array

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _core, _validate, plotting
+from ._arrays import readonly
 from ._repr import summary
 from .profiles import PROFILE_NAMES, Profile, describe, display_name, frequencies
 
@@ -242,11 +243,11 @@ def solve(
         centres = 0.5 * (edges[:-1] + edges[1:])
     return Solution(
         phi=phi,
-        tau=_frozen(times),
-        zeta=_frozen(centres),
-        edges=_frozen(edges),
-        weights=_frozen(np.diff(psi_edges)),
-        frequencies=_frozen(frequencies),
+        tau=readonly(times),
+        zeta=readonly(centres),
+        edges=readonly(edges),
+        weights=readonly(np.diff(psi_edges)),
+        frequencies=readonly(frequencies),
         phi0=phi0,
         profile=label,
         velocity=velocity_label,
@@ -411,9 +412,3 @@ def _initial(
         raise ValueError("init array values must lie in [0, 1]")
     mean = float(start @ np.diff(psi_edges) / psi_edges[-1])
     return start, "array", mean
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array = np.asarray(array)
-    array.flags.writeable = False
-    return array

@@ -90,6 +90,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import _validate
+from ._arrays import readonly
 from .exact import tasep_current
 from .profiles import Profile
 
@@ -215,8 +216,8 @@ def solve(
         out = _sharp_start(setup, start, times, height)
     return dataclasses.replace(
         base,
-        phi=continuum._frozen(out),
-        tau=continuum._frozen(times),
+        phi=readonly(out),
+        tau=readonly(times),
         elapsed=time.perf_counter() - began,
     )
 

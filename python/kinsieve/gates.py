@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _core, _validate
+from ._arrays import readonly
 from ._progress import progress_bar
 from ._repr import summary
 from .automaton import steps_for_length
@@ -554,8 +555,8 @@ def _continuum(gates: np.ndarray, *, cells: int | None, rtol: float, **options: 
     tau = np.maximum(estimate, 0.0)
     return dataclasses.replace(
         fine,
-        tau=_frozen(tau),
-        steps=_frozen(tau * 2.0 * fine.height / fine.k),
+        tau=readonly(tau),
+        steps=readonly(tau * 2.0 * fine.height / fine.k),
         elapsed=time.perf_counter() - began,
     )
 
@@ -701,10 +702,10 @@ def _result(
         layer_text=layer_text,
     )
     return GateResult(
-        gates=_frozen(gates.copy()),
-        steps=_frozen(step_times),
-        tau=_frozen(tau),
-        reachable=_frozen(reachable),
+        gates=readonly(gates.copy()),
+        steps=readonly(step_times),
+        tau=readonly(tau),
+        reachable=readonly(reachable),
         notes=notes,
         stop=stop,
         **fields,
@@ -731,11 +732,6 @@ def _refined_crossing(
     fine_phi = solve(phi[i - 1], fine)
     values = fraction_past(fine_phi, np.array([gate]), species)[:, 0]
     return first_crossing(fine, values, passed)
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.flags.writeable = False
-    return array
 
 
 __all__ = ["GateResult", "fraction_past", "gate_times", "layer_profile", "max_past"]
