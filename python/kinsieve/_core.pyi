@@ -117,6 +117,13 @@ def continuum_solve(
 def shape_values(name: str, zeta: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """g(ζ) of a named shape."""
 
+def balanced_margins(
+    height: int, columns: int, phi0: float
+) -> tuple[npt.NDArray[np.uint64], npt.NDArray[np.uint64]]:
+    """Row sums and column sums of the balanced start of a ``height × columns`` lattice at
+    small fraction ``phi0``, the larger sums listed first (the initialiser places them on
+    uniformly random lines)."""
+
 def bond_heights(height: int, seed_compat: bool) -> npt.NDArray[np.float64]:
     """Height ζ at which each of the ``height - 1`` bonds is evaluated."""
 

@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod automaton;
 mod continuum;
 mod error;
+mod init;
 mod profile;
 mod progress;
 
@@ -27,6 +28,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(automaton::check_run_memory, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::available_kernels, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::continuum_solve, m)?)?;
+    m.add_function(wrap_pyfunction!(init::balanced_margins, m)?)?;
     m.add_function(wrap_pyfunction!(profile::shape_values, m)?)?;
     m.add_function(wrap_pyfunction!(profile::bond_heights, m)?)?;
     m.add_function(wrap_pyfunction!(profile::seed_run_length, m)?)?;
