@@ -499,3 +499,6 @@ def _positive(name: str, value: float) -> float:
     if value <= 0.0:
         raise ValueError(f"{name} must be > 0, got {value}")
     return value
+
+
+from .exact_mixture import *  # noqa: E402, F403  (mixtures and remixing, re-exported)
