@@ -129,6 +129,12 @@ def test_remix_arguments_are_checked():
         exact.remix_stationary(10, phi0=0.5, profile="plug", remix=0.0)
     with pytest.raises(ValueError, match="sieve"):
         exact.remix_stationary(10, phi0=0.5, remix=0.2, sieve=1.5)
+    with pytest.raises(ValueError, match="sieve"):
+        exact.remix_stationary(10, phi0=0.5, remix=0.2, sieve=np.ones((3, 3)))
+    as_array = exact.remix_stationary(10, phi0=0.5, remix=0.2, sieve=[[0.0, 0.4], [0.0, 0.0]])
+    np.testing.assert_array_equal(
+        as_array, exact.remix_stationary(10, phi0=0.5, remix=0.2, sieve=0.4)
+    )
     with pytest.raises(TypeError, match="height"):
         exact.remix_stationary(10.0, phi0=0.5, remix=0.2)
     with pytest.raises(ValueError, match="columns"):

@@ -75,7 +75,7 @@ def remix_stationary(
     profile: profiles.Profile = "simple",
     k: float = 0.5,
     remix: float,
-    sieve: float = 1.0,
+    sieve: float | np.ndarray = 1.0,
 ) -> np.ndarray:
     r"""Exact long-time row fractions of small particles of the remixing automaton.
 
@@ -129,7 +129,8 @@ def remix_stationary(
     remix
         q in [0, 1] with f_h·s + q ≤ 1 on every bond.
     sieve
-        s in [0, 1], the sieve entry [0, 1] of the pair (small above large).
+        s in [0, 1], or a 2 × 2 sieve array whose entry [0, 1] is s (the pair small above
+        large).
 
     Returns
     -------
@@ -191,6 +192,13 @@ def remix_diffusivity(height: int, *, k: float, remix: float) -> float:
     measure's logit falls by log(1 + f s/q) per row, the continuum's by f s/q; they agree
     when f s/q = Pe/N → 0, with an error O(1/N)).
 
+    The lattice adds a diffusion of its own that this D leaves out: at the bond's midpoint
+    φ̄, ``φ_{h+1}(1 - φ_h) = φ̄(1 - φ̄) + ½ ∂_h φ``, so the mean-field flux carries
+    ``(q + f s/2) ∂_h φ``. Its share is f s/(2q) = Pe/(2N), negligible in the continuum
+    limit; with it the zero-flux logit slope N f s/(q + f s/2) matches the exact
+    N log(1 + f s/q) to second order in f s/q. At fixed k and q (Pe ∝ N) the steady
+    interface is about 1/log(1 + f s/q) rows thick, so no continuum resolves it row by row.
+
     Parameters
     ----------
     height
@@ -242,12 +250,12 @@ def peclet(height: int, *, k: float, remix: float, sieve: float = 1.0, scale: fl
 
 
 def _remix_rates(
-    height: int, profile: profiles.Profile, k: float, remix: float, sieve: float
+    height: int, profile: profiles.Profile, k: float, remix: float, sieve: float | np.ndarray
 ) -> tuple[np.ndarray, float]:
     """f_h·s on every bond and q, checked: f_h·s + q is a probability on every bond."""
     k = exact._k(k)
     q = _validate.fraction("remix", remix)
-    s = _validate.fraction("sieve", sieve)
+    s = float(_sieve(sieve, 2)[0, 1]) if np.ndim(sieve) == 2 else _validate.fraction("sieve", sieve)
     segregation = profiles.bond_probabilities(profile, k, height, seed_compat=False) * s
     over = np.flatnonzero(segregation + q > 1.0)
     if over.size:
