@@ -12,6 +12,7 @@ __all__ = [
     "MAX_THREADS",
     "__version__",
     "available_kernels",
+    "balanced_margins",
     "bond_heights",
     "check_run_memory",
     "check_shape",
