@@ -253,11 +253,14 @@ def test_mixture_flux_reduces_to_binary_with_the_sieve_all_ones():
     np.testing.assert_allclose(flux[:3].sum(axis=0), not_largest * (1 - not_largest), rtol=1e-13)
 
 
+CLOSURES = [(None, "mean_field"), (GENERAL_SIEVE, "mean_field"), (None, "automaton")]
+
+
 @pytest.mark.parametrize("fractions", MIXTURES)
-@pytest.mark.parametrize("sieve", [None, GENERAL_SIEVE])
-def test_ternary_shocks_obey_jump_conditions_and_conserve_mass(fractions, sieve):
-    shocks = exact.ternary_shocks(fractions, sieve=sieve)
-    flux = exact.mixture_flux(shocks.states.T, sieve).T  # (5, 3)
+@pytest.mark.parametrize(("sieve", "closure"), CLOSURES)
+def test_ternary_shocks_obey_jump_conditions_and_conserve_mass(fractions, sieve, closure):
+    shocks = exact.ternary_shocks(fractions, sieve=sieve, closure=closure, k=0.7)
+    flux = exact.mixture_flux(shocks.states.T, sieve, closure=closure, k=0.7).T  # (5, 3)
     for i in range(4):
         jump = shocks.states[i + 1] - shocks.states[i]
         np.testing.assert_allclose(shocks.speeds[i] * jump, -(flux[i + 1] - flux[i]), atol=1e-14)
@@ -266,7 +269,9 @@ def test_ternary_shocks_obey_jump_conditions_and_conserve_mass(fractions, sieve)
         widths = np.diff(edges)
         assert np.all(widths >= -1e-15)
         np.testing.assert_allclose(widths @ shocks.states, fractions, atol=1e-14)
-        x = exact.ternary(np.linspace(0, 1, 201), tau, fractions, sieve=sieve)
+        x = exact.ternary(
+            np.linspace(0, 1, 201), tau, fractions, sieve=sieve, closure=closure, k=0.7
+        )
         np.testing.assert_allclose(x.sum(axis=0), 1.0, atol=1e-15)
         assert np.all((x >= 0.0) & (x <= 1.0))
 
@@ -288,6 +293,37 @@ def test_ternary_with_sieve_ones_is_two_binary_solutions(fractions):
     final = exact.ternary(zeta, 1.5, fractions)  # fully layered by size
     expected = np.stack([zeta < x0, (zeta >= x0) & (zeta < x0 + x1), zeta >= x0 + x1])
     np.testing.assert_allclose(final, expected, atol=1e-12)
+
+
+def test_mixture_flux_with_the_automaton_current():
+    x = np.random.default_rng(4).dirichlet([1, 1, 1, 1], size=50).T
+    auto = exact.mixture_flux(x, closure="automaton", k=0.5)
+    np.testing.assert_allclose(auto.sum(axis=0), 0.0, atol=1e-15)
+    np.testing.assert_allclose(auto[0], exact.flux(x[0], closure="automaton", k=0.5), rtol=1e-14)
+    assert np.all(np.abs(auto[0]) > np.abs(exact.mixture_flux(x)[0]))  # J exceeds mean field
+    # As k → 0 the exact current tends to mean field, so the partial-sum form must agree
+    # with the pairwise form (a check of both).
+    np.testing.assert_allclose(
+        exact.mixture_flux(x, closure="automaton", k=1e-7), exact.mixture_flux(x), atol=1e-7
+    )
+    with pytest.raises(ValueError, match="sieve all ones"):
+        exact.mixture_flux(x, GENERAL_SIEVE[[0, 1, 2, 2]][:, [0, 1, 2, 2]], closure="automaton")
+
+
+@pytest.mark.parametrize("fractions", MIXTURES)
+def test_ternary_with_the_automaton_current_is_two_binary_automata(fractions):
+    x0, x1, _ = fractions
+    k = 0.5
+    shocks = exact.ternary_shocks(fractions, closure="automaton", k=k)
+    zeta = np.random.default_rng(5).uniform(0, 1, 500)
+    for tau in (0.1, shocks.interaction_tau, 0.9, 1.5):
+        x = exact.ternary(zeta, tau, fractions, closure="automaton", k=k)
+        small = exact.homogeneous(zeta, tau, x0, closure="automaton", k=k)
+        not_large = exact.homogeneous(zeta, tau, x0 + x1, closure="automaton", k=k)
+        np.testing.assert_allclose(x[0], small, atol=1e-12)
+        np.testing.assert_allclose(x[0] + x[1], not_large, atol=1e-12)
+    mean_field = exact.ternary_shocks(fractions)
+    assert shocks.interaction_tau < mean_field.interaction_tau  # the exact current is faster
 
 
 def test_ternary_without_the_middle_size_is_the_binary_solution():

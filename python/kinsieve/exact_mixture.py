@@ -15,9 +15,11 @@ Remixing, two species
 
 Mixtures
     :func:`mixture_flux` is the mean-field multi-component flux of the rule (Gray & Ancey
-    2011); :func:`ternary_shocks` and :func:`ternary` the constant-f solution of three species
-    mixed homogeneously at τ = 0: five piecewise-constant layers separated by four shocks up
-    to their first interaction, and for all τ when the sieve is all ones.
+    2011), and with the sieve all ones also the automaton's exact current (every partial sum
+    of species is then a binary automaton); :func:`ternary_shocks` and :func:`ternary` the
+    constant-f solution of three species mixed homogeneously at τ = 0: five
+    piecewise-constant layers separated by four shocks up to their first interaction, and
+    for all τ when the sieve is all ones.
 
 Units are kinsieve's throughout: τ = k t / (2N) with t in half-steps, ζ in [0, 1], row i
 centred at (i + 0.5)/N, and the constant profile has g = 1 (f = k).
@@ -522,7 +524,13 @@ def _expit(x: np.ndarray | float) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 
-def mixture_flux(fractions: np.ndarray, sieve: np.ndarray | None = None) -> np.ndarray:
+def mixture_flux(
+    fractions: np.ndarray,
+    sieve: np.ndarray | None = None,
+    *,
+    closure: str = "mean_field",
+    k: float = 0.5,
+) -> np.ndarray:
     r"""Mean-field downward flux of each species of a mixture, constant profile (g = 1).
 
     **From the rule.** Across a bond the smaller u above the larger l swaps down with
@@ -546,6 +554,13 @@ def mixture_flux(fractions: np.ndarray, sieve: np.ndarray | None = None) -> np.n
     x = (0.35, 0.3, 0.35) with s01 = s12 = 0.7, s02 = 0.3 (speeds ±0.121i), where the
     continuum initial value problem is ill-posed.
 
+    **The automaton's own current** (``closure="automaton"``, sieve all ones only). Then
+    every partial sum y_i = x_0 + … + x_i (species up to i against the rest) is itself a
+    binary automaton, whose exact hydrodynamic flux is J(y_i; k)/k
+    (:func:`kinsieve.exact.flux`); so ``F_i = [J(y_i) - J(y_{i-1})]/k`` exactly, which for
+    mean field is the pairwise form above. For an uneven sieve no such reduction holds and
+    the automaton's current is not known in closed form.
+
     Parameters
     ----------
     fractions
@@ -553,6 +568,9 @@ def mixture_flux(fractions: np.ndarray, sieve: np.ndarray | None = None) -> np.n
     sieve
         ``(S, S)`` array; entry [u, l], u < l, in [0, 1]; other entries ignored (finite).
         None: all ones.
+    closure, k
+        ``"mean_field"`` or ``"automaton"`` (sieve all ones), and the frequency scale, as
+        in :func:`kinsieve.exact.flux`.
 
     Returns
     -------
@@ -562,8 +580,28 @@ def mixture_flux(fractions: np.ndarray, sieve: np.ndarray | None = None) -> np.n
     x = _validate.finite_array("fractions", fractions)
     if x.ndim == 0 or x.shape[0] < 2:
         raise ValueError(f"fractions must have a first axis of S >= 2 species, got {x.shape}")
-    coupling = _coupling(_sieve(sieve, x.shape[0]))
-    return x * np.tensordot(coupling, x, axes=(1, 0))
+    s = _sieve(sieve, x.shape[0])
+    if _closure(closure, s) == "automaton":
+        return _cumulative_flux(x, closure, exact._k(k))
+    return x * np.tensordot(_coupling(s), x, axes=(1, 0))
+
+
+def _cumulative_flux(x: np.ndarray, closure: str, k: float) -> np.ndarray:
+    """F_i = F(y_i) - F(y_{i-1}) with y_i the partial sums and F the binary flux."""
+    partial = np.clip(np.cumsum(x, axis=0), 0.0, 1.0)
+    binary = exact.flux(partial, closure=closure, k=k)
+    return np.diff(binary, axis=0, prepend=np.zeros((1, *x.shape[1:])))
+
+
+def _closure(closure: str, s: np.ndarray) -> str:
+    """The closure name, checked; the automaton's current needs the sieve all ones."""
+    closure = _validate.choice("closure", closure, exact.CLOSURES)
+    if closure == "automaton" and not _all_ones(s):
+        raise ValueError(
+            "closure='automaton' is exact only with the sieve all ones (each partial sum of "
+            "species is then a binary automaton); use closure='mean_field' for this sieve"
+        )
+    return closure
 
 
 @dataclass(frozen=True)
@@ -576,6 +614,8 @@ class TernaryShocks:
         ``(3,)`` the initial mixture (x0, x1, x2), smallest first.
     sieve
         ``(3, 3)`` the sieve used (entries [u, l], u < l).
+    closure
+        The flux: ``"mean_field"`` or ``"automaton"`` (:func:`mixture_flux`).
     states
         ``(5, 3)`` the layers from the bottom up: pure 0, the 0-1 mixture A, the initial
         mixture, the 1-2 mixture B, pure 2.
@@ -590,6 +630,7 @@ class TernaryShocks:
 
     fractions: np.ndarray
     sieve: np.ndarray
+    closure: str
     states: np.ndarray
     speeds: np.ndarray
     origins: np.ndarray
@@ -603,9 +644,13 @@ class TernaryShocks:
 
 
 def ternary_shocks(
-    fractions: tuple[float, float, float] | np.ndarray, *, sieve: np.ndarray | None = None
+    fractions: tuple[float, float, float] | np.ndarray,
+    *,
+    sieve: np.ndarray | None = None,
+    closure: str = "mean_field",
+    k: float = 0.5,
 ) -> TernaryShocks:
-    r"""States and shock speeds of three species mixed homogeneously, constant f, mean field.
+    r"""States and shock speeds of three species mixed homogeneously, constant f.
 
     The flux is :func:`mixture_flux`. At the base a pure layer of the smallest species
     forms under a layer A = (a, 1 - a, 0) free of the largest; at the surface a pure layer
@@ -637,6 +682,11 @@ def ternary_shocks(
     fraction removes its layers (zero-strength shocks are skipped when the first meeting is
     sought): with x1 = 0 the solution is the binary one of time scale s02, τ₁ = 1/s02.
 
+    **The automaton's current** (``closure="automaton"``, sieve all ones): the states are
+    those of the sieve all ones, A = (x0, 1 - x0, 0) and B = (0, x0 + x1, x2), and each
+    speed is the jump condition of that closure's :func:`mixture_flux` (the same for every
+    species); admissibility follows from the two binary problems it reduces to.
+
     Parameters
     ----------
     fractions
@@ -644,6 +694,8 @@ def ternary_shocks(
     sieve
         ``(3, 3)`` array, entries [u, l] for u < l in [0, 1] (others ignored, finite);
         None: all ones.
+    closure, k
+        As in :func:`mixture_flux`.
 
     Returns
     -------
@@ -651,17 +703,24 @@ def ternary_shocks(
     """
     x = _fractions(fractions, 3)
     s = _sieve(sieve, 3)
-    a_state, low_speeds = _base_layer(x, s)
-    b_state, high_speeds = _surface_layer(x, s)
-    states = np.array([[1.0, 0.0, 0.0], a_state, x, b_state, [0.0, 0.0, 1.0]])
-    speeds = np.array([*low_speeds, *high_speeds])
+    closure = _closure(closure, s)
+    if closure == "automaton":
+        states = _layers_of_ones(x)
+        flux = _cumulative_flux(states.T, closure, exact._k(k)).T
+        speeds = np.array([_jump_speed(states[i : i + 2], flux[i : i + 2]) for i in range(4)])
+    else:
+        a_state, low_speeds = _base_layer(x, s)
+        b_state, high_speeds = _surface_layer(x, s)
+        states = np.array([[1.0, 0.0, 0.0], a_state, x, b_state, [0.0, 0.0, 1.0]])
+        speeds = np.array([*low_speeds, *high_speeds])
+        for i in range(4):
+            _check_shock(states[i], states[i + 1], speeds[i], s, i)
     origins = np.array([0.0, 0.0, 1.0, 1.0])
-    for i in range(4):
-        _check_shock(states[i], states[i + 1], speeds[i], s, i)
     tau1, zeta1 = _first_meeting(states, speeds, origins)
     return TernaryShocks(
         fractions=readonly(x),
         sieve=readonly(s),
+        closure=closure,
         states=readonly(states),
         speeds=readonly(speeds),
         origins=readonly(origins),
@@ -676,15 +735,18 @@ def ternary(
     fractions: tuple[float, float, float] | np.ndarray,
     *,
     sieve: np.ndarray | None = None,
+    closure: str = "mean_field",
+    k: float = 0.5,
 ) -> np.ndarray:
-    """Fractions (x0, x1, x2)(ζ, τ) of a homogeneous ternary start, constant f, mean field.
+    """Fractions (x0, x1, x2)(ζ, τ) of a homogeneous ternary start, constant f.
 
     Up to the first shock interaction (:func:`ternary_shocks`) the five layers; after it,
     with the sieve all ones, the exact solution for every τ: x0 and x0 + x1 each evolve as
     the binary :func:`kinsieve.exact.homogeneous` solution (the flux reduction of
     :func:`mixture_flux`), so a pure layer of the middle size opens at τ₁ and the column is
-    fully layered (0 below x0, 1 up to x0 + x1, 2 above) at τ = 1. A sieve other than all
-    ones is refused after τ₁.
+    fully layered (0 below x0, 1 up to x0 + x1, 2 above) at τ = 1 (mean field; with the
+    automaton's current at the later of the two binary triple points). A sieve other than
+    all ones is refused after τ₁.
 
     Parameters
     ----------
@@ -692,7 +754,7 @@ def ternary(
         Heights in [0, 1].
     tau
         Time ≥ 0.
-    fractions, sieve
+    fractions, sieve, closure, k
         As in :func:`ternary_shocks`.
 
     Returns
@@ -702,7 +764,7 @@ def ternary(
     """
     zeta = exact._unit_interval("zeta", zeta)
     tau = float(exact._times(tau))
-    shocks = ternary_shocks(fractions, sieve=sieve)
+    shocks = ternary_shocks(fractions, sieve=sieve, closure=closure, k=k)
     if tau <= shocks.interaction_tau:
         layer = (zeta[..., None] >= shocks.positions(tau)).sum(axis=-1)
         return np.moveaxis(shocks.states[layer], -1, 0)
@@ -713,9 +775,22 @@ def ternary(
             f"ones (solve other sieves with the continuum solver)"
         )
     x0, x1, _ = shocks.fractions
-    small = exact.homogeneous(zeta, tau, float(x0))
-    not_large = exact.homogeneous(zeta, tau, float(x0 + x1))
+    small = exact.homogeneous(zeta, tau, float(x0), closure=closure, k=k)
+    not_large = exact.homogeneous(zeta, tau, float(x0 + x1), closure=closure, k=k)
     return np.stack([small, not_large - small, 1.0 - not_large])
+
+
+def _layers_of_ones(x: np.ndarray) -> np.ndarray:
+    """The five layers of the sieve all ones (the two binary solutions side by side)."""
+    x0, x1, x2 = x
+    return np.array([[1.0, 0.0, 0.0], [x0, 1.0 - x0, 0.0], x, [0.0, x0 + x1, x2], [0.0, 0.0, 1.0]])
+
+
+def _jump_speed(states: np.ndarray, flux: np.ndarray) -> float:
+    """The speed c with c Δx = -ΔF (least squares over the species; 0 for no jump)."""
+    jump = states[1] - states[0]
+    size = float(jump @ jump)
+    return 0.0 if size == 0.0 else float(-(flux[1] - flux[0]) @ jump / size)
 
 
 def _base_layer(x: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
