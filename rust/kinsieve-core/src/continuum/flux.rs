@@ -165,6 +165,11 @@ impl Flux {
         self.g.is_empty()
     }
 
+    /// The swap frequency f of every interface, as given.
+    pub fn frequencies(&self) -> &[f64] {
+        &self.p
+    }
+
     /// The closure in use.
     pub fn closure(&self) -> Closure {
         self.closure

@@ -42,9 +42,11 @@ pub mod bounds;
 pub mod flux;
 pub mod godunov;
 pub mod muscl;
+mod saved;
 pub mod weno5;
 
 pub use flux::{tasep_current, Closure, Flux};
+pub use saved::KIND as CHECKPOINT_KIND;
 
 use crate::error::{Error, Result};
 use crate::memory::{check_size, zeroed_vec};
@@ -179,11 +181,36 @@ pub const MAX_CELL_UPDATES: u64 = 1 << 34;
 /// band) approach their final state geometrically slowly there and need explicit times.
 pub const STEADY_SEARCH_UPDATES: u64 = 1 << 26;
 
+/// What advancing a [`Solver`] changes: the cell averages, τ, the steps taken, whether the
+/// state is known to be steady and what is left of a steady-state search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    phi: Vec<f64>,
+    tau: f64,
+    steps: u64,
+    steady: bool,
+    search_steps_left: Option<u64>,
+}
+
+impl State {
+    /// The time of the state.
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
+
+    /// The cell averages of the state.
+    pub fn phi(&self) -> &[f64] {
+        &self.phi
+    }
+}
+
 /// A time-stepping continuum solver holding the current state.
 #[derive(Debug, Clone)]
 pub struct Solver {
     flux: Flux,
-    scheme: Scheme,
+    /// The inputs besides the profile and the start, kept so that a checkpoint can rebuild
+    /// the solver.
+    config: Config,
     /// Cell width in the conserved coordinate.
     h: f64,
     /// Largest stable time step.
@@ -250,7 +277,7 @@ impl Solver {
         };
         Ok(Solver {
             flux,
-            scheme: config.scheme,
+            config: *config,
             h,
             dt_max,
             phi: phi0.to_vec(),
@@ -265,6 +292,53 @@ impl Solver {
     /// Current cell averages.
     pub fn phi(&self) -> &[f64] {
         &self.phi
+    }
+
+    /// The scheme, closure, k, length and CFL number the solver was built with.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// The CFL number in use (the given one, or the scheme's default).
+    pub fn cfl(&self) -> f64 {
+        self.config.cfl.unwrap_or(self.config.scheme.default_cfl())
+    }
+
+    /// The swap frequency f of every interior interface, as given.
+    pub fn frequencies(&self) -> &[f64] {
+        self.flux.frequencies()
+    }
+
+    /// A copy of everything that advancing changes, for [`Solver::restore`].
+    pub fn snapshot(&self) -> State {
+        State {
+            phi: self.phi.clone(),
+            tau: self.tau,
+            steps: self.steps,
+            steady: self.steady,
+            search_steps_left: self.search_steps_left,
+        }
+    }
+
+    /// Put back a [`State`] taken from this solver (or one with the same grid): advancing from
+    /// it again repeats what followed it, bit for bit.
+    pub fn restore(&mut self, state: &State) -> Result<()> {
+        if state.phi.len() != self.phi.len() {
+            return Err(Error::invalid(
+                "state",
+                format!(
+                    "the state has {} cells, the solver {}; restore a state of this solver",
+                    state.phi.len(),
+                    self.phi.len()
+                ),
+            ));
+        }
+        self.phi.copy_from_slice(&state.phi);
+        self.tau = state.tau;
+        self.steps = state.steps;
+        self.steady = state.steady;
+        self.search_steps_left = state.search_steps_left;
+        Ok(())
     }
 
     /// Current time.
@@ -363,9 +437,56 @@ impl Solver {
         Ok(())
     }
 
+    /// Advance through the output times `tau` (strictly increasing, none before the current
+    /// τ) and return the cell averages at each, shape `(tau.len(), cells)`; `progress` as for
+    /// [`Solver::advance_to_with`], and also called at every output.
+    ///
+    /// The whole request is budgeted at once, so that a late last output fails before the
+    /// early ones are computed. The values are those of [`Solver::advance_to`] to each output
+    /// in turn, bit for bit.
+    pub fn record_with(
+        &mut self,
+        tau: &[f64],
+        progress: &mut dyn FnMut(f64) -> bool,
+    ) -> Result<Array2<f64>> {
+        validate_tau(tau)?;
+        if tau[0] < self.tau {
+            return Err(Error::invalid(
+                "tau",
+                format!(
+                    "tau[0] = {} is before the solver's current τ = {}; output times must not \
+                     precede it",
+                    tau[0], self.tau
+                ),
+            ));
+        }
+        if self.dt_max.is_finite() {
+            self.plan(tau[tau.len() - 1]);
+        }
+        let n = self.phi.len();
+        let values = zeroed_vec(
+            "the continuum output",
+            "len(tau) or cells",
+            tau.len().saturating_mul(n),
+        )?;
+        let mut out =
+            Array2::from_shape_vec((tau.len(), n), values).expect("len(tau) × cells values");
+        for (row, &t) in tau.iter().enumerate() {
+            self.advance_to_with(t, progress)?;
+            out.row_mut(row)
+                .iter_mut()
+                .zip(&self.phi)
+                .for_each(|(o, &p)| *o = p);
+            if !progress(t) {
+                return Err(Error::Interrupted);
+            }
+        }
+        Ok(out)
+    }
+
     /// Cell updates of one time step: cells × Runge–Kutta stages.
     fn updates_per_step(&self) -> u64 {
-        self.scheme.stages() * self.phi.len() as u64
+        self.config.scheme.stages() * self.phi.len() as u64
     }
 
     /// Cell updates needed to reach `target` from the current τ by stepping.
@@ -411,7 +532,7 @@ impl Solver {
                 self.tau,
                 self.dt_max,
                 self.phi.len(),
-                self.scheme.stages(),
+                self.config.scheme.stages(),
                 self.tau
             ),
         )
@@ -433,7 +554,7 @@ impl Solver {
     /// exactly where a stage changed nothing, so steady regions do not drift by an ulp per step.
     fn step(&mut self, dt: f64) -> bool {
         let lambda = dt / self.h;
-        let (flux, scheme) = (&self.flux, self.scheme);
+        let (flux, scheme) = (&self.flux, self.config.scheme);
         let w = &mut self.work;
         let mut s1 = std::mem::take(&mut w.stage1);
         let mut s2 = std::mem::take(&mut w.stage2);
@@ -598,7 +719,8 @@ pub fn solve(f: &[f64], phi0: &[f64], tau: &[f64], config: &Config) -> Result<Ar
 }
 
 /// [`solve`] with a progress callback, called with the current τ every few million cell
-/// updates and at every output; returning `false` stops with [`Error::Interrupted`].
+/// updates and at every output; returning `false` stops with [`Error::Interrupted`]. A new
+/// [`Solver`] recording every output: there is one way of stepping.
 pub fn solve_with(
     f: &[f64],
     phi0: &[f64],
@@ -607,28 +729,5 @@ pub fn solve_with(
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Array2<f64>> {
     validate_tau(tau)?;
-    let mut solver = Solver::new(f, phi0, config)?;
-    // Budget the whole request at once, so that a late last output fails before the early
-    // ones are computed.
-    if solver.dt_max.is_finite() {
-        solver.plan(tau[tau.len() - 1]);
-    }
-    let n = phi0.len();
-    let values = zeroed_vec(
-        "the continuum output",
-        "len(tau) or cells",
-        tau.len().saturating_mul(n),
-    )?;
-    let mut out = Array2::from_shape_vec((tau.len(), n), values).expect("len(tau) × cells values");
-    for (row, &t) in tau.iter().enumerate() {
-        solver.advance_to_with(t, progress)?;
-        out.row_mut(row)
-            .iter_mut()
-            .zip(solver.phi())
-            .for_each(|(o, &p)| *o = p);
-        if !progress(t) {
-            return Err(Error::Interrupted);
-        }
-    }
-    Ok(out)
+    Solver::new(f, phi0, config)?.record_with(tau, progress)
 }
