@@ -1,7 +1,7 @@
 """Types of the compiled extension ``kinsieve._core`` (thin bindings of kinsieve-core)."""
 
 from collections.abc import Callable
-from typing import Any, Literal
+from typing import Any, Literal, final
 
 import numpy as np
 import numpy.typing as npt
@@ -10,17 +10,23 @@ __all__ = [
     "BUILD_PROFILE",
     "MAX_STEPS",
     "MAX_THREADS",
+    "ContinuumSolver",
+    "ContinuumState",
     "__version__",
     "available_kernels",
     "bond_heights",
     "check_run_memory",
     "check_shape",
-    "continuum_solve",
+    "closure_names",
     "initial_lattice",
+    "scheme_names",
     "seed_run_length",
     "shape_names",
     "shape_values",
     "simulate",
+    "tasep_current",
+    "tasep_current_curvature",
+    "tasep_current_slope",
 ]
 
 __version__: str
@@ -100,19 +106,85 @@ def check_run_memory(
     records, gates, tallies and final lattice cannot fit in the memory available now;
     ValueError for a bad ``threads`` or ``steps``."""
 
-def continuum_solve(
-    f: npt.NDArray[np.float64],
-    phi0: npt.NDArray[np.float64],
-    tau: npt.NDArray[np.float64],
-    *,
-    scheme: str,
-    closure: str,
-    k: float,
-    length: float = 1.0,
-    cfl: float | None = None,
+@final
+class ContinuumState:
+    """A copy of what advancing a ``ContinuumSolver`` changes (φ, τ, steps, steadiness)."""
+
+    @property
+    def tau(self) -> float: ...
+
+@final
+class ContinuumSolver:
+    """The continuum equation on ``len(phi0)`` cells with interface frequencies ``f``, started
+    at τ = 0 and advanced on request; its φ at any time equals a one-shot solve's."""
+
+    def __new__(
+        cls,
+        f: npt.NDArray[np.float64],
+        phi0: npt.NDArray[np.float64],
+        *,
+        scheme: str,
+        closure: str,
+        k: float,
+        length: float = 1.0,
+        cfl: float | None = None,
+    ) -> ContinuumSolver: ...
+    def advance_to(self, tau: float) -> None:
+        """Advance to exactly ``tau``; Ctrl-C is noticed every few million cell updates."""
+    def record(self, tau: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """Advance through the output times ``tau``; φ at each, ``(len(tau), cells)``."""
+    @property
+    def phi(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def tau(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def steady(self) -> bool: ...
+    @property
+    def mass(self) -> float: ...
+    @property
+    def frequencies(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def scheme(self) -> str: ...
+    @property
+    def closure(self) -> str: ...
+    @property
+    def k(self) -> float: ...
+    @property
+    def length(self) -> float: ...
+    @property
+    def cfl(self) -> float: ...
+    def snapshot(self) -> ContinuumState:
+        """A copy of the changing state, for ``restore``."""
+    def restore(self, state: ContinuumState) -> None:
+        """Put back a state taken by ``snapshot`` (ValueError for another grid's state)."""
+    def to_checkpoint(self, spec: str) -> bytes:
+        """The checkpoint (kind ``"continuum"``) of the solver, with the front end's ``spec``."""
+    @staticmethod
+    def from_checkpoint(data: bytes) -> tuple[str, ContinuumSolver]:
+        """``(spec, solver)`` from checkpoint bytes; ValueError for a bad file."""
+
+def scheme_names() -> list[str]:
+    """Names of the continuum schemes."""
+
+def closure_names() -> list[str]:
+    """Names of the flux closures."""
+
+def tasep_current(
+    rho: npt.NDArray[np.float64], p: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.float64]:
-    """Solve the continuum equation on ``len(phi0)`` cells with interface frequencies ``f``;
-    returns φ at each ``tau``, ``(len(tau), cells)``."""
+    """The exact TASEP current J(ρ, p) elementwise (arrays of one shape)."""
+
+def tasep_current_slope(
+    rho: npt.NDArray[np.float64], p: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """∂J/∂ρ of the exact TASEP current, elementwise."""
+
+def tasep_current_curvature(
+    rho: npt.NDArray[np.float64], p: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """∂²J/∂ρ² of the exact TASEP current, elementwise."""
 
 def shape_values(name: str, zeta: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """g(ζ) of a named shape."""

@@ -83,7 +83,7 @@ SCENES = {
     "constant": BenchScene(profile="simple", k=0.5, phi0=0.3, height=200, tau=0.5),
     "bagnold": BenchScene(profile="bagnold", k=0.5, phi0=0.3, height=200, tau=0.5),
 }
-SCHEMES = ("godunov", "muscl", "weno5")
+SCHEMES = continuum.SCHEMES
 METHODS = (
     "automaton",
     "numpy_automaton",

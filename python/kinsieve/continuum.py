@@ -16,23 +16,27 @@ is harmless), ``phi`` holds u-weighted cell averages and ∫ u φ dζ = Σ φ Δ
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import _core, _validate, plotting
+from . import _core, _io, _validate, plotting
 from ._arrays import readonly
 from ._repr import summary
+from ._search import bisect_increasing
 from .profiles import PROFILE_NAMES, Profile, describe, display_name, frequencies
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-SCHEMES = ("godunov", "muscl", "weno5")
-CLOSURES = ("mean_field", "automaton")
+#: Names of the schemes and of the flux closures, as the core defines them.
+SCHEMES: tuple[str, ...] = tuple(_core.scheme_names())
+CLOSURES: tuple[str, ...] = tuple(_core.closure_names())
 #: Named velocities, scaled so that u' is the same-named shape g (f = k u' = k g).
 VELOCITY_NAMES = ("plug", "simple", "linear", "bagnold", "shear_band")
 INIT_NAMES = ("uniform", "layered")
@@ -201,63 +205,316 @@ def solve(
         return _finite_depth(
             phi0, profile, k, cells, tau, scheme, closure, velocity, init, cfl, height
         )
-    cells = _validate.integer("cells", cells, minimum=1)
-    phi0 = _validate.fraction("phi0", phi0)
-    k = _validate.real("k", k)
-    if k <= 0.0:
-        raise ValueError(f"k must be > 0 (τ = k t / 2N), got {k}")
-    _validate.choice("scheme", scheme, SCHEMES)
-    _validate.choice("closure", closure, CLOSURES)
-    times = _output_times(tau, profile if velocity is None else None)
-    if cfl is not None:
-        cfl = _validate.real("cfl", cfl)
+    solver = Solver(phi0, profile, k, cells, scheme, closure, velocity, init, cfl=cfl)
+    return solver.record(_output_times(tau, profile if velocity is None else None))
 
-    if velocity is None:
-        label = describe("simple" if profile is None else profile)
-        edges = np.linspace(0.0, 1.0, cells + 1)
-        psi_edges = edges
-        frequencies = _interface_frequencies("simple" if profile is None else profile, k, cells)
-        velocity_label = None
-    else:
-        if profile is not None:
-            raise ValueError(
-                "give either profile or velocity: with a velocity the profile is f = k u'"
-            )
-        label = "velocity"
-        velocity_label, psi_edges, edges, frequencies, centres = _velocity_grid(velocity, k, cells)
 
-    start, init_label, phi0 = _initial(init, phi0, psi_edges, edges, cells)
-    began = time.perf_counter()
-    phi = _core.continuum_solve(
-        np.ascontiguousarray(frequencies),
-        np.ascontiguousarray(start),
-        np.ascontiguousarray(times),
-        scheme=scheme,
-        closure=closure,
-        k=k,
-        length=float(psi_edges[-1]),
-        cfl=cfl,
-    )
-    elapsed = time.perf_counter() - began
-    if velocity is None:
-        centres = 0.5 * (edges[:-1] + edges[1:])
-    return Solution(
-        phi=phi,
-        tau=readonly(times),
-        zeta=readonly(centres),
-        edges=readonly(edges),
-        weights=readonly(np.diff(psi_edges)),
-        frequencies=readonly(frequencies),
-        phi0=phi0,
-        profile=label,
-        velocity=velocity_label,
-        k=k,
-        cells=cells,
-        scheme=scheme,
-        closure=closure,
-        init=init_label,
-        elapsed=elapsed,
-    )
+class Solver:
+    """A continuum solver that keeps its state: advance it, read it, save it, go on later.
+
+    Takes the keywords of :func:`solve` except ``tau`` (the solver starts at τ = 0 and goes
+    where it is told) and ``height`` (the finite-depth model is a mean over the whole history,
+    not a state to continue from). Advancing in any pieces gives the φ of one straight
+    :func:`solve` at the same output times, bit for bit, and so does saving, loading and going
+    on; :func:`solve` is this solver recording every output.
+
+    Parameters
+    ----------
+    phi0, profile, k, cells, scheme, closure, velocity, init, cfl
+        As in :func:`solve`.
+
+    Examples
+    --------
+    >>> s = Solver(phi0=0.5, profile="bagnold", cells=200)
+    >>> s.advance_to(0.5)
+    >>> s.tau, s.phi.shape
+    (0.5, (200,))
+    >>> later = s.record([1.0, 2.0])   # a Solution at τ = 1 and 2
+    """
+
+    def __init__(
+        self,
+        phi0: float = 0.5,
+        profile: Profile | None = None,
+        k: float = 0.5,
+        cells: int = 400,
+        scheme: str = "weno5",
+        closure: str = "mean_field",
+        velocity: Velocity | None = None,
+        init: str | np.ndarray = "uniform",
+        *,
+        cfl: float | None = None,
+    ) -> None:
+        cells = _validate.integer("cells", cells, minimum=1)
+        phi0 = _validate.fraction("phi0", phi0)
+        k = _validate.real("k", k)
+        if k <= 0.0:
+            raise ValueError(f"k must be > 0 (τ = k t / 2N), got {k}")
+        _validate.choice("scheme", scheme, SCHEMES)
+        _validate.choice("closure", closure, CLOSURES)
+        if cfl is not None:
+            cfl = _validate.real("cfl", cfl)
+        if velocity is None:
+            label = describe("simple" if profile is None else profile)
+            edges = np.linspace(0.0, 1.0, cells + 1)
+            psi_edges = edges
+            f = _interface_frequencies("simple" if profile is None else profile, k, cells)
+            velocity_label = None
+            centres = 0.5 * (edges[:-1] + edges[1:])
+        else:
+            if profile is not None:
+                raise ValueError(
+                    "give either profile or velocity: with a velocity the profile is f = k u'"
+                )
+            label = "velocity"
+            velocity_label, psi_edges, edges, f, centres = _velocity_grid(velocity, k, cells)
+        start, init_label, phi0 = _initial(init, phi0, psi_edges, edges, cells)
+        core = _core.ContinuumSolver(
+            np.ascontiguousarray(f),
+            np.ascontiguousarray(start),
+            scheme=scheme,
+            closure=closure,
+            k=k,
+            length=float(psi_edges[-1]),
+            cfl=cfl,
+        )
+        self._attach(
+            core,
+            {
+                "phi0": phi0,
+                "profile": label,
+                "velocity": velocity_label,
+                "init": init_label,
+                "zeta": centres,
+                "edges": edges,
+                "weights": np.diff(psi_edges),
+            },
+        )
+
+    def _attach(self, core: _core.ContinuumSolver, spec: dict[str, Any]) -> None:
+        """Hold ``core`` and the grid and labels of ``spec`` (shared by build and load)."""
+        self._core = core
+        self._spec = spec
+        #: (cells,) cell-centre heights, as :attr:`Solution.zeta`.
+        self.zeta: np.ndarray = readonly(np.array(spec["zeta"], dtype=np.float64))
+        #: (cells + 1,) cell edges in ζ.
+        self.edges: np.ndarray = readonly(np.array(spec["edges"], dtype=np.float64))
+        #: (cells,) ∫ u dζ over each cell (the cell width without a velocity).
+        self.weights: np.ndarray = readonly(np.array(spec["weights"], dtype=np.float64))
+        #: (cells - 1,) swap frequency f on each interior interface.
+        self.frequencies: np.ndarray = readonly(core.frequencies)
+
+    # --- what the solver is --------------------------------------------------------------
+
+    @property
+    def phi0(self) -> float:
+        """Initial fraction (the mean of an array start)."""
+        return float(self._spec["phi0"])
+
+    @property
+    def profile(self) -> str:
+        """Profile label (name, callable's name, ``"array"``), or ``"velocity"``."""
+        return str(self._spec["profile"])
+
+    @property
+    def velocity(self) -> str | None:
+        """Velocity label, None without one."""
+        return self._spec["velocity"]
+
+    @property
+    def init(self) -> str:
+        """Kind of start: ``"uniform"``, ``"layered"`` or ``"array"``."""
+        return str(self._spec["init"])
+
+    @property
+    def cells(self) -> int:
+        """Number of cells."""
+        return int(self.zeta.size)
+
+    @property
+    def k(self) -> float:
+        """Frequency scale."""
+        return self._core.k
+
+    @property
+    def scheme(self) -> str:
+        """Spatial scheme and integrator."""
+        return self._core.scheme
+
+    @property
+    def closure(self) -> str:
+        """Flux closure."""
+        return self._core.closure
+
+    @property
+    def cfl(self) -> float:
+        """CFL number in use (the given one or the scheme's default)."""
+        return self._core.cfl
+
+    # --- where it is -----------------------------------------------------------------------
+
+    @property
+    def phi(self) -> np.ndarray:
+        """(cells,) current cell averages (a read-only copy)."""
+        return readonly(self._core.phi)
+
+    @property
+    def tau(self) -> float:
+        """Current time τ."""
+        return self._core.tau
+
+    @property
+    def steps(self) -> int:
+        """Time steps taken so far (those skipped over a steady state included)."""
+        return self._core.steps
+
+    @property
+    def steady(self) -> bool:
+        """True once the state is final (unchanged to the last bit over a full step)."""
+        return self._core.steady
+
+    @property
+    def mass(self) -> float:
+        """Conserved amount ∫ u φ dζ (∫ φ dζ without a velocity) now."""
+        return self._core.mass
+
+    def __repr__(self) -> str:
+        return summary(
+            self,
+            ("profile", "velocity", "closure", "scheme", "cells", "phi0", "k", "init", "tau"),
+            times=None,
+        )
+
+    # --- moving it -------------------------------------------------------------------------
+
+    def advance_to(self, tau: float) -> None:
+        """Advance to exactly ``tau`` (≥ the current τ).
+
+        Runs without the interpreter lock; Ctrl-C is noticed every few million cell updates
+        and leaves the solver at a consistent τ between the two (see :attr:`tau`), from which
+        advancing again continues exactly.
+
+        Raises
+        ------
+        ValueError
+            ``tau`` before the current τ or not finite; a time beyond the core's budget of
+            cell updates when the column does not settle first (see :func:`solve`).
+        """
+        self._core.advance_to(_validate.real("tau", tau))
+
+    def record(self, tau: np.ndarray | float) -> Solution:
+        """Advance through the output times ``tau`` and return φ at each as a Solution.
+
+        Parameters
+        ----------
+        tau
+            Output times: strictly increasing, none before the current τ; a scalar is one.
+
+        Returns
+        -------
+        Solution
+            ``phi`` at each of ``tau``, with this solver's grid and labels.
+        """
+        times = _output_times(tau, None)
+        began = time.perf_counter()
+        phi = self._core.record(np.ascontiguousarray(times))
+        elapsed = time.perf_counter() - began
+        return Solution(
+            phi=readonly(phi),
+            tau=readonly(times),
+            zeta=self.zeta,
+            edges=self.edges,
+            weights=self.weights,
+            frequencies=self.frequencies,
+            phi0=self.phi0,
+            profile=self.profile,
+            velocity=self.velocity,
+            k=self.k,
+            cells=self.cells,
+            scheme=self.scheme,
+            closure=self.closure,
+            init=self.init,
+            elapsed=elapsed,
+        )
+
+    def snapshot(self) -> _core.ContinuumState:
+        """A copy of the changing state (φ, τ, steps, steadiness), for :meth:`restore`."""
+        return self._core.snapshot()
+
+    def restore(self, state: _core.ContinuumState) -> None:
+        """Go back to a state taken by :meth:`snapshot`; what follows repeats bit for bit."""
+        self._core.restore(state)
+
+    # --- keeping it --------------------------------------------------------------------------
+
+    def save(self, path: str | Path) -> Path:
+        """Write a checkpoint (kind ``"continuum"``) to ``path``, atomically.
+
+        The file holds the grid, the labels, the core's inputs and its state bit for bit;
+        :meth:`load` continues exactly where this solver is.
+
+        Returns
+        -------
+        pathlib.Path
+        """
+        data = self._checkpoint()
+        return _io.write_bytes_with(Path(path), lambda handle: handle.write(data))
+
+    @classmethod
+    def load(cls, path: str | Path) -> Solver:
+        """The solver saved at ``path`` by :meth:`save`.
+
+        Raises
+        ------
+        ValueError
+            The file is not a kinsieve checkpoint, holds another kind of state, comes from an
+            incompatible version, or is truncated or corrupted (the message says which).
+        """
+        return _solver_from_checkpoint(Path(path).read_bytes())
+
+    def _checkpoint(self) -> bytes:
+        spec = {
+            name: (value.tolist() if isinstance(value, np.ndarray) else value)
+            for name, value in self._spec.items()
+        }
+        return self._core.to_checkpoint(json.dumps(spec, allow_nan=False))
+
+    def __reduce__(self) -> tuple[Callable[[bytes], Solver], tuple[bytes]]:
+        return (_solver_from_checkpoint, (self._checkpoint(),))
+
+
+#: The keys of a continuum checkpoint's spec, with the type each value must have.
+_SPEC_KEYS: dict[str, tuple[type, ...]] = {
+    "phi0": (float, int),
+    "profile": (str,),
+    "velocity": (str, type(None)),
+    "init": (str,),
+    "zeta": (list,),
+    "edges": (list,),
+    "weights": (list,),
+}
+
+
+def _solver_from_checkpoint(data: bytes) -> Solver:
+    """Rebuild a :class:`Solver` from checkpoint bytes (also what unpickling calls)."""
+    text, core = _core.ContinuumSolver.from_checkpoint(bytes(data))
+    try:
+        spec = json.loads(text)
+    except ValueError:
+        raise ValueError("checkpoint: the spec is not valid JSON") from None
+    if not isinstance(spec, dict) or set(spec) != set(_SPEC_KEYS):
+        raise ValueError(f"checkpoint: the spec must hold exactly the keys {sorted(_SPEC_KEYS)}")
+    for name, types in _SPEC_KEYS.items():
+        if not isinstance(spec[name], types):
+            raise ValueError(f"checkpoint: the spec's {name} has the wrong type")
+    cells = len(core.phi)
+    lengths = {"zeta": cells, "edges": cells + 1, "weights": cells}
+    for name, length in lengths.items():
+        if len(spec[name]) != length:
+            raise ValueError(f"checkpoint: the spec's {name} does not fit {cells} cells")
+    solver = Solver.__new__(Solver)
+    solver._attach(core, spec)
+    return solver
 
 
 def _finite_depth(
@@ -341,9 +598,9 @@ def _velocity_grid(
         _, du, psi = _named_velocity(velocity)
         total = float(psi(np.array(1.0)))
         psi_edges = np.linspace(0.0, total, cells + 1)
-        edges = _bisect_inverse(psi, psi_edges)
+        edges = bisect_increasing(psi, psi_edges)
         edges[0], edges[-1] = 0.0, 1.0
-        centres = _bisect_inverse(psi, 0.5 * (psi_edges[:-1] + psi_edges[1:]))
+        centres = bisect_increasing(psi, 0.5 * (psi_edges[:-1] + psi_edges[1:]))
         f = k * du(edges[1:-1])
         return velocity, psi_edges, edges, np.clip(f, 0.0, None), centres
     if not callable(velocity):
@@ -378,18 +635,6 @@ def _evaluate_velocity(velocity: Callable, zeta: np.ndarray) -> np.ndarray:
     if np.any(values < 0.0):
         raise ValueError("velocity: u(zeta) must be >= 0")
     return np.array(values)
-
-
-def _bisect_inverse(psi: Callable, targets: np.ndarray) -> np.ndarray:
-    """ζ with ψ(ζ) = target, for an increasing ψ on [0, 1]."""
-    lo = np.zeros(targets.shape)
-    hi = np.ones(targets.shape)
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        below = psi(mid) < targets
-        lo = np.where(below, mid, lo)
-        hi = np.where(below, hi, mid)
-    return 0.5 * (lo + hi)
 
 
 def _initial(

@@ -23,11 +23,15 @@ cell averages (the profiles are piecewise linear), which is how the solvers are 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-from . import _validate
+from . import _core, _validate
+from ._search import bisect_increasing, bracket_increasing
 
-CLOSURES = ("mean_field", "automaton")
+#: The flux closures, as the core names them.
+CLOSURES: tuple[str, ...] = tuple(_core.closure_names())
 GT_VELOCITIES = ("plug", "linear", "simple", "bagnold")
 
 
@@ -49,12 +53,19 @@ def tasep_current(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
     numpy.ndarray
         J, broadcast over ``rho`` and ``p``.
     """
-    rho = _unit_interval("rho", rho)
-    p = _unit_interval("p", p)
-    s = rho * (1.0 - rho)
-    a = 2.0 - p
-    root = np.sqrt(np.maximum(a * a - 4.0 * p * p * s, 0.0))
-    return 4.0 * p * s / (a + root)
+    # The core's current, the one the continuum solver's automaton closure uses.
+    return current_law(_core.tasep_current, _unit_interval("rho", rho), _unit_interval("p", p))
+
+
+def current_law(
+    law: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    rho: np.ndarray | float,
+    p: np.ndarray | float,
+) -> np.ndarray:
+    """A law of the core's (``_core.tasep_current`` or its derivatives) broadcast over ``rho``
+    and ``p``, unchecked."""
+    rho, p = np.broadcast_arrays(np.asarray(rho, dtype=np.float64), np.asarray(p, dtype=np.float64))
+    return law(np.array(rho, order="C"), np.array(p, order="C"))
 
 
 def flux(phi: np.ndarray | float, *, closure: str = "mean_field", k: float = 0.5) -> np.ndarray:
@@ -337,14 +348,12 @@ def gate_time(gate: np.ndarray | float, thickness: float, *, passed: float = 0.9
             continue
         if float(layered_mass(d, end, phi0)) < target * (1.0 - 1e-12):
             continue
-        lo, hi = 0.0, end
-        for _ in range(80):
-            mid = 0.5 * (lo + hi)
-            if float(layered_mass(d, mid, phi0)) >= target:
-                hi = mid
-            else:
-                lo = mid
-        out[index] = hi
+
+        def mass_below_gate(t: np.ndarray, d: float = float(d)) -> np.ndarray:
+            return layered_mass(d, float(t), phi0)
+
+        _, first = bracket_increasing(mass_below_gate, target, hi=end, iterations=80)
+        out[index] = first
     return out
 
 
@@ -382,14 +391,7 @@ def stream_function(
 
 def _inverse_stream_function(psi: np.ndarray, velocity: str, slip: float) -> np.ndarray:
     """z(ψ) by bisection (ψ is increasing on [0, 1])."""
-    lo = np.zeros(psi.shape)
-    hi = np.ones(psi.shape)
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        below = stream_function(mid, velocity, slip=slip) < psi
-        lo = np.where(below, mid, lo)
-        hi = np.where(below, hi, mid)
-    return 0.5 * (lo + hi)
+    return bisect_increasing(lambda z: stream_function(z, velocity, slip=slip), psi)
 
 
 def gray_thornton(

@@ -89,12 +89,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import _validate
+from . import _core, _validate
 from ._arrays import readonly
-from .exact import tasep_current
+from .exact import current_law, tasep_current
 from .profiles import Profile
 
 if TYPE_CHECKING:
+    from . import continuum
     from .continuum import Solution
 
 #: Largest τ step between updates of the feet of the characteristics.
@@ -147,10 +148,7 @@ def pair_compressibility(rho: np.ndarray | float, p: np.ndarray | float) -> np.n
 
 def current_curvature(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
     """∂²J/∂ρ² of the exact current (J depends on ρ through s = ρ(1-ρ))."""
-    rho = np.asarray(rho, dtype=np.float64)
-    p = np.asarray(p, dtype=np.float64)
-    root = np.sqrt((2.0 - p) ** 2 - 4.0 * p * p * rho * (1.0 - rho))
-    return 4.0 * p**3 / root**3 * (1.0 - 2.0 * rho) ** 2 - 4.0 * p / root
+    return current_law(_core.tasep_current_curvature, rho, p)
 
 
 def canonical_current_gain(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
@@ -232,22 +230,17 @@ class _Setup:
     scheme: str
     cfl: float | None
 
-    def sharp(self, start: np.ndarray, times: object) -> np.ndarray:
-        """The N → ∞ (exact-current) solution from ``start`` at ``times`` (τ after it)."""
+    def solver(self, start: np.ndarray) -> continuum.Solver:
+        """The N → ∞ (exact-current) solver from ``start`` at τ = 0."""
         from . import continuum
 
-        sol = continuum.solve(
-            0.5,
-            self.f,
-            self.k,
-            self.cells,
-            np.asarray(times, dtype=np.float64),
-            self.scheme,
-            "automaton",
-            init=start,
-            cfl=self.cfl,
+        return continuum.Solver(
+            0.5, self.f, self.k, self.cells, self.scheme, "automaton", init=start, cfl=self.cfl
         )
-        return np.asarray(sol.phi)
+
+    def sharp(self, start: np.ndarray, times: object) -> np.ndarray:
+        """The N → ∞ (exact-current) solution from ``start`` at ``times`` (τ after it)."""
+        return np.asarray(self.solver(start).record(np.asarray(times, dtype=np.float64)).phi)
 
 
 class _Evolution:
@@ -256,17 +249,20 @@ class _Evolution:
     def __init__(self, setup: _Setup, start: np.ndarray) -> None:
         self.setup, self.k = setup, setup.k
         self.dz = 1.0 / setup.cells
-        self.phi = start.astype(np.float64)
+        self.solver = setup.solver(start.astype(np.float64))
+        self.phi = self.solver.phi
         self.labels = (np.arange(setup.cells) + 0.5) * self.dz
         self.now = 0.0
         self.f_cells = cell_frequencies(setup.f)
 
     def advance_to(self, target: float) -> None:
+        # One solver for the whole evolution, stopped at every update of the feet.
         while self.now < target - 1e-15:
             step = min(_LABEL_STEP, target - self.now)
             self._transport_labels(step)
-            self.phi = self.setup.sharp(self.phi, [step])[-1]
-            self.now += step
+            self.solver.advance_to(self.now + step)
+            self.now = self.solver.tau
+            self.phi = self.solver.phi
 
     def speeds(self, phi: np.ndarray) -> np.ndarray:
         """Upward characteristic speed -∂F/∂φ at each cell (F = J/k, downward)."""
@@ -295,8 +291,7 @@ def cell_frequencies(f: np.ndarray) -> np.ndarray:
 
 def characteristic_speed(phi: np.ndarray, p: np.ndarray, k: float) -> np.ndarray:
     """Upward characteristic speed -∂(J/k)/∂φ of the exact current at swap probability p."""
-    root = np.sqrt((2.0 - p) ** 2 - 4.0 * p * p * phi * (1.0 - phi))
-    return -2.0 * p / root * (1.0 - 2.0 * phi) / k
+    return -current_law(_core.tasep_current_slope, phi, p) / k
 
 
 def _random_start(

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from .. import automaton, exact, plotting
+from .._search import first_crossing
 from ..profiles import display_name, shape_values
 from . import observe
 from ._context import RunContext
@@ -180,7 +181,7 @@ def _evolution_numbers(run: automaton.Run, profile: str, k: float) -> dict[str, 
         "phi0": run.phi0_realised,
         "tau_end": float(run.tau[-1]),
         "segregation_at_end": float(degree[-1]),
-        "tau_90_segregated": observe.first_time(run.tau, degree, 0.9),
+        "tau_90_segregated": first_crossing(run.tau, degree, 0.9),
         "tau_fully_segregated": frozen_tau,
     }
     if profile == "simple" and 0 < run.phi0_realised < 1:

@@ -171,15 +171,3 @@ def segregation_degree(phi: np.ndarray) -> np.ndarray:
     if span <= 0:
         return np.ones_like(mean_height)
     return (mean_height[0] - mean_height) / span
-
-
-def first_time(tau: np.ndarray, values: np.ndarray, level: float) -> float:
-    """First τ at which ``values`` reaches ``level`` (linear between samples); NaN if never."""
-    hit = np.flatnonzero(np.asarray(values) >= level)
-    if hit.size == 0:
-        return math.nan
-    i = int(hit[0])
-    if i == 0:
-        return float(tau[0])
-    v0, v1 = values[i - 1], values[i]
-    return float(tau[i - 1] + (level - v0) / (v1 - v0) * (tau[i] - tau[i - 1]))

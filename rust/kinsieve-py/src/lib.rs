@@ -26,7 +26,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(automaton::check_shape, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_run_memory, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::available_kernels, m)?)?;
-    m.add_function(wrap_pyfunction!(continuum::continuum_solve, m)?)?;
+    m.add_class::<continuum::ContinuumSolver>()?;
+    m.add_class::<continuum::ContinuumState>()?;
+    m.add_function(wrap_pyfunction!(continuum::scheme_names, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::closure_names, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::tasep_current, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::tasep_current_slope, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::tasep_current_curvature, m)?)?;
     m.add_function(wrap_pyfunction!(profile::shape_values, m)?)?;
     m.add_function(wrap_pyfunction!(profile::bond_heights, m)?)?;
     m.add_function(wrap_pyfunction!(profile::seed_run_length, m)?)?;

@@ -76,9 +76,28 @@ impl Closure {
 /// `J(ρ, 1) = 2 min(ρ, 1-ρ)`.
 pub fn tasep_current(rho: f64, p: f64) -> f64 {
     let s = rho * (1.0 - rho);
+    4.0 * p * s / (2.0 - p + tasep_root(s, p))
+}
+
+/// `∂J/∂ρ = 2p(1 - 2ρ) / √((2-p)² - 4p²ρ(1-ρ))`: the characteristic speed of the automaton's
+/// hydrodynamics is `-∂J/∂ρ / k` upwards (J counts downward crossings).
+pub fn tasep_current_slope(rho: f64, p: f64) -> f64 {
+    2.0 * p * (1.0 - 2.0 * rho) / tasep_root(rho * (1.0 - rho), p)
+}
+
+/// `∂²J/∂ρ² = 4p³(1 - 2ρ)² / r³ - 4p / r` with `r = √((2-p)² - 4p²ρ(1-ρ))`; negative (J is
+/// concave), and what sets the KPZ constant and the canonical correction of a finite column.
+pub fn tasep_current_curvature(rho: f64, p: f64) -> f64 {
+    let root = tasep_root(rho * (1.0 - rho), p);
+    let slope = 1.0 - 2.0 * rho;
+    4.0 * p * p * p * slope * slope / (root * root * root) - 4.0 * p / root
+}
+
+/// `√((2-p)² - 4p²s)` with `s = ρ(1-ρ)`, the root in the current and its derivatives.
+#[inline]
+fn tasep_root(s: f64, p: f64) -> f64 {
     let a = 2.0 - p;
-    let root = (a * a - 4.0 * p * p * s).max(0.0).sqrt();
-    4.0 * p * s / (a + root)
+    (a * a - 4.0 * p * p * s).max(0.0).sqrt()
 }
 
 /// The flux law of every interior interface of a grid.
@@ -189,10 +208,9 @@ impl Flux {
         match self.closure {
             Closure::MeanField => g * s,
             Closure::Automaton => {
+                // J/k = 4 g s / (2 - p + r): the current of `tasep_current`, over k.
                 let p = self.p[i];
-                let a = 2.0 - p;
-                let root = (a * a - 4.0 * p * p * s).max(0.0).sqrt();
-                4.0 * g * s / (a + root)
+                4.0 * g * s / (2.0 - p + tasep_root(s, p))
             }
         }
     }
@@ -222,6 +240,24 @@ mod tests {
                 let a: f64 = 2.0 - p;
                 let direct = (a - (a * a - 4.0 * p * p * rho * (1.0 - rho)).sqrt()) / p;
                 assert!((tasep_current(rho, p) - direct).abs() < 1e-14);
+            }
+        }
+    }
+
+    #[test]
+    fn slope_and_curvature_are_the_derivatives_of_the_current() {
+        let h = 1e-5;
+        for &p in &[0.1, 0.5, 0.9] {
+            for &rho in &[0.05, 0.3, 0.5, 0.77] {
+                let j = |r: f64| tasep_current(r, p);
+                let slope = (j(rho + h) - j(rho - h)) / (2.0 * h);
+                let curvature = (j(rho + h) - 2.0 * j(rho) + j(rho - h)) / (h * h);
+                assert!(
+                    (tasep_current_slope(rho, p) - slope).abs() < 1e-8,
+                    "{p} {rho}"
+                );
+                let c = tasep_current_curvature(rho, p);
+                assert!((c - curvature).abs() < 1e-4 * c.abs(), "{p} {rho}");
             }
         }
     }

@@ -45,7 +45,7 @@ pub mod muscl;
 mod saved;
 pub mod weno5;
 
-pub use flux::{tasep_current, Closure, Flux};
+pub use flux::{tasep_current, tasep_current_curvature, tasep_current_slope, Closure, Flux};
 pub use saved::KIND as CHECKPOINT_KIND;
 
 use crate::error::{Error, Result};
