@@ -92,8 +92,14 @@ def test_moving_backwards_or_past_the_budget_is_a_clear_error():
     with pytest.raises(TypeError):
         continuum.Solver(cells=20, height=100)  # finite depth is not a state to continue
     stiff = continuum.Solver(profile="shear_band", cells=400, cfl=1e-12)
+    stiff.advance_to(1e-12)
+    before = stiff.phi
     with pytest.raises(ValueError, match="budget"):
         stiff.advance_to(1e9)
+    # Refused: the solver stays where it was and serves the next request.
+    assert stiff.tau == 1e-12
+    np.testing.assert_array_equal(_bits(stiff.phi), _bits(before))
+    stiff.advance_to(2e-12)
 
 
 def _checkpoint_bytes(kind: bytes, spec: bytes, state: bytes) -> bytes:

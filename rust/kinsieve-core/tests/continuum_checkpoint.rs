@@ -137,3 +137,24 @@ fn impossible_values_behind_a_good_checksum_are_refused() {
     assert!(err.to_string().contains("impossible"), "{err}");
     assert!(err.to_string().contains("[0, 1]"), "{err}");
 }
+
+#[test]
+fn a_refused_request_leaves_the_solver_usable_where_it_was() {
+    let f = frequencies(CELLS, 0.5);
+    let stiff = Config {
+        cfl: Some(1e-9),
+        ..Config::default()
+    };
+    let mut solver = Solver::new(&f, &vec![0.5; CELLS], &stiff).unwrap();
+    solver.advance_to(1e-6).unwrap();
+    let before = (bits(solver.phi()), solver.tau(), solver.steps());
+    let err = solver.advance_to(1e9).unwrap_err();
+    assert!(err.to_string().contains("budget"), "{err}");
+    assert_eq!((bits(solver.phi()), solver.tau(), solver.steps()), before);
+    // The next request within the budget is served as if the refused one had not been made.
+    let mut fresh = Solver::new(&f, &vec![0.5; CELLS], &stiff).unwrap();
+    fresh.advance_to(1e-6).unwrap();
+    fresh.advance_to(2e-6).unwrap();
+    solver.advance_to(2e-6).unwrap();
+    assert_eq!(bits(solver.phi()), bits(fresh.phi()));
+}

@@ -181,15 +181,14 @@ pub const MAX_CELL_UPDATES: u64 = 1 << 34;
 /// band) approach their final state geometrically slowly there and need explicit times.
 pub const STEADY_SEARCH_UPDATES: u64 = 1 << 26;
 
-/// What advancing a [`Solver`] changes: the cell averages, τ, the steps taken, whether the
-/// state is known to be steady and what is left of a steady-state search.
+/// What advancing a [`Solver`] changes: the cell averages, τ, the steps taken and whether the
+/// state is known to be steady.
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
     phi: Vec<f64>,
     tau: f64,
     steps: u64,
     steady: bool,
-    search_steps_left: Option<u64>,
 }
 
 impl State {
@@ -221,6 +220,7 @@ pub struct Solver {
     /// The current state is a fixed point of a full step of `dt_max`, bit for bit.
     steady: bool,
     /// Steps left to find a steady state once a request exceeded the budget (None: no limit).
+    /// It belongs to one request: every request starts without it.
     search_steps_left: Option<u64>,
     work: Work,
 }
@@ -316,7 +316,6 @@ impl Solver {
             tau: self.tau,
             steps: self.steps,
             steady: self.steady,
-            search_steps_left: self.search_steps_left,
         }
     }
 
@@ -337,7 +336,6 @@ impl Solver {
         self.tau = state.tau;
         self.steps = state.steps;
         self.steady = state.steady;
-        self.search_steps_left = state.search_steps_left;
         Ok(())
     }
 
@@ -379,11 +377,31 @@ impl Solver {
     /// Full steps over a steady state are skipped (exactly: see the module notes); a request
     /// beyond [`MAX_CELL_UPDATES`] that does not settle within [`STEADY_SEARCH_UPDATES`] is
     /// refused with [`Error::InvalidParameter`] naming `tau`.
+    ///
+    /// A refused request leaves the solver where it was; an interrupted one leaves it at the
+    /// τ it had reached, from which advancing again continues exactly.
     pub fn advance_to_with(
         &mut self,
         target: f64,
         progress: &mut dyn FnMut(f64) -> bool,
     ) -> Result<()> {
+        self.request(|solver| solver.walk_to(target, progress))
+    }
+
+    /// Run one request: its steady-state allowance ends with it, and a refusal
+    /// ([`Error::InvalidParameter`]) puts the state back as it was before the request.
+    fn request<T>(&mut self, run: impl FnOnce(&mut Solver) -> Result<T>) -> Result<T> {
+        let before = self.snapshot();
+        let result = run(self);
+        self.search_steps_left = None;
+        if matches!(result, Err(Error::InvalidParameter { .. })) {
+            self.restore(&before).expect("a state of this solver");
+        }
+        result
+    }
+
+    /// Step to exactly `target` within the current request.
+    fn walk_to(&mut self, target: f64, progress: &mut dyn FnMut(f64) -> bool) -> Result<()> {
         if !(target.is_finite() && target >= self.tau) {
             return Err(Error::invalid(
                 "tau",
@@ -449,6 +467,15 @@ impl Solver {
         tau: &[f64],
         progress: &mut dyn FnMut(f64) -> bool,
     ) -> Result<Array2<f64>> {
+        self.request(|solver| solver.walk_through(tau, progress))
+    }
+
+    /// Step through the output times `tau` within one request, keeping φ at each.
+    fn walk_through(
+        &mut self,
+        tau: &[f64],
+        progress: &mut dyn FnMut(f64) -> bool,
+    ) -> Result<Array2<f64>> {
         validate_tau(tau)?;
         if tau[0] < self.tau {
             return Err(Error::invalid(
@@ -472,7 +499,7 @@ impl Solver {
         let mut out =
             Array2::from_shape_vec((tau.len(), n), values).expect("len(tau) × cells values");
         for (row, &t) in tau.iter().enumerate() {
-            self.advance_to_with(t, progress)?;
+            self.walk_to(t, progress)?;
             out.row_mut(row)
                 .iter_mut()
                 .zip(&self.phi)

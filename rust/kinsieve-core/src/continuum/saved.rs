@@ -5,7 +5,8 @@
 //! The state encoding of kind [`KIND`] (in the order written, see [`StateWriter`]):
 //! scheme name, closure name (length-prefixed UTF-8), k, length, the CFL number (a `u64` flag,
 //! 1 when given, then the value or 0), the interface frequencies f, the cell averages φ, τ, the
-//! steps taken, the steady flag (0 or 1), and the steady-state search allowance (flag, value).
+//! steps taken and the steady flag (0 or 1). (A steady-state search belongs to one request,
+//! so there is none to save between requests.)
 //! The inputs are checked again on reading, as [`Solver::new`] checks them, so a file that
 //! passes the checksum but holds impossible values is refused too.
 
@@ -30,7 +31,6 @@ impl Solver {
         out.put_f64(self.tau);
         out.put_u64(self.steps);
         out.put_u64(u64::from(self.steady));
-        put_optional_u64(&mut out, self.search_steps_left);
         Checkpoint {
             kind: KIND.into(),
             spec: spec.into(),
@@ -58,7 +58,6 @@ impl Solver {
         solver.tau = state.f64()?;
         solver.steps = state.u64()?;
         solver.steady = flag(&mut state)?;
-        solver.search_steps_left = optional_u64(&mut state)?;
         state.finish()?;
         if !(solver.tau.is_finite() && solver.tau >= 0.0) {
             return Err(bad(format!(
@@ -84,17 +83,6 @@ fn flag(state: &mut StateReader<'_>) -> Result<bool> {
         1 => Ok(true),
         other => Err(bad(format!("a saved flag is {other}, not 0 or 1"))),
     }
-}
-
-fn put_optional_u64(out: &mut StateWriter, value: Option<u64>) {
-    out.put_u64(u64::from(value.is_some()));
-    out.put_u64(value.unwrap_or(0));
-}
-
-fn optional_u64(state: &mut StateReader<'_>) -> Result<Option<u64>> {
-    let given = flag(state)?;
-    let value = state.u64()?;
-    Ok(given.then_some(value))
 }
 
 fn put_optional_f64(out: &mut StateWriter, value: Option<f64>) {
