@@ -102,9 +102,9 @@ def test_moving_backwards_or_past_the_budget_is_a_clear_error():
     stiff.advance_to(2e-12)
 
 
-def _checkpoint_bytes(kind: bytes, spec: bytes, state: bytes) -> bytes:
+def _checkpoint_bytes(kind: bytes, spec: bytes, state: bytes, version: int = 1) -> bytes:
     """A checkpoint in the container's documented layout (CRC-32 over everything before it)."""
-    body = b"KINSIEVE" + struct.pack("<I", 1) + struct.pack("<I", len(kind)) + kind
+    body = b"KINSIEVE" + struct.pack("<I", version) + struct.pack("<I", len(kind)) + kind
     body += struct.pack("<Q", len(spec)) + spec + struct.pack("<Q", len(state)) + state
     return body + struct.pack("<I", zlib.crc32(body))
 
@@ -129,6 +129,9 @@ def test_truncated_corrupted_and_foreign_files_are_value_errors(tmp_path):
         continuum.Solver.load(bad)
     bad.write_bytes(_checkpoint_bytes(b"automaton", b"{}", b""))
     with pytest.raises(ValueError, match="automaton state, not a continuum state"):
+        continuum.Solver.load(bad)
+    bad.write_bytes(_checkpoint_bytes(b"continuum", b"{}", b"", version=2))
+    with pytest.raises(ValueError, match="format version 2"):
         continuum.Solver.load(bad)
     with pytest.raises(ValueError, match="checkpoint"):
         pickle.loads(pickle.dumps(solver).replace(b"KINSIEVE", b"KINSIEVX"))
