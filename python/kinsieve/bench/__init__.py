@@ -1,0 +1,63 @@
+"""Speed against error: the reproducible benchmark report behind ``kinsieve bench``.
+
+Every method solves the same scene (a profile, φ0, k, a 200-row column, up to τ = 0.5) in the
+same process, so its seconds can be set against its error and against its peers':
+
+* ``automaton``: kinsieve's automaton at growing ensembles (columns 2^8 … 2^18); error = L1
+  distance of its pair-averaged profile from a reference run 4× larger than the largest
+  (so the 1/√columns law and the reference's own noise floor both show);
+* ``numpy_automaton``: the peer, the same rule in plain numpy, measured the same way. Both
+  start from the same balanced lattice, built outside the timing (the initialiser has its own
+  criterion bench), so their ratio is the ratio of the two implementations of the rule;
+* ``godunov``, ``muscl``, ``weno5``: the continuum solvers (mean-field closure) at growing
+  cells; error against the closed form (constant f) or a 4× finer WENO5 solution (Bagnold);
+* ``finite_difference``: the thesis's method, centred differences without shock capturing,
+  against the same reference; it is reported with how it fails;
+* ``continuum_mean_field`` and ``continuum_automaton``: the continuum (WENO5) against the
+  automaton reference. Mean field leaves an error floor no resolution removes; the automaton's
+  exact current removes most of it;
+* ``continuum_finite_depth``: the exact-current continuum at the scene's 200 rows
+  (``height=``, :mod:`kinsieve.finite_depth`), which predicts what is left: the finite-depth
+  smearing of the automaton's ensemble mean.
+* ``pyclaw_classic1``, ``pyclaw_classic2_mc``, ``pyclaw_sharpclaw``: the optional peer,
+  Clawpack's PyClaw on the same mean-field problem at the same cells, against the same
+  reference (:mod:`kinsieve.peers.pyclaw`); skipped, with a note in ``bench.md``, when
+  clawpack is not installed.
+
+Each time is the median of several repeats. Figures are comparable only within one run.
+"""
+
+from .cli import add_parser
+from .measure import SceneBench, l1, run_bench, timed
+from .outputs import (
+    COLOURS,
+    DIVERGED_L1,
+    method_colour,
+    pareto_figure,
+    report_markdown,
+    to_csv,
+    write_bench,
+)
+from .scene import CLOSURE_VARIANTS, METHODS, SCENES, SCHEMES, BenchScene, Measurement, Sizes
+
+__all__ = [
+    "CLOSURE_VARIANTS",
+    "COLOURS",
+    "DIVERGED_L1",
+    "METHODS",
+    "SCENES",
+    "SCHEMES",
+    "BenchScene",
+    "Measurement",
+    "SceneBench",
+    "Sizes",
+    "add_parser",
+    "l1",
+    "method_colour",
+    "pareto_figure",
+    "report_markdown",
+    "run_bench",
+    "timed",
+    "to_csv",
+    "write_bench",
+]

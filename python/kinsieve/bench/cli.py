@@ -1,0 +1,34 @@
+"""``kinsieve bench``: the subcommand that writes the benchmark report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .._progress import progress_flag
+
+
+def _bench(args: argparse.Namespace) -> int:
+    # Looked up on the package at call time, where the public name lives (and is patched).
+    from .. import bench
+
+    rows = bench.write_bench(
+        Path(args.out),
+        args.quick,
+        seed=args.seed,
+        progress=args.progress,
+    )
+    print(f"kinsieve bench: {len(rows)} measurements written to {args.out}")
+    return 0
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``kinsieve bench``."""
+    p = subparsers.add_parser("bench", help="speed against error of every method, with peers")
+    p.add_argument(
+        "--out", required=True, help="folder for speed_vs_error.csv, pareto.png, bench.md"
+    )
+    p.add_argument("--quick", action="store_true", help="smaller sizes (a few minutes)")
+    p.add_argument("--seed", type=int, default=1, help="base seed of the automaton runs")
+    progress_flag(p)
+    p.set_defaults(handler=_bench)

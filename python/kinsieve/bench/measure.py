@@ -1,0 +1,248 @@
+"""Timing and error: every method of one scene solved, timed (median of repeats) and measured
+against its reference."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable, Iterator
+from functools import partial
+from typing import Any
+
+import numpy as np
+
+from .. import compare, continuum, exact
+from .._progress import progress_bar
+from ..automaton import initial_lattice, simulate
+from ..baselines import finite_difference, numpy_automaton
+from ..peers import pyclaw as pyclaw_peer
+from ..profiles import bond_probabilities, shape_values
+from .scene import CLOSURE_VARIANTS, SCENES, SCHEMES, Measurement, Sizes
+
+
+def l1(a: np.ndarray, b: np.ndarray) -> float:
+    """∫|a - b| dζ of two profiles on the same uniform grid of [0, 1]."""
+    return float(np.mean(np.abs(np.asarray(a) - np.asarray(b))))
+
+
+def timed(repeats: int, solve: Callable[[], Any]) -> tuple[float, Any]:
+    """Median seconds of ``repeats`` calls of ``solve`` and the last result."""
+    times, result = [], None
+    for _ in range(repeats):
+        began = time.perf_counter()
+        result = solve()
+        times.append(time.perf_counter() - began)
+    return statistics.median(times), result
+
+
+class SceneBench:
+    """The measurements of one scene."""
+
+    def __init__(self, name: str, sizes: Sizes, seed: int) -> None:
+        self.name = name
+        self.sizes = sizes
+        self.seed = seed
+        scene = SCENES[name]
+        self.profile, self.k, self.phi0 = scene.profile, scene.k, scene.phi0
+        self.height, self.tau = scene.height, scene.tau
+        self.steps = round(self.tau * 2 * self.height / self.k)
+        self.reference_columns = 4 * max(sizes.columns)
+        reference_seed = seed + 10**6
+        self.automaton_reference = self._automaton_pairs(
+            self._start(self.reference_columns, reference_seed), reference_seed
+        )
+
+    def measurements(self) -> Iterator[Measurement]:
+        """Every measurement of this scene, method by method."""
+        yield from self._automaton_rows()
+        yield from self._numpy_rows()
+        yield from self._continuum_rows()
+        yield from self._finite_difference_rows()
+        yield from self._closure_rows()
+        if pyclaw_peer.missing() is None:
+            yield from pyclaw_peer.rows(self)
+
+    # -- the automaton and its peer ------------------------------------------------------
+    def _start(self, columns: int, seed: int) -> np.ndarray:
+        """The balanced start both automata run from (built outside the timing)."""
+        return initial_lattice(self.height, columns, phi0=self.phi0, seed=seed)
+
+    def _automaton_pairs(self, start: np.ndarray, seed: int) -> np.ndarray:
+        run = simulate(
+            self.height,
+            start.shape[1],
+            init=start,
+            profile=self.profile,
+            k=self.k,
+            steps=self.steps,
+            seed=seed,
+            record_every=self.steps,
+            progress=False,
+        )
+        return compare.pair_rows(run.phi[-1])[0]
+
+    def row(
+        self,
+        method: str,
+        name: str,
+        size: int,
+        seconds: float,
+        error: float,
+        reference: str,
+        note: str = "",
+    ) -> Measurement:
+        return Measurement(
+            self.name,
+            method,
+            f"{name}={size}",
+            size,
+            seconds,
+            error,
+            reference,
+            self.sizes.repeats,
+            note,
+        )
+
+    def _automaton_rows(self) -> Iterator[Measurement]:
+        reference = f"automaton, {self.reference_columns} columns"
+        for i, columns in enumerate(self.sizes.columns):
+            start = self._start(columns, self.seed + i)
+            seconds, pairs = timed(
+                self.sizes.repeats, partial(self._automaton_pairs, start, self.seed + i)
+            )
+            yield self.row(
+                "automaton",
+                "columns",
+                columns,
+                seconds,
+                l1(pairs, self.automaton_reference),
+                reference,
+            )
+
+    def _numpy_rows(self) -> Iterator[Measurement]:
+        reference = f"automaton, {self.reference_columns} columns"
+        p = bond_probabilities(self.profile, self.k, self.height, False)
+        for i, columns in enumerate(self.sizes.numpy_columns):
+            # the automaton's own start, so only the rule's speed differs
+            start = self._start(columns, self.seed + i)
+
+            def peer(start: np.ndarray = start, i: int = i) -> np.ndarray:
+                _, phi = numpy_automaton(
+                    start, p, self.steps, seed=self.seed + i, record_every=self.steps
+                )
+                return compare.pair_rows(phi[-1])[0]
+
+            seconds, pairs = timed(self.sizes.repeats, peer)
+            yield self.row(
+                "numpy_automaton",
+                "columns",
+                columns,
+                seconds,
+                l1(pairs, self.automaton_reference),
+                reference,
+            )
+
+    # -- continuum against the closed form -------------------------------------------------
+    def continuum_reference(self, cells: int) -> tuple[np.ndarray, str]:
+        """The mean-field solution on ``cells`` cells: exact cell averages where a closed form
+        exists (constant f), else a WENO5 solution 4× finer than the finest grid."""
+        if self.profile == "simple":
+            edges = np.linspace(0.0, 1.0, cells + 1)
+            mass = exact.homogeneous_mass(edges, self.tau, self.phi0, k=self.k)
+            return np.diff(mass) * cells, "closed form"
+        fine = 4 * max(self.sizes.cells)
+        if not hasattr(self, "_fine"):
+            self._fine = self._solve("weno5", fine, "mean_field").phi[-1]
+        return compare.block_average(self._fine, fine // cells), f"weno5, {fine} cells"
+
+    def _solve(
+        self, scheme: str, cells: int, closure: str, height: int | None = None
+    ) -> continuum.Solution:
+        return continuum.solve(
+            phi0=self.phi0,
+            profile=self.profile,
+            k=self.k,
+            cells=cells,
+            tau=np.array([0.0, self.tau]),
+            scheme=scheme,
+            closure=closure,
+            height=height,
+        )
+
+    def _continuum_rows(self) -> Iterator[Measurement]:
+        for scheme in SCHEMES:
+            for cells in self.sizes.cells:
+                seconds, sol = timed(
+                    self.sizes.repeats, partial(self._solve, scheme, cells, "mean_field")
+                )
+                target, reference = self.continuum_reference(cells)
+                yield self.row(scheme, "cells", cells, seconds, l1(sol.phi[-1], target), reference)
+
+    def _finite_difference_rows(self) -> Iterator[Measurement]:
+        for cells in self.sizes.fd_cells:
+            g = shape_values(self.profile, np.arange(1, cells) / cells)
+            start = np.full(cells, self.phi0)
+            seconds, phi = timed(self.sizes.repeats, partial(_final_profile, start, g, self.tau))
+            target, reference = self.continuum_reference(cells)
+            yield self.row(
+                "finite_difference",
+                "cells",
+                cells,
+                seconds,
+                l1(phi, target),
+                reference,
+                _failure(phi),
+            )
+
+    # -- the price of the closure ----------------------------------------------------------
+    def _closure_rows(self) -> Iterator[Measurement]:
+        reference = f"automaton, {self.reference_columns} columns"
+        for method, closure, finite_depth in CLOSURE_VARIANTS:
+            height = self.height if finite_depth else None
+            for cells in self.sizes.closure_cells:
+                seconds, sol = timed(
+                    self.sizes.repeats, partial(self._solve, "weno5", cells, closure, height)
+                )
+                pairs = compare.onto_pairs(sol, self.height)[-1]
+                yield self.row(
+                    method,
+                    "cells",
+                    cells,
+                    seconds,
+                    l1(pairs, self.automaton_reference),
+                    reference,
+                )
+
+
+def _final_profile(start: np.ndarray, g: np.ndarray, tau: float) -> np.ndarray:
+    """The finite-difference profile at ``tau`` (the timed call of that method)."""
+    return finite_difference(start, g, np.array([tau]))[0]
+
+
+def _failure(phi: np.ndarray) -> str:
+    """How a finite-difference profile fails, in words ('' when it does not)."""
+    if not np.all(np.isfinite(phi)):
+        return "blew up (NaN/inf) at the first shock"
+    low, high = float(phi.min()), float(phi.max())
+    if low < -1e-12 or high > 1 + 1e-12:
+        return f"oscillates at the shocks: φ spans [{low:.3g}, {high:.3g}], outside [0, 1]"
+    return ""
+
+
+def run_bench(
+    quick: bool = False, *, seed: int = 1, progress: bool | None = False
+) -> list[Measurement]:
+    """Measure every method on both scenes; returns the rows of ``speed_vs_error.csv``.
+
+    ``progress``: a bar over the measurements (``None``: when standard error is a terminal).
+    """
+    sizes = Sizes.for_mode(quick)
+    total = len(SCENES) * sizes.measurements_per_scene()
+    rows: list[Measurement] = []
+    with progress_bar(total, "bench", progress, unit="measurement", leave=True) as callback:
+        for name in SCENES:
+            for row in SceneBench(name, sizes, seed).measurements():
+                rows.append(row)
+                if callback:
+                    callback(len(rows), total)
+    return rows

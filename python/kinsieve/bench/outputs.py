@@ -1,0 +1,182 @@
+"""The benchmark's outputs: ``speed_vs_error.csv``, ``pareto.png`` and ``bench.md``."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import platform
+import time
+from dataclasses import asdict, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import BUILD_PROFILE, __version__, plotting
+from .._io import save_figure, save_text
+from ..peers import pyclaw as pyclaw_peer
+from ..profiles import display_name
+from .measure import run_bench
+from .scene import METHODS, SCENES, Measurement
+
+
+def to_csv(rows: list[Measurement]) -> str:
+    """The rows as CSV text."""
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=[f.name for f in fields(Measurement)])
+    writer.writeheader()
+    for row in rows:
+        writer.writerow(
+            {**asdict(row), "seconds": f"{row.seconds:.6g}", "l1_error": f"{row.l1_error:.6g}"}
+        )
+    return out.getvalue()
+
+
+#: Errors above this are a method that left the physical range (∫|φ - φ_ref| dζ ≤ 1 for any
+#: φ in [0, 1]): drawn as diverged on the plot edge, never allowed to set the axis.
+DIVERGED_L1 = 1.0
+
+
+#: One colour per method of :data:`METHODS`, in order: matplotlib's ten, then two more.
+COLOURS = (*(f"C{i}" for i in range(10)), "black", "darkgoldenrod")
+
+
+def method_colour(method: str) -> str:
+    """The one colour of ``method`` in every panel (fixed by its place in :data:`METHODS`)."""
+    return COLOURS[METHODS.index(method)]
+
+
+def _diverged(row: Measurement) -> bool:
+    return not (np.isfinite(row.l1_error) and row.l1_error <= DIVERGED_L1)
+
+
+def _pareto_panel(ax: Any, rows: list[Measurement], scene: str) -> set[str]:
+    """One scene's methods on ``ax``; returns the methods that diverged somewhere."""
+    diverged: set[str] = set()
+    edge = ax.get_xaxis_transform()  # x in seconds, y in axes fractions
+    for method in _methods(rows):
+        mine = [r for r in rows if r.scene == scene and r.method == method]
+        good = [r for r in mine if not _diverged(r)]
+        bad = [r for r in mine if _diverged(r)]
+        style = {"color": method_colour(method), "gid": method}
+        if good:
+            ax.loglog([r.seconds for r in good], [r.l1_error for r in good], "o-", ms=4, **style)
+        if bad:
+            diverged.add(method)
+            ax.plot(
+                [r.seconds for r in bad],
+                [0.97] * len(bad),
+                "^",
+                ms=8,
+                transform=edge,
+                clip_on=False,
+                **{**style, "gid": f"{method}/diverged"},
+            )
+    finite = [r.l1_error for r in rows if r.scene == scene and not _diverged(r)]
+    if finite:
+        ax.set_ylim(min(finite) / 2.0, max(finite) * 2.0)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    return diverged
+
+
+def _methods(rows: list[Measurement]) -> list[str]:
+    """Methods present in ``rows``, in :data:`METHODS` order."""
+    seen = {r.method for r in rows}
+    return [m for m in METHODS if m in seen]
+
+
+def pareto_figure(rows: list[Measurement]) -> Any:
+    """Log seconds against log error, one line per method, one panel per scene.
+
+    Each method keeps one colour in every panel (:func:`method_colour`). A measurement whose
+    error is not finite or above :data:`DIVERGED_L1` is drawn as a triangle on the top edge at
+    its cost and marked "diverged" in the legend; the error axis is set by the others only.
+    The legend sits outside the panels.
+    """
+    from matplotlib.lines import Line2D
+
+    fig, axes = plotting.new_figure(1, len(SCENES), figsize=(13, 4.5))
+    diverged: set[str] = set()
+    for ax, scene in zip(np.atleast_1d(axes), SCENES, strict=True):
+        diverged |= _pareto_panel(ax, rows, scene)
+        ax.set_xlabel("seconds (median)")
+        ax.set_ylabel("L1 error at τ = 0.5")
+        setup = SCENES[scene]
+        ax.set_title(f"{display_name(setup.profile)}, φ0 = {setup.phi0}")
+        ax.grid(True, which="both", alpha=0.3)
+    handles = [
+        Line2D([], [], color=method_colour(m), marker="o", ms=4, label=m) for m in _methods(rows)
+    ]
+    for handle in handles:
+        if handle.get_label() in diverged:
+            handle.set_label(f"{handle.get_label()} (▲ diverged: error not finite or > 1)")
+    fig.legend(handles=handles, loc="outside right upper", fontsize=8)
+    return fig
+
+
+def report_markdown(rows: list[Measurement], quick: bool, elapsed: float) -> str:
+    """``bench.md``: the machine, the scene, one table per scene, and how to read it."""
+    lines = [
+        "# kinsieve: speed against error",
+        "",
+        f"kinsieve {__version__} ({BUILD_PROFILE} build), {'quick' if quick else 'full'} mode, "
+        f"{os.cpu_count()} cores ({platform.processor() or platform.machine()}), "
+        f"{elapsed:.0f} s in all. Times are medians of repeats, all measured in this one run: "
+        "compare them with each other, not with another machine's.",
+        "",
+        "Scenes: k = 0.5, φ0 = 0.3, a 200-row column, error = ∫|φ - φ_ref| dζ at τ = 0.5.",
+        "",
+    ]
+    for scene in SCENES:
+        lines += [
+            f"## {scene} ({SCENES[scene].profile})",
+            "",
+            "| method | setting | seconds | L1 error | against | note |",
+            "|---|---|---|---|---|---|",
+        ]
+        for r in (r for r in rows if r.scene == scene):
+            lines.append(
+                f"| {r.method} | {r.setting} | {r.seconds:.4g} | {r.l1_error:.3g} | "
+                f"{r.reference} | {r.note} |"
+            )
+        lines += ["", *_speedups(rows, scene), ""]
+    return "\n".join([*lines, *_peer_note()]) + "\n"
+
+
+def _peer_note() -> list[str]:
+    """Whether the optional PyClaw peer ran, and how to add it when it did not."""
+    reason = pyclaw_peer.missing()
+    if reason is None:
+        return ["PyClaw ran as a peer: the same mean-field problem in x = 1 - ζ (traffic_vc)."]
+    return [f"PyClaw was skipped: {reason}. To include it: {pyclaw_peer.INSTALL}."]
+
+
+def _speedups(rows: list[Measurement], scene: str) -> list[str]:
+    """Our automaton against the numpy peer at equal columns."""
+    ours = {r.size: r.seconds for r in rows if r.scene == scene and r.method == "automaton"}
+    out = []
+    for r in rows:
+        if r.scene == scene and r.method == "numpy_automaton" and r.size in ours:
+            out.append(
+                f"- {r.size} columns: the automaton is {r.seconds / ours[r.size]:.0f}× "
+                "faster than the numpy peer."
+            )
+    return out
+
+
+def write_bench(
+    out: Path, quick: bool = False, *, seed: int = 1, progress: bool | None = False
+) -> list[Measurement]:
+    """Run the benchmark and write ``speed_vs_error.csv``, ``pareto.png`` and ``bench.md``
+    (``progress`` as in :func:`run_bench`)."""
+    if BUILD_PROFILE != "release":
+        raise RuntimeError("refusing to time a debug build of kinsieve; install with pip install .")
+    began = time.perf_counter()
+    rows = run_bench(quick, seed=seed, progress=progress)
+    out = Path(out)
+    save_text(to_csv(rows), out / "speed_vs_error.csv")
+    save_figure(pareto_figure(rows), out / "pareto.png")
+    save_text(report_markdown(rows, quick, time.perf_counter() - began), out / "bench.md")
+    return rows
