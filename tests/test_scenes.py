@@ -197,10 +197,13 @@ def test_fronts_and_triple_point_on_the_closed_form():
                 for t in tau
             ]
         )
-        bottom, top = observe.fronts(phi, phi0)
+        zeta = 0.5 * (edges[1:] + edges[:-1])
+        bottom, top = compare.fronts(zeta, phi, phi0).T
         early = tau < meeting
-        np.testing.assert_allclose(bottom[early], phi0 * tau[early] / meeting, atol=1e-12)
-        np.testing.assert_allclose(top[early], 1 - (1 - phi0) * tau[early] / meeting, atol=1e-12)
+        # both shocks move at constant speed and meet at (meeting, φ0); the level crossings
+        # find each within the one cell whose average the shock splits
+        np.testing.assert_allclose(bottom[early], phi0 * tau[early] / meeting, atol=1 / 400)
+        np.testing.assert_allclose(top[early], 1 - (1 - phi0) * tau[early] / meeting, atol=1 / 400)
         assert observe.triple_point(tau, phi, phi0) == pytest.approx(meeting, rel=1e-9)
         degree = observe.segregation_degree(phi)
         assert degree[0] == pytest.approx(0.0, abs=1e-12)

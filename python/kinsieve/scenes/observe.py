@@ -1,7 +1,8 @@
-"""Key numbers read off profiles: fronts, triple points, degree of segregation.
+"""Key numbers read off profiles: triple points, degree of segregation, first times.
 
 These work on ensemble-averaged profiles φ(τ, ζ) of the automaton (after averaging adjacent
-rows) and on continuum cell averages alike.
+rows) and on continuum cell averages alike. The shock fronts of a profile are
+:func:`kinsieve.compare.fronts`.
 """
 
 from __future__ import annotations
@@ -25,20 +26,6 @@ def pair_average(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     pairs = compare.pair_rows(phi)
     m = pairs.shape[1]
     return pairs, (np.arange(m) + 0.5) / m
-
-
-def fronts(phi: np.ndarray, phi0: float) -> tuple[np.ndarray, np.ndarray]:
-    """Heights of the pure-small bottom layer and of the base of the pure-large top layer.
-
-    Mass-based, so robust to noise and to smeared shocks: the excess of small particles over
-    φ0 measured in units of a pure layer, ``ζ_b = ∫ (φ - φ0)₊ / (1 - φ0) dζ`` and
-    ``ζ_t = 1 - ∫ (φ0 - φ)₊ / φ0 dζ``. Exact for the three-region constant-f solution.
-    """
-    phi = np.atleast_2d(np.asarray(phi, dtype=np.float64))
-    dz = 1.0 / phi.shape[1]
-    bottom = np.clip(phi - phi0, 0.0, None).sum(axis=1) * dz / max(1.0 - phi0, 1e-300)
-    top = 1.0 - np.clip(phi0 - phi, 0.0, None).sum(axis=1) * dz / max(phi0, 1e-300)
-    return bottom, top
 
 
 def mass_below(phi: np.ndarray, height: float) -> np.ndarray:
@@ -82,8 +69,8 @@ def triple_point(tau: np.ndarray, phi: np.ndarray, phi0: float) -> float:
     records with ``τ ≤ 0.75 τ̂`` (τ̂ a first estimate from the records whose excess is below
     half of ``φ0(1 - φ0)``), and τ* is where that line reaches ``M(0) + φ0(1 - φ0)``.
 
-    ``M`` is linear in φ, so zero-mean noise in the profiles does not bias F (unlike the fronts'
-    clipped ``(φ - φ0)₊``), and the intercept absorbs a start-up transient. For the exact
+    ``M`` is linear in φ, so zero-mean noise in the profiles does not bias F (unlike a clipped
+    excess such as ``(φ - φ0)₊``), and the intercept absorbs a start-up transient. For the exact
     solution, and for a finite-volume solution (whether ζ = φ0 is a cell interface or falls
     inside a cell), the result is exact to round-off. Standard error from replicas:
     :func:`triple_point_se`.

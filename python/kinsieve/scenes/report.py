@@ -44,7 +44,10 @@ COLUMNS: dict[str, tuple[str, str]] = {
         "time at which every column was fully segregated, so nothing could move and the run "
         "stopped (n/a: not within the run)",
     ),
-    "triple_point_tau": ("τ meet", "when the two shocks meet (straight-line fits of both fronts)"),
+    "triple_point_tau": (
+        "τ meet",
+        "when the two shocks meet (from the flux through ζ = φ0, fitted as a straight line)",
+    ),
     "triple_point_tau_mean_field": ("τ meet, mean field", "the thesis's prediction (τ = 1)"),
     "triple_point_tau_exact_current": (
         "τ meet, exact current",
