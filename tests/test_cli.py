@@ -109,7 +109,7 @@ def test_bad_scene_file_is_a_usage_error(tmp_path, capsys):
     path.write_text(SCENE + "colour = 1\n", encoding="utf-8")
     assert cli.main(["run", str(path), "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert "bad.toml: colour: unknown key; allowed keys:" in err
+    assert "bad.toml: colour: unknown key of kind 'evolution'; allowed keys:" in err
     assert not list(tmp_path.glob("*.png"))
     assert cli.main(["figures", "--out", str(tmp_path), "--only", "fig9"]) == 2
 

@@ -12,12 +12,12 @@ from matplotlib.collections import QuadMesh
 from kinsieve import profiles
 from kinsieve.scenes._context import RunContext
 from kinsieve.scenes.builtin import builtin
-from kinsieve.scenes.render import _RENDERERS
+from kinsieve.scenes.kinds import scene_kind
 
 
 def _draw(name: str):
     scene = builtin(name).sized(True)
-    figure, arrays, numbers, _ = _RENDERERS[scene.kind](RunContext(scene, 1, False))
+    figure, arrays, numbers, _ = scene_kind(scene.kind).render(RunContext(scene, 1, False))
     return figure, arrays, numbers
 
 

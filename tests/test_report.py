@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kinsieve import scenes
-from kinsieve.scenes import report
+from kinsieve.scenes import report, tables
 
 
 @pytest.fixture(scope="module")
@@ -89,8 +89,8 @@ def test_the_comparison_lists_the_finite_depth_continuum_beside_the_limits(repor
 
 
 def test_no_plus_minus_zero():
-    assert report._with_se(0.25, 0.0) == "0.25"
-    assert report._with_se(0.25, 0.004) == "0.25 ± 0.004"
+    assert tables._with_se(0.25, 0.0) == "0.25"
+    assert tables._with_se(0.25, 0.004) == "0.25 ± 0.004"
 
 
 def test_every_table_key_has_a_definition():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from kinsieve import cli, gates, scenes
-from kinsieve.scenes import gate_race, loading, model
+from kinsieve.scenes import gate_race, kinds, loading, model
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples" / "scenes").glob("*.toml"))
@@ -57,7 +57,11 @@ def test_every_registry_key_has_a_meaning_and_a_type():
         for entry in model.scene_keys(spec):
             assert entry.metadata["doc"].strip(), entry.name
             assert entry.metadata["type"].strip(), entry.name
-            assert set(entry.metadata["required"]) <= set(entry.metadata["kinds"]), entry.name
+    names = {f.name for f in model.scene_keys(scenes.Scene)}
+    for kind in kinds.REGISTRY.values():
+        # a kind accepts only keys that exist, and requires only keys it accepts
+        assert set(kind.keys) <= names, kind.name
+        assert set(kind.required) <= set(kind.keys), kind.name
 
 
 @pytest.mark.parametrize("kind", model.KINDS)

@@ -81,19 +81,22 @@ def test_panels_are_the_grid_of_profiles_and_phi0_unless_paired():
 @pytest.mark.parametrize(
     ("edit", "pattern"),
     [
-        ("colour = 'red'", r"colour: unknown key; allowed keys: .*columns.*profiles"),
-        ("surfaces = 1", r"surfaces: must be true or false"),
+        (
+            "colour = 'red'",
+            r"colour: unknown key of kind 'evolution'; allowed keys: .*columns.*profiles",
+        ),
+        ("surfaces = 1", r"surfaces: must be True or False, got int 1"),
         ("[gates]\nheights = [0.5]", r"gates: not used by kind 'evolution'; allowed keys"),
         (
             "[quick]\nheigth = 10",
             r"quick\.heigth: unknown key; allowed keys: cells, columns, height",
         ),
         ("[quick]\nheight = 11", r"quick\.height: must be even"),
-        ("records = 1", r"records: must be an integer ≥ 2"),
-        ("seed = -1", r"seed: must be an integer ≥ 0"),
+        ("records = 1", r"records: must be at least 2, got 1"),
+        ("seed = -1", r"seed: must be at least 0, got -1"),
         ("k = 1.5", r"k: must lie in \(0, 1\]"),
         ("slices_at = [1.5]", r"slices_at\[0\]: must lie in \[0, 1\]"),
-        ("tau_max = -1", r"tau_max: must be a positive number"),
+        ("tau_max = -1", r"tau_max: must be > 0, got -1\.0"),
     ],
 )
 def test_bad_keys_name_the_key_and_the_allowed_values(edit, pattern):
@@ -115,7 +118,7 @@ def test_bad_keys_name_the_key_and_the_allowed_values(edit, pattern):
             r"kind: must be one of 'evolution', 'gates', 'continuum', 'comparison'; got 'movie'",
         ),
         ("height = 20", "height = 21", r"height: must be even"),
-        ("height = 20", 'height = "20"', r"height: must be an integer ≥ 2"),
+        ("height = 20", 'height = "20"', r"height: must be an integer, got str '20'"),
         ("phi0 = [0.3, 0.5]", "phi0 = [0.3, 1.5]", r"phi0\[1\]: must lie in \[0, 1\]"),
         ("phi0 = [0.3, 0.5]", "phi0 = 0.3", r"phi0: must be a list"),
         ('name = "tiny"', 'name = "Tiny scene"', r"name: must be lower-case"),
@@ -142,7 +145,7 @@ replicas = 2
     assert scene.gates.heights == (0.2, 0.8)
     with pytest.raises(scenes.SceneError, match=r"phi0: not used by kind 'gates'"):
         scenes.loads(gates.replace('kind = "gates"', 'kind = "gates"\nphi0 = [0.5]'))
-    with pytest.raises(scenes.SceneError, match=r"gates\.replicas: must be an integer ≥ 2"):
+    with pytest.raises(scenes.SceneError, match=r"gates\.replicas: must be at least 2, got 1"):
         scenes.loads(gates.replace("replicas = 2", "replicas = 1"))
     with pytest.raises(scenes.SceneError, match=r"gates\.heights\[1\]: must lie in \[0, 1\]"):
         scenes.loads(gates.replace("0.8]", "1.8]"))

@@ -56,11 +56,22 @@ def optional_flag(name: str, value: object) -> bool | None:
     return None if value is None else flag(name, value)
 
 
-def fraction(name: str, value: object) -> float:
-    """Return ``value`` as a float in [0, 1]."""
+def fraction(name: str, value: object, *, open_low: bool = False, open_high: bool = False) -> float:
+    """Return ``value`` as a float in [0, 1]; ``open_low`` / ``open_high`` exclude 0 / 1."""
     number = real(name, value)
-    if not 0.0 <= number <= 1.0:
-        raise ValueError(f"{name} must lie in [0, 1], got {number}")
+    low_ok = number > 0.0 if open_low else number >= 0.0
+    high_ok = number < 1.0 if open_high else number <= 1.0
+    if not (low_ok and high_ok):
+        interval = f"{'(' if open_low else '['}0, 1{')' if open_high else ']'}"
+        raise ValueError(f"{name} must lie in {interval}, got {number}")
+    return number
+
+
+def positive(name: str, value: object, *, strict: bool = True) -> float:
+    """Return ``value`` as a finite float above 0 (at least 0 when ``strict`` is False)."""
+    number = real(name, value)
+    if not (number > 0.0 if strict else number >= 0.0):
+        raise ValueError(f"{name} must be {'>' if strict else '>='} 0, got {number}")
     return number
 
 

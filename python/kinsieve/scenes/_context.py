@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import zlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import automaton
-from .model import Scene
+
+if TYPE_CHECKING:
+    from .model import Scene
 
 
 class RunContext:

@@ -11,7 +11,6 @@ from .. import _core, gates
 from ..profiles import display_name, shape_values
 from ._context import RunContext
 from ._layout import THEORY_STYLE, add_colorbar, closure_name, figure_grid
-from .model import ContinuumSpec
 
 #: Stated tolerance of the mirror test in the report, in standard errors.
 MIRROR_SE = 4.0
@@ -66,7 +65,7 @@ def _gate_curves(
 def _continuum_curves(context: RunContext, profile: str, species: str, closure: str) -> np.ndarray:
     s = context.scene
     spec = s.gates
-    cont = s.continuum or ContinuumSpec()
+    cont = s.continuum_spec
     assert spec is not None
     return gates.gate_times(
         spec.heights,
@@ -100,7 +99,7 @@ def render_gate_race(context: RunContext):
     spec = s.gates
     assert spec is not None
     heights = np.asarray(spec.heights)
-    closures = (s.continuum or ContinuumSpec()).closures if spec.continuum else ()
+    closures = s.continuum_spec.closures if spec.continuum else ()
     curves: dict[str, dict[str, dict[str, np.ndarray]]] = {}
     for profile in s.profiles:
         curves[profile] = {}
@@ -156,7 +155,7 @@ def render_gate_race(context: RunContext):
         )
     differences += _race_differences(numbers["profiles"])
     if "automaton" in closures:
-        cells = (s.continuum or ContinuumSpec()).cells
+        cells = s.continuum_spec.cells
         gap = _continuum_gap(curves, "automaton", s.height, cells)
         if gap is not None:
             numbers["continuum_gap"] = gap

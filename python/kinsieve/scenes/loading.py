@@ -16,28 +16,41 @@ A scene file holds the scene's keys at the top level and up to three tables::
 
 ``[gates]`` (kind ``"gates"``) and ``[continuum]`` (kinds ``"continuum"``, ``"comparison"``,
 optionally ``"gates"``) take the fields of :class:`GateSpec` and :class:`ContinuumSpec`.
-Which keys each kind accepts, their types, defaults and meanings come from the registry in
-:mod:`kinsieve.scenes.model`; :func:`reference` and :func:`template` print it.
+Which keys each kind accepts and requires come from its entry in
+:data:`kinsieve.scenes.kinds.REGISTRY`, their types, defaults and meanings from the key fields of
+:mod:`kinsieve.scenes.model`; :func:`reference` and :func:`template` print both.
 """
 
 from __future__ import annotations
 
 import json
 import tomllib
-from dataclasses import MISSING, Field, fields
+from dataclasses import Field, fields
 from pathlib import Path
 from typing import Any
 
-from .model import KINDS, ContinuumSpec, GateSpec, QuickSpec, Scene, SceneError, scene_keys
+from .kinds import KINDS, REGISTRY, scene_kind
+from .model import (
+    TABLE_KEYS,
+    ContinuumSpec,
+    GateSpec,
+    QuickSpec,
+    Scene,
+    SceneError,
+    key_default,
+    scene_keys,
+)
 
-_TABLES: dict[str, type] = {"gates": GateSpec, "continuum": ContinuumSpec, "quick": QuickSpec}
-#: Top-level keys each kind accepts.
+_TABLES: dict[str, type] = dict(zip(TABLE_KEYS, (GateSpec, ContinuumSpec, QuickSpec), strict=True))
+#: Top-level keys each kind accepts, in the reference's order (field order).
 KIND_KEYS: dict[str, tuple[str, ...]] = {
     kind: tuple(f.name for f in scene_keys(Scene, kind)) for kind in KINDS
 }
 _ALL_KEYS = tuple(f.name for f in fields(Scene))
 #: Keys every scene needs, whatever its kind (the kind decides the rest).
-_ALWAYS_REQUIRED = tuple(f.name for f in fields(Scene) if set(f.metadata["required"]) == set(KINDS))
+_ALWAYS_REQUIRED = tuple(
+    name for name in _ALL_KEYS if all(name in kind.required for kind in REGISTRY.values())
+)
 
 
 def _allowed(keys: tuple[str, ...]) -> str:
@@ -80,13 +93,14 @@ def _key_problems(data: dict[str, Any]) -> list[str]:
     if "kind" in data and not known:
         problems.append(f"kind: must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")
     allowed = KIND_KEYS[str(kind)] if known else _ALL_KEYS
-    required = [f.name for f in fields(Scene) if kind in f.metadata["required"]]
+    required = [name for name in _ALL_KEYS if name in REGISTRY[str(kind)].required] if known else []
     missing = [k for k in (required if known else _ALWAYS_REQUIRED) if k not in data]
     if missing:
         names = ", ".join(f"{k!r} (a [{k}] table)" if k in _TABLES else repr(k) for k in missing)
         problems.append(f"missing required key{'s' if len(missing) > 1 else ''} {names}")
+    unknown = f"unknown key of kind {kind!r}" if known else "unknown key"
     misplaced = [
-        f"{key}: {f'not used by kind {kind!r}' if key in _ALL_KEYS else 'unknown key'}"
+        f"{key}: {f'not used by kind {kind!r}' if key in _ALL_KEYS else unknown}"
         for key in data
         if key not in allowed
     ]
@@ -205,18 +219,17 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {type(value).__name__} {value!r} to TOML")
 
 
-def _default(entry: Field) -> Any:
-    if entry.default_factory is not MISSING:
-        return entry.default_factory()
-    return entry.default
+def _required(entry: Field, kind: str) -> bool:
+    """Whether a scene of ``kind`` must give ``entry`` (``kind`` "" for a table's keys)."""
+    return kind in REGISTRY and entry.name in REGISTRY[kind].required
 
 
 def _default_text(entry: Field, kind: str) -> str:
-    if kind in entry.metadata["required"]:
+    if _required(entry, kind):
         return "required"
     if entry.metadata["default_text"]:
         return entry.metadata["default_text"]
-    return f"`{_toml_value(_plain(_default(entry)))}`"
+    return f"`{_toml_value(_plain(key_default(entry)))}`"
 
 
 def _reference_rows(entries: tuple[Field, ...], kind: str) -> list[str]:
@@ -231,8 +244,8 @@ def _reference_rows(entries: tuple[Field, ...], kind: str) -> list[str]:
 def reference() -> str:
     """The key reference of every kind and table, as Markdown (the body of ``docs/scenes.md``).
 
-    Generated from the registry in :mod:`kinsieve.scenes.model`, so it lists exactly the keys
-    the loader accepts.
+    Generated from the kinds' registry (:mod:`kinsieve.scenes.kinds`) and the key fields
+    (:mod:`kinsieve.scenes.model`), so it lists exactly the keys the loader accepts.
     """
     lines: list[str] = []
     for kind in KINDS:
@@ -248,8 +261,7 @@ def template(kind: str) -> str:
     Required keys hold an example value, optional ones their default (commented out where the
     default cannot be written in TOML).
     """
-    if kind not in KINDS:
-        raise ValueError(f"kind must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")
+    scene_kind(kind)  # an unknown kind is a ValueError naming the kinds
     lines = [
         f"# A kinsieve scene of kind {kind!r}: every key it accepts, with its type and meaning.",
         "# Run it with: kinsieve run FILE --out DIR (reference: docs/scenes.md).",
@@ -273,11 +285,11 @@ def _template_line(entry: Field, kind: str) -> str:
     if entry.name == "kind":
         return f"kind = {_toml_value(kind)}"
     meta = entry.metadata
-    if kind in meta["required"]:
+    if _required(entry, kind):
         return f"{entry.name} = {_toml_value(meta['example'])}"
-    if _default(entry) is None:
+    if key_default(entry) is None:
         return f"# {entry.name} = {_toml_value(meta['example'])}"
-    return f"{entry.name} = {_toml_value(_plain(_default(entry)))}"
+    return f"{entry.name} = {_toml_value(_plain(key_default(entry)))}"
 
 
 def _comment(entry: Field, kind: str) -> list[str]:

@@ -1,8 +1,9 @@
 """Run a scene and render it: a PNG, the numbers (``.npz``) and a JSON sidecar.
 
-Each figure kind has one renderer. Renderers compute only what their figure shows (profiles at
-the plot's resolution, gate runs that stop when the gates are passed) and return the key numbers
-for the report with the points where the result differs from the thesis.
+Each scene kind has one renderer (its ``render`` in :mod:`kinsieve.scenes.kinds`). Renderers
+compute only what their figure shows (profiles at the plot's resolution, gate runs that stop
+when the gates are passed) and return the key numbers for the report with the points where the
+result differs from the thesis.
 """
 
 from __future__ import annotations
@@ -18,10 +19,7 @@ import numpy as np
 from .. import _core, _validate
 from .._io import DEFAULT_DPI, FIGURE_FORMATS, figure_writer, json_writer, npz_writer, write_group
 from ._context import RunContext
-from .comparison import render_comparison
-from .continuum_shocks import render_continuum
-from .evolution import render_evolution
-from .gate_race import render_gate_race
+from .kinds import scene_kind
 from .loading import to_dict
 from .model import Scene
 
@@ -104,8 +102,7 @@ def render(
     sized = scene.sized(quick)
     base = scene.seed if scene.seed is not None else seed
     context = RunContext(sized, base, progress)
-    renderer = _RENDERERS[sized.kind]
-    figure, arrays, numbers, differences = renderer(context)
+    figure, arrays, numbers, differences = scene_kind(sized.kind).render(context)
     out = Path(out)
     figures = tuple(out / f"{sized.name}.{fmt}" for fmt in formats)
     npz = out / f"{sized.name}.npz"
@@ -159,11 +156,3 @@ def _json_safe(value: Any) -> Any:
     if isinstance(value, float):
         return None if not math.isfinite(value) else round(value, 6)
     return value
-
-
-_RENDERERS = {
-    "evolution": render_evolution,
-    "gates": render_gate_race,
-    "continuum": render_continuum,
-    "comparison": render_comparison,
-}

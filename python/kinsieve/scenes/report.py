@@ -1,9 +1,9 @@
 """``report.md``: each figure with its key numbers and where it differs from the thesis.
 
-Tables use readable column headings; a short legend under each table defines its columns (one
-definition per key, in :data:`COLUMNS`). A report of the built-in thesis scenes is titled as the
-thesis's figures and quotes the thesis; a report of other scenes is titled by their own titles
-and keeps only their numbers and notes.
+Each scene kind formats its own numbers (its ``report`` in :mod:`kinsieve.scenes.kinds`, with
+the tables and column definitions of :mod:`kinsieve.scenes.tables`). A report of the built-in
+thesis scenes is titled as the thesis's figures and quotes the thesis; a report of other scenes
+is titled by their own titles and keeps only their numbers and notes.
 """
 
 from __future__ import annotations
@@ -14,177 +14,18 @@ from typing import Any
 
 from .. import _core
 from .._io import save_text
-from ..profiles import display_name
-from ._layout import closure_name
 from .builtin import BUILTIN
-from .gate_race import MIRROR_SE
+from .kinds import scene_kind
 from .render import Rendered
+from .tables import COLUMNS
 
-#: Heading and definition of every column a report table can have, by key.
-COLUMNS: dict[str, tuple[str, str]] = {
-    "profile": ("shear", "the shear profile, f = k g(ζ)"),
-    "phi0": ("φ0", "fraction of small particles placed"),
-    "closure": (
-        "closure",
-        "the continuum's flux: mean field φ(1 - φ) (the thesis's) or the "
-        "automaton's exact current J(φ; k)/k, both in the limit of infinite depth; "
-        "exact current, finite depth: the ensemble mean of an automaton of the scene's "
-        "height N (kinsieve.finite_depth)",
-    ),
-    "tau_end": ("τ end", "length of the run"),
-    "segregation_at_end": (
-        "s at end",
-        "degree of segregation at the last record, s = (m(0) - m) / (m(0) - φ̄/2) with m the "
-        "mean height of the small particles and φ̄ their mean fraction: 0 mixed as at the "
-        "start, 1 fully segregated (all small in the bottom φ̄ of the column)",
-    ),
-    "tau_90_segregated": ("τ (s = 0.9)", "first time the degree of segregation s reaches 0.9"),
-    "tau_fully_segregated": (
-        "τ frozen",
-        "time at which every column was fully segregated, so nothing could move and the run "
-        "stopped (n/a: not within the run)",
-    ),
-    "triple_point_tau": (
-        "τ meet",
-        "when the two shocks meet (from the flux through ζ = φ0, fitted as a straight line)",
-    ),
-    "triple_point_tau_mean_field": ("τ meet, mean field", "the thesis's prediction (τ = 1)"),
-    "triple_point_tau_exact_current": (
-        "τ meet, exact current",
-        "the prediction with the automaton's exact current at this k",
-    ),
-    "closed_form_tau": ("τ meet, closed form", "the closed-form triple point of that closure"),
-    "relative_error": ("rel. error", "relative distance of τ meet from the closed form"),
-    "l1_vs_closed_form_mean": (
-        "L1 mean",
-        "∫ abs(φ - φ exact) dζ between the solver's and the exact cell averages, mean over τ",
-    ),
-    "l1_vs_closed_form_max": ("L1 max", "the same, largest over τ"),
-    "noise_floor_l1": (
-        "L1 noise",
-        "the L1 distance binomial sampling noise alone would give (row pairs of the ensemble)",
-    ),
-    "l1_mean_over_tau": (
-        "L1 mean",
-        "∫ abs(φ automaton - φ continuum) dζ on the row pairs, mean over τ",
-    ),
-    "l1_max_over_tau": ("L1 max", "the same, largest over τ"),
-    "tau_of_l1_max": ("τ of L1 max", "when the largest L1 distance occurs"),
-    "max_abs_difference": (
-        "max abs Δφ",
-        "largest absolute φ automaton - φ continuum at any τ and ζ",
-    ),
-    "distance": ("distance", "how far the contaminant has moved from its starting wall, d"),
-    "large_tau": (
-        "large rising τ",
-        "τ at which 90% of a bottom layer of large has risen past height d (mean ± standard "
-        "error over replicas; no ± where every replica gave the same time)",
-    ),
-    "small_tau": (
-        "small sinking τ",
-        "τ at which 90% of a top layer of small has sunk past height 1 - d (the same distance)",
-    ),
-    "difference_in_se": (
-        "difference / SE",
-        f"(large - small) in standard errors; within ±{MIRROR_SE:g}: mirror images",
-    ),
-}
+__all__ = ["COLUMNS", "is_thesis_scene", "write_report"]
 
 _THESIS_TITLE = "kinsieve: the thesis figures of chapter 4, regenerated"
 
 
-def _fmt(value: Any) -> str:
-    if value is None:
-        return "n/a"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    if isinstance(value, list):
-        return ", ".join(_fmt(v) for v in value) or "none"
-    return str(value)
-
-
-def _cell(key: str, value: Any) -> str:
-    if key == "profile" and isinstance(value, str):
-        return display_name(value)
-    if key == "closure" and isinstance(value, str):
-        return closure_name(value, short=True)
-    return _fmt(value)
-
-
-def _with_se(value: float | None, se: float | None) -> str:
-    """``τ ± SE``; the ± is left out where the standard error is 0 (identical replicas)."""
-    if value is None or se is None or se == 0:
-        return _fmt(value)
-    return f"{value:.4g} ± {se:.1g}"
-
-
-def _table(
-    rows: list[dict[str, Any]], defined: set[str], cells: dict[str, Any] | None = None
-) -> list[str]:
-    """A Markdown table of ``rows`` (keys of :data:`COLUMNS`) and a legend defining the columns
-    not yet in ``defined`` (which it extends: each column is defined once per report).
-    ``cells`` gives preformatted values by key (e.g. τ ± SE)."""
-    if not rows:
-        return []
-    keys = list(rows[0])
-    cells = cells or {}
-    head = [COLUMNS.get(k, (k, ""))[0] for k in keys]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(keys)]
-    for i, r in enumerate(rows):
-        values = [cells[k][i] if k in cells else _cell(k, r.get(k)) for k in keys]
-        lines.append("| " + " | ".join(values) + " |")
-    new = [k for k in keys if k in COLUMNS and k not in defined]
-    defined.update(new)
-    if not new:
-        return lines
-    legend = "; ".join(f"{COLUMNS[k][0]}: {COLUMNS[k][1]}" for k in new)
-    rest = " Other columns as defined above." if len(new) < len(keys) else ""
-    return [*lines, "", f"Columns: {legend}.{rest}"]
-
-
-def _gate_tables(n: dict[str, Any], defined: set[str]) -> list[str]:
-    lines: list[str] = []
-    for profile, entry in n["profiles"].items():
-        lines += [
-            "",
-            f"**{display_name(profile)}**: mirror images: {_fmt(entry['mirror_images'])} "
-            f"(largest difference {entry['max_difference_in_se']:.1f} SE)",
-            "",
-        ]
-        rows = [
-            {k: r[k] for k in ("distance", "large_tau", "small_tau", "difference_in_se")}
-            for r in entry["mirror"]
-        ]
-        cells = {
-            "large_tau": [_with_se(r["large_tau"], r["large_se"]) for r in entry["mirror"]],
-            "small_tau": [_with_se(r["small_tau"], r["small_se"]) for r in entry["mirror"]],
-            "difference_in_se": [f"{r['difference_in_se']:.1f}" for r in entry["mirror"]],
-        }
-        lines += _table(rows, defined, cells)
-    return lines
-
-
-def _numbers(result: Rendered, defined: set[str]) -> list[str]:
-    n = result.numbers
-    kind = result.scene.kind
-    if kind in ("evolution", "continuum"):
-        return _table(n["panels"], defined)
-    if kind == "gates":
-        return _gate_tables(n, defined)
-    if kind == "comparison":
-        rows = [{"closure": c, **v} for c, v in n["closures"].items()]
-        return [
-            f"{display_name(n['profile']).capitalize()}, φ0 = {_fmt(n['phi0'])}, on {n['grid']}.",
-            "",
-            *_table(rows, defined),
-        ]
-    return []
-
-
 def _sizes(scene: Any) -> str:
-    if scene.kind == "continuum" and scene.continuum is not None:
+    if not scene_kind(scene.kind).runs_automaton and scene.continuum is not None:
         return f"continuum, {scene.continuum.map_cells} cells, {scene.continuum.scheme}"
     return f"lattice {scene.height} × {scene.columns}"
 
@@ -249,7 +90,7 @@ def write_report(
         ]
         if thesis and s.thesis:
             lines += [f"Thesis: {s.thesis}", ""]
-        lines += _numbers(result, defined)
+        lines += scene_kind(s.kind).report(result.numbers, defined)
         if result.differences:
             heading = "Where this differs from the thesis:" if thesis else "Notes:"
             lines += ["", heading, ""]

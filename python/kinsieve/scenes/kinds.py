@@ -1,0 +1,207 @@
+"""The scene kinds: one registry entry per kind, read by every part of the scene machinery.
+
+A :class:`SceneKind` holds everything that differs between kinds: what its figure shows, the
+top-level keys it accepts and requires, its own checks, its renderer and its report section.
+The loader, :class:`~kinsieve.scenes.Scene`'s checks, :func:`~kinsieve.scenes.render`,
+:func:`~kinsieve.scenes.write_report`, ``kinsieve scene template|reference`` and
+``docs/scenes.md`` all read :data:`REGISTRY`, so a new kind is one new entry (with its renderer
+and report function, and any new key as a :class:`~kinsieve.scenes.Scene` field).
+
+The meaning, TOML type and default of each key are the :class:`~kinsieve.scenes.Scene` field's
+(:mod:`kinsieve.scenes.model`); this module says which kinds use it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from .. import _core
+from ._checks import fail
+from .comparison import render_comparison
+from .continuum_shocks import render_continuum
+from .evolution import render_evolution
+from .gate_race import render_gate_race
+from .tables import comparison_table, gate_tables, panel_table
+
+if TYPE_CHECKING:
+    from ._context import RunContext
+    from .model import Scene
+
+#: Rows a comparison needs: two row pairs at least, so its maps are two-dimensional.
+MIN_COMPARISON_HEIGHT = 4
+
+#: Keys of every kind: what is drawn, from which profiles, at which k, for how long.
+_COMMON = ("name", "title", "kind", "profiles", "k", "tau_max", "records", "seed", "thesis")
+#: Keys of the kinds that draw one panel per (profile, φ0).
+_PANELS = ("phi0", "combine")
+#: Keys of the kinds that run the automaton.
+_AUTOMATON = ("height", "columns")
+_REQUIRED = ("name", "title", "kind", "profiles")
+
+
+@dataclass(frozen=True)
+class SceneKind:
+    """One scene kind.
+
+    Attributes
+    ----------
+    name : str
+        The ``kind`` value.
+    shows : str
+        What its figure shows (for the meaning of the ``kind`` key).
+    keys : tuple of str
+        Top-level keys it accepts (fields of :class:`~kinsieve.scenes.Scene`); every other
+        key must be left at its default.
+    required : tuple of str
+        Those of ``keys`` that a scene must give.
+    checks : tuple of callables
+        Its own rules, each ``check(scene)`` raising a :class:`~kinsieve.scenes.SceneError`,
+        run after every key has passed its own check.
+    render : callable
+        ``render(context)`` -> (figure, arrays, numbers, differences).
+    report : callable
+        ``report(numbers, defined)`` -> the Markdown lines of its section of ``report.md``
+        (``defined``: the table columns already defined in the report, extended).
+    """
+
+    name: str
+    shows: str
+    keys: tuple[str, ...]
+    required: tuple[str, ...]
+    checks: tuple[Callable[[Scene], None], ...]
+    render: Callable[[RunContext], Any]
+    report: Callable[[dict[str, Any], set[str]], list[str]]
+
+    @property
+    def runs_automaton(self) -> bool:
+        """Whether its scenes run the automaton (and so have a height and columns)."""
+        return "height" in self.keys
+
+    @property
+    def has_panels(self) -> bool:
+        """Whether it draws one panel per (profile, φ0)."""
+        return "phi0" in self.keys
+
+
+def _check_run_length(scene: Scene) -> None:
+    """Every profile's run fits in the steps a run can take."""
+    for profile in scene.profiles:
+        steps = scene.run_steps(profile)
+        if not steps < _core.MAX_STEPS:
+            raise fail(
+                "k",
+                f"k = {scene.k:g} makes a run of {steps:.3g} steps for {profile!r} "
+                "(τ · 2 height / k), more than a run can take (2**63 - 1); raise k or "
+                "lower tau_max",
+            )
+
+
+def _check_pairs(scene: Scene) -> None:
+    """``combine = "pairs"`` needs one φ0 per profile."""
+    if scene.combine == "pairs" and len(scene.profiles) != len(scene.phi0):
+        raise fail(
+            "phi0",
+            f"has {len(scene.phi0)} entries for {len(scene.profiles)} profiles; combine = "
+            "'pairs' needs one per profile (or use combine = 'grid' for every combination)",
+        )
+
+
+def _check_one_panel(scene: Scene) -> None:
+    if len(scene.panels) != 1:
+        raise fail(
+            "phi0",
+            f"kind 'comparison' draws one profile at one φ0; got {len(scene.panels)} "
+            "panels (give one profile and one phi0)",
+        )
+
+
+def _check_row_pairs(scene: Scene) -> None:
+    """A comparison averages row pairs: at least two of them, at full and quick sizes."""
+    for name, height in (("height", scene.height), ("quick.height", scene.quick.height)):
+        if height < MIN_COMPARISON_HEIGHT:
+            raise fail(
+                name,
+                f"kind 'comparison' averages row pairs and needs at least "
+                f"{MIN_COMPARISON_HEIGHT} rows, got {height}",
+            )
+
+
+def _check_replicas(scene: Scene) -> None:
+    """Each gate replica runs columns // replicas columns, at full and quick sizes."""
+    assert scene.gates is not None
+    replicas = scene.gates.replicas
+    for name, columns in (("columns", scene.columns), ("quick.columns", scene.quick.columns)):
+        if min(columns, scene.columns) < replicas:
+            raise fail(
+                name,
+                f"must be at least gates.replicas = {replicas} (each replica runs "
+                f"columns // replicas columns), got {min(columns, scene.columns)}",
+            )
+
+
+#: Every scene kind, by name, in the order of the reference.
+REGISTRY: dict[str, SceneKind] = {
+    kind.name: kind
+    for kind in (
+        SceneKind(
+            name="evolution",
+            shows="automaton φ(τ, ζ) panels",
+            keys=(
+                *_COMMON,
+                *_PANELS,
+                *_AUTOMATON,
+                "surfaces",
+                "slices_at",
+                "profiles_at",
+                "show_frequency",
+                "quick",
+            ),
+            required=(*_REQUIRED, "phi0"),
+            checks=(_check_pairs, _check_run_length),
+            render=render_evolution,
+            report=panel_table,
+        ),
+        SceneKind(
+            name="gates",
+            shows="gate race",
+            keys=(*_COMMON, *_AUTOMATON, "gates", "continuum", "quick"),
+            required=(*_REQUIRED, "gates"),
+            checks=(_check_replicas, _check_run_length),
+            render=render_gate_race,
+            report=gate_tables,
+        ),
+        SceneKind(
+            name="continuum",
+            shows="continuum solutions with the closed-form shocks",
+            keys=(*_COMMON, *_PANELS, "continuum", "quick"),
+            required=(*_REQUIRED, "phi0", "continuum"),
+            checks=(_check_pairs,),
+            render=render_continuum,
+            report=panel_table,
+        ),
+        SceneKind(
+            name="comparison",
+            shows="automaton against continuum, and their difference",
+            keys=(*_COMMON, *_PANELS, *_AUTOMATON, "continuum", "quick"),
+            required=(*_REQUIRED, "phi0", "continuum"),
+            checks=(_check_pairs, _check_one_panel, _check_row_pairs, _check_run_length),
+            render=render_comparison,
+            report=comparison_table,
+        ),
+    )
+}
+
+#: The kind names.
+KINDS = tuple(REGISTRY)
+
+
+def scene_kind(name: str) -> SceneKind:
+    """The registry entry of kind ``name`` (a ValueError naming the kinds when unknown)."""
+    try:
+        return REGISTRY[name]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"kind must be one of {', '.join(map(repr, KINDS))}; got {name!r}"
+        ) from None
