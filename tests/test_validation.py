@@ -40,6 +40,12 @@ def run(**changes):
         ({"init": np.zeros((9, 20))}, ValueError, "shape"),
         ({"init": np.full((10, 20), 2)}, ValueError, "only 0"),
         ({"init": np.full((10, 20), 0.5)}, ValueError, "only 0"),
+        # a uint8 start goes to the core as it is; the core names the first bad site
+        (
+            {"init": np.eye(10, 20, k=3, dtype=np.uint8) * 2},
+            ValueError,
+            r"site \(row 0, column 3\)",
+        ),
         ({"init": np.full((10, 20), "a")}, TypeError, "dtype"),
         ({"threads": 0}, ValueError, "threads"),
         ({"seed": -1}, ValueError, "seed"),

@@ -132,7 +132,13 @@ def real_values(name: str, array: np.ndarray) -> np.ndarray:
 
 
 def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
-    """Return an explicit start as a C-contiguous uint8 ``(height, columns)`` array of 0/1."""
+    """Return an explicit start as a C-contiguous uint8 ``(height, columns)`` array.
+
+    Other types must hold only 0 and 1 (checked here, before the conversion can wrap or
+    truncate them). A uint8 array (what ``initial_lattice`` returns) is passed on as it is:
+    the core refuses any site above 1 while it packs the lattice, naming the site, so a second
+    pass here would restate its check.
+    """
     array = np.asarray(value)
     if array.shape != (height, columns):
         raise ValueError(
@@ -141,12 +147,6 @@ def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
         )
     if not (array.dtype == np.bool_ or np.issubdtype(array.dtype, np.number)):
         raise TypeError(f"init array must hold numbers 0 and 1, got dtype {array.dtype}")
-    # uint8 (the type initial_lattice returns) needs one pass without temporaries; other
-    # types must be checked before the conversion can wrap or truncate them.
-    if array.dtype == np.uint8:
-        valid = array.size == 0 or int(array.max()) <= 1
-    else:
-        valid = bool(np.all((array == 0) | (array == 1)))
-    if not valid:
+    if array.dtype != np.uint8 and not np.all((array == 0) | (array == 1)):
         raise ValueError("init array must hold only 0 (large) and 1 (small)")
     return np.ascontiguousarray(array, dtype=np.uint8)
