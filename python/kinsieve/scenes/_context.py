@@ -39,7 +39,7 @@ class RunContext:
         return automaton.default_steps(profile, s.k, s.height) * s.k / (2.0 * s.height)
 
     def steps_for(self, tau: float) -> int:
-        return max(1, round(self.scene.steps_for(tau)))
+        return max(1, automaton.steps_for_length(tau, self.scene.k, self.scene.height))
 
     def simulate(
         self, label: str, profile: str, phi0: float, tau: float, init: Any = "balanced"

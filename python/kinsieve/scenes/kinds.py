@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from .. import _core
+from .. import automaton
 from ._checks import fail
 from .comparison import render_comparison
 from .continuum_shocks import render_continuum
@@ -86,16 +86,17 @@ class SceneKind:
 
 
 def _check_run_length(scene: Scene) -> None:
-    """Every profile's run fits in the steps a run can take."""
+    """Every profile's run fits in the steps a run can take (the bound and the τ-to-steps
+    rule are :func:`kinsieve.automaton.steps_for_length`'s)."""
     for profile in scene.profiles:
-        steps = scene.run_steps(profile)
-        if not steps < _core.MAX_STEPS:
+        try:
+            automaton.steps_for_length(scene.run_length(profile), scene.k, scene.height)
+        except ValueError:
             raise fail(
                 "k",
-                f"k = {scene.k:g} makes a run of {steps:.3g} steps for {profile!r} "
-                "(τ · 2 height / k), more than a run can take (2**63 - 1); raise k or "
-                "lower tau_max",
-            )
+                f"k = {scene.k:g} makes a run of more than 2**63 - 1 steps for {profile!r} "
+                "(τ · 2 height / k), more than a run can take; raise k or lower tau_max",
+            ) from None
 
 
 def _check_pairs(scene: Scene) -> None:

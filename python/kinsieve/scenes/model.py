@@ -412,15 +412,10 @@ class Scene:
                 needs = f"a [{entry.name}] table" if entry.name in TABLE_KEYS else "a value"
                 raise fail(entry.name, f"kind {kind.name!r} needs {needs}")
 
-    def steps_for(self, tau: float) -> float:
-        """Automaton half-steps that make ``tau`` at this scene's height and k (unrounded)."""
-        return tau * 2 * self.height / self.k
-
-    def run_steps(self, profile: str) -> float:
-        """Half-steps of this scene's run with ``profile`` (a float: it may be huge or inf)."""
-        # Without tau_max a run lasts the seed script's length, in units of t_c (τ = 1).
-        tau = self.tau_max if self.tau_max is not None else _core.seed_run_length(profile)
-        return self.steps_for(tau)
+    def run_length(self, profile: str) -> float:
+        """τ (in units of t_c) of this scene's run with ``profile``: ``tau_max``, or without it
+        the seed script's run length for the profile."""
+        return self.tau_max if self.tau_max is not None else _core.seed_run_length(profile)
 
     @property
     def panels(self) -> tuple[tuple[str, float], ...]:
