@@ -44,6 +44,14 @@ def size(key: str, value: object, minimum: int) -> int:
     return checked(key, _validate.size, value, minimum=minimum)
 
 
+def rows(key: str, value: object) -> int:
+    """Automaton rows: a size of at least 2, and even, since rows are averaged in pairs."""
+    height = size(key, value, 2)
+    if height % 2:
+        raise fail(key, f"must be even (rows are paired), got {height}")
+    return height
+
+
 def fraction(key: str, value: object, *, open_low: bool = False, open_high: bool = False) -> float:
     """A number in [0, 1], either end open (:func:`kinsieve._validate.fraction`)."""
     return checked(key, _validate.fraction, value, open_low=open_low, open_high=open_high)

@@ -23,7 +23,7 @@ from ..continuum import CLOSURES, SCHEMES
 from ..profiles import PROFILE_NAMES
 from . import _checks as check
 from ._checks import SceneError, fail
-from .kinds import KINDS, REGISTRY, SceneKind, scene_kind
+from .kinds import KINDS, MIN_COMPARISON_HEIGHT, REGISTRY, SceneKind, scene_kind
 
 __all__ = [
     "KINDS",
@@ -215,11 +215,9 @@ class QuickSpec:
     )
 
     def __post_init__(self) -> None:
-        check.size("quick.height", self.height, 2)
+        check.rows("quick.height", self.height)
         check.size("quick.columns", self.columns, 1)
         check.size("quick.cells", self.cells, 4)
-        if self.height % 2:
-            raise fail("quick.height", f"must be even (rows are paired), got {self.height}")
 
 
 def _kinds_meaning() -> str:
@@ -232,8 +230,9 @@ def _kinds_meaning() -> str:
 class Scene:
     """One declared study and the figure that shows it.
 
-    Each field is a top-level scene key; its meaning, TOML type, default and the kinds that
-    accept it are the field's metadata (:func:`kinsieve.scenes.reference` prints them all,
+    Each field is a top-level scene key; its meaning, TOML type and default are the field's
+    metadata, and the kinds that accept and require it are in
+    :data:`kinsieve.scenes.kinds.REGISTRY` (:func:`kinsieve.scenes.reference` prints them all,
     as does ``docs/scenes.md``). ``gates``, ``continuum`` and ``quick`` hold a
     :class:`GateSpec`, :class:`ContinuumSpec` and :class:`QuickSpec`.
     """
@@ -269,7 +268,8 @@ class Scene:
     )
     k: float = key("Frequency scale in (0, 1]: f = k g(ζ).", "float", default=0.5)
     height: int = key(
-        "Automaton rows (even; at least 4 for 'comparison', which averages row pairs).",
+        f"Automaton rows (even; at least {MIN_COMPARISON_HEIGHT} for 'comparison', which "
+        "averages row pairs).",
         "integer ≥ 2",
         default=200,
     )
@@ -352,9 +352,7 @@ class Scene:
         object.__setattr__(self, "phi0", phi0)
         check.choice("combine", self.combine, COMBINES)
         object.__setattr__(self, "k", check.fraction("k", self.k, open_low=True))
-        check.size("height", self.height, 2)
-        if self.height % 2:
-            raise fail("height", f"must be even (rows are paired), got {self.height}")
+        check.rows("height", self.height)
         check.size("columns", self.columns, 1)
         if self.tau_max is not None:
             object.__setattr__(self, "tau_max", check.positive("tau_max", self.tau_max))
