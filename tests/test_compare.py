@@ -32,6 +32,14 @@ def test_fronts_of_a_two_shock_profile():
     np.testing.assert_array_equal(compare.fronts(zeta, np.full((1, 100), 0.4), 0.4), [[0.0, 1.0]])
 
 
+def test_l1_distance_integrates_over_a_uniform_grid():
+    a = np.array([[1.0, 0.0, 0.0, 0.0], [0.5, 0.5, 0.5, 0.5]])
+    # one profile per row: ∫ abs(a - b) dζ with cells of width 1/4
+    np.testing.assert_allclose(compare.l1_distance(a, np.zeros(4)), [0.25, 0.5])
+    assert compare.l1_distance(a[0], a[1]) == pytest.approx(0.5)
+    assert compare.l1_distance(a, a).tolist() == [0.0, 0.0]
+
+
 def test_compare_refuses_mismatched_times():
     run = ks.simulate(20, 64, phi0=0.5, k=0.5, steps=10, seed=1)
     sol = continuum.solve(phi0=0.5, cells=20, tau=[0.0, 0.1])

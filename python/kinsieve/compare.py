@@ -157,6 +157,20 @@ def onto_pairs(sol: continuum.Solution, height: int) -> np.ndarray:
     return np.diff(at, axis=1) / np.diff(targets)
 
 
+def l1_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """∫ abs(a - b) dζ of profiles on one uniform grid of [0, 1] (the mean of abs(a - b) along
+    the last axis).
+
+    Returns
+    -------
+    numpy.ndarray
+        One distance per profile: shape ``a.shape[:-1]`` (a 0-d array for 1-D profiles).
+    """
+    return np.mean(
+        np.abs(np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)), axis=-1
+    )
+
+
 def fronts(zeta: np.ndarray, phi: np.ndarray, phi0: float) -> np.ndarray:
     """Bottom and top fronts of ``(n, m)`` profiles at centres ``zeta`` (see module notes).
 
@@ -222,8 +236,7 @@ def compare(run: Run, sol: continuum.Solution) -> Comparison:
     automaton = pair_rows(run.phi)
     cont = onto_pairs(sol, height)
     zeta = (np.arange(automaton.shape[1]) + 0.5) * 2.0 / height
-    width = 2.0 / height
-    l1 = np.abs(automaton - cont).sum(axis=1) * width
+    l1 = l1_distance(automaton, cont)
     phi0 = float(np.mean(run.phi[0]))
     return Comparison(
         tau=run_tau.copy(),
@@ -279,4 +292,12 @@ def continuum_for(run: Run, **kwargs: Any) -> continuum.Solution:
     return continuum.solve(k=run.k, tau=run.tau, **kwargs)
 
 
-__all__ = ["Comparison", "compare", "continuum_for", "fronts", "onto_pairs", "pair_rows"]
+__all__ = [
+    "Comparison",
+    "compare",
+    "continuum_for",
+    "fronts",
+    "l1_distance",
+    "onto_pairs",
+    "pair_rows",
+]

@@ -21,8 +21,9 @@ from .scene import CLOSURE_VARIANTS, SCENES, SCHEMES, Measurement, Sizes
 
 
 def l1(a: np.ndarray, b: np.ndarray) -> float:
-    """∫|a - b| dζ of two profiles on the same uniform grid of [0, 1]."""
-    return float(np.mean(np.abs(np.asarray(a) - np.asarray(b))))
+    """∫|a - b| dζ of two profiles on the same uniform grid of [0, 1], as a float (the error
+    of every row; :func:`kinsieve.compare.l1_distance`)."""
+    return float(compare.l1_distance(a, b))
 
 
 def timed(repeats: int, solve: Callable[[], Any]) -> tuple[float, Any]:

@@ -103,7 +103,7 @@ def render_comparison(context: RunContext):
             title=f"automaton − continuum,\n{_label(closure, s.height, short=True)}",
         )
         diff_axes.append(ax)
-        l1 = np.abs(diff).mean(axis=1)
+        l1 = compare.l1_distance(auto, cont)
         # Binomial scatter of a row-pair mean over 2 × columns sites, for scale.
         noise = np.sqrt(2.0 / np.pi * np.clip(cont * (1.0 - cont), 0.0, None) / (2 * s.columns))
         l1_ax.plot(

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import continuum, exact, plotting
+from .. import compare, continuum, exact, plotting
 from . import observe
 from ._context import RunContext
 from ._layout import (
@@ -68,7 +68,7 @@ def render_continuum(context: RunContext):
                 overlay_exact_shocks(ax, phi0, s.k, float(tau[-1]), (closure,))
                 drawn.add(closure)
                 closed = _closed_form_cells(sol, phi0, closure, s.k)
-                l1 = np.abs(phi - closed).mean(axis=1)
+                l1 = compare.l1_distance(phi, closed)
                 entry.update(
                     triple_point_tau=measured,
                     closed_form_tau=predicted[0],
