@@ -32,6 +32,13 @@ def test_fronts_of_a_two_shock_profile():
     np.testing.assert_array_equal(compare.fronts(zeta, np.full((1, 100), 0.4), 0.4), [[0.0, 1.0]])
 
 
+def test_pair_centres_are_the_middle_of_each_pair_of_rows():
+    np.testing.assert_allclose(compare.pair_centres(4), [0.25, 0.75])
+    # a lone top row is dropped, as pair_rows drops it: the pairs keep their own centres
+    np.testing.assert_allclose(compare.pair_centres(5), [0.2, 0.6])
+    assert compare.pair_centres(5).shape == compare.pair_rows(np.zeros((1, 5))).shape[1:]
+
+
 def test_l1_distance_integrates_over_a_uniform_grid():
     a = np.array([[1.0, 0.0, 0.0, 0.0], [0.5, 0.5, 0.5, 0.5]])
     # one profile per row: ∫ abs(a - b) dζ with cells of width 1/4

@@ -129,6 +129,12 @@ def pair_rows(phi: np.ndarray) -> np.ndarray:
     return 0.5 * (phi[:, 0 : 2 * pairs : 2] + phi[:, 1 : 2 * pairs : 2])
 
 
+def pair_centres(height: int) -> np.ndarray:
+    """Heights ζ of the centres of the row pairs (0, 1), (2, 3), ... of a ``height``-row column:
+    ``(2j + 1) / height`` for j < height // 2."""
+    return (np.arange(height // 2) + 0.5) * 2.0 / height
+
+
 def block_average(phi: np.ndarray, factor: int) -> np.ndarray:
     """Average ``factor`` adjacent cells along the last axis (which must divide by ``factor``):
     a fine uniform grid onto a coarser one."""
@@ -235,7 +241,7 @@ def compare(run: Run, sol: continuum.Solution) -> Comparison:
         )
     automaton = pair_rows(run.phi)
     cont = onto_pairs(sol, height)
-    zeta = (np.arange(automaton.shape[1]) + 0.5) * 2.0 / height
+    zeta = pair_centres(height)
     l1 = l1_distance(automaton, cont)
     phi0 = float(np.mean(run.phi[0]))
     return Comparison(
@@ -299,5 +305,6 @@ __all__ = [
     "fronts",
     "l1_distance",
     "onto_pairs",
+    "pair_centres",
     "pair_rows",
 ]

@@ -21,11 +21,11 @@ def pair_average(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     (phi_pairs, zeta_pairs)
-        ``(n, height // 2)`` profiles and the pair-centre heights ``(j + 0.5) / (height / 2)``.
+        ``(n, height // 2)`` profiles and the pair-centre heights
+        (:func:`kinsieve.compare.pair_centres`).
     """
     pairs = compare.pair_rows(phi)
-    m = pairs.shape[1]
-    return pairs, (np.arange(m) + 0.5) / m
+    return pairs, compare.pair_centres(np.shape(phi)[-1])
 
 
 def mass_below(phi: np.ndarray, height: float) -> np.ndarray:
