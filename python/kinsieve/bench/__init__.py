@@ -25,6 +25,12 @@ same process, so its seconds can be set against its error and against its peers'
   clawpack is not installed.
 
 Each time is the median of several repeats. Figures are comparable only within one run.
+
+The package keeps the jobs apart: :mod:`~kinsieve.bench.scene` (the two scenes, the methods,
+how far each is pushed, the row type), :mod:`~kinsieve.bench.measure` (timing and errors of
+every method), :mod:`~kinsieve.bench.outputs` (``speed_vs_error.csv``, ``pareto.png``,
+``bench.md``) and :mod:`~kinsieve.bench.cli` (``kinsieve bench``); every public name is
+importable from ``kinsieve.bench``.
 """
 
 from .cli import add_parser

@@ -9,7 +9,8 @@ from .._progress import progress_flag
 
 
 def _bench(args: argparse.Namespace) -> int:
-    # Looked up on the package at call time, where the public name lives (and is patched).
+    # Looked up on the package at call time: the command runs whatever the public
+    # kinsieve.bench.write_bench is, a replacement of it included.
     from .. import bench
 
     rows = bench.write_bench(
