@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..continuum import SCHEMES
 from ..peers import pyclaw as pyclaw_peer
 
 
@@ -38,7 +39,6 @@ SCENES = {
     "constant": BenchScene(profile="simple", k=0.5, phi0=0.3, height=200, tau=0.5),
     "bagnold": BenchScene(profile="bagnold", k=0.5, phi0=0.3, height=200, tau=0.5),
 }
-SCHEMES = ("godunov", "muscl", "weno5")
 METHODS = (
     "automaton",
     "numpy_automaton",
