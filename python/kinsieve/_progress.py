@@ -21,6 +21,11 @@ def progress_flag(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def shown(enabled: bool | None) -> bool:
+    """Whether a bar is drawn: as asked, or (``None``) when standard error is a terminal."""
+    return sys.stderr.isatty() if enabled is None else enabled
+
+
 @contextmanager
 def progress_bar(
     total: int | None, desc: str, enabled: bool | None, unit: str = "step", leave: bool = False
@@ -31,9 +36,7 @@ def progress_bar(
     the total from the callback (for work whose size the core decides). ``leave`` keeps the
     finished bar on screen (for a whole command's work rather than one call inside it).
     """
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
+    if not shown(enabled):
         yield None
         return
     with tqdm(total=total, desc=desc, unit=unit, delay=1.0, leave=leave) as bar:

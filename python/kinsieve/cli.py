@@ -36,7 +36,7 @@ import numpy as np
 
 from . import _validate, bench
 from ._io import DEFAULT_DPI, FIGURE_FORMATS, ensure_writable_folder
-from ._progress import progress_flag
+from ._progress import progress_flag, shown
 from .continuum import CLOSURES, SCHEMES
 from .gates import METHODS, SPECIES
 from .profiles import PROFILE_NAMES
@@ -127,7 +127,7 @@ def _render_all(scenes: Sequence, args: argparse.Namespace) -> int:
     out = Path(args.out)
     began = time.perf_counter()
     results = []
-    enabled = sys.stderr.isatty() if args.progress is None else args.progress
+    enabled = shown(args.progress)
     with tqdm(total=len(scenes), desc="figures", unit="figure", disable=not enabled) as bar:
         for scene in scenes:
             bar.set_postfix_str(scene.name)
