@@ -143,9 +143,9 @@ def test_gates_out_is_checked_before_computing(tmp_path, capsys, monkeypatch):
     _one_line_error(capsys, "exists and is not a folder")
 
 
-@pytest.mark.parametrize("command", ["figures", "run"])
+@pytest.mark.parametrize("command", ["figures", "run", "bench"])
 def test_negative_seed_exits_2(command, tmp_path, capsys):
-    extra = [_scene_file(tmp_path, TINY)] if command == "run" else []
+    extra = {"run": [_scene_file(tmp_path, TINY)], "bench": ["--quick"]}.get(command, [])
     with pytest.raises(SystemExit) as info:
         cli.main([command, *extra, "--seed", "-1", "--out", str(tmp_path)])
     assert info.value.code == 2

@@ -25,11 +25,17 @@ def _bench(args: argparse.Namespace) -> int:
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``kinsieve bench``."""
+    # The command line's --seed rule, checked before anything is measured (kinsieve.cli
+    # imports this package, so the rule is looked up when the parser is built).
+    from ..cli import _seed
+
     p = subparsers.add_parser("bench", help="speed against error of every method, with peers")
     p.add_argument(
         "--out", required=True, help="folder for speed_vs_error.csv, pareto.png, bench.md"
     )
     p.add_argument("--quick", action="store_true", help="smaller sizes (a few minutes)")
-    p.add_argument("--seed", type=int, default=1, help="base seed of the automaton runs")
+    p.add_argument(
+        "--seed", type=_seed, default=1, help="base seed of the automaton runs (default 1)"
+    )
     progress_flag(p)
     p.set_defaults(handler=_bench)
