@@ -91,3 +91,31 @@ def test_any_scalar_input_either_runs_or_raises_cleanly(height, columns, phi0, k
         return
     assert result.phi.shape == (steps + 1, height)
     assert np.all((result.phi >= 0) & (result.phi <= 1))
+
+
+@pytest.mark.parametrize(
+    ("value", "options", "message"),
+    [
+        (0.0, {"open_low": True}, r"x must lie in \(0, 1\], got 0\.0"),
+        (1.0, {"open_high": True}, r"x must lie in \[0, 1\), got 1\.0"),
+        (1.5, {}, r"x must lie in \[0, 1\], got 1\.5"),
+    ],
+)
+def test_fraction_refuses_the_ends_it_is_told_to(value, options, message):
+    from kinsieve import _validate
+
+    with pytest.raises(ValueError, match=message):
+        _validate.fraction("x", value, **options)
+    assert _validate.fraction("x", 0.5, **options) == 0.5
+
+
+def test_positive_is_strict_unless_told_otherwise():
+    from kinsieve import _validate
+
+    with pytest.raises(ValueError, match=r"tau must be > 0, got 0\.0"):
+        _validate.positive("tau", 0.0)
+    assert _validate.positive("tau", 0.0, strict=False) == 0.0
+    with pytest.raises(ValueError, match=r"tau must be >= 0, got -1\.0"):
+        _validate.positive("tau", -1.0, strict=False)
+    with pytest.raises(ValueError, match="tau must be finite"):
+        _validate.positive("tau", float("inf"))
