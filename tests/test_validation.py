@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import kinsieve as ks
+from kinsieve import _validate
 
 GOOD = {"height": 10, "columns": 20, "steps": 2, "seed": 1}
 
@@ -102,16 +103,12 @@ def test_any_scalar_input_either_runs_or_raises_cleanly(height, columns, phi0, k
     ],
 )
 def test_fraction_refuses_the_ends_it_is_told_to(value, options, message):
-    from kinsieve import _validate
-
     with pytest.raises(ValueError, match=message):
         _validate.fraction("x", value, **options)
     assert _validate.fraction("x", 0.5, **options) == 0.5
 
 
 def test_positive_is_strict_unless_told_otherwise():
-    from kinsieve import _validate
-
     with pytest.raises(ValueError, match=r"tau must be > 0, got 0\.0"):
         _validate.positive("tau", 0.0)
     assert _validate.positive("tau", 0.0, strict=False) == 0.0
