@@ -339,6 +339,21 @@ class Scene:
 
     def __post_init__(self) -> None:
         kind = scene_kind_checked(self.kind)
+        self._check_what()
+        self._check_panels()
+        self._check_run()
+        self._check_drawing()
+        self._check_tables()
+        self._check_keys_of(kind)
+        for rule in kind.checks:
+            rule(self)
+
+    def _set(self, name: str, value: object) -> None:
+        """Store a checked value (a list as a tuple, an int as a float) in the frozen scene."""
+        object.__setattr__(self, name, value)
+
+    def _check_what(self) -> None:
+        """What the scene is: its name, titles and profiles."""
         self._check_name()
         check.text("title", self.title)
         check.text("thesis", self.thesis)
@@ -347,33 +362,39 @@ class Scene:
             raise fail("profiles", f"needs at least one of {', '.join(PROFILE_NAMES)}")
         for i, p in enumerate(profiles):
             check.choice(f"profiles[{i}]", p, PROFILE_NAMES)
-        object.__setattr__(self, "profiles", profiles)
+        self._set("profiles", profiles)
+
+    def _check_panels(self) -> None:
         phi0 = tuple(check.fraction(f"phi0[{i}]", v) for i, v in enumerate(self._list("phi0")))
-        object.__setattr__(self, "phi0", phi0)
+        self._set("phi0", phi0)
         check.choice("combine", self.combine, COMBINES)
-        object.__setattr__(self, "k", check.fraction("k", self.k, open_low=True))
+
+    def _check_run(self) -> None:
+        """The sizes, length and seed of the runs."""
+        self._set("k", check.fraction("k", self.k, open_low=True))
         check.rows("height", self.height)
         check.size("columns", self.columns, 1)
         if self.tau_max is not None:
-            object.__setattr__(self, "tau_max", check.positive("tau_max", self.tau_max))
+            self._set("tau_max", check.positive("tau_max", self.tau_max))
         check.integer("records", self.records, 2)
         if self.seed is not None:
             check.seed("seed", self.seed)
+
+    def _check_drawing(self) -> None:
+        """The extra panels of an evolution figure."""
         check.flag("surfaces", self.surfaces)
         check.flag("show_frequency", self.show_frequency)
-        slices = tuple(
-            check.fraction(f"slices_at[{i}]", v) for i, v in enumerate(self._list("slices_at"))
+        slices = self._list("slices_at")
+        self._set(
+            "slices_at", tuple(check.fraction(f"slices_at[{i}]", v) for i, v in enumerate(slices))
         )
-        object.__setattr__(self, "slices_at", slices)
-        at = tuple(
-            check.positive(f"profiles_at[{i}]", v, strict=False)
-            for i, v in enumerate(self._list("profiles_at"))
+        times = self._list("profiles_at")
+        self._set(
+            "profiles_at",
+            tuple(
+                check.positive(f"profiles_at[{i}]", v, strict=False) for i, v in enumerate(times)
+            ),
         )
-        object.__setattr__(self, "profiles_at", at)
-        self._check_tables()
-        self._check_keys_of(kind)
-        for rule in kind.checks:
-            rule(self)
 
     def _check_name(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
