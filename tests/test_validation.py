@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import kinsieve as ks
+from kinsieve import _validate
 
 GOOD = {"height": 10, "columns": 20, "steps": 2, "seed": 1}
 
@@ -40,6 +41,12 @@ def run(**changes):
         ({"init": np.zeros((9, 20))}, ValueError, "shape"),
         ({"init": np.full((10, 20), 2)}, ValueError, "only 0"),
         ({"init": np.full((10, 20), 0.5)}, ValueError, "only 0"),
+        # a uint8 start goes to the core as it is; the core names the first bad site
+        (
+            {"init": np.eye(10, 20, k=3, dtype=np.uint8) * 2},
+            ValueError,
+            r"site \(row 0, column 3\)",
+        ),
         ({"init": np.full((10, 20), "a")}, TypeError, "dtype"),
         ({"threads": 0}, ValueError, "threads"),
         ({"seed": -1}, ValueError, "seed"),
@@ -85,3 +92,27 @@ def test_any_scalar_input_either_runs_or_raises_cleanly(height, columns, phi0, k
         return
     assert result.phi.shape == (steps + 1, height)
     assert np.all((result.phi >= 0) & (result.phi <= 1))
+
+
+@pytest.mark.parametrize(
+    ("value", "options", "message"),
+    [
+        (0.0, {"open_low": True}, r"x must lie in \(0, 1\], got 0\.0"),
+        (1.0, {"open_high": True}, r"x must lie in \[0, 1\), got 1\.0"),
+        (1.5, {}, r"x must lie in \[0, 1\], got 1\.5"),
+    ],
+)
+def test_fraction_refuses_the_ends_it_is_told_to(value, options, message):
+    with pytest.raises(ValueError, match=message):
+        _validate.fraction("x", value, **options)
+    assert _validate.fraction("x", 0.5, **options) == 0.5
+
+
+def test_positive_is_strict_unless_told_otherwise():
+    with pytest.raises(ValueError, match=r"tau must be > 0, got 0\.0"):
+        _validate.positive("tau", 0.0)
+    assert _validate.positive("tau", 0.0, strict=False) == 0.0
+    with pytest.raises(ValueError, match=r"tau must be >= 0, got -1\.0"):
+        _validate.positive("tau", -1.0, strict=False)
+    with pytest.raises(ValueError, match="tau must be finite"):
+        _validate.positive("tau", float("inf"))

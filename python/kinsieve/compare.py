@@ -129,6 +129,12 @@ def pair_rows(phi: np.ndarray) -> np.ndarray:
     return 0.5 * (phi[:, 0 : 2 * pairs : 2] + phi[:, 1 : 2 * pairs : 2])
 
 
+def pair_centres(height: int) -> np.ndarray:
+    """Heights ζ of the centres of the row pairs (0, 1), (2, 3), ... of a ``height``-row column:
+    ``(2j + 1) / height`` for j < height // 2."""
+    return (np.arange(height // 2) + 0.5) * 2.0 / height
+
+
 def block_average(phi: np.ndarray, factor: int) -> np.ndarray:
     """Average ``factor`` adjacent cells along the last axis (which must divide by ``factor``):
     a fine uniform grid onto a coarser one."""
@@ -155,6 +161,20 @@ def onto_pairs(sol: continuum.Solution, height: int) -> np.ndarray:
     )
     at = np.stack([np.interp(targets, sol.edges, row) for row in cumulative])
     return np.diff(at, axis=1) / np.diff(targets)
+
+
+def l1_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """∫ abs(a - b) dζ of profiles on one uniform grid of [0, 1] (the mean of abs(a - b) along
+    the last axis).
+
+    Returns
+    -------
+    numpy.ndarray
+        One distance per profile: shape ``a.shape[:-1]`` (a 0-d array for 1-D profiles).
+    """
+    return np.mean(
+        np.abs(np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)), axis=-1
+    )
 
 
 def fronts(zeta: np.ndarray, phi: np.ndarray, phi0: float) -> np.ndarray:
@@ -221,9 +241,8 @@ def compare(run: Run, sol: continuum.Solution) -> Comparison:
         )
     automaton = pair_rows(run.phi)
     cont = onto_pairs(sol, height)
-    zeta = (np.arange(automaton.shape[1]) + 0.5) * 2.0 / height
-    width = 2.0 / height
-    l1 = np.abs(automaton - cont).sum(axis=1) * width
+    zeta = pair_centres(height)
+    l1 = l1_distance(automaton, cont)
     phi0 = float(np.mean(run.phi[0]))
     return Comparison(
         tau=run_tau.copy(),
@@ -279,4 +298,13 @@ def continuum_for(run: Run, **kwargs: Any) -> continuum.Solution:
     return continuum.solve(k=run.k, tau=run.tau, **kwargs)
 
 
-__all__ = ["Comparison", "compare", "continuum_for", "fronts", "onto_pairs", "pair_rows"]
+__all__ = [
+    "Comparison",
+    "compare",
+    "continuum_for",
+    "fronts",
+    "l1_distance",
+    "onto_pairs",
+    "pair_centres",
+    "pair_rows",
+]
