@@ -1,155 +1,36 @@
-"""The segregation automaton: :func:`simulate`, :func:`initial_lattice` and the :class:`Run`."""
+"""The segregation automaton: :func:`simulate` and :func:`initial_lattice`."""
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, cast
 
 import numpy as np
 
-from . import _core, _validate, plotting
+from . import _core, _validate
 from ._arrays import readonly
 from ._progress import progress_bar
-from ._repr import summary
-from .profiles import Profile, bond_probabilities, describe, display_name
+from .profiles import describe
+from .run import Run
+from .spec import (
+    CUSTOM_RUN_LENGTH,
+    INIT_NAMES,
+    InitLattice,
+    RunSpec,
+    default_steps,
+    steps_for_length,
+)
 
-if TYPE_CHECKING:
-    from matplotlib.axes import Axes
-
-INIT_NAMES = ("balanced", "layered")
-#: Run length, in units of t_c = 2N/k, of a profile the seed script does not know.
-CUSTOM_RUN_LENGTH = 3.0
-
-
-@dataclass(frozen=True, eq=False)
-class Run:
-    """The record of one automaton run.
-
-    Attributes
-    ----------
-    phi : (n_records, height) float64
-        Fraction of small particles in each row (row 0 = bottom) at each record.
-    steps : (n_records,) int64
-        Step (half-step) of each record; 0 is the initial state.
-    tau : (n_records,) float64
-        ``k * steps / (2 * height)``: the thesis's t / t_c, the continuum's time.
-    zeta : (height,) float64
-        Row-centre heights ``(i + 0.5) / height``.
-    lattice : (height, columns) uint8 or None
-        Final state (1 = small), only with ``keep_lattice=True``.
-    probabilities : (height - 1,) float64
-        Swap probability of each bond (bond i joins rows i and i + 1).
-    height, columns : int
-        Lattice size.
-    phi0 : float
-        Requested fraction of small particles.
-    phi0_realised : float
-        Fraction actually placed (the initialiser keeps margins exact, see the README).
-    profile : str
-        Profile name, or the callable's name, or ``"array"``.
-    k : float
-        Frequency scale; sets τ.
-    init : str
-        ``"balanced"``, ``"layered"`` or ``"array"``.
-    seed : int
-        Seed used (drawn when ``None`` was passed).
-    seed_compat : bool
-        Whether the seed script's rule was used.
-    record_every : int
-        Steps between records.
-    steps_planned : int
-        Steps the run was asked for.
-    steps_taken : int
-        Steps actually computed.
-    stopped_early : bool
-        True when the run stopped because no column could change any more; the remaining
-        records then repeat the final state, which is exact.
-    elapsed : float
-        Wall-clock seconds of the run (initialiser included).
-    threads : int or None
-        Worker threads (None = all cores).
-    kernel : str
-        The automaton kernel that ran (``"scalar"``, ``"avx2"`` or ``"avx512"``); every kernel
-        gives the same result. The environment variable ``KINSIEVE_KERNEL`` forces one.
-    """
-
-    phi: np.ndarray
-    steps: np.ndarray
-    tau: np.ndarray
-    zeta: np.ndarray
-    lattice: np.ndarray | None
-    probabilities: np.ndarray
-    height: int
-    columns: int
-    phi0: float
-    phi0_realised: float
-    profile: str
-    k: float
-    init: str
-    seed: int
-    seed_compat: bool
-    record_every: int
-    steps_planned: int
-    steps_taken: int
-    stopped_early: bool
-    elapsed: float
-    threads: int | None
-    kernel: str
-
-    def __repr__(self) -> str:
-        return summary(
-            self,
-            (
-                "profile",
-                "height",
-                "columns",
-                "phi0_realised",
-                "k",
-                "init",
-                "seed",
-                "steps_taken",
-                "stopped_early",
-                "phi",
-            ),
-        )
-
-    def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
-        """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the
-        Axes (accepts ``ax=``)."""
-        title = f"{display_name(self.profile)}, φ0 = {self.phi0_realised:.2f}, k = {self.k:g}"
-        kwargs.setdefault("title", title)
-        return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
-
-
-def default_steps(profile: Profile, k: float, height: int) -> int:
-    """The seed script's run length for ``profile``: 1.5, 3, 2.5, 2.5 t_c for simple, Bagnold,
-    linear, shear band (one t_c for plug, three for custom profiles), with t_c = 2 height / k."""
-    length = _core.seed_run_length(profile) if isinstance(profile, str) else CUSTOM_RUN_LENGTH
-    return steps_for_length(length, k, height)
-
-
-def steps_for_length(length: float, k: float, height: int) -> int:
-    """Steps of a run ``length`` t_c long (t_c = 2 height / k), refused with a ValueError that
-    names ``k`` and ``steps`` when that is beyond the 2**63 - 1 steps a run can take."""
-    if k == 0.0:
-        raise ValueError("k = 0 sets no time scale; pass steps= explicitly")
-    steps = length * 2 * height / k
-    if not steps < _core.MAX_STEPS:
-        raise ValueError(
-            f"k = {k:g} makes the default run of {length:g} t_c {steps:.3g} steps long, more "
-            f"than a run can take (2**63 - 1); raise k or pass steps= explicitly"
-        )
-    return round(steps)
-
-
-def _start(init: object, height: int, columns: int) -> tuple[str, np.ndarray | None]:
-    """Name the start for the core; an array start is checked and converted."""
-    if isinstance(init, str):
-        return _validate.choice("init", init, INIT_NAMES), None
-    if init is None:
-        raise TypeError("init must be 'balanced', 'layered' or a (height, columns) array")
-    return "array", _validate.binary_lattice(init, height, columns)
+__all__ = [
+    "CUSTOM_RUN_LENGTH",
+    "INIT_NAMES",
+    "Run",
+    "RunSpec",
+    "default_steps",
+    "initial_lattice",
+    "simulate",
+    "steps_for_length",
+]
 
 
 def initial_lattice(
@@ -202,22 +83,19 @@ def initial_lattice(
 
 
 def simulate(
-    height: int,
-    columns: int,
+    spec: RunSpec | int,
+    columns: int | None = None,
     *,
-    phi0: float = 0.5,
-    profile: Profile = "simple",
-    k: float = 0.5,
-    steps: int | None = None,
-    init: str | np.ndarray = "balanced",
-    seed: int | None = None,
-    record_every: int = 1,
     threads: int | None = None,
-    seed_compat: bool = False,
     keep_lattice: bool = False,
     progress: bool | None = None,
+    **fields: Any,
 ) -> Run:
     """Run the half-step checkerboard segregation automaton.
+
+    ``simulate(spec)`` runs a :class:`~kinsieve.RunSpec`; ``simulate(height, columns, **fields)``
+    makes the spec from the same keywords (``phi0``, ``profile``, ``k``, ``steps``, ``init``,
+    ``seed``, ``record_every``, ``seed_compat``) and runs it.
 
     Every column is an independent 1-D system. At step t, column x tries the row pairs
     (2i, 2i+1) when x + t is even and (2i+1, 2i+2) otherwise; a small particle above a large
@@ -225,8 +103,8 @@ def simulate(
 
     Parameters
     ----------
-    height, columns
-        Rows per column (≥ 2) and number of columns (≥ 1, the ensemble size).
+    spec, columns
+        A RunSpec, or rows per column (≥ 2) and number of columns (≥ 1, the ensemble size).
     phi0
         Fraction of small particles in [0, 1] (ignored for an array ``init``).
     profile
@@ -258,31 +136,35 @@ def simulate(
     Returns
     -------
     Run
+        Its ``spec`` reproduces it: ``simulate(run.spec) == run``.
     """
-    height = _validate.size("height", height, minimum=2)
-    columns = _validate.size("columns", columns, minimum=1)
-    phi0 = _validate.fraction("phi0", phi0)
-    k = _validate.fraction("k", k)
-    seed_compat = _validate.flag("seed_compat", seed_compat)
+    label = describe(fields.get("profile", "simple"))
+    if isinstance(spec, RunSpec):
+        if columns is not None or fields:
+            raise TypeError(
+                "simulate(spec) takes no run fields besides threads, keep_lattice and "
+                "progress; change the spec with dataclasses.replace(spec, ...)"
+            )
+        label = describe(spec.profile_argument())
+    else:
+        spec = RunSpec(spec, columns, **fields)  # type: ignore[arg-type]
     keep_lattice = _validate.flag("keep_lattice", keep_lattice)
     progress = _validate.optional_flag("progress", progress)
-    _core.check_shape(height, columns)
-    probabilities = bond_probabilities(profile, k, height, seed_compat)
-    steps = default_steps(profile, k, height) if steps is None else _validate.steps(steps)
-    record_every = _validate.integer(
-        "record_every", record_every, minimum=1, maximum=_validate.UINT64_MAX
-    )
     n_threads = _validate.threads(threads)
-    seed = _validate.seed(seed)
-    kind, array = _start(init, height, columns)
+    spec = spec.concrete()
+    seed = cast(int, spec.seed)
+    probabilities = spec.probabilities()
+    steps = spec.run_steps()
+    height, columns = spec.height, spec.columns
     _core.check_run_memory(
         height,
         columns,
         steps=steps,
-        record_every=record_every,
+        record_every=spec.record_every,
         keep_lattice=keep_lattice,
         threads=n_threads,
     )
+    init = spec.init
     began = time.perf_counter()
     with (
         progress_bar(None, "initial lattice", progress, unit="round") as init_callback,
@@ -292,14 +174,14 @@ def simulate(
             height,
             columns,
             np.ascontiguousarray(probabilities),
-            start=kind,
-            fraction=phi0,
+            start="array" if isinstance(init, InitLattice) else init,
+            fraction=spec.phi0,
             seed=seed,
             steps=steps,
-            record_every=record_every,
-            parity_offset=1 if seed_compat else 0,
+            record_every=spec.record_every,
+            parity_offset=1 if spec.seed_compat else 0,
             threads=n_threads,
-            lattice=array,
+            lattice=init.array() if isinstance(init, InitLattice) else None,
             keep_lattice=keep_lattice,
             progress=callback,
             init_progress=init_callback,
@@ -307,6 +189,7 @@ def simulate(
     elapsed = time.perf_counter() - began
     counts = out["row_counts"]
     record_steps = out["steps"]
+    k = spec.k
     return Run(
         phi=readonly(counts / columns),
         steps=readonly(record_steps),
@@ -316,18 +199,19 @@ def simulate(
         probabilities=readonly(probabilities),
         height=height,
         columns=columns,
-        phi0=phi0,
+        phi0=spec.phi0,
         phi0_realised=float(counts[0].sum()) / (height * columns),
-        profile=describe(profile),
+        profile=label,
         k=k,
-        init=kind,
+        init="array" if isinstance(init, InitLattice) else init,
         seed=seed,
-        seed_compat=seed_compat,
-        record_every=record_every,
+        seed_compat=spec.seed_compat,
+        record_every=spec.record_every,
         steps_planned=steps,
         steps_taken=int(out["steps_taken"]),
         stopped_early=out["stop"] == "frozen",
         elapsed=elapsed,
         threads=n_threads,
         kernel=str(out["kernel"]),
+        spec=spec,
     )

@@ -1,0 +1,139 @@
+"""The :class:`Run`: what an automaton run recorded, with the spec that reproduces it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import plotting
+from ._repr import summary
+from .profiles import display_name
+from .spec import RunSpec
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """The record of one automaton run.
+
+    Attributes
+    ----------
+    phi : (n_records, height) float64
+        Fraction of small particles in each row (row 0 = bottom) at each record.
+    steps : (n_records,) int64
+        Step (half-step) of each record; 0 is the initial state.
+    tau : (n_records,) float64
+        ``k * steps / (2 * height)``: the thesis's t / t_c, the continuum's time.
+    zeta : (height,) float64
+        Row-centre heights ``(i + 0.5) / height``.
+    lattice : (height, columns) uint8 or None
+        Final state (1 = small), only with ``keep_lattice=True``.
+    probabilities : (height - 1,) float64
+        Swap probability of each bond (bond i joins rows i and i + 1).
+    height, columns : int
+        Lattice size.
+    phi0 : float
+        Requested fraction of small particles.
+    phi0_realised : float
+        Fraction actually placed (the initialiser keeps margins exact, see the README).
+    profile : str
+        Profile name, or the callable's name, or ``"array"``.
+    k : float
+        Frequency scale; sets τ.
+    init : str
+        ``"balanced"``, ``"layered"`` or ``"array"``.
+    seed : int
+        Seed used (drawn when ``None`` was passed).
+    seed_compat : bool
+        Whether the seed script's rule was used.
+    record_every : int
+        Steps between records.
+    steps_planned : int
+        Steps the run was asked for.
+    steps_taken : int
+        Steps actually computed.
+    stopped_early : bool
+        True when the run stopped because no column could change any more; the remaining
+        records then repeat the final state, which is exact.
+    elapsed : float
+        Wall-clock seconds of the run (initialiser included).
+    threads : int or None
+        Worker threads (None = all cores).
+    kernel : str
+        The automaton kernel that ran (``"scalar"``, ``"avx2"`` or ``"avx512"``); every kernel
+        gives the same result. The environment variable ``KINSIEVE_KERNEL`` forces one.
+    spec : RunSpec
+        The spec that reproduces this run (seed and steps filled in):
+        ``kinsieve.simulate(run.spec) == run``.
+
+    Two runs are equal when their records (steps and φ), final lattices and specs are; the
+    timings, thread counts and kernels do not take part.
+    """
+
+    phi: np.ndarray
+    steps: np.ndarray
+    tau: np.ndarray
+    zeta: np.ndarray
+    lattice: np.ndarray | None
+    probabilities: np.ndarray
+    height: int
+    columns: int
+    phi0: float
+    phi0_realised: float
+    profile: str
+    k: float
+    init: str
+    seed: int
+    seed_compat: bool
+    record_every: int
+    steps_planned: int
+    steps_taken: int
+    stopped_early: bool
+    elapsed: float
+    threads: int | None
+    kernel: str
+    spec: RunSpec
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Run):
+            return NotImplemented
+        return (
+            self.spec == other.spec
+            and np.array_equal(self.steps, other.steps)
+            and np.array_equal(self.phi, other.phi)
+            and _same_lattice(self.lattice, other.lattice)
+        )
+
+    __hash__ = None  # type: ignore[assignment]  # holds arrays
+
+    def __repr__(self) -> str:
+        return summary(
+            self,
+            (
+                "profile",
+                "height",
+                "columns",
+                "phi0_realised",
+                "k",
+                "init",
+                "seed",
+                "steps_taken",
+                "stopped_early",
+                "phi",
+            ),
+        )
+
+    def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
+        """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the
+        Axes (accepts ``ax=``)."""
+        title = f"{display_name(self.profile)}, φ0 = {self.phi0_realised:.2f}, k = {self.k:g}"
+        kwargs.setdefault("title", title)
+        return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
+
+
+def _same_lattice(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    return a is b if a is None or b is None else np.array_equal(a, b)

@@ -1,0 +1,99 @@
+"""RunSpec: validated, normalised, hashable, picklable, JSON round trip, and it reproduces runs."""
+
+import dataclasses
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+import kinsieve as ks
+from kinsieve.profiles import bond_probabilities
+
+
+def shear(zeta):
+    return 1.0 - zeta**2
+
+
+def specs():
+    start = ks.initial_lattice(6, 40, phi0=0.4, seed=3)
+    return [
+        ks.RunSpec(10, 64, phi0=0.3, profile="bagnold", seed=2, steps=30, record_every=7),
+        ks.RunSpec(10, 64, profile=np.linspace(0.1, 0.9, 9), k=0.4, seed_compat=True),
+        ks.RunSpec(10, 64, profile=shear, seed=5),
+        ks.RunSpec(6, 40, init=start, seed=1, steps=12),
+    ]
+
+
+def test_a_callable_profile_is_sampled_into_bond_probabilities():
+    spec = ks.RunSpec(10, 64, profile=shear, k=0.5, seed_compat=True)
+    expected = bond_probabilities(shear, 0.5, 10, True)
+    assert spec.profile == tuple(expected.tolist())
+    np.testing.assert_array_equal(spec.probabilities(), expected)
+
+
+def test_arrays_become_hashable_values():
+    spec = specs()[3]
+    assert isinstance(spec.init, ks.InitLattice)
+    np.testing.assert_array_equal(spec.init.array(), ks.initial_lattice(6, 40, phi0=0.4, seed=3))
+    assert isinstance(specs()[1].profile, tuple)
+    assert len({*specs(), *specs()}) == 4
+
+
+@pytest.mark.parametrize("index", range(4))
+def test_pickle_and_json_round_trip_exactly(index):
+    spec = specs()[index]
+    assert pickle.loads(pickle.dumps(spec)) == spec
+    data = json.loads(json.dumps(spec.to_dict()))
+    again = ks.RunSpec.from_dict(data)
+    assert again == spec
+    assert hash(again) == hash(spec)
+
+
+def test_replace_validates():
+    spec = specs()[0]
+    assert dataclasses.replace(spec, phi0=0.25).phi0 == 0.25
+    with pytest.raises(ValueError, match="phi0"):
+        dataclasses.replace(spec, phi0=1.5)
+    with pytest.raises(ValueError, match="profile"):
+        dataclasses.replace(spec, profile="bagnlod")
+    with pytest.raises(TypeError, match="seed_compat"):
+        dataclasses.replace(spec, seed_compat="no")
+    with pytest.raises(ValueError, match="init"):
+        dataclasses.replace(specs()[3], columns=41)
+    with pytest.raises(ValueError, match="one value per bond"):
+        dataclasses.replace(specs()[1], height=11)
+    with pytest.raises(ValueError, match="bond"):
+        ks.RunSpec(10, 64, profile=np.full(9, 1.5))
+
+
+def test_from_dict_names_what_is_wrong():
+    with pytest.raises(ValueError, match=r"unknown keys.*'colour'"):
+        ks.RunSpec.from_dict({"height": 4, "columns": 4, "colour": "red"})
+    with pytest.raises(ValueError, match="columns"):
+        ks.RunSpec.from_dict({"height": 4})
+    bad = specs()[3].to_dict()
+    bad["init"]["bits"] = "AAAA"
+    with pytest.raises(ValueError, match="init"):
+        ks.RunSpec.from_dict(bad)
+
+
+@pytest.mark.parametrize("index", range(4))
+@pytest.mark.parametrize("keep_lattice", [False, True])
+def test_a_runs_spec_reproduces_it(index, keep_lattice):
+    run = ks.simulate(specs()[index], keep_lattice=keep_lattice, threads=1)
+    assert run.spec.seed is not None
+    assert run.spec.steps == run.steps_planned
+    again = ks.simulate(run.spec, keep_lattice=keep_lattice, threads=2)
+    assert again == run
+    other = ks.simulate(dataclasses.replace(run.spec, seed=run.spec.seed + 1))
+    assert other != run
+
+
+def test_the_keyword_form_makes_the_same_spec():
+    run = ks.simulate(10, 64, phi0=0.3, profile=shear, k=0.5, steps=20, seed=4)
+    assert run.spec == ks.RunSpec(10, 64, phi0=0.3, profile=shear, k=0.5, steps=20, seed=4)
+    assert run.profile == "shear"
+    assert ks.simulate(run.spec) == run
+    with pytest.raises(TypeError, match=r"dataclasses\.replace"):
+        ks.simulate(run.spec, phi0=0.4)
