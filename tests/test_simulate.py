@@ -146,7 +146,7 @@ def core_run(**options):
 def test_results_come_back_without_copies():
     out = core_run(keep_lattice=True)
     for name in ("steps", "row_counts", "lattice"):
-        assert out[name].base is not None, name
+        assert getattr(out, name).base is not None, name
     run = ks.simulate(10, 64, steps=5, seed=1, keep_lattice=True)
     assert run.steps.base is not None
     assert run.lattice.base is not None

@@ -11,7 +11,7 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 
 from . import compare, continuum, exact, plotting, profiles, scenes
 from ._core import BUILD_PROFILE, __version__
-from .automaton import initial_lattice, simulate
+from .automaton import Automaton, initial_lattice, simulate
 from .gates import GateResult, gate_times
 from .profiles import PROFILE_NAMES
 from .run import Run
@@ -20,6 +20,7 @@ from .spec import InitLattice, RunSpec
 __all__ = [
     "BUILD_PROFILE",
     "PROFILE_NAMES",
+    "Automaton",
     "GateResult",
     "InitLattice",
     "Run",

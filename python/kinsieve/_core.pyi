@@ -1,7 +1,7 @@
 """Types of the compiled extension ``kinsieve._core`` (thin bindings of kinsieve-core)."""
 
 from collections.abc import Callable
-from typing import Any, Literal
+from typing import Any, Literal, final
 
 import numpy as np
 import numpy.typing as npt
@@ -10,9 +10,12 @@ __all__ = [
     "BUILD_PROFILE",
     "MAX_STEPS",
     "MAX_THREADS",
+    "Automaton",
+    "RunResult",
     "__version__",
     "available_kernels",
     "bond_heights",
+    "bond_probabilities",
     "check_run_memory",
     "check_shape",
     "continuum_solve",
@@ -29,6 +32,39 @@ BUILD_PROFILE: Literal["debug", "release"]
 MAX_THREADS: int
 #: Most steps a run may take (2**63 - 1: record steps are int64).
 MAX_STEPS: int
+
+@final
+class RunResult:
+    """What one run of the automaton recorded.
+
+    If the run is interrupted (Ctrl-C, or an exception from the progress callback), that
+    exception is raised with the result so far attached as its ``partial`` attribute.
+    """
+
+    @property
+    def steps(self) -> npt.NDArray[np.int64]:
+        """Step of each record, counted from the automaton's start."""
+    @property
+    def row_counts(self) -> npt.NDArray[np.uint64]:
+        """``(records, height)`` small particles per row at each record."""
+    @property
+    def steps_taken(self) -> int:
+        """The step by which the answer was known (the end, a frozen or settled step)."""
+    @property
+    def stop(self) -> Literal["completed", "frozen", "gates_settled", "interrupted"]:
+        """Why the run ended."""
+    @property
+    def kernel(self) -> str:
+        """The kernel that ran: ``"scalar"``, ``"avx2"`` or ``"avx512"``."""
+    @property
+    def gate_steps(self) -> npt.NDArray[np.int64] | None:
+        """Step each gate was passed at, -1 where not passed (None without gates)."""
+    @property
+    def gate_reachable(self) -> npt.NDArray[np.bool_] | None:
+        """Whether each gate can be passed at all (None without gates)."""
+    @property
+    def lattice(self) -> npt.NDArray[np.uint8] | None:
+        """The final ``(height, columns)`` lattice, with ``keep_lattice`` only."""
 
 def simulate(
     height: int,
@@ -49,19 +85,64 @@ def simulate(
     keep_lattice: bool = False,
     progress: Callable[[int, int], Any] | None = None,
     init_progress: Callable[[int, int], Any] | None = None,
-) -> dict[str, Any]:
-    """Run the automaton.
+) -> RunResult:
+    """Run the automaton from a fresh start.
 
-    ``progress(step, steps)`` is called between chunks of steps, ``init_progress(rounds_done,
-    rounds)`` between the balanced initialiser's Curveball rounds; both are where Ctrl-C is
-    noticed.
-
-    Returns a dict: ``steps`` (int64, step of each record), ``row_counts`` ((records, height)
-    uint64 small particles per row), ``steps_taken`` (int), ``stop`` ("completed", "frozen" or
-    "gates_settled"), ``kernel`` (the kernel that ran: "scalar", "avx2" or "avx512"), with
-    gates also ``gate_steps`` (int64, -1 where not passed) and ``gate_reachable`` (bool), with
-    ``keep_lattice`` also ``lattice`` ((height, columns) uint8).
+    ``start`` is ``"balanced"``, ``"layered"``, ``"array"`` (with ``lattice``) or a
+    contaminant layer, ``"large_bottom"`` or ``"small_top"`` (a share ``fraction`` of the
+    rows; the only starts gates accept). ``progress(step, steps)`` is called between chunks of
+    steps, ``init_progress(rounds_done, rounds)`` between the balanced initialiser's Curveball
+    rounds; both are where Ctrl-C is noticed.
     """
+
+@final
+class Automaton:
+    """An automaton that keeps its lattice, step and random streams between calls."""
+
+    def __new__(
+        cls,
+        height: int,
+        columns: int,
+        probabilities: npt.NDArray[np.float64],
+        *,
+        start: str,
+        fraction: float,
+        seed: int,
+        parity_offset: int = 0,
+        lattice: npt.NDArray[np.uint8] | None = None,
+        progress: Callable[[int, int], Any] | None = None,
+    ) -> Automaton:
+        """The automaton at step 0 (``start`` as for :func:`simulate`)."""
+    def advance(
+        self,
+        steps: int,
+        *,
+        record_every: int,
+        threads: int | None = None,
+        progress: Callable[[int, int], Any] | None = None,
+    ) -> RunResult:
+        """Take ``steps`` steps from where the automaton is, recording on the absolute
+        schedule: the start only at step 0, every multiple of ``record_every`` after it, and
+        the last step. ``progress(done, steps)`` is called between chunks."""
+    @property
+    def step(self) -> int:
+        """Steps taken since the start."""
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(height, columns)`` of the lattice."""
+    @property
+    def kernel(self) -> str:
+        """The kernel that advances the lattice."""
+    def row_counts(self) -> npt.NDArray[np.uint64]:
+        """Small particles in each row now, bottom first."""
+    def lattice(self) -> npt.NDArray[np.uint8]:
+        """A copy of the lattice now, ``(height, columns)`` uint8."""
+    def to_bytes(self, spec: str) -> bytes:
+        """The checkpoint of the whole state, holding ``spec``."""
+    @staticmethod
+    def from_bytes(data: bytes) -> tuple[Automaton, str]:
+        """The automaton and the spec a checkpoint holds; ValueError naming the problem for a
+        foreign, truncated, corrupted or incompatible one."""
 
 def available_kernels() -> list[str]:
     """The automaton kernels this CPU can run, fastest first (``"scalar"`` is always last);
@@ -119,6 +200,12 @@ def shape_values(name: str, zeta: npt.NDArray[np.float64]) -> npt.NDArray[np.flo
 
 def bond_heights(height: int, seed_compat: bool) -> npt.NDArray[np.float64]:
     """Height ζ at which each of the ``height - 1`` bonds is evaluated."""
+
+def bond_probabilities(
+    name: str, k: float, height: int, seed_compat: bool
+) -> npt.NDArray[np.float64]:
+    """Swap probability ``k g(ζ)`` of each bond of a named shape (top bond 0 with
+    ``seed_compat``)."""
 
 def seed_run_length(name: str) -> float:
     """The seed script's run length of a named profile, in units of t_c = 2N/k."""

@@ -2,20 +2,26 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
+import os
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
 
 from . import _core, _validate
 from ._arrays import readonly
+from ._io import write_bytes_with
 from ._progress import progress_bar
 from .profiles import describe
 from .run import Run
 from .spec import (
     CUSTOM_RUN_LENGTH,
     INIT_NAMES,
-    InitLattice,
     RunSpec,
     default_steps,
     steps_for_length,
@@ -24,6 +30,7 @@ from .spec import (
 __all__ = [
     "CUSTOM_RUN_LENGTH",
     "INIT_NAMES",
+    "Automaton",
     "Run",
     "RunSpec",
     "default_steps",
@@ -164,54 +171,235 @@ def simulate(
         keep_lattice=keep_lattice,
         threads=n_threads,
     )
-    init = spec.init
     began = time.perf_counter()
     with (
         progress_bar(None, "initial lattice", progress, unit="round") as init_callback,
         progress_bar(steps, "automaton", progress) as callback,
+        _partial_runs(lambda result: _run(result, spec, label, began, n_threads, steps)),
     ):
-        out = _core.simulate(
+        result = _core.simulate(
             height,
             columns,
             np.ascontiguousarray(probabilities),
-            start="array" if isinstance(init, InitLattice) else init,
-            fraction=spec.phi0,
+            **spec.start_arguments(),
             seed=seed,
             steps=steps,
             record_every=spec.record_every,
             parity_offset=1 if spec.seed_compat else 0,
             threads=n_threads,
-            lattice=init.array() if isinstance(init, InitLattice) else None,
             keep_lattice=keep_lattice,
             progress=callback,
             init_progress=init_callback,
         )
-    elapsed = time.perf_counter() - began
-    counts = out["row_counts"]
-    record_steps = out["steps"]
-    k = spec.k
+    return _run(result, spec, label, began, n_threads, steps)
+
+
+def _run(
+    result: _core.RunResult,
+    spec: RunSpec,
+    label: str,
+    began: float,
+    threads: int | None,
+    steps: int,
+    realised: float | None = None,
+) -> Run:
+    """The Run of a core result for ``spec`` (a straight run, or the tail of one)."""
+    height, columns, k = spec.height, spec.columns, spec.k
+    counts = result.row_counts
+    record_steps = result.steps
+    if realised is None:
+        realised = float(counts[0].sum()) / (height * columns)
     return Run(
         phi=readonly(counts / columns),
         steps=readonly(record_steps),
         tau=readonly(k * record_steps / (2.0 * height)),
         zeta=readonly((np.arange(height) + 0.5) / height),
-        lattice=readonly(out["lattice"]) if keep_lattice else None,
-        probabilities=readonly(probabilities),
+        lattice=None if result.lattice is None else readonly(result.lattice),
+        probabilities=readonly(spec.probabilities()),
         height=height,
         columns=columns,
         phi0=spec.phi0,
-        phi0_realised=float(counts[0].sum()) / (height * columns),
+        phi0_realised=realised,
         profile=label,
         k=k,
-        init="array" if isinstance(init, InitLattice) else init,
-        seed=seed,
+        init=spec.start_name(),
+        seed=cast(int, spec.seed),
         seed_compat=spec.seed_compat,
         record_every=spec.record_every,
         steps_planned=steps,
-        steps_taken=int(out["steps_taken"]),
-        stopped_early=out["stop"] == "frozen",
-        elapsed=elapsed,
-        threads=n_threads,
-        kernel=str(out["kernel"]),
+        steps_taken=int(result.steps_taken),
+        stopped_early=result.stop == "frozen",
+        elapsed=time.perf_counter() - began,
+        threads=threads,
+        kernel=result.kernel,
         spec=spec,
     )
+
+
+@contextmanager
+def _partial_runs(convert: Callable[[_core.RunResult], Run]) -> Iterator[None]:
+    """Turn the core result attached to an interrupt (``exc.partial``) into a :class:`Run`."""
+    try:
+        yield
+    except BaseException as err:
+        partial = getattr(err, "partial", None)
+        if isinstance(partial, _core.RunResult):
+            err.partial = convert(partial)  # type: ignore[attr-defined]
+        raise
+
+
+class Automaton:
+    """An automaton that keeps its state: advance it in parts, save it, load it, go on.
+
+    ``Automaton(spec)`` or ``Automaton(height=..., columns=..., **fields)`` (the fields of a
+    :class:`~kinsieve.RunSpec`) builds the start; a seed of None is drawn now and recorded in
+    :attr:`spec`. The spec's ``steps`` and ``record_every`` play no part: :meth:`advance` says
+    how far to go. Advancing in parts gives, bit for bit, the lattice and records of one
+    straight run (see :meth:`advance`), on any number of threads, across :meth:`save` and
+    :meth:`load`, and across pickling.
+
+    Parameters
+    ----------
+    spec
+        The run's spec, or None to make it from ``fields``.
+    threads
+        Worker threads for :meth:`advance` (None = all cores); not part of the state, since
+        results do not depend on it.
+    progress
+        Progress bars for the balanced initialiser and for long advances (None: when stderr
+        is a terminal).
+    """
+
+    def __init__(
+        self,
+        spec: RunSpec | None = None,
+        *,
+        threads: int | None = None,
+        progress: bool | None = None,
+        **fields: Any,
+    ) -> None:
+        if spec is None:
+            spec = RunSpec(**fields)
+        elif not isinstance(spec, RunSpec) or fields:
+            raise TypeError("Automaton takes a RunSpec or the RunSpec fields as keywords, not both")
+        self._threads = _validate.threads(threads)
+        self._progress = _validate.optional_flag("progress", progress)
+        self._spec = dataclasses.replace(spec, seed=_validate.seed(spec.seed))
+        _core.check_run_memory(spec.height, spec.columns, steps=0, record_every=1)
+        with progress_bar(None, "initial lattice", self._progress, unit="round") as callback:
+            self._core = _core.Automaton(
+                spec.height,
+                spec.columns,
+                np.ascontiguousarray(self._spec.probabilities()),
+                **self._spec.start_arguments(),
+                seed=cast(int, self._spec.seed),
+                parity_offset=1 if spec.seed_compat else 0,
+                progress=callback,
+            )
+
+    @property
+    def spec(self) -> RunSpec:
+        """The spec the automaton was made from, its seed filled in."""
+        return self._spec
+
+    @property
+    def step(self) -> int:
+        """Steps taken since the start (a chunk boundary after an interrupt)."""
+        return self._core.step
+
+    @property
+    def phi(self) -> np.ndarray:
+        """``(height,)`` fraction of small particles in each row now (row 0 = bottom)."""
+        return readonly(self._core.row_counts() / self._spec.columns)
+
+    @property
+    def lattice(self) -> np.ndarray:
+        """A copy of the lattice now, ``(height, columns)`` uint8 (1 = small)."""
+        return self._core.lattice()
+
+    def advance(self, steps: int, *, record_every: int = 1) -> Run:
+        """Take ``steps`` steps from :attr:`step` and return what they recorded.
+
+        Records are on an absolute schedule: the start state only when advancing from step
+        0, every multiple of ``record_every`` after :attr:`step`, and the last step. So
+        advances that end on multiples of ``record_every`` join into exactly the records of
+        one straight run (otherwise the joined records also hold each advance's last step).
+        A frozen lattice (no column can change) is moved to the last step at once.
+
+        Ctrl-C stops the advance at a chunk boundary with KeyboardInterrupt; :attr:`step`
+        says where, ``exc.partial`` is the Run of the records taken, and advancing again
+        continues exactly as if nothing had happened.
+
+        Returns
+        -------
+        Run
+            With ``steps`` counted from the automaton's start; its ``spec`` is that of the
+            straight run it is (the tail of): ``steps`` set to the step reached.
+        """
+        steps = _validate.steps(steps)
+        record_every = _validate.integer(
+            "record_every", record_every, minimum=1, maximum=_validate.UINT64_MAX
+        )
+        began = time.perf_counter()
+        label = describe(self._spec.profile_argument())
+        realised = float(self._core.row_counts().sum()) / (self._spec.height * self._spec.columns)
+
+        def run_of(result: _core.RunResult) -> Run:
+            spec = dataclasses.replace(self._spec, steps=self.step, record_every=record_every)
+            return _run(result, spec, label, began, self._threads, steps, realised)
+
+        with (
+            progress_bar(steps, "automaton", self._progress) as callback,
+            _partial_runs(run_of),
+        ):
+            result = self._core.advance(
+                steps, record_every=record_every, threads=self._threads, progress=callback
+            )
+        return run_of(result)
+
+    def to_bytes(self) -> bytes:
+        """The checkpoint of the whole state (see the README for the format)."""
+        return self._core.to_bytes(json.dumps(self._spec.to_dict()))
+
+    @classmethod
+    def from_bytes(cls, data: bytes, *, threads: int | None = None) -> Automaton:
+        """The automaton a checkpoint holds; a foreign, truncated, corrupted or incompatible
+        checkpoint is a ValueError that says which."""
+        core, spec_text = _core.Automaton.from_bytes(bytes(data))
+        try:
+            spec = RunSpec.from_dict(json.loads(spec_text))
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"checkpoint: its spec is not a RunSpec: {err}") from None
+        if core.shape != (spec.height, spec.columns):
+            raise ValueError("checkpoint: its spec and its lattice have different sizes")
+        automaton = cls.__new__(cls)
+        automaton._spec = spec
+        automaton._threads = _validate.threads(threads)
+        automaton._progress = None
+        automaton._core = core
+        return automaton
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the checkpoint to ``path`` atomically (complete or not at all)."""
+        data = self.to_bytes()
+        return write_bytes_with(Path(path), lambda handle: handle.write(data))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], *, threads: int | None = None) -> Automaton:
+        """The automaton saved at ``path`` (see :meth:`from_bytes`)."""
+        return cls.from_bytes(Path(path).read_bytes(), threads=threads)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_from_checkpoint, (self.to_bytes(),))
+
+    def __repr__(self) -> str:
+        s = self._spec
+        return (
+            f"Automaton(height={s.height}, columns={s.columns}, profile="
+            f"{describe(s.profile_argument())!r}, k={s.k:g}, seed={s.seed}, step={self.step})"
+        )
+
+
+def _from_checkpoint(data: bytes) -> Automaton:
+    """Unpickle an :class:`Automaton`."""
+    return Automaton.from_bytes(data)

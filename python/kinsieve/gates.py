@@ -397,8 +397,8 @@ def _automaton(
             progress=callback,
         )
     elapsed = time.perf_counter() - began
-    reached = np.asarray(out["gate_steps"])
-    reachable = np.asarray(out["gate_reachable"], dtype=bool)
+    reached = np.asarray(out.gate_steps)
+    reachable = np.asarray(out.gate_reachable, dtype=bool)
     step_times = np.where(reached >= 0, reached.astype(np.float64), np.nan)
     layer_rows = int(np.round(contaminant * height))
     return _result(
@@ -406,7 +406,7 @@ def _automaton(
         step_times,
         k * step_times / (2.0 * height),
         reachable,
-        stop=str(out["stop"]),
+        stop=out.stop,
         limit_text=f"{steps_limit} steps (τ = {k * steps_limit / (2 * height):.3g})",
         layer_text=f"a layer of {layer_rows} of {height} rows",
         species=species,
@@ -423,10 +423,10 @@ def _automaton(
         seed=seed,
         seed_compat=seed_compat,
         steps_limit=steps_limit,
-        steps_taken=float(out["steps_taken"]),
+        steps_taken=float(out.steps_taken),
         elapsed=elapsed,
         threads=threads,
-        kernel=str(out["kernel"]),
+        kernel=out.kernel,
     )
 
 

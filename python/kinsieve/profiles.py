@@ -125,8 +125,12 @@ def bond_probabilities(profile: Profile, k: float, height: int, seed_compat: boo
     numpy.ndarray
         ``(height - 1,)`` float64 in [0, 1].
     """
-    zeta = _core.bond_heights(height, seed_compat)
-    p = frequencies(profile, k, zeta, per="bond", count="height - 1")
+    if isinstance(profile, str):
+        name = _validate.choice("profile", profile, PROFILE_NAMES)
+        p = _core.bond_probabilities(name, k, height, seed_compat)
+    else:
+        zeta = _core.bond_heights(height, seed_compat)
+        p = frequencies(profile, k, zeta, per="bond", count="height - 1")
     bad = np.flatnonzero((p < 0.0) | (p > 1.0))
     if bad.size:
         what = "the profile array" if _is_array(profile) else "k * g(zeta)"

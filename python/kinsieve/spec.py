@@ -136,6 +136,15 @@ class RunSpec:
         """The swap probability of each bond, ``(height - 1,)`` float64."""
         return bond_probabilities(self.profile_argument(), self.k, self.height, self.seed_compat)
 
+    def start_name(self) -> str:
+        """The start as the core names it: ``"balanced"``, ``"layered"`` or ``"array"``."""
+        return "array" if isinstance(self.init, InitLattice) else self.init
+
+    def start_arguments(self) -> dict[str, Any]:
+        """The core's ``start``, ``fraction`` and ``lattice`` arguments for this start."""
+        lattice = self.init.array() if isinstance(self.init, InitLattice) else None
+        return {"start": self.start_name(), "fraction": self.phi0, "lattice": lattice}
+
     def run_steps(self) -> int:
         """Steps of the run: ``steps``, or the seed script's run length for the profile."""
         if self.steps is not None:

@@ -169,6 +169,8 @@ impl Tally {
 #[derive(Debug, Clone)]
 pub struct Automaton {
     lattice: Lattice,
+    /// Swap probability of every bond, as given (the source of `bonds`).
+    probabilities: Vec<f64>,
     bonds: [Vec<ActiveBond>; 2],
     watched: usize,
     parity_offset: usize,
@@ -190,13 +192,7 @@ impl Automaton {
         seed: u64,
     ) -> Result<Automaton> {
         validate_bond_probabilities(probabilities, lattice.height())?;
-        // bonds are 0..height - 1 (height is at least 2); `b + 1` would overflow on usize::MAX
-        if let Some(&bad) = watched.iter().find(|&&b| b >= lattice.height() - 1) {
-            return Err(Error::invalid(
-                "watched",
-                format!("bond {bad} does not exist in {} rows", lattice.height()),
-            ));
-        }
+        check_watched(watched, lattice.height())?;
         let words = (0..lattice.column_words() as u64)
             .map(|w| WordState {
                 rng: stream(seed, Purpose::Swaps, w),
@@ -205,6 +201,7 @@ impl Automaton {
             })
             .collect();
         Ok(Automaton {
+            probabilities: probabilities.to_vec(),
             bonds: active_bonds(probabilities, watched),
             watched: watched.len(),
             parity_offset: parity_offset & 1,
@@ -296,6 +293,139 @@ impl Automaton {
             .reduce(new_tally, Tally::merge);
         self.step += steps;
         tally
+    }
+}
+
+/// Refuse watched bonds that do not exist in `height` rows.
+fn check_watched(watched: &[usize], height: usize) -> Result<()> {
+    // bonds are 0..height - 1 (height is at least 2); `b + 1` would overflow on usize::MAX
+    match watched.iter().find(|&&b| b >= height - 1) {
+        Some(&bad) => Err(Error::invalid(
+            "watched",
+            format!("bond {bad} does not exist in {height} rows"),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// What a saved state keeps of one column word: its stream, and how near it is to frozen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WordParts {
+    /// The state words of its random stream ([`crate::rng::state_words`]).
+    pub stream: [u64; 4],
+    /// Half-steps in a row without a candidate (2 = frozen).
+    pub quiet_half_steps: u8,
+    /// The step count at which it froze, if it has.
+    pub frozen_at: Option<u64>,
+}
+
+/// The state of an automaton apart from its lattice and probabilities, for
+/// [`Automaton::from_parts`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Parts {
+    /// 0, or 1 for the seed script's parity.
+    pub parity_offset: usize,
+    /// Steps taken.
+    pub step: u64,
+    /// Every column word, in word order.
+    pub words: Vec<WordParts>,
+}
+
+/// Access to the whole state, so that it can be saved and restored exactly (see
+/// [`crate::resume`]); these never touch the kernel.
+impl Automaton {
+    /// The swap probability of every bond, as given.
+    pub fn probabilities(&self) -> &[f64] {
+        &self.probabilities
+    }
+
+    /// Everything but the lattice and the probabilities.
+    pub fn parts(&self) -> Parts {
+        let words = self
+            .words
+            .iter()
+            .map(|w| WordParts {
+                stream: crate::rng::state_words(&w.rng),
+                quiet_half_steps: w.quiet_half_steps,
+                frozen_at: w.frozen_at,
+            })
+            .collect();
+        Parts {
+            parity_offset: self.parity_offset,
+            step: self.step,
+            words,
+        }
+    }
+
+    /// The automaton [`Automaton::parts`] and its lattice and probabilities describe, watching
+    /// no bond; parts that no automaton can have are refused (`checkpoint` names them).
+    pub fn from_parts(lattice: Lattice, probabilities: &[f64], parts: Parts) -> Result<Automaton> {
+        validate_bond_probabilities(probabilities, lattice.height())?;
+        let bad = |why: String| Error::invalid("checkpoint", why);
+        if parts.words.len() != lattice.column_words() {
+            return Err(bad(format!(
+                "{} column word states for a lattice of {} column words",
+                parts.words.len(),
+                lattice.column_words()
+            )));
+        }
+        if parts.parity_offset > 1 {
+            return Err(bad(format!(
+                "parity offset {} is not 0 or 1",
+                parts.parity_offset
+            )));
+        }
+        let words = parts
+            .words
+            .iter()
+            .map(|w| {
+                let frozen = w.quiet_half_steps >= 2;
+                if w.quiet_half_steps > 2
+                    || frozen != w.frozen_at.is_some()
+                    || w.frozen_at.is_some_and(|at| at > parts.step)
+                    || w.stream == [0; 4]
+                {
+                    return Err(bad(format!("an impossible column word state {w:?}")));
+                }
+                Ok(WordState {
+                    rng: crate::rng::from_state_words(w.stream),
+                    quiet_half_steps: w.quiet_half_steps,
+                    frozen_at: w.frozen_at,
+                })
+            })
+            .collect::<Result<Vec<WordState>>>()?;
+        Ok(Automaton {
+            probabilities: probabilities.to_vec(),
+            bonds: active_bonds(probabilities, &[]),
+            watched: 0,
+            parity_offset: parts.parity_offset,
+            lattice,
+            words,
+            step: parts.step,
+            kernel: Kernel::from_env()?,
+        })
+    }
+
+    /// True when the swaps across some bond are tallied.
+    pub fn watches_any(&self) -> bool {
+        self.watched > 0
+    }
+
+    /// Tally the swaps across `watched` from now on (and no longer those watched before).
+    pub fn watch(&mut self, watched: &[usize]) -> Result<()> {
+        check_watched(watched, self.lattice.height())?;
+        self.bonds = active_bonds(&self.probabilities, watched);
+        self.watched = watched.len();
+        Ok(())
+    }
+
+    /// Move a frozen automaton to step `step` (later than now) without computing: its words
+    /// draw nothing and change nothing, so this is exactly where advancing would leave it.
+    /// An automaton that is not frozen, or a step in the past, is left as it is.
+    pub fn skip_frozen_to(&mut self, step: u64) {
+        if self.is_frozen() && step > self.step {
+            self.step = step;
+        }
     }
 }
 

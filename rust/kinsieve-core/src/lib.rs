@@ -17,6 +17,7 @@ pub mod lattice;
 pub mod memory;
 pub mod observe;
 pub mod profile;
+pub mod resume;
 pub mod rng;
 pub mod run;
 pub mod simd;

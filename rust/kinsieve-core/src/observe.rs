@@ -4,6 +4,7 @@
 //! gates are counted from the swaps across one bond per gate, since a swap is the only way a
 //! particle crosses a bond and every swap moves a small particle down and a large one up.
 
+use crate::checkpoint::{bad, StateReader, StateWriter};
 use crate::error::{Error, Result};
 use crate::lattice::Lattice;
 use crate::memory::{check_size, empty_vec};
@@ -36,16 +37,45 @@ pub fn record_count(steps: u64, record_every: u64) -> Result<u64> {
 /// The steps at which a run of `steps` steps records its state: 0, every `record_every`
 /// steps, and the last step. Refused when the records of `height` rows would not fit in memory.
 pub fn record_steps(steps: u64, record_every: u64, height: usize) -> Result<Vec<u64>> {
+    record_steps_from(0, steps, record_every, height)
+}
+
+/// The steps at which a run from step `begin` to `begin + steps` records its state, on an
+/// absolute schedule: `begin` itself only when it is 0 (a later run's start is the end of the
+/// run before it), every multiple of `record_every` after `begin`, and the last step. So runs
+/// that end on multiples of `record_every` join into the records of one run straight through.
+pub fn record_steps_from(
+    begin: u64,
+    steps: u64,
+    record_every: u64,
+    height: usize,
+) -> Result<Vec<u64>> {
     let records = record_count(steps, record_every)?;
+    let end = begin
+        .checked_add(steps)
+        .filter(|&end| end <= MAX_STEPS)
+        .ok_or_else(|| {
+            Error::invalid(
+                "steps",
+                format!("step {begin} + {steps} would pass 2**63 - 1 = {MAX_STEPS}"),
+            )
+        })?;
     check_size(
         "the recorded profiles",
         "record_every",
         records as u128 * (height as u128 + 1) * 8,
     )?;
     let mut out = empty_vec("the record steps", "record_every", records as usize)?;
-    out.extend((0..=steps).step_by(record_every as usize));
-    if out.last() != Some(&steps) {
-        out.push(steps);
+    let first = if begin == 0 {
+        0
+    } else {
+        (begin / record_every + 1).saturating_mul(record_every)
+    };
+    if first <= end {
+        out.extend((first..=end).step_by(record_every as usize));
+    }
+    if begin < end && out.last() != Some(&end) || begin == 0 && out.is_empty() {
+        out.push(end);
     }
     Ok(out)
 }
@@ -101,6 +131,17 @@ impl Gates {
     /// Gates at heights `heights` (ζ in [0, 1]) for `species`, passed when a fraction `passed`
     /// of that species in `lattice` is past them.
     pub fn new(species: Species, heights: &[f64], passed: f64, lattice: &Lattice) -> Result<Gates> {
+        Gates::new_at(species, heights, passed, lattice, 0)
+    }
+
+    /// [`Gates::new`] for a lattice at step `step`: a gate already passed is passed at `step`.
+    pub fn new_at(
+        species: Species,
+        heights: &[f64],
+        passed: f64,
+        lattice: &Lattice,
+        step: u64,
+    ) -> Result<Gates> {
         if !(passed.is_finite() && passed > 0.0 && passed <= 1.0) {
             return Err(Error::invalid(
                 "passed",
@@ -158,8 +199,49 @@ impl Gates {
             })
             .collect::<Result<Vec<Gate>>>()?;
         let mut gates = Gates::watching_each_bond_once(gates);
-        gates.mark_reached(0);
+        gates.mark_reached(step);
         Ok(gates)
+    }
+
+    /// Write the gates' whole state (for a checkpoint): per gate its bond, the count past it,
+    /// the count required, the step it was passed at and whether it can be passed.
+    pub fn encode(&self, out: &mut StateWriter) {
+        const NONE: u64 = u64::MAX;
+        out.put_u64(self.gates.len() as u64);
+        for gate in &self.gates {
+            out.put_u64(gate.bond.map_or(NONE, |b| b as u64));
+            out.put_u64(gate.past);
+            out.put_u64(gate.required);
+            out.put_u64(gate.reached_at.unwrap_or(NONE));
+            out.put_u64(u64::from(gate.reachable));
+        }
+    }
+
+    /// The gates [`Gates::encode`] wrote.
+    pub fn decode(input: &mut StateReader<'_>) -> Result<Gates> {
+        const NONE: u64 = u64::MAX;
+        let count = input.usize()?;
+        let mut gates = Vec::new();
+        for _ in 0..count {
+            let bond = input.u64()?;
+            let (past, required, reached_at) = (input.u64()?, input.u64()?, input.u64()?);
+            let reachable = match input.u64()? {
+                0 => false,
+                1 => true,
+                other => return Err(bad(format!("a gate's reachable flag is {other}"))),
+            };
+            gates.push(Gate {
+                bond: (bond != NONE)
+                    .then(|| usize::try_from(bond).map_err(|_| bad("a gate bond is too large")))
+                    .transpose()?,
+                slot: None,
+                past,
+                required,
+                reached_at: (reached_at != NONE).then_some(reached_at),
+                reachable,
+            });
+        }
+        Ok(Gates::watching_each_bond_once(gates))
     }
 
     /// Watch every bond that carries a gate exactly once, and point each gate at its slot.
@@ -271,6 +353,19 @@ mod tests {
         assert_eq!(record_steps(8, 4, 3).unwrap(), vec![0, 4, 8]);
         assert_eq!(record_steps(0, 1, 3).unwrap(), vec![0]);
         assert!(record_steps(5, 0, 3).is_err());
+    }
+
+    #[test]
+    fn later_runs_record_on_the_absolute_schedule() {
+        assert_eq!(record_steps_from(8, 5, 4, 3).unwrap(), vec![12, 13]);
+        assert_eq!(record_steps_from(10, 6, 4, 3).unwrap(), vec![12, 16]);
+        assert_eq!(record_steps_from(9, 2, 4, 3).unwrap(), vec![11]);
+        assert_eq!(record_steps_from(9, 0, 4, 3).unwrap(), Vec::<u64>::new());
+        assert!(record_steps_from(MAX_STEPS, 1, 4, 3).is_err());
+        // two runs that end on multiples of record_every join into one straight run
+        let mut joined = record_steps(8, 4, 3).unwrap();
+        joined.extend(record_steps_from(8, 10, 4, 3).unwrap());
+        assert_eq!(joined, record_steps(18, 4, 3).unwrap());
     }
 
     #[test]

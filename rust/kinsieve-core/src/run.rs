@@ -15,7 +15,7 @@ use crate::automaton::Automaton;
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::memory::empty_vec;
-use crate::observe::{record_steps, Gates};
+use crate::observe::{record_steps_from, Gates};
 
 /// Work per chunk, in site updates, for a kernel that advances one column word at a time
 /// (lockstep kernels get as many times more as they advance words at once); a chunk takes
@@ -49,7 +49,7 @@ type PoolCache = Mutex<Vec<(usize, Arc<ThreadPool>)>>;
 /// What to run and what to record.
 #[derive(Debug, Clone)]
 pub struct RunPlan {
-    /// Steps (half-steps) to take at most.
+    /// Steps (half-steps) to take at most, from the step the automaton is at.
     pub steps: u64,
     /// Record the profile every this many steps (and at the start and end).
     pub record_every: u64,
@@ -70,14 +70,17 @@ pub enum Stop {
     Frozen,
     /// Every gate that can be passed was passed.
     GatesSettled,
+    /// The progress callback asked the run to stop; what was recorded so far is kept, and the
+    /// automaton stands at the chunk boundary it reached.
+    Interrupted,
 }
 
 /// Where a run is, handed to the progress callback between chunks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Progress {
-    /// Steps taken.
+    /// Steps taken by this run.
     pub step: u64,
-    /// Steps planned.
+    /// Steps planned for this run.
     pub steps: u64,
 }
 
@@ -90,9 +93,9 @@ pub struct RunRecord {
     pub row_counts: Vec<u64>,
     /// The gates as they ended, if any were asked for.
     pub gates: Option<Gates>,
-    /// Steps it took to know the answer: all planned steps, the step of the last gate's chunk,
-    /// or the step at which the lattice was seen to be frozen (chunks after that cost nothing
-    /// but the records).
+    /// The step (counted from the automaton's start) by which the answer was known: the end,
+    /// the step of the last gate's chunk, the step at which the lattice was seen to be frozen
+    /// (chunks after that cost nothing but the records), or where an interrupt stopped it.
     pub steps_taken: u64,
     /// Why the run ended.
     pub stop: Stop,
@@ -100,17 +103,33 @@ pub struct RunRecord {
     pub kernel: &'static str,
 }
 
-/// Run `automaton` through `plan`, calling `progress` between chunks.
+/// Run `automaton` through `plan` from the step it is at, calling `progress` between chunks.
 ///
-/// Records at steps beyond the end of a gate run are dropped (the answer was known); records
-/// beyond the end of a frozen run repeat the final state, which is exact.
+/// Records follow the absolute schedule of [`record_steps_from`]: the start state only when the
+/// automaton is at step 0, every multiple of `record_every` after its step, and the last step,
+/// so that consecutive runs ending on multiples of `record_every` join into the records of one
+/// straight run. Records at steps beyond the end of a gate run are dropped (the answer was
+/// known); records beyond the end of a frozen run repeat the final state, which is exact, and
+/// the automaton is moved to the end step (a frozen automaton draws nothing, so its streams
+/// are where advancing would have left them). When `progress` asks to stop, the run ends with
+/// [`Stop::Interrupted`] and the records so far, the automaton at the chunk boundary it reached.
 pub fn run(
     automaton: &mut Automaton,
     mut plan: RunPlan,
     mut progress: impl FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<RunRecord> {
     let height = automaton.lattice().height();
-    let schedule = record_steps(plan.steps, plan.record_every, height)?;
+    let begin = automaton.step();
+    // The automaton tallies the swaps across exactly the bonds this plan's gates sit on.
+    automaton.watch(
+        &plan
+            .gates
+            .as_ref()
+            .map(Gates::watched_bonds)
+            .unwrap_or_default(),
+    )?;
+    let schedule = record_steps_from(begin, plan.steps, plan.record_every, height)?;
+    let end = begin + plan.steps;
     let pool = thread_pool(plan.threads)?;
     let watched = plan.gates.as_ref().map_or(0, |g| g.watched_bonds().len());
     let chunk = chunk_steps(
@@ -125,16 +144,23 @@ pub fn run(
         "record_every",
         schedule.len() * height,
     )?;
-    row_counts.extend_from_slice(&automaton.lattice().row_counts());
-    let mut next_record = 1;
+    let mut next_record = 0;
+    if schedule.first() == Some(&begin) {
+        row_counts.extend_from_slice(&automaton.lattice().row_counts());
+        next_record = 1;
+    }
     let mut stop = Stop::Completed;
-    while automaton.step() < plan.steps {
+    let done = |automaton: &Automaton| Progress {
+        step: automaton.step() - begin,
+        steps: plan.steps,
+    };
+    while automaton.step() < end {
         if let Some(why) = known_answer(automaton, &plan) {
             stop = why;
             break;
         }
         let start = automaton.step();
-        let steps = chunk.min(plan.steps - start);
+        let steps = chunk.min(end - start);
         let first = next_record;
         while next_record < schedule.len() && schedule[next_record] <= start + steps {
             next_record += 1;
@@ -148,13 +174,9 @@ pub fn run(
         if let Some(gates) = plan.gates.as_mut() {
             gates.absorb(start, &tally.flux);
         }
-        if progress(Progress {
-            step: automaton.step(),
-            steps: plan.steps,
-        })
-        .is_break()
-        {
-            return Err(Error::Interrupted);
+        if progress(done(automaton)).is_break() {
+            stop = Stop::Interrupted;
+            break;
         }
     }
     let mut recorded = next_record;
@@ -168,17 +190,16 @@ pub fn run(
             row_counts.extend_from_slice(&last);
         }
         recorded = schedule.len();
+        automaton.skip_frozen_to(end);
     }
     // The run is over, however it ended: let a progress bar reach its end.
-    let done = Progress {
-        step: plan.steps,
-        steps: plan.steps,
-    };
-    if progress(done).is_break() {
-        return Err(Error::Interrupted);
+    if stop != Stop::Interrupted && progress(done(automaton)).is_break() {
+        stop = Stop::Interrupted;
     }
     let steps_taken = match stop {
-        Stop::Frozen => automaton.frozen_since().unwrap_or(automaton.step()),
+        Stop::Frozen => automaton
+            .frozen_since()
+            .map_or(automaton.step(), |at| at.max(begin)),
         _ => automaton.step(),
     };
     Ok(RunRecord {

@@ -9,7 +9,7 @@ use crate::init::{
     balanced_with_progress, count_for_fraction, layered, InitProgress, TRADES_PER_LINE,
 };
 use crate::lattice::Lattice;
-use crate::observe::{Gates, Species};
+use crate::observe::Species;
 use crate::run::{run, Progress, RunPlan, RunRecord};
 
 /// How the lattice starts.
@@ -28,6 +28,28 @@ pub enum Start {
     },
     /// A given lattice.
     Given(Lattice),
+    /// The gate race's start: a pure layer of `species` where it starts (large at the bottom,
+    /// small on top) filling a share `rows` of the rows, the other species elsewhere (see
+    /// [`contaminant_layer`]).
+    Contaminant {
+        /// The contaminant species, whose crossing of gates is timed.
+        species: Species,
+        /// Share of the rows the layer fills, in [0, 1] (rounded as every fraction is).
+        rows: f64,
+    },
+}
+
+impl Start {
+    /// The species whose gate crossings this start times: only a contaminant start has one.
+    pub fn gate_species(&self) -> Result<Species> {
+        match self {
+            Start::Contaminant { species, .. } => Ok(*species),
+            _ => Err(Error::invalid(
+                "gates",
+                "gates need a contaminant start (large_bottom or small_top)",
+            )),
+        }
+    }
 }
 
 /// Build the starting lattice.
@@ -57,6 +79,7 @@ pub fn initial_lattice_with_progress(
             let matrix = layered(height, columns, count_for_fraction(phi0, height));
             lattice_from_matrix(&matrix)
         }
+        Start::Contaminant { species, rows } => contaminant_layer(height, columns, species, rows),
         Start::Given(lattice) => {
             if (lattice.height(), lattice.columns()) != (height, columns) {
                 return Err(Error::invalid(
@@ -127,16 +150,11 @@ pub fn simulate(
     simulation: Simulation,
     progress: impl FnMut(Progress) -> ControlFlow<()>,
 ) -> Result<(RunRecord, Lattice)> {
-    let watched = simulation
-        .plan
-        .gates
-        .as_ref()
-        .map(Gates::watched_bonds)
-        .unwrap_or_default();
+    // `run` makes the automaton watch the bonds of the plan's gates.
     let mut automaton = Automaton::new(
         simulation.lattice,
         &simulation.probabilities,
-        &watched,
+        &[],
         simulation.parity_offset,
         simulation.seed,
     )?;

@@ -1,14 +1,17 @@
-//! `simulate` and `initial_lattice`: extract, detach, run the core, hand arrays back.
+//! The automaton: `simulate`, `initial_lattice`, and the stateful `Automaton`. Each extracts,
+//! detaches, runs the core, and hands back a typed `RunResult`.
 
 use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
-use kinsieve_core::run::{RunPlan, Stop};
-use kinsieve_core::simulate::{contaminant_layer, initial_lattice_with_progress};
-use kinsieve_core::{simulate as core_simulate, Kernel, Lattice, Simulation, Start};
+use kinsieve_core::resume;
+use kinsieve_core::run::{run, RunPlan, RunRecord, Stop};
+use kinsieve_core::simulate::initial_lattice_with_progress;
+use kinsieve_core::{Automaton as CoreAutomaton, Kernel, Lattice, Start};
 use ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::PyBytes;
 
 use crate::error::{finish, CoreError};
 use crate::progress::Bridge;
@@ -18,12 +21,18 @@ fn start_from(
     kind: &str,
     fraction: f64,
     lattice: Option<PyReadonlyArray2<'_, u8>>,
-) -> PyResult<(Start, Option<Species>)> {
+) -> PyResult<Start> {
     Ok(match kind {
-        "balanced" => (Start::Balanced { phi0: fraction }, None),
-        "layered" => (Start::Layered { phi0: fraction }, None),
-        "large_bottom" => (Start::Balanced { phi0: fraction }, Some(Species::Large)),
-        "small_top" => (Start::Balanced { phi0: fraction }, Some(Species::Small)),
+        "balanced" => Start::Balanced { phi0: fraction },
+        "layered" => Start::Layered { phi0: fraction },
+        "large_bottom" => Start::Contaminant {
+            species: Species::Large,
+            rows: fraction,
+        },
+        "small_top" => Start::Contaminant {
+            species: Species::Small,
+            rows: fraction,
+        },
         "array" => {
             let array = lattice.ok_or_else(|| {
                 pyo3::exceptions::PyValueError::new_err("init: an array start needs the array")
@@ -38,7 +47,7 @@ fn start_from(
                     &array.as_array().iter().copied().collect::<Vec<u8>>(),
                 ),
             };
-            (Start::Given(lattice.map_err(CoreError)?), None)
+            Start::Given(lattice.map_err(CoreError)?)
         }
         other => {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
@@ -53,26 +62,106 @@ fn build_lattice(
     height: usize,
     columns: usize,
     start: Start,
-    contaminant: Option<Species>,
     seed: u64,
     bridge: &mut Bridge,
 ) -> kinsieve_core::Result<Lattice> {
-    match (contaminant, start) {
-        (Some(species), Start::Balanced { phi0 }) => {
-            contaminant_layer(height, columns, species, phi0)
-        }
-        (_, start) => initial_lattice_with_progress(height, columns, start, seed, |p| {
-            bridge.check(p.rounds_done, p.rounds)
-        }),
+    initial_lattice_with_progress(height, columns, start, seed, |p| {
+        bridge.check(p.rounds_done, p.rounds)
+    })
+}
+
+fn lattice_array<'py>(py: Python<'py>, lattice: &Lattice) -> PyResult<Bound<'py, PyArray2<u8>>> {
+    let bytes = lattice.try_to_bytes().map_err(CoreError)?;
+    let array = Array2::from_shape_vec((lattice.height(), lattice.columns()), bytes)
+        .expect("to_bytes has height × columns entries");
+    Ok(array.into_pyarray(py))
+}
+
+/// What one run of the automaton recorded (see `_core.pyi`).
+#[pyclass(module = "kinsieve._core", frozen, get_all)]
+pub struct RunResult {
+    /// Step of each record (int64).
+    steps: Py<PyArray1<i64>>,
+    /// Small particles per row at each record, `(records, height)` uint64.
+    row_counts: Py<PyArray2<u64>>,
+    /// The step by which the answer was known.
+    steps_taken: u64,
+    /// Why the run ended.
+    stop: &'static str,
+    /// The kernel that ran.
+    kernel: &'static str,
+    /// Step each gate was passed at (-1: not passed), when gates were asked for.
+    gate_steps: Option<Py<PyArray1<i64>>>,
+    /// Whether each gate can be passed at all.
+    gate_reachable: Option<Py<PyArray1<bool>>>,
+    /// The final lattice, when asked for.
+    lattice: Option<Py<PyArray2<u8>>>,
+}
+
+impl RunResult {
+    fn new(
+        py: Python<'_>,
+        record: RunRecord,
+        height: usize,
+        lattice: Option<&Lattice>,
+    ) -> PyResult<RunResult> {
+        let records = record.record_steps.len();
+        let steps: Vec<i64> = record.record_steps.iter().map(|&s| s as i64).collect();
+        let counts = Array2::from_shape_vec((records, height), record.row_counts)
+            .expect("one row count per row per record");
+        let gates = record.gates.as_ref();
+        let gate_steps = gates.map(|g| gate_steps(g).into_pyarray(py).unbind());
+        let gate_reachable = gates.map(|g| PyArray1::from_vec(py, g.reachable()).unbind());
+        Ok(RunResult {
+            steps: steps.into_pyarray(py).unbind(),
+            row_counts: counts.into_pyarray(py).unbind(),
+            steps_taken: record.steps_taken,
+            stop: stop_name(record.stop),
+            kernel: record.kernel,
+            gate_steps,
+            gate_reachable,
+            lattice: lattice
+                .map(|l| lattice_array(py, l).map(Bound::unbind))
+                .transpose()?,
+        })
     }
 }
 
-fn bytes_to_array(lattice: &Lattice) -> PyResult<Array2<u8>> {
-    let bytes = lattice.try_to_bytes().map_err(CoreError)?;
-    Ok(
-        Array2::from_shape_vec((lattice.height(), lattice.columns()), bytes)
-            .expect("to_bytes has height × columns entries"),
-    )
+/// The run's result, or the error that interrupted it with the result so far attached as
+/// `partial` (a `KeyboardInterrupt` from Ctrl-C, or what the progress callback raised).
+fn finish_run(
+    py: Python<'_>,
+    record: RunRecord,
+    height: usize,
+    lattice: Option<&Lattice>,
+    raised: Option<PyErr>,
+) -> PyResult<RunResult> {
+    let interrupted = record.stop == Stop::Interrupted;
+    let result = RunResult::new(py, record, height, lattice)?;
+    if !interrupted {
+        return Ok(result);
+    }
+    let err = raised.unwrap_or_else(|| PyKeyboardInterrupt::new_err("the run was interrupted"));
+    err.value(py).setattr("partial", result)?;
+    Err(err)
+}
+
+/// Step each gate was passed at, -1 where it was not.
+fn gate_steps(gates: &Gates) -> Vec<i64> {
+    gates
+        .reached_at()
+        .into_iter()
+        .map(|s| s.map_or(-1, |s| s as i64))
+        .collect()
+}
+
+fn stop_name(stop: Stop) -> &'static str {
+    match stop {
+        Stop::Completed => "completed",
+        Stop::Frozen => "frozen",
+        Stop::GatesSettled => "gates_settled",
+        Stop::Interrupted => "interrupted",
+    }
 }
 
 /// The automaton kernels this CPU can run, fastest first (`"scalar"` is always last).
@@ -127,14 +216,14 @@ pub fn initial_lattice<'py>(
     lattice: Option<PyReadonlyArray2<'py, u8>>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let (start, contaminant) = start_from(start, fraction, lattice)?;
+    let start = start_from(start, fraction, lattice)?;
     let mut bridge = Bridge::new(progress);
-    let built = py.detach(|| build_lattice(height, columns, start, contaminant, seed, &mut bridge));
+    let built = py.detach(|| build_lattice(height, columns, start, seed, &mut bridge));
     let built = finish(built, bridge.raised.take())?;
-    Ok(bytes_to_array(&built)?.into_pyarray(py))
+    lattice_array(py, &built)
 }
 
-/// Run the automaton. Returns a dict of arrays and run facts (see `_core.pyi`).
+/// Run the automaton from a fresh start. Returns a `RunResult` (see `_core.pyi`).
 #[pyfunction]
 #[pyo3(signature = (
     height, columns, probabilities, *, start, fraction, seed, steps, record_every,
@@ -161,11 +250,10 @@ pub fn simulate<'py>(
     keep_lattice: bool,
     progress: Option<Py<PyAny>>,
     init_progress: Option<Py<PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let (start, contaminant) = start_from(start, fraction, lattice)?;
+) -> PyResult<RunResult> {
+    let start = start_from(start, fraction, lattice)?;
     let probabilities = probabilities.as_array().to_vec();
     let gate_heights = gate_heights.map(|g| g.as_array().to_vec());
-    let mut bridge = Bridge::new(progress);
     let size = RunSize {
         height,
         columns,
@@ -175,69 +263,185 @@ pub fn simulate<'py>(
         keep_lattice,
         threads,
     };
-    let mut init_bridge = Bridge::new(init_progress);
-    let result = py.detach(|| {
+    let (mut bridge, mut init_bridge) = (Bridge::new(progress), Bridge::new(init_progress));
+    let outcome = py.detach(|| {
         check_run(&size)?;
-        let lattice = build_lattice(height, columns, start, contaminant, seed, &mut init_bridge)?;
-        let gates = match (&gate_heights, contaminant) {
+        let species = gate_heights
+            .as_ref()
+            .map(|_| start.gate_species())
+            .transpose()?;
+        let lattice = build_lattice(height, columns, start, seed, &mut init_bridge)?;
+        let gates = match (&gate_heights, species) {
             (Some(heights), Some(species)) => {
                 Some(Gates::new(species, heights, gate_passed, &lattice)?)
             }
-            (Some(_), None) => {
-                return Err(kinsieve_core::Error::invalid(
-                    "gates",
-                    "gates need a contaminant start (large_bottom or small_top)",
-                ))
-            }
-            (None, _) => None,
+            _ => None,
         };
-        let simulation = Simulation {
-            lattice,
-            probabilities,
-            parity_offset,
-            seed,
-            plan: RunPlan {
-                steps,
-                record_every,
-                gates,
-                stop_when_frozen,
-                threads,
-            },
+        let mut automaton = CoreAutomaton::new(lattice, &probabilities, &[], parity_offset, seed)?;
+        let plan = RunPlan {
+            steps,
+            record_every,
+            gates,
+            stop_when_frozen,
+            threads,
         };
-        core_simulate(simulation, |p| bridge.check(p.step, p.steps))
+        let record = run(&mut automaton, plan, |p| bridge.check(p.step, p.steps))?;
+        Ok((record, automaton.into_lattice()))
     });
-    let raised = init_bridge.raised.take().or(bridge.raised.take());
-    let (record, lattice) = finish(result, raised)?;
-    let out = PyDict::new(py);
-    let records = record.record_steps.len();
-    let record_steps: Vec<i64> = record.record_steps.iter().map(|&s| s as i64).collect();
-    out.set_item("steps", record_steps.into_pyarray(py))?;
-    let counts = Array2::from_shape_vec((records, height), record.row_counts)
-        .expect("one row count per row per record");
-    out.set_item("row_counts", counts.into_pyarray(py))?;
-    out.set_item("steps_taken", record.steps_taken)?;
-    out.set_item("stop", stop_name(record.stop))?;
-    out.set_item("kernel", record.kernel)?;
-    if let Some(gates) = &record.gates {
-        let reached: Vec<i64> = gates
-            .reached_at()
-            .into_iter()
-            .map(|s| s.map_or(-1, |s| s as i64))
-            .collect();
-        out.set_item("gate_steps", reached.into_pyarray(py))?;
-        let reachable: Vec<bool> = gates.reachable();
-        out.set_item("gate_reachable", PyArray1::from_vec(py, reachable))?;
-    }
-    if keep_lattice {
-        out.set_item("lattice", bytes_to_array(&lattice)?.into_pyarray(py))?;
-    }
-    Ok(out)
+    let (record, lattice) = finish(outcome, init_bridge.raised.take())?;
+    let kept = keep_lattice.then_some(&lattice);
+    finish_run(py, record, height, kept, bridge.raised.take())
 }
 
-fn stop_name(stop: Stop) -> &'static str {
-    match stop {
-        Stop::Completed => "completed",
-        Stop::Frozen => "frozen",
-        Stop::GatesSettled => "gates_settled",
+/// An automaton that keeps its state between calls (see `_core.pyi`).
+#[pyclass(module = "kinsieve._core", name = "Automaton")]
+pub struct PyAutomaton {
+    inner: CoreAutomaton,
+    /// The gates being timed, carried from one advance to the next.
+    gates: Option<Gates>,
+}
+
+#[pymethods]
+impl PyAutomaton {
+    #[new]
+    #[pyo3(signature = (
+        height, columns, probabilities, *, start, fraction, seed, parity_offset=0,
+        lattice=None, progress=None
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        height: usize,
+        columns: usize,
+        probabilities: PyReadonlyArray1<'_, f64>,
+        start: &str,
+        fraction: f64,
+        seed: u64,
+        parity_offset: usize,
+        lattice: Option<PyReadonlyArray2<'_, u8>>,
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<PyAutomaton> {
+        let start = start_from(start, fraction, lattice)?;
+        let probabilities = probabilities.as_array().to_vec();
+        let mut bridge = Bridge::new(progress);
+        let built = py.detach(|| {
+            let lattice = build_lattice(height, columns, start, seed, &mut bridge)?;
+            CoreAutomaton::new(lattice, &probabilities, &[], parity_offset, seed)
+        });
+        let inner = finish(built, bridge.raised.take())?;
+        Ok(PyAutomaton { inner, gates: None })
+    }
+
+    /// Take `steps` steps from where the automaton is (see `_core.pyi`).
+    #[pyo3(signature = (steps, *, record_every, threads=None, progress=None))]
+    fn advance(
+        &mut self,
+        py: Python<'_>,
+        steps: u64,
+        record_every: u64,
+        threads: Option<usize>,
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<RunResult> {
+        // Settled gates no longer stop a run; they keep their times.
+        let timing = self.gates.as_ref().is_some_and(|g| !g.all_settled());
+        let plan = RunPlan {
+            steps,
+            record_every,
+            gates: if timing { self.gates.clone() } else { None },
+            stop_when_frozen: true,
+            threads,
+        };
+        let mut bridge = Bridge::new(progress);
+        let inner = &mut self.inner;
+        let record = py.detach(|| run(inner, plan, |p| bridge.check(p.step, p.steps)));
+        let record = record.map_err(CoreError)?;
+        if timing {
+            self.gates.clone_from(&record.gates);
+        }
+        let height = self.inner.lattice().height();
+        finish_run(py, record, height, None, bridge.raised.take())
+    }
+
+    /// Start timing gates at `heights` for `species` from the current step (None: stop).
+    #[pyo3(signature = (heights, *, species, passed=0.9))]
+    fn watch_gates(
+        &mut self,
+        heights: Option<PyReadonlyArray1<'_, f64>>,
+        species: &str,
+        passed: f64,
+    ) -> PyResult<()> {
+        let species = Species::from_name(species).map_err(CoreError)?;
+        self.gates = match heights {
+            None => None,
+            Some(heights) => Some(
+                Gates::new_at(
+                    species,
+                    heights.as_slice()?,
+                    passed,
+                    self.inner.lattice(),
+                    self.inner.step(),
+                )
+                .map_err(CoreError)?,
+            ),
+        };
+        Ok(())
+    }
+
+    /// Step each watched gate was passed at (-1: not yet), or None without gates.
+    fn gate_steps<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<i64>>> {
+        self.gates.as_ref().map(|g| gate_steps(g).into_pyarray(py))
+    }
+
+    /// Whether each watched gate can be passed at all, or None without gates.
+    fn gate_reachable<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<bool>>> {
+        self.gates
+            .as_ref()
+            .map(|g| PyArray1::from_vec(py, g.reachable()))
+    }
+
+    /// Steps taken since the start.
+    #[getter]
+    fn step(&self) -> u64 {
+        self.inner.step()
+    }
+
+    /// `(height, columns)` of the lattice.
+    #[getter]
+    fn shape(&self) -> (usize, usize) {
+        let lattice = self.inner.lattice();
+        (lattice.height(), lattice.columns())
+    }
+
+    /// The kernel that advances the lattice.
+    #[getter]
+    fn kernel(&self) -> &'static str {
+        self.inner.kernel().name()
+    }
+
+    /// Small particles in each row now, bottom first.
+    fn row_counts<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        self.inner.lattice().row_counts().into_pyarray(py)
+    }
+
+    /// A copy of the lattice now, `(height, columns)` uint8.
+    fn lattice<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
+        lattice_array(py, self.inner.lattice())
+    }
+
+    /// The checkpoint of the whole state, holding `spec`.
+    fn to_bytes<'py>(&self, py: Python<'py>, spec: &str) -> PyResult<Bound<'py, PyBytes>> {
+        let bytes = py.detach(|| resume::save(&self.inner, self.gates.as_ref(), spec));
+        Ok(PyBytes::new(py, &bytes.map_err(CoreError)?))
+    }
+
+    /// The automaton and spec a checkpoint of `to_bytes` holds.
+    #[staticmethod]
+    fn from_bytes(py: Python<'_>, data: &[u8]) -> PyResult<(PyAutomaton, String)> {
+        let saved = py.detach(|| resume::load(data)).map_err(CoreError)?;
+        let automaton = PyAutomaton {
+            inner: saved.automaton,
+            gates: saved.gates,
+        };
+        Ok((automaton, saved.spec))
     }
 }

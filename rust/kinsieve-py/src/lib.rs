@@ -21,6 +21,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BUILD_PROFILE", build)?;
     m.add("MAX_THREADS", kinsieve_core::run::MAX_THREADS)?;
     m.add("MAX_STEPS", kinsieve_core::observe::MAX_STEPS)?;
+    m.add_class::<automaton::PyAutomaton>()?;
+    m.add_class::<automaton::RunResult>()?;
     m.add_function(wrap_pyfunction!(automaton::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::initial_lattice, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_shape, m)?)?;
@@ -29,6 +31,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(continuum::continuum_solve, m)?)?;
     m.add_function(wrap_pyfunction!(profile::shape_values, m)?)?;
     m.add_function(wrap_pyfunction!(profile::bond_heights, m)?)?;
+    m.add_function(wrap_pyfunction!(profile::bond_probabilities, m)?)?;
     m.add_function(wrap_pyfunction!(profile::seed_run_length, m)?)?;
     m.add_function(wrap_pyfunction!(profile::shape_names, m)?)?;
     Ok(())

@@ -1,6 +1,9 @@
 //! Shear profile shapes and bond heights, so Python uses the core's single definition.
 
-use kinsieve_core::profile::{bond_heights as core_bond_heights, BondRule, Shape};
+use kinsieve_core::profile::{
+    bond_heights as core_bond_heights, bond_probabilities as core_bond_probabilities, BondRule,
+    Shape,
+};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
@@ -17,15 +20,33 @@ pub fn shape_values<'py>(
     Ok(zeta.as_array().mapv(|z| shape.eval(z)).into_pyarray(py))
 }
 
-/// Heights at which the bonds of a `height`-row column are evaluated.
-#[pyfunction]
-pub fn bond_heights(py: Python<'_>, height: usize, seed_compat: bool) -> Bound<'_, PyArray1<f64>> {
-    let rule = if seed_compat {
+fn bond_rule(seed_compat: bool) -> BondRule {
+    if seed_compat {
         BondRule::SeedCompat
     } else {
         BondRule::Centred
-    };
-    core_bond_heights(height, rule).into_pyarray(py)
+    }
+}
+
+/// Heights at which the bonds of a `height`-row column are evaluated.
+#[pyfunction]
+pub fn bond_heights(py: Python<'_>, height: usize, seed_compat: bool) -> Bound<'_, PyArray1<f64>> {
+    core_bond_heights(height, bond_rule(seed_compat)).into_pyarray(py)
+}
+
+/// Swap probability k g(ζ) of every bond of the named shape (the top bond off under
+/// `seed_compat`).
+#[pyfunction]
+pub fn bond_probabilities<'py>(
+    py: Python<'py>,
+    name: &str,
+    k: f64,
+    height: usize,
+    seed_compat: bool,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let shape = Shape::from_name(name).map_err(CoreError)?;
+    let p = core_bond_probabilities(shape, k, height, bond_rule(seed_compat));
+    Ok(p.into_pyarray(py))
 }
 
 /// The seed script's run length of a profile, in units of t_c = 2N/k.

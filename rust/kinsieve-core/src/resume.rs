@@ -1,0 +1,227 @@
+//! An automaton saved and restored exactly: its whole state as a checkpoint of kind
+//! `"automaton"`, so that a restored automaton advances bit for bit as the original would have.
+//!
+//! State encoding ([`StateWriter`] fields, in order):
+//!
+//! | field                  | encoding                                                         |
+//! |------------------------|------------------------------------------------------------------|
+//! | height, columns        | `u64` each                                                       |
+//! | lattice                | `u64` slice: row after row, `ceil(columns / 64)` words per row,  |
+//! |                        | bit j of word k = column 64k + j, 1 = small, padding bits 0       |
+//! | bond probabilities     | `f64` slice, `height - 1` values, bit for bit                    |
+//! | parity offset, step    | `u64` each                                                       |
+//! | column words           | `u64` count, then per word: its 4 stream state words, its quiet  |
+//! |                        | half-steps, the step it froze at (`u64::MAX` = not frozen)       |
+//! | gates                  | `u64` 0 (none) or 1, then [`Gates::encode`]: per gate its bond,  |
+//! |                        | the count past it and the count required, the step it was passed |
+//! |                        | at (`u64::MAX` = not yet) and whether it can be passed           |
+//!
+//! The lattice is kept row-major rather than in the automaton's own word layout, so a file
+//! stays readable whatever layout the kernel uses. The column words are those of the
+//! automaton's random streams, numbered as [`crate::rng::stream`] numbers them.
+
+use crate::automaton::{Automaton, Parts, WordParts};
+use crate::bitmatrix::BitMatrix;
+use crate::checkpoint::{bad, Checkpoint, StateReader, StateWriter};
+use crate::error::Result;
+use crate::lattice::{Lattice, LANES};
+use crate::observe::Gates;
+
+/// The checkpoint kind of an automaton.
+pub const KIND: &str = "automaton";
+
+/// Marks a column word that has not frozen.
+const NOT_FROZEN: u64 = u64::MAX;
+
+/// What a checkpoint holds: the automaton, the gates it is timing (if any), and the front
+/// end's description of it.
+#[derive(Debug)]
+pub struct Saved {
+    /// The automaton, watching the bonds of `gates`.
+    pub automaton: Automaton,
+    /// The gates being timed, as far as they have got.
+    pub gates: Option<Gates>,
+    /// The front end's spec (UTF-8 JSON for Python).
+    pub spec: String,
+}
+
+/// The automaton's state, with the `gates` it times, as a checkpoint holding `spec`.
+pub fn save(automaton: &Automaton, gates: Option<&Gates>, spec: &str) -> Result<Vec<u8>> {
+    let checkpoint = Checkpoint {
+        kind: KIND.into(),
+        spec: spec.into(),
+        state: encode(automaton, gates)?,
+    };
+    Ok(checkpoint.to_bytes())
+}
+
+/// What a checkpoint of [`save`] holds.
+pub fn load(bytes: &[u8]) -> Result<Saved> {
+    let checkpoint = Checkpoint::from_bytes(bytes, KIND)?;
+    let (automaton, gates) = decode(&checkpoint.state)?;
+    Ok(Saved {
+        automaton,
+        gates,
+        spec: checkpoint.spec,
+    })
+}
+
+/// The state encoding of the table above.
+pub fn encode(automaton: &Automaton, gates: Option<&Gates>) -> Result<Vec<u8>> {
+    let lattice = automaton.lattice();
+    let mut out = StateWriter::default();
+    out.put_u64(lattice.height() as u64);
+    out.put_u64(lattice.columns() as u64);
+    out.put_u64s(&row_words(lattice)?);
+    out.put_f64s(automaton.probabilities());
+    let parts = automaton.parts();
+    out.put_u64(parts.parity_offset as u64);
+    out.put_u64(parts.step);
+    out.put_u64(parts.words.len() as u64);
+    for word in &parts.words {
+        word.stream.iter().for_each(|&s| out.put_u64(s));
+        out.put_u64(u64::from(word.quiet_half_steps));
+        out.put_u64(word.frozen_at.unwrap_or(NOT_FROZEN));
+    }
+    out.put_u64(u64::from(gates.is_some()));
+    if let Some(gates) = gates {
+        gates.encode(&mut out);
+    }
+    Ok(out.into_bytes())
+}
+
+/// The automaton and gates of a state [`encode`] wrote; anything inconsistent is refused,
+/// naming `checkpoint`.
+pub fn decode(state: &[u8]) -> Result<(Automaton, Option<Gates>)> {
+    let mut input = StateReader::new(state);
+    let (height, columns) = (input.usize()?, input.usize()?);
+    Lattice::check_shape(height, columns).map_err(|e| bad(format!("its lattice: {e}")))?;
+    let words = input.u64s()?;
+    let matrix = BitMatrix::from_words(height, columns, words).ok_or_else(|| {
+        bad(format!(
+            "its lattice words do not make a {height} × {columns} lattice"
+        ))
+    })?;
+    let lattice = Lattice::from_bitmatrix(&matrix)?;
+    drop(matrix);
+    let probabilities = input.f64s()?;
+    let parity_offset = input.usize()?;
+    let step = input.u64()?;
+    let count = input.usize()?;
+    // Bounded by the bytes present before anything is allocated for it.
+    let words = (0..count.min(state.len() / 48))
+        .map(|_| word_parts(&mut input))
+        .collect::<Result<Vec<WordParts>>>()?;
+    if words.len() != count {
+        return Err(bad("the state ends early"));
+    }
+    let gates = match input.u64()? {
+        0 => None,
+        1 => Some(Gates::decode(&mut input)?),
+        other => return Err(bad(format!("the gates flag is {other}, not 0 or 1"))),
+    };
+    input.finish()?;
+    let parts = Parts {
+        parity_offset,
+        step,
+        words,
+    };
+    let mut automaton = Automaton::from_parts(lattice, &probabilities, parts).map_err(named)?;
+    if let Some(gates) = &gates {
+        automaton.watch(&gates.watched_bonds()).map_err(named)?;
+    }
+    Ok((automaton, gates))
+}
+
+/// A core error about a part of the state, as an error about the checkpoint.
+fn named(error: crate::Error) -> crate::Error {
+    match error {
+        crate::Error::InvalidParameter { name, reason } if name != "checkpoint" => {
+            bad(format!("its {name}: {reason}"))
+        }
+        other => other,
+    }
+}
+
+fn word_parts(input: &mut StateReader<'_>) -> Result<WordParts> {
+    let stream = [input.u64()?, input.u64()?, input.u64()?, input.u64()?];
+    let quiet = input.u64()?;
+    let frozen_at = input.u64()?;
+    Ok(WordParts {
+        stream,
+        quiet_half_steps: u8::try_from(quiet).map_err(|_| bad("a quiet count is out of range"))?,
+        frozen_at: (frozen_at != NOT_FROZEN).then_some(frozen_at),
+    })
+}
+
+/// The lattice row-major, 64 columns per word (bit j of word k = column 64k + j).
+fn row_words(lattice: &Lattice) -> Result<Vec<u64>> {
+    let bytes = lattice.try_to_bytes()?;
+    let columns = lattice.columns();
+    let mut words = Vec::with_capacity(lattice.height() * columns.div_ceil(LANES));
+    for row in bytes.chunks_exact(columns) {
+        words.extend(row.chunks(LANES).map(|sites| {
+            sites
+                .iter()
+                .enumerate()
+                .fold(0u64, |word, (j, &site)| word | u64::from(site) << j)
+        }));
+    }
+    Ok(words)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::profile::{bond_probabilities, BondRule, Shape};
+    use crate::{initial_lattice, Start};
+
+    fn sample() -> Automaton {
+        let lattice = initial_lattice(9, 300, Start::Balanced { phi0: 0.4 }, 3).unwrap();
+        let p = bond_probabilities(Shape::Bagnold, 0.7, 9, BondRule::Centred);
+        let mut automaton = Automaton::new(lattice, &p, &[], 1, 5).unwrap();
+        automaton.advance(13, &[]);
+        automaton
+    }
+
+    #[test]
+    fn a_state_round_trips_exactly() {
+        let automaton = sample();
+        let bytes = save(&automaton, None, "{}").unwrap();
+        let Saved {
+            automaton: restored,
+            gates,
+            spec,
+        } = load(&bytes).unwrap();
+        assert_eq!(spec, "{}");
+        assert!(gates.is_none());
+        assert_eq!(restored.lattice(), automaton.lattice());
+        assert_eq!(restored.parts(), automaton.parts());
+        assert_eq!(restored.probabilities(), automaton.probabilities());
+    }
+
+    #[test]
+    fn impossible_states_are_refused_by_name() {
+        let automaton = sample();
+        let mut parts = automaton.parts();
+        parts.words[0].quiet_half_steps = 2; // frozen, yet no step it froze at
+        let err = Automaton::from_parts(
+            automaton.lattice().clone(),
+            automaton.probabilities(),
+            parts,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("checkpoint"), "{err}");
+        let mut parts = automaton.parts();
+        parts.words.pop();
+        assert!(Automaton::from_parts(
+            automaton.lattice().clone(),
+            automaton.probabilities(),
+            parts
+        )
+        .is_err());
+        let err = Automaton::from_parts(automaton.lattice().clone(), &[0.5; 3], automaton.parts())
+            .unwrap_err();
+        assert!(err.to_string().contains("profile"), "{err}");
+    }
+}

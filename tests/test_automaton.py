@@ -1,0 +1,164 @@
+"""The stateful Automaton: advancing in parts, across save/load, pickling and Ctrl-C, equals one
+straight run bit for bit; broken checkpoints are ValueErrors that say what is wrong."""
+
+import dataclasses
+import pickle
+import signal
+
+import numpy as np
+import pytest
+
+import kinsieve as ks
+
+RECORD_EVERY = 5
+
+
+def joined(*runs):
+    """Steps and φ of consecutive advances, end to end."""
+    return np.concatenate([r.steps for r in runs]), np.concatenate([r.phi for r in runs])
+
+
+@pytest.mark.parametrize("profile", ks.PROFILE_NAMES)
+@pytest.mark.parametrize("seed_compat", [False, True])
+@pytest.mark.parametrize("threads", [1, 2])
+def test_save_load_advance_equals_a_straight_run(tmp_path, profile, seed_compat, threads):
+    spec = ks.RunSpec(16, 300, phi0=0.4, profile=profile, k=0.7, seed=3, seed_compat=seed_compat)
+    straight = ks.Automaton(spec, threads=threads)
+    whole = straight.advance(60, record_every=RECORD_EVERY)
+    first = ks.Automaton(spec, threads=threads)
+    head = first.advance(25, record_every=RECORD_EVERY)
+    assert first.step == 25
+    first.save(tmp_path / "run.ksv")
+    later = ks.Automaton.load(tmp_path / "run.ksv", threads=3 - threads)
+    tail = later.advance(35, record_every=RECORD_EVERY)
+    steps, phi = joined(head, tail)
+    np.testing.assert_array_equal(steps, whole.steps)
+    np.testing.assert_array_equal(phi, whole.phi)
+    np.testing.assert_array_equal(later.lattice, straight.lattice)
+    # the whole state (step, parity, every stream, frozen words) is the same
+    assert later.to_bytes() == straight.to_bytes()
+    # and a straight advance from step 0 is the one-shot run
+    assert ks.simulate(whole.spec) == whole
+    assert whole.spec.steps == 60
+
+
+def test_records_count_steps_from_the_start():
+    auto = ks.Automaton(height=10, columns=64, seed=1)
+    first = auto.advance(7, record_every=3)
+    np.testing.assert_array_equal(first.steps, [0, 3, 6, 7])
+    second = auto.advance(5, record_every=3)
+    np.testing.assert_array_equal(second.steps, [9, 12])
+    np.testing.assert_array_equal(second.tau, 0.5 * second.steps / 20)
+    assert auto.advance(0).steps.size == 0
+    np.testing.assert_array_equal(auto.phi, second.phi[-1])
+    assert auto.spec.seed == 1
+    with pytest.raises(TypeError, match="not both"):
+        ks.Automaton(auto.spec, height=10)
+
+
+def test_a_frozen_automaton_lands_on_the_end_step():
+    auto = ks.Automaton(height=12, columns=200, k=1.0, seed=2)
+    run = auto.advance(5000, record_every=1000)
+    assert run.stopped_early
+    assert auto.step == 5000
+    np.testing.assert_array_equal(run.steps, [0, 1000, 2000, 3000, 4000, 5000])
+    np.testing.assert_array_equal(auto.phi, np.r_[np.ones(6), np.zeros(6)])
+
+
+def test_pickled_automaton_continues_the_same():
+    auto = ks.Automaton(height=12, columns=300, profile="bagnold", seed=4)
+    auto.advance(13)
+    copy = pickle.loads(pickle.dumps(auto))
+    assert copy.spec == auto.spec
+    assert copy.step == 13
+    a, b = auto.advance(20), copy.advance(20)
+    np.testing.assert_array_equal(a.phi, b.phi)
+    assert auto.to_bytes() == copy.to_bytes()
+
+
+def test_broken_checkpoints_say_what_is_wrong(tmp_path):
+    auto = ks.Automaton(height=10, columns=100, seed=5)
+    auto.advance(10)
+    data = auto.to_bytes()
+    path = tmp_path / "run.ksv"
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match=r"checkpoint: .*truncated"):
+        ks.Automaton.load(path)
+    flipped = bytearray(data)
+    flipped[len(data) // 2] ^= 4
+    with pytest.raises(ValueError, match="checksum"):
+        ks.Automaton.from_bytes(bytes(flipped))
+    with pytest.raises(ValueError, match="not a kinsieve checkpoint"):
+        ks.Automaton.from_bytes(b"\x89PNG\r\n\x1a\n not a checkpoint")
+    with pytest.raises(ValueError, match="truncated"):
+        ks.Automaton.from_bytes(data[:10])
+
+
+def test_saving_is_atomic(tmp_path, monkeypatch):
+    path = tmp_path / "run.ksv"
+    auto = ks.Automaton(height=10, columns=100, seed=6)
+    auto.save(path)
+    before = path.read_bytes()
+    auto.advance(3)
+
+    def fail(self):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(ks.Automaton, "to_bytes", fail)
+    with pytest.raises(KeyboardInterrupt):
+        auto.save(path)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["run.ksv"]
+
+
+@pytest.fixture
+def interrupt_after():
+    """Raise KeyboardInterrupt from a signal handler once a timer of ``seconds`` runs out."""
+    if not hasattr(signal, "setitimer"):
+        pytest.skip("needs POSIX interval timers")
+
+    def handler(number, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, handler)
+
+    def start(seconds):
+        signal.setitimer(signal.ITIMER_REAL, seconds)
+
+    yield start
+    signal.setitimer(signal.ITIMER_REAL, 0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+#: 500 rows of a shear band at k = 0.05 are far from frozen after 32 768 steps; a chunk is
+#: at most 4096 steps, so the run spans at least eight chunks.
+LONG = ks.RunSpec(500, 128, profile="shear_band", k=0.05, seed=8, steps=32_768, record_every=512)
+
+
+def test_interrupt_and_continue_equals_a_straight_run(interrupt_after):
+    straight = ks.Automaton(LONG)
+    whole = straight.advance(LONG.steps, record_every=LONG.record_every)
+    auto = ks.Automaton(LONG)
+    interrupt_after(0.02)
+    with pytest.raises(KeyboardInterrupt) as caught:
+        auto.advance(LONG.steps, record_every=LONG.record_every)
+    stopped = auto.step
+    assert 0 < stopped < LONG.steps
+    partial = caught.value.partial
+    assert partial.steps[-1] <= stopped
+    rest = auto.advance(LONG.steps - stopped, record_every=LONG.record_every)
+    steps, phi = joined(partial, rest)
+    np.testing.assert_array_equal(steps, whole.steps)
+    np.testing.assert_array_equal(phi, whole.phi)
+    assert auto.to_bytes() == straight.to_bytes()
+
+
+def test_simulate_attaches_the_records_so_far(interrupt_after):
+    interrupt_after(0.02)
+    with pytest.raises(KeyboardInterrupt) as caught:
+        ks.simulate(LONG, progress=False)
+    partial = caught.value.partial
+    assert isinstance(partial, ks.Run)
+    assert 0 < partial.steps[-1] < LONG.steps
+    full = ks.simulate(dataclasses.replace(LONG, steps=int(partial.steps[-1])))
+    np.testing.assert_array_equal(partial.phi, full.phi)
