@@ -162,3 +162,39 @@ def test_simulate_attaches_the_records_so_far(interrupt_after):
     assert 0 < partial.steps[-1] < LONG.steps
     full = ks.simulate(dataclasses.replace(LONG, steps=int(partial.steps[-1])))
     np.testing.assert_array_equal(partial.phi, full.phi)
+
+
+def large_at_the_bottom(height, columns, rows):
+    lattice = np.ones((height, columns), dtype=np.uint8)
+    lattice[:rows] = 0
+    return lattice
+
+
+@pytest.mark.parametrize("profile", ["simple", "bagnold"])
+def test_gate_times_go_on_across_save_and_load(tmp_path, profile):
+    gates = [0.2, 0.5, 0.9]
+    spec = ks.RunSpec(100, 300, profile=profile, init=large_at_the_bottom(100, 300, 10), seed=4)
+    straight = ks.Automaton(spec)
+    straight.watch_gates(gates, species="large")
+    straight.advance(20_000)
+    first = ks.Automaton(spec, threads=1)
+    first.watch_gates(gates, species="large")
+    first.advance(256)  # a gated chunk is 256 steps: both runs settle on the same chunk
+    assert np.isnan(first.gate_steps[-1])
+    first.save(tmp_path / "gates.ksv")
+    later = pickle.loads(pickle.dumps(ks.Automaton.load(tmp_path / "gates.ksv", threads=2)))
+    later.advance(20_000 - 256)
+    assert np.all(np.isfinite(straight.gate_steps))
+    np.testing.assert_array_equal(later.gate_steps, straight.gate_steps)
+    assert later.step == straight.step < 20_000
+    # the same streams as the one-shot gate race of the same seed
+    race = ks.gate_times(gates, species="large", profile=profile, height=100, columns=300, seed=4)
+    np.testing.assert_array_equal(straight.gate_steps, race.steps)
+    # settled gates keep their times and no longer stop an advance
+    later.advance(10)
+    assert later.step == straight.step + 10
+    np.testing.assert_array_equal(later.gate_steps, straight.gate_steps)
+    later.watch_gates(None)
+    assert later.gate_steps is None
+    with pytest.raises(ValueError, match="gate heights"):
+        later.watch_gates([1.5])

@@ -124,6 +124,16 @@ class Automaton:
         """Take ``steps`` steps from where the automaton is, recording on the absolute
         schedule: the start only at step 0, every multiple of ``record_every`` after it, and
         the last step. ``progress(done, steps)`` is called between chunks."""
+    def watch_gates(
+        self, heights: npt.NDArray[np.float64] | None, *, species: str, passed: float = 0.9
+    ) -> None:
+        """Time gates at ``heights`` for ``species`` from the current step (None: stop).
+        The gates are part of the state (checkpoints keep them); an advance stops once every
+        gate that can be passed has been, and settled gates no longer stop one."""
+    def gate_steps(self) -> npt.NDArray[np.int64] | None:
+        """Step each watched gate was passed at, -1 where not yet (None without gates)."""
+    def gate_reachable(self) -> npt.NDArray[np.bool_] | None:
+        """Whether each watched gate can be passed at all (None without gates)."""
     @property
     def step(self) -> int:
         """Steps taken since the start."""

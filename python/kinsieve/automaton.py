@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _core, _validate
 from ._arrays import readonly
@@ -317,6 +318,36 @@ class Automaton:
         """A copy of the lattice now, ``(height, columns)`` uint8 (1 = small)."""
         return self._core.lattice()
 
+    def watch_gates(
+        self, gates: ArrayLike | None, *, species: str = "large", passed: float = 0.9
+    ) -> None:
+        """Time gates from the current step on: the first step at which a fraction ``passed``
+        of ``species`` (``"large"`` rising or ``"small"`` sinking) is past each height in
+        ``gates`` (see :func:`kinsieve.gate_times`). ``None`` stops timing.
+
+        The gates are part of the state: they go on counting across advances, :meth:`save`
+        and :meth:`load` and pickling, and read :attr:`gate_steps`. An advance that sees the
+        last gate that can be passed passed stops at that chunk's end (:attr:`step` says
+        where); once all are settled, advances run their full length again.
+        """
+        heights = None
+        if gates is not None:
+            heights = np.ascontiguousarray(
+                _validate.finite_array("gates", np.atleast_1d(gates), ndim=1)
+            )
+        species = _validate.choice("species", species, ("large", "small"))
+        passed = _validate.real("passed", passed)
+        self._core.watch_gates(heights, species=species, passed=passed)
+
+    @property
+    def gate_steps(self) -> np.ndarray | None:
+        """Step at which each watched gate was passed (float; NaN where not yet), or None
+        when no gates are watched."""
+        reached = self._core.gate_steps()
+        if reached is None:
+            return None
+        return readonly(np.where(reached >= 0, reached.astype(np.float64), np.nan))
+
     def advance(self, steps: int, *, record_every: int = 1) -> Run:
         """Take ``steps`` steps from :attr:`step` and return what they recorded.
 
@@ -324,7 +355,9 @@ class Automaton:
         0, every multiple of ``record_every`` after :attr:`step`, and the last step. So
         advances that end on multiples of ``record_every`` join into exactly the records of
         one straight run (otherwise the joined records also hold each advance's last step).
-        A frozen lattice (no column can change) is moved to the last step at once.
+        A frozen lattice (no column can change) is moved to the last step at once; with
+        gates watched (:meth:`watch_gates`), the advance that passes the last of them stops at
+        the end of that chunk.
 
         Ctrl-C stops the advance at a chunk boundary with KeyboardInterrupt; :attr:`step`
         says where, ``exc.partial`` is the Run of the records taken, and advancing again

@@ -121,13 +121,14 @@ pub fn run(
     let height = automaton.lattice().height();
     let begin = automaton.step();
     // The automaton tallies the swaps across exactly the bonds this plan's gates sit on.
-    automaton.watch(
-        &plan
-            .gates
-            .as_ref()
-            .map(Gates::watched_bonds)
-            .unwrap_or_default(),
-    )?;
+    let watched_bonds = plan
+        .gates
+        .as_ref()
+        .map(Gates::watched_bonds)
+        .unwrap_or_default();
+    if !watched_bonds.is_empty() || automaton.watches_any() {
+        automaton.watch(&watched_bonds)?;
+    }
     let schedule = record_steps_from(begin, plan.steps, plan.record_every, height)?;
     let end = begin + plan.steps;
     let pool = thread_pool(plan.threads)?;
@@ -193,7 +194,11 @@ pub fn run(
         automaton.skip_frozen_to(end);
     }
     // The run is over, however it ended: let a progress bar reach its end.
-    if stop != Stop::Interrupted && progress(done(automaton)).is_break() {
+    let finished = Progress {
+        step: plan.steps,
+        steps: plan.steps,
+    };
+    if stop != Stop::Interrupted && progress(finished).is_break() {
         stop = Stop::Interrupted;
     }
     let steps_taken = match stop {
