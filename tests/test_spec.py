@@ -65,6 +65,8 @@ def test_replace_validates():
         dataclasses.replace(specs()[1], height=11)
     with pytest.raises(ValueError, match="bond"):
         ks.RunSpec(10, 64, profile=np.full(9, 1.5))
+    with pytest.raises(ValueError, match="only 0"):
+        ks.RunSpec(4, 4, init=np.full((4, 4), 2, dtype=np.uint8))
 
 
 def test_from_dict_names_what_is_wrong():

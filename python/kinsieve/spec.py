@@ -49,6 +49,10 @@ class InitLattice:
     def from_array(cls, array: object, height: int, columns: int) -> InitLattice:
         """The lattice of a ``(height, columns)`` array of 0 (large) and 1 (small)."""
         sites = _validate.binary_lattice(array, height, columns)
+        # packbits reads every non-zero site as small, and the core, which refuses sites above
+        # 1 while it packs a lattice, never sees this array: refuse them here.
+        if sites.size and int(sites.max()) > 1:
+            raise ValueError("init array must hold only 0 (large) and 1 (small)")
         return cls(height, columns, np.packbits(sites, axis=None).tobytes())
 
     def array(self) -> np.ndarray:
