@@ -1,155 +1,44 @@
-"""The segregation automaton: :func:`simulate`, :func:`initial_lattice` and the :class:`Run`."""
+"""The segregation automaton: :func:`simulate` and :func:`initial_lattice`."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
+import os
 import time
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from . import _core, _validate, plotting
+from . import _core, _validate
 from ._arrays import readonly
+from ._io import write_bytes_with
 from ._progress import progress_bar
-from ._repr import summary
-from .profiles import Profile, bond_probabilities, describe, display_name
+from .profiles import describe
+from .run import Run
+from .spec import (
+    CUSTOM_RUN_LENGTH,
+    INIT_NAMES,
+    RunSpec,
+    default_steps,
+    steps_for_length,
+)
 
-if TYPE_CHECKING:
-    from matplotlib.axes import Axes
-
-INIT_NAMES = ("balanced", "layered")
-#: Run length, in units of t_c = 2N/k, of a profile the seed script does not know.
-CUSTOM_RUN_LENGTH = 3.0
-
-
-@dataclass(frozen=True, eq=False)
-class Run:
-    """The record of one automaton run.
-
-    Attributes
-    ----------
-    phi : (n_records, height) float64
-        Fraction of small particles in each row (row 0 = bottom) at each record.
-    steps : (n_records,) int64
-        Step (half-step) of each record; 0 is the initial state.
-    tau : (n_records,) float64
-        ``k * steps / (2 * height)``: the thesis's t / t_c, the continuum's time.
-    zeta : (height,) float64
-        Row-centre heights ``(i + 0.5) / height``.
-    lattice : (height, columns) uint8 or None
-        Final state (1 = small), only with ``keep_lattice=True``.
-    probabilities : (height - 1,) float64
-        Swap probability of each bond (bond i joins rows i and i + 1).
-    height, columns : int
-        Lattice size.
-    phi0 : float
-        Requested fraction of small particles.
-    phi0_realised : float
-        Fraction actually placed (the initialiser keeps margins exact, see the README).
-    profile : str
-        Profile name, or the callable's name, or ``"array"``.
-    k : float
-        Frequency scale; sets τ.
-    init : str
-        ``"balanced"``, ``"layered"`` or ``"array"``.
-    seed : int
-        Seed used (drawn when ``None`` was passed).
-    seed_compat : bool
-        Whether the seed script's rule was used.
-    record_every : int
-        Steps between records.
-    steps_planned : int
-        Steps the run was asked for.
-    steps_taken : int
-        Steps actually computed.
-    stopped_early : bool
-        True when the run stopped because no column could change any more; the remaining
-        records then repeat the final state, which is exact.
-    elapsed : float
-        Wall-clock seconds of the run (initialiser included).
-    threads : int or None
-        Worker threads (None = all cores).
-    kernel : str
-        The automaton kernel that ran (``"scalar"``, ``"avx2"`` or ``"avx512"``); every kernel
-        gives the same result. The environment variable ``KINSIEVE_KERNEL`` forces one.
-    """
-
-    phi: np.ndarray
-    steps: np.ndarray
-    tau: np.ndarray
-    zeta: np.ndarray
-    lattice: np.ndarray | None
-    probabilities: np.ndarray
-    height: int
-    columns: int
-    phi0: float
-    phi0_realised: float
-    profile: str
-    k: float
-    init: str
-    seed: int
-    seed_compat: bool
-    record_every: int
-    steps_planned: int
-    steps_taken: int
-    stopped_early: bool
-    elapsed: float
-    threads: int | None
-    kernel: str
-
-    def __repr__(self) -> str:
-        return summary(
-            self,
-            (
-                "profile",
-                "height",
-                "columns",
-                "phi0_realised",
-                "k",
-                "init",
-                "seed",
-                "steps_taken",
-                "stopped_early",
-                "phi",
-            ),
-        )
-
-    def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
-        """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the
-        Axes (accepts ``ax=``)."""
-        title = f"{display_name(self.profile)}, φ0 = {self.phi0_realised:.2f}, k = {self.k:g}"
-        kwargs.setdefault("title", title)
-        return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
-
-
-def default_steps(profile: Profile, k: float, height: int) -> int:
-    """The seed script's run length for ``profile``: 1.5, 3, 2.5, 2.5 t_c for simple, Bagnold,
-    linear, shear band (one t_c for plug, three for custom profiles), with t_c = 2 height / k."""
-    length = _core.seed_run_length(profile) if isinstance(profile, str) else CUSTOM_RUN_LENGTH
-    return steps_for_length(length, k, height)
-
-
-def steps_for_length(length: float, k: float, height: int) -> int:
-    """Steps of a run ``length`` t_c long (t_c = 2 height / k), refused with a ValueError that
-    names ``k`` and ``steps`` when that is beyond the 2**63 - 1 steps a run can take."""
-    if k == 0.0:
-        raise ValueError("k = 0 sets no time scale; pass steps= explicitly")
-    steps = length * 2 * height / k
-    if not steps < _core.MAX_STEPS:
-        raise ValueError(
-            f"k = {k:g} makes the default run of {length:g} t_c {steps:.3g} steps long, more "
-            f"than a run can take (2**63 - 1); raise k or pass steps= explicitly"
-        )
-    return round(steps)
-
-
-def _start(init: object, height: int, columns: int) -> tuple[str, np.ndarray | None]:
-    """Name the start for the core; an array start is checked and converted."""
-    if isinstance(init, str):
-        return _validate.choice("init", init, INIT_NAMES), None
-    if init is None:
-        raise TypeError("init must be 'balanced', 'layered' or a (height, columns) array")
-    return "array", _validate.binary_lattice(init, height, columns)
+__all__ = [
+    "CUSTOM_RUN_LENGTH",
+    "INIT_NAMES",
+    "Automaton",
+    "Run",
+    "RunSpec",
+    "default_steps",
+    "initial_lattice",
+    "simulate",
+    "steps_for_length",
+]
 
 
 def initial_lattice(
@@ -202,22 +91,19 @@ def initial_lattice(
 
 
 def simulate(
-    height: int,
-    columns: int,
+    spec: RunSpec | int,
+    columns: int | None = None,
     *,
-    phi0: float = 0.5,
-    profile: Profile = "simple",
-    k: float = 0.5,
-    steps: int | None = None,
-    init: str | np.ndarray = "balanced",
-    seed: int | None = None,
-    record_every: int = 1,
     threads: int | None = None,
-    seed_compat: bool = False,
     keep_lattice: bool = False,
     progress: bool | None = None,
+    **fields: Any,
 ) -> Run:
     """Run the half-step checkerboard segregation automaton.
+
+    ``simulate(spec)`` runs a :class:`~kinsieve.RunSpec`; ``simulate(height, columns, **fields)``
+    makes the spec from the same keywords (``phi0``, ``profile``, ``k``, ``steps``, ``init``,
+    ``seed``, ``record_every``, ``seed_compat``) and runs it.
 
     Every column is an independent 1-D system. At step t, column x tries the row pairs
     (2i, 2i+1) when x + t is even and (2i+1, 2i+2) otherwise; a small particle above a large
@@ -225,8 +111,8 @@ def simulate(
 
     Parameters
     ----------
-    height, columns
-        Rows per column (≥ 2) and number of columns (≥ 1, the ensemble size).
+    spec, columns
+        A RunSpec, or rows per column (≥ 2) and number of columns (≥ 1, the ensemble size).
     phi0
         Fraction of small particles in [0, 1] (ignored for an array ``init``).
     profile
@@ -258,28 +144,31 @@ def simulate(
     Returns
     -------
     Run
+        Its ``spec`` reproduces it: ``simulate(run.spec) == run``.
     """
-    height = _validate.size("height", height, minimum=2)
-    columns = _validate.size("columns", columns, minimum=1)
-    phi0 = _validate.fraction("phi0", phi0)
-    k = _validate.fraction("k", k)
-    seed_compat = _validate.flag("seed_compat", seed_compat)
+    label = describe(fields.get("profile", "simple"))
+    if isinstance(spec, RunSpec):
+        if columns is not None or fields:
+            raise TypeError(
+                "simulate(spec) takes no run fields besides threads, keep_lattice and "
+                "progress; change the spec with dataclasses.replace(spec, ...)"
+            )
+        label = describe(spec.profile_argument())
+    else:
+        spec = RunSpec(spec, columns, **fields)  # type: ignore[arg-type]
     keep_lattice = _validate.flag("keep_lattice", keep_lattice)
     progress = _validate.optional_flag("progress", progress)
-    _core.check_shape(height, columns)
-    probabilities = bond_probabilities(profile, k, height, seed_compat)
-    steps = default_steps(profile, k, height) if steps is None else _validate.steps(steps)
-    record_every = _validate.integer(
-        "record_every", record_every, minimum=1, maximum=_validate.UINT64_MAX
-    )
     n_threads = _validate.threads(threads)
-    seed = _validate.seed(seed)
-    kind, array = _start(init, height, columns)
+    spec = spec.concrete()
+    seed = cast(int, spec.seed)
+    probabilities = spec.probabilities()
+    steps = spec.run_steps()
+    height, columns = spec.height, spec.columns
     _core.check_run_memory(
         height,
         columns,
         steps=steps,
-        record_every=record_every,
+        record_every=spec.record_every,
         keep_lattice=keep_lattice,
         threads=n_threads,
     )
@@ -287,47 +176,263 @@ def simulate(
     with (
         progress_bar(None, "initial lattice", progress, unit="round") as init_callback,
         progress_bar(steps, "automaton", progress) as callback,
+        _partial_runs(lambda result: _run(result, spec, label, began, n_threads, steps)),
     ):
-        out = _core.simulate(
+        result = _core.simulate(
             height,
             columns,
             np.ascontiguousarray(probabilities),
-            start=kind,
-            fraction=phi0,
+            **spec.start_arguments(),
             seed=seed,
             steps=steps,
-            record_every=record_every,
-            parity_offset=1 if seed_compat else 0,
+            record_every=spec.record_every,
+            parity_offset=1 if spec.seed_compat else 0,
             threads=n_threads,
-            lattice=array,
             keep_lattice=keep_lattice,
             progress=callback,
             init_progress=init_callback,
         )
-    elapsed = time.perf_counter() - began
-    counts = out["row_counts"]
-    record_steps = out["steps"]
+    return _run(result, spec, label, began, n_threads, steps)
+
+
+def _run(
+    result: _core.RunResult,
+    spec: RunSpec,
+    label: str,
+    began: float,
+    threads: int | None,
+    steps: int,
+    realised: float | None = None,
+) -> Run:
+    """The Run of a core result for ``spec`` (a straight run, or the tail of one)."""
+    height, columns, k = spec.height, spec.columns, spec.k
+    counts = result.row_counts
+    record_steps = result.steps
+    if realised is None:
+        realised = float(counts[0].sum()) / (height * columns)
     return Run(
         phi=readonly(counts / columns),
         steps=readonly(record_steps),
         tau=readonly(k * record_steps / (2.0 * height)),
         zeta=readonly((np.arange(height) + 0.5) / height),
-        lattice=readonly(out["lattice"]) if keep_lattice else None,
-        probabilities=readonly(probabilities),
+        lattice=None if result.lattice is None else readonly(result.lattice),
+        probabilities=readonly(spec.probabilities()),
         height=height,
         columns=columns,
-        phi0=phi0,
-        phi0_realised=float(counts[0].sum()) / (height * columns),
-        profile=describe(profile),
+        phi0=spec.phi0,
+        phi0_realised=realised,
+        profile=label,
         k=k,
-        init=kind,
-        seed=seed,
-        seed_compat=seed_compat,
-        record_every=record_every,
+        init=spec.start_name(),
+        seed=cast(int, spec.seed),
+        seed_compat=spec.seed_compat,
+        record_every=spec.record_every,
         steps_planned=steps,
-        steps_taken=int(out["steps_taken"]),
-        stopped_early=out["stop"] == "frozen",
-        elapsed=elapsed,
-        threads=n_threads,
-        kernel=str(out["kernel"]),
+        steps_taken=int(result.steps_taken),
+        stopped_early=result.stop == "frozen",
+        elapsed=time.perf_counter() - began,
+        threads=threads,
+        kernel=result.kernel,
+        spec=spec,
     )
+
+
+@contextmanager
+def _partial_runs(convert: Callable[[_core.RunResult], Run]) -> Iterator[None]:
+    """Turn the core result attached to an interrupt (``exc.partial``) into a :class:`Run`."""
+    try:
+        yield
+    except BaseException as err:
+        partial = getattr(err, "partial", None)
+        if isinstance(partial, _core.RunResult):
+            err.partial = convert(partial)  # type: ignore[attr-defined]
+        raise
+
+
+class Automaton:
+    """An automaton that keeps its state: advance it in parts, save it, load it, go on.
+
+    ``Automaton(spec)`` or ``Automaton(height=..., columns=..., **fields)`` (the fields of a
+    :class:`~kinsieve.RunSpec`) builds the start; a seed of None is drawn now and recorded in
+    :attr:`spec`. The spec's ``steps`` and ``record_every`` play no part: :meth:`advance` says
+    how far to go. Advancing in parts gives, bit for bit, the lattice and records of one
+    straight run (see :meth:`advance`), on any number of threads, across :meth:`save` and
+    :meth:`load`, and across pickling.
+
+    Parameters
+    ----------
+    spec
+        The run's spec, or None to make it from ``fields``.
+    threads
+        Worker threads for :meth:`advance` (None = all cores); not part of the state, since
+        results do not depend on it.
+    progress
+        Progress bars for the balanced initialiser and for long advances (None: when stderr
+        is a terminal).
+    """
+
+    def __init__(
+        self,
+        spec: RunSpec | None = None,
+        *,
+        threads: int | None = None,
+        progress: bool | None = None,
+        **fields: Any,
+    ) -> None:
+        if spec is None:
+            spec = RunSpec(**fields)
+        elif not isinstance(spec, RunSpec) or fields:
+            raise TypeError("Automaton takes a RunSpec or the RunSpec fields as keywords, not both")
+        self._threads = _validate.threads(threads)
+        self._progress = _validate.optional_flag("progress", progress)
+        self._spec = dataclasses.replace(spec, seed=_validate.seed(spec.seed))
+        _core.check_run_memory(spec.height, spec.columns, steps=0, record_every=1)
+        with progress_bar(None, "initial lattice", self._progress, unit="round") as callback:
+            self._core = _core.Automaton(
+                spec.height,
+                spec.columns,
+                np.ascontiguousarray(self._spec.probabilities()),
+                **self._spec.start_arguments(),
+                seed=cast(int, self._spec.seed),
+                parity_offset=1 if spec.seed_compat else 0,
+                progress=callback,
+            )
+
+    @property
+    def spec(self) -> RunSpec:
+        """The spec the automaton was made from, its seed filled in."""
+        return self._spec
+
+    @property
+    def step(self) -> int:
+        """Steps taken since the start (a chunk boundary after an interrupt)."""
+        return self._core.step
+
+    @property
+    def phi(self) -> np.ndarray:
+        """``(height,)`` fraction of small particles in each row now (row 0 = bottom)."""
+        return readonly(self._core.row_counts() / self._spec.columns)
+
+    @property
+    def lattice(self) -> np.ndarray:
+        """A copy of the lattice now, ``(height, columns)`` uint8 (1 = small)."""
+        return self._core.lattice()
+
+    def watch_gates(
+        self, gates: ArrayLike | None, *, species: str = "large", passed: float = 0.9
+    ) -> None:
+        """Time gates from the current step on: the first step at which a fraction ``passed``
+        of ``species`` (``"large"`` rising or ``"small"`` sinking) is past each height in
+        ``gates`` (see :func:`kinsieve.gate_times`). ``None`` stops timing.
+
+        The gates are part of the state: they go on counting across advances, :meth:`save`
+        and :meth:`load` and pickling, and read :attr:`gate_steps`. An advance that sees the
+        last gate that can be passed passed stops at that chunk's end (:attr:`step` says
+        where); once all are settled, advances run their full length again.
+        """
+        heights = None
+        if gates is not None:
+            heights = np.ascontiguousarray(
+                _validate.finite_array("gates", np.atleast_1d(gates), ndim=1)
+            )
+        species = _validate.choice("species", species, ("large", "small"))
+        passed = _validate.real("passed", passed)
+        self._core.watch_gates(heights, species=species, passed=passed)
+
+    @property
+    def gate_steps(self) -> np.ndarray | None:
+        """Step at which each watched gate was passed (float; NaN where not yet), or None
+        when no gates are watched."""
+        reached = self._core.gate_steps()
+        if reached is None:
+            return None
+        return readonly(np.where(reached >= 0, reached.astype(np.float64), np.nan))
+
+    def advance(self, steps: int, *, record_every: int = 1) -> Run:
+        """Take ``steps`` steps from :attr:`step` and return what they recorded.
+
+        Records are on an absolute schedule: the start state only when advancing from step
+        0, every multiple of ``record_every`` after :attr:`step`, and the last step. So
+        advances that end on multiples of ``record_every`` join into exactly the records of
+        one straight run (otherwise the joined records also hold each advance's last step).
+        A frozen lattice (no column can change) is moved to the last step at once; with
+        gates watched (:meth:`watch_gates`), the advance that passes the last of them stops at
+        the end of that chunk.
+
+        Ctrl-C stops the advance at a chunk boundary with KeyboardInterrupt; :attr:`step`
+        says where, ``exc.partial`` is the Run of the records taken, and advancing again
+        continues exactly as if nothing had happened.
+
+        Returns
+        -------
+        Run
+            With ``steps`` counted from the automaton's start; its ``spec`` is that of the
+            straight run it is (the tail of): ``steps`` set to the step reached.
+        """
+        steps = _validate.steps(steps)
+        record_every = _validate.integer(
+            "record_every", record_every, minimum=1, maximum=_validate.UINT64_MAX
+        )
+        began = time.perf_counter()
+        label = describe(self._spec.profile_argument())
+        realised = float(self._core.row_counts().sum()) / (self._spec.height * self._spec.columns)
+
+        def run_of(result: _core.RunResult) -> Run:
+            spec = dataclasses.replace(self._spec, steps=self.step, record_every=record_every)
+            return _run(result, spec, label, began, self._threads, steps, realised)
+
+        with (
+            progress_bar(steps, "automaton", self._progress) as callback,
+            _partial_runs(run_of),
+        ):
+            result = self._core.advance(
+                steps, record_every=record_every, threads=self._threads, progress=callback
+            )
+        return run_of(result)
+
+    def to_bytes(self) -> bytes:
+        """The checkpoint of the whole state (see the README for the format)."""
+        return self._core.to_bytes(json.dumps(self._spec.to_dict()))
+
+    @classmethod
+    def from_bytes(cls, data: bytes, *, threads: int | None = None) -> Automaton:
+        """The automaton a checkpoint holds; a foreign, truncated, corrupted or incompatible
+        checkpoint is a ValueError that says which."""
+        core, spec_text = _core.Automaton.from_bytes(bytes(data))
+        try:
+            spec = RunSpec.from_dict(json.loads(spec_text))
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"checkpoint: its spec is not a RunSpec: {err}") from None
+        if core.shape != (spec.height, spec.columns):
+            raise ValueError("checkpoint: its spec and its lattice have different sizes")
+        automaton = cls.__new__(cls)
+        automaton._spec = spec
+        automaton._threads = _validate.threads(threads)
+        automaton._progress = None
+        automaton._core = core
+        return automaton
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the checkpoint to ``path`` atomically (complete or not at all)."""
+        data = self.to_bytes()
+        return write_bytes_with(Path(path), lambda handle: handle.write(data))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], *, threads: int | None = None) -> Automaton:
+        """The automaton saved at ``path`` (see :meth:`from_bytes`)."""
+        return cls.from_bytes(Path(path).read_bytes(), threads=threads)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_from_checkpoint, (self.to_bytes(),))
+
+    def __repr__(self) -> str:
+        s = self._spec
+        return (
+            f"Automaton(height={s.height}, columns={s.columns}, profile="
+            f"{describe(s.profile_argument())!r}, k={s.k:g}, seed={s.seed}, step={self.step})"
+        )
+
+
+def _from_checkpoint(data: bytes) -> Automaton:
+    """Unpickle an :class:`Automaton`."""
+    return Automaton.from_bytes(data)

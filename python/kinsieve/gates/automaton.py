@@ -59,8 +59,8 @@ def automaton_gates(
             progress=callback,
         )
     elapsed = time.perf_counter() - began
-    reached = np.asarray(out["gate_steps"])
-    reachable = np.asarray(out["gate_reachable"], dtype=bool)
+    reached = np.asarray(out.gate_steps)
+    reachable = np.asarray(out.gate_reachable, dtype=bool)
     step_times = np.where(reached >= 0, reached.astype(np.float64), np.nan)
     layer_rows = int(np.round(contaminant * height))
     return build_result(
@@ -68,7 +68,7 @@ def automaton_gates(
         step_times,
         k * step_times / (2.0 * height),
         reachable,
-        stop=str(out["stop"]),
+        stop=out.stop,
         limit_text=f"{steps_limit} steps (τ = {k * steps_limit / (2 * height):.3g})",
         layer_text=f"a layer of {layer_rows} of {height} rows",
         species=species,
@@ -85,8 +85,8 @@ def automaton_gates(
         seed=seed,
         seed_compat=seed_compat,
         steps_limit=steps_limit,
-        steps_taken=float(out["steps_taken"]),
+        steps_taken=float(out.steps_taken),
         elapsed=elapsed,
         threads=threads,
-        kernel=str(out["kernel"]),
+        kernel=out.kernel,
     )
