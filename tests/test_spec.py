@@ -65,7 +65,7 @@ def test_replace_validates():
         dataclasses.replace(specs()[1], height=11)
     with pytest.raises(ValueError, match="bond"):
         ks.RunSpec(10, 64, profile=np.full(9, 1.5))
-    with pytest.raises(ValueError, match="only 0"):
+    with pytest.raises(ValueError, match=r"site \(row 0, column 0\)"):
         ks.RunSpec(4, 4, init=np.full((4, 4), 2, dtype=np.uint8))
 
 

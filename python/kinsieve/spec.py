@@ -49,10 +49,11 @@ class InitLattice:
     def from_array(cls, array: object, height: int, columns: int) -> InitLattice:
         """The lattice of a ``(height, columns)`` array of 0 (large) and 1 (small)."""
         sites = _validate.binary_lattice(array, height, columns)
-        # packbits reads every non-zero site as small, and the core, which refuses sites above
-        # 1 while it packs a lattice, never sees this array: refuse them here.
-        if sites.size and int(sites.max()) > 1:
-            raise ValueError("init array must hold only 0 (large) and 1 (small)")
+        # packbits reads every non-zero site as small: let the core, the owner of the site
+        # check, build the lattice first (it names a bad site).
+        sites = _core.initial_lattice(
+            height, columns, start="array", fraction=0.0, seed=0, lattice=sites
+        )
         return cls(height, columns, np.packbits(sites, axis=None).tobytes())
 
     def array(self) -> np.ndarray:
