@@ -17,6 +17,7 @@ __all__ = [
     "check_shape",
     "continuum_solve",
     "initial_lattice",
+    "record_steps",
     "seed_run_length",
     "shape_names",
     "shape_values",
@@ -125,3 +126,7 @@ def seed_run_length(name: str) -> float:
 
 def shape_names() -> list[str]:
     """Names of the built-in shapes."""
+
+def record_steps(steps: int, record_every: int, height: int) -> npt.NDArray[np.int64]:
+    """Steps at which a run records the state of its ``height`` rows: 0, every
+    ``record_every`` steps, and the last step (ValueError/MemoryError when it cannot)."""

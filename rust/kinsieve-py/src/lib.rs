@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod automaton;
 mod continuum;
 mod error;
+mod observe;
 mod profile;
 mod progress;
 
@@ -31,5 +32,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(profile::bond_heights, m)?)?;
     m.add_function(wrap_pyfunction!(profile::seed_run_length, m)?)?;
     m.add_function(wrap_pyfunction!(profile::shape_names, m)?)?;
+    m.add_function(wrap_pyfunction!(observe::record_steps, m)?)?;
     Ok(())
 }
