@@ -16,6 +16,7 @@ from .gates import GateResult, gate_times
 from .profiles import PROFILE_NAMES
 from .run import Run
 from .spec import InitLattice, RunSpec
+from .sweep import SweepError, open_sweep, sweep
 
 __all__ = [
     "BUILD_PROFILE",
@@ -24,14 +25,17 @@ __all__ = [
     "InitLattice",
     "Run",
     "RunSpec",
+    "SweepError",
     "__version__",
     "compare",
     "continuum",
     "exact",
     "gate_times",
     "initial_lattice",
+    "open_sweep",
     "plotting",
     "profiles",
     "scenes",
     "simulate",
+    "sweep",
 ]

@@ -1,0 +1,310 @@
+"""Parameter sweeps: a grid of runs on any executor, as a labelled Dataset, stored as they go.
+
+>>> import kinsieve as ks
+>>> ds = ks.sweep({"phi0": [0.3, 0.5]}, base=ks.RunSpec(height=10, columns=64, steps=40,
+...               record_every=10), replicas=2, seed=7)
+>>> ds.phi.dims
+('phi0', 'replica', 'record', 'zeta')
+
+The grid is run as the Cartesian product of its keys, each point ``replicas`` times, on
+``executor``: ``None`` (in this process), any :class:`concurrent.futures.Executor`, or a
+``dask.distributed.Client``. Each task's seed is spawned from ``seed`` in a fixed order
+(:mod:`kinsieve.sweep.grid`), so the Dataset is bit-identical on any executor and worker
+count, and ``ds.seed`` reruns any task: ``simulate(replace(base, **point, seed=s))``.
+``store=`` writes each result to a Zarr folder as its task completes
+(:mod:`kinsieve.sweep.store`); the same call again resumes it, running only what is missing.
+Needs xarray (and zarr for a store, dask.distributed for a cluster):
+``pip install "kinsieve[dask]"``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, fields, replace
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import _validate
+from .._progress import progress_bar
+from .dataset import Layout, assemble, dataset_attrs, gate_layout, phi_layout
+from .grid import Grid, make_grid, task_seeds
+from .store import EXTRA_HINT, FORMAT, Results, in_memory, open_store, read_description
+from .tasks import (
+    GateObserver,
+    Observer,
+    PhiObserver,
+    SweepError,
+    Task,
+    TaskFailure,
+    runner,
+)
+
+if TYPE_CHECKING:
+    import xarray
+
+    from ..spec import RunSpec
+
+__all__ = ["OBSERVABLES", "SweepError", "TaskFailure", "open_sweep", "sweep"]
+
+#: What a sweep records per task.
+OBSERVABLES = ("phi", "gates")
+#: RunSpec fields a gate run does not use: it starts from a contaminant layer and times gates
+#: instead of recording profiles.
+_UNUSED_BY_GATES = ("phi0", "init", "record_every")
+
+
+def sweep(
+    grid: dict[str, Any],
+    *,
+    base: RunSpec,
+    replicas: int = 1,
+    seed: int | None = None,
+    observe: str = "phi",
+    gates: Any = None,
+    species: str = "large",
+    executor: Any = None,
+    store: str | os.PathLike[str] | None = None,
+    threads: int | None = 1,
+    progress: bool | None = None,
+) -> xarray.Dataset:
+    """Run every point of ``grid`` ``replicas`` times and return the labelled results.
+
+    Parameters
+    ----------
+    grid
+        ``{field: [values]}`` over :class:`kinsieve.RunSpec` fields (any but ``seed``), in the
+        order the Dataset's dimensions take; values are names or numbers, each checked by the
+        spec. ``{}`` runs ``base`` alone, ``replicas`` times.
+    base
+        The spec every point starts from (``base.seed`` must be None: the sweep seeds tasks).
+    replicas
+        Runs per grid point, each with its own seed.
+    seed
+        Root of every task's seed (:mod:`kinsieve.sweep.grid` gives the order); None draws one,
+        recorded in ``ds.attrs["seed"]``.
+    observe
+        ``"phi"``: φ per row at the records (:func:`kinsieve.simulate`). ``"gates"``: 90% gate
+        times of a contaminant layer (:func:`kinsieve.gate_times` with the spec's size,
+        profile, k, seed, rule and ``steps`` as the step limit; ``phi0``, ``init`` and
+        ``record_every`` do not apply and must keep their defaults).
+    gates, species
+        ``observe="gates"`` only: gate heights in [0, 1] and the contaminant, ``"large"``
+        (rising) or ``"small"`` (sinking).
+    executor
+        None (this process), a :class:`concurrent.futures.Executor`, or a
+        ``dask.distributed.Client``.
+    store
+        A local folder for a Zarr store: each result is written as its task completes, and
+        the same sweep with the same store resumes it (only unfinished tasks run); a store of
+        another sweep is a ValueError naming what differs. None keeps results in memory.
+    threads
+        Threads per task (1 by default, so executors with one slot per core are never
+        oversubscribed; None = all cores). Results do not depend on it.
+    progress
+        A progress bar over tasks (None: when standard error is a terminal).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``observe="phi"``: ``phi`` (grid keys, ``replica``, ``record``, ``zeta``) with
+        coordinates for every grid key, ``step`` and ``tau`` on ``record`` (``tau`` is a data
+        variable over the grid keys among ``k`` and ``height`` when those vary), and ``zeta``.
+        When ``height`` varies, rows are a ``row`` dimension (NaN above each height) and
+        ``zeta`` a data variable over (height, row). Tasks recording at different steps
+        share the union of their record steps, with NaN where a task made no record.
+        ``observe="gates"``: ``steps`` and ``tau`` (grid keys, ``replica``, ``gate``), NaN
+        where a gate was not passed. Always ``seed`` (grid keys, ``replica``, uint64), and
+        attributes with the base spec (JSON), the seed, replicas and the package version.
+
+    Raises
+    ------
+    SweepError
+        When tasks raised; it lists each with its grid point and seed, after the others
+        finished (and were stored).
+    ModuleNotFoundError
+        Without xarray (or zarr, with a store); the message says what to install.
+    """
+    _xarray()
+    plan = _plan(grid, base, replicas, seed, observe, gates, species)
+    threads = _validate.threads(threads)
+    progress = _validate.optional_flag("progress", progress)
+    run_on = runner(executor)
+    results = (
+        in_memory(plan.layout)
+        if store is None
+        else open_store(store, plan.layout, plan.description)
+    )
+    todo = plan.tasks(results.done_mask(), threads)
+    failures: list[TaskFailure] = []
+    with progress_bar(len(todo), "sweep", progress, unit="task", leave=True) as bar:
+        count = 0
+
+        def tick() -> None:
+            nonlocal count
+            count += 1
+            if bar is not None:
+                bar(count, len(todo))
+
+        def finished(task: Task, result: dict[str, np.ndarray]) -> None:
+            results.write(task, result)
+            tick()
+
+        def failed(task: Task, error: BaseException) -> None:
+            failures.append(plan.failure(task, error))
+            tick()
+
+        run_on(todo, executor, finished, failed)
+    if failures:
+        raise SweepError(failures, len(todo), None if store is None else os.fspath(store))
+    return plan.dataset(results)
+
+
+def open_sweep(store: str | os.PathLike[str], *, partial: bool = False) -> xarray.Dataset:
+    """The Dataset of the sweep stored in ``store`` (a folder written by :func:`sweep`).
+
+    Parameters
+    ----------
+    store
+        The sweep's Zarr folder.
+    partial
+        Accept a sweep whose tasks are not all done (their values are NaN); otherwise that
+        is a ValueError saying how many are missing.
+    """
+    _xarray()
+    description = read_description(store)
+    from ..spec import RunSpec
+
+    base = RunSpec.from_dict(description["base"])
+    grid = {key: description["grid"][key] for key in description["grid_keys"]}
+    plan = _plan(
+        grid,
+        base,
+        description["replicas"],
+        description["seed"],
+        description["observe"],
+        description["gates"],
+        description["species"] or "large",
+    )
+    results = open_store(store, plan.layout, plan.description)
+    done = results.done_mask()
+    if not (partial or done.all()):
+        raise ValueError(
+            f"store {os.fspath(store)!r} holds {int(done.sum())} of {done.size} tasks; run the "
+            "sweep again with this store to finish it, or pass partial=True"
+        )
+    return plan.dataset(results)
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """Everything a sweep decides before running: grid, point specs, seeds, layout."""
+
+    grid: Grid
+    specs: tuple[RunSpec, ...]
+    seeds: np.ndarray
+    observer: Observer
+    layout: Layout
+    description: dict[str, Any]
+
+    def tasks(self, done: np.ndarray, threads: int | None) -> list[Task]:
+        """The tasks not yet done, in C order."""
+        out = []
+        for p, (index, _) in enumerate(self.grid.points()):
+            for r, seed in enumerate(self.seeds[p]):
+                if not done[(*index, r)]:
+                    spec = replace(self.specs[p], seed=int(seed))
+                    out.append(Task(index, r, spec, self.observer, threads))
+        return out
+
+    def failure(self, task: Task, error: BaseException) -> TaskFailure:
+        """A failed task, named by its grid point and seed."""
+        seed = int(self.seeds[self.grid.flat(task.point), task.replica])
+        return TaskFailure(self.grid.point(task.point), task.replica, seed, error)
+
+    def dataset(self, results: Results) -> xarray.Dataset:
+        """The results as a Dataset."""
+        attrs = dataset_attrs(self.description)
+        return assemble(self.layout, results.read(), self.seeds, attrs)
+
+
+def _plan(
+    grid: object,
+    base: object,
+    replicas: object,
+    seed: object,
+    observe: object,
+    gates: object,
+    species: object,
+) -> _Plan:
+    from ..spec import RunSpec
+
+    if not isinstance(base, RunSpec):
+        raise TypeError(f"base must be a kinsieve.RunSpec, got {type(base).__name__}")
+    if base.seed is not None:
+        raise ValueError(
+            f"base.seed is {base.seed}; the sweep gives every task its own seed from seed=, "
+            "so leave base.seed None"
+        )
+    replicas = _validate.integer("replicas", replicas, minimum=1)
+    root = _validate.seed(seed)
+    observe = _validate.choice("observe", observe, OBSERVABLES)
+    checked = make_grid(grid, base)
+    specs = tuple(replace(base, **point) for _, point in checked.points())
+    seeds = task_seeds(root, checked.size, replicas)
+    observer: Observer
+    if observe == "gates":
+        observer = _gate_observer(base, checked, gates, species)
+        layout = gate_layout(checked, replicas, np.asarray(observer.gates))
+    else:
+        if gates is not None:
+            raise ValueError('gates= is for observe="gates"; pass observe="gates" to time them')
+        observer = PhiObserver()
+        layout = phi_layout(checked, replicas, specs)
+    description = {
+        "format": FORMAT,
+        "observe": observe,
+        "grid_keys": list(checked.keys),
+        "grid": checked.to_dict(),
+        "base": base.to_dict(),
+        "replicas": replicas,
+        "seed": root,
+        "gates": list(observer.gates) if isinstance(observer, GateObserver) else None,
+        "species": observer.species if isinstance(observer, GateObserver) else None,
+    }
+    return _Plan(checked, specs, seeds, observer, layout, description)
+
+
+def _gate_observer(base: RunSpec, grid: Grid, gates: object, species: object) -> GateObserver:
+    """Gate heights and species checked by the gate observable's owner, and no spec field
+    set that a gate run would ignore."""
+    from ..gates import SPECIES, _gate_heights
+
+    if gates is None:
+        raise ValueError('observe="gates" needs gates=, the gate heights in [0, 1]')
+    defaults = {f.name: f.default for f in fields(base)}
+    for name in _UNUSED_BY_GATES:
+        if name in grid.keys or getattr(base, name) != defaults[name]:
+            raise ValueError(
+                f"{name}: a gate run starts from a contaminant layer and times it, so {name} "
+                f'does not apply to observe="gates"; leave it out of the grid and at its '
+                f"default {defaults[name]!r} in base"
+            )
+    if "steps" in grid.keys:
+        raise ValueError(
+            'steps: with observe="gates" it is the step limit, and "steps" names the gate '
+            "times in the Dataset; set the limit in base instead of sweeping it"
+        )
+    heights = tuple(float(d) for d in _gate_heights(gates))
+    return GateObserver(heights, _validate.choice("species", species, SPECIES))
+
+
+def _xarray() -> Any:
+    try:
+        import xarray
+    except ImportError as err:
+        raise ModuleNotFoundError(
+            f"kinsieve.sweep returns an xarray.Dataset and needs xarray: {EXTRA_HINT}",
+            name=err.name,
+        ) from None
+    return xarray

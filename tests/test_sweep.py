@@ -1,0 +1,332 @@
+"""Parameter sweeps (kinsieve.sweep): labels, seeds, executors, stores and resume, failures,
+the gate observable and the command line. Tiny lattices: every test takes well under a second
+of automaton time."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import multiprocessing
+import re
+import signal
+import sys
+import threading
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import kinsieve as ks
+from kinsieve.cli import main
+
+xr = pytest.importorskip("xarray")
+zarr = pytest.importorskip("zarr")
+
+BASE = ks.RunSpec(height=12, columns=128, steps=60, record_every=20)
+GRID = {"phi0": [0.3, 0.5], "profile": ["simple", "bagnold"]}
+GATE_BASE = ks.RunSpec(height=20, columns=256)
+
+
+@pytest.fixture(scope="module")
+def reference() -> xr.Dataset:
+    """The sweep of GRID, in process, without a store."""
+    return ks.sweep(GRID, base=BASE, replicas=2, seed=7)
+
+
+def _task_seed(ds: xr.Dataset, replica: int, **point: object) -> int:
+    return int(ds.seed.sel(point).sel(replica=replica))
+
+
+def test_dataset_is_labelled_and_each_task_reruns_with_simulate(reference):
+    ds = reference
+    assert ds.phi.dims == ("phi0", "profile", "replica", "record", "zeta")
+    assert list(ds.profile.values) == ["simple", "bagnold"]
+    assert ds.seed.dims == ("phi0", "profile", "replica")
+    assert ds.seed.dtype == np.uint64
+    assert list(ds.step.values) == [0, 20, 40, 60]
+    assert ds.attrs["kinsieve_version"] == ks.__version__
+    assert ks.RunSpec.from_dict(json.loads(ds.attrs["base"])) == BASE
+    for point in ({"phi0": 0.3, "profile": "bagnold"}, {"phi0": 0.5, "profile": "simple"}):
+        for replica in (0, 1):
+            seed = _task_seed(ds, replica, **point)
+            run = ks.simulate(replace(BASE, **point, seed=seed), threads=1)
+            stored = ds.phi.sel(point).sel(replica=replica).values
+            np.testing.assert_array_equal(stored, run.phi)
+            np.testing.assert_array_equal(ds.tau.values, run.tau)
+            np.testing.assert_array_equal(ds.zeta.values, run.zeta)
+    # the replica mean the issue's example takes
+    assert ds.phi.sel(phi0=0.5, profile="bagnold").mean("replica").dims == ("record", "zeta")
+
+
+def test_an_empty_grid_runs_the_base_spec_replicas_times():
+    ds = ks.sweep({}, base=BASE, replicas=3, seed=2)
+    assert ds.phi.dims == ("replica", "record", "zeta")
+    for replica, seed in enumerate(ds.seed.values):
+        run = ks.simulate(replace(BASE, seed=int(seed)))
+        np.testing.assert_array_equal(ds.phi.values[replica], run.phi)
+
+
+def test_seeds_are_spawned_in_the_documented_order(reference):
+    root = np.random.SeedSequence(7)
+    expected = [
+        [r.generate_state(1, dtype=np.uint64)[0] for r in point.spawn(2)] for point in root.spawn(4)
+    ]
+    np.testing.assert_array_equal(
+        reference.seed.values.reshape(4, 2), np.array(expected, dtype=np.uint64)
+    )
+
+
+def test_thread_and_process_pools_give_the_same_dataset(reference):
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        threaded = ks.sweep(GRID, base=BASE, replicas=2, seed=7, executor=pool)
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=context) as pool:
+        processes = ks.sweep(GRID, base=BASE, replicas=2, seed=7, executor=pool)
+    xr.testing.assert_identical(threaded, reference)
+    xr.testing.assert_identical(processes, reference)
+
+
+def test_tasks_recording_at_other_steps_and_heights_share_one_record_axis():
+    ds = ks.sweep(
+        {"height": [6, 10], "steps": [30, 40]},
+        base=replace(BASE, record_every=20),
+        seed=3,
+    )
+    assert ds.phi.dims == ("height", "steps", "replica", "record", "row")
+    assert list(ds.step.values) == [0, 20, 30, 40]
+    assert ds.tau.dims == ("height", "record")
+    assert ds.zeta.dims == ("height", "row")
+    seed = _task_seed(ds, 0, height=6, steps=30)
+    run = ks.simulate(replace(BASE, height=6, steps=30, record_every=20, seed=seed), threads=1)
+    phi = ds.phi.sel(height=6, steps=30, replica=0).values
+    np.testing.assert_array_equal(phi[[0, 1, 2], :6], run.phi)
+    assert np.isnan(phi[3]).all()  # a 30-step run makes no record at step 40
+    assert np.isnan(phi[:, 6:]).all()  # six rows of ten
+    np.testing.assert_array_equal(ds.zeta.sel(height=6).values[:6], run.zeta)
+    np.testing.assert_array_equal(ds.tau.sel(height=6).values[[0, 1, 2]], run.tau)
+
+
+class _Counting(concurrent.futures.ThreadPoolExecutor):
+    """A thread pool that remembers the seed of every task submitted to it."""
+
+    def __init__(self) -> None:
+        super().__init__(max_workers=2)
+        self.seeds: list[int] = []
+
+    def submit(self, fn, /, *args, **kwargs):
+        self.seeds.append(args[0].spec.seed)
+        return super().submit(fn, *args, **kwargs)
+
+
+class _InterruptAfter(concurrent.futures.ThreadPoolExecutor):
+    """One worker thread that runs the first ``n`` tasks; the next one waits until the store
+    marks those ``n`` done, then sends Ctrl-C (SIGINT) to the main thread, like a user would."""
+
+    def __init__(self, n: int, store) -> None:
+        super().__init__(max_workers=1)
+        self.n, self.store, self.submitted = n, store, 0
+        self.released = threading.Event()
+
+    def submit(self, fn, /, *args, **kwargs):
+        self.submitted += 1
+        if self.submitted <= self.n:
+            return super().submit(fn, *args, **kwargs)
+        return super().submit(self._interrupt)
+
+    def _interrupt(self):
+        deadline = time.monotonic() + 30
+        while self._done() < self.n and time.monotonic() < deadline:
+            time.sleep(0.01)
+        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+        self.released.wait(30)
+        raise RuntimeError("interrupted before it ran")
+
+    def _done(self) -> int:
+        # the sweep creates its store before it submits any task
+        return int(zarr.open_group(self.store, mode="r")["done"][...].sum())
+
+
+def test_an_interrupted_sweep_resumes_running_only_the_missing_tasks(tmp_path, reference):
+    store = tmp_path / "sweep.zarr"
+    interrupting = _InterruptAfter(4, store)
+    with pytest.raises(KeyboardInterrupt):
+        ks.sweep(GRID, base=BASE, replicas=2, seed=7, executor=interrupting, store=store)
+    interrupting.released.set()
+    interrupting.shutdown()
+    done_before = zarr.open_group(store, mode="r")["done"][...]
+    assert done_before.sum() == 4  # the tasks finished before Ctrl-C were all kept
+    with _Counting() as counting:
+        resumed = ks.sweep(GRID, base=BASE, replicas=2, seed=7, executor=counting, store=store)
+    missing = reference.seed.values[~done_before]
+    assert sorted(counting.seeds) == sorted(int(s) for s in missing)
+    assert zarr.open_group(store, mode="r")["done"][...].all()
+    xr.testing.assert_identical(resumed, reference)
+    xr.testing.assert_identical(ks.open_sweep(store), reference)
+    # a finished store runs nothing
+    with _Counting() as counting:
+        again = ks.sweep(GRID, base=BASE, replicas=2, seed=7, executor=counting, store=store)
+    assert counting.seeds == []
+    xr.testing.assert_identical(again, reference)
+
+
+def test_a_failing_task_is_reported_with_its_point_and_seed_while_the_others_finish(tmp_path):
+    store = tmp_path / "sweep.zarr"
+    # k = 0 is a valid spec, but a gate run without steps= has no time scale at k = 0: the
+    # gate observable refuses it when the task runs.
+    options = {"base": GATE_BASE, "replicas": 2, "seed": 5, "observe": "gates", "gates": [0.5]}
+    with pytest.raises(ks.SweepError) as caught:
+        ks.sweep({"k": [0.0, 0.5]}, store=store, **options)
+    failures = caught.value.failures
+    assert [f.point for f in failures] == [{"k": 0.0}] * 2
+    assert [f.replica for f in failures] == [0, 1]
+    assert all(isinstance(f.error, ValueError) for f in failures)
+    message = str(caught.value)
+    assert "2 of 4 tasks failed" in message
+    assert f"k=0.0, replica 1, seed {failures[1].seed}: ValueError: k = 0 sets no" in message
+    done = zarr.open_group(store, mode="r")["done"][...]
+    np.testing.assert_array_equal(done, [[False, False], [True, True]])
+    partial = ks.open_sweep(store, partial=True)
+    assert np.isfinite(partial.tau.sel(k=0.5).values).all()
+    assert np.isnan(partial.tau.sel(k=0.0).values).all()
+    assert [f.seed for f in failures] == [int(s) for s in partial.seed.sel(k=0.0).values]
+    with pytest.raises(ValueError, match="holds 2 of 4 tasks"):
+        ks.open_sweep(store)
+    # the failed tasks, rerun with what they lacked, are the only ones run again
+    with pytest.raises(ValueError, match=r"base\.steps: null in the store, 400 here"):
+        ks.sweep(
+            {"k": [0.0, 0.5]}, store=store, **{**options, "base": replace(GATE_BASE, steps=400)}
+        )
+
+
+def test_a_store_of_another_sweep_is_refused_naming_the_difference(tmp_path):
+    store = tmp_path / "sweep.zarr"
+    ks.sweep({"phi0": [0.3]}, base=BASE, seed=1, store=store)
+    with pytest.raises(ValueError, match=r"base\.k: 0\.5 in the store, 0\.25 here"):
+        ks.sweep({"phi0": [0.3]}, base=replace(BASE, k=0.25), seed=1, store=store)
+    with pytest.raises(ValueError, match=r"grid\.phi0: \[0\.3\] in the store, \[0\.4\] here"):
+        ks.sweep({"phi0": [0.4]}, base=BASE, seed=1, store=store)
+    with pytest.raises(ValueError, match="replicas: 1 in the store, 2 here"):
+        ks.sweep({"phi0": [0.3]}, base=BASE, replicas=2, seed=1, store=store)
+    with pytest.raises(ValueError, match="seed: 1 in the store, 2 here"):
+        ks.sweep({"phi0": [0.3]}, base=BASE, seed=2, store=store)
+    other = tmp_path / "notes"
+    other.mkdir()
+    (other / "a.txt").write_text("x")
+    with pytest.raises(ValueError, match="not a Zarr store"):
+        ks.sweep({"phi0": [0.3]}, base=BASE, seed=1, store=other)
+
+
+def test_gate_observable_gives_gate_times_on_a_gate_dimension():
+    ds = ks.sweep(
+        {"k": [0.5, 1.0]},
+        base=GATE_BASE,
+        replicas=2,
+        seed=11,
+        observe="gates",
+        gates=[0.3, 0.6],
+        species="small",
+    )
+    assert ds.steps.dims == ("k", "replica", "gate")
+    assert ds.tau.dims == ("k", "replica", "gate")
+    assert list(ds.gate.values) == [0.3, 0.6]
+    assert ds.attrs["species"] == "small"
+    seed = _task_seed(ds, 1, k=1.0)
+    direct = ks.gate_times([0.3, 0.6], species="small", k=1.0, height=20, columns=256, seed=seed)
+    np.testing.assert_array_equal(ds.steps.sel(k=1.0, replica=1).values, direct.steps)
+    np.testing.assert_array_equal(ds.tau.sel(k=1.0, replica=1).values, direct.tau)
+    assert np.isfinite(ds.tau.values).all()
+
+
+@pytest.mark.parametrize(
+    ("grid", "base", "options", "error", "match"),
+    [
+        ({"seed": [1, 2]}, BASE, {}, ValueError, "'seed' cannot be a grid key"),
+        ({"colour": [1]}, BASE, {}, ValueError, "unknown key 'colour'"),
+        ({"phi0": 0.3}, BASE, {}, TypeError, "must be a list of values"),
+        ({"phi0": [0.3, 0.3]}, BASE, {}, ValueError, "holds 0.3 twice"),
+        ({"phi0": []}, BASE, {}, ValueError, "is empty"),
+        ({"phi0": [1.5]}, BASE, {}, ValueError, "phi0"),
+        ({}, replace(BASE, seed=3), {}, ValueError, "leave base.seed None"),
+        ({}, BASE, {"replicas": 0}, ValueError, "replicas must be at least 1"),
+        ({}, BASE, {"observe": "lattice"}, ValueError, "observe must be one of"),
+        ({}, BASE, {"gates": [0.5]}, ValueError, 'gates= is for observe="gates"'),
+        ({}, BASE, {"observe": "gates"}, ValueError, "needs gates="),
+        ({"phi0": [0.3]}, BASE, {"observe": "gates", "gates": [0.5]}, ValueError, "phi0: a gate"),
+        ({}, BASE, {"executor": object()}, TypeError, "executor must be None"),
+        ({"steps": [9]}, GATE_BASE, {"observe": "gates", "gates": [0.5]}, ValueError, "limit"),
+    ],
+)
+def test_bad_sweep_arguments_are_refused_before_anything_runs(grid, base, options, error, match):
+    with pytest.raises(error, match=match):
+        ks.sweep(grid, base=base, seed=1, **options)
+
+
+def test_without_xarray_the_error_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "xarray", None)
+    with pytest.raises(ModuleNotFoundError, match=r'pip install "kinsieve\[dask\]"'):
+        ks.sweep({}, base=BASE, seed=1)
+
+
+GRID_FILE = """
+replicas = 2
+seed = 7
+
+[base]
+height = 12
+columns = 128
+steps = 60
+record_every = 20
+
+[grid]
+phi0 = [0.3, 0.5]
+profile = ["simple", "bagnold"]
+"""
+
+
+def test_cli_writes_the_store_and_a_figure_and_resumes(tmp_path, capsys, reference):
+    grid_file = tmp_path / "grid.toml"
+    grid_file.write_text(GRID_FILE)
+    out = tmp_path / "out"
+    assert main(["sweep", str(grid_file), "--out", str(out), "--no-progress"]) == 0
+    assert (out / "sweep.png").stat().st_size > 0
+    xr.testing.assert_identical(ks.open_sweep(out / "sweep.zarr"), reference)
+    assert '"tasks": 8' in capsys.readouterr().out
+    # again: the store is complete, nothing runs, the same result
+    assert main(["sweep", str(grid_file), "--out", str(out), "--no-progress"]) == 0
+    xr.testing.assert_identical(ks.open_sweep(out / "sweep.zarr"), reference)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("colour = 1\n" + GRID_FILE, "colour: unknown key; allowed keys: base, gates, grid"),
+        (GRID_FILE.replace("[grid]", "[grid]\nsize = [1]"), "grid.size: unknown key"),
+        (GRID_FILE.replace("[base]", "[other]"), r"missing required key 'base' \(a \[base\]"),
+        (GRID_FILE.replace("phi0 = [0.3, 0.5]", "phi0 = [0.3, 1.5]"), "phi0"),
+        (GRID_FILE.replace("columns = 128", "columns = 0"), r"grid.toml: \[base\] columns"),
+        ("replicas = [", "not valid TOML"),
+    ],
+)
+def test_cli_refuses_a_bad_grid_file_in_one_line(tmp_path, capsys, text, match):
+    grid_file = tmp_path / "grid.toml"
+    grid_file.write_text(text)
+    assert main(["sweep", str(grid_file), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith("kinsieve sweep: ")
+    assert re.search(match, err), err
+
+
+def test_cli_reports_failed_tasks_and_keeps_the_others(tmp_path, capsys):
+    grid_file = tmp_path / "grid.toml"
+    grid_file.write_text(
+        'seed = 3\nobserve = "gates"\ngates = [0.5]\n[base]\nheight = 20\ncolumns = 256\n'
+        "[grid]\nk = [0.0, 0.5]\n"
+    )
+    out = tmp_path / "out"
+    assert main(["sweep", str(grid_file), "--out", str(out), "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("task failed: ") == 1
+    assert "task failed: k=0.0, replica 0, seed " in err
+    assert zarr.open_group(out / "sweep.zarr", mode="r")["done"][...].tolist() == [[False], [True]]
