@@ -318,6 +318,16 @@ def test_cli_refuses_a_bad_grid_file_in_one_line(tmp_path, capsys, text, match):
     assert re.search(match, err), err
 
 
+def test_cli_refuses_a_grid_file_that_is_not_text(tmp_path, capsys):
+    grid_file = tmp_path / "grid.toml"
+    grid_file.write_bytes(b"seed = 1\n\xff")
+    assert main(["sweep", str(grid_file), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err == (
+        "kinsieve sweep: grid.toml: not a grid file: byte 9 (0xff) is not UTF-8 text; grid "
+        "files are TOML text\n"
+    )
+
+
 def test_cli_reports_failed_tasks_and_keeps_the_others(tmp_path, capsys):
     grid_file = tmp_path / "grid.toml"
     grid_file.write_text(

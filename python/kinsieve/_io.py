@@ -115,6 +115,19 @@ def _umask() -> int:
     return mask
 
 
+def read_toml_text(path: Path, kind: str, error: type[ValueError] = ValueError) -> str:
+    """The text of the ``kind`` file (a TOML format) at ``path``; a file that is not UTF-8
+    raises ``error`` naming the file and the first bad byte, an unreadable one OSError."""
+    raw = path.read_bytes()
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise error(
+            f"{path.name}: not a {kind} file: byte {err.start} (0x{raw[err.start]:02x}) is not "
+            f"UTF-8 text; {kind} files are TOML text"
+        ) from None
+
+
 def write_bytes_with(path: Path, writer: Writer) -> Path:
     """Write ``path`` atomically with ``writer(handle)`` (a group of one file)."""
     return write_group({Path(path): writer})[0]

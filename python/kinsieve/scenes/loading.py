@@ -145,16 +145,10 @@ def load(path: str | Path) -> Scene:
     OSError
         When the file cannot be read.
     """
+    from .._io import read_toml_text
+
     path = Path(path)
-    raw = path.read_bytes()
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise SceneError(
-            f"{path.name}: not a scene file: byte {err.start} (0x{raw[err.start]:02x}) is not "
-            "UTF-8 text; scene files are TOML text"
-        ) from None
-    return loads(text, source=path.name)
+    return loads(read_toml_text(path, "scene", SceneError), source=path.name)
 
 
 def to_dict(scene: Scene) -> dict[str, Any]:

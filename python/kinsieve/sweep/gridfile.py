@@ -65,16 +65,10 @@ class GridFile:
 def load(path: str | Path) -> GridFile:
     """Read a grid file (UTF-8 TOML); a ValueError starting with the file name says what is
     wrong, an OSError that it cannot be read."""
+    from .._io import read_toml_text
+
     path = Path(path)
-    raw = path.read_bytes()
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise ValueError(
-            f"{path.name}: not a grid file: byte {err.start} (0x{raw[err.start]:02x}) is not "
-            "UTF-8 text; grid files are TOML text"
-        ) from None
-    return loads(text, source=path.name)
+    return loads(read_toml_text(path, "grid"), source=path.name)
 
 
 def loads(text: str, *, source: str = "grid file") -> GridFile:

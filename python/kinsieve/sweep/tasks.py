@@ -129,23 +129,12 @@ def _on_futures_executor(
     on_failure: OnFailure,
 ) -> None:
     pending = {executor.submit(run_task, task): task for task in tasks}
-    try:
-        for future in concurrent.futures.as_completed(list(pending)):
-            _hand_over(pending.pop(future), future, on_result, on_failure)
-    finally:
-        for future in pending:
-            future.cancel()
+    _drain(pending, concurrent.futures.as_completed, _cancel_each, on_result, on_failure)
 
 
-def _hand_over(task: Task, future: Any, on_result: OnResult, on_failure: OnFailure) -> None:
-    """Pass a finished future's result on, or its exception (the task's, or the executor's
-    when it lost the task); an exception of ``on_result`` itself propagates."""
-    try:
-        result = future.result()
-    except Exception as err:
-        on_failure(task, err)
-    else:
-        on_result(task, result)
+def _cancel_each(futures: list[concurrent.futures.Future[Result]]) -> None:
+    for future in futures:
+        future.cancel()
 
 
 def _is_dask_client(executor: object) -> bool:
@@ -162,13 +151,35 @@ def _on_dask(
     # A fresh key per submission: never a cached future of an earlier sweep, and the key
     # still names the task on the dashboard.
     pending = {client.submit(run_task, task, key=_dask_key(task)): task for task in tasks}
+    _drain(pending, as_completed, client.cancel, on_result, on_failure)
+
+
+def _drain(
+    pending: dict[Any, Task],
+    as_completed: Callable[[list[Any]], Iterable[Any]],
+    cancel: Callable[[list[Any]], object],
+    on_result: OnResult,
+    on_failure: OnFailure,
+) -> None:
+    """Hand each future's outcome over as it completes; whatever stops the loop (Ctrl-C, an
+    exception of ``on_result``) cancels the futures not yet handed over."""
     try:
         for future in as_completed(list(pending)):
             _hand_over(pending.pop(future), future, on_result, on_failure)
-            future.release()
     finally:
         if pending:
-            client.cancel(list(pending))
+            cancel(list(pending))
+
+
+def _hand_over(task: Task, future: Any, on_result: OnResult, on_failure: OnFailure) -> None:
+    """Pass a finished future's result on, or its exception (the task's, or the executor's
+    when it lost the task); an exception of ``on_result`` itself propagates."""
+    try:
+        result = future.result()
+    except Exception as err:
+        on_failure(task, err)
+    else:
+        on_result(task, result)
 
 
 def _dask_key(task: Task) -> str:
