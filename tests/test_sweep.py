@@ -268,6 +268,13 @@ def test_without_xarray_the_error_names_the_extra(monkeypatch):
         ks.sweep({}, base=BASE, seed=1)
 
 
+def test_without_zarr_a_sweep_runs_in_process_and_a_store_names_the_extra(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "zarr", None)
+    assert ks.sweep({}, base=BASE, seed=1).phi.dims == ("replica", "record", "zeta")
+    with pytest.raises(ModuleNotFoundError, match=r'needs zarr: pip install "kinsieve\[dask\]"'):
+        ks.sweep({}, base=BASE, seed=1, store=tmp_path / "s.zarr")
+
+
 GRID_FILE = """
 replicas = 2
 seed = 7
