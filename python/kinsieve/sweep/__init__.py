@@ -136,6 +136,21 @@ def sweep(
         else open_store(store, plan.layout, plan.description)
     )
     todo = plan.tasks(results.done_mask(), threads)
+    failures = _run(todo, plan, results, run_on, executor, progress)
+    if failures:
+        raise SweepError(failures, len(todo), None if store is None else os.fspath(store))
+    return plan.dataset(results)
+
+
+def _run(
+    todo: list[Task],
+    plan: _Plan,
+    results: Results,
+    run_on: Any,
+    executor: Any,
+    progress: bool | None,
+) -> list[TaskFailure]:
+    """Run ``todo``, storing each result as it arrives; returns the tasks that raised."""
     failures: list[TaskFailure] = []
     with progress_bar(len(todo), "sweep", progress, unit="task", leave=True) as bar:
         count = 0
@@ -155,9 +170,7 @@ def sweep(
             tick()
 
         run_on(todo, executor, finished, failed)
-    if failures:
-        raise SweepError(failures, len(todo), None if store is None else os.fspath(store))
-    return plan.dataset(results)
+    return failures
 
 
 def open_sweep(store: str | os.PathLike[str], *, partial: bool = False) -> xarray.Dataset:
@@ -170,8 +183,14 @@ def open_sweep(store: str | os.PathLike[str], *, partial: bool = False) -> xarra
     partial
         Accept a sweep whose tasks are not all done (their values are NaN); otherwise that
         is a ValueError saying how many are missing.
+
+    Returns
+    -------
+    xarray.Dataset
+        What :func:`sweep` returned (or will return, once every task is done).
     """
     _xarray()
+    partial = _validate.flag("partial", partial)
     description = read_description(store)
     from ..spec import RunSpec
 
