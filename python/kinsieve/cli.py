@@ -498,8 +498,10 @@ def add_sweep(subparsers: argparse._SubParsersAction) -> None:
         "each result to DIR/sweep.zarr as it completes (the same command again resumes it) and "
         "a summary figure DIR/sweep.png.",
     )
-    p.add_argument("grid", help="grid file (TOML: [base], [grid], replicas, seed, observe)")
-    p.add_argument("--out", required=True, help="output folder (created if needed)")
+    p.add_argument(
+        "grid", metavar="GRID", help="grid file (TOML: [base], [grid], replicas, seed, observe)"
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",
