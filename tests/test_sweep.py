@@ -1,6 +1,6 @@
-"""Parameter sweeps (kinsieve.sweep): labels, seeds, executors, stores and resume, failures,
-the gate observable and the command line. Tiny lattices: every test takes well under a second
-of automaton time."""
+"""Parameter sweeps (kinsieve.sweep): labels, seeds, executors (in process, thread and process
+pools, a real Dask LocalCluster), stores and resume, failures, the gate observable and the
+command line. Tiny lattices: every test takes well under a second of automaton time."""
 
 from __future__ import annotations
 
@@ -347,3 +347,61 @@ def test_cli_reports_failed_tasks_and_keeps_the_others(tmp_path, capsys):
     assert err.count("task failed: ") == 1
     assert "task failed: k=0.0, replica 0, seed " in err
     assert zarr.open_group(out / "sweep.zarr", mode="r")["done"][...].tolist() == [[False], [True]]
+
+
+# --- on a Dask cluster ---------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def client():
+    """A real Dask cluster of two one-thread worker processes, shared by this module's tests
+    (a cluster takes seconds to start)."""
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        yield client
+
+
+def test_a_local_cluster_gives_the_in_process_dataset(client, tmp_path, reference):
+    on_dask = ks.sweep(GRID, base=BASE, replicas=2, seed=7, executor=client)
+    xr.testing.assert_identical(on_dask, reference)
+    store = tmp_path / "s.zarr"
+    stored = ks.sweep(GRID, base=BASE, replicas=2, seed=7, executor=client, store=store)
+    xr.testing.assert_identical(stored, reference)
+    assert len(client.scheduler_info()["workers"]) == 2  # two worker processes
+
+
+def test_a_failing_task_on_a_worker_is_reported_and_the_others_finish(client):
+    options = {"base": GATE_BASE, "seed": 2, "observe": "gates", "gates": [0.5]}
+    with pytest.raises(ks.SweepError) as caught:
+        ks.sweep({"k": [0.0, 0.5]}, executor=client, **options)
+    (failure,) = caught.value.failures
+    assert failure.point == {"k": 0.0}
+    assert isinstance(failure.error, ValueError)
+    assert "1 of 2 tasks failed" in str(caught.value)
+
+
+def test_the_gate_observable_on_workers(client):
+    options = {"base": GATE_BASE, "replicas": 2, "seed": 4, "observe": "gates", "gates": [0.4]}
+    on_dask = ks.sweep({"k": [0.5, 1.0]}, executor=client, **options)
+    xr.testing.assert_identical(on_dask, ks.sweep({"k": [0.5, 1.0]}, **options))
+
+
+def test_cli_runs_on_a_scheduler_address(client, tmp_path, reference):
+    grid_file = tmp_path / "grid.toml"
+    grid_file.write_text(GRID_FILE)
+    out = tmp_path / "out"
+    address = client.scheduler.address
+    assert main(["sweep", str(grid_file), "--out", str(out), "--scheduler", address]) == 0
+    xr.testing.assert_identical(ks.open_sweep(out / "sweep.zarr"), reference)
+
+
+def test_cli_refuses_workers_and_scheduler_together(tmp_path, capsys):
+    with pytest.raises(SystemExit) as caught:
+        main(["sweep", "g.toml", "--out", str(tmp_path), "--workers", "2", "--scheduler", "x"])
+    assert caught.value.code == 2
+    assert "not allowed with argument" in capsys.readouterr().err
