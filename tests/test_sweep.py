@@ -13,6 +13,7 @@ import sys
 import threading
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +27,7 @@ zarr = pytest.importorskip("zarr")
 BASE = ks.RunSpec(height=12, columns=128, steps=60, record_every=20)
 GRID = {"phi0": [0.3, 0.5], "profile": ["simple", "bagnold"]}
 GATE_BASE = ks.RunSpec(height=20, columns=256)
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "sweeps"
 
 
 @pytest.fixture(scope="module")
@@ -323,6 +325,16 @@ def test_cli_refuses_a_bad_grid_file_in_one_line(tmp_path, capsys, text, match):
     assert err.count("\n") == 1
     assert err.startswith("kinsieve sweep: ")
     assert re.search(match, err), err
+
+
+@pytest.mark.parametrize("name", ["phi0_profile.toml", "gates_k.toml"])
+def test_example_grid_files_run(tmp_path, name):
+    from kinsieve.sweep import gridfile
+
+    declared = gridfile.load(EXAMPLES / name)
+    ds = ks.sweep(**declared.arguments())
+    assert ds.seed.size == {"phi0_profile.toml": 16, "gates_k.toml": 24}[name]
+    assert all(np.isfinite(ds[v]).any() for v in ds.data_vars)
 
 
 def test_cli_refuses_a_grid_file_that_is_not_text(tmp_path, capsys):
