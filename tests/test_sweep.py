@@ -240,6 +240,23 @@ def test_gate_observable_gives_gate_times_on_a_gate_dimension():
     assert np.isfinite(ds.tau.values).all()
 
 
+def test_the_summary_figure_draws_each_point_s_replica_mean(reference):
+    import matplotlib.pyplot as plt
+
+    from kinsieve.sweep.plot import summary
+
+    ax = summary(reference)
+    lines = ax.get_lines()
+    assert [line.get_label() for line in lines][:2] == [
+        "phi0 = 0.3, profile = simple",
+        "phi0 = 0.3, profile = bagnold",
+    ]
+    final = reference.phi.sel(phi0=0.3, profile="bagnold").mean("replica").values[-1]
+    np.testing.assert_array_equal(lines[1].get_xdata(), final)
+    np.testing.assert_array_equal(lines[1].get_ydata(), reference.zeta.values)
+    plt.close(ax.figure)
+
+
 @pytest.mark.parametrize(
     ("grid", "base", "options", "error", "match"),
     [

@@ -28,7 +28,7 @@ def summary(ds: xarray.Dataset, ax: Axes | None = None) -> Axes:
         where = dict(zip(keys, index, strict=True))
         label = ", ".join(f"{k} = {ds[k].values[i]}" for k, i in where.items()) or "base"
         x, y = _curve(ds, where)
-        ax.plot(x, y, label=label)
+        ax.plot(x, y, marker="o" if ds.attrs["observe"] == "gates" else None, label=label)
     if ds.attrs["observe"] == "gates":
         ax.set(xlabel="gate height d", ylabel="gate time τ", title="Gate times (replica mean)")
     else:
