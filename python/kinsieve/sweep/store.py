@@ -8,7 +8,8 @@ every chunk under a temporary name and renames it into place, so a killed sweep 
 chunk either whole or absent, and a task counts as done only once all of its values are
 stored. The store is built in a temporary folder and renamed into place, so it either exists
 with its description or not at all. Opening it again with the same sweep resumes it (only
-tasks not marked done run); a different sweep is refused, naming what differs.
+tasks not marked done run); a different sweep is refused, naming what differs. One sweep at
+a time may write to a store: two processes resuming the same store would run tasks twice.
 """
 
 from __future__ import annotations
