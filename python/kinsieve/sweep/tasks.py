@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import sys
+import uuid
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -148,9 +149,11 @@ def _on_dask(
 ) -> None:
     from distributed import as_completed
 
-    # A fresh key per submission: never a cached future of an earlier sweep, and the key
-    # still names the task on the dashboard.
-    pending = {client.submit(run_task, task, key=_dask_key(task)): task for task in tasks}
+    # One call submits every task. A fresh key per task and sweep: never a cached future of
+    # an earlier sweep, and the key still names the task on the dashboard.
+    sweep = uuid.uuid4().hex[:8]
+    futures = client.map(run_task, tasks, key=[_dask_key(task, sweep) for task in tasks])
+    pending = dict(zip(futures, tasks, strict=True))
     _drain(pending, as_completed, client.cancel, on_result, on_failure)
 
 
@@ -182,11 +185,9 @@ def _hand_over(task: Task, future: Any, on_result: OnResult, on_failure: OnFailu
         on_result(task, result)
 
 
-def _dask_key(task: Task) -> str:
-    import uuid
-
+def _dask_key(task: Task, sweep: str) -> str:
     point = "-".join(map(str, task.point))
-    return f"kinsieve-sweep-{point or 'point'}-r{task.replica}-{uuid.uuid4().hex[:8]}"
+    return f"kinsieve-sweep-{sweep}-{point or 'point'}-r{task.replica}"
 
 
 @dataclass(frozen=True)
