@@ -23,6 +23,7 @@ before anything runs.
 
 from __future__ import annotations
 
+import inspect
 import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -31,17 +32,22 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from ..spec import RunSpec
 
-#: Keys of a grid file and their defaults (None: required, or unset for gates and species).
-_DEFAULTS: dict[str, Any] = {
-    "base": None,
-    "grid": None,
-    "replicas": 1,
-    "seed": 1,
-    "observe": "phi",
-    "gates": None,
-    "species": "large",
-}
+#: The two tables every grid file has.
 _REQUIRED = ("base", "grid")
+#: Top-level keys that are arguments of :func:`kinsieve.sweep`, with its defaults.
+_OPTIONS = ("replicas", "seed", "observe", "gates", "species")
+#: A grid file's seed when it sets none: fixed, so the same command again resumes its store.
+DEFAULT_SEED = 1
+
+
+def _defaults() -> dict[str, Any]:
+    """Every top-level key: the tables, and the options with :func:`kinsieve.sweep`'s
+    defaults (but a fixed seed)."""
+    from . import sweep
+
+    parameters = inspect.signature(sweep).parameters
+    options = {name: parameters[name].default for name in _OPTIONS}
+    return {**dict.fromkeys(_REQUIRED), **options, "seed": DEFAULT_SEED}
 
 
 @dataclass(frozen=True)
@@ -92,7 +98,8 @@ def from_dict(data: dict[str, Any], *, source: str = "grid file") -> GridFile:
     from ..scenes.loading import _allowed, _table_problems
     from ..spec import RunSpec
 
-    problems = _missing_and_unknown(data, _allowed)
+    defaults = _defaults()
+    problems = _missing_and_unknown(data, tuple(defaults), _allowed)
     problems += [
         problem
         for table in _REQUIRED
@@ -101,7 +108,7 @@ def from_dict(data: dict[str, Any], *, source: str = "grid file") -> GridFile:
     ]
     if problems:
         raise ValueError(f"{source}: " + "; ".join(problems))
-    values = {**_DEFAULTS, **data}
+    values = {**defaults, **data}
     try:
         base = RunSpec(**values["base"])
     except (ValueError, TypeError) as err:
@@ -117,10 +124,10 @@ def from_dict(data: dict[str, Any], *, source: str = "grid file") -> GridFile:
     )
 
 
-def _missing_and_unknown(data: dict[str, Any], allowed: Any) -> list[str]:
+def _missing_and_unknown(data: dict[str, Any], keys: tuple[str, ...], allowed: Any) -> list[str]:
     missing = [repr(k) + f" (a [{k}] table)" for k in _REQUIRED if k not in data]
     problems = [f"missing required key{'s' if len(missing) > 1 else ''} {', '.join(missing)}"]
-    unknown = [f"{key}: unknown key" for key in data if key not in _DEFAULTS]
+    unknown = [f"{key}: unknown key" for key in data if key not in keys]
     if unknown:
-        unknown.append(f"allowed keys: {allowed(tuple(_DEFAULTS))}")
+        unknown.append(f"allowed keys: {allowed(keys)}")
     return (problems if missing else []) + unknown
