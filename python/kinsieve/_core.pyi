@@ -23,6 +23,7 @@ __all__ = [
     "check_shape",
     "closure_names",
     "initial_lattice",
+    "record_steps",
     "scheme_names",
     "seed_run_length",
     "shape_names",
@@ -302,3 +303,7 @@ def seed_run_length(name: str) -> float:
 
 def shape_names() -> list[str]:
     """Names of the built-in shapes."""
+
+def record_steps(steps: int, record_every: int, height: int) -> npt.NDArray[np.int64]:
+    """Steps at which a run records the state of its ``height`` rows: 0, every
+    ``record_every`` steps, and the last step (ValueError/MemoryError when it cannot)."""

@@ -7,6 +7,7 @@ mod automaton;
 mod continuum;
 mod error;
 mod init;
+mod observe;
 mod profile;
 mod progress;
 
@@ -42,5 +43,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(profile::bond_probabilities, m)?)?;
     m.add_function(wrap_pyfunction!(profile::seed_run_length, m)?)?;
     m.add_function(wrap_pyfunction!(profile::shape_names, m)?)?;
+    m.add_function(wrap_pyfunction!(observe::record_steps, m)?)?;
     Ok(())
 }
