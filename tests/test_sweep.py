@@ -243,7 +243,7 @@ def test_gate_observable_gives_gate_times_on_a_gate_dimension():
 def test_the_summary_figure_draws_each_point_s_replica_mean(reference):
     import matplotlib.pyplot as plt
 
-    from kinsieve.sweep.plot import summary
+    from kinsieve.sweeps.plot import summary
 
     ax = summary(reference)
     lines = ax.get_lines()
@@ -346,7 +346,7 @@ def test_cli_refuses_a_bad_grid_file_in_one_line(tmp_path, capsys, text, match):
 
 @pytest.mark.parametrize("name", ["phi0_profile.toml", "gates_k.toml"])
 def test_example_grid_files_run(tmp_path, name):
-    from kinsieve.sweep import gridfile
+    from kinsieve.sweeps import gridfile
 
     declared = gridfile.load(EXAMPLES / name)
     ds = ks.sweep(**declared.arguments())

@@ -16,7 +16,7 @@ from .gates import GateResult, gate_times
 from .profiles import PROFILE_NAMES
 from .run import Run
 from .spec import InitLattice, RunSpec
-from .sweep import SweepError, open_sweep, sweep
+from .sweeps import SweepError, open_sweep, sweep
 
 __all__ = [
     "BUILD_PROFILE",

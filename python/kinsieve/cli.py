@@ -426,8 +426,8 @@ def add_gates(subparsers: argparse._SubParsersAction) -> None:
 
 def _sweep(args: argparse.Namespace) -> int:
     from ._io import save_figure
-    from .sweep import SweepError, gridfile, sweep
-    from .sweep.plot import summary
+    from .sweeps import SweepError, gridfile, sweep
+    from .sweeps.plot import summary
 
     declared = gridfile.load(args.grid)
     out = Path(args.out)

@@ -1,7 +1,7 @@
 """Where a sweep's results go as tasks complete: in memory, or a Zarr store that resumes.
 
 A store is a local Zarr (v3) folder holding one array per variable of the layout
-(:mod:`kinsieve.sweep.dataset`), one chunk per task, a completion mask ``done``, and the
+(:mod:`kinsieve.sweeps.dataset`), one chunk per task, a completion mask ``done``, and the
 sweep's description in the group attributes. Only the process that runs the sweep writes to
 it, in this order for each completed task: its values, then its ``done`` flag. Zarr writes
 every chunk under a temporary name and renames it into place, so a killed sweep leaves every

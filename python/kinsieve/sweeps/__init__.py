@@ -9,10 +9,10 @@
 The grid is run as the Cartesian product of its keys, each point ``replicas`` times, on
 ``executor``: ``None`` (in this process), any :class:`concurrent.futures.Executor`, or a
 ``dask.distributed.Client``. Each task's seed is spawned from ``seed`` in a fixed order
-(:mod:`kinsieve.sweep.grid`), so the Dataset is bit-identical on any executor and worker
+(:mod:`kinsieve.sweeps.grid`), so the Dataset is bit-identical on any executor and worker
 count, and ``ds.seed`` reruns any task: ``simulate(replace(base, **point, seed=s))``.
 ``store=`` writes each result to a Zarr folder as its task completes
-(:mod:`kinsieve.sweep.store`); the same call again resumes it, running only what is missing.
+(:mod:`kinsieve.sweeps.store`); the same call again resumes it, running only what is missing.
 Needs xarray (and zarr for a store, dask.distributed for a cluster):
 ``pip install "kinsieve[dask]"``.
 """
@@ -81,7 +81,7 @@ def sweep(
     replicas
         Runs per grid point, each with its own seed.
     seed
-        Root of every task's seed (:mod:`kinsieve.sweep.grid` gives the order); None draws one,
+        Root of every task's seed (:mod:`kinsieve.sweeps.grid` gives the order); None draws one,
         recorded in ``ds.attrs["seed"]``.
     observe
         ``"phi"``: φ per row at the records (:func:`kinsieve.simulate`). ``"gates"``: 90% gate
