@@ -198,3 +198,27 @@ def test_gate_times_go_on_across_save_and_load(tmp_path, profile):
     assert later.gate_steps is None
     with pytest.raises(ValueError, match="gate heights"):
         later.watch_gates([1.5])
+
+
+def test_advance_with_gates_is_the_short_form_of_watch_gates(tmp_path):
+    gates = [0.2, 0.5, 0.9]
+    spec = ks.RunSpec(100, 300, init=large_at_the_bottom(100, 300, 10), seed=4)
+    watched = ks.Automaton(spec)
+    watched.watch_gates(gates, species="large")
+    whole = watched.advance(20_000)
+    short = ks.Automaton(spec)
+    first = short.advance(256, gates=gates)
+    assert np.isnan(first.gate_steps[-1])
+    np.testing.assert_array_equal(first.gates, gates)
+    short.save(tmp_path / "short.ksv")
+    later = ks.Automaton.load(tmp_path / "short.ksv")
+    rest = later.advance(20_000 - 256, gates=gates)  # the same gates: timing goes on
+    np.testing.assert_array_equal(rest.gate_steps, watched.gate_steps)
+    np.testing.assert_array_equal(whole.gate_steps, watched.gate_steps)
+    np.testing.assert_array_equal(rest.gate_tau, spec.k * rest.gate_steps / (2 * spec.height))
+    assert np.all(np.isfinite(rest.gate_steps))
+    with pytest.raises(ValueError, match=r"differ from the gates being watched.*watch_gates"):
+        later.advance(10, gates=[0.3])
+    with pytest.raises(ValueError, match="differ"):
+        later.advance(10, gates=gates, passed=0.5)
+    assert ks.Automaton(spec).advance(5).gate_steps is None

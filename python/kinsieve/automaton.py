@@ -9,7 +9,7 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -297,6 +297,7 @@ class Automaton:
                 parity_offset=1 if spec.seed_compat else 0,
                 progress=callback,
             )
+        self._watching: _GateWatch | None = None
 
     @property
     def spec(self) -> RunSpec:
@@ -323,21 +324,21 @@ class Automaton:
     ) -> None:
         """Time gates from the current step on: the first step at which a fraction ``passed``
         of ``species`` (``"large"`` rising or ``"small"`` sinking) is past each height in
-        ``gates`` (see :func:`kinsieve.gate_times`). ``None`` stops timing.
+        ``gates`` (see :func:`kinsieve.gate_times`). ``None`` stops timing. The short form
+        is ``advance(steps, gates=..., species=..., passed=...)``.
 
         The gates are part of the state: they go on counting across advances, :meth:`save`
         and :meth:`load` and pickling, and read :attr:`gate_steps`. An advance that sees the
         last gate that can be passed passed stops at that chunk's end (:attr:`step` says
         where); once all are settled, advances run their full length again.
         """
-        heights = None
-        if gates is not None:
-            heights = np.ascontiguousarray(
-                _validate.finite_array("gates", np.atleast_1d(gates), ndim=1)
-            )
-        species = _validate.choice("species", species, ("large", "small"))
-        passed = _validate.real("passed", passed)
-        self._core.watch_gates(heights, species=species, passed=passed)
+        if gates is None:
+            self._core.watch_gates(None, species="large")
+            self._watching = None
+            return
+        watch = _gate_watch(gates, species, passed)
+        self._core.watch_gates(np.array(watch.gates), species=watch.species, passed=watch.passed)
+        self._watching = watch
 
     @property
     def gate_steps(self) -> np.ndarray | None:
@@ -348,7 +349,15 @@ class Automaton:
             return None
         return readonly(np.where(reached >= 0, reached.astype(np.float64), np.nan))
 
-    def advance(self, steps: int, *, record_every: int = 1) -> Run:
+    def advance(
+        self,
+        steps: int,
+        *,
+        record_every: int = 1,
+        gates: ArrayLike | None = None,
+        species: str = "large",
+        passed: float = 0.9,
+    ) -> Run:
         """Take ``steps`` steps from :attr:`step` and return what they recorded.
 
         Records are on an absolute schedule: the start state only when advancing from step
@@ -356,8 +365,13 @@ class Automaton:
         advances that end on multiples of ``record_every`` join into exactly the records of
         one straight run (otherwise the joined records also hold each advance's last step).
         A frozen lattice (no column can change) is moved to the last step at once; with
-        gates watched (:meth:`watch_gates`), the advance that passes the last of them stops at
-        the end of that chunk.
+        gates watched, the advance that passes the last of them stops at the end of that
+        chunk.
+
+        ``gates`` (with ``species`` and ``passed``) is the short form of :meth:`watch_gates`:
+        it starts timing those gates at the current step when none are watched, and goes on
+        timing them when the same gates are watched already (so a loop of advances may pass
+        them every time); other gates being watched is a ValueError.
 
         Ctrl-C stops the advance at a chunk boundary with KeyboardInterrupt; :attr:`step`
         says where, ``exc.partial`` is the Run of the records taken, and advancing again
@@ -367,19 +381,26 @@ class Automaton:
         -------
         Run
             With ``steps`` counted from the automaton's start; its ``spec`` is that of the
-            straight run it is (the tail of): ``steps`` set to the step reached.
+            straight run it is (the tail of): ``steps`` set to the step reached (for
+            ``exc.partial``, to the last step recorded, so that it reproduces the records). With
+            gates watched, ``gates``, ``gate_steps`` and ``gate_tau`` hold their times.
         """
         steps = _validate.steps(steps)
         record_every = _validate.integer(
             "record_every", record_every, minimum=1, maximum=_validate.UINT64_MAX
         )
+        if gates is not None:
+            self._watch_for_advance(_gate_watch(gates, species, passed))
         began = time.perf_counter()
         label = describe(self._spec.profile_argument())
         realised = float(self._core.row_counts().sum()) / (self._spec.height * self._spec.columns)
 
         def run_of(result: _core.RunResult) -> Run:
-            spec = dataclasses.replace(self._spec, steps=self.step, record_every=record_every)
-            return _run(result, spec, label, began, self._threads, steps, realised)
+            spec = dataclasses.replace(
+                self._spec, steps=_steps_reached(result, self.step), record_every=record_every
+            )
+            run = _run(result, spec, label, began, self._threads, steps, realised)
+            return self._with_gates(run)
 
         with (
             progress_bar(steps, "automaton", self._progress) as callback,
@@ -390,9 +411,45 @@ class Automaton:
             )
         return run_of(result)
 
+    def _watch_for_advance(self, watch: _GateWatch) -> None:
+        """Start timing ``watch`` unless it is timed already; refuse other gates."""
+        if self._watching == watch:
+            return
+        if self._core.gate_steps() is None:
+            self.watch_gates(list(watch.gates), species=watch.species, passed=watch.passed)
+            return
+        raise ValueError(
+            f"advance: gates={list(watch.gates)} (species={watch.species!r}, passed="
+            f"{watch.passed:g}) differ from the gates being watched ({self._watching_text()}); "
+            "call watch_gates(...) to time other gates from now on, or watch_gates(None) to stop"
+        )
+
+    def _watching_text(self) -> str:
+        w = self._watching
+        if w is None:
+            return "gates of a checkpoint that does not describe them"
+        return f"gates={list(w.gates)}, species={w.species!r}, passed={w.passed:g}"
+
+    def _with_gates(self, run: Run) -> Run:
+        """``run`` with the watched gates' times as they stand now."""
+        reached = self.gate_steps
+        if reached is None:
+            return run
+        heights = None if self._watching is None else np.array(self._watching.gates)
+        tau = self._spec.k * reached / (2.0 * self._spec.height)
+        return dataclasses.replace(
+            run,
+            gates=None if heights is None else readonly(heights),
+            gate_steps=reached,
+            gate_tau=readonly(tau),
+        )
+
     def to_bytes(self) -> bytes:
         """The checkpoint of the whole state (see the README for the format)."""
-        return self._core.to_bytes(json.dumps(self._spec.to_dict()))
+        described = self._spec.to_dict()
+        if self._watching is not None:
+            described[_WATCHING] = self._watching._asdict()
+        return self._core.to_bytes(json.dumps(described))
 
     @classmethod
     def from_bytes(cls, data: bytes, *, threads: int | None = None) -> Automaton:
@@ -400,8 +457,11 @@ class Automaton:
         checkpoint is a ValueError that says which."""
         core, spec_text = _core.Automaton.from_bytes(bytes(data))
         try:
-            spec = RunSpec.from_dict(json.loads(spec_text))
-        except (TypeError, ValueError) as err:
+            described = json.loads(spec_text)
+            watching = described.pop(_WATCHING, None)
+            spec = RunSpec.from_dict(described)
+            watch = None if watching is None else _gate_watch(**watching)
+        except (AttributeError, TypeError, ValueError) as err:
             raise ValueError(f"checkpoint: its spec is not a RunSpec: {err}") from None
         if core.shape != (spec.height, spec.columns):
             raise ValueError("checkpoint: its spec and its lattice have different sizes")
@@ -410,6 +470,7 @@ class Automaton:
         automaton._threads = _validate.threads(threads)
         automaton._progress = None
         automaton._core = core
+        automaton._watching = watch
         return automaton
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -431,6 +492,36 @@ class Automaton:
             f"Automaton(height={s.height}, columns={s.columns}, profile="
             f"{describe(s.profile_argument())!r}, k={s.k:g}, seed={s.seed}, step={self.step})"
         )
+
+
+def _steps_reached(result: _core.RunResult, step: int) -> int:
+    """The run length whose straight run takes ``result``'s records: the step reached, or for
+    an interrupted run the last step recorded (the chunk it stopped in may have gone on)."""
+    if result.stop == "interrupted" and result.steps.size:
+        return int(result.steps[-1])
+    return step
+
+
+#: The checkpoint spec's key for the gates being watched (not a RunSpec field).
+_WATCHING = "watching"
+
+
+class _GateWatch(NamedTuple):
+    """The gates an automaton times, as :meth:`Automaton.watch_gates` was given them."""
+
+    gates: tuple[float, ...]
+    species: str
+    passed: float
+
+
+def _gate_watch(gates: ArrayLike, species: str, passed: float) -> _GateWatch:
+    """The checked description of a watch (the core checks heights and ``passed`` too)."""
+    heights = _validate.finite_array("gates", np.atleast_1d(gates), ndim=1)
+    return _GateWatch(
+        tuple(heights.tolist()),
+        _validate.choice("species", species, ("large", "small")),
+        _validate.real("passed", passed),
+    )
 
 
 def _from_checkpoint(data: bytes) -> Automaton:

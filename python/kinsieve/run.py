@@ -69,9 +69,16 @@ class Run:
     spec : RunSpec
         The spec that reproduces this run (seed and steps filled in):
         ``kinsieve.simulate(run.spec) == run``.
+    gates : (n_gates,) float64 or None
+        Heights of the gates an :class:`~kinsieve.Automaton` watched during this advance
+        (``Automaton.advance(..., gates=...)`` or :meth:`~kinsieve.Automaton.watch_gates`);
+        None when none were watched.
+    gate_steps, gate_tau : (n_gates,) float64 or None
+        Step (counted from the automaton's start) and τ at which each watched gate was passed,
+        as they stand at the end of this advance; NaN where not passed yet.
 
     Two runs are equal when their records (steps and φ), final lattices and specs are; the
-    timings, thread counts and kernels do not take part.
+    timings, thread counts, kernels and gate times do not take part.
     """
 
     phi: np.ndarray
@@ -97,6 +104,9 @@ class Run:
     threads: int | None
     kernel: str
     spec: RunSpec
+    gates: np.ndarray | None = None
+    gate_steps: np.ndarray | None = None
+    gate_tau: np.ndarray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Run):
