@@ -10,7 +10,6 @@ import pytest
 
 import kinsieve as ks
 from kinsieve import _core
-from test_simulate import core_run
 
 # Row rounds and column rounds: 2 per trade per line in each direction.
 ROUNDS = 2 * 2 * 10
@@ -48,7 +47,9 @@ def test_an_exception_in_the_init_callback_stops_the_simulation():
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        core_run(init_progress=stop)
+        _core.Automaton(
+            10, 64, np.full(9, 0.5), start="balanced", fraction=0.5, seed=1, progress=stop
+        )
 
 
 def interrupted_after(delay_s, call):

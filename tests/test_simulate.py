@@ -137,15 +137,15 @@ def test_segregated_run_stops_early_with_exact_records():
     np.testing.assert_array_equal(early.phi[-1], final)
 
 
-def core_run(**options):
-    """A small run straight through the extension, with ``options`` for the call."""
-    kwargs = {"start": "balanced", "fraction": 0.5, "seed": 1, "steps": 5, "record_every": 1}
-    return _core.simulate(10, 64, np.full(9, 0.5), **{**kwargs, **options})
+def core_run(steps=5, record_every=1, **options):
+    """A small run straight through the extension, with ``options`` for the advance."""
+    automaton = _core.Automaton(10, 64, np.full(9, 0.5), start="balanced", fraction=0.5, seed=1)
+    return automaton.advance(steps, record_every=record_every, **options)
 
 
 def test_results_come_back_without_copies():
-    out = core_run(keep_lattice=True)
-    for name in ("steps", "row_counts", "lattice"):
+    out = core_run()
+    for name in ("steps", "row_counts"):
         assert getattr(out, name).base is not None, name
     run = ks.simulate(10, 64, steps=5, seed=1, keep_lattice=True)
     assert run.steps.base is not None

@@ -27,7 +27,6 @@ __all__ = [
     "seed_run_length",
     "shape_names",
     "shape_values",
-    "simulate",
     "tasep_current",
     "tasep_current_curvature",
     "tasep_current_slope",
@@ -63,44 +62,6 @@ class RunResult:
     @property
     def kernel(self) -> str:
         """The kernel that ran: ``"scalar"``, ``"avx2"`` or ``"avx512"``."""
-    @property
-    def gate_steps(self) -> npt.NDArray[np.int64] | None:
-        """Step each gate was passed at, -1 where not passed (None without gates)."""
-    @property
-    def gate_reachable(self) -> npt.NDArray[np.bool_] | None:
-        """Whether each gate can be passed at all (None without gates)."""
-    @property
-    def lattice(self) -> npt.NDArray[np.uint8] | None:
-        """The final ``(height, columns)`` lattice, with ``keep_lattice`` only."""
-
-def simulate(
-    height: int,
-    columns: int,
-    probabilities: npt.NDArray[np.float64],
-    *,
-    start: str,
-    fraction: float,
-    seed: int,
-    steps: int,
-    record_every: int,
-    parity_offset: int = 0,
-    threads: int | None = None,
-    lattice: npt.NDArray[np.uint8] | None = None,
-    gate_heights: npt.NDArray[np.float64] | None = None,
-    gate_passed: float = 0.9,
-    stop_when_frozen: bool = True,
-    keep_lattice: bool = False,
-    progress: Callable[[int, int], Any] | None = None,
-    init_progress: Callable[[int, int], Any] | None = None,
-) -> RunResult:
-    """Run the automaton from a fresh start.
-
-    ``start`` is ``"balanced"``, ``"layered"``, ``"array"`` (with ``lattice``) or a
-    contaminant layer, ``"large_bottom"`` or ``"small_top"`` (a share ``fraction`` of the
-    rows; the only starts gates accept). ``progress(step, steps)`` is called between chunks of
-    steps, ``init_progress(rounds_done, rounds)`` between the balanced initialiser's Curveball
-    rounds; both are where Ctrl-C is noticed.
-    """
 
 @final
 class Automaton:
@@ -119,7 +80,11 @@ class Automaton:
         lattice: npt.NDArray[np.uint8] | None = None,
         progress: Callable[[int, int], Any] | None = None,
     ) -> Automaton:
-        """The automaton at step 0 (``start`` as for :func:`simulate`)."""
+        """The automaton at step 0. ``start`` is ``"balanced"``, ``"layered"``, ``"array"``
+        (with ``lattice``) or a contaminant layer, ``"large_bottom"`` or ``"small_top"`` (a
+        share ``fraction`` of the rows; the only starts gates accept).
+        ``progress(rounds_done, rounds)`` is called between the balanced initialiser's
+        Curveball rounds, where Ctrl-C is noticed."""
     def advance(
         self,
         steps: int,

@@ -160,39 +160,20 @@ def simulate(
     progress = _validate.optional_flag("progress", progress)
     n_threads = _validate.threads(threads)
     spec = spec.concrete()
-    seed = cast(int, spec.seed)
-    probabilities = spec.probabilities()
     steps = spec.run_steps()
-    height, columns = spec.height, spec.columns
     _core.check_run_memory(
-        height,
-        columns,
+        spec.height,
+        spec.columns,
         steps=steps,
         record_every=spec.record_every,
         keep_lattice=keep_lattice,
         threads=n_threads,
     )
     began = time.perf_counter()
-    with (
-        progress_bar(None, "initial lattice", progress, unit="round") as init_callback,
-        progress_bar(steps, "automaton", progress) as callback,
-        _partial_runs(lambda result: _run(result, spec, label, began, n_threads, steps)),
-    ):
-        result = _core.simulate(
-            height,
-            columns,
-            np.ascontiguousarray(probabilities),
-            **spec.start_arguments(),
-            seed=seed,
-            steps=steps,
-            record_every=spec.record_every,
-            parity_offset=1 if spec.seed_compat else 0,
-            threads=n_threads,
-            keep_lattice=keep_lattice,
-            progress=callback,
-            init_progress=init_callback,
-        )
-    return _run(result, spec, label, began, n_threads, steps)
+    automaton = Automaton._start(spec, n_threads, progress)
+    return automaton._advance(
+        steps, spec.record_every, label=label, began=began, keep_lattice=keep_lattice
+    )
 
 
 def _run(
@@ -202,20 +183,19 @@ def _run(
     began: float,
     threads: int | None,
     steps: int,
-    realised: float | None = None,
+    realised: float,
+    lattice: np.ndarray | None,
 ) -> Run:
     """The Run of a core result for ``spec`` (a straight run, or the tail of one)."""
     height, columns, k = spec.height, spec.columns, spec.k
     counts = result.row_counts
     record_steps = result.steps
-    if realised is None:
-        realised = float(counts[0].sum()) / (height * columns)
     return Run(
         phi=readonly(counts / columns),
         steps=readonly(record_steps),
         tau=readonly(k * record_steps / (2.0 * height)),
         zeta=readonly((np.arange(height) + 0.5) / height),
-        lattice=None if result.lattice is None else readonly(result.lattice),
+        lattice=None if lattice is None else readonly(lattice),
         probabilities=readonly(spec.probabilities()),
         height=height,
         columns=columns,
@@ -283,21 +263,35 @@ class Automaton:
             spec = RunSpec(**fields)
         elif not isinstance(spec, RunSpec) or fields:
             raise TypeError("Automaton takes a RunSpec or the RunSpec fields as keywords, not both")
-        self._threads = _validate.threads(threads)
-        self._progress = _validate.optional_flag("progress", progress)
-        self._spec = dataclasses.replace(spec, seed=_validate.seed(spec.seed))
+        threads = _validate.threads(threads)
+        progress = _validate.optional_flag("progress", progress)
+        if spec.seed is None:
+            spec = dataclasses.replace(spec, seed=_validate.seed(None))
         _core.check_run_memory(spec.height, spec.columns, steps=0, record_every=1)
-        with progress_bar(None, "initial lattice", self._progress, unit="round") as callback:
+        self._build(spec, threads, progress)
+
+    @classmethod
+    def _start(cls, spec: RunSpec, threads: int | None, progress: bool | None) -> Automaton:
+        """The automaton of a checked ``spec`` with its seed drawn (what :func:`simulate`
+        runs, its checks done already)."""
+        automaton = cls.__new__(cls)
+        automaton._build(spec, threads, progress)
+        return automaton
+
+    def _build(self, spec: RunSpec, threads: int | None, progress: bool | None) -> None:
+        """Build the start of ``spec`` (seeded) in the core."""
+        self._spec, self._threads, self._progress = spec, threads, progress
+        self._watching: _GateWatch | None = None
+        with progress_bar(None, "initial lattice", progress, unit="round") as callback:
             self._core = _core.Automaton(
                 spec.height,
                 spec.columns,
-                np.ascontiguousarray(self._spec.probabilities()),
-                **self._spec.start_arguments(),
-                seed=cast(int, self._spec.seed),
+                np.ascontiguousarray(spec.probabilities()),
+                **spec.start_arguments(),
+                seed=cast(int, spec.seed),
                 parity_offset=1 if spec.seed_compat else 0,
                 progress=callback,
             )
-        self._watching: _GateWatch | None = None
 
     @property
     def spec(self) -> RunSpec:
@@ -391,15 +385,28 @@ class Automaton:
         )
         if gates is not None:
             self._watch_for_advance(_gate_watch(gates, species, passed))
-        began = time.perf_counter()
         label = describe(self._spec.profile_argument())
-        realised = float(self._core.row_counts().sum()) / (self._spec.height * self._spec.columns)
+        return self._advance(steps, record_every, label=label, began=time.perf_counter())
+
+    def _advance(
+        self,
+        steps: int,
+        record_every: int,
+        *,
+        label: str,
+        began: float,
+        keep_lattice: bool = False,
+    ) -> Run:
+        """:meth:`advance` with checked arguments; the Run is labelled ``label``, timed from
+        ``began`` and, with ``keep_lattice``, holds the lattice it ends with."""
+        columns = self._spec.columns
+        realised = float(self._core.row_counts().sum()) / (self._spec.height * columns)
 
         def run_of(result: _core.RunResult) -> Run:
-            spec = dataclasses.replace(
-                self._spec, steps=_steps_reached(result, self.step), record_every=record_every
-            )
-            run = _run(result, spec, label, began, self._threads, steps, realised)
+            reached = _steps_reached(result, self.step)
+            spec = self._spec_of(reached, record_every)
+            lattice = self._core.lattice() if keep_lattice and reached == self.step else None
+            run = _run(result, spec, label, began, self._threads, steps, realised, lattice)
             return self._with_gates(run)
 
         with (
@@ -410,6 +417,12 @@ class Automaton:
                 steps, record_every=record_every, threads=self._threads, progress=callback
             )
         return run_of(result)
+
+    def _spec_of(self, steps: int, record_every: int) -> RunSpec:
+        """The spec of the straight run to ``steps`` recording every ``record_every``."""
+        if (self._spec.steps, self._spec.record_every) == (steps, record_every):
+            return self._spec
+        return dataclasses.replace(self._spec, steps=steps, record_every=record_every)
 
     def _watch_for_advance(self, watch: _GateWatch) -> None:
         """Start timing ``watch`` unless it is timed already; refuse other gates."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from typing import cast
 
 import numpy as np
 
@@ -42,25 +43,29 @@ def automaton_gates(
     )
     probabilities = bond_probabilities(profile, k, height, seed_compat)
     began = time.perf_counter()
+    automaton = _core.Automaton(
+        height,
+        columns,
+        np.ascontiguousarray(probabilities),
+        start=_START[species],
+        fraction=contaminant,
+        seed=seed,
+        parity_offset=1 if seed_compat else 0,
+    )
+    automaton.watch_gates(np.ascontiguousarray(gates), species=species, passed=passed)
+    reached = cast(np.ndarray, automaton.gate_steps())  # gates are watched: not None
+    reachable = cast(np.ndarray, automaton.gate_reachable())
+    # Gates settled at the start stop nothing in an advance (see Automaton.watch_gates).
+    settled = bool(np.all((reached >= 0) | ~reachable))
     with progress_bar(steps_limit, f"gates ({species})", progress) as callback:
-        out = _core.simulate(
-            height,
-            columns,
-            np.ascontiguousarray(probabilities),
-            start=_START[species],
-            fraction=contaminant,
-            seed=seed,
-            steps=steps_limit,
+        out = automaton.advance(
+            0 if settled else steps_limit,
             record_every=max(steps_limit, 1),
-            parity_offset=1 if seed_compat else 0,
             threads=threads,
-            gate_heights=np.ascontiguousarray(gates),
-            gate_passed=passed,
             progress=callback,
         )
     elapsed = time.perf_counter() - began
-    reached = np.asarray(out.gate_steps)
-    reachable = np.asarray(out.gate_reachable, dtype=bool)
+    reached = cast(np.ndarray, automaton.gate_steps())
     step_times = np.where(reached >= 0, reached.astype(np.float64), np.nan)
     layer_rows = int(np.round(contaminant * height))
     return build_result(
@@ -68,7 +73,7 @@ def automaton_gates(
         step_times,
         k * step_times / (2.0 * height),
         reachable,
-        stop=out.stop,
+        stop="gates_settled" if settled else out.stop,
         limit_text=f"{steps_limit} steps (τ = {k * steps_limit / (2 * height):.3g})",
         layer_text=f"a layer of {layer_rows} of {height} rows",
         species=species,

@@ -1,5 +1,6 @@
-//! The automaton: `simulate`, `initial_lattice`, and the stateful `Automaton`. Each extracts,
-//! detaches, runs the core, and hands back a typed `RunResult`.
+//! The automaton: `initial_lattice` and the stateful `Automaton`, the one driver of every run
+//! (a one-shot run is an automaton built and advanced once). Each extracts, detaches, runs the
+//! core, and hands back a typed result.
 
 use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
@@ -90,40 +91,21 @@ pub struct RunResult {
     stop: &'static str,
     /// The kernel that ran.
     kernel: &'static str,
-    /// Step each gate was passed at (-1: not passed), when gates were asked for.
-    gate_steps: Option<Py<PyArray1<i64>>>,
-    /// Whether each gate can be passed at all.
-    gate_reachable: Option<Py<PyArray1<bool>>>,
-    /// The final lattice, when asked for.
-    lattice: Option<Py<PyArray2<u8>>>,
 }
 
 impl RunResult {
-    fn new(
-        py: Python<'_>,
-        record: RunRecord,
-        height: usize,
-        lattice: Option<&Lattice>,
-    ) -> PyResult<RunResult> {
+    fn new(py: Python<'_>, record: RunRecord, height: usize) -> RunResult {
         let records = record.record_steps.len();
         let steps: Vec<i64> = record.record_steps.iter().map(|&s| s as i64).collect();
         let counts = Array2::from_shape_vec((records, height), record.row_counts)
             .expect("one row count per row per record");
-        let gates = record.gates.as_ref();
-        let gate_steps = gates.map(|g| gate_steps(g).into_pyarray(py).unbind());
-        let gate_reachable = gates.map(|g| PyArray1::from_vec(py, g.reachable()).unbind());
-        Ok(RunResult {
+        RunResult {
             steps: steps.into_pyarray(py).unbind(),
             row_counts: counts.into_pyarray(py).unbind(),
             steps_taken: record.steps_taken,
             stop: stop_name(record.stop),
             kernel: record.kernel,
-            gate_steps,
-            gate_reachable,
-            lattice: lattice
-                .map(|l| lattice_array(py, l).map(Bound::unbind))
-                .transpose()?,
-        })
+        }
     }
 }
 
@@ -133,11 +115,10 @@ fn finish_run(
     py: Python<'_>,
     record: RunRecord,
     height: usize,
-    lattice: Option<&Lattice>,
     raised: Option<PyErr>,
 ) -> PyResult<RunResult> {
     let interrupted = record.stop == Stop::Interrupted;
-    let result = RunResult::new(py, record, height, lattice)?;
+    let result = RunResult::new(py, record, height);
     if !interrupted {
         return Ok(result);
     }
@@ -223,76 +204,6 @@ pub fn initial_lattice<'py>(
     lattice_array(py, &built)
 }
 
-/// Run the automaton from a fresh start. Returns a `RunResult` (see `_core.pyi`).
-#[pyfunction]
-#[pyo3(signature = (
-    height, columns, probabilities, *, start, fraction, seed, steps, record_every,
-    parity_offset=0, threads=None, lattice=None, gate_heights=None, gate_passed=0.9,
-    stop_when_frozen=true, keep_lattice=false, progress=None, init_progress=None
-))]
-#[allow(clippy::too_many_arguments)]
-pub fn simulate<'py>(
-    py: Python<'py>,
-    height: usize,
-    columns: usize,
-    probabilities: PyReadonlyArray1<'py, f64>,
-    start: &str,
-    fraction: f64,
-    seed: u64,
-    steps: u64,
-    record_every: u64,
-    parity_offset: usize,
-    threads: Option<usize>,
-    lattice: Option<PyReadonlyArray2<'py, u8>>,
-    gate_heights: Option<PyReadonlyArray1<'py, f64>>,
-    gate_passed: f64,
-    stop_when_frozen: bool,
-    keep_lattice: bool,
-    progress: Option<Py<PyAny>>,
-    init_progress: Option<Py<PyAny>>,
-) -> PyResult<RunResult> {
-    let start = start_from(start, fraction, lattice)?;
-    let probabilities = probabilities.as_array().to_vec();
-    let gate_heights = gate_heights.map(|g| g.as_array().to_vec());
-    let size = RunSize {
-        height,
-        columns,
-        steps,
-        record_every,
-        gates: gate_heights.as_ref().map_or(0, Vec::len),
-        keep_lattice,
-        threads,
-    };
-    let (mut bridge, mut init_bridge) = (Bridge::new(progress), Bridge::new(init_progress));
-    let outcome = py.detach(|| {
-        check_run(&size)?;
-        let species = gate_heights
-            .as_ref()
-            .map(|_| start.gate_species())
-            .transpose()?;
-        let lattice = build_lattice(height, columns, start, seed, &mut init_bridge)?;
-        let gates = match (&gate_heights, species) {
-            (Some(heights), Some(species)) => {
-                Some(Gates::new(species, heights, gate_passed, &lattice)?)
-            }
-            _ => None,
-        };
-        let mut automaton = CoreAutomaton::new(lattice, &probabilities, &[], parity_offset, seed)?;
-        let plan = RunPlan {
-            steps,
-            record_every,
-            gates,
-            stop_when_frozen,
-            threads,
-        };
-        let record = run(&mut automaton, plan, |p| bridge.check(p.step, p.steps))?;
-        Ok((record, automaton.into_lattice()))
-    });
-    let (record, lattice) = finish(outcome, init_bridge.raised.take())?;
-    let kept = keep_lattice.then_some(&lattice);
-    finish_run(py, record, height, kept, bridge.raised.take())
-}
-
 /// An automaton that keeps its state between calls (see `_core.pyi`).
 #[pyclass(module = "kinsieve._core", name = "Automaton")]
 pub struct PyAutomaton {
@@ -359,7 +270,7 @@ impl PyAutomaton {
             self.gates.clone_from(&record.gates);
         }
         let height = self.inner.lattice().height();
-        finish_run(py, record, height, None, bridge.raised.take())
+        finish_run(py, record, height, bridge.raised.take())
     }
 
     /// Start timing gates at `heights` for `species` from the current step (None: stop).

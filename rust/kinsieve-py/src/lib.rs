@@ -24,7 +24,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_STEPS", kinsieve_core::observe::MAX_STEPS)?;
     m.add_class::<automaton::PyAutomaton>()?;
     m.add_class::<automaton::RunResult>()?;
-    m.add_function(wrap_pyfunction!(automaton::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::initial_lattice, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_shape, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_run_memory, m)?)?;
