@@ -164,6 +164,23 @@ def test_simulate_attaches_the_records_so_far(interrupt_after):
     np.testing.assert_array_equal(partial.phi, full.phi)
 
 
+@pytest.mark.parametrize("record_every", [512, 3000])
+def test_a_partial_run_s_spec_reproduces_it(interrupt_after, record_every):
+    spec = dataclasses.replace(LONG, record_every=record_every)
+    interrupt_after(0.02)
+    with pytest.raises(KeyboardInterrupt) as caught:
+        ks.simulate(spec, progress=False, keep_lattice=True)
+    partial = caught.value.partial
+    assert partial.spec.steps == partial.steps[-1] < spec.steps
+    assert partial.steps_planned == spec.steps
+    # The lattice is kept only when the run stopped on its last record (a chunk's end may lie
+    # past it: chunks end on multiples of 4096 steps under the wide kernels, never on one of
+    # 3000 below 32 768).
+    on_record = partial.steps_taken == partial.steps[-1]
+    assert (partial.lattice is not None) == on_record
+    assert ks.simulate(partial.spec, keep_lattice=on_record) == partial
+
+
 def large_at_the_bottom(height, columns, rows):
     lattice = np.ones((height, columns), dtype=np.uint8)
     lattice[:rows] = 0

@@ -145,6 +145,11 @@ def simulate(
     -------
     Run
         Its ``spec`` reproduces it: ``simulate(run.spec) == run``.
+
+    Ctrl-C stops the run with KeyboardInterrupt at a chunk boundary; ``exc.partial`` is the Run
+    of the records taken so far, its ``spec`` that of the shorter run they are (``steps`` =
+    the last step recorded), so ``simulate(exc.partial.spec) == exc.partial``. It holds the
+    lattice (``keep_lattice``) only when the run stopped on that record.
     """
     label = describe(fields.get("profile", "simple"))
     if isinstance(spec, RunSpec):
