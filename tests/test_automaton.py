@@ -2,8 +2,11 @@
 straight run bit for bit; broken checkpoints are ValueErrors that say what is wrong."""
 
 import dataclasses
+import json
 import pickle
+import re
 import signal
+import zlib
 
 import numpy as np
 import pytest
@@ -239,3 +242,40 @@ def test_advance_with_gates_is_the_short_form_of_watch_gates(tmp_path):
     with pytest.raises(ValueError, match="differ"):
         later.advance(10, gates=gates, passed=0.5)
     assert ks.Automaton(spec).advance(5).gate_steps is None
+
+
+def with_spec_text(checkpoint, edit):
+    """``checkpoint`` with its spec JSON changed by ``edit`` and the checksum recomputed, by
+    the container layout (magic, version, kind, spec, state, CRC-32 of all before it)."""
+    at = 8 + 4
+    kind_length = int.from_bytes(checkpoint[at : at + 4], "little")
+    at += 4 + kind_length
+    spec_length = int.from_bytes(checkpoint[at : at + 8], "little")
+    spec = json.loads(checkpoint[at + 8 : at + 8 + spec_length])
+    edit(spec)
+    text = json.dumps(spec).encode()
+    rest = checkpoint[at + 8 + spec_length : -4]
+    body = checkpoint[:at] + len(text).to_bytes(8, "little") + text + rest
+    return body + zlib.crc32(body).to_bytes(4, "little")
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda s: s.update(height=41, init="balanced"), "the spec is 41 × 64, the lattice 40"),
+        (lambda s: s.update(columns=65), "the spec is 40 × 65"),
+        (lambda s: s.update(k=0.25), "bond probabilities"),
+        (lambda s: s.update(profile="bagnold"), "bond probabilities"),
+        (lambda s: s.update(seed_compat=True), "seed_compat=True"),
+        (lambda s: s.update(seed=None), "no seed"),
+        (lambda s: s.pop("watching"), "describes 0 watched gates, the state times 2"),
+        (lambda s: s["watching"].update(gates=[0.5]), "describes 1 watched gates"),
+    ],
+)
+def test_a_checkpoint_whose_spec_disagrees_with_its_state_is_refused(edit, message):
+    auto = ks.Automaton(height=40, columns=64, profile="linear", k=0.5, seed=3)
+    auto.advance(7, gates=[0.3, 0.6], species="small")
+    good = auto.to_bytes()
+    assert ks.Automaton.from_bytes(with_spec_text(good, lambda s: None)).step == 7
+    with pytest.raises(ValueError, match=f"spec and its state disagree: .*{re.escape(message)}"):
+        ks.Automaton.from_bytes(with_spec_text(good, edit))

@@ -112,6 +112,11 @@ class Automaton:
     @property
     def shape(self) -> tuple[int, int]:
         """``(height, columns)`` of the lattice."""
+    def probabilities(self) -> npt.NDArray[np.float64]:
+        """Swap probability of each bond, as the state holds them."""
+    @property
+    def parity_offset(self) -> int:
+        """1 when the seed script's column/step parity is used, else 0."""
     @property
     def kernel(self) -> str:
         """The kernel that advances the lattice."""

@@ -472,7 +472,8 @@ class Automaton:
     @classmethod
     def from_bytes(cls, data: bytes, *, threads: int | None = None) -> Automaton:
         """The automaton a checkpoint holds; a foreign, truncated, corrupted or incompatible
-        checkpoint is a ValueError that says which."""
+        checkpoint, or one whose spec disagrees with its state (sizes, bond probabilities,
+        seed_compat, the gates watched), is a ValueError that says which."""
         core, spec_text = _core.Automaton.from_bytes(bytes(data))
         try:
             described = json.loads(spec_text)
@@ -481,8 +482,9 @@ class Automaton:
             watch = None if watching is None else _gate_watch(**watching)
         except (AttributeError, TypeError, ValueError) as err:
             raise ValueError(f"checkpoint: its spec is not a RunSpec: {err}") from None
-        if core.shape != (spec.height, spec.columns):
-            raise ValueError("checkpoint: its spec and its lattice have different sizes")
+        disagreement = _disagreement(spec, watch, core)
+        if disagreement:
+            raise ValueError(f"checkpoint: its spec and its state disagree: {disagreement}")
         automaton = cls.__new__(cls)
         automaton._spec = spec
         automaton._threads = _validate.threads(threads)
@@ -510,6 +512,26 @@ class Automaton:
             f"Automaton(height={s.height}, columns={s.columns}, profile="
             f"{describe(s.profile_argument())!r}, k={s.k:g}, seed={s.seed}, step={self.step})"
         )
+
+
+def _disagreement(spec: RunSpec, watch: _GateWatch | None, core: _core.Automaton) -> str:
+    """How a checkpoint's spec and its state disagree ("" when they agree). The spec's
+    ``steps`` take no part: an automaton may be advanced past them."""
+    height, columns = core.shape
+    if (height, columns) != (spec.height, spec.columns):
+        return f"the spec is {spec.height} × {spec.columns}, the lattice {height} × {columns}"
+    if spec.seed is None:
+        return "the spec has no seed"
+    if core.parity_offset != (1 if spec.seed_compat else 0):
+        return f"the spec has seed_compat={spec.seed_compat}, the state the other parity"
+    if not np.array_equal(core.probabilities(), spec.probabilities()):
+        return "the spec's profile and k give other bond probabilities than the state's"
+    reached = core.gate_steps()
+    timed = 0 if reached is None else reached.size
+    described = 0 if watch is None else len(watch.gates)
+    if timed != described:
+        return f"the spec describes {described} watched gates, the state times {timed}"
+    return ""
 
 
 def _steps_reached(result: _core.RunResult, step: int) -> int:

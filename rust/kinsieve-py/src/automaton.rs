@@ -323,6 +323,17 @@ impl PyAutomaton {
         (lattice.height(), lattice.columns())
     }
 
+    /// Swap probability of each bond, as the state holds them.
+    fn probabilities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.inner.probabilities())
+    }
+
+    /// 1 when the seed script's column/step parity is used, else 0.
+    #[getter]
+    fn parity_offset(&self) -> usize {
+        self.inner.parts().parity_offset
+    }
+
     /// The kernel that advances the lattice.
     #[getter]
     fn kernel(&self) -> &'static str {
