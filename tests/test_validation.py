@@ -116,3 +116,24 @@ def test_positive_is_strict_unless_told_otherwise():
         _validate.positive("tau", -1.0, strict=False)
     with pytest.raises(ValueError, match="tau must be finite"):
         _validate.positive("tau", float("inf"))
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: ks.gate_times(0.5, contaminant=0.0), r"contaminant must lie in \(0, 1\), got 0"),
+        (lambda: ks.gate_times(0.5, contaminant=1.0), r"contaminant must lie in \(0, 1\), got 1"),
+        (lambda: ks.gate_times(0.5, passed=0.0), r"passed must lie in \(0, 1\], got 0"),
+        (lambda: ks.gate_times(0.5, height=1), "height: need at least 2 rows, got 1"),
+        (
+            lambda: ks.gate_times(0.5, columns=0, method="continuum"),
+            "columns: need at least 1 column, got 0",
+        ),
+        (lambda: ks.RunSpec(-3, 10), "height must not be negative, got -3"),
+        (lambda: ks.continuum.Solver(k=0.0), "k must be > 0, got 0"),
+        (lambda: ks.continuum.solve(k=-1.0, tau=[1.0]), "k must be > 0, got -1"),
+    ],
+)
+def test_each_check_speaks_from_its_owner(call, message):
+    with pytest.raises(ValueError, match=message):
+        call()

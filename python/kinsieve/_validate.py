@@ -33,9 +33,15 @@ def integer(
     return result
 
 
-def size(name: str, value: object, *, minimum: int) -> int:
-    """Return a size (rows, columns) as an ``int`` the core can address."""
-    return integer(name, value, minimum=minimum, maximum=SIZE_MAX)
+def size(name: str, value: object, *, minimum: int = 0) -> int:
+    """Return a size (rows, columns) as an ``int`` the core can address. A lattice's own
+    minimums (2 rows, 1 column) are the core's: ``_core.check_shape`` names them."""
+    result = integer(name, value, maximum=SIZE_MAX)
+    if result < 0 <= minimum:
+        raise ValueError(f"{name} must not be negative, got {result}")
+    if result < minimum:
+        raise ValueError(f"{name} must be at least {minimum}, got {result}")
+    return result
 
 
 def steps(value: object) -> int:

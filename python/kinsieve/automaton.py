@@ -72,8 +72,8 @@ def initial_lattice(
         Show a progress bar of the Curveball rounds when they take longer than a second
         (None: when stderr is a terminal).
     """
-    height = _validate.size("height", height, minimum=2)
-    columns = _validate.size("columns", columns, minimum=1)
+    height = _validate.size("height", height)
+    columns = _validate.size("columns", columns)
     phi0 = _validate.fraction("phi0", phi0)
     kind = _validate.choice("init", init, INIT_NAMES)
     progress = _validate.optional_flag("progress", progress)

@@ -247,9 +247,7 @@ class Solver:
     ) -> None:
         cells = _validate.integer("cells", cells, minimum=1)
         phi0 = _validate.fraction("phi0", phi0)
-        k = _validate.real("k", k)
-        if k <= 0.0:
-            raise ValueError(f"k must be > 0 (τ = k t / 2N), got {k}")
+        k = _validate.positive("k", k)
         _validate.choice("scheme", scheme, SCHEMES)
         _validate.choice("closure", closure, CLOSURES)
         if cfl is not None:

@@ -109,8 +109,8 @@ class RunSpec:
     seed_compat: bool = False
 
     def __post_init__(self) -> None:
-        height = _validate.size("height", self.height, minimum=2)
-        columns = _validate.size("columns", self.columns, minimum=1)
+        height = _validate.size("height", self.height)
+        columns = _validate.size("columns", self.columns)
         _core.check_shape(height, columns)
         k = _validate.fraction("k", self.k)
         seed_compat = _validate.flag("seed_compat", self.seed_compat)

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import _validate
+from .. import _core, _validate
 from .._search import first_crossing
 from ..automaton import steps_for_length
 from ..profiles import Profile
@@ -127,14 +127,11 @@ def gate_times(
     species = _validate.choice("species", species, SPECIES)
     method = _validate.choice("method", method, METHODS)
     k = _validate.fraction("k", k)
-    height = _validate.size("height", height, minimum=2)
-    columns = _validate.size("columns", columns, minimum=1)
-    contaminant = _validate.fraction("contaminant", contaminant)
-    if not 0.0 < contaminant < 1.0:
-        raise ValueError(f"contaminant must lie strictly between 0 and 1, got {contaminant}")
-    passed = _validate.fraction("passed", passed)
-    if passed == 0.0:
-        raise ValueError("passed must lie in (0, 1], got 0.0")
+    height = _validate.size("height", height)
+    columns = _validate.size("columns", columns)
+    _core.check_shape(height, columns)
+    contaminant = _validate.fraction("contaminant", contaminant, open_low=True, open_high=True)
+    passed = _validate.fraction("passed", passed, open_low=True)
     seed_compat = _validate.flag("seed_compat", seed_compat)
     progress = _validate.optional_flag("progress", progress)
     finite_height = _validate.flag("finite_height", finite_height)

@@ -32,7 +32,6 @@ def automaton_gates(
     seed_compat: bool,
     progress: bool | None,
 ) -> GateResult:
-    _core.check_shape(height, columns)
     _core.check_run_memory(
         height,
         columns,
