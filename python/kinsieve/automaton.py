@@ -190,6 +190,7 @@ def _run(
     steps: int,
     realised: float,
     lattice: np.ndarray | None,
+    probabilities: np.ndarray,
 ) -> Run:
     """The Run of a core result for ``spec`` (a straight run, or the tail of one)."""
     height, columns, k = spec.height, spec.columns, spec.k
@@ -201,7 +202,7 @@ def _run(
         tau=readonly(k * record_steps / (2.0 * height)),
         zeta=readonly((np.arange(height) + 0.5) / height),
         lattice=None if lattice is None else readonly(lattice),
-        probabilities=readonly(spec.probabilities()),
+        probabilities=readonly(probabilities),
         height=height,
         columns=columns,
         phi0=spec.phi0,
@@ -406,12 +407,15 @@ class Automaton:
         ``began`` and, with ``keep_lattice``, holds the lattice it ends with."""
         columns = self._spec.columns
         realised = float(self._core.row_counts().sum()) / (self._spec.height * columns)
+        probabilities = self._core.probabilities()  # the spec's, as the state holds them
 
         def run_of(result: _core.RunResult) -> Run:
             reached = _steps_reached(result, self.step)
             spec = self._spec_of(reached, record_every)
             lattice = self._core.lattice() if keep_lattice and reached == self.step else None
-            run = _run(result, spec, label, began, self._threads, steps, realised, lattice)
+            run = _run(
+                result, spec, label, began, self._threads, steps, realised, lattice, probabilities
+            )
             return self._with_gates(run)
 
         with (
