@@ -2,8 +2,11 @@
 straight run bit for bit; broken checkpoints are ValueErrors that say what is wrong."""
 
 import dataclasses
+import json
 import pickle
+import re
 import signal
+import zlib
 
 import numpy as np
 import pytest
@@ -164,6 +167,23 @@ def test_simulate_attaches_the_records_so_far(interrupt_after):
     np.testing.assert_array_equal(partial.phi, full.phi)
 
 
+@pytest.mark.parametrize("record_every", [512, 3000])
+def test_a_partial_run_s_spec_reproduces_it(interrupt_after, record_every):
+    spec = dataclasses.replace(LONG, record_every=record_every)
+    interrupt_after(0.02)
+    with pytest.raises(KeyboardInterrupt) as caught:
+        ks.simulate(spec, progress=False, keep_lattice=True)
+    partial = caught.value.partial
+    assert partial.spec.steps == partial.steps[-1] < spec.steps
+    assert partial.steps_planned == spec.steps
+    # The lattice is kept only when the run stopped on its last record (a chunk's end may lie
+    # past it: chunks end on multiples of 4096 steps under the wide kernels, never on one of
+    # 3000 below 32 768).
+    on_record = partial.steps_taken == partial.steps[-1]
+    assert (partial.lattice is not None) == on_record
+    assert ks.simulate(partial.spec, keep_lattice=on_record) == partial
+
+
 def large_at_the_bottom(height, columns, rows):
     lattice = np.ones((height, columns), dtype=np.uint8)
     lattice[:rows] = 0
@@ -198,3 +218,64 @@ def test_gate_times_go_on_across_save_and_load(tmp_path, profile):
     assert later.gate_steps is None
     with pytest.raises(ValueError, match="gate heights"):
         later.watch_gates([1.5])
+
+
+def test_advance_with_gates_is_the_short_form_of_watch_gates(tmp_path):
+    gates = [0.2, 0.5, 0.9]
+    spec = ks.RunSpec(100, 300, init=large_at_the_bottom(100, 300, 10), seed=4)
+    watched = ks.Automaton(spec)
+    watched.watch_gates(gates, species="large")
+    whole = watched.advance(20_000)
+    short = ks.Automaton(spec)
+    first = short.advance(256, gates=gates)
+    assert np.isnan(first.gate_steps[-1])
+    np.testing.assert_array_equal(first.gates, gates)
+    short.save(tmp_path / "short.ksv")
+    later = ks.Automaton.load(tmp_path / "short.ksv")
+    rest = later.advance(20_000 - 256, gates=gates)  # the same gates: timing goes on
+    np.testing.assert_array_equal(rest.gate_steps, watched.gate_steps)
+    np.testing.assert_array_equal(whole.gate_steps, watched.gate_steps)
+    np.testing.assert_array_equal(rest.gate_tau, spec.k * rest.gate_steps / (2 * spec.height))
+    assert np.all(np.isfinite(rest.gate_steps))
+    with pytest.raises(ValueError, match=r"differ from the gates being watched.*watch_gates"):
+        later.advance(10, gates=[0.3])
+    with pytest.raises(ValueError, match="differ"):
+        later.advance(10, gates=gates, passed=0.5)
+    assert ks.Automaton(spec).advance(5).gate_steps is None
+
+
+def with_spec_text(checkpoint, edit):
+    """``checkpoint`` with its spec JSON changed by ``edit`` and the checksum recomputed, by
+    the container layout (magic, version, kind, spec, state, CRC-32 of all before it)."""
+    at = 8 + 4
+    kind_length = int.from_bytes(checkpoint[at : at + 4], "little")
+    at += 4 + kind_length
+    spec_length = int.from_bytes(checkpoint[at : at + 8], "little")
+    spec = json.loads(checkpoint[at + 8 : at + 8 + spec_length])
+    edit(spec)
+    text = json.dumps(spec).encode()
+    rest = checkpoint[at + 8 + spec_length : -4]
+    body = checkpoint[:at] + len(text).to_bytes(8, "little") + text + rest
+    return body + zlib.crc32(body).to_bytes(4, "little")
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda s: s.update(height=41, init="balanced"), "the spec is 41 × 64, the lattice 40"),
+        (lambda s: s.update(columns=65), "the spec is 40 × 65"),
+        (lambda s: s.update(k=0.25), "bond probabilities"),
+        (lambda s: s.update(profile="bagnold"), "bond probabilities"),
+        (lambda s: s.update(seed_compat=True), "seed_compat=True"),
+        (lambda s: s.update(seed=None), "no seed"),
+        (lambda s: s.pop("watching"), "describes 0 watched gates, the state times 2"),
+        (lambda s: s["watching"].update(gates=[0.5]), "describes 1 watched gates"),
+    ],
+)
+def test_a_checkpoint_whose_spec_disagrees_with_its_state_is_refused(edit, message):
+    auto = ks.Automaton(height=40, columns=64, profile="linear", k=0.5, seed=3)
+    auto.advance(7, gates=[0.3, 0.6], species="small")
+    good = auto.to_bytes()
+    assert ks.Automaton.from_bytes(with_spec_text(good, lambda s: None)).step == 7
+    with pytest.raises(ValueError, match=f"spec and its state disagree: .*{re.escape(message)}"):
+        ks.Automaton.from_bytes(with_spec_text(good, edit))

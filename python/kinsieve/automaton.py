@@ -9,7 +9,7 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -72,8 +72,8 @@ def initial_lattice(
         Show a progress bar of the Curveball rounds when they take longer than a second
         (None: when stderr is a terminal).
     """
-    height = _validate.size("height", height, minimum=2)
-    columns = _validate.size("columns", columns, minimum=1)
+    height = _validate.size("height", height)
+    columns = _validate.size("columns", columns)
     phi0 = _validate.fraction("phi0", phi0)
     kind = _validate.choice("init", init, INIT_NAMES)
     progress = _validate.optional_flag("progress", progress)
@@ -145,6 +145,11 @@ def simulate(
     -------
     Run
         Its ``spec`` reproduces it: ``simulate(run.spec) == run``.
+
+    Ctrl-C stops the run with KeyboardInterrupt at a chunk boundary; ``exc.partial`` is the Run
+    of the records taken so far, its ``spec`` that of the shorter run they are (``steps`` =
+    the last step recorded), so ``simulate(exc.partial.spec) == exc.partial``. It holds the
+    lattice (``keep_lattice``) only when the run stopped on that record.
     """
     label = describe(fields.get("profile", "simple"))
     if isinstance(spec, RunSpec):
@@ -160,39 +165,20 @@ def simulate(
     progress = _validate.optional_flag("progress", progress)
     n_threads = _validate.threads(threads)
     spec = spec.concrete()
-    seed = cast(int, spec.seed)
-    probabilities = spec.probabilities()
     steps = spec.run_steps()
-    height, columns = spec.height, spec.columns
     _core.check_run_memory(
-        height,
-        columns,
+        spec.height,
+        spec.columns,
         steps=steps,
         record_every=spec.record_every,
         keep_lattice=keep_lattice,
         threads=n_threads,
     )
     began = time.perf_counter()
-    with (
-        progress_bar(None, "initial lattice", progress, unit="round") as init_callback,
-        progress_bar(steps, "automaton", progress) as callback,
-        _partial_runs(lambda result: _run(result, spec, label, began, n_threads, steps)),
-    ):
-        result = _core.simulate(
-            height,
-            columns,
-            np.ascontiguousarray(probabilities),
-            **spec.start_arguments(),
-            seed=seed,
-            steps=steps,
-            record_every=spec.record_every,
-            parity_offset=1 if spec.seed_compat else 0,
-            threads=n_threads,
-            keep_lattice=keep_lattice,
-            progress=callback,
-            init_progress=init_callback,
-        )
-    return _run(result, spec, label, began, n_threads, steps)
+    automaton = Automaton._start(spec, n_threads, progress)
+    return automaton._advance(
+        steps, spec.record_every, label=label, began=began, keep_lattice=keep_lattice
+    )
 
 
 def _run(
@@ -202,21 +188,21 @@ def _run(
     began: float,
     threads: int | None,
     steps: int,
-    realised: float | None = None,
+    realised: float,
+    lattice: np.ndarray | None,
+    probabilities: np.ndarray,
 ) -> Run:
     """The Run of a core result for ``spec`` (a straight run, or the tail of one)."""
     height, columns, k = spec.height, spec.columns, spec.k
     counts = result.row_counts
     record_steps = result.steps
-    if realised is None:
-        realised = float(counts[0].sum()) / (height * columns)
     return Run(
         phi=readonly(counts / columns),
         steps=readonly(record_steps),
         tau=readonly(k * record_steps / (2.0 * height)),
         zeta=readonly((np.arange(height) + 0.5) / height),
-        lattice=None if result.lattice is None else readonly(result.lattice),
-        probabilities=readonly(spec.probabilities()),
+        lattice=None if lattice is None else readonly(lattice),
+        probabilities=readonly(probabilities),
         height=height,
         columns=columns,
         phi0=spec.phi0,
@@ -283,17 +269,32 @@ class Automaton:
             spec = RunSpec(**fields)
         elif not isinstance(spec, RunSpec) or fields:
             raise TypeError("Automaton takes a RunSpec or the RunSpec fields as keywords, not both")
-        self._threads = _validate.threads(threads)
-        self._progress = _validate.optional_flag("progress", progress)
-        self._spec = dataclasses.replace(spec, seed=_validate.seed(spec.seed))
+        threads = _validate.threads(threads)
+        progress = _validate.optional_flag("progress", progress)
+        if spec.seed is None:
+            spec = dataclasses.replace(spec, seed=_validate.seed(None))
         _core.check_run_memory(spec.height, spec.columns, steps=0, record_every=1)
-        with progress_bar(None, "initial lattice", self._progress, unit="round") as callback:
+        self._build(spec, threads, progress)
+
+    @classmethod
+    def _start(cls, spec: RunSpec, threads: int | None, progress: bool | None) -> Automaton:
+        """The automaton of a checked ``spec`` with its seed drawn (what :func:`simulate`
+        runs, its checks done already)."""
+        automaton = cls.__new__(cls)
+        automaton._build(spec, threads, progress)
+        return automaton
+
+    def _build(self, spec: RunSpec, threads: int | None, progress: bool | None) -> None:
+        """Build the start of ``spec`` (seeded) in the core."""
+        self._spec, self._threads, self._progress = spec, threads, progress
+        self._watching: _GateWatch | None = None
+        with progress_bar(None, "initial lattice", progress, unit="round") as callback:
             self._core = _core.Automaton(
                 spec.height,
                 spec.columns,
-                np.ascontiguousarray(self._spec.probabilities()),
-                **self._spec.start_arguments(),
-                seed=cast(int, self._spec.seed),
+                np.ascontiguousarray(spec.probabilities()),
+                **spec.start_arguments(),
+                seed=cast(int, spec.seed),
                 parity_offset=1 if spec.seed_compat else 0,
                 progress=callback,
             )
@@ -323,21 +324,21 @@ class Automaton:
     ) -> None:
         """Time gates from the current step on: the first step at which a fraction ``passed``
         of ``species`` (``"large"`` rising or ``"small"`` sinking) is past each height in
-        ``gates`` (see :func:`kinsieve.gate_times`). ``None`` stops timing.
+        ``gates`` (see :func:`kinsieve.gate_times`). ``None`` stops timing. The short form
+        is ``advance(steps, gates=..., species=..., passed=...)``.
 
         The gates are part of the state: they go on counting across advances, :meth:`save`
         and :meth:`load` and pickling, and read :attr:`gate_steps`. An advance that sees the
         last gate that can be passed passed stops at that chunk's end (:attr:`step` says
         where); once all are settled, advances run their full length again.
         """
-        heights = None
-        if gates is not None:
-            heights = np.ascontiguousarray(
-                _validate.finite_array("gates", np.atleast_1d(gates), ndim=1)
-            )
-        species = _validate.choice("species", species, ("large", "small"))
-        passed = _validate.real("passed", passed)
-        self._core.watch_gates(heights, species=species, passed=passed)
+        if gates is None:
+            self._core.watch_gates(None, species="large")
+            self._watching = None
+            return
+        watch = _gate_watch(gates, species, passed)
+        self._core.watch_gates(np.array(watch.gates), species=watch.species, passed=watch.passed)
+        self._watching = watch
 
     @property
     def gate_steps(self) -> np.ndarray | None:
@@ -348,7 +349,15 @@ class Automaton:
             return None
         return readonly(np.where(reached >= 0, reached.astype(np.float64), np.nan))
 
-    def advance(self, steps: int, *, record_every: int = 1) -> Run:
+    def advance(
+        self,
+        steps: int,
+        *,
+        record_every: int = 1,
+        gates: ArrayLike | None = None,
+        species: str = "large",
+        passed: float = 0.9,
+    ) -> Run:
         """Take ``steps`` steps from :attr:`step` and return what they recorded.
 
         Records are on an absolute schedule: the start state only when advancing from step
@@ -356,8 +365,13 @@ class Automaton:
         advances that end on multiples of ``record_every`` join into exactly the records of
         one straight run (otherwise the joined records also hold each advance's last step).
         A frozen lattice (no column can change) is moved to the last step at once; with
-        gates watched (:meth:`watch_gates`), the advance that passes the last of them stops at
-        the end of that chunk.
+        gates watched, the advance that passes the last of them stops at the end of that
+        chunk.
+
+        ``gates`` (with ``species`` and ``passed``) is the short form of :meth:`watch_gates`:
+        it starts timing those gates at the current step when none are watched, and goes on
+        timing them when the same gates are watched already (so a loop of advances may pass
+        them every time); other gates being watched is a ValueError.
 
         Ctrl-C stops the advance at a chunk boundary with KeyboardInterrupt; :attr:`step`
         says where, ``exc.partial`` is the Run of the records taken, and advancing again
@@ -367,19 +381,42 @@ class Automaton:
         -------
         Run
             With ``steps`` counted from the automaton's start; its ``spec`` is that of the
-            straight run it is (the tail of): ``steps`` set to the step reached.
+            straight run it is (the tail of): ``steps`` set to the step reached (for
+            ``exc.partial``, to the last step recorded, so that it reproduces the records). With
+            gates watched, ``gates``, ``gate_steps`` and ``gate_tau`` hold their times.
         """
         steps = _validate.steps(steps)
         record_every = _validate.integer(
             "record_every", record_every, minimum=1, maximum=_validate.UINT64_MAX
         )
-        began = time.perf_counter()
+        if gates is not None:
+            self._watch_for_advance(_gate_watch(gates, species, passed))
         label = describe(self._spec.profile_argument())
-        realised = float(self._core.row_counts().sum()) / (self._spec.height * self._spec.columns)
+        return self._advance(steps, record_every, label=label, began=time.perf_counter())
+
+    def _advance(
+        self,
+        steps: int,
+        record_every: int,
+        *,
+        label: str,
+        began: float,
+        keep_lattice: bool = False,
+    ) -> Run:
+        """:meth:`advance` with checked arguments; the Run is labelled ``label``, timed from
+        ``began`` and, with ``keep_lattice``, holds the lattice it ends with."""
+        columns = self._spec.columns
+        realised = float(self._core.row_counts().sum()) / (self._spec.height * columns)
+        probabilities = self._core.probabilities()  # the spec's, as the state holds them
 
         def run_of(result: _core.RunResult) -> Run:
-            spec = dataclasses.replace(self._spec, steps=self.step, record_every=record_every)
-            return _run(result, spec, label, began, self._threads, steps, realised)
+            reached = _steps_reached(result, self.step)
+            spec = self._spec_of(reached, record_every)
+            lattice = self._core.lattice() if keep_lattice and reached == self.step else None
+            run = _run(
+                result, spec, label, began, self._threads, steps, realised, lattice, probabilities
+            )
+            return self._with_gates(run)
 
         with (
             progress_bar(steps, "automaton", self._progress) as callback,
@@ -390,26 +427,74 @@ class Automaton:
             )
         return run_of(result)
 
+    def _spec_of(self, steps: int, record_every: int) -> RunSpec:
+        """The spec of the straight run to ``steps`` recording every ``record_every``."""
+        if (self._spec.steps, self._spec.record_every) == (steps, record_every):
+            return self._spec
+        return dataclasses.replace(self._spec, steps=steps, record_every=record_every)
+
+    def _watch_for_advance(self, watch: _GateWatch) -> None:
+        """Start timing ``watch`` unless it is timed already; refuse other gates."""
+        if self._watching == watch:
+            return
+        if self._core.gate_steps() is None:
+            self.watch_gates(list(watch.gates), species=watch.species, passed=watch.passed)
+            return
+        raise ValueError(
+            f"advance: gates={list(watch.gates)} (species={watch.species!r}, passed="
+            f"{watch.passed:g}) differ from the gates being watched ({self._watching_text()}); "
+            "call watch_gates(...) to time other gates from now on, or watch_gates(None) to stop"
+        )
+
+    def _watching_text(self) -> str:
+        w = self._watching
+        if w is None:
+            return "gates of a checkpoint that does not describe them"
+        return f"gates={list(w.gates)}, species={w.species!r}, passed={w.passed:g}"
+
+    def _with_gates(self, run: Run) -> Run:
+        """``run`` with the watched gates' times as they stand now."""
+        reached = self.gate_steps
+        if reached is None:
+            return run
+        heights = None if self._watching is None else np.array(self._watching.gates)
+        tau = self._spec.k * reached / (2.0 * self._spec.height)
+        return dataclasses.replace(
+            run,
+            gates=None if heights is None else readonly(heights),
+            gate_steps=reached,
+            gate_tau=readonly(tau),
+        )
+
     def to_bytes(self) -> bytes:
         """The checkpoint of the whole state (see the README for the format)."""
-        return self._core.to_bytes(json.dumps(self._spec.to_dict()))
+        described = self._spec.to_dict()
+        if self._watching is not None:
+            described[_WATCHING] = self._watching._asdict()
+        return self._core.to_bytes(json.dumps(described))
 
     @classmethod
     def from_bytes(cls, data: bytes, *, threads: int | None = None) -> Automaton:
         """The automaton a checkpoint holds; a foreign, truncated, corrupted or incompatible
-        checkpoint is a ValueError that says which."""
+        checkpoint, or one whose spec disagrees with its state (sizes, bond probabilities,
+        seed_compat, the gates watched), is a ValueError that says which."""
         core, spec_text = _core.Automaton.from_bytes(bytes(data))
         try:
-            spec = RunSpec.from_dict(json.loads(spec_text))
-        except (TypeError, ValueError) as err:
+            described = json.loads(spec_text)
+            watching = described.pop(_WATCHING, None)
+            spec = RunSpec.from_dict(described)
+            watch = None if watching is None else _gate_watch(**watching)
+        except (AttributeError, TypeError, ValueError) as err:
             raise ValueError(f"checkpoint: its spec is not a RunSpec: {err}") from None
-        if core.shape != (spec.height, spec.columns):
-            raise ValueError("checkpoint: its spec and its lattice have different sizes")
+        disagreement = _disagreement(spec, watch, core)
+        if disagreement:
+            raise ValueError(f"checkpoint: its spec and its state disagree: {disagreement}")
         automaton = cls.__new__(cls)
         automaton._spec = spec
         automaton._threads = _validate.threads(threads)
         automaton._progress = None
         automaton._core = core
+        automaton._watching = watch
         return automaton
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -431,6 +516,56 @@ class Automaton:
             f"Automaton(height={s.height}, columns={s.columns}, profile="
             f"{describe(s.profile_argument())!r}, k={s.k:g}, seed={s.seed}, step={self.step})"
         )
+
+
+def _disagreement(spec: RunSpec, watch: _GateWatch | None, core: _core.Automaton) -> str:
+    """How a checkpoint's spec and its state disagree ("" when they agree). The spec's
+    ``steps`` take no part: an automaton may be advanced past them."""
+    height, columns = core.shape
+    if (height, columns) != (spec.height, spec.columns):
+        return f"the spec is {spec.height} × {spec.columns}, the lattice {height} × {columns}"
+    if spec.seed is None:
+        return "the spec has no seed"
+    if core.parity_offset != (1 if spec.seed_compat else 0):
+        return f"the spec has seed_compat={spec.seed_compat}, the state the other parity"
+    if not np.array_equal(core.probabilities(), spec.probabilities()):
+        return "the spec's profile and k give other bond probabilities than the state's"
+    reached = core.gate_steps()
+    timed = 0 if reached is None else reached.size
+    described = 0 if watch is None else len(watch.gates)
+    if timed != described:
+        return f"the spec describes {described} watched gates, the state times {timed}"
+    return ""
+
+
+def _steps_reached(result: _core.RunResult, step: int) -> int:
+    """The run length whose straight run takes ``result``'s records: the step reached, or for
+    an interrupted run the last step recorded (the chunk it stopped in may have gone on)."""
+    if result.stop == "interrupted" and result.steps.size:
+        return int(result.steps[-1])
+    return step
+
+
+#: The checkpoint spec's key for the gates being watched (not a RunSpec field).
+_WATCHING = "watching"
+
+
+class _GateWatch(NamedTuple):
+    """The gates an automaton times, as :meth:`Automaton.watch_gates` was given them."""
+
+    gates: tuple[float, ...]
+    species: str
+    passed: float
+
+
+def _gate_watch(gates: ArrayLike, species: str, passed: float) -> _GateWatch:
+    """The checked description of a watch (the core checks heights and ``passed`` too)."""
+    heights = _validate.finite_array("gates", np.atleast_1d(gates), ndim=1)
+    return _GateWatch(
+        tuple(heights.tolist()),
+        _validate.choice("species", species, ("large", "small")),
+        _validate.real("passed", passed),
+    )
 
 
 def _from_checkpoint(data: bytes) -> Automaton:
