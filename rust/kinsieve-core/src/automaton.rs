@@ -17,6 +17,12 @@
 //! kernel would, so every kernel gives the same lattice, records, fluxes and stream states. A
 //! frozen word is skipped only once every word of its group is; until then it rides along,
 //! drawing nothing and changing nothing.
+//!
+//! Every kernel runs one generic half-step ([`half_step_rule`]) over a [`SwapRule`], with a
+//! plain `u64` as the scalar kernel's one-lane vector. The rule says, per bond, which lanes hold
+//! an ordered pair of species that may swap and with which threshold, and how a swap moves the
+//! bits of all the lattice's planes (see [`crate::rule`]); monomorphised for the binary rule it
+//! is the loop above. Several species ([`Mixture`]) run through the same kernels.
 
 use rayon::prelude::*;
 
@@ -26,51 +32,11 @@ use crate::kernel::Kernel;
 use crate::lattice::{add_row_counts, Lattice};
 use crate::profile::validate_bond_probabilities;
 use crate::rng::{stream, LaneStreams, Purpose, StreamRng};
+pub use crate::rule::{active_bonds, ActiveBond};
+use crate::rule::{Binary, Mixture, MixtureBond, RuleBond, SwapRule};
 use crate::simd::{Lanes, LockstepJob, MAX_WIDTH};
 
-/// Marks a bond whose swaps nobody counts.
-const UNWATCHED: u32 = u32::MAX;
-
-/// A bond that can swap: its index, its probability, and where its swaps are tallied.
-#[derive(Debug, Clone, Copy)]
-pub struct ActiveBond {
-    /// Bond index: joins rows `bond` and `bond + 1`.
-    pub bond: u32,
-    /// The bond's swap probability.
-    pub threshold: Threshold,
-    /// Slot of this bond among the watched bonds, or `u32::MAX`.
-    watch: u32,
-}
-
-impl ActiveBond {
-    /// Slot of this bond among the watched bonds, if it is watched.
-    pub fn watch_slot(&self) -> Option<usize> {
-        (self.watch != UNWATCHED).then_some(self.watch as usize)
-    }
-}
-
-/// The bonds with p > 0 of each parity, in ascending order.
-pub fn active_bonds(probabilities: &[f64], watched: &[usize]) -> [Vec<ActiveBond>; 2] {
-    let mut by_parity = [Vec::new(), Vec::new()];
-    for (bond, &p) in probabilities.iter().enumerate() {
-        let threshold = Threshold::new(p);
-        if threshold.is_never() {
-            continue;
-        }
-        let watch = watched
-            .iter()
-            .position(|&w| w == bond)
-            .map_or(UNWATCHED, |slot| slot as u32);
-        by_parity[bond % 2].push(ActiveBond {
-            bond: bond as u32,
-            threshold,
-            watch,
-        });
-    }
-    by_parity
-}
-
-/// One half-step of one column word over `bonds` (all of one parity).
+/// One half-step of one column word over `bonds` (all of one parity) under the binary rule.
 ///
 /// `decide(bond, candidates)` returns the lanes that swap (a subset of `candidates`);
 /// `on_swap(bond, swapped)` sees every non-empty swap mask. Returns whether any lane was a
@@ -80,24 +46,43 @@ pub fn half_step(
     column: &mut [u64],
     bonds: &[ActiveBond],
     mut decide: impl FnMut(&ActiveBond, u64) -> u64,
-    mut on_swap: impl FnMut(&ActiveBond, u64),
+    on_swap: impl FnMut(&ActiveBond, u64),
 ) -> bool {
-    let mut any_candidate = 0u64;
+    let offered = |bond: &ActiveBond, _: &Threshold, lanes: u64| decide(bond, lanes);
+    half_step_rule(&Binary, column, bonds, offered, on_swap) != 0
+}
+
+/// One half-step of `V::WIDTH` column words side by side (`rows` holds item `k` = plane
+/// `k % planes` of row `k / planes` at `k · WIDTH`) over `bonds` (all of one parity) under
+/// `rule`.
+///
+/// `decide(bond, threshold, candidates)` returns the lanes of one ordered pair's candidates
+/// that swap; `on_swap(bond, swapped)` sees every non-empty swap mask of a bond. Returns the
+/// lanes that had a candidate.
+#[inline(always)]
+pub fn half_step_rule<V: Lanes, R: SwapRule>(
+    rule: &R,
+    rows: &mut [u64],
+    bonds: &[R::Bond],
+    mut decide: impl FnMut(&R::Bond, &Threshold, V) -> V,
+    mut on_swap: impl FnMut(&R::Bond, V),
+) -> V {
+    let span = rule.planes() * V::WIDTH;
+    let mut any_candidate = V::zero();
     for bond in bonds {
-        let pair = &mut column[bond.bond as usize..bond.bond as usize + 2];
-        let candidates = pair[1] & !pair[0];
-        if candidates == 0 {
-            continue;
-        }
-        any_candidate |= candidates;
-        let swap = decide(bond, candidates) & candidates;
-        if swap != 0 {
-            pair[0] ^= swap;
-            pair[1] ^= swap;
+        let at = bond.row() * span;
+        let window = &mut rows[at..at + 2 * span];
+        let mut swap = V::zero();
+        rule.offer_pairs(bond, window, |threshold, candidates: V| {
+            any_candidate = any_candidate.or(candidates);
+            swap = swap.or(decide(bond, threshold, candidates).and(candidates));
+        });
+        if !swap.is_zero() {
+            rule.exchange(window, swap);
             on_swap(bond, swap);
         }
     }
-    any_candidate != 0
+    any_candidate
 }
 
 /// Bond parity updated by a column word of class `class` at step `step`.
@@ -136,7 +121,8 @@ impl WordState {
 /// What one call of [`Automaton::advance`] should tally, besides moving the lattice.
 #[derive(Debug, Clone, Default)]
 pub struct Tally {
-    /// Small particles per row at each requested record step, `records × height`, row-major.
+    /// [`Lattice::row_counts`] at each requested record step, `records × planes × height`,
+    /// row-major: with two species, the small particles per row, `records × height`.
     pub row_counts: Vec<u64>,
     /// Swaps across each watched bond at each step of the call, `steps × watched`, row-major.
     pub flux: Vec<u64>,
@@ -145,9 +131,10 @@ pub struct Tally {
 }
 
 impl Tally {
-    fn zeros(records: usize, height: usize, steps: usize, watched: usize) -> Tally {
+    /// Zeros for `records` records of `span` counts each (planes × height).
+    fn zeros(records: usize, span: usize, steps: usize, watched: usize) -> Tally {
         Tally {
-            row_counts: vec![0; records * height],
+            row_counts: vec![0; records * span],
             flux: vec![0; steps * watched],
             frozen_words: 0,
         }
@@ -165,11 +152,20 @@ impl Tally {
     }
 }
 
+/// A swap rule together with its bonds that can swap, by parity.
+#[derive(Debug, Clone)]
+enum Rule {
+    /// Small and large: the thesis's rule.
+    Binary([Vec<ActiveBond>; 2]),
+    /// Several sizes with remixing: the basis of mixture runs.
+    Mixture(Mixture, [Vec<MixtureBond>; 2]),
+}
+
 /// The lattice together with its rule and random state, advanced in parallel over column words.
 #[derive(Debug, Clone)]
 pub struct Automaton {
     lattice: Lattice,
-    bonds: [Vec<ActiveBond>; 2],
+    rule: Rule,
     watched: usize,
     parity_offset: usize,
     words: Vec<WordState>,
@@ -189,14 +185,55 @@ impl Automaton {
         parity_offset: usize,
         seed: u64,
     ) -> Result<Automaton> {
-        validate_bond_probabilities(probabilities, lattice.height())?;
-        // bonds are 0..height - 1 (height is at least 2); `b + 1` would overflow on usize::MAX
-        if let Some(&bad) = watched.iter().find(|&&b| b >= lattice.height() - 1) {
+        check_bonds(probabilities, watched, lattice.height())?;
+        if lattice.species() != 2 {
             return Err(Error::invalid(
-                "watched",
-                format!("bond {bad} does not exist in {} rows", lattice.height()),
+                "init",
+                format!(
+                    "the lattice holds {} species; this rule needs small and large",
+                    lattice.species()
+                ),
             ));
         }
+        let rule = Rule::Binary(active_bonds(probabilities, watched));
+        Automaton::with_rule(lattice, rule, watched.len(), parity_offset, seed)
+    }
+
+    /// An automaton over a lattice of several species under the mixture rule (see [`Mixture`];
+    /// this is what mixture runs will be built on), with the bond probabilities f of
+    /// [`Automaton::new`]. The lattice must hold `mixture.species()` species.
+    pub fn mixture(
+        lattice: Lattice,
+        mixture: Mixture,
+        probabilities: &[f64],
+        watched: &[usize],
+        parity_offset: usize,
+        seed: u64,
+    ) -> Result<Automaton> {
+        check_bonds(probabilities, watched, lattice.height())?;
+        if lattice.species() != mixture.species() {
+            return Err(Error::invalid(
+                "init",
+                format!(
+                    "the lattice holds {} species but the rule has {}",
+                    lattice.species(),
+                    mixture.species()
+                ),
+            ));
+        }
+        let bonds = mixture.bonds(probabilities, watched)?;
+        let rule = Rule::Mixture(mixture, bonds);
+        Automaton::with_rule(lattice, rule, watched.len(), parity_offset, seed)
+    }
+
+    /// The automaton at step 0, every column word's stream fresh from `seed`.
+    fn with_rule(
+        lattice: Lattice,
+        rule: Rule,
+        watched: usize,
+        parity_offset: usize,
+        seed: u64,
+    ) -> Result<Automaton> {
         let words = (0..lattice.column_words() as u64)
             .map(|w| WordState {
                 rng: stream(seed, Purpose::Swaps, w),
@@ -205,8 +242,8 @@ impl Automaton {
             })
             .collect();
         Ok(Automaton {
-            bonds: active_bonds(probabilities, watched),
-            watched: watched.len(),
+            rule,
+            watched,
             parity_offset: parity_offset & 1,
             lattice,
             words,
@@ -267,36 +304,39 @@ impl Automaton {
     /// (absolute step numbers in `(step, step + steps]`, ascending); the flux across the
     /// watched bonds is tallied for every step.
     pub fn advance(&mut self, steps: u64, record_after: &[u64]) -> Tally {
-        let height = self.lattice.height();
-        let start = self.step;
-        let (bonds, offset, watched) = (&self.bonds, self.parity_offset, self.watched);
-        let kernel = self.kernel;
-        let group = kernel.width();
-        let new_tally = || Tally::zeros(record_after.len(), height, steps as usize, watched);
-        let [even_rows, odd_rows] = self.lattice.class_words_mut();
-        let (even_words, odd_words) = self.words.split_at_mut(even_rows.len() / height);
-        // Groups never mix the classes: every word of a group must try the same bonds.
-        let tally = groups(even_rows, even_words, group, 0)
-            .chain(groups(odd_rows, odd_words, group, 1))
-            .fold(new_tally, |mut tally, (rows, words, class)| {
-                let context = WordRun {
-                    bonds,
-                    offset,
-                    class,
-                    watched,
-                };
-                let steps = Steps {
-                    start,
-                    steps,
-                    record_after,
-                };
-                context.run_group(kernel, rows, words, &steps, &mut tally);
-                tally
-            })
-            .reduce(new_tally, Tally::merge);
-        self.step += steps;
+        let steps = Steps {
+            start: self.step,
+            steps,
+            record_after,
+        };
+        let (offset, watched, kernel) = (self.parity_offset, self.watched, self.kernel);
+        let (lattice, words) = (&mut self.lattice, &mut self.words[..]);
+        let tally = match &self.rule {
+            Rule::Binary(bonds) => {
+                let context = WordRun::new(&Binary, bonds, offset, watched);
+                context.advance(kernel, lattice, words, &steps)
+            }
+            Rule::Mixture(rule, bonds) => {
+                let context = WordRun::new(rule, bonds, offset, watched);
+                context.advance(kernel, lattice, words, &steps)
+            }
+        };
+        self.step += steps.steps;
         tally
     }
+}
+
+/// Check bond probabilities for a lattice of `height` rows and the bonds to watch.
+fn check_bonds(probabilities: &[f64], watched: &[usize], height: usize) -> Result<()> {
+    validate_bond_probabilities(probabilities, height)?;
+    // bonds are 0..height - 1 (height is at least 2); `b + 1` would overflow on usize::MAX
+    if let Some(&bad) = watched.iter().find(|&&b| b >= height - 1) {
+        return Err(Error::invalid(
+            "watched",
+            format!("bond {bad} does not exist in {height} rows"),
+        ));
+    }
+    Ok(())
 }
 
 /// The words of one class in groups of `group` (the last one may be short), with the class.
@@ -306,8 +346,8 @@ fn groups<'a>(
     group: usize,
     class: usize,
 ) -> impl IndexedParallelIterator<Item = (&'a mut [u64], &'a mut [WordState], usize)> {
-    let height = rows.len() / words.len().max(1);
-    rows.par_chunks_mut((group * height).max(1))
+    let span = rows.len() / words.len().max(1);
+    rows.par_chunks_mut((group * span).max(1))
         .zip(words.par_chunks_mut(group))
         .map(move |(rows, words)| (rows, words, class))
 }
@@ -320,14 +360,54 @@ struct Steps<'a> {
 }
 
 /// The fixed context of one column word's run through a chunk of steps.
-struct WordRun<'a> {
-    bonds: &'a [Vec<ActiveBond>; 2],
+struct WordRun<'a, R: SwapRule> {
+    rule: &'a R,
+    bonds: &'a [Vec<R::Bond>; 2],
     offset: usize,
     class: usize,
     watched: usize,
 }
 
-impl WordRun<'_> {
+impl<'a, R: SwapRule> WordRun<'a, R> {
+    /// The context for class 0; [`WordRun::advance`] sets each group's class.
+    fn new(rule: &'a R, bonds: &'a [Vec<R::Bond>; 2], offset: usize, watched: usize) -> Self {
+        WordRun {
+            rule,
+            bonds,
+            offset,
+            class: 0,
+            watched,
+        }
+    }
+
+    /// Take the steps on every column word of `lattice`, in parallel over groups of
+    /// `kernel.width()` words of one class.
+    fn advance(
+        &self,
+        kernel: Kernel,
+        lattice: &mut Lattice,
+        words: &mut [WordState],
+        steps: &Steps<'_>,
+    ) -> Tally {
+        let span = lattice.height() * lattice.planes();
+        let group = kernel.width();
+        let new_tally = || {
+            let records = steps.record_after.len();
+            Tally::zeros(records, span, steps.steps as usize, self.watched)
+        };
+        let [even_rows, odd_rows] = lattice.class_words_mut();
+        let (even_words, odd_words) = words.split_at_mut(even_rows.len() / span);
+        // Groups never mix the classes: every word of a group must try the same bonds.
+        groups(even_rows, even_words, group, 0)
+            .chain(groups(odd_rows, odd_words, group, 1))
+            .fold(new_tally, |mut tally, (rows, words, class)| {
+                let context = WordRun { class, ..*self };
+                context.run_group(kernel, rows, words, steps, &mut tally);
+                tally
+            })
+            .reduce(new_tally, Tally::merge)
+    }
+
     /// Advance a group of column words (`words.len()` of them, one after another in `rows`):
     /// in lockstep when the kernel is a SIMD one and the group is full, else word by word.
     fn run_group(
@@ -351,15 +431,15 @@ impl WordRun<'_> {
             Kernel::Avx2(cpu) if full => return cpu.run(lockstep),
             _ => {}
         }
-        let height = rows.len() / words.len();
-        for (column, state) in rows.chunks_exact_mut(height).zip(words) {
+        let span = rows.len() / words.len();
+        for (column, state) in rows.chunks_exact_mut(span).zip(words) {
             self.run(column, state, steps, tally);
         }
     }
 
     /// The scalar kernel: one column word through the steps.
     fn run(&self, column: &mut [u64], state: &mut WordState, steps: &Steps<'_>, tally: &mut Tally) {
-        let height = column.len();
+        let (span, planes) = (column.len(), self.rule.planes());
         let Steps {
             start,
             steps,
@@ -372,20 +452,22 @@ impl WordRun<'_> {
                 let flux_row = (t - start) as usize * self.watched;
                 let rng = &mut state.rng;
                 let flux = &mut tally.flux;
-                let had_candidate = half_step(
+                let had_candidate = half_step_rule(
+                    self.rule,
                     column,
                     bonds,
-                    |bond, lanes| bond.threshold.mask(lanes, rng),
+                    |_, threshold, lanes: u64| threshold.mask(lanes, rng),
                     |bond, swapped| {
                         if let Some(slot) = bond.watch_slot() {
                             flux[flux_row + slot] += u64::from(swapped.count_ones());
                         }
                     },
                 );
-                state.note_half_step(had_candidate, t);
+                state.note_half_step(had_candidate != 0, t);
             }
             while let Some((r, _)) = records.next_if(|(_, &s)| s == t + 1) {
-                add_row_counts(column, &mut tally.row_counts[r * height..(r + 1) * height]);
+                let counts = &mut tally.row_counts[r * span..(r + 1) * span];
+                add_row_counts(column, 1, planes, counts);
             }
         }
         tally.frozen_words += usize::from(state.is_frozen());
@@ -393,15 +475,15 @@ impl WordRun<'_> {
 }
 
 /// A full group of column words, advanced in lockstep: lane j of every vector is word j.
-struct Lockstep<'a> {
-    context: &'a WordRun<'a>,
+struct Lockstep<'a, R: SwapRule> {
+    context: &'a WordRun<'a, R>,
     rows: &'a mut [u64],
     words: &'a mut [WordState],
     steps: &'a Steps<'a>,
     tally: &'a mut Tally,
 }
 
-impl LockstepJob for Lockstep<'_> {
+impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
     /// The lockstep kernel: the scalar kernel's loop with a vector in place of each word.
     /// Frozen words need no skipping: they have no candidates, so they draw nothing and do not
     /// change; only their bookkeeping stands still, as in the scalar kernel.
@@ -414,8 +496,9 @@ impl LockstepJob for Lockstep<'_> {
             steps,
             tally,
         } = self;
-        let height = rows.len() / V::WIDTH;
-        // Row r of word j at `interleaved[r * WIDTH + j]`: one vector per row.
+        let (span, planes) = (rows.len() / V::WIDTH, context.rule.planes());
+        // Item k (plane k % planes of row k / planes) of word j at `interleaved[k * WIDTH + j]`:
+        // one vector per item.
         let mut interleaved = interleave(rows, V::WIDTH);
         let mut streams = LaneStreams::<V>::load(words.iter().map(|w| &w.rng));
         let Steps {
@@ -428,8 +511,22 @@ impl LockstepJob for Lockstep<'_> {
             if !words.iter().all(WordState::is_frozen) {
                 let bonds = &context.bonds[bond_parity(context.class, t, context.offset)];
                 let flux = &mut tally.flux[(t - start) as usize * context.watched..];
-                let had_candidate =
-                    half_step_lanes(&mut interleaved, bonds, &mut streams, flux).to_array();
+                let had_candidate = half_step_rule(
+                    context.rule,
+                    &mut interleaved,
+                    bonds,
+                    |_, threshold, lanes: V| threshold.mask_lanes(lanes, &mut streams),
+                    |bond, swap| {
+                        if let Some(slot) = bond.watch_slot() {
+                            flux[slot] += swap
+                                .to_array()
+                                .iter()
+                                .map(|w| u64::from(w.count_ones()))
+                                .sum::<u64>();
+                        }
+                    },
+                )
+                .to_array();
                 for (state, &lanes) in words.iter_mut().zip(&had_candidate) {
                     if !state.is_frozen() {
                         state.note_half_step(lanes != 0, t);
@@ -437,55 +534,14 @@ impl LockstepJob for Lockstep<'_> {
                 }
             }
             while let Some((r, _)) = records.next_if(|(_, &s)| s == t + 1) {
-                let counts = &mut tally.row_counts[r * height..(r + 1) * height];
-                for (count, row) in counts.iter_mut().zip(interleaved.chunks_exact(V::WIDTH)) {
-                    *count += row.iter().map(|w| u64::from(w.count_ones())).sum::<u64>();
-                }
+                let counts = &mut tally.row_counts[r * span..(r + 1) * span];
+                add_row_counts(&interleaved, V::WIDTH, planes, counts);
             }
         }
         streams.store(words.iter_mut().map(|w| &mut w.rng));
         deinterleave(&interleaved, rows, V::WIDTH);
         tally.frozen_words += words.iter().filter(|w| w.is_frozen()).count();
     }
-}
-
-/// [`half_step`] for `V::WIDTH` column words at once (`rows` interleaved, one vector per row),
-/// each drawing from its own lane of `streams`; swaps across watched bonds are added to
-/// `flux[slot]`. Returns the lanes that had a candidate, per word.
-#[inline(always)]
-fn half_step_lanes<V: Lanes>(
-    rows: &mut [u64],
-    bonds: &[ActiveBond],
-    streams: &mut LaneStreams<V>,
-    flux: &mut [u64],
-) -> V {
-    let mut any_candidate = V::zero();
-    for bond in bonds {
-        let at = bond.bond as usize * V::WIDTH;
-        let (down_row, up_row) = rows[at..at + 2 * V::WIDTH].split_at_mut(V::WIDTH);
-        let (down, up) = (V::load(down_row), V::load(up_row));
-        let candidates = up.and_not(down);
-        if candidates.is_zero() {
-            continue;
-        }
-        any_candidate = any_candidate.or(candidates);
-        let swap = bond
-            .threshold
-            .mask_lanes(candidates, streams)
-            .and(candidates);
-        if !swap.is_zero() {
-            down.xor(swap).store(down_row);
-            up.xor(swap).store(up_row);
-            if let Some(slot) = bond.watch_slot() {
-                let swapped = swap.to_array();
-                flux[slot] += swapped
-                    .iter()
-                    .map(|w| u64::from(w.count_ones()))
-                    .sum::<u64>();
-            }
-        }
-    }
-    any_candidate
 }
 
 /// Column words stored one after another (`width` of them) → row by row, word j of row r at

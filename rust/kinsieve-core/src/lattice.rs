@@ -9,19 +9,29 @@
 //! so each class is one contiguous run that a kernel cuts into groups of 1, 4 or 8 column
 //! words, each owned by one thread for a whole chunk of steps. Lanes past the last column hold
 //! large particles (0 bits) and therefore never move.
+//!
+//! A lattice of S species keeps S − 1 bit planes per row (see [`crate::rule`] for the
+//! cumulative encoding: plane `s` is 1 where the species index is at most `s`). The planes of a
+//! row are stored next to each other: word `(w, row, plane)` is at `(w · height + row) · planes
+//! + plane`, so a bond's two rows are one contiguous run of words. Two species need one plane
+//! (1 = small), which is the layout above word for word.
 
 use crate::bitmatrix::BitMatrix;
 use crate::error::{Error, Result};
 use crate::memory::{check_size, zeroed_vec};
+use crate::rule::MAX_SPECIES;
 
 /// Lanes per column word.
 pub const LANES: usize = 64;
 
-/// A `height × columns` lattice of small (1) and large (0) particles, row 0 at the bottom.
+/// A `height × columns` lattice of small (1) and large (0) particles, row 0 at the bottom; or,
+/// with more than two species, of species 0 (smallest) to S − 1 stored as S − 1 bit planes.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Lattice {
     height: usize,
     columns: usize,
+    /// Bit planes per row: species − 1 (1 for small and large).
+    planes: usize,
     /// Column words of class 0 (even columns) come first; this many of them.
     even_words: usize,
     data: Vec<u64>,
@@ -30,18 +40,36 @@ pub struct Lattice {
 impl Lattice {
     /// An all-large lattice.
     pub fn new(height: usize, columns: usize) -> Result<Lattice> {
+        Lattice::with_species(height, columns, 2)
+    }
+
+    /// A lattice of `species` species (2 to [`MAX_SPECIES`]), every site the largest.
+    pub fn with_species(height: usize, columns: usize, species: usize) -> Result<Lattice> {
+        if !(2..=MAX_SPECIES).contains(&species) {
+            return Err(Error::invalid(
+                "fractions",
+                format!("a lattice holds 2 to {MAX_SPECIES} species, got {species}"),
+            ));
+        }
+        let planes = species - 1;
         let words = Lattice::check_shape(height, columns)?;
+        check_size(
+            "the lattice",
+            "columns or height",
+            words as u128 * planes as u128 * 8,
+        )?;
         let even_words = columns.div_ceil(2).div_ceil(LANES);
         Ok(Lattice {
             height,
             columns,
+            planes,
             even_words,
-            data: zeroed_vec("the lattice", "columns or height", words)?,
+            data: zeroed_vec("the lattice", "columns or height", words * planes)?,
         })
     }
 
     /// Check that a `height × columns` lattice is possible and affordable, without building it;
-    /// returns the number of words it takes.
+    /// returns the number of words it takes (per bit plane).
     pub fn check_shape(height: usize, columns: usize) -> Result<usize> {
         if height < 2 {
             return Err(Error::invalid(
@@ -70,6 +98,7 @@ impl Lattice {
     ) -> Result<Lattice> {
         let mut lattice = Lattice::new(height, columns)?;
         // Where each column lives, worked out once rather than once per site.
+        // (one plane: the index of (word, row) is word · height + row)
         let places: Vec<(usize, u64)> = (0..columns)
             .map(|c| {
                 let (word, lane) = lattice.locate(c);
@@ -96,9 +125,30 @@ impl Lattice {
         self.columns
     }
 
+    /// Number of species.
+    pub fn species(&self) -> usize {
+        self.planes + 1
+    }
+
+    /// Bit planes per row.
+    pub fn planes(&self) -> usize {
+        self.planes
+    }
+
     /// Number of column words (both classes).
     pub fn column_words(&self) -> usize {
-        self.data.len() / self.height
+        self.data.len() / self.span()
+    }
+
+    /// Words of one column word: `height` rows of `planes` words.
+    fn span(&self) -> usize {
+        self.height * self.planes
+    }
+
+    /// Index of plane `plane` of row `row` of column word `word`.
+    #[inline]
+    fn index(&self, word: usize, row: usize, plane: usize) -> usize {
+        (word * self.height + row) * self.planes + plane
     }
 
     /// The parity class (0 = even columns, 1 = odd columns) of column word `word`.
@@ -117,62 +167,87 @@ impl Lattice {
         (class_offset + j / LANES, j % LANES)
     }
 
-    /// Whether the site holds a small particle.
+    /// Whether the site holds a small particle (the smallest species).
     pub fn get(&self, row: usize, column: usize) -> bool {
         let (word, lane) = self.locate(column);
-        self.data[word * self.height + row] >> lane & 1 == 1
+        self.data[self.index(word, row, 0)] >> lane & 1 == 1
     }
 
-    /// Put a small (`true`) or large particle at the site.
+    /// Put a small (`true`) or large particle (the smallest or the largest species) at the site.
     pub fn set(&mut self, row: usize, column: usize, small: bool) {
+        let species = if small { 0 } else { self.planes };
+        self.set_species(row, column, species);
+    }
+
+    /// The species index at the site (0 = smallest): the number of its planes that are 0.
+    pub fn species_at(&self, row: usize, column: usize) -> usize {
         let (word, lane) = self.locate(column);
-        let cell = &mut self.data[word * self.height + row];
-        if small {
-            *cell |= 1 << lane;
-        } else {
-            *cell &= !(1 << lane);
+        let set = (0..self.planes)
+            .filter(|&p| self.data[self.index(word, row, p)] >> lane & 1 == 1)
+            .count();
+        self.planes - set
+    }
+
+    /// Put species `species` (below [`Lattice::species`]) at the site.
+    pub fn set_species(&mut self, row: usize, column: usize, species: usize) {
+        let (word, lane) = self.locate(column);
+        for plane in 0..self.planes {
+            let i = self.index(word, row, plane);
+            if species <= plane {
+                self.data[i] |= 1 << lane;
+            } else {
+                self.data[i] &= !(1 << lane);
+            }
         }
     }
 
-    /// The rows of column word `word`, bottom first.
+    /// The rows of column word `word`, bottom first, each its `planes` words.
     pub fn column_word(&self, word: usize) -> &[u64] {
-        &self.data[word * self.height..(word + 1) * self.height]
+        &self.data[word * self.span()..(word + 1) * self.span()]
     }
 
-    /// All column words, each `height` long, for updating in parallel.
+    /// All column words, each `height × planes` long, for updating in parallel.
     pub fn column_words_mut(&mut self) -> std::slice::ChunksExactMut<'_, u64> {
-        self.data.chunks_exact_mut(self.height)
+        let span = self.span();
+        self.data.chunks_exact_mut(span)
     }
 
     /// The column words of each parity class (even columns, odd columns), each a run of
-    /// `height`-long words, so that words of one class can be advanced together.
+    /// `height × planes`-long words, so that words of one class can be advanced together.
     pub fn class_words_mut(&mut self) -> [&mut [u64]; 2] {
-        let (even, odd) = self.data.split_at_mut(self.even_words * self.height);
+        let even_len = self.even_words * self.span();
+        let (even, odd) = self.data.split_at_mut(even_len);
         [even, odd]
     }
 
-    /// Small particles in each row, bottom first.
+    /// Particles in each row, bottom first, plane by plane (`planes × height`): entry
+    /// `p · height + r` counts the sites of row `r` whose species is at most `p`. With two
+    /// species, the small particles in each row.
     pub fn row_counts(&self) -> Vec<u64> {
-        let mut counts = vec![0u64; self.height];
-        for word in self.data.chunks_exact(self.height) {
-            add_row_counts(word, &mut counts);
+        let mut counts = vec![0u64; self.span()];
+        for word in self.data.chunks_exact(self.span()) {
+            add_row_counts(word, 1, self.planes, &mut counts);
         }
         counts
     }
 
-    /// Small particles in each column.
+    /// Small particles (the smallest species) in each column.
     pub fn column_counts(&self) -> Vec<u64> {
         (0..self.columns)
             .map(|c| (0..self.height).filter(|&r| self.get(r, c)).count() as u64)
             .collect()
     }
 
-    /// Small particles in all.
+    /// Small particles (the smallest species) in all.
     pub fn count_small(&self) -> u64 {
-        self.data.iter().map(|w| u64::from(w.count_ones())).sum()
+        self.data
+            .iter()
+            .step_by(self.planes)
+            .map(|w| u64::from(w.count_ones()))
+            .sum()
     }
 
-    /// Row-major `height × columns` bytes, 1 = small.
+    /// Row-major `height × columns` bytes, 1 = small (with more species: 1 = the smallest).
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = vec![0u8; self.height * self.columns];
         self.write_bytes(&mut out);
@@ -190,7 +265,7 @@ impl Lattice {
     fn write_bytes(&self, out: &mut [u8]) {
         for (row, sites) in out.chunks_exact_mut(self.columns).enumerate() {
             for (k, block) in sites.chunks_mut(LANES).enumerate() {
-                let bits = shuffle(self.split_block(row, k));
+                let bits = shuffle(self.split_block(row, 0, k));
                 for (j, eight) in block.chunks_mut(8).enumerate() {
                     let bytes = spread_bits((bits >> (8 * j)) as u8).to_le_bytes();
                     eight.copy_from_slice(&bytes[..eight.len()]);
@@ -199,9 +274,28 @@ impl Lattice {
         }
     }
 
-    /// Columns 64k..64k+64 of `row` as [`unshuffle`] leaves them: the even columns in the low
-    /// half, the odd ones in the high half (0 past the last column).
-    fn split_block(&self, row: usize, k: usize) -> u64 {
+    /// Row-major `height × columns` species indices (0 = smallest), refused with
+    /// [`Error::TooLarge`] when they do not fit in memory.
+    pub fn try_to_species(&self) -> Result<Vec<u8>> {
+        let mut out = zeroed_vec("the final lattice", "columns", self.height * self.columns)?;
+        for (row, sites) in out.chunks_exact_mut(self.columns).enumerate() {
+            for (k, block) in sites.chunks_mut(LANES).enumerate() {
+                // every site starts as the largest species and loses one per plane it is in
+                block.fill(self.planes as u8);
+                for plane in 0..self.planes {
+                    let bits = shuffle(self.split_block(row, plane, k));
+                    for (j, site) in block.iter_mut().enumerate() {
+                        *site -= (bits >> j & 1) as u8;
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Columns 64k..64k+64 of plane `plane` of `row` as [`unshuffle`] leaves them: the even
+    /// columns in the low half, the odd ones in the high half (0 past the last column).
+    fn split_block(&self, row: usize, plane: usize, k: usize) -> u64 {
         let (word, shift) = (k / 2, 32 * (k % 2));
         let half = |first: usize| {
             let w = first + word;
@@ -211,7 +305,7 @@ impl Lattice {
                 self.column_words()
             };
             if w < words {
-                (self.data[w * self.height + row] >> shift) & 0xffff_ffff
+                (self.data[self.index(w, row, plane)] >> shift) & 0xffff_ffff
             } else {
                 0
             }
@@ -224,15 +318,15 @@ impl Lattice {
     pub fn from_bitmatrix(matrix: &BitMatrix) -> Result<Lattice> {
         let mut lattice = Lattice::new(matrix.rows(), matrix.cols())?;
         for row in 0..matrix.rows() {
-            lattice.place_row(row, matrix.row_words(row).iter().copied());
+            lattice.place_row(row, 0, matrix.row_words(row).iter().copied());
         }
         Ok(lattice)
     }
 
-    /// Put row `row` of an all-large lattice in place from its row-major words (bit j of
-    /// word k = column 64k + j; bits past the last column 0).
-    fn place_row(&mut self, row: usize, words: impl Iterator<Item = u64>) {
-        let (height, odd_first) = (self.height, self.even_words);
+    /// Put plane `plane` of row `row` of an all-large lattice in place from its row-major
+    /// words (bit j of word k = column 64k + j; bits past the last column 0).
+    fn place_row(&mut self, row: usize, plane: usize, words: impl Iterator<Item = u64>) {
+        let odd_first = self.even_words;
         for (k, bits) in words.enumerate() {
             // columns 64k + 2i go to lane 32k + i of class 0, 64k + 2i + 1 of class 1
             let split = unshuffle(bits);
@@ -240,7 +334,8 @@ impl Lattice {
             // padding bits are 0, so a half is non-zero only where its columns exist
             for (first, half) in [(0, split & 0xffff_ffff), (odd_first, split >> 32)] {
                 if half != 0 {
-                    self.data[(first + word) * height + row] |= half << shift;
+                    let i = self.index(first + word, row, plane);
+                    self.data[i] |= half << shift;
                 }
             }
         }
@@ -263,7 +358,7 @@ impl Lattice {
         // whether any site is above 1; only a bad lattice is searched for the culprit.
         let mut seen = 0u64;
         for (row, sites) in bytes.chunks_exact(columns).enumerate() {
-            lattice.place_row(row, sites.chunks(LANES).map(|b| pack_bits(b, &mut seen)));
+            lattice.place_row(row, 0, sites.chunks(LANES).map(|b| pack_bits(b, &mut seen)));
         }
         let above_one = seen & 0xfefe_fefe_fefe_fefe != 0;
         if let Some(i) = above_one
@@ -279,6 +374,54 @@ impl Lattice {
                     bytes[i]
                 ),
             ));
+        }
+        Ok(lattice)
+    }
+
+    /// Build a lattice of `species` species from row-major `height × columns` species indices
+    /// (0 = smallest); an index of `species` or more is an error.
+    pub fn from_species(
+        height: usize,
+        columns: usize,
+        species: usize,
+        sites: &[u8],
+    ) -> Result<Lattice> {
+        let mut lattice = Lattice::with_species(height, columns, species)?;
+        if sites.len() != height * columns {
+            return Err(Error::invalid(
+                "init",
+                format!(
+                    "expected {height} × {columns} = {} sites, got {}",
+                    height * columns,
+                    sites.len()
+                ),
+            ));
+        }
+        if let Some(i) = sites.iter().position(|&s| usize::from(s) >= species) {
+            return Err(Error::invalid(
+                "init",
+                format!(
+                    "site (row {}, column {}) holds {}; a lattice of {species} species holds \
+                     0 (smallest) to {}",
+                    i / columns,
+                    i % columns,
+                    sites[i],
+                    species - 1
+                ),
+            ));
+        }
+        let mut seen = 0u64;
+        for (row, row_sites) in sites.chunks_exact(columns).enumerate() {
+            for plane in 0..lattice.planes {
+                let in_plane = |block: &[u8]| {
+                    let bits: Vec<u8> = block
+                        .iter()
+                        .map(|&s| u8::from(usize::from(s) <= plane))
+                        .collect();
+                    pack_bits(&bits, &mut seen)
+                };
+                lattice.place_row(row, plane, row_sites.chunks(LANES).map(in_plane));
+            }
         }
         Ok(lattice)
     }
@@ -335,10 +478,15 @@ fn unshuffle(mut x: u64) -> u64 {
     x
 }
 
-/// Add the popcount of every row of one column word to `counts`.
-pub fn add_row_counts(word: &[u64], counts: &mut [u64]) {
-    for (count, bits) in counts.iter_mut().zip(word) {
-        *count += u64::from(bits.count_ones());
+/// Add the popcounts of every row of `width` column words stored side by side (word j of item
+/// `k` at `k · width + j`, item `row · planes + plane`) to `counts`, which is `planes × height`
+/// (see [`Lattice::row_counts`]).
+#[inline]
+pub fn add_row_counts(words: &[u64], width: usize, planes: usize, counts: &mut [u64]) {
+    let height = counts.len() / planes;
+    for (k, item) in words.chunks_exact(width).enumerate() {
+        let ones: u64 = item.iter().map(|w| u64::from(w.count_ones())).sum();
+        counts[(k % planes) * height + k / planes] += ones;
     }
 }
 

@@ -18,6 +18,7 @@ pub mod memory;
 pub mod observe;
 pub mod profile;
 pub mod rng;
+pub mod rule;
 pub mod run;
 pub mod simd;
 pub mod simulate;

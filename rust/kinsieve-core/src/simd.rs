@@ -6,6 +6,9 @@
 //! code; this module supplies the vector types and the entry points that switch the CPU
 //! features on.
 //!
+//! A plain `u64` is the one-lane [`Lanes`] (no intrinsics, nothing unsafe), so the scalar kernel
+//! shares the lockstep kernels' half-step.
+//!
 //! Soundness rests on one invariant: the vector types (`V512`, `V256`) are private to this
 //! module, so generic code can only ever be instantiated with them through [`Avx512::run`] and
 //! [`Avx2::run`], and the tokens [`Avx512`] and [`Avx2`] can only be made by `detect`, which
@@ -61,6 +64,84 @@ pub trait Lanes: Copy {
 pub trait LockstepJob {
     /// Do the work with vector type `V`.
     fn run<V: Lanes>(self);
+}
+
+/// A single word is the one-lane vector: the scalar kernel runs the same generic half-step as
+/// the lockstep kernels with it. Plain integer operations, so no CPU feature is involved.
+impl Lanes for u64 {
+    const WIDTH: usize = 1;
+    type Mask = bool;
+
+    #[inline(always)]
+    fn zero() -> Self {
+        0
+    }
+    #[inline(always)]
+    fn splat(x: u64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn load(words: &[u64]) -> Self {
+        words[0]
+    }
+    #[inline(always)]
+    fn store(self, words: &mut [u64]) {
+        words[0] = self;
+    }
+    #[inline(always)]
+    fn to_array(self) -> [u64; MAX_WIDTH] {
+        let mut out = [0u64; MAX_WIDTH];
+        out[0] = self;
+        out
+    }
+    #[inline(always)]
+    fn and(self, other: Self) -> Self {
+        self & other
+    }
+    #[inline(always)]
+    fn or(self, other: Self) -> Self {
+        self | other
+    }
+    #[inline(always)]
+    fn xor(self, other: Self) -> Self {
+        self ^ other
+    }
+    #[inline(always)]
+    fn and_not(self, other: Self) -> Self {
+        self & !other
+    }
+    #[inline(always)]
+    fn add(self, other: Self) -> Self {
+        self.wrapping_add(other)
+    }
+    #[inline(always)]
+    fn shl(self, n: u32) -> Self {
+        self << n
+    }
+    #[inline(always)]
+    fn rotl(self, n: u32) -> Self {
+        self.rotate_left(n)
+    }
+    #[inline(always)]
+    fn nonzero(self) -> Self::Mask {
+        self != 0
+    }
+    #[inline(always)]
+    fn any(mask: Self::Mask) -> bool {
+        mask
+    }
+    #[inline(always)]
+    fn select(mask: Self::Mask, if_set: Self, otherwise: Self) -> Self {
+        if mask {
+            if_set
+        } else {
+            otherwise
+        }
+    }
+    #[inline(always)]
+    fn is_zero(self) -> bool {
+        self == 0
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
