@@ -33,7 +33,7 @@ use crate::lattice::{add_row_counts, Lattice};
 use crate::profile::validate_bond_probabilities;
 use crate::rng::{stream, LaneStreams, Purpose, StreamRng};
 pub use crate::rule::{active_bonds, ActiveBond};
-use crate::rule::{Binary, Mixture, MixtureBond, RuleBond, SwapRule};
+use crate::rule::{Binary, Decisions, Mixture, MixtureBond, RuleBond, SwapRule};
 use crate::simd::{Lanes, LockstepJob, MAX_WIDTH};
 
 /// One half-step of one column word over `bonds` (all of one parity) under the binary rule.
@@ -45,44 +45,99 @@ use crate::simd::{Lanes, LockstepJob, MAX_WIDTH};
 pub fn half_step(
     column: &mut [u64],
     bonds: &[ActiveBond],
-    mut decide: impl FnMut(&ActiveBond, u64) -> u64,
+    decide: impl FnMut(&ActiveBond, u64) -> u64,
     on_swap: impl FnMut(&ActiveBond, u64),
 ) -> bool {
-    let offered = |bond: &ActiveBond, _: &Threshold, lanes: u64| decide(bond, lanes);
-    half_step_rule(&Binary, column, bonds, offered, on_swap) != 0
+    half_step_rule(&Binary, column, bonds, &mut Closures(decide, on_swap)) != 0
+}
+
+/// The decisions of [`half_step`]: its two closures.
+struct Closures<D, S>(D, S);
+
+impl<D, S> Decisions<ActiveBond, u64> for Closures<D, S>
+where
+    D: FnMut(&ActiveBond, u64) -> u64,
+    S: FnMut(&ActiveBond, u64),
+{
+    #[inline(always)]
+    fn decide(&mut self, bond: &ActiveBond, _: &Threshold, candidates: u64) -> u64 {
+        (self.0)(bond, candidates)
+    }
+    #[inline(always)]
+    fn swapped(&mut self, bond: &ActiveBond, swap: u64) {
+        (self.1)(bond, swap)
+    }
 }
 
 /// One half-step of `V::WIDTH` column words side by side (`rows` holds item `k` = plane
 /// `k % planes` of row `k / planes` at `k · WIDTH`) over `bonds` (all of one parity) under
 /// `rule`.
 ///
-/// `decide(bond, threshold, candidates)` returns the lanes of one ordered pair's candidates
-/// that swap; `on_swap(bond, swapped)` sees every non-empty swap mask of a bond. Returns the
-/// lanes that had a candidate.
+/// `decisions` draws the lanes of each ordered pair's candidates that swap and sees every
+/// non-empty swap mask of a bond. Returns the lanes that had a candidate.
 #[inline(always)]
-pub fn half_step_rule<V: Lanes, R: SwapRule>(
+pub fn half_step_rule<V: Lanes, R: SwapRule, D: Decisions<R::Bond, V>>(
     rule: &R,
     rows: &mut [u64],
     bonds: &[R::Bond],
-    mut decide: impl FnMut(&R::Bond, &Threshold, V) -> V,
-    mut on_swap: impl FnMut(&R::Bond, V),
+    decisions: &mut D,
 ) -> V {
     let span = rule.planes() * V::WIDTH;
     let mut any_candidate = V::zero();
     for bond in bonds {
         let at = bond.row() * span;
         let window = &mut rows[at..at + 2 * span];
-        let mut swap = V::zero();
-        rule.offer_pairs(bond, window, |threshold, candidates: V| {
-            any_candidate = any_candidate.or(candidates);
-            swap = swap.or(decide(bond, threshold, candidates).and(candidates));
-        });
-        if !swap.is_zero() {
-            rule.exchange(window, swap);
-            on_swap(bond, swap);
+        let offers = rule.offer_pairs(bond, window, decisions);
+        any_candidate = any_candidate.or(offers.candidates);
+        if !offers.swap.is_zero() {
+            rule.exchange(window, offers.swap);
+            decisions.swapped(bond, offers.swap);
         }
     }
     any_candidate
+}
+
+/// The scalar kernel's decisions: one word's stream, and the flux row of the current step.
+struct WordDecisions<'a> {
+    rng: &'a mut StreamRng,
+    flux: &'a mut [u64],
+}
+
+impl<B: RuleBond> Decisions<B, u64> for WordDecisions<'_> {
+    #[inline(always)]
+    fn decide(&mut self, _: &B, threshold: &Threshold, candidates: u64) -> u64 {
+        threshold.mask(candidates, self.rng)
+    }
+    #[inline(always)]
+    fn swapped(&mut self, bond: &B, swap: u64) {
+        if let Some(slot) = bond.watch_slot() {
+            self.flux[slot] += u64::from(swap.count_ones());
+        }
+    }
+}
+
+/// The lockstep kernels' decisions: every word's stream in its lane, and the flux row of the
+/// current step (swaps of all the words added up).
+struct LaneDecisions<'a, V: Lanes> {
+    streams: &'a mut LaneStreams<V>,
+    flux: &'a mut [u64],
+}
+
+impl<B: RuleBond, V: Lanes> Decisions<B, V> for LaneDecisions<'_, V> {
+    #[inline(always)]
+    fn decide(&mut self, _: &B, threshold: &Threshold, candidates: V) -> V {
+        threshold.mask_lanes(candidates, self.streams)
+    }
+    #[inline(always)]
+    fn swapped(&mut self, bond: &B, swap: V) {
+        if let Some(slot) = bond.watch_slot() {
+            let swapped = swap.to_array();
+            self.flux[slot] += swapped
+                .iter()
+                .map(|w| u64::from(w.count_ones()))
+                .sum::<u64>();
+        }
+    }
 }
 
 /// Bond parity updated by a column word of class `class` at step `step`.
@@ -449,20 +504,11 @@ impl<'a, R: SwapRule> WordRun<'a, R> {
         for t in start..start + steps {
             if !state.is_frozen() {
                 let bonds = &self.bonds[bond_parity(self.class, t, self.offset)];
-                let flux_row = (t - start) as usize * self.watched;
-                let rng = &mut state.rng;
-                let flux = &mut tally.flux;
-                let had_candidate = half_step_rule(
-                    self.rule,
-                    column,
-                    bonds,
-                    |_, threshold, lanes: u64| threshold.mask(lanes, rng),
-                    |bond, swapped| {
-                        if let Some(slot) = bond.watch_slot() {
-                            flux[flux_row + slot] += u64::from(swapped.count_ones());
-                        }
-                    },
-                );
+                let mut decisions = WordDecisions {
+                    rng: &mut state.rng,
+                    flux: &mut tally.flux[(t - start) as usize * self.watched..],
+                };
+                let had_candidate: u64 = half_step_rule(self.rule, column, bonds, &mut decisions);
                 state.note_half_step(had_candidate != 0, t);
             }
             while let Some((r, _)) = records.next_if(|(_, &s)| s == t + 1) {
@@ -511,22 +557,13 @@ impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
             if !words.iter().all(WordState::is_frozen) {
                 let bonds = &context.bonds[bond_parity(context.class, t, context.offset)];
                 let flux = &mut tally.flux[(t - start) as usize * context.watched..];
-                let had_candidate = half_step_rule(
-                    context.rule,
-                    &mut interleaved,
-                    bonds,
-                    |_, threshold, lanes: V| threshold.mask_lanes(lanes, &mut streams),
-                    |bond, swap| {
-                        if let Some(slot) = bond.watch_slot() {
-                            flux[slot] += swap
-                                .to_array()
-                                .iter()
-                                .map(|w| u64::from(w.count_ones()))
-                                .sum::<u64>();
-                        }
-                    },
-                )
-                .to_array();
+                let mut decisions = LaneDecisions {
+                    streams: &mut streams,
+                    flux,
+                };
+                let had_candidate: [u64; MAX_WIDTH] =
+                    half_step_rule(context.rule, &mut interleaved, bonds, &mut decisions)
+                        .to_array();
                 for (state, &lanes) in words.iter_mut().zip(&had_candidate) {
                     if !state.is_frozen() {
                         state.note_half_step(lanes != 0, t);

@@ -12,9 +12,9 @@
 //!
 //! A lattice of S species keeps S − 1 bit planes per row (see [`crate::rule`] for the
 //! cumulative encoding: plane `s` is 1 where the species index is at most `s`). The planes of a
-//! row are stored next to each other: word `(w, row, plane)` is at `(w · height + row) · planes
-//! + plane`, so a bond's two rows are one contiguous run of words. Two species need one plane
-//! (1 = small), which is the layout above word for word.
+//! row are stored next to each other: word `(w, row, plane)` is at index
+//! `(w · height + row) · planes + plane`, so a bond's two rows are one contiguous run of words.
+//! Two species need one plane (1 = small), which is the layout above word for word.
 
 use crate::bitmatrix::BitMatrix;
 use crate::error::{Error, Result};
@@ -544,7 +544,58 @@ mod tests {
     }
 
     #[test]
+    fn species_convert_site_for_site_in_every_plane() {
+        for columns in [1, 2, 63, 64, 65, 129, 300] {
+            for species in [2, 3, 5, MAX_SPECIES] {
+                let sites: Vec<u8> = (0..6 * columns)
+                    .map(|i| ((i * 7 + i / 5) % species) as u8)
+                    .collect();
+                let lattice = Lattice::from_species(6, columns, species, &sites).unwrap();
+                assert_eq!(
+                    lattice.try_to_species().unwrap(),
+                    sites,
+                    "{columns}, {species}"
+                );
+                let mut by_site = Lattice::with_species(6, columns, species).unwrap();
+                for (i, &s) in sites.iter().enumerate() {
+                    let (row, column) = (i / columns, i % columns);
+                    by_site.set_species(row, column, usize::from(s));
+                    assert_eq!(lattice.species_at(row, column), usize::from(s));
+                }
+                assert_eq!(by_site, lattice, "{columns}, {species}");
+            }
+        }
+        // two species: species 0 is small, and the lattice is the binary one word for word
+        let sites: Vec<u8> = (0..5 * 130).map(|i| (i % 3 % 2) as u8).collect();
+        let small: Vec<u8> = sites.iter().map(|&s| 1 - s).collect();
+        let two = Lattice::from_species(5, 130, 2, &sites).unwrap();
+        assert_eq!(two, Lattice::from_bytes(5, 130, &small).unwrap());
+    }
+
+    #[test]
+    fn row_counts_count_each_plane() {
+        // three species; row r of column c holds (r + c) % 3
+        let lattice = Lattice::from_species(
+            4,
+            9,
+            3,
+            &(0..36)
+                .map(|i| ((i / 9 + i % 9) % 3) as u8)
+                .collect::<Vec<_>>(),
+        )
+        .unwrap();
+        let counts = lattice.row_counts();
+        // every row holds each species three times: 3 at most species 0, 6 at most species 1
+        assert_eq!(counts, [vec![3; 4], vec![6; 4]].concat());
+        assert_eq!(lattice.count_small(), 12);
+    }
+
+    #[test]
     fn rejects_bad_shapes_and_values() {
+        assert!(Lattice::with_species(3, 3, 1).is_err());
+        assert!(Lattice::with_species(3, 3, MAX_SPECIES + 1).is_err());
+        assert!(Lattice::from_species(2, 2, 3, &[0, 1, 2, 3]).is_err());
+        assert!(Lattice::from_species(2, 2, 3, &[0, 1, 2]).is_err());
         assert!(Lattice::new(1, 5).is_err());
         assert!(Lattice::new(5, 0).is_err());
         assert!(Lattice::from_bytes(2, 2, &[0, 1, 2, 0]).is_err());

@@ -34,6 +34,25 @@ pub trait RuleBond: Sync + Send {
     fn watch_slot(&self) -> Option<usize>;
 }
 
+/// A kernel's part of a half-step: its random streams and its tallies. Methods, not closures,
+/// so that they inline into a lockstep kernel compiled for its CPU features.
+pub trait Decisions<B, V> {
+    /// The lanes of `candidates` (every one holding the same ordered pair of species across
+    /// `bond`) that swap, each independently with probability `threshold`.
+    fn decide(&mut self, bond: &B, threshold: &Threshold, candidates: V) -> V;
+    /// See the lanes that swapped across `bond` (not empty).
+    fn swapped(&mut self, bond: &B, swap: V);
+}
+
+/// What a rule's offers at one bond came to.
+#[derive(Debug, Clone, Copy)]
+pub struct Offers<V> {
+    /// Lanes that held a pair that may swap.
+    pub candidates: V,
+    /// Lanes that swap.
+    pub swap: V,
+}
+
 /// A swap rule over bit-plane rows (see the module notes).
 ///
 /// A bond's *window* is the words of its two rows as stored for `V::WIDTH` column words side by
@@ -46,15 +65,15 @@ pub trait SwapRule: Sync {
     /// Bit planes per row.
     fn planes(&self) -> usize;
 
-    /// Call `offer(threshold, candidates)` for every ordered pair of species that may swap
-    /// across `bond` and occupies some lane of `window`, in a fixed order, with those lanes.
+    /// Offer every ordered pair of species that may swap across `bond` and occupies some lane
+    /// of `window` to `decisions`, in a fixed order, with those lanes and the pair's threshold.
     /// Candidate masks of different pairs are disjoint (a lane holds one pair).
-    fn offer_pairs<V: Lanes>(
+    fn offer_pairs<V: Lanes, D: Decisions<Self::Bond, V>>(
         &self,
         bond: &Self::Bond,
         window: &[u64],
-        offer: impl FnMut(&Threshold, V),
-    );
+        decisions: &mut D,
+    ) -> Offers<V>;
 
     /// Exchange the two rows' sites in the lanes of `swap` (a union of offered candidates).
     fn exchange<V: Lanes>(&self, window: &mut [u64], swap: V);
@@ -139,17 +158,22 @@ impl SwapRule for Binary {
     }
 
     #[inline(always)]
-    fn offer_pairs<V: Lanes>(
+    fn offer_pairs<V: Lanes, D: Decisions<ActiveBond, V>>(
         &self,
         bond: &ActiveBond,
         window: &[u64],
-        mut offer: impl FnMut(&Threshold, V),
-    ) {
+        decisions: &mut D,
+    ) -> Offers<V> {
         let (down, up): (V, V) = (item(window, 0), item(window, 1));
         let candidates = up.and_not(down);
-        if !candidates.is_zero() {
-            offer(&bond.threshold, candidates);
-        }
+        let swap = if candidates.is_zero() {
+            candidates
+        } else {
+            decisions
+                .decide(bond, &bond.threshold, candidates)
+                .and(candidates)
+        };
+        Offers { candidates, swap }
     }
 
     #[inline(always)]
@@ -324,20 +348,27 @@ impl SwapRule for Mixture {
     }
 
     #[inline(always)]
-    fn offer_pairs<V: Lanes>(
+    fn offer_pairs<V: Lanes, D: Decisions<MixtureBond, V>>(
         &self,
         bond: &MixtureBond,
         window: &[u64],
-        mut offer: impl FnMut(&Threshold, V),
-    ) {
+        decisions: &mut D,
+    ) -> Offers<V> {
         let down: [V; MAX_SPECIES] = self.species_lanes(window, 0);
         let up: [V; MAX_SPECIES] = self.species_lanes(window, self.planes());
+        let mut offers = Offers {
+            candidates: V::zero(),
+            swap: V::zero(),
+        };
         for pair in &bond.pairs {
             let candidates = up[pair.upper as usize].and(down[pair.lower as usize]);
             if !candidates.is_zero() {
-                offer(&pair.threshold, candidates);
+                let swap = decisions.decide(bond, &pair.threshold, candidates);
+                offers.candidates = offers.candidates.or(candidates);
+                offers.swap = offers.swap.or(swap.and(candidates));
             }
         }
+        offers
     }
 
     #[inline(always)]
@@ -355,6 +386,18 @@ impl SwapRule for Mixture {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Records every offer and lets every candidate swap.
+    #[derive(Default)]
+    struct Record(Vec<(f64, u64)>);
+
+    impl Decisions<MixtureBond, u64> for Record {
+        fn decide(&mut self, _: &MixtureBond, threshold: &Threshold, candidates: u64) -> u64 {
+            self.0.push((threshold.probability(), candidates));
+            candidates
+        }
+        fn swapped(&mut self, _: &MixtureBond, _: u64) {}
+    }
 
     /// Species of the `lane` of the row whose planes are `planes`.
     fn species_of(planes: &[u64], lane: u32) -> usize {
@@ -375,16 +418,15 @@ mod tests {
         }
         let rule = Mixture::new(3, &[1.0; 9], 0.25).unwrap();
         let bonds = rule.bonds(&[0.5], &[]).unwrap();
-        let mut offered = Vec::new();
-        rule.offer_pairs(&bonds[0][0], &window, |t: &Threshold, lanes: u64| {
-            offered.push((t.probability(), lanes))
-        });
+        let mut record = Record::default();
+        let offers: Offers<u64> = rule.offer_pairs(&bonds[0][0], &window, &mut record);
         // pairs in order (0,1) (0,2) (1,0) (1,2) (2,0) (2,1): lane 3u + l
         let expected = [(0.75, 1 << 1), (0.75, 1 << 2), (0.25, 1 << 3)];
-        assert_eq!(&offered[..3], &expected);
-        assert_eq!(offered.len(), 6);
-        let swap = offered.iter().fold(0, |m, &(_, lanes)| m | lanes);
-        rule.exchange(&mut window, swap);
+        assert_eq!(&record.0[..3], &expected);
+        assert_eq!(record.0.len(), 6);
+        let unequal = 0b111_111_111 & !(1 | 1 << 4 | 1 << 8);
+        assert_eq!((offers.candidates, offers.swap), (unequal, unequal));
+        rule.exchange(&mut window, offers.swap);
         for lane in 0..9u32 {
             let (down, up) = (
                 species_of(&window[..2], lane),

@@ -1,0 +1,151 @@
+//! The rule of several sizes with remixing (the basis of mixture runs) through the bit-plane
+//! kernels: what it must conserve, where it must end, that every kernel agrees, and that two
+//! species under it are the binary automaton bit for bit.
+
+use kinsieve_core::lattice::LANES;
+use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
+use kinsieve_core::rng::mix64;
+use kinsieve_core::rule::Mixture;
+use kinsieve_core::simd::MAX_WIDTH;
+use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, Start};
+
+/// A lattice whose sites hold hashed species in 0..species.
+fn scrambled(height: usize, columns: usize, species: usize, salt: u64) -> Lattice {
+    let sites: Vec<u8> = (0..height * columns)
+        .map(|i| (mix64(i as u64 ^ salt << 32) % species as u64) as u8)
+        .collect();
+    Lattice::from_species(height, columns, species, &sites).unwrap()
+}
+
+/// Sieve all ones but for the given entries.
+fn sieve(species: usize, entries: &[(usize, usize, f64)]) -> Vec<f64> {
+    let mut sieve = vec![1.0; species * species];
+    for &(u, l, v) in entries {
+        sieve[u * species + l] = v;
+    }
+    sieve
+}
+
+/// How many sites of each species every column holds.
+fn column_histograms(lattice: &Lattice) -> Vec<Vec<u64>> {
+    let sites = lattice.try_to_species().unwrap();
+    let columns = lattice.columns();
+    let mut counts = vec![vec![0u64; lattice.species()]; columns];
+    for (i, &s) in sites.iter().enumerate() {
+        counts[i % columns][s as usize] += 1;
+    }
+    counts
+}
+
+/// Lattice, records of the last step and streams after `steps` steps with `kernel`.
+fn run(
+    automaton: Automaton,
+    kernel: Kernel,
+    steps: u64,
+) -> (Lattice, Vec<u64>, Vec<[u64; 4]>, bool) {
+    let mut automaton = automaton.with_kernel(kernel);
+    let tally = automaton.advance(steps, &[steps / 2, steps]);
+    let frozen = automaton.is_frozen();
+    let streams = automaton.stream_states();
+    (automaton.into_lattice(), tally.row_counts, streams, frozen)
+}
+
+#[test]
+fn two_species_under_the_mixture_rule_are_the_binary_automaton() {
+    // sieve 1 and no remixing: f · 1 + 0 is f exactly, the only pair is small above large, so
+    // every draw is the binary rule's
+    let (height, columns) = (30, 2 * LANES * MAX_WIDTH + 300);
+    let lattice = initial_lattice(height, columns, Start::Balanced { phi0: 0.4 }, 3).unwrap();
+    let p = bond_probabilities(Shape::Bagnold, 0.8, height, BondRule::Centred);
+    let rule = Mixture::new(2, &sieve(2, &[]), 0.0).unwrap();
+    for kernel in Kernel::available() {
+        let binary = Automaton::new(lattice.clone(), &p, &[], 0, 9).unwrap();
+        let mixture = Automaton::mixture(lattice.clone(), rule.clone(), &p, &[], 0, 9).unwrap();
+        let (a, b) = (run(binary, kernel, 120), run(mixture, kernel, 120));
+        assert!(
+            a == b,
+            "{}: the mixture rule departs from binary",
+            kernel.name()
+        );
+    }
+}
+
+#[test]
+fn every_kernel_agrees_and_every_column_keeps_its_species() {
+    // four sizes, a weak sieve between the middle two, remixing: all 12 ordered pairs swap
+    let (height, columns, species) = (21, 2 * LANES * MAX_WIDTH + 100, 4);
+    let lattice = scrambled(height, columns, species, 1);
+    let p = bond_probabilities(Shape::Bagnold, 0.7, height, BondRule::Centred);
+    let rule = Mixture::new(species, &sieve(species, &[(1, 2, 0.3)]), 0.1).unwrap();
+    let automaton = Automaton::mixture(lattice.clone(), rule, &p, &[], 0, 5).unwrap();
+    let scalar = run(automaton.clone(), Kernel::Scalar, 80);
+    assert_ne!(scalar.0, lattice, "nothing moved");
+    assert_eq!(column_histograms(&scalar.0), column_histograms(&lattice));
+    for kernel in Kernel::available() {
+        let other = run(automaton.clone(), kernel, 80);
+        assert!(other == scalar, "{} differs from scalar", kernel.name());
+    }
+}
+
+#[test]
+fn records_count_every_plane_of_every_row() {
+    let (height, columns, species) = (9, 200, 3);
+    let p = vec![0.6; height - 1];
+    let rule = Mixture::new(species, &sieve(species, &[]), 0.2).unwrap();
+    let start = scrambled(height, columns, species, 2);
+    let mut automaton = Automaton::mixture(start, rule, &p, &[], 1, 3).unwrap();
+    let tally = automaton.advance(25, &[25]);
+    let lattice = automaton.lattice();
+    assert_eq!(tally.row_counts, lattice.row_counts());
+    // entry p · height + r: sites of row r whose species is at most p
+    let sites = lattice.try_to_species().unwrap();
+    for plane in 0..species - 1 {
+        for row in 0..height {
+            let at_most = sites[row * columns..(row + 1) * columns]
+                .iter()
+                .filter(|&&s| usize::from(s) <= plane)
+                .count() as u64;
+            assert_eq!(tally.row_counts[plane * height + row], at_most);
+        }
+    }
+}
+
+#[test]
+fn without_remixing_a_long_run_ends_sorted_by_size() {
+    let (height, columns, species) = (16, 300, 3);
+    let lattice = scrambled(height, columns, species, 3);
+    let before = column_histograms(&lattice);
+    let rule = Mixture::new(species, &sieve(species, &[(0, 2, 0.5)]), 0.0).unwrap();
+    let p = vec![0.5; height - 1];
+    let mut automaton = Automaton::mixture(lattice, rule, &p, &[], 0, 8).unwrap();
+    while !automaton.is_frozen() && automaton.step() < 20_000 {
+        automaton.advance(500, &[]);
+    }
+    assert!(automaton.is_frozen(), "not frozen after 20000 steps");
+    let lattice = automaton.lattice();
+    let sites = lattice.try_to_species().unwrap();
+    for row in 0..height - 1 {
+        for column in 0..columns {
+            let (down, up) = (
+                sites[row * columns + column],
+                sites[(row + 1) * columns + column],
+            );
+            assert!(
+                down <= up,
+                "column {column}: species {up} above {down} at row {row}"
+            );
+        }
+    }
+    assert_eq!(column_histograms(lattice), before);
+}
+
+#[test]
+fn a_rule_and_a_lattice_must_agree_on_the_species() {
+    let p = vec![0.5; 7];
+    let three = scrambled(8, 10, 3, 4);
+    let rule = Mixture::new(4, &sieve(4, &[]), 0.0).unwrap();
+    let err = Automaton::mixture(three.clone(), rule, &p, &[], 0, 1).unwrap_err();
+    assert!(err.to_string().contains("3 species"), "{err}");
+    let err = Automaton::new(three, &p, &[], 0, 1).unwrap_err();
+    assert!(err.to_string().contains("small and large"), "{err}");
+}
