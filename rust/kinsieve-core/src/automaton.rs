@@ -110,9 +110,7 @@ impl<B: RuleBond> Decisions<B, u64> for WordDecisions<'_> {
     }
     #[inline(always)]
     fn swapped(&mut self, bond: &B, swap: u64) {
-        if let Some(slot) = bond.watch_slot() {
-            self.flux[slot] += u64::from(swap.count_ones());
-        }
+        tally_swaps(self.flux, bond, swap);
     }
 }
 
@@ -130,13 +128,19 @@ impl<B: RuleBond, V: Lanes> Decisions<B, V> for LaneDecisions<'_, V> {
     }
     #[inline(always)]
     fn swapped(&mut self, bond: &B, swap: V) {
-        if let Some(slot) = bond.watch_slot() {
-            let swapped = swap.to_array();
-            self.flux[slot] += swapped
-                .iter()
-                .map(|w| u64::from(w.count_ones()))
-                .sum::<u64>();
-        }
+        tally_swaps(self.flux, bond, swap);
+    }
+}
+
+/// Add the swaps of every lane across `bond` to its slot of `flux`, if it is watched.
+#[inline(always)]
+fn tally_swaps<B: RuleBond, V: Lanes>(flux: &mut [u64], bond: &B, swap: V) {
+    if let Some(slot) = bond.watch_slot() {
+        let swapped = swap.to_array();
+        flux[slot] += swapped
+            .iter()
+            .map(|w| u64::from(w.count_ones()))
+            .sum::<u64>();
     }
 }
 

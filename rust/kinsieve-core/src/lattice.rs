@@ -343,16 +343,7 @@ impl Lattice {
 
     /// Build from row-major `height × columns` bytes; anything but 0 or 1 is an error.
     pub fn from_bytes(height: usize, columns: usize, bytes: &[u8]) -> Result<Lattice> {
-        if bytes.len() != height * columns {
-            return Err(Error::invalid(
-                "init",
-                format!(
-                    "expected {height} × {columns} = {} sites, got {}",
-                    height * columns,
-                    bytes.len()
-                ),
-            ));
-        }
+        check_site_count(height, columns, bytes.len())?;
         let mut lattice = Lattice::new(height, columns)?;
         // Packing ORs every 8 sites together on the way, so one pass both converts and tells
         // whether any site is above 1; only a bad lattice is searched for the culprit.
@@ -386,17 +377,8 @@ impl Lattice {
         species: usize,
         sites: &[u8],
     ) -> Result<Lattice> {
+        check_site_count(height, columns, sites.len())?;
         let mut lattice = Lattice::with_species(height, columns, species)?;
-        if sites.len() != height * columns {
-            return Err(Error::invalid(
-                "init",
-                format!(
-                    "expected {height} × {columns} = {} sites, got {}",
-                    height * columns,
-                    sites.len()
-                ),
-            ));
-        }
         if let Some(i) = sites.iter().position(|&s| usize::from(s) >= species) {
             return Err(Error::invalid(
                 "init",
@@ -425,6 +407,20 @@ impl Lattice {
         }
         Ok(lattice)
     }
+}
+
+/// Refuse row-major sites that are not `height × columns` many.
+fn check_site_count(height: usize, columns: usize, sites: usize) -> Result<()> {
+    if sites != height * columns {
+        return Err(Error::invalid(
+            "init",
+            format!(
+                "expected {height} × {columns} = {} sites, got {sites}",
+                height * columns
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Up to 64 sites (each 0 or 1) as the bits of a word, site j at bit j; the raw bytes are

@@ -113,8 +113,14 @@ pub struct ActiveBond {
 impl ActiveBond {
     /// Slot of this bond among the watched bonds, if it is watched.
     pub fn watch_slot(&self) -> Option<usize> {
-        (self.watch != UNWATCHED).then_some(self.watch as usize)
+        slot(self.watch)
     }
+}
+
+/// A stored watch slot as an option.
+#[inline(always)]
+fn slot(watch: u32) -> Option<usize> {
+    (watch != UNWATCHED).then_some(watch as usize)
 }
 
 impl RuleBond for ActiveBond {
@@ -208,7 +214,7 @@ impl RuleBond for MixtureBond {
     }
     #[inline(always)]
     fn watch_slot(&self) -> Option<usize> {
-        (self.watch != UNWATCHED).then_some(self.watch as usize)
+        slot(self.watch)
     }
 }
 
