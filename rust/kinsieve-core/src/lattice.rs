@@ -486,6 +486,28 @@ pub fn add_row_counts(words: &[u64], width: usize, planes: usize, counts: &mut [
     }
 }
 
+/// Species counts per row from plane counts: `plane_counts` is `records × planes × height` (as
+/// [`Lattice::row_counts`] and the automaton's records give them, `columns` sites per row);
+/// the result is `records × species × height`, species 0 (smallest) first. Species `s` is the
+/// difference of planes `s` and `s − 1`, the largest what plane `planes − 1` leaves.
+pub fn species_row_counts(
+    plane_counts: &[u64],
+    planes: usize,
+    height: usize,
+    columns: u64,
+) -> Vec<u64> {
+    let mut out = Vec::with_capacity(plane_counts.len() / planes * (planes + 1));
+    for record in plane_counts.chunks_exact(planes * height) {
+        let plane = |p: usize| &record[p * height..(p + 1) * height];
+        out.extend_from_slice(plane(0));
+        for p in 1..planes {
+            out.extend(plane(p).iter().zip(plane(p - 1)).map(|(a, b)| a - b));
+        }
+        out.extend(plane(planes - 1).iter().map(|a| columns - a));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -584,6 +606,13 @@ mod tests {
         // every row holds each species three times: 3 at most species 0, 6 at most species 1
         assert_eq!(counts, [vec![3; 4], vec![6; 4]].concat());
         assert_eq!(lattice.count_small(), 12);
+        let twice = [counts.clone(), counts].concat();
+        assert_eq!(species_row_counts(&twice, 2, 4, 9), vec![3; 24]);
+        // two species: small, then large
+        let binary = Lattice::from_fn(3, 5, |r, c| c < r).unwrap();
+        let small = binary.row_counts();
+        assert_eq!(small, [0, 1, 2]);
+        assert_eq!(species_row_counts(&small, 1, 3, 5), [0, 1, 2, 5, 4, 3]);
     }
 
     #[test]
