@@ -19,6 +19,7 @@ pub mod observe;
 pub mod profile;
 pub mod resume;
 pub mod rng;
+pub mod rule;
 pub mod run;
 pub mod simd;
 pub mod simulate;
