@@ -20,11 +20,15 @@ __all__ = [
     "check_shape",
     "closure_names",
     "initial_lattice",
+    "mixture_flux",
+    "mixture_scheme",
+    "remix_diffusivity",
     "scheme_names",
     "seed_run_length",
     "shape_names",
     "shape_values",
     "simulate",
+    "solve_mixture",
     "tasep_current",
     "tasep_current_curvature",
     "tasep_current_slope",
@@ -129,6 +133,7 @@ class ContinuumSolver:
         k: float,
         length: float = 1.0,
         cfl: float | None = None,
+        diffusion: float = 0.0,
     ) -> ContinuumSolver: ...
     def advance_to(self, tau: float) -> None:
         """Advance to exactly ``tau``; Ctrl-C is noticed every few million cell updates."""
@@ -156,6 +161,9 @@ class ContinuumSolver:
     def length(self) -> float: ...
     @property
     def cfl(self) -> float: ...
+    @property
+    def diffusion(self) -> float:
+        """The remixing diffusion coefficient D (0 without)."""
     def snapshot(self) -> ContinuumState:
         """A copy of the changing state, for ``restore``."""
     def restore(self, state: ContinuumState) -> None:
@@ -171,6 +179,35 @@ def scheme_names() -> list[str]:
 
 def closure_names() -> list[str]:
     """Names of the flux closures."""
+
+def solve_mixture(
+    f: npt.NDArray[np.float64],
+    start: npt.NDArray[np.float64],
+    sieve_entries: npt.NDArray[np.float64],
+    tau: npt.NDArray[np.float64],
+    *,
+    scheme: str,
+    closure: str,
+    k: float,
+    cfl: float | None = None,
+    diffusion: float = 0.0,
+) -> npt.NDArray[np.float64]:
+    """The fractions ``(len(tau), S, cells)`` of a mixture started at ``start`` (S × cells)."""
+
+def mixture_flux(
+    fractions: npt.NDArray[np.float64],
+    sieve_entries: npt.NDArray[np.float64],
+    *,
+    closure: str,
+    k: float,
+) -> npt.NDArray[np.float64]:
+    """The constant-profile mixture flux of every species at the states ``(S, points)``."""
+
+def mixture_scheme(sieve_entries: npt.NDArray[np.float64], scheme: str | None = None) -> str:
+    """The scheme a mixture is solved with: ``scheme`` checked, or the sieve's default."""
+
+def remix_diffusivity(height: int, *, k: float, remix: float) -> float:
+    """The remixing diffusion coefficient D = q/(kN) in ζ, τ units."""
 
 def tasep_current(
     rho: npt.NDArray[np.float64], p: npt.NDArray[np.float64]

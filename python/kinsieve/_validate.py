@@ -139,3 +139,28 @@ def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
     if not valid:
         raise ValueError("init array must hold only 0 (large) and 1 (small)")
     return np.ascontiguousarray(array, dtype=np.uint8)
+
+
+def fractions(value: object, species: int) -> np.ndarray:
+    """Fractions of ``species`` sizes: each in [0, 1], summing to 1 within 1e-12."""
+    x = finite_array("fractions", value, ndim=1)
+    if x.shape != (species,):
+        raise ValueError(f"fractions must hold {species} values, got {x.shape[0]}")
+    if np.any((x < 0.0) | (x > 1.0)):
+        raise ValueError(f"fractions must lie in [0, 1], got {x.tolist()}")
+    if abs(x.sum() - 1.0) > 1e-12:
+        raise ValueError(f"fractions must sum to 1 (to 1e-12), got sum {x.sum():.17g}")
+    return x
+
+
+def sieve(value: object, species: int) -> np.ndarray:
+    """The S × S sieve (None: all ones); the entries [u, l], u < l, must lie in [0, 1]."""
+    if value is None:
+        return np.ones((species, species))
+    s = finite_array("sieve", value, ndim=2)
+    if s.shape != (species, species):
+        raise ValueError(f"sieve must be {species} × {species}, got shape {s.shape}")
+    used = s[np.triu_indices(species, 1)]
+    if np.any((used < 0.0) | (used > 1.0)):
+        raise ValueError("sieve entries [u, l] with u < l must lie in [0, 1]")
+    return s

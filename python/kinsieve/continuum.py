@@ -132,21 +132,132 @@ class Solution:
         return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 
+@dataclass(frozen=True, eq=False)
+class MixtureSolution:
+    """A continuum solution of a mixture of S ≥ 2 sizes, or of a binary column with remixing.
+
+    Attributes
+    ----------
+    fractions : (len(tau), S, cells) float64
+        Cell averages of every species' fraction, smallest species first; each cell's
+        fractions sum to 1 (to round-off). Row 0 of each record is the bottom cell.
+    tau : (len(tau),) float64
+        Output times, exactly as requested.
+    zeta, edges, weights, frequencies
+        As in :class:`Solution` (no velocity: equal cells in ζ).
+    sieve : (S, S) float64
+        The sieve used (entries [u, l], u < l).
+    profile : str
+        Profile label.
+    k : float
+        Frequency scale.
+    cells : int
+        Number of cells.
+    scheme, closure, init : str
+        Scheme, closure and kind of start (``"uniform"`` or ``"array"``). With a sieve other
+        than all ones the first-order scheme is the local Lax–Friedrichs one.
+    remix : float
+        q of the rule (0 without remixing).
+    height : int or None
+        N, which sets the diffusion (None without remixing).
+    diffusion : float
+        D = q/(kN) in ζ, τ units (:func:`kinsieve.exact.remix_diffusivity`); 0 without.
+    peclet : float or None
+        Pe = max(s)·max(g)/D (:func:`kinsieve.exact.peclet` with the largest sieve entry
+        and the largest g = f/k); None without remixing.
+    elapsed : float
+        Wall time of the solve in seconds.
+    """
+
+    fractions: np.ndarray
+    tau: np.ndarray
+    zeta: np.ndarray
+    edges: np.ndarray
+    weights: np.ndarray
+    frequencies: np.ndarray
+    sieve: np.ndarray
+    profile: str
+    k: float
+    cells: int
+    scheme: str
+    closure: str
+    init: str
+    remix: float
+    height: int | None
+    diffusion: float
+    peclet: float | None
+    elapsed: float
+
+    def __repr__(self) -> str:
+        return summary(
+            self,
+            ("profile", "closure", "scheme", "cells", "k", "remix", "height", "peclet", "init"),
+        )
+
+    @property
+    def species(self) -> int:
+        """Number of species S."""
+        return int(self.fractions.shape[1])
+
+    @property
+    def phi(self) -> np.ndarray:
+        """(len(tau), cells) fraction of the smallest species (φ of a binary column)."""
+        return self.fractions[:, 0]
+
+    @property
+    def mass(self) -> np.ndarray:
+        """(len(tau), S) ∫ x_i dζ of every species at each time."""
+        return self.fractions @ self.weights
+
+    def plot(self, species: int = 0, ax: Axes | None = None, **kwargs: Any) -> Axes:
+        """One species' fraction over (τ, ζ) cell by cell.
+
+        Parameters
+        ----------
+        species
+            Which species (0 = smallest).
+        ax
+            Axes to draw on; a new figure when None.
+        **kwargs
+            Passed to :func:`kinsieve.plotting.phi_map`.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
+        species = _validate.integer("species", species, minimum=0, maximum=self.species - 1)
+        kwargs.setdefault("title", f"continuum mixture: species {species}, {self.closure}")
+        return plotting.phi_map(self.tau, self.zeta, self.fractions[:, species], ax=ax, **kwargs)
+
+
 def solve(
     phi0: float = 0.5,
     profile: Profile | None = None,
     k: float = 0.5,
     cells: int = 400,
     tau: np.ndarray | float | None = None,
-    scheme: str = "weno5",
+    scheme: str | None = None,
     closure: str = "mean_field",
     velocity: Velocity | None = None,
     init: str | np.ndarray = "uniform",
     *,
     cfl: float | None = None,
     height: int | None = None,
-) -> Solution:
+    fractions: np.ndarray | tuple[float, ...] | None = None,
+    sieve: np.ndarray | None = None,
+    remix: float = 0.0,
+) -> Solution | MixtureSolution:
     """Solve the continuum segregation equation through its shocks.
+
+    With ``fractions`` (a mixture of S ≥ 2 sizes) or ``remix > 0`` it solves Gray & Ancey's
+    multi-component equation ``∂_τ x_i = ∂_ζ (g F_i(x) + D ∂_ζ x_i)`` with the flux of the
+    automaton's rule (:func:`kinsieve.exact.mixture_flux`) and the remixing diffusion
+    D = q/(kN) (:func:`kinsieve.exact.remix_diffusivity`), and returns a
+    :class:`MixtureSolution`. With the sieve all ones the partial sums x_0 + … + x_i are
+    each solved as a binary column (so the smallest species is, bit for bit, the binary
+    solution from ``phi0 = x_0``); with another sieve a first-order local Lax–Friedrichs
+    scheme on the fractions (``scheme="godunov"``) keeps every fraction ≥ 0 and each cell's
+    sum at 1. Every species is conserved to round-off.
 
     Parameters
     ----------
@@ -167,7 +278,9 @@ def solve(
         [0, 3].
     scheme
         ``"godunov"`` (first order), ``"muscl"`` (MC-limited, SSP-RK2) or ``"weno5"``
-        (WENO-Z, SSP-RK3). All are bound-preserving and conservative to round-off.
+        (WENO-Z, SSP-RK3). All are bound-preserving and conservative to round-off. None:
+        ``"weno5"``, or for a mixture the core's choice (``"weno5"`` for two species,
+        ``"muscl"`` for more, ``"godunov"`` with a sieve other than all ones).
     closure
         ``"mean_field"`` (g φ(1-φ)) or ``"automaton"`` (J(φ; f)/k, the automaton's own flux).
     velocity
@@ -199,8 +312,47 @@ def solve(
         (``MAX_CELL_UPDATES`` = 2^34, cells × stages × time steps) when the column does not
         settle first: a settled column (unchanged to the last bit over a full step) returns
         its final state at any later time without stepping. ``height`` below 2, or given
-        with another closure or with a velocity.
+        with another closure or with a velocity (without remixing).
+        ``remix > 0`` without ``height``; a mixture or remixing with a velocity; a sieve
+        whose ternary equation is not hyperbolic; ``closure="automaton"`` with a sieve other
+        than all ones or with remixing.
+
+    Other Parameters
+    ----------------
+    fractions
+        ``(x_0, …, x_{S-1})``, S ≥ 2 species ordered from the smallest, each in [0, 1] and
+        summing to 1 (to 1e-12): a mixture, uniform at τ = 0 (or ``init`` an ``(S, cells)``
+        array). Replaces ``phi0``.
+    sieve
+        ``(S, S)`` array; entry [u, l], u < l, in [0, 1] scales the swap of the smaller u
+        above the larger l (other entries ignored, finite). None: all ones. Needs
+        ``fractions``. Any sieve but all ones needs ``scheme="godunov"`` (first order), and
+        for three species one that keeps the equation hyperbolic (it is whenever
+        s02 ≥ max(s01, s12)); for four or more, every entry equal.
+    remix
+        q in [0, 1] of the rule: adds the diffusion D = q/(kN), N = ``height`` (required),
+        with the mean-field closure and no velocity; the result states the Péclet number.
+        A binary column with remixing (``phi0``, no ``fractions``) is the mixture of two.
     """
+    remix = _validate.fraction("remix", remix)
+    if fractions is not None or remix > 0.0 or sieve is not None:
+        return _mixture(
+            fractions,
+            sieve,
+            remix,
+            phi0,
+            profile,
+            k,
+            cells,
+            tau,
+            scheme,
+            closure,
+            init,
+            cfl,
+            height,
+            velocity,
+        )
+    scheme = "weno5" if scheme is None else scheme
     if height is not None:
         return _finite_depth(
             phi0, profile, k, cells, tau, scheme, closure, velocity, init, cfl, height
@@ -515,6 +667,118 @@ def _solver_from_checkpoint(data: bytes) -> Solver:
     solver = Solver.__new__(Solver)
     solver._attach(core, spec)
     return solver
+
+
+def _mixture(
+    fractions: object,
+    sieve: object,
+    remix: float,
+    phi0: float,
+    profile: Profile | None,
+    k: float,
+    cells: int,
+    tau: np.ndarray | float | None,
+    scheme: str | None,
+    closure: str,
+    init: str | np.ndarray,
+    cfl: float | None,
+    height: int | None,
+    velocity: Velocity | None,
+) -> MixtureSolution:
+    """Solve a mixture (or a binary column with remixing) in the core."""
+
+    if velocity is not None:
+        raise ValueError("velocity: mixtures and remixing are solved without a velocity (f = k g)")
+    cells = _validate.integer("cells", cells, minimum=1)
+    k = _validate.real("k", k)
+    if scheme is not None:
+        _validate.choice("scheme", scheme, SCHEMES)
+    _validate.choice("closure", closure, CLOSURES)
+    if fractions is None:
+        if sieve is not None:
+            raise ValueError("sieve needs fractions=(x_0, …): give the mixture it acts on")
+        phi0 = _validate.fraction("phi0", phi0)
+        fractions = (phi0, 1.0 - phi0)
+    x = _validate.fractions(fractions, np.size(fractions))
+    s = _validate.sieve(sieve, x.size)
+    scheme = _core.mixture_scheme(np.ascontiguousarray(s), scheme)
+    label = describe("simple" if profile is None else profile)
+    f = _interface_frequencies("simple" if profile is None else profile, k, cells)
+    diffusion, peclet = _remixing(remix, height, k, f, s)
+    start, init_label = _mixture_start(init, x, cells)
+    times = _output_times(tau, profile)
+    began = time.perf_counter()
+    fractions_out = _core.solve_mixture(
+        np.ascontiguousarray(f),
+        start,
+        np.ascontiguousarray(s),
+        np.ascontiguousarray(times),
+        scheme=scheme,
+        closure=closure,
+        k=k,
+        cfl=None if cfl is None else _validate.real("cfl", cfl),
+        diffusion=diffusion,
+    )
+    elapsed = time.perf_counter() - began
+    edges = np.linspace(0.0, 1.0, cells + 1)
+    return MixtureSolution(
+        fractions=readonly(fractions_out),
+        tau=readonly(times),
+        zeta=readonly(0.5 * (edges[:-1] + edges[1:])),
+        edges=readonly(edges),
+        weights=readonly(np.diff(edges)),
+        frequencies=readonly(f),
+        sieve=readonly(s),
+        profile=label,
+        k=k,
+        cells=cells,
+        scheme=scheme,
+        closure=closure,
+        init=init_label,
+        remix=remix,
+        height=None if diffusion == 0.0 else height,
+        diffusion=diffusion,
+        peclet=peclet,
+        elapsed=elapsed,
+    )
+
+
+def _remixing(
+    remix: float, height: int | None, k: float, f: np.ndarray, s: np.ndarray
+) -> tuple[float, float | None]:
+    """The diffusion D and the Péclet number (0 and None without remixing)."""
+    from . import exact_mixture
+
+    if remix == 0.0:
+        if height is not None:
+            raise ValueError(
+                "height sets the remixing diffusion of a mixture; give remix > 0 or drop height"
+            )
+        return 0.0, None
+    if height is None:
+        raise ValueError("remix needs height=N: the remixing diffusion is D = q/(kN)")
+    height = _validate.size("height", height, minimum=2)
+    diffusion = exact_mixture.remix_diffusivity(height, k=k, remix=remix)
+    largest_sieve = float(np.max(s[np.triu_indices(s.shape[0], 1)]))
+    largest_g = float(np.max(f, initial=0.0)) / k
+    if largest_sieve * largest_g == 0.0:
+        return diffusion, 0.0
+    pe = exact_mixture.peclet(height, k=k, remix=remix, sieve=largest_sieve, scale=largest_g)
+    return diffusion, pe
+
+
+def _mixture_start(init: object, x: np.ndarray, cells: int) -> tuple[np.ndarray, str]:
+    """The ``(S, cells)`` start: uniform, or an array (its sums are checked in the core)."""
+    if isinstance(init, str):
+        _validate.choice("init", init, ("uniform",))
+        return np.ascontiguousarray(np.repeat(x[:, None], cells, axis=1)), "uniform"
+    start = _validate.finite_array("init", init, ndim=2).astype(np.float64)
+    if start.shape != (x.size, cells):
+        raise ValueError(
+            f"init: a mixture's start array must have shape (species, cells) = "
+            f"({x.size}, {cells}), got {start.shape}"
+        )
+    return np.ascontiguousarray(start), "array"
 
 
 def _finite_depth(

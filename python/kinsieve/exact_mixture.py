@@ -217,7 +217,7 @@ def remix_diffusivity(height: int, *, k: float, remix: float) -> float:
     height = _validate.size("height", height, minimum=2)
     k = exact._k(k)
     q = _positive_remix(remix)
-    return q / (k * height)
+    return _core.remix_diffusivity(height, k=k, remix=q)
 
 
 def peclet(height: int, *, k: float, remix: float, sieve: float = 1.0, scale: float = 1.0) -> float:
@@ -257,7 +257,11 @@ def _remix_rates(
     """f_h·s on every bond and q, checked: f_h·s + q is a probability on every bond."""
     k = exact._k(k)
     q = _validate.fraction("remix", remix)
-    s = float(_sieve(sieve, 2)[0, 1]) if np.ndim(sieve) == 2 else _validate.fraction("sieve", sieve)
+    s = (
+        float(_validate.sieve(sieve, 2)[0, 1])
+        if np.ndim(sieve) == 2
+        else _validate.fraction("sieve", sieve)
+    )
     segregation = profiles.bond_probabilities(profile, k, height, seed_compat=False) * s
     over = np.flatnonzero(segregation + q > 1.0)
     if over.size:
@@ -580,17 +584,12 @@ def mixture_flux(
     x = _validate.finite_array("fractions", fractions)
     if x.ndim == 0 or x.shape[0] < 2:
         raise ValueError(f"fractions must have a first axis of S >= 2 species, got {x.shape}")
-    s = _sieve(sieve, x.shape[0])
-    if _closure(closure, s) == "automaton":
-        return _cumulative_flux(x, closure, exact._k(k))
-    return x * np.tensordot(_coupling(s), x, axes=(1, 0))
-
-
-def _cumulative_flux(x: np.ndarray, closure: str, k: float) -> np.ndarray:
-    """F_i = F(y_i) - F(y_{i-1}) with y_i the partial sums and F the binary flux."""
-    partial = np.clip(np.cumsum(x, axis=0), 0.0, 1.0)
-    binary = exact.flux(partial, closure=closure, k=k)
-    return np.diff(binary, axis=0, prepend=np.zeros((1, *x.shape[1:])))
+    s = _validate.sieve(sieve, x.shape[0])
+    closure = _closure(closure, s)
+    k = exact._k(k) if closure == "automaton" else 0.5  # mean field does not depend on k
+    points = np.ascontiguousarray(x.reshape(x.shape[0], -1))
+    flux = _core.mixture_flux(points, np.ascontiguousarray(s), closure=closure, k=k)
+    return flux.reshape(x.shape)
 
 
 def _closure(closure: str, s: np.ndarray) -> str:
@@ -701,12 +700,12 @@ def ternary_shocks(
     -------
     TernaryShocks
     """
-    x = _fractions(fractions, 3)
-    s = _sieve(sieve, 3)
+    x = _validate.fractions(fractions, 3)
+    s = _validate.sieve(sieve, 3)
     closure = _closure(closure, s)
     if closure == "automaton":
         states = _layers_of_ones(x)
-        flux = _cumulative_flux(states.T, closure, exact._k(k)).T
+        flux = mixture_flux(states.T, s, closure=closure, k=k).T
         speeds = np.array([_jump_speed(states[i : i + 2], flux[i : i + 2]) for i in range(4)])
     else:
         a_state, low_speeds = _base_layer(x, s)
@@ -913,28 +912,3 @@ def _coupling(s: np.ndarray) -> np.ndarray:
 
 def _all_ones(s: np.ndarray) -> bool:
     return bool(np.all(s[np.triu_indices(s.shape[0], 1)] == 1.0))
-
-
-def _fractions(value: object, species: int) -> np.ndarray:
-    """Fractions of ``species`` sizes: each in [0, 1], summing to 1 within 1e-12."""
-    x = _validate.finite_array("fractions", value, ndim=1)
-    if x.shape != (species,):
-        raise ValueError(f"fractions must hold {species} values, got {x.shape[0]}")
-    if np.any((x < 0.0) | (x > 1.0)):
-        raise ValueError(f"fractions must lie in [0, 1], got {x.tolist()}")
-    if abs(x.sum() - 1.0) > 1e-12:
-        raise ValueError(f"fractions must sum to 1 (to 1e-12), got sum {x.sum():.17g}")
-    return x
-
-
-def _sieve(value: object, species: int) -> np.ndarray:
-    """The S × S sieve (None: all ones); the entries [u, l], u < l, must lie in [0, 1]."""
-    if value is None:
-        return np.ones((species, species))
-    s = _validate.finite_array("sieve", value, ndim=2)
-    if s.shape != (species, species):
-        raise ValueError(f"sieve must be {species} × {species}, got shape {s.shape}")
-    used = s[np.triu_indices(species, 1)]
-    if np.any((used < 0.0) | (used > 1.0)):
-        raise ValueError("sieve entries [u, l] with u < l must lie in [0, 1]")
-    return s

@@ -223,6 +223,11 @@ impl<'a> StateReader<'a> {
         Ok(self.u64s()?.into_iter().map(f64::from_bits).collect())
     }
 
+    /// True when every byte has been read (for a field written only when it is set).
+    pub fn is_empty(&self) -> bool {
+        self.rest.is_empty()
+    }
+
     /// Check that nothing is left over (a state of the right kind has no tail).
     pub fn finish(self) -> Result<()> {
         if self.rest.is_empty() {

@@ -1,8 +1,11 @@
 //! `ContinuumSolver`: the core's stateful continuum solver as a Python object; the scheme and
 //! closure names and the exact TASEP current, so Python restates none of them.
 
-use kinsieve_core::continuum::{self, Closure, Config, Scheme, Solver, State};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyReadonlyArray1, PyReadonlyArrayDyn};
+use kinsieve_core::continuum::{self, Closure, Config, Scheme, Sieve, Solver, State};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2,
+    PyReadonlyArrayDyn,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -34,7 +37,8 @@ impl ContinuumState {
 #[pymethods]
 impl ContinuumSolver {
     #[new]
-    #[pyo3(signature = (f, phi0, *, scheme, closure, k, length=1.0, cfl=None))]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (f, phi0, *, scheme, closure, k, length=1.0, cfl=None, diffusion=0.0))]
     fn new(
         f: PyReadonlyArray1<'_, f64>,
         phi0: PyReadonlyArray1<'_, f64>,
@@ -43,16 +47,18 @@ impl ContinuumSolver {
         k: f64,
         length: f64,
         cfl: Option<f64>,
+        diffusion: f64,
     ) -> PyResult<ContinuumSolver> {
-        let config = Config {
-            scheme: Scheme::from_name(scheme).map_err(CoreError)?,
-            closure: Closure::from_name(closure).map_err(CoreError)?,
-            k,
-            length,
-            cfl,
-        };
-        let inner = Solver::new(f.as_slice()?, phi0.as_slice()?, &config).map_err(CoreError)?;
+        let config = config(scheme, closure, k, length, cfl)?;
+        let inner = Solver::new(f.as_slice()?, phi0.as_slice()?, &config)
+            .and_then(|solver| solver.with_diffusion(diffusion))
+            .map_err(CoreError)?;
         Ok(ContinuumSolver { inner })
+    }
+
+    #[getter]
+    fn diffusion(&self) -> f64 {
+        self.inner.diffusion()
     }
 
     /// Advance to exactly `tau`, detached; Ctrl-C is noticed every few million cell updates.
@@ -157,6 +163,96 @@ impl ContinuumSolver {
         let (spec, inner) = Solver::from_checkpoint(data).map_err(CoreError)?;
         Ok((spec, ContinuumSolver { inner }))
     }
+}
+
+/// The core's configuration from the Python names.
+fn config(scheme: &str, closure: &str, k: f64, length: f64, cfl: Option<f64>) -> PyResult<Config> {
+    Ok(Config {
+        scheme: Scheme::from_name(scheme).map_err(CoreError)?,
+        closure: Closure::from_name(closure).map_err(CoreError)?,
+        k,
+        length,
+        cfl,
+    })
+}
+
+/// The core's sieve from an S × S array.
+fn sieve(sieve: &PyReadonlyArray2<'_, f64>) -> PyResult<Sieve> {
+    let s = sieve.as_array();
+    let (rows, columns) = s.dim();
+    if rows != columns {
+        return Err(PyValueError::new_err(format!(
+            "sieve must be a square array, got shape ({rows}, {columns})"
+        )));
+    }
+    let entries: Vec<f64> = s.iter().copied().collect();
+    Ok(Sieve::new(rows, &entries).map_err(CoreError)?)
+}
+
+/// The mixture's fractions at every output time, `(len(tau), S, cells)`, detached.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (f, start, sieve_entries, tau, *, scheme, closure, k, cfl=None, diffusion=0.0))]
+pub fn solve_mixture<'py>(
+    py: Python<'py>,
+    f: PyReadonlyArray1<'py, f64>,
+    start: PyReadonlyArray2<'py, f64>,
+    sieve_entries: PyReadonlyArray2<'py, f64>,
+    tau: PyReadonlyArray1<'py, f64>,
+    scheme: &str,
+    closure: &str,
+    k: f64,
+    cfl: Option<f64>,
+    diffusion: f64,
+) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let config = config(scheme, closure, k, 1.0, cfl)?;
+    let sieve = sieve(&sieve_entries)?;
+    let (f, tau, start) = (f.as_slice()?, tau.as_slice()?, start.as_array());
+    let mut bridge = Bridge::new(None);
+    let result = py.detach(|| {
+        continuum::solve_mixture(f, start, &sieve, tau, &config, diffusion, &mut |_| {
+            bridge.check(0, 0).is_continue()
+        })
+    });
+    Ok(finish(result, bridge.raised.take())?.into_pyarray(py))
+}
+
+/// The scheme a mixture is solved with: `scheme` checked, or the default for the sieve.
+#[pyfunction]
+#[pyo3(signature = (sieve_entries, scheme=None))]
+pub fn mixture_scheme(
+    sieve_entries: PyReadonlyArray2<'_, f64>,
+    scheme: Option<&str>,
+) -> PyResult<&'static str> {
+    let requested = scheme
+        .map(Scheme::from_name)
+        .transpose()
+        .map_err(CoreError)?;
+    let chosen = continuum::mixture_scheme(&sieve(&sieve_entries)?, requested);
+    Ok(chosen.map_err(CoreError)?.name())
+}
+
+/// The mixture flux of the constant profile at the states `fractions`, `(S, points)`.
+#[pyfunction]
+#[pyo3(signature = (fractions, sieve_entries, *, closure, k))]
+pub fn mixture_flux<'py>(
+    py: Python<'py>,
+    fractions: PyReadonlyArray2<'py, f64>,
+    sieve_entries: PyReadonlyArray2<'py, f64>,
+    closure: &str,
+    k: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let closure = Closure::from_name(closure).map_err(CoreError)?;
+    let sieve = sieve(&sieve_entries)?;
+    let flux = continuum::mixture_flux(fractions.as_array(), &sieve, closure, k);
+    Ok(flux.map_err(CoreError)?.into_pyarray(py))
+}
+
+/// The remixing diffusion coefficient `D = q/(kN)`.
+#[pyfunction]
+#[pyo3(signature = (height, *, k, remix))]
+pub fn remix_diffusivity(height: u64, k: f64, remix: f64) -> PyResult<f64> {
+    Ok(continuum::remix_diffusivity(height, k, remix).map_err(CoreError)?)
 }
 
 /// Names of the continuum schemes.

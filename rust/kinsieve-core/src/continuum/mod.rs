@@ -41,11 +41,13 @@
 pub mod bounds;
 pub mod flux;
 pub mod godunov;
+pub mod mixture;
 pub mod muscl;
 mod saved;
 pub mod weno5;
 
 pub use flux::{tasep_current, tasep_current_curvature, tasep_current_slope, Closure, Flux};
+pub use mixture::{mixture_flux, mixture_scheme, remix_diffusivity, solve_mixture, Sieve};
 pub use saved::KIND as CHECKPOINT_KIND;
 
 use crate::error::{Error, Result};
@@ -214,6 +216,8 @@ pub struct Solver {
     h: f64,
     /// Largest stable time step.
     dt_max: f64,
+    /// Diffusion coefficient D of `D ∂ψψ φ` (remixing), 0 without.
+    diffusion: f64,
     phi: Vec<f64>,
     tau: f64,
     steps: u64,
@@ -280,6 +284,7 @@ impl Solver {
             config: *config,
             h,
             dt_max,
+            diffusion: 0.0,
             phi: phi0.to_vec(),
             tau: 0.0,
             steps: 0,
@@ -287,6 +292,33 @@ impl Solver {
             search_steps_left: None,
             work: Work::new(n),
         })
+    }
+
+    /// The same solver with a diffusion `D ∂ψψ φ` added (remixing: D from
+    /// [`remix_diffusivity`]), `diffusion` finite and ≥ 0; 0 leaves it unchanged, bit for bit.
+    ///
+    /// The diffusive flux `D (φ_{j+1} - φ_j)/h` is added to the first-order and the high-order
+    /// interface fluxes alike, so the limiter still blends two conservative fluxes, and the
+    /// time step shrinks to `cfl h / (max|F'| + 2D/h)`: the first-order update with diffusion
+    /// is then monotone (every cell's own coefficient `1 - λ max|F'| - 2λD/h` stays ≥ 0), which
+    /// is what the bound-preserving limiter needs.
+    pub fn with_diffusion(mut self, diffusion: f64) -> Result<Solver> {
+        if !(diffusion.is_finite() && diffusion >= 0.0) {
+            return Err(Error::invalid(
+                "remix",
+                format!("the diffusion coefficient is {diffusion}; it must be finite and >= 0"),
+            ));
+        }
+        if diffusion > 0.0 {
+            self.diffusion = diffusion;
+            self.dt_max = self.cfl() * self.h / (self.flux.max_speed() + 2.0 * diffusion / self.h);
+        }
+        Ok(self)
+    }
+
+    /// The diffusion coefficient D (0 without remixing).
+    pub fn diffusion(&self) -> f64 {
+        self.diffusion
     }
 
     /// Current cell averages.
@@ -582,27 +614,33 @@ impl Solver {
     fn step(&mut self, dt: f64) -> bool {
         let lambda = dt / self.h;
         let (flux, scheme) = (&self.flux, self.config.scheme);
+        let stage = Stage {
+            flux,
+            scheme,
+            lambda,
+            diffusion_over_h: self.diffusion / self.h,
+        };
         let w = &mut self.work;
         let mut s1 = std::mem::take(&mut w.stage1);
         let mut s2 = std::mem::take(&mut w.stage2);
         let changed = match scheme {
             Scheme::Godunov => {
-                euler(flux, scheme, lambda, &self.phi, &mut s1, w);
+                euler(&stage, &self.phi, &mut s1, w);
                 std::mem::swap(&mut self.phi, &mut s1);
                 differs(&self.phi, &s1)
             }
             Scheme::Muscl => {
-                euler(flux, scheme, lambda, &self.phi, &mut s1, w);
-                euler(flux, scheme, lambda, &s1, &mut s2, w);
+                euler(&stage, &self.phi, &mut s1, w);
+                euler(&stage, &s1, &mut s2, w);
                 blend(&mut self.phi, &s2, 0.5)
             }
             Scheme::Weno5 => {
-                euler(flux, scheme, lambda, &self.phi, &mut s1, w);
-                euler(flux, scheme, lambda, &s1, &mut s2, w);
+                euler(&stage, &self.phi, &mut s1, w);
+                euler(&stage, &s1, &mut s2, w);
                 for (b, &p) in s2.iter_mut().zip(&self.phi) {
                     *b = settle(p + 0.25 * (*b - p));
                 }
-                euler(flux, scheme, lambda, &s2, &mut s1, w);
+                euler(&stage, &s2, &mut s1, w);
                 blend(&mut self.phi, &s1, 2.0 / 3.0)
             }
         };
@@ -630,9 +668,21 @@ fn differs(a: &[f64], b: &[f64]) -> bool {
         .fold(false, |any, (x, y)| any | (x.to_bits() != y.to_bits()))
 }
 
+/// What one forward-Euler stage needs besides the state.
+struct Stage<'a> {
+    flux: &'a Flux,
+    scheme: Scheme,
+    /// Δτ / h.
+    lambda: f64,
+    /// D / h: the diffusive flux is `D/h (φ_{j+1} - φ_j)` (0 without remixing).
+    diffusion_over_h: f64,
+}
+
 /// One forward-Euler stage `dst = src + λ (D_{j+½} - D_{j-½})` with limited fluxes.
-fn euler(flux: &Flux, scheme: Scheme, lambda: f64, src: &[f64], dst: &mut [f64], w: &mut Work) {
+fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) {
+    let (flux, scheme, lambda) = (stage.flux, stage.scheme, stage.lambda);
     godunov::fluxes(flux, src, &mut w.low);
+    add_diffusion(src, stage.diffusion_over_h, &mut w.low);
     let limited = match scheme {
         Scheme::Godunov => &w.low,
         Scheme::Muscl | Scheme::Weno5 => {
@@ -642,6 +692,7 @@ fn euler(flux: &Flux, scheme: Scheme, lambda: f64, src: &[f64], dst: &mut [f64],
                 weno5::reconstruct(src, &mut w.bottom, &mut w.top);
             }
             godunov::fluxes_from_faces(flux, &w.bottom, &w.top, &mut w.high);
+            add_diffusion(src, stage.diffusion_over_h, &mut w.high);
             bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
             &w.high
         }
@@ -655,6 +706,18 @@ fn euler(flux: &Flux, scheme: Scheme, lambda: f64, src: &[f64], dst: &mut [f64],
     }
     for (j, d) in dst.iter_mut().enumerate() {
         *d = settle(src[j] + (q[j + 1] - q[j]));
+    }
+}
+
+/// Add the downward diffusive flux `D/h (φ_{j+1} - φ_j)` to every interior interface of
+/// `fluxes` (layout of [`godunov::fluxes`]); nothing at all when `diffusion_over_h` is 0, so
+/// runs without remixing are unchanged bit for bit.
+fn add_diffusion(src: &[f64], diffusion_over_h: f64, fluxes: &mut [f64]) {
+    if diffusion_over_h == 0.0 {
+        return;
+    }
+    for i in 1..src.len() {
+        fluxes[i] += diffusion_over_h * (src[i] - src[i - 1]);
     }
 }
 

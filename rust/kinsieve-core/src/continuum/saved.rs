@@ -5,7 +5,8 @@
 //! The state encoding of kind [`KIND`] (in the order written, see [`StateWriter`]):
 //! scheme name, closure name (length-prefixed UTF-8), k, length, the CFL number (a `u64` flag,
 //! 1 when given, then the value or 0), the interface frequencies f, the cell averages φ, τ, the
-//! steps taken and the steady flag (0 or 1). (A steady-state search belongs to one request,
+//! steps taken and the steady flag (0 or 1), then, only for a solver with remixing, its
+//! diffusion coefficient. (A steady-state search belongs to one request,
 //! so there is none to save between requests.)
 //! The inputs are checked again on reading, as [`Solver::new`] checks them, so a file that
 //! passes the checksum but holds impossible values is refused too.
@@ -31,6 +32,10 @@ impl Solver {
         out.put_f64(self.tau);
         out.put_u64(self.steps);
         out.put_u64(u64::from(self.steady));
+        // Written only with remixing, so that files without it keep their layout.
+        if self.diffusion > 0.0 {
+            out.put_f64(self.diffusion);
+        }
         Checkpoint {
             kind: KIND.into(),
             spec: spec.into(),
@@ -58,6 +63,13 @@ impl Solver {
         solver.tau = state.f64()?;
         solver.steps = state.u64()?;
         solver.steady = flag(&mut state)?;
+        if !state.is_empty() {
+            let diffusion = state.f64()?;
+            if diffusion.is_nan() || diffusion <= 0.0 {
+                return Err(bad(format!("the saved diffusion {diffusion} is not > 0")));
+            }
+            solver = solver.with_diffusion(diffusion).map_err(invalid)?;
+        }
         state.finish()?;
         if !(solver.tau.is_finite() && solver.tau >= 0.0) {
             return Err(bad(format!(
