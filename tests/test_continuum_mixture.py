@@ -113,6 +113,23 @@ def test_remixing_steady_state_approaches_the_exact_stationary_state():
     assert max(worst) - min(worst) < 0.005
 
 
+def test_at_fixed_peclet_every_row_of_the_exact_state_approaches_the_continuum():
+    k, phi0, pe, per_row = 0.05, 0.4, 10.0, 4
+    l1, worst = [], []
+    for height in (20, 40):
+        q = k * height / pe
+        sol = continuum.solve(phi0, k=k, cells=per_row * height, tau=4.0, remix=q, height=height)
+        assert sol.peclet == pytest.approx(pe)
+        rows = sol.phi[-1].reshape(height, per_row).mean(axis=1)
+        gap = np.abs(rows - exact.remix_stationary(height, phi0=phi0, k=k, remix=q))
+        l1.append(float(gap.mean()))
+        worst.append(float(gap.max()))
+    # Measured at N = 10, 20, 40 (80, 160): max 0.040, 0.026, 0.015 (0.0080, 0.0041),
+    # L1 0.024, 0.0155, 0.0087 (0.0046, 0.0024): both fall like 1/N once Pe/N is small.
+    assert np.all(np.array(worst[:-1]) / np.array(worst[1:]) > 1.6), worst
+    assert np.all(np.array(l1[:-1]) / np.array(l1[1:]) > 1.6), l1
+
+
 @pytest.mark.parametrize(("scheme", "closure"), [("muscl", "mean_field"), ("godunov", "automaton")])
 def test_smallest_species_is_the_binary_solution_bit_for_bit(scheme, closure):
     fractions = (0.25, 0.25, 0.5)

@@ -281,15 +281,7 @@ pub fn mixture_flux(
     k: f64,
 ) -> Result<Array2<f64>> {
     let (species, points) = fractions.dim();
-    if species != sieve.species() {
-        return Err(Error::invalid(
-            "sieve",
-            format!(
-                "the sieve is for {} species, the fractions hold {species}",
-                sieve.species()
-            ),
-        ));
-    }
+    check_species(species, sieve)?;
     if !(k.is_finite() && k > 0.0 && k <= 1.0) {
         return Err(Error::invalid(
             "k",
@@ -325,6 +317,20 @@ fn partial_sum_current(x: &[f64], k: f64, out: &mut [f64]) {
         *o = current - below;
         below = current;
     }
+}
+
+/// The fractions and the sieve must be of one number of species.
+fn check_species(species: usize, sieve: &Sieve) -> Result<()> {
+    if species == sieve.species() {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        "sieve",
+        format!(
+            "the sieve is for {} species, the fractions hold {species}",
+            sieve.species()
+        ),
+    ))
 }
 
 /// The automaton's current is exact for the mixture only with the sieve all ones.
@@ -411,15 +417,7 @@ pub fn solve_mixture(
 /// Every value in [0, 1] and every cell's fractions summing to 1 (to [`SUM_TOLERANCE`]).
 fn check_start(start: ArrayView2<'_, f64>, sieve: &Sieve) -> Result<()> {
     let (species, cells) = start.dim();
-    if species != sieve.species() {
-        return Err(Error::invalid(
-            "sieve",
-            format!(
-                "the sieve is for {} species, the fractions hold {species}",
-                sieve.species()
-            ),
-        ));
-    }
+    check_species(species, sieve)?;
     if cells == 0 {
         return Err(Error::invalid("cells", "the grid needs at least one cell"));
     }
@@ -639,6 +637,43 @@ mod tests {
         assert!(err.to_string().contains("not hyperbolic"), "{err}");
         let good = [0.0, 0.5, 0.9, 0.0, 0.0, 0.7, 0.0, 0.0, 0.0];
         assert!(Sieve::new(3, &good).unwrap().check_hyperbolic().is_ok());
+    }
+
+    #[test]
+    fn a_checkpoint_keeps_the_diffusion_and_continues_bit_for_bit() {
+        let f = vec![0.5; 39];
+        let phi: Vec<f64> = (0..40).map(|j| if j < 20 { 0.2 } else { 0.7 }).collect();
+        let config = Config::default();
+        let d = remix_diffusivity(30, 0.5, 0.2).unwrap();
+        let mut solver = Solver::new(&f, &phi, &config)
+            .unwrap()
+            .with_diffusion(d)
+            .unwrap();
+        solver.advance_to(0.3).unwrap();
+        let (_, mut loaded) =
+            Solver::from_checkpoint(&solver.to_checkpoint("").to_bytes()).unwrap();
+        assert_eq!(loaded.diffusion(), d);
+        solver.advance_to(0.9).unwrap();
+        loaded.advance_to(0.9).unwrap();
+        assert_eq!(solver.phi(), loaded.phi());
+        assert!((solver.mass() - 0.45 * 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn diffusion_alone_flattens_a_step_conservatively() {
+        let phi: Vec<f64> = (0..50).map(|j| if j < 25 { 1.0 } else { 0.0 }).collect();
+        let mut solver = Solver::new(&[0.0; 49], &phi, &Config::default())
+            .unwrap()
+            .with_diffusion(0.05)
+            .unwrap();
+        // The slowest mode decays as exp(-D π² τ): 2.7e-9 of its start at τ = 40.
+        solver.advance_to(40.0).unwrap();
+        assert!(solver.phi().iter().all(|&v| (v - 0.5).abs() < 1e-8));
+        assert!((solver.mass() - 0.5).abs() < 1e-14);
+        assert!(Solver::new(&[0.5], &[0.5, 0.5], &Config::default())
+            .unwrap()
+            .with_diffusion(f64::NAN)
+            .is_err());
     }
 
     #[test]
