@@ -210,6 +210,8 @@ def remix_diffusivity(height: int, *, k: float, remix: float) -> float:
     remix
         q in (0, 1].
 
+    The core computes it, and :func:`kinsieve.continuum.solve` diffuses with the same value.
+
     Returns
     -------
     float
@@ -575,6 +577,9 @@ def mixture_flux(
     closure, k
         ``"mean_field"`` or ``"automaton"`` (sieve all ones), and the frequency scale, as
         in :func:`kinsieve.exact.flux`.
+
+    The core evaluates it (the continuum solver of :func:`kinsieve.continuum.solve` uses the
+    same function).
 
     Returns
     -------
