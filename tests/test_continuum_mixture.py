@@ -53,16 +53,17 @@ def test_every_species_is_conserved_and_bounded(fractions, sieve, scheme, remix)
 
 
 @pytest.mark.parametrize(
-    ("sieve", "scheme", "closure", "largest"),
+    ("sieve", "scheme", "closure", "tau", "largest"),
     [
-        (None, "muscl", "mean_field", 0.0015),
-        (None, "godunov", "automaton", 0.0022),
-        (UNEVEN, "godunov", "mean_field", 0.014),
+        (None, "muscl", "mean_field", 0.4, 0.0015),
+        (None, "muscl", "mean_field", 1.0, 0.0007),
+        (None, "godunov", "automaton", 0.4, 0.0022),
+        (UNEVEN, "godunov", "mean_field", None, 0.014),
     ],
 )
-def test_ternary_shocks_converge_at_first_order(sieve, scheme, closure, largest):
-    shocks = exact.ternary_shocks(TERNARY, sieve=sieve, closure=closure)
-    tau = 0.4 if sieve is None else 0.8 * shocks.interaction_tau
+def test_ternary_shocks_converge_at_first_order(sieve, scheme, closure, tau, largest):
+    if tau is None:  # an uneven sieve's closed form holds up to the first interaction
+        tau = 0.8 * exact.ternary_shocks(TERNARY, sieve=sieve).interaction_tau
     errors = []
     grids = np.array([100, 200, 400, 800])
     for cells in grids:
@@ -73,8 +74,10 @@ def test_ternary_shocks_converge_at_first_order(sieve, scheme, closure, largest)
         errors.append(_l1_per_cell(sol.fractions[0], closed))
     order = -np.polyfit(np.log(grids), np.log(errors), 1)[0]
     # Measured (L1 summed over species, mean over cells, at 100 … 800 cells): sieve ones
-    # MUSCL 0.0109, 0.0054, 0.0027, 0.0014; automaton closure (Godunov) 0.0163, 0.0076,
-    # 0.0043, 0.0020; uneven sieve (local Lax-Friedrichs) 0.098, 0.051, 0.0255, 0.0128.
+    # MUSCL 0.0109, 0.0054, 0.0027, 0.0014 (past the first interaction, at τ = 1: 0.0049,
+    # 0.0024, 0.0012, 0.0006; at τ = 1.5 the column is layered to 7e-16); automaton
+    # closure (Godunov) 0.0163, 0.0076, 0.0043, 0.0020; uneven sieve (local Lax-Friedrichs)
+    # 0.098, 0.051, 0.0255, 0.0128.
     assert 0.9 < order < 1.15, errors
     assert errors[-1] < largest
 
