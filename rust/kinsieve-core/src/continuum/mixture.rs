@@ -676,6 +676,66 @@ mod tests {
             .is_err());
     }
 
+    /// Uniform numbers in [0, 1) from a fixed linear congruential sequence.
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn lax_friedrichs_keeps_random_mixtures_bounded_and_conserved() {
+        let mut state = 7;
+        for trial in 0..20 {
+            let (s01, s12) = (uniform(&mut state), uniform(&mut state));
+            let s02 = s01.max(s12) + (1.0 - s01.max(s12)) * uniform(&mut state);
+            let sieve = Sieve::new(3, &[0.0, s01, s02, 0.0, 0.0, s12, 0.0, 0.0, 0.0]).unwrap();
+            let cells = 40;
+            let mut start = Array2::zeros((3, cells));
+            for j in 0..cells {
+                let (a, b) = (uniform(&mut state), uniform(&mut state));
+                let (low, high) = (a.min(b), a.max(b));
+                start[[0, j]] = low;
+                start[[1, j]] = high - low;
+                start[[2, j]] = 1.0 - high;
+            }
+            let f: Vec<f64> = (1..cells)
+                .map(|i| 0.5 * uniform(&mut state) + 0.1 * i as f64 / cells as f64)
+                .collect();
+            let config = Config {
+                scheme: Scheme::Godunov,
+                ..Config::default()
+            };
+            let diffusion = if trial % 2 == 0 { 0.0 } else { 0.01 };
+            let out = solve_mixture(
+                &f,
+                start.view(),
+                &sieve,
+                &[0.3, 1.0],
+                &config,
+                diffusion,
+                &mut |_| true,
+            )
+            .unwrap();
+            assert!(
+                out.iter().all(|&v| (0.0..=1.0).contains(&v)),
+                "trial {trial}"
+            );
+            for t in 0..2 {
+                for i in 0..3 {
+                    let before: f64 = start.row(i).sum();
+                    let after: f64 = (0..cells).map(|j| out[[t, i, j]]).sum();
+                    assert!((after - before).abs() < 1e-13, "trial {trial} species {i}");
+                }
+                for j in 0..cells {
+                    let sum: f64 = (0..3).map(|i| out[[t, i, j]]).sum();
+                    assert!((sum - 1.0).abs() < 1e-14, "trial {trial} cell {j}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn mean_field_fluxes_sum_to_zero_and_reduce_with_ones() {
         let sieve = Sieve::ones(3).unwrap();
