@@ -566,8 +566,20 @@ impl<'a> Rusanov<'a> {
             while now < target && self.dt_max.is_finite() {
                 let remaining = target - now;
                 let dt = remaining.min(self.dt_max);
+                let next = if dt == remaining { target } else { now + dt };
+                if next == now {
+                    return Err(Error::invalid(
+                        "tau",
+                        format!(
+                            "the time step {:.3e} is below the resolution of τ = {now:e}, so τ \
+                             cannot advance; ask for earlier output times, or use fewer cells or \
+                             a larger cfl",
+                            self.dt_max
+                        ),
+                    ));
+                }
                 self.step(&mut x, &mut transfer, species, dt / self.h);
-                now = if dt == remaining { target } else { now + dt };
+                now = next;
                 since_check += 1;
                 if since_check == steps_per_check {
                     since_check = 0;
