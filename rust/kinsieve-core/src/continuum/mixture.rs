@@ -57,7 +57,10 @@
 //! entries equal (a rescaled all-ones sieve, hyperbolic like it) is accepted.
 
 use super::flux::{tasep_current, Closure};
-use super::{validate_tau, Config, Scheme, Solver, CELL_UPDATES_PER_CHECK, MAX_CELL_UPDATES};
+use super::{
+    validate_tau, Config, Scheme, Solver, CELL_UPDATES_PER_CHECK, MAX_CELL_UPDATES,
+    STEADY_SEARCH_UPDATES,
+};
 use crate::error::{Error, Result};
 use crate::memory::{check_size, zeroed_vec};
 use ndarray::{Array2, Array3, ArrayView2};
@@ -545,25 +548,20 @@ impl<'a> Rusanov<'a> {
         // Cell-major state: x[j * S + i].
         let mut x: Vec<f64> = (0..cells).flat_map(|j| start.column(j).to_vec()).collect();
         let last = tau[tau.len() - 1];
-        let updates = (last / self.dt_max).ceil() * (cells * species) as f64;
-        if updates > MAX_CELL_UPDATES as f64 {
-            return Err(Error::invalid(
-                "tau",
-                format!(
-                    "reaching τ = {last:e} needs about {:.2e} time steps of {:.3e}, more than the \
-                     budget of {MAX_CELL_UPDATES} cell updates; ask for an earlier tau, or use \
-                     fewer cells or a larger cfl",
-                    last / self.dt_max,
-                    self.dt_max
-                ),
-            ));
-        }
+        let updates_per_step = (cells * species) as u64;
+        let updates = (last / self.dt_max).ceil() * updates_per_step as f64;
+        // Over the budget, step only as long as the steady-state search allows (as the binary
+        // solver does): a column that settles is then returned at any later τ.
+        let mut search_left = (updates > MAX_CELL_UPDATES as f64)
+            .then(|| (STEADY_SEARCH_UPDATES / updates_per_step).max(1));
+        let mut steady = false;
         let mut transfer = zeroed_vec("the mixture fluxes", "cells", x.len())?;
+        let mut previous = zeroed_vec("the mixture state", "cells", x.len())?;
         let mut out = Array3::zeros((tau.len(), species, cells));
         let steps_per_check = (CELL_UPDATES_PER_CHECK / (cells * species) as u64).max(1);
         let (mut now, mut since_check) = (0.0f64, 0u64);
         for (row, &target) in tau.iter().enumerate() {
-            while now < target && self.dt_max.is_finite() {
+            while now < target && self.dt_max.is_finite() && !steady {
                 let remaining = target - now;
                 let dt = remaining.min(self.dt_max);
                 let next = if dt == remaining { target } else { now + dt };
@@ -578,7 +576,16 @@ impl<'a> Rusanov<'a> {
                         ),
                     ));
                 }
+                match search_left.as_mut() {
+                    Some(0) => return Err(self.over_budget(last, now)),
+                    Some(left) => *left -= 1,
+                    None => {}
+                }
+                previous.copy_from_slice(&x);
                 self.step(&mut x, &mut transfer, species, dt / self.h);
+                let changed = super::differs(&previous, &x);
+                // Only an unchanged full step proves a fixed point of every later step.
+                steady = !changed && dt == self.dt_max;
                 now = next;
                 since_check += 1;
                 if since_check == steps_per_check {
@@ -599,6 +606,19 @@ impl<'a> Rusanov<'a> {
             }
         }
         Ok(out)
+    }
+
+    fn over_budget(&self, last: f64, now: f64) -> Error {
+        Error::invalid(
+            "tau",
+            format!(
+                "reaching τ = {last:e} needs about {:.2e} time steps of {:.3e}, more than the \
+                 budget of {MAX_CELL_UPDATES} cell updates, and the state is still changing at \
+                 τ = {now:e}; ask for an earlier tau, or use fewer cells or a larger cfl",
+                last / self.dt_max,
+                self.dt_max
+            ),
+        )
     }
 
     /// One forward-Euler step with `lambda = Δτ/h`; `transfer[m * S + i]` is the amount of
