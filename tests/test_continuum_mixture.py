@@ -201,3 +201,23 @@ def test_exact_mixture_flux_is_the_core_flux():
 def test_bad_mixture_requests_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         continuum.solve(cells=40, tau=[0.1], **kwargs)
+
+
+def test_a_remixing_solver_continues_and_reloads_bit_for_bit(tmp_path):
+    solver = continuum.Solver(0.35, cells=80, remix=0.2, height=40)
+    assert solver.peclet == pytest.approx(exact.peclet(40, k=0.5, remix=0.2))
+    solver.advance_to(0.4)
+    path = solver.save(tmp_path / "remix.ksv")
+    later = solver.record([0.9, 1.6])
+    loaded = continuum.Solver.load(path)
+    assert loaded.diffusion == solver.diffusion
+    assert loaded.remix == 0.2
+    np.testing.assert_array_equal(loaded.record([0.9, 1.6]).phi, later.phi)
+    straight = continuum.solve(0.35, cells=80, tau=[0.4, 0.9, 1.6], remix=0.2, height=40)
+    np.testing.assert_array_equal(straight.phi[1:], later.phi)
+    assert later.peclet == solver.peclet
+    assert later.remix == 0.2
+    with pytest.raises(ValueError, match="remix needs height"):
+        continuum.Solver(0.35, remix=0.2)
+    with pytest.raises(ValueError, match="without remixing"):
+        continuum.Solver(0.35, remix=0.2, height=40, closure="automaton")

@@ -12,6 +12,11 @@ f = k u'. In the units of τ the k is absorbed (τ_thesis = τ / k), and the equ
 the stream-function coordinate ψ = ∫₀^ζ u dζ', where it reads ``∂φ/∂τ = ∂/∂ψ (u' φ(1-φ))``:
 the cells are equal in ψ (narrow in ζ where u is large, wide where u → 0, so u = ζ at the base
 is harmless), ``phi`` holds u-weighted cell averages and ∫ u φ dζ = Σ φ Δψ is conserved.
+
+Beyond the thesis, ``solve(fractions=..., sieve=..., remix=q, height=N)`` solves a mixture of
+S ≥ 2 sizes (Gray & Ancey 2011) with the remixing diffusion D = q/(kN) of Gray & Chugunov
+(2006), both derived from the automaton's rule (see :mod:`kinsieve.exact_mixture`), and
+returns a :class:`MixtureSolution` with the fractions of every species and the Péclet number.
 """
 
 from __future__ import annotations
@@ -85,6 +90,10 @@ class Solution:
         Scheme, closure and kind of start used.
     elapsed : float
         Wall time of the solve in seconds.
+    remix : float
+        q of the rule (0 without remixing: :class:`Solver` with ``remix``).
+    peclet : float or None
+        The Péclet number of the remixing diffusion (None without).
     """
 
     phi: np.ndarray
@@ -102,6 +111,8 @@ class Solution:
     closure: str
     init: str
     elapsed: float
+    remix: float = 0.0
+    peclet: float | None = None
 
     def __repr__(self) -> str:
         return summary(
@@ -301,7 +312,8 @@ def solve(
 
     Returns
     -------
-    Solution
+    Solution or MixtureSolution
+        A :class:`MixtureSolution` with ``fractions`` or ``remix > 0``.
 
     Raises
     ------
@@ -365,15 +377,19 @@ class Solver:
     """A continuum solver that keeps its state: advance it, read it, save it, go on later.
 
     Takes the keywords of :func:`solve` except ``tau`` (the solver starts at τ = 0 and goes
-    where it is told) and ``height`` (the finite-depth model is a mean over the whole history,
-    not a state to continue from). Advancing in any pieces gives the φ of one straight
-    :func:`solve` at the same output times, bit for bit, and so does saving, loading and going
-    on; :func:`solve` is this solver recording every output.
+    where it is told), ``fractions`` and ``sieve``, and ``height`` other than with ``remix``
+    (the finite-depth model is a mean over the whole history, not a state to continue from).
+    Advancing in any pieces gives the φ of one straight :func:`solve` at the same output
+    times, bit for bit, and so does saving, loading and going on; :func:`solve` is this
+    solver recording every output.
 
     Parameters
     ----------
     phi0, profile, k, cells, scheme, closure, velocity, init, cfl
         As in :func:`solve`.
+    remix, height
+        Remixing q and the rows N that set its diffusion D = q/(kN), as in :func:`solve`
+        (mean field, no velocity); a binary column only (mixtures: :func:`solve`).
 
     Examples
     --------
@@ -396,6 +412,8 @@ class Solver:
         init: str | np.ndarray = "uniform",
         *,
         cfl: float | None = None,
+        remix: float = 0.0,
+        height: int | None = None,
     ) -> None:
         cells = _validate.integer("cells", cells, minimum=1)
         phi0 = _validate.fraction("phi0", phi0)
@@ -421,6 +439,16 @@ class Solver:
             label = "velocity"
             velocity_label, psi_edges, edges, f, centres = _velocity_grid(velocity, k, cells)
         start, init_label, phi0 = _initial(init, phi0, psi_edges, edges, cells)
+        remix = _validate.fraction("remix", remix)
+        if height is not None and remix == 0.0:
+            # As for an unknown keyword: the finite-depth model is not a state to continue.
+            raise TypeError(
+                "Solver() takes height only with remix > 0 (it sets the remixing diffusion); "
+                "the finite-depth model is continuum.solve(height=...)"
+            )
+        if remix > 0.0 and velocity is not None:
+            raise ValueError("velocity: remixing is solved without a velocity (f = k g)")
+        diffusion, peclet = _remixing(remix, height, k, f, np.ones((2, 2)))
         core = _core.ContinuumSolver(
             np.ascontiguousarray(f),
             np.ascontiguousarray(start),
@@ -429,19 +457,20 @@ class Solver:
             k=k,
             length=float(psi_edges[-1]),
             cfl=cfl,
+            diffusion=diffusion,
         )
-        self._attach(
-            core,
-            {
-                "phi0": phi0,
-                "profile": label,
-                "velocity": velocity_label,
-                "init": init_label,
-                "zeta": centres,
-                "edges": edges,
-                "weights": np.diff(psi_edges),
-            },
-        )
+        spec = {
+            "phi0": phi0,
+            "profile": label,
+            "velocity": velocity_label,
+            "init": init_label,
+            "zeta": centres,
+            "edges": edges,
+            "weights": np.diff(psi_edges),
+        }
+        if remix > 0.0:  # only then, so that files without remixing keep their spec
+            spec.update(remix=remix, peclet=peclet)
+        self._attach(core, spec)
 
     def _attach(self, core: _core.ContinuumSolver, spec: dict[str, Any]) -> None:
         """Hold ``core`` and the grid and labels of ``spec`` (shared by build and load)."""
@@ -502,6 +531,21 @@ class Solver:
     def cfl(self) -> float:
         """CFL number in use (the given one or the scheme's default)."""
         return self._core.cfl
+
+    @property
+    def remix(self) -> float:
+        """Remixing q (0 without)."""
+        return float(self._spec.get("remix", 0.0))
+
+    @property
+    def diffusion(self) -> float:
+        """The remixing diffusion D = q/(kN) in ζ, τ units (0 without)."""
+        return self._core.diffusion
+
+    @property
+    def peclet(self) -> float | None:
+        """The Péclet number of the remixing (None without)."""
+        return self._spec.get("peclet")
 
     # --- where it is -----------------------------------------------------------------------
 
@@ -587,6 +631,8 @@ class Solver:
             closure=self.closure,
             init=self.init,
             elapsed=elapsed,
+            remix=float(self._spec.get("remix", 0.0)),
+            peclet=self._spec.get("peclet"),
         )
 
     def snapshot(self) -> _core.ContinuumState:
@@ -647,6 +693,14 @@ _SPEC_KEYS: dict[str, tuple[type, ...]] = {
 }
 
 
+#: Keys a continuum checkpoint's spec holds only with remixing.
+_ALL_SPEC_KEYS: dict[str, tuple[type, ...]] = {
+    **_SPEC_KEYS,
+    "remix": (float, int),
+    "peclet": (float, int),
+}
+
+
 def _solver_from_checkpoint(data: bytes) -> Solver:
     """Rebuild a :class:`Solver` from checkpoint bytes (also what unpickling calls)."""
     text, core = _core.ContinuumSolver.from_checkpoint(bytes(data))
@@ -654,10 +708,12 @@ def _solver_from_checkpoint(data: bytes) -> Solver:
         spec = json.loads(text)
     except ValueError:
         raise ValueError("checkpoint: the spec is not valid JSON") from None
-    if not isinstance(spec, dict) or set(spec) != set(_SPEC_KEYS):
+    if not isinstance(spec, dict) or not set(_SPEC_KEYS) <= set(spec) <= set(_ALL_SPEC_KEYS):
         raise ValueError(f"checkpoint: the spec must hold exactly the keys {sorted(_SPEC_KEYS)}")
-    for name, types in _SPEC_KEYS.items():
-        if not isinstance(spec[name], types):
+    if ("remix" in spec) != ("peclet" in spec) or ("remix" in spec) != (core.diffusion > 0.0):
+        raise ValueError("checkpoint: the spec's remixing does not match the saved solver")
+    for name, types in _ALL_SPEC_KEYS.items():
+        if name in spec and not isinstance(spec[name], types):
             raise ValueError(f"checkpoint: the spec's {name} has the wrong type")
     cells = len(core.phi)
     lengths = {"zeta": cells, "edges": cells + 1, "weights": cells}

@@ -373,7 +373,7 @@ pub fn mixture_scheme(sieve: &Sieve, requested: Option<Scheme>) -> Result<Scheme
         return Err(Error::invalid(
             "scheme",
             "WENO5 does not keep the partial sums of three or more species ordered (a fraction \
-             can fall below 0 by ~1e-5); use \"muscl\" or \"godunov\", or none",
+             can fall below 0 by ~5e-5); use \"muscl\" or \"godunov\", or none",
         ));
     }
     Ok(scheme)
@@ -395,13 +395,6 @@ pub fn solve_mixture(
     validate_tau(tau)?;
     check_start(start, sieve)?;
     check_closure(config.closure, sieve)?;
-    if diffusion > 0.0 && config.closure == Closure::Automaton {
-        return Err(Error::invalid(
-            "closure",
-            "closure='automaton' is the exact current of the rule without remixing; with \
-             remix > 0 use closure='mean_field'",
-        ));
-    }
     let (species, cells) = start.dim();
     check_size(
         "the mixture output",

@@ -296,6 +296,8 @@ impl Solver {
 
     /// The same solver with a diffusion `D ∂ψψ φ` added (remixing: D from
     /// [`remix_diffusivity`]), `diffusion` finite and ≥ 0; 0 leaves it unchanged, bit for bit.
+    /// The automaton closure is refused with diffusion: it is the current of the rule
+    /// without remixing.
     ///
     /// The diffusive flux `D (φ_{j+1} - φ_j)/h` is added to the first-order and the high-order
     /// interface fluxes alike, so the limiter still blends two conservative fluxes, and the
@@ -307,6 +309,13 @@ impl Solver {
             return Err(Error::invalid(
                 "remix",
                 format!("the diffusion coefficient is {diffusion}; it must be finite and >= 0"),
+            ));
+        }
+        if diffusion > 0.0 && self.flux.closure() == Closure::Automaton {
+            return Err(Error::invalid(
+                "closure",
+                "closure='automaton' is the exact current of the rule without remixing; with \
+                 remix > 0 use closure='mean_field'",
             ));
         }
         if diffusion > 0.0 {
