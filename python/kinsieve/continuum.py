@@ -12,6 +12,11 @@ f = k u'. In the units of τ the k is absorbed (τ_thesis = τ / k), and the equ
 the stream-function coordinate ψ = ∫₀^ζ u dζ', where it reads ``∂φ/∂τ = ∂/∂ψ (u' φ(1-φ))``:
 the cells are equal in ψ (narrow in ζ where u is large, wide where u → 0, so u = ζ at the base
 is harmless), ``phi`` holds u-weighted cell averages and ∫ u φ dζ = Σ φ Δψ is conserved.
+
+Beyond the thesis, ``solve(fractions=..., sieve=..., remix=q, height=N)`` solves a mixture of
+S ≥ 2 sizes (Gray & Ancey 2011) with the remixing diffusion D = q/(kN) of Gray & Chugunov
+(2006), both derived from the automaton's rule (see :mod:`kinsieve.exact_mixture`), and
+returns a :class:`MixtureSolution` with the fractions of every species and the Péclet number.
 """
 
 from __future__ import annotations
@@ -85,6 +90,10 @@ class Solution:
         Scheme, closure and kind of start used.
     elapsed : float
         Wall time of the solve in seconds.
+    remix : float
+        q of the rule (0 without remixing: :class:`Solver` with ``remix``).
+    peclet : float or None
+        The Péclet number of the remixing diffusion (None without).
     """
 
     phi: np.ndarray
@@ -102,6 +111,8 @@ class Solution:
     closure: str
     init: str
     elapsed: float
+    remix: float = 0.0
+    peclet: float | None = None
 
     def __repr__(self) -> str:
         return summary(
@@ -132,21 +143,132 @@ class Solution:
         return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 
+@dataclass(frozen=True, eq=False)
+class MixtureSolution:
+    """A continuum solution of a mixture of S ≥ 2 sizes, or of a binary column with remixing.
+
+    Attributes
+    ----------
+    fractions : (len(tau), S, cells) float64
+        Cell averages of every species' fraction, smallest species first; each cell's
+        fractions sum to 1 (to round-off). Row 0 of each record is the bottom cell.
+    tau : (len(tau),) float64
+        Output times, exactly as requested.
+    zeta, edges, weights, frequencies
+        As in :class:`Solution` (no velocity: equal cells in ζ).
+    sieve : (S, S) float64
+        The sieve used (entries [u, l], u < l).
+    profile : str
+        Profile label.
+    k : float
+        Frequency scale.
+    cells : int
+        Number of cells.
+    scheme, closure, init : str
+        Scheme, closure and kind of start (``"uniform"`` or ``"array"``). With a sieve other
+        than all ones the first-order scheme is the local Lax–Friedrichs one.
+    remix : float
+        q of the rule (0 without remixing).
+    height : int or None
+        N, which sets the diffusion (None without remixing).
+    diffusion : float
+        D = q/(kN) in ζ, τ units (:func:`kinsieve.exact.remix_diffusivity`); 0 without.
+    peclet : float or None
+        Pe = max(s)·max(g)/D (:func:`kinsieve.exact.peclet` with the largest sieve entry
+        and the largest g = f/k); None without remixing.
+    elapsed : float
+        Wall time of the solve in seconds.
+    """
+
+    fractions: np.ndarray
+    tau: np.ndarray
+    zeta: np.ndarray
+    edges: np.ndarray
+    weights: np.ndarray
+    frequencies: np.ndarray
+    sieve: np.ndarray
+    profile: str
+    k: float
+    cells: int
+    scheme: str
+    closure: str
+    init: str
+    remix: float
+    height: int | None
+    diffusion: float
+    peclet: float | None
+    elapsed: float
+
+    def __repr__(self) -> str:
+        return summary(
+            self,
+            ("profile", "closure", "scheme", "cells", "k", "remix", "height", "peclet", "init"),
+        )
+
+    @property
+    def species(self) -> int:
+        """Number of species S."""
+        return int(self.fractions.shape[1])
+
+    @property
+    def phi(self) -> np.ndarray:
+        """(len(tau), cells) fraction of the smallest species (φ of a binary column)."""
+        return self.fractions[:, 0]
+
+    @property
+    def mass(self) -> np.ndarray:
+        """(len(tau), S) ∫ x_i dζ of every species at each time."""
+        return self.fractions @ self.weights
+
+    def plot(self, species: int = 0, ax: Axes | None = None, **kwargs: Any) -> Axes:
+        """One species' fraction over (τ, ζ) cell by cell.
+
+        Parameters
+        ----------
+        species
+            Which species (0 = smallest).
+        ax
+            Axes to draw on; a new figure when None.
+        **kwargs
+            Passed to :func:`kinsieve.plotting.phi_map`.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
+        species = _validate.integer("species", species, minimum=0, maximum=self.species - 1)
+        kwargs.setdefault("title", f"continuum mixture: species {species}, {self.closure}")
+        return plotting.phi_map(self.tau, self.zeta, self.fractions[:, species], ax=ax, **kwargs)
+
+
 def solve(
     phi0: float = 0.5,
     profile: Profile | None = None,
     k: float = 0.5,
     cells: int = 400,
     tau: np.ndarray | float | None = None,
-    scheme: str = "weno5",
+    scheme: str | None = None,
     closure: str = "mean_field",
     velocity: Velocity | None = None,
     init: str | np.ndarray = "uniform",
     *,
     cfl: float | None = None,
     height: int | None = None,
-) -> Solution:
+    fractions: np.ndarray | tuple[float, ...] | None = None,
+    sieve: np.ndarray | None = None,
+    remix: float = 0.0,
+) -> Solution | MixtureSolution:
     """Solve the continuum segregation equation through its shocks.
+
+    With ``fractions`` (a mixture of S ≥ 2 sizes) or ``remix > 0`` it solves Gray & Ancey's
+    multi-component equation ``∂_τ x_i = ∂_ζ (g F_i(x) + D ∂_ζ x_i)`` with the flux of the
+    automaton's rule (:func:`kinsieve.exact.mixture_flux`) and the remixing diffusion
+    D = q/(kN) (:func:`kinsieve.exact.remix_diffusivity`), and returns a
+    :class:`MixtureSolution`. With the sieve all ones the partial sums x_0 + … + x_i are
+    each solved as a binary column (so the smallest species is, bit for bit, the binary
+    solution from ``phi0 = x_0``); with another sieve a first-order local Lax–Friedrichs
+    scheme on the fractions (``scheme="godunov"``) keeps every fraction ≥ 0 and each cell's
+    sum at 1. Every species is conserved to round-off.
 
     Parameters
     ----------
@@ -167,7 +289,9 @@ def solve(
         [0, 3].
     scheme
         ``"godunov"`` (first order), ``"muscl"`` (MC-limited, SSP-RK2) or ``"weno5"``
-        (WENO-Z, SSP-RK3). All are bound-preserving and conservative to round-off.
+        (WENO-Z, SSP-RK3). All are bound-preserving and conservative to round-off. None:
+        ``"weno5"``, or for a mixture the core's choice (``"weno5"`` for two species,
+        ``"muscl"`` for more, ``"godunov"`` with a sieve other than all ones).
     closure
         ``"mean_field"`` (g φ(1-φ)) or ``"automaton"`` (J(φ; f)/k, the automaton's own flux).
     velocity
@@ -188,7 +312,8 @@ def solve(
 
     Returns
     -------
-    Solution
+    Solution or MixtureSolution
+        A :class:`MixtureSolution` with ``fractions`` or ``remix > 0``.
 
     Raises
     ------
@@ -199,8 +324,47 @@ def solve(
         (``MAX_CELL_UPDATES`` = 2^34, cells × stages × time steps) when the column does not
         settle first: a settled column (unchanged to the last bit over a full step) returns
         its final state at any later time without stepping. ``height`` below 2, or given
-        with another closure or with a velocity.
+        with another closure or with a velocity (without remixing).
+        ``remix > 0`` without ``height``; a mixture or remixing with a velocity; a sieve
+        whose ternary equation is not hyperbolic; ``closure="automaton"`` with a sieve other
+        than all ones or with remixing.
+
+    Other Parameters
+    ----------------
+    fractions
+        ``(x_0, …, x_{S-1})``, S ≥ 2 species ordered from the smallest, each in [0, 1] and
+        summing to 1 (to 1e-12): a mixture, uniform at τ = 0 (or ``init`` an ``(S, cells)``
+        array). Replaces ``phi0``.
+    sieve
+        ``(S, S)`` array; entry [u, l], u < l, in [0, 1] scales the swap of the smaller u
+        above the larger l (other entries ignored, finite). None: all ones. Needs
+        ``fractions``. Any sieve but all ones needs ``scheme="godunov"`` (first order), and
+        for three species one that keeps the equation hyperbolic (it is whenever
+        s02 ≥ max(s01, s12)); for four or more, every entry equal.
+    remix
+        q in [0, 1] of the rule: adds the diffusion D = q/(kN), N = ``height`` (required),
+        with the mean-field closure and no velocity; the result states the Péclet number.
+        A binary column with remixing (``phi0``, no ``fractions``) is the mixture of two.
     """
+    remix = _validate.fraction("remix", remix)
+    if fractions is not None or remix > 0.0 or sieve is not None:
+        return _mixture(
+            fractions,
+            sieve,
+            remix,
+            phi0,
+            profile,
+            k,
+            cells,
+            tau,
+            scheme,
+            closure,
+            init,
+            cfl,
+            height,
+            velocity,
+        )
+    scheme = "weno5" if scheme is None else scheme
     if height is not None:
         return _finite_depth(
             phi0, profile, k, cells, tau, scheme, closure, velocity, init, cfl, height
@@ -213,15 +377,19 @@ class Solver:
     """A continuum solver that keeps its state: advance it, read it, save it, go on later.
 
     Takes the keywords of :func:`solve` except ``tau`` (the solver starts at τ = 0 and goes
-    where it is told) and ``height`` (the finite-depth model is a mean over the whole history,
-    not a state to continue from). Advancing in any pieces gives the φ of one straight
-    :func:`solve` at the same output times, bit for bit, and so does saving, loading and going
-    on; :func:`solve` is this solver recording every output.
+    where it is told), ``fractions`` and ``sieve``, and ``height`` other than with ``remix``
+    (the finite-depth model is a mean over the whole history, not a state to continue from).
+    Advancing in any pieces gives the φ of one straight :func:`solve` at the same output
+    times, bit for bit, and so does saving, loading and going on; :func:`solve` is this
+    solver recording every output.
 
     Parameters
     ----------
     phi0, profile, k, cells, scheme, closure, velocity, init, cfl
         As in :func:`solve`.
+    remix, height
+        Remixing q and the rows N that set its diffusion D = q/(kN), as in :func:`solve`
+        (mean field, no velocity); a binary column only (mixtures: :func:`solve`).
 
     Examples
     --------
@@ -244,6 +412,8 @@ class Solver:
         init: str | np.ndarray = "uniform",
         *,
         cfl: float | None = None,
+        remix: float = 0.0,
+        height: int | None = None,
     ) -> None:
         cells = _validate.integer("cells", cells, minimum=1)
         phi0 = _validate.fraction("phi0", phi0)
@@ -267,6 +437,16 @@ class Solver:
             label = "velocity"
             velocity_label, psi_edges, edges, f, centres = _velocity_grid(velocity, k, cells)
         start, init_label, phi0 = _initial(init, phi0, psi_edges, edges, cells)
+        remix = _validate.fraction("remix", remix)
+        if height is not None and remix == 0.0:
+            # As for an unknown keyword: the finite-depth model is not a state to continue.
+            raise TypeError(
+                "Solver() takes height only with remix > 0 (it sets the remixing diffusion); "
+                "the finite-depth model is continuum.solve(height=...)"
+            )
+        if remix > 0.0 and velocity is not None:
+            raise ValueError("velocity: remixing is solved without a velocity (f = k g)")
+        diffusion, peclet = _remixing(remix, height, k, f, np.ones((2, 2)))
         core = _core.ContinuumSolver(
             np.ascontiguousarray(f),
             np.ascontiguousarray(start),
@@ -275,19 +455,20 @@ class Solver:
             k=k,
             length=float(psi_edges[-1]),
             cfl=cfl,
+            diffusion=diffusion,
         )
-        self._attach(
-            core,
-            {
-                "phi0": phi0,
-                "profile": label,
-                "velocity": velocity_label,
-                "init": init_label,
-                "zeta": centres,
-                "edges": edges,
-                "weights": np.diff(psi_edges),
-            },
-        )
+        spec = {
+            "phi0": phi0,
+            "profile": label,
+            "velocity": velocity_label,
+            "init": init_label,
+            "zeta": centres,
+            "edges": edges,
+            "weights": np.diff(psi_edges),
+        }
+        if remix > 0.0:  # only then, so that files without remixing keep their spec
+            spec.update(remix=remix, peclet=peclet)
+        self._attach(core, spec)
 
     def _attach(self, core: _core.ContinuumSolver, spec: dict[str, Any]) -> None:
         """Hold ``core`` and the grid and labels of ``spec`` (shared by build and load)."""
@@ -348,6 +529,21 @@ class Solver:
     def cfl(self) -> float:
         """CFL number in use (the given one or the scheme's default)."""
         return self._core.cfl
+
+    @property
+    def remix(self) -> float:
+        """Remixing q (0 without)."""
+        return float(self._spec.get("remix", 0.0))
+
+    @property
+    def diffusion(self) -> float:
+        """The remixing diffusion D = q/(kN) in ζ, τ units (0 without)."""
+        return self._core.diffusion
+
+    @property
+    def peclet(self) -> float | None:
+        """The Péclet number of the remixing (None without)."""
+        return self._spec.get("peclet")
 
     # --- where it is -----------------------------------------------------------------------
 
@@ -433,6 +629,8 @@ class Solver:
             closure=self.closure,
             init=self.init,
             elapsed=elapsed,
+            remix=float(self._spec.get("remix", 0.0)),
+            peclet=self._spec.get("peclet"),
         )
 
     def snapshot(self) -> _core.ContinuumState:
@@ -493,6 +691,14 @@ _SPEC_KEYS: dict[str, tuple[type, ...]] = {
 }
 
 
+#: Keys a continuum checkpoint's spec holds only with remixing.
+_ALL_SPEC_KEYS: dict[str, tuple[type, ...]] = {
+    **_SPEC_KEYS,
+    "remix": (float, int),
+    "peclet": (float, int),
+}
+
+
 def _solver_from_checkpoint(data: bytes) -> Solver:
     """Rebuild a :class:`Solver` from checkpoint bytes (also what unpickling calls)."""
     text, core = _core.ContinuumSolver.from_checkpoint(bytes(data))
@@ -500,10 +706,12 @@ def _solver_from_checkpoint(data: bytes) -> Solver:
         spec = json.loads(text)
     except ValueError:
         raise ValueError("checkpoint: the spec is not valid JSON") from None
-    if not isinstance(spec, dict) or set(spec) != set(_SPEC_KEYS):
+    if not isinstance(spec, dict) or not set(_SPEC_KEYS) <= set(spec) <= set(_ALL_SPEC_KEYS):
         raise ValueError(f"checkpoint: the spec must hold exactly the keys {sorted(_SPEC_KEYS)}")
-    for name, types in _SPEC_KEYS.items():
-        if not isinstance(spec[name], types):
+    if ("remix" in spec) != ("peclet" in spec) or ("remix" in spec) != (core.diffusion > 0.0):
+        raise ValueError("checkpoint: the spec's remixing does not match the saved solver")
+    for name, types in _ALL_SPEC_KEYS.items():
+        if name in spec and not isinstance(spec[name], types):
             raise ValueError(f"checkpoint: the spec's {name} has the wrong type")
     cells = len(core.phi)
     lengths = {"zeta": cells, "edges": cells + 1, "weights": cells}
@@ -513,6 +721,118 @@ def _solver_from_checkpoint(data: bytes) -> Solver:
     solver = Solver.__new__(Solver)
     solver._attach(core, spec)
     return solver
+
+
+def _mixture(
+    fractions: object,
+    sieve: object,
+    remix: float,
+    phi0: float,
+    profile: Profile | None,
+    k: float,
+    cells: int,
+    tau: np.ndarray | float | None,
+    scheme: str | None,
+    closure: str,
+    init: str | np.ndarray,
+    cfl: float | None,
+    height: int | None,
+    velocity: Velocity | None,
+) -> MixtureSolution:
+    """Solve a mixture (or a binary column with remixing) in the core."""
+
+    if velocity is not None:
+        raise ValueError("velocity: mixtures and remixing are solved without a velocity (f = k g)")
+    cells = _validate.integer("cells", cells, minimum=1)
+    k = _validate.real("k", k)
+    if scheme is not None:
+        _validate.choice("scheme", scheme, SCHEMES)
+    _validate.choice("closure", closure, CLOSURES)
+    if fractions is None:
+        if sieve is not None:
+            raise ValueError("sieve needs fractions=(x_0, …): give the mixture it acts on")
+        phi0 = _validate.fraction("phi0", phi0)
+        fractions = (phi0, 1.0 - phi0)
+    x = _validate.fractions(fractions, np.size(fractions))
+    s = _validate.sieve(sieve, x.size)
+    scheme = _core.mixture_scheme(np.ascontiguousarray(s), scheme)
+    label = describe("simple" if profile is None else profile)
+    f = _interface_frequencies("simple" if profile is None else profile, k, cells)
+    diffusion, peclet = _remixing(remix, height, k, f, s)
+    start, init_label = _mixture_start(init, x, cells)
+    times = _output_times(tau, profile)
+    began = time.perf_counter()
+    fractions_out = _core.solve_mixture(
+        np.ascontiguousarray(f),
+        start,
+        np.ascontiguousarray(s),
+        np.ascontiguousarray(times),
+        scheme=scheme,
+        closure=closure,
+        k=k,
+        cfl=None if cfl is None else _validate.real("cfl", cfl),
+        diffusion=diffusion,
+    )
+    elapsed = time.perf_counter() - began
+    edges = np.linspace(0.0, 1.0, cells + 1)
+    return MixtureSolution(
+        fractions=readonly(fractions_out),
+        tau=readonly(times),
+        zeta=readonly(0.5 * (edges[:-1] + edges[1:])),
+        edges=readonly(edges),
+        weights=readonly(np.diff(edges)),
+        frequencies=readonly(f),
+        sieve=readonly(s),
+        profile=label,
+        k=k,
+        cells=cells,
+        scheme=scheme,
+        closure=closure,
+        init=init_label,
+        remix=remix,
+        height=None if diffusion == 0.0 else height,
+        diffusion=diffusion,
+        peclet=peclet,
+        elapsed=elapsed,
+    )
+
+
+def _remixing(
+    remix: float, height: int | None, k: float, f: np.ndarray, s: np.ndarray
+) -> tuple[float, float | None]:
+    """The diffusion D and the Péclet number (0 and None without remixing)."""
+    from . import exact_mixture
+
+    if remix == 0.0:
+        if height is not None:
+            raise ValueError(
+                "height sets the remixing diffusion of a mixture; give remix > 0 or drop height"
+            )
+        return 0.0, None
+    if height is None:
+        raise ValueError("remix needs height=N: the remixing diffusion is D = q/(kN)")
+    height = _validate.size("height", height, minimum=2)
+    diffusion = exact_mixture.remix_diffusivity(height, k=k, remix=remix)
+    largest_sieve = float(np.max(s[np.triu_indices(s.shape[0], 1)]))
+    largest_g = float(np.max(f, initial=0.0)) / k
+    if largest_sieve * largest_g == 0.0:
+        return diffusion, 0.0
+    pe = exact_mixture.peclet(height, k=k, remix=remix, sieve=largest_sieve, scale=largest_g)
+    return diffusion, pe
+
+
+def _mixture_start(init: object, x: np.ndarray, cells: int) -> tuple[np.ndarray, str]:
+    """The ``(S, cells)`` start: uniform, or an array (its sums are checked in the core)."""
+    if isinstance(init, str):
+        _validate.choice("init", init, ("uniform",))
+        return np.ascontiguousarray(np.repeat(x[:, None], cells, axis=1)), "uniform"
+    start = _validate.finite_array("init", init, ndim=2).astype(np.float64)
+    if start.shape != (x.size, cells):
+        raise ValueError(
+            f"init: a mixture's start array must have shape (species, cells) = "
+            f"({x.size}, {cells}), got {start.shape}"
+        )
+    return np.ascontiguousarray(start), "array"
 
 
 def _finite_depth(
