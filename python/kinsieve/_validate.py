@@ -158,11 +158,14 @@ def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=np.uint8)
 
 
-def fractions(value: object, species: int) -> np.ndarray:
-    """Fractions of ``species`` sizes: each in [0, 1], summing to 1 within 1e-12."""
+def fractions(value: object, species: int | None = None) -> np.ndarray:
+    """Fractions of ``species`` sizes (None: any number from 2): each in [0, 1], summing to 1
+    within 1e-12."""
     x = finite_array("fractions", value, ndim=1)
-    if x.shape != (species,):
+    if species is not None and x.shape != (species,):
         raise ValueError(f"fractions must hold {species} values, got {x.shape[0]}")
+    if x.size < 2:
+        raise ValueError(f"fractions must hold at least 2 values (one per size), got {x.size}")
     if np.any((x < 0.0) | (x > 1.0)):
         raise ValueError(f"fractions must lie in [0, 1], got {x.tolist()}")
     if abs(x.sum() - 1.0) > 1e-12:

@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
 
@@ -239,6 +239,46 @@ class MixtureSolution:
         species = _validate.integer("species", species, minimum=0, maximum=self.species - 1)
         kwargs.setdefault("title", f"continuum mixture: species {species}, {self.closure}")
         return plotting.phi_map(self.tau, self.zeta, self.fractions[:, species], ax=ax, **kwargs)
+
+
+@overload
+def solve(
+    phi0: float = ...,
+    profile: Profile | None = ...,
+    k: float = ...,
+    cells: int = ...,
+    tau: np.ndarray | float | None = ...,
+    scheme: str | None = ...,
+    closure: str = ...,
+    velocity: Velocity | None = ...,
+    init: str | np.ndarray = ...,
+    *,
+    cfl: float | None = ...,
+    height: int | None = ...,
+    fractions: None = ...,
+    sieve: None = ...,
+    remix: Literal[0] = ...,
+) -> Solution: ...
+
+
+@overload
+def solve(
+    phi0: float = ...,
+    profile: Profile | None = ...,
+    k: float = ...,
+    cells: int = ...,
+    tau: np.ndarray | float | None = ...,
+    scheme: str | None = ...,
+    closure: str = ...,
+    velocity: Velocity | None = ...,
+    init: str | np.ndarray = ...,
+    *,
+    cfl: float | None = ...,
+    height: int | None = ...,
+    fractions: np.ndarray | tuple[float, ...] | None = ...,
+    sieve: np.ndarray | None = ...,
+    remix: float = ...,
+) -> Solution | MixtureSolution: ...
 
 
 def solve(
@@ -753,7 +793,7 @@ def _mixture(
             raise ValueError("sieve needs fractions=(x_0, …): give the mixture it acts on")
         phi0 = _validate.fraction("phi0", phi0)
         fractions = (phi0, 1.0 - phi0)
-    x = _validate.fractions(fractions, np.size(fractions))
+    x = _validate.fractions(fractions)
     s = _validate.sieve(sieve, x.size)
     scheme = _core.mixture_scheme(np.ascontiguousarray(s), scheme)
     label = describe("simple" if profile is None else profile)
