@@ -78,12 +78,14 @@ class Automaton:
         fraction: float,
         seed: int,
         parity_offset: int = 0,
+        remix: float = 0.0,
         lattice: npt.NDArray[np.uint8] | None = None,
         progress: Callable[[int, int], Any] | None = None,
     ) -> Automaton:
         """The automaton at step 0. ``start`` is ``"balanced"``, ``"layered"``, ``"array"``
         (with ``lattice``) or a contaminant layer, ``"large_bottom"`` or ``"small_top"`` (a
-        share ``fraction`` of the rows; the only starts gates accept).
+        share ``fraction`` of the rows; the only starts gates accept). ``remix`` > 0 runs the
+        two-species mixture rule with remixing q (see :func:`check_remix`).
         ``progress(rounds_done, rounds)`` is called between the balanced initialiser's
         Curveball rounds, where Ctrl-C is noticed."""
     def advance(
@@ -119,6 +121,9 @@ class Automaton:
     def parity_offset(self) -> int:
         """1 when the seed script's column/step parity is used, else 0."""
     @property
+    def remix(self) -> float:
+        """The remixing probability q of the rule (0: the thesis's rule)."""
+    @property
     def kernel(self) -> str:
         """The kernel that advances the lattice."""
     def row_counts(self) -> npt.NDArray[np.uint64]:
@@ -151,6 +156,10 @@ def initial_lattice(
     ``progress(rounds_done, rounds)`` is called between the balanced initialiser's Curveball
     rounds, where Ctrl-C is noticed.
     """
+
+def check_remix(probabilities: npt.NDArray[np.float64], remix: float) -> None:
+    """Raise ValueError naming ``remix`` if q is not in [0, 1] or f + q > 1 at some bond of
+    ``probabilities`` (a binary run's remixing rule)."""
 
 def check_shape(height: int, columns: int) -> None:
     """Raise ValueError/MemoryError if a ``height × columns`` lattice cannot be built."""

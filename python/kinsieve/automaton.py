@@ -103,7 +103,7 @@ def simulate(
 
     ``simulate(spec)`` runs a :class:`~kinsieve.RunSpec`; ``simulate(height, columns, **fields)``
     makes the spec from the same keywords (``phi0``, ``profile``, ``k``, ``steps``, ``init``,
-    ``seed``, ``record_every``, ``seed_compat``) and runs it.
+    ``seed``, ``record_every``, ``seed_compat``, ``remix``) and runs it.
 
     Every column is an independent 1-D system. At step t, column x tries the row pairs
     (2i, 2i+1) when x + t is even and (2i+1, 2i+2) otherwise; a small particle above a large
@@ -135,6 +135,12 @@ def simulate(
     seed_compat
         Reproduce the seed script's rule: f on ``linspace(0, 1, height)`` at the upper row of
         each pair, the top bond never tried, the seed's column/step parity.
+    remix
+        Diffusive remixing q in [0, 1] (default 0, the thesis's rule bit for bit): on a tried
+        bond a large particle above a small one swaps with probability q and a small one above
+        a large one with f + q; f + q > 1 at some bond is a ValueError naming ``remix``. The
+        long-time profile is then the exact canonical one of
+        :func:`kinsieve.exact.remix_stationary`.
     keep_lattice
         Return the final lattice in ``Run.lattice``.
     progress
@@ -212,6 +218,7 @@ def _run(
         init=spec.start_name(),
         seed=cast(int, spec.seed),
         seed_compat=spec.seed_compat,
+        remix=spec.remix,
         record_every=spec.record_every,
         steps_planned=steps,
         steps_taken=int(result.steps_taken),
@@ -296,6 +303,7 @@ class Automaton:
                 **spec.start_arguments(),
                 seed=cast(int, spec.seed),
                 parity_offset=1 if spec.seed_compat else 0,
+                remix=spec.remix,
                 progress=callback,
             )
 
@@ -477,7 +485,7 @@ class Automaton:
     def from_bytes(cls, data: bytes, *, threads: int | None = None) -> Automaton:
         """The automaton a checkpoint holds; a foreign, truncated, corrupted or incompatible
         checkpoint, or one whose spec disagrees with its state (sizes, bond probabilities,
-        seed_compat, the gates watched), is a ValueError that says which."""
+        seed_compat, remix, the gates watched), is a ValueError that says which."""
         core, spec_text = _core.Automaton.from_bytes(bytes(data))
         try:
             described = json.loads(spec_text)
@@ -528,6 +536,8 @@ def _disagreement(spec: RunSpec, watch: _GateWatch | None, core: _core.Automaton
         return "the spec has no seed"
     if core.parity_offset != (1 if spec.seed_compat else 0):
         return f"the spec has seed_compat={spec.seed_compat}, the state the other parity"
+    if core.remix != spec.remix:
+        return f"the spec has remix={spec.remix:g}, the state's rule remix={core.remix:g}"
     if not np.array_equal(core.probabilities(), spec.probabilities()):
         return "the spec's profile and k give other bond probabilities than the state's"
     reached = core.gate_steps()

@@ -50,6 +50,8 @@ class Run:
         Seed used (drawn when ``None`` was passed).
     seed_compat : bool
         Whether the seed script's rule was used.
+    remix : float
+        Remixing probability q of the rule (0: the thesis's rule).
     record_every : int
         Steps between records.
     steps_planned : int
@@ -96,6 +98,7 @@ class Run:
     init: str
     seed: int
     seed_compat: bool
+    remix: float
     record_every: int
     steps_planned: int
     steps_taken: int

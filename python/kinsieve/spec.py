@@ -95,6 +95,10 @@ class RunSpec:
         Steps between records.
     seed_compat : bool
         The seed script's rule (see the README).
+    remix : float
+        Remixing probability q in [0, 1]: on a tried bond a large particle above a small one
+        swaps with probability q, a small one above a large one with f + q (f + q ≤ 1 on every
+        bond). 0 is the thesis's rule, bit for bit.
     """
 
     height: int
@@ -107,6 +111,7 @@ class RunSpec:
     steps: int | None = None
     record_every: int = 1
     seed_compat: bool = False
+    remix: float = 0.0
 
     def __post_init__(self) -> None:
         height = _validate.size("height", self.height)
@@ -127,9 +132,13 @@ class RunSpec:
                 "record_every", self.record_every, minimum=1, maximum=_validate.UINT64_MAX
             ),
             "seed_compat": seed_compat,
+            "remix": _validate.real("remix", self.remix),
         }
         for name, value in normal.items():
             object.__setattr__(self, name, value)
+        if self.remix != 0.0:
+            # the rule's owner checks q and f + q ≤ 1 at every bond
+            _core.check_remix(np.ascontiguousarray(self.probabilities()), self.remix)
 
     def profile_argument(self) -> str | np.ndarray:
         """The profile as ``profile=`` takes it: the name, or the bond probabilities array."""

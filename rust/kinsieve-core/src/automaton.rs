@@ -279,6 +279,26 @@ impl Automaton {
         )
     }
 
+    /// An automaton over a lattice of small and large, as [`Automaton::new`], with remixing
+    /// `remix` = q: a large particle above a small one swaps with probability q and a small one
+    /// above a large one with f + q (see [`Mixture::remixing_pair`]; f + q > 1 at some bond is
+    /// refused, naming `remix`). With q = 0 this is [`Automaton::new`], bit for bit.
+    pub fn remixing(
+        lattice: Lattice,
+        probabilities: &[f64],
+        watched: &[usize],
+        parity_offset: usize,
+        seed: u64,
+        remix: f64,
+    ) -> Result<Automaton> {
+        match Mixture::remixing_pair(remix)? {
+            None => Automaton::new(lattice, probabilities, watched, parity_offset, seed),
+            Some(rule) => {
+                Automaton::mixture(lattice, rule, probabilities, watched, parity_offset, seed)
+            }
+        }
+    }
+
     /// An automaton over a lattice of several species under the mixture rule (see [`Mixture`];
     /// this is what mixture runs will be built on), with the bond probabilities f of
     /// [`Automaton::new`]. The lattice must hold `mixture.species()` species.
@@ -291,16 +311,7 @@ impl Automaton {
         seed: u64,
     ) -> Result<Automaton> {
         check_bonds(probabilities, watched, lattice.height())?;
-        if lattice.species() != mixture.species() {
-            return Err(Error::invalid(
-                "init",
-                format!(
-                    "the lattice holds {} species but the rule has {}",
-                    lattice.species(),
-                    mixture.species()
-                ),
-            ));
-        }
+        check_species(&lattice, &mixture)?;
         let bonds = mixture.bonds(probabilities, watched)?;
         let rule = Rule::Mixture(mixture, bonds);
         Automaton::with_rule(
@@ -421,6 +432,21 @@ fn check_bonds(probabilities: &[f64], watched: &[usize], height: usize) -> Resul
     check_watched(watched, height)
 }
 
+/// Refuse a lattice that does not hold the species of `mixture`.
+fn check_species(lattice: &Lattice, mixture: &Mixture) -> Result<()> {
+    if lattice.species() == mixture.species() {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        "init",
+        format!(
+            "the lattice holds {} species but the rule has {}",
+            lattice.species(),
+            mixture.species()
+        ),
+    ))
+}
+
 /// Refuse watched bonds that do not exist in `height` rows.
 fn check_watched(watched: &[usize], height: usize) -> Result<()> {
     // bonds are 0..height - 1 (height is at least 2); `b + 1` would overflow on usize::MAX
@@ -464,6 +490,14 @@ impl Automaton {
         &self.probabilities
     }
 
+    /// The mixture rule the automaton runs, or None for the thesis's rule.
+    pub fn mixture_rule(&self) -> Option<&Mixture> {
+        match &self.rule {
+            Rule::Binary(_) => None,
+            Rule::Mixture(rule, _) => Some(rule),
+        }
+    }
+
     /// Everything but the lattice and the probabilities.
     pub fn parts(&self) -> Parts {
         let words = self
@@ -482,10 +516,24 @@ impl Automaton {
         }
     }
 
-    /// The automaton [`Automaton::parts`] and its lattice and probabilities describe, watching
-    /// no bond; parts that no automaton can have are refused (`checkpoint` names them).
-    pub fn from_parts(lattice: Lattice, probabilities: &[f64], parts: Parts) -> Result<Automaton> {
+    /// The automaton [`Automaton::parts`] and its lattice, probabilities and rule (`None`: the
+    /// thesis's rule, see [`Automaton::mixture_rule`]) describe, watching no bond; parts that
+    /// no automaton can have are refused (`checkpoint` names them).
+    pub fn from_parts(
+        lattice: Lattice,
+        probabilities: &[f64],
+        mixture: Option<Mixture>,
+        parts: Parts,
+    ) -> Result<Automaton> {
         validate_bond_probabilities(probabilities, lattice.height())?;
+        let rule = match mixture {
+            None => Rule::Binary(active_bonds(probabilities, &[])),
+            Some(mixture) => {
+                check_species(&lattice, &mixture)?;
+                let bonds = mixture.bonds(probabilities, &[])?;
+                Rule::Mixture(mixture, bonds)
+            }
+        };
         let bad = |why: String| Error::invalid("checkpoint", why);
         if parts.words.len() != lattice.column_words() {
             return Err(bad(format!(
@@ -521,7 +569,7 @@ impl Automaton {
             .collect::<Result<Vec<WordState>>>()?;
         Ok(Automaton {
             probabilities: probabilities.to_vec(),
-            rule: Rule::Binary(active_bonds(probabilities, &[])),
+            rule,
             watched: 0,
             parity_offset: parts.parity_offset,
             lattice,

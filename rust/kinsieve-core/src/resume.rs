@@ -9,6 +9,8 @@
 //! | lattice                | `u64` slice: row after row, `ceil(columns / 64)` words per row,  |
 //! |                        | bit j of word k = column 64k + j, 1 = small, padding bits 0       |
 //! | bond probabilities     | `f64` slice, `height - 1` values, bit for bit                    |
+//! | rule                   | `u64` 0 for the thesis's rule, else the species S of the mixture |
+//! |                        | rule followed by its sieve (`f64` slice, S × S) and remix (`f64`) |
 //! | parity offset, step    | `u64` each                                                       |
 //! | column words           | `u64` count, then per word: its 4 stream state words, its quiet  |
 //! |                        | half-steps, the step it froze at (`u64::MAX` = not frozen)       |
@@ -26,6 +28,7 @@ use crate::checkpoint::{bad, Checkpoint, StateReader, StateWriter};
 use crate::error::Result;
 use crate::lattice::{Lattice, LANES};
 use crate::observe::Gates;
+use crate::rule::Mixture;
 
 /// The checkpoint kind of an automaton.
 pub const KIND: &str = "automaton";
@@ -74,6 +77,7 @@ pub fn encode(automaton: &Automaton, gates: Option<&Gates>) -> Result<Vec<u8>> {
     out.put_u64(lattice.columns() as u64);
     out.put_u64s(&row_words(lattice)?);
     out.put_f64s(automaton.probabilities());
+    put_rule(&mut out, automaton.mixture_rule());
     let parts = automaton.parts();
     out.put_u64(parts.parity_offset as u64);
     out.put_u64(parts.step);
@@ -105,6 +109,7 @@ pub fn decode(state: &[u8]) -> Result<(Automaton, Option<Gates>)> {
     let lattice = Lattice::from_bitmatrix(&matrix)?;
     drop(matrix);
     let probabilities = input.f64s()?;
+    let mixture = rule(&mut input).map_err(named)?;
     let parity_offset = input.usize()?;
     let step = input.u64()?;
     let count = input.usize()?;
@@ -126,7 +131,8 @@ pub fn decode(state: &[u8]) -> Result<(Automaton, Option<Gates>)> {
         step,
         words,
     };
-    let mut automaton = Automaton::from_parts(lattice, &probabilities, parts).map_err(named)?;
+    let mut automaton =
+        Automaton::from_parts(lattice, &probabilities, mixture, parts).map_err(named)?;
     if let Some(gates) = &gates {
         automaton.watch(&gates.watched_bonds()).map_err(named)?;
     }
@@ -140,6 +146,29 @@ fn named(error: crate::Error) -> crate::Error {
             bad(format!("its {name}: {reason}"))
         }
         other => other,
+    }
+}
+
+/// The rule field: 0 for the thesis's rule, else the mixture's species, sieve and remix.
+fn put_rule(out: &mut StateWriter, mixture: Option<&Mixture>) {
+    match mixture {
+        None => out.put_u64(0),
+        Some(rule) => {
+            out.put_u64(rule.species() as u64);
+            out.put_f64s(rule.sieve());
+            out.put_f64(rule.remix());
+        }
+    }
+}
+
+/// The rule [`put_rule`] wrote, checked as [`Mixture::new`] checks a new one.
+fn rule(input: &mut StateReader<'_>) -> Result<Option<Mixture>> {
+    match input.usize()? {
+        0 => Ok(None),
+        species => {
+            let sieve = input.f64s()?;
+            Mixture::new(species, &sieve, input.f64()?).map(Some)
+        }
     }
 }
 
@@ -208,6 +237,7 @@ mod tests {
         let err = Automaton::from_parts(
             automaton.lattice().clone(),
             automaton.probabilities(),
+            None,
             parts,
         )
         .unwrap_err();
@@ -217,11 +247,17 @@ mod tests {
         assert!(Automaton::from_parts(
             automaton.lattice().clone(),
             automaton.probabilities(),
+            None,
             parts
         )
         .is_err());
-        let err = Automaton::from_parts(automaton.lattice().clone(), &[0.5; 3], automaton.parts())
-            .unwrap_err();
+        let err = Automaton::from_parts(
+            automaton.lattice().clone(),
+            &[0.5; 3],
+            None,
+            automaton.parts(),
+        )
+        .unwrap_err();
         assert!(err.to_string().contains("profile"), "{err}");
     }
 }

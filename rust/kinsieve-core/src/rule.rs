@@ -13,8 +13,9 @@
 //! pair's threshold, the kernel draws each pair's Bernoulli mask, and the rule exchanges the
 //! bits of the lanes that swap in every plane. The binary rule ([`Binary`]) offers one pair,
 //! `up & !down`, with the bond's threshold, and swaps by flipping both rows: the thesis's rule
-//! at no extra cost. [`Mixture`] is the rule of several sizes with remixing; it is the basis of
-//! mixture runs and is not yet reachable from Python.
+//! at no extra cost. [`Mixture`] is the rule of several sizes with remixing; binary runs with
+//! remixing run it with two species ([`Mixture::remixing_pair`]), and it is the basis of
+//! mixture runs.
 
 use crate::bernoulli::Threshold;
 use crate::error::{Error, Result};
@@ -273,9 +274,32 @@ impl Mixture {
         })
     }
 
+    /// The rule of a binary run with remixing `remix` (checked as [`Mixture::new`] checks it):
+    /// None for `remix` 0, which is the thesis's rule ([`Binary`], bit for bit the same draws
+    /// and cheaper), else two species with sieve 1.
+    pub fn remixing_pair(remix: f64) -> Result<Option<Mixture>> {
+        let rule = Mixture::new(2, &[1.0; 4], remix)?;
+        Ok((remix != 0.0).then_some(rule))
+    }
+
     /// Number of species.
     pub fn species(&self) -> usize {
         self.species
+    }
+
+    /// The sieve, `species × species` row-major.
+    pub fn sieve(&self) -> &[f64] {
+        &self.sieve
+    }
+
+    /// The remixing probability q.
+    pub fn remix(&self) -> f64 {
+        self.remix
+    }
+
+    /// Refuse bond probabilities f at which some pair would swap with probability above 1.
+    pub fn check_probabilities(&self, probabilities: &[f64]) -> Result<()> {
+        self.bonds(probabilities, &[]).map(|_| ())
     }
 
     /// The bonds of each parity at which some pair may swap, ascending, given the bond
@@ -312,7 +336,8 @@ impl Mixture {
                         "remix",
                         format!(
                             "at bond {bond} species {upper} above {lower} would swap with \
-                             probability f · sieve + remix = {p} > 1; lower remix or sieve"
+                             probability f · sieve + remix = {p} > 1; lower remix, the sieve or f \
+                             (profile, k)"
                         ),
                     ));
                 }

@@ -149,3 +149,31 @@ fn a_rule_and_a_lattice_must_agree_on_the_species() {
     let err = Automaton::new(three, &p, &[], 0, 1).unwrap_err();
     assert!(err.to_string().contains("small and large"), "{err}");
 }
+
+#[test]
+fn binary_remixing_is_the_two_species_mixture_rule_and_zero_is_the_thesis_rule() {
+    let (height, columns) = (30, LANES * MAX_WIDTH + 70);
+    let lattice = initial_lattice(height, columns, Start::Balanced { phi0: 0.4 }, 3).unwrap();
+    let p = bond_probabilities(Shape::Bagnold, 0.8, height, BondRule::Centred);
+    let thesis = Automaton::new(lattice.clone(), &p, &[], 0, 9).unwrap();
+    let zero = Automaton::remixing(lattice.clone(), &p, &[], 0, 9, 0.0).unwrap();
+    assert!(zero.mixture_rule().is_none());
+    assert!(run(zero, Kernel::Scalar, 90) == run(thesis, Kernel::Scalar, 90));
+    let rule = Mixture::new(2, &sieve(2, &[]), 0.15).unwrap();
+    let mixture = Automaton::mixture(lattice.clone(), rule.clone(), &p, &[], 0, 9).unwrap();
+    let remixing = Automaton::remixing(lattice.clone(), &p, &[], 0, 9, 0.15).unwrap();
+    assert_eq!(remixing.mixture_rule(), Some(&rule));
+    let (a, b) = (
+        run(remixing, Kernel::Scalar, 90),
+        run(mixture, Kernel::Scalar, 90),
+    );
+    assert!(a == b, "remixing departs from the two-species mixture rule");
+    // remixing lets large particles above small ones swap back: the lattice never sorts
+    assert_eq!(column_histograms(&a.0), column_histograms(&lattice));
+    let err = Automaton::remixing(lattice, &p, &[], 0, 9, 0.3).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.starts_with("remix:") && text.contains("bond"),
+        "{text}"
+    );
+}

@@ -195,3 +195,25 @@ fn corrupted_states_are_refused() {
     let err = load(&flipped).expect_err("a corrupted file loads");
     assert!(err.to_string().contains("checksum"), "{err}");
 }
+
+#[test]
+fn a_remixing_automaton_resumes_bit_for_bit() {
+    let (lattice, p) = bagnold(0);
+    for kernel in Kernel::available() {
+        let remixing = || {
+            Automaton::remixing(lattice.clone(), &p, &[], 0, SEED, 0.2)
+                .unwrap()
+                .with_kernel(kernel)
+        };
+        let mut straight = remixing();
+        let whole = go(&mut straight, plan(120, None, 2));
+        let mut first = remixing();
+        let head = go(&mut first, plan(45, None, 1));
+        let mut second = round_trip(&first, kernel);
+        assert_eq!(second.mixture_rule(), first.mixture_rule());
+        let tail = go(&mut second, plan(75, None, 2));
+        assert_eq!(second.lattice(), straight.lattice(), "{}", kernel.name());
+        assert_eq!(second.parts(), straight.parts(), "{}", kernel.name());
+        assert_eq!(joined(&head.row_counts, &tail.row_counts), whole.row_counts);
+    }
+}

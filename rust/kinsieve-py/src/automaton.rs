@@ -5,6 +5,7 @@
 use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::resume;
+use kinsieve_core::rule::Mixture;
 use kinsieve_core::run::{run, RunPlan, RunRecord, Stop};
 use kinsieve_core::simulate::initial_lattice_with_progress;
 use kinsieve_core::{Automaton as CoreAutomaton, Kernel, Lattice, Start};
@@ -183,6 +184,20 @@ pub fn check_run_memory(
     Ok(())
 }
 
+/// Refuse a remixing probability `remix` of a binary run over bonds of `probabilities`
+/// (see `_core.pyi`).
+#[pyfunction]
+pub fn check_remix(probabilities: PyReadonlyArray1<'_, f64>, remix: f64) -> PyResult<()> {
+    remix_checked(probabilities.as_slice()?, remix)
+}
+
+fn remix_checked(probabilities: &[f64], remix: f64) -> PyResult<()> {
+    if let Some(rule) = Mixture::remixing_pair(remix).map_err(CoreError)? {
+        rule.check_probabilities(probabilities).map_err(CoreError)?;
+    }
+    Ok(())
+}
+
 /// The starting lattice as a `(height, columns)` uint8 array.
 #[pyfunction]
 #[pyo3(signature = (height, columns, *, start, fraction, seed, lattice=None, progress=None))]
@@ -217,7 +232,7 @@ impl PyAutomaton {
     #[new]
     #[pyo3(signature = (
         height, columns, probabilities, *, start, fraction, seed, parity_offset=0,
-        lattice=None, progress=None
+        remix=0.0, lattice=None, progress=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -229,15 +244,18 @@ impl PyAutomaton {
         fraction: f64,
         seed: u64,
         parity_offset: usize,
+        remix: f64,
         lattice: Option<PyReadonlyArray2<'_, u8>>,
         progress: Option<Py<PyAny>>,
     ) -> PyResult<PyAutomaton> {
         let start = start_from(start, fraction, lattice)?;
         let probabilities = probabilities.as_array().to_vec();
+        // refused before the (possibly long) balanced initialiser runs
+        remix_checked(&probabilities, remix)?;
         let mut bridge = Bridge::new(progress);
         let built = py.detach(|| {
             let lattice = build_lattice(height, columns, start, seed, &mut bridge)?;
-            CoreAutomaton::new(lattice, &probabilities, &[], parity_offset, seed)
+            CoreAutomaton::remixing(lattice, &probabilities, &[], parity_offset, seed, remix)
         });
         let inner = finish(built, bridge.raised.take())?;
         Ok(PyAutomaton { inner, gates: None })
@@ -332,6 +350,12 @@ impl PyAutomaton {
     #[getter]
     fn parity_offset(&self) -> usize {
         self.inner.parts().parity_offset
+    }
+
+    /// The remixing probability q of the rule (0: the thesis's rule).
+    #[getter]
+    fn remix(&self) -> f64 {
+        self.inner.mixture_rule().map_or(0.0, Mixture::remix)
     }
 
     /// The kernel that advances the lattice.

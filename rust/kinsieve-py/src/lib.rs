@@ -28,6 +28,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(automaton::initial_lattice, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_shape, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_run_memory, m)?)?;
+    m.add_function(wrap_pyfunction!(automaton::check_remix, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::available_kernels, m)?)?;
     m.add_class::<continuum::ContinuumSolver>()?;
     m.add_class::<continuum::ContinuumState>()?;
