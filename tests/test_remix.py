@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import kinsieve as ks
-from kinsieve import exact
+from kinsieve import exact, scenes
+from kinsieve.scenes._context import RunContext
 
 #: Columns per independent block: 128 contiguous columns are exactly one column word of each
 #: parity class, so every block has random streams of its own.
@@ -143,3 +144,64 @@ def test_bad_remix_is_refused_by_name(remix, error, words):
         ks.simulate(20, 10, profile="bagnold", k=0.5, remix=remix, steps=5)
     with pytest.raises(error, match=words):
         ks.Automaton(height=20, columns=10, profile="bagnold", k=0.5, remix=remix)
+
+
+def test_gates_are_refused_with_remixing():
+    """A gate counts every swap across its bond as a crossing; with q > 0 particles swap back."""
+    automaton = ks.Automaton(height=20, columns=64, remix=0.1, seed=3)
+    with pytest.raises(ValueError, match=r"gates: .*remix"):
+        automaton.watch_gates([0.5])
+    with pytest.raises(ValueError, match=r"gates: .*remix"):
+        automaton.advance(10, gates=[0.5])
+
+
+def test_binary_fractions_are_phi_and_its_complement():
+    run = ks.simulate(16, 100, profile="simple", k=0.6, remix=0.1, seed=5, steps=50)
+    assert run.fractions.shape == (run.phi.shape[0], 2, 16)
+    np.testing.assert_array_equal(run.fractions[:, 0], run.phi)
+    np.testing.assert_allclose(run.fractions.sum(axis=1), 1.0, rtol=0, atol=1e-15)
+    assert not run.fractions.flags.writeable
+
+
+SCENE = """
+name = "remixing_tiny"
+title = "Remixing"
+kind = "evolution"
+profiles = ["simple", "bagnold"]
+phi0 = [0.4]
+height = 20
+columns = 64
+k = 0.5
+"""
+
+
+def test_scenes_that_run_the_automaton_take_remix():
+    scene = scenes.loads(SCENE + "remix = 0.2\n")
+    assert scene.remix == 0.2
+    assert scenes.loads(scenes.dumps(scene)) == scene
+    run = RunContext(scene, 1, False).simulate("panel0", "simple", 0.4, 0.5)
+    assert run.remix == 0.2
+    assert scenes.loads(SCENE).remix == 0.0
+
+
+@pytest.mark.parametrize(
+    ("extra", "words"),
+    [
+        ("remix = 0.6\n", r"remix: at bond \d+ .* > 1.*profile 'simple', height 20"),
+        ("remix = -0.1\n", "remix: must lie in"),
+        ('remix = "a"\n', "remix: must be a real number"),
+    ],
+)
+def test_a_scene_with_bad_remix_names_it(extra, words):
+    with pytest.raises(scenes.SceneError, match=words):
+        scenes.loads(SCENE + extra)
+
+
+@pytest.mark.parametrize("kind", ["gates", "comparison"])
+def test_kinds_that_cannot_remix_refuse_it(kind):
+    """Gates count swaps as one-way crossings; the continuum has no remixing yet."""
+    scene = next(
+        scenes.builtin(n) for n in sorted(scenes.BUILTIN) if scenes.builtin(n).kind == kind
+    )
+    with pytest.raises(scenes.SceneError, match=f"remix: not used by kind '{kind}'"):
+        scenes.loads("remix = 0.1\n" + scenes.dumps(scene))

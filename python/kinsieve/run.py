@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import plotting
+from ._arrays import readonly
 from ._repr import summary
 from .profiles import display_name
 from .spec import RunSpec
@@ -139,6 +140,12 @@ class Run:
                 "phi",
             ),
         )
+
+    @property
+    def fractions(self) -> np.ndarray:
+        """``(n_records, 2, height)`` float64: the fraction of each species (0 = small,
+        1 = large) in each row at each record; ``fractions[:, 0]`` is :attr:`phi`."""
+        return readonly(np.stack([self.phi, 1.0 - self.phi], axis=1))
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
         """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the

@@ -52,6 +52,7 @@ class RunContext:
             phi0=phi0,
             profile=profile,
             k=s.k,
+            remix=s.remix,
             steps=steps,
             init=init,
             seed=self.seed(label),

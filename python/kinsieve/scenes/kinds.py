@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from .. import automaton
+from ..spec import RunSpec
 from ._checks import fail
 from .comparison import render_comparison
 from .continuum_shocks import render_continuum
@@ -99,6 +100,18 @@ def _check_run_length(scene: Scene) -> None:
             ) from None
 
 
+def _check_remix(scene: Scene) -> None:
+    """``remix`` is what :class:`kinsieve.RunSpec` accepts for every profile at the full and
+    the quick height (q in [0, 1], f + q ≤ 1 at every bond; the core's check)."""
+    for height in sorted({scene.height, min(scene.height, scene.quick.height)}):
+        for profile in scene.profiles:
+            try:
+                RunSpec(height, 1, profile=profile, k=scene.k, remix=scene.remix)
+            except (TypeError, ValueError) as err:
+                reason = str(err).removeprefix("remix").lstrip(": ")
+                raise fail("remix", f"{reason} (profile {profile!r}, height {height})") from None
+
+
 def _check_pairs(scene: Scene) -> None:
     """``combine = "pairs"`` needs one φ0 per profile."""
     if scene.combine == "pairs" and len(scene.profiles) != len(scene.phi0):
@@ -153,6 +166,7 @@ REGISTRY: dict[str, SceneKind] = {
                 *_COMMON,
                 *_PANELS,
                 *_AUTOMATON,
+                "remix",
                 "surfaces",
                 "slices_at",
                 "profiles_at",
@@ -160,7 +174,7 @@ REGISTRY: dict[str, SceneKind] = {
                 "quick",
             ),
             required=(*_REQUIRED, "phi0"),
-            checks=(_check_pairs, _check_run_length),
+            checks=(_check_pairs, _check_run_length, _check_remix),
             render=render_evolution,
             report=panel_table,
         ),

@@ -267,6 +267,13 @@ class Scene:
         default="grid",
     )
     k: float = key("Frequency scale in (0, 1]: f = k g(ζ).", "float", default=0.5)
+    remix: float = key(
+        "Diffusive remixing q in [0, 1] (kinsieve.simulate's remix): a large particle above "
+        "a small one swaps with probability q, a small one above a large one with f + q "
+        "(f + q ≤ 1 on every bond); 0 is the thesis's rule.",
+        "float",
+        default=0.0,
+    )
     height: int = key(
         f"Automaton rows (even; at least {MIN_COMPARISON_HEIGHT} for 'comparison', which "
         "averages row pairs).",

@@ -579,6 +579,19 @@ impl Automaton {
         })
     }
 
+    /// Refuse timing gates under a rule whose swaps go both ways: a gate counts every swap
+    /// across its bond as one particle passing it, which only the thesis's rule makes true.
+    pub fn check_gates_allowed(&self) -> Result<()> {
+        match self.mixture_rule() {
+            Some(rule) if rule.remix() > 0.0 => Err(Error::invalid(
+                "gates",
+                "gates count every swap as a one-way crossing, but with remix > 0 particles \
+                 swap back; time gates with remix = 0",
+            )),
+            _ => Ok(()),
+        }
+    }
+
     /// True when the swaps across some bond are tallied.
     pub fn watches_any(&self) -> bool {
         self.watched > 0

@@ -126,6 +126,9 @@ pub fn run(
         .as_ref()
         .map(Gates::watched_bonds)
         .unwrap_or_default();
+    if plan.gates.is_some() {
+        automaton.check_gates_allowed()?;
+    }
     if !watched_bonds.is_empty() || automaton.watches_any() {
         automaton.watch(&watched_bonds)?;
     }

@@ -300,6 +300,9 @@ impl PyAutomaton {
         passed: f64,
     ) -> PyResult<()> {
         let species = Species::from_name(species).map_err(CoreError)?;
+        if heights.is_some() {
+            self.inner.check_gates_allowed().map_err(CoreError)?;
+        }
         self.gates = match heights {
             None => None,
             Some(heights) => Some(
