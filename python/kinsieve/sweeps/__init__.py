@@ -51,7 +51,8 @@ __all__ = ["OBSERVABLES", "SweepError", "TaskFailure", "open_sweep", "sweep"]
 OBSERVABLES = ("phi", "gates")
 #: RunSpec fields a gate run does not use: it starts from a contaminant layer and times gates
 #: instead of recording profiles.
-_UNUSED_BY_GATES = ("phi0", "init", "record_every")
+# remix too: gate runs time the thesis's rule only (the core refuses gates with remixing)
+_UNUSED_BY_GATES = ("phi0", "init", "record_every", "remix")
 
 
 def sweep(

@@ -177,3 +177,28 @@ fn binary_remixing_is_the_two_species_mixture_rule_and_zero_is_the_thesis_rule()
         "{text}"
     );
 }
+
+#[test]
+fn gates_are_refused_under_remixing() {
+    // a gate counts every swap across its bond as one crossing; remixing swaps back
+    use kinsieve_core::observe::{Gates, Species};
+    use kinsieve_core::run::{run as run_plan, RunPlan};
+    let lattice = initial_lattice(20, 64, Start::Balanced { phi0: 0.5 }, 1).unwrap();
+    let gates = Gates::new(Species::Large, &[0.5], 0.9, &lattice).unwrap();
+    let mut automaton = Automaton::remixing(lattice, &[0.5; 19], &[], 0, 2, 0.1).unwrap();
+    assert!(automaton.check_gates_allowed().is_err());
+    let plan = RunPlan {
+        steps: 10,
+        record_every: 1,
+        gates: Some(gates),
+        stop_when_frozen: false,
+        threads: None,
+    };
+    let err = run_plan(
+        &mut automaton,
+        plan,
+        |_| std::ops::ControlFlow::Continue(()),
+    )
+    .unwrap_err();
+    assert!(err.to_string().starts_with("gates:"), "{err}");
+}
