@@ -19,6 +19,7 @@ __all__ = [
     "balanced_margins",
     "bond_heights",
     "bond_probabilities",
+    "check_remix",
     "check_run_memory",
     "check_shape",
     "closure_names",
