@@ -51,18 +51,20 @@ def test_long_time_row_fractions_are_the_exact_canonical_profile(height, profile
     """Each bond's update satisfies detailed balance, so the long-time row fractions are the
     canonical profile of :func:`kinsieve.exact.remix_stationary`.
 
-    Relaxation: from the balanced start the profile reaches the canonical one (L1 distance at
-    the noise floor, 0.05 summed over rows, with 1024 columns) by τ = 1.2 (simple) and τ = 1.8
-    (Bagnold, slowest where f is small), at N = 40 and 200 alike (τ = k t / 2N); after the
-    front has passed the distance falls by e in under 0.2 τ. A burn-in of 4 τ is therefore
-    more than 10 relaxation times, and the average over the next 8 τ holds about 40
-    relaxation times.
+    Relaxation (measured with 4096 columns, τ = k t / 2N): from the balanced start the L1
+    distance of the row fractions from the canonical profile reaches its noise floor by
+    τ = 0.7 (simple) and τ = 1.6 (Bagnold, slowest where f is small), at N = 40 and 200
+    alike, falling by e every 0.08 and 0.23 τ at N = 40 (0.03 and 0.14 τ at N = 200) on the
+    way. The burn-in of 4 τ is therefore more than 10 e-folding times past the floor, and the
+    8 τ averaged after it span more than 35.
 
     Error: 32 blocks of 128 columns are independent replicas (each block has column words,
     hence random streams, of its own); a row's standard error is the spread of the block
     averages over √32. Every row whose blocks differ must lie within 4 SE of the exact
     fraction; a row every block saw pure (SE 0) must have an exact fraction within 4 / columns
-    of that pure value (fewer than 4 expected exceptions among the columns).
+    of that pure value (fewer than 4 expected exceptions among the columns). The rms of the
+    deviations in SE must lie in [0.5, 1.5] (measured 1.03 to 1.06), so that the SE is not
+    overestimated, which would make the 4 SE bound toothless.
     """
     q, phi0 = 0.2, 0.4
     blocks = 32
@@ -79,6 +81,7 @@ def test_long_time_row_fractions_are_the_exact_canonical_profile(height, profile
         f"max deviation {z.max():.2f} SE at row {np.flatnonzero(spread)[z.argmax()]}"
     )
     assert np.all(deviation[~spread] * columns < 4.0)
+    assert 0.5 < np.sqrt(np.mean(z**2)) < 1.5
 
 
 def test_remixing_conserves_every_column_and_never_sorts():
