@@ -200,11 +200,12 @@ def solve(
         ``phi`` holds the predicted ensemble mean at each τ.
     """
     from . import continuum
+    from .continuum.grid import _output_times
 
     height = _validate.integer("height", height, minimum=2)
     began = time.perf_counter()
     base = continuum.solve(phi0, profile, k, cells, 0.0, scheme, "automaton", init=init, cfl=cfl)
-    times = continuum._output_times(tau, profile)
+    times = _output_times(tau, profile)
     f = np.asarray(base.frequencies)
     start = np.array(base.phi[0])
     setup = _Setup(f, k, cells, scheme, cfl)

@@ -1,0 +1,396 @@
+"""The stateful continuum :class:`Solver` and the reading of its checkpoints."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import _core, _io, _validate
+from .._arrays import readonly
+from .._repr import summary
+from ..profiles import Profile, describe
+from .grid import Velocity, _initial, _interface_frequencies, _output_times, _velocity_grid
+from .results import Solution
+
+#: Names of the schemes and of the flux closures, as the core defines them.
+SCHEMES: tuple[str, ...] = tuple(_core.scheme_names())
+CLOSURES: tuple[str, ...] = tuple(_core.closure_names())
+
+
+class Solver:
+    """A continuum solver that keeps its state: advance it, read it, save it, go on later.
+
+    Takes the keywords of :func:`solve` except ``tau`` (the solver starts at τ = 0 and goes
+    where it is told), ``fractions`` and ``sieve``, and ``height`` other than with ``remix``
+    (the finite-depth model is a mean over the whole history, not a state to continue from).
+    Advancing in any pieces gives the φ of one straight :func:`solve` at the same output
+    times, bit for bit, and so does saving, loading and going on; :func:`solve` is this
+    solver recording every output.
+
+    Parameters
+    ----------
+    phi0, profile, k, cells, scheme, closure, velocity, init, cfl
+        As in :func:`solve`.
+    remix, height
+        Remixing q and the rows N that set its diffusion D = q/(kN), as in :func:`solve`
+        (mean field, no velocity); a binary column only (mixtures: :func:`solve`).
+
+    Examples
+    --------
+    >>> s = Solver(phi0=0.5, profile="bagnold", cells=200)
+    >>> s.advance_to(0.5)
+    >>> s.tau, s.phi.shape
+    (0.5, (200,))
+    >>> later = s.record([1.0, 2.0])   # a Solution at τ = 1 and 2
+    """
+
+    def __init__(
+        self,
+        phi0: float = 0.5,
+        profile: Profile | None = None,
+        k: float = 0.5,
+        cells: int = 400,
+        scheme: str = "weno5",
+        closure: str = "mean_field",
+        velocity: Velocity | None = None,
+        init: str | np.ndarray = "uniform",
+        *,
+        cfl: float | None = None,
+        remix: float = 0.0,
+        height: int | None = None,
+    ) -> None:
+        cells = _validate.integer("cells", cells, minimum=1)
+        phi0 = _validate.fraction("phi0", phi0)
+        k = _validate.positive("k", k)
+        _validate.choice("scheme", scheme, SCHEMES)
+        _validate.choice("closure", closure, CLOSURES)
+        if cfl is not None:
+            cfl = _validate.real("cfl", cfl)
+        if velocity is None:
+            label = describe("simple" if profile is None else profile)
+            edges = np.linspace(0.0, 1.0, cells + 1)
+            psi_edges = edges
+            f = _interface_frequencies("simple" if profile is None else profile, k, cells)
+            velocity_label = None
+            centres = 0.5 * (edges[:-1] + edges[1:])
+        else:
+            if profile is not None:
+                raise ValueError(
+                    "give either profile or velocity: with a velocity the profile is f = k u'"
+                )
+            label = "velocity"
+            velocity_label, psi_edges, edges, f, centres = _velocity_grid(velocity, k, cells)
+        start, init_label, phi0 = _initial(init, phi0, psi_edges, edges, cells)
+        remix = _validate.fraction("remix", remix)
+        if height is not None and remix == 0.0:
+            # As for an unknown keyword: the finite-depth model is not a state to continue.
+            raise TypeError(
+                "Solver() takes height only with remix > 0 (it sets the remixing diffusion); "
+                "the finite-depth model is continuum.solve(height=...)"
+            )
+        if remix > 0.0 and velocity is not None:
+            raise ValueError("velocity: remixing is solved without a velocity (f = k g)")
+        diffusion, peclet = _remixing(remix, height, k, f, np.ones((2, 2)))
+        core = _core.ContinuumSolver(
+            np.ascontiguousarray(f),
+            np.ascontiguousarray(start),
+            scheme=scheme,
+            closure=closure,
+            k=k,
+            length=float(psi_edges[-1]),
+            cfl=cfl,
+            diffusion=diffusion,
+        )
+        spec = {
+            "phi0": phi0,
+            "profile": label,
+            "velocity": velocity_label,
+            "init": init_label,
+            "zeta": centres,
+            "edges": edges,
+            "weights": np.diff(psi_edges),
+        }
+        if remix > 0.0:  # only then, so that files without remixing keep their spec
+            spec.update(remix=remix, peclet=peclet)
+        self._attach(core, spec)
+
+    def _attach(self, core: _core.ContinuumSolver, spec: dict[str, Any]) -> None:
+        """Hold ``core`` and the grid and labels of ``spec`` (shared by build and load)."""
+        self._core = core
+        self._spec = spec
+        #: (cells,) cell-centre heights, as :attr:`Solution.zeta`.
+        self.zeta: np.ndarray = readonly(np.array(spec["zeta"], dtype=np.float64))
+        #: (cells + 1,) cell edges in ζ.
+        self.edges: np.ndarray = readonly(np.array(spec["edges"], dtype=np.float64))
+        #: (cells,) ∫ u dζ over each cell (the cell width without a velocity).
+        self.weights: np.ndarray = readonly(np.array(spec["weights"], dtype=np.float64))
+        #: (cells - 1,) swap frequency f on each interior interface.
+        self.frequencies: np.ndarray = readonly(core.frequencies)
+
+    # --- what the solver is --------------------------------------------------------------
+
+    @property
+    def phi0(self) -> float:
+        """Initial fraction (the mean of an array start)."""
+        return float(self._spec["phi0"])
+
+    @property
+    def profile(self) -> str:
+        """Profile label (name, callable's name, ``"array"``), or ``"velocity"``."""
+        return str(self._spec["profile"])
+
+    @property
+    def velocity(self) -> str | None:
+        """Velocity label, None without one."""
+        return self._spec["velocity"]
+
+    @property
+    def init(self) -> str:
+        """Kind of start: ``"uniform"``, ``"layered"`` or ``"array"``."""
+        return str(self._spec["init"])
+
+    @property
+    def cells(self) -> int:
+        """Number of cells."""
+        return int(self.zeta.size)
+
+    @property
+    def k(self) -> float:
+        """Frequency scale."""
+        return self._core.k
+
+    @property
+    def scheme(self) -> str:
+        """Spatial scheme and integrator."""
+        return self._core.scheme
+
+    @property
+    def closure(self) -> str:
+        """Flux closure."""
+        return self._core.closure
+
+    @property
+    def cfl(self) -> float:
+        """CFL number in use (the given one or the scheme's default)."""
+        return self._core.cfl
+
+    @property
+    def remix(self) -> float:
+        """Remixing q (0 without)."""
+        return float(self._spec.get("remix", 0.0))
+
+    @property
+    def diffusion(self) -> float:
+        """The remixing diffusion D = q/(kN) in ζ, τ units (0 without)."""
+        return self._core.diffusion
+
+    @property
+    def peclet(self) -> float | None:
+        """The Péclet number of the remixing (None without)."""
+        return self._spec.get("peclet")
+
+    # --- where it is -----------------------------------------------------------------------
+
+    @property
+    def phi(self) -> np.ndarray:
+        """(cells,) current cell averages (a read-only copy)."""
+        return readonly(self._core.phi)
+
+    @property
+    def tau(self) -> float:
+        """Current time τ."""
+        return self._core.tau
+
+    @property
+    def steps(self) -> int:
+        """Time steps taken so far (those skipped over a steady state included)."""
+        return self._core.steps
+
+    @property
+    def steady(self) -> bool:
+        """True once the state is final (unchanged to the last bit over a full step)."""
+        return self._core.steady
+
+    @property
+    def mass(self) -> float:
+        """Conserved amount ∫ u φ dζ (∫ φ dζ without a velocity) now."""
+        return self._core.mass
+
+    def __repr__(self) -> str:
+        return summary(
+            self,
+            ("profile", "velocity", "closure", "scheme", "cells", "phi0", "k", "init", "tau"),
+            times=None,
+        )
+
+    # --- moving it -------------------------------------------------------------------------
+
+    def advance_to(self, tau: float) -> None:
+        """Advance to exactly ``tau`` (≥ the current τ).
+
+        Runs without the interpreter lock; Ctrl-C is noticed every few million cell updates
+        and leaves the solver at a consistent τ between the two (see :attr:`tau`), from which
+        advancing again continues exactly.
+
+        Raises
+        ------
+        ValueError
+            ``tau`` before the current τ or not finite; a time beyond the core's budget of
+            cell updates when the column does not settle first (see :func:`solve`).
+        """
+        self._core.advance_to(_validate.real("tau", tau))
+
+    def record(self, tau: np.ndarray | float) -> Solution:
+        """Advance through the output times ``tau`` and return φ at each as a Solution.
+
+        Parameters
+        ----------
+        tau
+            Output times: strictly increasing, none before the current τ; a scalar is one.
+
+        Returns
+        -------
+        Solution
+            ``phi`` at each of ``tau``, with this solver's grid and labels.
+        """
+        times = _output_times(tau, None)
+        began = time.perf_counter()
+        phi = self._core.record(np.ascontiguousarray(times))
+        elapsed = time.perf_counter() - began
+        return Solution(
+            phi=readonly(phi),
+            tau=readonly(times),
+            zeta=self.zeta,
+            edges=self.edges,
+            weights=self.weights,
+            frequencies=self.frequencies,
+            phi0=self.phi0,
+            profile=self.profile,
+            velocity=self.velocity,
+            k=self.k,
+            cells=self.cells,
+            scheme=self.scheme,
+            closure=self.closure,
+            init=self.init,
+            elapsed=elapsed,
+            remix=float(self._spec.get("remix", 0.0)),
+            peclet=self._spec.get("peclet"),
+        )
+
+    def snapshot(self) -> _core.ContinuumState:
+        """A copy of the changing state (φ, τ, steps, steadiness), for :meth:`restore`."""
+        return self._core.snapshot()
+
+    def restore(self, state: _core.ContinuumState) -> None:
+        """Go back to a state taken by :meth:`snapshot`; what follows repeats bit for bit."""
+        self._core.restore(state)
+
+    # --- keeping it --------------------------------------------------------------------------
+
+    def save(self, path: str | Path) -> Path:
+        """Write a checkpoint (kind ``"continuum"``) to ``path``, atomically.
+
+        The file holds the grid, the labels, the core's inputs and its state bit for bit;
+        :meth:`load` continues exactly where this solver is.
+
+        Returns
+        -------
+        pathlib.Path
+        """
+        data = self._checkpoint()
+        return _io.write_bytes_with(Path(path), lambda handle: handle.write(data))
+
+    @classmethod
+    def load(cls, path: str | Path) -> Solver:
+        """The solver saved at ``path`` by :meth:`save`.
+
+        Raises
+        ------
+        ValueError
+            The file is not a kinsieve checkpoint, holds another kind of state, comes from an
+            incompatible version, or is truncated or corrupted (the message says which).
+        """
+        return _solver_from_checkpoint(Path(path).read_bytes())
+
+    def _checkpoint(self) -> bytes:
+        spec = {
+            name: (value.tolist() if isinstance(value, np.ndarray) else value)
+            for name, value in self._spec.items()
+        }
+        return self._core.to_checkpoint(json.dumps(spec, allow_nan=False))
+
+    def __reduce__(self) -> tuple[Callable[[bytes], Solver], tuple[bytes]]:
+        return (_solver_from_checkpoint, (self._checkpoint(),))
+
+
+#: The keys of a continuum checkpoint's spec, with the type each value must have.
+_SPEC_KEYS: dict[str, tuple[type, ...]] = {
+    "phi0": (float, int),
+    "profile": (str,),
+    "velocity": (str, type(None)),
+    "init": (str,),
+    "zeta": (list,),
+    "edges": (list,),
+    "weights": (list,),
+}
+
+
+#: Keys a continuum checkpoint's spec holds only with remixing.
+_ALL_SPEC_KEYS: dict[str, tuple[type, ...]] = {
+    **_SPEC_KEYS,
+    "remix": (float, int),
+    "peclet": (float, int),
+}
+
+
+def _solver_from_checkpoint(data: bytes) -> Solver:
+    """Rebuild a :class:`Solver` from checkpoint bytes (also what unpickling calls)."""
+    text, core = _core.ContinuumSolver.from_checkpoint(bytes(data))
+    try:
+        spec = json.loads(text)
+    except ValueError:
+        raise ValueError("checkpoint: the spec is not valid JSON") from None
+    if not isinstance(spec, dict) or not set(_SPEC_KEYS) <= set(spec) <= set(_ALL_SPEC_KEYS):
+        raise ValueError(f"checkpoint: the spec must hold exactly the keys {sorted(_SPEC_KEYS)}")
+    if ("remix" in spec) != ("peclet" in spec) or ("remix" in spec) != (core.diffusion > 0.0):
+        raise ValueError("checkpoint: the spec's remixing does not match the saved solver")
+    for name, types in _ALL_SPEC_KEYS.items():
+        if name in spec and not isinstance(spec[name], types):
+            raise ValueError(f"checkpoint: the spec's {name} has the wrong type")
+    cells = len(core.phi)
+    lengths = {"zeta": cells, "edges": cells + 1, "weights": cells}
+    for name, length in lengths.items():
+        if len(spec[name]) != length:
+            raise ValueError(f"checkpoint: the spec's {name} does not fit {cells} cells")
+    solver = Solver.__new__(Solver)
+    solver._attach(core, spec)
+    return solver
+
+
+def _remixing(
+    remix: float, height: int | None, k: float, f: np.ndarray, s: np.ndarray
+) -> tuple[float, float | None]:
+    """The diffusion D and the Péclet number (0 and None without remixing)."""
+    from .. import exact_mixture
+
+    if remix == 0.0:
+        if height is not None:
+            raise ValueError(
+                "height sets the remixing diffusion of a mixture; give remix > 0 or drop height"
+            )
+        return 0.0, None
+    if height is None:
+        raise ValueError("remix needs height=N: the remixing diffusion is D = q/(kN)")
+    height = _validate.size("height", height, minimum=2)
+    diffusion = exact_mixture.remix_diffusivity(height, k=k, remix=remix)
+    largest_sieve = float(np.max(s[np.triu_indices(s.shape[0], 1)]))
+    largest_g = float(np.max(f, initial=0.0)) / k
+    if largest_sieve * largest_g == 0.0:
+        return diffusion, 0.0
+    pe = exact_mixture.peclet(height, k=k, remix=remix, sieve=largest_sieve, scale=largest_g)
+    return diffusion, pe
