@@ -42,8 +42,15 @@ class RunContext:
         return max(1, automaton.steps_for_length(tau, self.scene.k, self.scene.height))
 
     def simulate(
-        self, label: str, profile: str, phi0: float, tau: float, init: Any = "balanced"
+        self,
+        label: str,
+        profile: str,
+        phi0: float,
+        tau: float,
+        init: Any = "balanced",
+        remix: float | None = None,
     ) -> automaton.Run:
+        """A run of the scene's sizes; ``remix`` (None: the scene's) overrides its q."""
         s = self.scene
         steps = self.steps_for(tau)
         return automaton.simulate(
@@ -52,7 +59,7 @@ class RunContext:
             phi0=phi0,
             profile=profile,
             k=s.k,
-            remix=s.remix,
+            remix=s.remix if remix is None else remix,
             steps=steps,
             init=init,
             seed=self.seed(label),

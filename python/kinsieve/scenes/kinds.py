@@ -24,7 +24,8 @@ from .comparison import render_comparison
 from .continuum_shocks import render_continuum
 from .evolution import render_evolution
 from .gate_race import render_gate_race
-from .tables import comparison_table, gate_tables, panel_table
+from .remixing import render_remixing
+from .tables import comparison_table, gate_tables, panel_table, remixing_table
 
 if TYPE_CHECKING:
     from ._context import RunContext
@@ -103,13 +104,33 @@ def _check_run_length(scene: Scene) -> None:
 def _check_remix(scene: Scene) -> None:
     """``remix`` is what :class:`kinsieve.RunSpec` accepts for every profile at the full and
     the quick height (q in [0, 1], f + q ≤ 1 at every bond; the core's check)."""
+    _check_remix_value(scene, "remix", scene.remix)
+
+
+def _check_remixes(scene: Scene) -> None:
+    """Each of ``remixes`` passes the check of ``remix``."""
+    for i, q in enumerate(scene.remixes):
+        _check_remix_value(scene, f"remixes[{i}]", q)
+
+
+def _check_remix_value(scene: Scene, name: str, q: float) -> None:
     for height in sorted({scene.height, min(scene.height, scene.quick.height)}):
         for profile in scene.profiles:
             try:
-                RunSpec(height, 1, profile=profile, k=scene.k, remix=scene.remix)
+                RunSpec(height, 1, profile=profile, k=scene.k, remix=q)
             except (TypeError, ValueError) as err:
                 reason = str(err).removeprefix("remix").lstrip(": ")
-                raise fail("remix", f"{reason} (profile {profile!r}, height {height})") from None
+                raise fail(name, f"{reason} (profile {profile!r}, height {height})") from None
+
+
+def _check_constant_f(scene: Scene) -> None:
+    """Gray & Chugunov's closed form is that of a constant f: simple shear only."""
+    if scene.profiles != ("simple",):
+        raise fail(
+            "profiles",
+            f"kind {scene.kind!r} draws the constant-f closed form and needs "
+            f"profiles = ['simple'], got {list(scene.profiles)}",
+        )
 
 
 def _check_pairs(scene: Scene) -> None:
@@ -126,7 +147,7 @@ def _check_one_panel(scene: Scene) -> None:
     if len(scene.panels) != 1:
         raise fail(
             "phi0",
-            f"kind 'comparison' draws one profile at one φ0; got {len(scene.panels)} "
+            f"kind {scene.kind!r} draws one profile at one φ0; got {len(scene.panels)} "
             "panels (give one profile and one phi0)",
         )
 
@@ -204,6 +225,15 @@ REGISTRY: dict[str, SceneKind] = {
             checks=(_check_pairs, _check_one_panel, _check_row_pairs, _check_run_length),
             render=render_comparison,
             report=comparison_table,
+        ),
+        SceneKind(
+            name="remixing",
+            shows="steady remixing profiles against the exact stationary state and Gray–Chugunov",
+            keys=(*_COMMON, *_PANELS, "remixes", *_AUTOMATON, "quick"),
+            required=(*_REQUIRED, "phi0", "remixes"),
+            checks=(_check_constant_f, _check_one_panel, _check_run_length, _check_remixes),
+            render=render_remixing,
+            report=remixing_table,
         ),
     )
 }

@@ -274,6 +274,13 @@ class Scene:
         "float",
         default=0.0,
     )
+    remixes: tuple[float, ...] = key(
+        "Remixing q of each steady profile of a 'remixing' scene (one panel per q), each in "
+        "(0, 1] with f + q ≤ 1 on every bond.",
+        "list of float",
+        default=(),
+        example=[0.1, 0.4],
+    )
     height: int = key(
         f"Automaton rows (even; at least {MIN_COMPARISON_HEIGHT} for 'comparison', which "
         "averages row pairs).",
@@ -375,6 +382,11 @@ class Scene:
         phi0 = tuple(check.fraction(f"phi0[{i}]", v) for i, v in enumerate(self._list("phi0")))
         self._set("phi0", phi0)
         check.choice("combine", self.combine, COMBINES)
+        remixes = self._list("remixes")
+        self._set(
+            "remixes",
+            tuple(check.fraction(f"remixes[{i}]", q, open_low=True) for i, q in enumerate(remixes)),
+        )
 
     def _check_run(self) -> None:
         """The sizes, length and seed of the runs."""

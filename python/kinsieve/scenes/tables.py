@@ -67,6 +67,27 @@ COLUMNS: dict[str, tuple[str, str]] = {
         "max abs Δφ",
         "largest absolute φ automaton - φ continuum at any τ and ζ",
     ),
+    "remix": ("q", "diffusive remixing q of the run"),
+    "peclet": ("Pe", "Péclet number s k N / q of the remixing continuum (kinsieve.exact.peclet)"),
+    "records_averaged": (
+        "records",
+        "records averaged into the automaton's steady profile (those of the second half of "
+        "the run; the first half is the burn-in)",
+    ),
+    "l1_automaton_vs_exact": (
+        "L1 automaton",
+        "∫ abs(φ automaton - φ exact) dζ, row by row, with φ exact the canonical stationary "
+        "profile (kinsieve.exact.remix_stationary)",
+    ),
+    "l1_noise_bound": (
+        "L1 noise bound",
+        "mean over rows of √(φ exact (1 - φ exact) / columns): the mean absolute sampling "
+        "error of one record, which a time average can only lower",
+    ),
+    "l1_gray_chugunov_vs_exact": (
+        "L1 Gray–Chugunov",
+        "∫ abs(φ Gray–Chugunov - φ exact) dζ, row averages of the closed form at the same Pe",
+    ),
     "distance": ("distance", "how far the contaminant has moved from its starting wall, d"),
     "large_tau": (
         "large rising τ",
@@ -170,4 +191,14 @@ def comparison_table(n: dict[str, Any], defined: set[str]) -> list[str]:
         f"{display_name(n['profile']).capitalize()}, φ0 = {_fmt(n['phi0'])}, on {n['grid']}.",
         "",
         *_table(rows, defined),
+    ]
+
+
+def remixing_table(n: dict[str, Any], defined: set[str]) -> list[str]:
+    """The panel and one row per q (kind ``"remixing"``)."""
+    return [
+        f"{display_name(n['profile']).capitalize()}, φ0 = {_fmt(n['phi0'])}, "
+        f"τ end = {_fmt(n['tau_end'])}.",
+        "",
+        *_table(n["remixes"], defined),
     ]
