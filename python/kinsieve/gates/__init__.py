@@ -166,9 +166,7 @@ def gate_times(
         raise ValueError("the continuum needs k > 0 (τ = k t / 2N sets its time)")
     if cells is not None:
         cells = _validate.integer("cells", cells, minimum=2)
-    rtol = _validate.real("rtol", rtol)
-    if not 0.0 < rtol < 1.0:
-        raise ValueError(f"rtol must lie strictly between 0 and 1, got {rtol}")
+    rtol = _validate.fraction("rtol", rtol, open_low=True, open_high=True)
     return continuum_gates(
         gates_arr,
         species=species,
