@@ -8,6 +8,7 @@ import numpy.typing as npt
 
 __all__ = [
     "BUILD_PROFILE",
+    "MAX_SPECIES",
     "MAX_STEPS",
     "MAX_THREADS",
     "Automaton",
@@ -19,6 +20,7 @@ __all__ = [
     "balanced_margins",
     "bond_heights",
     "bond_probabilities",
+    "check_mixture",
     "check_remix",
     "check_run_memory",
     "check_shape",
@@ -44,6 +46,8 @@ BUILD_PROFILE: Literal["debug", "release"]
 MAX_THREADS: int
 #: Most steps a run may take (2**63 - 1: record steps are int64).
 MAX_STEPS: int
+#: Most species a mixture run may hold.
+MAX_SPECIES: int
 
 @final
 class RunResult:
@@ -58,7 +62,12 @@ class RunResult:
         """Step of each record, counted from the automaton's start."""
     @property
     def row_counts(self) -> npt.NDArray[np.uint64]:
-        """``(records, height)`` small particles per row at each record."""
+        """``(records, height)`` small particles (the smallest species) per row at each
+        record."""
+    @property
+    def species_counts(self) -> npt.NDArray[np.uint64]:
+        """``(records, species, height)`` sites of each species per row at each record,
+        smallest first (small, large for two species)."""
     @property
     def steps_taken(self) -> int:
         """The step by which the answer was known (the end, a frozen or settled step)."""
@@ -84,13 +93,18 @@ class Automaton:
         seed: int,
         parity_offset: int = 0,
         remix: float = 0.0,
+        fractions: list[float] | None = None,
+        sieve: npt.NDArray[np.float64] | None = None,
         lattice: npt.NDArray[np.uint8] | None = None,
         progress: Callable[[int, int], Any] | None = None,
     ) -> Automaton:
         """The automaton at step 0. ``start`` is ``"balanced"``, ``"layered"``, ``"array"``
         (with ``lattice``) or a contaminant layer, ``"large_bottom"`` or ``"small_top"`` (a
         share ``fraction`` of the rows; the only starts gates accept). ``remix`` > 0 runs the
-        two-species mixture rule with remixing q (see :func:`check_remix`).
+        two-species mixture rule with remixing q (see :func:`check_remix`). ``fractions``
+        (shares of S species, smallest first) makes it a mixture run under the rule of
+        :func:`check_mixture` with ``sieve`` (``(S, S)``, None: all ones): ``"balanced"`` and
+        ``"layered"`` build mixture starts and a given ``lattice`` holds species indices.
         ``progress(rounds_done, rounds)`` is called between the balanced initialiser's
         Curveball rounds, where Ctrl-C is noticed."""
     def advance(
@@ -131,10 +145,16 @@ class Automaton:
     @property
     def kernel(self) -> str:
         """The kernel that advances the lattice."""
+    @property
+    def species(self) -> int:
+        """Number of species the lattice holds (2 for small and large)."""
     def row_counts(self) -> npt.NDArray[np.uint64]:
-        """Small particles in each row now, bottom first."""
-    def lattice(self) -> npt.NDArray[np.uint8]:
-        """A copy of the lattice now, ``(height, columns)`` uint8."""
+        """Small particles (the smallest species) in each row now, bottom first."""
+    def species_counts(self) -> npt.NDArray[np.uint64]:
+        """``(species, height)`` sites of each species in each row now, smallest first."""
+    def lattice(self, *, indices: bool = False) -> npt.NDArray[np.uint8]:
+        """A copy of the lattice now, ``(height, columns)`` uint8: species indices (0 =
+        smallest) with ``indices``, else 1 = small (the smallest species)."""
     def to_bytes(self, spec: str) -> bytes:
         """The checkpoint of the whole state, holding ``spec``."""
     @staticmethod
@@ -153,10 +173,13 @@ def initial_lattice(
     start: str,
     fraction: float,
     seed: int,
+    fractions: list[float] | None = None,
     lattice: npt.NDArray[np.uint8] | None = None,
     progress: Callable[[int, int], Any] | None = None,
 ) -> npt.NDArray[np.uint8]:
-    """The starting lattice, ``(height, columns)`` uint8, row 0 at the bottom, 1 = small.
+    """The starting lattice, ``(height, columns)`` uint8, row 0 at the bottom, 1 = small; with
+    ``fractions`` (shares of S species, smallest first) a mixture start of species indices
+    (0 = smallest), whose given ``lattice`` holds species indices too.
 
     ``progress(rounds_done, rounds)`` is called between the balanced initialiser's Curveball
     rounds, where Ctrl-C is noticed.
@@ -165,6 +188,19 @@ def initial_lattice(
 def check_remix(probabilities: npt.NDArray[np.float64], remix: float) -> None:
     """Raise ValueError naming ``remix`` if q is not in [0, 1] or f + q > 1 at some bond of
     ``probabilities`` (a binary run's remixing rule)."""
+
+def check_mixture(
+    probabilities: npt.NDArray[np.float64],
+    *,
+    species: int,
+    sieve: npt.NDArray[np.float64] | None = None,
+    remix: float = 0.0,
+) -> None:
+    """Raise ValueError naming the parameter if the mixture rule of ``species`` sizes is
+    impossible: ``species`` not 2 to ``MAX_SPECIES`` (``fractions``), ``sieve`` not
+    ``(species, species)`` or its entries [u, l], u < l, outside [0, 1] or others not finite,
+    ``remix`` outside [0, 1], or f · sieve[u, l] + remix > 1 at some bond of
+    ``probabilities`` (``remix``)."""
 
 def check_shape(height: int, columns: int) -> None:
     """Raise ValueError/MemoryError if a ``height × columns`` lattice cannot be built."""

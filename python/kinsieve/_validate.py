@@ -158,6 +158,29 @@ def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=np.uint8)
 
 
+def species_lattice(value: object, height: int, columns: int) -> np.ndarray:
+    """Return an explicit mixture start (species indices, 0 = smallest) as a C-contiguous
+    uint8 ``(height, columns)`` array.
+
+    Other types must hold integers in [0, 255] (checked here, before the conversion can wrap
+    or truncate them); that each is below the number of species is the core's check, which
+    names the site.
+    """
+    array = np.asarray(value)
+    if array.shape != (height, columns):
+        raise ValueError(
+            f"init array must have shape (height, columns) = ({height}, {columns}), "
+            f"got {array.shape}"
+        )
+    if not np.issubdtype(array.dtype, np.number) or array.dtype.kind == "c":
+        raise TypeError(f"init array must hold species indices, got dtype {array.dtype}")
+    if array.dtype != np.uint8 and not np.all((array == np.round(array)) & (array >= 0)):
+        raise ValueError("init array must hold species indices 0 (smallest), 1, ...")
+    if array.dtype != np.uint8 and array.size and array.max() > 255:
+        raise ValueError(f"init array holds species index {array.max()}; at most 255")
+    return np.ascontiguousarray(array, dtype=np.uint8)
+
+
 def fractions(value: object, species: int | None = None) -> np.ndarray:
     """Fractions of ``species`` sizes (None: any number from 2): each in [0, 1], summing to 1
     within 1e-12."""

@@ -25,6 +25,7 @@ from .spec import (
     INIT_NAMES,
     RunSpec,
     default_steps,
+    mixture_fields,
     steps_for_length,
 )
 
@@ -49,8 +50,11 @@ def initial_lattice(
     init: str = "balanced",
     seed: int | None = None,
     progress: bool | None = None,
+    fractions: ArrayLike | None = None,
 ) -> np.ndarray:
-    """The starting lattice as a ``(height, columns)`` uint8 array (row 0 = bottom, 1 = small).
+    """The starting lattice as a ``(height, columns)`` uint8 array (row 0 = bottom, 1 = small;
+    with ``fractions``, species indices, 0 = smallest): the start :func:`simulate` builds
+    from the same arguments.
 
     Ctrl-C stops a long balanced initialiser (KeyboardInterrupt).
 
@@ -66,15 +70,26 @@ def initial_lattice(
         margins with equal totals: rows and columns differ by at most one), otherwise uniformly
         random (Curveball trades). ``"layered"``: pure small in the top ``round(phi0 * height)``
         rows, pure large below.
+        With ``fractions`` (a mixture of S sizes, smallest first), ``"balanced"`` puts exactly
+        ``n_j`` of species j in every row (``n_j`` from rounding the cumulative shares over the
+        columns) and ``floor`` or ``ceil`` of ``height * n_j / columns`` in every column
+        (exactly that where it is an integer for every j), otherwise uniformly random among
+        what trades of species pairs between rows and between columns reach;
+        ``"layered"`` is sorted by size, smallest on top. Two fractions ``(a, 1 - a)`` give
+        the start of ``phi0=a`` (with species indices: 0 = small).
     seed
         Seed of the balanced initialiser (drawn when None).
     progress
         Show a progress bar of the Curveball rounds when they take longer than a second
         (None: when stderr is a terminal).
+    fractions
+        Shares of S species, smallest first, summing to 1 (replaces ``phi0``; see
+        :class:`~kinsieve.RunSpec`).
     """
     height = _validate.size("height", height)
     columns = _validate.size("columns", columns)
     phi0 = _validate.fraction("phi0", phi0)
+    mixture, _ = mixture_fields(fractions, None, phi0)
     kind = _validate.choice("init", init, INIT_NAMES)
     progress = _validate.optional_flag("progress", progress)
     _core.check_shape(height, columns)
@@ -86,6 +101,7 @@ def initial_lattice(
             start=kind,
             fraction=phi0,
             seed=_validate.seed(seed),
+            fractions=None if mixture is None else list(mixture),
             progress=callback,
         )
 
@@ -103,7 +119,8 @@ def simulate(
 
     ``simulate(spec)`` runs a :class:`~kinsieve.RunSpec`; ``simulate(height, columns, **fields)``
     makes the spec from the same keywords (``phi0``, ``profile``, ``k``, ``steps``, ``init``,
-    ``seed``, ``record_every``, ``seed_compat``, ``remix``) and runs it.
+    ``seed``, ``record_every``, ``seed_compat``, ``remix``, ``fractions``, ``sieve``) and runs
+    it.
 
     Every column is an independent 1-D system. At step t, column x tries the row pairs
     (2i, 2i+1) when x + t is even and (2i+1, 2i+2) otherwise; a small particle above a large
@@ -141,6 +158,16 @@ def simulate(
         a large one with f + q; f + q > 1 at some bond is a ValueError naming ``remix``. The
         long-time profile is then the exact canonical one of
         :func:`kinsieve.exact.remix_stationary`.
+    fractions
+        A mixture run of S = ``len(fractions)`` sizes (2 to ``kinsieve._core.MAX_SPECIES``),
+        species 0 the smallest: the share of each, summing to 1 (to 1e-12); replaces
+        ``phi0``. A smaller species u above a larger l swaps with probability
+        f · sieve[u][l] + q, a larger above a smaller with q. ``Run.fractions`` holds each
+        species' row fractions, ``Run.lattice`` and an array ``init`` species indices.
+        ``fractions=(a, 1 - a)`` gives the φ records of ``phi0=a`` bit for bit. Gates time
+        small and large only: with S > 2 they are a ValueError.
+    sieve
+        ``S × S`` sieve of a mixture run (None: all ones); see :class:`~kinsieve.RunSpec`.
     keep_lattice
         Return the final lattice in ``Run.lattice``.
     progress
@@ -200,10 +227,10 @@ def _run(
 ) -> Run:
     """The Run of a core result for ``spec`` (a straight run, or the tail of one)."""
     height, columns, k = spec.height, spec.columns, spec.k
-    counts = result.row_counts
     record_steps = result.steps
     return Run(
-        phi=readonly(counts / columns),
+        phi=readonly(result.row_counts / columns),
+        fractions=readonly(result.species_counts / columns),
         steps=readonly(record_steps),
         tau=readonly(k * record_steps / (2.0 * height)),
         zeta=readonly((np.arange(height) + 0.5) / height),
@@ -211,7 +238,7 @@ def _run(
         probabilities=readonly(probabilities),
         height=height,
         columns=columns,
-        phi0=spec.phi0,
+        phi0=spec.phi0 if spec.fractions is None else spec.fractions[0],
         phi0_realised=realised,
         profile=label,
         k=k,
@@ -304,6 +331,7 @@ class Automaton:
                 seed=cast(int, spec.seed),
                 parity_offset=1 if spec.seed_compat else 0,
                 remix=spec.remix,
+                sieve=spec.sieve_argument(),
                 progress=callback,
             )
 
@@ -323,9 +351,16 @@ class Automaton:
         return readonly(self._core.row_counts() / self._spec.columns)
 
     @property
+    def fractions(self) -> np.ndarray:
+        """``(S, height)`` fraction of each species in each row now, smallest first (S = 2,
+        small and large, for a binary run)."""
+        return readonly(self._core.species_counts() / self._spec.columns)
+
+    @property
     def lattice(self) -> np.ndarray:
-        """A copy of the lattice now, ``(height, columns)`` uint8 (1 = small)."""
-        return self._core.lattice()
+        """A copy of the lattice now, ``(height, columns)`` uint8: 1 = small for a binary run,
+        species indices (0 = smallest) for a mixture run."""
+        return self._core.lattice(indices=self._spec.fractions is not None)
 
     def watch_gates(
         self, gates: ArrayLike | None, *, species: str = "large", passed: float = 0.9
@@ -344,6 +379,11 @@ class Automaton:
             self._core.watch_gates(None, species="large")
             self._watching = None
             return
+        if self._spec.species > 2:
+            raise ValueError(
+                f"gates time small and large particles; this mixture run has "
+                f"{self._spec.species} species"
+            )
         watch = _gate_watch(gates, species, passed)
         self._core.watch_gates(np.array(watch.gates), species=watch.species, passed=watch.passed)
         self._watching = watch
@@ -420,7 +460,7 @@ class Automaton:
         def run_of(result: _core.RunResult) -> Run:
             reached = _steps_reached(result, self.step)
             spec = self._spec_of(reached, record_every)
-            lattice = self._core.lattice() if keep_lattice and reached == self.step else None
+            lattice = self.lattice if keep_lattice and reached == self.step else None
             run = _run(
                 result, spec, label, began, self._threads, steps, realised, lattice, probabilities
             )
@@ -536,6 +576,8 @@ def _disagreement(spec: RunSpec, watch: _GateWatch | None, core: _core.Automaton
         return "the spec has no seed"
     if core.parity_offset != (1 if spec.seed_compat else 0):
         return f"the spec has seed_compat={spec.seed_compat}, the state the other parity"
+    if core.species != spec.species:
+        return f"the spec has {spec.species} species, the state's lattice {core.species}"
     if core.remix != spec.remix:
         return f"the spec has remix={spec.remix:g}, the state's rule remix={core.remix:g}"
     if not np.array_equal(core.probabilities(), spec.probabilities()):

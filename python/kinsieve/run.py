@@ -8,7 +8,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import plotting
-from ._arrays import readonly
 from ._repr import summary
 from .profiles import display_name
 from .spec import RunSpec
@@ -24,7 +23,11 @@ class Run:
     Attributes
     ----------
     phi : (n_records, height) float64
-        Fraction of small particles in each row (row 0 = bottom) at each record.
+        Fraction of small particles (species 0, the smallest, in a mixture run) in each row
+        (row 0 = bottom) at each record; ``fractions[:, 0]``.
+    fractions : (n_records, S, height) float64
+        Fraction of each species in each row at each record, species 0 (the smallest) first:
+        S = 2 (small, large) for a binary run, ``len(spec.fractions)`` for a mixture run.
     steps : (n_records,) int64
         Step (half-step) of each record; 0 is the initial state.
     tau : (n_records,) float64
@@ -32,15 +35,17 @@ class Run:
     zeta : (height,) float64
         Row-centre heights ``(i + 0.5) / height``.
     lattice : (height, columns) uint8 or None
-        Final state (1 = small), only with ``keep_lattice=True``.
+        Final state, only with ``keep_lattice=True``: 1 = small, 0 = large for a binary run;
+        the species index (0 = smallest) for a mixture run (``spec.fractions`` given).
     probabilities : (height - 1,) float64
         Swap probability of each bond (bond i joins rows i and i + 1).
     height, columns : int
         Lattice size.
     phi0 : float
-        Requested fraction of small particles.
+        Requested fraction of small particles (``fractions[0]`` of a mixture run).
     phi0_realised : float
-        Fraction actually placed (the initialiser keeps margins exact, see the README).
+        Fraction of small particles (species 0) actually placed (the initialiser keeps
+        margins exact, see the README).
     profile : str
         Profile name, or the callable's name, or ``"array"``.
     k : float
@@ -85,6 +90,7 @@ class Run:
     """
 
     phi: np.ndarray
+    fractions: np.ndarray
     steps: np.ndarray
     tau: np.ndarray
     zeta: np.ndarray
@@ -140,12 +146,6 @@ class Run:
                 "phi",
             ),
         )
-
-    @property
-    def fractions(self) -> np.ndarray:
-        """``(n_records, 2, height)`` float64: the fraction of each species (0 = small,
-        1 = large) in each row at each record; ``fractions[:, 0]`` is :attr:`phi`."""
-        return readonly(np.stack([self.phi, 1.0 - self.phi], axis=1))
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
         """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the

@@ -28,8 +28,12 @@ CUSTOM_RUN_LENGTH = 3.0
 
 @dataclass(frozen=True)
 class InitLattice:
-    """A given starting lattice, frozen and hashable: ``height × columns`` sites packed eight
-    to a byte (row-major, as :func:`numpy.packbits` packs them).
+    """A given starting lattice, frozen and hashable.
+
+    For a run of small and large (``species`` None) the ``height × columns`` sites (1 = small)
+    are packed eight to a byte (row-major, as :func:`numpy.packbits` packs them); for a
+    mixture run of ``species`` sizes ``bits`` holds one species index (0 = smallest) per site,
+    row-major.
 
     Use :meth:`from_array` to make one and :meth:`array` to get the sites back.
     """
@@ -37,33 +41,56 @@ class InitLattice:
     height: int
     columns: int
     bits: bytes
+    species: int | None = None
 
     def __post_init__(self) -> None:
-        if len(self.bits) != math.ceil(self.height * self.columns / 8):
+        sites = self.height * self.columns
+        expected = math.ceil(sites / 8) if self.species is None else sites
+        if len(self.bits) != expected:
             raise ValueError(
-                f"init: {len(self.bits)} packed bytes do not hold {self.height} × "
+                f"init: {len(self.bits)} stored bytes do not hold {self.height} × "
                 f"{self.columns} sites"
             )
 
     @classmethod
-    def from_array(cls, array: object, height: int, columns: int) -> InitLattice:
-        """The lattice of a ``(height, columns)`` array of 0 (large) and 1 (small)."""
-        sites = _validate.binary_lattice(array, height, columns)
-        # packbits reads every non-zero site as small: let the core, the owner of the site
-        # check, build the lattice first (it names a bad site).
+    def from_array(
+        cls, array: object, height: int, columns: int, species: int | None = None
+    ) -> InitLattice:
+        """The lattice of a ``(height, columns)`` array: of 0 (large) and 1 (small) when
+        ``species`` is None, else of species indices 0 (smallest) to ``species - 1``."""
+        if species is None:
+            sites = _validate.binary_lattice(array, height, columns)
+            fractions = None
+        else:
+            sites = _validate.species_lattice(array, height, columns)
+            fractions = [1.0 / species] * species  # only their number counts for an array
+        # The core, the owner of the site check, builds the lattice first (it names a bad
+        # site): packbits would read every non-zero site as small.
         sites = _core.initial_lattice(
-            height, columns, start="array", fraction=0.0, seed=0, lattice=sites
+            height,
+            columns,
+            start="array",
+            fraction=0.0,
+            seed=0,
+            fractions=fractions,
+            lattice=sites,
         )
-        return cls(height, columns, np.packbits(sites, axis=None).tobytes())
+        if species is None:
+            return cls(height, columns, np.packbits(sites, axis=None).tobytes())
+        return cls(height, columns, sites.tobytes(), species)
 
     def array(self) -> np.ndarray:
-        """The sites as a read-only ``(height, columns)`` uint8 array (1 = small)."""
+        """The sites as a read-only ``(height, columns)`` uint8 array (1 = small, or species
+        indices for a mixture)."""
         packed = np.frombuffer(self.bits, dtype=np.uint8)
+        if self.species is not None:
+            return readonly(packed.reshape(self.height, self.columns))
         sites = np.unpackbits(packed, count=self.height * self.columns)
         return readonly(sites.reshape(self.height, self.columns))
 
     def __repr__(self) -> str:
-        return f"InitLattice(height={self.height}, columns={self.columns})"
+        species = "" if self.species is None else f", species={self.species}"
+        return f"InitLattice(height={self.height}, columns={self.columns}{species})"
 
 
 @dataclass(frozen=True)
@@ -98,7 +125,19 @@ class RunSpec:
     remix : float
         Remixing probability q in [0, 1]: on a tried bond a large particle above a small one
         swaps with probability q, a small one above a large one with f + q (f + q ≤ 1 on every
-        bond). 0 is the thesis's rule, bit for bit.
+        bond). 0 is the thesis's rule, bit for bit. In a mixture run: a larger species above
+        a smaller swaps with probability q, a smaller u above a larger l with
+        f · sieve[u][l] + q (at most 1 on every bond).
+    fractions : tuple of float or None
+        A mixture run of ``len(fractions)`` = S sizes (2 to ``kinsieve._core.MAX_SPECIES``),
+        species 0 the smallest: the share of each, each in [0, 1], summing to 1 within 1e-12.
+        Replaces ``phi0`` (giving both is a ValueError); ``(a, 1 - a)`` is the run of
+        ``phi0=a`` bit for bit. Lattices of a mixture run hold species indices.
+        For an array ``init`` only the number of fractions counts.
+    sieve : tuple of tuple of float or None
+        S × S: entry [u][l] with u < l (in [0, 1]) scales the swap probability of species u
+        above the larger l; other entries are ignored (finite). None is all ones. Needs
+        ``fractions``.
     """
 
     height: int
@@ -112,6 +151,8 @@ class RunSpec:
     record_every: int = 1
     seed_compat: bool = False
     remix: float = 0.0
+    fractions: tuple[float, ...] | None = None
+    sieve: tuple[tuple[float, ...], ...] | None = None
 
     def __post_init__(self) -> None:
         height = _validate.size("height", self.height)
@@ -119,13 +160,16 @@ class RunSpec:
         _core.check_shape(height, columns)
         k = _validate.fraction("k", self.k)
         seed_compat = _validate.flag("seed_compat", self.seed_compat)
+        phi0 = _validate.fraction("phi0", self.phi0)
+        fractions, sieve = mixture_fields(self.fractions, self.sieve, phi0)
+        species = None if fractions is None else len(fractions)
         normal = {
             "height": height,
             "columns": columns,
-            "phi0": _validate.fraction("phi0", self.phi0),
+            "phi0": phi0,
             "profile": _profile(self.profile, k, height, seed_compat),
             "k": k,
-            "init": _init(self.init, height, columns),
+            "init": _init(self.init, height, columns, species),
             "seed": None if self.seed is None else _validate.seed(self.seed),
             "steps": None if self.steps is None else _validate.steps(self.steps),
             "record_every": _validate.integer(
@@ -133,12 +177,30 @@ class RunSpec:
             ),
             "seed_compat": seed_compat,
             "remix": _validate.real("remix", self.remix),
+            "fractions": fractions,
+            "sieve": sieve,
         }
         for name, value in normal.items():
             object.__setattr__(self, name, value)
-        if self.remix != 0.0:
-            # the rule's owner checks q and f + q ≤ 1 at every bond
+        # the rule's owner checks q, the sieve and f · sieve + q ≤ 1 at every bond
+        if species is not None:
+            _core.check_mixture(
+                np.ascontiguousarray(self.probabilities()),
+                species=species,
+                sieve=self.sieve_argument(),
+                remix=self.remix,
+            )
+        elif self.remix != 0.0:
             _core.check_remix(np.ascontiguousarray(self.probabilities()), self.remix)
+
+    @property
+    def species(self) -> int:
+        """Number of species: ``len(fractions)`` for a mixture run, else 2."""
+        return 2 if self.fractions is None else len(self.fractions)
+
+    def sieve_argument(self) -> np.ndarray | None:
+        """The sieve as the core takes it: ``(S, S)`` float64, or None for all ones."""
+        return None if self.sieve is None else np.array(self.sieve, dtype=np.float64)
 
     def profile_argument(self) -> str | np.ndarray:
         """The profile as ``profile=`` takes it: the name, or the bond probabilities array."""
@@ -155,9 +217,16 @@ class RunSpec:
         return "array" if isinstance(self.init, InitLattice) else self.init
 
     def start_arguments(self) -> dict[str, Any]:
-        """The core's ``start``, ``fraction`` and ``lattice`` arguments for this start."""
+        """The core's ``start``, ``fraction``, ``fractions`` and ``lattice`` arguments for
+        this start."""
         lattice = self.init.array() if isinstance(self.init, InitLattice) else None
-        return {"start": self.start_name(), "fraction": self.phi0, "lattice": lattice}
+        fractions = None if self.fractions is None else list(self.fractions)
+        return {
+            "start": self.start_name(),
+            "fraction": self.phi0,
+            "fractions": fractions,
+            "lattice": lattice,
+        }
 
     def run_steps(self) -> int:
         """Steps of the run: ``steps``, or the seed script's run length for the profile."""
@@ -174,12 +243,18 @@ class RunSpec:
         data = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
         if isinstance(self.profile, tuple):
             data["profile"] = list(self.profile)
+        if self.fractions is not None:
+            data["fractions"] = list(self.fractions)
+        if self.sieve is not None:
+            data["sieve"] = [list(row) for row in self.sieve]
         if isinstance(self.init, InitLattice):
             data["init"] = {
                 "height": self.init.height,
                 "columns": self.init.columns,
                 "bits": base64.b64encode(self.init.bits).decode("ascii"),
             }
+            if self.init.species is not None:
+                data["init"]["species"] = self.init.species
         return data
 
     @classmethod
@@ -198,7 +273,10 @@ class RunSpec:
             init = fields["init"]
             try:
                 fields["init"] = InitLattice(
-                    init["height"], init["columns"], base64.b64decode(init["bits"])
+                    init["height"],
+                    init["columns"],
+                    base64.b64decode(init["bits"]),
+                    init.get("species"),
                 )
             except (KeyError, TypeError, ValueError) as err:
                 raise ValueError(f"RunSpec: init is not a stored lattice: {err}") from None
@@ -220,7 +298,36 @@ def _profile(profile: object, k: float, height: int, seed_compat: bool) -> str |
     return tuple(_validate.finite_array("profile", profile, ndim=1).tolist())
 
 
-def _init(init: object, height: int, columns: int) -> str | InitLattice:
+def mixture_fields(
+    fractions: object, sieve: object, phi0: float
+) -> tuple[tuple[float, ...] | None, tuple[tuple[float, ...], ...] | None]:
+    """``fractions`` and ``sieve`` as tuples (None where not given), checked: fractions
+    replace a ``phi0`` left at its default, and a sieve needs fractions. (How many species a
+    mixture may have is the core's check.)"""
+    if fractions is None:
+        if sieve is not None:
+            raise ValueError("sieve needs a mixture run: pass fractions= too")
+        return None, None
+    if phi0 != _PHI0_DEFAULT:
+        raise ValueError(
+            f"fractions replace phi0 in a mixture run; give one of them (phi0={phi0:g}, "
+            f"fractions={fractions!r})"
+        )
+    x = _validate.fractions(fractions)
+    checked = tuple(x.tolist())
+    if sieve is None:
+        return checked, None
+    rows = _validate.sieve(sieve, len(checked))
+    return checked, tuple(tuple(row) for row in rows.tolist())
+
+
+#: phi0's default: a mixture run leaves it there.
+_PHI0_DEFAULT = 0.5
+
+
+def _init(init: object, height: int, columns: int, species: int | None) -> str | InitLattice:
+    """The start: a name (checked), or a given lattice of ``species`` sizes (None: small and
+    large)."""
     if isinstance(init, str):
         return _validate.choice("init", init, INIT_NAMES)
     if isinstance(init, InitLattice):
@@ -229,10 +336,14 @@ def _init(init: object, height: int, columns: int) -> str | InitLattice:
                 f"init lattice is {init.height} × {init.columns}, expected height × columns "
                 f"= {height} × {columns}"
             )
+        if init.species != species:
+            held = "small and large" if init.species is None else f"{init.species} species"
+            wanted = "small and large" if species is None else f"{species} species"
+            raise ValueError(f"init lattice holds {held}, the run {wanted}")
         return init
     if init is None:
         raise TypeError("init must be 'balanced', 'layered' or a (height, columns) array")
-    return InitLattice.from_array(init, height, columns)
+    return InitLattice.from_array(init, height, columns, species)
 
 
 def default_steps(profile: str | object, k: float, height: int) -> int:

@@ -324,6 +324,40 @@ impl Automaton {
         )
     }
 
+    /// The automaton of a mixture run: the cheapest rule that makes the same draws as
+    /// `mixture` would. Two species with sieve 1 are [`Automaton::remixing`] (the thesis's rule
+    /// itself without remixing, so such a run is a binary run bit for bit); anything else is
+    /// [`Automaton::mixture`].
+    pub fn for_mixture(
+        lattice: Lattice,
+        mixture: Mixture,
+        probabilities: &[f64],
+        watched: &[usize],
+        parity_offset: usize,
+        seed: u64,
+    ) -> Result<Automaton> {
+        // entry [0, 1] is the only one two species use
+        if mixture.species() == 2 && mixture.sieve()[1] == 1.0 {
+            let remix = mixture.remix();
+            return Automaton::remixing(
+                lattice,
+                probabilities,
+                watched,
+                parity_offset,
+                seed,
+                remix,
+            );
+        }
+        Automaton::mixture(
+            lattice,
+            mixture,
+            probabilities,
+            watched,
+            parity_offset,
+            seed,
+        )
+    }
+
     /// The automaton at step 0, every column word's stream fresh from `seed`.
     fn with_rule(
         lattice: Lattice,

@@ -638,7 +638,7 @@ const ONES_OF_BYTE: [[u8; 8]; 256] = {
 
 /// A uniform integer in `0..n` (`n >= 1`), exact: Lemire's multiply-and-reject method, which
 /// needs a division only in the rare draws that land near a rejection.
-fn below(rng: &mut StreamRng, n: usize) -> usize {
+pub(crate) fn below(rng: &mut StreamRng, n: usize) -> usize {
     let n = n as u64;
     let mut wide = u128::from(rng.next_u64()) * u128::from(n);
     if (wide as u64) < n {
@@ -652,7 +652,7 @@ fn below(rng: &mut StreamRng, n: usize) -> usize {
 }
 
 /// Fisher–Yates shuffle with [`below`].
-fn shuffle<T>(items: &mut [T], rng: &mut StreamRng) {
+pub(crate) fn shuffle<T>(items: &mut [T], rng: &mut StreamRng) {
     fisher_yates(items.len(), rng, |i, j| items.swap(i, j));
 }
 

@@ -12,6 +12,7 @@ pub mod checkpoint;
 pub mod continuum;
 pub mod error;
 pub mod init;
+pub mod init_mixture;
 pub mod kernel;
 pub mod lattice;
 pub mod memory;

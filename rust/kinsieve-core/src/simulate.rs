@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::init::{
     balanced_with_progress, count_for_fraction, layered, InitProgress, TRADES_PER_LINE,
 };
+use crate::init_mixture::{balanced_mixture_with_progress, layered_mixture};
 use crate::lattice::Lattice;
 use crate::observe::Species;
 use crate::run::{run, Progress, RunPlan, RunRecord};
@@ -25,6 +26,20 @@ pub enum Start {
     Layered {
         /// Fraction of rows that are small.
         phi0: f64,
+    },
+    /// A mixture of `fractions.len()` species (smallest first) with exact counts of every
+    /// species in every row, and in every column where the margins allow (see
+    /// [`crate::init_mixture`]); two species are [`Start::Balanced`] at `phi0 = fractions[0]`.
+    Mixture {
+        /// Share of each species, smallest first, summing to 1.
+        fractions: Vec<f64>,
+    },
+    /// A mixture sorted by size, the smallest on top (see
+    /// [`crate::init_mixture::layered_mixture`]); two species are [`Start::Layered`] at
+    /// `phi0 = fractions[0]`.
+    MixtureLayered {
+        /// Share of each species, smallest first, summing to 1.
+        fractions: Vec<f64>,
     },
     /// A given lattice.
     Given(Lattice),
@@ -79,6 +94,15 @@ pub fn initial_lattice_with_progress(
             let matrix = layered(height, columns, count_for_fraction(phi0, height));
             lattice_from_matrix(&matrix)
         }
+        Start::Mixture { fractions } => balanced_mixture_with_progress(
+            height,
+            columns,
+            &fractions,
+            seed,
+            TRADES_PER_LINE,
+            progress,
+        ),
+        Start::MixtureLayered { fractions } => layered_mixture(height, columns, &fractions),
         Start::Contaminant { species, rows } => contaminant_layer(height, columns, species, rows),
         Start::Given(lattice) => {
             if (lattice.height(), lattice.columns()) != (height, columns) {

@@ -2,6 +2,8 @@
 //! (a one-shot run is an automaton built and advanced once). Each extracts, detaches, runs the
 //! core, and hands back a typed result.
 
+use kinsieve_core::init_mixture::check_fractions;
+use kinsieve_core::lattice::species_row_counts;
 use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::resume;
@@ -9,8 +11,8 @@ use kinsieve_core::rule::Mixture;
 use kinsieve_core::run::{run, RunPlan, RunRecord, Stop};
 use kinsieve_core::simulate::initial_lattice_with_progress;
 use kinsieve_core::{Automaton as CoreAutomaton, Kernel, Lattice, Start};
-use ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use ndarray::{Array2, Array3, Axis};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -18,40 +20,54 @@ use pyo3::types::PyBytes;
 use crate::error::{finish, CoreError};
 use crate::progress::Bridge;
 
-/// How to build the start, as the Python layer names it.
+/// How to build the start, as the Python layer names it: `fractions` (species shares,
+/// smallest first) makes it a mixture start, whose given `lattice` holds species indices.
 fn start_from(
     kind: &str,
     fraction: f64,
+    fractions: Option<Vec<f64>>,
     lattice: Option<PyReadonlyArray2<'_, u8>>,
 ) -> PyResult<Start> {
-    Ok(match kind {
-        "balanced" => Start::Balanced { phi0: fraction },
-        "layered" => Start::Layered { phi0: fraction },
-        "large_bottom" => Start::Contaminant {
+    let binary_only = |name: &str| {
+        pyo3::exceptions::PyValueError::new_err(format!(
+            "init: the start {name:?} is one of small and large; it takes no fractions"
+        ))
+    };
+    Ok(match (kind, fractions) {
+        ("balanced", None) => Start::Balanced { phi0: fraction },
+        ("balanced", Some(fractions)) => Start::Mixture { fractions },
+        ("layered", None) => Start::Layered { phi0: fraction },
+        ("layered", Some(fractions)) => Start::MixtureLayered { fractions },
+        ("large_bottom", None) => Start::Contaminant {
             species: Species::Large,
             rows: fraction,
         },
-        "small_top" => Start::Contaminant {
+        ("small_top", None) => Start::Contaminant {
             species: Species::Small,
             rows: fraction,
         },
-        "array" => {
+        (name @ ("large_bottom" | "small_top"), Some(_)) => return Err(binary_only(name)),
+        ("array", fractions) => {
             let array = lattice.ok_or_else(|| {
                 pyo3::exceptions::PyValueError::new_err("init: an array start needs the array")
             })?;
             let (h, c) = array.as_array().dim();
             // The Python layer passes a C-contiguous array: read it in place.
-            let lattice = match array.as_slice() {
-                Ok(bytes) => Lattice::from_bytes(h, c, bytes),
-                Err(_) => Lattice::from_bytes(
-                    h,
-                    c,
-                    &array.as_array().iter().copied().collect::<Vec<u8>>(),
-                ),
+            let copied;
+            let sites = match array.as_slice() {
+                Ok(sites) => sites,
+                Err(_) => {
+                    copied = array.as_array().iter().copied().collect::<Vec<u8>>();
+                    &copied
+                }
+            };
+            let lattice = match fractions {
+                None => Lattice::from_bytes(h, c, sites),
+                Some(fractions) => Lattice::from_species(h, c, fractions.len(), sites),
             };
             Start::Given(lattice.map_err(CoreError)?)
         }
-        other => {
+        (other, _) => {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
                 "init: unknown start {other:?}"
             )))
@@ -72,10 +88,23 @@ fn build_lattice(
     })
 }
 
-fn lattice_array<'py>(py: Python<'py>, lattice: &Lattice) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let bytes = lattice.try_to_bytes().map_err(CoreError)?;
-    let array = Array2::from_shape_vec((lattice.height(), lattice.columns()), bytes)
-        .expect("to_bytes has height × columns entries");
+/// The lattice as a `(height, columns)` uint8 array: species indices (0 = smallest) with
+/// `indices`, else 1 = small (the smallest species), 0 = any other.
+fn lattice_array<'py>(
+    py: Python<'py>,
+    lattice: &Lattice,
+    indices: bool,
+) -> PyResult<Bound<'py, PyArray2<u8>>> {
+    let sites = if indices {
+        lattice.try_to_species()
+    } else {
+        lattice.try_to_bytes()
+    };
+    let array = Array2::from_shape_vec(
+        (lattice.height(), lattice.columns()),
+        sites.map_err(CoreError)?,
+    )
+    .expect("height × columns sites");
     Ok(array.into_pyarray(py))
 }
 
@@ -84,8 +113,11 @@ fn lattice_array<'py>(py: Python<'py>, lattice: &Lattice) -> PyResult<Bound<'py,
 pub struct RunResult {
     /// Step of each record (int64).
     steps: Py<PyArray1<i64>>,
-    /// Small particles per row at each record, `(records, height)` uint64.
+    /// Small particles (the smallest species) per row at each record, `(records, height)`
+    /// uint64.
     row_counts: Py<PyArray2<u64>>,
+    /// Sites of each species per row at each record, `(records, species, height)` uint64.
+    species_counts: Py<PyArray3<u64>>,
     /// The step by which the answer was known.
     steps_taken: u64,
     /// Why the run ended.
@@ -95,14 +127,20 @@ pub struct RunResult {
 }
 
 impl RunResult {
-    fn new(py: Python<'_>, record: RunRecord, height: usize) -> RunResult {
+    fn new(py: Python<'_>, record: RunRecord, lattice: &Lattice) -> RunResult {
+        let (height, planes) = (lattice.height(), lattice.planes());
         let records = record.record_steps.len();
         let steps: Vec<i64> = record.record_steps.iter().map(|&s| s as i64).collect();
-        let counts = Array2::from_shape_vec((records, height), record.row_counts)
-            .expect("one row count per row per record");
+        let species =
+            species_row_counts(&record.row_counts, planes, height, lattice.columns() as u64);
+        let species = Array3::from_shape_vec((records, planes + 1, height), species)
+            .expect("one count per species per row per record");
+        // plane 0 counts the smallest species
+        let smallest = species.index_axis(Axis(1), 0).to_owned();
         RunResult {
             steps: steps.into_pyarray(py).unbind(),
-            row_counts: counts.into_pyarray(py).unbind(),
+            row_counts: smallest.into_pyarray(py).unbind(),
+            species_counts: species.into_pyarray(py).unbind(),
             steps_taken: record.steps_taken,
             stop: stop_name(record.stop),
             kernel: record.kernel,
@@ -115,11 +153,11 @@ impl RunResult {
 fn finish_run(
     py: Python<'_>,
     record: RunRecord,
-    height: usize,
+    lattice: &Lattice,
     raised: Option<PyErr>,
 ) -> PyResult<RunResult> {
     let interrupted = record.stop == Stop::Interrupted;
-    let result = RunResult::new(py, record, height);
+    let result = RunResult::new(py, record, lattice);
     if !interrupted {
         return Ok(result);
     }
@@ -191,6 +229,35 @@ pub fn check_remix(probabilities: PyReadonlyArray1<'_, f64>, remix: f64) -> PyRe
     remix_checked(probabilities.as_slice()?, remix)
 }
 
+/// Refuse a mixture rule of `species` sizes (sieve `species × species`, None: all ones) and
+/// remixing `remix` over bonds of `probabilities` (see `_core.pyi`).
+#[pyfunction]
+#[pyo3(signature = (probabilities, *, species, sieve=None, remix=0.0))]
+pub fn check_mixture(
+    probabilities: PyReadonlyArray1<'_, f64>,
+    species: usize,
+    sieve: Option<PyReadonlyArray2<'_, f64>>,
+    remix: f64,
+) -> PyResult<()> {
+    let rule = mixture_rule(species, sieve, remix)?;
+    rule.check_probabilities(probabilities.as_slice()?)
+        .map_err(CoreError)?;
+    Ok(())
+}
+
+/// The mixture rule of `species` sizes: sieve (None: all ones) flattened row-major.
+fn mixture_rule(
+    species: usize,
+    sieve: Option<PyReadonlyArray2<'_, f64>>,
+    remix: f64,
+) -> PyResult<Mixture> {
+    let sieve: Vec<f64> = match sieve {
+        None => vec![1.0; species * species],
+        Some(sieve) => sieve.as_array().iter().copied().collect(),
+    };
+    Ok(Mixture::new(species, &sieve, remix).map_err(CoreError)?)
+}
+
 fn remix_checked(probabilities: &[f64], remix: f64) -> PyResult<()> {
     if let Some(rule) = Mixture::remixing_pair(remix).map_err(CoreError)? {
         rule.check_probabilities(probabilities).map_err(CoreError)?;
@@ -198,9 +265,10 @@ fn remix_checked(probabilities: &[f64], remix: f64) -> PyResult<()> {
     Ok(())
 }
 
-/// The starting lattice as a `(height, columns)` uint8 array.
+/// The starting lattice as a `(height, columns)` uint8 array: 1 = small, or species indices
+/// for a mixture start (`fractions` given).
 #[pyfunction]
-#[pyo3(signature = (height, columns, *, start, fraction, seed, lattice=None, progress=None))]
+#[pyo3(signature = (height, columns, *, start, fraction, seed, fractions=None, lattice=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn initial_lattice<'py>(
     py: Python<'py>,
@@ -209,14 +277,16 @@ pub fn initial_lattice<'py>(
     start: &str,
     fraction: f64,
     seed: u64,
+    fractions: Option<Vec<f64>>,
     lattice: Option<PyReadonlyArray2<'py, u8>>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let start = start_from(start, fraction, lattice)?;
+    let indices = fractions.is_some();
+    let start = start_from(start, fraction, fractions, lattice)?;
     let mut bridge = Bridge::new(progress);
     let built = py.detach(|| build_lattice(height, columns, start, seed, &mut bridge));
     let built = finish(built, bridge.raised.take())?;
-    lattice_array(py, &built)
+    lattice_array(py, &built, indices)
 }
 
 /// An automaton that keeps its state between calls (see `_core.pyi`).
@@ -232,7 +302,7 @@ impl PyAutomaton {
     #[new]
     #[pyo3(signature = (
         height, columns, probabilities, *, start, fraction, seed, parity_offset=0,
-        remix=0.0, lattice=None, progress=None
+        remix=0.0, fractions=None, sieve=None, lattice=None, progress=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -245,17 +315,53 @@ impl PyAutomaton {
         seed: u64,
         parity_offset: usize,
         remix: f64,
+        fractions: Option<Vec<f64>>,
+        sieve: Option<PyReadonlyArray2<'_, f64>>,
         lattice: Option<PyReadonlyArray2<'_, u8>>,
         progress: Option<Py<PyAny>>,
     ) -> PyResult<PyAutomaton> {
-        let start = start_from(start, fraction, lattice)?;
         let probabilities = probabilities.as_array().to_vec();
         // refused before the (possibly long) balanced initialiser runs
-        remix_checked(&probabilities, remix)?;
+        let mixture = match (&fractions, sieve) {
+            (None, None) => {
+                remix_checked(&probabilities, remix)?;
+                None
+            }
+            (None, Some(_)) => {
+                return Err(pyo3::exceptions::PyValueError::new_err(
+                    "sieve: a sieve needs a mixture run (fractions)",
+                ))
+            }
+            (Some(fractions), sieve) => {
+                check_fractions(fractions).map_err(CoreError)?;
+                let rule = mixture_rule(fractions.len(), sieve, remix)?;
+                rule.check_probabilities(&probabilities)
+                    .map_err(CoreError)?;
+                Some(rule)
+            }
+        };
+        let start = start_from(start, fraction, fractions, lattice)?;
         let mut bridge = Bridge::new(progress);
         let built = py.detach(|| {
             let lattice = build_lattice(height, columns, start, seed, &mut bridge)?;
-            CoreAutomaton::remixing(lattice, &probabilities, &[], parity_offset, seed, remix)
+            match mixture {
+                None => CoreAutomaton::remixing(
+                    lattice,
+                    &probabilities,
+                    &[],
+                    parity_offset,
+                    seed,
+                    remix,
+                ),
+                Some(rule) => CoreAutomaton::for_mixture(
+                    lattice,
+                    rule,
+                    &probabilities,
+                    &[],
+                    parity_offset,
+                    seed,
+                ),
+            }
         });
         let inner = finish(built, bridge.raised.take())?;
         Ok(PyAutomaton { inner, gates: None })
@@ -287,8 +393,7 @@ impl PyAutomaton {
         if timing {
             self.gates.clone_from(&record.gates);
         }
-        let height = self.inner.lattice().height();
-        finish_run(py, record, height, bridge.raised.take())
+        finish_run(py, record, self.inner.lattice(), bridge.raised.take())
     }
 
     /// Start timing gates at `heights` for `species` from the current step (None: stop).
@@ -367,14 +472,41 @@ impl PyAutomaton {
         self.inner.kernel().name()
     }
 
-    /// Small particles in each row now, bottom first.
+    /// Small particles (the smallest species) in each row now, bottom first.
     fn row_counts<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
-        self.inner.lattice().row_counts().into_pyarray(py)
+        let lattice = self.inner.lattice();
+        let mut counts = lattice.row_counts();
+        // plane 0 comes first: it counts the smallest species
+        counts.truncate(lattice.height());
+        counts.into_pyarray(py)
     }
 
-    /// A copy of the lattice now, `(height, columns)` uint8.
-    fn lattice<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<u8>>> {
-        lattice_array(py, self.inner.lattice())
+    /// Sites of each species in each row now, `(species, height)`, smallest species first.
+    fn species_counts<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u64>> {
+        let lattice = self.inner.lattice();
+        let (height, planes) = (lattice.height(), lattice.planes());
+        let counts = species_row_counts(
+            &lattice.row_counts(),
+            planes,
+            height,
+            lattice.columns() as u64,
+        );
+        Array2::from_shape_vec((planes + 1, height), counts)
+            .expect("one count per species per row")
+            .into_pyarray(py)
+    }
+
+    /// Number of species the lattice holds (2 for small and large).
+    #[getter]
+    fn species(&self) -> usize {
+        self.inner.lattice().species()
+    }
+
+    /// A copy of the lattice now, `(height, columns)` uint8: species indices with `indices`,
+    /// else 1 = small.
+    #[pyo3(signature = (*, indices=false))]
+    fn lattice<'py>(&self, py: Python<'py>, indices: bool) -> PyResult<Bound<'py, PyArray2<u8>>> {
+        lattice_array(py, self.inner.lattice(), indices)
     }
 
     /// The checkpoint of the whole state, holding `spec`.

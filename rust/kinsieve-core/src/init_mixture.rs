@@ -1,0 +1,457 @@
+//! Initial lattices of S ≥ 2 species: the balanced start and the layered start of a mixture.
+//!
+//! Species are numbered from the smallest (0) to the largest (S − 1); `fractions[j]` is the
+//! share of species j. Two species are the binary starts of [`crate::init`] exactly: species
+//! 0 is small, so `fractions = [a, 1 − a]` gives the lattice of `phi0 = a`, bit for bit.
+//!
+//! # The balanced start of three or more species
+//!
+//! *Margins.* With `R_j = count_for_fraction(x_0 + … + x_j, columns)` (and `R_{S−1} =
+//! columns`), every row holds exactly `n_j = R_j − R_{j−1}` sites of species j. Every column
+//! holds `⌊height · n_j / columns⌋` or `⌈height · n_j / columns⌉` of species j, and
+//! `⌊height · R_j / columns⌋` or `⌈height · R_j / columns⌉` of the species 0..=j together;
+//! so where `height · n_j` is a multiple of `columns` for every j (the margins allow exact
+//! counts), every column holds exactly `m_j = height · n_j / columns` of species j. Rows are
+//! always exact; columns are as even as exact rows permit (their counts of each species sum
+//! to `height · n_j`). Which columns take the larger counts is uniformly random.
+//!
+//! *Construction.* Row i of a band lays species 0, 1, … at `columns` consecutive cyclic
+//! positions starting at `o_i = ⌊i · columns / height⌋`. The rows holding species j at
+//! position p are those whose `i · columns / height` falls in a half-open interval of real
+//! length `n_j`; the points `i · columns / height` are spaced `columns / height` apart, so
+//! there are `⌊height · n_j / columns⌋` or `⌈…⌉` of them, exactly `m_j` when that is an
+//! integer. A uniformly random permutation of the rows and one of the columns follow.
+//!
+//! *Randomisation.* Curveball-style trades keep every species' row and column counts:
+//! between two lines, for each pair of species a < b, the positions where the first line holds
+//! a and the second b and those where it is the other way round are dealt again uniformly,
+//! keeping how many of each there are. Each deal is a symmetric move, so every round (the
+//! pairs of a round commute) is doubly stochastic and the uniform distribution over the
+//! matrices the moves connect is stationary; the walk converges to it on the class of the
+//! permuted band. The moves do not connect every matrix with the same margins: a 3 × 3 Latin
+//! square (one of each species in every row and column) has no pair of lines holding a
+//! species pair both ways round, so trades cannot move it. The row and column permutations
+//! reach all twelve 3 × 3 Latin squares equally, so that start is uniform all the same; the
+//! tests of `tests/init_mixture.rs` enumerate small classes and check, by chi-square, which
+//! are sampled uniformly. Rows are traded `2 × trades_per_line` rounds, then columns as many,
+//! as the binary initialiser does.
+//!
+//! All random integers come from the [`Purpose::Init`] stream by explicit code (Lemire's
+//! method, Fisher–Yates), and every pair of a round trades with its own stream, so a seed
+//! gives the same lattice on any number of threads.
+
+use std::ops::ControlFlow;
+
+use rand::Rng;
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::init::{
+    balanced_with_progress, below, count_for_fraction, layered, shuffle, InitProgress,
+};
+use crate::lattice::Lattice;
+use crate::memory::{check_size, zeroed_vec};
+use crate::rng::{stream, Purpose, StreamRng};
+use crate::rule::MAX_SPECIES;
+
+/// How far the fractions may sum from 1.
+pub const FRACTION_SUM_TOLERANCE: f64 = 1e-12;
+
+/// What the initialiser's allocations are called in a [`Error::TooLarge`].
+const WHAT: &str = "the balanced mixture start";
+
+/// Below this many sites a round is traded on the calling thread (the result is the same).
+const PARALLEL_SITES: usize = 1 << 17;
+
+/// Refuse fractions that are not 2 to [`MAX_SPECIES`] numbers in [0, 1] summing to 1 (within
+/// [`FRACTION_SUM_TOLERANCE`]), naming `fractions`.
+pub fn check_fractions(fractions: &[f64]) -> Result<()> {
+    let species = fractions.len();
+    if !(2..=MAX_SPECIES).contains(&species) {
+        return Err(Error::invalid(
+            "fractions",
+            format!("a mixture holds 2 to {MAX_SPECIES} species, got {species} fractions"),
+        ));
+    }
+    if let Some((j, x)) = fractions
+        .iter()
+        .enumerate()
+        .find(|(_, x)| !(x.is_finite() && (0.0..=1.0).contains(*x)))
+    {
+        return Err(Error::invalid(
+            "fractions",
+            format!("fraction {j} is {x}; each must lie in [0, 1]"),
+        ));
+    }
+    let sum: f64 = fractions.iter().sum();
+    if (sum - 1.0).abs() > FRACTION_SUM_TOLERANCE {
+        return Err(Error::invalid(
+            "fractions",
+            format!("must sum to 1 (to {FRACTION_SUM_TOLERANCE:e}), got sum {sum:.17}"),
+        ));
+    }
+    Ok(())
+}
+
+/// The cumulative counts `R_0 ≤ R_1 ≤ … ≤ R_{S−1} = n` of the species 0..=j among `n` sites:
+/// `count_for_fraction(x_0 + … + x_j, n)`, the last one `n`.
+pub fn cumulative_counts(fractions: &[f64], n: usize) -> Vec<usize> {
+    let mut sum = 0.0;
+    let mut counts: Vec<usize> = fractions
+        .iter()
+        .map(|&x| {
+            sum += x;
+            count_for_fraction(sum, n)
+        })
+        .collect();
+    if let Some(last) = counts.last_mut() {
+        *last = n;
+    }
+    counts
+}
+
+/// Sites of each species in every row of the balanced start of `columns` columns (for three
+/// or more species; two species follow [`crate::init::balanced_margins`]).
+pub fn row_counts(fractions: &[f64], columns: usize) -> Vec<usize> {
+    let cumulative = cumulative_counts(fractions, columns);
+    let mut below = 0;
+    cumulative
+        .iter()
+        .map(|&r| {
+            let n = r - below;
+            below = r;
+            n
+        })
+        .collect()
+}
+
+/// A balanced start of the species `fractions` describe, with the default number of trades;
+/// see [`balanced_mixture_with_progress`].
+pub fn balanced_mixture(
+    height: usize,
+    columns: usize,
+    fractions: &[f64],
+    seed: u64,
+) -> Result<Lattice> {
+    balanced_mixture_with_progress(
+        height,
+        columns,
+        fractions,
+        seed,
+        crate::init::TRADES_PER_LINE,
+        |_| ControlFlow::Continue(()),
+    )
+}
+
+/// The balanced start of a `height × columns` lattice of `fractions.len()` species (see the
+/// module notes), `trades_per_line` rounds of trades per direction and line pair, calling
+/// `progress` before the first round and after every round (a `Break` stops the work with
+/// [`Error::Interrupted`]). Two species are [`crate::init::balanced`] at `phi0 = x_0`.
+///
+/// # Errors
+/// Bad `fractions` (named), a bad shape, a start too large for the memory available, and
+/// [`Error::Interrupted`].
+pub fn balanced_mixture_with_progress(
+    height: usize,
+    columns: usize,
+    fractions: &[f64],
+    seed: u64,
+    trades_per_line: usize,
+    mut progress: impl FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<Lattice> {
+    check_fractions(fractions)?;
+    Lattice::check_shape(height, columns)?;
+    let species = fractions.len();
+    if species == 2 {
+        let matrix = balanced_with_progress(
+            height,
+            columns,
+            fractions[0],
+            seed,
+            trades_per_line,
+            progress,
+        )?;
+        return Lattice::from_bitmatrix(&matrix);
+    }
+    check_size(WHAT, "columns", peak_bytes(height, columns, species))?;
+    let mut rng = stream(seed, Purpose::Init, 0);
+    let mut sites = band(height, columns, fractions, &mut rng)?;
+    let directions = u64::from(height >= 2) + u64::from(columns >= 2);
+    let mut rounds = Rounds {
+        done: 0,
+        total: 2 * trades_per_line as u64 * directions,
+        progress: &mut progress,
+    };
+    rounds.report()?;
+    trade_lines(
+        &mut sites,
+        columns,
+        species,
+        trades_per_line,
+        &mut rng,
+        &mut rounds,
+    )?;
+    let mut transposed = transpose(&sites, height, columns)?;
+    drop(sites);
+    trade_lines(
+        &mut transposed,
+        height,
+        species,
+        trades_per_line,
+        &mut rng,
+        &mut rounds,
+    )?;
+    let sites = transpose(&transposed, columns, height)?;
+    drop(transposed);
+    Lattice::from_species(height, columns, species, &sites)
+}
+
+/// The most memory the balanced mixture start holds at once: the sites and their transpose
+/// (one byte each) while transposing, or the sites and the lattice built from them, with the
+/// line orders and one scratch list of positions per thread.
+pub fn peak_bytes(height: usize, columns: usize, species: usize) -> u128 {
+    let (h, c) = (height as u128, columns as u128);
+    let sites = h * c;
+    let lattice = Lattice::column_words_for(columns) as u128 * h * 8 * (species as u128 - 1);
+    let threads = rayon::current_num_threads() as u128;
+    let scratch = threads * (h.max(c) * 8 + 64 * species as u128 * species as u128);
+    let orders = (h + c) * 8 * 2;
+    (2 * sites).max(sites + lattice) + scratch + orders
+}
+
+/// The permuted band: row `row_of[i]` lays the species in order at the cyclic positions from
+/// `⌊i · columns / height⌋`, and position p is column `column_of[p]` (both orders uniformly
+/// random). Row-major species indices.
+fn band(height: usize, columns: usize, fractions: &[f64], rng: &mut StreamRng) -> Result<Vec<u8>> {
+    let counts = row_counts(fractions, columns);
+    let mut row_of: Vec<usize> = (0..height).collect();
+    shuffle(&mut row_of, rng);
+    let mut column_of: Vec<usize> = (0..columns).collect();
+    shuffle(&mut column_of, rng);
+    // One row of the band laid from position 0: species by position.
+    let mut pattern = Vec::with_capacity(columns);
+    for (species, &n) in counts.iter().enumerate() {
+        pattern.extend(std::iter::repeat_n(species as u8, n));
+    }
+    let mut sites = zeroed_vec::<u8>(WHAT, "columns", height * columns)?;
+    for (i, &row) in row_of.iter().enumerate() {
+        let offset = (i as u128 * columns as u128 / height as u128) as usize;
+        let line = &mut sites[row * columns..(row + 1) * columns];
+        for (k, &species) in pattern.iter().enumerate() {
+            let position = (offset + k) % columns;
+            line[column_of[position]] = species;
+        }
+    }
+    Ok(sites)
+}
+
+/// `sites` (`rows × line` row-major) transposed to `line × rows`.
+fn transpose(sites: &[u8], rows: usize, line: usize) -> Result<Vec<u8>> {
+    let mut out = zeroed_vec::<u8>(WHAT, "columns", sites.len())?;
+    const BLOCK: usize = 64;
+    for r0 in (0..rows).step_by(BLOCK) {
+        for c0 in (0..line).step_by(BLOCK) {
+            for r in r0..(r0 + BLOCK).min(rows) {
+                for c in c0..(c0 + BLOCK).min(line) {
+                    out[c * rows + r] = sites[r * line + c];
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Counts rounds and hands them to the progress callback.
+struct Rounds<'a, P: FnMut(InitProgress) -> ControlFlow<()>> {
+    done: u64,
+    total: u64,
+    progress: &'a mut P,
+}
+
+impl<P: FnMut(InitProgress) -> ControlFlow<()>> Rounds<'_, P> {
+    fn report(&mut self) -> Result<()> {
+        let at = InitProgress {
+            rounds_done: self.done,
+            rounds: self.total,
+        };
+        match (self.progress)(at) {
+            ControlFlow::Continue(()) => Ok(()),
+            ControlFlow::Break(()) => Err(Error::Interrupted),
+        }
+    }
+}
+
+/// `2 × trades_per_line` rounds of trades between the lines (each `line` sites long) of
+/// `sites`: each round shuffles the line order, and lines `order[2i]` and `order[2i + 1]`
+/// trade with stream `i` of the round's key.
+fn trade_lines<P: FnMut(InitProgress) -> ControlFlow<()>>(
+    sites: &mut [u8],
+    line: usize,
+    species: usize,
+    trades_per_line: usize,
+    rng: &mut StreamRng,
+    rounds: &mut Rounds<'_, P>,
+) -> Result<()> {
+    let lines = sites.len() / line;
+    if lines < 2 {
+        return Ok(());
+    }
+    let parallel = sites.len() >= PARALLEL_SITES;
+    let mut order: Vec<usize> = (0..lines).collect();
+    for _ in 0..2 * trades_per_line {
+        shuffle(&mut order, rng);
+        let key = rng.next_u64();
+        let mut slots: Vec<Option<&mut [u8]>> = sites.chunks_exact_mut(line).map(Some).collect();
+        let pairs: Vec<(&mut [u8], &mut [u8])> = order
+            .chunks_exact(2)
+            .map(|ab| {
+                let a = slots[ab[0]].take().expect("each line is paired once");
+                let b = slots[ab[1]].take().expect("each line is paired once");
+                (a, b)
+            })
+            .collect();
+        let trade_pair = |scratch: &mut Scratch, (i, (a, b)): (usize, (&mut [u8], &mut [u8]))| {
+            trade(a, b, scratch, &mut stream(key, Purpose::Init, i as u64));
+        };
+        if parallel {
+            pairs
+                .into_par_iter()
+                .enumerate()
+                .for_each_init(|| Scratch::new(species), trade_pair);
+        } else {
+            let mut scratch = Scratch::new(species);
+            pairs
+                .into_iter()
+                .enumerate()
+                .for_each(|pair| trade_pair(&mut scratch, pair));
+        }
+        rounds.done += 1;
+        rounds.report()?;
+    }
+    Ok(())
+}
+
+/// One list of positions per unordered pair of species, and how many of them the first line
+/// holds the smaller species of.
+struct Scratch {
+    species: usize,
+    positions: Vec<Vec<usize>>,
+    smaller_first: Vec<usize>,
+}
+
+impl Scratch {
+    fn new(species: usize) -> Scratch {
+        Scratch {
+            species,
+            positions: vec![Vec::new(); species * species],
+            smaller_first: vec![0; species * species],
+        }
+    }
+}
+
+/// One trade between lines `a` and `b`: for each pair of species s < t, in the order of
+/// `s · S + t`, the positions where `(a, b)` hold `(s, t)` or `(t, s)` are dealt again
+/// uniformly at random, as many `(s, t)` as before. Every other position stays.
+///
+/// Only the smaller share is drawn, as a uniform subset by a partial Fisher–Yates shuffle of
+/// the positions in increasing order.
+fn trade(a: &mut [u8], b: &mut [u8], scratch: &mut Scratch, rng: &mut StreamRng) {
+    let s = scratch.species;
+    for (p, (&x, &y)) in a.iter().zip(b.iter()).enumerate() {
+        if x != y {
+            let key = usize::from(x.min(y)) * s + usize::from(x.max(y));
+            scratch.positions[key].push(p);
+            scratch.smaller_first[key] += usize::from(x < y);
+        }
+    }
+    for key in 0..s * s {
+        let positions = &mut scratch.positions[key];
+        let (n, first) = (positions.len(), scratch.smaller_first[key]);
+        if first != 0 && first != n {
+            let (small, large) = ((key / s) as u8, (key % s) as u8);
+            let drawn = first.min(n - first);
+            for i in 0..drawn {
+                let j = i + below(rng, n - i);
+                positions.swap(i, j);
+            }
+            // the drawn positions get the side of the smaller share
+            let (drawn_a, rest_a) = if drawn == first {
+                (small, large)
+            } else {
+                (large, small)
+            };
+            for (i, &p) in positions.iter().enumerate() {
+                let x = if i < drawn { drawn_a } else { rest_a };
+                a[p] = x;
+                b[p] = if x == small { large } else { small };
+            }
+        }
+        positions.clear();
+        scratch.smaller_first[key] = 0;
+    }
+}
+
+/// The layered start of a mixture: sorted by size with the smallest on top. Counted from the
+/// top, the first `L_0` rows hold species 0, rows `L_{j−1}..L_j` species j, with `L_j =
+/// count_for_fraction(x_0 + … + x_j, height)` (`L_{S−1} = height`). Two species are the binary
+/// layered start at `phi0 = x_0`.
+pub fn layered_mixture(height: usize, columns: usize, fractions: &[f64]) -> Result<Lattice> {
+    check_fractions(fractions)?;
+    Lattice::check_shape(height, columns)?;
+    let species = fractions.len();
+    if species == 2 {
+        let small_rows = count_for_fraction(fractions[0], height);
+        return Lattice::from_bitmatrix(&layered(height, columns, small_rows));
+    }
+    let cumulative = cumulative_counts(fractions, height);
+    let mut sites = zeroed_vec::<u8>("the layered mixture start", "columns", height * columns)?;
+    let mut from_top = 0;
+    for (j, &end) in cumulative.iter().enumerate() {
+        // rows from_top..end counted from the top
+        sites[(height - end) * columns..(height - from_top) * columns].fill(j as u8);
+        from_top = end;
+    }
+    Lattice::from_species(height, columns, species, &sites)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cumulative_counts_end_at_the_total() {
+        assert_eq!(cumulative_counts(&[0.2, 0.3, 0.5], 10), vec![2, 5, 10]);
+        assert_eq!(row_counts(&[0.2, 0.3, 0.5], 10), vec![2, 3, 5]);
+        // 1/3 each over 7: cumulative 2.33 → 2, 4.67 → 5
+        assert_eq!(row_counts(&[1.0 / 3.0; 3], 7), vec![2, 3, 2]);
+        assert_eq!(row_counts(&[0.0, 1.0, 0.0], 4), vec![0, 4, 0]);
+    }
+
+    #[test]
+    fn a_trade_keeps_every_species_in_both_lines_and_every_position() {
+        let a0: Vec<u8> = (0..200).map(|i| (i * 7 % 5) as u8).collect();
+        let b0: Vec<u8> = (0..200).map(|i| (i * 3 % 5) as u8).collect();
+        let (mut a, mut b) = (a0.clone(), b0.clone());
+        let mut scratch = Scratch::new(5);
+        let mut rng = stream(1, Purpose::Init, 0);
+        let mut seen = std::collections::HashSet::new();
+        fn histogram(v: &[u8]) -> Vec<usize> {
+            (0..5u8)
+                .map(|s| v.iter().filter(|&&x| x == s).count())
+                .collect()
+        }
+        for _ in 0..100 {
+            trade(&mut a, &mut b, &mut scratch, &mut rng);
+            assert_eq!(histogram(&a), histogram(&a0));
+            assert_eq!(histogram(&b), histogram(&b0));
+            for p in 0..200 {
+                let (mut was, mut now) = ([a0[p], b0[p]], [a[p], b[p]]);
+                was.sort_unstable();
+                now.sort_unstable();
+                assert_eq!(was, now, "position {p} changed its pair");
+            }
+            seen.insert(a.clone());
+        }
+        assert!(seen.len() > 50, "trades explore the deals");
+    }
+}
