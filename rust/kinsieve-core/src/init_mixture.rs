@@ -22,19 +22,22 @@
 //! there are `⌊height · n_j / columns⌋` or `⌈…⌉` of them, exactly `m_j` when that is an
 //! integer. A uniformly random permutation of the rows and one of the columns follow.
 //!
-//! *Randomisation.* Curveball-style trades keep every species' row and column counts:
-//! between two lines, for each pair of species a < b, the positions where the first line holds
-//! a and the second b and those where it is the other way round are dealt again uniformly,
-//! keeping how many of each there are. Each deal is a symmetric move, so every round (the
-//! pairs of a round commute) is doubly stochastic and the uniform distribution over the
-//! matrices the moves connect is stationary; the walk converges to it on the class of the
-//! permuted band. The moves do not connect every matrix with the same margins: a 3 × 3 Latin
-//! square (one of each species in every row and column) has no pair of lines holding a
-//! species pair both ways round, so trades cannot move it. The row and column permutations
-//! reach all twelve 3 × 3 Latin squares equally, so that start is uniform all the same; the
-//! tests of `tests/init_mixture.rs` enumerate small classes and check, by chi-square, which
-//! are sampled uniformly. Rows are traded `2 × trades_per_line` rounds, then columns as many,
-//! as the binary initialiser does.
+//! *Randomisation.* Trades between two lines (rows, then columns) keep every species' count
+//! in both lines and every position's pair of species. A trade sees the positions where the
+//! two lines differ as the edges of a *pair graph* on the species (edge x → y where the first
+//! line holds x and the second y) and makes two kinds of moves, each as likely as its
+//! inverse (see [`trade`]): it flips cycles of the graph found by a random walk, and for each
+//! pair of species a < b it deals the positions of (a, b) and (b, a) again uniformly. Pair
+//! deals alone (the binary Curveball move) cannot move the band: any two of its rows hold a
+//! single S-cycle of species (a 3 × 3 Latin square has no pair of lines holding a pair of
+//! species both ways round), which the cycle flips reverse. Every round (its pairs commute)
+//! is doubly stochastic, so the uniform distribution on the matrices the moves connect is
+//! stationary, and the walk converges to it. Within two lines the flips connect every deal
+//! with the same counts; whether the whole class with these margins is connected is not
+//! proved here, but on every class enumerated in `tests/init_mixture.rs` (3 × 3, 4 × 3 and
+//! 3 × 6 of three species, the 576 Latin squares of order 4) the starts are uniform by
+//! chi-square. Rows are traded `2 × trades_per_line` rounds, then columns as many, as the
+//! binary initialiser does.
 //!
 //! All random integers come from the [`Purpose::Init`] stream by explicit code (Lemire's
 //! method, Fisher–Yates), and every pair of a round trades with its own stream, so a seed
@@ -208,13 +211,13 @@ pub fn balanced_mixture_with_progress(
 
 /// The most memory the balanced mixture start holds at once: the sites and their transpose
 /// (one byte each) while transposing, or the sites and the lattice built from them, with the
-/// line orders and one scratch list of positions per thread.
+/// line orders and per thread the disputed positions of one trade (twice: by pair and dealt).
 pub fn peak_bytes(height: usize, columns: usize, species: usize) -> u128 {
     let (h, c) = (height as u128, columns as u128);
     let sites = h * c;
     let lattice = Lattice::column_words_for(columns) as u128 * h * 8 * (species as u128 - 1);
     let threads = rayon::current_num_threads() as u128;
-    let scratch = threads * (h.max(c) * 8 + 64 * species as u128 * species as u128);
+    let scratch = threads * (2 * h.max(c) * 8 + 64 * species as u128 * species as u128);
     let orders = (h + c) * 8 * 2;
     (2 * sites).max(sites + lattice) + scratch + orders
 }
@@ -331,64 +334,156 @@ fn trade_lines<P: FnMut(InitProgress) -> ControlFlow<()>>(
     Ok(())
 }
 
-/// One list of positions per unordered pair of species, and how many of them the first line
-/// holds the smaller species of.
+/// The disputed positions of a trade, by ordered pair of species: `edges[x · S + y]` lists
+/// the positions where the first line holds x and the second y (x ≠ y), the edges x → y of
+/// the trade's *pair graph*; `out_degree[x]` counts the edges leaving x (the first line's
+/// disputed sites of species x, which no trade changes).
 struct Scratch {
     species: usize,
-    positions: Vec<Vec<usize>>,
-    smaller_first: Vec<usize>,
+    edges: Vec<Vec<usize>>,
+    out_degree: Vec<usize>,
+    union: Vec<usize>,
 }
 
 impl Scratch {
     fn new(species: usize) -> Scratch {
         Scratch {
             species,
-            positions: vec![Vec::new(); species * species],
-            smaller_first: vec![0; species * species],
+            edges: vec![Vec::new(); species * species],
+            out_degree: vec![0; species],
+            union: Vec::new(),
         }
+    }
+
+    /// Edge `r` (below `out_degree[x]`) of those leaving `x`: its head and its index in its
+    /// list.
+    fn out_edge(&self, x: usize, mut r: usize) -> (usize, usize) {
+        let s = self.species;
+        for y in 0..s {
+            let n = self.edges[x * s + y].len();
+            if r < n {
+                return (y, r);
+            }
+            r -= n;
+        }
+        unreachable!("r is below the out-degree")
     }
 }
 
-/// One trade between lines `a` and `b`: for each pair of species s < t, in the order of
-/// `s · S + t`, the positions where `(a, b)` hold `(s, t)` or `(t, s)` are dealt again
-/// uniformly at random, as many `(s, t)` as before. Every other position stays.
+/// One trade between lines `a` and `b`, keeping both lines' species counts and every
+/// position's pair of species. Every move is symmetric (as likely as its inverse):
 ///
-/// Only the smaller share is drawn, as a uniform subset by a partial Fisher–Yates shuffle of
-/// the positions in increasing order.
+/// 1. `D` cycle flips (D = disputed positions): walk from a uniformly random edge of the pair
+///    graph along uniformly random out-edges until the walk is back at its first vertex, and
+///    swap the two lines at the positions of that cycle; a walk that meets a vertex twice
+///    first, or a vertex without out-edges, changes nothing. A cycle of distinct species
+///    `x_1 … x_L` is proposed with probability `(1/D) · Σ_k Π_{i≠k} 1/d(x_i)` (started at any
+///    of its edges), and flipping it changes no out-degree d, so its reverse is proposed
+///    from the new state with the same probability.
+/// 2. For each pair of species s < t, the positions of (s, t) and of (t, s) are dealt again
+///    uniformly, as many (s, t) as before (a partial Fisher–Yates shuffle of the smaller
+///    share).
+///
+/// Any two deals of the two lines with these counts differ by a set of such cycles, so the
+/// flips connect every deal of the pair.
 fn trade(a: &mut [u8], b: &mut [u8], scratch: &mut Scratch, rng: &mut StreamRng) {
     let s = scratch.species;
+    let mut disputed = 0;
     for (p, (&x, &y)) in a.iter().zip(b.iter()).enumerate() {
         if x != y {
-            let key = usize::from(x.min(y)) * s + usize::from(x.max(y));
-            scratch.positions[key].push(p);
-            scratch.smaller_first[key] += usize::from(x < y);
+            scratch.edges[usize::from(x) * s + usize::from(y)].push(p);
+            scratch.out_degree[usize::from(x)] += 1;
+            disputed += 1;
         }
     }
-    for key in 0..s * s {
-        let positions = &mut scratch.positions[key];
-        let (n, first) = (positions.len(), scratch.smaller_first[key]);
-        if first != 0 && first != n {
-            let (small, large) = ((key / s) as u8, (key % s) as u8);
-            let drawn = first.min(n - first);
-            for i in 0..drawn {
-                let j = i + below(rng, n - i);
-                positions.swap(i, j);
-            }
-            // the drawn positions get the side of the smaller share
-            let (drawn_a, rest_a) = if drawn == first {
-                (small, large)
-            } else {
-                (large, small)
-            };
-            for (i, &p) in positions.iter().enumerate() {
-                let x = if i < drawn { drawn_a } else { rest_a };
-                a[p] = x;
-                b[p] = if x == small { large } else { small };
+    if disputed >= 2 {
+        for _ in 0..disputed {
+            flip_cycle(scratch, disputed, rng);
+        }
+        for small in 0..s {
+            for large in small + 1..s {
+                deal_pair(scratch, small, large, rng);
             }
         }
-        positions.clear();
-        scratch.smaller_first[key] = 0;
+        for x in 0..s {
+            for y in 0..s {
+                for &p in &scratch.edges[x * s + y] {
+                    a[p] = x as u8;
+                    b[p] = y as u8;
+                }
+            }
+        }
     }
+    scratch.edges.iter_mut().for_each(Vec::clear);
+    scratch.out_degree.fill(0);
+}
+
+/// One cycle flip of [`trade`] on the pair graph of `scratch` (`disputed` edges in all).
+fn flip_cycle(scratch: &mut Scratch, disputed: usize, rng: &mut StreamRng) {
+    let s = scratch.species;
+    // the first edge, uniformly among all: its tail by out-degree, then among the tail's
+    let mut r = below(rng, disputed);
+    let mut start = 0;
+    while r >= scratch.out_degree[start] {
+        r -= scratch.out_degree[start];
+        start += 1;
+    }
+    let (mut head, index) = scratch.out_edge(start, r);
+    let mut path = [(0usize, 0usize, 0usize); MAX_SPECIES];
+    path[0] = (start, head, index);
+    let mut length = 1;
+    let mut visited = 1u32 << start;
+    while head != start {
+        if visited >> head & 1 == 1 || scratch.out_degree[head] == 0 {
+            return;
+        }
+        visited |= 1 << head;
+        let tail = head;
+        let (next, index) = scratch.out_edge(tail, below(rng, scratch.out_degree[tail]));
+        path[length] = (tail, next, index);
+        length += 1;
+        head = next;
+    }
+    // the path's edges have distinct tails, so they lie in distinct lists: take them all
+    // out before putting any back (a 2-cycle puts each into the other's list)
+    let mut moved = [0usize; MAX_SPECIES];
+    for (slot, &(x, y, i)) in moved.iter_mut().zip(&path[..length]) {
+        *slot = scratch.edges[x * s + y].swap_remove(i);
+    }
+    for (&p, &(x, y, _)) in moved.iter().zip(&path[..length]) {
+        scratch.edges[y * s + x].push(p);
+    }
+}
+
+/// Deal the positions of `(small, large)` and `(large, small)` again uniformly, as many of
+/// each as before.
+fn deal_pair(scratch: &mut Scratch, small: usize, large: usize, rng: &mut StreamRng) {
+    let s = scratch.species;
+    let (forward, backward) = (small * s + large, large * s + small);
+    let first = scratch.edges[forward].len();
+    let n = first + scratch.edges[backward].len();
+    if first == 0 || first == n {
+        return;
+    }
+    let union = &mut scratch.union;
+    union.clear();
+    union.extend_from_slice(&scratch.edges[forward]);
+    union.extend_from_slice(&scratch.edges[backward]);
+    let drawn = first.min(n - first);
+    for i in 0..drawn {
+        let j = i + below(rng, n - i);
+        union.swap(i, j);
+    }
+    // the drawn positions take the side of the smaller share
+    let (to_drawn, to_rest) = if drawn == first {
+        (forward, backward)
+    } else {
+        (backward, forward)
+    };
+    scratch.edges[to_drawn].clear();
+    scratch.edges[to_drawn].extend_from_slice(&union[..drawn]);
+    scratch.edges[to_rest].clear();
+    scratch.edges[to_rest].extend_from_slice(&union[drawn..]);
 }
 
 /// The layered start of a mixture: sorted by size with the smallest on top. Counted from the

@@ -11,6 +11,8 @@
 //! | bond probabilities     | `f64` slice, `height - 1` values, bit for bit                    |
 //! | rule                   | `u64` 0 for the thesis's rule, else the species S of the mixture |
 //! |                        | rule followed by its sieve (`f64` slice, S × S) and remix (`f64`) |
+//! | further planes         | only for S > 2: planes 1 to S − 2 of the lattice, each a `u64`   |
+//! |                        | slice laid out as the lattice field (bit = species at most p)    |
 //! | parity offset, step    | `u64` each                                                       |
 //! | column words           | `u64` count, then per word: its 4 stream state words, its quiet  |
 //! |                        | half-steps, the step it froze at (`u64::MAX` = not frozen)       |
@@ -18,8 +20,12 @@
 //! |                        | the count past it and the count required, the step it was passed |
 //! |                        | at (`u64::MAX` = not yet) and whether it can be passed           |
 //!
-//! The lattice is kept row-major rather than in the automaton's own word layout, so a file
-//! stays readable whatever layout the kernel uses. The column words are those of the
+//! The lattice field is plane 0 of the lattice: 1 where the site holds the smallest species
+//! (small, for two species). A lattice of S > 2 species stores its other cumulative planes
+//! after the rule, which says how many there are, so that states of two species are written
+//! exactly as before; planes that are not nested (a site in plane p but not in plane p + 1)
+//! are refused, naming `checkpoint`. The lattice is kept row-major rather than in the
+//! automaton's own word layout, so a file stays readable whatever layout the kernel uses. The column words are those of the
 //! automaton's random streams, numbered as [`crate::rng::stream`] numbers them.
 
 use crate::automaton::{Automaton, Parts, WordParts};
@@ -75,9 +81,13 @@ pub fn encode(automaton: &Automaton, gates: Option<&Gates>) -> Result<Vec<u8>> {
     let mut out = StateWriter::default();
     out.put_u64(lattice.height() as u64);
     out.put_u64(lattice.columns() as u64);
-    out.put_u64s(&row_words(lattice)?);
+    let planes = plane_words(lattice)?;
+    out.put_u64s(&planes[0]);
     out.put_f64s(automaton.probabilities());
     put_rule(&mut out, automaton.mixture_rule());
+    for plane in &planes[1..] {
+        out.put_u64s(plane);
+    }
     let parts = automaton.parts();
     out.put_u64(parts.parity_offset as u64);
     out.put_u64(parts.step);
@@ -100,16 +110,19 @@ pub fn decode(state: &[u8]) -> Result<(Automaton, Option<Gates>)> {
     let mut input = StateReader::new(state);
     let (height, columns) = (input.usize()?, input.usize()?);
     Lattice::check_shape(height, columns).map_err(|e| bad(format!("its lattice: {e}")))?;
-    let words = input.u64s()?;
-    let matrix = BitMatrix::from_words(height, columns, words).ok_or_else(|| {
-        bad(format!(
-            "its lattice words do not make a {height} × {columns} lattice"
-        ))
-    })?;
-    let lattice = Lattice::from_bitmatrix(&matrix)?;
-    drop(matrix);
+    let first = plane_matrix(height, columns, input.u64s()?)?;
     let probabilities = input.f64s()?;
     let mixture = rule(&mut input).map_err(named)?;
+    let species = mixture.as_ref().map_or(2, Mixture::species);
+    let lattice = if species == 2 {
+        Lattice::from_bitmatrix(&first)?
+    } else {
+        let mut planes = vec![first];
+        for _ in 1..species - 1 {
+            planes.push(plane_matrix(height, columns, input.u64s()?)?);
+        }
+        lattice_of_planes(&planes)?
+    };
     let parity_offset = input.usize()?;
     let step = input.u64()?;
     let count = input.usize()?;
@@ -183,20 +196,80 @@ fn word_parts(input: &mut StateReader<'_>) -> Result<WordParts> {
     })
 }
 
-/// The lattice row-major, 64 columns per word (bit j of word k = column 64k + j).
-fn row_words(lattice: &Lattice) -> Result<Vec<u64>> {
-    let bytes = lattice.try_to_bytes()?;
+/// The lattice's cumulative planes row-major, 64 columns per word (bit j of word k = column
+/// 64k + j): plane p is 1 where the species index is at most p (plane 0: 1 = small).
+fn plane_words(lattice: &Lattice) -> Result<Vec<Vec<u64>>> {
+    let sites = if lattice.species() == 2 {
+        lattice.try_to_bytes()?
+    } else {
+        lattice.try_to_species()?
+    };
     let columns = lattice.columns();
-    let mut words = Vec::with_capacity(lattice.height() * columns.div_ceil(LANES));
-    for row in bytes.chunks_exact(columns) {
-        words.extend(row.chunks(LANES).map(|sites| {
-            sites
-                .iter()
-                .enumerate()
-                .fold(0u64, |word, (j, &site)| word | u64::from(site) << j)
-        }));
+    let in_plane = |site: u8, plane: usize| {
+        if lattice.species() == 2 {
+            site == 1
+        } else {
+            usize::from(site) <= plane
+        }
+    };
+    (0..lattice.planes())
+        .map(|plane| {
+            let mut words = Vec::new();
+            words
+                .try_reserve_exact(lattice.height() * columns.div_ceil(LANES))
+                .map_err(|_| crate::Error::TooLarge {
+                    what: "the checkpoint",
+                    reduce: "columns",
+                    bytes: (lattice.height() * columns.div_ceil(LANES) * 8) as u128,
+                    available: crate::memory::available_bytes(),
+                })?;
+            for row in sites.chunks_exact(columns) {
+                words.extend(row.chunks(LANES).map(|block| {
+                    block.iter().enumerate().fold(0u64, |word, (j, &site)| {
+                        word | u64::from(in_plane(site, plane)) << j
+                    })
+                }));
+            }
+            Ok(words)
+        })
+        .collect()
+}
+
+/// One plane's row words as a `height × columns` bit matrix, refused naming `checkpoint` when
+/// they do not make one.
+fn plane_matrix(height: usize, columns: usize, words: Vec<u64>) -> Result<BitMatrix> {
+    BitMatrix::from_words(height, columns, words).ok_or_else(|| {
+        bad(format!(
+            "its lattice words do not make a {height} × {columns} lattice"
+        ))
+    })
+}
+
+/// The lattice of `planes.len() + 1` species whose cumulative planes these are; planes that
+/// are not nested are refused, naming `checkpoint`.
+fn lattice_of_planes(planes: &[BitMatrix]) -> Result<Lattice> {
+    let (height, columns) = (planes[0].rows(), planes[0].cols());
+    for (p, pair) in planes.windows(2).enumerate() {
+        let nested = (0..height).all(|row| {
+            let (lower, upper) = (pair[0].row_words(row), pair[1].row_words(row));
+            lower.iter().zip(upper).all(|(a, b)| a & !b == 0)
+        });
+        if !nested {
+            return Err(bad(format!(
+                "its lattice planes are not nested: a site of plane {p} is missing from plane {}",
+                p + 1
+            )));
+        }
     }
-    Ok(words)
+    let mut sites = crate::memory::zeroed_vec::<u8>("the checkpoint", "columns", height * columns)?;
+    for (row, line) in sites.chunks_exact_mut(columns).enumerate() {
+        for (column, site) in line.iter_mut().enumerate() {
+            // the species is the number of planes the site is not in (they are nested)
+            let outside = planes.iter().filter(|m| !m.get(row, column)).count();
+            *site = outside as u8;
+        }
+    }
+    Lattice::from_species(height, columns, planes.len() + 1, &sites)
 }
 
 #[cfg(test)]
