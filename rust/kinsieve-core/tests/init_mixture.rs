@@ -130,12 +130,12 @@ fn enumerate(height: usize, columns: usize, counts: &[usize]) -> Vec<Vec<u8>> {
         if fits {
             out.push(sites);
         }
-        for k in 0..height {
-            choice[k] += 1;
-            if choice[k] < rows.len() {
+        for digit in choice.iter_mut() {
+            *digit += 1;
+            if *digit < rows.len() {
                 continue 'all;
             }
-            choice[k] = 0;
+            *digit = 0;
         }
         break;
     }
