@@ -65,9 +65,9 @@ class RunResult:
         """``(records, height)`` small particles (the smallest species) per row at each
         record."""
     @property
-    def species_counts(self) -> npt.NDArray[np.uint64]:
+    def species_counts(self) -> npt.NDArray[np.uint64] | None:
         """``(records, species, height)`` sites of each species per row at each record,
-        smallest first (small, large for two species)."""
+        smallest first, for a lattice of more than two species (None for two)."""
     @property
     def steps_taken(self) -> int:
         """The step by which the answer was known (the end, a frozen or settled step)."""

@@ -131,7 +131,8 @@ def simulate(
     spec, columns
         A RunSpec, or rows per column (≥ 2) and number of columns (≥ 1, the ensemble size).
     phi0
-        Fraction of small particles in [0, 1] (ignored for an array ``init``).
+        Fraction of small particles in [0, 1] (ignored for an array ``init``; a mixture run
+        gives ``fractions`` instead).
     profile
         ``"plug"``, ``"simple"``, ``"linear"``, ``"bagnold"``, ``"shear_band"``, a vectorised
         shape ``g(zeta)`` (f = k g), or an array of ``height - 1`` bond probabilities.
@@ -140,7 +141,8 @@ def simulate(
     steps
         Steps (half-steps) to run; None uses the seed script's run length for the profile.
     init
-        ``"balanced"``, ``"layered"`` (small on top) or a ``(height, columns)`` array of 0/1.
+        ``"balanced"``, ``"layered"`` (small on top) or a ``(height, columns)`` array of 0/1
+        (of species indices 0 to S - 1 for a mixture run).
     seed
         Non-negative integer below 2**64; None draws one (recorded in the result).
         The result does not depend on ``threads``.
@@ -228,9 +230,11 @@ def _run(
     """The Run of a core result for ``spec`` (a straight run, or the tail of one)."""
     height, columns, k = spec.height, spec.columns, spec.k
     record_steps = result.steps
+    species = result.species_counts
+    fractions = None if species is None else readonly(species / columns)
     return Run(
-        phi=readonly(result.row_counts / columns),
-        fractions=readonly(result.species_counts / columns),
+        # a mixture's φ is its smallest species' fraction, as recorded
+        phi=readonly(result.row_counts / columns) if fractions is None else fractions[:, 0],
         steps=readonly(record_steps),
         tau=readonly(k * record_steps / (2.0 * height)),
         zeta=readonly((np.arange(height) + 0.5) / height),
@@ -254,6 +258,7 @@ def _run(
         threads=threads,
         kernel=result.kernel,
         spec=spec,
+        species_fractions=fractions,
     )
 
 

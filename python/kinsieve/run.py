@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import plotting
+from ._arrays import readonly
 from ._repr import summary
 from .profiles import display_name
 from .spec import RunSpec
@@ -27,7 +28,8 @@ class Run:
         (row 0 = bottom) at each record; ``fractions[:, 0]``.
     fractions : (n_records, S, height) float64
         Fraction of each species in each row at each record, species 0 (the smallest) first:
-        S = 2 (small, large) for a binary run, ``len(spec.fractions)`` for a mixture run.
+        S = 2 (small, large: ``phi`` and ``1 - phi``) for a binary run or a mixture of two,
+        ``len(spec.fractions)`` for a mixture run.
     steps : (n_records,) int64
         Step (half-step) of each record; 0 is the initial state.
     tau : (n_records,) float64
@@ -90,7 +92,6 @@ class Run:
     """
 
     phi: np.ndarray
-    fractions: np.ndarray
     steps: np.ndarray
     tau: np.ndarray
     zeta: np.ndarray
@@ -117,6 +118,9 @@ class Run:
     gates: np.ndarray | None = None
     gate_steps: np.ndarray | None = None
     gate_tau: np.ndarray | None = None
+    #: The recorded fractions of a run of more than two species (read :attr:`fractions`);
+    #: None for two, whose fractions are ``phi`` and ``1 - phi``.
+    species_fractions: np.ndarray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Run):
@@ -125,7 +129,8 @@ class Run:
             self.spec == other.spec
             and np.array_equal(self.steps, other.steps)
             and np.array_equal(self.phi, other.phi)
-            and _same_lattice(self.lattice, other.lattice)
+            and _same_array(self.species_fractions, other.species_fractions)
+            and _same_array(self.lattice, other.lattice)
         )
 
     __hash__ = None  # type: ignore[assignment]  # holds arrays
@@ -147,6 +152,14 @@ class Run:
             ),
         )
 
+    @property
+    def fractions(self) -> np.ndarray:
+        """``(n_records, S, height)`` float64: the fraction of each species (0 = the smallest)
+        in each row at each record; ``fractions[:, 0]`` is :attr:`phi`."""
+        if self.species_fractions is not None:
+            return self.species_fractions
+        return readonly(np.stack([self.phi, 1.0 - self.phi], axis=1))
+
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
         """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the
         Axes (accepts ``ax=``)."""
@@ -155,5 +168,5 @@ class Run:
         return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 
-def _same_lattice(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+def _same_array(a: np.ndarray | None, b: np.ndarray | None) -> bool:
     return a is b if a is None or b is None else np.array_equal(a, b)

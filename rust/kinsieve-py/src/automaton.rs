@@ -116,8 +116,9 @@ pub struct RunResult {
     /// Small particles (the smallest species) per row at each record, `(records, height)`
     /// uint64.
     row_counts: Py<PyArray2<u64>>,
-    /// Sites of each species per row at each record, `(records, species, height)` uint64.
-    species_counts: Py<PyArray3<u64>>,
+    /// Sites of each species per row at each record, `(records, species, height)` uint64,
+    /// for a lattice of more than two species (None for two: `row_counts` says it all).
+    species_counts: Option<Py<PyArray3<u64>>>,
     /// The step by which the answer was known.
     steps_taken: u64,
     /// Why the run ended.
@@ -131,16 +132,23 @@ impl RunResult {
         let (height, planes) = (lattice.height(), lattice.planes());
         let records = record.record_steps.len();
         let steps: Vec<i64> = record.record_steps.iter().map(|&s| s as i64).collect();
-        let species =
-            species_row_counts(&record.row_counts, planes, height, lattice.columns() as u64);
-        let species = Array3::from_shape_vec((records, planes + 1, height), species)
-            .expect("one count per species per row per record");
-        // plane 0 counts the smallest species
-        let smallest = species.index_axis(Axis(1), 0).to_owned();
+        let (row_counts, species_counts) = if planes == 1 {
+            let counts = Array2::from_shape_vec((records, height), record.row_counts)
+                .expect("one row count per row per record");
+            (counts, None)
+        } else {
+            let species =
+                species_row_counts(&record.row_counts, planes, height, lattice.columns() as u64);
+            let species = Array3::from_shape_vec((records, planes + 1, height), species)
+                .expect("one count per species per row per record");
+            // species 0 is the smallest
+            let smallest = species.index_axis(Axis(1), 0).to_owned();
+            (smallest, Some(species.into_pyarray(py).unbind()))
+        };
         RunResult {
             steps: steps.into_pyarray(py).unbind(),
-            row_counts: smallest.into_pyarray(py).unbind(),
-            species_counts: species.into_pyarray(py).unbind(),
+            row_counts: row_counts.into_pyarray(py).unbind(),
+            species_counts,
             steps_taken: record.steps_taken,
             stop: stop_name(record.stop),
             kernel: record.kernel,
