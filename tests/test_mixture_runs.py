@@ -183,6 +183,9 @@ def test_corrupted_or_inconsistent_ternary_checkpoints_are_refused():
     four = dataclasses.replace(spec, fractions=(0.25, 0.25, 0.25, 0.25))
     with pytest.raises(ValueError, match="4 species, the state's lattice 3"):
         ks.Automaton.from_bytes(automaton._core.to_bytes(json.dumps(four.to_dict())))
+    sieved = dataclasses.replace(spec, sieve=((1, 0.5, 1), (1, 1, 1), (1, 1, 1)))
+    with pytest.raises(ValueError, match="sieve differs"):
+        ks.Automaton.from_bytes(automaton._core.to_bytes(json.dumps(sieved.to_dict())))
     binary = ks.RunSpec(12, 100, seed=1)
     with pytest.raises(ValueError, match="2 species, the state's lattice 3"):
         ks.Automaton.from_bytes(automaton._core.to_bytes(json.dumps(binary.to_dict())))

@@ -145,6 +145,9 @@ class Automaton:
     @property
     def kernel(self) -> str:
         """The kernel that advances the lattice."""
+    def sieve(self) -> npt.NDArray[np.float64] | None:
+        """The rule's ``(species, species)`` sieve, or None for the thesis's rule (and for
+        remixing of small and large), whose sieve is all ones."""
     @property
     def species(self) -> int:
         """Number of species the lattice holds (2 for small and large)."""

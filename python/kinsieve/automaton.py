@@ -583,6 +583,16 @@ def _disagreement(spec: RunSpec, watch: _GateWatch | None, core: _core.Automaton
         return f"the spec has seed_compat={spec.seed_compat}, the state the other parity"
     if core.species != spec.species:
         return f"the spec has {spec.species} species, the state's lattice {core.species}"
+    species = spec.species
+    used = np.triu_indices(species, 1)
+    state_sieve = core.sieve()
+    spec_sieve = spec.sieve_argument()
+    ones = np.ones((species, species))
+    if not np.array_equal(
+        (ones if state_sieve is None else state_sieve)[used],
+        (ones if spec_sieve is None else spec_sieve)[used],
+    ):
+        return "the spec's sieve differs from the state's rule"
     if core.remix != spec.remix:
         return f"the spec has remix={spec.remix:g}, the state's rule remix={core.remix:g}"
     if not np.array_equal(core.probabilities(), spec.probabilities()):

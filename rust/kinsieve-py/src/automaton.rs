@@ -504,6 +504,17 @@ impl PyAutomaton {
             .into_pyarray(py)
     }
 
+    /// The sieve of the rule, `(species, species)`, or None for the thesis's rule (and for
+    /// remixing of small and large), whose sieve is all ones.
+    fn sieve<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        self.inner.mixture_rule().map(|rule| {
+            let s = rule.species();
+            Array2::from_shape_vec((s, s), rule.sieve().to_vec())
+                .expect("species × species entries")
+                .into_pyarray(py)
+        })
+    }
+
     /// Number of species the lattice holds (2 for small and large).
     #[getter]
     fn species(&self) -> usize {
