@@ -217,10 +217,12 @@ def check_run_memory(
     gates: int = 0,
     keep_lattice: bool = False,
     threads: int | None = None,
+    species: int = 2,
 ) -> None:
     """Raise MemoryError, naming the parameter to reduce, when a run's lattice, state,
     records, gates, tallies and final lattice cannot fit in the memory available now;
-    ValueError for a bad ``threads`` or ``steps``."""
+    ValueError for a bad ``threads`` or ``steps``. A mixture of ``species`` > 2 sizes is
+    counted as a run ``species`` times as high (its planes and species records)."""
 
 @final
 class ContinuumState:

@@ -93,7 +93,10 @@ def initial_lattice(
     kind = _validate.choice("init", init, INIT_NAMES)
     progress = _validate.optional_flag("progress", progress)
     _core.check_shape(height, columns)
-    _core.check_run_memory(height, columns, steps=0, record_every=1, keep_lattice=True)
+    species = 2 if mixture is None else len(mixture)
+    _core.check_run_memory(
+        height, columns, steps=0, record_every=1, keep_lattice=True, species=species
+    )
     with progress_bar(None, "initial lattice", progress, unit="round") as callback:
         return _core.initial_lattice(
             height,
@@ -208,6 +211,7 @@ def simulate(
         record_every=spec.record_every,
         keep_lattice=keep_lattice,
         threads=n_threads,
+        species=spec.species,
     )
     began = time.perf_counter()
     automaton = Automaton._start(spec, n_threads, progress)
@@ -312,7 +316,9 @@ class Automaton:
         progress = _validate.optional_flag("progress", progress)
         if spec.seed is None:
             spec = dataclasses.replace(spec, seed=_validate.seed(None))
-        _core.check_run_memory(spec.height, spec.columns, steps=0, record_every=1)
+        _core.check_run_memory(
+            spec.height, spec.columns, steps=0, record_every=1, species=spec.species
+        )
         self._build(spec, threads, progress)
 
     @classmethod

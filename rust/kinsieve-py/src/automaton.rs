@@ -207,7 +207,10 @@ pub fn check_shape(height: usize, columns: usize) -> PyResult<()> {
 
 /// Refuse a run that cannot fit in the memory available (see `_core.pyi`).
 #[pyfunction]
-#[pyo3(signature = (height, columns, *, steps, record_every, gates=0, keep_lattice=false, threads=None))]
+#[pyo3(signature = (
+    height, columns, *, steps, record_every, gates=0, keep_lattice=false, threads=None, species=2
+))]
+#[allow(clippy::too_many_arguments)]
 pub fn check_run_memory(
     height: usize,
     columns: usize,
@@ -216,9 +219,14 @@ pub fn check_run_memory(
     gates: usize,
     keep_lattice: bool,
     threads: Option<usize>,
+    species: usize,
 ) -> PyResult<()> {
+    // A lattice of S > 2 species keeps S − 1 planes per row, and its records hold the S
+    // species of every row besides the planes: counted as a run S times as high (an upper
+    // bound on both).
+    let scale = if species > 2 { species } else { 1 };
     let size = RunSize {
-        height,
+        height: height.saturating_mul(scale),
         columns,
         steps,
         record_every,
