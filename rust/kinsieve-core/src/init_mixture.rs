@@ -26,7 +26,7 @@
 //! in both lines and every position's pair of species. A trade sees the positions where the
 //! two lines differ as the edges of a *pair graph* on the species (edge x → y where the first
 //! line holds x and the second y) and makes two kinds of moves, each as likely as its
-//! inverse (see [`trade`]): it flips cycles of the graph found by a random walk, and for each
+//! inverse (see `trade`): it flips cycles of the graph found by a random walk, and for each
 //! pair of species a < b it deals the positions of (a, b) and (b, a) again uniformly. Pair
 //! deals alone (the binary Curveball move) cannot move the band: any two of its rows hold a
 //! single S-cycle of species (a 3 × 3 Latin square has no pair of lines holding a pair of
@@ -147,9 +147,10 @@ pub fn balanced_mixture(
 }
 
 /// The balanced start of a `height × columns` lattice of `fractions.len()` species (see the
-/// module notes), `trades_per_line` rounds of trades per direction and line pair, calling
-/// `progress` before the first round and after every round (a `Break` stops the work with
-/// [`Error::Interrupted`]). Two species are [`crate::init::balanced`] at `phi0 = x_0`.
+/// module notes) with `2 × trades_per_line` rounds of trades along rows and as many along
+/// columns, calling `progress` before the first round and after every round (a `Break`
+/// stops the work with [`Error::Interrupted`]). Two species are [`crate::init::balanced`] at
+/// `phi0 = x_0`.
 ///
 /// # Errors
 /// Bad `fractions` (named), a bad shape, a start too large for the memory available, and
