@@ -112,6 +112,15 @@ def test_an_array_start_holds_species_indices():
     assert ks.simulate(spec, keep_lattice=True) == run
 
 
+def test_a_two_species_array_start_is_the_binary_one_with_indices():
+    sites = np.random.default_rng(2).integers(0, 2, size=(12, 90))
+    fields = dict(profile="linear", k=0.9, seed=3, steps=120, record_every=30, keep_lattice=True)
+    mixture = ks.simulate(12, 90, fractions=(0.5, 0.5), init=sites, **fields)
+    binary = ks.simulate(12, 90, init=1 - sites, **fields)
+    np.testing.assert_array_equal(mixture.phi, binary.phi)
+    np.testing.assert_array_equal(mixture.lattice, 1 - binary.lattice)
+
+
 def _mean_heights(height, columns, seeds, **fields):
     """Per seed: the mean height ζ of the smallest species and of all but the largest, at
     each record, ``(seeds, 2, records)``."""
