@@ -114,9 +114,15 @@ const STATE_BYTES_PER_WORD: u128 = 64;
 /// automaton's threshold and watch slot; rounded up.
 const BYTES_PER_BOND: u128 = 96;
 
-/// Bytes per recorded value: the small-particle count of the core and the fraction every
-/// front end derives from it.
-const BYTES_PER_RECORDED_ROW: u128 = 16;
+/// Bytes per recorded row of a run of `species` sizes: the core's count per bit plane and the
+/// fraction every front end derives from it; with more than two species also the count of
+/// each species and its fraction.
+fn recorded_row_bytes(species: usize) -> u128 {
+    match species as u128 {
+        0..=2 => 16,
+        s => 8 * (s - 1) + 16 * s,
+    }
+}
 
 /// The size of an automaton run, for [`check_run`].
 #[derive(Debug, Clone, Copy)]
@@ -135,6 +141,8 @@ pub struct RunSize {
     pub keep_lattice: bool,
     /// Worker threads (`None`: rayon's global pool).
     pub threads: Option<usize>,
+    /// Species of the lattice (2 for small and large); S − 1 bit planes per row.
+    pub species: usize,
 }
 
 /// Refuse, before anything is allocated, a run whose lattice, automaton state, lockstep
@@ -146,13 +154,14 @@ pub fn check_run(size: &RunSize) -> Result<()> {
     let records = record_count(size.steps, size.record_every)? as u128;
     let words = Lattice::column_words_for(size.columns) as u128;
     let h = size.height as u128;
+    let planes = size.species.max(2) as u128 - 1;
     let workers = size.threads.unwrap_or_else(rayon::current_num_threads) as u128;
     // gates share bonds: at most height - 1 are watched
     let watched = size.gates.min(size.height.saturating_sub(1));
     let tally = tally_bytes(1, size.height, watched, size.record_every).max(TALLY_BYTES as u128);
     let tallies = words.min(4 * workers + 1);
     // every worker copies the group of column words it advances in lockstep (row-interleaved)
-    let lockstep_copies = words.min(workers * MAX_WIDTH as u128) * 8 * h;
+    let lockstep_copies = words.min(workers * MAX_WIDTH as u128) * 8 * h * planes;
     let final_lattice = if size.keep_lattice {
         h * size.columns as u128
     } else {
@@ -161,12 +170,18 @@ pub fn check_run(size: &RunSize) -> Result<()> {
     check_total(
         "this run",
         &[
-            ("columns or height", words * (8 * h + STATE_BYTES_PER_WORD)),
+            (
+                "columns or height",
+                words * (8 * h * planes + STATE_BYTES_PER_WORD),
+            ),
             ("columns or height", lockstep_copies),
             ("height", h * BYTES_PER_BOND),
-            ("record_every", records * (h * BYTES_PER_RECORDED_ROW + 16)),
+            (
+                "record_every",
+                records * (h * recorded_row_bytes(size.species) + 16),
+            ),
             ("the number of gates", size.gates as u128 * BYTES_PER_GATE),
-            ("threads", tallies * tally),
+            ("threads", tallies * tally * planes),
             ("columns", final_lattice),
         ],
     )
@@ -237,6 +252,7 @@ mod tests {
             gates: 0,
             keep_lattice: false,
             threads: Some(1),
+            species: 2,
         };
         assert!(check_run(&size).is_ok());
         let many_records = RunSize {

@@ -221,18 +221,15 @@ pub fn check_run_memory(
     threads: Option<usize>,
     species: usize,
 ) -> PyResult<()> {
-    // A lattice of S > 2 species keeps S − 1 planes per row, and its records hold the S
-    // species of every row besides the planes: counted as a run S times as high (an upper
-    // bound on both).
-    let scale = if species > 2 { species } else { 1 };
     let size = RunSize {
-        height: height.saturating_mul(scale),
+        height,
         columns,
         steps,
         record_every,
         gates,
         keep_lattice,
         threads,
+        species,
     };
     check_run(&size).map_err(CoreError)?;
     Ok(())
