@@ -24,6 +24,7 @@ __all__ = [
     "check_remix",
     "check_run_memory",
     "check_shape",
+    "check_sites",
     "closure_names",
     "initial_lattice",
     "mixture_flux",
@@ -187,6 +188,11 @@ def initial_lattice(
     ``progress(rounds_done, rounds)`` is called between the balanced initialiser's Curveball
     rounds, where Ctrl-C is noticed.
     """
+
+def check_sites(sites: npt.NDArray[np.uint8], *, species: int = 2) -> None:
+    """Raise ValueError naming ``init`` and the first bad site if ``sites`` holds anything but
+    0 (large) and 1 (small), or for ``species`` > 2 anything but species indices 0 to
+    ``species - 1``."""
 
 def check_remix(probabilities: npt.NDArray[np.float64], remix: float) -> None:
     """Raise ValueError naming ``remix`` if q is not in [0, 1] or f + q > 1 at some bond of

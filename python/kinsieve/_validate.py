@@ -142,8 +142,8 @@ def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
 
     Other types must hold only 0 and 1 (checked here, before the conversion can wrap or
     truncate them). A uint8 array (what ``initial_lattice`` returns) is passed on as it is:
-    the core refuses any site above 1 while it packs the lattice, naming the site, so a second
-    pass here would restate its check.
+    the core's site check (``_core.check_sites``) refuses any site above 1, naming the site,
+    so a second pass here would restate it.
     """
     array = np.asarray(value)
     if array.shape != (height, columns):

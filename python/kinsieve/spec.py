@@ -60,24 +60,14 @@ class InitLattice:
         ``species`` is None, else of species indices 0 (smallest) to ``species - 1``."""
         if species is None:
             sites = _validate.binary_lattice(array, height, columns)
-            fractions = None
         else:
             sites = _validate.species_lattice(array, height, columns)
-            fractions = [1.0 / species] * species  # only their number counts for an array
-        # The core, the owner of the site check, builds the lattice first (it names a bad
-        # site): packbits would read every non-zero site as small.
-        sites = _core.initial_lattice(
-            height,
-            columns,
-            start="array",
-            fraction=0.0,
-            seed=0,
-            fractions=fractions,
-            lattice=sites,
-        )
+        # The core owns the site check (it names a bad site); packbits would read every
+        # non-zero site as small.
+        _core.check_sites(sites, species=2 if species is None else species)
         if species is None:
             return cls(height, columns, np.packbits(sites, axis=None).tobytes())
-        return cls(height, columns, sites.tobytes(), species)
+        return cls(height, columns, np.ascontiguousarray(sites).tobytes(), species)
 
     def array(self) -> np.ndarray:
         """The sites as a read-only ``(height, columns)`` uint8 array (1 = small, or species

@@ -20,6 +20,7 @@ use crate::bitmatrix::BitMatrix;
 use crate::error::{Error, Result};
 use crate::memory::{check_size, zeroed_vec};
 use crate::rule::MAX_SPECIES;
+use rayon::prelude::*;
 
 /// Lanes per column word.
 pub const LANES: usize = 64;
@@ -263,7 +264,7 @@ impl Lattice {
     }
 
     fn write_bytes(&self, out: &mut [u8]) {
-        for (row, sites) in out.chunks_exact_mut(self.columns).enumerate() {
+        let write_row = |(row, sites): (usize, &mut [u8])| {
             for (k, block) in sites.chunks_mut(LANES).enumerate() {
                 let bits = shuffle(self.split_block(row, 0, k));
                 for (j, eight) in block.chunks_mut(8).enumerate() {
@@ -271,6 +272,15 @@ impl Lattice {
                     eight.copy_from_slice(&bytes[..eight.len()]);
                 }
             }
+        };
+        if out.len() < PARALLEL_SITES {
+            out.chunks_exact_mut(self.columns)
+                .enumerate()
+                .for_each(write_row);
+        } else {
+            out.par_chunks_exact_mut(self.columns)
+                .enumerate()
+                .for_each(write_row);
         }
     }
 
@@ -343,30 +353,28 @@ impl Lattice {
 
     /// Build from row-major `height × columns` bytes; anything but 0 or 1 is an error.
     pub fn from_bytes(height: usize, columns: usize, bytes: &[u8]) -> Result<Lattice> {
-        check_site_count(height, columns, bytes.len())?;
-        let mut lattice = Lattice::new(height, columns)?;
-        // Packing ORs every 8 sites together on the way, so one pass both converts and tells
-        // whether any site is above 1; only a bad lattice is searched for the culprit.
-        let mut seen = 0u64;
-        for (row, sites) in bytes.chunks_exact(columns).enumerate() {
-            lattice.place_row(row, 0, sites.chunks(LANES).map(|b| pack_bits(b, &mut seen)));
+        check_sites(height, columns, 2, bytes)?;
+        Lattice::check_shape(height, columns)?;
+        // Packing is the cost of a given start: rows are packed in parallel into a row-major
+        // matrix, which is then moved into place 64 columns at a time.
+        let mut matrix = BitMatrix::try_new(height, columns, "the starting lattice")?;
+        let width = matrix.words_per_row();
+        let pack_rows = |(words, sites): (&mut [u64], &[u8])| {
+            for (row_words, row_sites) in words.chunks_mut(width).zip(sites.chunks(columns)) {
+                for (word, block) in row_words.iter_mut().zip(row_sites.chunks(LANES)) {
+                    *word = pack_block(block);
+                }
+            }
+        };
+        let (task_words, task_sites) = (width * ROWS_PER_TASK, columns * ROWS_PER_TASK);
+        if bytes.len() < PARALLEL_SITES {
+            let words = matrix.words_mut().chunks_mut(task_words);
+            words.zip(bytes.chunks(task_sites)).for_each(pack_rows);
+        } else {
+            let words = matrix.words_mut().par_chunks_mut(task_words);
+            words.zip(bytes.par_chunks(task_sites)).for_each(pack_rows);
         }
-        let above_one = seen & 0xfefe_fefe_fefe_fefe != 0;
-        if let Some(i) = above_one
-            .then(|| bytes.iter().position(|&b| b > 1))
-            .flatten()
-        {
-            return Err(Error::invalid(
-                "init",
-                format!(
-                    "site (row {}, column {}) holds {}; sites must be 0 (large) or 1 (small)",
-                    i / columns,
-                    i % columns,
-                    bytes[i]
-                ),
-            ));
-        }
-        Ok(lattice)
+        Lattice::from_bitmatrix(&matrix)
     }
 
     /// Build a lattice of `species` species from row-major `height × columns` species indices
@@ -377,30 +385,14 @@ impl Lattice {
         species: usize,
         sites: &[u8],
     ) -> Result<Lattice> {
-        check_site_count(height, columns, sites.len())?;
         let mut lattice = Lattice::with_species(height, columns, species)?;
-        if let Some(i) = sites.iter().position(|&s| usize::from(s) >= species) {
-            return Err(Error::invalid(
-                "init",
-                format!(
-                    "site (row {}, column {}) holds {}; a lattice of {species} species holds \
-                     0 (smallest) to {}",
-                    i / columns,
-                    i % columns,
-                    sites[i],
-                    species - 1
-                ),
-            ));
-        }
-        let mut seen = 0u64;
+        check_sites(height, columns, species, sites)?;
         for (row, row_sites) in sites.chunks_exact(columns).enumerate() {
             for plane in 0..lattice.planes {
+                // plane p holds the species up to p
                 let in_plane = |block: &[u8]| {
-                    let bits: Vec<u8> = block
-                        .iter()
-                        .map(|&s| u8::from(usize::from(s) <= plane))
-                        .collect();
-                    pack_bits(&bits, &mut seen)
+                    let below = |(j, &s): (usize, &u8)| u64::from(usize::from(s) <= plane) << j;
+                    block.iter().enumerate().map(below).fold(0, |a, b| a | b)
                 };
                 lattice.place_row(row, plane, row_sites.chunks(LANES).map(in_plane));
             }
@@ -423,20 +415,67 @@ fn check_site_count(height: usize, columns: usize, sites: usize) -> Result<()> {
     Ok(())
 }
 
-/// Up to 64 sites (each 0 or 1) as the bits of a word, site j at bit j; the raw bytes are
-/// ORed into `seen`.
-fn pack_bits(sites: &[u8], seen: &mut u64) -> u64 {
-    let mut block = [0u8; LANES];
-    block[..sites.len()].copy_from_slice(sites);
-    block
-        .chunks_exact(8)
-        .enumerate()
-        .fold(0u64, |word, (j, eight)| {
-            let eight = u64::from_le_bytes(eight.try_into().expect("8 bytes"));
-            *seen |= eight;
-            // bytes that are 0 or 1: the product gathers byte i's low bit into bit 56 + i
-            word | (eight.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * j)
-        })
+/// Sites of a given start below which it is converted on the calling thread (spreading less
+/// work over threads costs more than it saves).
+const PARALLEL_SITES: usize = 1 << 18;
+
+/// Rows converted per parallel task.
+const ROWS_PER_TASK: usize = 8;
+
+/// Refuse row-major `height × columns` sites that a lattice of `species` species cannot hold
+/// (0 to `species - 1`; for two, 0 = large and 1 = small), naming the first bad site.
+pub fn check_sites(height: usize, columns: usize, species: usize, sites: &[u8]) -> Result<()> {
+    check_site_count(height, columns, sites.len())?;
+    // A branch-free maximum per block vectorises (an early-exit search does not): the scan
+    // costs a small fraction of converting the sites; only a bad lattice is searched for
+    // the culprit.
+    let bad = |s: &u8| usize::from(*s) >= species;
+    let block_max = |block: &[u8]| block.iter().fold(0u8, |m, &s| m.max(s));
+    let any_bad = sites.chunks(1 << 14).any(|block| bad(&block_max(block)));
+    let Some(i) = any_bad.then(|| sites.iter().position(bad)).flatten() else {
+        return Ok(());
+    };
+    let allowed = if species == 2 {
+        "0 (large) or 1 (small)".to_string()
+    } else {
+        format!(
+            "0 (smallest) to {} in a lattice of {species} species",
+            species - 1
+        )
+    };
+    Err(Error::invalid(
+        "init",
+        format!(
+            "site (row {}, column {}) holds {}; sites must be {allowed}",
+            i / columns,
+            i % columns,
+            sites[i]
+        ),
+    ))
+}
+
+/// Up to 64 sites of 0 or 1 as the bits of a word (site j = bit j).
+fn pack_block(sites: &[u8]) -> u64 {
+    let gather = |(j, eight): (usize, &[u8])| {
+        let eight = u64::from_le_bytes(eight.try_into().expect("8 bytes"));
+        // bytes that are 0 or 1: the product gathers byte i's low bit into bit 56 + i
+        (eight.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * j)
+    };
+    if sites.len() == LANES {
+        sites
+            .chunks_exact(8)
+            .enumerate()
+            .map(gather)
+            .fold(0, |a, b| a | b)
+    } else {
+        let mut block = [0u8; LANES];
+        block[..sites.len()].copy_from_slice(sites);
+        block
+            .chunks_exact(8)
+            .enumerate()
+            .map(gather)
+            .fold(0, |a, b| a | b)
+    }
 }
 
 /// The 8 bits of `bits` as 8 bytes of 0 or 1, bit i in byte i.
@@ -524,6 +563,27 @@ mod tests {
             assert_eq!(lattice.count_small(), ones);
             assert_eq!(lattice.row_counts().iter().sum::<u64>(), ones);
         }
+    }
+
+    #[test]
+    fn large_starts_convert_in_parallel_site_for_site() {
+        // above PARALLEL_SITES, with a ragged last word and rows not a multiple of a task
+        let (height, columns) = (203, 1301);
+        assert!(height * columns >= PARALLEL_SITES);
+        let bytes: Vec<u8> = (0..height * columns)
+            .map(|i| ((i * 2_654_435_761usize) >> 7 & 1) as u8)
+            .collect();
+        let lattice = Lattice::from_bytes(height, columns, &bytes).unwrap();
+        assert_eq!(lattice.to_bytes(), bytes);
+        for row in [0, 7, 8, 202] {
+            for column in [0, 63, 64, 1300] {
+                assert_eq!(lattice.get(row, column), bytes[row * columns + column] == 1);
+            }
+        }
+        let mut bad = bytes;
+        bad[150 * columns + 1299] = 2;
+        let err = Lattice::from_bytes(height, columns, &bad).unwrap_err();
+        assert!(err.to_string().contains("row 150, column 1299"), "{err}");
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! core, and hands back a typed result.
 
 use kinsieve_core::init_mixture::check_fractions;
-use kinsieve_core::lattice::species_row_counts;
+use kinsieve_core::lattice::{self, species_row_counts};
 use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::resume;
@@ -232,6 +232,27 @@ pub fn check_run_memory(
         species,
     };
     check_run(&size).map_err(CoreError)?;
+    Ok(())
+}
+
+/// Refuse sites that a lattice of `species` species cannot hold, naming the first bad one
+/// (see `_core.pyi`).
+#[pyfunction]
+#[pyo3(signature = (sites, *, species=2))]
+pub fn check_sites(
+    py: Python<'_>,
+    sites: PyReadonlyArray2<'_, u8>,
+    species: usize,
+) -> PyResult<()> {
+    let (height, columns) = sites.as_array().dim();
+    let checked = match sites.as_slice() {
+        Ok(sites) => py.detach(|| lattice::check_sites(height, columns, species, sites)),
+        Err(_) => {
+            let copied: Vec<u8> = sites.as_array().iter().copied().collect();
+            lattice::check_sites(height, columns, species, &copied)
+        }
+    };
+    checked.map_err(CoreError)?;
     Ok(())
 }
 

@@ -30,6 +30,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(automaton::check_shape, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_run_memory, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_remix, m)?)?;
+    m.add_function(wrap_pyfunction!(automaton::check_sites, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_mixture, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::available_kernels, m)?)?;
     m.add_class::<continuum::ContinuumSolver>()?;
