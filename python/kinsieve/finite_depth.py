@@ -82,6 +82,7 @@ before the shock forms, which the model does not have, and the canonical gain co
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -100,8 +101,16 @@ if TYPE_CHECKING:
 
 #: Largest τ step between updates of the feet of the characteristics.
 _LABEL_STEP = 0.01
-#: -E[ξ] of the GUE Tracy–Widom distribution.
-_TW_MEAN_EXCESS = 1.7710868074
+#: Densities (rays) of a step's fan at which its exact excess is computed.
+_FAN_RAYS = 33
+#: Half-steps at which the exact excess is computed (about 1.25 apart; interpolated between).
+_FAN_NODES = np.unique(np.round(2.0 * 1.25 ** np.arange(80)).astype(np.int64))
+#: Hop probabilities at which the excess is computed when f varies (interpolated between).
+_FAN_PROBABILITIES = 9
+#: A Meixner-ensemble probability below this ends the sum over particles.
+_NEGLIGIBLE = 1e-13
+#: Entries of outer products held at once when the Gram matrices are summed.
+_GRAM_BLOCK = 1 << 21
 #: CFL number of the transport of the feet.
 _LABEL_CFL = 0.45
 #: A shock is a run of compressive interfaces, each steeper than this (|∂φ/∂ζ|)...
@@ -178,6 +187,219 @@ def shock_spread(
     return np.sqrt(variance) / np.abs(np.asarray(jump, dtype=np.float64))
 
 
+def _meixner_functions(beta: int, q: float, count: int, sites: int) -> np.ndarray:
+    """√w(x) p_n(x) for n < ``count`` at x = 0 … ``sites`` - 1: the orthonormal Meixner
+    functions of the weight w(x) = C(x + β - 1, x) q^x (1 - q)^β (Koekoek & Swarttouw's
+    recurrence, forward in n; every value is at most 1 in modulus, Σ_n φ_n(x)² ≤ 1)."""
+    x = np.arange(sites, dtype=np.float64)
+    log_w = np.empty(sites)
+    log_w[0] = beta * math.log1p(-q)
+    log_w[1:] = log_w[0] + np.cumsum(np.log((x[:-1] + beta) / (x[:-1] + 1.0)) + math.log(q))
+    n = np.arange(count + 1, dtype=np.float64)
+    a = (n + (n + beta) * q) / (1.0 - q)
+    b = np.sqrt(n * (n + beta - 1.0) * q) / (1.0 - q)
+    phi = np.empty((count, sites))
+    phi[0] = np.exp(0.5 * log_w)
+    if count > 1:
+        phi[1] = (x - a[0]) * phi[0] / b[1]
+    for j in range(1, count - 1):
+        phi[j + 1] = ((x - a[j]) * phi[j] - b[j] * phi[j - 1]) / b[j + 1]
+    return phi
+
+
+def _leading_minors(gram: np.ndarray) -> np.ndarray:
+    """Determinants of the leading n × n blocks of a positive semi-definite matrix, n = 1 …
+    (Gaussian elimination without pivoting; zero once they fall below ``_NEGLIGIBLE``)."""
+    a = np.array(gram, dtype=np.float64)
+    out = np.zeros(a.shape[0])
+    product = 1.0
+    for j in range(a.shape[0]):
+        pivot = a[j, j]
+        product *= max(pivot, 0.0)
+        out[j] = product
+        if product < _NEGLIGIBLE:
+            break
+        a[j + 1 :, j + 1 :] -= np.outer(a[j + 1 :, j], a[j, j + 1 :]) / pivot
+    return out
+
+
+def step_mean_crossed(bond: int, half_steps: int, p: float, first: int = 1) -> float:
+    """Exact mean number of particles below ``bond`` of a column's TASEP started from a step.
+
+    All sites above the step are small (particles), all below large (holes), the column
+    infinite; ``bond`` counts bonds down from the step's (0; negative above it), after
+    ``half_steps`` half-steps of the brick-wall update with hop probability p; the step's bond
+    is first updated at half-step ``first`` (1 or 2; the automaton's columns alternate).
+
+    Particle i (counted from the front) makes its j-th hop across the bond shared with hole j.
+    That bond is tried at the first half-step after both (i, j-1) and (i-1, j) have happened
+    (both sit on bonds of the other parity), then every full step, each try succeeding with
+    probability p. So the hop's half-step is ``G(i, j) = first - 1 + (i + j - 1) + 2 L(i, j)``
+    with L the last-passage time of i.i.d. geometric weights P(w) = p (1-p)^w, and
+    ``P(L(M, n) ≤ l)`` (M ≥ n) is the probability that the largest of n particles of the
+    Meixner ensemble with weight C(x + M - n, x) (1-p)^x is below l + n (Johansson 2000,
+    Prop. 1.3): the Gram determinant over x < l + n of its first n orthonormal functions.
+    The particles below ``bond`` are those with G(i, i + bond) ≤ half_steps; the cut l + n is
+    the same for every i, so one Gram matrix gives every i through its leading minors.
+    """
+    above = max(-bond, 0)
+    sites = (half_steps - first - bond) // 2 + 1 - above
+    if sites <= 0 or p <= 0.0:
+        return float(above)
+    if p >= 1.0:
+        # Deterministic: G(i, j) = first - 1 + i + j - 1, every try succeeds.
+        return float(above + max(0, (half_steps - first - bond) // 2 + 1 - above))
+    count = 16 + int(4.0 * math.sqrt(sites))
+    while True:
+        phi = _meixner_functions(abs(bond) + 1, 1.0 - p, count, sites)
+        minors = _leading_minors(phi @ phi.T)
+        if minors[-1] < _NEGLIGIBLE:
+            return float(above + minors.sum())
+        count *= 2
+
+
+def column_step_mean(height: int, small: int, p: float, half_steps: np.ndarray) -> np.ndarray:
+    """Exact ensemble mean of a closed column of ``height`` sites started from a step.
+
+    The top ``small`` sites hold small particles, the rest large; every bond hops with
+    probability p (constant f). Returns, for each entry T of ``half_steps`` (integers ≥ 0),
+    the mean number of small particles below each bond y = 0 … height (an array of shape
+    ``(len(half_steps), height + 1)``), averaged over the two parities of the first update
+    (the automaton's columns alternate them).
+
+    The walls add no constraint to the last-passage picture of :func:`step_mean_crossed`:
+    a closed column is the same geometric last-passage percolation restricted to particle
+    i ≤ ``small`` and hole j ≤ ``height - small``, so the mean below bond y is the infinite
+    step's sum over minors truncated at min(i, j) ≤ ``cap`` — exact at every N.
+    """
+    half_steps = np.asarray(half_steps, dtype=np.int64)
+    large = height - small
+    q = 1.0 - p
+    out = np.zeros((half_steps.size, height + 1))
+    for y in range(height + 1):
+        bond = large - y
+        above = max(-bond, 0)
+        cap = min(small - above, large - max(bond, 0))
+        out[:, y] = above
+        if cap <= 0 or p <= 0.0:
+            continue
+        sites = np.stack([(half_steps - first - bond) // 2 + 1 - above for first in (1, 2)])
+        if p >= 1.0:
+            out[:, y] += 0.5 * np.clip(sites, 0, cap).sum(axis=0)
+        else:
+            sums = _truncated_minor_sums(abs(bond) + 1, q, cap, sites.ravel())
+            out[:, y] += 0.5 * sums.reshape(2, -1).sum(axis=0)
+    return out
+
+
+def _truncated_minor_sums(beta: int, q: float, cap: int, sites: np.ndarray) -> np.ndarray:
+    """Σ_{n ≤ cap} P(largest of n Meixner particles < sites), for each entry of ``sites``:
+    the leading minors of the Gram matrices of the first ``cap`` orthonormal functions over
+    x < sites, from one forward recurrence and batched Cholesky factorisations."""
+    out = np.zeros(sites.size)
+    needed = np.unique(sites[sites > 0])
+    if needed.size == 0:
+        return out
+    phi = _meixner_functions(beta, q, cap, int(needed[-1]))
+    # Gram matrices at every cut: running sums of the outer products φ(x) φ(x)ᵀ, in blocks
+    # of x small enough to keep memory bounded.
+    grams = np.empty((needed.size, cap, cap))
+    running = np.zeros((cap, cap))
+    block = max(1, _GRAM_BLOCK // (cap * cap))
+    for lo in range(0, int(needed[-1]), block):
+        hi = min(lo + block, int(needed[-1]))
+        part = phi[:, lo:hi].T
+        cumulative = running + np.cumsum(part[:, :, None] * part[:, None, :], axis=0)
+        inside = (needed > lo) & (needed <= hi)
+        grams[inside] = cumulative[needed[inside] - lo - 1]
+        running = cumulative[-1]
+    # Jitter keeps the factorisation defined where the minors have underflowed to zero.
+    stacked = grams + _NEGLIGIBLE * np.eye(cap)
+    diagonal = np.diagonal(np.linalg.cholesky(stacked), axis1=1, axis2=2)
+    sums = np.cumprod(np.minimum(diagonal**2, 1.0), axis=1).sum(axis=1)
+    inside = sites > 0
+    out[inside] = sums[np.searchsorted(needed, sites[inside])]
+    return out
+
+
+def step_excess(rho: np.ndarray | float, p: float, steps: float) -> np.ndarray:
+    """Exact mean excess (particles) of h over its hydrodynamic value along a step's fan.
+
+    At the ray where the hydrodynamic density is ρ after t = ``steps`` full steps (bond
+    m = t J'(ρ) below the step), the column holds on average :func:`step_mean_crossed`
+    particles below the ray, against t (J - ρ J') from the exact current. Evaluated at the
+    nearest bond m with m ≡ 2t (mod 2), where the two parities of the first update agree, and
+    interpolated in ρ; -E[ξ_GUE] (Γ t)^{1/3} (:func:`kpz_gamma`) is its t → ∞ limit, which it
+    approaches from below (by about 0.7 (Γ t)^{1/3}·t^{-1/3}… at k = ½: 0.81 of it at t = 40).
+    """
+    rho = np.asarray(rho, dtype=np.float64)
+    half_steps = round(2.0 * steps)
+    if half_steps < 2:
+        return np.zeros_like(rho)
+    nodes, excess = _excess_nodes(float(p), half_steps)
+    return np.interp(rho, nodes, excess)
+
+
+@functools.lru_cache(maxsize=512)
+def _excess_nodes(p: float, half_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Exact step excess at ``_FAN_RAYS`` rays after ``half_steps``, by increasing density."""
+    steps = 0.5 * half_steps
+    j = np.arange(_FAN_RAYS) + 0.5
+    rays = 0.5 * (1.0 - np.cos(np.pi * j / _FAN_RAYS))
+    speeds = current_law(_core.tasep_current_slope, rays, p)
+    bonds = 2 * np.round((steps * speeds - half_steps % 2) / 2.0).astype(int) + half_steps % 2
+    bonds = np.unique(bonds)
+    density = _fan_density(bonds / steps, p)
+    hydro = steps * tasep_current(density, p) - bonds * density
+    mean = np.array([step_mean_crossed(int(m), half_steps, p) for m in bonds])
+    order = np.argsort(density)
+    nodes = np.concatenate([[0.0], density[order], [1.0]])
+    excess = np.concatenate([[0.0], (mean - hydro)[order], [0.0]])
+    return readonly(nodes), readonly(excess)
+
+
+def _fan_density(speed: np.ndarray, p: float) -> np.ndarray:
+    """The density ρ of a step's fan on the ray of speed J'(ρ) (0 or 1 outside the fan)."""
+    lo, hi = np.zeros_like(speed), np.ones_like(speed)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        faster = current_law(_core.tasep_current_slope, mid, p) > speed
+        lo, hi = np.where(faster, mid, lo), np.where(faster, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def _excess_at(phi: np.ndarray, p: np.ndarray, steps: float) -> np.ndarray:
+    """:func:`step_excess` at each cell's density and hop probability (linear in p between
+    at most ``_FAN_PROBABILITIES`` nodes when p varies), on a fixed grid of times."""
+    if steps <= 0.0:
+        return np.zeros_like(phi)
+    lo, hi = float(p.min()), float(p.max())
+    if hi - lo < 1e-12:
+        return _excess_in_time(phi, lo, steps)
+    nodes = np.linspace(lo, hi, _FAN_PROBABILITIES)
+    table = np.stack([_excess_in_time(phi, float(q), steps) for q in nodes])
+    position = (p - lo) / (hi - lo) * (_FAN_PROBABILITIES - 1)
+    left = np.minimum(position.astype(int), _FAN_PROBABILITIES - 2)
+    weight = position - left
+    cells = np.arange(phi.size)
+    return (1.0 - weight) * table[left, cells] + weight * table[left + 1, cells]
+
+
+def _excess_in_time(phi: np.ndarray, p: float, steps: float) -> np.ndarray:
+    """:func:`step_excess` at ``steps`` from the two nodes of ``_FAN_NODES`` around it
+    (excess / t^{1/3} linear in log t between them; ∝ t^{1/3} below the first node)."""
+    half_steps = 2.0 * steps
+    if half_steps <= _FAN_NODES[0]:
+        return step_excess(phi, p, 0.5 * _FAN_NODES[0]) * np.cbrt(half_steps / _FAN_NODES[0])
+    upper = min(int(np.searchsorted(_FAN_NODES, half_steps)), _FAN_NODES.size - 1)
+    h0, h1 = float(_FAN_NODES[upper - 1]), float(_FAN_NODES[upper])
+    w = math.log(half_steps / h0) / math.log(h1 / h0)
+    scaled = (1.0 - w) * step_excess(phi, p, 0.5 * h0) / np.cbrt(h0) + w * step_excess(
+        phi, p, 0.5 * h1
+    ) / np.cbrt(h1)
+    return scaled * np.cbrt(half_steps)
+
+
 def solve(
     phi0: float,
     profile: Profile | None,
@@ -209,8 +431,11 @@ def solve(
     f = np.asarray(base.frequencies)
     start = np.array(base.phi[0])
     setup = _Setup(f, k, cells, scheme, cfl)
+    small = _step_small_count(start, f, height)
     if base.init == "uniform":
         out = _random_start(setup, start, times, base.phi0, height)
+    elif small is not None:
+        out = _exact_step(small, float(f[0]), k, cells, times, height)
     else:
         out = _sharp_start(setup, start, times, height)
     return dataclasses.replace(
@@ -320,6 +545,58 @@ def _sharp_start(setup: _Setup, start: np.ndarray, times: np.ndarray, height: in
     )
 
 
+def _step_small_count(start: np.ndarray, f: np.ndarray, height: int) -> int | None:
+    """The number of small sites of ``start`` if it is a step the exact law covers (small
+    above large, its level on a site boundary of the ``height`` rows, f constant), else None."""
+    if f.size == 0 or not np.all(f == f[0]):
+        return None
+    cells = start.size
+    small = float(start.sum()) / cells * height
+    count = round(small)
+    if abs(small - count) > 1e-9 or not 0 < count < height:
+        return None
+    edges = np.linspace(0.0, 1.0, cells + 1)
+    step = np.clip((edges[1:] - np.maximum(edges[:-1], 1.0 - count / height)) * cells, 0.0, 1.0)
+    return count if np.allclose(start, step, rtol=0.0, atol=1e-12) else None
+
+
+def _exact_step(
+    small: int, p: float, k: float, cells: int, times: np.ndarray, height: int
+) -> np.ndarray:
+    """:func:`column_step_mean` at ``times`` (linear in time between half-steps), as cell
+    averages of ``cells`` equal cells (φ constant on each row)."""
+    half_steps = times * 2.0 * height / k
+    below = np.floor(half_steps).astype(np.int64)
+    weight = (half_steps - below)[:, None]
+    means = _cached_step_means(height, small, p, np.concatenate([below, below + 1]))
+    h = (1.0 - weight) * means[: times.size] + weight * means[times.size :]
+    edges = np.linspace(0.0, height, cells + 1)
+    rows = np.arange(height + 1, dtype=np.float64)
+    mass = np.stack([np.interp(edges, rows, row) for row in h]) / height
+    return np.clip(np.diff(mass, axis=1) * cells, 0.0, 1.0)
+
+
+#: Exact step means already computed, by (height, small, p) then half-step.
+_STEP_MEANS: dict[tuple[int, int, float], dict[int, np.ndarray]] = {}
+#: Rows of :data:`_STEP_MEANS` kept before it is emptied.
+_STEP_MEANS_ROWS = 20_000
+
+
+def _cached_step_means(height: int, small: int, p: float, half_steps: np.ndarray) -> np.ndarray:
+    """:func:`column_step_mean` rows, each half-step computed once per process."""
+    key = (height, small, p)
+    if sum(len(v) for v in _STEP_MEANS.values()) > _STEP_MEANS_ROWS:
+        _STEP_MEANS.clear()
+    known = _STEP_MEANS.setdefault(key, {})
+    missing = np.array(sorted(set(half_steps.tolist()) - known.keys()), dtype=np.int64)
+    if missing.size:
+        for t, row in zip(
+            missing.tolist(), column_step_mean(height, small, p, missing), strict=True
+        ):
+            known[t] = readonly(row)
+    return np.stack([known[t] for t in half_steps.tolist()])
+
+
 def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height: int) -> np.ndarray:
     """Replace every shock of ``phi`` by its average over the random shock displacement.
 
@@ -363,17 +640,17 @@ def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height:
 
 
 def _fan_shift(phi: np.ndarray, p: np.ndarray, k: float, height: int, tau: float) -> np.ndarray:
-    """Add the mean Tracy–Widom excess of the current through the fans of a sharp start.
+    """Add the exact mean excess of the current through the fans of a sharp start.
 
-    Along every ray of a fan from a step, h exceeds its hydrodynamic value by
-    ``-E[ξ_GUE] (Γ t)^{1/3}`` particles on average (Johansson 2000; KPZ scaling theory,
-    Spohn 2014), Γ = ½|J''| χ², t in full steps; Γ vanishes in pure regions. Where a fan ends
-    on a shock the excess is handed to the shock (h stays continuous), so it moves the shock:
-    mass pushed above φ = 1 moves up, a deficit below φ = 0 moves down.
+    Along every ray of a fan from a step, h exceeds its hydrodynamic value on average by
+    :func:`step_excess` particles (the exact finite-time mean of the rule from a step,
+    Johansson's Meixner ensemble; ``-E[ξ_GUE] (Γ t)^{1/3}`` as t → ∞), t in full steps; it
+    vanishes in pure regions. Where a fan ends on a shock the excess is handed to the shock
+    (h stays continuous), so it moves the shock: mass pushed above φ = 1 moves up, a deficit
+    below φ = 0 moves down.
     """
     steps = tau * height / k
-    gamma = kpz_gamma(phi, p)
-    excess = _TW_MEAN_EXCESS * np.cbrt(gamma * steps) / height
+    excess = _excess_at(phi, p, steps) / height
     at_interfaces = np.concatenate([[0.0], 0.5 * (excess[:-1] + excess[1:]), [0.0]])
     shifted = phi + np.diff(at_interfaces) * phi.size
     return _push_into_range(shifted)
