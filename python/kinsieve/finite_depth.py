@@ -101,14 +101,20 @@ if TYPE_CHECKING:
 
 #: Largest τ step between updates of the feet of the characteristics.
 _LABEL_STEP = 0.01
+#: -E[ξ] of the GUE Tracy–Widom distribution.
+_TW_MEAN_EXCESS = 1.7710868074
 #: Densities (rays) of a step's fan at which its exact excess is computed.
-_FAN_RAYS = 33
-#: Half-steps at which the exact excess is computed (about 1.25 apart; interpolated between).
-_FAN_NODES = np.unique(np.round(2.0 * 1.25 ** np.arange(80)).astype(np.int64))
+_FAN_RAYS = 17
+#: Half-steps at which the exact excess is computed (interpolated between), up to t = 200.
+_FAN_NODES = np.unique(np.round(2.0 * 1.4 ** np.arange(17)).astype(np.int64))
 #: Hop probabilities at which the excess is computed when f varies (interpolated between).
-_FAN_PROBABILITIES = 9
+_FAN_PROBABILITIES = 5
 #: A Meixner-ensemble probability below this ends the sum over particles.
 _NEGLIGIBLE = 1e-13
+#: Work (floating-point operations, roughly) above which a step start takes the fan model.
+_EXACT_BUDGET = 3e10
+#: Smallest log √w the stable Meixner basis keeps (double precision underflows below).
+_UNDERFLOW = -700.0
 #: Entries of outer products held at once when the Gram matrices are summed.
 _GRAM_BLOCK = 1 << 21
 #: CFL number of the transport of the feet.
@@ -187,35 +193,83 @@ def shock_spread(
     return np.sqrt(variance) / np.abs(np.asarray(jump, dtype=np.float64))
 
 
-def _meixner_functions(beta: int, q: float, count: int, sites: int) -> np.ndarray:
-    """√w(x) p_n(x) for n < ``count`` at x = 0 … ``sites`` - 1: the orthonormal Meixner
-    functions of the weight w(x) = C(x + β - 1, x) q^x (1 - q)^β (Koekoek & Swarttouw's
-    recurrence, forward in n; every value is at most 1 in modulus, Σ_n φ_n(x)² ≤ 1)."""
-    x = np.arange(sites, dtype=np.float64)
-    log_w = np.empty(sites)
-    log_w[0] = beta * math.log1p(-q)
-    log_w[1:] = log_w[0] + np.cumsum(np.log((x[:-1] + beta) / (x[:-1] + 1.0)) + math.log(q))
+def _log_weight(beta: int, q: float, sites: int) -> np.ndarray:
+    """log of the normalised Meixner weight w(x) = C(x + β - 1, x) q^x (1 - q)^β, x < sites."""
+    x = np.arange(max(sites - 1, 0), dtype=np.float64)
+    steps = np.log((x + beta) / (x + 1.0)) + math.log(q)
+    return beta * math.log1p(-q) + np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def _meixner_edge(beta: int, q: float, count: int) -> int:
+    """A site beyond which the first ``count`` orthonormal Meixner functions are negligible:
+    past the largest zero, (√(q (count + β)) + √count)² / (1 - q), by twelve of its
+    fluctuation scales ((count + β)^{1/3} / (1 - q)) and forty decay lengths of q^x."""
+    edge = (math.sqrt(q * (count + beta)) + math.sqrt(count)) ** 2 / (1.0 - q)
+    return int(edge + (12.0 * (count + beta) ** (1.0 / 3.0) + 40.0) / (1.0 - q))
+
+
+def _meixner_tail(beta: int, q: float, count: int, start: int) -> np.ndarray:
+    """√w(x) p_n(x) for n < ``count`` and x from ``start`` to past the edge of the support:
+    the orthonormal Meixner functions (Koekoek & Swarttouw's three-term recurrence).
+
+    The recurrence runs forward in n at each x, which is stable where x lies above the
+    ensemble's particles (there φ_n(x) grows with n); below them (a packed region) it is not,
+    which is why only a tail is evaluated here."""
+    end = max(start, _meixner_edge(beta, q, count)) + 1
+    x = np.arange(start, end, dtype=np.float64)
     n = np.arange(count + 1, dtype=np.float64)
     a = (n + (n + beta) * q) / (1.0 - q)
     b = np.sqrt(n * (n + beta - 1.0) * q) / (1.0 - q)
-    phi = np.empty((count, sites))
-    phi[0] = np.exp(0.5 * log_w)
-    if count > 1:
-        phi[1] = (x - a[0]) * phi[0] / b[1]
-    for j in range(1, count - 1):
-        phi[j + 1] = ((x - a[j]) * phi[j] - b[j] * phi[j - 1]) / b[j + 1]
+    # p_n(x) is carried with a log scale per x (√w underflows and p_n overflows far out).
+    scale = 0.5 * _log_weight(beta, q, end)[start:]
+    phi = np.empty((count, x.size))
+    previous, current = np.zeros(x.size), np.ones(x.size)
+    for j in range(count):
+        phi[j] = current * np.exp(np.minimum(scale, 0.0)) * np.exp(np.maximum(scale, 0.0))
+        if j + 1 < count:
+            previous, current = current, ((x - a[j]) * current - b[j] * previous) / b[j + 1]
+            big = np.abs(current) > 1e100
+            if np.any(big):
+                previous[big] *= 1e-100
+                current[big] *= 1e-100
+                scale[big] += 100.0 * math.log(10.0)
     return phi
 
 
-def _leading_minors(gram: np.ndarray) -> np.ndarray:
-    """Determinants of the leading n × n blocks of a positive semi-definite matrix, n = 1 …
-    (Gaussian elimination without pivoting; zero once they fall below ``_NEGLIGIBLE``)."""
+def _meixner_lanczos(beta: int, q: float, count: int) -> np.ndarray:
+    """The first ``count`` orthonormal Meixner functions at every x of their support, by
+    Lanczos on multiplication by x with full reorthogonalisation (stable everywhere, at
+    count² × support cost). OverflowError where √w underflows on the support (beyond about
+    170 particles at p = ½), where it would lose the functions' far part."""
+    sites = _meixner_edge(beta, q, count) + 1
+    x = np.arange(sites, dtype=np.float64)
+    phi = np.empty((count, sites))
+    half_log = 0.5 * _log_weight(beta, q, sites)
+    if half_log.min() < _UNDERFLOW:
+        raise OverflowError("the Meixner weight underflows on the support (too many particles)")
+    start = np.exp(half_log)
+    phi[0] = start / np.linalg.norm(start)
+    for j in range(1, count):
+        v = x * phi[j - 1]
+        for _ in range(2):
+            v -= phi[:j].T @ (phi[:j] @ v)
+        phi[j] = v / np.linalg.norm(v)
+    return phi
+
+
+def _leading_minors(gram: np.ndarray) -> np.ndarray | None:
+    """Determinants of the leading n × n blocks of a Gram matrix of orthonormal functions
+    over part of their support, n = 1 … (Gaussian elimination without pivoting; zero once
+    they fall below ``_NEGLIGIBLE``). Each pivot is a probability, in [0, 1]: None if one
+    is not (to round-off) before the minors are negligible, the sign of lost precision."""
     a = np.array(gram, dtype=np.float64)
     out = np.zeros(a.shape[0])
     product = 1.0
     for j in range(a.shape[0]):
         pivot = a[j, j]
-        product *= max(pivot, 0.0)
+        if not -1e-9 <= pivot <= 1.0 + 1e-9:
+            return None
+        product *= min(max(pivot, 0.0), 1.0)
         out[j] = product
         if product < _NEGLIGIBLE:
             break
@@ -249,13 +303,25 @@ def step_mean_crossed(bond: int, half_steps: int, p: float, first: int = 1) -> f
     if p >= 1.0:
         # Deterministic: G(i, j) = first - 1 + i + j - 1, every try succeeds.
         return float(above + max(0, (half_steps - first - bond) // 2 + 1 - above))
-    count = 16 + int(4.0 * math.sqrt(sites))
+    # No more than ``sites`` particles can pass (L ≥ 0); start from the hydrodynamic count.
+    steps = 0.5 * half_steps
+    density = float(_fan_density(np.array([bond / steps]), p)[0])
+    hydro = steps * float(tasep_current(density, p)) - bond * density - above
+    count = min(sites, int(hydro + 8.0 * steps ** (1.0 / 3.0)) + 16)
+    beta, q = abs(bond) + 1, 1.0 - p
     while True:
-        phi = _meixner_functions(abs(bond) + 1, 1.0 - p, count, sites)
-        minors = _leading_minors(phi @ phi.T)
-        if minors[-1] < _NEGLIGIBLE:
+        # P(largest < cut) = det(1 - T) with T the Gram matrix of the tail x ≥ cut.
+        tail = _meixner_tail(beta, q, count, sites)
+        minors = _leading_minors(np.eye(count) - tail @ tail.T)
+        if minors is None:
+            # The tail recurrence lost stability (x = cut lies in a packed region): take the
+            # stable basis and the Gram matrix of the head x < cut instead.
+            head = _meixner_lanczos(beta, q, count)[:, :sites]
+            minors = _leading_minors(head @ head.T)
+            assert minors is not None
+        if minors[-1] < _NEGLIGIBLE or count == sites:
             return float(above + minors.sum())
-        count *= 2
+        count = min(sites, 2 * count)
 
 
 def column_step_mean(height: int, small: int, p: float, half_steps: np.ndarray) -> np.ndarray:
@@ -295,12 +361,14 @@ def column_step_mean(height: int, small: int, p: float, half_steps: np.ndarray) 
 def _truncated_minor_sums(beta: int, q: float, cap: int, sites: np.ndarray) -> np.ndarray:
     """Σ_{n ≤ cap} P(largest of n Meixner particles < sites), for each entry of ``sites``:
     the leading minors of the Gram matrices of the first ``cap`` orthonormal functions over
-    x < sites, from one forward recurrence and batched Cholesky factorisations."""
+    x < sites, from one Lanczos basis and batched Cholesky factorisations."""
     out = np.zeros(sites.size)
-    needed = np.unique(sites[sites > 0])
-    if needed.size == 0:
+    if not np.any(sites > 0):
         return out
-    phi = _meixner_functions(beta, q, cap, int(needed[-1]))
+    phi = _meixner_lanczos(beta, q, cap)
+    # Beyond the support every cut sees the whole (orthonormal) functions.
+    sites = np.minimum(sites, phi.shape[1])
+    needed = np.unique(sites[sites > 0])
     # Gram matrices at every cut: running sums of the outer products φ(x) φ(x)ᵀ, in blocks
     # of x small enough to keep memory bounded.
     grams = np.empty((needed.size, cap, cap))
@@ -387,17 +455,30 @@ def _excess_at(phi: np.ndarray, p: np.ndarray, steps: float) -> np.ndarray:
 
 def _excess_in_time(phi: np.ndarray, p: float, steps: float) -> np.ndarray:
     """:func:`step_excess` at ``steps`` from the two nodes of ``_FAN_NODES`` around it
-    (excess / t^{1/3} linear in log t between them; ∝ t^{1/3} below the first node)."""
+    (excess / t^{1/3} linear in log t between them; ∝ t^{1/3} below the first node).
+
+    Past the last node the excess is the Tracy–Widom mean less its deficit at that node: the
+    first finite-time correction to the mean is of order one (Ferrari & Frings 2011), and
+    for the rule it changes by a few per cent per decade of t once t ≥ 200."""
     half_steps = 2.0 * steps
     if half_steps <= _FAN_NODES[0]:
         return step_excess(phi, p, 0.5 * _FAN_NODES[0]) * np.cbrt(half_steps / _FAN_NODES[0])
-    upper = min(int(np.searchsorted(_FAN_NODES, half_steps)), _FAN_NODES.size - 1)
+    if half_steps >= _FAN_NODES[-1]:
+        last = 0.5 * float(_FAN_NODES[-1])
+        deficit = _tracy_widom_excess(phi, p, last) - step_excess(phi, p, last)
+        return _tracy_widom_excess(phi, p, steps) - deficit
+    upper = int(np.searchsorted(_FAN_NODES, half_steps))
     h0, h1 = float(_FAN_NODES[upper - 1]), float(_FAN_NODES[upper])
     w = math.log(half_steps / h0) / math.log(h1 / h0)
     scaled = (1.0 - w) * step_excess(phi, p, 0.5 * h0) / np.cbrt(h0) + w * step_excess(
         phi, p, 0.5 * h1
     ) / np.cbrt(h1)
     return scaled * np.cbrt(half_steps)
+
+
+def _tracy_widom_excess(phi: np.ndarray, p: float, steps: float) -> np.ndarray:
+    """The t → ∞ law of :func:`step_excess`: -E[ξ_GUE] (Γ t)^{1/3} (Johansson 2000)."""
+    return _TW_MEAN_EXCESS * np.cbrt(kpz_gamma(phi, p) * steps)
 
 
 def solve(
@@ -434,10 +515,13 @@ def solve(
     small = _step_small_count(start, f, height)
     if base.init == "uniform":
         out = _random_start(setup, start, times, base.phi0, height)
-    elif small is not None:
-        out = _exact_step(small, float(f[0]), k, cells, times, height)
     else:
-        out = _sharp_start(setup, start, times, height)
+        try:
+            if small is None:
+                raise OverflowError("not a step of constant f")
+            out = _exact_step(small, float(f[0]), k, cells, times, height)
+        except OverflowError:
+            out = _sharp_start(setup, start, times, height)
     return dataclasses.replace(
         base,
         phi=readonly(out),
@@ -564,8 +648,15 @@ def _exact_step(
     small: int, p: float, k: float, cells: int, times: np.ndarray, height: int
 ) -> np.ndarray:
     """:func:`column_step_mean` at ``times`` (linear in time between half-steps), as cell
-    averages of ``cells`` equal cells (φ constant on each row)."""
+    averages of ``cells`` equal cells (φ constant on each row). OverflowError when its
+    estimated work (Lanczos bases and factorisations, about ``_EXACT_BUDGET`` floating-point
+    operations or more: a thick layer in a deep column) or its precision is out of reach."""
     half_steps = times * 2.0 * height / k
+    cap = min(small, height - small)
+    support = _meixner_edge(1, 1.0 - p, cap)
+    work = (height + 1) * (2.0 * cap * cap * support + 2.0 * times.size * cap**3)
+    if work > _EXACT_BUDGET:
+        raise OverflowError("the exact step law would cost more than the budget")
     below = np.floor(half_steps).astype(np.int64)
     weight = (half_steps - below)[:, None]
     means = _cached_step_means(height, small, p, np.concatenate([below, below + 1]))
