@@ -74,34 +74,116 @@ def test_shock_spread_vanishes_when_the_column_is_swallowed():
     assert finite_depth.shock_spread(0.3, 1.0, 0.5, 101) == pytest.approx(a / 2)
 
 
-def test_free_step_current_excess_follows_the_tracy_widom_mean():
+def _direct_last_passage_mean(bond, half_steps, p, first, samples, rng):
+    """Mean and standard error of the count below ``bond`` from last-passage times computed
+    directly, G(i, j) = first - 1 + (i + j - 1) + 2 L(i, j), L over i.i.d. geometric weights."""
+    size = 60
+    weights = rng.geometric(p, size=(samples, size + 1, size + 1)) - 1
+    passage = np.zeros((samples, size + 1, size + 1))
+    for i in range(1, size + 1):
+        for j in range(1, size + 1):
+            passage[:, i, j] = np.maximum(passage[:, i - 1, j], passage[:, i, j - 1])
+            passage[:, i, j] += weights[:, i, j]
+    count = np.full(samples, float(max(-bond, 0)))
+    for i in range(1, size + 1):
+        j = i + bond
+        if 1 <= j <= size:
+            count += first - 1 + (i + j - 1) + 2 * passage[:, i, j] <= half_steps
+    return count.mean(), count.std(ddof=1) / np.sqrt(samples)
+
+
+@pytest.mark.parametrize(
+    ("bond", "half_steps", "p", "first"),
+    [(0, 30, 0.5, 1), (2, 40, 0.5, 2), (-3, 35, 0.2, 1), (5, 60, 0.9, 2)],
+)
+def test_step_mean_matches_direct_last_passage(bond, half_steps, p, first):
+    # The Meixner-ensemble formula against last-passage times summed directly (4000 samples,
+    # within 4 standard errors); both counts are far from saturating the 60 x 60 lattice.
+    rng = np.random.default_rng(11)
+    mean, error = _direct_last_passage_mean(bond, half_steps, p, first, 4000, rng)
+    exact = finite_depth.step_mean_crossed(bond, half_steps, p, first)
+    assert abs(exact - mean) < 4 * error, (exact, mean, error)
+
+
+def test_free_step_mean_is_the_exact_law_and_approaches_tracy_widom_from_below():
     # A step (small above, large below) far from the walls: the mean number of small particles
-    # that crossed the step exceeds J t by -E[ξ_GUE] (Γ t)^{1/3}. The law is asymptotic; at
-    # t = 150 full steps the measured excess is within 20% of it (it approaches from below as
-    # t grows), while the excess itself is 34 standard errors from zero.
-    height, columns, full_steps, k = 400, 20000, 150, 0.5
+    # that crossed it after t = 40 full steps, over 16 seeds of 1250 columns, agrees with the
+    # exact law within 4 standard errors, while its excess over J t is 30 of them.
+    height, columns, full_steps, k = 160, 1250, 40, 0.5
     start = np.zeros((height, columns), dtype=np.uint8)
     start[height // 2 :] = 1
-    run = ks.simulate(
-        height,
-        columns,
-        profile="simple",
-        k=k,
-        init=start,
-        steps=2 * full_steps,
-        seed=5,
-        record_every=2 * full_steps,
+    crossed = [
+        ks.simulate(
+            height,
+            columns,
+            profile="simple",
+            k=k,
+            init=start,
+            steps=2 * full_steps,
+            seed=s,
+            record_every=2 * full_steps,
+            threads=2,
+        )
+        .phi[-1, : height // 2]
+        .sum()
+        for s in range(16)
+    ]
+    mean, error = np.mean(crossed), np.std(crossed, ddof=1) / 4.0
+    exact = finite_depth.step_mean_crossed(0, 2 * full_steps, k)
+    assert abs(mean - exact) < 4 * error, (mean, exact, error)
+    assert mean - ks.exact.tasep_current(0.5, k) * full_steps > 30 * error
+    # The exact excess rises towards the Tracy-Widom mean -E[ξ] (Γ t)^{1/3} without reaching it.
+    ratios = [
+        finite_depth.step_excess(0.5, k, t)
+        / (1.7710868074 * np.cbrt(finite_depth.kpz_gamma(0.5, k) * t))
+        for t in (40.0, 200.0, 1000.0)
+    ]
+    assert 0.75 < ratios[0] < ratios[1] < ratios[2] < 1.0, ratios
+
+
+def test_closed_column_step_mean_matches_the_automaton():
+    # N = 60, a layer of 18 small on top, k = 0.5, after 60 half-steps (the fans have reached
+    # both walls): the exact mean profile against 16 seeds of 1250 columns, every row pair
+    # that moved within 5 standard errors, and within 2 standard errors per pair on average.
+    height, small, half_steps, k = 60, 18, 60, 0.5
+    start = np.zeros((height, 1250), dtype=np.uint8)
+    start[height - small :] = 1
+    runs = np.array(
+        [
+            compare.pair_rows(
+                ks.simulate(
+                    height,
+                    1250,
+                    profile="simple",
+                    k=k,
+                    init=start,
+                    steps=half_steps,
+                    seed=s,
+                    record_every=half_steps,
+                    threads=2,
+                ).phi[-1:]
+            )[0]
+            for s in range(16)
+        ]
     )
-    crossed = run.phi[-1, : height // 2].sum()
-    excess = crossed - ks.exact.tasep_current(0.5, k) * full_steps
-    predicted = 1.7710868074 * np.cbrt(finite_depth.kpz_gamma(0.5, k) * full_steps)
-    assert 0.8 * predicted < excess < 1.0 * predicted, (excess, predicted)
+    below = finite_depth.column_step_mean(height, small, k, np.array([half_steps]))[0]
+    exact = np.diff(below[::2]) / 2.0
+    error = runs.std(axis=0, ddof=1) / 4.0
+    moving = error > 0.0
+    z = (runs.mean(axis=0)[moving] - exact[moving]) / error[moving]
+    assert moving.sum() > 20
+    assert np.all(np.abs(z) < 5.0), z
+    assert np.mean(np.abs(z)) < 2.0, z
+    # Pairs no run has changed: the exact law leaves them unchanged to within 1e-4.
+    assert np.allclose(exact[~moving], runs.mean(axis=0)[~moving], atol=1e-4)
+    assert np.allclose(below[[0, -1]], [0.0, small])
 
 
 def test_mass_and_bounds_are_kept():
     for kwargs in (
         {"profile": "shear_band", "k": 1.0, "phi0": 0.5},
         {"profile": "simple", "k": 0.5, "phi0": 0.3, "init": "layered"},
+        {"profile": "bagnold", "k": 0.5, "phi0": 0.3, "init": "layered"},
     ):
         sol = ks.continuum.solve(
             cells=200, tau=np.linspace(0, 2.5, 6), closure="automaton", height=100, **kwargs
@@ -181,37 +263,40 @@ def _lead(values, reference):
     return 100.0 * (1.0 - values / reference)
 
 
+def _gate_leads(height, seeds):
+    """Automaton leads (per seed) and the prediction's over the N → ∞ continuum, in %."""
+    automaton = np.array(
+        [
+            ks.gate_times(GATES, height=height, columns=20000, k=0.5, seed=s, threads=2).tau
+            for s in seeds
+        ]
+    )
+    common = {"height": height, "k": 0.5, "method": "continuum", "closure": "automaton"}
+    infinite = ks.gate_times(GATES, **common).tau
+    finite = ks.gate_times(GATES, finite_height=True, **common).tau
+    # The automaton reports the first half-step at which the passed fraction reaches the level.
+    half_step = 0.5 / (2 * height)
+    rounded = np.ceil(finite / half_step - 1e-9) * half_step
+    step = 100.0 * half_step / infinite
+    return _lead(automaton, infinite), _lead(finite, infinite), _lead(rounded, infinite), step
+
+
+def test_gate_leads_at_n100_within_one_and_a_half_points():
+    # Constant f, k = 0.5, N = 100: the automaton (four seeds of 20000 columns) runs
+    # 7.7-17.8% ahead of the N → ∞ continuum. The exact step law predicts every lead within
+    # 1.5 points (in fact 0.3: the automaton counts whole half-steps), and once rounded up to
+    # the automaton's half-steps within one half-step of the seeds' mean.
+    measured, predicted, rounded, step = _gate_leads(100, range(1, 5))
+    lead = measured.mean(axis=0)
+    assert np.all(lead > 7.0)
+    assert np.all(np.abs(predicted - lead) < 1.5), (lead, predicted)
+    assert np.all(np.abs(rounded - lead) <= step + 1e-9), (lead, rounded, step)
+
+
 @pytest.mark.slow
 def test_gate_leads_at_n400_within_one_and_a_half_points():
-    # Constant f, k = 0.5, N = 400: the automaton's gates (four seeds of 20000 columns; their
-    # lead has a standard error below 0.05 points) run 3.4-8.5% ahead of the N → ∞ continuum;
-    # the finite-depth continuum predicts the lead within 1.5 points at every gate.
-    height = 400
-    automaton = np.mean(
-        [
-            ks.gate_times(GATES, height=height, columns=20000, k=0.5, seed=s).tau
-            for s in range(1, 5)
-        ],
-        axis=0,
-    )
-    common = {"height": height, "k": 0.5, "method": "continuum", "closure": "automaton"}
-    infinite = ks.gate_times(GATES, **common).tau
-    finite = ks.gate_times(GATES, finite_height=True, **common).tau
-    measured, predicted = _lead(automaton, infinite), _lead(finite, infinite)
-    assert np.all(measured > 3.0)
-    assert np.all(np.abs(predicted - measured) < 1.5), (measured, predicted)
-
-
-def test_gate_leads_at_n100_more_than_halve_the_gap():
-    # N = 100: the automaton leads by 7.3-17.8%; the prediction overshoots (the Tracy-Widom
-    # mean is asymptotic) but leaves less than half of the gap at every gate.
-    height = 100
-    automaton = np.mean(
-        [ks.gate_times(GATES, height=height, columns=20000, k=0.5, seed=s).tau for s in (1, 2)],
-        axis=0,
-    )
-    common = {"height": height, "k": 0.5, "method": "continuum", "closure": "automaton"}
-    infinite = ks.gate_times(GATES, **common).tau
-    finite = ks.gate_times(GATES, finite_height=True, **common).tau
-    measured, predicted = _lead(automaton, infinite), _lead(finite, infinite)
-    assert np.all(np.abs(predicted - measured) < 0.5 * measured), (measured, predicted)
+    # N = 400: the automaton leads by 3.7-8.5%; the prediction is within 0.2 points.
+    measured, predicted, _, _ = _gate_leads(400, range(1, 5))
+    lead = measured.mean(axis=0)
+    assert np.all(lead > 3.0)
+    assert np.all(np.abs(predicted - lead) < 1.5), (lead, predicted)
