@@ -7,9 +7,29 @@ holes = large) with the sublattice-parallel (brick-wall) update and hop probabil
 per tried bond. Its N → ∞ limit is ``∂φ/∂τ = ∂_ζ [J(φ; f)/k]`` with the exact current
 J(ρ, p) = [(2-p) - √((2-p)² - 4p²ρ(1-ρ))]/p per bond per full step (see
 ``rust/kinsieve-core/src/continuum/flux.rs``); τ = k t/(2N), one full step is Δτ = k/N.
-At finite N three effects change the ensemble mean; the model adds each at leading order.
-The O(1/N) wall layers come out of them (the Gaussian mass reflected at a wall, a fan's
-excess handed to the pure layer at a wall).
+At finite N the ensemble mean is exact for one family of starts (item 0); otherwise three
+effects change it and the model adds each at leading order. The O(1/N) wall layers come
+out of them (the Gaussian mass reflected at a wall, a fan's excess handed to the pure layer
+at a wall).
+
+0. The exact law of a step at constant f (:func:`column_step_mean`). From a step (small
+   above, large below: ``init="layered"``, or a gate's contaminant layer) the brick-wall
+   TASEP is last-passage percolation: particle i (from the front) makes its j-th hop across
+   the bond it shares with hole j, tried at the first half-step after hops (i, j-1) and
+   (i-1, j) (both on bonds of the other parity) and then every full step, each try
+   succeeding with probability p. So the hop comes at half-step
+   ``first - 1 + (i + j - 1) + 2 L(i, j)``, L the last-passage time of i.i.d. geometric
+   weights P(w) = p (1-p)^w, whose law is the largest particle of Johansson's Meixner
+   ensemble (Johansson 2000, Prop. 1.3). The mean number of small particles below a bond is
+   a sum of such probabilities, all with one cut, so the leading minors of one Gram matrix
+   of orthonormal Meixner functions give them all (:func:`step_mean_crossed`). The walls of
+   a closed column add no constraint: they only end the sum at the last particle and the
+   last hole. The columns of the automaton alternate the parity of the first update
+   (``first`` = 1, 2), and the model averages the two. Between half-steps the mean is
+   interpolated linearly in time. This is exact at every N, with nothing to approximate;
+   where its cost (about ``_EXACT_BUDGET`` operations: a thick layer in a deep column) or
+   double precision (the Meixner weight underflows past about 170 particles) is out of
+   reach, the step takes item 2 instead.
 
 1. Shock wandering from the random start (Ferrari & Fontes 1994; Derrida, Lebowitz & Speer
    1997). The balanced start fixes n = round(φ0 N) small particles per column, uniformly
@@ -32,21 +52,22 @@ excess handed to the pure layer at a wall).
    its Gaussian average (mass reflected at a wall). Approximate: Gaussian, linear in the
    initial noise, and overlapping shocks are averaged one at a time.
 
-2. The mean excess current of a fan (dynamic noise; Johansson 2000, KPZ scaling theory of
-   Krug, Meakin & Halpin-Healy 1992 and Spohn 2014). A deterministic start (``init=
-   "layered"``, an array such as a gate's contaminant layer) has no initial noise; its
-   finite-N effect comes from the hopping noise. Along every ray of a rarefaction fan from a
-   step, the number of particles that crossed is ``J-hydrodynamics - (Γ t)^{1/3} ξ_GUE`` with
-   ξ_GUE Tracy–Widom (mean -1.7711) and the model-specific constant ``Γ = ½|J''| χ²``
-   (:func:`kpz_gamma`; J'' from :func:`current_curvature`, χ from item 3, t in full steps).
-   So the mean of h is higher by 1.7711 (Γ t)^{1/3}/N: more small particles have sunk, the
-   large lead. Γ vanishes in pure regions, and where a fan ends on a shock (a pure layer
-   growing at a wall) the excess is handed to the shock, which moves by excess/jump (mass
-   pushed above φ = 1 moves up, a deficit below 0 moves down). A random start gets no such
-   term: for stationary-like initial data the KPZ mean shift is zero (Baik–Rains).
-   Approximate: the law is asymptotic in t, and the automaton approaches it from below (for
-   k = ½ the measured excess of a free step is 0.81 of it at t = 40 full steps and 0.88 at
-   t = 200), so at N = 100 the model overshoots the gate leads by about a third.
+2. The mean excess current of a fan (dynamic noise), for a deterministic start that item 0
+   does not cover (f not constant, or a start other than one step). Along every ray of a
+   fan from a step the number of particles that crossed exceeds its hydrodynamic value
+   t (J - ρ J') on average by :func:`step_excess`, the exact finite-time mean of item 0
+   for an infinite column at the local p (computed on a grid of rays, times up to
+   t = 200 full steps and, when f varies, hop probabilities, and interpolated). As t → ∞ it
+   tends to ``-E[ξ_GUE] (Γ t)^{1/3}`` (Tracy–Widom, mean -1.7711; Γ = ½|J''| χ²,
+   :func:`kpz_gamma`, χ from item 3) from below, its deficit being of order one (Ferrari &
+   Frings 2011); past t = 200 the model keeps that deficit at its value there (at k = ½ and
+   ρ = ½ the exact excess is 0.81 of the Tracy–Widom mean at t = 40, 0.88 at 200, 0.92 at
+   1000, 0.95 at 3000). More small particles have sunk: the large lead. The excess vanishes in
+   pure regions, and where a fan ends on a shock (a pure layer growing at a wall) it is
+   handed to the shock, which moves by excess/jump (mass pushed above φ = 1 moves up, a
+   deficit below 0 moves down). A random start gets no such term: for stationary-like initial
+   data the KPZ mean shift is zero (Baik–Rains). Approximate: local in ρ and p, and the
+   excess of an infinite step is used after the fans have met the walls.
 
 3. The current of a column with a fixed particle count (the canonical ensemble). The stationary
    state of the sublattice-parallel TASEP just before a half-step is a product over the pairs
@@ -68,15 +89,24 @@ renewal cycle of the brick-wall update; added as a viscous term it double counts
 of item 2 and overshoots the gate leads), the KPZ t^{2/3} variance that the dynamic noise adds
 to a shock's position, the smoothing of a compression wave by the initial noise before its
 shock forms (the mean of a realisation that breaks early or late), non-Gaussian shock
-statistics, and the deterministic k = 1 rule (p = 1: jams).
+statistics, and the deterministic k = 1 rule (p = 1: jams). Propagating the start's noise
+exactly, by averaging the deterministic continuum over sampled hypergeometric starts, does not
+supply the compression-wave term: without the hopping noise the start's fluctuations at every
+scale drive a Burgers-turbulence drift of h, of order (χ² |J''| t)^{1/3}/N like the fan excess,
+which in the automaton the hopping noise cancels (Baik–Rains). On Fig. 4.16's scene such an
+average (200 antithetic pairs) is 0.011–0.016 (L1) from the automaton at 25–200 cells, three
+to four times further than the N → ∞ continuum.
 
-Measured against automaton ensembles (``tests/test_finite_depth.py`` checks the first three):
-Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0019 (N → ∞: 0.0071). Gate leads over the
-N → ∞ continuum, constant f, k = ½, d = 0.1 … 0.9: N = 400 measured 8.5 … 3.4%, predicted
-9.8 … 4.1% (within 1.3 points); N = 100 measured 17.8 … 7.3%, predicted 23.4 … 10.0% (up to 5.6
-points off). Fig. 4.16's scene (shear band, k = 1, N = 200): 0.0034 (N → ∞: 0.0038; the
-8-run mean's own noise 0.0007); there the automaton lags the sharp solution around ζ = ½
-before the shock forms, which the model does not have, and the canonical gain costs 0.0006.
+Measured against automaton ensembles (``tests/test_finite_depth.py``;
+``benchmarks/finite_depth_targets.py`` prints the table): gate leads over the N → ∞ continuum,
+constant f, k = ½, d = 0.1 … 0.9 (item 0): N = 100 measured 17.8 … 7.7%, predicted within 0.27
+points; N = 400 measured 8.5 … 3.7%, predicted within 0.11 points (what is left is the
+automaton's count of whole half-steps: rounded up to them the prediction is within one
+half-step). Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0020 (N → ∞: 0.0073).
+Fig. 4.16's scene (shear band, k = 1, N = 200, to τ = 2.5): 0.0034 (N → ∞: 0.0038; the
+8-run mean's own noise 0.0006), against a target of 0.0015: there the automaton lags the
+sharp solution around ζ = ½ before the shock forms (by up to 0.02 at τ = 2), which the model
+does not have, and the canonical gain adds to that lag.
 """
 
 from __future__ import annotations
@@ -788,9 +818,12 @@ def _runs(indices: np.ndarray) -> list[tuple[int, int]]:
 
 __all__ = [
     "canonical_current_gain",
+    "column_step_mean",
     "current_curvature",
     "kpz_gamma",
     "pair_compressibility",
     "shock_spread",
     "solve",
+    "step_excess",
+    "step_mean_crossed",
 ]
