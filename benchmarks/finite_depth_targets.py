@@ -7,8 +7,10 @@ automaton ensembles with fixed seeds, in one table:
   prediction to an 8-run automaton mean (target ≤ 0.0015);
 - Bagnold, k = ½, φ0 = ½, N = 200, to τ = 3: L1 to a 2-run mean (target: half the N → ∞ one).
 
-Standard errors are those of the automaton: of a gate lead from the spread of its seeds, of
-an L1 from the difference of two half-ensembles (half of it estimates the mean's own noise).
+Standard errors are those of the automaton: of a gate lead from the spread of its seeds (20000
+columns each; they often agree to the half-step, the automaton's resolution, so the error can
+be 0), of an L1 from the difference of two half-ensembles (half of it estimates the mean's
+own noise).
 
     python benchmarks/finite_depth_targets.py [--threads 2] [--skip-400]
 """
@@ -38,10 +40,15 @@ def gate_leads(height: int, seeds: range, threads: int) -> dict[str, np.ndarray]
         ]
     )
     lead = 100.0 * (1.0 - runs / infinite)
+    # The automaton reports the first half-step at which the passed fraction reaches the level.
+    half_step = 0.5 / (2 * height)
+    rounded = np.ceil(finite / half_step - 1e-9) * half_step
     return {
         "measured": lead.mean(axis=0),
         "error": lead.std(axis=0, ddof=1) / np.sqrt(len(seeds)),
         "predicted": 100.0 * (1.0 - finite / infinite),
+        "rounded": 100.0 * (1.0 - rounded / infinite),
+        "step": 100.0 * half_step / infinite,
     }
 
 
@@ -100,6 +107,10 @@ def main() -> None:
         print(f"           predicted {np.round(r['predicted'], 2)}")
         print(
             f"           predicted - automaton {np.round(gap, 2)} (max |.| {np.abs(gap).max():.2f})"
+        )
+        print(
+            f"           predicted, rounded up to half-steps {np.round(r['rounded'], 2)} "
+            f"(one half-step is {np.round(r['step'], 2)})"
         )
     for name, profile, k, runs, tau_end in (
         ("Fig. 4.16 (shear band, k = 1, N = 200)", "shear_band", 1.0, 8, 2.5),
