@@ -7,9 +7,29 @@ holes = large) with the sublattice-parallel (brick-wall) update and hop probabil
 per tried bond. Its N → ∞ limit is ``∂φ/∂τ = ∂_ζ [J(φ; f)/k]`` with the exact current
 J(ρ, p) = [(2-p) - √((2-p)² - 4p²ρ(1-ρ))]/p per bond per full step (see
 ``rust/kinsieve-core/src/continuum/flux.rs``); τ = k t/(2N), one full step is Δτ = k/N.
-At finite N three effects change the ensemble mean; the model adds each at leading order.
-The O(1/N) wall layers come out of them (the Gaussian mass reflected at a wall, a fan's
-excess handed to the pure layer at a wall).
+At finite N the ensemble mean is exact for one family of starts (item 0); otherwise three
+effects change it and the model adds each at leading order. The O(1/N) wall layers come
+out of them (the Gaussian mass reflected at a wall, a fan's excess handed to the pure layer
+at a wall).
+
+0. The exact law of a step at constant f (:func:`column_step_mean`). From a step (small
+   above, large below: ``init="layered"``, or a gate's contaminant layer) the brick-wall
+   TASEP is last-passage percolation: particle i (from the front) makes its j-th hop across
+   the bond it shares with hole j, tried at the first half-step after hops (i, j-1) and
+   (i-1, j) (both on bonds of the other parity) and then every full step, each try
+   succeeding with probability p. So the hop comes at half-step
+   ``first - 1 + (i + j - 1) + 2 L(i, j)``, L the last-passage time of i.i.d. geometric
+   weights P(w) = p (1-p)^w, whose law is the largest particle of Johansson's Meixner
+   ensemble (Johansson 2000, Prop. 1.3). The mean number of small particles below a bond is
+   a sum of such probabilities, all with one cut, so the leading minors of one Gram matrix
+   of orthonormal Meixner functions give them all (:func:`step_mean_crossed`). The walls of
+   a closed column add no constraint: they only end the sum at the last particle and the
+   last hole. The columns of the automaton alternate the parity of the first update
+   (``first`` = 1, 2), and the model averages the two. Between half-steps the mean is
+   interpolated linearly in time. This is exact at every N, with nothing to approximate;
+   where its cost (about ``_EXACT_BUDGET`` operations: a thick layer in a deep column) or
+   double precision (the Meixner weight underflows past about 170 particles) is out of
+   reach, the step takes item 2 instead.
 
 1. Shock wandering from the random start (Ferrari & Fontes 1994; Derrida, Lebowitz & Speer
    1997). The balanced start fixes n = round(φ0 N) small particles per column, uniformly
@@ -32,21 +52,22 @@ excess handed to the pure layer at a wall).
    its Gaussian average (mass reflected at a wall). Approximate: Gaussian, linear in the
    initial noise, and overlapping shocks are averaged one at a time.
 
-2. The mean excess current of a fan (dynamic noise; Johansson 2000, KPZ scaling theory of
-   Krug, Meakin & Halpin-Healy 1992 and Spohn 2014). A deterministic start (``init=
-   "layered"``, an array such as a gate's contaminant layer) has no initial noise; its
-   finite-N effect comes from the hopping noise. Along every ray of a rarefaction fan from a
-   step, the number of particles that crossed is ``J-hydrodynamics - (Γ t)^{1/3} ξ_GUE`` with
-   ξ_GUE Tracy–Widom (mean -1.7711) and the model-specific constant ``Γ = ½|J''| χ²``
-   (:func:`kpz_gamma`; J'' from :func:`current_curvature`, χ from item 3, t in full steps).
-   So the mean of h is higher by 1.7711 (Γ t)^{1/3}/N: more small particles have sunk, the
-   large lead. Γ vanishes in pure regions, and where a fan ends on a shock (a pure layer
-   growing at a wall) the excess is handed to the shock, which moves by excess/jump (mass
-   pushed above φ = 1 moves up, a deficit below 0 moves down). A random start gets no such
-   term: for stationary-like initial data the KPZ mean shift is zero (Baik–Rains).
-   Approximate: the law is asymptotic in t, and the automaton approaches it from below (for
-   k = ½ the measured excess of a free step is 0.81 of it at t = 40 full steps and 0.88 at
-   t = 200), so at N = 100 the model overshoots the gate leads by about a third.
+2. The mean excess current of a fan (dynamic noise), for a deterministic start that item 0
+   does not cover (f not constant, or a start other than one step). Along every ray of a
+   fan from a step the number of particles that crossed exceeds its hydrodynamic value
+   t (J - ρ J') on average by :func:`step_excess`, the exact finite-time mean of item 0
+   for an infinite column at the local p (computed on a grid of rays, times up to
+   t = 200 full steps and, when f varies, hop probabilities, and interpolated). As t → ∞ it
+   tends to ``-E[ξ_GUE] (Γ t)^{1/3}`` (Tracy–Widom, mean -1.7711; Γ = ½|J''| χ²,
+   :func:`kpz_gamma`, χ from item 3) from below, its deficit being of order one (Ferrari &
+   Frings 2011); past t = 200 the model keeps that deficit at its value there (at k = ½ and
+   ρ = ½ the exact excess is 0.81 of the Tracy–Widom mean at t = 40, 0.88 at 200, 0.92 at
+   1000, 0.95 at 3000). More small particles have sunk: the large lead. The excess vanishes in
+   pure regions, and where a fan ends on a shock (a pure layer growing at a wall) it is
+   handed to the shock, which moves by excess/jump (mass pushed above φ = 1 moves up, a
+   deficit below 0 moves down). A random start gets no such term: for stationary-like initial
+   data the KPZ mean shift is zero (Baik–Rains). Approximate: local in ρ and p, and the
+   excess of an infinite step is used after the fans have met the walls.
 
 3. The current of a column with a fixed particle count (the canonical ensemble). The stationary
    state of the sublattice-parallel TASEP just before a half-step is a product over the pairs
@@ -68,20 +89,30 @@ renewal cycle of the brick-wall update; added as a viscous term it double counts
 of item 2 and overshoots the gate leads), the KPZ t^{2/3} variance that the dynamic noise adds
 to a shock's position, the smoothing of a compression wave by the initial noise before its
 shock forms (the mean of a realisation that breaks early or late), non-Gaussian shock
-statistics, and the deterministic k = 1 rule (p = 1: jams).
+statistics, and the deterministic k = 1 rule (p = 1: jams). Propagating the start's noise
+exactly, by averaging the deterministic continuum over sampled hypergeometric starts, does not
+supply the compression-wave term: without the hopping noise the start's fluctuations at every
+scale drive a Burgers-turbulence drift of h, of order (χ² |J''| t)^{1/3}/N like the fan excess,
+which in the automaton the hopping noise cancels (Baik–Rains). On Fig. 4.16's scene such an
+average (200 antithetic pairs) is 0.011–0.016 (L1) from the automaton at 25–200 cells, three
+to four times further than the N → ∞ continuum.
 
-Measured against automaton ensembles (``tests/test_finite_depth.py`` checks the first three):
-Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0019 (N → ∞: 0.0071). Gate leads over the
-N → ∞ continuum, constant f, k = ½, d = 0.1 … 0.9: N = 400 measured 8.5 … 3.4%, predicted
-9.8 … 4.1% (within 1.3 points); N = 100 measured 17.8 … 7.3%, predicted 23.4 … 10.0% (up to 5.6
-points off). Fig. 4.16's scene (shear band, k = 1, N = 200): 0.0034 (N → ∞: 0.0038; the
-8-run mean's own noise 0.0007); there the automaton lags the sharp solution around ζ = ½
-before the shock forms, which the model does not have, and the canonical gain costs 0.0006.
+Measured against automaton ensembles (``tests/test_finite_depth.py``;
+``benchmarks/finite_depth_targets.py`` prints the table): gate leads over the N → ∞ continuum,
+constant f, k = ½, d = 0.1 … 0.9 (item 0): N = 100 measured 17.8 … 7.7%, predicted within 0.27
+points; N = 400 measured 8.5 … 3.7%, predicted within 0.11 points (what is left is the
+automaton's count of whole half-steps: rounded up to them the prediction is within one
+half-step). Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0020 (N → ∞: 0.0073).
+Fig. 4.16's scene (shear band, k = 1, N = 200, to τ = 2.5): 0.0034 (N → ∞: 0.0038; the
+8-run mean's own noise 0.0006), against a target of 0.0015: there the automaton lags the
+sharp solution around ζ = ½ before the shock forms (by up to 0.02 at τ = 2), which the model
+does not have, and the canonical gain adds to that lag.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -102,6 +133,20 @@ if TYPE_CHECKING:
 _LABEL_STEP = 0.01
 #: -E[ξ] of the GUE Tracy–Widom distribution.
 _TW_MEAN_EXCESS = 1.7710868074
+#: Densities (rays) of a step's fan at which its exact excess is computed.
+_FAN_RAYS = 17
+#: Half-steps at which the exact excess is computed (interpolated between), up to t = 200.
+_FAN_NODES = np.unique(np.round(2.0 * 1.4 ** np.arange(17)).astype(np.int64))
+#: Hop probabilities at which the excess is computed when f varies (interpolated between).
+_FAN_PROBABILITIES = 5
+#: A Meixner-ensemble probability below this ends the sum over particles.
+_NEGLIGIBLE = 1e-13
+#: Work (floating-point operations, roughly) above which a step start takes the fan model.
+_EXACT_BUDGET = 3e10
+#: Smallest log √w the stable Meixner basis keeps (double precision underflows below).
+_UNDERFLOW = -700.0
+#: Entries of outer products held at once when the Gram matrices are summed.
+_GRAM_BLOCK = 1 << 21
 #: CFL number of the transport of the feet.
 _LABEL_CFL = 0.45
 #: A shock is a run of compressive interfaces, each steeper than this (|∂φ/∂ζ|)...
@@ -178,6 +223,294 @@ def shock_spread(
     return np.sqrt(variance) / np.abs(np.asarray(jump, dtype=np.float64))
 
 
+def _log_weight(beta: int, q: float, sites: int) -> np.ndarray:
+    """log of the normalised Meixner weight w(x) = C(x + β - 1, x) q^x (1 - q)^β, x < sites."""
+    x = np.arange(max(sites - 1, 0), dtype=np.float64)
+    steps = np.log((x + beta) / (x + 1.0)) + math.log(q)
+    return beta * math.log1p(-q) + np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def _meixner_edge(beta: int, q: float, count: int) -> int:
+    """A site beyond which the first ``count`` orthonormal Meixner functions are negligible:
+    past the largest zero, (√(q (count + β)) + √count)² / (1 - q), by twelve of its
+    fluctuation scales ((count + β)^{1/3} / (1 - q)) and forty decay lengths of q^x."""
+    edge = (math.sqrt(q * (count + beta)) + math.sqrt(count)) ** 2 / (1.0 - q)
+    return int(edge + (12.0 * (count + beta) ** (1.0 / 3.0) + 40.0) / (1.0 - q))
+
+
+def _meixner_tail(beta: int, q: float, count: int, start: int) -> np.ndarray:
+    """√w(x) p_n(x) for n < ``count`` and x from ``start`` to past the edge of the support:
+    the orthonormal Meixner functions (Koekoek & Swarttouw's three-term recurrence).
+
+    The recurrence runs forward in n at each x, which is stable where x lies above the
+    ensemble's particles (there φ_n(x) grows with n); below them (a packed region) it is not,
+    which is why only a tail is evaluated here."""
+    end = max(start, _meixner_edge(beta, q, count)) + 1
+    x = np.arange(start, end, dtype=np.float64)
+    n = np.arange(count + 1, dtype=np.float64)
+    a = (n + (n + beta) * q) / (1.0 - q)
+    b = np.sqrt(n * (n + beta - 1.0) * q) / (1.0 - q)
+    # p_n(x) is carried with a log scale per x (√w underflows and p_n overflows far out).
+    scale = 0.5 * _log_weight(beta, q, end)[start:]
+    phi = np.empty((count, x.size))
+    previous, current = np.zeros(x.size), np.ones(x.size)
+    for j in range(count):
+        phi[j] = current * np.exp(np.minimum(scale, 0.0)) * np.exp(np.maximum(scale, 0.0))
+        if j + 1 < count:
+            previous, current = current, ((x - a[j]) * current - b[j] * previous) / b[j + 1]
+            big = np.abs(current) > 1e100
+            if np.any(big):
+                previous[big] *= 1e-100
+                current[big] *= 1e-100
+                scale[big] += 100.0 * math.log(10.0)
+    return phi
+
+
+def _meixner_lanczos(beta: int, q: float, count: int) -> np.ndarray:
+    """The first ``count`` orthonormal Meixner functions at every x of their support, by
+    Lanczos on multiplication by x with full reorthogonalisation (stable everywhere, at
+    count² × support cost). OverflowError where √w underflows on the support (beyond about
+    170 particles at p = ½), where it would lose the functions' far part."""
+    sites = _meixner_edge(beta, q, count) + 1
+    x = np.arange(sites, dtype=np.float64)
+    phi = np.empty((count, sites))
+    half_log = 0.5 * _log_weight(beta, q, sites)
+    if half_log.min() < _UNDERFLOW:
+        raise OverflowError("the Meixner weight underflows on the support (too many particles)")
+    start = np.exp(half_log)
+    phi[0] = start / np.linalg.norm(start)
+    for j in range(1, count):
+        v = x * phi[j - 1]
+        for _ in range(2):
+            v -= phi[:j].T @ (phi[:j] @ v)
+        phi[j] = v / np.linalg.norm(v)
+    return phi
+
+
+def _leading_minors(gram: np.ndarray) -> np.ndarray | None:
+    """Determinants of the leading n × n blocks of a Gram matrix of orthonormal functions
+    over part of their support, n = 1 … (Gaussian elimination without pivoting; zero once
+    they fall below ``_NEGLIGIBLE``). Each pivot is a probability, in [0, 1]: None if one
+    is not (to round-off) before the minors are negligible, the sign of lost precision."""
+    a = np.array(gram, dtype=np.float64)
+    out = np.zeros(a.shape[0])
+    product = 1.0
+    for j in range(a.shape[0]):
+        pivot = a[j, j]
+        if not -1e-9 <= pivot <= 1.0 + 1e-9:
+            return None
+        product *= min(max(pivot, 0.0), 1.0)
+        out[j] = product
+        if product < _NEGLIGIBLE:
+            break
+        a[j + 1 :, j + 1 :] -= np.outer(a[j + 1 :, j], a[j, j + 1 :]) / pivot
+    return out
+
+
+def step_mean_crossed(bond: int, half_steps: int, p: float, first: int = 1) -> float:
+    """Exact mean number of particles below ``bond`` of a column's TASEP started from a step.
+
+    All sites above the step are small (particles), all below large (holes), the column
+    infinite; ``bond`` counts bonds down from the step's (0; negative above it), after
+    ``half_steps`` half-steps of the brick-wall update with hop probability p; the step's bond
+    is first updated at half-step ``first`` (1 or 2; the automaton's columns alternate).
+
+    Particle i (counted from the front) makes its j-th hop across the bond shared with hole j.
+    That bond is tried at the first half-step after both (i, j-1) and (i-1, j) have happened
+    (both sit on bonds of the other parity), then every full step, each try succeeding with
+    probability p. So the hop's half-step is ``G(i, j) = first - 1 + (i + j - 1) + 2 L(i, j)``
+    with L the last-passage time of i.i.d. geometric weights P(w) = p (1-p)^w, and
+    ``P(L(M, n) ≤ l)`` (M ≥ n) is the probability that the largest of n particles of the
+    Meixner ensemble with weight C(x + M - n, x) (1-p)^x is below l + n (Johansson 2000,
+    Prop. 1.3): the Gram determinant over x < l + n of its first n orthonormal functions.
+    The particles below ``bond`` are those with G(i, i + bond) ≤ half_steps; the cut l + n is
+    the same for every i, so one Gram matrix gives every i through its leading minors.
+    """
+    above = max(-bond, 0)
+    sites = (half_steps - first - bond) // 2 + 1 - above
+    if sites <= 0 or p <= 0.0:
+        return float(above)
+    if p >= 1.0:
+        # Deterministic: G(i, j) = first - 1 + i + j - 1, every try succeeds.
+        return float(above + max(0, (half_steps - first - bond) // 2 + 1 - above))
+    # No more than ``sites`` particles can pass (L ≥ 0); start from the hydrodynamic count.
+    steps = 0.5 * half_steps
+    density = float(_fan_density(np.array([bond / steps]), p)[0])
+    hydro = steps * float(tasep_current(density, p)) - bond * density - above
+    count = min(sites, int(hydro + 8.0 * steps ** (1.0 / 3.0)) + 16)
+    beta, q = abs(bond) + 1, 1.0 - p
+    while True:
+        # P(largest < cut) = det(1 - T) with T the Gram matrix of the tail x ≥ cut.
+        tail = _meixner_tail(beta, q, count, sites)
+        minors = _leading_minors(np.eye(count) - tail @ tail.T)
+        if minors is None:
+            # The tail recurrence lost stability (x = cut lies in a packed region): take the
+            # stable basis and the Gram matrix of the head x < cut instead.
+            head = _meixner_lanczos(beta, q, count)[:, :sites]
+            minors = _leading_minors(head @ head.T)
+            assert minors is not None
+        if minors[-1] < _NEGLIGIBLE or count == sites:
+            return float(above + minors.sum())
+        count = min(sites, 2 * count)
+
+
+def column_step_mean(height: int, small: int, p: float, half_steps: np.ndarray) -> np.ndarray:
+    """Exact ensemble mean of a closed column of ``height`` sites started from a step.
+
+    The top ``small`` sites hold small particles, the rest large; every bond hops with
+    probability p (constant f). Returns, for each entry T of ``half_steps`` (integers ≥ 0),
+    the mean number of small particles below each bond y = 0 … height (an array of shape
+    ``(len(half_steps), height + 1)``), averaged over the two parities of the first update
+    (the automaton's columns alternate them).
+
+    The walls add no constraint to the last-passage picture of :func:`step_mean_crossed`:
+    a closed column is the same geometric last-passage percolation restricted to particle
+    i ≤ ``small`` and hole j ≤ ``height - small``, so the mean below bond y is the infinite
+    step's sum over minors truncated at min(i, j) ≤ ``cap`` — exact at every N.
+    """
+    half_steps = np.asarray(half_steps, dtype=np.int64)
+    large = height - small
+    q = 1.0 - p
+    out = np.zeros((half_steps.size, height + 1))
+    for y in range(height + 1):
+        bond = large - y
+        above = max(-bond, 0)
+        cap = min(small - above, large - max(bond, 0))
+        out[:, y] = above
+        if cap <= 0 or p <= 0.0:
+            continue
+        sites = np.stack([(half_steps - first - bond) // 2 + 1 - above for first in (1, 2)])
+        if p >= 1.0:
+            out[:, y] += 0.5 * np.clip(sites, 0, cap).sum(axis=0)
+        else:
+            sums = _truncated_minor_sums(abs(bond) + 1, q, cap, sites.ravel())
+            out[:, y] += 0.5 * sums.reshape(2, -1).sum(axis=0)
+    return out
+
+
+def _truncated_minor_sums(beta: int, q: float, cap: int, sites: np.ndarray) -> np.ndarray:
+    """Σ_{n ≤ cap} P(largest of n Meixner particles < sites), for each entry of ``sites``:
+    the leading minors of the Gram matrices of the first ``cap`` orthonormal functions over
+    x < sites, from one Lanczos basis and batched Cholesky factorisations."""
+    out = np.zeros(sites.size)
+    if not np.any(sites > 0):
+        return out
+    phi = _meixner_lanczos(beta, q, cap)
+    # Beyond the support every cut sees the whole (orthonormal) functions.
+    sites = np.minimum(sites, phi.shape[1])
+    needed = np.unique(sites[sites > 0])
+    # Gram matrices at every cut: running sums of the outer products φ(x) φ(x)ᵀ, in blocks
+    # of x small enough to keep memory bounded.
+    grams = np.empty((needed.size, cap, cap))
+    running = np.zeros((cap, cap))
+    block = max(1, _GRAM_BLOCK // (cap * cap))
+    for lo in range(0, int(needed[-1]), block):
+        hi = min(lo + block, int(needed[-1]))
+        part = phi[:, lo:hi].T
+        cumulative = running + np.cumsum(part[:, :, None] * part[:, None, :], axis=0)
+        inside = (needed > lo) & (needed <= hi)
+        grams[inside] = cumulative[needed[inside] - lo - 1]
+        running = cumulative[-1]
+    # Jitter keeps the factorisation defined where the minors have underflowed to zero.
+    stacked = grams + _NEGLIGIBLE * np.eye(cap)
+    diagonal = np.diagonal(np.linalg.cholesky(stacked), axis1=1, axis2=2)
+    sums = np.cumprod(np.minimum(diagonal**2, 1.0), axis=1).sum(axis=1)
+    inside = sites > 0
+    out[inside] = sums[np.searchsorted(needed, sites[inside])]
+    return out
+
+
+def step_excess(rho: np.ndarray | float, p: float, steps: float) -> np.ndarray:
+    """Exact mean excess (particles) of h over its hydrodynamic value along a step's fan.
+
+    At the ray where the hydrodynamic density is ρ after t = ``steps`` full steps (bond
+    m = t J'(ρ) below the step), the column holds on average :func:`step_mean_crossed`
+    particles below the ray, against t (J - ρ J') from the exact current. Evaluated at the
+    nearest bond m with m ≡ 2t (mod 2), where the two parities of the first update agree, and
+    interpolated in ρ; -E[ξ_GUE] (Γ t)^{1/3} (:func:`kpz_gamma`) is its t → ∞ limit, which it
+    approaches from below (by about 0.7 (Γ t)^{1/3}·t^{-1/3}… at k = ½: 0.81 of it at t = 40).
+    """
+    rho = np.asarray(rho, dtype=np.float64)
+    half_steps = round(2.0 * steps)
+    if half_steps < 2:
+        return np.zeros_like(rho)
+    nodes, excess = _excess_nodes(float(p), half_steps)
+    return np.interp(rho, nodes, excess)
+
+
+@functools.lru_cache(maxsize=512)
+def _excess_nodes(p: float, half_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Exact step excess at ``_FAN_RAYS`` rays after ``half_steps``, by increasing density."""
+    steps = 0.5 * half_steps
+    j = np.arange(_FAN_RAYS) + 0.5
+    rays = 0.5 * (1.0 - np.cos(np.pi * j / _FAN_RAYS))
+    speeds = current_law(_core.tasep_current_slope, rays, p)
+    bonds = 2 * np.round((steps * speeds - half_steps % 2) / 2.0).astype(int) + half_steps % 2
+    bonds = np.unique(bonds)
+    density = _fan_density(bonds / steps, p)
+    hydro = steps * tasep_current(density, p) - bonds * density
+    mean = np.array([step_mean_crossed(int(m), half_steps, p) for m in bonds])
+    order = np.argsort(density)
+    nodes = np.concatenate([[0.0], density[order], [1.0]])
+    excess = np.concatenate([[0.0], (mean - hydro)[order], [0.0]])
+    return readonly(nodes), readonly(excess)
+
+
+def _fan_density(speed: np.ndarray, p: float) -> np.ndarray:
+    """The density ρ of a step's fan on the ray of speed J'(ρ) (0 or 1 outside the fan)."""
+    lo, hi = np.zeros_like(speed), np.ones_like(speed)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        faster = current_law(_core.tasep_current_slope, mid, p) > speed
+        lo, hi = np.where(faster, mid, lo), np.where(faster, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def _excess_at(phi: np.ndarray, p: np.ndarray, steps: float) -> np.ndarray:
+    """:func:`step_excess` at each cell's density and hop probability (linear in p between
+    at most ``_FAN_PROBABILITIES`` nodes when p varies), on a fixed grid of times."""
+    if steps <= 0.0:
+        return np.zeros_like(phi)
+    lo, hi = float(p.min()), float(p.max())
+    if hi - lo < 1e-12:
+        return _excess_in_time(phi, lo, steps)
+    nodes = np.linspace(lo, hi, _FAN_PROBABILITIES)
+    table = np.stack([_excess_in_time(phi, float(q), steps) for q in nodes])
+    position = (p - lo) / (hi - lo) * (_FAN_PROBABILITIES - 1)
+    left = np.minimum(position.astype(int), _FAN_PROBABILITIES - 2)
+    weight = position - left
+    cells = np.arange(phi.size)
+    return (1.0 - weight) * table[left, cells] + weight * table[left + 1, cells]
+
+
+def _excess_in_time(phi: np.ndarray, p: float, steps: float) -> np.ndarray:
+    """:func:`step_excess` at ``steps`` from the two nodes of ``_FAN_NODES`` around it
+    (excess / t^{1/3} linear in log t between them; ∝ t^{1/3} below the first node).
+
+    Past the last node the excess is the Tracy–Widom mean less its deficit at that node: the
+    first finite-time correction to the mean is of order one (Ferrari & Frings 2011), and
+    for the rule it changes by a few per cent per decade of t once t ≥ 200."""
+    half_steps = 2.0 * steps
+    if half_steps <= _FAN_NODES[0]:
+        return step_excess(phi, p, 0.5 * _FAN_NODES[0]) * np.cbrt(half_steps / _FAN_NODES[0])
+    if half_steps >= _FAN_NODES[-1]:
+        last = 0.5 * float(_FAN_NODES[-1])
+        deficit = _tracy_widom_excess(phi, p, last) - step_excess(phi, p, last)
+        return _tracy_widom_excess(phi, p, steps) - deficit
+    upper = int(np.searchsorted(_FAN_NODES, half_steps))
+    h0, h1 = float(_FAN_NODES[upper - 1]), float(_FAN_NODES[upper])
+    w = math.log(half_steps / h0) / math.log(h1 / h0)
+    scaled = (1.0 - w) * step_excess(phi, p, 0.5 * h0) / np.cbrt(h0) + w * step_excess(
+        phi, p, 0.5 * h1
+    ) / np.cbrt(h1)
+    return scaled * np.cbrt(half_steps)
+
+
+def _tracy_widom_excess(phi: np.ndarray, p: float, steps: float) -> np.ndarray:
+    """The t → ∞ law of :func:`step_excess`: -E[ξ_GUE] (Γ t)^{1/3} (Johansson 2000)."""
+    return _TW_MEAN_EXCESS * np.cbrt(kpz_gamma(phi, p) * steps)
+
+
 def solve(
     phi0: float,
     profile: Profile | None,
@@ -209,10 +542,16 @@ def solve(
     f = np.asarray(base.frequencies)
     start = np.array(base.phi[0])
     setup = _Setup(f, k, cells, scheme, cfl)
+    small = _step_small_count(start, f, height)
     if base.init == "uniform":
         out = _random_start(setup, start, times, base.phi0, height)
     else:
-        out = _sharp_start(setup, start, times, height)
+        try:
+            if small is None:
+                raise OverflowError("not a step of constant f")
+            out = _exact_step(small, float(f[0]), k, cells, times, height)
+        except OverflowError:
+            out = _sharp_start(setup, start, times, height)
     return dataclasses.replace(
         base,
         phi=readonly(out),
@@ -320,6 +659,65 @@ def _sharp_start(setup: _Setup, start: np.ndarray, times: np.ndarray, height: in
     )
 
 
+def _step_small_count(start: np.ndarray, f: np.ndarray, height: int) -> int | None:
+    """The number of small sites of ``start`` if it is a step the exact law covers (small
+    above large, its level on a site boundary of the ``height`` rows, f constant), else None."""
+    if f.size == 0 or not np.all(f == f[0]):
+        return None
+    cells = start.size
+    small = float(start.sum()) / cells * height
+    count = round(small)
+    if abs(small - count) > 1e-9 or not 0 < count < height:
+        return None
+    edges = np.linspace(0.0, 1.0, cells + 1)
+    step = np.clip((edges[1:] - np.maximum(edges[:-1], 1.0 - count / height)) * cells, 0.0, 1.0)
+    return count if np.allclose(start, step, rtol=0.0, atol=1e-12) else None
+
+
+def _exact_step(
+    small: int, p: float, k: float, cells: int, times: np.ndarray, height: int
+) -> np.ndarray:
+    """:func:`column_step_mean` at ``times`` (linear in time between half-steps), as cell
+    averages of ``cells`` equal cells (φ constant on each row). OverflowError when its
+    estimated work (Lanczos bases and factorisations, about ``_EXACT_BUDGET`` floating-point
+    operations or more: a thick layer in a deep column) or its precision is out of reach."""
+    half_steps = times * 2.0 * height / k
+    cap = min(small, height - small)
+    support = _meixner_edge(1, 1.0 - p, cap)
+    work = (height + 1) * (2.0 * cap * cap * support + 2.0 * times.size * cap**3)
+    if work > _EXACT_BUDGET:
+        raise OverflowError("the exact step law would cost more than the budget")
+    below = np.floor(half_steps).astype(np.int64)
+    weight = (half_steps - below)[:, None]
+    means = _cached_step_means(height, small, p, np.concatenate([below, below + 1]))
+    h = (1.0 - weight) * means[: times.size] + weight * means[times.size :]
+    edges = np.linspace(0.0, height, cells + 1)
+    rows = np.arange(height + 1, dtype=np.float64)
+    mass = np.stack([np.interp(edges, rows, row) for row in h]) / height
+    return np.clip(np.diff(mass, axis=1) * cells, 0.0, 1.0)
+
+
+#: Exact step means already computed, by (height, small, p) then half-step.
+_STEP_MEANS: dict[tuple[int, int, float], dict[int, np.ndarray]] = {}
+#: Rows of :data:`_STEP_MEANS` kept before it is emptied.
+_STEP_MEANS_ROWS = 20_000
+
+
+def _cached_step_means(height: int, small: int, p: float, half_steps: np.ndarray) -> np.ndarray:
+    """:func:`column_step_mean` rows, each half-step computed once per process."""
+    key = (height, small, p)
+    if sum(len(v) for v in _STEP_MEANS.values()) > _STEP_MEANS_ROWS:
+        _STEP_MEANS.clear()
+    known = _STEP_MEANS.setdefault(key, {})
+    missing = np.array(sorted(set(half_steps.tolist()) - known.keys()), dtype=np.int64)
+    if missing.size:
+        for t, row in zip(
+            missing.tolist(), column_step_mean(height, small, p, missing), strict=True
+        ):
+            known[t] = readonly(row)
+    return np.stack([known[t] for t in half_steps.tolist()])
+
+
 def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height: int) -> np.ndarray:
     """Replace every shock of ``phi`` by its average over the random shock displacement.
 
@@ -363,17 +761,17 @@ def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height:
 
 
 def _fan_shift(phi: np.ndarray, p: np.ndarray, k: float, height: int, tau: float) -> np.ndarray:
-    """Add the mean Tracy–Widom excess of the current through the fans of a sharp start.
+    """Add the exact mean excess of the current through the fans of a sharp start.
 
-    Along every ray of a fan from a step, h exceeds its hydrodynamic value by
-    ``-E[ξ_GUE] (Γ t)^{1/3}`` particles on average (Johansson 2000; KPZ scaling theory,
-    Spohn 2014), Γ = ½|J''| χ², t in full steps; Γ vanishes in pure regions. Where a fan ends
-    on a shock the excess is handed to the shock (h stays continuous), so it moves the shock:
-    mass pushed above φ = 1 moves up, a deficit below φ = 0 moves down.
+    Along every ray of a fan from a step, h exceeds its hydrodynamic value on average by
+    :func:`step_excess` particles (the exact finite-time mean of the rule from a step,
+    Johansson's Meixner ensemble; ``-E[ξ_GUE] (Γ t)^{1/3}`` as t → ∞), t in full steps; it
+    vanishes in pure regions. Where a fan ends on a shock the excess is handed to the shock
+    (h stays continuous), so it moves the shock: mass pushed above φ = 1 moves up, a deficit
+    below φ = 0 moves down.
     """
     steps = tau * height / k
-    gamma = kpz_gamma(phi, p)
-    excess = _TW_MEAN_EXCESS * np.cbrt(gamma * steps) / height
+    excess = _excess_at(phi, p, steps) / height
     at_interfaces = np.concatenate([[0.0], 0.5 * (excess[:-1] + excess[1:]), [0.0]])
     shifted = phi + np.diff(at_interfaces) * phi.size
     return _push_into_range(shifted)
@@ -420,9 +818,12 @@ def _runs(indices: np.ndarray) -> list[tuple[int, int]]:
 
 __all__ = [
     "canonical_current_gain",
+    "column_step_mean",
     "current_curvature",
     "kpz_gamma",
     "pair_compressibility",
     "shock_spread",
     "solve",
+    "step_excess",
+    "step_mean_crossed",
 ]
