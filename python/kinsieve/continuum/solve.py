@@ -102,8 +102,8 @@ def solve(
         Output times: ≥ 0, strictly increasing; a scalar is one output. None: 61 times on
         [0, 3].
     scheme
-        ``"godunov"`` (first order), ``"muscl"`` (MC-limited, SSP-RK2) or ``"weno5"``
-        (WENO-Z, SSP-RK3). All are bound-preserving and conservative to round-off. None:
+        ``"godunov"`` (first order), ``"muscl"`` (MUSCL–Hancock, MC limiter: second order
+        in one stage per step) or ``"weno5"`` (WENO-Z, SSP-RK3). All are bound-preserving and conservative to round-off. None:
         ``"weno5"``, or for a mixture the core's choice (``"weno5"`` for two species,
         ``"muscl"`` for more, ``"godunov"`` with a sieve other than all ones).
     closure
@@ -118,7 +118,7 @@ def solve(
         ``"uniform"``, ``"layered"`` (pure small above ζ = 1 - phi0) or an array of ``cells``
         initial cell averages in [0, 1].
     cfl
-        CFL number in (0, 1]; None takes the scheme's default (0.9, 0.45, 0.5).
+        CFL number in (0, 1]; None takes the scheme's default (0.9, 0.9, 0.5).
     height
         None: the N → ∞ limit. An integer N ≥ 2 (``closure="automaton"``, no velocity): the
         ensemble mean of an automaton with N rows, with the finite-depth corrections of

@@ -57,12 +57,13 @@ fn late_output_times_return_the_settled_state_exactly() {
 
 #[test]
 fn slowly_settling_columns_beyond_the_budget_are_refused() {
-    // The shear band's f vanishes at the walls, where MUSCL's last ulps keep moving: τ = 1e6
-    // is refused after the bounded search, naming what to change.
-    let n = 100;
+    // The shear band's f vanishes at the walls, where WENO5's last ulps keep moving on 400
+    // cells: τ = 1e9 is refused after the bounded search, naming what to change. (Godunov and
+    // MUSCL settle there within the search.)
+    let n = 400;
     let f = profile(n, 0.5, |z| z * (1.0 - z));
-    let cfg = config(Scheme::Muscl, Closure::MeanField, 0.5);
-    let mut solver = Solver::new(&f, &[0.3; 100], &cfg).unwrap();
+    let cfg = config(Scheme::Weno5, Closure::MeanField, 0.5);
+    let mut solver = Solver::new(&f, &[0.3; 400], &cfg).unwrap();
     let err = solver.advance_to(1e9).unwrap_err().to_string();
     assert!(
         err.starts_with("tau") && err.contains("earlier tau"),

@@ -93,6 +93,12 @@ pub fn tasep_current_curvature(rho: f64, p: f64) -> f64 {
     4.0 * p * p * p * slope * slope / (root * root * root) - 4.0 * p / root
 }
 
+/// `φ(1-φ)`: both closures depend on φ through it alone.
+#[inline]
+pub fn mobility(phi: f64) -> f64 {
+    phi * (1.0 - phi)
+}
+
 /// `√((2-p)² - 4p²s)` with `s = ρ(1-ρ)`, the root in the current and its derivatives.
 #[inline]
 fn tasep_root(s: f64, p: f64) -> f64 {
@@ -203,7 +209,16 @@ impl Flux {
     /// Downward flux across interface `i` at concentration `phi` (in [0, 1]).
     #[inline]
     pub fn eval(&self, i: usize, phi: f64) -> f64 {
-        let s = phi * (1.0 - phi);
+        self.eval_mobility(i, mobility(phi))
+    }
+
+    /// Downward flux across interface `i` where `φ(1-φ) = s` ([`mobility`]).
+    ///
+    /// It is non-decreasing in `s` in floating point too (every operation on `s` is a
+    /// correctly rounded monotone one), so `min(F(a), F(b)) = F(min(a, b))` bit for bit: the
+    /// Godunov flux needs one evaluation, not two.
+    #[inline]
+    pub fn eval_mobility(&self, i: usize, s: f64) -> f64 {
         let g = self.g[i];
         match self.closure {
             Closure::MeanField => g * s,

@@ -18,14 +18,18 @@
 //! when φ_j > ½ and `dem` only when φ_j < ½, so at most one of the two fluxes of a cell depends
 //! on it. With 0 and 1 both stationary this keeps 0 ≤ φ ≤ 1.
 
-use super::flux::Flux;
+use super::flux::{mobility, Flux};
 
 /// Godunov flux across interior interface `i` between the `lower` and `upper` values.
 #[inline]
+///
+/// F depends on φ only through `s = φ(1-φ)` and grows with it, so the smaller of demand and
+/// supply is the flux at the smaller of their `s`: one evaluation of F (bit for bit the same,
+/// see [`Flux::eval_mobility`]).
 pub fn interface_flux(flux: &Flux, i: usize, lower: f64, upper: f64) -> f64 {
-    let demand = flux.eval(i, upper.min(0.5));
-    let supply = flux.eval(i, lower.max(0.5));
-    demand.min(supply)
+    let demand = mobility(upper.min(0.5));
+    let supply = mobility(lower.max(0.5));
+    flux.eval_mobility(i, demand.min(supply))
 }
 
 /// First-order fluxes of every interface of the grid: `out[0]` and `out[cells]` are the walls

@@ -15,7 +15,8 @@
 //! The grid has `cells` equal cells; the profile enters only as the swap frequency `f` on each
 //! of the `cells - 1` interior interfaces (so named shapes, callables and arrays all reduce to
 //! the same input) together with the scale `k`. Schemes ([`Scheme`]): first-order Godunov,
-//! MUSCL with SSP-RK2, WENO5 with SSP-RK3, all with the demand–supply Godunov flux
+//! MUSCL–Hancock (one stage, second order), WENO5 with SSP-RK3, all with the demand–supply
+//! Godunov flux
 //! ([`godunov`]) at the interfaces and the bound-preserving flux limiter ([`bounds`]), so that
 //! 0 ≤ φ ≤ 1 always and mass is conserved to round-off. The time step is the largest the CFL
 //! number allows, shortened to land exactly on every requested output time.
@@ -59,7 +60,8 @@ use ndarray::Array2;
 pub enum Scheme {
     /// First-order Godunov, forward Euler.
     Godunov,
-    /// MUSCL (monotonised-central limiter), SSP-RK2.
+    /// MUSCL–Hancock (monotonised-central limiter, half-step predictor): second order in
+    /// one stage per step ([`muscl`]).
     Muscl,
     /// WENO5 (WENO-Z weights), SSP-RK3.
     #[default]
@@ -97,8 +99,7 @@ impl Scheme {
     /// Runge–Kutta stages per time step: the cell updates of one step are cells × stages.
     pub fn stages(self) -> u64 {
         match self {
-            Scheme::Godunov => 1,
-            Scheme::Muscl => 2,
+            Scheme::Godunov | Scheme::Muscl => 1,
             Scheme::Weno5 => 3,
         }
     }
@@ -107,7 +108,7 @@ impl Scheme {
     pub fn default_cfl(self) -> f64 {
         match self {
             Scheme::Godunov => 0.9,
-            Scheme::Muscl => 0.45,
+            Scheme::Muscl => 0.9,
             Scheme::Weno5 => 0.5,
         }
     }
@@ -150,6 +151,8 @@ struct Work {
     up: Vec<f64>,
     down: Vec<f64>,
     transfer: Vec<f64>,
+    /// MUSCL–Hancock's half-step increment of every cell.
+    half: Vec<f64>,
     stage1: Vec<f64>,
     stage2: Vec<f64>,
 }
@@ -164,6 +167,7 @@ impl Work {
             up: vec![0.0; n],
             down: vec![0.0; n],
             transfer: vec![0.0; n + 1],
+            half: vec![0.0; n],
             stage1: vec![0.0; n],
             stage2: vec![0.0; n],
         }
@@ -633,15 +637,10 @@ impl Solver {
         let mut s1 = std::mem::take(&mut w.stage1);
         let mut s2 = std::mem::take(&mut w.stage2);
         let changed = match scheme {
-            Scheme::Godunov => {
+            Scheme::Godunov | Scheme::Muscl => {
                 euler(&stage, &self.phi, &mut s1, w);
                 std::mem::swap(&mut self.phi, &mut s1);
                 differs(&self.phi, &s1)
-            }
-            Scheme::Muscl => {
-                euler(&stage, &self.phi, &mut s1, w);
-                euler(&stage, &s1, &mut s2, w);
-                blend(&mut self.phi, &s2, 0.5)
             }
             Scheme::Weno5 => {
                 euler(&stage, &self.phi, &mut s1, w);
@@ -694,12 +693,17 @@ fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) {
     add_diffusion(src, stage.diffusion_over_h, &mut w.low);
     let limited = match scheme {
         Scheme::Godunov => &w.low,
-        Scheme::Muscl | Scheme::Weno5 => {
-            if scheme == Scheme::Muscl {
-                muscl::reconstruct(src, &mut w.bottom, &mut w.top);
-            } else {
-                weno5::reconstruct(src, &mut w.bottom, &mut w.top);
-            }
+        Scheme::Muscl => {
+            muscl::reconstruct(src, &mut w.bottom, &mut w.top);
+            hancock_predictor(stage, src, w);
+            godunov::fluxes_from_faces(flux, &w.bottom, &w.top, &mut w.high);
+            // The diffusive flux of the predicted averages (midpoint in time).
+            add_diffusion_at_half_step(src, &w.half, stage.diffusion_over_h, &mut w.high);
+            bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
+            &w.high
+        }
+        Scheme::Weno5 => {
+            weno5::reconstruct(src, &mut w.bottom, &mut w.top);
             godunov::fluxes_from_faces(flux, &w.bottom, &w.top, &mut w.high);
             add_diffusion(src, stage.diffusion_over_h, &mut w.high);
             bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
@@ -715,6 +719,43 @@ fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) {
     }
     for (j, d) in dst.iter_mut().enumerate() {
         *d = settle(src[j] + (q[j + 1] - q[j]));
+    }
+}
+
+/// MUSCL–Hancock's half step: `w.half` gets every cell's increment over Δτ/2 (its own fluxes
+/// at its face values, and the diffusive fluxes of the averages), and both face values of
+/// the cell move by it.
+fn hancock_predictor(stage: &Stage<'_>, src: &[f64], w: &mut Work) {
+    let half_lambda = 0.5 * stage.lambda;
+    muscl::predict(stage.flux, half_lambda, &w.bottom, &w.top, &mut w.half);
+    let d = stage.diffusion_over_h;
+    if d > 0.0 {
+        let n = src.len();
+        for j in 0..n {
+            let above = if j + 1 < n { src[j + 1] - src[j] } else { 0.0 };
+            let below = if j > 0 { src[j] - src[j - 1] } else { 0.0 };
+            w.half[j] += half_lambda * d * (above - below);
+        }
+    }
+    for ((b, t), &dh) in w.bottom.iter_mut().zip(&mut w.top).zip(&w.half) {
+        *b += dh;
+        *t += dh;
+    }
+}
+
+/// [`add_diffusion`] for the averages half a step on, `src + half`.
+fn add_diffusion_at_half_step(
+    src: &[f64],
+    half: &[f64],
+    diffusion_over_h: f64,
+    fluxes: &mut [f64],
+) {
+    if diffusion_over_h == 0.0 {
+        return;
+    }
+    for i in 1..src.len() {
+        let (lower, upper) = (src[i - 1] + half[i - 1], src[i] + half[i]);
+        fluxes[i] += diffusion_over_h * (upper - lower);
     }
 }
 
@@ -763,7 +804,10 @@ fn representable(amount: f64, a: f64, b: f64) -> f64 {
         return amount;
     }
     let ulp = f64::from_bits((exponent - 52) << 52);
-    (amount / ulp).trunc() * ulp
+    // 1/ulp is a power of two with biased exponent 2098 - exponent, in [52, 2045]: normal,
+    // so the product is the quotient amount / ulp bit for bit, without a division.
+    let inverse = f64::from_bits((2098 - exponent) << 52);
+    (amount * inverse).trunc() * ulp
 }
 
 /// Σ x with Neumaier's compensated summation.
