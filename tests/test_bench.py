@@ -168,3 +168,29 @@ def test_the_finite_depth_continuum_removes_most_of_what_the_exact_current_leave
         # the automaton reference has 200 rows: at that depth its mean is several times closer
         # to the finite-depth continuum than to the N → ∞ limit, at every resolution
         assert 3 * max(finite) < min(limit), (finite, limit)
+
+
+def test_the_report_sets_each_pyclaw_row_against_our_fastest_at_that_error():
+    def row(method: str, cells: int, seconds: float, error: float) -> bench.Measurement:
+        return bench.Measurement(
+            "constant", method, f"cells={cells}", cells, seconds, error, "closed form", 3
+        )
+
+    rows = [
+        row("godunov", 400, 0.002, 8e-4),
+        row("godunov", 800, 0.008, 4e-4),
+        row("muscl", 400, 0.004, 3e-4),
+        row("weno5", 800, 0.05, 3e-4),
+        row("pyclaw_classic2_mc", 400, 0.02, 5e-4),
+        row("pyclaw_classic1", 400, 0.01, 7e-4),
+        row("pyclaw_sharpclaw", 800, 0.5, 1e-4),
+    ]
+    report = bench.report_markdown(rows, quick=True, elapsed=1.0)
+    # the fastest of ours at an error at most the peer's: MUSCL, not the slower WENO5 or the
+    # faster but less accurate Godunov on 400 cells
+    assert (
+        "- pyclaw_classic2_mc cells=400: L1 0.0005 in 0.02 s; ours: muscl cells=400, "
+        "L1 0.0003 in 0.004 s (5.0× faster)." in report
+    )
+    assert "- pyclaw_classic1 cells=400: L1 0.0007 in 0.01 s; ours: muscl cells=400" in report
+    assert "- pyclaw_sharpclaw cells=800: L1 0.0001 in 0.5 s; none of ours reaches" in report

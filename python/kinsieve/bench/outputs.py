@@ -18,7 +18,7 @@ from .._io import save_figure, save_text
 from ..peers import pyclaw as pyclaw_peer
 from ..profiles import display_name
 from .measure import run_bench
-from .scene import METHODS, SCENES, Measurement
+from .scene import METHODS, SCENES, SCHEMES, Measurement
 
 
 def to_csv(rows: list[Measurement]) -> str:
@@ -141,7 +141,7 @@ def report_markdown(rows: list[Measurement], quick: bool, elapsed: float) -> str
                 f"| {r.method} | {r.setting} | {r.seconds:.4g} | {r.l1_error:.3g} | "
                 f"{r.reference} | {r.note} |"
             )
-        lines += ["", *_speedups(rows, scene), ""]
+        lines += ["", *_speedups(rows, scene), *_against_pyclaw(rows, scene), ""]
     return "\n".join([*lines, *_peer_note()]) + "\n"
 
 
@@ -163,6 +163,31 @@ def _speedups(rows: list[Measurement], scene: str) -> list[str]:
                 f"- {r.size} columns: the automaton is {r.seconds / ours[r.size]:.0f}× "
                 "faster than the numpy peer."
             )
+    return out
+
+
+def _against_pyclaw(rows: list[Measurement], scene: str) -> list[str]:
+    """For every PyClaw row, the fastest of our continuum solvers at an error as small or
+    smaller, and how many times faster it is (or that none reaches that error)."""
+    ours = [
+        r
+        for r in rows
+        if r.scene == scene and r.method in SCHEMES and not _diverged(r) and r.seconds > 0
+    ]
+    out = []
+    for peer in rows:
+        if peer.scene != scene or peer.method not in pyclaw_peer.METHODS or _diverged(peer):
+            continue
+        enough = [r for r in ours if r.l1_error <= peer.l1_error]
+        head = f"- {peer.method} {peer.setting}: L1 {peer.l1_error:.3g} in {peer.seconds:.3g} s"
+        if not enough:
+            out.append(f"{head}; none of ours reaches that error.")
+            continue
+        best = min(enough, key=lambda r: r.seconds)
+        out.append(
+            f"{head}; ours: {best.method} {best.setting}, L1 {best.l1_error:.3g} in "
+            f"{best.seconds:.3g} s ({peer.seconds / best.seconds:.1f}× faster)."
+        )
     return out
 
 

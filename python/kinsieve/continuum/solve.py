@@ -118,7 +118,7 @@ def solve(
         ``"uniform"``, ``"layered"`` (pure small above ζ = 1 - phi0) or an array of ``cells``
         initial cell averages in [0, 1].
     cfl
-        CFL number in (0, 1]; None takes the scheme's default (0.9, 0.9, 0.5).
+        CFL number in (0, 1]; None takes the scheme's default (0.9, 1, 0.5).
     height
         None: the N → ∞ limit. An integer N ≥ 2 (``closure="automaton"``, no velocity): the
         ensemble mean of an automaton with N rows, with the finite-depth corrections of

@@ -30,34 +30,25 @@ pub fn limit(
     }
     for j in 0..n {
         let phi_low = (phi[j] + lambda * (low[j + 1] - low[j])).clamp(0.0, 1.0);
-        let room_up = (1.0 - phi_low) / lambda;
-        let room_down = phi_low / lambda;
         // Cell j gains +ΔD at its top face (index j + 1) and -ΔD at its bottom face (index j).
         let d_top = high[j + 1] - low[j + 1];
         let d_bottom = high[j] - low[j];
-        let push_up = d_top.max(0.0) + (-d_bottom).max(0.0);
-        let push_down = (-d_top).max(0.0) + d_bottom.max(0.0);
-        up[j] = if push_up > room_up {
-            room_up / push_up
-        } else {
-            1.0
-        };
-        down[j] = if push_down > room_down {
-            room_down / push_down
-        } else {
-            1.0
-        };
+        // The changes of φ the corrections would make, against the room 1 - φ^L above and
+        // φ^L below. min(·, 1) takes 1 where nothing pushes (0/0 is NaN, x/0 is ∞).
+        let push_up = lambda * (d_top.max(0.0) + (-d_bottom).max(0.0));
+        let push_down = lambda * ((-d_top).max(0.0) + d_bottom.max(0.0));
+        up[j] = ((1.0 - phi_low) / push_up).min(1.0);
+        down[j] = (phi_low / push_down).min(1.0);
     }
-    for i in 1..n {
-        // Interface between cell i-1 (below) and cell i (above).
-        let d = high[i] - low[i];
-        let theta = if d >= 0.0 {
-            // More downward flux: the lower cell gains, the upper cell loses.
-            up[i - 1].min(down[i])
-        } else {
-            down[i - 1].min(up[i])
-        };
-        high[i] = low[i] + theta * d;
+    // Interface i lies between cell i-1 (below) and cell i (above). More downward flux
+    // (d ≥ 0) lets the lower cell gain and the upper one lose; less, the reverse.
+    let cells = up.windows(2).zip(down.windows(2));
+    for ((h, &l), (u, d)) in high[1..n].iter_mut().zip(&low[1..n]).zip(cells) {
+        let diff = *h - l;
+        let more = u[0].min(d[1]);
+        let less = d[0].min(u[1]);
+        let theta = if diff >= 0.0 { more } else { less };
+        *h = l + theta * diff;
     }
     high[0] = 0.0;
     high[n] = 0.0;

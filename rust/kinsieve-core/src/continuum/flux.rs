@@ -117,6 +117,8 @@ pub struct Flux {
     g: Vec<f64>,
     /// `p = f` per interface (used by the automaton closure).
     p: Vec<f64>,
+    /// The automaton closure's per-interface constants (empty for mean field).
+    automaton: AutomatonConstants,
     /// Largest `|∂F/∂φ|` over all interfaces and all φ in [0, 1].
     max_speed: f64,
 }
@@ -172,10 +174,15 @@ impl Flux {
                 Closure::Automaton => 2.0 * g / (2.0 - p),
             })
             .fold(0.0, f64::max);
+        let automaton = match closure {
+            Closure::MeanField => AutomatonConstants::default(),
+            Closure::Automaton => AutomatonConstants::new(&g, f),
+        };
         Ok(Flux {
             closure,
             g,
             p: f.to_vec(),
+            automaton,
             max_speed,
         })
     }
@@ -219,15 +226,96 @@ impl Flux {
     /// Godunov flux needs one evaluation, not two.
     #[inline]
     pub fn eval_mobility(&self, i: usize, s: f64) -> f64 {
-        let g = self.g[i];
-        match self.closure {
-            Closure::MeanField => g * s,
-            Closure::Automaton => {
-                // J/k = 4 g s / (2 - p + r): the current of `tasep_current`, over k.
-                let p = self.p[i];
-                4.0 * g * s / (2.0 - p + tasep_root(s, p))
-            }
+        match self.law() {
+            FluxLaw::MeanField(law) => law.at(i, s),
+            FluxLaw::Automaton(law) => law.at(i, s),
         }
+    }
+
+    /// The flux law of the closure as its own type, for loops over the interfaces that are
+    /// compiled once per closure (no branch on the closure inside them).
+    #[inline]
+    pub fn law(&self) -> FluxLaw<'_> {
+        match self.closure {
+            Closure::MeanField => FluxLaw::MeanField(MeanFieldLaw { g: &self.g }),
+            Closure::Automaton => FluxLaw::Automaton(AutomatonLaw { c: &self.automaton }),
+        }
+    }
+}
+
+/// A flux law: the downward flux across interior interface `i` where `φ(1-φ) = s`.
+pub trait Law: Copy {
+    /// The flux across interface `i` at mobility `s` ([`mobility`]).
+    fn at(self, i: usize, s: f64) -> f64;
+}
+
+/// The flux law of a [`Flux`], one variant per closure.
+#[derive(Debug, Clone, Copy)]
+pub enum FluxLaw<'a> {
+    /// `g s`.
+    MeanField(MeanFieldLaw<'a>),
+    /// `J/k = 4 g s / (2 - p + r)`.
+    Automaton(AutomatonLaw<'a>),
+}
+
+/// The mean-field flux `g s` of every interface.
+#[derive(Debug, Clone, Copy)]
+pub struct MeanFieldLaw<'a> {
+    g: &'a [f64],
+}
+
+impl Law for MeanFieldLaw<'_> {
+    #[inline]
+    fn at(self, i: usize, s: f64) -> f64 {
+        self.g[i] * s
+    }
+}
+
+/// The automaton's current over k, `J/k = 4 g s / (2 - p + r)` with the root r of
+/// [`tasep_current`], of every interface.
+#[derive(Debug, Clone, Copy)]
+pub struct AutomatonLaw<'a> {
+    c: &'a AutomatonConstants,
+}
+
+impl Law for AutomatonLaw<'_> {
+    #[inline]
+    fn at(self, i: usize, s: f64) -> f64 {
+        let c = self.c;
+        // The operations of `tasep_current` and `tasep_root`, in the same order, with the
+        // factors that do not depend on s computed once.
+        let root = (c.a_sq[i] - c.four_p_sq[i] * s).max(0.0).sqrt();
+        c.four_g[i] * s / (c.a[i] + root)
+    }
+}
+
+/// What the automaton's flux law needs per interface, computed once: with `a = 2 - p`,
+/// `4g`, `a`, `a²` and `4p²` (as `(4p)p`), so that `J/k = 4g s / (a + √(a² - 4p² s))` is
+/// evaluated with the very roundings of [`tasep_current`].
+#[derive(Debug, Clone, Default)]
+struct AutomatonConstants {
+    four_g: Vec<f64>,
+    a: Vec<f64>,
+    a_sq: Vec<f64>,
+    four_p_sq: Vec<f64>,
+}
+
+impl AutomatonConstants {
+    fn new(g: &[f64], p: &[f64]) -> AutomatonConstants {
+        let a: Vec<f64> = p.iter().map(|&p| 2.0 - p).collect();
+        AutomatonConstants {
+            four_g: g.iter().map(|&g| 4.0 * g).collect(),
+            a_sq: a.iter().map(|&a| a * a).collect(),
+            four_p_sq: p.iter().map(|&p| 4.0 * p * p).collect(),
+            a,
+        }
+    }
+}
+
+impl Law for &Flux {
+    #[inline]
+    fn at(self, i: usize, s: f64) -> f64 {
+        self.eval_mobility(i, s)
     }
 }
 
@@ -286,6 +374,19 @@ mod tests {
             assert!((flux.eval(1, phi) - tasep_current(phi, 0.25) / k).abs() < 1e-15);
         }
         assert!((flux.max_speed() - 2.0 * 1.0 / 1.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn automaton_law_is_the_current_over_k_bit_for_bit() {
+        let (k, f) = (0.7, [0.05, 0.33, 0.5, 0.91, 1.0]);
+        let flux = Flux::new(&f, k, Closure::Automaton).unwrap();
+        for (i, &p) in f.iter().enumerate() {
+            for phi in [0.0, 1e-9, 0.1, 0.3, 0.5, 0.77, 1.0] {
+                let s = mobility(phi);
+                let direct = 4.0 * (p / k) * s / (2.0 - p + tasep_root(s, p));
+                assert_eq!(flux.eval(i, phi).to_bits(), direct.to_bits(), "{p} {phi}");
+            }
+        }
     }
 
     #[test]

@@ -18,50 +18,52 @@
 //! when φ_j > ½ and `dem` only when φ_j < ½, so at most one of the two fluxes of a cell depends
 //! on it. With 0 and 1 both stationary this keeps 0 ≤ φ ≤ 1.
 
-use super::flux::{mobility, Flux};
+#[cfg(doc)]
+use super::flux::Flux;
+use super::flux::{mobility, Law};
 
 /// Godunov flux across interior interface `i` between the `lower` and `upper` values.
-#[inline]
 ///
 /// F depends on φ only through `s = φ(1-φ)` and grows with it, so the smaller of demand and
 /// supply is the flux at the smaller of their `s`: one evaluation of F (bit for bit the same,
 /// see [`Flux::eval_mobility`]).
-pub fn interface_flux(flux: &Flux, i: usize, lower: f64, upper: f64) -> f64 {
+#[inline]
+pub fn interface_flux<L: Law>(law: L, i: usize, lower: f64, upper: f64) -> f64 {
     let demand = mobility(upper.min(0.5));
     let supply = mobility(lower.max(0.5));
-    flux.eval_mobility(i, demand.min(supply))
+    law.at(i, demand.min(supply))
 }
 
 /// First-order fluxes of every interface of the grid: `out[0]` and `out[cells]` are the walls
 /// (0), `out[i + 1]` is interior interface `i`. `out.len()` must be `phi.len() + 1`.
-pub fn fluxes(flux: &Flux, phi: &[f64], out: &mut [f64]) {
+pub fn fluxes<L: Law>(law: L, phi: &[f64], out: &mut [f64]) {
     debug_assert_eq!(out.len(), phi.len() + 1);
     let n = phi.len();
     out[0] = 0.0;
     out[n] = 0.0;
-    for i in 0..n.saturating_sub(1) {
-        out[i + 1] = interface_flux(flux, i, phi[i], phi[i + 1]);
+    for (i, (o, w)) in out[1..n].iter_mut().zip(phi.windows(2)).enumerate() {
+        *o = interface_flux(law, i, w[0], w[1]);
     }
 }
 
 /// High-order fluxes from reconstructed face values: `top[j]` is cell j's value at its upper
-/// face, `bottom[j]` at its lower face. Same layout as [`fluxes`].
-pub fn fluxes_from_faces(flux: &Flux, bottom: &[f64], top: &[f64], out: &mut [f64]) {
+/// face, `bottom[j]` at its lower face, each clamped to [0, 1] first. Same layout as
+/// [`fluxes`].
+pub fn fluxes_from_faces<L: Law>(law: L, bottom: &[f64], top: &[f64], out: &mut [f64]) {
     let n = top.len();
     debug_assert_eq!(bottom.len(), n);
     debug_assert_eq!(out.len(), n + 1);
     out[0] = 0.0;
     out[n] = 0.0;
-    for i in 0..n.saturating_sub(1) {
-        let lower = top[i].clamp(0.0, 1.0);
-        let upper = bottom[i + 1].clamp(0.0, 1.0);
-        out[i + 1] = interface_flux(flux, i, lower, upper);
+    let faces = top.iter().zip(&bottom[1.min(n)..]);
+    for (i, (o, (&t, &b))) in out[1..n].iter_mut().zip(faces).enumerate() {
+        *o = interface_flux(law, i, t.clamp(0.0, 1.0), b.clamp(0.0, 1.0));
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::super::flux::Closure;
+    use super::super::flux::{Closure, Flux};
     use super::*;
 
     #[test]

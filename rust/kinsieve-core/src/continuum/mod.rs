@@ -47,7 +47,9 @@ pub mod muscl;
 mod saved;
 pub mod weno5;
 
-pub use flux::{tasep_current, tasep_current_curvature, tasep_current_slope, Closure, Flux};
+pub use flux::{
+    tasep_current, tasep_current_curvature, tasep_current_slope, Closure, Flux, FluxLaw, Law,
+};
 pub use mixture::{mixture_flux, mixture_scheme, remix_diffusivity, solve_mixture, Sieve};
 pub use saved::KIND as CHECKPOINT_KIND;
 
@@ -108,7 +110,7 @@ impl Scheme {
     pub fn default_cfl(self) -> f64 {
         match self {
             Scheme::Godunov => 0.9,
-            Scheme::Muscl => 0.9,
+            Scheme::Muscl => 1.0,
             Scheme::Weno5 => 0.5,
         }
     }
@@ -621,8 +623,9 @@ impl Solver {
         )
     }
 
-    /// One time step of length `dt` with the scheme's SSP Runge–Kutta method; true when any
-    /// cell changed. The convex combinations are written as `a + w (b - a)`, which returns `a`
+    /// One time step of length `dt`: one forward-Euler-shaped stage for Godunov and
+    /// MUSCL–Hancock, the SSP Runge–Kutta method of order three for WENO5; true when any cell
+    /// changed. The convex combinations are written as `a + w (b - a)`, which returns `a`
     /// exactly where a stage changed nothing, so steady regions do not drift by an ulp per step.
     fn step(&mut self, dt: f64) -> bool {
         let lambda = dt / self.h;
@@ -638,9 +641,9 @@ impl Solver {
         let mut s2 = std::mem::take(&mut w.stage2);
         let changed = match scheme {
             Scheme::Godunov | Scheme::Muscl => {
-                euler(&stage, &self.phi, &mut s1, w);
+                let changed = euler(&stage, &self.phi, &mut s1, w);
                 std::mem::swap(&mut self.phi, &mut s1);
-                differs(&self.phi, &s1)
+                changed
             }
             Scheme::Weno5 => {
                 euler(&stage, &self.phi, &mut s1, w);
@@ -686,26 +689,50 @@ struct Stage<'a> {
     diffusion_over_h: f64,
 }
 
-/// One forward-Euler stage `dst = src + λ (D_{j+½} - D_{j-½})` with limited fluxes.
-fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) {
-    let (flux, scheme, lambda) = (stage.flux, stage.scheme, stage.lambda);
-    godunov::fluxes(flux, src, &mut w.low);
-    add_diffusion(src, stage.diffusion_over_h, &mut w.low);
+/// One forward-Euler stage `dst = src + λ (D_{j+½} - D_{j-½})` with limited fluxes (for
+/// MUSCL–Hancock, fluxes of the half-step predicted faces); true when any cell changed.
+fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) -> bool {
+    // Compiled once per closure: no branch on the closure in the loops over the cells.
+    match stage.flux.law() {
+        FluxLaw::MeanField(law) => euler_with(law, stage, src, dst, w),
+        FluxLaw::Automaton(law) => euler_with(law, stage, src, dst, w),
+    }
+}
+
+/// [`euler`] with the flux law `law` of `stage.flux`.
+fn euler_with<L: Law>(
+    law: L,
+    stage: &Stage<'_>,
+    src: &[f64],
+    dst: &mut [f64],
+    w: &mut Work,
+) -> bool {
+    let (scheme, lambda, d) = (stage.scheme, stage.lambda, stage.diffusion_over_h);
+    godunov::fluxes(law, src, &mut w.low);
+    add_diffusion(src, d, &mut w.low);
     let limited = match scheme {
         Scheme::Godunov => &w.low,
         Scheme::Muscl => {
             muscl::reconstruct(src, &mut w.bottom, &mut w.top);
-            hancock_predictor(stage, src, w);
-            godunov::fluxes_from_faces(flux, &w.bottom, &w.top, &mut w.high);
+            muscl::predict(
+                law,
+                0.5 * lambda,
+                d,
+                src,
+                &mut w.bottom,
+                &mut w.top,
+                &mut w.half,
+            );
+            godunov::fluxes_from_faces(law, &w.bottom, &w.top, &mut w.high);
             // The diffusive flux of the predicted averages (midpoint in time).
-            add_diffusion_at_half_step(src, &w.half, stage.diffusion_over_h, &mut w.high);
+            add_diffusion_at_half_step(src, &w.half, d, &mut w.high);
             bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
             &w.high
         }
         Scheme::Weno5 => {
             weno5::reconstruct(src, &mut w.bottom, &mut w.top);
-            godunov::fluxes_from_faces(flux, &w.bottom, &w.top, &mut w.high);
-            add_diffusion(src, stage.diffusion_over_h, &mut w.high);
+            godunov::fluxes_from_faces(law, &w.bottom, &w.top, &mut w.high);
+            add_diffusion(src, d, &mut w.high);
             bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
             &w.high
         }
@@ -714,33 +741,16 @@ fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) {
     let q = &mut w.transfer;
     q[0] = 0.0;
     q[n] = 0.0;
-    for i in 1..n {
-        q[i] = representable(lambda * limited[i], src[i - 1], src[i]);
+    let interior = q[1..n].iter_mut().zip(&limited[1..n]).zip(src.windows(2));
+    for ((t, &flux), pair) in interior {
+        *t = representable(lambda * flux, pair[0], pair[1]);
     }
-    for (j, d) in dst.iter_mut().enumerate() {
-        *d = settle(src[j] + (q[j + 1] - q[j]));
+    let mut changed = false;
+    for ((d, &s), pair) in dst.iter_mut().zip(src).zip(q.windows(2)) {
+        *d = settle(s + (pair[1] - pair[0]));
+        changed |= d.to_bits() != s.to_bits();
     }
-}
-
-/// MUSCL–Hancock's half step: `w.half` gets every cell's increment over Δτ/2 (its own fluxes
-/// at its face values, and the diffusive fluxes of the averages), and both face values of
-/// the cell move by it.
-fn hancock_predictor(stage: &Stage<'_>, src: &[f64], w: &mut Work) {
-    let half_lambda = 0.5 * stage.lambda;
-    muscl::predict(stage.flux, half_lambda, &w.bottom, &w.top, &mut w.half);
-    let d = stage.diffusion_over_h;
-    if d > 0.0 {
-        let n = src.len();
-        for j in 0..n {
-            let above = if j + 1 < n { src[j + 1] - src[j] } else { 0.0 };
-            let below = if j > 0 { src[j] - src[j - 1] } else { 0.0 };
-            w.half[j] += half_lambda * d * (above - below);
-        }
-    }
-    for ((b, t), &dh) in w.bottom.iter_mut().zip(&mut w.top).zip(&w.half) {
-        *b += dh;
-        *t += dh;
-    }
+    changed
 }
 
 /// [`add_diffusion`] for the averages half a step on, `src + half`.
@@ -798,16 +808,48 @@ fn settle(v: f64) -> f64 {
 /// ulp of φ, far below any truncation error.
 #[inline]
 fn representable(amount: f64, a: f64, b: f64) -> f64 {
-    let exponent = (a.max(b).to_bits() >> 52) & 0x7ff;
-    if exponent <= 52 {
-        // Cell values below 2^-970: nothing to protect.
-        return amount;
+    // Branch-free, so that the loop over the interfaces vectorises: the exponent field of
+    // max(a, b) (which is ≥ 0, so its bits are the field and the mantissa), as raw bits.
+    const FIELD: u64 = 0x7ff << 52;
+    let larger = a.max(b);
+    let field = larger.to_bits() & FIELD;
+    // ulp = 2^(e - 52) has field e - 52; 1/ulp has field 2098 - e, in [52, 2045] where it
+    // is used (normal), so the product is the quotient amount / ulp bit for bit.
+    let ulp = f64::from_bits(field.wrapping_sub(52 << 52));
+    let inverse = f64::from_bits((2098u64 << 52).wrapping_sub(field));
+    let truncated = truncate(amount * inverse) * ulp;
+    // Cell values below 2^-970 (field ≤ 52): nothing to protect.
+    if larger < TINY_CELL {
+        amount
+    } else {
+        truncated
     }
-    let ulp = f64::from_bits((exponent - 52) << 52);
-    // 1/ulp is a power of two with biased exponent 2098 - exponent, in [52, 2045]: normal,
-    // so the product is the quotient amount / ulp bit for bit, without a division.
-    let inverse = f64::from_bits((2098 - exponent) << 52);
-    (amount * inverse).trunc() * ulp
+}
+
+/// 2^-970, the smallest value with exponent field 53: [`representable`] leaves transfers
+/// between smaller cell values alone.
+const TINY_CELL: f64 = f64::from_bits(53 << 52);
+
+/// `x.trunc()` without the library call that the baseline x86-64 target makes of it (it has
+/// no rounding instruction): below 2^52, adding and subtracting 2^52 rounds |x| to the nearest
+/// integer, one less where that rounded up; above 2^52 every f64 is an integer. The sign is
+/// put back last (so -0.3 gives -0, as trunc does).
+#[inline]
+fn truncate(x: f64) -> f64 {
+    const INTEGERS_FROM: f64 = 4_503_599_627_370_496.0; // 2^52
+    let magnitude = x.abs();
+    let nearest = (magnitude + INTEGERS_FROM) - INTEGERS_FROM;
+    let down = if nearest > magnitude {
+        nearest - 1.0
+    } else {
+        nearest
+    };
+    let whole = if magnitude < INTEGERS_FROM {
+        down
+    } else {
+        magnitude
+    };
+    whole.copysign(x)
 }
 
 /// Σ x with Neumaier's compensated summation.
@@ -873,4 +915,82 @@ pub fn solve_with(
 ) -> Result<Array2<f64>> {
     validate_tau(tau)?;
     Solver::new(f, phi0, config)?.record_with(tau, progress)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn truncate_is_trunc() {
+        let values = [
+            0.0,
+            -0.0,
+            0.3,
+            -0.3,
+            0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.999_999_999_999_999_9,
+            1.0,
+            7.0,
+            123_456.789,
+            -98_765.4321,
+            4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            -4_503_599_627_370_497.0,
+            1e300,
+            -1e-300,
+            f64::MIN_POSITIVE,
+            5e-324,
+        ];
+        for x in values {
+            assert_eq!(truncate(x).to_bits(), x.trunc().to_bits(), "{x:e}");
+        }
+        let mut x = 1.0e-6f64;
+        while x < 1e17 {
+            for v in [x, -x, x * 1.37, -x * 2.91] {
+                assert_eq!(truncate(v).to_bits(), v.trunc().to_bits(), "{v:e}");
+            }
+            x *= 1.618;
+        }
+    }
+
+    #[test]
+    fn representable_is_a_whole_number_of_ulps() {
+        // The reference: the division by the ulp of the larger cell value.
+        let reference = |amount: f64, a: f64, b: f64| {
+            let exponent = (a.max(b).to_bits() >> 52) & 0x7ff;
+            if exponent <= 52 {
+                return amount;
+            }
+            let ulp = f64::from_bits((exponent - 52) << 52);
+            (amount / ulp).trunc() * ulp
+        };
+        let cells = [
+            0.0,
+            1e-300,
+            1e-200,
+            3e-17,
+            0.25,
+            0.3,
+            0.5,
+            0.999_999_999_999_999_9,
+            1.0,
+        ];
+        let amounts = [0.0, -0.0, 1e-310, 1e-20, -3.3e-17, 1e-3, -0.125, 0.7];
+        for &a in &cells {
+            for &b in &cells {
+                for &m in &amounts {
+                    let got = representable(m, a, b);
+                    assert_eq!(
+                        got.to_bits(),
+                        reference(m, a, b).to_bits(),
+                        "{m:e} {a:e} {b:e}"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -19,7 +19,7 @@
 //! flux (`λ max|F'| ≤ 1`), twice the SSP-RK2 one. The bound-preserving limiter
 //! ([`super::bounds`]) keeps the cell averages in [0, 1] whatever the predicted values.
 
-use super::flux::Flux;
+use super::flux::{mobility, Law};
 
 /// Face values of every cell: `bottom[j]` at the lower face, `top[j]` at the upper face.
 ///
@@ -57,27 +57,52 @@ pub fn reconstruct(phi: &[f64], bottom: &mut [f64], top: &mut [f64]) {
     }
 }
 
-/// The half-step increment of every cell from its face values, `half_lambda = Δτ / (2h)`:
-/// `delta[j] = half_lambda (F_{j+½}(top[j]) - F_{j-½}(bottom[j]))`, the wall faces carrying no
-/// flux. The face values must lie in [0, 1] (as [`reconstruct`] leaves them).
-pub fn predict(flux: &Flux, half_lambda: f64, bottom: &[f64], top: &[f64], delta: &mut [f64]) {
+/// The half step of every cell: `delta[j]` gets its increment over Δτ/2 and both of its face
+/// values move by it.
+///
+/// `half_lambda = Δτ / (2h)`. The increment is `half_lambda (F_{j+½}(top[j]) -
+/// F_{j-½}(bottom[j]))`, the wall faces carrying no flux, plus with `diffusion_over_h = D/h
+/// > 0` the diffusive fluxes `D/h (φ_{j+1} - φ_j)` of the averages `phi`. The face values must
+/// lie in [0, 1] (as [`reconstruct`] leaves them).
+pub fn predict<L: Law>(
+    law: L,
+    half_lambda: f64,
+    diffusion_over_h: f64,
+    phi: &[f64],
+    bottom: &mut [f64],
+    top: &mut [f64],
+    delta: &mut [f64],
+) {
     let n = top.len();
-    debug_assert!(bottom.len() == n && delta.len() == n && flux.len() + 1 == n);
+    debug_assert!(bottom.len() == n && delta.len() == n && phi.len() == n);
     if n == 1 {
         delta[0] = 0.0;
         return;
     }
     // Interface i is the top face of cell i and the bottom face of cell i + 1.
-    delta[0] = half_lambda * flux.eval(0, top[0]);
+    delta[0] = half_lambda * law.at(0, mobility(top[0]));
     for i in 1..n - 1 {
-        delta[i] = half_lambda * (flux.eval(i, top[i]) - flux.eval(i - 1, bottom[i]));
+        let (up, down) = (mobility(top[i]), mobility(bottom[i]));
+        delta[i] = half_lambda * (law.at(i, up) - law.at(i - 1, down));
     }
-    delta[n - 1] = -half_lambda * flux.eval(n - 2, bottom[n - 1]);
+    delta[n - 1] = -half_lambda * law.at(n - 2, mobility(bottom[n - 1]));
+    if diffusion_over_h > 0.0 {
+        let rate = half_lambda * diffusion_over_h;
+        for j in 0..n {
+            let above = if j + 1 < n { phi[j + 1] - phi[j] } else { 0.0 };
+            let below = if j > 0 { phi[j] - phi[j - 1] } else { 0.0 };
+            delta[j] += rate * (above - below);
+        }
+    }
+    for ((b, t), &d) in bottom.iter_mut().zip(top.iter_mut()).zip(delta.iter()) {
+        *b += d;
+        *t += d;
+    }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::super::flux::Closure;
+    use super::super::flux::{Closure, Flux};
     use super::*;
 
     #[test]
@@ -108,19 +133,34 @@ mod tests {
     }
 
     #[test]
-    fn predictor_is_half_the_cell_update_and_conserves_without_slopes() {
+    fn predictor_is_half_the_cell_update_and_moves_both_faces() {
         let flux = Flux::new(&[0.5, 0.25], 0.5, Closure::MeanField).unwrap();
         let phi = [0.2, 0.6, 0.3];
-        let mut delta = [0.0; 3];
-        predict(&flux, 0.25, &phi, &phi, &mut delta);
         let f = |i: usize, p: f64| flux.eval(i, p);
+        let (mut b, mut t, mut delta) = (phi, phi, [0.0; 3]);
+        predict(&flux, 0.25, 0.0, &phi, &mut b, &mut t, &mut delta);
         assert_eq!(delta[0], 0.25 * f(0, 0.2));
         assert_eq!(delta[1], 0.25 * (f(1, 0.6) - f(0, 0.6)));
         assert_eq!(delta[2], -0.25 * f(1, 0.3));
+        for j in 0..3 {
+            assert_eq!((b[j], t[j]), (phi[j] + delta[j], phi[j] + delta[j]));
+        }
+        // Diffusion adds half a step of D/h (φ_{j+1} - 2φ_j + φ_{j-1}), none through a wall.
+        let (mut b, mut t, mut with) = (phi, phi, [0.0; 3]);
+        predict(&flux, 0.25, 2.0, &phi, &mut b, &mut t, &mut with);
+        let expected = [0.4, -0.7, 0.3].map(|second| 0.25 * 2.0 * second);
+        for j in 0..3 {
+            assert!((with[j] - delta[j] - expected[j]).abs() < 1e-15, "{j}");
+        }
+    }
+
+    #[test]
+    fn predictor_conserves_with_one_flux_law() {
         // Flat profiles and one shared flux law: what one cell gains its neighbour loses.
         let flux = Flux::new(&[0.5; 2], 0.5, Closure::MeanField).unwrap();
         let phi = [0.4; 3];
-        predict(&flux, 0.25, &phi, &phi, &mut delta);
+        let (mut b, mut t, mut delta) = (phi, phi, [0.0; 3]);
+        predict(&flux, 0.25, 0.0, &phi, &mut b, &mut t, &mut delta);
         assert!(delta.iter().sum::<f64>().abs() < 1e-17);
     }
 }
