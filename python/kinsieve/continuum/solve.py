@@ -103,9 +103,10 @@ def solve(
         [0, 3].
     scheme
         ``"godunov"`` (first order), ``"muscl"`` (MUSCL–Hancock, MC limiter: second order
-        in one stage per step) or ``"weno5"`` (WENO-Z, SSP-RK3). All are bound-preserving and conservative to round-off. None:
-        ``"weno5"``, or for a mixture the core's choice (``"weno5"`` for two species,
-        ``"muscl"`` for more, ``"godunov"`` with a sieve other than all ones).
+        in one stage per step) or ``"weno5"`` (WENO-Z, SSP-RK3). All are bound-preserving
+        and conservative to round-off. None: ``"weno5"``, or for a mixture the core's
+        choice (``"weno5"`` for two species, ``"muscl"`` for more, ``"godunov"`` with a
+        sieve other than all ones).
     closure
         ``"mean_field"`` (g φ(1-φ)) or ``"automaton"`` (J(φ; f)/k, the automaton's own flux).
     velocity
