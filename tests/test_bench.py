@@ -194,3 +194,20 @@ def test_the_report_sets_each_pyclaw_row_against_our_fastest_at_that_error():
     )
     assert "- pyclaw_classic1 cells=400: L1 0.0007 in 0.01 s; ours: muscl cells=400" in report
     assert "- pyclaw_sharpclaw cells=800: L1 0.0001 in 0.5 s; none of ours reaches" in report
+
+
+def test_solvers_timed_in_turns_alternate_and_keep_their_last_results():
+    calls = []
+
+    def solve(name: str) -> str:
+        calls.append(name)
+        return f"{name}{calls.count(name)}"
+
+    timed = bench.timed_in_turns(3, {"ours": lambda: solve("ours"), "peer": lambda: solve("peer")})
+    # every repeat calls each once, so a slow spell of the machine is shared by both
+    assert calls == ["ours", "peer"] * 3
+    assert {name: result for name, (_, result) in timed.items()} == {
+        "ours": "ours3",
+        "peer": "peer3",
+    }
+    assert all(seconds >= 0 for seconds, _ in timed.values())

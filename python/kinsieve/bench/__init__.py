@@ -24,7 +24,9 @@ same process, so its seconds can be set against its error and against its peers'
   reference (:mod:`kinsieve.peers.pyclaw`); skipped, with a note in ``bench.md``, when
   clawpack is not installed.
 
-Each time is the median of several repeats. Figures are comparable only within one run.
+Each time is the median of several repeats; the continuum solvers and PyClaw take turns at
+each grid, so their ratios are measured under the same load. Figures are comparable only
+within one run.
 
 The package keeps the jobs apart: :mod:`~kinsieve.bench.scene` (the two scenes, the methods,
 how far each is pushed, the row type), :mod:`~kinsieve.bench.measure` (timing and errors of
@@ -34,7 +36,7 @@ importable from ``kinsieve.bench``.
 """
 
 from .cli import add_parser
-from .measure import SceneBench, l1, run_bench, timed
+from .measure import SceneBench, l1, run_bench, timed, timed_in_turns
 from .outputs import (
     COLOURS,
     DIVERGED_L1,
@@ -64,6 +66,7 @@ __all__ = [
     "report_markdown",
     "run_bench",
     "timed",
+    "timed_in_turns",
     "to_csv",
     "write_bench",
 ]

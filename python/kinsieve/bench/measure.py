@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from functools import partial
 from typing import Any
 
@@ -28,12 +28,23 @@ def l1(a: np.ndarray, b: np.ndarray) -> float:
 
 def timed(repeats: int, solve: Callable[[], Any]) -> tuple[float, Any]:
     """Median seconds of ``repeats`` calls of ``solve`` and the last result."""
-    times, result = [], None
+    return timed_in_turns(repeats, {"solve": solve})["solve"]
+
+
+def timed_in_turns(
+    repeats: int, solves: Mapping[str, Callable[[], Any]]
+) -> dict[str, tuple[float, Any]]:
+    """:func:`timed` for several calls at once, taking turns: each repeat calls every one of
+    ``solves`` once, so a slow spell of a shared machine falls on all of them alike and their
+    ratios hold. Median seconds and last result of each, by name."""
+    times: dict[str, list[float]] = {name: [] for name in solves}
+    results: dict[str, Any] = {}
     for _ in range(repeats):
-        began = time.perf_counter()
-        result = solve()
-        times.append(time.perf_counter() - began)
-    return statistics.median(times), result
+        for name, solve in solves.items():
+            began = time.perf_counter()
+            results[name] = solve()
+            times[name].append(time.perf_counter() - began)
+    return {name: (statistics.median(times[name]), results[name]) for name in solves}
 
 
 class SceneBench:
@@ -54,14 +65,16 @@ class SceneBench:
         )
 
     def measurements(self) -> Iterator[Measurement]:
-        """Every measurement of this scene, method by method."""
+        """Every measurement of this scene, method by method (PyClaw's last, when installed;
+        it takes turns with our continuum solvers, see :meth:`solver_rows`)."""
         yield from self._automaton_rows()
         yield from self._numpy_rows()
-        yield from self._continuum_rows()
+        peer = pyclaw_peer.METHODS if pyclaw_peer.missing() is None else ()
+        solvers = self.solver_rows((*SCHEMES, *peer))
+        yield from (r for r in solvers if r.method in SCHEMES)
         yield from self._finite_difference_rows()
         yield from self._closure_rows()
-        if pyclaw_peer.missing() is None:
-            yield from pyclaw_peer.rows(self)
+        yield from (r for r in solvers if r.method in peer)
 
     # -- the automaton and its peer ------------------------------------------------------
     def _start(self, columns: int, seed: int) -> np.ndarray:
@@ -170,14 +183,29 @@ class SceneBench:
             height=height,
         )
 
-    def _continuum_rows(self) -> Iterator[Measurement]:
-        for scheme in SCHEMES:
+    def final_profile(self, method: str, cells: int) -> np.ndarray:
+        """The mean-field φ at the scene's τ on ``cells`` cells by ``method``: one of our
+        schemes (:data:`SCHEMES`) or one of PyClaw's (:data:`kinsieve.peers.pyclaw.METHODS`)."""
+        if method in SCHEMES:
+            return self._solve(method, cells, "mean_field").phi[-1]
+        return pyclaw_peer.final_profile(method, cells, self.profile, self.phi0, self.tau)
+
+    def solver_rows(self, methods: tuple[str, ...]) -> list[Measurement]:
+        """The continuum solvers ``methods`` (ours and PyClaw's) at every cells of the sizes,
+        against :meth:`continuum_reference`, method by method. At each cells they are timed
+        in turns (:func:`timed_in_turns`): their ratios are measured under the same load."""
+        measured = {}
+        for cells in self.sizes.cells:
+            solves = {m: partial(self.final_profile, m, cells) for m in methods}
+            for method, result in timed_in_turns(self.sizes.repeats, solves).items():
+                measured[method, cells] = result
+        rows = []
+        for method in methods:
             for cells in self.sizes.cells:
-                seconds, sol = timed(
-                    self.sizes.repeats, partial(self._solve, scheme, cells, "mean_field")
-                )
+                seconds, phi = measured[method, cells]
                 target, reference = self.continuum_reference(cells)
-                yield self.row(scheme, "cells", cells, seconds, l1(sol.phi[-1], target), reference)
+                rows.append(self.row(method, "cells", cells, seconds, l1(phi, target), reference))
+        return rows
 
     def _finite_difference_rows(self) -> Iterator[Measurement]:
         for cells in self.sizes.fd_cells:

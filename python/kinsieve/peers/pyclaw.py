@@ -17,7 +17,6 @@ import sys
 import tempfile
 import warnings
 from collections.abc import Iterator
-from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -142,12 +141,6 @@ def _controller(solver: Any, cells: int, profile: str, phi0: float, tau: float) 
 
 
 def rows(bench: SceneBench) -> Iterator[Measurement]:
-    """PyClaw's rows for one scene, at the cells of our schemes, timed and measured like them."""
-    from ..bench import l1, timed
-
-    for method in METHODS:
-        for cells in bench.sizes.cells:
-            solve = partial(final_profile, method, cells, bench.profile, bench.phi0, bench.tau)
-            seconds, phi = timed(bench.sizes.repeats, solve)
-            target, reference = bench.continuum_reference(cells)
-            yield bench.row(method, "cells", cells, seconds, l1(phi, target), reference)
+    """PyClaw's rows for one scene, at the cells of our schemes, timed and measured like them
+    (:meth:`kinsieve.bench.SceneBench.solver_rows`)."""
+    yield from bench.solver_rows(METHODS)

@@ -247,6 +247,11 @@ impl Flux {
 pub trait Law: Copy {
     /// The flux across interface `i` at mobility `s` ([`mobility`]).
     fn at(self, i: usize, s: f64) -> f64;
+
+    /// Replace every `s[i]` by the flux across interface `i` at that mobility, for the first
+    /// `s.len()` interfaces: [`Law::at`] over a whole array, in a loop without bounds checks
+    /// (which vectorises).
+    fn apply(self, s: &mut [f64]);
 }
 
 /// The flux law of a [`Flux`], one variant per closure.
@@ -269,6 +274,14 @@ impl Law for MeanFieldLaw<'_> {
     fn at(self, i: usize, s: f64) -> f64 {
         self.g[i] * s
     }
+
+    #[inline]
+    fn apply(self, s: &mut [f64]) {
+        assert!(s.len() <= self.g.len(), "one flux law per interface");
+        for (x, &g) in s.iter_mut().zip(self.g) {
+            *x *= g;
+        }
+    }
 }
 
 /// The automaton's current over k, `J/k = 4 g s / (2 - p + r)` with the root r of
@@ -282,11 +295,30 @@ impl Law for AutomatonLaw<'_> {
     #[inline]
     fn at(self, i: usize, s: f64) -> f64 {
         let c = self.c;
-        // The operations of `tasep_current` and `tasep_root`, in the same order, with the
-        // factors that do not depend on s computed once.
-        let root = (c.a_sq[i] - c.four_p_sq[i] * s).max(0.0).sqrt();
-        c.four_g[i] * s / (c.a[i] + root)
+        automaton_flux(c.four_g[i], c.a[i], c.a_sq[i], c.four_p_sq[i], s)
     }
+
+    #[inline]
+    fn apply(self, s: &mut [f64]) {
+        let c = self.c;
+        assert!(s.len() <= c.a.len(), "one flux law per interface");
+        let constants = c
+            .four_g
+            .iter()
+            .zip(&c.a)
+            .zip(c.a_sq.iter().zip(&c.four_p_sq));
+        for (x, ((&four_g, &a), (&a_sq, &four_p_sq))) in s.iter_mut().zip(constants) {
+            *x = automaton_flux(four_g, a, a_sq, four_p_sq, *x);
+        }
+    }
+}
+
+/// `4g s / (a + √(a² - 4p² s))`: the operations of [`tasep_current`] and `tasep_root`, in
+/// the same order, with the factors that do not depend on s computed once.
+#[inline]
+fn automaton_flux(four_g: f64, a: f64, a_sq: f64, four_p_sq: f64, s: f64) -> f64 {
+    let root = (a_sq - four_p_sq * s).max(0.0).sqrt();
+    four_g * s / (a + root)
 }
 
 /// What the automaton's flux law needs per interface, computed once: with `a = 2 - p`,
@@ -316,6 +348,13 @@ impl Law for &Flux {
     #[inline]
     fn at(self, i: usize, s: f64) -> f64 {
         self.eval_mobility(i, s)
+    }
+
+    fn apply(self, s: &mut [f64]) {
+        match self.law() {
+            FluxLaw::MeanField(law) => law.apply(s),
+            FluxLaw::Automaton(law) => law.apply(s),
+        }
     }
 }
 

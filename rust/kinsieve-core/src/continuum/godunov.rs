@@ -29,9 +29,7 @@ use super::flux::{mobility, Law};
 /// see [`Flux::eval_mobility`]).
 #[inline]
 pub fn interface_flux<L: Law>(law: L, i: usize, lower: f64, upper: f64) -> f64 {
-    let demand = mobility(upper.min(0.5));
-    let supply = mobility(lower.max(0.5));
-    law.at(i, demand.min(supply))
+    law.at(i, godunov_mobility(lower, upper))
 }
 
 /// First-order fluxes of every interface of the grid: `out[0]` and `out[cells]` are the walls
@@ -41,9 +39,12 @@ pub fn fluxes<L: Law>(law: L, phi: &[f64], out: &mut [f64]) {
     let n = phi.len();
     out[0] = 0.0;
     out[n] = 0.0;
-    for (i, (o, w)) in out[1..n].iter_mut().zip(phi.windows(2)).enumerate() {
-        *o = interface_flux(law, i, w[0], w[1]);
+    // The mobility of every interface's Godunov state first, then the law on all of them:
+    // two loops that vectorise, the same values as `interface_flux`.
+    for (o, w) in out[1..n].iter_mut().zip(phi.windows(2)) {
+        *o = godunov_mobility(w[0], w[1]);
     }
+    law.apply(&mut out[1..n]);
 }
 
 /// High-order fluxes from reconstructed face values: `top[j]` is cell j's value at its upper
@@ -56,9 +57,17 @@ pub fn fluxes_from_faces<L: Law>(law: L, bottom: &[f64], top: &[f64], out: &mut 
     out[0] = 0.0;
     out[n] = 0.0;
     let faces = top.iter().zip(&bottom[1.min(n)..]);
-    for (i, (o, (&t, &b))) in out[1..n].iter_mut().zip(faces).enumerate() {
-        *o = interface_flux(law, i, t.clamp(0.0, 1.0), b.clamp(0.0, 1.0));
+    for (o, (&t, &b)) in out[1..n].iter_mut().zip(faces) {
+        *o = godunov_mobility(t.clamp(0.0, 1.0), b.clamp(0.0, 1.0));
     }
+    law.apply(&mut out[1..n]);
+}
+
+/// The mobility at which [`interface_flux`] evaluates the law: the smaller of demand's and
+/// supply's.
+#[inline]
+fn godunov_mobility(lower: f64, upper: f64) -> f64 {
+    mobility(upper.min(0.5)).min(mobility(lower.max(0.5)))
 }
 
 #[cfg(test)]

@@ -722,6 +722,7 @@ fn euler_with<L: Law>(
                 &mut w.bottom,
                 &mut w.top,
                 &mut w.half,
+                &mut w.up,
             );
             godunov::fluxes_from_faces(law, &w.bottom, &w.top, &mut w.high);
             // The diffusive flux of the predicted averages (midpoint in time).

@@ -63,7 +63,9 @@ pub fn reconstruct(phi: &[f64], bottom: &mut [f64], top: &mut [f64]) {
 /// `half_lambda = Δτ / (2h)`. The increment is `half_lambda (F_{j+½}(top[j]) -
 /// F_{j-½}(bottom[j]))`, the wall faces carrying no flux, plus with `diffusion_over_h = D/h
 /// > 0` the diffusive fluxes `D/h (φ_{j+1} - φ_j)` of the averages `phi`. The face values must
-/// lie in [0, 1] (as [`reconstruct`] leaves them).
+/// lie in [0, 1] (as [`reconstruct`] leaves them). `scratch` is space for `phi.len() - 1`
+/// values.
+#[allow(clippy::too_many_arguments)]
 pub fn predict<L: Law>(
     law: L,
     half_lambda: f64,
@@ -72,6 +74,7 @@ pub fn predict<L: Law>(
     bottom: &mut [f64],
     top: &mut [f64],
     delta: &mut [f64],
+    scratch: &mut [f64],
 ) {
     let n = top.len();
     debug_assert!(bottom.len() == n && delta.len() == n && phi.len() == n);
@@ -79,13 +82,23 @@ pub fn predict<L: Law>(
         delta[0] = 0.0;
         return;
     }
-    // Interface i is the top face of cell i and the bottom face of cell i + 1.
-    delta[0] = half_lambda * law.at(0, mobility(top[0]));
-    for i in 1..n - 1 {
-        let (up, down) = (mobility(top[i]), mobility(bottom[i]));
-        delta[i] = half_lambda * (law.at(i, up) - law.at(i - 1, down));
+    // Interface i is the top face of cell i and the bottom face of cell i + 1: its law at
+    // top[i] goes to `upper[i]`, at bottom[i + 1] to `delta[i + 1]` (arrays, so that the law
+    // is applied in loops that vectorise).
+    let upper = &mut scratch[..n - 1];
+    for (u, &t) in upper.iter_mut().zip(top.iter()) {
+        *u = mobility(t);
     }
-    delta[n - 1] = -half_lambda * law.at(n - 2, mobility(bottom[n - 1]));
+    law.apply(upper);
+    for (d, &b) in delta[1..].iter_mut().zip(&bottom[1..]) {
+        *d = mobility(b);
+    }
+    law.apply(&mut delta[1..]);
+    delta[0] = half_lambda * upper[0];
+    for (d, &u) in delta[1..n - 1].iter_mut().zip(&upper[1..]) {
+        *d = half_lambda * (u - *d);
+    }
+    delta[n - 1] *= -half_lambda;
     if diffusion_over_h > 0.0 {
         let rate = half_lambda * diffusion_over_h;
         for j in 0..n {
@@ -138,7 +151,16 @@ mod tests {
         let phi = [0.2, 0.6, 0.3];
         let f = |i: usize, p: f64| flux.eval(i, p);
         let (mut b, mut t, mut delta) = (phi, phi, [0.0; 3]);
-        predict(&flux, 0.25, 0.0, &phi, &mut b, &mut t, &mut delta);
+        predict(
+            &flux,
+            0.25,
+            0.0,
+            &phi,
+            &mut b,
+            &mut t,
+            &mut delta,
+            &mut [0.0; 2],
+        );
         assert_eq!(delta[0], 0.25 * f(0, 0.2));
         assert_eq!(delta[1], 0.25 * (f(1, 0.6) - f(0, 0.6)));
         assert_eq!(delta[2], -0.25 * f(1, 0.3));
@@ -147,7 +169,16 @@ mod tests {
         }
         // Diffusion adds half a step of D/h (φ_{j+1} - 2φ_j + φ_{j-1}), none through a wall.
         let (mut b, mut t, mut with) = (phi, phi, [0.0; 3]);
-        predict(&flux, 0.25, 2.0, &phi, &mut b, &mut t, &mut with);
+        predict(
+            &flux,
+            0.25,
+            2.0,
+            &phi,
+            &mut b,
+            &mut t,
+            &mut with,
+            &mut [0.0; 2],
+        );
         let expected = [0.4, -0.7, 0.3].map(|second| 0.25 * 2.0 * second);
         for j in 0..3 {
             assert!((with[j] - delta[j] - expected[j]).abs() < 1e-15, "{j}");
@@ -160,7 +191,16 @@ mod tests {
         let flux = Flux::new(&[0.5; 2], 0.5, Closure::MeanField).unwrap();
         let phi = [0.4; 3];
         let (mut b, mut t, mut delta) = (phi, phi, [0.0; 3]);
-        predict(&flux, 0.25, 0.0, &phi, &mut b, &mut t, &mut delta);
+        predict(
+            &flux,
+            0.25,
+            0.0,
+            &phi,
+            &mut b,
+            &mut t,
+            &mut delta,
+            &mut [0.0; 2],
+        );
         assert!(delta.iter().sum::<f64>().abs() < 1e-17);
     }
 }
