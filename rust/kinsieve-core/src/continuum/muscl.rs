@@ -61,10 +61,10 @@ pub fn reconstruct(phi: &[f64], bottom: &mut [f64], top: &mut [f64]) {
 /// values move by it.
 ///
 /// `half_lambda = Δτ / (2h)`. The increment is `half_lambda (F_{j+½}(top[j]) -
-/// F_{j-½}(bottom[j]))`, the wall faces carrying no flux, plus with `diffusion_over_h = D/h
-/// > 0` the diffusive fluxes `D/h (φ_{j+1} - φ_j)` of the averages `phi`. The face values must
-/// lie in [0, 1] (as [`reconstruct`] leaves them). `scratch` is space for `phi.len() - 1`
-/// values.
+/// F_{j-½}(bottom[j]))`, the wall faces carrying no flux, plus (where `diffusion_over_h`,
+/// D/h, is positive) the diffusive fluxes `D/h (φ_{j+1} - φ_j)` of the averages `phi`. The
+/// face values must lie in [0, 1] (as [`reconstruct`] leaves them). `scratch` is space for
+/// `phi.len() - 1` values.
 #[allow(clippy::too_many_arguments)]
 pub fn predict<L: Law>(
     law: L,
