@@ -55,8 +55,8 @@ def test_every_species_is_conserved_and_bounded(fractions, sieve, scheme, remix)
 @pytest.mark.parametrize(
     ("sieve", "scheme", "closure", "tau", "largest"),
     [
-        (None, "muscl", "mean_field", 0.4, 0.0015),
-        (None, "muscl", "mean_field", 1.0, 0.0007),
+        (None, "muscl", "mean_field", 0.4, 0.0006),
+        (None, "muscl", "mean_field", 1.0, 0.0001),
         (None, "godunov", "automaton", 0.4, 0.0022),
         (UNEVEN, "godunov", "mean_field", None, 0.014),
     ],
@@ -74,8 +74,8 @@ def test_ternary_shocks_converge_at_first_order(sieve, scheme, closure, tau, lar
         errors.append(_l1_per_cell(sol.fractions[0], closed))
     order = -np.polyfit(np.log(grids), np.log(errors), 1)[0]
     # Measured (L1 summed over species, mean over cells, at 100 … 800 cells): sieve ones
-    # MUSCL 0.0109, 0.0054, 0.0027, 0.0014 (past the first interaction, at τ = 1: 0.0049,
-    # 0.0024, 0.0012, 0.0006; at τ = 1.5 the column is layered to 7e-16); automaton
+    # MUSCL 0.0038, 0.0019, 0.00095, 0.00048 (past the first interaction, at τ = 1: 5.3e-4,
+    # 2.6e-4, 1.3e-4, 6.6e-5; at τ = 1.5 the column is layered to 2e-16); automaton
     # closure (Godunov) 0.0163, 0.0076, 0.0043, 0.0020; uneven sieve (local Lax-Friedrichs)
     # 0.098, 0.051, 0.0255, 0.0128.
     assert 0.9 < order < 1.15, errors
