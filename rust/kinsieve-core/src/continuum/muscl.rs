@@ -86,30 +86,42 @@ pub fn predict<L: Law>(
     // top[i] goes to `upper[i]`, at bottom[i + 1] to `delta[i + 1]` (arrays, so that the law
     // is applied in loops that vectorise).
     let upper = &mut scratch[..n - 1];
-    for (u, &t) in upper.iter_mut().zip(top.iter()) {
+    let faces = top.iter().zip(&bottom[1..]);
+    for ((u, d), (&t, &b)) in upper.iter_mut().zip(&mut delta[1..]).zip(faces) {
         *u = mobility(t);
-    }
-    law.apply(upper);
-    for (d, &b) in delta[1..].iter_mut().zip(&bottom[1..]) {
         *d = mobility(b);
     }
+    law.apply(upper);
     law.apply(&mut delta[1..]);
     delta[0] = half_lambda * upper[0];
-    for (d, &u) in delta[1..n - 1].iter_mut().zip(&upper[1..]) {
-        *d = half_lambda * (u - *d);
-    }
     delta[n - 1] *= -half_lambda;
+    let shift = |d: f64, b: &mut f64, t: &mut f64| {
+        *b += d;
+        *t += d;
+    };
     if diffusion_over_h > 0.0 {
+        for (d, &u) in delta[1..n - 1].iter_mut().zip(&upper[1..]) {
+            *d = half_lambda * (u - *d);
+        }
         let rate = half_lambda * diffusion_over_h;
         for j in 0..n {
             let above = if j + 1 < n { phi[j + 1] - phi[j] } else { 0.0 };
             let below = if j > 0 { phi[j] - phi[j - 1] } else { 0.0 };
             delta[j] += rate * (above - below);
         }
-    }
-    for ((b, t), &d) in bottom.iter_mut().zip(top.iter_mut()).zip(delta.iter()) {
-        *b += d;
-        *t += d;
+        for ((b, t), &d) in bottom.iter_mut().zip(top.iter_mut()).zip(delta.iter()) {
+            shift(d, b, t);
+        }
+    } else {
+        // The increments and the shift of the faces in one pass.
+        let inner = bottom[1..n - 1].iter_mut().zip(&mut top[1..n - 1]);
+        for ((d, &u), (b, t)) in delta[1..n - 1].iter_mut().zip(&upper[1..]).zip(inner) {
+            *d = half_lambda * (u - *d);
+            shift(*d, b, t);
+        }
+        for j in [0, n - 1] {
+            shift(delta[j], &mut bottom[j], &mut top[j]);
+        }
     }
 }
 
