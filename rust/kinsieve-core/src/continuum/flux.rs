@@ -93,6 +93,12 @@ pub fn tasep_current_curvature(rho: f64, p: f64) -> f64 {
     4.0 * p * p * p * slope * slope / (root * root * root) - 4.0 * p / root
 }
 
+/// `φ(1-φ)`: both closures depend on φ through it alone.
+#[inline]
+pub fn mobility(phi: f64) -> f64 {
+    phi * (1.0 - phi)
+}
+
 /// `√((2-p)² - 4p²s)` with `s = ρ(1-ρ)`, the root in the current and its derivatives.
 #[inline]
 fn tasep_root(s: f64, p: f64) -> f64 {
@@ -111,6 +117,8 @@ pub struct Flux {
     g: Vec<f64>,
     /// `p = f` per interface (used by the automaton closure).
     p: Vec<f64>,
+    /// The automaton closure's per-interface constants (empty for mean field).
+    automaton: AutomatonConstants,
     /// Largest `|∂F/∂φ|` over all interfaces and all φ in [0, 1].
     max_speed: f64,
 }
@@ -166,10 +174,15 @@ impl Flux {
                 Closure::Automaton => 2.0 * g / (2.0 - p),
             })
             .fold(0.0, f64::max);
+        let automaton = match closure {
+            Closure::MeanField => AutomatonConstants::default(),
+            Closure::Automaton => AutomatonConstants::new(&g, f),
+        };
         Ok(Flux {
             closure,
             g,
             p: f.to_vec(),
+            automaton,
             max_speed,
         })
     }
@@ -203,15 +216,144 @@ impl Flux {
     /// Downward flux across interface `i` at concentration `phi` (in [0, 1]).
     #[inline]
     pub fn eval(&self, i: usize, phi: f64) -> f64 {
-        let s = phi * (1.0 - phi);
-        let g = self.g[i];
+        self.eval_mobility(i, mobility(phi))
+    }
+
+    /// Downward flux across interface `i` where `φ(1-φ) = s` ([`mobility`]).
+    ///
+    /// It is non-decreasing in `s` in floating point too (every operation on `s` is a
+    /// correctly rounded monotone one), so `min(F(a), F(b)) = F(min(a, b))` bit for bit: the
+    /// Godunov flux needs one evaluation, not two.
+    #[inline]
+    pub fn eval_mobility(&self, i: usize, s: f64) -> f64 {
+        match self.law() {
+            FluxLaw::MeanField(law) => law.at(i, s),
+            FluxLaw::Automaton(law) => law.at(i, s),
+        }
+    }
+
+    /// The flux law of the closure as its own type, for loops over the interfaces that are
+    /// compiled once per closure (no branch on the closure inside them).
+    #[inline]
+    pub fn law(&self) -> FluxLaw<'_> {
         match self.closure {
-            Closure::MeanField => g * s,
-            Closure::Automaton => {
-                // J/k = 4 g s / (2 - p + r): the current of `tasep_current`, over k.
-                let p = self.p[i];
-                4.0 * g * s / (2.0 - p + tasep_root(s, p))
-            }
+            Closure::MeanField => FluxLaw::MeanField(MeanFieldLaw { g: &self.g }),
+            Closure::Automaton => FluxLaw::Automaton(AutomatonLaw { c: &self.automaton }),
+        }
+    }
+}
+
+/// A flux law: the downward flux across interior interface `i` where `φ(1-φ) = s`.
+pub trait Law: Copy {
+    /// The flux across interface `i` at mobility `s` ([`mobility`]).
+    fn at(self, i: usize, s: f64) -> f64;
+
+    /// Replace every `s[i]` by the flux across interface `i` at that mobility, for the first
+    /// `s.len()` interfaces: [`Law::at`] over a whole array, in a loop without bounds checks
+    /// (which vectorises).
+    fn apply(self, s: &mut [f64]);
+}
+
+/// The flux law of a [`Flux`], one variant per closure.
+#[derive(Debug, Clone, Copy)]
+pub enum FluxLaw<'a> {
+    /// `g s`.
+    MeanField(MeanFieldLaw<'a>),
+    /// `J/k = 4 g s / (2 - p + r)`.
+    Automaton(AutomatonLaw<'a>),
+}
+
+/// The mean-field flux `g s` of every interface.
+#[derive(Debug, Clone, Copy)]
+pub struct MeanFieldLaw<'a> {
+    g: &'a [f64],
+}
+
+impl Law for MeanFieldLaw<'_> {
+    #[inline]
+    fn at(self, i: usize, s: f64) -> f64 {
+        self.g[i] * s
+    }
+
+    #[inline]
+    fn apply(self, s: &mut [f64]) {
+        assert!(s.len() <= self.g.len(), "one flux law per interface");
+        for (x, &g) in s.iter_mut().zip(self.g) {
+            *x *= g;
+        }
+    }
+}
+
+/// The automaton's current over k, `J/k = 4 g s / (2 - p + r)` with the root r of
+/// [`tasep_current`], of every interface.
+#[derive(Debug, Clone, Copy)]
+pub struct AutomatonLaw<'a> {
+    c: &'a AutomatonConstants,
+}
+
+impl Law for AutomatonLaw<'_> {
+    #[inline]
+    fn at(self, i: usize, s: f64) -> f64 {
+        let c = self.c;
+        automaton_flux(c.four_g[i], c.a[i], c.a_sq[i], c.four_p_sq[i], s)
+    }
+
+    #[inline]
+    fn apply(self, s: &mut [f64]) {
+        let c = self.c;
+        assert!(s.len() <= c.a.len(), "one flux law per interface");
+        let constants = c
+            .four_g
+            .iter()
+            .zip(&c.a)
+            .zip(c.a_sq.iter().zip(&c.four_p_sq));
+        for (x, ((&four_g, &a), (&a_sq, &four_p_sq))) in s.iter_mut().zip(constants) {
+            *x = automaton_flux(four_g, a, a_sq, four_p_sq, *x);
+        }
+    }
+}
+
+/// `4g s / (a + √(a² - 4p² s))`: the operations of [`tasep_current`] and `tasep_root`, in
+/// the same order, with the factors that do not depend on s computed once.
+#[inline]
+fn automaton_flux(four_g: f64, a: f64, a_sq: f64, four_p_sq: f64, s: f64) -> f64 {
+    let root = (a_sq - four_p_sq * s).max(0.0).sqrt();
+    four_g * s / (a + root)
+}
+
+/// What the automaton's flux law needs per interface, computed once: with `a = 2 - p`,
+/// `4g`, `a`, `a²` and `4p²` (as `(4p)p`), so that `J/k = 4g s / (a + √(a² - 4p² s))` is
+/// evaluated with the very roundings of [`tasep_current`].
+#[derive(Debug, Clone, Default)]
+struct AutomatonConstants {
+    four_g: Vec<f64>,
+    a: Vec<f64>,
+    a_sq: Vec<f64>,
+    four_p_sq: Vec<f64>,
+}
+
+impl AutomatonConstants {
+    fn new(g: &[f64], p: &[f64]) -> AutomatonConstants {
+        let a: Vec<f64> = p.iter().map(|&p| 2.0 - p).collect();
+        AutomatonConstants {
+            four_g: g.iter().map(|&g| 4.0 * g).collect(),
+            a_sq: a.iter().map(|&a| a * a).collect(),
+            four_p_sq: p.iter().map(|&p| 4.0 * p * p).collect(),
+            a,
+        }
+    }
+}
+
+impl Law for &Flux {
+    #[inline]
+    fn at(self, i: usize, s: f64) -> f64 {
+        self.eval_mobility(i, s)
+    }
+
+    fn apply(self, s: &mut [f64]) {
+        match self.law() {
+            FluxLaw::MeanField(law) => law.apply(s),
+            FluxLaw::Automaton(law) => law.apply(s),
         }
     }
 }
@@ -271,6 +413,19 @@ mod tests {
             assert!((flux.eval(1, phi) - tasep_current(phi, 0.25) / k).abs() < 1e-15);
         }
         assert!((flux.max_speed() - 2.0 * 1.0 / 1.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn automaton_law_is_the_current_over_k_bit_for_bit() {
+        let (k, f) = (0.7, [0.05, 0.33, 0.5, 0.91, 1.0]);
+        let flux = Flux::new(&f, k, Closure::Automaton).unwrap();
+        for (i, &p) in f.iter().enumerate() {
+            for phi in [0.0, 1e-9, 0.1, 0.3, 0.5, 0.77, 1.0] {
+                let s = mobility(phi);
+                let direct = 4.0 * (p / k) * s / (2.0 - p + tasep_root(s, p));
+                assert_eq!(flux.eval(i, phi).to_bits(), direct.to_bits(), "{p} {phi}");
+            }
+        }
     }
 
     #[test]

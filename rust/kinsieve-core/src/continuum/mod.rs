@@ -15,7 +15,8 @@
 //! The grid has `cells` equal cells; the profile enters only as the swap frequency `f` on each
 //! of the `cells - 1` interior interfaces (so named shapes, callables and arrays all reduce to
 //! the same input) together with the scale `k`. Schemes ([`Scheme`]): first-order Godunov,
-//! MUSCL with SSP-RK2, WENO5 with SSP-RK3, all with the demand–supply Godunov flux
+//! MUSCL–Hancock (one stage, second order), WENO5 with SSP-RK3, all with the demand–supply
+//! Godunov flux
 //! ([`godunov`]) at the interfaces and the bound-preserving flux limiter ([`bounds`]), so that
 //! 0 ≤ φ ≤ 1 always and mass is conserved to round-off. The time step is the largest the CFL
 //! number allows, shortened to land exactly on every requested output time.
@@ -46,7 +47,9 @@ pub mod muscl;
 mod saved;
 pub mod weno5;
 
-pub use flux::{tasep_current, tasep_current_curvature, tasep_current_slope, Closure, Flux};
+pub use flux::{
+    tasep_current, tasep_current_curvature, tasep_current_slope, Closure, Flux, FluxLaw, Law,
+};
 pub use mixture::{mixture_flux, mixture_scheme, remix_diffusivity, solve_mixture, Sieve};
 pub use saved::KIND as CHECKPOINT_KIND;
 
@@ -59,7 +62,8 @@ use ndarray::Array2;
 pub enum Scheme {
     /// First-order Godunov, forward Euler.
     Godunov,
-    /// MUSCL (monotonised-central limiter), SSP-RK2.
+    /// MUSCL–Hancock (monotonised-central limiter, half-step predictor): second order in
+    /// one stage per step ([`muscl`]).
     Muscl,
     /// WENO5 (WENO-Z weights), SSP-RK3.
     #[default]
@@ -97,8 +101,7 @@ impl Scheme {
     /// Runge–Kutta stages per time step: the cell updates of one step are cells × stages.
     pub fn stages(self) -> u64 {
         match self {
-            Scheme::Godunov => 1,
-            Scheme::Muscl => 2,
+            Scheme::Godunov | Scheme::Muscl => 1,
             Scheme::Weno5 => 3,
         }
     }
@@ -107,7 +110,7 @@ impl Scheme {
     pub fn default_cfl(self) -> f64 {
         match self {
             Scheme::Godunov => 0.9,
-            Scheme::Muscl => 0.45,
+            Scheme::Muscl => 1.0,
             Scheme::Weno5 => 0.5,
         }
     }
@@ -150,6 +153,8 @@ struct Work {
     up: Vec<f64>,
     down: Vec<f64>,
     transfer: Vec<f64>,
+    /// MUSCL–Hancock's half-step increment of every cell.
+    half: Vec<f64>,
     stage1: Vec<f64>,
     stage2: Vec<f64>,
 }
@@ -164,6 +169,7 @@ impl Work {
             up: vec![0.0; n],
             down: vec![0.0; n],
             transfer: vec![0.0; n + 1],
+            half: vec![0.0; n],
             stage1: vec![0.0; n],
             stage2: vec![0.0; n],
         }
@@ -617,8 +623,9 @@ impl Solver {
         )
     }
 
-    /// One time step of length `dt` with the scheme's SSP Runge–Kutta method; true when any
-    /// cell changed. The convex combinations are written as `a + w (b - a)`, which returns `a`
+    /// One time step of length `dt`: one forward-Euler-shaped stage for Godunov and
+    /// MUSCL–Hancock, the SSP Runge–Kutta method of order three for WENO5; true when any cell
+    /// changed. The convex combinations are written as `a + w (b - a)`, which returns `a`
     /// exactly where a stage changed nothing, so steady regions do not drift by an ulp per step.
     fn step(&mut self, dt: f64) -> bool {
         let lambda = dt / self.h;
@@ -633,15 +640,10 @@ impl Solver {
         let mut s1 = std::mem::take(&mut w.stage1);
         let mut s2 = std::mem::take(&mut w.stage2);
         let changed = match scheme {
-            Scheme::Godunov => {
-                euler(&stage, &self.phi, &mut s1, w);
+            Scheme::Godunov | Scheme::Muscl => {
+                let changed = euler(&stage, &self.phi, &mut s1, w);
                 std::mem::swap(&mut self.phi, &mut s1);
-                differs(&self.phi, &s1)
-            }
-            Scheme::Muscl => {
-                euler(&stage, &self.phi, &mut s1, w);
-                euler(&stage, &s1, &mut s2, w);
-                blend(&mut self.phi, &s2, 0.5)
+                changed
             }
             Scheme::Weno5 => {
                 euler(&stage, &self.phi, &mut s1, w);
@@ -687,21 +689,51 @@ struct Stage<'a> {
     diffusion_over_h: f64,
 }
 
-/// One forward-Euler stage `dst = src + λ (D_{j+½} - D_{j-½})` with limited fluxes.
-fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) {
-    let (flux, scheme, lambda) = (stage.flux, stage.scheme, stage.lambda);
-    godunov::fluxes(flux, src, &mut w.low);
-    add_diffusion(src, stage.diffusion_over_h, &mut w.low);
+/// One forward-Euler stage `dst = src + λ (D_{j+½} - D_{j-½})` with limited fluxes (for
+/// MUSCL–Hancock, fluxes of the half-step predicted faces); true when any cell changed.
+fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) -> bool {
+    // Compiled once per closure: no branch on the closure in the loops over the cells.
+    match stage.flux.law() {
+        FluxLaw::MeanField(law) => euler_with(law, stage, src, dst, w),
+        FluxLaw::Automaton(law) => euler_with(law, stage, src, dst, w),
+    }
+}
+
+/// [`euler`] with the flux law `law` of `stage.flux`.
+fn euler_with<L: Law>(
+    law: L,
+    stage: &Stage<'_>,
+    src: &[f64],
+    dst: &mut [f64],
+    w: &mut Work,
+) -> bool {
+    let (scheme, lambda, d) = (stage.scheme, stage.lambda, stage.diffusion_over_h);
+    godunov::fluxes(law, src, &mut w.low);
+    add_diffusion(src, d, &mut w.low);
     let limited = match scheme {
         Scheme::Godunov => &w.low,
-        Scheme::Muscl | Scheme::Weno5 => {
-            if scheme == Scheme::Muscl {
-                muscl::reconstruct(src, &mut w.bottom, &mut w.top);
-            } else {
-                weno5::reconstruct(src, &mut w.bottom, &mut w.top);
-            }
-            godunov::fluxes_from_faces(flux, &w.bottom, &w.top, &mut w.high);
-            add_diffusion(src, stage.diffusion_over_h, &mut w.high);
+        Scheme::Muscl => {
+            muscl::reconstruct(src, &mut w.bottom, &mut w.top);
+            muscl::predict(
+                law,
+                0.5 * lambda,
+                d,
+                src,
+                &mut w.bottom,
+                &mut w.top,
+                &mut w.half,
+                &mut w.up,
+            );
+            godunov::fluxes_from_faces(law, &w.bottom, &w.top, &mut w.high);
+            // The diffusive flux of the predicted averages (midpoint in time).
+            add_diffusion_at_half_step(src, &w.half, d, &mut w.high);
+            bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
+            &w.high
+        }
+        Scheme::Weno5 => {
+            weno5::reconstruct(src, &mut w.bottom, &mut w.top);
+            godunov::fluxes_from_faces(law, &w.bottom, &w.top, &mut w.high);
+            add_diffusion(src, d, &mut w.high);
             bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
             &w.high
         }
@@ -710,11 +742,31 @@ fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) {
     let q = &mut w.transfer;
     q[0] = 0.0;
     q[n] = 0.0;
-    for i in 1..n {
-        q[i] = representable(lambda * limited[i], src[i - 1], src[i]);
+    let interior = q[1..n].iter_mut().zip(&limited[1..n]).zip(src.windows(2));
+    for ((t, &flux), pair) in interior {
+        *t = representable(lambda * flux, pair[0], pair[1]);
     }
-    for (j, d) in dst.iter_mut().enumerate() {
-        *d = settle(src[j] + (q[j + 1] - q[j]));
+    let mut changed = false;
+    for ((d, &s), pair) in dst.iter_mut().zip(src).zip(q.windows(2)) {
+        *d = settle(s + (pair[1] - pair[0]));
+        changed |= d.to_bits() != s.to_bits();
+    }
+    changed
+}
+
+/// [`add_diffusion`] for the averages half a step on, `src + half`.
+fn add_diffusion_at_half_step(
+    src: &[f64],
+    half: &[f64],
+    diffusion_over_h: f64,
+    fluxes: &mut [f64],
+) {
+    if diffusion_over_h == 0.0 {
+        return;
+    }
+    for i in 1..src.len() {
+        let (lower, upper) = (src[i - 1] + half[i - 1], src[i] + half[i]);
+        fluxes[i] += diffusion_over_h * (upper - lower);
     }
 }
 
@@ -757,13 +809,48 @@ fn settle(v: f64) -> f64 {
 /// ulp of φ, far below any truncation error.
 #[inline]
 fn representable(amount: f64, a: f64, b: f64) -> f64 {
-    let exponent = (a.max(b).to_bits() >> 52) & 0x7ff;
-    if exponent <= 52 {
-        // Cell values below 2^-970: nothing to protect.
-        return amount;
+    // Branch-free, so that the loop over the interfaces vectorises: the exponent field of
+    // max(a, b) (which is ≥ 0, so its bits are the field and the mantissa), as raw bits.
+    const FIELD: u64 = 0x7ff << 52;
+    let larger = a.max(b);
+    let field = larger.to_bits() & FIELD;
+    // ulp = 2^(e - 52) has field e - 52; 1/ulp has field 2098 - e, in [52, 2045] where it
+    // is used (normal), so the product is the quotient amount / ulp bit for bit.
+    let ulp = f64::from_bits(field.wrapping_sub(52 << 52));
+    let inverse = f64::from_bits((2098u64 << 52).wrapping_sub(field));
+    let truncated = truncate(amount * inverse) * ulp;
+    // Cell values below 2^-970 (field ≤ 52): nothing to protect.
+    if larger < TINY_CELL {
+        amount
+    } else {
+        truncated
     }
-    let ulp = f64::from_bits((exponent - 52) << 52);
-    (amount / ulp).trunc() * ulp
+}
+
+/// 2^-970, the smallest value with exponent field 53: [`representable`] leaves transfers
+/// between smaller cell values alone.
+const TINY_CELL: f64 = f64::from_bits(53 << 52);
+
+/// `x.trunc()` without the library call that the baseline x86-64 target makes of it (it has
+/// no rounding instruction): below 2^52, adding and subtracting 2^52 rounds |x| to the nearest
+/// integer, one less where that rounded up; above 2^52 every f64 is an integer. The sign is
+/// put back last (so -0.3 gives -0, as trunc does).
+#[inline]
+fn truncate(x: f64) -> f64 {
+    const INTEGERS_FROM: f64 = 4_503_599_627_370_496.0; // 2^52
+    let magnitude = x.abs();
+    let nearest = (magnitude + INTEGERS_FROM) - INTEGERS_FROM;
+    let down = if nearest > magnitude {
+        nearest - 1.0
+    } else {
+        nearest
+    };
+    let whole = if magnitude < INTEGERS_FROM {
+        down
+    } else {
+        magnitude
+    };
+    whole.copysign(x)
 }
 
 /// Σ x with Neumaier's compensated summation.
@@ -829,4 +916,82 @@ pub fn solve_with(
 ) -> Result<Array2<f64>> {
     validate_tau(tau)?;
     Solver::new(f, phi0, config)?.record_with(tau, progress)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn truncate_is_trunc() {
+        let values = [
+            0.0,
+            -0.0,
+            0.3,
+            -0.3,
+            0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.999_999_999_999_999_9,
+            1.0,
+            7.0,
+            123_456.789,
+            -98_765.432_1,
+            4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            -4_503_599_627_370_497.0,
+            1e300,
+            -1e-300,
+            f64::MIN_POSITIVE,
+            5e-324,
+        ];
+        for x in values {
+            assert_eq!(truncate(x).to_bits(), x.trunc().to_bits(), "{x:e}");
+        }
+        let mut x = 1.0e-6f64;
+        while x < 1e17 {
+            for v in [x, -x, x * 1.37, -x * 2.91] {
+                assert_eq!(truncate(v).to_bits(), v.trunc().to_bits(), "{v:e}");
+            }
+            x *= 1.618;
+        }
+    }
+
+    #[test]
+    fn representable_is_a_whole_number_of_ulps() {
+        // The reference: the division by the ulp of the larger cell value.
+        let reference = |amount: f64, a: f64, b: f64| {
+            let exponent = (a.max(b).to_bits() >> 52) & 0x7ff;
+            if exponent <= 52 {
+                return amount;
+            }
+            let ulp = f64::from_bits((exponent - 52) << 52);
+            (amount / ulp).trunc() * ulp
+        };
+        let cells = [
+            0.0,
+            1e-300,
+            1e-200,
+            3e-17,
+            0.25,
+            0.3,
+            0.5,
+            0.999_999_999_999_999_9,
+            1.0,
+        ];
+        let amounts = [0.0, -0.0, 1e-310, 1e-20, -3.3e-17, 1e-3, -0.125, 0.7];
+        for &a in &cells {
+            for &b in &cells {
+                for &m in &amounts {
+                    let got = representable(m, a, b);
+                    assert_eq!(
+                        got.to_bits(),
+                        reference(m, a, b).to_bits(),
+                        "{m:e} {a:e} {b:e}"
+                    );
+                }
+            }
+        }
+    }
 }
