@@ -18,7 +18,11 @@ from kinsieve.profiles import bond_probabilities
 CASES = [("simple", 200, 8192, 600), ("bagnold", 200, 8192, 600)]
 
 
-def best_of(repeats: int, run) -> float:
+def best_of(repeats: int, run, *, warm_up: bool = True) -> float:
+    """Median wall time of ``repeats`` calls, after one untimed call when ``warm_up`` (it
+    builds the thread pool and warms the caches, as the kernel benchmark's warm-up does)."""
+    if warm_up:
+        run()
     times = []
     for _ in range(repeats):
         began = time.perf_counter()
@@ -60,7 +64,7 @@ def main() -> None:
 
         t_ours = best_of(args.repeats, ours)
         kernel = ours().kernel
-        t_numpy = best_of(1, numpy_peer)
+        t_numpy = best_of(1, numpy_peer, warm_up=False)
         updates = height * columns * steps
         print(
             f"| {profile} | {height} × {columns} × {steps} | {kernel} | {t_ours:.3f} | "

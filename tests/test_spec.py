@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import kinsieve as ks
+from kinsieve import _core
 from kinsieve.profiles import bond_probabilities
 
 
@@ -99,3 +100,25 @@ def test_the_keyword_form_makes_the_same_spec():
     assert ks.simulate(run.spec) == run
     with pytest.raises(TypeError, match=r"dataclasses\.replace"):
         ks.simulate(run.spec, phi0=0.4)
+
+
+@pytest.mark.parametrize("shape", [(3, 5), (7, 129), (203, 1301)])
+def test_a_given_start_reaches_the_core_packed_site_for_site(shape):
+    """The spec hands a binary start to the core packed (numpy's packbits layout), also for
+    ragged rows and above the size where the core converts in parallel."""
+    height, columns = shape
+    rng = np.random.default_rng(7)
+    sites = (rng.random(shape) < 0.4).astype(np.uint8)
+    spec = ks.RunSpec(height, columns, init=sites, seed=1, steps=0)
+    assert np.array_equal(ks.Automaton(spec).lattice, sites)
+    p = np.ascontiguousarray(spec.probabilities())
+    packed = spec.init.bits
+    start = {"start": "array", "fraction": 0.0, "seed": 1}
+    with pytest.raises(ValueError, match="packed bytes do not hold"):
+        _core.Automaton(height, columns, p, **start, packed=packed[:-1])
+    if (height * columns) % 8:
+        padded = packed[:-1] + bytes([packed[-1] | 1])  # bit 0 of the last byte is padding
+        with pytest.raises(ValueError, match="past the last site"):
+            _core.Automaton(height, columns, p, **start, packed=padded)
+    with pytest.raises(ValueError, match="binary array start"):
+        _core.Automaton(height, columns, p, **start, packed=packed, fractions=[0.5, 0.5])

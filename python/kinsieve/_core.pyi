@@ -97,11 +97,14 @@ class Automaton:
         fractions: list[float] | None = None,
         sieve: npt.NDArray[np.float64] | None = None,
         lattice: npt.NDArray[np.uint8] | None = None,
+        packed: bytes | None = None,
         progress: Callable[[int, int], Any] | None = None,
     ) -> Automaton:
         """The automaton at step 0. ``start`` is ``"balanced"``, ``"layered"``, ``"array"``
-        (with ``lattice``) or a contaminant layer, ``"large_bottom"`` or ``"small_top"`` (a
-        share ``fraction`` of the rows; the only starts gates accept). ``remix`` > 0 runs the
+        (with ``lattice``, or for small and large with ``packed``: the sites as
+        ``numpy.packbits(lattice, axis=None)`` packs them) or a contaminant layer,
+        ``"large_bottom"`` or ``"small_top"`` (a share ``fraction`` of the rows; the only
+        starts gates accept). ``remix`` > 0 runs the
         two-species mixture rule with remixing q (see :func:`check_remix`). ``fractions``
         (shares of S species, smallest first) makes it a mixture run under the rule of
         :func:`check_mixture` with ``sieve`` (``(S, S)``, None: all ones): ``"balanced"`` and

@@ -207,16 +207,21 @@ class RunSpec:
         return "array" if isinstance(self.init, InitLattice) else self.init
 
     def start_arguments(self) -> dict[str, Any]:
-        """The core's ``start``, ``fraction``, ``fractions`` and ``lattice`` arguments for
-        this start."""
-        lattice = self.init.array() if isinstance(self.init, InitLattice) else None
+        """The core's ``start``, ``fraction``, ``fractions`` and ``lattice`` (or, for a given
+        binary start, ``packed``) arguments for this start."""
         fractions = None if self.fractions is None else list(self.fractions)
-        return {
+        arguments: dict[str, Any] = {
             "start": self.start_name(),
             "fraction": self.phi0,
             "fractions": fractions,
-            "lattice": lattice,
         }
+        if isinstance(self.init, InitLattice):
+            # a binary start goes to the core packed, as it is stored
+            if self.init.species is None:
+                arguments["packed"] = self.init.bits
+            else:
+                arguments["lattice"] = self.init.array()
+        return arguments
 
     def run_steps(self) -> int:
         """Steps of the run: ``steps``, or the seed script's run length for the profile."""

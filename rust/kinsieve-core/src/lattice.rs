@@ -377,6 +377,46 @@ impl Lattice {
         Lattice::from_bitmatrix(&matrix)
     }
 
+    /// Build from `height × columns` sites packed eight to a byte, row-major and the first site
+    /// in the high bit of its byte (numpy's `packbits` of the byte lattice); bits past the last
+    /// site must be 0.
+    pub fn from_packed(height: usize, columns: usize, packed: &[u8]) -> Result<Lattice> {
+        Lattice::check_shape(height, columns)?;
+        let sites = height * columns;
+        if packed.len() != sites.div_ceil(8) {
+            return Err(Error::invalid(
+                "init",
+                format!(
+                    "{} packed bytes do not hold {height} × {columns} sites",
+                    packed.len()
+                ),
+            ));
+        }
+        if !sites.is_multiple_of(8) && packed[packed.len() - 1] << (sites % 8) != 0 {
+            return Err(Error::invalid("init", "bits past the last site are set"));
+        }
+        let mut matrix = BitMatrix::try_new(height, columns, "the starting lattice")?;
+        let width = matrix.words_per_row();
+        let unpack_rows = |(task, words): (usize, &mut [u64])| {
+            for (r, row_words) in words.chunks_mut(width).enumerate() {
+                let first = (task * ROWS_PER_TASK + r) * columns;
+                for (k, word) in row_words.iter_mut().enumerate() {
+                    let bits = (columns - 64 * k).min(64);
+                    *word = packed_bits(packed, first + 64 * k, bits);
+                }
+            }
+        };
+        let task_words = width * ROWS_PER_TASK;
+        if sites < PARALLEL_SITES {
+            let words = matrix.words_mut().chunks_mut(task_words);
+            words.enumerate().for_each(unpack_rows);
+        } else {
+            let words = matrix.words_mut().par_chunks_mut(task_words);
+            words.enumerate().for_each(unpack_rows);
+        }
+        Lattice::from_bitmatrix(&matrix)
+    }
+
     /// Build a lattice of `species` species from row-major `height × columns` species indices
     /// (0 = smallest); an index of `species` or more is an error.
     pub fn from_species(
@@ -452,6 +492,31 @@ pub fn check_sites(height: usize, columns: usize, species: usize, sites: &[u8]) 
             sites[i]
         ),
     ))
+}
+
+/// `count` ≤ 64 sites from site `first` of a packbits stream (site i in bit 7 − i mod 8 of
+/// byte i / 8) as the low bits of a word, site `first` in bit 0.
+fn packed_bits(packed: &[u8], first: usize, count: usize) -> u64 {
+    let (byte, shift) = (first / 8, first % 8);
+    // Read big-endian, the stream's first site is the top bit; reversed, it is bit 0. 64
+    // sites starting mid-byte span up to 9 bytes.
+    let bits = match packed.get(byte..byte + 16) {
+        Some(window) => {
+            let window: [u8; 16] = window.try_into().expect("16 bytes");
+            (u128::from_be_bytes(window).reverse_bits() >> shift) as u64
+        }
+        None => {
+            let mut window = [0u8; 16];
+            let tail = &packed[byte..];
+            window[..tail.len()].copy_from_slice(tail);
+            (u128::from_be_bytes(window).reverse_bits() >> shift) as u64
+        }
+    };
+    if count == 64 {
+        bits
+    } else {
+        bits & ((1u64 << count) - 1)
+    }
 }
 
 /// Up to 64 sites of 0 or 1 as the bits of a word (site j = bit j).
@@ -584,6 +649,30 @@ mod tests {
         bad[150 * columns + 1299] = 2;
         let err = Lattice::from_bytes(height, columns, &bad).unwrap_err();
         assert!(err.to_string().contains("row 150, column 1299"), "{err}");
+    }
+
+    #[test]
+    fn packed_sites_convert_as_numpy_packs_them() {
+        for (height, columns) in [(3, 5), (5, 64), (7, 129), (203, 1301)] {
+            let bytes: Vec<u8> = (0..height * columns)
+                .map(|i| ((i * 2_654_435_761usize) >> 9 & 1) as u8)
+                .collect();
+            // numpy.packbits(axis=None): site i in bit 7 - i % 8 of byte i / 8
+            let mut packed = vec![0u8; bytes.len().div_ceil(8)];
+            for (i, &b) in bytes.iter().enumerate() {
+                packed[i / 8] |= b << (7 - i % 8);
+            }
+            let lattice = Lattice::from_packed(height, columns, &packed).unwrap();
+            assert_eq!(
+                lattice,
+                Lattice::from_bytes(height, columns, &bytes).unwrap()
+            );
+        }
+        assert!(Lattice::from_packed(3, 5, &[0, 0]).is_ok());
+        let err = Lattice::from_packed(3, 5, &[0, 1]).unwrap_err();
+        assert!(err.to_string().contains("past the last site"), "{err}");
+        let err = Lattice::from_packed(3, 5, &[0]).unwrap_err();
+        assert!(err.to_string().contains("packed bytes"), "{err}");
     }
 
     #[test]

@@ -336,7 +336,7 @@ impl PyAutomaton {
     #[new]
     #[pyo3(signature = (
         height, columns, probabilities, *, start, fraction, seed, parity_offset=0,
-        remix=0.0, fractions=None, sieve=None, lattice=None, progress=None
+        remix=0.0, fractions=None, sieve=None, lattice=None, packed=None, progress=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -352,6 +352,7 @@ impl PyAutomaton {
         fractions: Option<Vec<f64>>,
         sieve: Option<PyReadonlyArray2<'_, f64>>,
         lattice: Option<PyReadonlyArray2<'_, u8>>,
+        packed: Option<&[u8]>,
         progress: Option<Py<PyAny>>,
     ) -> PyResult<PyAutomaton> {
         let probabilities = probabilities.as_array().to_vec();
@@ -374,7 +375,19 @@ impl PyAutomaton {
                 Some(rule)
             }
         };
-        let start = start_from(start, fraction, fractions, lattice)?;
+        let start = match packed {
+            // the given binary start, as a RunSpec stores it: no byte lattice in between
+            Some(bits) if start == "array" && fractions.is_none() && lattice.is_none() => {
+                Start::Given(Lattice::from_packed(height, columns, bits).map_err(CoreError)?)
+            }
+            Some(_) => {
+                return Err(pyo3::exceptions::PyValueError::new_err(
+                    "init: packed sites are a binary array start: start=\"array\", no \
+                     fractions, no lattice",
+                ))
+            }
+            None => start_from(start, fraction, fractions, lattice)?,
+        };
         let mut bridge = Bridge::new(progress);
         let built = py.detach(|| {
             let lattice = build_lattice(height, columns, start, seed, &mut bridge)?;
