@@ -24,7 +24,11 @@ columns = 64
 def test_builtin_scenes_cover_the_thesis_figures():
     names = set(scenes.BUILTIN)
     expected = {"fig4_05", "fig4_06", "fig4_07", "fig4_08", "fig4_09", "fig4_10", "fig4_11"}
-    assert expected | {"fig4_12", "fig4_14", "fig4_16"} == names
+    assert expected | {"fig4_12", "fig4_14", "fig4_16"} | set(scenes.BEYOND_THESIS) == names
+    assert scenes.BEYOND_THESIS == ("remixing", "mixture")
+    for name in scenes.BEYOND_THESIS:
+        assert scenes.builtin(name).title.startswith("Beyond the thesis: ")
+        assert not scenes.builtin(name).thesis
     assert [p for p, _ in scenes.builtin("fig4_10").panels] == ["simple", "bagnold"]
     assert scenes.builtin("fig4_14").k == 1.0
     with pytest.raises(ValueError, match="fig4_05"):

@@ -1,8 +1,9 @@
 """The ``kinsieve`` command.
 
 ``kinsieve figures --out DIR [--quick] [--seed N] [--format png,pdf,svg] [--dpi N]``
-    Regenerate every thesis figure of chapter 4: the figure, the numbers (``.npz``) and a JSON
-    sidecar per figure, and ``report.md``.
+    Regenerate every thesis figure of chapter 4, and the built-in scenes beyond the thesis
+    (remixing, mixtures of three sizes): the figure, the numbers (``.npz``) and a JSON sidecar
+    per figure, and ``report.md``.
 ``kinsieve run SCENE.toml [...] --out DIR``
     Run scene files.
 ``kinsieve scene template KIND`` / ``kinsieve scene reference``
@@ -176,7 +177,13 @@ def _figures(args: argparse.Namespace) -> int:
 
 def add_figures(subparsers: argparse._SubParsersAction) -> None:
     """Register ``kinsieve figures``."""
-    p = subparsers.add_parser("figures", help="regenerate every thesis figure of chapter 4")
+    from .scenes import BEYOND_THESIS
+
+    p = subparsers.add_parser(
+        "figures",
+        help="regenerate every thesis figure of chapter 4, and the built-in scenes beyond the "
+        f"thesis ({', '.join(BEYOND_THESIS)})",
+    )
     p.add_argument("--out", required=True, help="output folder (created if needed)")
     p.add_argument(
         "--quick",

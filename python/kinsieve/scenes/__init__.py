@@ -1,4 +1,5 @@
-"""Scenes: declared studies, their TOML files, and the thesis's figures as built-ins.
+"""Scenes: declared studies, their TOML files, and the thesis's figures (and the scenes beyond
+the thesis) as built-ins.
 
 >>> from kinsieve import scenes
 >>> scene = scenes.builtin("fig4_06")
@@ -6,13 +7,14 @@
 [0.3, 0.5, 0.8]
 """
 
-from .builtin import BUILTIN, builtin
+from .builtin import BEYOND_THESIS, BUILTIN, builtin
 from .loading import dumps, from_dict, load, loads, reference, template, to_dict
 from .model import KINDS, ContinuumSpec, GateSpec, QuickSpec, Scene, SceneError
 from .render import Rendered, render
 from .report import write_report
 
 __all__ = [
+    "BEYOND_THESIS",
     "BUILTIN",
     "KINDS",
     "ContinuumSpec",

@@ -66,3 +66,23 @@ class RunContext:
             record_every=max(1, steps // s.records),
             progress=self.progress,
         )
+
+    def simulate_mixture(self, label: str, profile: str, tau: float, columns: int) -> automaton.Run:
+        """A mixture run of the scene's fractions, sieve, remix and height on ``columns``
+        columns, from the balanced start."""
+        s = self.scene
+        steps = self.steps_for(tau)
+        return automaton.simulate(
+            s.height,
+            columns,
+            fractions=s.fractions,
+            sieve=None if s.sieve is None else np.array(s.sieve),
+            profile=profile,
+            k=s.k,
+            remix=s.remix,
+            steps=steps,
+            init="balanced",
+            seed=self.seed(label),
+            record_every=max(1, steps // s.records),
+            progress=self.progress,
+        )

@@ -1,7 +1,11 @@
-"""The thesis's figures (chapter 4) as built-in scenes.
+"""The thesis's figures (chapter 4) as built-in scenes, and the built-in scenes beyond it.
 
 Sizes follow the seed script (200 rows, k = 0.5) with larger ensembles; ``--quick`` runs use
 100 rows and fewer columns. Fig. 4.14 uses k = 1 as the thesis does.
+
+:data:`BEYOND_THESIS` names the built-in scenes the thesis has no figure for (remixing and
+mixtures of three sizes, from the work that followed it); their titles say so, they quote no
+thesis, and ``report.md`` marks their sections.
 """
 
 from __future__ import annotations
@@ -9,6 +13,8 @@ from __future__ import annotations
 from .model import ContinuumSpec, GateSpec, QuickSpec, Scene
 
 _THREE = (0.3, 0.5, 0.8)
+#: How the titles of the scenes beyond the thesis begin.
+BEYOND_PREFIX = "Beyond the thesis: "
 
 BUILTIN: dict[str, Scene] = {
     scene.name: scene
@@ -138,8 +144,39 @@ BUILTIN: dict[str, Scene] = {
                 "where the finite-difference solver failed."
             ),
         ),
+        Scene(
+            name="remixing",
+            title=BEYOND_PREFIX + "steady remixing profiles, simple shear, φ0 = 40%",
+            kind="remixing",
+            profiles=("simple",),
+            phi0=(0.4,),
+            remixes=(0.05, 0.15, 0.4, 0.9),
+            k=0.05,
+            height=100,
+            columns=4000,
+            tau_max=3.0,
+            quick=QuickSpec(height=20, columns=1024),
+        ),
+        Scene(
+            name="mixture",
+            title=BEYOND_PREFIX + "three sizes under simple shear, x = (30, 30, 40%)",
+            kind="mixture",
+            profiles=("simple",),
+            fractions=(0.3, 0.3, 0.4),
+            k=0.5,
+            height=400,
+            columns=16384,
+            tau_max=1.2,
+            continuum=ContinuumSpec(cells=400, closures=("automaton", "mean_field")),
+            quick=QuickSpec(height=100, columns=2048, cells=100),
+        ),
     )
 }
+
+#: The built-in scenes the thesis has no figure for, in :data:`BUILTIN`'s order.
+BEYOND_THESIS: tuple[str, ...] = tuple(
+    name for name, scene in BUILTIN.items() if scene.title.startswith(BEYOND_PREFIX)
+)
 
 
 def builtin(name: str) -> Scene:

@@ -17,15 +17,18 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from .. import automaton
+import numpy as np
+
+from .. import automaton, continuum, exact
 from ..spec import RunSpec
 from ._checks import fail
 from .comparison import render_comparison
 from .continuum_shocks import render_continuum
 from .evolution import render_evolution
 from .gate_race import render_gate_race
+from .mixture import REPLICAS, render_mixture
 from .remixing import render_remixing
-from .tables import comparison_table, gate_tables, panel_table, remixing_table
+from .tables import comparison_table, gate_tables, mixture_table, panel_table, remixing_table
 
 if TYPE_CHECKING:
     from ._context import RunContext
@@ -176,6 +179,72 @@ def _check_replicas(scene: Scene) -> None:
             )
 
 
+def _check_three_sizes(scene: Scene) -> None:
+    """The ternary closed form is that of three sizes."""
+    if len(scene.fractions) != 3:
+        raise fail(
+            "fractions",
+            f"kind {scene.kind!r} draws the ternary closed form and needs three fractions "
+            f"(smallest first), got {len(scene.fractions)}",
+        )
+
+
+def _check_closed_form(scene: Scene) -> None:
+    """Each closure's closed form exists for these fractions and this sieve (the checks of
+    :func:`kinsieve.exact.ternary_shocks`: the sieve all ones for the exact current, layers
+    that stay ordered, admissible shocks, a hyperbolic equation)."""
+    sieve = None if scene.sieve is None else np.array(scene.sieve)
+    for i, closure in enumerate(scene.continuum_spec.closures):
+        try:
+            exact.ternary_shocks(scene.fractions, sieve=sieve, closure=closure, k=scene.k)
+        except ValueError as err:
+            reason = str(err)
+            name = "sieve" if reason.startswith("sieve") else f"continuum.closures[{i}]"
+            raise fail(name, reason.removeprefix("sieve: ")) from None
+
+
+def _check_mixture_continuum(scene: Scene) -> None:
+    """The continuum takes the scene's mixture with each closure and scheme, at the full and
+    the quick height (:func:`kinsieve.continuum.solve`'s own checks, at τ = 0: remixing only
+    with the mean-field closure, a sieve other than all ones only with ``"godunov"``)."""
+    spec = scene.continuum_spec
+    sieve = None if scene.sieve is None else np.array(scene.sieve)
+    for height in sorted({scene.height, min(scene.height, scene.quick.height)}):
+        for i, closure in enumerate(spec.closures):
+            try:
+                continuum.solve(
+                    fractions=scene.fractions,
+                    sieve=sieve,
+                    remix=scene.remix,
+                    height=height if scene.remix > 0.0 else None,
+                    profile=scene.profiles[0],
+                    k=scene.k,
+                    cells=4,
+                    tau=0.0,
+                    scheme=spec.scheme,
+                    closure=closure,
+                )
+            except ValueError as err:
+                reason = str(err).removeprefix("closure: ")
+                raise fail(
+                    f"continuum.closures[{i}]",
+                    f"{reason} (scheme {spec.scheme!r}, height {height})",
+                ) from None
+
+
+def _check_mixture_replicas(scene: Scene) -> None:
+    """A mixture ensemble is split into replicas of columns // replicas columns, at full and
+    quick sizes."""
+    for name, columns in (("columns", scene.columns), ("quick.columns", scene.quick.columns)):
+        if min(columns, scene.columns) < REPLICAS:
+            raise fail(
+                name,
+                f"kind {scene.kind!r} splits the ensemble into {REPLICAS} replicas (their "
+                f"spread gives the standard errors) and needs at least {REPLICAS} columns, "
+                f"got {min(columns, scene.columns)}",
+            )
+
+
 #: Every scene kind, by name, in the order of the reference.
 REGISTRY: dict[str, SceneKind] = {
     kind.name: kind
@@ -234,6 +303,24 @@ REGISTRY: dict[str, SceneKind] = {
             checks=(_check_constant_f, _check_one_panel, _check_run_length, _check_remixes),
             render=render_remixing,
             report=remixing_table,
+        ),
+        SceneKind(
+            name="mixture",
+            shows="three sizes under constant f: each fraction over (τ, ζ) with the ternary "
+            "closed-form shocks, and the final layering against the continuum",
+            keys=(*_COMMON, "fractions", "sieve", "remix", *_AUTOMATON, "continuum", "quick"),
+            required=(*_REQUIRED, "fractions"),
+            checks=(
+                _check_constant_f,
+                _check_three_sizes,
+                _check_mixture_replicas,
+                _check_run_length,
+                _check_remix,
+                _check_closed_form,
+                _check_mixture_continuum,
+            ),
+            render=render_mixture,
+            report=mixture_table,
         ),
     )
 }

@@ -184,7 +184,8 @@ def to_dict(scene: Scene) -> dict[str, Any]:
 
 
 def _plain(value: Any) -> Any:
-    return list(value) if isinstance(value, tuple) else value
+    """Tuples (a sieve's rows too) as lists."""
+    return [_plain(v) for v in value] if isinstance(value, tuple) else value
 
 
 def dumps(scene: Scene) -> str:

@@ -18,7 +18,7 @@ import re
 from dataclasses import MISSING, Field, dataclass, field, fields
 from typing import Any
 
-from .. import _core
+from .. import _core, _validate
 from ..continuum import CLOSURES, SCHEMES
 from ..profiles import PROFILE_NAMES
 from . import _checks as check
@@ -281,6 +281,23 @@ class Scene:
         default=(),
         example=[0.1, 0.4],
     )
+    fractions: tuple[float, ...] = key(
+        "Fractions (x_0, …, x_{S-1}) of a mixture of S ≥ 2 sizes, smallest first, each in "
+        "[0, 1] and summing to 1 (to 1e-12) (kinsieve.simulate's fractions); they replace "
+        "phi0. A 'mixture' scene takes three.",
+        "list of float",
+        default=(),
+        example=[0.3, 0.3, 0.4],
+    )
+    sieve: tuple[tuple[float, ...], ...] | None = key(
+        "S × S sieve of the mixture (kinsieve.simulate's sieve): entry [u][l], u < l, in "
+        "[0, 1] scales the swap of the smaller u above the larger l; other entries are "
+        "ignored (finite). Needs fractions.",
+        "list of list of float",
+        default=None,
+        default_text="all ones",
+        example=[[1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]],
+    )
     height: int = key(
         f"Automaton rows (even; at least {MIN_COMPARISON_HEIGHT} for 'comparison', which "
         "averages row pairs).",
@@ -355,6 +372,7 @@ class Scene:
         kind = scene_kind_checked(self.kind)
         self._check_what()
         self._check_panels()
+        self._check_mixture()
         self._check_run()
         self._check_drawing()
         self._check_tables()
@@ -387,6 +405,22 @@ class Scene:
             "remixes",
             tuple(check.fraction(f"remixes[{i}]", q, open_low=True) for i, q in enumerate(remixes)),
         )
+
+    def _check_mixture(self) -> None:
+        """The mixture's fractions and sieve (:func:`kinsieve._validate.fractions` and
+        :func:`kinsieve._validate.sieve`, the checks of the API parameters)."""
+        given = self._list("fractions")
+        if not given:
+            self._set("fractions", ())
+            if self.sieve is not None:
+                raise fail("sieve", "needs fractions: give the mixture it acts on")
+            return
+        x = check.checked("fractions", lambda _, v: _validate.fractions(v), given)
+        self._set("fractions", tuple(float(v) for v in x))
+        if self.sieve is not None:
+            rows = check.listed("sieve", self.sieve)
+            s = check.checked("sieve", lambda _, v: _validate.sieve(v, x.size), rows)
+            self._set("sieve", tuple(tuple(float(v) for v in row) for row in s))
 
     def _check_run(self) -> None:
         """The sizes, length and seed of the runs."""

@@ -2,8 +2,9 @@
 
 Each scene kind formats its own numbers (its ``report`` in :mod:`kinsieve.scenes.kinds`, with
 the tables and column definitions of :mod:`kinsieve.scenes.tables`). A report of the built-in
-thesis scenes is titled as the thesis's figures and quotes the thesis; a report of other scenes
-is titled by their own titles and keeps only their numbers and notes.
+thesis scenes is titled as the thesis's figures and quotes the thesis; the built-in scenes
+beyond the thesis (:data:`kinsieve.scenes.builtin.BEYOND_THESIS`) are marked as such in it. A
+report of other scenes is titled by their own titles and keeps only their numbers and notes.
 """
 
 from __future__ import annotations
@@ -14,14 +15,19 @@ from typing import Any
 
 from .. import _core
 from .._io import save_text
-from .builtin import BUILTIN
+from .builtin import BEYOND_THESIS, BUILTIN
 from .kinds import scene_kind
 from .render import Rendered
 from .tables import COLUMNS
 
-__all__ = ["COLUMNS", "is_thesis_scene", "write_report"]
+__all__ = ["COLUMNS", "is_beyond_thesis_scene", "is_thesis_scene", "write_report"]
 
 _THESIS_TITLE = "kinsieve: the thesis figures of chapter 4, regenerated"
+_BEYOND_TITLE = ", and the built-in scenes beyond the thesis"
+_BEYOND_NOTE = (
+    "Beyond the thesis: the thesis has no such figure; this scene checks the model's "
+    "extension against its own closed forms and continuum."
+)
 
 
 def _sizes(scene: Any) -> str:
@@ -30,15 +36,25 @@ def _sizes(scene: Any) -> str:
     return f"lattice {scene.height} × {scene.columns}"
 
 
-def is_thesis_scene(scene: Any) -> bool:
-    """Whether ``scene`` is one of the built-in thesis scenes (at any size)."""
+def _is_builtin(scene: Any) -> bool:
     builtin = BUILTIN.get(scene.name)
     return builtin is not None and (builtin.title, builtin.thesis) == (scene.title, scene.thesis)
 
 
+def is_thesis_scene(scene: Any) -> bool:
+    """Whether ``scene`` is one of the built-in thesis scenes (at any size)."""
+    return _is_builtin(scene) and scene.name not in BEYOND_THESIS
+
+
+def is_beyond_thesis_scene(scene: Any) -> bool:
+    """Whether ``scene`` is one of the built-in scenes beyond the thesis (at any size)."""
+    return _is_builtin(scene) and scene.name in BEYOND_THESIS
+
+
 def _title(results: Sequence[Rendered], thesis: bool) -> str:
     if thesis:
-        return _THESIS_TITLE
+        beyond = any(is_beyond_thesis_scene(r.scene) for r in results)
+        return _THESIS_TITLE + (_BEYOND_TITLE if beyond else "")
     titles = [r.scene.title or r.scene.name for r in results]
     return titles[0] if len(titles) == 1 else "kinsieve: " + "; ".join(titles)
 
@@ -66,7 +82,10 @@ def write_report(
     -------
     Path
     """
-    thesis = bool(results) and all(is_thesis_scene(r.scene) for r in results)
+    # The built-in set: thesis scenes, with or without the built-in scenes beyond the thesis.
+    thesis = any(is_thesis_scene(r.scene) for r in results) and all(
+        _is_builtin(r.scene) for r in results
+    )
     lines = [
         f"# {_title(results, thesis)}",
         "",
@@ -88,11 +107,14 @@ def write_report(
             f"{_sizes(s).capitalize()}, k = {s.k:g}, {result.elapsed:.1f} s.",
             "",
         ]
-        if thesis and s.thesis:
+        beyond = is_beyond_thesis_scene(s)
+        if beyond:
+            lines += [_BEYOND_NOTE, ""]
+        elif thesis and s.thesis:
             lines += [f"Thesis: {s.thesis}", ""]
         lines += scene_kind(s.kind).report(result.numbers, defined)
         if result.differences:
-            heading = "Where this differs from the thesis:" if thesis else "Notes:"
+            heading = "Where this differs from the thesis:" if thesis and not beyond else "Notes:"
             lines += ["", heading, ""]
             lines += [f"- {d[:1].upper()}{d[1:]}" for d in result.differences]
         lines.append("")

@@ -88,6 +88,32 @@ COLUMNS: dict[str, tuple[str, str]] = {
         "L1 Gray–Chugunov",
         "∫ abs(φ Gray–Chugunov - φ exact) dζ, row averages of the closed form at the same Pe",
     ),
+    "shock": (
+        "shock",
+        "the two layers it separates, from the base up: 0 pure smallest, 0+1 the two smaller "
+        "sizes, mix the initial mixture, 1+2 the two larger sizes, 2 pure largest",
+    ),
+    "automaton_rows": (
+        "automaton",
+        "shock height in rows (ζ N) in the automaton's ensemble mean: where the partial sum "
+        "x0 or x0 + x1 that jumps there crosses the midpoint of its two closed-form states, "
+        "interpolated between rows (± standard error over the replicas' heights)",
+    ),
+    "closed_form_rows_automaton": (
+        "closed form, exact current",
+        "height in rows of the ternary closed form (kinsieve.exact.ternary_shocks) with the "
+        "automaton's exact current",
+    ),
+    "continuum_rows_automaton": (
+        "continuum, exact current",
+        "height in rows of the continuum (kinsieve.continuum.solve) with the exact current, "
+        "measured as the automaton's",
+    ),
+    "closed_form_rows_mean_field": (
+        "closed form, mean field",
+        "the same with the mean-field flux (Gray & Ancey's, the thesis's closure)",
+    ),
+    "continuum_rows_mean_field": ("continuum, mean field", "the same with the mean-field flux"),
     "distance": ("distance", "how far the contaminant has moved from its starting wall, d"),
     "large_tau": (
         "large rising τ",
@@ -201,4 +227,36 @@ def remixing_table(n: dict[str, Any], defined: set[str]) -> list[str]:
         f"τ end = {_fmt(n['tau_end'])}.",
         "",
         *_table(n["remixes"], defined),
+    ]
+
+
+def mixture_table(n: dict[str, Any], defined: set[str]) -> list[str]:
+    """The mixture, one row per shock, and the final layering (kind ``"mixture"``)."""
+    x = ", ".join(f"{v:.4g}" for v in n["fractions_realised"])
+    meetings = "; ".join(
+        f"{closure_name(c, short=True)} τ = {_fmt(t)}" for c, t in n["interaction_tau"].items()
+    )
+    shown = ("shock", "automaton_rows", "closed_form_rows_", "continuum_rows_")
+    rows = [{k: v for k, v in r.items() if k.startswith(shown)} for r in n["shocks"]]
+    cells = {
+        "automaton_rows": [
+            _with_se(r["automaton_rows"], r["automaton_se_rows"]) for r in n["shocks"]
+        ]
+    }
+    final = "; ".join(
+        f"{closure_name(c, short=True)}: {_fmt(v['l1_automaton_vs_continuum'])} from the "
+        f"continuum, {_fmt(v['l1_automaton_vs_closed_form'])} from the closed form"
+        for c, v in n["final"].items()
+    )
+    return [
+        f"{display_name(n['profile']).capitalize()}, fractions (x0, x1, x2) = ({x}) as placed, "
+        f"remix q = {_fmt(n['remix'])}, τ end = {_fmt(n['tau_end'])}, {n['replicas']} "
+        f"replicas. First shock interaction of the closed form: {meetings}. Shock heights "
+        f"in rows at τ = {_fmt(n['shocks'][0]['tau'])}, the record nearest half the earlier "
+        "of the two (every shock apart from the others and from the walls):",
+        "",
+        *_table(rows, defined, cells),
+        "",
+        "Final layering at τ end, the share of the column holding another species than "
+        f"predicted (∫ Σ_i abs(Δx_i) dζ / 2, the automaton's last record): {final}.",
     ]
