@@ -120,7 +120,7 @@ def test_bad_keys_name_the_key_and_the_allowed_values(edit, pattern):
             'kind = "evolution"',
             'kind = "movie"',
             r"kind: must be one of 'evolution', 'gates', 'continuum', 'comparison', "
-            r"'remixing'; got 'movie'",
+            r"'remixing', 'mixture'; got 'movie'",
         ),
         ("height = 20", "height = 21", r"height: must be even"),
         ("height = 20", 'height = "20"', r"height: must be an integer, got str '20'"),
