@@ -200,9 +200,10 @@ def test_a_scene_with_bad_remix_names_it(extra, words):
         scenes.loads(SCENE + extra)
 
 
-@pytest.mark.parametrize("kind", ["gates", "comparison"])
+@pytest.mark.parametrize("kind", ["gates"])
 def test_kinds_that_cannot_remix_refuse_it(kind):
-    """Gates count swaps as one-way crossings; the continuum has no remixing yet."""
+    """Gates count swaps as one-way crossings (a comparison remixes with the mean-field
+    continuum: tests/test_mixture_scene.py)."""
     scene = next(
         scenes.builtin(n) for n in sorted(scenes.BUILTIN) if scenes.builtin(n).kind == kind
     )

@@ -13,14 +13,19 @@ from ._context import RunContext
 from ._layout import FINITE_DEPTH, THEORY_STYLE, add_colorbar, closure_name, figure_grid
 
 
-def _continuum_entries(closures: tuple[str, ...], height: int) -> dict[str, dict[str, Any]]:
+def _continuum_entries(
+    closures: tuple[str, ...], height: int, remix: float = 0.0
+) -> dict[str, dict[str, Any]]:
     """The continua drawn against the automaton, by key: the N → ∞ limit of each closure and,
     after the exact current's, the same at the automaton's depth N (:mod:`kinsieve.finite_depth`:
-    the ensemble mean of an automaton with N rows). Values are ``continuum.solve`` arguments."""
+    the ensemble mean of an automaton with N rows). Values are ``continuum.solve`` arguments.
+    With remixing (q > 0, mean field only) the continuum diffuses with D = q/(kN)."""
     entries: dict[str, dict[str, Any]] = {}
     for closure in closures:
         entries[closure] = {"closure": closure}
-        if closure == "automaton":
+        if remix > 0.0:
+            entries[closure].update(remix=remix, height=height)
+        elif closure == "automaton":
             entries[FINITE_DEPTH] = {"closure": closure, "height": height}
     return entries
 
@@ -41,12 +46,13 @@ def render_comparison(context: RunContext):
     auto, zeta_pairs = observe.pair_average(run.phi)
     bins = auto.shape[1]
     factor = max(1, math.ceil(spec.map_cells / bins))
-    entries = _continuum_entries(spec.closures, s.height)
+    entries = _continuum_entries(spec.closures, s.height, s.remix)
     ncols = 1 + len(entries)
     figure = figure_grid(ncols, 2)
     grid = figure.add_gridspec(2, ncols)
     figure.suptitle(
-        f"{s.title}\nk = {s.k:g}; automaton {s.height} × {s.columns} (rows paired) and the "
+        f"{s.title}\nk = {s.k:g}{f', remix q = {s.remix:g}' if s.remix else ''}; automaton "
+        f"{s.height} × {s.columns} (rows paired) and the "
         f"continuum ({spec.scheme}) with each closure; bottom: their differences"
     )
     arrays: dict[str, np.ndarray] = {

@@ -203,18 +203,24 @@ def _check_closed_form(scene: Scene) -> None:
             raise fail(name, reason.removeprefix("sieve: ")) from None
 
 
-def _check_mixture_continuum(scene: Scene) -> None:
-    """The continuum takes the scene's mixture with each closure and scheme, at the full and
-    the quick height (:func:`kinsieve.continuum.solve`'s own checks, at τ = 0: remixing only
-    with the mean-field closure, a sieve other than all ones only with ``"godunov"``)."""
+def _check_continuum_takes(scene: Scene) -> None:
+    """The continuum takes the scene's mixture (or φ0) and remixing with each closure and
+    scheme, at the full and the quick height (:func:`kinsieve.continuum.solve`'s own checks,
+    at τ = 0: remixing only with the mean-field closure, a sieve other than all ones only with
+    ``"godunov"``)."""
     spec = scene.continuum_spec
-    sieve = None if scene.sieve is None else np.array(scene.sieve)
+    if scene.fractions:
+        sieve = None if scene.sieve is None else np.array(scene.sieve)
+        given: dict[str, Any] = {"fractions": scene.fractions, "sieve": sieve}
+    elif scene.remix > 0.0:
+        given = {"phi0": scene.phi0[0]}
+    else:
+        return  # a binary column without remixing: nothing the continuum could refuse here
     for height in sorted({scene.height, min(scene.height, scene.quick.height)}):
         for i, closure in enumerate(spec.closures):
             try:
                 continuum.solve(
-                    fractions=scene.fractions,
-                    sieve=sieve,
+                    **given,
                     remix=scene.remix,
                     height=height if scene.remix > 0.0 else None,
                     profile=scene.profiles[0],
@@ -289,9 +295,16 @@ REGISTRY: dict[str, SceneKind] = {
         SceneKind(
             name="comparison",
             shows="automaton against continuum, and their difference",
-            keys=(*_COMMON, *_PANELS, *_AUTOMATON, "continuum", "quick"),
+            keys=(*_COMMON, *_PANELS, "remix", *_AUTOMATON, "continuum", "quick"),
             required=(*_REQUIRED, "phi0", "continuum"),
-            checks=(_check_pairs, _check_one_panel, _check_row_pairs, _check_run_length),
+            checks=(
+                _check_pairs,
+                _check_one_panel,
+                _check_row_pairs,
+                _check_run_length,
+                _check_remix,
+                _check_continuum_takes,
+            ),
             render=render_comparison,
             report=comparison_table,
         ),
@@ -317,7 +330,7 @@ REGISTRY: dict[str, SceneKind] = {
                 _check_run_length,
                 _check_remix,
                 _check_closed_form,
-                _check_mixture_continuum,
+                _check_continuum_takes,
             ),
             render=render_mixture,
             report=mixture_table,

@@ -270,7 +270,8 @@ class Scene:
     remix: float = key(
         "Diffusive remixing q in [0, 1] (kinsieve.simulate's remix): a large particle above "
         "a small one swaps with probability q, a small one above a large one with f + q "
-        "(f + q ≤ 1 on every bond); 0 is the thesis's rule.",
+        "(f + q ≤ 1 on every bond); 0 is the thesis's rule. A 'comparison' or 'mixture' "
+        "solves its continuum with the remixing diffusion D = q/(kN), mean field only.",
         "float",
         default=0.0,
     )
