@@ -196,7 +196,7 @@ def _check_closed_form(scene: Scene) -> None:
     sieve = None if scene.sieve is None else np.array(scene.sieve)
     for i, closure in enumerate(scene.continuum_spec.closures):
         try:
-            exact.ternary_shocks(scene.fractions, sieve=sieve, closure=closure, k=scene.k)
+            exact.ternary_shocks(np.array(scene.fractions), sieve=sieve, closure=closure, k=scene.k)
         except ValueError as err:
             reason = str(err)
             name = "sieve" if reason.startswith("sieve") else f"continuum.closures[{i}]"

@@ -105,9 +105,9 @@ def render_mixture(context: RunContext):
     replicas = np.stack([np.asarray(run.fractions) for run in runs])  # (R, n, 3, N)
     mean = replicas.mean(axis=0)
     # The theory starts from the mixture the automaton holds (the balanced start's counts).
-    x = tuple(float(v) for v in mean[0].mean(axis=1))
+    x = mean[0].mean(axis=1)
     shocks = {c: exact.ternary_shocks(x, sieve=sieve, closure=c, k=s.k) for c in spec.closures}
-    solutions = {
+    solutions: dict[str, Any] = {
         c: continuum.solve(
             fractions=x,
             sieve=sieve,
@@ -129,7 +129,7 @@ def render_mixture(context: RunContext):
     numbers: dict[str, Any] = {
         "profile": profile,
         "fractions": list(s.fractions),
-        "fractions_realised": list(x),
+        "fractions_realised": x.tolist(),
         "remix": s.remix,
         "tau_end": float(tau[-1]),
         "replicas": REPLICAS,
@@ -187,7 +187,7 @@ def _shock_rows(
 def _closed_at(
     zeta: np.ndarray,
     tau_end: float,
-    fractions: tuple[float, ...],
+    fractions: np.ndarray,
     k: float,
     shocks: dict[str, exact.TernaryShocks],
 ) -> dict[str, np.ndarray | None]:
@@ -219,9 +219,10 @@ def _final_layering(
         factor = cells.shape[1] // final.shape[1]
         rows = compare.block_average(cells, factor) if factor > 1 else cells
         same_grid = rows.shape == final.shape
+        form = closed[c]
         out[c] = {
             "l1_automaton_vs_continuum": _l1(final, rows) if same_grid else None,
-            "l1_automaton_vs_closed_form": None if closed[c] is None else _l1(final, closed[c]),
+            "l1_automaton_vs_closed_form": None if form is None else _l1(final, form),
         }
     return out
 
@@ -239,7 +240,7 @@ def _draw(
     mean: np.ndarray,
     shocks: dict[str, exact.TernaryShocks],
     solutions: dict[str, Any],
-    x: tuple[float, ...],
+    x: np.ndarray,
     at: int,
 ) -> Any:
     """Three maps (one per species) with the closed-form shocks, the layers at the time of
@@ -304,15 +305,15 @@ def _layering_panel(
 ) -> None:
     """The fractions of one record: automaton (thick), each continuum (its closure's line
     style) and the first closure's closed form where it reaches that time (dotted)."""
-    shown = [c for c, v in closed.items() if v is not None][:1]
+    shown = [v for v in closed.values() if v is not None][:1]
     for i, colour in enumerate(SPECIES_COLOURS):
         ax.plot(fractions[i], zeta, color=colour, lw=2.4, alpha=0.55)
         for c, sol in solutions.items():
             ax.plot(
                 sol.fractions[record][i], sol.zeta, color=colour, ls=THEORY_STYLE[c]["ls"], lw=1
             )
-        for c in shown:
-            ax.plot(closed[c][i], zeta, color=colour, ls=_CLOSED_STYLE, lw=1.2)
+        for form in shown:
+            ax.plot(form[i], zeta, color=colour, ls=_CLOSED_STYLE, lw=1.2)
     ax.set(xlabel="fraction", ylabel=plotting.ZETA_LABEL, xlim=(-0.03, 1.03), ylim=(0, 1))
 
 
