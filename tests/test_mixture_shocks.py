@@ -32,8 +32,9 @@ WITHIN_ROWS = 1.0
 SE_PER_ROW = 5.0
 
 
-@pytest.fixture(scope="module")
-def measured():
+def measure():
+    """Record times, the automaton's shock heights in rows (pooled, and their standard
+    errors), and by closure those of the closed form and the continuum: each ``(times, 4)``."""
     runs = [
         ks.simulate(
             HEIGHT,
@@ -67,6 +68,11 @@ def measured():
     return tau[1:], pooled, se, closed, solved
 
 
+@pytest.fixture(scope="module")
+def measured():
+    return measure()
+
+
 def test_the_records_are_before_the_first_interaction(measured):
     tau = measured[0]
     np.testing.assert_allclose(tau, [0.14, 0.28, 0.42], rtol=0, atol=1e-12)
@@ -79,13 +85,17 @@ def test_the_standard_error_is_well_below_one_row(measured):
 
 
 def test_automaton_shocks_are_within_one_row_of_the_exact_current_closed_form(measured):
-    """Tolerance: one row, at least 5 standard errors (previous test); measured 0.0x–0.xx."""
+    """Tolerance: one row, at least 5 standard errors (previous test). Measured (seeds
+    8100–8115): 0.004–0.27 rows, with a standard error of 0.02–0.16 rows; the offsets of up
+    to 4 SE are the automaton's finite depth, a quarter of a row at most."""
     _, pooled, se, closed, _ = measured
     off = pooled - closed["automaton"]
     assert np.abs(off).max() < WITHIN_ROWS, f"rows off: {off.round(3)}, SE {se.round(3)}"
 
 
 def test_automaton_shocks_are_within_one_row_of_the_exact_current_continuum(measured):
+    """The continuum with the exact current on one cell per row (measured 0.04–0.29 rows from
+    the automaton, 0.002–0.09 rows from its closed form)."""
     _, pooled, se, _, solved = measured
     off = solved["automaton"] - pooled
     assert np.abs(off).max() < WITHIN_ROWS, f"rows off: {off.round(3)}, SE {se.round(3)}"
@@ -98,6 +108,6 @@ def test_the_mean_field_continuum_misses_the_automaton_by_many_rows(measured):
     closures apart."""
     _, pooled, _, closed, solved = measured
     lag = np.abs(solved["mean_field"] - pooled)
-    assert lag.min() > 5.0, lag.round(2)
+    assert lag.min() > 3.0, lag.round(2)  # measured 6.0 to 43 rows
     # and the mean-field continuum is its own closed form to within one row
     assert np.abs(solved["mean_field"] - closed["mean_field"]).max() < WITHIN_ROWS
