@@ -21,7 +21,7 @@ def _draw(name: str):
     return figure, arrays, numbers
 
 
-@pytest.fixture(scope="module", params=["fig4_10", "fig4_12", "fig4_16"])
+@pytest.fixture(scope="module", params=["fig4_10", "fig4_12", "fig4_16", "mixture"])
 def drawn(request):
     figure, arrays, numbers = _draw(request.param)
     yield request.param, figure, arrays, numbers
