@@ -24,7 +24,12 @@ class Run:
     Attributes
     ----------
     phi : (n_records, height) float64
-        Fraction of small particles in each row (row 0 = bottom) at each record.
+        Fraction of small particles (species 0, the smallest, in a mixture run) in each row
+        (row 0 = bottom) at each record; ``fractions[:, 0]``.
+    fractions : (n_records, S, height) float64
+        Fraction of each species in each row at each record, species 0 (the smallest) first:
+        S = 2 (small, large: ``phi`` and ``1 - phi``) for a binary run or a mixture of two,
+        ``len(spec.fractions)`` for a mixture run.
     steps : (n_records,) int64
         Step (half-step) of each record; 0 is the initial state.
     tau : (n_records,) float64
@@ -32,15 +37,17 @@ class Run:
     zeta : (height,) float64
         Row-centre heights ``(i + 0.5) / height``.
     lattice : (height, columns) uint8 or None
-        Final state (1 = small), only with ``keep_lattice=True``.
+        Final state, only with ``keep_lattice=True``: 1 = small, 0 = large for a binary run;
+        the species index (0 = smallest) for a mixture run (``spec.fractions`` given).
     probabilities : (height - 1,) float64
         Swap probability of each bond (bond i joins rows i and i + 1).
     height, columns : int
         Lattice size.
     phi0 : float
-        Requested fraction of small particles.
+        Requested fraction of small particles (``fractions[0]`` of a mixture run).
     phi0_realised : float
-        Fraction actually placed (the initialiser keeps margins exact, see the README).
+        Fraction of small particles (species 0) actually placed (the initialiser keeps
+        margins exact, see the README).
     profile : str
         Profile name, or the callable's name, or ``"array"``.
     k : float
@@ -111,6 +118,9 @@ class Run:
     gates: np.ndarray | None = None
     gate_steps: np.ndarray | None = None
     gate_tau: np.ndarray | None = None
+    #: The recorded fractions of a run of more than two species (read :attr:`fractions`);
+    #: None for two, whose fractions are ``phi`` and ``1 - phi``.
+    species_fractions: np.ndarray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Run):
@@ -119,7 +129,8 @@ class Run:
             self.spec == other.spec
             and np.array_equal(self.steps, other.steps)
             and np.array_equal(self.phi, other.phi)
-            and _same_lattice(self.lattice, other.lattice)
+            and _same_array(self.species_fractions, other.species_fractions)
+            and _same_array(self.lattice, other.lattice)
         )
 
     __hash__ = None  # type: ignore[assignment]  # holds arrays
@@ -143,8 +154,10 @@ class Run:
 
     @property
     def fractions(self) -> np.ndarray:
-        """``(n_records, 2, height)`` float64: the fraction of each species (0 = small,
-        1 = large) in each row at each record; ``fractions[:, 0]`` is :attr:`phi`."""
+        """``(n_records, S, height)`` float64: the fraction of each species (0 = the smallest)
+        in each row at each record; ``fractions[:, 0]`` is :attr:`phi`."""
+        if self.species_fractions is not None:
+            return self.species_fractions
         return readonly(np.stack([self.phi, 1.0 - self.phi], axis=1))
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
@@ -155,5 +168,5 @@ class Run:
         return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
 
 
-def _same_lattice(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+def _same_array(a: np.ndarray | None, b: np.ndarray | None) -> bool:
     return a is b if a is None or b is None else np.array_equal(a, b)
