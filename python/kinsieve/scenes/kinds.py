@@ -179,6 +179,31 @@ def _check_replicas(scene: Scene) -> None:
             )
 
 
+def _check_mixture_run(scene: Scene) -> None:
+    """``fractions``, ``sieve`` and ``remix`` are what :class:`kinsieve.RunSpec` accepts for
+    a mixture run at the full and the quick height (f · sieve + q ≤ 1 at every bond, and the
+    number of species: the core's checks)."""
+    for height in sorted({scene.height, min(scene.height, scene.quick.height)}):
+        for profile in scene.profiles:
+            try:
+                RunSpec(
+                    height,
+                    1,
+                    profile=profile,
+                    k=scene.k,
+                    remix=scene.remix,
+                    fractions=scene.fractions,
+                    sieve=scene.sieve,
+                )
+            except (TypeError, ValueError) as err:
+                reason = str(err)
+                name = next(
+                    (key for key in ("remix", "sieve") if reason.startswith(key)), "fractions"
+                )
+                reason = reason.removeprefix(name).lstrip(": ")
+                raise fail(name, f"{reason} (profile {profile!r}, height {height})") from None
+
+
 def _check_three_sizes(scene: Scene) -> None:
     """The ternary closed form is that of three sizes."""
     if len(scene.fractions) != 3:
@@ -328,7 +353,7 @@ REGISTRY: dict[str, SceneKind] = {
                 _check_three_sizes,
                 _check_mixture_replicas,
                 _check_run_length,
-                _check_remix,
+                _check_mixture_run,
                 _check_closed_form,
                 _check_continuum_takes,
             ),
