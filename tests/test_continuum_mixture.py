@@ -55,8 +55,8 @@ def test_every_species_is_conserved_and_bounded(fractions, sieve, scheme, remix)
 @pytest.mark.parametrize(
     ("sieve", "scheme", "closure", "tau", "largest"),
     [
-        (None, "muscl", "mean_field", 0.4, 0.0006),
-        (None, "muscl", "mean_field", 1.0, 0.0001),
+        (None, "muscl", "mean_field", 0.4, 0.0008),
+        (None, "muscl", "mean_field", 1.0, 0.00025),
         (None, "godunov", "automaton", 0.4, 0.0022),
         (UNEVEN, "godunov", "mean_field", None, 0.014),
     ],
@@ -74,8 +74,9 @@ def test_ternary_shocks_converge_at_first_order(sieve, scheme, closure, tau, lar
         errors.append(_l1_per_cell(sol.fractions[0], closed))
     order = -np.polyfit(np.log(grids), np.log(errors), 1)[0]
     # Measured (L1 summed over species, mean over cells, at 100 … 800 cells): sieve ones
-    # MUSCL 0.0038, 0.0019, 0.00095, 0.00048 (past the first interaction, at τ = 1: 5.3e-4,
-    # 2.6e-4, 1.3e-4, 6.6e-5; at τ = 1.5 the column is layered to 2e-16); automaton
+    # MUSCL-Hancock at its three-species CFL 0.8: 0.0057, 0.0029, 0.0014, 0.00072 (past the
+    # first interaction, at τ = 1: 1.6e-3, 8.0e-4, 4.0e-4, 2.0e-4; at τ = 1.5 the column is
+    # layered to 2e-16); automaton
     # closure (Godunov) 0.0163, 0.0076, 0.0043, 0.0020; uneven sieve (local Lax-Friedrichs)
     # 0.098, 0.051, 0.0255, 0.0128.
     assert 0.9 < order < 1.15, errors
@@ -136,12 +137,27 @@ def test_at_fixed_peclet_every_row_of_the_exact_state_approaches_the_continuum()
 @pytest.mark.parametrize(("scheme", "closure"), [("muscl", "mean_field"), ("godunov", "automaton")])
 def test_smallest_species_is_the_binary_solution_bit_for_bit(scheme, closure):
     fractions = (0.25, 0.25, 0.5)
-    common = dict(profile="bagnold", cells=150, tau=[0.2, 0.7, 1.5], scheme=scheme, closure=closure)
+    # at one CFL number: three species take a smaller one by default (see the next test)
+    common = dict(
+        profile="bagnold", cells=150, tau=[0.2, 0.7, 1.5], scheme=scheme, closure=closure, cfl=0.8
+    )
     mixture = continuum.solve(fractions=fractions, **common)
     small = continuum.solve(0.25, **common)
     np.testing.assert_array_equal(mixture.fractions[:, 0], small.phi)
     all_but_largest = continuum.solve(0.5, **common)
     np.testing.assert_allclose(1.0 - mixture.fractions[:, 2], all_but_largest.phi, atol=1e-15)
+
+
+@pytest.mark.parametrize("closure", ["mean_field", "automaton"])
+@pytest.mark.parametrize("cells", [200, 400])
+def test_three_species_keep_their_partial_sums_ordered_at_the_default_cfl(closure, cells):
+    # At the binary default (CFL 1) MUSCL-Hancock lets these partial sums cross by up to 5e-7
+    # (a ValueError naming scheme); three species default to a smaller CFL number.
+    tau = [0.0, 0.14, 0.28, 0.42, 1.0]
+    sol = continuum.solve(fractions=(0.3, 0.3, 0.4), k=0.5, cells=cells, tau=tau, closure=closure)
+    assert sol.fractions.min() >= -1e-15
+    with pytest.raises(ValueError, match=r"scheme.*cross"):
+        continuum.solve(fractions=(0.3, 0.3, 0.4), k=0.5, cells=200, tau=tau, cfl=1.0)
 
 
 def test_the_core_picks_a_bound_preserving_default_scheme():

@@ -36,7 +36,8 @@
 //!   so it keeps the partial sums ordered (`y_{i-1} ≤ y_i`: every fraction ≥ 0). The
 //!   high-order limiter bounds each partial sum in [0, 1] but does not order them: WENO5 lets
 //!   them cross (by up to 5e-5 in random ternary starts, so it is refused for three species
-//!   or more), MUSCL was not seen to, and any crossing beyond round-off is refused as an error
+//!   or more), MUSCL–Hancock does above CFL 0.8 (so it takes [`ORDERED_MUSCL_CFL`] by default
+//!   for three species or more), and any crossing beyond round-off is refused as an error
 //!   naming `scheme` ([`mixture_scheme`] picks MUSCL when none is asked for).
 //! * Any other sieve: the local Lax–Friedrichs (Rusanov) flux on the fractions, first order,
 //!   forward Euler (`scheme = godunov`). With `v_i = g (A x)_i` (|v_i| ≤ g max s) and a
@@ -449,6 +450,7 @@ fn partial_sums(
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Array3<f64>> {
     let (species, cells) = start.dim();
+    let config = &ordered_config(config, species);
     let mut partial = vec![0.0; cells];
     let mut sums = Vec::with_capacity(species - 1);
     for i in 0..species - 1 {
@@ -475,6 +477,24 @@ fn partial_sums(
     Ok(out)
 }
 
+/// The CFL number MUSCL takes by default for three species or more. MUSCL–Hancock keeps one
+/// partial sum in [0, 1] up to CFL 1 but not two in order: from x = (0.3, 0.3, 0.4) at 200
+/// cells they cross by up to 5e-7 at CFL 0.95–1 and by 3e-13 at 0.9. At 0.8 they stayed
+/// ordered to round-off over 200 solves (five ternary and quaternary starts, 50 to 800
+/// cells, both closures, simple shear and Bagnold, to τ = 1.5); a smaller CFL number only
+/// smears the shocks more (L1 at 800 cells, τ = 0.4: 7.2e-4 at 0.8, 9.7e-4 at 0.5).
+pub const ORDERED_MUSCL_CFL: f64 = 0.8;
+
+/// `config` for the partial sums of `species` species: MUSCL without a CFL number of its own
+/// takes [`ORDERED_MUSCL_CFL`] when there are two partial sums or more to keep in order.
+fn ordered_config(config: &Config, species: usize) -> Config {
+    let mut config = *config;
+    if species > 2 && config.scheme == Scheme::Muscl && config.cfl.is_none() {
+        config.cfl = Some(ORDERED_MUSCL_CFL);
+    }
+    config
+}
+
 /// Refuse fractions below zero by more than round-off (partial sums out of order).
 fn check_order(out: &Array3<f64>, scheme: Scheme) -> Result<()> {
     match out.iter().copied().fold(f64::INFINITY, f64::min) {
@@ -482,7 +502,8 @@ fn check_order(out: &Array3<f64>, scheme: Scheme) -> Result<()> {
             "scheme",
             format!(
                 "the {} scheme let the partial sums of the species cross (a fraction reached \
-                 {lowest:e}); use scheme=\"godunov\", which keeps them ordered",
+                 {lowest:e}); use scheme=\"godunov\", which keeps them ordered, or a \
+                 smaller cfl",
                 scheme.name()
             ),
         )),
