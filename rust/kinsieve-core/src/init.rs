@@ -361,11 +361,7 @@ fn curveball_with_progress<I: LineIndex>(
 ) -> Result<()> {
     let rounds_per_direction = 2 * trades_per_line as u64;
     let directions = u64::from(m.rows() >= 2) + u64::from(m.cols() >= 2);
-    let mut rounds = Rounds {
-        done: 0,
-        total: rounds_per_direction * directions,
-        progress,
-    };
+    let mut rounds = Rounds::new(rounds_per_direction * directions, progress);
     rounds.report()?;
     if trades_per_line == 0 {
         return Ok(());
@@ -400,15 +396,28 @@ fn transpose_in_line_order<I: LineIndex>(
     Ok(t)
 }
 
-/// Counts rounds and hands them to the progress callback.
-struct Rounds<'a> {
-    done: u64,
+/// Counts rounds of trades and hands them to the progress callback (both initialisers).
+pub(crate) struct Rounds<'a> {
+    pub(crate) done: u64,
     total: u64,
     progress: &'a mut dyn FnMut(InitProgress) -> ControlFlow<()>,
 }
 
-impl Rounds<'_> {
-    fn report(&mut self) -> Result<()> {
+impl<'a> Rounds<'a> {
+    /// `total` rounds to come, none done.
+    pub(crate) fn new(
+        total: u64,
+        progress: &'a mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+    ) -> Rounds<'a> {
+        Rounds {
+            done: 0,
+            total,
+            progress,
+        }
+    }
+
+    /// Tell the callback where the trades are; its `Break` is [`Error::Interrupted`].
+    pub(crate) fn report(&mut self) -> Result<()> {
         let at = InitProgress {
             rounds_done: self.done,
             rounds: self.total,

@@ -50,7 +50,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::init::{
-    balanced_with_progress, below, count_for_fraction, layered, shuffle, InitProgress,
+    balanced_with_progress, below, count_for_fraction, layered, shuffle, InitProgress, Rounds,
 };
 use crate::lattice::Lattice;
 use crate::memory::{check_size, zeroed_vec};
@@ -181,11 +181,7 @@ pub fn balanced_mixture_with_progress(
     let mut rng = stream(seed, Purpose::Init, 0);
     let mut sites = band(height, columns, fractions, &mut rng)?;
     let directions = u64::from(height >= 2) + u64::from(columns >= 2);
-    let mut rounds = Rounds {
-        done: 0,
-        total: 2 * trades_per_line as u64 * directions,
-        progress: &mut progress,
-    };
+    let mut rounds = Rounds::new(2 * trades_per_line as u64 * directions, &mut progress);
     rounds.report()?;
     trade_lines(
         &mut sites,
@@ -265,36 +261,16 @@ fn transpose(sites: &[u8], rows: usize, line: usize) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Counts rounds and hands them to the progress callback.
-struct Rounds<'a, P: FnMut(InitProgress) -> ControlFlow<()>> {
-    done: u64,
-    total: u64,
-    progress: &'a mut P,
-}
-
-impl<P: FnMut(InitProgress) -> ControlFlow<()>> Rounds<'_, P> {
-    fn report(&mut self) -> Result<()> {
-        let at = InitProgress {
-            rounds_done: self.done,
-            rounds: self.total,
-        };
-        match (self.progress)(at) {
-            ControlFlow::Continue(()) => Ok(()),
-            ControlFlow::Break(()) => Err(Error::Interrupted),
-        }
-    }
-}
-
 /// `2 × trades_per_line` rounds of trades between the lines (each `line` sites long) of
 /// `sites`: each round shuffles the line order, and lines `order[2i]` and `order[2i + 1]`
 /// trade with stream `i` of the round's key.
-fn trade_lines<P: FnMut(InitProgress) -> ControlFlow<()>>(
+fn trade_lines(
     sites: &mut [u8],
     line: usize,
     species: usize,
     trades_per_line: usize,
     rng: &mut StreamRng,
-    rounds: &mut Rounds<'_, P>,
+    rounds: &mut Rounds<'_>,
 ) -> Result<()> {
     let lines = sites.len() / line;
     if lines < 2 {
