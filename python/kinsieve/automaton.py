@@ -390,11 +390,6 @@ class Automaton:
             self._core.watch_gates(None, species="large")
             self._watching = None
             return
-        if self._spec.species > 2:
-            raise ValueError(
-                f"gates time small and large particles; this mixture run has "
-                f"{self._spec.species} species"
-            )
         watch = _gate_watch(gates, species, passed)
         self._core.watch_gates(np.array(watch.gates), species=watch.species, passed=watch.passed)
         self._watching = watch

@@ -613,10 +613,18 @@ impl Automaton {
         })
     }
 
-    /// Refuse timing gates under a rule whose swaps go both ways: a gate counts every swap
-    /// across its bond as one particle passing it, which only the thesis's rule makes true.
+    /// Refuse timing gates where they would not count crossings: gates time small and
+    /// large, so not a lattice of more species, and a gate counts every swap across its bond
+    /// as one particle passing it, which only the thesis's rule (no remixing) makes true.
     pub fn check_gates_allowed(&self) -> Result<()> {
         match self.mixture_rule() {
+            Some(rule) if rule.species() > 2 => Err(Error::invalid(
+                "gates",
+                format!(
+                    "gates time small and large particles; this mixture run has {} species",
+                    rule.species()
+                ),
+            )),
             Some(rule) if rule.remix() > 0.0 => Err(Error::invalid(
                 "gates",
                 "gates count every swap as a one-way crossing, but with remix > 0 particles \

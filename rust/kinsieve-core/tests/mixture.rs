@@ -179,6 +179,18 @@ fn binary_remixing_is_the_two_species_mixture_rule_and_zero_is_the_thesis_rule()
 }
 
 #[test]
+fn gates_are_refused_with_more_than_two_species_but_not_for_two_without_remixing() {
+    let p = vec![0.5; 7];
+    let rule = Mixture::new(3, &sieve(3, &[]), 0.0).unwrap();
+    let three = Automaton::mixture(scrambled(8, 10, 3, 4), rule, &p, &[], 0, 1).unwrap();
+    let err = three.check_gates_allowed().unwrap_err();
+    assert!(err.to_string().contains("3 species"), "{err}");
+    let rule = Mixture::new(2, &sieve(2, &[]), 0.0).unwrap();
+    let two = Automaton::mixture(scrambled(8, 10, 2, 4), rule, &p, &[], 0, 1).unwrap();
+    assert!(two.check_gates_allowed().is_ok());
+}
+
+#[test]
 fn gates_are_refused_under_remixing() {
     // a gate counts every swap across its bond as one crossing; remixing swaps back
     use kinsieve_core::observe::{Gates, Species};
