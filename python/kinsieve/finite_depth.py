@@ -153,6 +153,11 @@ _LABEL_CFL = 0.45
 _STEEP = 4.0
 #: ...whose total jump is at least this.
 _SHOCK = 0.05
+#: Largest number of cells of the grid that carries the start's covariance (item 3).
+_NOISE_CELLS = 200
+_PURE = 1e-3
+#: CFL number (advective and diffusive) of the covariance's time steps.
+_NOISE_CFL = 0.4
 #: Distance in ζ (at least three cells) kept on either side of a detected shock, where its
 #: side states and the feet of its characteristics are read.
 _MARGIN = 0.0075
@@ -189,6 +194,18 @@ def pair_compressibility(rho: np.ndarray | float, p: np.ndarray | float) -> np.n
         square = (c + 4.0 * s * z) / weight
         chi = 0.5 * (square - mean * mean)
     return np.where((rho <= 0.0) | (rho >= 1.0), 0.0, chi)
+
+
+def lone_particle_diffusivity(p: np.ndarray | float) -> np.ndarray:
+    """Diffusivity D(p) = 4p(1-p)/(2-p)³ (sites² per full step) of a lone particle of the rule.
+
+    Under the brick-wall update a lone particle waits 1 + 2G half-steps for each hop, G
+    geometric (P(G = g) = p(1-p)^g): mean (2-p)/p, variance 4(1-p)/p². The renewal theorem
+    gives velocity 2p/(2-p) sites and Var X_t / t → 8p(1-p)/(2-p)³ sites² per full step, i.e.
+    D = Var/(2t); D → p/2 as p → 0 (a Poisson walk of rate p).
+    """
+    p = np.asarray(p, dtype=np.float64)
+    return 4.0 * p * (1.0 - p) / (2.0 - p) ** 3
 
 
 def current_curvature(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
@@ -593,6 +610,8 @@ class _Evolution:
         self.phi = self.solver.phi
         self.labels = (np.arange(setup.cells) + 0.5) * self.dz
         self.now = 0.0
+        #: The τ at which the current solver started (it counts its own τ from 0).
+        self.solver_origin = 0.0
         self.f_cells = cell_frequencies(setup.f)
 
     def advance_to(self, target: float) -> None:
@@ -600,9 +619,15 @@ class _Evolution:
         while self.now < target - 1e-15:
             step = min(_LABEL_STEP, target - self.now)
             self._transport_labels(step)
-            self.solver.advance_to(self.now + step)
-            self.now = self.solver.tau
+            self.solver.advance_to(self.now + step - self.solver_origin)
+            self.now = self.solver_origin + self.solver.tau
             self.phi = self.solver.phi
+
+    def correct(self, change: np.ndarray) -> None:
+        """Add ``change`` to φ (a flux divergence, so mass is kept) and go on from there."""
+        self.phi = np.clip(self.phi + change, 0.0, 1.0)
+        self.solver = self.setup.solver(self.phi)
+        self.solver_origin = self.now
 
     def speeds(self, phi: np.ndarray) -> np.ndarray:
         """Upward characteristic speed -∂F/∂φ at each cell (F = J/k, downward)."""
@@ -637,17 +662,127 @@ def characteristic_speed(phi: np.ndarray, p: np.ndarray, k: float) -> np.ndarray
 def _random_start(
     setup: _Setup, start: np.ndarray, times: np.ndarray, phi0: float, height: int
 ) -> np.ndarray:
-    """The balanced start: canonical current gain, then every shock averaged over its spread."""
+    """The balanced start: the exact-current flow plus the excess current of the start's
+    carried noise (item 3) where the column is mixed, each shock onto a pure layer then
+    averaged over its spread (item 1)."""
     column_phi0 = round(phi0 * height) / height
     evolution = _Evolution(setup, start)
+    # The sharp solution alongside marks the pure layers and the shocks onto them.
+    sharp = setup.solver(start.astype(np.float64))
+    noise = _CarriedNoise(setup, column_phi0, height)
     out = np.empty((times.size, setup.cells))
-    # The canonical gain 1 + 1/N multiplies the flux everywhere: a rescaling of time.
-    for i, target in enumerate(times * (1.0 + 1.0 / height)):
-        evolution.advance_to(target)
+    for i, target in enumerate(times):
+        while evolution.now < target - 1e-15:
+            step = min(_LABEL_STEP, target - evolution.now)
+            layers = _pure_layers(sharp.phi, evolution.speeds(sharp.phi))
+            noise.advance(evolution.phi, step, layers)
+            evolution.advance_to(evolution.now + step)
+            sharp.advance_to(evolution.now)
+            layers = _pure_layers(sharp.phi, evolution.speeds(sharp.phi))
+            evolution.correct(step * noise.divergence(evolution.phi, layers))
         out[i] = evolution.phi
         if 0.0 < column_phi0 < 1.0:
-            out[i] = _average_shocks(evolution.phi, evolution, column_phi0, height)
+            out[i] = _average_shocks(evolution.phi, evolution, column_phi0, height, pure=True)
     return out
+
+
+def _pure_layers(phi: np.ndarray, speeds: np.ndarray) -> np.ndarray:
+    """Cells (a boolean mask) that are pure (within ``_PURE`` of 0 or 1) or in the window of
+    a shock with a pure side: where the linearised noise of item 3 does not apply."""
+    mask = (phi < _PURE) | (phi > 1.0 - _PURE)
+    for lo, hi in _shock_windows(phi, speeds, pure=True):
+        mask[lo : hi + 1] = True
+    return mask
+
+
+class _CarriedNoise:
+    """The covariance of the start's noise carried by the linearised flow (item 3), on a grid
+    of at most ``_NOISE_CELLS`` cells (at least two rows each), and the excess current it adds.
+
+    ``∂_τ u = ∂_ζ [F_φ u + ν ∂_ζ u + η]`` with ν = D(p)/(kN) (:func:`lone_particle_diffusivity`)
+    and the noise η of strength 2νχ/N that keeps the local equilibrium χ(ρ, p)/N
+    (:func:`pair_compressibility`); the covariance C of the cell averages obeys
+    ``dC/dτ = A C + C Aᵀ + Q`` from the hypergeometric start. The excess current is
+    ``½ ∂²F/∂φ² · (C_jj - χ/(N Δζ))`` at each interface. Pure layers and the shocks onto them
+    (a mask on the solver's cells) carry no noise and get no excess current (item 1)."""
+
+    def __init__(self, setup: _Setup, phi0: float, height: int) -> None:
+        self.k, self.height = setup.k, height
+        self.cells = max(2, min(_NOISE_CELLS, height // 2, setup.cells))
+        self.dz = 1.0 / self.cells
+        fine = np.arange(1, setup.cells) / setup.cells
+        inner = np.arange(1, self.cells) * self.dz
+        self.p = np.interp(inner, fine, setup.f) if setup.f.size else np.zeros(inner.size)
+        self.p_cells = np.interp((np.arange(self.cells) + 0.5) * self.dz, inner, self.p)
+        self.fine_edges = np.arange(setup.cells + 1) / setup.cells
+        self.edges = np.arange(self.cells + 1) * self.dz
+        self.nu = lone_particle_diffusivity(self.p) / (self.k * height)
+        m = self.cells
+        # Divergence (cell j gains the flux through its upper interface j, loses that of j-1),
+        # the gradient at interfaces (= -divergenceᵀ) and the average onto interfaces.
+        self.div = np.zeros((m, m - 1))
+        self.div[np.arange(m - 1), np.arange(m - 1)] = 1.0 / self.dz
+        self.div[np.arange(1, m), np.arange(m - 1)] = -1.0 / self.dz
+        self.mean = np.zeros((m - 1, m))
+        self.mean[np.arange(m - 1), np.arange(m - 1)] = 0.5
+        self.mean[np.arange(m - 1), np.arange(1, m)] = 0.5
+        chi0 = phi0 * (1.0 - phi0)
+        self.cov = chi0 / (height - 1) * (np.eye(m) / self.dz - 1.0)
+        speed = current_law(_core.tasep_current_slope, np.zeros_like(self.p), self.p) / self.k
+        top_nu, top_speed = float(self.nu.max(initial=0.0)), float(np.abs(speed).max(initial=0.0))
+        limits = [_LABEL_STEP]
+        if top_nu > 0.0:
+            limits.append(_NOISE_CFL * self.dz * self.dz / (2.0 * top_nu))
+        if top_speed > 0.0:
+            limits.append(_NOISE_CFL * self.dz / top_speed)
+        self.substep = min(limits)
+
+    def coarse(self, phi: np.ndarray) -> np.ndarray:
+        """Cell averages of the solver's φ on the noise grid (mass kept)."""
+        mass = np.concatenate([[0.0], np.cumsum(phi)]) / phi.size
+        return np.diff(np.interp(self.edges, self.fine_edges, mass)) / self.dz
+
+    def _coarse_mask(self, layers: np.ndarray) -> np.ndarray:
+        """The noise grid's cells that overlap a masked cell of the solver."""
+        return self.coarse(layers.astype(np.float64)) > 0.0
+
+    def advance(self, phi: np.ndarray, step: float, layers: np.ndarray) -> None:
+        """Carry the covariance over ``step`` in τ along the flow of ``phi`` (Heun's method).
+
+        The cells of ``layers`` (pure layers and the shocks onto them) carry no noise: what a
+        shock onto a pure layer swallows places that shock instead (item 1)."""
+        m = self.coarse(phi)
+        quiet = self._coarse_mask(layers)
+        self.cov[quiet, :] = 0.0
+        self.cov[:, quiet] = 0.0
+        at = self.mean @ m
+        slope = current_law(_core.tasep_current_slope, at, self.p) / self.k
+        flow = self.div @ (slope[:, None] * self.mean - self.nu[:, None] * self.div.T)
+        strength = 2.0 * self.nu * pair_compressibility(at, self.p) / (self.height * self.dz)
+        forcing = (self.div * strength) @ self.div.T
+        substeps = max(1, math.ceil(step / self.substep - 1e-9))
+        dt = step / substeps
+        for _ in range(substeps):
+            first = flow @ self.cov
+            trial = self.cov + dt * (first + first.T + forcing)
+            second = flow @ trial
+            self.cov = 0.5 * (self.cov + trial + dt * (second + second.T + forcing))
+            self.cov[np.abs(self.cov) < 1e-200] = 0.0  # no subnormal numbers in the products
+
+    def excess(self, phi: np.ndarray) -> np.ndarray:
+        """Variance of the cell averages above local equilibrium, at the noise grid's cells."""
+        m = self.coarse(phi)
+        return np.diag(self.cov) - pair_compressibility(m, self.p_cells) / (self.height * self.dz)
+
+    def divergence(self, phi: np.ndarray, layers: np.ndarray) -> np.ndarray:
+        """∂_ζ of the excess current on the solver's cells, zero at the walls and on every
+        interface of a cell of ``layers``."""
+        at = self.mean @ self.coarse(phi)
+        flux = 0.5 * current_curvature(at, self.p) / self.k * (self.mean @ self.excess(phi))
+        fine = np.interp(self.fine_edges, self.edges, np.concatenate([[0.0], flux, [0.0]]))
+        fine[:-1][layers] = 0.0
+        fine[1:][layers] = 0.0
+        return np.diff(fine) * phi.size
 
 
 def _sharp_start(setup: _Setup, start: np.ndarray, times: np.ndarray, height: int) -> np.ndarray:
@@ -718,7 +853,9 @@ def _cached_step_means(height: int, small: int, p: float, half_steps: np.ndarray
     return np.stack([known[t] for t in half_steps.tolist()])
 
 
-def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height: int) -> np.ndarray:
+def _average_shocks(
+    phi: np.ndarray, evolution: _Evolution, phi0: float, height: int, pure: bool = False
+) -> np.ndarray:
     """Replace every shock of ``phi`` by its average over the random shock displacement.
 
     A shock between ρ⁻ and ρ⁺ at X becomes ``ρ⁺ + (ρ⁻ - ρ⁺) P(X' > ζ)`` with X' ~ N(X, σ²);
@@ -727,19 +864,13 @@ def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height:
     """
     cells = phi.size
     dz = 1.0 / cells
-    c = evolution.speeds(phi)
     drop = phi[:-1] - phi[1:]
-    compressive = (c[:-1] > c[1:]) & (np.abs(drop) > _STEEP * dz)
-    margin = max(3, math.ceil(_MARGIN * cells))
     # Correction on the column and one column's worth of cells beyond each wall.
     correction = np.zeros(3 * cells)
     edges = np.arange(-cells, 2 * cells + 1) * dz
-    for first, last in _runs(np.flatnonzero(compressive)):
-        lo, hi = max(first - margin, 0), min(last + 1 + margin, cells - 1)
+    for lo, hi in _shock_windows(phi, evolution.speeds(phi), pure):
         below, above = phi[lo], phi[hi]
         jump = below - above
-        if abs(jump) < _SHOCK:
-            continue
         # The step position that keeps the window's mass, and the numerical shock's width.
         z_lo, z_hi = lo * dz, (hi + 1) * dz
         mass = float(phi[lo : hi + 1].sum()) * dz
@@ -758,6 +889,27 @@ def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height:
         correction[cells : 2 * cells] + correction[:cells][::-1] + correction[2 * cells :][::-1]
     )
     return np.clip(phi + inside, 0.0, 1.0)
+
+
+def _shock_windows(
+    phi: np.ndarray, speeds: np.ndarray, pure: bool = False
+) -> list[tuple[int, int]]:
+    """The cells (first, last) of every shock of ``phi`` with ``_MARGIN`` on either side: a
+    run of compressive interfaces (characteristics of upward ``speeds`` converging), each
+    steeper than ``_STEEP``, whose total jump is at least ``_SHOCK``."""
+    cells = phi.size
+    drop = phi[:-1] - phi[1:]
+    compressive = (speeds[:-1] > speeds[1:]) & (np.abs(drop) > _STEEP / cells)
+    margin = max(3, math.ceil(_MARGIN * cells))
+    windows = []
+    for first, last in _runs(np.flatnonzero(compressive)):
+        lo, hi = max(first - margin, 0), min(last + 1 + margin, cells - 1)
+        sides = np.array([phi[lo], phi[hi]])
+        if pure and np.min(np.minimum(sides, 1.0 - sides)) > _PURE:
+            continue
+        if abs(phi[lo] - phi[hi]) >= _SHOCK:
+            windows.append((lo, hi))
+    return windows
 
 
 def _fan_shift(phi: np.ndarray, p: np.ndarray, k: float, height: int, tau: float) -> np.ndarray:
@@ -821,6 +973,7 @@ __all__ = [
     "column_step_mean",
     "current_curvature",
     "kpz_gamma",
+    "lone_particle_diffusivity",
     "pair_compressibility",
     "shock_spread",
     "solve",
