@@ -300,3 +300,115 @@ def test_gate_leads_at_n400_within_one_and_a_half_points():
     lead = measured.mean(axis=0)
     assert np.all(lead > 3.0)
     assert np.all(np.abs(predicted - lead) < 1.5), (lead, predicted)
+
+
+def test_lone_particle_diffusivity_matches_the_automaton():
+    # One small particle at the top of 400 rows of large ones, p = 0.5 on every bond: its
+    # variance grows by 2 D per full step, D = 4p(1-p)/(2-p)³ = 0.296 (a Poisson walk of the
+    # same velocity would give 0.25, ten standard errors away). The parity of a column's first
+    # try shifts its mean by a constant, which the growth between two times does not see.
+    height, columns, p = 400, 20000, 0.5
+
+    def variance(full_steps, seed):
+        lattice = np.zeros((height, columns), dtype=np.uint8)
+        lattice[-1] = 1
+        run = ks.simulate(
+            height,
+            columns,
+            profile="simple",
+            k=p,
+            init=lattice,
+            seed=seed,
+            steps=2 * full_steps,
+            keep_lattice=True,
+            threads=2,
+        )
+        rows = np.argmax(np.asarray(run.lattice) == 1, axis=0)
+        return rows.var(ddof=1), rows.var(ddof=1) * np.sqrt(2.0 / (columns - 1))
+
+    (early, e1), (late, e2) = variance(100, 11), variance(300, 12)
+    growth, error = (late - early) / 200.0, np.hypot(e1, e2) / 200.0
+    expected = 2.0 * float(finite_depth.lone_particle_diffusivity(p))
+    assert abs(growth - expected) < 4.0 * error, (growth, expected, error)
+    assert abs(growth - 2.0 * p / 2.0) > 6.0 * error
+
+
+def _carried_noise(profile, k, height, phi0, taus, cells=400):
+    """The carried noise of a balanced start (module internals) at each of ``taus``."""
+    base = ks.continuum.solve(phi0, profile, k, cells, 0.0, "weno5", "automaton")
+    setup = finite_depth._Setup(np.asarray(base.frequencies), k, cells, "weno5", None)
+    start = np.array(base.phi[0])
+    return [
+        (evolution.phi.copy(), noise.cov.copy(), noise.excess(evolution.phi))
+        for evolution, noise in finite_depth._carry(setup, start, np.asarray(taus), phi0, height)
+    ]
+
+
+def test_carried_noise_of_a_uniform_column_is_the_canonical_gain():
+    # Constant f = p, φ0 = ½: the flow does not move the uniform bulk (J'(½) = 0), and the
+    # hypergeometric covariance is the stationary one of the linearised noise (diffusion and
+    # its noise balance at χ(½, p), which equals ¼ to 1e-5 at p = 0.01). What is left above
+    # local equilibrium is the fixed count's -χ/(N-1) at every cell, whose excess current
+    # ½ J'' E is the Lebowitz–Percus–Verlet gain J ε/(N-1) of item 3, ε = 1 at ρ = ½.
+    height, p = 200, 0.01
+    ((phi, _, excess),) = _carried_noise("simple", p, height, 0.5, [0.05])
+    # Away from the pure layers that start to grow at the walls.
+    phi, excess = phi[80:320], excess[20:80]
+    assert np.allclose(phi, 0.5, atol=1e-9)
+    np.testing.assert_allclose(excess, -0.25 / (height - 1), rtol=2e-3)
+    gain = 0.5 * -finite_depth.current_curvature(0.5, p) * -excess.mean()
+    current = float(ks.exact.tasep_current(0.5, p))
+    relative = float(finite_depth.canonical_current_gain(0.5, p))
+    assert relative == pytest.approx(1.0, abs=1e-12)
+    assert float(gain) == pytest.approx(current * relative / (height - 1), rel=2e-3)
+
+
+def test_carried_noise_exceeds_local_equilibrium_where_characteristics_converge():
+    # Fig. 4.16's scene (shear band, k = 1, N = 200) at τ = 1.5: the number of small particles
+    # in rows 80-99 (just below ζ = ½, where the compression wave forms) has a variance of
+    # 5.5 ± 0.06 across 20000 columns of the automaton, more than the pair measure's local
+    # equilibrium (4.9): the converging characteristics have squeezed the start's noise. The
+    # carried covariance has that excess within a factor of two (it predicts 5.9: its
+    # diffusion is a lone particle's, where the rule relaxes faster, superdiffusively).
+    height, tau = 200, 1.5
+    run = ks.simulate(
+        height,
+        20000,
+        phi0=0.5,
+        profile="shear_band",
+        k=1.0,
+        seed=5,
+        steps=round(tau * 2 * height),
+        keep_lattice=True,
+        threads=2,
+    )
+    counts = (np.asarray(run.lattice)[80:100] == 1).sum(axis=0).astype(np.float64)
+    measured = counts.var(ddof=1)
+    error = measured * np.sqrt(2.0 / (counts.size - 1))
+    ((phi, cov, _),) = _carried_noise("shear_band", 1.0, height, 0.5, [tau])
+    cells = cov.shape[0]
+    rows_per_cell = height // cells
+    block = slice(80 // rows_per_cell, 100 // rows_per_cell)
+    predicted = rows_per_cell**2 * float(cov[block, block].sum())
+    zeta = (np.arange(80, 100) + 0.5) / height
+    local = float(
+        finite_depth.pair_compressibility(
+            phi.reshape(height, -1).mean(1)[80:100], zeta * (1 - zeta)
+        ).sum()
+    )
+    excess_measured, excess_predicted = measured - local, predicted - local
+    assert excess_measured > 5.0 * error, (measured, local, error)
+    assert 0.5 * excess_predicted < excess_measured < 2.0 * excess_predicted, (
+        measured,
+        predicted,
+        local,
+    )
+
+
+def test_fig_4_16_scene_mean_within_target():
+    # Fig. 4.16's scene (shear band, k = 1, φ0 = ½, N = 200, to τ = 2.5), eight runs of 20000
+    # columns: the N → ∞ continuum is 0.0038 (L1) from their mean, the finite-depth one 0.0009
+    # (target 0.0015); the mean's own noise is about 0.0006.
+    infinite, finite = _automaton_mean_l1("shear_band", 1.0, 200, 20000, range(1, 9), 2.5, 20)
+    assert finite <= 0.0015, (finite, infinite)
+    assert finite <= 0.5 * infinite, (finite, infinite)

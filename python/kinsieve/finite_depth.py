@@ -115,6 +115,7 @@ import dataclasses
 import functools
 import math
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -666,31 +667,39 @@ def _random_start(
     carried noise (item 3) where the column is mixed, each shock onto a pure layer then
     averaged over its spread (item 1)."""
     column_phi0 = round(phi0 * height) / height
-    evolution = _Evolution(setup, start)
-    # The sharp solution alongside marks the pure layers and the shocks onto them.
-    sharp = setup.solver(start.astype(np.float64))
-    noise = _CarriedNoise(setup, column_phi0, height)
     out = np.empty((times.size, setup.cells))
-    for i, target in enumerate(times):
-        while evolution.now < target - 1e-15:
-            step = min(_LABEL_STEP, target - evolution.now)
-            layers = _pure_layers(sharp.phi, evolution.speeds(sharp.phi))
-            noise.advance(evolution.phi, step, layers)
-            evolution.advance_to(evolution.now + step)
-            sharp.advance_to(evolution.now)
-            layers = _pure_layers(sharp.phi, evolution.speeds(sharp.phi))
-            evolution.correct(step * noise.divergence(evolution.phi, layers))
+    for i, (evolution, _) in enumerate(_carry(setup, start, times, column_phi0, height)):
         out[i] = evolution.phi
         if 0.0 < column_phi0 < 1.0:
             out[i] = _average_shocks(evolution.phi, evolution, column_phi0, height, pure=True)
     return out
 
 
-def _pure_layers(phi: np.ndarray, speeds: np.ndarray) -> np.ndarray:
+def _carry(
+    setup: _Setup, start: np.ndarray, times: np.ndarray, phi0: float, height: int
+) -> Iterator[tuple[_Evolution, _CarriedNoise]]:
+    """The flow from a balanced start with the excess current of its carried noise, and that
+    noise, at each of ``times`` (``phi0`` the column's realised fraction)."""
+    evolution = _Evolution(setup, start)
+    # The sharp solution alongside marks the pure layers and the shocks onto them.
+    sharp = setup.solver(start.astype(np.float64))
+    noise = _CarriedNoise(setup, phi0, height)
+    for target in times:
+        while evolution.now < target - 1e-15:
+            step = min(_LABEL_STEP, target - evolution.now)
+            noise.advance(evolution.phi, step, _pure_layers(sharp.phi, evolution.speeds))
+            evolution.advance_to(evolution.now + step)
+            sharp.advance_to(evolution.now)
+            layers = _pure_layers(sharp.phi, evolution.speeds)
+            evolution.correct(step * noise.divergence(evolution.phi, layers))
+        yield evolution, noise
+
+
+def _pure_layers(phi: np.ndarray, speeds: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
     """Cells (a boolean mask) that are pure (within ``_PURE`` of 0 or 1) or in the window of
     a shock with a pure side: where the linearised noise of item 3 does not apply."""
     mask = (phi < _PURE) | (phi > 1.0 - _PURE)
-    for lo, hi in _shock_windows(phi, speeds, pure=True):
+    for lo, hi in _shock_windows(phi, speeds(phi), pure=True):
         mask[lo : hi + 1] = True
     return mask
 
@@ -726,6 +735,9 @@ class _CarriedNoise:
         self.mean = np.zeros((m - 1, m))
         self.mean[np.arange(m - 1), np.arange(m - 1)] = 0.5
         self.mean[np.arange(m - 1), np.arange(1, m)] = 0.5
+        # Hypergeometric: χ0/(N-1) (δ/Δζ - 1), the local part of a cell χ/((N-1) Δζ) (the
+        # canonical share N/(N-1) of its sites' variance), the rest the fixed count's -χ0/(N-1).
+        self.cell_sites = (height - 1) * self.dz
         chi0 = phi0 * (1.0 - phi0)
         self.cov = chi0 / (height - 1) * (np.eye(m) / self.dz - 1.0)
         speed = current_law(_core.tasep_current_slope, np.zeros_like(self.p), self.p) / self.k
@@ -758,7 +770,7 @@ class _CarriedNoise:
         at = self.mean @ m
         slope = current_law(_core.tasep_current_slope, at, self.p) / self.k
         flow = self.div @ (slope[:, None] * self.mean - self.nu[:, None] * self.div.T)
-        strength = 2.0 * self.nu * pair_compressibility(at, self.p) / (self.height * self.dz)
+        strength = 2.0 * self.nu * pair_compressibility(at, self.p) / self.cell_sites
         forcing = (self.div * strength) @ self.div.T
         substeps = max(1, math.ceil(step / self.substep - 1e-9))
         dt = step / substeps
@@ -772,7 +784,7 @@ class _CarriedNoise:
     def excess(self, phi: np.ndarray) -> np.ndarray:
         """Variance of the cell averages above local equilibrium, at the noise grid's cells."""
         m = self.coarse(phi)
-        return np.diag(self.cov) - pair_compressibility(m, self.p_cells) / (self.height * self.dz)
+        return np.diag(self.cov) - pair_compressibility(m, self.p_cells) / self.cell_sites
 
     def divergence(self, phi: np.ndarray, layers: np.ndarray) -> np.ndarray:
         """∂_ζ of the excess current on the solver's cells, zero at the walls and on every
