@@ -49,8 +49,10 @@ at a wall).
    computed by transporting a label field a(ζ, τ) (a = ζ at τ = 0, a = 0 and 1 at the walls)
    along the characteristics of the sharp solution; X is placed by the mass of the numerical
    shock and its own width is added to the spread. The ensemble mean replaces each shock by
-   its Gaussian average (mass reflected at a wall). Approximate: Gaussian, linear in the
-   initial noise, and overlapping shocks are averaged one at a time.
+   its Gaussian average (mass reflected at a wall). This is done for the shocks onto a pure
+   layer (one side within ``_PURE`` of φ = 0 or 1); a shock between two mixed states wanders
+   by the same swallowed noise, which item 3 carries up to and into it. Approximate:
+   Gaussian, linear in the initial noise, and overlapping shocks are averaged one at a time.
 
 2. The mean excess current of a fan (dynamic noise), for a deterministic start that item 0
    does not cover (f not constant, or a start other than one step). Along every ray of a
@@ -69,44 +71,77 @@ at a wall).
    data the KPZ mean shift is zero (Baik–Rains). Approximate: local in ρ and p, and the
    excess of an infinite step is used after the fans have met the walls.
 
-3. The current of a column with a fixed particle count (the canonical ensemble). The stationary
-   state of the sublattice-parallel TASEP just before a half-step is a product over the pairs
-   about to be updated with weights w(00) = w(11) = √(1-p) (times fugacities z^∓1),
-   w(10) = 1, w(01) = 1-p (Schütz 1993; Rajewsky, Santen, Schadschneider & Schreckenberg 1998).
-   Its number variance per site is χ(ρ, p) (:func:`pair_compressibility`). Fixing the number
-   of particles shifts the mean of a local observable A(ρ) by -χ A''(ρ)/(2N) (Lebowitz, Percus
-   & Verlet 1967), so a column's current is ``J + χ |J''| / (2N)``. At ρ = ½ this is exactly
-   J (1 + 1/N) for every p (:func:`canonical_current_gain`), and between ρ = 0.05 and 0.95 the
-   relative gain stays within 10% of 1/N for p ≤ ½. The model applies the factor 1 + 1/N to
-   the flux, which is a rescaling of τ, for the balanced (random) start only. Approximate: it
-   holds once the start (a product-like measure, whose current is mean field) has relaxed to
-   the pair measure; at constant f, k = ½, φ0 = ½ the automaton's gain through ζ = ½ is
-   measured at 0.8/N by τ = 0.5.
+3. The start's noise carried by the flow, to second order (balanced start). J is the current of
+   the stationary state, which averages its equilibrium fluctuations at every scale. Where the
+   coarse-grained density fluctuates more (or less) than in local equilibrium, the mean current
+   is J(φ̄) + ½ J''(φ̄) E (Taylor), E the variance in excess of local equilibrium. The
+   stationary state of the sublattice-parallel TASEP just before a half-step is a product over
+   the pairs about to be updated with weights w(00) = w(11) = √(1-p) (times fugacities z^∓1),
+   w(10) = 1, w(01) = 1-p (Schütz 1993; Rajewsky, Santen, Schadschneider & Schreckenberg 1998);
+   its number variance per site is χ(ρ, p) (:func:`pair_compressibility`). The balanced start
+   has two excesses. (a) The fixed count: its covariance χ0/(N-1) [δ(ζ-ζ') - 1] holds -χ0/(N-1)
+   between every two heights, a uniform E, so a column's current is J + χ |J''| / (2N)
+   (Lebowitz, Percus & Verlet 1967), at ρ = ½ exactly J (1 + 1/N) for every p
+   (:func:`canonical_current_gain`). (b) The flow: the start's noise is carried along the
+   characteristics (item 1), and where they converge (a compression wave) a stretch of the
+   start of length ∂a/∂ζ per unit height is squeezed into it, so its noise is ∂a/∂ζ times local
+   equilibrium; J'' < 0, the current drops, and the wave lags the sharp solution before it
+   breaks (in Fig. 4.16's scene by up to 0.02 near ζ = ½ at τ = 2). The rule's own noise
+   relaxes the excess. The model carries the covariance by linearised fluctuating hydrodynamics
+   (Landau & Lifshitz; Spohn 2014, at linear order): ``∂_τ u = ∂_ζ [F_φ u + ν ∂_ζ u + η]``, ν =
+   D/(kN) with D the diffusivity of a lone particle of the rule
+   (:func:`lone_particle_diffusivity`, from its renewal cycle) and η of strength 2νχ/(N-1),
+   which keeps local equilibrium (fluctuation-dissipation; the share N/(N-1) is the fixed
+   count's, so where the flow is uniform the hypergeometric start is stationary up to the
+   difference of φ0(1-φ0) and χ). ``dC/dτ = A C + C Aᵀ + Q`` is integrated from the
+   hypergeometric covariance on a grid of at most ``_NOISE_CELLS`` cells of at least two rows,
+   and ½ ∂²F/∂φ² (C_jj - χ/((N-1) Δζ)) is added to the flux (operator splitting every
+   ``_LABEL_STEP``). (a) comes out of it exactly (``tests``: a uniform column at small p), and
+   so does the relaxation of the start's product-like local state to the pair measure. The mean
+   takes no viscous term ν ∂²φ: the rule's dynamic correction to the mean is the KPZ excess of
+   item 2 (zero from a random start, Baik–Rains), which a viscous term double counts (it would
+   put Fig. 4.16's L1 at about 0.0017). Across a shock between two mixed states the carried
+   noise is the shock's translation mode, so the Taylor term also averages it over its
+   wandering. A pure layer cannot fluctuate (χ = 0, and a Gaussian cannot keep φ ≤ 1): its
+   cells and the shocks onto it (marked on the sharp solution, solved alongside) carry no noise
+   and have no excess current of their own: the mixed side's passes through them to the shock,
+   which it moves (h stays continuous, as for the fan excess of item 2), and item 1 places
+   those shocks. Approximate: Gaussian, second order, and relaxed diffusively with a lone
+   particle's D where the rule relaxes superdiffusively (KPZ, t^{2/3}). Against the automaton
+   the carried excess of the number variance in rows 80-99 of Fig. 4.16's scene at τ = 1.5 is
+   1.0 where it is measured at 0.62 ± 0.06 (1.6 times too large); Fig. 4.16's L1 is 0.0024 with
+   D halved and 0.0015 with D doubled (0.0009 with D; 0.0011 with the mean-field p/2),
+   Bagnold's 0.0027 and 0.0023 (0.0025 with D).
 
-Not modelled: the free diffusion of a lone particle (exact where a species is dilute: a random
-walk with velocity 2p/(2-p) and diffusivity 4p(1-p)/(2-p)³ sites² per full step, from the
-renewal cycle of the brick-wall update; added as a viscous term it double counts the KPZ excess
-of item 2 and overshoots the gate leads), the KPZ t^{2/3} variance that the dynamic noise adds
-to a shock's position, the smoothing of a compression wave by the initial noise before its
-shock forms (the mean of a realisation that breaks early or late), non-Gaussian shock
-statistics, and the deterministic k = 1 rule (p = 1: jams). Propagating the start's noise
-exactly, by averaging the deterministic continuum over sampled hypergeometric starts, does not
-supply the compression-wave term: without the hopping noise the start's fluctuations at every
-scale drive a Burgers-turbulence drift of h, of order (χ² |J''| t)^{1/3}/N like the fan excess,
-which in the automaton the hopping noise cancels (Baik–Rains). On Fig. 4.16's scene such an
-average (200 antithetic pairs) is 0.011–0.016 (L1) from the automaton at 25–200 cells, three
-to four times further than the N → ∞ continuum.
+Not modelled: the free diffusion of a lone particle as a viscous term of the mean (exact where
+a species is dilute: a random walk with velocity 2p/(2-p) and diffusivity 4p(1-p)/(2-p)³ sites²
+per full step; it double counts the KPZ excess of item 2 and overshoots the gate leads, and
+on the balanced start it adds to the carried noise's own smoothing), the KPZ t^{2/3} variance
+that the dynamic noise adds to a shock's position, the superdiffusive relaxation of the
+carried noise (item 3 relaxes it diffusively), non-Gaussian shock statistics, a random start
+with a random count per column (i.i.d. sites), and the deterministic k = 1 rule (p = 1: jams).
+Propagating the start's noise exactly, by averaging the deterministic continuum over sampled
+hypergeometric starts, is not item 3: without the hopping noise the start's fluctuations at
+every scale drive a Burgers-turbulence drift of h, of order (χ² |J''| t)^{1/3}/N like the fan
+excess, which in the automaton the hopping noise cancels (Baik–Rains); item 3 keeps the
+start's noise at second order and lets the rule's noise relax it. On Fig. 4.16's scene such
+an average (200 antithetic pairs) is 0.011–0.016 (L1) from the automaton at 25–200 cells.
+Which of the start's noise drives the lag there was measured directly: from a start with two
+small particles in every four rows (no long-wave noise) the automaton's lag at ζ = ½ and
+τ = 2 is 0.009, from the balanced start 0.022, from one that doubles the start's long-wave
+variance (pairs of equal rows) 0.030.
 
 Measured against automaton ensembles (``tests/test_finite_depth.py``;
 ``benchmarks/finite_depth_targets.py`` prints the table): gate leads over the N → ∞ continuum,
 constant f, k = ½, d = 0.1 … 0.9 (item 0): N = 100 measured 17.8 … 7.7%, predicted within 0.27
 points; N = 400 measured 8.5 … 3.7%, predicted within 0.11 points (what is left is the
 automaton's count of whole half-steps: rounded up to them the prediction is within one
-half-step). Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0020 (N → ∞: 0.0073).
-Fig. 4.16's scene (shear band, k = 1, N = 200, to τ = 2.5): 0.0034 (N → ∞: 0.0038; the
-8-run mean's own noise 0.0006), against a target of 0.0015: there the automaton lags the
-sharp solution around ζ = ½ before the shock forms (by up to 0.02 at τ = 2), which the model
-does not have, and the canonical gain adds to that lag.
+half-step). Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0025 to a 2-run mean
+(N → ∞: 0.0073; 0.0020 with the earlier canonical time rescaling in place of item 3).
+Fig. 4.16's scene (shear band, k = 1, N = 200, to τ = 2.5): 0.0009 to an 8-run mean
+(target 0.0015; N → ∞: 0.0038; the 8-run mean's own noise 0.0006; 0.0006 to a 64-run mean,
+whose noise is 0.0002), 0.0003 before the shock forms (τ ≤ 2) and 0.0017 after it; with
+the canonical time rescaling in place of item 3 it was 0.0034.
 """
 
 from __future__ import annotations
@@ -626,7 +661,7 @@ class _Evolution:
 
     def correct(self, change: np.ndarray) -> None:
         """Add ``change`` to φ (a flux divergence, so mass is kept) and go on from there."""
-        self.phi = np.clip(self.phi + change, 0.0, 1.0)
+        self.phi = _push_into_range(self.phi + change)
         self.solver = self.setup.solver(self.phi)
         self.solver_origin = self.now
 
@@ -695,6 +730,12 @@ def _carry(
         yield evolution, noise
 
 
+def _masked_runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) of every run of True in ``mask``."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
 def _pure_layers(phi: np.ndarray, speeds: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
     """Cells (a boolean mask) that are pure (within ``_PURE`` of 0 or 1) or in the window of
     a shock with a pure side: where the linearised noise of item 3 does not apply."""
@@ -713,7 +754,8 @@ class _CarriedNoise:
     (:func:`pair_compressibility`); the covariance C of the cell averages obeys
     ``dC/dτ = A C + C Aᵀ + Q`` from the hypergeometric start. The excess current is
     ``½ ∂²F/∂φ² · (C_jj - χ/(N Δζ))`` at each interface. Pure layers and the shocks onto them
-    (a mask on the solver's cells) carry no noise and get no excess current (item 1)."""
+    (a mask on the solver's cells) carry no noise; the mixed side's excess current passes
+    through them to the shock (item 1 places it)."""
 
     def __init__(self, setup: _Setup, phi0: float, height: int) -> None:
         self.k, self.height = setup.k, height
@@ -787,13 +829,30 @@ class _CarriedNoise:
         return np.diag(self.cov) - pair_compressibility(m, self.p_cells) / self.cell_sites
 
     def divergence(self, phi: np.ndarray, layers: np.ndarray) -> np.ndarray:
-        """∂_ζ of the excess current on the solver's cells, zero at the walls and on every
-        interface of a cell of ``layers``."""
+        """∂_ζ of the excess current on the solver's cells, zero at the walls.
+
+        Cells of ``layers`` have no excess current of their own: through a shock onto a pure
+        layer and the layer the current is the mixed side's (continuous across an interior
+        window), so what the mixed side sends in moves the shock (h stays continuous; mass
+        pushed past φ = 1 or 0 at a wall goes back up or down, as in item 2)."""
         at = self.mean @ self.coarse(phi)
         flux = 0.5 * current_curvature(at, self.p) / self.k * (self.mean @ self.excess(phi))
         fine = np.interp(self.fine_edges, self.edges, np.concatenate([[0.0], flux, [0.0]]))
-        fine[:-1][layers] = 0.0
-        fine[1:][layers] = 0.0
+        masked = np.zeros(fine.size, dtype=bool)
+        masked[:-1] |= layers
+        masked[1:] |= layers
+        last = fine.size - 1
+        for first, end in _masked_runs(masked):
+            if first == 0 and end == last:
+                fine[:] = 0.0
+            elif first == 0:
+                fine[1 : end + 1] = fine[end + 1]
+            elif end == last:
+                fine[first:last] = fine[first - 1]
+            else:
+                fine[first : end + 1] = np.linspace(
+                    fine[first - 1], fine[end + 1], end - first + 3
+                )[1:-1]
         return np.diff(fine) * phi.size
 
 
