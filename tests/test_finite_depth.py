@@ -253,7 +253,7 @@ def _automaton_mean_l1(profile, k, height, columns, seeds, tau_end, record):
 
 def test_bagnold_mean_is_at_least_twice_closer_than_the_infinite_limit():
     # Bagnold, k = 0.5, φ0 = 0.5, N = 200, to τ = 3, two runs of 20000 columns: the N → ∞
-    # continuum is 0.0071 (L1) from the automaton mean, the finite-depth one 0.0019; the mean's
+    # continuum is 0.0072 (L1) from the automaton mean, the finite-depth one 0.0021; the mean's
     # own noise is about 0.0004, far below the margin.
     infinite, finite = _automaton_mean_l1("bagnold", 0.5, 200, 20000, (1, 2), 3.0, 40)
     assert finite <= 0.5 * infinite, (finite, infinite)

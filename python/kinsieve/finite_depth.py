@@ -111,7 +111,7 @@ at a wall).
    the carried excess of the number variance in rows 80-99 of Fig. 4.16's scene at τ = 1.5 is
    1.0 where it is measured at 0.62 ± 0.06 (1.6 times too large); Fig. 4.16's L1 is 0.0024 with
    D halved and 0.0015 with D doubled (0.0009 with D; 0.0011 with the mean-field p/2),
-   Bagnold's 0.0027 and 0.0023 (0.0025 with D).
+   Bagnold's 0.0024 and 0.0020 (0.0022 with D).
 
 Not modelled: the free diffusion of a lone particle as a viscous term of the mean (exact where
 a species is dilute: a random walk with velocity 2p/(2-p) and diffusivity 4p(1-p)/(2-p)³ sites²
@@ -136,12 +136,17 @@ Measured against automaton ensembles (``tests/test_finite_depth.py``;
 constant f, k = ½, d = 0.1 … 0.9 (item 0): N = 100 measured 17.8 … 7.7%, predicted within 0.27
 points; N = 400 measured 8.5 … 3.7%, predicted within 0.11 points (what is left is the
 automaton's count of whole half-steps: rounded up to them the prediction is within one
-half-step). Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0025 to a 2-run mean
+half-step). Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0022 to a 2-run mean
 (N → ∞: 0.0073; 0.0020 with the earlier canonical time rescaling in place of item 3).
 Fig. 4.16's scene (shear band, k = 1, N = 200, to τ = 2.5): 0.0009 to an 8-run mean
 (target 0.0015; N → ∞: 0.0038; the 8-run mean's own noise 0.0006; 0.0006 to a 64-run mean,
 whose noise is 0.0002), 0.0003 before the shock forms (τ ≤ 2) and 0.0017 after it; with
-the canonical time rescaling in place of item 3 it was 0.0034.
+the canonical time rescaling in place of item 3 it was 0.0034. Other balanced starts, L1 to
+4-run means (N → ∞ / canonical time rescaling / item 3): shear band, k = 1, φ0 = 0.3,
+N = 200: 0.0029 / 0.0028 / 0.0009; where pure layers grow from the walls item 3 is a little
+behind the rescaling: simple shear, k = ½, φ0 = 0.3, N = 100: 0.0083 / 0.0020 / 0.0023;
+linear, k = ½, φ0 = ½, N = 100: 0.0130 / 0.0013 / 0.0016; Bagnold, k = ½, φ0 = 0.7,
+N = 100: 0.0096 / 0.0030 / 0.0039.
 """
 
 from __future__ import annotations
