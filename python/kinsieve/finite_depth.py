@@ -141,7 +141,9 @@ half-step). Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0022 to a 2-
 Fig. 4.16's scene (shear band, k = 1, N = 200, to τ = 2.5): 0.0009 to an 8-run mean
 (target 0.0015; N → ∞: 0.0038; the 8-run mean's own noise 0.0006; 0.0006 to a 64-run mean,
 whose noise is 0.0002), 0.0003 before the shock forms (τ ≤ 2) and 0.0017 after it; with
-the canonical time rescaling in place of item 3 it was 0.0034. Other balanced starts, L1 to
+the canonical time rescaling in place of item 3 it was 0.0034. The same scene at N = 100 and
+400 (8-run means, noise 0.0005 and 0.0006): 0.0011 and 0.0011 (N → ∞: 0.0050 and 0.0028).
+Other balanced starts, L1 to
 4-run means (N → ∞ / canonical time rescaling / item 3): shear band, k = 1, φ0 = 0.3,
 N = 200: 0.0029 / 0.0028 / 0.0009; where pure layers grow from the walls item 3 is a little
 behind the rescaling: simple shear, k = ½, φ0 = 0.3, N = 100: 0.0083 / 0.0020 / 0.0023;
