@@ -49,8 +49,10 @@ at a wall).
    computed by transporting a label field a(ζ, τ) (a = ζ at τ = 0, a = 0 and 1 at the walls)
    along the characteristics of the sharp solution; X is placed by the mass of the numerical
    shock and its own width is added to the spread. The ensemble mean replaces each shock by
-   its Gaussian average (mass reflected at a wall). Approximate: Gaussian, linear in the
-   initial noise, and overlapping shocks are averaged one at a time.
+   its Gaussian average (mass reflected at a wall). This is done for the shocks onto a pure
+   layer (one side within ``_PURE`` of φ = 0 or 1); a shock between two mixed states wanders
+   by the same swallowed noise, which item 3 carries up to and into it. Approximate:
+   Gaussian, linear in the initial noise, and overlapping shocks are averaged one at a time.
 
 2. The mean excess current of a fan (dynamic noise), for a deterministic start that item 0
    does not cover (f not constant, or a start other than one step). Along every ray of a
@@ -69,44 +71,84 @@ at a wall).
    data the KPZ mean shift is zero (Baik–Rains). Approximate: local in ρ and p, and the
    excess of an infinite step is used after the fans have met the walls.
 
-3. The current of a column with a fixed particle count (the canonical ensemble). The stationary
-   state of the sublattice-parallel TASEP just before a half-step is a product over the pairs
-   about to be updated with weights w(00) = w(11) = √(1-p) (times fugacities z^∓1),
-   w(10) = 1, w(01) = 1-p (Schütz 1993; Rajewsky, Santen, Schadschneider & Schreckenberg 1998).
-   Its number variance per site is χ(ρ, p) (:func:`pair_compressibility`). Fixing the number
-   of particles shifts the mean of a local observable A(ρ) by -χ A''(ρ)/(2N) (Lebowitz, Percus
-   & Verlet 1967), so a column's current is ``J + χ |J''| / (2N)``. At ρ = ½ this is exactly
-   J (1 + 1/N) for every p (:func:`canonical_current_gain`), and between ρ = 0.05 and 0.95 the
-   relative gain stays within 10% of 1/N for p ≤ ½. The model applies the factor 1 + 1/N to
-   the flux, which is a rescaling of τ, for the balanced (random) start only. Approximate: it
-   holds once the start (a product-like measure, whose current is mean field) has relaxed to
-   the pair measure; at constant f, k = ½, φ0 = ½ the automaton's gain through ζ = ½ is
-   measured at 0.8/N by τ = 0.5.
+3. The start's noise carried by the flow, to second order (balanced start). J is the current of
+   the stationary state, which averages its equilibrium fluctuations at every scale. Where the
+   coarse-grained density fluctuates more (or less) than in local equilibrium, the mean current
+   is J(φ̄) + ½ J''(φ̄) E (Taylor), E the variance in excess of local equilibrium. The
+   stationary state of the sublattice-parallel TASEP just before a half-step is a product over
+   the pairs about to be updated with weights w(00) = w(11) = √(1-p) (times fugacities z^∓1),
+   w(10) = 1, w(01) = 1-p (Schütz 1993; Rajewsky, Santen, Schadschneider & Schreckenberg 1998);
+   its number variance per site is χ(ρ, p) (:func:`pair_compressibility`). The balanced start
+   has two excesses. (a) The fixed count: its covariance χ0/(N-1) [δ(ζ-ζ') - 1] holds -χ0/(N-1)
+   between every two heights, a uniform E, so a column's current is J + χ |J''| / (2N)
+   (Lebowitz, Percus & Verlet 1967), at ρ = ½ exactly J (1 + 1/N) for every p
+   (:func:`canonical_current_gain`). (b) The flow: the start's noise is carried along the
+   characteristics (item 1), and where they converge (a compression wave) a stretch of the
+   start of length ∂a/∂ζ per unit height is squeezed into it, so its noise is ∂a/∂ζ times local
+   equilibrium; J'' < 0, the current drops, and the wave lags the sharp solution before it
+   breaks (in Fig. 4.16's scene by up to 0.02 near ζ = ½ at τ = 2). The rule's own noise
+   relaxes the excess. The model carries the covariance by linearised fluctuating hydrodynamics
+   (Landau & Lifshitz; Spohn 2014, at linear order): ``∂_τ u = ∂_ζ [F_φ u + ν ∂_ζ u + η]``, ν =
+   D/(kN) with D the diffusivity of a lone particle of the rule
+   (:func:`lone_particle_diffusivity`, from its renewal cycle) and η of strength 2νχ/(N-1),
+   which keeps local equilibrium (fluctuation-dissipation; the share N/(N-1) is the fixed
+   count's, so where the flow is uniform the hypergeometric start is stationary up to the
+   difference of φ0(1-φ0) and χ). ``dC/dτ = A C + C Aᵀ + Q`` is integrated from the
+   hypergeometric covariance on a grid of at most ``_NOISE_CELLS`` cells of at least two rows,
+   and ½ ∂²F/∂φ² (C_jj - χ/((N-1) Δζ)) is added to the flux (operator splitting every
+   ``_LABEL_STEP``). (a) comes out of it exactly (``tests``: a uniform column at small p), and
+   so does the relaxation of the start's product-like local state to the pair measure. The mean
+   takes no viscous term ν ∂²φ: the rule's dynamic correction to the mean is the KPZ excess of
+   item 2 (zero from a random start, Baik–Rains), which a viscous term double counts (it would
+   put Fig. 4.16's L1 at about 0.0017). Across a shock between two mixed states the carried
+   noise is the shock's translation mode, so the Taylor term also averages it over its
+   wandering. A pure layer cannot fluctuate (χ = 0, and a Gaussian cannot keep φ ≤ 1): its
+   cells and the shocks onto it (marked on the sharp solution, solved alongside) carry no noise
+   and have no excess current of their own: the mixed side's passes through them to the shock,
+   which it moves (h stays continuous, as for the fan excess of item 2), and item 1 places
+   those shocks. Approximate: Gaussian, second order, and relaxed diffusively with a lone
+   particle's D where the rule relaxes superdiffusively (KPZ, t^{2/3}). Against the automaton
+   the carried excess of the number variance in rows 80-99 of Fig. 4.16's scene at τ = 1.5 is
+   1.0 where it is measured at 0.62 ± 0.06 (1.6 times too large); Fig. 4.16's L1 is 0.0024 with
+   D halved and 0.0015 with D doubled (0.0009 with D; 0.0011 with the mean-field p/2),
+   Bagnold's 0.0024 and 0.0020 (0.0022 with D).
 
-Not modelled: the free diffusion of a lone particle (exact where a species is dilute: a random
-walk with velocity 2p/(2-p) and diffusivity 4p(1-p)/(2-p)³ sites² per full step, from the
-renewal cycle of the brick-wall update; added as a viscous term it double counts the KPZ excess
-of item 2 and overshoots the gate leads), the KPZ t^{2/3} variance that the dynamic noise adds
-to a shock's position, the smoothing of a compression wave by the initial noise before its
-shock forms (the mean of a realisation that breaks early or late), non-Gaussian shock
-statistics, and the deterministic k = 1 rule (p = 1: jams). Propagating the start's noise
-exactly, by averaging the deterministic continuum over sampled hypergeometric starts, does not
-supply the compression-wave term: without the hopping noise the start's fluctuations at every
-scale drive a Burgers-turbulence drift of h, of order (χ² |J''| t)^{1/3}/N like the fan excess,
-which in the automaton the hopping noise cancels (Baik–Rains). On Fig. 4.16's scene such an
-average (200 antithetic pairs) is 0.011–0.016 (L1) from the automaton at 25–200 cells, three
-to four times further than the N → ∞ continuum.
+Not modelled: the free diffusion of a lone particle as a viscous term of the mean (exact where
+a species is dilute: a random walk with velocity 2p/(2-p) and diffusivity 4p(1-p)/(2-p)³ sites²
+per full step; it double counts the KPZ excess of item 2 and overshoots the gate leads, and
+on the balanced start it adds to the carried noise's own smoothing), the KPZ t^{2/3} variance
+that the dynamic noise adds to a shock's position, the superdiffusive relaxation of the
+carried noise (item 3 relaxes it diffusively), non-Gaussian shock statistics, a random start
+with a random count per column (i.i.d. sites), and the deterministic k = 1 rule (p = 1: jams).
+Propagating the start's noise exactly, by averaging the deterministic continuum over sampled
+hypergeometric starts, is not item 3: without the hopping noise the start's fluctuations at
+every scale drive a Burgers-turbulence drift of h, of order (χ² |J''| t)^{1/3}/N like the fan
+excess, which in the automaton the hopping noise cancels (Baik–Rains); item 3 keeps the
+start's noise at second order and lets the rule's noise relax it. On Fig. 4.16's scene such
+an average (200 antithetic pairs) is 0.011–0.016 (L1) from the automaton at 25–200 cells.
+Which of the start's noise drives the lag there was measured directly: from a start with two
+small particles in every four rows (no long-wave noise) the automaton's lag at ζ = ½ and
+τ = 2 is 0.009, from the balanced start 0.022, from one that doubles the start's long-wave
+variance (pairs of equal rows) 0.030.
 
 Measured against automaton ensembles (``tests/test_finite_depth.py``;
 ``benchmarks/finite_depth_targets.py`` prints the table): gate leads over the N → ∞ continuum,
 constant f, k = ½, d = 0.1 … 0.9 (item 0): N = 100 measured 17.8 … 7.7%, predicted within 0.27
 points; N = 400 measured 8.5 … 3.7%, predicted within 0.11 points (what is left is the
 automaton's count of whole half-steps: rounded up to them the prediction is within one
-half-step). Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0020 (N → ∞: 0.0073).
-Fig. 4.16's scene (shear band, k = 1, N = 200, to τ = 2.5): 0.0034 (N → ∞: 0.0038; the
-8-run mean's own noise 0.0006), against a target of 0.0015: there the automaton lags the
-sharp solution around ζ = ½ before the shock forms (by up to 0.02 at τ = 2), which the model
-does not have, and the canonical gain adds to that lag.
+half-step). Bagnold, k = ½, φ0 = ½, N = 200 to τ = 3: mean L1 0.0022 to a 2-run mean
+(N → ∞: 0.0073; 0.0020 with the earlier canonical time rescaling in place of item 3).
+Fig. 4.16's scene (shear band, k = 1, N = 200, to τ = 2.5): 0.0009 to an 8-run mean
+(target 0.0015; N → ∞: 0.0038; the 8-run mean's own noise 0.0006; 0.0006 to a 64-run mean,
+whose noise is 0.0002), 0.0003 before the shock forms (τ ≤ 2) and 0.0017 after it; with
+the canonical time rescaling in place of item 3 it was 0.0034. The same scene at N = 100 and
+400 (8-run means, noise 0.0005 and 0.0006): 0.0011 and 0.0011 (N → ∞: 0.0050 and 0.0028).
+Other balanced starts, L1 to
+4-run means (N → ∞ / canonical time rescaling / item 3): shear band, k = 1, φ0 = 0.3,
+N = 200: 0.0029 / 0.0028 / 0.0009; where pure layers grow from the walls item 3 is a little
+behind the rescaling: simple shear, k = ½, φ0 = 0.3, N = 100: 0.0083 / 0.0020 / 0.0023;
+linear, k = ½, φ0 = ½, N = 100: 0.0130 / 0.0013 / 0.0016; Bagnold, k = ½, φ0 = 0.7,
+N = 100: 0.0096 / 0.0030 / 0.0039.
 """
 
 from __future__ import annotations
@@ -115,6 +157,7 @@ import dataclasses
 import functools
 import math
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -153,6 +196,11 @@ _LABEL_CFL = 0.45
 _STEEP = 4.0
 #: ...whose total jump is at least this.
 _SHOCK = 0.05
+#: Largest number of cells of the grid that carries the start's covariance (item 3).
+_NOISE_CELLS = 200
+_PURE = 1e-3
+#: CFL number (advective and diffusive) of the covariance's time steps.
+_NOISE_CFL = 0.4
 #: Distance in ζ (at least three cells) kept on either side of a detected shock, where its
 #: side states and the feet of its characteristics are read.
 _MARGIN = 0.0075
@@ -189,6 +237,18 @@ def pair_compressibility(rho: np.ndarray | float, p: np.ndarray | float) -> np.n
         square = (c + 4.0 * s * z) / weight
         chi = 0.5 * (square - mean * mean)
     return np.where((rho <= 0.0) | (rho >= 1.0), 0.0, chi)
+
+
+def lone_particle_diffusivity(p: np.ndarray | float) -> np.ndarray:
+    """Diffusivity D(p) = 4p(1-p)/(2-p)³ (sites² per full step) of a lone particle of the rule.
+
+    Under the brick-wall update a lone particle waits 1 + 2G half-steps for each hop, G
+    geometric (P(G = g) = p(1-p)^g): mean (2-p)/p, variance 4(1-p)/p². The renewal theorem
+    gives velocity 2p/(2-p) sites and Var X_t / t → 8p(1-p)/(2-p)³ sites² per full step, i.e.
+    D = Var/(2t); D → p/2 as p → 0 (a Poisson walk of rate p).
+    """
+    p = np.asarray(p, dtype=np.float64)
+    return 4.0 * p * (1.0 - p) / (2.0 - p) ** 3
 
 
 def current_curvature(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
@@ -593,6 +653,8 @@ class _Evolution:
         self.phi = self.solver.phi
         self.labels = (np.arange(setup.cells) + 0.5) * self.dz
         self.now = 0.0
+        #: The τ at which the current solver started (it counts its own τ from 0).
+        self.solver_origin = 0.0
         self.f_cells = cell_frequencies(setup.f)
 
     def advance_to(self, target: float) -> None:
@@ -600,9 +662,15 @@ class _Evolution:
         while self.now < target - 1e-15:
             step = min(_LABEL_STEP, target - self.now)
             self._transport_labels(step)
-            self.solver.advance_to(self.now + step)
-            self.now = self.solver.tau
+            self.solver.advance_to(self.now + step - self.solver_origin)
+            self.now = self.solver_origin + self.solver.tau
             self.phi = self.solver.phi
+
+    def correct(self, change: np.ndarray) -> None:
+        """Add ``change`` to φ (a flux divergence, so mass is kept) and go on from there."""
+        self.phi = _push_into_range(self.phi + change)
+        self.solver = self.setup.solver(self.phi)
+        self.solver_origin = self.now
 
     def speeds(self, phi: np.ndarray) -> np.ndarray:
         """Upward characteristic speed -∂F/∂φ at each cell (F = J/k, downward)."""
@@ -637,17 +705,162 @@ def characteristic_speed(phi: np.ndarray, p: np.ndarray, k: float) -> np.ndarray
 def _random_start(
     setup: _Setup, start: np.ndarray, times: np.ndarray, phi0: float, height: int
 ) -> np.ndarray:
-    """The balanced start: canonical current gain, then every shock averaged over its spread."""
+    """The balanced start: the exact-current flow plus the excess current of the start's
+    carried noise (item 3) where the column is mixed, each shock onto a pure layer then
+    averaged over its spread (item 1)."""
     column_phi0 = round(phi0 * height) / height
-    evolution = _Evolution(setup, start)
     out = np.empty((times.size, setup.cells))
-    # The canonical gain 1 + 1/N multiplies the flux everywhere: a rescaling of time.
-    for i, target in enumerate(times * (1.0 + 1.0 / height)):
-        evolution.advance_to(target)
+    for i, (evolution, _) in enumerate(_carry(setup, start, times, column_phi0, height)):
         out[i] = evolution.phi
         if 0.0 < column_phi0 < 1.0:
-            out[i] = _average_shocks(evolution.phi, evolution, column_phi0, height)
+            out[i] = _average_shocks(evolution.phi, evolution, column_phi0, height, pure=True)
     return out
+
+
+def _carry(
+    setup: _Setup, start: np.ndarray, times: np.ndarray, phi0: float, height: int
+) -> Iterator[tuple[_Evolution, _CarriedNoise]]:
+    """The flow from a balanced start with the excess current of its carried noise, and that
+    noise, at each of ``times`` (``phi0`` the column's realised fraction)."""
+    evolution = _Evolution(setup, start)
+    # The sharp solution alongside marks the pure layers and the shocks onto them.
+    sharp = setup.solver(start.astype(np.float64))
+    noise = _CarriedNoise(setup, phi0, height)
+    for target in times:
+        while evolution.now < target - 1e-15:
+            step = min(_LABEL_STEP, target - evolution.now)
+            noise.advance(evolution.phi, step, _pure_layers(sharp.phi, evolution.speeds))
+            evolution.advance_to(evolution.now + step)
+            sharp.advance_to(evolution.now)
+            layers = _pure_layers(sharp.phi, evolution.speeds)
+            evolution.correct(step * noise.divergence(evolution.phi, layers))
+        yield evolution, noise
+
+
+def _masked_runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) of every run of True in ``mask``."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def _pure_layers(phi: np.ndarray, speeds: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """Cells (a boolean mask) that are pure (within ``_PURE`` of 0 or 1) or in the window of
+    a shock with a pure side: where the linearised noise of item 3 does not apply."""
+    mask = (phi < _PURE) | (phi > 1.0 - _PURE)
+    for lo, hi in _shock_windows(phi, speeds(phi), pure=True):
+        mask[lo : hi + 1] = True
+    return mask
+
+
+class _CarriedNoise:
+    """The covariance of the start's noise carried by the linearised flow (item 3), on a grid
+    of at most ``_NOISE_CELLS`` cells (at least two rows each), and the excess current it adds.
+
+    ``∂_τ u = ∂_ζ [F_φ u + ν ∂_ζ u + η]`` with ν = D(p)/(kN) (:func:`lone_particle_diffusivity`)
+    and the noise η of strength 2νχ/N that keeps the local equilibrium χ(ρ, p)/N
+    (:func:`pair_compressibility`); the covariance C of the cell averages obeys
+    ``dC/dτ = A C + C Aᵀ + Q`` from the hypergeometric start. The excess current is
+    ``½ ∂²F/∂φ² · (C_jj - χ/(N Δζ))`` at each interface. Pure layers and the shocks onto them
+    (a mask on the solver's cells) carry no noise; the mixed side's excess current passes
+    through them to the shock (item 1 places it)."""
+
+    def __init__(self, setup: _Setup, phi0: float, height: int) -> None:
+        self.k, self.height = setup.k, height
+        self.cells = max(2, min(_NOISE_CELLS, height // 2, setup.cells))
+        self.dz = 1.0 / self.cells
+        fine = np.arange(1, setup.cells) / setup.cells
+        inner = np.arange(1, self.cells) * self.dz
+        self.p = np.interp(inner, fine, setup.f) if setup.f.size else np.zeros(inner.size)
+        self.p_cells = np.interp((np.arange(self.cells) + 0.5) * self.dz, inner, self.p)
+        self.fine_edges = np.arange(setup.cells + 1) / setup.cells
+        self.edges = np.arange(self.cells + 1) * self.dz
+        self.nu = lone_particle_diffusivity(self.p) / (self.k * height)
+        m = self.cells
+        # Divergence (cell j gains the flux through its upper interface j, loses that of j-1),
+        # the gradient at interfaces (= -divergenceᵀ) and the average onto interfaces.
+        self.div = np.zeros((m, m - 1))
+        self.div[np.arange(m - 1), np.arange(m - 1)] = 1.0 / self.dz
+        self.div[np.arange(1, m), np.arange(m - 1)] = -1.0 / self.dz
+        self.mean = np.zeros((m - 1, m))
+        self.mean[np.arange(m - 1), np.arange(m - 1)] = 0.5
+        self.mean[np.arange(m - 1), np.arange(1, m)] = 0.5
+        # Hypergeometric: χ0/(N-1) (δ/Δζ - 1), the local part of a cell χ/((N-1) Δζ) (the
+        # canonical share N/(N-1) of its sites' variance), the rest the fixed count's -χ0/(N-1).
+        self.cell_sites = (height - 1) * self.dz
+        chi0 = phi0 * (1.0 - phi0)
+        self.cov = chi0 / (height - 1) * (np.eye(m) / self.dz - 1.0)
+        speed = current_law(_core.tasep_current_slope, np.zeros_like(self.p), self.p) / self.k
+        top_nu, top_speed = float(self.nu.max(initial=0.0)), float(np.abs(speed).max(initial=0.0))
+        limits = [_LABEL_STEP]
+        if top_nu > 0.0:
+            limits.append(_NOISE_CFL * self.dz * self.dz / (2.0 * top_nu))
+        if top_speed > 0.0:
+            limits.append(_NOISE_CFL * self.dz / top_speed)
+        self.substep = min(limits)
+
+    def coarse(self, phi: np.ndarray) -> np.ndarray:
+        """Cell averages of the solver's φ on the noise grid (mass kept)."""
+        mass = np.concatenate([[0.0], np.cumsum(phi)]) / phi.size
+        return np.diff(np.interp(self.edges, self.fine_edges, mass)) / self.dz
+
+    def _coarse_mask(self, layers: np.ndarray) -> np.ndarray:
+        """The noise grid's cells that overlap a masked cell of the solver."""
+        return self.coarse(layers.astype(np.float64)) > 0.0
+
+    def advance(self, phi: np.ndarray, step: float, layers: np.ndarray) -> None:
+        """Carry the covariance over ``step`` in τ along the flow of ``phi`` (Heun's method).
+
+        The cells of ``layers`` (pure layers and the shocks onto them) carry no noise: what a
+        shock onto a pure layer swallows places that shock instead (item 1)."""
+        m = self.coarse(phi)
+        quiet = self._coarse_mask(layers)
+        self.cov[quiet, :] = 0.0
+        self.cov[:, quiet] = 0.0
+        at = self.mean @ m
+        slope = current_law(_core.tasep_current_slope, at, self.p) / self.k
+        flow = self.div @ (slope[:, None] * self.mean - self.nu[:, None] * self.div.T)
+        strength = 2.0 * self.nu * pair_compressibility(at, self.p) / self.cell_sites
+        forcing = (self.div * strength) @ self.div.T
+        substeps = max(1, math.ceil(step / self.substep - 1e-9))
+        dt = step / substeps
+        for _ in range(substeps):
+            first = flow @ self.cov
+            trial = self.cov + dt * (first + first.T + forcing)
+            second = flow @ trial
+            self.cov = 0.5 * (self.cov + trial + dt * (second + second.T + forcing))
+            self.cov[np.abs(self.cov) < 1e-200] = 0.0  # no subnormal numbers in the products
+
+    def excess(self, phi: np.ndarray) -> np.ndarray:
+        """Variance of the cell averages above local equilibrium, at the noise grid's cells."""
+        m = self.coarse(phi)
+        return np.diag(self.cov) - pair_compressibility(m, self.p_cells) / self.cell_sites
+
+    def divergence(self, phi: np.ndarray, layers: np.ndarray) -> np.ndarray:
+        """∂_ζ of the excess current on the solver's cells, zero at the walls.
+
+        Cells of ``layers`` have no excess current of their own: through a shock onto a pure
+        layer and the layer the current is the mixed side's (continuous across an interior
+        window), so what the mixed side sends in moves the shock (h stays continuous; mass
+        pushed past φ = 1 or 0 at a wall goes back up or down, as in item 2)."""
+        at = self.mean @ self.coarse(phi)
+        flux = 0.5 * current_curvature(at, self.p) / self.k * (self.mean @ self.excess(phi))
+        fine = np.interp(self.fine_edges, self.edges, np.concatenate([[0.0], flux, [0.0]]))
+        masked = np.zeros(fine.size, dtype=bool)
+        masked[:-1] |= layers
+        masked[1:] |= layers
+        last = fine.size - 1
+        for first, end in _masked_runs(masked):
+            if first == 0 and end == last:
+                fine[:] = 0.0
+            elif first == 0:
+                fine[1 : end + 1] = fine[end + 1]
+            elif end == last:
+                fine[first:last] = fine[first - 1]
+            else:
+                fine[first : end + 1] = np.linspace(
+                    fine[first - 1], fine[end + 1], end - first + 3
+                )[1:-1]
+        return np.diff(fine) * phi.size
 
 
 def _sharp_start(setup: _Setup, start: np.ndarray, times: np.ndarray, height: int) -> np.ndarray:
@@ -718,7 +931,9 @@ def _cached_step_means(height: int, small: int, p: float, half_steps: np.ndarray
     return np.stack([known[t] for t in half_steps.tolist()])
 
 
-def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height: int) -> np.ndarray:
+def _average_shocks(
+    phi: np.ndarray, evolution: _Evolution, phi0: float, height: int, pure: bool = False
+) -> np.ndarray:
     """Replace every shock of ``phi`` by its average over the random shock displacement.
 
     A shock between ρ⁻ and ρ⁺ at X becomes ``ρ⁺ + (ρ⁻ - ρ⁺) P(X' > ζ)`` with X' ~ N(X, σ²);
@@ -727,19 +942,13 @@ def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height:
     """
     cells = phi.size
     dz = 1.0 / cells
-    c = evolution.speeds(phi)
     drop = phi[:-1] - phi[1:]
-    compressive = (c[:-1] > c[1:]) & (np.abs(drop) > _STEEP * dz)
-    margin = max(3, math.ceil(_MARGIN * cells))
     # Correction on the column and one column's worth of cells beyond each wall.
     correction = np.zeros(3 * cells)
     edges = np.arange(-cells, 2 * cells + 1) * dz
-    for first, last in _runs(np.flatnonzero(compressive)):
-        lo, hi = max(first - margin, 0), min(last + 1 + margin, cells - 1)
+    for lo, hi in _shock_windows(phi, evolution.speeds(phi), pure):
         below, above = phi[lo], phi[hi]
         jump = below - above
-        if abs(jump) < _SHOCK:
-            continue
         # The step position that keeps the window's mass, and the numerical shock's width.
         z_lo, z_hi = lo * dz, (hi + 1) * dz
         mass = float(phi[lo : hi + 1].sum()) * dz
@@ -758,6 +967,27 @@ def _average_shocks(phi: np.ndarray, evolution: _Evolution, phi0: float, height:
         correction[cells : 2 * cells] + correction[:cells][::-1] + correction[2 * cells :][::-1]
     )
     return np.clip(phi + inside, 0.0, 1.0)
+
+
+def _shock_windows(
+    phi: np.ndarray, speeds: np.ndarray, pure: bool = False
+) -> list[tuple[int, int]]:
+    """The cells (first, last) of every shock of ``phi`` with ``_MARGIN`` on either side: a
+    run of compressive interfaces (characteristics of upward ``speeds`` converging), each
+    steeper than ``_STEEP``, whose total jump is at least ``_SHOCK``."""
+    cells = phi.size
+    drop = phi[:-1] - phi[1:]
+    compressive = (speeds[:-1] > speeds[1:]) & (np.abs(drop) > _STEEP / cells)
+    margin = max(3, math.ceil(_MARGIN * cells))
+    windows = []
+    for first, last in _runs(np.flatnonzero(compressive)):
+        lo, hi = max(first - margin, 0), min(last + 1 + margin, cells - 1)
+        sides = np.array([phi[lo], phi[hi]])
+        if pure and np.min(np.minimum(sides, 1.0 - sides)) > _PURE:
+            continue
+        if abs(phi[lo] - phi[hi]) >= _SHOCK:
+            windows.append((lo, hi))
+    return windows
 
 
 def _fan_shift(phi: np.ndarray, p: np.ndarray, k: float, height: int, tau: float) -> np.ndarray:
@@ -821,6 +1051,7 @@ __all__ = [
     "column_step_mean",
     "current_curvature",
     "kpz_gamma",
+    "lone_particle_diffusivity",
     "pair_compressibility",
     "shock_spread",
     "solve",
