@@ -412,3 +412,26 @@ def test_fig_4_16_scene_mean_within_target():
     infinite, finite = _automaton_mean_l1("shear_band", 1.0, 200, 20000, range(1, 9), 2.5, 20)
     assert finite <= 0.0015, (finite, infinite)
     assert finite <= 0.5 * infinite, (finite, infinite)
+
+
+def test_carried_noise_bands_equal_the_dense_divergence_of_interface_fluxes():
+    # The covariance's flow and forcing, kept as three bands, against the dense products of
+    # the divergence D (cells from interfaces) and the interface average M they stand for:
+    # A = D (slope M - ν Dᵀ) and Q = D S Dᵀ.
+    rng = np.random.default_rng(3)
+    m, dz = 7, 1.0 / 7
+    slope, nu, strength = rng.normal(size=m - 1), rng.random(m - 1), rng.random(m - 1)
+    div = np.zeros((m, m - 1))
+    div[np.arange(m - 1), np.arange(m - 1)] = 1.0 / dz
+    div[np.arange(1, m), np.arange(m - 1)] = -1.0 / dz
+    mean = np.zeros((m - 1, m))
+    mean[np.arange(m - 1), np.arange(m - 1)] = 0.5
+    mean[np.arange(m - 1), np.arange(1, m)] = 0.5
+    flow = finite_depth._Tridiagonal.flow(slope, nu, dz)
+    dense_flow = div @ (slope[:, None] * mean - nu[:, None] * div.T)
+    np.testing.assert_allclose(flow.dense(), dense_flow, rtol=1e-13, atol=1e-12)
+    cov = rng.normal(size=(m, m))
+    np.testing.assert_allclose(flow.times(cov), dense_flow @ cov, rtol=1e-13, atol=1e-12)
+    forcing = finite_depth._Tridiagonal.forcing(strength, dz).dense()
+    np.testing.assert_allclose(forcing, (div * strength) @ div.T, rtol=1e-13, atol=1e-12)
+    np.testing.assert_allclose(finite_depth._interface_mean(cov[0]), mean @ cov[0])

@@ -752,12 +752,63 @@ def _pure_layers(phi: np.ndarray, speeds: Callable[[np.ndarray], np.ndarray]) ->
     return mask
 
 
+def _interface_mean(cells: np.ndarray) -> np.ndarray:
+    """The average of each two neighbouring cells: the value at the interface between them."""
+    return 0.5 * (cells[:-1] + cells[1:])
+
+
+@dataclass(frozen=True)
+class _Tridiagonal:
+    """An (m, m) matrix with nonzero entries only next to its diagonal, as its three bands.
+
+    The covariance's linearised flow and its forcing are of this form (a divergence of
+    interface fluxes that depend on the two cells beside each interface), so a product with the
+    dense covariance costs O(m²) instead of a matrix product's O(m³)."""
+
+    #: Entries (j, j - 1), j = 1 … m - 1.
+    lower: np.ndarray
+    #: Entries (j, j).
+    diagonal: np.ndarray
+    #: Entries (j, j + 1), j = 0 … m - 2.
+    upper: np.ndarray
+
+    @classmethod
+    def flow(cls, slope: np.ndarray, nu: np.ndarray, dz: float) -> _Tridiagonal:
+        """A of ``du/dτ = A u`` for cell averages u with interface flux ``slope · ū + ν ∂_ζ u``
+        (``slope`` and ``nu`` at the m - 1 interfaces; no flux through the walls): the flux
+        through interface i is ``a_i u_i + b_i u_(i+1)`` and cell j gains that of its upper
+        interface and loses that of its lower one."""
+        a = 0.5 * slope - nu / dz
+        b = 0.5 * slope + nu / dz
+        diagonal = (np.append(a, 0.0) - np.insert(b, 0, 0.0)) / dz
+        return cls(lower=-a / dz, diagonal=diagonal, upper=b / dz)
+
+    @classmethod
+    def forcing(cls, strength: np.ndarray, dz: float) -> _Tridiagonal:
+        """Q = D S Dᵀ of a noise of ``strength`` (S, at the interfaces) in the flux, with D the
+        divergence from interfaces onto cells."""
+        diagonal = (np.append(strength, 0.0) + np.insert(strength, 0, 0.0)) / (dz * dz)
+        off = -strength / (dz * dz)
+        return cls(lower=off, diagonal=diagonal, upper=off)
+
+    def times(self, matrix: np.ndarray) -> np.ndarray:
+        """This matrix times ``matrix`` (m rows)."""
+        out = self.diagonal[:, None] * matrix
+        out[1:] += self.lower[:, None] * matrix[:-1]
+        out[:-1] += self.upper[:, None] * matrix[1:]
+        return out
+
+    def dense(self) -> np.ndarray:
+        """The full (m, m) matrix."""
+        return np.diag(self.diagonal) + np.diag(self.lower, -1) + np.diag(self.upper, 1)
+
+
 class _CarriedNoise:
     """The covariance of the start's noise carried by the linearised flow (item 3), on a grid
     of at most ``_NOISE_CELLS`` cells (at least two rows each), and the excess current it adds.
 
     ``∂_τ u = ∂_ζ [F_φ u + ν ∂_ζ u + η]`` with ν = D(p)/(kN) (:func:`lone_particle_diffusivity`)
-    and the noise η of strength 2νχ/N that keeps the local equilibrium χ(ρ, p)/N
+    and the noise η of strength 2νχ/(N-1) that keeps the local equilibrium χ(ρ, p)/(N-1)
     (:func:`pair_compressibility`); the covariance C of the cell averages obeys
     ``dC/dτ = A C + C Aᵀ + Q`` from the hypergeometric start. The excess current is
     ``½ ∂²F/∂φ² · (C_jj - χ/(N Δζ))`` at each interface. Pure layers and the shocks onto them
@@ -776,14 +827,6 @@ class _CarriedNoise:
         self.edges = np.arange(self.cells + 1) * self.dz
         self.nu = lone_particle_diffusivity(self.p) / (self.k * height)
         m = self.cells
-        # Divergence (cell j gains the flux through its upper interface j, loses that of j-1),
-        # the gradient at interfaces (= -divergenceᵀ) and the average onto interfaces.
-        self.div = np.zeros((m, m - 1))
-        self.div[np.arange(m - 1), np.arange(m - 1)] = 1.0 / self.dz
-        self.div[np.arange(1, m), np.arange(m - 1)] = -1.0 / self.dz
-        self.mean = np.zeros((m - 1, m))
-        self.mean[np.arange(m - 1), np.arange(m - 1)] = 0.5
-        self.mean[np.arange(m - 1), np.arange(1, m)] = 0.5
         # Hypergeometric: χ0/(N-1) (δ/Δζ - 1), the local part of a cell χ/((N-1) Δζ) (the
         # canonical share N/(N-1) of its sites' variance), the rest the fixed count's -χ0/(N-1).
         self.cell_sites = (height - 1) * self.dz
@@ -816,17 +859,17 @@ class _CarriedNoise:
         quiet = self._coarse_mask(layers)
         self.cov[quiet, :] = 0.0
         self.cov[:, quiet] = 0.0
-        at = self.mean @ m
+        at = _interface_mean(m)
         slope = current_law(_core.tasep_current_slope, at, self.p) / self.k
-        flow = self.div @ (slope[:, None] * self.mean - self.nu[:, None] * self.div.T)
+        flow = _Tridiagonal.flow(slope, self.nu, self.dz)
         strength = 2.0 * self.nu * pair_compressibility(at, self.p) / self.cell_sites
-        forcing = (self.div * strength) @ self.div.T
+        forcing = _Tridiagonal.forcing(strength, self.dz).dense()
         substeps = max(1, math.ceil(step / self.substep - 1e-9))
         dt = step / substeps
         for _ in range(substeps):
-            first = flow @ self.cov
+            first = flow.times(self.cov)
             trial = self.cov + dt * (first + first.T + forcing)
-            second = flow @ trial
+            second = flow.times(trial)
             self.cov = 0.5 * (self.cov + trial + dt * (second + second.T + forcing))
             self.cov[np.abs(self.cov) < 1e-200] = 0.0  # no subnormal numbers in the products
 
@@ -842,8 +885,8 @@ class _CarriedNoise:
         layer and the layer the current is the mixed side's (continuous across an interior
         window), so what the mixed side sends in moves the shock (h stays continuous; mass
         pushed past φ = 1 or 0 at a wall goes back up or down, as in item 2)."""
-        at = self.mean @ self.coarse(phi)
-        flux = 0.5 * current_curvature(at, self.p) / self.k * (self.mean @ self.excess(phi))
+        at = _interface_mean(self.coarse(phi))
+        flux = 0.5 * current_curvature(at, self.p) / self.k * _interface_mean(self.excess(phi))
         fine = np.interp(self.fine_edges, self.edges, np.concatenate([[0.0], flux, [0.0]]))
         masked = np.zeros(fine.size, dtype=bool)
         masked[:-1] |= layers
