@@ -417,3 +417,77 @@ mod x86 {
 }
 
 pub use x86::{Avx2, Avx512};
+
+/// Safe code to be compiled with the CPU's vector extensions switched on, so that the compiler
+/// vectorises its loops at the wider width (the continuum solvers' floating-point loops): no
+/// intrinsics, only ordinary Rust inlined into a function with the features enabled.
+///
+/// Only `avx2` or `avx512f` is named, never `fma`: Rust does not contract a multiply and an add
+/// into one fused operation on its own, and every vector instruction the compiler picks for
+/// `+ - * / sqrt min max` rounds exactly as the scalar one does, so the results are the same bit
+/// for bit at every width. What the features reach is what is inlined into
+/// [`Avx512::widen`]'s and [`Avx2::widen`]'s bodies: the hot functions of the job are
+/// `#[inline(always)]`; anything that is not inlined simply runs at the baseline width.
+pub trait WidenedJob {
+    /// What the job returns.
+    type Output;
+    /// Do the work (compiled once per width).
+    fn run(self) -> Self::Output;
+}
+
+#[cfg(target_arch = "x86_64")]
+mod widen {
+    use super::{Avx2, Avx512, WidenedJob};
+
+    impl Avx512 {
+        /// Run `job` compiled with AVX-512F enabled.
+        pub fn widen<J: WidenedJob>(self, job: J) -> J::Output {
+            // SAFETY: `self` exists, so `Avx512::detect` saw AVX-512F on this CPU, which is
+            // all that calling a function compiled with that feature requires.
+            unsafe { widen_avx512(job) }
+        }
+    }
+
+    impl Avx2 {
+        /// Run `job` compiled with AVX2 enabled.
+        pub fn widen<J: WidenedJob>(self, job: J) -> J::Output {
+            // SAFETY: `self` exists, so `Avx2::detect` saw AVX2 on this CPU, which is all that
+            // calling a function compiled with that feature requires.
+            unsafe { widen_avx2(job) }
+        }
+    }
+
+    /// The job compiled with AVX-512F enabled (the safe code inlined into it vectorises at
+    /// eight `f64` lanes).
+    #[target_feature(enable = "avx512f")]
+    fn widen_avx512<J: WidenedJob>(job: J) -> J::Output {
+        job.run()
+    }
+
+    /// The job compiled with AVX2 enabled (four `f64` lanes).
+    #[target_feature(enable = "avx2")]
+    fn widen_avx2<J: WidenedJob>(job: J) -> J::Output {
+        job.run()
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+mod widen {
+    //! No token exists here, so these are never called; they run the job as it is.
+
+    use super::{Avx2, Avx512, WidenedJob};
+
+    impl Avx512 {
+        /// Run `job` (unreachable here: no token exists).
+        pub fn widen<J: WidenedJob>(self, job: J) -> J::Output {
+            job.run()
+        }
+    }
+
+    impl Avx2 {
+        /// Run `job` (unreachable here: no token exists).
+        pub fn widen<J: WidenedJob>(self, job: J) -> J::Output {
+            job.run()
+        }
+    }
+}

@@ -14,6 +14,7 @@
 /// forward-Euler stage with `lambda = Δτ / h` from the cell averages `phi`.
 ///
 /// `up` and `down` are scratch space of length `cells`.
+#[inline(always)]
 pub fn limit(
     phi: &[f64],
     lambda: f64,

@@ -94,7 +94,7 @@ pub fn tasep_current_curvature(rho: f64, p: f64) -> f64 {
 }
 
 /// `φ(1-φ)`: both closures depend on φ through it alone.
-#[inline]
+#[inline(always)]
 pub fn mobility(phi: f64) -> f64 {
     phi * (1.0 - phi)
 }
@@ -275,7 +275,7 @@ impl Law for MeanFieldLaw<'_> {
         self.g[i] * s
     }
 
-    #[inline]
+    #[inline(always)]
     fn apply(self, s: &mut [f64]) {
         assert!(s.len() <= self.g.len(), "one flux law per interface");
         for (x, &g) in s.iter_mut().zip(self.g) {
@@ -298,7 +298,7 @@ impl Law for AutomatonLaw<'_> {
         automaton_flux(c.four_g[i], c.a[i], c.a_sq[i], c.four_p_sq[i], s)
     }
 
-    #[inline]
+    #[inline(always)]
     fn apply(self, s: &mut [f64]) {
         let c = self.c;
         assert!(s.len() <= c.a.len(), "one flux law per interface");
@@ -315,7 +315,7 @@ impl Law for AutomatonLaw<'_> {
 
 /// `4g s / (a + √(a² - 4p² s))`: the operations of [`tasep_current`] and `tasep_root`, in
 /// the same order, with the factors that do not depend on s computed once.
-#[inline]
+#[inline(always)]
 fn automaton_flux(four_g: f64, a: f64, a_sq: f64, four_p_sq: f64, s: f64) -> f64 {
     let root = (a_sq - four_p_sq * s).max(0.0).sqrt();
     four_g * s / (a + root)
@@ -350,6 +350,7 @@ impl Law for &Flux {
         self.eval_mobility(i, s)
     }
 
+    #[inline(always)]
     fn apply(self, s: &mut [f64]) {
         match self.law() {
             FluxLaw::MeanField(law) => law.apply(s),

@@ -34,6 +34,7 @@ pub fn interface_flux<L: Law>(law: L, i: usize, lower: f64, upper: f64) -> f64 {
 
 /// First-order fluxes of every interface of the grid: `out[0]` and `out[cells]` are the walls
 /// (0), `out[i + 1]` is interior interface `i`. `out.len()` must be `phi.len() + 1`.
+#[inline(always)]
 pub fn fluxes<L: Law>(law: L, phi: &[f64], out: &mut [f64]) {
     debug_assert_eq!(out.len(), phi.len() + 1);
     let n = phi.len();
@@ -50,6 +51,7 @@ pub fn fluxes<L: Law>(law: L, phi: &[f64], out: &mut [f64]) {
 /// High-order fluxes from reconstructed face values: `top[j]` is cell j's value at its upper
 /// face, `bottom[j]` at its lower face, each clamped to [0, 1] first. Same layout as
 /// [`fluxes`].
+#[inline(always)]
 pub fn fluxes_from_faces<L: Law>(law: L, bottom: &[f64], top: &[f64], out: &mut [f64]) {
     let n = top.len();
     debug_assert_eq!(bottom.len(), n);
@@ -65,7 +67,7 @@ pub fn fluxes_from_faces<L: Law>(law: L, bottom: &[f64], top: &[f64], out: &mut 
 
 /// The mobility at which [`interface_flux`] evaluates the law: the smaller of demand's and
 /// supply's.
-#[inline]
+#[inline(always)]
 fn godunov_mobility(lower: f64, upper: f64) -> f64 {
     mobility(upper.min(0.5)).min(mobility(lower.max(0.5)))
 }

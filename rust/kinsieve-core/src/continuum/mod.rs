@@ -54,7 +54,9 @@ pub use mixture::{mixture_flux, mixture_scheme, remix_diffusivity, solve_mixture
 pub use saved::KIND as CHECKPOINT_KIND;
 
 use crate::error::{Error, Result};
+use crate::kernel::Kernel;
 use crate::memory::{check_size, zeroed_vec};
+use crate::simd::WidenedJob;
 use ndarray::Array2;
 
 /// Spatial reconstruction and time integrator.
@@ -233,6 +235,9 @@ pub struct Solver {
     /// It belongs to one request: every request starts without it.
     search_steps_left: Option<u64>,
     work: Work,
+    /// The vector width the stages are compiled for (every width gives the same values, bit
+    /// for bit).
+    kernel: Kernel,
 }
 
 impl Solver {
@@ -297,6 +302,7 @@ impl Solver {
             steady: false,
             search_steps_left: None,
             work: Work::new(n),
+            kernel: Kernel::from_env()?,
         })
     }
 
@@ -329,6 +335,19 @@ impl Solver {
             self.dt_max = self.cfl() * self.h / (self.flux.max_speed() + 2.0 * diffusion / self.h);
         }
         Ok(self)
+    }
+
+    /// The same solver stepping with `kernel`'s vector width (by default the one
+    /// `KINSIEVE_KERNEL` asks for, else the widest the CPU has): the values are the same bit
+    /// for bit, only the speed differs.
+    pub fn with_kernel(mut self, kernel: Kernel) -> Solver {
+        self.kernel = kernel;
+        self
+    }
+
+    /// The kernel whose vector width the stages are compiled for.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
     }
 
     /// The diffusion coefficient D (0 without remixing).
@@ -628,31 +647,57 @@ impl Solver {
     /// changed. The convex combinations are written as `a + w (b - a)`, which returns `a`
     /// exactly where a stage changed nothing, so steady regions do not drift by an ulp per step.
     fn step(&mut self, dt: f64) -> bool {
-        let lambda = dt / self.h;
-        let (flux, scheme) = (&self.flux, self.config.scheme);
-        let stage = Stage {
-            flux,
-            scheme,
-            lambda,
-            diffusion_over_h: self.diffusion / self.h,
+        let job = StepJob {
+            stage: Stage {
+                flux: &self.flux,
+                scheme: self.config.scheme,
+                lambda: dt / self.h,
+                diffusion_over_h: self.diffusion / self.h,
+            },
+            phi: &mut self.phi,
+            work: &mut self.work,
         };
-        let w = &mut self.work;
+        match self.kernel {
+            Kernel::Avx512(cpu) => cpu.widen(job),
+            Kernel::Avx2(cpu) => cpu.widen(job),
+            Kernel::Scalar => job.run(),
+        }
+    }
+}
+
+/// One time step ([`Solver::step`]) as a job that can be compiled for a wider vector.
+struct StepJob<'a> {
+    stage: Stage<'a>,
+    phi: &'a mut Vec<f64>,
+    work: &'a mut Work,
+}
+
+impl WidenedJob for StepJob<'_> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn run(self) -> bool {
+        let StepJob {
+            stage,
+            phi,
+            work: w,
+        } = self;
         let mut s1 = std::mem::take(&mut w.stage1);
         let mut s2 = std::mem::take(&mut w.stage2);
-        let changed = match scheme {
+        let changed = match stage.scheme {
             Scheme::Godunov | Scheme::Muscl => {
-                let changed = euler(&stage, &self.phi, &mut s1, w);
-                std::mem::swap(&mut self.phi, &mut s1);
+                let changed = euler(&stage, phi, &mut s1, w);
+                std::mem::swap(phi, &mut s1);
                 changed
             }
             Scheme::Weno5 => {
-                euler(&stage, &self.phi, &mut s1, w);
+                euler(&stage, phi, &mut s1, w);
                 euler(&stage, &s1, &mut s2, w);
-                for (b, &p) in s2.iter_mut().zip(&self.phi) {
+                for (b, &p) in s2.iter_mut().zip(phi.iter()) {
                     *b = settle(p + 0.25 * (*b - p));
                 }
                 euler(&stage, &s2, &mut s1, w);
-                blend(&mut self.phi, &s1, 2.0 / 3.0)
+                blend(phi, &s1, 2.0 / 3.0)
             }
         };
         w.stage1 = s1;
@@ -662,6 +707,7 @@ impl Solver {
 }
 
 /// `phi += weight (stage - phi)`, clamped to [0, 1]; true when any cell changed.
+#[inline(always)]
 fn blend(phi: &mut [f64], stage: &[f64], weight: f64) -> bool {
     let mut changed = false;
     for (p, &b) in phi.iter_mut().zip(stage) {
@@ -673,6 +719,7 @@ fn blend(phi: &mut [f64], stage: &[f64], weight: f64) -> bool {
 }
 
 /// True when the two states differ in any bit of any cell.
+#[inline(always)]
 fn differs(a: &[f64], b: &[f64]) -> bool {
     a.iter()
         .zip(b)
@@ -691,6 +738,7 @@ struct Stage<'a> {
 
 /// One forward-Euler stage `dst = src + λ (D_{j+½} - D_{j-½})` with limited fluxes (for
 /// MUSCL–Hancock, fluxes of the half-step predicted faces); true when any cell changed.
+#[inline(always)]
 fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) -> bool {
     // Compiled once per closure: no branch on the closure in the loops over the cells.
     match stage.flux.law() {
@@ -700,6 +748,7 @@ fn euler(stage: &Stage<'_>, src: &[f64], dst: &mut [f64], w: &mut Work) -> bool 
 }
 
 /// [`euler`] with the flux law `law` of `stage.flux`.
+#[inline(always)]
 fn euler_with<L: Law>(
     law: L,
     stage: &Stage<'_>,
@@ -755,6 +804,7 @@ fn euler_with<L: Law>(
 }
 
 /// [`add_diffusion`] for the averages half a step on, `src + half`.
+#[inline(always)]
 fn add_diffusion_at_half_step(
     src: &[f64],
     half: &[f64],
@@ -773,6 +823,7 @@ fn add_diffusion_at_half_step(
 /// Add the downward diffusive flux `D/h (φ_{j+1} - φ_j)` to every interior interface of
 /// `fluxes` (layout of [`godunov::fluxes`]); nothing at all when `diffusion_over_h` is 0, so
 /// runs without remixing are unchanged bit for bit.
+#[inline(always)]
 fn add_diffusion(src: &[f64], diffusion_over_h: f64, fluxes: &mut [f64]) {
     if diffusion_over_h == 0.0 {
         return;
@@ -790,7 +841,7 @@ const NEGLIGIBLE: f64 = 1e-150;
 
 /// A stage value clamped to [0, 1] (which only removes round-off: the limiter guarantees the
 /// bounds) with negligible concentrations flushed to 0.
-#[inline]
+#[inline(always)]
 fn settle(v: f64) -> f64 {
     let v = v.clamp(0.0, 1.0);
     if v < NEGLIGIBLE {
@@ -807,7 +858,7 @@ fn settle(v: f64) -> f64 {
 /// no longer swallow (by rounding) the tiny transfers that its neighbour, with a finer ulp,
 /// does lose, which would leak mass at every step forever. The flux changes by less than one
 /// ulp of φ, far below any truncation error.
-#[inline]
+#[inline(always)]
 fn representable(amount: f64, a: f64, b: f64) -> f64 {
     // Branch-free, so that the loop over the interfaces vectorises: the exponent field of
     // max(a, b) (which is ≥ 0, so its bits are the field and the mantissa), as raw bits.
@@ -835,7 +886,7 @@ const TINY_CELL: f64 = f64::from_bits(53 << 52);
 /// no rounding instruction): below 2^52, adding and subtracting 2^52 rounds |x| to the nearest
 /// integer, one less where that rounded up; above 2^52 every f64 is an integer. The sign is
 /// put back last (so -0.3 gives -0, as trunc does).
-#[inline]
+#[inline(always)]
 fn truncate(x: f64) -> f64 {
     const INTEGERS_FROM: f64 = 4_503_599_627_370_496.0; // 2^52
     let magnitude = x.abs();

@@ -25,6 +25,7 @@ use super::flux::{mobility, Law};
 ///
 /// The MC slope in branch-free form: `min(2|Δ⁻|, |Δ⁻ + Δ⁺|/2, 2|Δ⁺|)` with the sign of `Δ⁻`
 /// where `Δ⁻` and `Δ⁺` have the same strict sign, else 0.
+#[inline(always)]
 pub fn reconstruct(phi: &[f64], bottom: &mut [f64], top: &mut [f64]) {
     let n = phi.len();
     debug_assert!(bottom.len() == n && top.len() == n);
@@ -66,6 +67,7 @@ pub fn reconstruct(phi: &[f64], bottom: &mut [f64], top: &mut [f64]) {
 /// face values must lie in [0, 1] (as [`reconstruct`] leaves them). `scratch` is space for
 /// `phi.len() - 1` values.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn predict<L: Law>(
     law: L,
     half_lambda: f64,

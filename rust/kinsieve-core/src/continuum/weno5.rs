@@ -19,14 +19,14 @@ const EPS_WALL: f64 = 1e-12;
 /// Linear weights of the three stencils.
 const D: [f64; 3] = [0.1, 0.6, 0.3];
 
-#[inline]
+#[inline(always)]
 fn sq(x: f64) -> f64 {
     x * x
 }
 
 /// Candidate values and smoothness indicators of the three stencils around `v2`, for the face
 /// between `v2` and `v3`.
-#[inline]
+#[inline(always)]
 fn candidates(v0: f64, v1: f64, v2: f64, v3: f64, v4: f64) -> ([f64; 3], [f64; 3]) {
     let q = [
         (2.0 * v0 - 7.0 * v1 + 11.0 * v2) / 6.0,
@@ -43,7 +43,7 @@ fn candidates(v0: f64, v1: f64, v2: f64, v3: f64, v4: f64) -> ([f64; 3], [f64; 3
 
 /// The face value on the `+` side of cell `v2` from the five cells `v0..v4` centred on it,
 /// i.e. the value at the face between `v2` and `v3`.
-#[inline]
+#[inline(always)]
 fn face(v0: f64, v1: f64, v2: f64, v3: f64, v4: f64) -> f64 {
     let (q, b) = candidates(v0, v1, v2, v3, v4);
     let t5 = (b[0] - b[2]).abs();
@@ -76,6 +76,7 @@ fn face_near_wall(v: [Option<f64>; 5]) -> f64 {
 }
 
 /// Face values of every cell: `bottom[j]` at the lower face, `top[j]` at the upper face.
+#[inline(always)]
 pub fn reconstruct(phi: &[f64], bottom: &mut [f64], top: &mut [f64]) {
     let n = phi.len();
     debug_assert!(bottom.len() == n && top.len() == n);
