@@ -29,7 +29,62 @@ pub fn limit(
     if lambda <= 0.0 {
         return;
     }
-    for j in 0..n {
+    room_factors(phi, lambda, low, high, up, down);
+    let cells = up.windows(2).zip(down.windows(2));
+    for ((h, &l), (u, d)) in high[1..n].iter_mut().zip(&low[1..n]).zip(cells) {
+        *h = limited(*h, l, u, d);
+    }
+    high[0] = 0.0;
+    high[n] = 0.0;
+}
+
+/// [`limit`] followed by `finish(flux, φ below, φ above)` on every interior interface, into
+/// `out` (same layout, walls 0), in one pass over the interfaces: `out[i]` is `finish` of
+/// [`limit`]'s `high[i]` bit for bit, and `high` itself is left as it was.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn limit_into(
+    phi: &[f64],
+    lambda: f64,
+    low: &[f64],
+    high: &[f64],
+    up: &mut [f64],
+    down: &mut [f64],
+    out: &mut [f64],
+    finish: impl Fn(f64, f64, f64) -> f64,
+) {
+    let n = phi.len();
+    debug_assert!(low.len() == n + 1 && high.len() == n + 1 && out.len() == n + 1);
+    debug_assert!(up.len() == n && down.len() == n);
+    out[0] = 0.0;
+    out[n] = 0.0;
+    let interfaces = out[1..n].iter_mut().zip(&high[1..n]).zip(&low[1..n]);
+    let pairs = phi.windows(2);
+    if lambda <= 0.0 {
+        for ((o, &h), w) in interfaces.map(|((o, h), _)| (o, h)).zip(pairs) {
+            *o = finish(h, w[0], w[1]);
+        }
+        return;
+    }
+    room_factors(phi, lambda, low, high, up, down);
+    let cells = up.windows(2).zip(down.windows(2));
+    for ((((o, &h), &l), (u, d)), w) in interfaces.zip(cells).zip(pairs) {
+        *o = finish(limited(h, l, u, d), w[0], w[1]);
+    }
+}
+
+/// Every cell's admissible share (in [0, 1]) of the corrections that push it up (`up`) and
+/// of those that push it down (`down`).
+#[inline(always)]
+fn room_factors(
+    phi: &[f64],
+    lambda: f64,
+    low: &[f64],
+    high: &[f64],
+    up: &mut [f64],
+    down: &mut [f64],
+) {
+    for j in 0..phi.len() {
         let phi_low = (phi[j] + lambda * (low[j + 1] - low[j])).clamp(0.0, 1.0);
         // Cell j gains +ΔD at its top face (index j + 1) and -ΔD at its bottom face (index j).
         let d_top = high[j + 1] - low[j + 1];
@@ -41,18 +96,18 @@ pub fn limit(
         up[j] = ((1.0 - phi_low) / push_up).min(1.0);
         down[j] = (phi_low / push_down).min(1.0);
     }
-    // Interface i lies between cell i-1 (below) and cell i (above). More downward flux
-    // (d ≥ 0) lets the lower cell gain and the upper one lose; less, the reverse.
-    let cells = up.windows(2).zip(down.windows(2));
-    for ((h, &l), (u, d)) in high[1..n].iter_mut().zip(&low[1..n]).zip(cells) {
-        let diff = *h - l;
-        let more = u[0].min(d[1]);
-        let less = d[0].min(u[1]);
-        let theta = if diff >= 0.0 { more } else { less };
-        *h = l + theta * diff;
-    }
-    high[0] = 0.0;
-    high[n] = 0.0;
+}
+
+/// The limited flux of the interface between the cells whose factors are `u[0]`, `d[0]`
+/// (below) and `u[1]`, `d[1]` (above). More downward flux (d ≥ 0) lets the lower cell gain and
+/// the upper one lose; less, the reverse.
+#[inline(always)]
+fn limited(high: f64, low: f64, u: &[f64], d: &[f64]) -> f64 {
+    let diff = high - low;
+    let more = u[0].min(d[1]);
+    let less = d[0].min(u[1]);
+    let theta = if diff >= 0.0 { more } else { less };
+    low + theta * diff
 }
 
 #[cfg(test)]

@@ -252,6 +252,11 @@ pub trait Law: Copy {
     /// `s.len()` interfaces: [`Law::at`] over a whole array, in a loop without bounds checks
     /// (which vectorises).
     fn apply(self, s: &mut [f64]);
+
+    /// `out_a[i] = F_i(φ(1-φ))` at `φ = a[i]` and `out_b[i]` likewise at `b[i]`, for the first
+    /// `out_a.len()` interfaces: the two face values of every interface under its law in one
+    /// loop (the values of [`mobility`] then [`Law::at`], bit for bit).
+    fn apply_faces(self, a: &[f64], b: &[f64], out_a: &mut [f64], out_b: &mut [f64]);
 }
 
 /// The flux law of a [`Flux`], one variant per closure.
@@ -282,6 +287,16 @@ impl Law for MeanFieldLaw<'_> {
             *x *= g;
         }
     }
+
+    #[inline(always)]
+    fn apply_faces(self, a: &[f64], b: &[f64], out_a: &mut [f64], out_b: &mut [f64]) {
+        let n = out_a.len();
+        let (a, b, out_b, g) = (&a[..n], &b[..n], &mut out_b[..n], &self.g[..n]);
+        for i in 0..n {
+            out_a[i] = g[i] * mobility(a[i]);
+            out_b[i] = g[i] * mobility(b[i]);
+        }
+    }
 }
 
 /// The automaton's current over k, `J/k = 4 g s / (2 - p + r)` with the root r of
@@ -309,6 +324,20 @@ impl Law for AutomatonLaw<'_> {
             .zip(c.a_sq.iter().zip(&c.four_p_sq));
         for (x, ((&four_g, &a), (&a_sq, &four_p_sq))) in s.iter_mut().zip(constants) {
             *x = automaton_flux(four_g, a, a_sq, four_p_sq, *x);
+        }
+    }
+
+    #[inline(always)]
+    fn apply_faces(self, a: &[f64], b: &[f64], out_a: &mut [f64], out_b: &mut [f64]) {
+        let n = out_a.len();
+        let c = self.c;
+        let (a, b, out_b) = (&a[..n], &b[..n], &mut out_b[..n]);
+        let (four_g, ca, a_sq, four_p_sq) =
+            (&c.four_g[..n], &c.a[..n], &c.a_sq[..n], &c.four_p_sq[..n]);
+        for i in 0..n {
+            let flux = |s| automaton_flux(four_g[i], ca[i], a_sq[i], four_p_sq[i], s);
+            out_a[i] = flux(mobility(a[i]));
+            out_b[i] = flux(mobility(b[i]));
         }
     }
 }
@@ -355,6 +384,14 @@ impl Law for &Flux {
         match self.law() {
             FluxLaw::MeanField(law) => law.apply(s),
             FluxLaw::Automaton(law) => law.apply(s),
+        }
+    }
+
+    #[inline(always)]
+    fn apply_faces(self, a: &[f64], b: &[f64], out_a: &mut [f64], out_b: &mut [f64]) {
+        match self.law() {
+            FluxLaw::MeanField(law) => law.apply_faces(a, b, out_a, out_b),
+            FluxLaw::Automaton(law) => law.apply_faces(a, b, out_a, out_b),
         }
     }
 }

@@ -68,7 +68,7 @@ pub fn fluxes_from_faces<L: Law>(law: L, bottom: &[f64], top: &[f64], out: &mut 
 /// The mobility at which [`interface_flux`] evaluates the law: the smaller of demand's and
 /// supply's.
 #[inline(always)]
-fn godunov_mobility(lower: f64, upper: f64) -> f64 {
+pub(super) fn godunov_mobility(lower: f64, upper: f64) -> f64 {
     mobility(upper.min(0.5)).min(mobility(lower.max(0.5)))
 }
 

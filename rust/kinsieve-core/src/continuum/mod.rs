@@ -761,6 +761,19 @@ fn euler_with<L: Law>(
     add_diffusion(src, d, &mut w.low);
     let limited = match scheme {
         Scheme::Godunov => &w.low,
+        Scheme::Muscl if d == 0.0 => {
+            muscl::reconstruct(src, &mut w.bottom, &mut w.top);
+            muscl::predicted_fluxes(
+                law,
+                0.5 * lambda,
+                &w.bottom,
+                &w.top,
+                &mut w.up,
+                &mut w.down,
+                &mut w.high,
+            );
+            return finish_limited(src, dst, lambda, w);
+        }
         Scheme::Muscl => {
             muscl::reconstruct(src, &mut w.bottom, &mut w.top);
             muscl::predict(
@@ -783,8 +796,7 @@ fn euler_with<L: Law>(
             weno5::reconstruct(src, &mut w.bottom, &mut w.top);
             godunov::fluxes_from_faces(law, &w.bottom, &w.top, &mut w.high);
             add_diffusion(src, d, &mut w.high);
-            bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
-            &w.high
+            return finish_limited(src, dst, lambda, w);
         }
     };
     let n = src.len();
@@ -793,8 +805,31 @@ fn euler_with<L: Law>(
     q[n] = 0.0;
     let interior = q[1..n].iter_mut().zip(&limited[1..n]).zip(src.windows(2));
     for ((t, &flux), pair) in interior {
-        *t = representable(lambda * flux, pair[0], pair[1]);
+        *t = transfer(lambda, flux, pair[0], pair[1]);
     }
+    apply_transfers(src, dst, q)
+}
+
+/// The end of a high-order stage: the fluxes `w.high` limited against `w.low`
+/// ([`bounds::limit`]), turned into transfers and applied, in one pass for the first two.
+#[inline(always)]
+fn finish_limited(src: &[f64], dst: &mut [f64], lambda: f64, w: &mut Work) -> bool {
+    let (low, high, q) = (&w.low, &w.high, &mut w.transfer);
+    let finish = |flux, below, above| transfer(lambda, flux, below, above);
+    bounds::limit_into(src, lambda, low, high, &mut w.up, &mut w.down, q, finish);
+    apply_transfers(src, dst, q)
+}
+
+/// The amount `λ D` an interface flux `flux` moves between the cells `below` and `above` in
+/// one stage, in whole ulps ([`representable`]).
+#[inline(always)]
+fn transfer(lambda: f64, flux: f64, below: f64, above: f64) -> f64 {
+    representable(lambda * flux, below, above)
+}
+
+/// `dst = src + (q_{j+½} - q_{j-½})`, settled; true when any cell changed.
+#[inline(always)]
+fn apply_transfers(src: &[f64], dst: &mut [f64], q: &[f64]) -> bool {
     let mut changed = false;
     for ((d, &s), pair) in dst.iter_mut().zip(src).zip(q.windows(2)) {
         *d = settle(s + (pair[1] - pair[0]));

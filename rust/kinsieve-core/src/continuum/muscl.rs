@@ -20,6 +20,9 @@
 //! ([`super::bounds`]) keeps the cell averages in [0, 1] whatever the predicted values.
 
 use super::flux::{mobility, Law};
+#[cfg(doc)]
+use super::godunov::fluxes_from_faces;
+use super::godunov::godunov_mobility;
 
 /// Face values of every cell: `bottom[j]` at the lower face, `top[j]` at the upper face.
 ///
@@ -45,9 +48,7 @@ pub fn reconstruct(phi: &[f64], bottom: &mut [f64], top: &mut [f64]) {
         let dm = w[1] - w[0];
         let dp = w[2] - w[1];
         let same_sign = (dm > 0.0 && dp > 0.0) || (dm < 0.0 && dp < 0.0);
-        let magnitude = (2.0 * dm.abs())
-            .min(0.5 * (dm + dp).abs())
-            .min(2.0 * dp.abs());
+        let magnitude = least(least(2.0 * dm.abs(), 0.5 * (dm + dp).abs()), 2.0 * dp.abs());
         let half_slope = if same_sign {
             0.5 * magnitude.copysign(dm)
         } else {
@@ -56,6 +57,78 @@ pub fn reconstruct(phi: &[f64], bottom: &mut [f64], top: &mut [f64]) {
         *b = w[1] - half_slope;
         *t = w[1] + half_slope;
     }
+}
+
+/// `a.min(b)` for values that are neither NaN nor -0 (magnitudes of finite numbers), bit for
+/// bit, as one comparison: `f64::min` also has to handle NaN, which costs three vector
+/// instructions instead of one.
+#[inline(always)]
+fn least(a: f64, b: f64) -> f64 {
+    if b < a {
+        b
+    } else {
+        a
+    }
+}
+
+/// The Godunov fluxes of the half-step predicted faces, without diffusion: what [`predict`]
+/// (with `diffusion_over_h` 0) then [`fluxes_from_faces`] give, bit for bit, in fewer passes
+/// over the grid. `bottom` and `top` are [`reconstruct`]'s face values and stay as they are
+/// (neither the predicted faces nor the increments are stored); `upper` and `lower` are space
+/// for `top.len() - 1` values; `out` has the layout of [`fluxes_from_faces`].
+#[inline(always)]
+pub fn predicted_fluxes<L: Law>(
+    law: L,
+    half_lambda: f64,
+    bottom: &[f64],
+    top: &[f64],
+    upper: &mut [f64],
+    lower: &mut [f64],
+    out: &mut [f64],
+) {
+    let n = top.len();
+    debug_assert!(bottom.len() == n && out.len() == n + 1);
+    out[0] = 0.0;
+    out[n] = 0.0;
+    if n == 1 {
+        return;
+    }
+    let m = n - 1;
+    // Interface i: its law at cell i's top face and at cell i + 1's bottom face.
+    let (upper, lower) = (&mut upper[..m], &mut lower[..m]);
+    law.apply_faces(&top[..m], &bottom[1..], upper, lower);
+    let (upper, lower) = (&*upper, &*lower);
+    // Cell j's half-step increment, as `predict` makes it (the walls carry no flux).
+    let delta = |j: usize| {
+        if j == 0 {
+            half_lambda * upper[0]
+        } else if j == m {
+            lower[m - 1] * -half_lambda
+        } else {
+            half_lambda * (upper[j] - lower[j - 1])
+        }
+    };
+    let face_mobility = |below: f64, d_below: f64, above: f64, d_above: f64| {
+        let lower_face = (below + d_below).clamp(0.0, 1.0);
+        let upper_face = (above + d_above).clamp(0.0, 1.0);
+        godunov_mobility(lower_face, upper_face)
+    };
+    for i in [0, m - 1] {
+        out[i + 1] = face_mobility(top[i], delta(i), bottom[i + 1], delta(i + 1));
+    }
+    if m > 2 {
+        // Interfaces 1..m-1 join two inner cells: both increments come from the arrays.
+        let k = m - 2;
+        let (u_below, l_below) = (&upper[1..=k], &lower[..k]);
+        let (u_above, l_above) = (&upper[2..=k + 1], &lower[1..=k]);
+        let (below, above, faces) = (&top[1..=k], &bottom[2..=k + 1], &mut out[2..=k + 1]);
+        for i in 0..k {
+            let d_below = half_lambda * (u_below[i] - l_below[i]);
+            let d_above = half_lambda * (u_above[i] - l_above[i]);
+            faces[i] = face_mobility(below[i], d_below, above[i], d_above);
+        }
+    }
+    law.apply(&mut out[1..n]);
 }
 
 /// The half step of every cell: `delta[j]` gets its increment over Δτ/2 and both of its face
