@@ -74,7 +74,7 @@ pub fn limit_into(
 }
 
 /// Every cell's admissible share (in [0, 1]) of the corrections that push it up (`up`) and
-/// of those that push it down (`down`).
+/// of those that push it down (`down`): `min(room / push, 1)`.
 #[inline(always)]
 fn room_factors(
     phi: &[f64],
@@ -85,17 +85,30 @@ fn room_factors(
     down: &mut [f64],
 ) {
     for j in 0..phi.len() {
-        let phi_low = (phi[j] + lambda * (low[j + 1] - low[j])).clamp(0.0, 1.0);
-        // Cell j gains +ΔD at its top face (index j + 1) and -ΔD at its bottom face (index j).
-        let d_top = high[j + 1] - low[j + 1];
-        let d_bottom = high[j] - low[j];
-        // The changes of φ the corrections would make, against the room 1 - φ^L above and
-        // φ^L below. min(·, 1) takes 1 where nothing pushes (0/0 is NaN, x/0 is ∞).
-        let push_up = lambda * (d_top.max(0.0) + (-d_bottom).max(0.0));
-        let push_down = lambda * ((-d_top).max(0.0) + d_bottom.max(0.0));
-        up[j] = ((1.0 - phi_low) / push_up).min(1.0);
-        down[j] = (phi_low / push_down).min(1.0);
+        let (room_up, push_up, room_down, push_down) = rooms_and_pushes(phi, lambda, low, high, j);
+        up[j] = (room_up / push_up).min(1.0);
+        down[j] = (room_down / push_down).min(1.0);
     }
+}
+
+/// The room 1 - φ^L above cell `j`, the push of its corrections against it, the room φ^L
+/// below and the push against that. min(room / push, 1) is then 1 where nothing pushes (0/0
+/// is NaN, x/0 is ∞).
+#[inline(always)]
+fn rooms_and_pushes(
+    phi: &[f64],
+    lambda: f64,
+    low: &[f64],
+    high: &[f64],
+    j: usize,
+) -> (f64, f64, f64, f64) {
+    let phi_low = (phi[j] + lambda * (low[j + 1] - low[j])).clamp(0.0, 1.0);
+    // Cell j gains +ΔD at its top face (index j + 1) and -ΔD at its bottom face (index j).
+    let d_top = high[j + 1] - low[j + 1];
+    let d_bottom = high[j] - low[j];
+    let push_up = lambda * (d_top.max(0.0) + (-d_bottom).max(0.0));
+    let push_down = lambda * ((-d_top).max(0.0) + d_bottom.max(0.0));
+    (1.0 - phi_low, push_up, phi_low, push_down)
 }
 
 /// The limited flux of the interface between the cells whose factors are `u[0]`, `d[0]`

@@ -257,6 +257,19 @@ pub trait Law: Copy {
     /// `out_a.len()` interfaces: the two face values of every interface under its law in one
     /// loop (the values of [`mobility`] then [`Law::at`], bit for bit).
     fn apply_faces(self, a: &[f64], b: &[f64], out_a: &mut [f64], out_b: &mut [f64]);
+
+    /// `out[k] = F_{first + k}(s.at(k))` for every `k < out.len()`: the law of the interfaces
+    /// from `first` on at the mobilities `s` makes, in one loop with no array of mobilities in
+    /// between (the values of [`Law::at`], bit for bit).
+    fn apply_with(self, first: usize, out: &mut [f64], s: impl Mobilities);
+}
+
+/// Mobilities made on the fly, one per index, for [`Law::apply_with`]. A trait rather than a
+/// closure so that `at` is `#[inline(always)]`: inside a loop that is to vectorise, a call
+/// that is not inlined would stop it.
+pub trait Mobilities {
+    /// The mobility of index `k`.
+    fn at(&self, k: usize) -> f64;
 }
 
 /// The flux law of a [`Flux`], one variant per closure.
@@ -295,6 +308,14 @@ impl Law for MeanFieldLaw<'_> {
         for i in 0..n {
             out_a[i] = g[i] * mobility(a[i]);
             out_b[i] = g[i] * mobility(b[i]);
+        }
+    }
+
+    #[inline(always)]
+    fn apply_with(self, first: usize, out: &mut [f64], s: impl Mobilities) {
+        let g = &self.g[first..first + out.len()];
+        for (k, (o, &g)) in out.iter_mut().zip(g).enumerate() {
+            *o = s.at(k) * g;
         }
     }
 }
@@ -338,6 +359,21 @@ impl Law for AutomatonLaw<'_> {
             let flux = |s| automaton_flux(four_g[i], ca[i], a_sq[i], four_p_sq[i], s);
             out_a[i] = flux(mobility(a[i]));
             out_b[i] = flux(mobility(b[i]));
+        }
+    }
+
+    #[inline(always)]
+    fn apply_with(self, first: usize, out: &mut [f64], s: impl Mobilities) {
+        let c = self.c;
+        let range = first..first + out.len();
+        let (four_g, a, a_sq, four_p_sq) = (
+            &c.four_g[range.clone()],
+            &c.a[range.clone()],
+            &c.a_sq[range.clone()],
+            &c.four_p_sq[range],
+        );
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = automaton_flux(four_g[k], a[k], a_sq[k], four_p_sq[k], s.at(k));
         }
     }
 }
@@ -392,6 +428,14 @@ impl Law for &Flux {
         match self.law() {
             FluxLaw::MeanField(law) => law.apply_faces(a, b, out_a, out_b),
             FluxLaw::Automaton(law) => law.apply_faces(a, b, out_a, out_b),
+        }
+    }
+
+    #[inline(always)]
+    fn apply_with(self, first: usize, out: &mut [f64], s: impl Mobilities) {
+        match self.law() {
+            FluxLaw::MeanField(law) => law.apply_with(first, out, s),
+            FluxLaw::Automaton(law) => law.apply_with(first, out, s),
         }
     }
 }

@@ -19,7 +19,7 @@
 //! flux (`λ max|F'| ≤ 1`), twice the SSP-RK2 one. The bound-preserving limiter
 //! ([`super::bounds`]) keeps the cell averages in [0, 1] whatever the predicted values.
 
-use super::flux::{mobility, Law};
+use super::flux::{mobility, Law, Mobilities};
 #[cfg(doc)]
 use super::godunov::fluxes_from_faces;
 use super::godunov::godunov_mobility;
@@ -108,27 +108,59 @@ pub fn predicted_fluxes<L: Law>(
             half_lambda * (upper[j] - lower[j - 1])
         }
     };
-    let face_mobility = |below: f64, d_below: f64, above: f64, d_above: f64| {
-        let lower_face = (below + d_below).clamp(0.0, 1.0);
-        let upper_face = (above + d_above).clamp(0.0, 1.0);
-        godunov_mobility(lower_face, upper_face)
-    };
     for i in [0, m - 1] {
-        out[i + 1] = face_mobility(top[i], delta(i), bottom[i + 1], delta(i + 1));
+        let s = predicted_mobility(top[i], delta(i), bottom[i + 1], delta(i + 1));
+        out[i + 1] = law.at(i, s);
     }
     if m > 2 {
         // Interfaces 1..m-1 join two inner cells: both increments come from the arrays.
         let k = m - 2;
         let (u_below, l_below) = (&upper[1..=k], &lower[..k]);
         let (u_above, l_above) = (&upper[2..=k + 1], &lower[1..=k]);
-        let (below, above, faces) = (&top[1..=k], &bottom[2..=k + 1], &mut out[2..=k + 1]);
-        for i in 0..k {
-            let d_below = half_lambda * (u_below[i] - l_below[i]);
-            let d_above = half_lambda * (u_above[i] - l_above[i]);
-            faces[i] = face_mobility(below[i], d_below, above[i], d_above);
-        }
+        let (below, above) = (&top[1..=k], &bottom[2..=k + 1]);
+        let faces = PredictedFaces {
+            half_lambda,
+            below,
+            u_below,
+            l_below,
+            above,
+            u_above,
+            l_above,
+        };
+        law.apply_with(1, &mut out[2..=k + 1], faces);
     }
-    law.apply(&mut out[1..n]);
+}
+
+/// The Godunov mobility of the predicted faces of the interfaces that join two inner cells,
+/// for [`predicted_fluxes`]: index k is the interface between the cell below, with top face
+/// `below[k]` and face fluxes `u_below[k]` (its top), `l_below[k]` (its bottom), and the cell
+/// above, with bottom face `above[k]` and face fluxes `u_above[k]`, `l_above[k]`.
+struct PredictedFaces<'a> {
+    half_lambda: f64,
+    below: &'a [f64],
+    u_below: &'a [f64],
+    l_below: &'a [f64],
+    above: &'a [f64],
+    u_above: &'a [f64],
+    l_above: &'a [f64],
+}
+
+impl Mobilities for PredictedFaces<'_> {
+    #[inline(always)]
+    fn at(&self, k: usize) -> f64 {
+        let d_below = self.half_lambda * (self.u_below[k] - self.l_below[k]);
+        let d_above = self.half_lambda * (self.u_above[k] - self.l_above[k]);
+        predicted_mobility(self.below[k], d_below, self.above[k], d_above)
+    }
+}
+
+/// The Godunov mobility of the faces `below + d_below` (top face of the cell below) and
+/// `above + d_above` (bottom face of the cell above), each clamped to [0, 1].
+#[inline(always)]
+fn predicted_mobility(below: f64, d_below: f64, above: f64, d_above: f64) -> f64 {
+    let lower_face = (below + d_below).clamp(0.0, 1.0);
+    let upper_face = (above + d_above).clamp(0.0, 1.0);
+    godunov_mobility(lower_face, upper_face)
 }
 
 /// The half step of every cell: `delta[j]` gets its increment over Δτ/2 and both of its face
