@@ -94,7 +94,7 @@ pub fn tasep_current_curvature(rho: f64, p: f64) -> f64 {
 }
 
 /// `φ(1-φ)`: both closures depend on φ through it alone.
-#[inline]
+#[inline(always)]
 pub fn mobility(phi: f64) -> f64 {
     phi * (1.0 - phi)
 }
@@ -252,6 +252,24 @@ pub trait Law: Copy {
     /// `s.len()` interfaces: [`Law::at`] over a whole array, in a loop without bounds checks
     /// (which vectorises).
     fn apply(self, s: &mut [f64]);
+
+    /// `out_a[i] = F_i(φ(1-φ))` at `φ = a[i]` and `out_b[i]` likewise at `b[i]`, for the first
+    /// `out_a.len()` interfaces: the two face values of every interface under its law in one
+    /// loop (the values of [`mobility`] then [`Law::at`], bit for bit).
+    fn apply_faces(self, a: &[f64], b: &[f64], out_a: &mut [f64], out_b: &mut [f64]);
+
+    /// `out[k] = F_{first + k}(s.at(k))` for every `k < out.len()`: the law of the interfaces
+    /// from `first` on at the mobilities `s` makes, in one loop with no array of mobilities in
+    /// between (the values of [`Law::at`], bit for bit).
+    fn apply_with(self, first: usize, out: &mut [f64], s: impl Mobilities);
+}
+
+/// Mobilities made on the fly, one per index, for [`Law::apply_with`]. A trait rather than a
+/// closure so that `at` is `#[inline(always)]`: inside a loop that is to vectorise, a call
+/// that is not inlined would stop it.
+pub trait Mobilities {
+    /// The mobility of index `k`.
+    fn at(&self, k: usize) -> f64;
 }
 
 /// The flux law of a [`Flux`], one variant per closure.
@@ -275,11 +293,29 @@ impl Law for MeanFieldLaw<'_> {
         self.g[i] * s
     }
 
-    #[inline]
+    #[inline(always)]
     fn apply(self, s: &mut [f64]) {
         assert!(s.len() <= self.g.len(), "one flux law per interface");
         for (x, &g) in s.iter_mut().zip(self.g) {
             *x *= g;
+        }
+    }
+
+    #[inline(always)]
+    fn apply_faces(self, a: &[f64], b: &[f64], out_a: &mut [f64], out_b: &mut [f64]) {
+        let n = out_a.len();
+        let (a, b, out_b, g) = (&a[..n], &b[..n], &mut out_b[..n], &self.g[..n]);
+        for i in 0..n {
+            out_a[i] = g[i] * mobility(a[i]);
+            out_b[i] = g[i] * mobility(b[i]);
+        }
+    }
+
+    #[inline(always)]
+    fn apply_with(self, first: usize, out: &mut [f64], s: impl Mobilities) {
+        let g = &self.g[first..first + out.len()];
+        for (k, (o, &g)) in out.iter_mut().zip(g).enumerate() {
+            *o = s.at(k) * g;
         }
     }
 }
@@ -298,7 +334,7 @@ impl Law for AutomatonLaw<'_> {
         automaton_flux(c.four_g[i], c.a[i], c.a_sq[i], c.four_p_sq[i], s)
     }
 
-    #[inline]
+    #[inline(always)]
     fn apply(self, s: &mut [f64]) {
         let c = self.c;
         assert!(s.len() <= c.a.len(), "one flux law per interface");
@@ -311,11 +347,40 @@ impl Law for AutomatonLaw<'_> {
             *x = automaton_flux(four_g, a, a_sq, four_p_sq, *x);
         }
     }
+
+    #[inline(always)]
+    fn apply_faces(self, a: &[f64], b: &[f64], out_a: &mut [f64], out_b: &mut [f64]) {
+        let n = out_a.len();
+        let c = self.c;
+        let (a, b, out_b) = (&a[..n], &b[..n], &mut out_b[..n]);
+        let (four_g, ca, a_sq, four_p_sq) =
+            (&c.four_g[..n], &c.a[..n], &c.a_sq[..n], &c.four_p_sq[..n]);
+        for i in 0..n {
+            let flux = |s| automaton_flux(four_g[i], ca[i], a_sq[i], four_p_sq[i], s);
+            out_a[i] = flux(mobility(a[i]));
+            out_b[i] = flux(mobility(b[i]));
+        }
+    }
+
+    #[inline(always)]
+    fn apply_with(self, first: usize, out: &mut [f64], s: impl Mobilities) {
+        let c = self.c;
+        let range = first..first + out.len();
+        let (four_g, a, a_sq, four_p_sq) = (
+            &c.four_g[range.clone()],
+            &c.a[range.clone()],
+            &c.a_sq[range.clone()],
+            &c.four_p_sq[range],
+        );
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = automaton_flux(four_g[k], a[k], a_sq[k], four_p_sq[k], s.at(k));
+        }
+    }
 }
 
 /// `4g s / (a + √(a² - 4p² s))`: the operations of [`tasep_current`] and `tasep_root`, in
 /// the same order, with the factors that do not depend on s computed once.
-#[inline]
+#[inline(always)]
 fn automaton_flux(four_g: f64, a: f64, a_sq: f64, four_p_sq: f64, s: f64) -> f64 {
     let root = (a_sq - four_p_sq * s).max(0.0).sqrt();
     four_g * s / (a + root)
@@ -350,10 +415,27 @@ impl Law for &Flux {
         self.eval_mobility(i, s)
     }
 
+    #[inline(always)]
     fn apply(self, s: &mut [f64]) {
         match self.law() {
             FluxLaw::MeanField(law) => law.apply(s),
             FluxLaw::Automaton(law) => law.apply(s),
+        }
+    }
+
+    #[inline(always)]
+    fn apply_faces(self, a: &[f64], b: &[f64], out_a: &mut [f64], out_b: &mut [f64]) {
+        match self.law() {
+            FluxLaw::MeanField(law) => law.apply_faces(a, b, out_a, out_b),
+            FluxLaw::Automaton(law) => law.apply_faces(a, b, out_a, out_b),
+        }
+    }
+
+    #[inline(always)]
+    fn apply_with(self, first: usize, out: &mut [f64], s: impl Mobilities) {
+        match self.law() {
+            FluxLaw::MeanField(law) => law.apply_with(first, out, s),
+            FluxLaw::Automaton(law) => law.apply_with(first, out, s),
         }
     }
 }
