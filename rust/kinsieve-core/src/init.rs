@@ -17,8 +17,10 @@ use std::ops::ControlFlow;
 
 use crate::bitmatrix::BitMatrix;
 use crate::error::{Error, Result};
+use crate::kernel::Kernel;
 use crate::memory::{check_size, filled_vec};
-use crate::rng::{stream, Purpose, StreamRng};
+use crate::rng::{stream, LaneStreams, Purpose, StreamRng};
+use crate::simd::{deposit_bits, DrawLanes, DrawingJob, MAX_WIDTH};
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -150,10 +152,12 @@ pub fn balanced(height: usize, columns: usize, phi0: f64, seed: u64) -> Result<B
 ///
 /// Deterministic in `seed` (the [`Purpose::Init`] stream). `trades_per_line` sets the length
 /// of the Curveball randomisation (see [`TRADES_PER_LINE`]); 0 leaves the permuted band start.
+/// The trades' random draws are made by the kernel `KINSIEVE_KERNEL` asks for (see
+/// [`Kernel::from_env`]), else the fastest; every kernel gives the same lattice.
 ///
 /// # Errors
-/// `phi0` not finite or outside `[0, 1]`, `height` or `columns` 0, or a lattice too large to
-/// allocate.
+/// `phi0` not finite or outside `[0, 1]`, `height` or `columns` 0, a lattice too large to
+/// allocate, or a `KINSIEVE_KERNEL` that names no kernel this CPU runs.
 pub fn balanced_with_trades(
     height: usize,
     columns: usize,
@@ -180,10 +184,54 @@ pub fn balanced_with_progress(
     mut progress: impl FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<BitMatrix> {
     validate(height, columns, phi0)?;
+    let kernel = Kernel::from_env()?;
+    balanced_on_kernel(
+        height,
+        columns,
+        phi0,
+        seed,
+        trades_per_line,
+        kernel,
+        &mut progress,
+    )
+}
+
+/// [`balanced_with_trades`] with the trades' draws made by `kernel` (the lattice is the same
+/// for every kernel; only the speed differs), reporting to `progress` as
+/// [`balanced_with_progress`] does.
+///
+/// # Errors
+/// Those of [`balanced_with_progress`] except the kernel's.
+pub fn balanced_on_kernel(
+    height: usize,
+    columns: usize,
+    phi0: f64,
+    seed: u64,
+    trades_per_line: usize,
+    kernel: Kernel,
+    progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<BitMatrix> {
+    validate(height, columns, phi0)?;
     if fits_u32(height, columns) {
-        build::<u32>(height, columns, phi0, seed, trades_per_line, &mut progress)
+        build::<u32>(
+            height,
+            columns,
+            phi0,
+            seed,
+            trades_per_line,
+            kernel,
+            progress,
+        )
     } else {
-        build::<usize>(height, columns, phi0, seed, trades_per_line, &mut progress)
+        build::<usize>(
+            height,
+            columns,
+            phi0,
+            seed,
+            trades_per_line,
+            kernel,
+            progress,
+        )
     }
 }
 
@@ -195,6 +243,7 @@ fn build<I: LineIndex>(
     phi0: f64,
     seed: u64,
     trades_per_line: usize,
+    kernel: Kernel,
     progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<BitMatrix> {
     let total = balanced_total(height, columns, phi0);
@@ -208,7 +257,7 @@ fn build<I: LineIndex>(
     shuffle(&mut column_of, &mut rng);
     let mut m = band(&row_sums, &column_of)?;
     drop((row_sums, column_of));
-    curveball_with_progress::<I>(&mut m, trades_per_line, &mut rng, progress)?;
+    curveball_with_progress::<I>(&mut m, trades_per_line, &mut rng, kernel, progress)?;
     Ok(m)
 }
 
@@ -246,16 +295,26 @@ pub fn peak_bytes(height: usize, columns: usize, threads: usize) -> u128 {
     // The row-major lattice and its transpose, in bytes.
     let matrix = 8 * h * columns.div_ceil(64) as u128;
     let transpose = 8 * c * height.div_ceil(64) as u128;
-    // Trading `lines` lines of `line_words` words: their order (and its inverse afterwards),
-    // the pairing of rows that are traded where they lie, and one list of disputed positions
-    // per thread.
+    // Trading `lines` lines of `line_words` words: their order (and its inverse afterwards);
+    // the pairing of rows that are traded where they lie, or, for lines of several words
+    // moved with the order, a second copy of the lines and two round permutations; and per
+    // thread one line's disputed positions or ranks (with the drawn ranks as bits) and the
+    // draws of one group of pairs.
     let trading = |lines: u128, line_words: usize, line_bits: u128| {
         let pairing = if line_words > PHYSICAL_MAX_WORDS {
             lines * 16 + lines / 2 * 32
+        } else if line_words >= 2 {
+            lines * 8 * line_words as u128 + 2 * lines * index
         } else {
             0
         };
-        2 * lines * index + pairing + threads as u128 * (line_bits + 8) * index
+        let group = (MAX_WIDTH as u128).min(lines / 2);
+        let per_thread = (line_bits + 8) * index.max(4)
+            + line_bits / 8
+            + 8
+            + group * (line_bits / 2) * 4
+            + SCRATCH_BYTES;
+        2 * lines * index + pairing + threads as u128 * per_thread
     };
     // The band: row sums, column order, and one start position per task of rows.
     let band = matrix + (h + c) * index + h / BAND_ROWS_PER_TASK as u128 * 8 + 8;
@@ -339,16 +398,18 @@ const BAND_ROWS_PER_TASK: usize = 64;
 /// reach only through several. `2 × trades_per_line` rounds give every line the same number of
 /// trades, on average, as `trades_per_line × lines` trades between random pairs. Each pair
 /// trades with its own stream keyed by a word of `rng`, so the result does not depend on the
-/// number of threads.
+/// number of threads, nor on the kernel (`KINSIEVE_KERNEL`) that makes the draws.
 ///
 /// # Errors
-/// [`Error::TooLarge`] when the transpose or the line orders cannot be allocated.
+/// [`Error::TooLarge`] when the transpose or the line orders cannot be allocated; a
+/// `KINSIEVE_KERNEL` that names no kernel this CPU runs.
 pub fn curveball(m: &mut BitMatrix, trades_per_line: usize, rng: &mut StreamRng) -> Result<()> {
     let mut go_on = |_| ControlFlow::Continue(());
+    let kernel = Kernel::from_env()?;
     if fits_u32(m.rows(), m.cols()) {
-        curveball_with_progress::<u32>(m, trades_per_line, rng, &mut go_on)
+        curveball_with_progress::<u32>(m, trades_per_line, rng, kernel, &mut go_on)
     } else {
-        curveball_with_progress::<usize>(m, trades_per_line, rng, &mut go_on)
+        curveball_with_progress::<usize>(m, trades_per_line, rng, kernel, &mut go_on)
     }
 }
 
@@ -357,6 +418,7 @@ fn curveball_with_progress<I: LineIndex>(
     m: &mut BitMatrix,
     trades_per_line: usize,
     rng: &mut StreamRng,
+    kernel: Kernel,
     progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<()> {
     let rounds_per_direction = 2 * trades_per_line as u64;
@@ -366,11 +428,11 @@ fn curveball_with_progress<I: LineIndex>(
     if trades_per_line == 0 {
         return Ok(());
     }
-    let row_order = trade_lines::<I>(m, trades_per_line, rng, &mut rounds)?;
+    let row_order = trade_lines::<I>(m, trades_per_line, rng, kernel, &mut rounds)?;
     // With fewer than two columns the transpose has nothing to trade, but it still puts the
     // rows back in their order on the way back.
     let mut t = transpose_in_line_order(m, row_order)?;
-    let column_order = trade_lines::<I>(&mut t, trades_per_line, rng, &mut rounds)?;
+    let column_order = trade_lines::<I>(&mut t, trades_per_line, rng, kernel, &mut rounds)?;
     *m = transpose_in_line_order(&mut t, column_order)?;
     Ok(())
 }
@@ -451,6 +513,7 @@ fn trade_lines<I: LineIndex>(
     m: &mut BitMatrix,
     trades_per_line: usize,
     rng: &mut StreamRng,
+    kernel: Kernel,
     rounds: &mut Rounds<'_>,
 ) -> Result<Option<Vec<I>>> {
     let (lines, line_words) = (m.rows(), m.words_per_row());
@@ -458,18 +521,158 @@ fn trade_lines<I: LineIndex>(
         return Ok(None);
     }
     let mut order = identity::<I>(lines)?;
-    let physical = line_words <= PHYSICAL_MAX_WORDS;
-    for _ in 0..2 * trades_per_line {
-        if physical {
-            shuffle_rows(m, &mut order, rng);
-            trade_adjacent_pairs::<I>(m, rng.next_u64());
-        } else {
+    if line_words > PHYSICAL_MAX_WORDS {
+        for _ in 0..2 * trades_per_line {
             shuffle(&mut order, rng);
-            trade_pairs_in_place(m, &order, rng.next_u64());
+            trade_pairs_in_place(m, &order, rng.next_u64(), kernel);
+            rounds.finish_one()?;
         }
+        return Ok(None);
+    }
+    if line_words == 1 {
+        // One word per line: swapping the words in place is as cheap as any gather, and it
+        // needs no second copy of the lattice.
+        for _ in 0..2 * trades_per_line {
+            shuffle_rows(m, &mut order, rng);
+            trade_adjacent_pairs::<I>(m, rng.next_u64(), kernel);
+            rounds.finish_one()?;
+        }
+        return Ok(Some(order));
+    }
+    trade_gathered_rounds(m, &mut order, trades_per_line, rng, kernel, rounds)?;
+    Ok(Some(order))
+}
+
+/// The rounds of [`trade_lines`] for short lines of several words, the same draws and the
+/// same lattice as shuffling the rows in place: each round's Fisher–Yates swaps are made on
+/// the identity (giving the round's permutation `pi`) and on `order`, and the pairs are
+/// gathered from the old copy of the lattice (row `p` of the new copy is old row `pi[p]`)
+/// and traded in the new one.
+///
+/// The shuffle of the next round needs only the init stream, not the lattice, so it runs
+/// beside the trades of the current round.
+fn trade_gathered_rounds<I: LineIndex>(
+    m: &mut BitMatrix,
+    order: &mut [I],
+    trades_per_line: usize,
+    rng: &mut StreamRng,
+    kernel: Kernel,
+    rounds: &mut Rounds<'_>,
+) -> Result<()> {
+    let lines = m.rows();
+    let mut other = BitMatrix::try_new(lines, m.cols(), WHAT)?;
+    let (mut pi, mut next_pi) = (identity::<I>(lines)?, identity::<I>(lines)?);
+    let parallel = m.words().len() >= PARALLEL_WORDS;
+    let mut key = round_permutation(&mut pi, order, rng);
+    let total = 2 * trades_per_line;
+    for round in 0..total {
+        let last = round + 1 == total;
+        let mut next_key = 0;
+        let mut shuffle_next = || {
+            if !last {
+                next_key = round_permutation(&mut next_pi, order, rng);
+            }
+        };
+        let (src, dst) = (&*m, &mut other);
+        if parallel {
+            rayon::join(shuffle_next, || {
+                trade_gathered_pairs(src, dst, &pi, key, kernel, true);
+            });
+        } else {
+            trade_gathered_pairs(src, dst, &pi, key, kernel, false);
+            shuffle_next();
+        }
+        std::mem::swap(m, &mut other);
+        std::mem::swap(&mut pi, &mut next_pi);
+        key = next_key;
         rounds.finish_one()?;
     }
-    Ok(physical.then_some(order))
+    Ok(())
+}
+
+/// One round's shuffle for [`trade_gathered_rounds`]: `pi` becomes the permutation the
+/// Fisher–Yates swaps make of the identity, the same swaps are applied to `order`, and the
+/// round's key follows from `rng` (the draws of [`shuffle_rows`] and then the key).
+fn round_permutation<I: LineIndex>(pi: &mut [I], order: &mut [I], rng: &mut StreamRng) -> u64 {
+    pi.iter_mut().enumerate().for_each(|(i, x)| *x = I::new(i));
+    fisher_yates(pi.len(), rng, |i, j| {
+        pi.swap(i, j);
+        order.swap(i, j);
+    });
+    rng.next_u64()
+}
+
+/// Rows `2i` and `2i + 1` of `dst` become rows `pi[2i]` and `pi[2i + 1]` of `src` traded with
+/// stream `i` of `round_key` (an unpaired last row is copied).
+fn trade_gathered_pairs<I: LineIndex>(
+    src: &BitMatrix,
+    dst: &mut BitMatrix,
+    pi: &[I],
+    round_key: u64,
+    kernel: Kernel,
+    parallel: bool,
+) {
+    let w = dst.words_per_row();
+    let task = |scratch: &mut Scratch<I>, (t, rows): (usize, &mut [u64])| {
+        let first_line = t * 2 * PAIRS_PER_TASK;
+        for (p, row) in rows.chunks_exact_mut(w).enumerate() {
+            copy_row(row, src.row_words(pi[first_line + p].get()));
+        }
+        trade_rows_in_groups(rows, w, t * PAIRS_PER_TASK, round_key, kernel, scratch);
+    };
+    let task_words = 2 * w * PAIRS_PER_TASK;
+    if parallel {
+        dst.words_mut()
+            .par_chunks_mut(task_words)
+            .enumerate()
+            .for_each_init(Scratch::default, task);
+    } else {
+        let mut scratch = Scratch::default();
+        dst.words_mut()
+            .chunks_mut(task_words)
+            .enumerate()
+            .for_each(|t| task(&mut scratch, t));
+    }
+}
+
+/// `dst = src` for short rows: a few words are moved by plain loads and stores, not by a
+/// call to `memcpy` per row.
+#[inline(always)]
+fn copy_row(dst: &mut [u64], src: &[u64]) {
+    match (dst, src) {
+        ([d0, d1], [s0, s1]) => (*d0, *d1) = (*s0, *s1),
+        ([d0, d1, d2], [s0, s1, s2]) => (*d0, *d1, *d2) = (*s0, *s1, *s2),
+        ([d0, d1, d2, d3], [s0, s1, s2, s3]) => (*d0, *d1, *d2, *d3) = (*s0, *s1, *s2, *s3),
+        (dst, src) => dst.copy_from_slice(src),
+    }
+}
+
+/// Trade the adjacent rows of `rows` (rows of `w` words; a last unpaired row stays), pair `k`
+/// with stream `first_pair + k` of `round_key`, a group of one vector's width at a time.
+fn trade_rows_in_groups<I: LineIndex>(
+    rows: &mut [u64],
+    w: usize,
+    first_pair: usize,
+    round_key: u64,
+    kernel: Kernel,
+    scratch: &mut Scratch<I>,
+) {
+    let width = kernel.width();
+    for (g, group) in rows.chunks_mut(2 * w * width).enumerate() {
+        let first = first_pair + g * width;
+        let pairs = group.chunks_exact(2 * w).map(|pair| pair.split_at(w));
+        if !scratch.plan(pairs, first, round_key, kernel) {
+            for (k, pair) in group.chunks_exact_mut(2 * w).enumerate() {
+                let (a, b) = pair.split_at_mut(w);
+                trade(a, b, &mut scratch.positions, &mut scratch.streams[k]);
+            }
+            continue;
+        }
+        for (k, pair) in group.chunks_exact_mut(2 * w).enumerate() {
+            let (a, b) = pair.split_at_mut(w);
+            scratch.finish(k, a, b);
+        }
+    }
 }
 
 /// Below this many words a round is traded on the calling thread: waking the pool would cost
@@ -477,29 +680,20 @@ fn trade_lines<I: LineIndex>(
 const PARALLEL_WORDS: usize = 1 << 14;
 
 /// Trade rows `2i` and `2i + 1` of `m` for every `i`, pair `i` with stream `i` of `round_key`.
-fn trade_adjacent_pairs<I: LineIndex>(m: &mut BitMatrix, round_key: u64) {
+fn trade_adjacent_pairs<I: LineIndex>(m: &mut BitMatrix, round_key: u64, kernel: Kernel) {
     let w = m.words_per_row();
     let parallel = m.words().len() >= PARALLEL_WORDS;
-    let trade_task = |scratch: &mut Vec<I>, (task, rows): (usize, &mut [u64])| {
-        for (k, pair) in rows.chunks_exact_mut(2 * w).enumerate() {
-            let (a, b) = pair.split_at_mut(w);
-            let i = task * PAIRS_PER_TASK + k;
-            trade(
-                a,
-                b,
-                scratch,
-                &mut stream(round_key, Purpose::Init, i as u64),
-            );
-        }
+    let trade_task = |scratch: &mut Scratch<I>, (task, rows): (usize, &mut [u64])| {
+        trade_rows_in_groups(rows, w, task * PAIRS_PER_TASK, round_key, kernel, scratch);
     };
     let task_words = 2 * w * PAIRS_PER_TASK;
     if parallel {
         m.words_mut()
             .par_chunks_mut(task_words)
             .enumerate()
-            .for_each_init(Vec::new, trade_task);
+            .for_each_init(Scratch::default, trade_task);
     } else {
-        let mut scratch = Vec::new();
+        let mut scratch = Scratch::default();
         m.words_mut()
             .chunks_mut(task_words)
             .enumerate()
@@ -508,11 +702,17 @@ fn trade_adjacent_pairs<I: LineIndex>(m: &mut BitMatrix, round_key: u64) {
 }
 
 /// Trade rows `order[2i]` and `order[2i + 1]` of `m` where they lie, pair `i` with stream `i`
-/// of `round_key`.
-fn trade_pairs_in_place<I: LineIndex>(m: &mut BitMatrix, order: &[I], round_key: u64) {
+/// of `round_key`, a group of one vector's width at a time.
+fn trade_pairs_in_place<I: LineIndex>(
+    m: &mut BitMatrix,
+    order: &[I],
+    round_key: u64,
+    kernel: Kernel,
+) {
     let parallel = m.words().len() >= PARALLEL_WORDS;
+    let width = kernel.width();
     let mut lines: Vec<Option<&mut [u64]>> = m.rows_mut().map(Some).collect();
-    let pairs: Vec<(&mut [u64], &mut [u64])> = order
+    let mut pairs: Vec<(&mut [u64], &mut [u64])> = order
         .chunks_exact(2)
         .map(|ab| {
             let a = lines[ab[0].get()].take().expect("each row is paired once");
@@ -520,25 +720,332 @@ fn trade_pairs_in_place<I: LineIndex>(m: &mut BitMatrix, order: &[I], round_key:
             (a, b)
         })
         .collect();
-    let trade_pair = |scratch: &mut Vec<I>, (i, (a, b)): (usize, (&mut [u64], _))| {
-        trade(
-            a,
-            b,
-            scratch,
-            &mut stream(round_key, Purpose::Init, i as u64),
-        );
+    let trade_group = |scratch: &mut Scratch<I>, (g, group): (usize, &mut [RowPair<'_>])| {
+        let pairs = group.iter().map(|(a, b)| (&**a, &**b));
+        if !scratch.plan(pairs, g * width, round_key, kernel) {
+            for (k, (a, b)) in group.iter_mut().enumerate() {
+                trade(a, b, &mut scratch.positions, &mut scratch.streams[k]);
+            }
+            return;
+        }
+        for (k, (a, b)) in group.iter_mut().enumerate() {
+            scratch.finish(k, a, b);
+        }
     };
     if parallel {
         pairs
-            .into_par_iter()
+            .par_chunks_mut(width)
             .enumerate()
-            .for_each_init(Vec::new, trade_pair);
+            .for_each_init(Scratch::default, trade_group);
     } else {
-        let mut scratch = Vec::new();
+        let mut scratch = Scratch::default();
         pairs
-            .into_iter()
+            .chunks_mut(width)
             .enumerate()
-            .for_each(|pair| trade_pair(&mut scratch, pair));
+            .for_each(|group| trade_group(&mut scratch, group));
+    }
+}
+
+/// Two rows that trade.
+type RowPair<'a> = (&'a mut [u64], &'a mut [u64]);
+
+/// The working memory of the trades of one group of pairs (one per thread, reused).
+struct Scratch<I> {
+    /// The disputed positions of a pair traded without the lockstep draws.
+    positions: Vec<I>,
+    /// The ranks of the disputed positions of the pair being finished, shuffled.
+    ranks: Vec<u32>,
+    /// Its drawn ranks as bits.
+    drawn: Vec<u64>,
+    /// The group's draws, pair after pair.
+    draws: Vec<u32>,
+    /// Each pair's stream.
+    streams: Vec<StreamRng>,
+    /// Each pair's ones that only its first row has, its disputed positions, and its draws.
+    only_a: Vec<usize>,
+    disputed: Vec<usize>,
+    counts: Vec<usize>,
+}
+
+impl<I> Default for Scratch<I> {
+    fn default() -> Self {
+        Scratch {
+            positions: Vec::new(),
+            ranks: Vec::new(),
+            drawn: Vec::new(),
+            draws: Vec::new(),
+            streams: Vec::with_capacity(MAX_WIDTH),
+            only_a: Vec::with_capacity(MAX_WIDTH),
+            disputed: Vec::with_capacity(MAX_WIDTH),
+            counts: Vec::with_capacity(MAX_WIDTH),
+        }
+    }
+}
+
+impl<I: LineIndex> Scratch<I> {
+    /// Count the disputes of a group of at most `kernel.width()` pairs (pair `k` trading with
+    /// stream `first + k` of `round_key`) and, unless a line is too long for the lockstep
+    /// draws (more than `u32::MAX` disputed positions: then `false`, with the streams made),
+    /// make every pair's draws with `kernel`.
+    fn plan<'p>(
+        &mut self,
+        pairs: impl Iterator<Item = (&'p [u64], &'p [u64])>,
+        first: usize,
+        round_key: u64,
+        kernel: Kernel,
+    ) -> bool {
+        self.streams.clear();
+        self.only_a.clear();
+        self.disputed.clear();
+        self.counts.clear();
+        for (k, (a, b)) in pairs.enumerate() {
+            let (only_a, disputed) = dispute(a, b);
+            self.only_a.push(only_a);
+            self.disputed.push(disputed);
+            self.counts.push(draws_of(only_a, disputed));
+            self.streams
+                .push(stream(round_key, Purpose::Init, (first + k) as u64));
+        }
+        if self.disputed.iter().any(|&d| d > u32::MAX as usize) {
+            return false;
+        }
+        let total: usize = self.counts.iter().sum();
+        self.draws.clear();
+        // Exactly: the memory estimate counts one group's draws per thread.
+        self.draws.reserve_exact(total);
+        self.draws.resize(total, 0);
+        if total > 0 {
+            let job = LockstepDraws {
+                streams: &self.streams,
+                disputed: &self.disputed,
+                counts: &self.counts,
+                out: &mut self.draws,
+            };
+            match kernel {
+                Kernel::Scalar => job.run::<u64>(),
+                Kernel::Avx2(avx2) => avx2.run_drawing(job),
+                Kernel::Avx512(avx512) => avx512.run_drawing(job),
+            }
+        }
+        true
+    }
+
+    /// Finish the trade of pair `k` of the planned group, rows `a` and `b`, with its draws.
+    ///
+    /// The partial Fisher–Yates shuffle runs on the ranks `0..disputed` of the disputed
+    /// positions rather than on the positions themselves (the same swaps, so the drawn ranks
+    /// name the drawn positions), and the drawn ranks, as bits, are deposited at the disputed
+    /// positions word by word ([`deposit_bits`]): no list of positions is decoded.
+    fn finish(&mut self, k: usize, a: &mut [u64], b: &mut [u64]) {
+        let count = self.counts[k];
+        if count == 0 {
+            return;
+        }
+        let start: usize = self.counts[..k].iter().sum();
+        let disputed = self.disputed[k];
+        let ranks = &mut self.ranks;
+        ranks.clear();
+        // Exactly: the memory estimate counts one line's worth of ranks per thread.
+        ranks.reserve_exact(disputed);
+        ranks.extend(0..disputed as u32);
+        for (i, &j) in self.draws[start..start + count].iter().enumerate() {
+            ranks.swap(i, i + j as usize);
+        }
+        let drawn = &mut self.drawn;
+        drawn.clear();
+        drawn.resize(disputed.div_ceil(64), 0);
+        if disputed <= SMALL_DISPUTE {
+            // A few words: one flag byte per rank, packed afterwards, rather than a chain of
+            // read-modify-writes of the same words.
+            let mut flags = [0u8; SMALL_DISPUTE];
+            for &r in &ranks[..count] {
+                flags[r as usize] = 1;
+            }
+            for (word, bytes) in drawn.iter_mut().zip(flags.chunks_exact(64)) {
+                *word = pack_flags(bytes);
+            }
+        } else {
+            for &r in &ranks[..count] {
+                drawn[r as usize / 64] |= 1 << (r % 64);
+            }
+        }
+        let a_receives = count == self.only_a[k];
+        let mut offset = 0;
+        for (x, y) in a.iter_mut().zip(b.iter_mut()) {
+            let d = *x ^ *y;
+            if d == 0 {
+                continue;
+            }
+            let common = *x & *y;
+            let s = deposit_bits(bits_at(drawn, offset), d);
+            offset += d.count_ones() as usize;
+            let (receiver, giver) = (common | s, common | (d & !s));
+            (*x, *y) = if a_receives {
+                (receiver, giver)
+            } else {
+                (giver, receiver)
+            };
+        }
+    }
+}
+
+/// A bound on the small fixed part of a thread's [`Scratch`] (its streams and counts).
+const SCRATCH_BYTES: u128 = (MAX_WIDTH * (32 + 3 * 8)) as u128;
+
+/// Trades with at most this many disputed positions mark their drawn ranks with flag bytes.
+const SMALL_DISPUTE: usize = 256;
+
+/// The 64 flags (bytes 0 or 1) of `bytes` as the bits of a word, flag `i` at bit `i`.
+fn pack_flags(bytes: &[u8]) -> u64 {
+    bytes
+        .chunks_exact(8)
+        .enumerate()
+        .fold(0, |word, (k, chunk)| {
+            let eight = u64::from_le_bytes(chunk.try_into().expect("8 bytes"));
+            // Byte i (0 or 1) of `eight` lands on bit 56 + i of the product and nothing carries:
+            // the product's terms are distinct powers of two.
+            word | (eight.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * k)
+        })
+}
+
+/// The 64 bits of `words` (a bit string, word 0 first) from bit `offset` on, zeros past the
+/// end.
+fn bits_at(words: &[u64], offset: usize) -> u64 {
+    let (word, shift) = (offset / 64, offset % 64);
+    let low = words.get(word).map_or(0, |w| w >> shift);
+    if shift == 0 {
+        low
+    } else {
+        low | words.get(word + 1).map_or(0, |w| w << (64 - shift))
+    }
+}
+
+/// Ones only `a` has, and the positions where exactly one of `a`, `b` has a one.
+fn dispute(a: &[u64], b: &[u64]) -> (usize, usize) {
+    a.iter().zip(b).fold((0, 0), |(only_a, disputed), (x, y)| {
+        (
+            only_a + (x & !y).count_ones() as usize,
+            disputed + (x ^ y).count_ones() as usize,
+        )
+    })
+}
+
+/// Draws of a trade: the smaller share, or none when one row owns every disputed column (each
+/// deal then reproduces the current rows).
+fn draws_of(only_a: usize, disputed: usize) -> usize {
+    if only_a == 0 || only_a == disputed {
+        0
+    } else {
+        only_a.min(disputed - only_a)
+    }
+}
+
+/// The partial Fisher–Yates draws of up to one vector's width of trades, made in lockstep:
+/// trade `k` (stream `streams[k]`, `disputed[k]` positions) gets its `counts[k]` draws
+/// `below(stream, disputed - i)` for `i = 0, 1, …` in `out`, after the draws of trades
+/// `0..k`. Every lane runs the scalar [`below`] step for step: the multiply on 32-bit halves
+/// (the bounds are below `2^32`), and the rare low half below the bound, where [`below`] may
+/// reject, is redone on the lane's stream by the scalar code.
+struct LockstepDraws<'a> {
+    streams: &'a [StreamRng],
+    disputed: &'a [usize],
+    counts: &'a [usize],
+    out: &'a mut [u32],
+}
+
+/// Steps drawn into a tile before they are handed out to the trades.
+const DRAW_TILE: usize = 16;
+
+impl DrawingJob for LockstepDraws<'_> {
+    /// Inlined into the entry point that switches the CPU features on, so the lane
+    /// operations inline here.
+    #[inline(always)]
+    fn run<V: DrawLanes>(self) {
+        let (width, group) = (V::WIDTH, self.streams.len());
+        assert!(
+            (1..=width).contains(&group),
+            "a group fills at most one vector"
+        );
+        // Lanes past the group repeat its last stream; their draws are never used.
+        let mut lanes = LaneStreams::<V>::load((0..width).map(|k| &self.streams[k.min(group - 1)]));
+        let mut bounds = [0u64; MAX_WIDTH];
+        for (bound, &d) in bounds.iter_mut().zip(self.disputed) {
+            *bound = d as u64;
+        }
+        let bound = V::load(&bounds);
+        let low32 = V::splat(u64::from(u32::MAX));
+        let mut starts = [0usize; MAX_WIDTH];
+        let mut at = 0;
+        for (start, &count) in starts.iter_mut().zip(self.counts) {
+            *start = at;
+            at += count;
+        }
+        let steps = self.counts.iter().copied().max().unwrap_or(0);
+        let mut tile = [0u32; DRAW_TILE * MAX_WIDTH];
+        let mut done = 0;
+        while done < steps {
+            let tile_steps = DRAW_TILE.min(steps - done);
+            for t in 0..tile_steps {
+                let i = done + t;
+                let r = lanes.next();
+                // Lane bound `disputed - i`; finished lanes wrap, kept below 2^32 so that they
+                // only rarely look like a rejection (and are then skipped).
+                let n = bound.add(V::splat((i as u64).wrapping_neg())).and(low32);
+                let low_product = r.mul_low32(n);
+                let high_product = r.shr(32).mul_low32(n);
+                let low = high_product.shl(32).add(low_product);
+                let high = high_product.add(low_product.shr(32)).shr(32);
+                high.store_low32(&mut tile[t * width..]);
+                let suspects = low.below_bits(n);
+                if suspects != 0 {
+                    redraw_rejected(&mut lanes, suspects, low, i, &mut tile[t * width..], &self);
+                }
+            }
+            for k in 0..group {
+                let count = self.counts[k];
+                if done < count {
+                    let take = tile_steps.min(count - done);
+                    let out = &mut self.out[starts[k] + done..starts[k] + done + take];
+                    for (t, slot) in out.iter_mut().enumerate() {
+                        *slot = tile[t * width + k];
+                    }
+                }
+            }
+            done += tile_steps;
+        }
+    }
+}
+
+/// The rare lanes of step `i` whose low half fell below the bound: where [`below`] would reject
+/// (low half below `2^64 mod n`), redraw on that lane's stream as it does and put the result
+/// in `row[lane]`.
+#[cold]
+#[inline(never)]
+fn redraw_rejected<V: DrawLanes>(
+    lanes: &mut LaneStreams<V>,
+    suspects: u32,
+    low: V,
+    i: usize,
+    row: &mut [u32],
+    job: &LockstepDraws<'_>,
+) {
+    let lows = low.to_array();
+    for lane in 0..job.streams.len() {
+        if suspects >> lane & 1 == 0 || i >= job.counts[lane] {
+            continue;
+        }
+        let n = (job.disputed[lane] - i) as u64;
+        let threshold = n.wrapping_neg() % n;
+        if lows[lane] >= threshold {
+            continue;
+        }
+        let mut rng = lanes.lane(lane);
+        let mut wide = u128::from(rng.next_u64()) * u128::from(n);
+        while (wide as u64) < threshold {
+            wide = u128::from(rng.next_u64()) * u128::from(n);
+        }
+        row[lane] = (wide >> 64) as u32;
+        lanes.set_lane(lane, &rng);
     }
 }
 
@@ -548,21 +1055,12 @@ fn trade_pairs_in_place<I: LineIndex>(m: &mut BitMatrix, order: &[I], round_key:
 /// Only the smaller share is drawn (a uniform subset of the disputed columns by a partial
 /// Fisher–Yates shuffle); the other row receives the complement.
 fn trade<I: LineIndex>(a: &mut [u64], b: &mut [u64], positions: &mut Vec<I>, rng: &mut StreamRng) {
-    let (only_a, disputed) = a
-        .iter()
-        .zip(&*b)
-        .fold((0, 0), |(only_a, disputed), (x, y)| {
-            (
-                only_a + (x & !y).count_ones() as usize,
-                disputed + (x ^ y).count_ones() as usize,
-            )
-        });
-    if only_a == 0 || only_a == disputed {
-        // One row owns every disputed column: each deal reproduces the current rows.
+    let (only_a, disputed) = dispute(a, b);
+    let drawn = draws_of(only_a, disputed);
+    if drawn == 0 {
         return;
     }
     disputed_positions(a, b, disputed, positions);
-    let drawn = only_a.min(disputed - only_a);
     // The generator and the slice in locals: the hot loop keeps them in registers.
     let mut local = rng.clone();
     let shuffled = &mut positions[..disputed];
@@ -571,20 +1069,41 @@ fn trade<I: LineIndex>(a: &mut [u64], b: &mut [u64], positions: &mut Vec<I>, rng
         shuffled.swap(i, j);
     }
     *rng = local;
+    deal(a, b, &positions[..drawn], drawn == only_a);
+}
+
+/// The end of a trade: the disputed positions `drawn` go to `a` when `a_receives`, else to
+/// `b`, and the other disputed positions to the other row; the common ones stay.
+fn deal<I: LineIndex>(a: &mut [u64], b: &mut [u64], drawn: &[I], a_receives: bool) {
     // The receiver of the drawn columns ends with the common ones C plus the drawn S, the
     // giver with C plus the other disputed D \ S. With a := D and b := C, setting the drawn
-    // bits in b (one write each) makes b = C | S, and then a ^ b = C | (D \ S).
+    // bits in b makes b = C | S, and then a ^ b = C | (D \ S).
     for (x, y) in a.iter_mut().zip(b.iter_mut()) {
         let common = *x & *y;
         *x ^= *y;
         *y = common;
     }
-    for p in &positions[..drawn] {
-        let p = p.get();
-        b[p / 64] |= 1 << (p % 64);
+    if b.len() <= SHORT_WORDS {
+        // A few words: collect the drawn bits in registers, not through a chain of
+        // read-modify-writes of the same words in memory.
+        let mut s = [0u64; SHORT_WORDS];
+        for p in drawn {
+            let p = p.get();
+            let (word, bit) = (p / 64, 1u64 << (p % 64));
+            for (k, s) in s.iter_mut().enumerate() {
+                *s |= if k == word { bit } else { 0 };
+            }
+        }
+        for (y, s) in b.iter_mut().zip(s) {
+            *y |= s;
+        }
+    } else {
+        for p in drawn {
+            let p = p.get();
+            b[p / 64] |= 1 << (p % 64);
+        }
     }
-    if drawn == only_a {
-        // a receives.
+    if a_receives {
         for (x, y) in a.iter_mut().zip(b.iter_mut()) {
             let giver = *x ^ *y;
             *x = *y;
@@ -596,6 +1115,9 @@ fn trade<I: LineIndex>(a: &mut [u64], b: &mut [u64], positions: &mut Vec<I>, rng
         }
     }
 }
+
+/// Lines of at most this many words collect a trade's drawn bits in registers.
+const SHORT_WORDS: usize = 4;
 
 /// Fill `positions` with the `disputed` columns where exactly one of `a`, `b` has a one, in
 /// increasing order.
@@ -783,7 +1305,7 @@ pub fn layered_small_bottom(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::mix64;
+    use crate::rng::{from_state_words, mix64};
 
     #[test]
     fn count_for_fraction_absorbs_float_artefacts() {
@@ -913,6 +1435,121 @@ mod tests {
         }
         assert!(seen.iter().all(|&s| (850..1150).contains(&s)), "{seen:?}");
         assert_eq!(below(&mut rng, 1), 0);
+    }
+
+    /// Each trade's draws as the scalar [`below`] makes them from its stream.
+    fn scalar_draws(streams: &[StreamRng], disputed: &[usize], counts: &[usize]) -> Vec<u32> {
+        let mut out = Vec::new();
+        for ((rng, &d), &count) in streams.iter().zip(disputed).zip(counts) {
+            let mut rng = rng.clone();
+            out.extend((0..count).map(|i| below(&mut rng, d - i) as u32));
+        }
+        out
+    }
+
+    /// The lockstep draws of a group on `kernel`.
+    fn lockstep_draws(
+        kernel: Kernel,
+        streams: &[StreamRng],
+        disputed: &[usize],
+        counts: &[usize],
+    ) -> Vec<u32> {
+        let mut out = vec![u32::MAX; counts.iter().sum()];
+        let job = LockstepDraws {
+            streams,
+            disputed,
+            counts,
+            out: &mut out,
+        };
+        match kernel {
+            Kernel::Scalar => job.run::<u64>(),
+            Kernel::Avx2(avx2) => avx2.run_drawing(job),
+            Kernel::Avx512(avx512) => avx512.run_drawing(job),
+        }
+        out
+    }
+
+    #[test]
+    fn lockstep_draws_are_the_scalar_draws_on_every_kernel() {
+        for kernel in Kernel::available() {
+            let width = kernel.width();
+            for group in 1..=width {
+                let streams: Vec<StreamRng> = (0..group as u64)
+                    .map(|k| stream(4, Purpose::Init, k))
+                    .collect();
+                // Bounds from 1 to near 2^32, and groups whose trades end at different steps
+                // (some draw nothing, some run past the others' bounds).
+                let disputed: Vec<usize> = (0..group)
+                    .map(|k| [7, 1, 300, 5000, u32::MAX as usize, 64, 3, 1 << 31][k % 8])
+                    .collect();
+                let counts: Vec<usize> = disputed
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &d)| [d / 2, 0, d / 3, 40, 100, 32, 1, 17][k % 8].min(d))
+                    .collect();
+                assert_eq!(
+                    lockstep_draws(kernel, &streams, &disputed, &counts),
+                    scalar_draws(&streams, &disputed, &counts),
+                    "{} kernel, {group} lanes",
+                    kernel.name()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn lockstep_draws_redraw_where_below_rejects() {
+        // State words whose first output is 0: the low half 0 is below `2^64 mod n` for every
+        // n that is not a power of two, so `below` rejects it and draws again.
+        let zero_first = from_state_words([0, 1, 0, 0]);
+        assert_eq!(zero_first.clone().next_u64(), 0);
+        for kernel in Kernel::available() {
+            let width = kernel.width();
+            for lane in 0..width {
+                let streams: Vec<StreamRng> = (0..width as u64)
+                    .map(|k| {
+                        if k as usize == lane {
+                            zero_first.clone()
+                        } else {
+                            stream(6, Purpose::Init, k)
+                        }
+                    })
+                    .collect();
+                let disputed = vec![1000; width];
+                let counts = vec![20; width];
+                let got = lockstep_draws(kernel, &streams, &disputed, &counts);
+                assert_eq!(got, scalar_draws(&streams, &disputed, &counts));
+            }
+        }
+    }
+
+    #[test]
+    fn drawn_ranks_are_packed_and_read_back_bit_for_bit() {
+        let flags: Vec<u8> = (0..64u64).map(|i| (mix64(i) & 1) as u8).collect();
+        let expected = flags
+            .iter()
+            .enumerate()
+            .fold(0u64, |w, (i, &f)| w | u64::from(f) << i);
+        assert_eq!(pack_flags(&flags), expected);
+        let words = [mix64(1), mix64(2), mix64(3)];
+        for offset in [0, 1, 63, 64, 65, 100, 128, 150, 191] {
+            let want = (0..64).fold(0u64, |w, k| {
+                let p = offset + k;
+                let bit = p < 192 && words[p / 64] >> (p % 64) & 1 == 1;
+                w | u64::from(bit) << k
+            });
+            assert_eq!(bits_at(&words, offset), want, "offset {offset}");
+        }
+        for k in 0..1000u64 {
+            let (value, mask) = (mix64(k), mix64(k + 5000) & mix64(k + 9000));
+            // The t-th set bit of the mask (lowest first) takes bit t of the value.
+            let reference = (0..64)
+                .filter(|&p| mask >> p & 1 == 1)
+                .enumerate()
+                .fold(0u64, |w, (t, p)| w | (value >> t & 1) << p);
+            assert_eq!(crate::simd::deposit_bits_portable(value, mask), reference);
+            assert_eq!(deposit_bits(value, mask), reference);
+        }
     }
 
     #[test]

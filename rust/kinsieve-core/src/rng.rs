@@ -114,6 +114,23 @@ impl<V: Lanes> LaneStreams<V> {
         self.s = std::array::from_fn(|k| V::select(drawing, new[k], self.s[k]));
         result
     }
+
+    /// The next output of every lane (every stream moves).
+    #[inline(always)]
+    pub(crate) fn next(&mut self) -> V {
+        let [s0, s1, s2, s3] = self.s;
+        // xoshiro256++, as in `next_where`.
+        let result = s0.add(s3).rotl(23).add(s0);
+        let t = s1.shl(17);
+        let s2 = s2.xor(s0);
+        let s3 = s3.xor(s1);
+        let s1 = s1.xor(s2);
+        let s0 = s0.xor(s3);
+        let s2 = s2.xor(t);
+        let s3 = s3.rotl(45);
+        self.s = [s0, s1, s2, s3];
+        result
+    }
 }
 
 #[cfg(test)]

@@ -148,7 +148,7 @@ impl Lanes for u64 {
 mod x86 {
     use std::arch::x86_64::*;
 
-    use super::{Lanes, LockstepJob, MAX_WIDTH};
+    use super::{DrawLanes, DrawingJob, Lanes, LockstepJob, MAX_WIDTH};
 
     /// Proof that the CPU has AVX-512F: only [`Avx512::detect`] makes one.
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -374,13 +374,105 @@ mod x86 {
             unsafe { _mm256_testz_si256(self.0, self.0) == 1 }
         }
     }
+
+    impl Avx512 {
+        /// Run `job` with 8-lane AVX-512 vectors and their drawing operations.
+        pub fn run_drawing<J: DrawingJob>(self, job: J) {
+            // SAFETY: `self` exists, so `detect` saw AVX-512F on this CPU.
+            unsafe { run_drawing_avx512(job) }
+        }
+    }
+
+    impl Avx2 {
+        /// Run `job` with 4-lane AVX2 vectors and their drawing operations.
+        pub fn run_drawing<J: DrawingJob>(self, job: J) {
+            // SAFETY: `self` exists, so `detect` saw AVX2 on this CPU.
+            unsafe { run_drawing_avx2(job) }
+        }
+    }
+
+    /// Compiles the drawing job with AVX-512F enabled, so the lane operations inline into it.
+    #[target_feature(enable = "avx512f")]
+    fn run_drawing_avx512<J: DrawingJob>(job: J) {
+        job.run::<V512>();
+    }
+
+    /// Compiles the drawing job with AVX2 enabled, so the lane operations inline into it.
+    #[target_feature(enable = "avx2")]
+    fn run_drawing_avx2<J: DrawingJob>(job: J) {
+        job.run::<V256>();
+    }
+
+    // SAFETY (every `unsafe` block in this impl): as for `impl Lanes for V512`: AVX-512F
+    // intrinsics (AVX-512F implies the AVX of the 256-bit store), reached only through
+    // `run_drawing_avx512`, i.e. with an `Avx512` token. The store goes through a slice of
+    // exactly 8 `u32` (a bounds-checked index first) and `storeu` needs no alignment.
+    impl DrawLanes for V512 {
+        #[inline(always)]
+        fn mul_low32(self, other: Self) -> Self {
+            V512(unsafe { _mm512_mul_epu32(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn shr(self, n: u32) -> Self {
+            V512(unsafe { _mm512_srlv_epi64(self.0, _mm512_set1_epi64(i64::from(n))) })
+        }
+        #[inline(always)]
+        fn below_bits(self, other: Self) -> u32 {
+            u32::from(unsafe { _mm512_cmplt_epu64_mask(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn store_low32(self, out: &mut [u32]) {
+            let out = &mut out[..8];
+            unsafe {
+                let narrow = _mm512_cvtepi64_epi32(self.0);
+                _mm256_storeu_si256(out.as_mut_ptr().cast(), narrow);
+            }
+        }
+    }
+
+    // SAFETY (every `unsafe` block in this impl): as for `impl Lanes for V256`: AVX2
+    // intrinsics reached only through `run_drawing_avx2`, i.e. with an `Avx2` token. The store
+    // goes through a slice of exactly 4 `u32` (a bounds-checked index first) and `storeu`
+    // needs no alignment.
+    impl DrawLanes for V256 {
+        #[inline(always)]
+        fn mul_low32(self, other: Self) -> Self {
+            V256(unsafe { _mm256_mul_epu32(self.0, other.0) })
+        }
+        #[inline(always)]
+        fn shr(self, n: u32) -> Self {
+            V256(unsafe { _mm256_srlv_epi64(self.0, _mm256_set1_epi64x(i64::from(n))) })
+        }
+        #[inline(always)]
+        fn below_bits(self, other: Self) -> u32 {
+            unsafe {
+                // Unsigned order is signed order after flipping the sign bits.
+                let flip = _mm256_set1_epi64x(i64::MIN);
+                let less = _mm256_cmpgt_epi64(
+                    _mm256_xor_si256(other.0, flip),
+                    _mm256_xor_si256(self.0, flip),
+                );
+                _mm256_movemask_pd(_mm256_castsi256_pd(less)) as u32
+            }
+        }
+        #[inline(always)]
+        fn store_low32(self, out: &mut [u32]) {
+            let out = &mut out[..4];
+            unsafe {
+                // The low halves are the even 32-bit elements: gather them into the low 128 bits.
+                let even =
+                    _mm256_permutevar8x32_epi32(self.0, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6));
+                _mm_storeu_si128(out.as_mut_ptr().cast(), _mm256_castsi256_si128(even));
+            }
+        }
+    }
 }
 
 #[cfg(not(target_arch = "x86_64"))]
 mod x86 {
     //! Elsewhere the tokens cannot be made: their payload has no values.
 
-    use super::LockstepJob;
+    use super::{DrawingJob, LockstepJob};
 
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     enum Absent {}
@@ -414,6 +506,97 @@ mod x86 {
             match self.0 {}
         }
     }
+    impl Avx512 {
+        /// Unreachable: no token exists.
+        pub fn run_drawing<J: DrawingJob>(self, _job: J) {
+            match self.0 {}
+        }
+    }
+
+    impl Avx2 {
+        /// Unreachable: no token exists.
+        pub fn run_drawing<J: DrawingJob>(self, _job: J) {
+            match self.0 {}
+        }
+    }
 }
 
 pub use x86::{Avx2, Avx512};
+
+/// The extra lane operations of the lockstep random draws (the balanced initialiser's trades):
+/// Lemire's multiply for bounds below `2^32` and narrowing the results.
+pub trait DrawLanes: Lanes {
+    /// Lane-wise product of the low 32 bits of `self` and of `other`, as a full `u64`.
+    fn mul_low32(self, other: Self) -> Self;
+    /// Lane-wise logical shift right by `n` (< 64).
+    fn shr(self, n: u32) -> Self;
+    /// Bit `k` set when lane `k` of `self` is below lane `k` of `other` (unsigned).
+    fn below_bits(self, other: Self) -> u32;
+    /// Write the low 32 bits of each lane to the first `WIDTH` entries of `out` (panics if
+    /// there are fewer).
+    fn store_low32(self, out: &mut [u32]);
+}
+
+/// Work that runs generically over the lanes, with the drawing operations, of whichever
+/// vector the CPU has.
+pub trait DrawingJob {
+    /// Do the work with vector type `V`.
+    fn run<V: DrawLanes>(self);
+}
+
+/// The one-lane drawing operations: plain integer arithmetic.
+impl DrawLanes for u64 {
+    #[inline(always)]
+    fn mul_low32(self, other: Self) -> Self {
+        (self & 0xffff_ffff) * (other & 0xffff_ffff)
+    }
+    #[inline(always)]
+    fn shr(self, n: u32) -> Self {
+        self >> n
+    }
+    #[inline(always)]
+    fn below_bits(self, other: Self) -> u32 {
+        u32::from(self < other)
+    }
+    #[inline(always)]
+    fn store_low32(self, out: &mut [u32]) {
+        out[0] = self as u32;
+    }
+}
+
+/// `value`'s low bits deposited, lowest first, at the set bits of `mask` (what BMI2's `pdep`
+/// computes): the instruction where the CPU has it, else [`deposit_bits_portable`]; the same
+/// result either way.
+#[inline]
+pub fn deposit_bits(value: u64, mask: u64) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if is_x86_feature_detected!("bmi2") {
+            // SAFETY: `deposit_bmi2` needs only BMI2, and the CPU was just seen to have it.
+            return unsafe { deposit_bmi2(value, mask) };
+        }
+    }
+    deposit_bits_portable(value, mask)
+}
+
+/// [`deposit_bits`] by one instruction.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "bmi2")]
+fn deposit_bmi2(value: u64, mask: u64) -> u64 {
+    std::arch::x86_64::_pdep_u64(value, mask)
+}
+
+/// [`deposit_bits`] in portable code: one step per set bit of `mask`.
+#[inline]
+pub fn deposit_bits_portable(mut value: u64, mut mask: u64) -> u64 {
+    let mut out = 0;
+    while mask != 0 {
+        let lowest = mask & mask.wrapping_neg();
+        if value & 1 == 1 {
+            out |= lowest;
+        }
+        value >>= 1;
+        mask ^= lowest;
+    }
+    out
+}
