@@ -998,7 +998,8 @@ impl DrawingJob for LockstepDraws<'_> {
                 high.store_low32(&mut tile[t * width..]);
                 let suspects = low.below_bits(n);
                 if suspects != 0 {
-                    redraw_rejected(&mut lanes, suspects, low, i, &mut tile[t * width..], &self);
+                    // By value: the streams never leave registers in the common case.
+                    lanes = redraw_rejected(lanes, suspects, low, i, &mut tile[t * width..], &self);
                 }
             }
             for k in 0..group {
@@ -1022,13 +1023,13 @@ impl DrawingJob for LockstepDraws<'_> {
 #[cold]
 #[inline(never)]
 fn redraw_rejected<V: DrawLanes>(
-    lanes: &mut LaneStreams<V>,
+    mut lanes: LaneStreams<V>,
     suspects: u32,
     low: V,
     i: usize,
     row: &mut [u32],
     job: &LockstepDraws<'_>,
-) {
+) -> LaneStreams<V> {
     let lows = low.to_array();
     for lane in 0..job.streams.len() {
         if suspects >> lane & 1 == 0 || i >= job.counts[lane] {
@@ -1047,6 +1048,7 @@ fn redraw_rejected<V: DrawLanes>(
         row[lane] = (wide >> 64) as u32;
         lanes.set_lane(lane, &rng);
     }
+    lanes
 }
 
 /// One Curveball trade between rows `a` and `b`: the common ones stay, and the columns where
