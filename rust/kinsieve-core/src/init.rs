@@ -848,25 +848,30 @@ impl<I: LineIndex> Scratch<I> {
         // Exactly: the memory estimate counts one line's worth of ranks per thread.
         ranks.reserve_exact(disputed);
         ranks.extend(0..disputed as u32);
-        for (i, &j) in self.draws[start..start + count].iter().enumerate() {
-            ranks.swap(i, i + j as usize);
-        }
+        let draws = &self.draws[start..start + count];
         let drawn = &mut self.drawn;
         drawn.clear();
         drawn.resize(disputed.div_ceil(64), 0);
+        // Step `i` of the shuffle swaps slots `i` and `i + j`; slot `i` is never touched again,
+        // so its new value (the rank drawn at step `i`) is marked at once instead of stored,
+        // and only slot `i + j` is written back.
         if disputed <= SMALL_DISPUTE {
             // A few words: one flag byte per rank, packed afterwards, rather than a chain of
             // read-modify-writes of the same words.
             let mut flags = [0u8; SMALL_DISPUTE];
-            for &r in &ranks[..count] {
-                flags[r as usize] = 1;
+            for (i, &j) in draws.iter().enumerate() {
+                let chosen = ranks[i + j as usize];
+                ranks[i + j as usize] = ranks[i];
+                flags[chosen as usize] = 1;
             }
             for (word, bytes) in drawn.iter_mut().zip(flags.chunks_exact(64)) {
                 *word = pack_flags(bytes);
             }
         } else {
-            for &r in &ranks[..count] {
-                drawn[r as usize / 64] |= 1 << (r % 64);
+            for (i, &j) in draws.iter().enumerate() {
+                let chosen = ranks[i + j as usize];
+                ranks[i + j as usize] = ranks[i];
+                drawn[chosen as usize / 64] |= 1 << (chosen % 64);
             }
         }
         let a_receives = count == self.only_a[k];
