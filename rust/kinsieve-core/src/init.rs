@@ -794,19 +794,21 @@ impl<I: LineIndex> Scratch<I> {
         round_key: u64,
         kernel: Kernel,
     ) -> bool {
-        self.streams.clear();
         self.only_a.clear();
         self.disputed.clear();
         self.counts.clear();
-        for (k, (a, b)) in pairs.enumerate() {
+        for (a, b) in pairs {
             let (only_a, disputed) = dispute(a, b);
             self.only_a.push(only_a);
             self.disputed.push(disputed);
             self.counts.push(draws_of(only_a, disputed));
-            self.streams
-                .push(stream(round_key, Purpose::Init, (first + k) as u64));
         }
         if self.disputed.iter().any(|&d| d > u32::MAX as usize) {
+            self.streams.clear();
+            self.streams.extend(
+                (0..self.counts.len())
+                    .map(|k| stream(round_key, Purpose::Init, (first + k) as u64)),
+            );
             return false;
         }
         let total: usize = self.counts.iter().sum();
@@ -816,7 +818,10 @@ impl<I: LineIndex> Scratch<I> {
         self.draws.resize(total, 0);
         if total > 0 {
             let job = LockstepDraws {
-                streams: &self.streams,
+                source: LaneSource::Round {
+                    key: round_key,
+                    first: first as u64,
+                },
                 disputed: &self.disputed,
                 counts: &self.counts,
                 out: &mut self.draws,
@@ -952,10 +957,21 @@ fn draws_of(only_a: usize, disputed: usize) -> usize {
 /// (the bounds are below `2^32`), and the rare low half below the bound, where [`below`] may
 /// reject, is redone on the lane's stream by the scalar code.
 struct LockstepDraws<'a> {
-    streams: &'a [StreamRng],
+    source: LaneSource<'a>,
     disputed: &'a [usize],
     counts: &'a [usize],
     out: &'a mut [u32],
+}
+
+/// Where the lanes of [`LockstepDraws`] take their streams from.
+enum LaneSource<'a> {
+    /// These streams, one per trade (made only by the tests, which draw from crafted
+    /// streams).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Streams(&'a [StreamRng]),
+    /// Streams `first, first + 1, …` of the init purpose under a round's key, one per trade,
+    /// made in the lanes ([`LaneStreams::seeded`]).
+    Round { key: u64, first: u64 },
 }
 
 /// Steps drawn into a tile before they are handed out to the trades.
@@ -966,13 +982,19 @@ impl DrawingJob for LockstepDraws<'_> {
     /// operations inline here.
     #[inline(always)]
     fn run<V: DrawLanes>(self) {
-        let (width, group) = (V::WIDTH, self.streams.len());
+        let (width, group) = (V::WIDTH, self.counts.len());
         assert!(
             (1..=width).contains(&group),
             "a group fills at most one vector"
         );
-        // Lanes past the group repeat its last stream; their draws are never used.
-        let mut lanes = LaneStreams::<V>::load((0..width).map(|k| &self.streams[k.min(group - 1)]));
+        // Lanes past the group get streams too; their draws are never used.
+        let mut lanes = match self.source {
+            LaneSource::Streams(streams) => {
+                assert_eq!(streams.len(), group, "one stream per trade");
+                LaneStreams::<V>::load((0..width).map(|k| &streams[k.min(group - 1)]))
+            }
+            LaneSource::Round { key, first } => LaneStreams::seeded(key, Purpose::Init, first),
+        };
         let mut bounds = [0u64; MAX_WIDTH];
         for (bound, &d) in bounds.iter_mut().zip(self.disputed) {
             *bound = d as u64;
@@ -1036,7 +1058,7 @@ fn redraw_rejected<V: DrawLanes>(
     job: &LockstepDraws<'_>,
 ) -> LaneStreams<V> {
     let lows = low.to_array();
-    for lane in 0..job.streams.len() {
+    for lane in 0..job.counts.len() {
         if suspects >> lane & 1 == 0 || i >= job.counts[lane] {
             continue;
         }
@@ -1463,7 +1485,7 @@ mod tests {
     ) -> Vec<u32> {
         let mut out = vec![u32::MAX; counts.iter().sum()];
         let job = LockstepDraws {
-            streams,
+            source: LaneSource::Streams(streams),
             disputed,
             counts,
             out: &mut out,
@@ -1498,6 +1520,43 @@ mod tests {
                     lockstep_draws(kernel, &streams, &disputed, &counts),
                     scalar_draws(&streams, &disputed, &counts),
                     "{} kernel, {group} lanes",
+                    kernel.name()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn streams_seeded_in_the_lanes_are_the_scalar_streams() {
+        for kernel in Kernel::available() {
+            let width = kernel.width();
+            for (key, first) in [
+                (0u64, 0u64),
+                (17, 5),
+                (u64::MAX, u64::MAX - 3),
+                (1 << 40, 999),
+            ] {
+                let disputed = vec![5000; width];
+                let counts = vec![64; width];
+                let mut got = vec![0; width * 64];
+                let job = LockstepDraws {
+                    source: LaneSource::Round { key, first },
+                    disputed: &disputed,
+                    counts: &counts,
+                    out: &mut got,
+                };
+                match kernel {
+                    Kernel::Scalar => job.run::<u64>(),
+                    Kernel::Avx2(avx2) => avx2.run_drawing(job),
+                    Kernel::Avx512(avx512) => avx512.run_drawing(job),
+                }
+                let streams: Vec<StreamRng> = (0..width as u64)
+                    .map(|k| stream(key, Purpose::Init, first.wrapping_add(k)))
+                    .collect();
+                assert_eq!(
+                    got,
+                    scalar_draws(&streams, &disputed, &counts),
+                    "{}",
                     kernel.name()
                 );
             }

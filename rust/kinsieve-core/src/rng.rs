@@ -11,7 +11,7 @@
 use rand_xoshiro::rand_core::SeedableRng;
 pub use rand_xoshiro::Xoshiro256PlusPlus as StreamRng;
 
-use crate::simd::Lanes;
+use crate::simd::{DrawLanes, Lanes};
 
 /// What a stream is used for; keeps the streams of different jobs apart under one seed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,11 +30,38 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The golden-ratio increment of SplitMix64 (also keeps the purposes apart).
+const GOLDEN: u64 = 0x9e37_79b9_7f4a_7c15;
+
 /// The generator of stream `index` for `purpose` under `seed`.
 pub fn stream(seed: u64, purpose: Purpose, index: u64) -> StreamRng {
-    const GOLDEN: u64 = 0x9e37_79b9_7f4a_7c15;
-    let key = mix64(mix64(seed ^ (purpose as u64).wrapping_mul(GOLDEN)).wrapping_add(index));
-    StreamRng::seed_from_u64(key)
+    StreamRng::seed_from_u64(stream_key(seed, purpose, index))
+}
+
+/// The SplitMix64 seed of stream `index`, before `seed_from_u64`.
+fn stream_key(seed: u64, purpose: Purpose, index: u64) -> u64 {
+    mix64(purpose_key(seed, purpose).wrapping_add(index))
+}
+
+/// The part of [`stream_key`] that all streams of one purpose share.
+fn purpose_key(seed: u64, purpose: Purpose) -> u64 {
+    mix64(seed ^ (purpose as u64).wrapping_mul(GOLDEN))
+}
+
+/// [`mix64`] in every lane.
+#[inline(always)]
+fn mix64_lanes<V: DrawLanes>(z: V) -> V {
+    let z = mul_lanes(z.xor(z.shr(30)), 0xbf58_476d_1ce4_e5b9);
+    let z = mul_lanes(z.xor(z.shr(27)), 0x94d0_49bb_1331_11eb);
+    z.xor(z.shr(31))
+}
+
+/// Lane-wise `x.wrapping_mul(c)` from 32-bit products.
+#[inline(always)]
+fn mul_lanes<V: DrawLanes>(x: V, c: u64) -> V {
+    let (low, high) = (V::splat(c & 0xffff_ffff), V::splat(c >> 32));
+    let cross = x.shr(32).mul_low32(low).add(x.mul_low32(high));
+    x.mul_low32(low).add(cross.shl(32))
 }
 
 /// The four state words of a stream (s0..s3 of Xoshiro256++).
@@ -57,6 +84,27 @@ pub fn from_state_words(words: [u64; 4]) -> StreamRng {
 #[derive(Clone, Copy)]
 pub(crate) struct LaneStreams<V: Lanes> {
     s: [V; 4],
+}
+
+impl<V: DrawLanes> LaneStreams<V> {
+    /// Streams `first, first + 1, …` for `purpose` under `seed`, one per lane, made in the
+    /// lanes: the same generators as [`stream`] (`seed_from_u64` fills the four state words
+    /// with the next four SplitMix64 outputs after the key; they are never all zero, as the
+    /// outputs of four different states under a bijective mixer).
+    #[inline(always)]
+    pub(crate) fn seeded(seed: u64, purpose: Purpose, first: u64) -> Self {
+        let mut indices = [0u64; crate::simd::MAX_WIDTH];
+        for (k, index) in indices.iter_mut().enumerate() {
+            *index = first.wrapping_add(k as u64);
+        }
+        let key = mix64_lanes(V::splat(purpose_key(seed, purpose)).add(V::load(&indices)));
+        let mut step = key;
+        let s = std::array::from_fn(|_| {
+            step = step.add(V::splat(GOLDEN));
+            mix64_lanes(step)
+        });
+        LaneStreams { s }
+    }
 }
 
 impl<V: Lanes> LaneStreams<V> {
