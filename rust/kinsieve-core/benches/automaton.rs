@@ -13,10 +13,12 @@
 use std::hint::black_box;
 
 use std::convert::Infallible;
+use std::ops::ControlFlow;
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use kinsieve_core::automaton::{active_bonds, bond_parity, half_step};
 use kinsieve_core::bernoulli::Threshold;
+use kinsieve_core::init::{balanced_on_kernel, TRADES_PER_LINE};
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::rng::{stream, Purpose, StreamRng};
 use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, Start};
@@ -131,6 +133,24 @@ fn initialiser(c: &mut Criterion) {
         group.bench_function(format!("balanced/{height}x{columns}"), |b| {
             b.iter(|| initial_lattice(height, columns, Start::Balanced { phi0: 0.3 }, black_box(1)))
         });
+        // The trades on every kernel this CPU runs (the same lattice on each), in the same run.
+        for kernel in Kernel::available() {
+            let name = format!("balanced/{}/{height}x{columns}", kernel.name());
+            group.bench_function(name, |b| {
+                b.iter(|| {
+                    let mut go_on = |_| ControlFlow::Continue(());
+                    balanced_on_kernel(
+                        height,
+                        columns,
+                        0.3,
+                        black_box(1),
+                        TRADES_PER_LINE,
+                        kernel,
+                        &mut go_on,
+                    )
+                })
+            });
+        }
     }
     group.finish();
 }

@@ -848,11 +848,6 @@ impl<I: LineIndex> Scratch<I> {
         }
         let start: usize = self.counts[..k].iter().sum();
         let disputed = self.disputed[k];
-        let ranks = &mut self.ranks;
-        ranks.clear();
-        // Exactly: the memory estimate counts one line's worth of ranks per thread.
-        ranks.reserve_exact(disputed);
-        ranks.extend(0..disputed as u32);
         let draws = &self.draws[start..start + count];
         let drawn = &mut self.drawn;
         drawn.clear();
@@ -861,21 +856,29 @@ impl<I: LineIndex> Scratch<I> {
         // so its new value (the rank drawn at step `i`) is marked at once instead of stored,
         // and only slot `i + j` is written back.
         if disputed <= SMALL_DISPUTE {
-            // A few words: one flag byte per rank, packed afterwards, rather than a chain of
-            // read-modify-writes of the same words.
+            // A few words: ranks in bytes, and one flag byte per rank, packed afterwards,
+            // rather than a chain of read-modify-writes of the same words.
+            let mut ranks = BYTE_RANKS;
             let mut flags = [0u8; SMALL_DISPUTE];
             for (i, &j) in draws.iter().enumerate() {
-                let chosen = ranks[i + j as usize];
-                ranks[i + j as usize] = ranks[i];
-                flags[chosen as usize] = 1;
+                let slot = i + j as usize;
+                let chosen = ranks[slot];
+                ranks[slot] = ranks[i];
+                flags[usize::from(chosen)] = 1;
             }
             for (word, bytes) in drawn.iter_mut().zip(flags.chunks_exact(64)) {
                 *word = pack_flags(bytes);
             }
         } else {
+            let ranks = &mut self.ranks;
+            ranks.clear();
+            // Exactly: the memory estimate counts one line's worth of ranks per thread.
+            ranks.reserve_exact(disputed);
+            ranks.extend(0..disputed as u32);
             for (i, &j) in draws.iter().enumerate() {
-                let chosen = ranks[i + j as usize];
-                ranks[i + j as usize] = ranks[i];
+                let slot = i + j as usize;
+                let chosen = ranks[slot];
+                ranks[slot] = ranks[i];
                 drawn[chosen as usize / 64] |= 1 << (chosen % 64);
             }
         }
@@ -902,8 +905,20 @@ impl<I: LineIndex> Scratch<I> {
 /// A bound on the small fixed part of a thread's [`Scratch`] (its streams and counts).
 const SCRATCH_BYTES: u128 = (MAX_WIDTH * (32 + 3 * 8)) as u128;
 
-/// Trades with at most this many disputed positions mark their drawn ranks with flag bytes.
+/// Trades with at most this many disputed positions shuffle their ranks as bytes and mark the
+/// drawn ones with flag bytes.
 const SMALL_DISPUTE: usize = 256;
+
+/// The ranks `0..SMALL_DISPUTE` as bytes, the start of a small trade's shuffle.
+const BYTE_RANKS: [u8; SMALL_DISPUTE] = {
+    let mut ranks = [0u8; SMALL_DISPUTE];
+    let mut r = 0;
+    while r < SMALL_DISPUTE {
+        ranks[r] = r as u8;
+        r += 1;
+    }
+    ranks
+};
 
 /// The 64 flags (bytes 0 or 1) of `bytes` as the bits of a word, flag `i` at bit `i`.
 fn pack_flags(bytes: &[u8]) -> u64 {
