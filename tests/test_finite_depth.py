@@ -193,6 +193,23 @@ def test_mass_and_bounds_are_kept():
         assert sol.phi.max() <= 1.0
 
 
+def test_balanced_start_mean_does_not_change_on_grids_finer_than_the_rows():
+    # Constant f, φ0 = 0.3, N = 200, τ = 0.5 (the bench scene). Without the cap of four cells
+    # per row, 3200 cells landed 0.007 (L1, on rows) from 800: item 3's correction pushed mass
+    # ahead of the top shock into the pure layer. On rows, every grid from 800 cells gives the
+    # same mean, with the mass of the column.
+    def on_rows(cells):
+        sol = ks.continuum.solve(0.3, k=0.5, cells=cells, tau=0.5, closure="automaton", height=200)
+        assert abs(float(sol.phi[-1].mean()) - 0.3) < 1e-12
+        return sol.phi[-1].reshape(200, -1).mean(axis=1)
+
+    reference = on_rows(800)
+    for cells in (1600, 3200):
+        assert compare.l1_distance(on_rows(cells), reference) < 1e-12, cells
+    # Coarser grids differ from it by the model's discretisation only.
+    assert compare.l1_distance(on_rows(400), reference) < 0.002
+
+
 def test_height_none_is_the_infinite_limit():
     tau = np.linspace(0, 1, 5)
     default = ks.continuum.solve(0.4, "bagnold", 0.5, cells=100, tau=tau, closure="automaton")

@@ -196,6 +196,8 @@ _LABEL_CFL = 0.45
 _STEEP = 4.0
 #: ...whose total jump is at least this.
 _SHOCK = 0.05
+#: Most cells per row of the column on which a balanced start's corrected flow is solved.
+_CELLS_PER_ROW = 4
 #: Largest number of cells of the grid that carries the start's covariance (item 3).
 _NOISE_CELLS = 200
 _PURE = 1e-3
@@ -604,7 +606,7 @@ def solve(
     setup = _Setup(f, k, cells, scheme, cfl)
     small = _step_small_count(start, f, height)
     if base.init == "uniform":
-        out = _random_start(setup, start, times, base.phi0, height)
+        out = _random_start_on_rows(base, profile, scheme, cfl, times, height)
     else:
         try:
             if small is None:
@@ -700,6 +702,45 @@ def cell_frequencies(f: np.ndarray) -> np.ndarray:
 def characteristic_speed(phi: np.ndarray, p: np.ndarray, k: float) -> np.ndarray:
     """Upward characteristic speed -∂(J/k)/∂φ of the exact current at swap probability p."""
     return -current_law(_core.tasep_current_slope, phi, p) / k
+
+
+def _random_start_on_rows(
+    base: Solution,
+    profile: Profile | None,
+    scheme: str,
+    cfl: float | None,
+    times: np.ndarray,
+    height: int,
+) -> np.ndarray:
+    """:func:`_random_start` on at most ``_CELLS_PER_ROW`` cells per row of the column, spread
+    back onto ``base``'s grid keeping every cell's mass.
+
+    The ensemble mean of an N-row automaton has no structure finer than a row, and item 3's
+    correction, made on a grid of at least two rows, must not act on a shock sharper than a
+    fraction of a row: on finer grids it pushes mass ahead of the shock into the pure layer
+    (constant f, φ0 = 0.3, N = 200: 3200 cells land 0.007 (L1) from 800 without this cap).
+    """
+    from . import continuum
+
+    cells = base.cells
+    row_cells = min(cells, _CELLS_PER_ROW * height)
+    if row_cells < cells:
+        row_base = continuum.solve(
+            base.phi0, profile, base.k, row_cells, 0.0, scheme, "automaton", cfl=cfl
+        )
+    else:
+        row_base = base
+    setup = _Setup(np.asarray(row_base.frequencies), base.k, row_cells, scheme, cfl)
+    start = np.array(row_base.phi[0])
+    out = _random_start(setup, start, times, base.phi0, height)
+    return out if row_cells == cells else np.stack([_remap(row, cells) for row in out])
+
+
+def _remap(phi: np.ndarray, cells: int) -> np.ndarray:
+    """Cell averages of the piecewise-constant ``phi`` on ``cells`` equal cells of [0, 1]."""
+    mass = np.concatenate([[0.0], np.cumsum(phi)]) / phi.size
+    edges = np.linspace(0.0, 1.0, phi.size + 1)
+    return np.diff(np.interp(np.linspace(0.0, 1.0, cells + 1), edges, mass)) * cells
 
 
 def _random_start(
@@ -1023,14 +1064,27 @@ def _shock_windows(
     compressive = (speeds[:-1] > speeds[1:]) & (np.abs(drop) > _STEEP / cells)
     margin = max(3, math.ceil(_MARGIN * cells))
     windows = []
-    for first, last in _runs(np.flatnonzero(compressive)):
-        lo, hi = max(first - margin, 0), min(last + 1 + margin, cells - 1)
+    for lo, hi in _merged_windows(np.flatnonzero(compressive), margin, cells):
         sides = np.array([phi[lo], phi[hi]])
         if pure and np.min(np.minimum(sides, 1.0 - sides)) > _PURE:
             continue
         if abs(phi[lo] - phi[hi]) >= _SHOCK:
             windows.append((lo, hi))
     return windows
+
+
+def _merged_windows(compressive: np.ndarray, margin: int, cells: int) -> list[tuple[int, int]]:
+    """The cells (first, last) of each run of ``compressive`` interfaces widened by ``margin``,
+    with overlapping windows merged: one shock's structure (a front steepened by the carried
+    noise's current just ahead of the main jump, say) is one shock, averaged once."""
+    merged: list[tuple[int, int]] = []
+    for first, last in _runs(compressive):
+        lo, hi = max(first - margin, 0), min(last + 1 + margin, cells - 1)
+        if merged and lo <= merged[-1][1]:
+            merged[-1] = (merged[-1][0], hi)
+        else:
+            merged.append((lo, hi))
+    return merged
 
 
 def _fan_shift(phi: np.ndarray, p: np.ndarray, k: float, height: int, tau: float) -> np.ndarray:
