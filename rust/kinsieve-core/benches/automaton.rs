@@ -12,17 +12,15 @@
 
 use std::hint::black_box;
 
-use std::convert::Infallible;
 use std::ops::ControlFlow;
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
-use kinsieve_core::automaton::{active_bonds, bond_parity, half_step};
 use kinsieve_core::bernoulli::Threshold;
+use kinsieve_core::draw_count::count_draws;
 use kinsieve_core::init::{balanced_on_kernel, TRADES_PER_LINE};
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::rng::{stream, Purpose, StreamRng};
 use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, Start};
-use rand::{Rng, TryRng};
 
 fn start(height: usize, columns: usize) -> Lattice {
     initial_lattice(height, columns, Start::Balanced { phi0: 0.5 }, 1).unwrap()
@@ -61,62 +59,15 @@ fn half_steps(c: &mut Criterion) {
     group.finish();
 }
 
-/// A stream that counts the words drawn from it.
-struct Counting<'a> {
-    rng: &'a mut StreamRng,
-    words: u64,
-}
-
-impl TryRng for Counting<'_> {
-    type Error = Infallible;
-    fn try_next_u32(&mut self) -> Result<u32, Infallible> {
-        Ok((self.try_next_u64()? >> 32) as u32)
-    }
-    fn try_next_u64(&mut self) -> Result<u64, Infallible> {
-        self.words += 1;
-        Ok(self.rng.next_u64())
-    }
-    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
-        dst.iter_mut().for_each(|b| *b = self.rng.next_u64() as u8);
-        Ok(())
-    }
-}
-
-/// Random words per candidate word over `steps` steps of the scalar rule from `lattice`.
-fn words_per_candidate_word(lattice: &Lattice, p: &[f64], steps: u64) -> f64 {
-    let bonds = active_bonds(p, &[]);
-    let mut lattice = lattice.clone();
-    let classes: Vec<usize> = (0..lattice.column_words())
-        .map(|w| lattice.class_of_word(w))
-        .collect();
-    let (mut candidates, mut words) = (0u64, 0u64);
-    for (w, column) in lattice.column_words_mut().enumerate() {
-        let mut counting = Counting {
-            rng: &mut stream(7, Purpose::Swaps, w as u64),
-            words: 0,
-        };
-        for t in 0..steps {
-            let bonds = &bonds[bond_parity(classes[w], t, 0)];
-            half_step(
-                column,
-                bonds,
-                |bond, lanes| {
-                    candidates += 1;
-                    bond.threshold.mask(lanes, &mut counting)
-                },
-                |_, _| {},
-            );
-        }
-        words += counting.words;
-    }
-    words as f64 / candidates as f64
-}
-
 fn random_words(_: &mut Criterion) {
     let (height, columns, steps) = (200, 8192, 600);
     let lattice = start(height, columns);
     for shape in [Shape::Simple, Shape::Bagnold] {
-        let ratio = words_per_candidate_word(&lattice, &probabilities(shape, height), steps);
+        let automaton =
+            Automaton::new(lattice.clone(), &probabilities(shape, height), &[], 0, 7).unwrap();
+        let ratio = count_draws(&automaton, steps)
+            .unwrap()
+            .words_per_candidate();
         println!(
             "random words per candidate word, {} {height}x{columns}x{steps}: {ratio:.3}",
             shape.name()

@@ -10,6 +10,7 @@ pub mod bernoulli;
 pub mod bitmatrix;
 pub mod checkpoint;
 pub mod continuum;
+pub mod draw_count;
 pub mod error;
 pub mod init;
 pub mod init_mixture;
