@@ -185,7 +185,10 @@ def test_the_report_sets_each_pyclaw_row_against_our_fastest_at_that_error():
         row("pyclaw_classic1", 400, 0.01, 7e-4),
         row("pyclaw_sharpclaw", 800, 0.5, 1e-4),
     ]
-    report = bench.report_markdown(rows, quick=True, elapsed=1.0)
+    report = bench.report_markdown(
+        rows, quick=True, elapsed=1.0, draws={"constant": 1.0, "bagnold": 5.25}
+    )
+    assert "- The automaton draws 5.250 random words per candidate word" in report
     # the fastest of ours at an error at most the peer's: MUSCL, not the slower WENO5 or the
     # faster but less accurate Godunov on 400 cells
     assert (
@@ -211,3 +214,12 @@ def test_solvers_timed_in_turns_alternate_and_keep_their_last_results():
         "peer": "peer3",
     }
     assert all(seconds >= 0 for seconds, _ in timed.values())
+
+
+def test_random_words_per_candidate_word_is_one_for_a_one_digit_p_and_more_for_bagnold():
+    # Constant f at k = ½ tries every bond at p = ½: each mask takes exactly one word. Bagnold's
+    # p has no short binary expansion: a mask takes rounds until its last lane is decided.
+    draws = bench.random_words_per_candidate_word(quick=True)
+    assert set(draws) == set(bench.SCENES)
+    assert draws["constant"] == 1.0
+    assert 2.0 < draws["bagnold"] < 8.0

@@ -149,6 +149,9 @@ class Automaton:
     @property
     def kernel(self) -> str:
         """The kernel that advances the lattice."""
+    def random_words_per_candidate_word(self, steps: int) -> float:
+        """Random words the next ``steps`` steps would draw per candidate word (counted on a
+        copy; the state does not change)."""
     def sieve(self) -> npt.NDArray[np.float64] | None:
         """The rule's ``(species, species)`` sieve, or None for the thesis's rule (and for
         remixing of small and large), whose sieve is all ones."""

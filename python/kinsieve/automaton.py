@@ -403,6 +403,17 @@ class Automaton:
             return None
         return readonly(np.where(reached >= 0, reached.astype(np.float64), np.nan))
 
+    def random_words_per_candidate_word(self, steps: int) -> float:
+        """Random words the next ``steps`` steps would draw per candidate word: the price of
+        the rule's exact Bernoulli masks (a candidate word is a column word at a tried bond
+        with a small particle above a large one). 1 where p is dyadic with one digit (p = ½),
+        about log2 of the candidate lanes + 1 for a p with no short binary expansion. Counted
+        on a copy by the scalar rule, so the automaton does not change; every kernel draws
+        the same words. The thesis's rule only (a mixture is refused, naming ``species``).
+        """
+        steps = _validate.integer("steps", steps, minimum=1)
+        return self._core.random_words_per_candidate_word(steps)
+
     def advance(
         self,
         steps: int,

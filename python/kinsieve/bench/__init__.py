@@ -36,7 +36,14 @@ importable from ``kinsieve.bench``.
 """
 
 from .cli import add_parser
-from .measure import SceneBench, l1, run_bench, timed, timed_in_turns
+from .measure import (
+    SceneBench,
+    l1,
+    random_words_per_candidate_word,
+    run_bench,
+    timed,
+    timed_in_turns,
+)
 from .outputs import (
     COLOURS,
     DIVERGED_L1,
@@ -63,6 +70,7 @@ __all__ = [
     "l1",
     "method_colour",
     "pareto_figure",
+    "random_words_per_candidate_word",
     "report_markdown",
     "run_bench",
     "timed",

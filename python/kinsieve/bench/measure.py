@@ -258,6 +258,28 @@ def _failure(phi: np.ndarray) -> str:
     return ""
 
 
+def random_words_per_candidate_word(quick: bool = False, *, seed: int = 1) -> dict[str, float]:
+    """For each scene, the random words its automaton draws per candidate word over the
+    scene's steps, from the balanced start of the bench's widest automaton run."""
+    from ..automaton import Automaton
+
+    columns = max(Sizes.for_mode(quick).columns)
+    out = {}
+    for name, scene in SCENES.items():
+        automaton = Automaton(
+            height=scene.height,
+            columns=columns,
+            phi0=scene.phi0,
+            profile=scene.profile,
+            k=scene.k,
+            seed=seed,
+            progress=False,
+        )
+        steps = round(scene.tau * 2 * scene.height / scene.k)
+        out[name] = automaton.random_words_per_candidate_word(steps)
+    return out
+
+
 def run_bench(
     quick: bool = False, *, seed: int = 1, progress: bool | None = False
 ) -> list[Measurement]:

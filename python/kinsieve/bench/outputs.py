@@ -17,7 +17,7 @@ from .. import BUILD_PROFILE, __version__, plotting
 from .._io import save_figure, save_text
 from ..peers import pyclaw as pyclaw_peer
 from ..profiles import display_name
-from .measure import run_bench
+from .measure import random_words_per_candidate_word, run_bench
 from .scene import METHODS, SCENES, SCHEMES, Measurement
 
 
@@ -116,8 +116,11 @@ def pareto_figure(rows: list[Measurement]) -> Any:
     return fig
 
 
-def report_markdown(rows: list[Measurement], quick: bool, elapsed: float) -> str:
-    """``bench.md``: the machine, the scene, one table per scene, and how to read it."""
+def report_markdown(
+    rows: list[Measurement], quick: bool, elapsed: float, draws: dict[str, float]
+) -> str:
+    """``bench.md``: the machine, the scene, one table per scene, and how to read it;
+    ``draws`` the random words per candidate word of each scene's automaton."""
     lines = [
         "# kinsieve: speed against error",
         "",
@@ -141,7 +144,14 @@ def report_markdown(rows: list[Measurement], quick: bool, elapsed: float) -> str
                 f"| {r.method} | {r.setting} | {r.seconds:.4g} | {r.l1_error:.3g} | "
                 f"{r.reference} | {r.note} |"
             )
-        lines += ["", *_speedups(rows, scene), *_against_pyclaw(rows, scene), ""]
+        lines += [
+            "",
+            f"- The automaton draws {draws[scene]:.3f} random words per candidate word "
+            "(the price of its exact Bernoulli masks; 1 for a p of one binary digit).",
+            *_speedups(rows, scene),
+            *_against_pyclaw(rows, scene),
+            "",
+        ]
     return "\n".join([*lines, *_peer_note()]) + "\n"
 
 
@@ -200,8 +210,10 @@ def write_bench(
         raise RuntimeError("refusing to time a debug build of kinsieve; install with pip install .")
     began = time.perf_counter()
     rows = run_bench(quick, seed=seed, progress=progress)
+    draws = random_words_per_candidate_word(quick, seed=seed)
     out = Path(out)
     save_text(to_csv(rows), out / "speed_vs_error.csv")
     save_figure(pareto_figure(rows), out / "pareto.png")
-    save_text(report_markdown(rows, quick, time.perf_counter() - began), out / "bench.md")
+    report = report_markdown(rows, quick, time.perf_counter() - began, draws)
+    save_text(report, out / "bench.md")
     return rows

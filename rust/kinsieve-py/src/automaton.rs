@@ -6,6 +6,7 @@ use kinsieve_core::init_mixture::check_fractions;
 use kinsieve_core::lattice::{self, species_row_counts};
 use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
+use kinsieve_core::draw_count::count_draws;
 use kinsieve_core::resume;
 use kinsieve_core::rule::Mixture;
 use kinsieve_core::run::{run, RunPlan, RunRecord, Stop};
@@ -517,6 +518,14 @@ impl PyAutomaton {
     #[getter]
     fn kernel(&self) -> &'static str {
         self.inner.kernel().name()
+    }
+
+    /// Random words the next `steps` steps would draw per candidate word (counted on a copy;
+    /// the state does not change).
+    fn random_words_per_candidate_word(&self, py: Python<'_>, steps: u64) -> PyResult<f64> {
+        let inner = &self.inner;
+        let count = py.detach(|| count_draws(inner, steps)).map_err(CoreError)?;
+        Ok(count.words_per_candidate())
     }
 
     /// Small particles (the smallest species) in each row now, bottom first.
