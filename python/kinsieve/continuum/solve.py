@@ -123,7 +123,8 @@ def solve(
     height
         None: the N → ∞ limit. An integer N ≥ 2 (``closure="automaton"``, no velocity): the
         ensemble mean of an automaton with N rows, with the finite-depth corrections of
-        :mod:`kinsieve.finite_depth` (shock wandering, hopping noise, canonical current).
+        :mod:`kinsieve.finite_depth` (shock wandering, the fans' excess current, the start's
+        noise carried by the flow).
 
     Returns
     -------

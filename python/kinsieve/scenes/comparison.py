@@ -169,8 +169,9 @@ def render_comparison(context: RunContext):
         f = c[FINITE_DEPTH]
         differences.append(
             f"The exact-current continuum at the automaton's depth N = {s.height} (each "
-            "shock averaged over its wandering, the fans' excess current and a column's "
-            f"canonical current; no fitted parameter) has mean L1 {f['l1_mean_over_tau']:.4f} "
+            "shock averaged over its wandering, the fans' excess current and the start's "
+            "noise carried by the flow; no fitted parameter) has mean L1 "
+            f"{f['l1_mean_over_tau']:.4f} "
             f"(worst {f['l1_max_over_tau']:.4f} at τ = {f['tau_of_l1_max']:.2f})."
         )
     return figure, arrays, numbers, differences
