@@ -2,11 +2,11 @@
 //! (a one-shot run is an automaton built and advanced once). Each extracts, detaches, runs the
 //! core, and hands back a typed result.
 
+use kinsieve_core::draw_count::count_draws;
 use kinsieve_core::init_mixture::check_fractions;
 use kinsieve_core::lattice::{self, species_row_counts};
 use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
-use kinsieve_core::draw_count::count_draws;
 use kinsieve_core::resume;
 use kinsieve_core::rule::Mixture;
 use kinsieve_core::run::{run, RunPlan, RunRecord, Stop};
