@@ -620,18 +620,28 @@ fn trade_gathered_pairs<I: LineIndex>(
         }
         trade_rows_in_groups(rows, w, t * PAIRS_PER_TASK, round_key, kernel, scratch);
     };
-    let task_words = 2 * w * PAIRS_PER_TASK;
+    for_each_chunk(dst.words_mut(), 2 * w * PAIRS_PER_TASK, parallel, task);
+}
+
+/// `task(scratch, (i, chunk))` for every chunk `i` of `items` of `size` items, on the rayon
+/// pool with one [`Scratch`] per worker when `parallel`, else in order with one.
+fn for_each_chunk<I: LineIndex, T: Send>(
+    items: &mut [T],
+    size: usize,
+    parallel: bool,
+    task: impl Fn(&mut Scratch<I>, (usize, &mut [T])) + Send + Sync,
+) {
     if parallel {
-        dst.words_mut()
-            .par_chunks_mut(task_words)
+        items
+            .par_chunks_mut(size)
             .enumerate()
             .for_each_init(Scratch::default, task);
     } else {
         let mut scratch = Scratch::default();
-        dst.words_mut()
-            .chunks_mut(task_words)
+        items
+            .chunks_mut(size)
             .enumerate()
-            .for_each(|t| task(&mut scratch, t));
+            .for_each(|chunk| task(&mut scratch, chunk));
     }
 }
 
@@ -686,19 +696,7 @@ fn trade_adjacent_pairs<I: LineIndex>(m: &mut BitMatrix, round_key: u64, kernel:
     let trade_task = |scratch: &mut Scratch<I>, (task, rows): (usize, &mut [u64])| {
         trade_rows_in_groups(rows, w, task * PAIRS_PER_TASK, round_key, kernel, scratch);
     };
-    let task_words = 2 * w * PAIRS_PER_TASK;
-    if parallel {
-        m.words_mut()
-            .par_chunks_mut(task_words)
-            .enumerate()
-            .for_each_init(Scratch::default, trade_task);
-    } else {
-        let mut scratch = Scratch::default();
-        m.words_mut()
-            .chunks_mut(task_words)
-            .enumerate()
-            .for_each(|task| trade_task(&mut scratch, task));
-    }
+    for_each_chunk(m.words_mut(), 2 * w * PAIRS_PER_TASK, parallel, trade_task);
 }
 
 /// Trade rows `order[2i]` and `order[2i + 1]` of `m` where they lie, pair `i` with stream `i`
@@ -732,18 +730,7 @@ fn trade_pairs_in_place<I: LineIndex>(
             scratch.finish(k, a, b);
         }
     };
-    if parallel {
-        pairs
-            .par_chunks_mut(width)
-            .enumerate()
-            .for_each_init(Scratch::default, trade_group);
-    } else {
-        let mut scratch = Scratch::default();
-        pairs
-            .chunks_mut(width)
-            .enumerate()
-            .for_each(|group| trade_group(&mut scratch, group));
-    }
+    for_each_chunk(&mut pairs, width, parallel, trade_group);
 }
 
 /// Two rows that trade.

@@ -86,6 +86,21 @@ pub(crate) struct LaneStreams<V: Lanes> {
     s: [V; 4],
 }
 
+/// One xoshiro256++ step in every lane, step for step as its reference implementation: the
+/// output and the next state.
+#[inline(always)]
+fn xoshiro_step<V: Lanes>([s0, s1, s2, s3]: [V; 4]) -> (V, [V; 4]) {
+    let result = s0.add(s3).rotl(23).add(s0);
+    let t = s1.shl(17);
+    let s2 = s2.xor(s0);
+    let s3 = s3.xor(s1);
+    let s1 = s1.xor(s2);
+    let s0 = s0.xor(s3);
+    let s2 = s2.xor(t);
+    let s3 = s3.rotl(45);
+    (result, [s0, s1, s2, s3])
+}
+
 impl<V: DrawLanes> LaneStreams<V> {
     /// Streams `first, first + 1, …` for `purpose` under `seed`, one per lane, made in the
     /// lanes: the same generators as [`stream`] (`seed_from_u64` fills the four state words
@@ -148,17 +163,7 @@ impl<V: Lanes> LaneStreams<V> {
     /// The next output of every lane in `drawing`; the other lanes' streams do not move.
     #[inline(always)]
     pub(crate) fn next_where(&mut self, drawing: V::Mask) -> V {
-        let [s0, s1, s2, s3] = self.s;
-        // xoshiro256++, step for step as its reference implementation.
-        let result = s0.add(s3).rotl(23).add(s0);
-        let t = s1.shl(17);
-        let s2 = s2.xor(s0);
-        let s3 = s3.xor(s1);
-        let s1 = s1.xor(s2);
-        let s0 = s0.xor(s3);
-        let s2 = s2.xor(t);
-        let s3 = s3.rotl(45);
-        let new = [s0, s1, s2, s3];
+        let (result, new) = xoshiro_step(self.s);
         self.s = std::array::from_fn(|k| V::select(drawing, new[k], self.s[k]));
         result
     }
@@ -166,17 +171,8 @@ impl<V: Lanes> LaneStreams<V> {
     /// The next output of every lane (every stream moves).
     #[inline(always)]
     pub(crate) fn next(&mut self) -> V {
-        let [s0, s1, s2, s3] = self.s;
-        // xoshiro256++, as in `next_where`.
-        let result = s0.add(s3).rotl(23).add(s0);
-        let t = s1.shl(17);
-        let s2 = s2.xor(s0);
-        let s3 = s3.xor(s1);
-        let s1 = s1.xor(s2);
-        let s0 = s0.xor(s3);
-        let s2 = s2.xor(t);
-        let s3 = s3.rotl(45);
-        self.s = [s0, s1, s2, s3];
+        let (result, new) = xoshiro_step(self.s);
+        self.s = new;
         result
     }
 }
