@@ -57,7 +57,7 @@ class SceneBench:
         scene = SCENES[name]
         self.profile, self.k, self.phi0 = scene.profile, scene.k, scene.phi0
         self.height, self.tau = scene.height, scene.tau
-        self.steps = round(self.tau * 2 * self.height / self.k)
+        self.steps = scene.steps
         self.reference_columns = 4 * max(sizes.columns)
         reference_seed = seed + 10**6
         self.automaton_reference = self._automaton_pairs(
@@ -275,8 +275,7 @@ def random_words_per_candidate_word(quick: bool = False, *, seed: int = 1) -> di
             seed=seed,
             progress=False,
         )
-        steps = round(scene.tau * 2 * scene.height / scene.k)
-        out[name] = automaton.random_words_per_candidate_word(steps)
+        out[name] = automaton.random_words_per_candidate_word(scene.steps)
     return out
 
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from ..continuum import SCHEMES
 from ..peers import pyclaw as pyclaw_peer
+from ..spec import steps_for_length
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,11 @@ class BenchScene:
     phi0: float
     height: int
     tau: float
+
+    @property
+    def steps(self) -> int:
+        """The automaton's steps to :attr:`tau`."""
+        return steps_for_length(self.tau, self.k, self.height)
 
 
 #: The two scenes: the headline (constant f) and Bagnold shear.
