@@ -606,7 +606,7 @@ def solve(
     setup = _Setup(f, k, cells, scheme, cfl)
     small = _step_small_count(start, f, height)
     if base.init == "uniform":
-        out = _random_start_on_rows(base, profile, scheme, cfl, times, height)
+        out = _random_start_on_rows(setup, start, base, profile, times, height)
     else:
         try:
             if small is None:
@@ -705,15 +705,16 @@ def characteristic_speed(phi: np.ndarray, p: np.ndarray, k: float) -> np.ndarray
 
 
 def _random_start_on_rows(
+    setup: _Setup,
+    start: np.ndarray,
     base: Solution,
     profile: Profile | None,
-    scheme: str,
-    cfl: float | None,
     times: np.ndarray,
     height: int,
 ) -> np.ndarray:
-    """:func:`_random_start` on at most ``_CELLS_PER_ROW`` cells per row of the column, spread
-    back onto ``base``'s grid keeping every cell's mass.
+    """:func:`_random_start` from ``start`` on ``setup``'s grid, or, where that is finer than
+    ``_CELLS_PER_ROW`` cells per row of the column, on that many, spread back onto the grid
+    keeping every cell's mass.
 
     The ensemble mean of an N-row automaton has no structure finer than a row, and item 3's
     correction, made on a grid of at least two rows, must not act on a shock sharper than a
@@ -722,18 +723,15 @@ def _random_start_on_rows(
     """
     from . import continuum
 
-    cells = base.cells
-    row_cells = min(cells, _CELLS_PER_ROW * height)
-    if row_cells < cells:
-        row_base = continuum.solve(
-            base.phi0, profile, base.k, row_cells, 0.0, scheme, "automaton", cfl=cfl
-        )
-    else:
-        row_base = base
-    setup = _Setup(np.asarray(row_base.frequencies), base.k, row_cells, scheme, cfl)
-    start = np.array(row_base.phi[0])
-    out = _random_start(setup, start, times, base.phi0, height)
-    return out if row_cells == cells else np.stack([_remap(row, cells) for row in out])
+    row_cells = _CELLS_PER_ROW * height
+    if setup.cells <= row_cells:
+        return _random_start(setup, start, times, base.phi0, height)
+    row_base = continuum.solve(
+        base.phi0, profile, setup.k, row_cells, 0.0, setup.scheme, "automaton", cfl=setup.cfl
+    )
+    row_setup = dataclasses.replace(setup, f=np.asarray(row_base.frequencies), cells=row_cells)
+    out = _random_start(row_setup, np.array(row_base.phi[0]), times, base.phi0, height)
+    return np.stack([_remap(row, setup.cells) for row in out])
 
 
 def _remap(phi: np.ndarray, cells: int) -> np.ndarray:
