@@ -60,6 +60,16 @@ def run_limited(call: str) -> str:
         ("ks.initial_lattice(2, 400_000_000, init='layered', seed=1)", "columns"),
         ("ks.simulate(200, 8_000_000, steps=2, init='layered', keep_lattice=True)", "columns"),
         ("ks.continuum.solve(cells=100_000, tau=np.linspace(0, 1, 3000))", "len(tau) or cells"),
+        ("ks.continuum.Solver(cells=10**8)", "cells"),
+        ("ks.continuum.Solver(cells=2**62)", "cells"),
+        ("ks.continuum.solve(cells=10**8)", "cells"),
+        ("ks.continuum.solve(cells=10**8, height=100, closure='automaton')", "cells"),
+        ("ks.continuum.solve(cells=10**8, fractions=(0.3, 0.3, 0.4))", "cells"),
+        ("ks.profiles.shape_values('bagnold', np.zeros(100_000_000))", "the number of heights"),
+        (
+            "ks.gate_times(np.linspace(0, 1, 10**7), height=100, columns=64, steps=100)",
+            "the number of gates",
+        ),
     ],
 )
 def test_huge_requests_under_a_memory_limit_are_memory_errors_naming_what_to_reduce(call, reduce):

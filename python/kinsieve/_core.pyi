@@ -20,6 +20,7 @@ __all__ = [
     "balanced_margins",
     "bond_heights",
     "bond_probabilities",
+    "check_cells",
     "check_mixture",
     "check_remix",
     "check_run_memory",
@@ -98,6 +99,7 @@ class Automaton:
         sieve: npt.NDArray[np.float64] | None = None,
         lattice: npt.NDArray[np.uint8] | None = None,
         packed: bytes | None = None,
+        threads: int | None = None,
         progress: Callable[[int, int], Any] | None = None,
     ) -> Automaton:
         """The automaton at step 0. ``start`` is ``"balanced"``, ``"layered"``, ``"array"``
@@ -110,7 +112,8 @@ class Automaton:
         :func:`check_mixture` with ``sieve`` (``(S, S)``, None: all ones): ``"balanced"`` and
         ``"layered"`` build mixture starts and a given ``lattice`` holds species indices.
         ``progress(rounds_done, rounds)`` is called between the balanced initialiser's
-        Curveball rounds, where Ctrl-C is noticed."""
+        Curveball rounds, where Ctrl-C is noticed; ``threads`` workers build the start (None:
+        one per core), which does not depend on it."""
     def advance(
         self,
         steps: int,
@@ -185,6 +188,7 @@ def initial_lattice(
     seed: int,
     fractions: list[float] | None = None,
     lattice: npt.NDArray[np.uint8] | None = None,
+    threads: int | None = None,
     progress: Callable[[int, int], Any] | None = None,
 ) -> npt.NDArray[np.uint8]:
     """The starting lattice, ``(height, columns)`` uint8, row 0 at the bottom, 1 = small; with
@@ -192,7 +196,8 @@ def initial_lattice(
     (0 = smallest), whose given ``lattice`` holds species indices too.
 
     ``progress(rounds_done, rounds)`` is called between the balanced initialiser's Curveball
-    rounds, where Ctrl-C is noticed.
+    rounds, where Ctrl-C is noticed. ``threads`` workers trade (None: one per core); the
+    lattice does not depend on it.
     """
 
 def check_sites(sites: npt.NDArray[np.uint8], *, species: int = 2) -> None:
@@ -330,6 +335,10 @@ def mixture_flux(
 
 def mixture_scheme(sieve_entries: npt.NDArray[np.float64], scheme: str | None = None) -> str:
     """The scheme a mixture is solved with: ``scheme`` checked, or the sieve's default."""
+
+def check_cells(cells: int) -> None:
+    """Raise MemoryError naming ``cells`` when a continuum grid of ``cells`` cells cannot fit
+    in the memory available."""
 
 def remix_diffusivity(height: int, *, k: float, remix: float) -> float:
     """The remixing diffusion coefficient D = q/(kN) in ζ, τ units."""

@@ -343,6 +343,7 @@ class Automaton:
                 parity_offset=1 if spec.seed_compat else 0,
                 remix=spec.remix,
                 sieve=spec.sieve_argument(),
+                threads=threads,
                 progress=callback,
             )
 

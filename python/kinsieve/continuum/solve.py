@@ -163,6 +163,8 @@ def solve(
         A binary column with remixing (``phi0``, no ``fractions``) is the mixture of two.
     """
     remix = _validate.fraction("remix", remix)
+    # Every path builds a grid of `cells` first: refuse one that cannot fit before it does.
+    _core.check_cells(_validate.integer("cells", cells, minimum=1))
     if fractions is not None or remix > 0.0 or sieve is not None:
         return _mixture(
             fractions,

@@ -65,6 +65,7 @@ class Solver:
         height: int | None = None,
     ) -> None:
         cells = _validate.integer("cells", cells, minimum=1)
+        _core.check_cells(cells)
         phi0 = _validate.fraction("phi0", phi0)
         k = _validate.positive("k", k)
         _validate.choice("scheme", scheme, SCHEMES)

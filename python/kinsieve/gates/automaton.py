@@ -50,6 +50,7 @@ def automaton_gates(
         fraction=contaminant,
         seed=seed,
         parity_offset=1 if seed_compat else 0,
+        threads=threads,
     )
     automaton.watch_gates(np.ascontiguousarray(gates), species=species, passed=passed)
     reached = cast(np.ndarray, automaton.gate_steps())  # gates are watched: not None

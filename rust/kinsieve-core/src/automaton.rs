@@ -30,6 +30,7 @@ use crate::bernoulli::Threshold;
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::lattice::{add_row_counts, Lattice};
+use crate::pool;
 use crate::profile::validate_bond_probabilities;
 use crate::rng::{stream, LaneStreams, Purpose, StreamRng};
 pub use crate::rule::{active_bonds, ActiveBond};
@@ -445,7 +446,8 @@ impl Automaton {
         };
         let (offset, watched, kernel) = (self.parity_offset, self.watched, self.kernel);
         let (lattice, words) = (&mut self.lattice, &mut self.words[..]);
-        let tally = match &self.rule {
+        let rule = &self.rule;
+        let tally = pool::parallel(|| match rule {
             Rule::Binary(bonds) => {
                 let context = WordRun::new(&Binary, bonds, offset, watched);
                 context.advance(kernel, lattice, words, &steps)
@@ -454,7 +456,7 @@ impl Automaton {
                 let context = WordRun::new(rule, bonds, offset, watched);
                 context.advance(kernel, lattice, words, &steps)
             }
-        };
+        });
         self.step += steps.steps;
         tally
     }

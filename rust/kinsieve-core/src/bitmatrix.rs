@@ -8,6 +8,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::memory::{available_bytes, filled_vec};
+use crate::pool;
 
 /// Bits per storage word.
 const WORD: usize = 64;
@@ -236,10 +237,12 @@ impl BitMatrix {
                 .enumerate()
                 .for_each(transpose_band);
         } else {
-            t.words
-                .par_chunks_mut(WORD * out_words)
-                .enumerate()
-                .for_each(transpose_band);
+            pool::parallel(|| {
+                t.words
+                    .par_chunks_mut(WORD * out_words)
+                    .enumerate()
+                    .for_each(transpose_band)
+            });
         }
         Ok(t)
     }

@@ -16,6 +16,7 @@ use rayon::prelude::*;
 
 use crate::automaton::{active_bonds, bond_parity, half_step, Automaton};
 use crate::error::{Error, Result};
+use crate::pool;
 use crate::rng::{from_state_words, StreamRng};
 
 /// Candidate words met and random words drawn for them.
@@ -56,36 +57,37 @@ pub fn count_draws(automaton: &Automaton, steps: u64) -> Result<DrawCount> {
     let classes: Vec<usize> = (0..lattice.column_words())
         .map(|w| lattice.class_of_word(w))
         .collect();
-    let count = lattice
-        .column_words_mut()
-        .collect::<Vec<_>>()
-        .into_par_iter()
-        .zip(&parts.words)
-        .zip(&classes)
-        .map(|((column, word), &class)| {
-            let mut rng = Counting {
-                rng: from_state_words(word.stream),
-                words: 0,
-            };
-            let mut candidate_words = 0;
-            for t in parts.step..parts.step + steps {
-                let bonds = &bonds[bond_parity(class, t, parts.parity_offset)];
-                half_step(
-                    column,
-                    bonds,
-                    |bond, lanes| {
-                        candidate_words += 1;
-                        bond.threshold.mask(lanes, &mut rng)
-                    },
-                    |_, _| {},
-                );
-            }
-            DrawCount {
-                candidate_words,
-                random_words: rng.words,
-            }
-        })
-        .reduce(DrawCount::default, DrawCount::merge);
+    let columns = lattice.column_words_mut().collect::<Vec<_>>();
+    let count = pool::parallel(|| {
+        columns
+            .into_par_iter()
+            .zip(&parts.words)
+            .zip(&classes)
+            .map(|((column, word), &class)| {
+                let mut rng = Counting {
+                    rng: from_state_words(word.stream),
+                    words: 0,
+                };
+                let mut candidate_words = 0;
+                for t in parts.step..parts.step + steps {
+                    let bonds = &bonds[bond_parity(class, t, parts.parity_offset)];
+                    half_step(
+                        column,
+                        bonds,
+                        |bond, lanes| {
+                            candidate_words += 1;
+                            bond.threshold.mask(lanes, &mut rng)
+                        },
+                        |_, _| {},
+                    );
+                }
+                DrawCount {
+                    candidate_words,
+                    random_words: rng.words,
+                }
+            })
+            .reduce(DrawCount::default, DrawCount::merge)
+    });
     Ok(count)
 }
 

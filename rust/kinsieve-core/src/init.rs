@@ -19,6 +19,7 @@ use crate::bitmatrix::BitMatrix;
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::memory::{check_size, filled_vec};
+use crate::pool;
 use crate::rng::{stream, LaneStreams, Purpose, StreamRng};
 use crate::simd::{deposit_bits, DrawLanes, DrawingJob, MAX_WIDTH};
 use rand::Rng;
@@ -282,7 +283,7 @@ fn validate(height: usize, columns: usize, phi0: f64) -> Result<()> {
     check_size(
         WHAT,
         "columns",
-        peak_bytes(height, columns, rayon::current_num_threads()),
+        peak_bytes(height, columns, pool::current_threads()),
     )
 }
 
@@ -375,11 +376,13 @@ fn band<I: LineIndex>(row_sums: &[I], column_of: &[I]) -> Result<BitMatrix> {
             .zip(&starts)
             .for_each(fill);
     } else {
-        m.words_mut()
-            .par_chunks_mut(task_words)
-            .zip(row_sums.par_chunks(BAND_ROWS_PER_TASK))
-            .zip(&starts)
-            .for_each(fill);
+        pool::parallel(|| {
+            m.words_mut()
+                .par_chunks_mut(task_words)
+                .zip(row_sums.par_chunks(BAND_ROWS_PER_TASK))
+                .zip(&starts)
+                .for_each(fill)
+        });
     }
     Ok(m)
 }
@@ -575,8 +578,10 @@ fn trade_gathered_rounds<I: LineIndex>(
         };
         let (src, dst) = (&*m, &mut other);
         if parallel {
-            rayon::join(shuffle_next, || {
-                trade_gathered_pairs(src, dst, &pi, key, kernel, true);
+            pool::parallel(|| {
+                rayon::join(shuffle_next, || {
+                    trade_gathered_pairs(src, dst, &pi, key, kernel, true);
+                })
             });
         } else {
             trade_gathered_pairs(src, dst, &pi, key, kernel, false);
@@ -632,10 +637,12 @@ fn for_each_chunk<I: LineIndex, T: Send>(
     task: impl Fn(&mut Scratch<I>, (usize, &mut [T])) + Send + Sync,
 ) {
     if parallel {
-        items
-            .par_chunks_mut(size)
-            .enumerate()
-            .for_each_init(Scratch::default, task);
+        pool::parallel(|| {
+            items
+                .par_chunks_mut(size)
+                .enumerate()
+                .for_each_init(Scratch::default, task)
+        });
     } else {
         let mut scratch = Scratch::default();
         items

@@ -54,6 +54,7 @@ use crate::init::{
 };
 use crate::lattice::Lattice;
 use crate::memory::{check_size, zeroed_vec};
+use crate::pool;
 use crate::rng::{stream, Purpose, StreamRng};
 use crate::rule::MAX_SPECIES;
 
@@ -213,7 +214,7 @@ pub fn peak_bytes(height: usize, columns: usize, species: usize) -> u128 {
     let (h, c) = (height as u128, columns as u128);
     let sites = h * c;
     let lattice = Lattice::column_words_for(columns) as u128 * h * 8 * (species as u128 - 1);
-    let threads = rayon::current_num_threads() as u128;
+    let threads = pool::current_threads() as u128;
     let scratch = threads * (2 * h.max(c) * 8 + 64 * species as u128 * species as u128);
     let orders = (h + c) * 8 * 2;
     (2 * sites).max(sites + lattice) + scratch + orders
@@ -294,10 +295,12 @@ fn trade_lines(
             trade(a, b, scratch, &mut stream(key, Purpose::Init, i as u64));
         };
         if parallel {
-            pairs
-                .into_par_iter()
-                .enumerate()
-                .for_each_init(|| Scratch::new(species), trade_pair);
+            pool::parallel(|| {
+                pairs
+                    .into_par_iter()
+                    .enumerate()
+                    .for_each_init(|| Scratch::new(species), trade_pair)
+            });
         } else {
             let mut scratch = Scratch::new(species);
             pairs

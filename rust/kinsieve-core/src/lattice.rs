@@ -19,6 +19,7 @@
 use crate::bitmatrix::BitMatrix;
 use crate::error::{Error, Result};
 use crate::memory::{check_size, zeroed_vec};
+use crate::pool;
 use crate::rule::MAX_SPECIES;
 use rayon::prelude::*;
 
@@ -278,9 +279,11 @@ impl Lattice {
                 .enumerate()
                 .for_each(write_row);
         } else {
-            out.par_chunks_exact_mut(self.columns)
-                .enumerate()
-                .for_each(write_row);
+            pool::parallel(|| {
+                out.par_chunks_exact_mut(self.columns)
+                    .enumerate()
+                    .for_each(write_row)
+            });
         }
     }
 
@@ -372,7 +375,7 @@ impl Lattice {
             words.zip(bytes.chunks(task_sites)).for_each(pack_rows);
         } else {
             let words = matrix.words_mut().par_chunks_mut(task_words);
-            words.zip(bytes.par_chunks(task_sites)).for_each(pack_rows);
+            pool::parallel(|| words.zip(bytes.par_chunks(task_sites)).for_each(pack_rows));
         }
         Lattice::from_bitmatrix(&matrix)
     }
@@ -412,7 +415,7 @@ impl Lattice {
             words.enumerate().for_each(unpack_rows);
         } else {
             let words = matrix.words_mut().par_chunks_mut(task_words);
-            words.enumerate().for_each(unpack_rows);
+            pool::parallel(|| words.enumerate().for_each(unpack_rows));
         }
         Lattice::from_bitmatrix(&matrix)
     }

@@ -18,6 +18,7 @@ pub mod kernel;
 pub mod lattice;
 pub mod memory;
 pub mod observe;
+pub mod pool;
 pub mod profile;
 pub mod resume;
 pub mod rng;

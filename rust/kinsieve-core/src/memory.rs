@@ -14,7 +14,8 @@ use std::fs;
 use crate::error::{Error, Result};
 use crate::lattice::Lattice;
 use crate::observe::{record_count, BYTES_PER_GATE};
-use crate::run::{check_threads, tally_bytes, TALLY_BYTES};
+use crate::pool::{check_threads, resolved_threads};
+use crate::run::{tally_bytes, TALLY_BYTES};
 use crate::simd::MAX_WIDTH;
 
 /// The limit where the system does not say how much memory is available (64 GiB).
@@ -155,7 +156,7 @@ pub fn check_run(size: &RunSize) -> Result<()> {
     let words = Lattice::column_words_for(size.columns) as u128;
     let h = size.height as u128;
     let planes = size.species.max(2) as u128 - 1;
-    let workers = size.threads.unwrap_or_else(rayon::current_num_threads) as u128;
+    let workers = resolved_threads(size.threads) as u128;
     // gates share bonds: at most height - 1 are watched
     let watched = size.gates.min(size.height.saturating_sub(1));
     let tally = tally_bytes(1, size.height, watched, size.record_every).max(TALLY_BYTES as u128);

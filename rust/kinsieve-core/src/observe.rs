@@ -203,6 +203,24 @@ impl Gates {
         Ok(gates)
     }
 
+    /// A copy of the gates, allocated fallibly: a million gates copied for a run cannot abort
+    /// the process when memory is short.
+    pub fn try_clone(&self) -> Result<Gates> {
+        let mut gates = empty_vec(
+            "a copy of the gates",
+            "the number of gates",
+            self.gates.len(),
+        )?;
+        gates.extend_from_slice(&self.gates);
+        let mut watched = empty_vec(
+            "a copy of the gates",
+            "the number of gates",
+            self.watched.len(),
+        )?;
+        watched.extend_from_slice(&self.watched);
+        Ok(Gates { gates, watched })
+    }
+
     /// Write the gates' whole state (for a checkpoint): per gate its bond, the count past it,
     /// the count required, the step it was passed at and whether it can be passed.
     pub fn encode(&self, out: &mut StateWriter) {

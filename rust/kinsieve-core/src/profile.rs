@@ -6,6 +6,7 @@
 //! never tries the top bond; [`BondRule::SeedCompat`] reproduces that.
 
 use crate::error::{Error, Result};
+use crate::memory::empty_vec;
 
 /// The named shape functions g(ζ) of the thesis's Table 4.1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -68,6 +69,14 @@ impl Shape {
             Shape::Bagnold => (1.0 - z).sqrt(),
             Shape::ShearBand => z * (1.0 - z),
         }
+    }
+
+    /// g at every height of `zeta`, allocated fallibly: a request too large for memory is
+    /// [`Error::TooLarge`] naming `zeta`, never an abort.
+    pub fn values(self, zeta: &[f64]) -> Result<Vec<f64>> {
+        let mut out = empty_vec("the profile's values", "the number of heights", zeta.len())?;
+        out.extend(zeta.iter().map(|&z| self.eval(z)));
+        Ok(out)
     }
 
     /// The seed script's run length in units of t_c = 2N/k (its `t_max / t_c`). The seed runs

@@ -7,15 +7,13 @@
 //! the chunk size, the number of threads or the kernel.
 
 use std::ops::ControlFlow;
-use std::sync::{Arc, Mutex, OnceLock, PoisonError};
-
-use rayon::ThreadPool;
 
 use crate::automaton::Automaton;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::kernel::Kernel;
 use crate::memory::empty_vec;
 use crate::observe::{record_steps_from, Gates};
+use crate::pool;
 
 /// Work per chunk, in site updates, for a kernel that advances one column word at a time
 /// (lockstep kernels get as many times more as they advance words at once); a chunk takes
@@ -36,16 +34,6 @@ const MAX_CHUNK_STEPS: u64 = 4096;
 /// step needs more; every worker of a chunk fills one.
 pub const TALLY_BYTES: u64 = 4 << 20;
 
-/// Most worker threads a run may ask for. Results never depend on the thread count, so more
-/// threads than cores only cost time; the bound keeps a typo from spawning a million threads.
-pub const MAX_THREADS: usize = 1024;
-
-/// Thread pools kept alive for reuse, most recently used last.
-const CACHED_POOLS: usize = 4;
-
-/// The cached pools with their thread counts, least recently used first.
-type PoolCache = Mutex<Vec<(usize, Arc<ThreadPool>)>>;
-
 /// What to run and what to record.
 #[derive(Debug, Clone)]
 pub struct RunPlan {
@@ -57,7 +45,7 @@ pub struct RunPlan {
     pub gates: Option<Gates>,
     /// Stop when no column can change any more (the remaining records repeat the final state).
     pub stop_when_frozen: bool,
-    /// Worker threads, at most [`MAX_THREADS`]; `None` uses rayon's global pool.
+    /// Worker threads, at most [`pool::MAX_THREADS`]; `None`: one per core.
     pub threads: Option<usize>,
 }
 
@@ -113,7 +101,18 @@ pub struct RunRecord {
 /// the automaton is moved to the end step (a frozen automaton draws nothing, so its streams
 /// are where advancing would have left them). When `progress` asks to stop, the run ends with
 /// [`Stop::Interrupted`] and the records so far, the automaton at the chunk boundary it reached.
+///
+/// The run holds a pool of `plan.threads` workers of its own (see [`pool`]); the progress
+/// callback is called on the calling thread.
 pub fn run(
+    automaton: &mut Automaton,
+    plan: RunPlan,
+    progress: impl FnMut(Progress) -> ControlFlow<()>,
+) -> Result<RunRecord> {
+    pool::with_threads(plan.threads, || run_in_pool(automaton, plan, progress))
+}
+
+fn run_in_pool(
     automaton: &mut Automaton,
     mut plan: RunPlan,
     mut progress: impl FnMut(Progress) -> ControlFlow<()>,
@@ -134,7 +133,6 @@ pub fn run(
     }
     let schedule = record_steps_from(begin, plan.steps, plan.record_every, height)?;
     let end = begin + plan.steps;
-    let pool = thread_pool(plan.threads)?;
     let watched = plan.gates.as_ref().map_or(0, |g| g.watched_bonds().len());
     let chunk = chunk_steps(
         height,
@@ -170,10 +168,7 @@ pub fn run(
             next_record += 1;
         }
         let record_after = &schedule[first..next_record];
-        let tally = match &pool {
-            Some(pool) => pool.install(|| automaton.advance(steps, record_after)),
-            None => automaton.advance(steps, record_after),
-        };
+        let tally = automaton.advance(steps, record_after);
         row_counts.extend_from_slice(&tally.row_counts);
         if let Some(gates) = plan.gates.as_mut() {
             gates.absorb(start, &tally.flux);
@@ -262,68 +257,9 @@ pub fn tally_bytes(steps: u64, height: usize, watched: usize, record_every: u64)
     8 * (steps as u128 * watched as u128 + records as u128 * height as u128)
 }
 
-/// Check a thread count: `None` (rayon's global pool) or 1 to [`MAX_THREADS`].
-pub fn check_threads(threads: Option<usize>) -> Result<()> {
-    match threads {
-        Some(0) => Err(Error::invalid("threads", "must be at least 1")),
-        Some(n) if n > MAX_THREADS => Err(Error::invalid(
-            "threads",
-            format!("must be at most {MAX_THREADS}, got {n}; results do not depend on it"),
-        )),
-        _ => Ok(()),
-    }
-}
-
-/// The pool of `threads` workers, built once per thread count and reused by later runs
-/// (starting threads costs far more than a short run).
-fn thread_pool(threads: Option<usize>) -> Result<Option<Arc<ThreadPool>>> {
-    check_threads(threads)?;
-    let Some(n) = threads else {
-        return Ok(None);
-    };
-    static POOLS: OnceLock<PoolCache> = OnceLock::new();
-    let mut pools = POOLS
-        .get_or_init(Mutex::default)
-        .lock()
-        .unwrap_or_else(PoisonError::into_inner);
-    if let Some(at) = pools.iter().position(|&(count, _)| count == n) {
-        let entry = pools.remove(at);
-        let pool = Arc::clone(&entry.1);
-        pools.push(entry);
-        return Ok(Some(pool));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .map(Arc::new)
-        .map_err(|e| Error::invalid("threads", format!("cannot start {n} threads: {e}")))?;
-    if pools.len() == CACHED_POOLS {
-        pools.remove(0);
-    }
-    pools.push((n, Arc::clone(&pool)));
-    Ok(Some(pool))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn thread_pools_are_built_once_per_thread_count() {
-        let first = thread_pool(Some(3)).unwrap().unwrap();
-        let again = thread_pool(Some(3)).unwrap().unwrap();
-        assert!(Arc::ptr_eq(&first, &again));
-        assert_eq!(first.current_num_threads(), 3);
-        assert!(thread_pool(None).unwrap().is_none());
-    }
-
-    #[test]
-    fn thread_counts_are_bounded() {
-        assert!(check_threads(Some(0)).is_err());
-        assert!(check_threads(Some(MAX_THREADS)).is_ok());
-        let err = check_threads(Some(MAX_THREADS + 1)).unwrap_err();
-        assert!(err.to_string().contains("threads"), "{err}");
-    }
 
     #[test]
     fn chunks_keep_each_tally_small() {

@@ -7,6 +7,7 @@ use kinsieve_core::init_mixture::check_fractions;
 use kinsieve_core::lattice::{self, species_row_counts};
 use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
+use kinsieve_core::pool::with_threads;
 use kinsieve_core::resume;
 use kinsieve_core::rule::Mixture;
 use kinsieve_core::run::{run, RunPlan, RunRecord, Stop};
@@ -303,7 +304,10 @@ fn remix_checked(probabilities: &[f64], remix: f64) -> PyResult<()> {
 /// The starting lattice as a `(height, columns)` uint8 array: 1 = small, or species indices
 /// for a mixture start (`fractions` given).
 #[pyfunction]
-#[pyo3(signature = (height, columns, *, start, fraction, seed, fractions=None, lattice=None, progress=None))]
+#[pyo3(signature = (
+    height, columns, *, start, fraction, seed, fractions=None, lattice=None, threads=None,
+    progress=None
+))]
 #[allow(clippy::too_many_arguments)]
 pub fn initial_lattice<'py>(
     py: Python<'py>,
@@ -314,12 +318,17 @@ pub fn initial_lattice<'py>(
     seed: u64,
     fractions: Option<Vec<f64>>,
     lattice: Option<PyReadonlyArray2<'py, u8>>,
+    threads: Option<usize>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let indices = fractions.is_some();
     let start = start_from(start, fraction, fractions, lattice)?;
     let mut bridge = Bridge::new(progress);
-    let built = py.detach(|| build_lattice(height, columns, start, seed, &mut bridge));
+    let built = py.detach(|| {
+        with_threads(threads, || {
+            build_lattice(height, columns, start, seed, &mut bridge)
+        })
+    });
     let built = finish(built, bridge.raised.take())?;
     lattice_array(py, &built, indices)
 }
@@ -337,7 +346,8 @@ impl PyAutomaton {
     #[new]
     #[pyo3(signature = (
         height, columns, probabilities, *, start, fraction, seed, parity_offset=0,
-        remix=0.0, fractions=None, sieve=None, lattice=None, packed=None, progress=None
+        remix=0.0, fractions=None, sieve=None, lattice=None, packed=None, threads=None,
+        progress=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -354,6 +364,7 @@ impl PyAutomaton {
         sieve: Option<PyReadonlyArray2<'_, f64>>,
         lattice: Option<PyReadonlyArray2<'_, u8>>,
         packed: Option<&[u8]>,
+        threads: Option<usize>,
         progress: Option<Py<PyAny>>,
     ) -> PyResult<PyAutomaton> {
         let probabilities = probabilities.as_array().to_vec();
@@ -391,25 +402,27 @@ impl PyAutomaton {
         };
         let mut bridge = Bridge::new(progress);
         let built = py.detach(|| {
-            let lattice = build_lattice(height, columns, start, seed, &mut bridge)?;
-            match mixture {
-                None => CoreAutomaton::remixing(
-                    lattice,
-                    &probabilities,
-                    &[],
-                    parity_offset,
-                    seed,
-                    remix,
-                ),
-                Some(rule) => CoreAutomaton::for_mixture(
-                    lattice,
-                    rule,
-                    &probabilities,
-                    &[],
-                    parity_offset,
-                    seed,
-                ),
-            }
+            with_threads(threads, || -> kinsieve_core::Result<CoreAutomaton> {
+                let lattice = build_lattice(height, columns, start, seed, &mut bridge)?;
+                match mixture {
+                    None => CoreAutomaton::remixing(
+                        lattice,
+                        &probabilities,
+                        &[],
+                        parity_offset,
+                        seed,
+                        remix,
+                    ),
+                    Some(rule) => CoreAutomaton::for_mixture(
+                        lattice,
+                        rule,
+                        &probabilities,
+                        &[],
+                        parity_offset,
+                        seed,
+                    ),
+                }
+            })
         });
         let inner = finish(built, bridge.raised.take())?;
         Ok(PyAutomaton { inner, gates: None })
@@ -427,19 +440,23 @@ impl PyAutomaton {
     ) -> PyResult<RunResult> {
         // Settled gates no longer stop a run; they keep their times.
         let timing = self.gates.as_ref().is_some_and(|g| !g.all_settled());
+        let gates = match &self.gates {
+            Some(gates) if timing => Some(gates.try_clone().map_err(CoreError)?),
+            _ => None,
+        };
         let plan = RunPlan {
             steps,
             record_every,
-            gates: if timing { self.gates.clone() } else { None },
+            gates,
             stop_when_frozen: true,
             threads,
         };
         let mut bridge = Bridge::new(progress);
         let inner = &mut self.inner;
         let record = py.detach(|| run(inner, plan, |p| bridge.check(p.step, p.steps)));
-        let record = record.map_err(CoreError)?;
+        let mut record = record.map_err(CoreError)?;
         if timing {
-            self.gates.clone_from(&record.gates);
+            self.gates = record.gates.take();
         }
         finish_run(py, record, self.inner.lattice(), bridge.raised.take())
     }
@@ -448,6 +465,7 @@ impl PyAutomaton {
     #[pyo3(signature = (heights, *, species, passed=0.9))]
     fn watch_gates(
         &mut self,
+        py: Python<'_>,
         heights: Option<PyReadonlyArray1<'_, f64>>,
         species: &str,
         passed: f64,
@@ -458,16 +476,13 @@ impl PyAutomaton {
         }
         self.gates = match heights {
             None => None,
-            Some(heights) => Some(
-                Gates::new_at(
-                    species,
-                    heights.as_slice()?,
-                    passed,
-                    self.inner.lattice(),
-                    self.inner.step(),
-                )
-                .map_err(CoreError)?,
-            ),
+            Some(heights) => {
+                let heights = heights.as_slice()?;
+                let (lattice, step) = (self.inner.lattice(), self.inner.step());
+                // Scanning a large lattice for the species' counts lets other threads run.
+                let gates = py.detach(|| Gates::new_at(species, heights, passed, lattice, step));
+                Some(gates.map_err(CoreError)?)
+            }
         };
         Ok(())
     }

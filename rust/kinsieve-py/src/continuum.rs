@@ -316,3 +316,11 @@ fn elementwise<'py>(
     out.zip_mut_with(&p, |r, &q| *r = law(*r, q));
     Ok(out.into_pyarray(py))
 }
+
+/// Refuse a continuum grid of `cells` cells that cannot fit in memory (MemoryError naming
+/// `cells`), before the grid is built.
+#[pyfunction]
+pub fn check_cells(cells: usize) -> PyResult<()> {
+    continuum::check_cells(cells).map_err(CoreError)?;
+    Ok(())
+}

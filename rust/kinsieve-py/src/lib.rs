@@ -21,7 +21,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "release"
     };
     m.add("BUILD_PROFILE", build)?;
-    m.add("MAX_THREADS", kinsieve_core::run::MAX_THREADS)?;
+    m.add("MAX_THREADS", kinsieve_core::pool::MAX_THREADS)?;
     m.add("MAX_STEPS", kinsieve_core::observe::MAX_STEPS)?;
     m.add("MAX_SPECIES", kinsieve_core::rule::MAX_SPECIES)?;
     m.add_class::<automaton::PyAutomaton>()?;
@@ -42,6 +42,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(continuum::mixture_flux, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::mixture_scheme, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::remix_diffusivity, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::check_cells, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::tasep_current_slope, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::tasep_current_curvature, m)?)?;
     m.add_function(wrap_pyfunction!(init::balanced_margins, m)?)?;

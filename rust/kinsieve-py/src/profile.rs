@@ -17,7 +17,8 @@ pub fn shape_values<'py>(
     zeta: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let shape = Shape::from_name(name).map_err(CoreError)?;
-    Ok(zeta.as_array().mapv(|z| shape.eval(z)).into_pyarray(py))
+    let values = shape.values(zeta.as_slice()?).map_err(CoreError)?;
+    Ok(values.into_pyarray(py))
 }
 
 fn bond_rule(seed_compat: bool) -> BondRule {

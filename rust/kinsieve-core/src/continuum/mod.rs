@@ -240,6 +240,21 @@ pub struct Solver {
     kernel: Kernel,
 }
 
+/// Bytes a solve holds per cell: the state, the stage and flux buffers of the schemes, and the
+/// grid a front end keeps beside it (edges, centres, weights, frequencies, the start, a row of
+/// output).
+pub const BYTES_PER_CELL: u128 = 8 * 32;
+
+/// Refuse a grid of `cells` cells that does not fit in the memory available, before anything
+/// is allocated for it.
+pub fn check_cells(cells: usize) -> Result<()> {
+    check_size(
+        "the continuum grid",
+        "cells",
+        cells as u128 * BYTES_PER_CELL,
+    )
+}
+
 impl Solver {
     /// A solver for the interface frequencies `f` (length `cells - 1`) starting from the cell
     /// averages `phi0` (length `cells`, each in [0, 1]) at τ = 0.
@@ -258,7 +273,7 @@ impl Solver {
                 ),
             ));
         }
-        check_size("the continuum state", "cells", (n as u128) * 8 * 16)?;
+        check_cells(n)?;
         if let Some((j, v)) = phi0
             .iter()
             .enumerate()
