@@ -106,6 +106,16 @@ def test_out_under_dev_null_exits_2_before_computing(capsys, no_rendering):
     _one_line_error(capsys, "--out /dev/null/x: a parent of it is not a folder")
 
 
+@pytest.mark.parametrize("command", ["figures", "run", "gates", "sweep", "bench"])
+def test_empty_out_is_refused(command, tmp_path, capsys, monkeypatch, no_rendering):
+    # an empty path is the current folder to pathlib; nothing may be written there
+    monkeypatch.chdir(tmp_path)
+    extra = {"run": ["scene.toml"], "sweep": ["grid.toml"]}.get(command, [])
+    assert cli.main([command, *extra, "--out", ""]) == 2
+    _one_line_error(capsys, f"kinsieve {command}: --out is empty; give a folder")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_unwritable_out_exits_2_before_computing(tmp_path, capsys, monkeypatch, no_rendering):
     def refused(*args, **kwargs):
         raise PermissionError(13, "Permission denied")

@@ -94,7 +94,11 @@ def ensure_writable_folder(path: str | Path, *, flag: str = "--out") -> Path:
     OSError
         With a one-line message naming ``flag`` and the folder: an existing file, a parent
         that is not a folder, no permission, a read-only file system.
+    ValueError
+        For an empty path, which ``Path`` would read as the current folder.
     """
+    if not str(path):
+        raise ValueError(f"{flag} is empty; give a folder (. for the current one)")
     folder = Path(path)
     if folder.exists() and not folder.is_dir():
         raise OSError(f"{flag} {folder}: exists and is not a folder")
