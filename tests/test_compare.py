@@ -54,6 +54,20 @@ def test_compare_refuses_mismatched_times():
         compare.compare(run, sol)
 
 
+def test_swapped_compare_arguments_are_a_type_error_naming_the_order():
+    run = ks.simulate(20, 64, phi0=0.5, k=0.5, steps=10, seed=1)
+    sol = continuum.solve(phi0=0.5, cells=20, tau=run.tau)
+    with pytest.raises(TypeError, match=r"run first and the continuum solution second"):
+        compare.compare(sol, run)
+    with pytest.raises(TypeError, match=r"run \(the first argument\) must be a kinsieve.Run"):
+        compare.compare(run.phi, sol)
+    with pytest.raises(TypeError, match=r"sol \(the second argument\) must be a kinsieve"):
+        compare.compare(run, sol.phi)
+    with pytest.raises(TypeError, match=r"continuum_for: run \(the first argument\)"):
+        compare.continuum_for(sol)
+    assert compare.compare(run, sol).l1.shape == run.tau.shape
+
+
 @pytest.fixture(scope="module")
 def ensemble():
     # k = 0.5, φ0 = 0.5, height 200, 2000 columns, to τ = 0.6 (before the triple point

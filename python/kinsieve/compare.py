@@ -24,11 +24,10 @@ import numpy as np
 from . import continuum, plotting
 from ._repr import summary
 from .profiles import PROFILE_NAMES
+from .run import Run
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
-
-    from .automaton import Run
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,9 +226,12 @@ def compare(run: Run, sol: continuum.Solution) -> Comparison:
 
     Raises
     ------
+    TypeError
+        When ``run`` is not a Run or ``sol`` not a Solution (the order is run, then solution).
     ValueError
         When the times differ or the run has fewer than two rows.
     """
+    _check_arguments(run, sol)
     height = int(run.phi.shape[1])
     if height < 2:
         raise ValueError("the run needs at least two rows")
@@ -278,9 +280,12 @@ def continuum_for(run: Run, **kwargs: Any) -> continuum.Solution:
 
     Raises
     ------
+    TypeError
+        When ``run`` is not a Run.
     ValueError
         For a different number of cells with a callable or array profile.
     """
+    _check_run("continuum_for", run)
     height = int(run.phi.shape[1])
     kwargs.setdefault("cells", height)
     if "profile" not in kwargs and "velocity" not in kwargs:
@@ -296,6 +301,30 @@ def continuum_for(run: Run, **kwargs: Any) -> continuum.Solution:
     kwargs.setdefault("init", "layered" if run.init == "layered" else "uniform")
     kwargs.setdefault("phi0", float(np.mean(run.phi[0])))
     return continuum.solve(k=run.k, tau=run.tau, **kwargs)
+
+
+def _check_arguments(run: object, sol: object) -> None:
+    """compare's two arguments, named by position: swapped or wrong ones would otherwise fail
+    later with an AttributeError that says neither."""
+    if isinstance(run, continuum.Solution) and isinstance(sol, Run):
+        raise TypeError(
+            "compare(run, sol) takes the automaton run first and the continuum solution "
+            "second; these arguments are the other way round"
+        )
+    _check_run("compare", run)
+    if not isinstance(sol, continuum.Solution):
+        raise TypeError(
+            "compare: sol (the second argument) must be a kinsieve.continuum.Solution, got "
+            f"{type(sol).__name__}"
+        )
+
+
+def _check_run(function: str, run: object) -> None:
+    if not isinstance(run, Run):
+        raise TypeError(
+            f"{function}: run (the first argument) must be a kinsieve.Run, from "
+            f"kinsieve.simulate; got {type(run).__name__}"
+        )
 
 
 __all__ = [
