@@ -108,6 +108,42 @@ def test_gray_thornton_plug_and_simple_shear_by_hand():
 
 
 @pytest.mark.parametrize(
+    "solution",
+    [
+        lambda z, t: exact.homogeneous(z, t, 0.3),
+        lambda z, t: exact.homogeneous(z, t, 0.5, closure="automaton"),
+        lambda z, t: exact.homogeneous_mass(z, t, 0.3),
+        lambda z, t: exact.layered(z, t, 0.3),
+        lambda z, t: exact.layered_mass(z, t, 0.3),
+    ],
+    ids=["homogeneous", "homogeneous_automaton", "homogeneous_mass", "layered", "layered_mass"],
+)
+def test_array_tau_is_evaluated_at_every_time(solution):
+    zeta = np.linspace(0.0, 1.0, 9)
+    tau = np.array([0.0, 0.25, 0.7, 0.7, 1.4, 3.0])
+    grid = solution(zeta[None, :], tau[:, None])
+    one_at_a_time = np.stack([solution(zeta, float(t)) for t in tau])
+    np.testing.assert_array_equal(grid, one_at_a_time)
+    np.testing.assert_array_equal(solution(zeta[5], tau), one_at_a_time[:, 5])
+    assert solution(0.6, 0.7).shape == ()
+    with pytest.raises(ValueError, match=r"zeta and tau must broadcast together"):
+        solution(zeta, tau)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: exact.ternary([0.2, 0.5], [0.1, 0.2], (0.3, 0.3, 0.4)),
+        lambda: exact.gray_chugunov_wave([0.2, 0.5], [0.1, 0.2], 0.8, 0.2, peclet=10.0),
+    ],
+    ids=["ternary", "gray_chugunov_wave"],
+)
+def test_solutions_of_one_time_refuse_array_tau_by_name(call):
+    with pytest.raises(TypeError, match=r"tau must be one time here .* shape \(2,\)"):
+        call()
+
+
+@pytest.mark.parametrize(
     ("call", "match"),
     [
         (lambda: exact.homogeneous(0.5, -1.0, 0.3), ">= 0"),

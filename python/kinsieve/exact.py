@@ -152,7 +152,7 @@ def homogeneous_shocks(
 
 def homogeneous(
     zeta: np.ndarray | float,
-    tau: float,
+    tau: np.ndarray | float,
     phi0: float,
     *,
     closure: str = "mean_field",
@@ -165,7 +165,7 @@ def homogeneous(
     zeta
         Heights in [0, 1].
     tau
-        Time ≥ 0.
+        Time(s) ≥ 0, broadcast against ``zeta``.
     phi0
         Initial concentration in [0, 1].
     closure, k
@@ -174,16 +174,17 @@ def homogeneous(
     Returns
     -------
     numpy.ndarray
-        1 below the bottom shock, φ0 between the shocks, 0 above the top shock.
+        1 below the bottom shock, φ0 between the shocks, 0 above the top shock; shaped like
+        ``zeta`` and ``tau`` broadcast together.
     """
-    zeta = _unit_interval("zeta", zeta)
+    zeta, tau = _heights_and_times(zeta, tau)
     bottom, top = homogeneous_shocks(tau, phi0, closure=closure, k=k)
     return np.where(zeta < bottom, 1.0, np.where(zeta < top, phi0, 0.0))
 
 
 def homogeneous_mass(
     zeta: np.ndarray | float,
-    tau: float,
+    tau: np.ndarray | float,
     phi0: float,
     *,
     closure: str = "mean_field",
@@ -194,11 +195,12 @@ def homogeneous_mass(
     Returns
     -------
     numpy.ndarray
-        Shaped like ``zeta``.
+        Shaped like ``zeta`` and ``tau`` broadcast together.
     """
-    zeta = _unit_interval("zeta", zeta)
-    bottom, top = (float(v) for v in homogeneous_shocks(tau, phi0, closure=closure, k=k))
-    return np.minimum(zeta, bottom) + phi0 * np.clip(zeta - bottom, 0.0, max(top - bottom, 0.0))
+    zeta, tau = _heights_and_times(zeta, tau)
+    bottom, top = homogeneous_shocks(tau, phi0, closure=closure, k=k)
+    layer = np.maximum(top - bottom, 0.0)
+    return np.minimum(zeta, bottom) + phi0 * np.clip(zeta - bottom, 0.0, layer)
 
 
 def layered_completion(thickness: float) -> float:
@@ -261,7 +263,7 @@ def _layered_pieces(tau: float, phi0: float) -> list[tuple[float, float, float, 
     return pieces
 
 
-def layered(zeta: np.ndarray | float, tau: float, thickness: float) -> np.ndarray:
+def layered(zeta: np.ndarray | float, tau: np.ndarray | float, thickness: float) -> np.ndarray:
     """φ(ζ, τ) from a pure-small layer of ``thickness`` on pure large, constant profile.
 
     Parameters
@@ -269,37 +271,46 @@ def layered(zeta: np.ndarray | float, tau: float, thickness: float) -> np.ndarra
     zeta
         Heights in [0, 1].
     tau
-        Time ≥ 0 (mean field, g = 1).
+        Time(s) ≥ 0 (mean field, g = 1), broadcast against ``zeta``.
     thickness
         Layer thickness φ0 in [0, 1].
 
     Returns
     -------
     numpy.ndarray
-        The fan, the pure regions and the shocks (see the module notes).
+        The fan, the pure regions and the shocks (see the module notes); shaped like
+        ``zeta`` and ``tau`` broadcast together.
     """
-    zeta = _unit_interval("zeta", zeta)
-    out = np.zeros(zeta.shape)
+    zeta, tau = _heights_and_times(zeta, tau)
     phi0 = _validate.fraction("thickness", thickness)
-    for a, b, va, vb in _layered_pieces(float(_times(tau)), phi0):
+    return _at_each_time(zeta, tau, lambda z, t: _layered_at(z, t, phi0))
+
+
+def _layered_at(zeta: np.ndarray, tau: float, phi0: float) -> np.ndarray:
+    out = np.zeros(zeta.shape)
+    for a, b, va, vb in _layered_pieces(tau, phi0):
         inside = (zeta >= a) & (zeta <= b) if b == 1.0 else (zeta >= a) & (zeta < b)
         if b > a:
             out = np.where(inside, va + (vb - va) * (zeta - a) / (b - a), out)
     return out
 
 
-def layered_mass(zeta: np.ndarray | float, tau: float, thickness: float) -> np.ndarray:
+def layered_mass(zeta: np.ndarray | float, tau: np.ndarray | float, thickness: float) -> np.ndarray:
     """∫₀^ζ φ dζ' of :func:`layered` (exact; difference it for cell averages).
 
     Returns
     -------
     numpy.ndarray
-        Shaped like ``zeta``.
+        Shaped like ``zeta`` and ``tau`` broadcast together.
     """
-    zeta = _unit_interval("zeta", zeta)
+    zeta, tau = _heights_and_times(zeta, tau)
     phi0 = _validate.fraction("thickness", thickness)
+    return _at_each_time(zeta, tau, lambda z, t: _layered_mass_at(z, t, phi0))
+
+
+def _layered_mass_at(zeta: np.ndarray, tau: float, phi0: float) -> np.ndarray:
     total = np.zeros(zeta.shape)
-    for a, b, va, vb in _layered_pieces(float(_times(tau)), phi0):
+    for a, b, va, vb in _layered_pieces(tau, phi0):
         if b <= a:
             continue
         x = np.clip(zeta, a, b)
@@ -482,11 +493,43 @@ def _unit_interval(name: str, value: object) -> np.ndarray:
     return array
 
 
-def _times(tau: np.ndarray | float) -> np.ndarray:
+def _times(tau: object) -> np.ndarray:
     tau = _validate.finite_array("tau", tau)
     if np.any(tau < 0.0):
         raise ValueError("tau must be >= 0")
     return tau
+
+
+def _time(tau: object) -> float:
+    """One time τ ≥ 0, for the solutions whose form changes with τ as a whole."""
+    times = _times(tau)
+    if times.ndim:
+        raise TypeError(f"tau must be one time here (a number >= 0), got shape {times.shape}")
+    return float(times)
+
+
+def _heights_and_times(zeta: object, tau: object) -> tuple[np.ndarray, np.ndarray]:
+    """Heights in [0, 1] and times >= 0 broadcast to one shape, for solutions evaluated
+    pointwise in (ζ, τ)."""
+    heights, times = _unit_interval("zeta", zeta), _times(tau)
+    try:
+        return np.broadcast_arrays(heights, times)  # type: ignore[return-value]
+    except ValueError:
+        raise ValueError(
+            f"zeta and tau must broadcast together, got shapes {heights.shape} and {times.shape}"
+        ) from None
+
+
+def _at_each_time(
+    zeta: np.ndarray, tau: np.ndarray, at_time: Callable[[np.ndarray, float], np.ndarray]
+) -> np.ndarray:
+    """``at_time(heights, t)`` for each distinct time ``t`` of ``tau``, at the heights paired
+    with it (``zeta`` and ``tau`` of one shape)."""
+    out = np.zeros(zeta.shape)
+    for t in np.unique(tau):
+        here = tau == t
+        out[here] = at_time(zeta[here], float(t))
+    return out
 
 
 def _k(k: float) -> float:

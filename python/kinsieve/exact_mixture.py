@@ -490,7 +490,7 @@ def gray_chugunov_wave(
         φ, shaped like ``zeta``.
     """
     zeta = _validate.finite_array("zeta", zeta)
-    tau = float(exact._times(tau))
+    tau = exact._time(tau)
     pe = exact._positive("peclet", peclet)
     centre = _validate.real("position", position)
     speed = gray_chugunov_wave_speed(below, above, sieve=sieve)
@@ -767,7 +767,7 @@ def ternary(
         ``(3,) + zeta.shape``; each point sums to 1. At a shock, the state above it.
     """
     zeta = exact._unit_interval("zeta", zeta)
-    tau = float(exact._times(tau))
+    tau = exact._time(tau)
     shocks = ternary_shocks(fractions, sieve=sieve, closure=closure, k=k)
     if tau <= shocks.interaction_tau:
         layer = (zeta[..., None] >= shocks.positions(tau)).sum(axis=-1)
