@@ -513,11 +513,12 @@ def _heights_and_times(zeta: object, tau: object) -> tuple[np.ndarray, np.ndarra
     pointwise in (ζ, τ)."""
     heights, times = _unit_interval("zeta", zeta), _times(tau)
     try:
-        return np.broadcast_arrays(heights, times)  # type: ignore[return-value]
+        heights, times = np.broadcast_arrays(heights, times)
     except ValueError:
         raise ValueError(
             f"zeta and tau must broadcast together, got shapes {heights.shape} and {times.shape}"
         ) from None
+    return heights, times
 
 
 def _at_each_time(
