@@ -1,5 +1,7 @@
 """Bad input gets a clear ValueError/TypeError/MemoryError, never a crash."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -58,6 +60,25 @@ def run(**changes):
 def test_bad_input_is_refused_with_a_clear_message(changes, error, message):
     with pytest.raises(error, match=message):
         run(**changes)
+
+
+@pytest.mark.parametrize(
+    "start",
+    [
+        lambda init: run(init=init),
+        lambda init: ks.Automaton(ks.RunSpec(**GOOD, init=init)),
+        lambda init: ks.continuum.Solver(cells=10, init=init[:, 0] / 2),
+        lambda init: run(fractions=[0.5, 0.25, 0.25], init=init),
+    ],
+    ids=["simulate", "automaton", "continuum", "mixture"],
+)
+def test_complex_init_is_refused_by_name(start):
+    # casting would only warn (ComplexWarning) and drop the imaginary part
+    init = np.ones((GOOD["height"], GOOD["columns"]), dtype=np.complex128)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(TypeError, match=r"init .*complex128"):
+            start(init)
 
 
 def test_impossible_lattice_is_a_memory_error_before_allocation():

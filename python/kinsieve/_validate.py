@@ -151,8 +151,12 @@ def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
             f"init array must have shape (height, columns) = ({height}, {columns}), "
             f"got {array.shape}"
         )
-    if not (array.dtype == np.bool_ or np.issubdtype(array.dtype, np.number)):
-        raise TypeError(f"init array must hold numbers 0 and 1, got dtype {array.dtype}")
+    if array.dtype.kind not in "b" + _NUMBER_KINDS:
+        # complex values would be cast with a warning, dropping their imaginary part
+        raise TypeError(
+            f"init array must hold real numbers 0 and 1 (bool, int or float), got dtype "
+            f"{array.dtype}"
+        )
     if array.dtype != np.uint8 and not np.all((array == 0) | (array == 1)):
         raise ValueError("init array must hold only 0 (large) and 1 (small)")
     return np.ascontiguousarray(array, dtype=np.uint8)
