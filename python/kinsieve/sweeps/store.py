@@ -14,6 +14,7 @@ a time may write to a store: two processes resuming the same store would run tas
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import uuid
@@ -136,6 +137,17 @@ def _exists(folder: Path) -> bool:
     return False
 
 
+def _refuse_if_created_meanwhile(folder: Path, err: OSError) -> None:
+    """The rename fails when another run put its new store in place since this one looked:
+    say so, rather than that a ``.part`` folder could not be renamed."""
+    if err.errno in (errno.ENOTEMPTY, errno.EEXIST) and (folder / "zarr.json").is_file():
+        raise ValueError(
+            f"store {str(folder)!r} is being created by another run at the same time, and one "
+            "sweep at a time may write to a store: call again once that run is done (this "
+            "call then resumes or reads it), or pass another store= path"
+        ) from None
+
+
 def _create(folder: Path, layout: Layout, description: dict[str, Any]) -> None:
     """Build the store in a temporary folder beside ``folder``, then rename it into place."""
     from .. import __version__
@@ -167,10 +179,11 @@ def _create(folder: Path, layout: Layout, description: dict[str, Any]) -> None:
     group.attrs.update({DESCRIPTION: description, "kinsieve_version": __version__})
     try:
         building.rename(folder)
-    except OSError:
+    except OSError as err:
         import shutil
 
         shutil.rmtree(building, ignore_errors=True)
+        _refuse_if_created_meanwhile(folder, err)
         raise
 
 
