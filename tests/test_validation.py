@@ -158,3 +158,15 @@ def test_positive_is_strict_unless_told_otherwise():
 def test_each_check_speaks_from_its_owner(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+def test_numbers_in_core_messages_are_short():
+    solver = ks.continuum.Solver(cells=8)
+    with pytest.raises(ValueError, match="cannot advance") as info:
+        solver.advance_to(-1e-300)
+    message = str(info.value)
+    assert "to τ = -1e-300;" in message, message
+    assert len(message) < 150, message
+    with pytest.raises(ValueError, match=r"cfl = -1e-300;"):
+        ks.continuum.Solver(cells=8, cfl=-1e-300)
+

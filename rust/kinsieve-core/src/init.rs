@@ -16,7 +16,7 @@
 use std::ops::ControlFlow;
 
 use crate::bitmatrix::BitMatrix;
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::kernel::Kernel;
 use crate::memory::{check_size, filled_vec};
 use crate::rng::{stream, LaneStreams, Purpose, StreamRng};
@@ -270,7 +270,7 @@ fn validate(height: usize, columns: usize, phi0: f64) -> Result<()> {
     if !phi0.is_finite() || !(0.0..=1.0).contains(&phi0) {
         return Err(Error::invalid(
             "phi0",
-            format!("must be a finite number in [0, 1], got {phi0}"),
+            format!("must be a finite number in [0, 1], got {}", short(phi0)),
         ));
     }
     if height == 0 {

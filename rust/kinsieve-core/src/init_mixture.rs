@@ -48,7 +48,7 @@ use std::ops::ControlFlow;
 use rand::Rng;
 use rayon::prelude::*;
 
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::init::{
     balanced_with_progress, below, count_for_fraction, layered, shuffle, InitProgress, Rounds,
 };
@@ -83,7 +83,7 @@ pub fn check_fractions(fractions: &[f64]) -> Result<()> {
     {
         return Err(Error::invalid(
             "fractions",
-            format!("fraction {j} is {x}; each must lie in [0, 1]"),
+            format!("fraction {j} is {}; each must lie in [0, 1]", short(*x)),
         ));
     }
     let sum: f64 = fractions.iter().sum();

@@ -18,7 +18,7 @@
 //! mixture runs.
 
 use crate::bernoulli::Threshold;
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::simd::Lanes;
 
 /// Most species a lattice may hold (bit planes per row: one fewer).
@@ -257,14 +257,14 @@ impl Mixture {
                 let allowed = if used { "in [0, 1]" } else { "finite" };
                 return Err(Error::invalid(
                     "sieve",
-                    format!("entry [{u}, {l}] is {v}; it must be {allowed}"),
+                    format!("entry [{u}, {l}] is {}; it must be {allowed}", short(v)),
                 ));
             }
         }
         if !(remix.is_finite() && (0.0..=1.0).contains(&remix)) {
             return Err(Error::invalid(
                 "remix",
-                format!("must lie in [0, 1], got {remix}"),
+                format!("must lie in [0, 1], got {}", short(remix)),
             ));
         }
         Ok(Mixture {
@@ -336,8 +336,9 @@ impl Mixture {
                         "remix",
                         format!(
                             "at bond {bond} species {upper} above {lower} would swap with \
-                             probability f · sieve + remix = {p} > 1; lower remix, the sieve or f \
-                             (profile, k)"
+                             probability f · sieve + remix = {} > 1; lower remix, the sieve or f \
+                             (profile, k)",
+                            short(p)
                         ),
                     ));
                 }

@@ -4,7 +4,7 @@ use std::ops::ControlFlow;
 
 use crate::automaton::Automaton;
 use crate::bitmatrix::BitMatrix;
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::init::{
     balanced_with_progress, count_for_fraction, layered, InitProgress, TRADES_PER_LINE,
 };
@@ -131,7 +131,7 @@ pub fn check_fraction(name: &'static str, value: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             name,
-            format!("must be a number in [0, 1], got {value}"),
+            format!("must be a number in [0, 1], got {}", short(value)),
         ))
     }
 }

@@ -31,7 +31,7 @@
 //! Both fluxes depend on φ only through `s = φ(1-φ)`, increase with s, and are concave in φ with
 //! their maximum at φ = ½; the Godunov flux relies on that.
 
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 
 /// Which flux law closes the continuum equation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -133,7 +133,10 @@ impl Flux {
         if !(k.is_finite() && k > 0.0) {
             return Err(Error::invalid(
                 "k",
-                format!("k = {k}; it must be a finite number greater than 0"),
+                format!(
+                    "k = {}; it must be a finite number greater than 0",
+                    short(k)
+                ),
             ));
         }
         let cap = match closure {
@@ -151,7 +154,10 @@ impl Flux {
             };
             return Err(Error::invalid(
                 "profile",
-                format!("interface {i} has frequency f = {v}; every value must be {allowed}"),
+                format!(
+                    "interface {i} has frequency f = {}; every value must be {allowed}",
+                    short(*v)
+                ),
             ));
         }
         let g: Vec<f64> = f.iter().map(|&v| v / k).collect();

@@ -62,7 +62,7 @@ use super::{
     validate_tau, Config, Scheme, Solver, CELL_UPDATES_PER_CHECK, MAX_CELL_UPDATES,
     STEADY_SEARCH_UPDATES,
 };
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::memory::{check_size, zeroed_vec};
 use ndarray::{Array2, Array3, ArrayView2};
 
@@ -88,13 +88,19 @@ pub fn remix_diffusivity(height: u64, k: f64, remix: f64) -> Result<f64> {
     if !(k.is_finite() && k > 0.0 && k <= 1.0) {
         return Err(Error::invalid(
             "k",
-            format!("k = {k}; it must lie in (0, 1] (a swap probability scale)"),
+            format!(
+                "k = {}; it must lie in (0, 1] (a swap probability scale)",
+                short(k)
+            ),
         ));
     }
     if !(remix.is_finite() && remix > 0.0 && remix <= 1.0) {
         return Err(Error::invalid(
             "remix",
-            format!("remix = {remix}; diffusion needs q in (0, 1] (remix=0 is pure segregation)"),
+            format!(
+                "remix = {}; diffusion needs q in (0, 1] (remix=0 is pure segregation)",
+                short(remix)
+            ),
         ));
     }
     Ok(remix / (k * height as f64))
@@ -130,7 +136,7 @@ impl Sieve {
         if let Some(v) = entries.iter().find(|v| !v.is_finite()) {
             return Err(Error::invalid(
                 "sieve",
-                format!("an entry is {v}; every entry must be finite"),
+                format!("an entry is {}; every entry must be finite", short(*v)),
             ));
         }
         let sieve = Sieve {
@@ -145,7 +151,7 @@ impl Sieve {
                 "sieve",
                 format!(
                     "entry [{u}, {l}] is {}; the entries [u, l] with u < l must lie in [0, 1]",
-                    sieve.get(u, l)
+                    short(sieve.get(u, l))
                 ),
             ));
         }
@@ -289,7 +295,7 @@ pub fn mixture_flux(
     if !(k.is_finite() && k > 0.0 && k <= 1.0) {
         return Err(Error::invalid(
             "k",
-            format!("k = {k}; it must lie in (0, 1]"),
+            format!("k = {}; it must lie in (0, 1]", short(k)),
         ));
     }
     check_closure(closure, sieve)?;
@@ -426,7 +432,10 @@ fn check_start(start: ArrayView2<'_, f64>, sieve: &Sieve) -> Result<()> {
         {
             return Err(Error::invalid(
                 "fractions",
-                format!("cell {j} starts with a fraction {v}; every fraction must lie in [0, 1]"),
+                format!(
+                    "cell {j} starts with a fraction {}; every fraction must lie in [0, 1]",
+                    short(*v)
+                ),
             ));
         }
         let sum: f64 = column.sum();

@@ -53,7 +53,7 @@ pub use flux::{
 pub use mixture::{mixture_flux, mixture_scheme, remix_diffusivity, solve_mixture, Sieve};
 pub use saved::KIND as CHECKPOINT_KIND;
 
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::kernel::Kernel;
 use crate::memory::{check_size, zeroed_vec};
 use crate::simd::WidenedJob;
@@ -266,20 +266,26 @@ impl Solver {
         {
             return Err(Error::invalid(
                 "phi0",
-                format!("cell {j} starts at {v}; every concentration must lie in [0, 1]"),
+                format!(
+                    "cell {j} starts at {}; every concentration must lie in [0, 1]",
+                    short(*v)
+                ),
             ));
         }
         if !(config.length.is_finite() && config.length > 0.0) {
             return Err(Error::invalid(
                 "length",
-                format!("length = {}; it must be finite and > 0", config.length),
+                format!(
+                    "length = {}; it must be finite and > 0",
+                    short(config.length)
+                ),
             ));
         }
         let cfl = config.cfl.unwrap_or(config.scheme.default_cfl());
         if !(cfl > 0.0 && cfl <= 1.0) {
             return Err(Error::invalid(
                 "cfl",
-                format!("cfl = {cfl}; it must lie in (0, 1]"),
+                format!("cfl = {}; it must lie in (0, 1]", short(cfl)),
             ));
         }
         let flux = Flux::new(f, config.k, config.closure)?;
@@ -320,7 +326,10 @@ impl Solver {
         if !(diffusion.is_finite() && diffusion >= 0.0) {
             return Err(Error::invalid(
                 "remix",
-                format!("the diffusion coefficient is {diffusion}; it must be finite and >= 0"),
+                format!(
+                    "the diffusion coefficient is {}; it must be finite and >= 0",
+                    short(diffusion)
+                ),
             ));
         }
         if diffusion > 0.0 && self.flux.closure() == Closure::Automaton {
@@ -472,9 +481,10 @@ impl Solver {
             return Err(Error::invalid(
                 "tau",
                 format!(
-                    "cannot advance from τ = {} to τ = {target}; output times must be finite \
+                    "cannot advance from τ = {} to τ = {}; output times must be finite \
                      and increasing",
-                    self.tau
+                    short(self.tau),
+                    short(target)
                 ),
             ));
         }
@@ -549,7 +559,8 @@ impl Solver {
                 format!(
                     "tau[0] = {} is before the solver's current τ = {}; output times must not \
                      precede it",
-                    tau[0], self.tau
+                    short(tau[0]),
+                    short(self.tau)
                 ),
             ));
         }
@@ -966,7 +977,10 @@ pub fn validate_tau(tau: &[f64]) -> Result<()> {
     {
         return Err(Error::invalid(
             "tau",
-            format!("tau[{i}] = {t}; output times must be finite and >= 0"),
+            format!(
+                "tau[{i}] = {}; output times must be finite and >= 0",
+                short(*t)
+            ),
         ));
     }
     if let Some(i) = (1..tau.len()).find(|&i| tau[i] <= tau[i - 1]) {
@@ -975,9 +989,9 @@ pub fn validate_tau(tau: &[f64]) -> Result<()> {
             format!(
                 "tau[{}] = {} does not exceed tau[{}] = {}; output times must be strictly increasing",
                 i,
-                tau[i],
+                short(tau[i]),
                 i - 1,
-                tau[i - 1]
+                short(tau[i - 1])
             ),
         ));
     }
