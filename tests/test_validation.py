@@ -170,3 +170,21 @@ def test_numbers_in_core_messages_are_short():
     with pytest.raises(ValueError, match=r"cfl = -1e-300;"):
         ks.continuum.Solver(cells=8, cfl=-1e-300)
 
+
+@pytest.mark.parametrize(
+    ("zeta", "shown"),
+    [
+        ([1.5, -1.0], r"zeta\[0\] = 1.5"),
+        ([0.5, -1.0], r"zeta\[1\] = -1;"),
+        ([np.nan], r"zeta\[0\] = NaN"),
+    ],
+)
+def test_shape_values_refuse_heights_outside_the_column(zeta, shown):
+    with pytest.raises(ValueError, match=rf"zeta: {shown}.*must lie in \[0, 1\]"):
+        ks.profiles.shape_values("bagnold", zeta)
+
+
+def test_shape_values_keep_round_off_at_the_walls():
+    eps = np.finfo(float).eps
+    values = ks.profiles.shape_values("bagnold", [-eps, 1.0 + 2 * eps, 0.75])
+    np.testing.assert_array_equal(values, [1.0, 0.0, 0.5])

@@ -46,7 +46,8 @@ def shape_values(profile: str | Callable[[np.ndarray], np.ndarray], zeta: np.nda
     profile
         A name from :data:`PROFILE_NAMES` or a vectorised callable ``g(zeta)``.
     zeta
-        Heights in [0, 1].
+        Heights in [0, 1]; for a named shape, one outside (beyond a few ulps of round-off at
+        the walls) is a ValueError.
 
     Returns
     -------

@@ -5,7 +5,7 @@
 //! instead evaluates its vector `V` on `linspace(0, 1, N)` at the upper row of the pair and
 //! never tries the top bond; [`BondRule::SeedCompat`] reproduces that.
 
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 
 /// The named shape functions g(ζ) of the thesis's Table 4.1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,7 +58,8 @@ impl Shape {
     }
 
     /// g(ζ) for ζ in [0, 1]; values just outside are clamped so that round-off at the
-    /// walls cannot produce a NaN (√ of a tiny negative number).
+    /// walls cannot produce a NaN (√ of a tiny negative number). Heights from a caller are
+    /// checked first with [`check_heights`], which refuses real excursions.
     pub fn eval(self, zeta: f64) -> f64 {
         let z = zeta.clamp(0.0, 1.0);
         match self {
@@ -80,6 +81,31 @@ impl Shape {
             Shape::Bagnold => 3.0,
             Shape::ShearBand => 2.5,
         }
+    }
+}
+
+/// How far outside [0, 1] a height ζ may lie and still be the wall it rounds to: a few ulps
+/// of 1, what computing ζ as a difference or ratio of heights leaves.
+pub const HEIGHT_ROUND_OFF: f64 = 4.0 * f64::EPSILON;
+
+/// Refuse heights ζ outside [0, 1] (NaN included) beyond [`HEIGHT_ROUND_OFF`], naming the
+/// first: a shape is defined on the column only, and clamping them would return the wall's
+/// value for any height at all.
+pub fn check_heights(zeta: impl IntoIterator<Item = f64>) -> Result<()> {
+    let allowed = -HEIGHT_ROUND_OFF..=1.0 + HEIGHT_ROUND_OFF;
+    match zeta
+        .into_iter()
+        .enumerate()
+        .find(|(_, z)| !allowed.contains(z))
+    {
+        Some((i, z)) => Err(Error::invalid(
+            "zeta",
+            format!(
+                "zeta[{i}] = {}; heights must lie in [0, 1] (0 the bottom, 1 the surface)",
+                short(z)
+            ),
+        )),
+        None => Ok(()),
     }
 }
 
@@ -136,7 +162,10 @@ pub fn validate_bond_probabilities(p: &[f64], height: usize) -> Result<()> {
     {
         return Err(Error::invalid(
             "profile",
-            format!("bond {i} has probability {v}; every value must lie in [0, 1]"),
+            format!(
+                "bond {i} has probability {}; every value must lie in [0, 1]",
+                short(*v)
+            ),
         ));
     }
     Ok(())
@@ -170,5 +199,24 @@ mod tests {
     #[test]
     fn bagnold_is_finite_at_the_top() {
         assert_eq!(Shape::Bagnold.eval(1.0 + 1e-17), 0.0);
+    }
+
+    #[test]
+    fn heights_outside_the_column_are_refused_beyond_round_off() {
+        let walls_with_round_off = [0.0, 1.0, -f64::EPSILON, 1.0 + 2.0 * f64::EPSILON, -0.0];
+        assert!(check_heights(walls_with_round_off).is_ok());
+        assert_eq!(Shape::Bagnold.eval(1.0 + 2.0 * f64::EPSILON), 0.0);
+        for (bad, shown) in [(1.5, "1.5"), (-1.0, "-1"), (f64::NAN, "NaN"), (-1e-300, "")] {
+            let heights = [0.5, bad];
+            let refused = check_heights(heights);
+            if shown.is_empty() {
+                assert!(refused.is_ok(), "{bad} is round-off at the bottom");
+                continue;
+            }
+            let message = refused.unwrap_err().to_string();
+            assert!(message.contains(&format!("zeta[1] = {shown}")), "{message}");
+        }
+        assert!(check_heights([1.0 + 1e-12]).is_err());
+        assert!(check_heights([-1e-12]).is_err());
     }
 }

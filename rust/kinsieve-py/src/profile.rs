@@ -16,6 +16,7 @@ pub fn shape_values<'py>(
     name: &str,
     zeta: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    kinsieve_core::profile::check_heights(zeta.as_array().iter().copied()).map_err(CoreError)?;
     let shape = Shape::from_name(name).map_err(CoreError)?;
     Ok(zeta.as_array().mapv(|z| shape.eval(z)).into_pyarray(py))
 }
