@@ -10,6 +10,7 @@
 //! abort.
 
 use std::fs;
+use std::sync::Once;
 
 use crate::error::{Error, Result};
 use crate::lattice::Lattice;
@@ -24,6 +25,7 @@ pub const FALLBACK_BYTES: u128 = 64 << 30;
 pub fn available_bytes() -> u128 {
     let free = read_kib_field("/proc/meminfo", "MemAvailable:");
     let address_space = address_space_limit().map(|limit| {
+        reserve_worker_arenas();
         let used = read_kib_field("/proc/self/status", "VmSize:").unwrap_or(0);
         limit.saturating_sub(used)
     });
@@ -185,6 +187,21 @@ pub fn check_run(size: &RunSize) -> Result<()> {
             ("columns", final_lattice),
         ],
     )
+}
+
+/// Have every worker of rayon's global pool allocate once, the first time an address-space
+/// limit is read, so that `VmSize` counts what the allocator reserves for each thread (glibc:
+/// an arena of 64 MiB of address space per thread) before a check compares it with the limit.
+/// Otherwise the workers reserve it only once the work starts: a balanced start passed its
+/// check under the limit and failed when it handed back its lattice, a minute later. Called
+/// from outside the pool only, where waiting for every worker cannot stall a parallel job.
+fn reserve_worker_arenas() {
+    static RESERVED: Once = Once::new();
+    if rayon::current_thread_index().is_none() {
+        RESERVED.call_once(|| {
+            rayon::broadcast(|_| drop(std::hint::black_box(Box::new(0u8))));
+        });
+    }
 }
 
 /// The soft address-space limit in bytes, `None` when unlimited or unknown.

@@ -1,0 +1,61 @@
+"""Under an address-space limit, the memory a check reports is still there when the work
+starts: the worker threads' allocator reservations are counted before the first check, not
+found missing when the work hands back its result."""
+
+import os
+import re
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+pytestmark = pytest.mark.skipif(
+    not sys.platform.startswith("linux"), reason="limits the address space through /proc"
+)
+
+CHILD = textwrap.dedent(
+    """
+    import resource
+    import kinsieve as ks
+
+    def vm_size():
+        with open("/proc/self/status") as status:
+            line = next(l for l in status if l.startswith("VmSize:"))
+        return int(line.split()[1]) * 1024
+
+    def reported_available():
+        try:
+            ks.initial_lattice(100, 10**9, seed=1)
+        except MemoryError as err:
+            return str(err)
+        raise AssertionError("a 100 GB start was not refused")
+
+    limit = vm_size() + (768 << 20)  # below a GiB, so messages show whole MiB
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    print(reported_available())
+    ks.initial_lattice(100, 400_000, seed=1)  # large enough to run on every worker
+    print(reported_available())
+    """
+)
+
+
+def _mib(message: str) -> float:
+    amount, unit = re.search(r"only ([\d.]+) (MiB|GiB) of memory is available", message).groups()
+    return float(amount) * (1024 if unit == "GiB" else 1)
+
+
+def test_memory_a_check_reports_is_not_taken_by_the_workers_starting():
+    child = subprocess.run(
+        [sys.executable, "-c", CHILD],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "RAYON_NUM_THREADS": "2", "RUST_BACKTRACE": "0"},
+    )
+    assert child.returncode == 0, child.stderr[-800:]
+    before, after = child.stdout.strip().splitlines()
+    # Each worker's first allocation reserves an allocator arena (64 MiB of address space
+    # with glibc); counted only once the work ran, two workers took 128 MiB the first check
+    # had promised.
+    assert _mib(before) - _mib(after) < 32, (before, after)
