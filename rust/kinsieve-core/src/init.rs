@@ -18,7 +18,7 @@ use std::ops::ControlFlow;
 use crate::bitmatrix::BitMatrix;
 use crate::error::{short, Error, Result};
 use crate::kernel::Kernel;
-use crate::memory::{check_size, filled_vec};
+use crate::memory::{check_size, filled_vec, global_pool_threads};
 use crate::rng::{stream, LaneStreams, Purpose, StreamRng};
 use crate::simd::{deposit_bits, DrawLanes, DrawingJob, MAX_WIDTH};
 use rand::Rng;
@@ -282,7 +282,7 @@ fn validate(height: usize, columns: usize, phi0: f64) -> Result<()> {
     check_size(
         WHAT,
         "columns",
-        peak_bytes(height, columns, rayon::current_num_threads()),
+        peak_bytes(height, columns, global_pool_threads()),
     )
 }
 

@@ -53,7 +53,7 @@ use crate::init::{
     balanced_with_progress, below, count_for_fraction, layered, shuffle, InitProgress, Rounds,
 };
 use crate::lattice::Lattice;
-use crate::memory::{check_size, zeroed_vec};
+use crate::memory::{check_size, global_pool_threads, zeroed_vec};
 use crate::rng::{stream, Purpose, StreamRng};
 use crate::rule::MAX_SPECIES;
 
@@ -213,7 +213,7 @@ pub fn peak_bytes(height: usize, columns: usize, species: usize) -> u128 {
     let (h, c) = (height as u128, columns as u128);
     let sites = h * c;
     let lattice = Lattice::column_words_for(columns) as u128 * h * 8 * (species as u128 - 1);
-    let threads = rayon::current_num_threads() as u128;
+    let threads = global_pool_threads() as u128;
     let scratch = threads * (2 * h.max(c) * 8 + 64 * species as u128 * species as u128);
     let orders = (h + c) * 8 * 2;
     (2 * sites).max(sites + lattice) + scratch + orders

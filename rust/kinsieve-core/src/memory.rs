@@ -10,6 +10,7 @@
 //! abort.
 
 use std::fs;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
 
 use crate::error::{Error, Result};
@@ -157,7 +158,7 @@ pub fn check_run(size: &RunSize) -> Result<()> {
     let words = Lattice::column_words_for(size.columns) as u128;
     let h = size.height as u128;
     let planes = size.species.max(2) as u128 - 1;
-    let workers = size.threads.unwrap_or_else(rayon::current_num_threads) as u128;
+    let workers = size.threads.unwrap_or_else(global_pool_threads) as u128;
     // gates share bonds: at most height - 1 are watched
     let watched = size.gates.min(size.height.saturating_sub(1));
     let tally = tally_bytes(1, size.height, watched, size.record_every).max(TALLY_BYTES as u128);
@@ -189,15 +190,27 @@ pub fn check_run(size: &RunSize) -> Result<()> {
     )
 }
 
-/// Have every worker of rayon's global pool allocate once, the first time an address-space
-/// limit is read, so that `VmSize` counts what the allocator reserves for each thread (glibc:
-/// an arena of 64 MiB of address space per thread) before a check compares it with the limit.
-/// Otherwise the workers reserve it only once the work starts: a balanced start passed its
-/// check under the limit and failed when it handed back its lattice, a minute later. Called
-/// from outside the pool only, where waiting for every worker cannot stall a parallel job.
+/// Whether work on rayon's global pool is coming (see [`global_pool_threads`]).
+static GLOBAL_POOL_IN_USE: AtomicBool = AtomicBool::new(false);
+
+/// The number of threads of rayon's global pool, for a check of work that runs on it: asking
+/// also marks the pool as in use, so that memory checks count its workers' arenas (see
+/// [`reserve_worker_arenas`]). Work that never runs on the pool (the continuum) never asks,
+/// and so never starts its threads.
+pub fn global_pool_threads() -> usize {
+    GLOBAL_POOL_IN_USE.store(true, Ordering::Relaxed);
+    rayon::current_num_threads()
+}
+
+/// Once the global pool is in use and an address-space limit is read, have every worker
+/// allocate once, so that `VmSize` counts what the allocator reserves for each thread (glibc:
+/// an arena of 64 MiB of address space) before a check compares it with the limit. The
+/// workers would otherwise reserve it only once the work starts: a balanced start passed its
+/// check under the limit and failed a minute later, when it handed back its lattice. Only
+/// from outside the pool, where waiting for every worker cannot stall a parallel job.
 fn reserve_worker_arenas() {
     static RESERVED: Once = Once::new();
-    if rayon::current_thread_index().is_none() {
+    if GLOBAL_POOL_IN_USE.load(Ordering::Relaxed) && rayon::current_thread_index().is_none() {
         RESERVED.call_once(|| {
             rayon::broadcast(|_| drop(std::hint::black_box(Box::new(0u8))));
         });
