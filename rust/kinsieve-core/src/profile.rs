@@ -203,20 +203,21 @@ mod tests {
 
     #[test]
     fn heights_outside_the_column_are_refused_beyond_round_off() {
-        let walls_with_round_off = [0.0, 1.0, -f64::EPSILON, 1.0 + 2.0 * f64::EPSILON, -0.0];
-        assert!(check_heights(walls_with_round_off).is_ok());
+        let round_off = [-f64::EPSILON, 1.0 + 2.0 * f64::EPSILON, -1e-300, -0.0];
+        assert!(check_heights([0.0, 1.0].into_iter().chain(round_off)).is_ok());
         assert_eq!(Shape::Bagnold.eval(1.0 + 2.0 * f64::EPSILON), 0.0);
-        for (bad, shown) in [(1.5, "1.5"), (-1.0, "-1"), (f64::NAN, "NaN"), (-1e-300, "")] {
-            let heights = [0.5, bad];
-            let refused = check_heights(heights);
-            if shown.is_empty() {
-                assert!(refused.is_ok(), "{bad} is round-off at the bottom");
-                continue;
-            }
-            let message = refused.unwrap_err().to_string();
-            assert!(message.contains(&format!("zeta[1] = {shown}")), "{message}");
+        for (bad, shown) in [
+            (1.5, "1.5"),
+            (-1.0, "-1"),
+            (f64::NAN, "NaN"),
+            (-1e-12, "-1e-12"),
+        ] {
+            let message = check_heights([0.5, bad]).unwrap_err().to_string();
+            assert!(
+                message.contains(&format!("zeta[1] = {shown};")),
+                "{message}"
+            );
         }
         assert!(check_heights([1.0 + 1e-12]).is_err());
-        assert!(check_heights([-1e-12]).is_err());
     }
 }
