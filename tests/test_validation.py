@@ -1,5 +1,7 @@
 """Bad input gets a clear ValueError/TypeError/MemoryError, never a crash."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -58,6 +60,25 @@ def run(**changes):
 def test_bad_input_is_refused_with_a_clear_message(changes, error, message):
     with pytest.raises(error, match=message):
         run(**changes)
+
+
+@pytest.mark.parametrize(
+    "start",
+    [
+        lambda init: run(init=init),
+        lambda init: ks.Automaton(ks.RunSpec(**GOOD, init=init)),
+        lambda init: ks.continuum.Solver(cells=10, init=init[:, 0] / 2),
+        lambda init: run(fractions=[0.5, 0.25, 0.25], init=init),
+    ],
+    ids=["simulate", "automaton", "continuum", "mixture"],
+)
+def test_complex_init_is_refused_by_name(start):
+    # casting would only warn (ComplexWarning) and drop the imaginary part
+    init = np.ones((GOOD["height"], GOOD["columns"]), dtype=np.complex128)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(TypeError, match=r"init .*complex128"):
+            start(init)
 
 
 def test_impossible_lattice_is_a_memory_error_before_allocation():
@@ -137,3 +158,33 @@ def test_positive_is_strict_unless_told_otherwise():
 def test_each_check_speaks_from_its_owner(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+def test_numbers_in_core_messages_are_short():
+    solver = ks.continuum.Solver(cells=8)
+    with pytest.raises(ValueError, match="cannot advance") as info:
+        solver.advance_to(-1e-300)
+    message = str(info.value)
+    assert "to τ = -1e-300;" in message, message
+    assert len(message) < 150, message
+    with pytest.raises(ValueError, match=r"cfl = -1e-300;"):
+        ks.continuum.Solver(cells=8, cfl=-1e-300)
+
+
+@pytest.mark.parametrize(
+    ("zeta", "shown"),
+    [
+        ([1.5, -1.0], r"zeta\[0\] = 1.5"),
+        ([0.5, -1.0], r"zeta\[1\] = -1;"),
+        ([np.nan], r"zeta\[0\] = NaN"),
+    ],
+)
+def test_shape_values_refuse_heights_outside_the_column(zeta, shown):
+    with pytest.raises(ValueError, match=rf"zeta: {shown}.*must lie in \[0, 1\]"):
+        ks.profiles.shape_values("bagnold", zeta)
+
+
+def test_shape_values_keep_round_off_at_the_walls():
+    eps = np.finfo(float).eps
+    values = ks.profiles.shape_values("bagnold", [-eps, 1.0 + 2 * eps, 0.75])
+    np.testing.assert_array_equal(values, [1.0, 0.0, 0.5])

@@ -14,7 +14,7 @@ use std::fs;
 use crate::error::{Error, Result};
 use crate::lattice::Lattice;
 use crate::observe::{record_count, BYTES_PER_GATE};
-use crate::pool::{check_threads, resolved_threads};
+use crate::pool::{check_threads, resolved_threads, with_threads};
 use crate::run::{tally_bytes, TALLY_BYTES};
 use crate::simd::MAX_WIDTH;
 
@@ -152,6 +152,11 @@ pub struct RunSize {
 /// initialiser checks its own working memory.)
 pub fn check_run(size: &RunSize) -> Result<()> {
     check_threads(size.threads)?;
+    if address_space_limit().is_some() {
+        // The run's workers reserve address space as they start: start them (the pool is kept
+        // for the run) so that the limit's reading below counts them.
+        with_threads(size.threads, || Ok(()))?;
+    }
     let records = record_count(size.steps, size.record_every)? as u128;
     let words = Lattice::column_words_for(size.columns) as u128;
     let h = size.height as u128;

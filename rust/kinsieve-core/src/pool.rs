@@ -216,11 +216,21 @@ fn build(threads: usize) -> Result<Arc<Owned>> {
         .thread_name(|i| format!("kinsieve-{i}"))
         .build()
         .map_err(|e| Error::invalid("threads", format!("cannot start {threads} threads: {e}")))?;
+    reserve_worker_arenas(&pool);
     Ok(Arc::new(Owned {
         pid: std::process::id(),
         threads,
         pool,
     }))
+}
+
+/// Have every worker of a new pool allocate once, before any work is handed to it: the
+/// allocator reserves address space for each thread on its first allocation (glibc: an arena
+/// of 64 MiB), and a memory check made inside the pool's computation must already see it in
+/// `VmSize`, or a start that passed its check under an address-space limit could fail when it
+/// hands back its lattice, a minute later.
+fn reserve_worker_arenas(pool: &ThreadPool) {
+    pool.broadcast(|_| drop(std::hint::black_box(Box::new(0u8))));
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 //! instead evaluates its vector `V` on `linspace(0, 1, N)` at the upper row of the pair and
 //! never tries the top bond; [`BondRule::SeedCompat`] reproduces that.
 
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::memory::empty_vec;
 
 /// The named shape functions g(ζ) of the thesis's Table 4.1.
@@ -59,7 +59,8 @@ impl Shape {
     }
 
     /// g(ζ) for ζ in [0, 1]; values just outside are clamped so that round-off at the
-    /// walls cannot produce a NaN (√ of a tiny negative number).
+    /// walls cannot produce a NaN (√ of a tiny negative number). Heights from a caller are
+    /// checked first with [`check_heights`], which refuses real excursions.
     pub fn eval(self, zeta: f64) -> f64 {
         let z = zeta.clamp(0.0, 1.0);
         match self {
@@ -71,9 +72,10 @@ impl Shape {
         }
     }
 
-    /// g at every height of `zeta`, allocated fallibly: a request too large for memory is
-    /// [`Error::TooLarge`] naming `zeta`, never an abort.
+    /// g at every height of `zeta`, checked by [`check_heights`] and allocated fallibly: a
+    /// request too large for memory is [`Error::TooLarge`], never an abort.
     pub fn values(self, zeta: &[f64]) -> Result<Vec<f64>> {
+        check_heights(zeta.iter().copied())?;
         let mut out = empty_vec("the profile's values", "the number of heights", zeta.len())?;
         out.extend(zeta.iter().map(|&z| self.eval(z)));
         Ok(out)
@@ -89,6 +91,31 @@ impl Shape {
             Shape::Bagnold => 3.0,
             Shape::ShearBand => 2.5,
         }
+    }
+}
+
+/// How far outside [0, 1] a height ζ may lie and still be the wall it rounds to: a few ulps
+/// of 1, what computing ζ as a difference or ratio of heights leaves.
+pub const HEIGHT_ROUND_OFF: f64 = 4.0 * f64::EPSILON;
+
+/// Refuse heights ζ outside [0, 1] (NaN included) beyond [`HEIGHT_ROUND_OFF`], naming the
+/// first: a shape is defined on the column only, and clamping them would return the wall's
+/// value for any height at all.
+pub fn check_heights(zeta: impl IntoIterator<Item = f64>) -> Result<()> {
+    let allowed = -HEIGHT_ROUND_OFF..=1.0 + HEIGHT_ROUND_OFF;
+    match zeta
+        .into_iter()
+        .enumerate()
+        .find(|(_, z)| !allowed.contains(z))
+    {
+        Some((i, z)) => Err(Error::invalid(
+            "zeta",
+            format!(
+                "zeta[{i}] = {}; heights must lie in [0, 1] (0 the bottom, 1 the surface)",
+                short(z)
+            ),
+        )),
+        None => Ok(()),
     }
 }
 
@@ -145,7 +172,10 @@ pub fn validate_bond_probabilities(p: &[f64], height: usize) -> Result<()> {
     {
         return Err(Error::invalid(
             "profile",
-            format!("bond {i} has probability {v}; every value must lie in [0, 1]"),
+            format!(
+                "bond {i} has probability {}; every value must lie in [0, 1]",
+                short(*v)
+            ),
         ));
     }
     Ok(())
@@ -179,5 +209,25 @@ mod tests {
     #[test]
     fn bagnold_is_finite_at_the_top() {
         assert_eq!(Shape::Bagnold.eval(1.0 + 1e-17), 0.0);
+    }
+
+    #[test]
+    fn heights_outside_the_column_are_refused_beyond_round_off() {
+        let round_off = [-f64::EPSILON, 1.0 + 2.0 * f64::EPSILON, -1e-300, -0.0];
+        assert!(check_heights([0.0, 1.0].into_iter().chain(round_off)).is_ok());
+        assert_eq!(Shape::Bagnold.eval(1.0 + 2.0 * f64::EPSILON), 0.0);
+        for (bad, shown) in [
+            (1.5, "1.5"),
+            (-1.0, "-1"),
+            (f64::NAN, "NaN"),
+            (-1e-12, "-1e-12"),
+        ] {
+            let message = check_heights([0.5, bad]).unwrap_err().to_string();
+            assert!(
+                message.contains(&format!("zeta[1] = {shown};")),
+                "{message}"
+            );
+        }
+        assert!(check_heights([1.0 + 1e-12]).is_err());
     }
 }
