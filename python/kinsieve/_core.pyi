@@ -218,7 +218,8 @@ def check_mixture(
     ``probabilities`` (``remix``)."""
 
 def check_shape(height: int, columns: int) -> None:
-    """Raise ValueError/MemoryError if a ``height × columns`` lattice cannot be built."""
+    """Raise ValueError if no lattice can be ``height × columns`` (fewer than 2 rows or 1
+    column). Memory is not asked here: ``check_run_memory`` asks it where a run is made."""
 
 def check_run_memory(
     height: int,

@@ -72,6 +72,17 @@ impl Lattice {
     /// Check that a `height × columns` lattice is possible and affordable, without building it;
     /// returns the number of words it takes (per bit plane).
     pub fn check_shape(height: usize, columns: usize) -> Result<usize> {
+        Lattice::check_dimensions(height, columns)?;
+        let words = Lattice::column_words_for(columns) as u128 * height as u128;
+        check_size("the lattice", "columns or height", words * 8)?;
+        Ok(words as usize)
+    }
+
+    /// Check that a `height × columns` lattice is possible at all: the domain of its sizes,
+    /// which holds on every machine. Whether this one has the memory is asked where a lattice
+    /// is allocated ([`Lattice::check_shape`], [`crate::memory::check_run`]), so that a spec
+    /// made on a small machine may describe a run for a bigger one.
+    pub fn check_dimensions(height: usize, columns: usize) -> Result<()> {
         if height < 2 {
             return Err(Error::invalid(
                 "height",
@@ -81,9 +92,7 @@ impl Lattice {
         if columns < 1 {
             return Err(Error::invalid("columns", "need at least 1 column, got 0"));
         }
-        let words = Lattice::column_words_for(columns) as u128 * height as u128;
-        check_size("the lattice", "columns or height", words * 8)?;
-        Ok(words as usize)
+        Ok(())
     }
 
     /// Column words of a lattice with this many columns (each is `height` words long).
@@ -615,6 +624,28 @@ pub fn species_row_counts(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dimensions_are_checked_apart_from_the_memory_a_lattice_needs() {
+        // far more than any machine holds: a shape, not an allocation
+        let huge = (1usize << 40, 1usize << 40);
+        assert!(Lattice::check_dimensions(huge.0, huge.1).is_ok());
+        assert!(matches!(
+            Lattice::check_shape(huge.0, huge.1),
+            Err(Error::TooLarge { .. })
+        ));
+        for (height, columns, name) in [(1, 5, "height"), (5, 0, "columns")] {
+            for err in [
+                Lattice::check_dimensions(height, columns).unwrap_err(),
+                Lattice::check_shape(height, columns).unwrap_err(),
+            ] {
+                assert!(
+                    matches!(err, Error::InvalidParameter { name: n, .. } if n == name),
+                    "{err}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn layout_round_trips() {

@@ -199,10 +199,11 @@ pub fn available_kernels() -> Vec<&'static str> {
     Kernel::available().into_iter().map(Kernel::name).collect()
 }
 
-/// Refuse a lattice shape the core could not build (bad sizes, or too much memory).
+/// Refuse a lattice shape no lattice can have; the memory a run needs is asked where it is
+/// allocated (`check_run_memory`), not here.
 #[pyfunction]
 pub fn check_shape(height: usize, columns: usize) -> PyResult<()> {
-    Lattice::check_shape(height, columns).map_err(CoreError)?;
+    Lattice::check_dimensions(height, columns).map_err(CoreError)?;
     Ok(())
 }
 
