@@ -7,8 +7,10 @@ from __future__ import annotations
 import concurrent.futures
 import json
 import multiprocessing
+import os
 import re
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -20,6 +22,7 @@ import pytest
 
 import kinsieve as ks
 from kinsieve.cli import main
+from kinsieve.sweeps.tasks import PhiObserver
 
 xr = pytest.importorskip("xarray")
 zarr = pytest.importorskip("zarr")
@@ -217,6 +220,245 @@ def test_a_store_of_another_sweep_is_refused_naming_the_difference(tmp_path):
     (other / "a.txt").write_text("x")
     with pytest.raises(ValueError, match="not a Zarr store"):
         ks.sweep({"phi0": [0.3]}, base=BASE, seed=1, store=other)
+
+
+def test_a_sweep_without_a_seed_resumes_its_store_with_the_seed_it_drew(tmp_path):
+    store = tmp_path / "sweep.zarr"
+    interrupting = _InterruptAfter(3, store)
+    with pytest.raises(KeyboardInterrupt):
+        ks.sweep(GRID, base=BASE, replicas=2, executor=interrupting, store=store)
+    interrupting.released.set()
+    interrupting.shutdown()
+    drawn = zarr.open_group(store, mode="r").attrs["kinsieve_sweep"]["seed"]
+    uninterrupted = ks.sweep(GRID, base=BASE, replicas=2, seed=drawn)
+    done_before = zarr.open_group(store, mode="r")["done"][...]
+    assert done_before.sum() == 3
+    # the same call again: no seed given, the store's is reused
+    with _Counting() as counting:
+        resumed = ks.sweep(GRID, base=BASE, replicas=2, executor=counting, store=store)
+    missing = uninterrupted.seed.values[~done_before]
+    assert sorted(counting.seeds) == sorted(int(s) for s in missing)
+    xr.testing.assert_identical(resumed, uninterrupted)
+    assert resumed.attrs["seed"] == drawn
+    # without a store, seed=None still draws a new root every time
+    assert ks.sweep({}, base=BASE).attrs["seed"] != ks.sweep({}, base=BASE).attrs["seed"]
+
+
+# --- damaged stores ------------------------------------------------------------------------
+
+
+@pytest.fixture
+def finished(tmp_path, reference) -> Path:
+    """A finished store of the reference sweep, to damage."""
+    store = tmp_path / "sweep.zarr"
+    xr.testing.assert_identical(
+        ks.sweep(GRID, base=BASE, replicas=2, seed=7, store=store), reference
+    )
+    return store
+
+
+def _resume(store: Path) -> xr.Dataset:
+    return ks.sweep(GRID, base=BASE, replicas=2, seed=7, store=store)
+
+
+#: The chunk of phi of the task (phi0=0.5, profile="simple", replica 1), as Zarr names it.
+PHI_CHUNK = "phi/c/1/0/1/0/0"
+PHI_CHUNK_TASK = "phi0=0.5, profile='simple', replica 1"
+
+
+def test_a_store_missing_a_chunk_of_a_finished_task_is_refused_naming_the_chunk(finished):
+    (finished / PHI_CHUNK).unlink()
+    for read in (ks.open_sweep, _resume, lambda s: ks.open_sweep(s, partial=True)):
+        with pytest.raises(ks.DamagedStoreError) as caught:
+            read(finished)
+        message = str(caught.value)
+        assert message.startswith(f"store {str(finished)!r} is damaged: chunk {PHI_CHUNK} ")
+        assert f"({PHI_CHUNK_TASK}) is missing although its task is marked done" in message
+        assert caught.value.store == str(finished)
+
+
+def _flip_a_byte(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0x10
+    path.write_bytes(bytes(data))
+
+
+def _truncate(path: Path) -> None:
+    path.write_bytes(path.read_bytes()[:-4])
+
+
+def _overwrite(path: Path) -> None:
+    path.write_bytes(b"\x00" * len(path.read_bytes()))
+
+
+@pytest.mark.parametrize("damage", [_flip_a_byte, _truncate, _overwrite])
+def test_a_chunk_whose_bytes_changed_is_refused_naming_the_chunk(finished, damage):
+    damage(finished / PHI_CHUNK)
+    with pytest.raises(ks.DamagedStoreError) as caught:
+        ks.open_sweep(finished)
+    message = str(caught.value)
+    assert message.startswith(f"store {str(finished)!r} is damaged: chunk {PHI_CHUNK} ")
+    assert f"({PHI_CHUNK_TASK}) cannot be read" in message
+
+
+def test_a_damaged_completion_mask_is_refused_naming_it(finished):
+    _flip_a_byte(finished / "done/c/0/1/0")
+    for read in (ks.open_sweep, _resume):
+        with pytest.raises(ks.DamagedStoreError, match="damaged: array 'done' cannot be read"):
+            read(finished)
+
+
+def _drop_description_key(store: Path) -> None:
+    metadata = json.loads((store / "zarr.json").read_text())
+    del metadata["attributes"]["kinsieve_sweep"]["base"]
+    (store / "zarr.json").write_text(json.dumps(metadata))
+
+
+@pytest.mark.parametrize(
+    ("damage", "part"),
+    [
+        (lambda s: (s / "zarr.json").unlink(), r"its group metadata \(zarr\.json\) is missing"),
+        (lambda s: (s / "zarr.json").write_text("{"), r"its group metadata \(zarr\.json\)"),
+        (lambda s: (s / "phi/zarr.json").unlink(), r"array 'phi' is missing \(no phi/zarr"),
+        (lambda s: (s / "done/zarr.json").unlink(), "array 'done' is missing"),
+        (lambda s: (s / "tau/zarr.json").write_text("["), "the metadata of array 'tau'"),
+        (_drop_description_key, "its sweep description lacks 'base'"),
+    ],
+)
+def test_lost_or_garbled_metadata_is_refused_naming_it(finished, damage, part):
+    damage(finished)
+    with pytest.raises(ks.DamagedStoreError, match=f"is damaged: {part}") as caught:
+        ks.open_sweep(finished)
+    assert str(caught.value).startswith(f"store {str(finished)!r}")
+
+
+def _unmark(store: Path, *tasks: tuple[int, ...]) -> None:
+    """Clear the done flag of ``tasks``, as a sweep killed between a task's values and its
+    flag leaves them."""
+    done = zarr.open_group(store, mode="r+")["done"]
+    for task in tasks:
+        done[task] = False
+
+
+def test_a_partial_store_shows_nan_for_every_task_not_marked_done(tmp_path):
+    store = tmp_path / "sweep.zarr"
+    complete = ks.sweep({"k": [0.25, 0.5]}, base=BASE, replicas=2, seed=3, store=store)
+    _unmark(store, (0, 0), (0, 1), (1, 0))  # every task of k = 0.25, one of k = 0.5
+    partial = ks.open_sweep(store, partial=True)
+    assert np.isnan(partial.phi.sel(k=0.25).values).all()
+    assert np.isnan(partial.phi.sel(k=0.5, replica=0).values).all()
+    np.testing.assert_array_equal(
+        partial.phi.sel(k=0.5, replica=1).values, complete.phi.sel(k=0.5, replica=1).values
+    )
+    # τ on the record axis is written by every task of its k: none of k = 0.25 is done
+    assert np.isnan(partial.tau.sel(k=0.25).values).all()
+    np.testing.assert_array_equal(partial.tau.sel(k=0.5).values, complete.tau.sel(k=0.5).values)
+    with pytest.raises(ValueError, match="holds 1 of 4 tasks"):
+        ks.open_sweep(store)
+    xr.testing.assert_identical(
+        ks.sweep({"k": [0.25, 0.5]}, base=BASE, replicas=2, seed=3, store=store), complete
+    )
+
+
+def test_resuming_replaces_a_damaged_chunk_of_an_unfinished_task(finished, reference):
+    # a chunk an unfinished task left damaged is no part of the results: it reads as NaN,
+    # and the task's rerun replaces it
+    _overwrite(finished / PHI_CHUNK)
+    _unmark(finished, (1, 0, 1))
+    partial = ks.open_sweep(finished, partial=True)
+    unfinished = {"phi0": 0.5, "profile": "simple", "replica": 1}
+    assert np.isnan(partial.phi.sel(unfinished).values).all()
+    expected = reference.phi.copy()
+    expected.loc[unfinished] = np.nan
+    xr.testing.assert_identical(partial.phi, expected)
+    xr.testing.assert_identical(_resume(finished), reference)
+
+
+def test_a_finished_task_that_passed_no_gate_keeps_its_all_nan_chunks(tmp_path):
+    store = tmp_path / "sweep.zarr"
+    options = {"base": replace(GATE_BASE, steps=1), "seed": 1, "observe": "gates"}
+    ran = ks.sweep({}, gates=[0.9], store=store, **options)
+    assert np.isnan(ran.steps.values).all()  # one step passes no gate
+    xr.testing.assert_identical(ks.open_sweep(store), ran)
+
+
+def test_a_store_of_format_1_is_refused_naming_the_format_read(finished):
+    metadata = json.loads((finished / "zarr.json").read_text())
+    metadata["attributes"]["kinsieve_sweep"]["format"] = 1
+    (finished / "zarr.json").write_text(json.dumps(metadata))
+    with pytest.raises(ValueError, match="has sweep store format 1; this kinsieve reads format 2"):
+        ks.open_sweep(finished)
+
+
+def test_a_gate_sweep_refuses_a_mixture_base_naming_fractions():
+    mixture = replace(GATE_BASE, fractions=(0.2, 0.3, 0.5))
+    options = {"seed": 1, "observe": "gates", "gates": [0.5]}
+    with pytest.raises(ValueError, match=r"^fractions: gate runs time small and large"):
+        ks.sweep({}, base=mixture, **options)
+    # as the direct call does
+    with pytest.raises(ValueError, match="gates time small and large particles"):
+        ks.Automaton(replace(mixture, seed=1)).advance(10, gates=[0.5])
+    # two sizes with a sieve are a mixture rule gate_times cannot run either
+    sieved = replace(GATE_BASE, fractions=(0.5, 0.5), sieve=((1.0, 0.5), (1.0, 1.0)))
+    with pytest.raises(ValueError, match=r"^fractions: .* leave it out of the grid and at its "):
+        ks.sweep({}, base=sieved, **options)
+
+
+def test_a_thread_pool_sweep_runs_its_tasks_at_the_same_time(monkeypatch, reference):
+    # Two tasks must be in flight together: a task that ran alone would wait at the barrier
+    # until it broke, and fail.
+    both_running = threading.Barrier(2, timeout=20)
+    observe = PhiObserver.__call__
+
+    def meeting_the_other(self, spec, threads):
+        both_running.wait()
+        return observe(self, spec, threads)
+
+    monkeypatch.setattr(PhiObserver, "__call__", meeting_the_other)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        threaded = ks.sweep(GRID, base=BASE, replicas=2, seed=7, executor=pool)
+    xr.testing.assert_identical(threaded, reference)
+
+
+#: A child process under an address-space limit of what it uses plus 1 GiB: it makes the spec
+#: of a 1.25 GB lattice, opens a finished store whose base is that spec, then runs the spec.
+LIMITED_CHILD = """
+import resource, sys
+import xarray, zarr
+import kinsieve as ks
+
+with open("/proc/self/status") as status:
+    used = next(int(l.split()[1]) * 1024 for l in status if l.startswith("VmSize:"))
+resource.setrlimit(resource.RLIMIT_AS, (used + (1 << 30), used + (1 << 30)))
+spec = ks.RunSpec(height=100, columns=10**8, steps=40, record_every=20)
+print("spec", spec.columns)
+print("store", dict(ks.open_sweep(sys.argv[1]).phi.sizes))
+try:
+    ks.simulate(spec)
+except MemoryError as err:
+    print("MemoryError:", err)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="limits the address space")
+def test_memory_is_checked_where_a_run_is_allocated_not_where_its_spec_is_made(tmp_path):
+    # a head node plans runs for bigger workers: the spec and its store are data
+    large = ks.RunSpec(height=100, columns=10**8, steps=40, record_every=20)
+    store = tmp_path / "sweep.zarr"
+    ks.sweep({"columns": [64, 128]}, base=large, seed=1, store=store)
+    child = subprocess.run(
+        [sys.executable, "-c", LIMITED_CHILD, str(store)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "RUST_BACKTRACE": "0"},
+    )
+    assert child.returncode == 0, child.stderr[-1000:]
+    spec, opened, ran = child.stdout.strip().splitlines()
+    assert spec == "spec 100000000"
+    assert opened == "store {'columns': 2, 'replica': 1, 'record': 3, 'zeta': 100}"
+    assert ran.startswith("MemoryError: this run would need "), ran
+    assert ran.endswith("reduce columns or height"), ran
 
 
 def test_gate_observable_gives_gate_times_on_a_gate_dimension():

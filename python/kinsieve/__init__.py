@@ -16,12 +16,13 @@ from .gates import GateResult, gate_times
 from .profiles import PROFILE_NAMES
 from .run import Run
 from .spec import InitLattice, RunSpec
-from .sweeps import SweepError, open_sweep, sweep
+from .sweeps import DamagedStoreError, SweepError, open_sweep, sweep
 
 __all__ = [
     "BUILD_PROFILE",
     "PROFILE_NAMES",
     "Automaton",
+    "DamagedStoreError",
     "GateResult",
     "InitLattice",
     "Run",

@@ -12,7 +12,8 @@ The grid is run as the Cartesian product of its keys, each point ``replicas`` ti
 (:mod:`kinsieve.sweeps.grid`), so the Dataset is bit-identical on any executor and worker
 count, and ``ds.seed`` reruns any task: ``simulate(replace(base, **point, seed=s))``.
 ``store=`` writes each result to a Zarr folder as its task completes
-(:mod:`kinsieve.sweeps.store`); the same call again resumes it, running only what is missing.
+(:mod:`kinsieve.sweeps.store`); the same call again resumes it, running only what is missing
+(with ``seed=None`` too: the store records the seed drawn, and resuming reuses it).
 Needs xarray (and zarr for a store, dask.distributed for a cluster):
 ``pip install "kinsieve[dask]"``.
 """
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, fields, replace
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -29,7 +31,16 @@ from .. import _validate
 from .._progress import progress_bar
 from .dataset import Layout, assemble, dataset_attrs, gate_layout, phi_layout
 from .grid import Grid, make_grid, task_seeds
-from .store import EXTRA_HINT, FORMAT, Results, in_memory, open_store, read_description
+from .store import (
+    EXTRA_HINT,
+    FORMAT,
+    DamagedStoreError,
+    Results,
+    in_memory,
+    open_store,
+    read_description,
+    stored_seed,
+)
 from .tasks import (
     GateObserver,
     Observer,
@@ -45,14 +56,21 @@ if TYPE_CHECKING:
 
     from ..spec import RunSpec
 
-__all__ = ["OBSERVABLES", "SweepError", "TaskFailure", "open_sweep", "sweep"]
+__all__ = ["OBSERVABLES", "DamagedStoreError", "SweepError", "TaskFailure", "open_sweep", "sweep"]
 
 #: What a sweep records per task.
 OBSERVABLES = ("phi", "gates")
-#: RunSpec fields a gate run does not use: it starts from a contaminant layer and times gates
-#: instead of recording profiles.
-# remix too: gate runs time the thesis's rule only (the core refuses gates with remixing)
-_UNUSED_BY_GATES = ("phi0", "init", "record_every", "remix")
+#: RunSpec fields a gate run does not use, and why: it starts from a contaminant layer of
+#: small and large particles and times gates instead of recording profiles.
+_UNUSED_BY_GATES = {
+    "phi0": "a gate run starts from a contaminant layer and times it",
+    "init": "a gate run starts from a contaminant layer and times it",
+    "record_every": "a gate run times gates instead of recording profiles",
+    # the core refuses gates with remixing, and with more than two species
+    "remix": "gate runs time the thesis's rule only",
+    "fractions": "gate runs time small and large particles, not a mixture",
+    "sieve": "gate runs time small and large particles, not a mixture",
+}
 
 
 def sweep(
@@ -83,12 +101,14 @@ def sweep(
         Runs per grid point, each with its own seed.
     seed
         Root of every task's seed (:mod:`kinsieve.sweeps.grid` gives the order); None draws one,
-        recorded in ``ds.attrs["seed"]``.
+        recorded in ``ds.attrs["seed"]`` and in the store: with ``store=``, the same call
+        (``seed=None``) again resumes that store with the seed it recorded.
     observe
         ``"phi"``: φ per row at the records (:func:`kinsieve.simulate`). ``"gates"``: 90% gate
         times of a contaminant layer (:func:`kinsieve.gate_times` with the spec's size,
-        profile, k, seed, rule and ``steps`` as the step limit; ``phi0``, ``init`` and
-        ``record_every`` do not apply and must keep their defaults).
+        profile, k, seed, rule and ``steps`` as the step limit; ``phi0``, ``init``,
+        ``record_every``, ``remix``, ``fractions`` and ``sieve`` do not apply and must keep
+        their defaults: a mixture base is a ValueError naming ``fractions``).
     gates, species
         ``observe="gates"`` only: gate heights in [0, 1] and the contaminant, ``"large"``
         (rising) or ``"small"`` (sinking).
@@ -123,10 +143,14 @@ def sweep(
     SweepError
         When tasks raised; it lists each with its grid point and seed, after the others
         finished (and were stored).
+    DamagedStoreError
+        When ``store`` lost or garbled part of what it holds (see :func:`open_sweep`).
     ModuleNotFoundError
         Without xarray (or zarr, with a store); the message says what to install.
     """
     _xarray()
+    if seed is None and store is not None:
+        seed = stored_seed(store)  # None where no store is yet: a seed is drawn
     plan = _plan(grid, base, replicas, seed, observe, gates, species)
     threads = _validate.threads(threads)
     progress = _validate.optional_flag("progress", progress)
@@ -188,24 +212,18 @@ def open_sweep(store: str | os.PathLike[str], *, partial: bool = False) -> xarra
     Returns
     -------
     xarray.Dataset
-        What :func:`sweep` returned (or will return, once every task is done).
+        What :func:`sweep` returned (or will return, once every task is done); with
+        ``partial=True``, NaN wherever no task marked done wrote.
+
+    Raises
+    ------
+    DamagedStoreError
+        When the store lost or garbled part of what it holds (a chunk of a finished task, an
+        array's metadata, the description); the message names the store and the part.
     """
     _xarray()
     partial = _validate.flag("partial", partial)
-    description = read_description(store)
-    from ..spec import RunSpec
-
-    base = RunSpec.from_dict(description["base"])
-    grid = {key: description["grid"][key] for key in description["grid_keys"]}
-    plan = _plan(
-        grid,
-        base,
-        description["replicas"],
-        description["seed"],
-        description["observe"],
-        description["gates"],
-        description["species"] or "large",
-    )
+    plan = _stored_plan(store)
     results = open_store(store, plan.layout, plan.description)
     done = results.done_mask()
     if not (partial or done.all()):
@@ -214,6 +232,28 @@ def open_sweep(store: str | os.PathLike[str], *, partial: bool = False) -> xarra
             "sweep again with this store to finish it, or pass partial=True"
         )
     return plan.dataset(results)
+
+
+def _stored_plan(store: str | os.PathLike[str]) -> _Plan:
+    """The plan of the sweep a store describes; a description that does not make one is
+    damage."""
+    from ..spec import RunSpec
+
+    description = read_description(store)
+    try:
+        grid = {key: description["grid"][key] for key in description["grid_keys"]}
+        return _plan(
+            grid,
+            RunSpec.from_dict(description["base"]),
+            description["replicas"],
+            description["seed"],
+            description["observe"],
+            description["gates"],
+            description["species"] or "large",
+        )
+    except (KeyError, TypeError, ValueError) as err:
+        what = f"lacks {err}" if isinstance(err, KeyError) else f"is refused: {err}"
+        raise DamagedStoreError(Path(store), f"its sweep description {what}") from None
 
 
 @dataclass(frozen=True)
@@ -303,12 +343,11 @@ def _gate_observer(base: RunSpec, grid: Grid, gates: object, species: object) ->
     if gates is None:
         raise ValueError('observe="gates" needs gates=, the gate heights in [0, 1]')
     defaults = {f.name: f.default for f in fields(base)}
-    for name in _UNUSED_BY_GATES:
+    for name, reason in _UNUSED_BY_GATES.items():
         if name in grid.keys or getattr(base, name) != defaults[name]:
             raise ValueError(
-                f"{name}: a gate run starts from a contaminant layer and times it, so {name} "
-                f'does not apply to observe="gates"; leave it out of the grid and at its '
-                f"default {defaults[name]!r} in base"
+                f'{name}: {reason}, so {name} does not apply to observe="gates"; leave it '
+                f"out of the grid and at its default {defaults[name]!r} in base"
             )
     if "steps" in grid.keys:
         raise ValueError(

@@ -10,6 +10,13 @@ stored. The store is built in a temporary folder and renamed into place, so it e
 with its description or not at all. Opening it again with the same sweep resumes it (only
 tasks not marked done run); a different sweep is refused, naming what differs. One sweep at
 a time may write to a store: two processes resuming the same store would run tasks twice.
+
+A task's values count only once its ``done`` flag is stored: reading a store (a partial one
+too) gives NaN wherever no task marked done has written. Every chunk a finished task wrote
+is stored (all-NaN ones too) with zstd's checksum of its content, so damage is found and
+refused with a :class:`DamagedStoreError` naming the store and the part: a chunk missing
+although its task is marked done (it would read as NaN, like a record never made), a chunk
+whose bytes changed, an array's metadata or the description missing or unreadable.
 """
 
 from __future__ import annotations
@@ -24,25 +31,41 @@ from typing import Any
 
 import numpy as np
 
-from .dataset import Layout
+from .dataset import Layout, Variable
 from .tasks import Result, Task
 
 #: Group attribute holding the sweep's description.
 DESCRIPTION = "kinsieve_sweep"
-#: Version of the store layout; a store of another format is refused.
-FORMAT = 1
+#: Version of the store layout; a store of another format is refused. Format 2 stores every
+#: chunk a finished task wrote, all-NaN ones too, each with a checksum, so that a chunk gone
+#: missing or changed is damage (format 1 left all-NaN chunks out).
+FORMAT = 2
 #: What to install for stores and Dask.
 EXTRA_HINT = 'pip install "kinsieve[dask]"'
+
+
+class DamagedStoreError(ValueError):
+    """A sweep store that lost or garbled part of what it holds; the message names the store
+    and the part (:attr:`store` is the store's path)."""
+
+    def __init__(self, folder: Path, damage: str) -> None:
+        self.store = str(folder)
+        super().__init__(
+            f"store {self.store!r} is damaged: {damage}. Run the sweep again with another "
+            "store= path (or after deleting this one)"
+        )
 
 
 @dataclass
 class Results:
     """The arrays a sweep writes into (numpy arrays in memory, or Zarr arrays) and its
-    completion mask ``done`` (grid keys, replica)."""
+    completion mask ``done`` (grid keys, replica); ``folder`` is the store's (None in
+    memory), named when it is found damaged."""
 
     layout: Layout
     arrays: MutableMapping[str, Any]
     done: Any
+    folder: Path | None = None
 
     def write(self, task: Task, result: Result) -> None:
         """Store a completed task's values, then mark it done (in that order, see above)."""
@@ -50,19 +73,110 @@ class Results:
         if layout.observe == "phi":
             _check_schedule(layout, task, result)
         for variable in layout.variables:
-            cell = (*variable.cell(layout.grid, task.point, task.replica), Ellipsis)
-            block = np.array(self.arrays[variable.name][cell])
+            cell = variable.cell(layout.grid, task.point, task.replica)
+            block = self._block(variable, cell)
             block[layout.placement(variable.name, task.point)] = result[variable.name]
-            self.arrays[variable.name][cell] = block
+            self.arrays[variable.name][(*cell, Ellipsis)] = block
         self.done[(*task.point, task.replica)] = True
+
+    def _block(self, variable: Variable, cell: tuple[int, ...]) -> np.ndarray:
+        """A cell's values before a task writes into it. A variable with a value per replica
+        gives the task a cell of its own: it starts from NaN, so that a chunk an unfinished
+        run left damaged is replaced, not read. A shared cell keeps what other tasks wrote."""
+        if variable.per_replica:
+            return np.full([n for _, n in variable.axes], np.nan)
+        part = None if self.folder is None else self._chunk(variable, cell)
+        return np.array(self._get(variable.name, (*cell, Ellipsis), part))
 
     def done_mask(self) -> np.ndarray:
         """Which tasks are stored, ``(grid shape..., replicas)`` bool."""
-        return np.asarray(self.done[...], dtype=bool)
+        return np.asarray(self._get("done", Ellipsis), dtype=bool)
 
     def read(self) -> dict[str, np.ndarray]:
-        """Every variable as a numpy array."""
-        return {name: np.asarray(array[...]) for name, array in self.arrays.items()}
+        """Every variable as a numpy array, NaN in every cell no task marked done wrote."""
+        done = self.done_mask()
+        return {
+            v.name: self._read_written(v, written_cells(self.layout, v, done))
+            for v in self.layout.variables
+        }
+
+    def check_chunks(self) -> None:
+        """Refuse a store missing a chunk that a task marked done wrote: read, it would be NaN,
+        like a record the run never made."""
+        assert self.folder is not None, "only a store has chunks"
+        done = self.done_mask()
+        for variable in self.layout.variables:
+            written = written_cells(self.layout, variable, done)
+            for cell in np.ndindex(written.shape):
+                if written[cell] and not (self.folder / self._chunk_key(variable, cell)).is_file():
+                    raise DamagedStoreError(
+                        self.folder,
+                        f"{self._chunk(variable, cell)} is missing although its task is "
+                        "marked done",
+                    )
+
+    def _read_written(self, variable: Variable, written: np.ndarray) -> np.ndarray:
+        """A variable's values where a done task wrote them, NaN elsewhere. Read whole; when
+        that fails, cell by cell, naming the first written cell that cannot be read (a damaged
+        cell no done task wrote is left NaN: resuming rewrites it)."""
+        try:
+            values = np.array(self.arrays[variable.name][...], dtype=np.float64)
+        except MemoryError:
+            raise
+        except Exception:
+            if self.folder is None:
+                raise
+            values = self._read_cells(variable, written)
+        trailing = (1,) * len(variable.axes)
+        values[~np.broadcast_to(written.reshape(written.shape + trailing), values.shape)] = np.nan
+        return values
+
+    def _read_cells(self, variable: Variable, written: np.ndarray) -> np.ndarray:
+        values = np.full(variable.shape(self.layout.grid, self.layout.replicas), np.nan)
+        for cell in np.ndindex(written.shape):
+            if written[cell]:
+                values[cell] = self._get(variable.name, cell, self._chunk(variable, cell))
+        return values
+
+    def _get(self, name: str, selection: Any, part: str | None = None) -> Any:
+        """``selection`` of the array ``name`` (``"done"`` or a variable); a store that cannot
+        give it is damaged, and the error names ``part`` (by default the whole array)."""
+        array = self.done if name == "done" else self.arrays[name]
+        try:
+            return np.asarray(array[selection])
+        except MemoryError:
+            raise
+        except Exception as err:
+            if self.folder is None:
+                raise
+            part = f"array {name!r}" if part is None else part
+            raise DamagedStoreError(
+                self.folder, f"{part} cannot be read ({type(err).__name__}: {err})"
+            ) from err
+
+    def _chunk_key(self, variable: Variable, cell: tuple[int, ...]) -> str:
+        """The path, in the store, of the chunk of one cell (it holds the trailing axes)."""
+        trailing = (0,) * len(variable.axes)
+        key = self.arrays[variable.name].metadata.encode_chunk_key((*cell, *trailing))
+        return f"{variable.name}/{key}"
+
+    def _chunk(self, variable: Variable, cell: tuple[int, ...]) -> str:
+        """A cell's chunk, named by its path and by the grid values (and replica) of the
+        tasks that write it, as the Dataset labels them."""
+        grid = dict(zip(self.layout.grid.keys, self.layout.grid.values, strict=True))
+        labels = [f"{key}={grid[key][i]!r}" for key, i in zip(variable.keys, cell, strict=False)]
+        if variable.per_replica:
+            labels.append(f"replica {cell[len(variable.keys)]}")
+        return f"chunk {self._chunk_key(variable, cell)} ({', '.join(labels) or 'every task'})"
+
+
+def written_cells(layout: Layout, variable: Variable, done: np.ndarray) -> np.ndarray:
+    """Which cells of ``variable`` some task marked done wrote: ``done`` (grid keys, replica)
+    reduced over the axes the variable does not vary along. (A variable's keys keep the
+    grid's order, so the axes left are its own, in order.)"""
+    kept = {*variable.keys, *(("replica",) if variable.per_replica else ())}
+    axes = [i for i, key in enumerate((*layout.grid.keys, "replica")) if key not in kept]
+    return np.any(done, axis=tuple(axes))
 
 
 def _check_schedule(layout: Layout, task: Task, result: Result) -> None:
@@ -89,25 +203,72 @@ def open_store(
 ) -> Results:
     """The Zarr store at ``path`` for this sweep: created if absent, resumed if it holds the
     same sweep; a ValueError if it holds another one or is not a sweep store."""
-    zarr = _zarr()
     folder = Path(path)
     if not _exists(folder):
         _create(folder, layout, description)
-    group = zarr.open_group(folder, mode="r+")
+    group = _open_group(folder, "r+")
     _check_description(folder, dict(group.attrs).get(DESCRIPTION), description)
-    arrays = {v.name: group[v.name] for v in layout.variables}
-    return Results(layout, arrays, group["done"])
+    grid, replicas = layout.grid, layout.replicas
+    arrays = {
+        v.name: _member(group, folder, v.name, v.shape(grid, replicas)) for v in layout.variables
+    }
+    done = _member(group, folder, "done", (*grid.shape, replicas))
+    results = Results(layout, arrays, done, folder)
+    results.check_chunks()
+    return results
 
 
 def read_description(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The description of the sweep stored at ``path`` (ValueError if it holds none)."""
-    zarr = _zarr()
     folder = Path(path)
     if not _exists(folder):
         raise ValueError(f"store {str(folder)!r}: no sweep store there")
-    description = dict(zarr.open_group(folder, mode="r").attrs).get(DESCRIPTION)
+    description = dict(_open_group(folder, "r").attrs).get(DESCRIPTION)
     _check_format(folder, description)
     return dict(description)  # type: ignore[arg-type]  # _check_format: it is a dict
+
+
+def stored_seed(path: str | os.PathLike[str]) -> int | None:
+    """The root seed the sweep stored at ``path`` was run with; None where no store is yet."""
+    if not _exists(Path(path)):
+        return None
+    seed = read_description(path).get("seed")
+    return seed if isinstance(seed, int) else None
+
+
+def _open_group(folder: Path, mode: str) -> Any:
+    """The store's Zarr group; metadata that cannot be read is damage."""
+    zarr = _zarr()
+    try:
+        return zarr.open_group(folder, mode=mode)
+    except MemoryError:
+        raise
+    except Exception as err:
+        raise DamagedStoreError(
+            folder, f"its group metadata (zarr.json) cannot be read ({type(err).__name__}: {err})"
+        ) from err
+
+
+def _member(group: Any, folder: Path, name: str, shape: tuple[int, ...]) -> Any:
+    """The array ``name`` of the store, of the sweep's ``shape``; anything else is damage."""
+    zarr = _zarr()
+    try:
+        array = group[name]
+    except KeyError:
+        missing = f"array {name!r} is missing (no {name}/zarr.json)"
+        raise DamagedStoreError(folder, missing) from None
+    except MemoryError:
+        raise
+    except Exception as err:
+        raise DamagedStoreError(
+            folder, f"the metadata of array {name!r} cannot be read ({type(err).__name__}: {err})"
+        ) from err
+    if not isinstance(array, zarr.Array) or array.shape != shape:
+        held = f"shape {array.shape}" if isinstance(array, zarr.Array) else "a group"
+        raise DamagedStoreError(folder, f"{name!r} is {held}, the sweep's layout {shape}")
+    # Zarr leaves out a chunk that is all fill value (NaN): a task that passed no gate would
+    # then look like one whose chunk was deleted.
+    return array.with_config({"write_empty_chunks": True})
 
 
 def _zarr() -> Any:
@@ -128,6 +289,8 @@ def _exists(folder: Path) -> bool:
         raise ValueError(f"store {str(folder)!r} is a file; a sweep store is a folder")
     if (folder / "zarr.json").is_file():
         return True
+    if (folder / "done" / "zarr.json").is_file():
+        raise DamagedStoreError(folder, "its group metadata (zarr.json) is missing")
     if any(folder.iterdir()):
         raise ValueError(
             f"store {str(folder)!r} is a folder that is not a Zarr store; pass a new path "
@@ -154,6 +317,7 @@ def _create(folder: Path, layout: Layout, description: dict[str, Any]) -> None:
             dtype="float64",
             chunks=(1,) * lead + shape[lead:],
             fill_value=np.nan,
+            compressors=_compressors(),
             dimension_names=v.dims(),
         )
     group.create_array(
@@ -162,6 +326,7 @@ def _create(folder: Path, layout: Layout, description: dict[str, Any]) -> None:
         dtype="bool",
         chunks=(*(1 for _ in grid.shape), replicas),
         fill_value=False,
+        compressors=_compressors(),
         dimension_names=(*grid.keys, "replica"),
     )
     group.attrs.update({DESCRIPTION: description, "kinsieve_version": __version__})
@@ -172,6 +337,14 @@ def _create(folder: Path, layout: Layout, description: dict[str, Any]) -> None:
 
         shutil.rmtree(building, ignore_errors=True)
         raise
+
+
+def _compressors() -> list[Any]:
+    """Zstd, as Zarr compresses by default, with the checksum of each chunk's content: a
+    chunk whose bytes changed is refused when read instead of decoding to other values."""
+    from zarr.codecs import ZstdCodec
+
+    return [ZstdCodec(level=0, checksum=True)]
 
 
 def _check_format(folder: Path, stored: Any) -> None:
