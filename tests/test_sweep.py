@@ -275,6 +275,7 @@ def test_a_store_missing_a_chunk_of_a_finished_task_is_refused_naming_the_chunk(
         assert message.startswith(f"store {str(finished)!r} is damaged: chunk {PHI_CHUNK} ")
         assert f"({PHI_CHUNK_TASK}) is missing although its task is marked done" in message
         assert caught.value.store == str(finished)
+        assert isinstance(caught.value, ValueError)
 
 
 def _flip_a_byte(path: Path) -> None:

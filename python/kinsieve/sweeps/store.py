@@ -44,6 +44,10 @@ FORMAT = 2
 EXTRA_HINT = 'pip install "kinsieve[dask]"'
 
 
+#: Errors of reading a store that say nothing of what it holds: passed on as they are.
+_NOT_DAMAGE = (MemoryError, PermissionError)
+
+
 class DamagedStoreError(ValueError):
     """A sweep store that lost or garbled part of what it holds; the message names the store
     and the part (:attr:`store` is the store's path)."""
@@ -121,7 +125,7 @@ class Results:
         cell no done task wrote is left NaN: resuming rewrites it)."""
         try:
             values = np.array(self.arrays[variable.name][...], dtype=np.float64)
-        except MemoryError:
+        except _NOT_DAMAGE:
             raise
         except Exception:
             if self.folder is None:
@@ -144,7 +148,7 @@ class Results:
         array = self.done if name == "done" else self.arrays[name]
         try:
             return np.asarray(array[selection])
-        except MemoryError:
+        except _NOT_DAMAGE:
             raise
         except Exception as err:
             if self.folder is None:
@@ -241,7 +245,7 @@ def _open_group(folder: Path, mode: str) -> Any:
     zarr = _zarr()
     try:
         return zarr.open_group(folder, mode=mode)
-    except MemoryError:
+    except _NOT_DAMAGE:
         raise
     except Exception as err:
         raise DamagedStoreError(
@@ -257,7 +261,7 @@ def _member(group: Any, folder: Path, name: str, shape: tuple[int, ...]) -> Any:
     except KeyError:
         missing = f"array {name!r} is missing (no {name}/zarr.json)"
         raise DamagedStoreError(folder, missing) from None
-    except MemoryError:
+    except _NOT_DAMAGE:
         raise
     except Exception as err:
         raise DamagedStoreError(
