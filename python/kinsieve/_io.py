@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import stat
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -45,13 +46,16 @@ def write_group(writers: dict[Path, Writer]) -> tuple[Path, ...]:
     """
     paths = tuple(Path(p) for p in writers)
     for path in paths:
-        path.parent.mkdir(parents=True, exist_ok=True)
+        _check_replaceable(path)
+        _make_parent(path)
     written: dict[Path, Path] = {}
     try:
         for path in paths:
             written[path] = _temporary(path)
             with open(written[path], "wb") as handle:
                 writers[path](handle)
+        for path in paths:
+            _check_replaceable(path)  # again: something may have appeared there meanwhile
         with _sigint_held():
             for path, tmp in written.items():
                 os.replace(tmp, path)
@@ -60,6 +64,52 @@ def write_group(writers: dict[Path, Writer]) -> tuple[Path, ...]:
             tmp.unlink(missing_ok=True)
         raise
     return paths
+
+
+def target_path(path: str | os.PathLike[str]) -> Path:
+    """``path`` as the file a ``save`` writes; an empty path (which would name the current
+    folder) is a ValueError."""
+    if not os.fspath(path):
+        raise ValueError("save: the path is empty; give the name of the file to write")
+    return Path(path)
+
+
+#: What an existing path that is not a regular file is, by its file-type bits.
+_NOT_REGULAR = (
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISLNK, "a symbolic link"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _check_replaceable(path: Path) -> None:
+    """Refuse to write over anything at ``path`` but a regular file: a rename would replace a
+    folder's entry, a device node, a FIFO or a symbolic link with a regular file. A symbolic
+    link is not followed (its target is not written either): the caller saves to the target."""
+    try:
+        mode = os.lstat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return  # nothing to replace (a parent that is a file is named by _make_parent)
+    if stat.S_ISREG(mode):
+        return
+    kind = next((name for test, name in _NOT_REGULAR if test(mode)), "not a regular file")
+    advice = (
+        f"; save to the file it points to ({os.path.realpath(path)}) or remove the link"
+        if stat.S_ISLNK(mode)
+        else "; only a regular file is replaced, so give another path"
+    )
+    raise OSError(f"{path}: exists and is {kind}{advice}")
+
+
+def _make_parent(path: Path) -> None:
+    """Create the folders above ``path``; a file where a folder must be is named."""
+    existing = next((p for p in path.parents if p.exists() or p.is_symlink()), None)
+    if existing is not None and not existing.is_dir():
+        raise OSError(f"{path}: {existing} is a file, not a folder")
+    path.parent.mkdir(parents=True, exist_ok=True)
 
 
 @contextmanager
