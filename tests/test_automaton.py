@@ -268,8 +268,6 @@ def with_spec_text(checkpoint, edit):
         (lambda s: s.update(profile="bagnold"), "bond probabilities"),
         (lambda s: s.update(seed_compat=True), "seed_compat=True"),
         (lambda s: s.update(seed=None), "no seed"),
-        (lambda s: s.pop("watching"), "describes 0 watched gates, the state times 2"),
-        (lambda s: s["watching"].update(gates=[0.5]), "describes 1 watched gates"),
     ],
 )
 def test_a_checkpoint_whose_spec_disagrees_with_its_state_is_refused(edit, message):
@@ -279,3 +277,53 @@ def test_a_checkpoint_whose_spec_disagrees_with_its_state_is_refused(edit, messa
     assert ks.Automaton.from_bytes(with_spec_text(good, lambda s: None)).step == 7
     with pytest.raises(ValueError, match=f"spec and its state disagree: .*{re.escape(message)}"):
         ks.Automaton.from_bytes(with_spec_text(good, edit))
+
+
+@pytest.mark.parametrize(
+    ("steps", "edit", "message"),
+    [
+        (7, lambda s: s.update(phi0=0.25), "the spec's start gives"),
+        (7, lambda s: s.update(init="layered", phi0=0.3), "the spec's start gives"),
+        (0, lambda s: s.update(seed=4), "not those of seed 4"),
+        (
+            7,
+            lambda s: s.update(watching={"gates": [0.5], "species": "large", "passed": 0.9}),
+            "not a RunSpec",
+        ),
+    ],
+)
+def test_a_checkpoint_whose_start_or_seed_was_edited_is_refused(steps, edit, message):
+    auto = ks.Automaton(height=40, columns=64, profile="linear", k=0.5, seed=3)
+    auto.advance(steps, gates=[0.3, 0.6], species="small")
+    good = auto.to_bytes()
+    assert ks.Automaton.from_bytes(with_spec_text(good, lambda s: None)).step == steps
+    with pytest.raises(ValueError, match=f"checkpoint: .*{re.escape(message)}"):
+        ks.Automaton.from_bytes(with_spec_text(good, edit))
+
+
+def test_a_mixture_checkpoint_whose_fractions_were_edited_is_refused():
+    auto = ks.Automaton(height=30, columns=90, fractions=[0.2, 0.3, 0.5], seed=5)
+    auto.advance(5)
+    good = auto.to_bytes()
+    assert ks.Automaton.from_bytes(good).step == 5
+    edited = with_spec_text(good, lambda s: s.update(fractions=[0.3, 0.2, 0.5]))
+    with pytest.raises(ValueError, match="the spec's start gives"):
+        ks.Automaton.from_bytes(edited)
+
+
+def test_the_watched_gates_are_stored_once_in_the_state():
+    auto = ks.Automaton(height=40, columns=64, profile="linear", k=0.5, seed=3)
+    auto.advance(7, gates=[0.3, 0.6], species="small", passed=0.8)
+    described = json.loads(_spec_text(auto.to_bytes()))
+    assert "watching" not in described
+    loaded = ks.Automaton.from_bytes(auto.to_bytes())
+    assert loaded._watching == auto._watching
+    np.testing.assert_array_equal(loaded.gate_steps, auto.gate_steps)
+
+
+def _spec_text(checkpoint):
+    """The spec JSON of ``checkpoint`` (container layout: magic, version, kind, spec, …)."""
+    at = 8 + 4
+    at += 4 + int.from_bytes(checkpoint[at : at + 4], "little")
+    spec_length = int.from_bytes(checkpoint[at : at + 8], "little")
+    return checkpoint[at + 8 : at + 8 + spec_length]

@@ -1,7 +1,9 @@
 """kinsieve.continuum.Solver: advancing in pieces, through checkpoints and pickles, equals one
 straight solve bit for bit; damaged files are refused; gate studies walk one solver."""
 
+import json
 import pickle
+import re
 import signal
 import struct
 import sys
@@ -102,7 +104,7 @@ def test_moving_backwards_or_past_the_budget_is_a_clear_error():
     stiff.advance_to(2e-12)
 
 
-def _checkpoint_bytes(kind: bytes, spec: bytes, state: bytes, version: int = 1) -> bytes:
+def _checkpoint_bytes(kind: bytes, spec: bytes, state: bytes, version: int = 2) -> bytes:
     """A checkpoint in the container's documented layout (CRC-32 over everything before it)."""
     body = b"KINSIEVE" + struct.pack("<I", version) + struct.pack("<I", len(kind)) + kind
     body += struct.pack("<Q", len(spec)) + spec + struct.pack("<Q", len(state)) + state
@@ -130,8 +132,8 @@ def test_truncated_corrupted_and_foreign_files_are_value_errors(tmp_path):
     bad.write_bytes(_checkpoint_bytes(b"automaton", b"{}", b""))
     with pytest.raises(ValueError, match="automaton state, not a continuum state"):
         continuum.Solver.load(bad)
-    bad.write_bytes(_checkpoint_bytes(b"continuum", b"{}", b"", version=2))
-    with pytest.raises(ValueError, match="format version 2"):
+    bad.write_bytes(_checkpoint_bytes(b"continuum", b"{}", b"", version=3))
+    with pytest.raises(ValueError, match="format version 3"):
         continuum.Solver.load(bad)
     with pytest.raises(ValueError, match="checkpoint"):
         pickle.loads(pickle.dumps(solver).replace(b"KINSIEVE", b"KINSIEVX"))
@@ -233,3 +235,75 @@ def test_the_walk_gives_the_gate_times_of_rebuilding_every_chunk(species, gate):
     rebuilt = _gate_times_rebuilding_every_chunk(gate, species=species, cells=200)
     # Only the rounding of τ differs (absolute against chunk-relative times).
     assert walked.tau[0] == pytest.approx(rebuilt, rel=1e-11)
+
+
+def test_restore_refuses_a_snapshot_of_another_solver():
+    mark_of = continuum.Solver(phi0=0.2, profile="bagnold", cells=40)
+    mark_of.advance_to(0.1)
+    mark = mark_of.snapshot()
+    with pytest.raises(ValueError, match="another start"):
+        continuum.Solver(phi0=0.5, profile="bagnold", cells=40).restore(mark)
+    with pytest.raises(ValueError, match="other inputs"):
+        continuum.Solver(phi0=0.2, profile="linear", cells=40).restore(mark)
+    with pytest.raises(ValueError, match="other inputs"):
+        continuum.Solver(phi0=0.2, profile="bagnold", k=0.25, cells=40).restore(mark)
+    copy = pickle.loads(pickle.dumps(mark_of))
+    copy.advance_to(0.5)
+    copy.restore(mark)  # a copy of the solver takes its states
+    assert copy.tau == 0.1
+
+
+def _spec_and_state(checkpoint: bytes) -> tuple[dict, bytes]:
+    """The spec JSON and the state bytes of a continuum checkpoint (container layout)."""
+    spec_at = 8 + 4 + 4 + len(b"continuum")
+    (spec_length,) = struct.unpack_from("<Q", checkpoint, spec_at)
+    spec = json.loads(checkpoint[spec_at + 8 : spec_at + 8 + spec_length])
+    return spec, checkpoint[spec_at + 8 + spec_length + 8 : -4]
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda s: s.update(phi0=float("nan")), "not a fraction"),
+        (lambda s: s.update(phi0=7.5), "not a fraction"),
+        (lambda s: s.update(phi0=0.3), "not the solver's mean fraction"),
+        (lambda s: s.update(zeta=[[0.5]]), "exactly the keys"),
+        (lambda s: s.update(phi0=True), "wrong type"),
+    ],
+)
+def test_a_tampered_continuum_spec_is_refused(tmp_path, edit, message):
+    solver = continuum.Solver(phi0=0.4, profile="bagnold", cells=16)
+    solver.advance_to(0.2)
+    spec, state = _spec_and_state(solver._checkpoint())
+    path = tmp_path / "tampered.ksv"
+    path.write_bytes(_checkpoint_bytes(b"continuum", json.dumps(spec).encode(), state))
+    assert continuum.Solver.load(path).tau == 0.2  # the mirror writes a good file
+    edit(spec)
+    path.write_bytes(_checkpoint_bytes(b"continuum", json.dumps(spec).encode(), state))
+    with pytest.raises(ValueError, match=f"checkpoint: .*{re.escape(message)}"):
+        continuum.Solver.load(path)
+
+
+def test_a_deeply_nested_continuum_spec_is_a_value_error(tmp_path):
+    solver = continuum.Solver(cells=8)
+    _, state = _spec_and_state(solver._checkpoint())
+    path = tmp_path / "nested.ksv"
+    path.write_bytes(_checkpoint_bytes(b"continuum", b"[" * 100_000, state))
+    with pytest.raises(ValueError, match="not valid JSON"):
+        continuum.Solver.load(path)
+
+
+def test_continuum_checkpoints_keep_the_grid_binary_and_refuse_version_1(tmp_path):
+    solver = continuum.Solver(phi0=0.4, velocity="bagnold", cells=2000)
+    data = solver._checkpoint()
+    spec, _ = _spec_and_state(data)
+    assert set(spec) == {"phi0", "profile", "velocity", "init"}
+    # three grid arrays and φ, f as raw float64: the file is about 5 × 8 bytes per cell
+    assert len(data) < 5 * 8 * 2000 + 1000
+    loaded = continuum.Solver.load(solver.save(tmp_path / "grid.ksv"))
+    for name in ("zeta", "edges", "weights", "frequencies", "phi"):
+        np.testing.assert_array_equal(_bits(getattr(loaded, name)), _bits(getattr(solver, name)))
+    old = tmp_path / "old.ksv"
+    old.write_bytes(_checkpoint_bytes(b"continuum", b"{}", b"", version=1))
+    with pytest.raises(ValueError, match="format version 1; this kinsieve reads version 2"):
+        continuum.Solver.load(old)

@@ -132,6 +132,21 @@ class Automaton:
         """Step each watched gate was passed at, -1 where not yet (None without gates)."""
     def gate_reachable(self) -> npt.NDArray[np.bool_] | None:
         """Whether each watched gate can be passed at all (None without gates)."""
+    def check_start(
+        self,
+        *,
+        start: str,
+        fraction: float,
+        seed: int,
+        fractions: list[float] | None = None,
+        lattice: npt.NDArray[np.uint8] | None = None,
+        packed: bytes | None = None,
+    ) -> None:
+        """Refuse (ValueError naming ``checkpoint``) a start (arguments as to the constructor)
+        and seed this automaton cannot have come from: the amount of every species is
+        conserved, and at step 0 the streams are the seed's."""
+    def gate_request(self) -> tuple[list[float], str, float] | None:
+        """What the watched gates were made of, ``(heights, species, passed)``, or None."""
     @property
     def step(self) -> int:
         """Steps taken since the start."""
@@ -166,11 +181,13 @@ class Automaton:
         """A copy of the lattice now, ``(height, columns)`` uint8: species indices (0 =
         smallest) with ``indices``, else 1 = small (the smallest species)."""
     def to_bytes(self, spec: str) -> bytes:
-        """The checkpoint of the whole state, holding ``spec``."""
+        """The checkpoint of the whole state, holding ``spec``, written straight into the
+        bytes (MemoryError when they do not fit)."""
     @staticmethod
     def from_bytes(data: bytes) -> tuple[Automaton, str]:
         """The automaton and the spec a checkpoint holds; ValueError naming the problem for a
-        foreign, truncated, corrupted or incompatible one."""
+        foreign, truncated, corrupted, incompatible or impossible one, MemoryError for a valid
+        one that does not fit in memory."""
 
 def available_kernels() -> list[str]:
     """The automaton kernels this CPU can run, fastest first (``"scalar"`` is always last);
@@ -292,12 +309,29 @@ class ContinuumSolver:
     def snapshot(self) -> ContinuumState:
         """A copy of the changing state, for ``restore``."""
     def restore(self, state: ContinuumState) -> None:
-        """Put back a state taken by ``snapshot`` (ValueError for another grid's state)."""
-    def to_checkpoint(self, spec: str) -> bytes:
-        """The checkpoint (kind ``"continuum"``) of the solver, with the front end's ``spec``."""
+        """Put back a state this solver (or a copy) took by ``snapshot``; ValueError for a state
+        of another grid, other inputs or another start."""
+    def to_checkpoint(
+        self,
+        spec: str,
+        zeta: npt.NDArray[np.float64],
+        edges: npt.NDArray[np.float64],
+        weights: npt.NDArray[np.float64],
+    ) -> bytes:
+        """The checkpoint (kind ``"continuum"``) of the solver drawn on the grid ``zeta``,
+        ``edges``, ``weights``, with the front end's ``spec``."""
     @staticmethod
-    def from_checkpoint(data: bytes) -> tuple[str, ContinuumSolver]:
-        """``(spec, solver)`` from checkpoint bytes; ValueError for a bad file."""
+    def from_checkpoint(
+        data: bytes,
+    ) -> tuple[
+        str,
+        ContinuumSolver,
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+    ]:
+        """``(spec, solver, zeta, edges, weights)`` from checkpoint bytes; ValueError for a bad
+        or impossible file, MemoryError for a valid one that does not fit in memory."""
 
 def scheme_names() -> list[str]:
     """Names of the continuum schemes."""

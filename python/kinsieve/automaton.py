@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 
 from . import _core, _validate
 from ._arrays import readonly
-from ._io import write_bytes_with
+from ._io import target_path, write_bytes_with
 from ._progress import progress_bar
 from .profiles import describe
 from .run import Run
@@ -532,28 +532,31 @@ class Automaton:
         )
 
     def to_bytes(self) -> bytes:
-        """The checkpoint of the whole state (see the README for the format)."""
-        described = self._spec.to_dict()
-        if self._watching is not None:
-            described[_WATCHING] = self._watching._asdict()
-        return self._core.to_bytes(json.dumps(described))
+        """The checkpoint of the whole state (see the README for the format). The watched
+        gates are part of the state, which keeps their heights, species and share once."""
+        return self._core.to_bytes(json.dumps(self._spec.to_dict()))
 
     @classmethod
     def from_bytes(cls, data: bytes, *, threads: int | None = None) -> Automaton:
         """The automaton a checkpoint holds; a foreign, truncated, corrupted or incompatible
         checkpoint, or one whose spec disagrees with its state (sizes, bond probabilities,
-        seed_compat, remix, the gates watched), is a ValueError that says which."""
+        seed_compat, remix; the amount of each species its start gives; at step 0 the random
+        streams its seed gives), or whose gates disagree with its lattice, is a ValueError
+        that says which. A valid checkpoint that does not fit in memory is a MemoryError."""
         core, spec_text = _core.Automaton.from_bytes(bytes(data))
         try:
-            described = json.loads(spec_text)
-            watching = described.pop(_WATCHING, None)
-            spec = RunSpec.from_dict(described)
-            watch = None if watching is None else _gate_watch(**watching)
-        except (AttributeError, TypeError, ValueError) as err:
+            spec = RunSpec.from_dict(json.loads(spec_text))
+        except (AttributeError, TypeError, ValueError, RecursionError) as err:
             raise ValueError(f"checkpoint: its spec is not a RunSpec: {err}") from None
-        disagreement = _disagreement(spec, watch, core)
+        request = core.gate_request()
+        watch = None
+        if request is not None:
+            heights, species, passed = request
+            watch = _GateWatch(tuple(heights), species, passed)
+        disagreement = _disagreement(spec, core)
         if disagreement:
             raise ValueError(f"checkpoint: its spec and its state disagree: {disagreement}")
+        core.check_start(**spec.start_arguments(), seed=cast(int, spec.seed))
         automaton = cls.__new__(cls)
         automaton._spec = spec
         automaton._threads = _validate.threads(threads)
@@ -563,9 +566,16 @@ class Automaton:
         return automaton
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the checkpoint to ``path`` atomically (complete or not at all)."""
+        """Write the checkpoint to ``path`` atomically (complete or not at all).
+
+        Only a regular file is replaced: a folder, a symbolic link (not followed: save to its
+        target instead), a FIFO or a device at ``path`` is an OSError naming it, and so is a
+        parent that is a file; an empty path is a ValueError. The save holds the state and one
+        copy of its bytes.
+        """
+        target = target_path(path)
         data = self.to_bytes()
-        return write_bytes_with(Path(path), lambda handle: handle.write(data))
+        return write_bytes_with(target, lambda handle: handle.write(data))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], *, threads: int | None = None) -> Automaton:
@@ -583,7 +593,7 @@ class Automaton:
         )
 
 
-def _disagreement(spec: RunSpec, watch: _GateWatch | None, core: _core.Automaton) -> str:
+def _disagreement(spec: RunSpec, core: _core.Automaton) -> str:
     """How a checkpoint's spec and its state disagree ("" when they agree). The spec's
     ``steps`` take no part: an automaton may be advanced past them."""
     height, columns = core.shape
@@ -609,11 +619,6 @@ def _disagreement(spec: RunSpec, watch: _GateWatch | None, core: _core.Automaton
         return f"the spec has remix={spec.remix:g}, the state's rule remix={core.remix:g}"
     if not np.array_equal(core.probabilities(), spec.probabilities()):
         return "the spec's profile and k give other bond probabilities than the state's"
-    reached = core.gate_steps()
-    timed = 0 if reached is None else reached.size
-    described = 0 if watch is None else len(watch.gates)
-    if timed != described:
-        return f"the spec describes {described} watched gates, the state times {timed}"
     return ""
 
 
@@ -623,10 +628,6 @@ def _steps_reached(result: _core.RunResult, step: int) -> int:
     if result.stop == "interrupted" and result.steps.size:
         return int(result.steps[-1])
     return step
-
-
-#: The checkpoint spec's key for the gates being watched (not a RunSpec field).
-_WATCHING = "watching"
 
 
 class _GateWatch(NamedTuple):

@@ -287,7 +287,14 @@ class Solver:
         return self._core.snapshot()
 
     def restore(self, state: _core.ContinuumState) -> None:
-        """Go back to a state taken by :meth:`snapshot`; what follows repeats bit for bit."""
+        """Go back to a state taken by :meth:`snapshot`; what follows repeats bit for bit.
+
+        Raises
+        ------
+        ValueError
+            ``state`` was taken by another solver: one of other cells, inputs (scheme,
+            closure, k, CFL number, profile, remixing) or start (another amount of small).
+        """
         self._core.restore(state)
 
     # --- keeping it --------------------------------------------------------------------------
@@ -295,15 +302,19 @@ class Solver:
     def save(self, path: str | Path) -> Path:
         """Write a checkpoint (kind ``"continuum"``) to ``path``, atomically.
 
-        The file holds the grid, the labels, the core's inputs and its state bit for bit;
-        :meth:`load` continues exactly where this solver is.
+        The file holds the grid and the core's inputs and state as binary arrays, bit for bit,
+        and the labels as a short JSON spec; :meth:`load` continues exactly where this solver
+        is. Only a regular file is replaced: a folder, a symbolic link (not followed: save to
+        its target instead), a FIFO or a device at ``path`` is an OSError naming it, and so is
+        a parent that is a file; an empty path is a ValueError.
 
         Returns
         -------
         pathlib.Path
         """
+        target = _io.target_path(path)
         data = self._checkpoint()
-        return _io.write_bytes_with(Path(path), lambda handle: handle.write(data))
+        return _io.write_bytes_with(target, lambda handle: handle.write(data))
 
     @classmethod
     def load(cls, path: str | Path) -> Solver:
@@ -313,30 +324,34 @@ class Solver:
         ------
         ValueError
             The file is not a kinsieve checkpoint, holds another kind of state, comes from an
-            incompatible version, or is truncated or corrupted (the message says which).
+            incompatible version (checkpoints of format version 1, whose grid was JSON, are
+            refused naming the version), is truncated or corrupted, or holds values no solver
+            has (the message says which).
+        MemoryError
+            The checkpoint is valid but its solver does not fit in the memory available.
         """
         return _solver_from_checkpoint(Path(path).read_bytes())
 
     def _checkpoint(self) -> bytes:
-        spec = {
-            name: (value.tolist() if isinstance(value, np.ndarray) else value)
-            for name, value in self._spec.items()
-        }
-        return self._core.to_checkpoint(json.dumps(spec, allow_nan=False))
+        labels = {name: self._spec[name] for name in _ALL_SPEC_KEYS if name in self._spec}
+        return self._core.to_checkpoint(
+            json.dumps(labels, allow_nan=False),
+            self._spec["zeta"],
+            self._spec["edges"],
+            self._spec["weights"],
+        )
 
     def __reduce__(self) -> tuple[Callable[[bytes], Solver], tuple[bytes]]:
         return (_solver_from_checkpoint, (self._checkpoint(),))
 
 
-#: The keys of a continuum checkpoint's spec, with the type each value must have.
+#: The keys of a continuum checkpoint's spec (its labels; the grid is binary in the state),
+#: with the type each value must have.
 _SPEC_KEYS: dict[str, tuple[type, ...]] = {
     "phi0": (float, int),
     "profile": (str,),
     "velocity": (str, type(None)),
     "init": (str,),
-    "zeta": (list,),
-    "edges": (list,),
-    "weights": (list,),
 }
 
 
@@ -350,26 +365,39 @@ _ALL_SPEC_KEYS: dict[str, tuple[type, ...]] = {
 
 def _solver_from_checkpoint(data: bytes) -> Solver:
     """Rebuild a :class:`Solver` from checkpoint bytes (also what unpickling calls)."""
-    text, core = _core.ContinuumSolver.from_checkpoint(bytes(data))
+    text, core, zeta, edges, weights = _core.ContinuumSolver.from_checkpoint(bytes(data))
+    spec = _checked_spec(text, core)
+    spec.update(zeta=zeta, edges=edges, weights=weights)
+    solver = Solver.__new__(Solver)
+    solver._attach(core, spec)
+    return solver
+
+
+def _checked_spec(text: str, core: _core.ContinuumSolver) -> dict[str, Any]:
+    """The labels of a checkpoint's spec, refused (ValueError naming ``checkpoint``) unless
+    they are the labels of this solver: the right keys and types, remixing as the solver has
+    it, and a phi0 that is a fraction and, for a uniform or array start, the mean the solver
+    still holds (the amount of each species is conserved)."""
     try:
         spec = json.loads(text)
-    except ValueError:
-        raise ValueError("checkpoint: the spec is not valid JSON") from None
+    except (ValueError, RecursionError):
+        raise ValueError("checkpoint: the spec is not valid JSON (or nests too deeply)") from None
     if not isinstance(spec, dict) or not set(_SPEC_KEYS) <= set(spec) <= set(_ALL_SPEC_KEYS):
         raise ValueError(f"checkpoint: the spec must hold exactly the keys {sorted(_SPEC_KEYS)}")
     if ("remix" in spec) != ("peclet" in spec) or ("remix" in spec) != (core.diffusion > 0.0):
         raise ValueError("checkpoint: the spec's remixing does not match the saved solver")
     for name, types in _ALL_SPEC_KEYS.items():
-        if name in spec and not isinstance(spec[name], types):
+        if name in spec and (not isinstance(spec[name], types) or isinstance(spec[name], bool)):
             raise ValueError(f"checkpoint: the spec's {name} has the wrong type")
-    cells = len(core.phi)
-    lengths = {"zeta": cells, "edges": cells + 1, "weights": cells}
-    for name, length in lengths.items():
-        if len(spec[name]) != length:
-            raise ValueError(f"checkpoint: the spec's {name} does not fit {cells} cells")
-    solver = Solver.__new__(Solver)
-    solver._attach(core, spec)
-    return solver
+    phi0 = spec["phi0"]
+    if not 0.0 <= phi0 <= 1.0:  # also refuses NaN
+        raise ValueError(f"checkpoint: the spec's phi0 = {phi0} is not a fraction in [0, 1]")
+    mean = core.mass / core.length
+    if spec["init"] in ("uniform", "array") and not abs(mean - phi0) <= 1e-9:
+        raise ValueError(
+            f"checkpoint: the spec's phi0 = {phi0} is not the solver's mean fraction {mean}"
+        )
+    return spec
 
 
 def _remixing(

@@ -532,6 +532,15 @@ impl Automaton {
         }
     }
 
+    /// True when every column word's random stream is where `seed` starts it, as a new
+    /// automaton's are (what a checkpoint of step 0 must hold for the seed it claims).
+    pub fn streams_are_seeded_by(&self, seed: u64) -> bool {
+        (0u64..).zip(&self.words).all(|(w, word)| {
+            crate::rng::state_words(&word.rng)
+                == crate::rng::state_words(&stream(seed, Purpose::Swaps, w))
+        })
+    }
+
     /// Everything but the lattice and the probabilities.
     pub fn parts(&self) -> Parts {
         let words = self

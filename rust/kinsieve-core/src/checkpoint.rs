@@ -22,46 +22,93 @@ use crate::error::{Error, Result};
 /// The eight bytes every checkpoint starts with.
 pub const MAGIC: &[u8; 8] = b"KINSIEVE";
 /// Version of the layout and of every kind's state encoding. A file of another version is
-/// refused: states are exact, so there is no lossy upgrade path.
-pub const FORMAT_VERSION: u32 = 1;
+/// refused: states are exact, so there is no lossy upgrade path. (Version 2: the watched
+/// gates' heights, species and share, the start's seed, and the continuum grid are part of
+/// the state, stored once.)
+pub const FORMAT_VERSION: u32 = 2;
 
-/// The parts of a checkpoint.
+/// Bytes of the checksum that ends every checkpoint.
+const CRC_BYTES: usize = 4;
+
+/// The parts of a checkpoint, borrowing its state from the bytes it was read from.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Checkpoint {
+pub struct Checkpoint<'a> {
     /// What the state is the state of (`"automaton"`, `"continuum"`).
     pub kind: String,
     /// The front end's description of the object (UTF-8 JSON).
     pub spec: String,
     /// The kind's state encoding.
-    pub state: Vec<u8>,
+    pub state: &'a [u8],
 }
 
-impl Checkpoint {
+/// Something that writes a kind's state encoding; written twice, once to learn its size and
+/// once into a buffer of exactly that size, so that a save holds the state and one copy of
+/// its bytes and nothing more.
+pub trait State {
+    /// Write the state's fields to `out`.
+    fn write(&self, out: &mut StateWriter<'_>);
+}
+
+/// A state already encoded.
+impl State for &[u8] {
+    fn write(&self, out: &mut StateWriter<'_>) {
+        out.put_raw(self);
+    }
+}
+
+/// The size in bytes of the checkpoint of `kind` holding `spec` and `state`.
+pub fn encoded_len(kind: &str, spec: &str, state: &dyn State) -> usize {
+    let mut counter = StateWriter::counting();
+    write_body(&mut counter, kind, spec, state);
+    counter.written() + CRC_BYTES
+}
+
+/// Write the checkpoint of `kind` holding `spec` and `state` into `buf`, which must be
+/// [`encoded_len`] bytes long.
+pub fn write_into(buf: &mut [u8], kind: &str, spec: &str, state: &dyn State) {
+    let body_len = buf.len() - CRC_BYTES;
+    let (body, crc) = buf.split_at_mut(body_len);
+    let mut out = StateWriter::into_slice(body);
+    write_body(&mut out, kind, spec, state);
+    assert_eq!(out.written(), body_len, "the state wrote what it counted");
+    crc.copy_from_slice(&crc32fast::hash(body).to_le_bytes());
+}
+
+/// The checkpoint of `kind` holding `spec` and `state` as a new vector, allocated fallibly.
+pub fn to_vec(kind: &str, spec: &str, state: &dyn State) -> Result<Vec<u8>> {
+    let len = encoded_len(kind, spec, state);
+    let mut bytes = crate::memory::zeroed_vec::<u8>("the checkpoint", "columns", len)?;
+    write_into(&mut bytes, kind, spec, state);
+    Ok(bytes)
+}
+
+fn write_body(out: &mut StateWriter<'_>, kind: &str, spec: &str, state: &dyn State) {
+    out.put_raw(MAGIC);
+    out.put_u32(FORMAT_VERSION);
+    out.put_u32(kind.len() as u32);
+    out.put_raw(kind.as_bytes());
+    out.put_bytes(spec.as_bytes());
+    let mut counter = StateWriter::counting();
+    state.write(&mut counter);
+    out.put_u64(counter.written() as u64);
+    state.write(out);
+}
+
+impl<'a> Checkpoint<'a> {
     /// The checkpoint as bytes, checksum included.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut out = StateWriter::default();
-        out.put_raw(MAGIC);
-        out.put_u32(FORMAT_VERSION);
-        let kind = self.kind.as_bytes();
-        out.put_u32(kind.len() as u32);
-        out.put_raw(kind);
-        out.put_bytes(self.spec.as_bytes());
-        out.put_bytes(&self.state);
-        let mut bytes = out.into_bytes();
-        let crc = crc32fast::hash(&bytes);
-        bytes.extend_from_slice(&crc.to_le_bytes());
-        bytes
+        to_vec(&self.kind, &self.spec, &self.state).expect("a checkpoint that fits in memory")
     }
 
     /// Read a checkpoint of kind `expected`, refusing a foreign, truncated, corrupted or
     /// incompatible one with a message that says which.
-    pub fn from_bytes(bytes: &[u8], expected: &str) -> Result<Checkpoint> {
+    pub fn from_bytes(bytes: &'a [u8], expected: &str) -> Result<Checkpoint<'a>> {
         if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
             return Err(bad(
                 "this is not a kinsieve checkpoint (no KINSIEVE header)",
             ));
         }
-        let Some(body_len) = bytes.len().checked_sub(4) else {
+        let Some(body_len) = bytes.len().checked_sub(CRC_BYTES) else {
             return Err(bad("the file is truncated"));
         };
         let mut header = StateReader::new(&bytes[MAGIC.len()..body_len.max(MAGIC.len())]);
@@ -88,14 +135,17 @@ impl Checkpoint {
             )));
         }
         let spec = utf8(reader.bytes()?, "spec")?;
-        let state = reader.bytes()?.to_vec();
+        let state = reader.bytes()?;
         reader.finish()?;
         Ok(Checkpoint { kind, spec, state })
     }
 }
 
 fn utf8(bytes: &[u8], part: &str) -> Result<String> {
-    String::from_utf8(bytes.to_vec()).map_err(|_| bad(format!("the {part} is not UTF-8")))
+    let text = std::str::from_utf8(bytes).map_err(|_| bad(format!("the {part} is not UTF-8")))?;
+    let mut owned = crate::memory::empty_vec::<u8>("the checkpoint", "columns", text.len())?;
+    owned.extend_from_slice(text.as_bytes());
+    Ok(String::from_utf8(owned).expect("checked UTF-8"))
 }
 
 /// The error every unreadable checkpoint gives.
@@ -103,16 +153,59 @@ pub fn bad(reason: impl Into<String>) -> Error {
     Error::invalid("checkpoint", reason)
 }
 
-/// Writes a state field by field, little-endian.
-#[derive(Debug, Default)]
-pub struct StateWriter {
-    bytes: Vec<u8>,
+/// Where a [`StateWriter`] puts its bytes.
+#[derive(Debug)]
+enum Sink<'a> {
+    /// Nowhere: only the count is kept (the first of the two passes).
+    Count,
+    /// Into a buffer of the final size.
+    Slice(&'a mut [u8]),
 }
 
-impl StateWriter {
+/// Writes a state field by field, little-endian, into a buffer of exactly the state's size
+/// (or only counts the bytes, to learn that size).
+#[derive(Debug)]
+pub struct StateWriter<'a> {
+    sink: Sink<'a>,
+    written: usize,
+}
+
+/// Words a writer packs before copying them out at once.
+const WORD_BATCH: usize = 512;
+
+impl<'a> StateWriter<'a> {
+    /// A writer that only counts.
+    pub fn counting() -> StateWriter<'static> {
+        StateWriter {
+            sink: Sink::Count,
+            written: 0,
+        }
+    }
+
+    /// A writer into `buf`; writing past its end panics (the size was counted first).
+    pub fn into_slice(buf: &'a mut [u8]) -> StateWriter<'a> {
+        StateWriter {
+            sink: Sink::Slice(buf),
+            written: 0,
+        }
+    }
+
+    /// Bytes written (or counted) so far.
+    pub fn written(&self) -> usize {
+        self.written
+    }
+
+    /// True when the writer only counts (so that a caller may skip computing the values).
+    pub fn is_counting(&self) -> bool {
+        matches!(self.sink, Sink::Count)
+    }
+
     /// Append bytes as they are.
     pub fn put_raw(&mut self, bytes: &[u8]) {
-        self.bytes.extend_from_slice(bytes);
+        if let Sink::Slice(buf) = &mut self.sink {
+            buf[self.written..self.written + bytes.len()].copy_from_slice(bytes);
+        }
+        self.written += bytes.len();
     }
 
     /// Append a `u32`.
@@ -136,27 +229,46 @@ impl StateWriter {
         self.put_raw(bytes);
     }
 
+    /// Append a length-prefixed run of `len` `u64` that `words` yields; a counting writer
+    /// does not draw them.
+    pub fn put_word_run(&mut self, len: usize, words: impl Iterator<Item = u64>) {
+        self.put_u64(len as u64);
+        if self.is_counting() {
+            self.written += 8 * len;
+            return;
+        }
+        let start = self.written;
+        let mut batch = [0u8; 8 * WORD_BATCH];
+        let mut filled = 0;
+        for word in words {
+            batch[filled..filled + 8].copy_from_slice(&word.to_le_bytes());
+            filled += 8;
+            if filled == batch.len() {
+                self.put_raw(&batch);
+                filled = 0;
+            }
+        }
+        self.put_raw(&batch[..filled]);
+        assert_eq!(
+            self.written - start,
+            8 * len,
+            "the run has its stated length"
+        );
+    }
+
     /// Append a length-prefixed slice of `u64`.
     pub fn put_u64s(&mut self, values: &[u64]) {
-        self.put_u64(values.len() as u64);
-        self.bytes.reserve(8 * values.len());
-        values.iter().for_each(|&v| self.put_u64(v));
+        self.put_word_run(values.len(), values.iter().copied());
     }
 
     /// Append a length-prefixed slice of `f64`, bit for bit.
     pub fn put_f64s(&mut self, values: &[f64]) {
-        self.put_u64(values.len() as u64);
-        self.bytes.reserve(8 * values.len());
-        values.iter().for_each(|&v| self.put_f64(v));
-    }
-
-    /// The bytes written.
-    pub fn into_bytes(self) -> Vec<u8> {
-        self.bytes
+        self.put_word_run(values.len(), values.iter().map(|v| v.to_bits()));
     }
 }
 
-/// Reads what a [`StateWriter`] wrote; every read past the end is an error, not a panic.
+/// Reads what a [`StateWriter`] wrote; every read past the end is an error, not a panic, and
+/// every vector it returns is allocated fallibly ([`Error::TooLarge`], never an abort).
 #[derive(Debug)]
 pub struct StateReader<'a> {
     rest: &'a [u8],
@@ -208,19 +320,26 @@ impl<'a> StateReader<'a> {
         self.raw(n)
     }
 
-    /// The next length-prefixed slice of `u64`.
-    pub fn u64s(&mut self) -> Result<Vec<u64>> {
+    /// The raw little-endian words of the next length-prefixed run of `u64`, present in full.
+    pub fn word_run(&mut self) -> Result<&'a [u8]> {
         let n = self.usize()?;
-        let raw = self.raw(n.checked_mul(8).ok_or_else(|| bad("a length overflows"))?)?;
-        Ok(raw
-            .chunks_exact(8)
-            .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
-            .collect())
+        self.raw(n.checked_mul(8).ok_or_else(|| bad("a length overflows"))?)
     }
 
-    /// The next length-prefixed slice of `f64`.
+    /// The next length-prefixed slice of `u64`, allocated fallibly.
+    pub fn u64s(&mut self) -> Result<Vec<u64>> {
+        let raw = self.word_run()?;
+        let mut out = crate::memory::empty_vec("the checkpoint", "columns", raw.len() / 8)?;
+        out.extend(words_of(raw));
+        Ok(out)
+    }
+
+    /// The next length-prefixed slice of `f64`, allocated fallibly.
     pub fn f64s(&mut self) -> Result<Vec<f64>> {
-        Ok(self.u64s()?.into_iter().map(f64::from_bits).collect())
+        let raw = self.word_run()?;
+        let mut out = crate::memory::empty_vec("the checkpoint", "columns", raw.len() / 8)?;
+        out.extend(words_of(raw).map(f64::from_bits));
+        Ok(out)
     }
 
     /// True when every byte has been read (for a field written only when it is set).
@@ -241,27 +360,43 @@ impl<'a> StateReader<'a> {
     }
 }
 
+/// The little-endian `u64` of `raw` (a multiple of 8 bytes long).
+pub fn words_of(raw: &[u8]) -> impl Iterator<Item = u64> + '_ {
+    raw.chunks_exact(8)
+        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn sample() -> Checkpoint {
-        let mut state = StateWriter::default();
-        state.put_u64(7);
-        state.put_f64s(&[0.25, -0.0, f64::MIN_POSITIVE]);
-        Checkpoint {
-            kind: "automaton".into(),
-            spec: r#"{"height": 4}"#.into(),
-            state: state.into_bytes(),
+    struct Sample;
+
+    impl State for Sample {
+        fn write(&self, out: &mut StateWriter<'_>) {
+            out.put_u64(7);
+            out.put_f64s(&[0.25, -0.0, f64::MIN_POSITIVE]);
         }
+    }
+
+    fn sample_bytes() -> Vec<u8> {
+        to_vec("automaton", r#"{"height": 4}"#, &Sample).unwrap()
     }
 
     #[test]
     fn round_trips_bit_for_bit() {
-        let checkpoint = sample();
-        let read = Checkpoint::from_bytes(&checkpoint.to_bytes(), "automaton").unwrap();
-        assert_eq!(read, checkpoint);
-        let mut state = StateReader::new(&read.state);
+        let bytes = sample_bytes();
+        assert_eq!(
+            bytes.len(),
+            encoded_len("automaton", r#"{"height": 4}"#, &Sample)
+        );
+        let read = Checkpoint::from_bytes(&bytes, "automaton").unwrap();
+        assert_eq!(
+            (read.kind.as_str(), read.spec.as_str()),
+            ("automaton", r#"{"height": 4}"#)
+        );
+        assert_eq!(read.to_bytes(), bytes);
+        let mut state = StateReader::new(read.state);
         assert_eq!(state.u64().unwrap(), 7);
         let values = state.f64s().unwrap();
         assert_eq!(values[1].to_bits(), (-0.0f64).to_bits());
@@ -270,7 +405,7 @@ mod tests {
 
     #[test]
     fn every_truncation_is_refused() {
-        let bytes = sample().to_bytes();
+        let bytes = sample_bytes();
         for n in 0..bytes.len() {
             let err = Checkpoint::from_bytes(&bytes[..n], "automaton").unwrap_err();
             assert!(err.to_string().starts_with("checkpoint:"), "{n}: {err}");
@@ -279,7 +414,7 @@ mod tests {
 
     #[test]
     fn every_flipped_byte_is_refused() {
-        let bytes = sample().to_bytes();
+        let bytes = sample_bytes();
         for i in 0..bytes.len() {
             let mut corrupted = bytes.clone();
             corrupted[i] ^= 0x10;
@@ -292,7 +427,7 @@ mod tests {
 
     #[test]
     fn foreign_kinds_and_versions_are_named() {
-        let bytes = sample().to_bytes();
+        let bytes = sample_bytes();
         let err = Checkpoint::from_bytes(&bytes, "continuum").unwrap_err();
         assert!(err.to_string().contains("automaton state"), "{err}");
         let mut newer = bytes[..bytes.len() - 4].to_vec();
@@ -300,7 +435,13 @@ mod tests {
         let crc = crc32fast::hash(&newer);
         newer.extend_from_slice(&crc.to_le_bytes());
         let err = Checkpoint::from_bytes(&newer, "automaton").unwrap_err();
-        assert!(err.to_string().contains("format version 2"), "{err}");
+        assert!(err.to_string().contains("format version 3"), "{err}");
+        let mut older = bytes[..bytes.len() - 4].to_vec();
+        older[8..12].copy_from_slice(&1u32.to_le_bytes());
+        let crc = crc32fast::hash(&older);
+        older.extend_from_slice(&crc.to_le_bytes());
+        let err = Checkpoint::from_bytes(&older, "automaton").unwrap_err();
+        assert!(err.to_string().contains("format version 1"), "{err}");
         let err = Checkpoint::from_bytes(b"PK\x03\x04 a zip file", "automaton").unwrap_err();
         assert!(
             err.to_string().contains("not a kinsieve checkpoint"),
@@ -312,8 +453,7 @@ mod tests {
     fn reads_past_the_end_are_errors() {
         let mut reader = StateReader::new(&[1, 2, 3]);
         assert!(reader.u64().is_err());
-        let mut huge = StateWriter::default();
-        huge.put_u64(u64::MAX);
-        assert!(StateReader::new(&huge.into_bytes()).u64s().is_err());
+        let huge = u64::MAX.to_le_bytes();
+        assert!(StateReader::new(&huge).u64s().is_err());
     }
 }

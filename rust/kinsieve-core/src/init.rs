@@ -101,7 +101,7 @@ fn even_split(total: usize, lines: usize) -> Vec<usize> {
 }
 
 /// Total number of ones of the balanced start; see [`balanced_margins`].
-fn balanced_total(height: usize, columns: usize, phi0: f64) -> usize {
+pub fn balanced_total(height: usize, columns: usize, phi0: f64) -> usize {
     let r = count_for_fraction(phi0, columns);
     let c = count_for_fraction(phi0, height);
     // Wide products: this function takes any shape, not only validated ones.

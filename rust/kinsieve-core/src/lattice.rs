@@ -351,6 +351,66 @@ impl Lattice {
         }
     }
 
+    /// Words per row of the row-major layout of [`Lattice::row_words`]: `ceil(columns / 64)`.
+    pub fn row_words_per_row(&self) -> usize {
+        self.columns.div_ceil(LANES)
+    }
+
+    /// Plane `plane` of row `row` as row-major words (bit j of word k = column 64k + j, bits
+    /// past the last column 0), read straight from the column words: the layout of a
+    /// checkpoint, without a byte per site in between.
+    pub fn row_words(&self, row: usize, plane: usize) -> impl Iterator<Item = u64> + '_ {
+        (0..self.row_words_per_row()).map(move |k| shuffle(self.split_block(row, plane, k)))
+    }
+
+    /// A lattice of `species` species whose planes have the row-major words of
+    /// [`Lattice::row_words`], little-endian: `row_bytes(plane, row)` is the
+    /// `8 · row_words_per_row()` bytes of plane `plane` of row `row`. Words with bits past the
+    /// last column are refused, and so are planes that are not nested (the error says where).
+    pub fn from_row_words<'w>(
+        height: usize,
+        columns: usize,
+        species: usize,
+        mut row_bytes: impl FnMut(usize, usize) -> &'w [u8],
+    ) -> Result<std::result::Result<Lattice, RowWordsError>> {
+        let mut lattice = Lattice::with_species(height, columns, species)?;
+        let per_row = lattice.row_words_per_row();
+        let spare = (LANES - columns % LANES) % LANES;
+        let padding = if spare == 0 {
+            0
+        } else {
+            !0u64 << (LANES - spare)
+        };
+        for plane in 0..lattice.planes {
+            for row in 0..height {
+                let bytes = row_bytes(plane, row);
+                assert_eq!(bytes.len(), 8 * per_row, "one row of words");
+                let word = |k: usize| {
+                    u64::from_le_bytes(bytes[8 * k..8 * k + 8].try_into().expect("8 bytes"))
+                };
+                // checked first: a padding bit would address a lane past the last column
+                if word(per_row - 1) & padding != 0 {
+                    return Ok(Err(RowWordsError::Padding { row }));
+                }
+                lattice.place_row(row, plane, (0..per_row).map(word));
+            }
+        }
+        if let Some(plane) = lattice.first_unnested_plane() {
+            return Ok(Err(RowWordsError::NotNested { plane }));
+        }
+        Ok(Ok(lattice))
+    }
+
+    /// The first plane p with a site that plane p + 1 lacks (the planes of a lattice are
+    /// cumulative, so each holds the one below it), or None.
+    fn first_unnested_plane(&self) -> Option<usize> {
+        (0..self.planes.saturating_sub(1)).find(|&p| {
+            self.data
+                .chunks_exact(self.planes)
+                .any(|site_words| site_words[p] & !site_words[p + 1] != 0)
+        })
+    }
+
     /// Build from row-major `height × columns` bytes; anything but 0 or 1 is an error.
     pub fn from_bytes(height: usize, columns: usize, bytes: &[u8]) -> Result<Lattice> {
         check_sites(height, columns, 2, bytes)?;
@@ -439,6 +499,21 @@ impl Lattice {
         }
         Ok(lattice)
     }
+}
+
+/// Why row-major words make no lattice (see [`Lattice::from_row_words`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowWordsError {
+    /// A word of row `row` has bits past the last column.
+    Padding {
+        /// The row.
+        row: usize,
+    },
+    /// Plane `plane` holds a site that plane `plane + 1` does not.
+    NotNested {
+        /// The plane.
+        plane: usize,
+    },
 }
 
 /// Refuse row-major sites that are not `height × columns` many.

@@ -125,6 +125,21 @@ pub struct Gates {
     gates: Vec<Gate>,
     /// The distinct bonds the gates sit on, ascending.
     watched: Vec<usize>,
+    /// What the gates were made of, kept so that a checkpoint stores them once and rebuilds
+    /// everything else from them.
+    made_of: GateRequest,
+}
+
+/// The request a set of gates was made from: the species timed, the share of it that must be
+/// past, and the gates' heights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GateRequest {
+    /// The species timed.
+    pub species: Species,
+    /// The share of it that must be past a gate.
+    pub passed: f64,
+    /// The gates' heights ζ, in the order given.
+    pub heights: Vec<f64>,
 }
 
 impl Gates {
@@ -198,54 +213,64 @@ impl Gates {
                 })
             })
             .collect::<Result<Vec<Gate>>>()?;
-        let mut gates = Gates::watching_each_bond_once(gates);
+        let made_of = GateRequest {
+            species,
+            passed,
+            heights: heights.to_vec(),
+        };
+        let mut gates = Gates::watching_each_bond_once(gates, made_of);
         gates.mark_reached(step);
         Ok(gates)
     }
 
-    /// Write the gates' whole state (for a checkpoint): per gate its bond, the count past it,
-    /// the count required, the step it was passed at and whether it can be passed.
-    pub fn encode(&self, out: &mut StateWriter) {
-        const NONE: u64 = u64::MAX;
-        out.put_u64(self.gates.len() as u64);
+    /// Write the gates' state (for a checkpoint): what they were made of (species, 0 = large
+    /// and 1 = small; the share passed; the heights) and per gate only what that and the
+    /// lattice do not determine: the count past it and the step it was passed at
+    /// (`u64::MAX` = not yet).
+    pub fn encode(&self, out: &mut StateWriter<'_>) {
+        out.put_u64(match self.made_of.species {
+            Species::Large => 0,
+            Species::Small => 1,
+        });
+        out.put_f64(self.made_of.passed);
+        out.put_f64s(&self.made_of.heights);
         for gate in &self.gates {
-            out.put_u64(gate.bond.map_or(NONE, |b| b as u64));
             out.put_u64(gate.past);
-            out.put_u64(gate.required);
-            out.put_u64(gate.reached_at.unwrap_or(NONE));
-            out.put_u64(u64::from(gate.reachable));
+            out.put_u64(gate.reached_at.unwrap_or(NOT_REACHED));
         }
     }
 
-    /// The gates [`Gates::encode`] wrote.
-    pub fn decode(input: &mut StateReader<'_>) -> Result<Gates> {
-        const NONE: u64 = u64::MAX;
-        let count = input.usize()?;
-        let mut gates = Vec::new();
-        for _ in 0..count {
-            let bond = input.u64()?;
-            let (past, required, reached_at) = (input.u64()?, input.u64()?, input.u64()?);
-            let reachable = match input.u64()? {
-                0 => false,
-                1 => true,
-                other => return Err(bad(format!("a gate's reachable flag is {other}"))),
-            };
-            gates.push(Gate {
-                bond: (bond != NONE)
-                    .then(|| usize::try_from(bond).map_err(|_| bad("a gate bond is too large")))
-                    .transpose()?,
-                slot: None,
-                past,
-                required,
-                reached_at: (reached_at != NONE).then_some(reached_at),
-                reachable,
-            });
+    /// The gates [`Gates::encode`] wrote for `lattice` at step `step`: rebuilt from their
+    /// request as [`Gates::new_at`] builds them, then checked against what was stored. The
+    /// count past a gate is the count of the species in the rows past it (particles cross a
+    /// bond only by swapping across it), and a gate is passed at a step no later than `step`
+    /// exactly when it can be and that count has reached the one required; a state that
+    /// says otherwise is refused, naming `checkpoint`.
+    pub fn decode(input: &mut StateReader<'_>, lattice: &Lattice, step: u64) -> Result<Gates> {
+        let species = match input.u64()? {
+            0 => Species::Large,
+            1 => Species::Small,
+            other => return Err(bad(format!("the gates' species is {other}, not 0 or 1"))),
+        };
+        let passed = input.f64()?;
+        let heights = input.f64s()?;
+        let mut gates = Gates::new_at(species, &heights, passed, lattice, step)
+            .map_err(|e| bad(format!("its gates: {e}")))?;
+        for (i, gate) in gates.gates.iter_mut().enumerate() {
+            let (past, reached_at) = (input.u64()?, input.u64()?);
+            if past != gate.past {
+                return Err(bad(format!(
+                    "gate {i} counts {past} particles past it, the lattice {}",
+                    gate.past
+                )));
+            }
+            gate.reached_at = stored_passing(i, gate, reached_at, step)?;
         }
-        Ok(Gates::watching_each_bond_once(gates))
+        Ok(gates)
     }
 
     /// Watch every bond that carries a gate exactly once, and point each gate at its slot.
-    fn watching_each_bond_once(mut gates: Vec<Gate>) -> Gates {
+    fn watching_each_bond_once(mut gates: Vec<Gate>, made_of: GateRequest) -> Gates {
         let mut watched: Vec<usize> = gates.iter().filter_map(|g| g.bond).collect();
         watched.sort_unstable();
         watched.dedup();
@@ -256,7 +281,16 @@ impl Gates {
                     .expect("every gate's bond is watched")
             });
         }
-        Gates { gates, watched }
+        Gates {
+            gates,
+            watched,
+            made_of,
+        }
+    }
+
+    /// What the gates were made of.
+    pub fn request(&self) -> &GateRequest {
+        &self.made_of
     }
 
     /// The bonds to watch, each once, ascending (gates beyond a wall watch nothing). At most
@@ -305,6 +339,34 @@ impl Gates {
     /// Whether each gate can be passed at all, even by a fully segregated lattice.
     pub fn reachable(&self) -> Vec<bool> {
         self.gates.iter().map(|g| g.reachable).collect()
+    }
+}
+
+/// Marks a gate not passed yet in a checkpoint.
+const NOT_REACHED: u64 = u64::MAX;
+
+/// The stored passing step of gate `i`, rebuilt as `gate` at step `step`, when it is possible:
+/// not after `step`, only for a gate that can be passed and whose count has reached the one
+/// required (counts only grow: gates are not timed with remixing), and none for a gate whose
+/// count has reached it (it would have been marked passed when it did).
+fn stored_passing(i: usize, gate: &Gate, stored: u64, step: u64) -> Result<Option<u64>> {
+    match (stored, gate.reached_at) {
+        (NOT_REACHED, None) => Ok(None),
+        (NOT_REACHED, Some(_)) => Err(bad(format!(
+            "gate {i} is not marked passed, yet {} of the {} required are past it",
+            gate.past, gate.required
+        ))),
+        (at, _) if at > step => Err(bad(format!(
+            "gate {i} is marked passed at step {at}, after the state's step {step}"
+        ))),
+        (at, _) if !gate.reachable => Err(bad(format!(
+            "gate {i} is marked passed at step {at}, yet no lattice can pass it"
+        ))),
+        (at, None) => Err(bad(format!(
+            "gate {i} is marked passed at step {at}, yet only {} of the {} required are past it",
+            gate.past, gate.required
+        ))),
+        (at, _) => Ok(Some(at)),
     }
 }
 

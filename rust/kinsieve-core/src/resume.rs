@@ -29,18 +29,23 @@
 //! automaton's random streams, numbered as [`crate::rng::stream`] numbers them.
 
 use crate::automaton::{Automaton, Parts, WordParts};
-use crate::bitmatrix::BitMatrix;
-use crate::checkpoint::{bad, Checkpoint, StateReader, StateWriter};
-use crate::error::Result;
-use crate::lattice::{Lattice, LANES};
+use crate::checkpoint::{self, bad, Checkpoint, State, StateReader, StateWriter};
+use crate::error::{Error, Result};
+use crate::init::{balanced_total, count_for_fraction};
+use crate::init_mixture::cumulative_counts;
+use crate::lattice::{Lattice, RowWordsError};
 use crate::observe::Gates;
 use crate::rule::Mixture;
+use crate::{Species, Start};
 
 /// The checkpoint kind of an automaton.
 pub const KIND: &str = "automaton";
 
 /// Marks a column word that has not frozen.
 const NOT_FROZEN: u64 = u64::MAX;
+
+/// Bytes of one column word's state in the encoding: 4 stream words, quiet half-steps, frozen at.
+const WORD_STATE_BYTES: usize = 48;
 
 /// What a checkpoint holds: the automaton, the gates it is timing (if any), and the front
 /// end's description of it.
@@ -54,20 +59,42 @@ pub struct Saved {
     pub spec: String,
 }
 
+/// An automaton and the gates it times, as the state of a checkpoint.
+#[derive(Debug, Clone, Copy)]
+pub struct Encoded<'a> {
+    /// The automaton.
+    pub automaton: &'a Automaton,
+    /// The gates it times, if any.
+    pub gates: Option<&'a Gates>,
+}
+
+impl State for Encoded<'_> {
+    fn write(&self, out: &mut StateWriter<'_>) {
+        write_state(self.automaton, self.gates, out);
+    }
+}
+
+/// The size in bytes of the checkpoint [`save`] writes, to allocate it in one piece.
+pub fn saved_len(automaton: &Automaton, gates: Option<&Gates>, spec: &str) -> usize {
+    checkpoint::encoded_len(KIND, spec, &Encoded { automaton, gates })
+}
+
+/// Write the checkpoint of the automaton and its `gates` holding `spec` into `buf`, which is
+/// [`saved_len`] bytes long: the lattice is read straight into it, so saving takes the
+/// checkpoint's bytes and no other copy of the state.
+pub fn save_into(buf: &mut [u8], automaton: &Automaton, gates: Option<&Gates>, spec: &str) {
+    checkpoint::write_into(buf, KIND, spec, &Encoded { automaton, gates });
+}
+
 /// The automaton's state, with the `gates` it times, as a checkpoint holding `spec`.
 pub fn save(automaton: &Automaton, gates: Option<&Gates>, spec: &str) -> Result<Vec<u8>> {
-    let checkpoint = Checkpoint {
-        kind: KIND.into(),
-        spec: spec.into(),
-        state: encode(automaton, gates)?,
-    };
-    Ok(checkpoint.to_bytes())
+    checkpoint::to_vec(KIND, spec, &Encoded { automaton, gates })
 }
 
 /// What a checkpoint of [`save`] holds.
 pub fn load(bytes: &[u8]) -> Result<Saved> {
     let checkpoint = Checkpoint::from_bytes(bytes, KIND)?;
-    let (automaton, gates) = decode(&checkpoint.state)?;
+    let (automaton, gates) = decode(checkpoint.state)?;
     Ok(Saved {
         automaton,
         gates,
@@ -75,18 +102,26 @@ pub fn load(bytes: &[u8]) -> Result<Saved> {
     })
 }
 
-/// The state encoding of the table above.
+/// The state encoding of the table above, as a new vector (allocated fallibly).
 pub fn encode(automaton: &Automaton, gates: Option<&Gates>) -> Result<Vec<u8>> {
+    let state = Encoded { automaton, gates };
+    let mut counter = StateWriter::counting();
+    state.write(&mut counter);
+    let mut bytes = crate::memory::zeroed_vec("the checkpoint", "columns", counter.written())?;
+    state.write(&mut StateWriter::into_slice(&mut bytes));
+    Ok(bytes)
+}
+
+/// Write the state encoding of the table above.
+pub fn write_state(automaton: &Automaton, gates: Option<&Gates>, out: &mut StateWriter<'_>) {
     let lattice = automaton.lattice();
-    let mut out = StateWriter::default();
     out.put_u64(lattice.height() as u64);
     out.put_u64(lattice.columns() as u64);
-    let planes = plane_words(lattice)?;
-    out.put_u64s(&planes[0]);
+    put_plane(out, lattice, 0);
     out.put_f64s(automaton.probabilities());
-    put_rule(&mut out, automaton.mixture_rule());
-    for plane in &planes[1..] {
-        out.put_u64s(plane);
+    put_rule(out, automaton.mixture_rule());
+    for plane in 1..lattice.planes() {
+        put_plane(out, lattice, plane);
     }
     let parts = automaton.parts();
     out.put_u64(parts.parity_offset as u64);
@@ -99,46 +134,50 @@ pub fn encode(automaton: &Automaton, gates: Option<&Gates>) -> Result<Vec<u8>> {
     }
     out.put_u64(u64::from(gates.is_some()));
     if let Some(gates) = gates {
-        gates.encode(&mut out);
+        gates.encode(out);
     }
-    Ok(out.into_bytes())
 }
 
-/// The automaton and gates of a state [`encode`] wrote; anything inconsistent is refused,
-/// naming `checkpoint`.
+/// One cumulative plane of the lattice, row after row, read from the column words as it is
+/// written (a counting writer reads nothing).
+fn put_plane(out: &mut StateWriter<'_>, lattice: &Lattice, plane: usize) {
+    let words = lattice.height() * lattice.row_words_per_row();
+    let rows = (0..lattice.height()).flat_map(|row| lattice.row_words(row, plane));
+    out.put_word_run(words, rows);
+}
+
+/// The automaton and gates of a state [`write_state`] wrote; anything inconsistent is refused,
+/// naming `checkpoint`; a state too large for the memory available is [`Error::TooLarge`].
 pub fn decode(state: &[u8]) -> Result<(Automaton, Option<Gates>)> {
     let mut input = StateReader::new(state);
     let (height, columns) = (input.usize()?, input.usize()?);
-    Lattice::check_shape(height, columns).map_err(|e| bad(format!("its lattice: {e}")))?;
-    let first = plane_matrix(height, columns, input.u64s()?)?;
+    Lattice::check_shape(height, columns).map_err(named)?;
+    let per_plane = height * columns.div_ceil(crate::lattice::LANES);
+    let mut planes = vec![plane_run(&mut input, height, columns, per_plane)?];
     let probabilities = input.f64s()?;
     let mixture = rule(&mut input).map_err(named)?;
     let species = mixture.as_ref().map_or(2, Mixture::species);
-    let lattice = if species == 2 {
-        Lattice::from_bitmatrix(&first)?
-    } else {
-        let mut planes = vec![first];
-        for _ in 1..species - 1 {
-            planes.push(plane_matrix(height, columns, input.u64s()?)?);
-        }
-        lattice_of_planes(&planes)?
-    };
+    for _ in 1..species - 1 {
+        planes.push(plane_run(&mut input, height, columns, per_plane)?);
+    }
+    let row_bytes = 8 * columns.div_ceil(crate::lattice::LANES);
+    let lattice = Lattice::from_row_words(height, columns, species, |plane, row| {
+        &planes[plane][row * row_bytes..(row + 1) * row_bytes]
+    })
+    .map_err(named)?
+    .map_err(|why| match why {
+        RowWordsError::Padding { row } => bad(format!(
+            "its lattice words do not make a {height} × {columns} lattice (row {row} has \
+             bits past the last column)"
+        )),
+        RowWordsError::NotNested { plane } => bad(format!(
+            "its lattice planes are not nested: a site of plane {plane} is missing from plane {}",
+            plane + 1
+        )),
+    })?;
     let parity_offset = input.usize()?;
     let step = input.u64()?;
-    let count = input.usize()?;
-    // Bounded by the bytes present before anything is allocated for it.
-    let words = (0..count.min(state.len() / 48))
-        .map(|_| word_parts(&mut input))
-        .collect::<Result<Vec<WordParts>>>()?;
-    if words.len() != count {
-        return Err(bad("the state ends early"));
-    }
-    let gates = match input.u64()? {
-        0 => None,
-        1 => Some(Gates::decode(&mut input)?),
-        other => return Err(bad(format!("the gates flag is {other}, not 0 or 1"))),
-    };
-    input.finish()?;
+    let words = word_states(&mut input, state.len())?;
     let parts = Parts {
         parity_offset,
         step,
@@ -146,24 +185,126 @@ pub fn decode(state: &[u8]) -> Result<(Automaton, Option<Gates>)> {
     };
     let mut automaton =
         Automaton::from_parts(lattice, &probabilities, mixture, parts).map_err(named)?;
+    let gates = match input.u64()? {
+        0 => None,
+        1 => Some(Gates::decode(&mut input, automaton.lattice(), step)?),
+        other => return Err(bad(format!("the gates flag is {other}, not 0 or 1"))),
+    };
+    input.finish()?;
     if let Some(gates) = &gates {
         automaton.watch(&gates.watched_bonds()).map_err(named)?;
     }
     Ok((automaton, gates))
 }
 
-/// A core error about a part of the state, as an error about the checkpoint.
-fn named(error: crate::Error) -> crate::Error {
+/// The raw words of one plane, refused unless they are `height × columns` bits' worth.
+fn plane_run<'a>(
+    input: &mut StateReader<'a>,
+    height: usize,
+    columns: usize,
+    words: usize,
+) -> Result<&'a [u8]> {
+    let run = input.word_run()?;
+    if run.len() != 8 * words {
+        return Err(bad(format!(
+            "its lattice words do not make a {height} × {columns} lattice"
+        )));
+    }
+    Ok(run)
+}
+
+/// The column words' states: a count, then each word's; bounded by the bytes present and
+/// allocated fallibly before anything is read into it.
+fn word_states(input: &mut StateReader<'_>, state_len: usize) -> Result<Vec<WordParts>> {
+    let count = input.usize()?;
+    if count > state_len / WORD_STATE_BYTES {
+        return Err(bad("the state ends early"));
+    }
+    let mut words = crate::memory::empty_vec("the checkpoint", "columns", count)?;
+    for _ in 0..count {
+        words.push(word_parts(input)?);
+    }
+    Ok(words)
+}
+
+/// A core error about a part of the state, as an error about the checkpoint; running out of
+/// memory stays [`Error::TooLarge`], since the file is not at fault.
+fn named(error: Error) -> Error {
     match error {
-        crate::Error::InvalidParameter { name, reason } if name != "checkpoint" => {
+        Error::InvalidParameter { name, reason } if name != "checkpoint" => {
             bad(format!("its {name}: {reason}"))
         }
         other => other,
     }
 }
 
+/// Refuse a start and seed that the automaton cannot have come from, checked where it is
+/// cheap: the amount of every species is conserved (particles only swap places within a
+/// column), so the lattice must hold the start's amounts; and at step 0 the random streams
+/// must be those the seed gives. (A later state's seed, and a start of the same amounts
+/// laid out otherwise, would take a replay of the run to check.) The error names
+/// `checkpoint` and the fact that disagrees.
+pub fn check_start(automaton: &Automaton, start: &Start, seed: u64) -> Result<()> {
+    let lattice = automaton.lattice();
+    let expected = start_totals(lattice.height(), lattice.columns(), start)?;
+    let held = plane_totals(lattice);
+    if expected != held {
+        return Err(bad(format!(
+            "its lattice holds {held:?} of the smallest species (cumulative, plane by plane); \
+             the spec's start gives {expected:?}: its phi0, fractions or init differ"
+        )));
+    }
+    if automaton.step() == 0 && !automaton.streams_are_seeded_by(seed) {
+        return Err(bad(format!(
+            "its random streams at step 0 are not those of seed {seed}"
+        )));
+    }
+    Ok(())
+}
+
+/// Sites of the species up to p, for every plane p, that `start` puts on a `height × columns`
+/// lattice (what every later state of it holds too).
+pub fn start_totals(height: usize, columns: usize, start: &Start) -> Result<Vec<u64>> {
+    let (h, c) = (height as u64, columns as u64);
+    Ok(match start {
+        Start::Balanced { phi0 } => vec![balanced_total(height, columns, *phi0) as u64],
+        Start::Layered { phi0 } => vec![count_for_fraction(*phi0, height) as u64 * c],
+        Start::Mixture { fractions } if fractions.len() == 2 => {
+            vec![balanced_total(height, columns, fractions[0]) as u64]
+        }
+        Start::Mixture { fractions } => cumulative_planes(fractions, columns, h),
+        Start::MixtureLayered { fractions } => cumulative_planes(fractions, height, c),
+        Start::Contaminant { species, rows } => {
+            let rows = count_for_fraction(*rows, height) as u64;
+            vec![match species {
+                Species::Small => rows * c,
+                Species::Large => (h - rows) * c,
+            }]
+        }
+        Start::Given(lattice) => plane_totals(lattice),
+    })
+}
+
+/// The cumulative counts of `fractions` over `n` sites, without the last (all sites), each
+/// taken `times` times.
+fn cumulative_planes(fractions: &[f64], n: usize, times: u64) -> Vec<u64> {
+    let counts = cumulative_counts(fractions, n);
+    counts[..counts.len() - 1]
+        .iter()
+        .map(|&count| count as u64 * times)
+        .collect()
+}
+
+/// Sites of each cumulative plane of `lattice`.
+fn plane_totals(lattice: &Lattice) -> Vec<u64> {
+    let rows = lattice.row_counts();
+    rows.chunks_exact(lattice.height())
+        .map(|plane| plane.iter().sum())
+        .collect()
+}
+
 /// The rule field: 0 for the thesis's rule, else the mixture's species, sieve and remix.
-fn put_rule(out: &mut StateWriter, mixture: Option<&Mixture>) {
+fn put_rule(out: &mut StateWriter<'_>, mixture: Option<&Mixture>) {
     match mixture {
         None => out.put_u64(0),
         Some(rule) => {
@@ -194,82 +335,6 @@ fn word_parts(input: &mut StateReader<'_>) -> Result<WordParts> {
         quiet_half_steps: u8::try_from(quiet).map_err(|_| bad("a quiet count is out of range"))?,
         frozen_at: (frozen_at != NOT_FROZEN).then_some(frozen_at),
     })
-}
-
-/// The lattice's cumulative planes row-major, 64 columns per word (bit j of word k = column
-/// 64k + j): plane p is 1 where the species index is at most p (plane 0: 1 = small).
-fn plane_words(lattice: &Lattice) -> Result<Vec<Vec<u64>>> {
-    let sites = if lattice.species() == 2 {
-        lattice.try_to_bytes()?
-    } else {
-        lattice.try_to_species()?
-    };
-    let columns = lattice.columns();
-    let in_plane = |site: u8, plane: usize| {
-        if lattice.species() == 2 {
-            site == 1
-        } else {
-            usize::from(site) <= plane
-        }
-    };
-    (0..lattice.planes())
-        .map(|plane| {
-            let mut words = Vec::new();
-            words
-                .try_reserve_exact(lattice.height() * columns.div_ceil(LANES))
-                .map_err(|_| crate::Error::TooLarge {
-                    what: "the checkpoint",
-                    reduce: "columns",
-                    bytes: (lattice.height() * columns.div_ceil(LANES) * 8) as u128,
-                    available: crate::memory::available_bytes(),
-                })?;
-            for row in sites.chunks_exact(columns) {
-                words.extend(row.chunks(LANES).map(|block| {
-                    block.iter().enumerate().fold(0u64, |word, (j, &site)| {
-                        word | u64::from(in_plane(site, plane)) << j
-                    })
-                }));
-            }
-            Ok(words)
-        })
-        .collect()
-}
-
-/// One plane's row words as a `height × columns` bit matrix, refused naming `checkpoint` when
-/// they do not make one.
-fn plane_matrix(height: usize, columns: usize, words: Vec<u64>) -> Result<BitMatrix> {
-    BitMatrix::from_words(height, columns, words).ok_or_else(|| {
-        bad(format!(
-            "its lattice words do not make a {height} × {columns} lattice"
-        ))
-    })
-}
-
-/// The lattice of `planes.len() + 1` species whose cumulative planes these are; planes that
-/// are not nested are refused, naming `checkpoint`.
-fn lattice_of_planes(planes: &[BitMatrix]) -> Result<Lattice> {
-    let (height, columns) = (planes[0].rows(), planes[0].cols());
-    for (p, pair) in planes.windows(2).enumerate() {
-        let nested = (0..height).all(|row| {
-            let (lower, upper) = (pair[0].row_words(row), pair[1].row_words(row));
-            lower.iter().zip(upper).all(|(a, b)| a & !b == 0)
-        });
-        if !nested {
-            return Err(bad(format!(
-                "its lattice planes are not nested: a site of plane {p} is missing from plane {}",
-                p + 1
-            )));
-        }
-    }
-    let mut sites = crate::memory::zeroed_vec::<u8>("the checkpoint", "columns", height * columns)?;
-    for (row, line) in sites.chunks_exact_mut(columns).enumerate() {
-        for (column, site) in line.iter_mut().enumerate() {
-            // the species is the number of planes the site is not in (they are nested)
-            let outside = planes.iter().filter(|m| !m.get(row, column)).count();
-            *site = outside as u8;
-        }
-    }
-    Lattice::from_species(height, columns, planes.len() + 1, &sites)
 }
 
 #[cfg(test)]

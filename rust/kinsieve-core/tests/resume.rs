@@ -217,3 +217,63 @@ fn a_remixing_automaton_resumes_bit_for_bit() {
         assert_eq!(joined(&head.row_counts, &tail.row_counts), whole.row_counts);
     }
 }
+
+/// `bytes` with the `edit` made to its body and the checksum recomputed: a file changed by
+/// someone who knows the format.
+fn rechecksummed(bytes: &[u8], edit: impl FnOnce(&mut [u8])) -> Vec<u8> {
+    let mut body = bytes[..bytes.len() - 4].to_vec();
+    edit(&mut body);
+    let crc = crc32fast::hash(&body);
+    body.extend_from_slice(&crc.to_le_bytes());
+    body
+}
+
+/// A gated automaton 40 steps on (the lowest gate passed, the highest not) and its
+/// checkpoint; the state ends with the gates: species, share, heights, then per gate its count
+/// past and its passing step.
+fn gated_checkpoint() -> (Vec<u8>, Gates) {
+    let (height, columns) = (20, 1100);
+    let lattice = contaminant_layer(height, columns, Species::Large, 0.1).unwrap();
+    let p = bond_probabilities(Shape::Simple, 0.5, height, BondRule::Centred);
+    let gates = Gates::new(Species::Large, &[0.2, 0.5, 0.8], 0.9, &lattice).unwrap();
+    let mut automaton = Automaton::new(lattice, &p, &[], 0, SEED).unwrap();
+    let record = go(&mut automaton, plan(40, Some(gates), 1));
+    let gates = record.gates.unwrap();
+    (save(&automaton, Some(&gates), "{}").unwrap(), gates)
+}
+
+/// Offset of gate `i`'s count past it (its passing step follows) in a checkpoint of three gates.
+fn gate_at(bytes: &[u8], i: usize) -> usize {
+    bytes.len() - 4 - 16 * (3 - i)
+}
+
+#[test]
+fn tampered_gates_are_refused() {
+    let (bytes, gates) = gated_checkpoint();
+    assert!(gates.reached_at()[0].is_some());
+    assert_eq!(gates.reached_at()[2], None);
+    assert_eq!(load(&bytes).unwrap().gates.unwrap(), gates);
+    let refusal = |edit: &dyn Fn(&mut [u8])| {
+        let edited = rechecksummed(&bytes, edit);
+        load(&edited).map(|_| ()).unwrap_err().to_string()
+    };
+    let species_at = bytes.len() - 4 - 16 * 3 - (8 + 8 * 3) - 16;
+    let err = refusal(&|b| b[species_at] = 1); // small instead of large
+    assert!(err.contains("particles past it"), "{err}");
+    let height_at = species_at + 16 + 8 + 8; // the second gate's height: 0.5 → 0.9
+    let err = refusal(&|b| b[height_at..height_at + 8].copy_from_slice(&0.9f64.to_le_bytes()));
+    assert!(err.contains("gate 1"), "{err}");
+    let passed_at = species_at + 8; // the share: 0.9 → 0.05, passed by every gate now
+    let err = refusal(&|b| b[passed_at..passed_at + 8].copy_from_slice(&0.05f64.to_le_bytes()));
+    assert!(err.contains("not marked passed"), "{err}");
+    let first = gate_at(&bytes, 0);
+    let err = refusal(&|b| b[first + 8..first + 16].copy_from_slice(&u64::MAX.to_le_bytes()));
+    assert!(err.contains("gate 0 is not marked passed"), "{err}");
+    let last = gate_at(&bytes, 2);
+    let err = refusal(&|b| b[last + 8..last + 16].copy_from_slice(&9999u64.to_le_bytes()));
+    assert!(err.contains("after the state's step"), "{err}");
+    let err = refusal(&|b| b[last + 8..last + 16].copy_from_slice(&7u64.to_le_bytes()));
+    assert!(err.contains("only"), "{err}");
+    let err = refusal(&|b| b[last..last + 8].copy_from_slice(&1u64.to_le_bytes()));
+    assert!(err.contains("gate 2 counts 1"), "{err}");
+}

@@ -576,10 +576,53 @@ impl PyAutomaton {
         lattice_array(py, self.inner.lattice(), indices)
     }
 
-    /// The checkpoint of the whole state, holding `spec`.
+    /// The checkpoint of the whole state, holding `spec`: written straight into the bytes
+    /// object, so that saving holds the state and one copy of it.
     fn to_bytes<'py>(&self, py: Python<'py>, spec: &str) -> PyResult<Bound<'py, PyBytes>> {
-        let bytes = py.detach(|| resume::save(&self.inner, self.gates.as_ref(), spec));
-        Ok(PyBytes::new(py, &bytes.map_err(CoreError)?))
+        let (automaton, gates) = (&self.inner, self.gates.as_ref());
+        let len = resume::saved_len(automaton, gates, spec);
+        check_checkpoint_size(len)?;
+        PyBytes::new_with(py, len, |buf| {
+            py.detach(|| resume::save_into(buf, automaton, gates, spec));
+            Ok(())
+        })
+    }
+
+    /// Refuse (ValueError naming `checkpoint`) a start and seed, given as to the constructor,
+    /// that this automaton cannot have come from (see `_core.pyi`).
+    #[pyo3(signature = (*, start, fraction, seed, fractions=None, lattice=None, packed=None))]
+    fn check_start(
+        &self,
+        start: &str,
+        fraction: f64,
+        seed: u64,
+        fractions: Option<Vec<f64>>,
+        lattice: Option<PyReadonlyArray2<'_, u8>>,
+        packed: Option<&[u8]>,
+    ) -> PyResult<()> {
+        let (height, columns) = (
+            self.inner.lattice().height(),
+            self.inner.lattice().columns(),
+        );
+        let start = match packed {
+            Some(bits) => {
+                Start::Given(Lattice::from_packed(height, columns, bits).map_err(CoreError)?)
+            }
+            None => start_from(start, fraction, fractions, lattice)?,
+        };
+        Ok(resume::check_start(&self.inner, &start, seed).map_err(CoreError)?)
+    }
+
+    /// What the watched gates were made of, `(heights, species, passed)`, or None.
+    fn gate_request(&self) -> Option<(Vec<f64>, &'static str, f64)> {
+        self.gates.as_ref().map(|gates| {
+            let request = gates.request();
+            let species = match request.species {
+                Species::Large => "large",
+                Species::Small => "small",
+            };
+            (request.heights.clone(), species, request.passed)
+        })
     }
 
     /// The automaton and spec a checkpoint of `to_bytes` holds.
@@ -592,4 +635,13 @@ impl PyAutomaton {
         };
         Ok((automaton, saved.spec))
     }
+}
+
+/// Refuse a checkpoint of `len` bytes that the memory available cannot hold, before Python is
+/// asked for it (a failed request there would name no parameter).
+pub fn check_checkpoint_size(len: usize) -> PyResult<()> {
+    Ok(
+        kinsieve_core::memory::check_size("the checkpoint", "columns", len as u128)
+            .map_err(CoreError)?,
+    )
 }

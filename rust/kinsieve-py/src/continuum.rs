@@ -1,7 +1,7 @@
 //! `ContinuumSolver`: the core's stateful continuum solver as a Python object; the scheme and
 //! closure names and the exact TASEP current, so Python restates none of them.
 
-use kinsieve_core::continuum::{self, Closure, Config, Scheme, Sieve, Solver, State};
+use kinsieve_core::continuum::{self, Closure, Config, GridView, Scheme, Sieve, Solver, State};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArrayDyn,
@@ -152,16 +152,56 @@ impl ContinuumSolver {
         Ok(self.inner.restore(&state.inner).map_err(CoreError)?)
     }
 
-    /// The checkpoint bytes of the solver with the front end's `spec`.
-    fn to_checkpoint<'py>(&self, py: Python<'py>, spec: &str) -> Bound<'py, PyBytes> {
-        PyBytes::new(py, &self.inner.to_checkpoint(spec).to_bytes())
+    /// The checkpoint bytes of the solver drawn on the grid `zeta`, `edges`, `weights` with
+    /// the front end's `spec`, written straight into the bytes object.
+    fn to_checkpoint<'py>(
+        &self,
+        py: Python<'py>,
+        spec: &str,
+        zeta: PyReadonlyArray1<'py, f64>,
+        edges: PyReadonlyArray1<'py, f64>,
+        weights: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyBytes>> {
+        let grid = GridView {
+            zeta: zeta.as_slice()?,
+            edges: edges.as_slice()?,
+            weights: weights.as_slice()?,
+        };
+        let solver = &self.inner;
+        let len = solver.checkpoint_len(spec, grid);
+        crate::automaton::check_checkpoint_size(len)?;
+        PyBytes::new_with(py, len, |buf| {
+            py.detach(|| solver.write_checkpoint(buf, spec, grid));
+            Ok(())
+        })
     }
 
-    /// `(spec, solver)` from checkpoint bytes.
+    /// `(spec, solver, zeta, edges, weights)` from checkpoint bytes.
     #[staticmethod]
-    fn from_checkpoint(data: &[u8]) -> PyResult<(String, ContinuumSolver)> {
-        let (spec, inner) = Solver::from_checkpoint(data).map_err(CoreError)?;
-        Ok((spec, ContinuumSolver { inner }))
+    #[allow(clippy::type_complexity)]
+    fn from_checkpoint<'py>(
+        py: Python<'py>,
+        data: &[u8],
+    ) -> PyResult<(
+        String,
+        ContinuumSolver,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+    )> {
+        let saved = py
+            .detach(|| Solver::from_checkpoint(data))
+            .map_err(CoreError)?;
+        let grid = saved.grid;
+        Ok((
+            saved.spec,
+            ContinuumSolver {
+                inner: saved.solver,
+            },
+            grid.zeta.into_pyarray(py),
+            grid.edges.into_pyarray(py),
+            grid.weights.into_pyarray(py),
+        ))
     }
 }
 

@@ -696,8 +696,9 @@ mod tests {
             .with_diffusion(d)
             .unwrap();
         solver.advance_to(0.3).unwrap();
-        let (_, mut loaded) =
-            Solver::from_checkpoint(&solver.to_checkpoint("").to_bytes()).unwrap();
+        let grid = crate::continuum::Grid::uniform(40, 1.0);
+        let bytes = solver.to_checkpoint("", &grid).unwrap();
+        let mut loaded = Solver::from_checkpoint(&bytes).unwrap().solver;
         assert_eq!(loaded.diffusion(), d);
         solver.advance_to(0.9).unwrap();
         loaded.advance_to(0.9).unwrap();

@@ -51,7 +51,7 @@ pub use flux::{
     tasep_current, tasep_current_curvature, tasep_current_slope, Closure, Flux, FluxLaw, Law,
 };
 pub use mixture::{mixture_flux, mixture_scheme, remix_diffusivity, solve_mixture, Sieve};
-pub use saved::KIND as CHECKPOINT_KIND;
+pub use saved::{Grid, GridView, Saved, KIND as CHECKPOINT_KIND};
 
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
@@ -199,6 +199,8 @@ pub struct State {
     tau: f64,
     steps: u64,
     steady: bool,
+    /// [`Solver::inputs_fingerprint`] of the solver it was taken from.
+    inputs: u64,
 }
 
 impl State {
@@ -382,20 +384,35 @@ impl Solver {
             tau: self.tau,
             steps: self.steps,
             steady: self.steady,
+            inputs: self.inputs_fingerprint(),
         }
     }
 
-    /// Put back a [`State`] taken from this solver (or one with the same grid): advancing from
-    /// it again repeats what followed it, bit for bit.
+    /// Put back a [`State`] taken from this solver (or a copy of it): advancing from it again
+    /// repeats what followed it, bit for bit. A state of another solver is refused, naming
+    /// `state`: one of other cells, inputs (scheme, closure, k, length, CFL number,
+    /// frequencies, diffusion), or of another amount of the conserved quantity (another start).
     pub fn restore(&mut self, state: &State) -> Result<()> {
-        if state.phi.len() != self.phi.len() {
-            return Err(Error::invalid(
+        let refuse = |why: String| {
+            Err(Error::invalid(
                 "state",
-                format!(
-                    "the state has {} cells, the solver {}; restore a state of this solver",
-                    state.phi.len(),
-                    self.phi.len()
-                ),
+                format!("{why}; restore a state this solver took"),
+            ))
+        };
+        if state.phi.len() != self.phi.len() {
+            return refuse(format!(
+                "the state has {} cells, the solver {}",
+                state.phi.len(),
+                self.phi.len()
+            ));
+        }
+        if state.inputs != self.inputs_fingerprint() {
+            return refuse("the state is of a solver with other inputs".into());
+        }
+        let (theirs, ours) = (compensated_sum(&state.phi) * self.h, self.mass());
+        if !same_amount(theirs, ours, self.phi.len()) {
+            return refuse(format!(
+                "the state holds the amount {theirs}, this solver {ours} (another start)"
             ));
         }
         self.phi.copy_from_slice(&state.phi);
@@ -403,6 +420,26 @@ impl Solver {
         self.steps = state.steps;
         self.steady = state.steady;
         Ok(())
+    }
+
+    /// A fingerprint of everything but the state that decides how the solver steps: its
+    /// configuration, frequencies and diffusion (FNV-1a over their bits).
+    fn inputs_fingerprint(&self) -> u64 {
+        let names = [self.config.scheme.name(), self.flux.closure().name()];
+        let scalars = [
+            self.config.k,
+            self.config.length,
+            self.cfl(),
+            self.diffusion,
+        ];
+        let words = names
+            .iter()
+            .flat_map(|name| name.bytes().map(u64::from))
+            .chain(scalars.iter().map(|v| v.to_bits()))
+            .chain(self.flux.frequencies().iter().map(|v| v.to_bits()));
+        words.fold(0xcbf2_9ce4_8422_2325, |hash, word| {
+            (hash ^ word).wrapping_mul(0x0000_0100_0000_01b3)
+        })
     }
 
     /// Current time.
@@ -937,6 +974,12 @@ fn truncate(x: f64) -> f64 {
         magnitude
     };
     whole.copysign(x)
+}
+
+/// True when two amounts of the conserved quantity over `cells` cells are one amount: equal
+/// but for the round-off that stepping accumulates (far below what any other start differs by).
+fn same_amount(a: f64, b: f64, cells: usize) -> bool {
+    (a - b).abs() <= 1e-9 * (a.abs().max(b.abs()) + 1.0 / cells as f64)
 }
 
 /// Σ x with Neumaier's compensated summation.
