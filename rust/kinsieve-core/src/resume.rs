@@ -16,9 +16,11 @@
 //! | parity offset, step    | `u64` each                                                       |
 //! | column words           | `u64` count, then per word: its 4 stream state words, its quiet  |
 //! |                        | half-steps, the step it froze at (`u64::MAX` = not frozen)       |
-//! | gates                  | `u64` 0 (none) or 1, then [`Gates::encode`]: per gate its bond,  |
-//! |                        | the count past it and the count required, the step it was passed |
-//! |                        | at (`u64::MAX` = not yet) and whether it can be passed           |
+//! | gates                  | `u64` 0 (none) or 1, then [`Gates::encode`]: the species (0 large, |
+//! |                        | 1 small), the share passed (`f64`), the heights (`f64` slice), |
+//! |                        | then per gate the count past it and the step it was passed at   |
+//! |                        | (`u64::MAX` = not yet); bonds, counts required and reachability |
+//! |                        | are rebuilt from these and the lattice, and checked against it  |
 //!
 //! The lattice field is plane 0 of the lattice: 1 where the site holds the smallest species
 //! (small, for two species). A lattice of S > 2 species stores its other cumulative planes
@@ -27,6 +29,12 @@
 //! are refused, naming `checkpoint`. The lattice is kept row-major rather than in the
 //! automaton's own word layout, so a file stays readable whatever layout the kernel uses. The column words are those of the
 //! automaton's random streams, numbered as [`crate::rng::stream`] numbers them.
+//!
+//! A save is counted, then written once into a buffer of its exact size ([`save_into`]), the
+//! planes read straight from the column words, so it holds the state and one copy of its
+//! bytes. A load reads the planes from the file's bytes into the new lattice and allocates
+//! through the memory guard: a valid state too large for memory is [`Error::TooLarge`].
+//! [`check_start`] checks a front end's start and seed against the state where that is cheap.
 
 use crate::automaton::{Automaton, Parts, WordParts};
 use crate::checkpoint::{self, bad, Checkpoint, State, StateReader, StateWriter};
@@ -341,7 +349,7 @@ fn word_parts(input: &mut StateReader<'_>) -> Result<WordParts> {
 mod tests {
     use super::*;
     use crate::profile::{bond_probabilities, BondRule, Shape};
-    use crate::{initial_lattice, Start};
+    use crate::{initial_lattice, Species, Start};
 
     fn sample() -> Automaton {
         let lattice = initial_lattice(9, 300, Start::Balanced { phi0: 0.4 }, 3).unwrap();
@@ -365,6 +373,62 @@ mod tests {
         assert_eq!(restored.lattice(), automaton.lattice());
         assert_eq!(restored.parts(), automaton.parts());
         assert_eq!(restored.probabilities(), automaton.probabilities());
+    }
+
+    #[test]
+    fn start_totals_are_what_every_start_puts_on_the_lattice() {
+        let starts = || {
+            [
+                Start::Balanced { phi0: 0.37 },
+                Start::Layered { phi0: 0.37 },
+                Start::Mixture {
+                    fractions: vec![0.4, 0.6],
+                },
+                Start::Mixture {
+                    fractions: vec![0.2, 0.3, 0.5],
+                },
+                Start::MixtureLayered {
+                    fractions: vec![0.4, 0.6],
+                },
+                Start::MixtureLayered {
+                    fractions: vec![0.25, 0.15, 0.6],
+                },
+                Start::Contaminant {
+                    species: Species::Large,
+                    rows: 0.1,
+                },
+                Start::Contaminant {
+                    species: Species::Small,
+                    rows: 0.2,
+                },
+            ]
+        };
+        for (height, columns) in [(13, 150), (16, 128), (7, 33)] {
+            for start in starts() {
+                let expected = start_totals(height, columns, &start).unwrap();
+                let lattice = initial_lattice(height, columns, start.clone(), 9).unwrap();
+                assert_eq!(
+                    expected,
+                    plane_totals(&lattice),
+                    "{start:?} {height} × {columns}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_start_or_seed_the_state_did_not_come_from_is_refused() {
+        let lattice = initial_lattice(9, 300, Start::Balanced { phi0: 0.4 }, 3).unwrap();
+        let p = bond_probabilities(Shape::Bagnold, 0.7, 9, BondRule::Centred);
+        let fresh = Automaton::new(lattice, &p, &[], 1, 5).unwrap();
+        check_start(&fresh, &Start::Balanced { phi0: 0.4 }, 5).unwrap();
+        let err = check_start(&fresh, &Start::Balanced { phi0: 0.5 }, 5).unwrap_err();
+        assert!(err.to_string().contains("the spec's start gives"), "{err}");
+        let err = check_start(&fresh, &Start::Balanced { phi0: 0.4 }, 6).unwrap_err();
+        assert!(err.to_string().contains("seed 6"), "{err}");
+        // later the streams have moved on: only the amounts are checked
+        let later = sample();
+        check_start(&later, &Start::Balanced { phi0: 0.4 }, 99).unwrap();
     }
 
     #[test]

@@ -250,8 +250,15 @@ fn invalid(err: Error) -> Error {
     }
 }
 
+/// Longest scheme or closure name a checkpoint may hold (the real ones are a few bytes).
+const MAX_NAME_BYTES: usize = 64;
+
 fn name(state: &mut StateReader<'_>) -> Result<String> {
-    String::from_utf8(state.bytes()?.to_vec()).map_err(|_| bad("a saved name is not UTF-8"))
+    let bytes = state.bytes()?;
+    if bytes.len() > MAX_NAME_BYTES {
+        return Err(bad(format!("a saved name is {} bytes long", bytes.len())));
+    }
+    String::from_utf8(bytes.to_vec()).map_err(|_| bad("a saved name is not UTF-8"))
 }
 
 fn flag(state: &mut StateReader<'_>) -> Result<bool> {
