@@ -327,3 +327,20 @@ def _spec_text(checkpoint):
     at += 4 + int.from_bytes(checkpoint[at : at + 4], "little")
     spec_length = int.from_bytes(checkpoint[at : at + 8], "little")
     return checkpoint[at + 8 : at + 8 + spec_length]
+
+
+@pytest.mark.parametrize("fractions", [None, [0.3, 0.3, 0.4]])
+def test_an_array_start_checkpoint_loads_and_refuses_another_array(fractions):
+    rng = np.random.default_rng(8)
+    species = 2 if fractions is None else 3
+    sites = rng.integers(0, species, size=(12, 70), dtype=np.uint8)
+    spec = ks.RunSpec(12, 70, init=sites, fractions=fractions, seed=2)
+    auto = ks.Automaton(spec)
+    auto.advance(9)
+    good = auto.to_bytes()
+    assert ks.Automaton.from_bytes(good).step == 9
+    other = np.where(sites == 0, 1, sites).astype(np.uint8)  # fewer of the smallest species
+    other_init = dataclasses.replace(spec, init=other).to_dict()["init"]
+    edited = with_spec_text(good, lambda s: s.update(init=other_init))
+    with pytest.raises(ValueError, match="the spec's start gives"):
+        ks.Automaton.from_bytes(edited)

@@ -442,19 +442,8 @@ impl Lattice {
     /// site must be 0.
     pub fn from_packed(height: usize, columns: usize, packed: &[u8]) -> Result<Lattice> {
         Lattice::check_shape(height, columns)?;
+        check_packed(height, columns, packed)?;
         let sites = height * columns;
-        if packed.len() != sites.div_ceil(8) {
-            return Err(Error::invalid(
-                "init",
-                format!(
-                    "{} packed bytes do not hold {height} × {columns} sites",
-                    packed.len()
-                ),
-            ));
-        }
-        if !sites.is_multiple_of(8) && packed[packed.len() - 1] << (sites % 8) != 0 {
-            return Err(Error::invalid("init", "bits past the last site are set"));
-        }
         let mut matrix = BitMatrix::try_new(height, columns, "the starting lattice")?;
         let width = matrix.words_per_row();
         let unpack_rows = |(task, words): (usize, &mut [u64])| {
@@ -514,6 +503,32 @@ pub enum RowWordsError {
         /// The plane.
         plane: usize,
     },
+}
+
+/// Refuse packed sites (see [`Lattice::from_packed`]) that are not `height × columns` many or
+/// have bits set past the last site.
+fn check_packed(height: usize, columns: usize, packed: &[u8]) -> Result<()> {
+    let sites = height * columns;
+    if packed.len() != sites.div_ceil(8) {
+        return Err(Error::invalid(
+            "init",
+            format!(
+                "{} packed bytes do not hold {height} × {columns} sites",
+                packed.len()
+            ),
+        ));
+    }
+    if !sites.is_multiple_of(8) && packed[packed.len() - 1] << (sites % 8) != 0 {
+        return Err(Error::invalid("init", "bits past the last site are set"));
+    }
+    Ok(())
+}
+
+/// The small sites among `height × columns` packed sites (see [`Lattice::from_packed`]),
+/// counted without building the lattice.
+pub fn packed_small_count(height: usize, columns: usize, packed: &[u8]) -> Result<u64> {
+    check_packed(height, columns, packed)?;
+    Ok(packed.iter().map(|b| u64::from(b.count_ones())).sum())
 }
 
 /// Refuse row-major sites that are not `height × columns` many.

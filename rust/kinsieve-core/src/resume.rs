@@ -255,7 +255,14 @@ fn named(error: Error) -> Error {
 pub fn check_start(automaton: &Automaton, start: &Start, seed: u64) -> Result<()> {
     let lattice = automaton.lattice();
     let expected = start_totals(lattice.height(), lattice.columns(), start)?;
-    let held = plane_totals(lattice);
+    check_start_totals(automaton, &expected, seed)
+}
+
+/// [`check_start`] for a start that puts `expected` sites of the species up to p, for every
+/// plane p, on the lattice (see [`start_totals`]; a given start's may be counted without
+/// building it, e.g. by [`crate::lattice::packed_small_count`]).
+pub fn check_start_totals(automaton: &Automaton, expected: &[u64], seed: u64) -> Result<()> {
+    let held = plane_totals(automaton.lattice());
     if expected != held {
         return Err(bad(format!(
             "its lattice holds {held:?} of the smallest species (cumulative, plane by plane); \
