@@ -215,5 +215,5 @@ def test_loading_a_checkpoint_too_large_for_memory_is_a_memory_error(
     )
     assert child.returncode == 0, f"the load aborted ({child.returncode}): {child.stderr[-500:]}"
     out = child.stdout.strip()
-    assert out.startswith("MemoryError:"), out
-    assert "memory is available" in out, out
+    assert out.startswith("MemoryError: loading the checkpoint would need"), out
+    assert out.endswith("reduce the memory in use, or load it where more is free"), out

@@ -271,8 +271,9 @@ def _spec_and_state(checkpoint: bytes) -> tuple[dict, bytes]:
         (lambda s: s.update(phi0=True), "wrong type"),
     ],
 )
-def test_a_tampered_continuum_spec_is_refused(tmp_path, edit, message):
-    solver = continuum.Solver(phi0=0.4, profile="bagnold", cells=16)
+@pytest.mark.parametrize("init", ["uniform", "layered"])
+def test_a_tampered_continuum_spec_is_refused(tmp_path, edit, message, init):
+    solver = continuum.Solver(phi0=0.4, profile="bagnold", cells=16, init=init)
     solver.advance_to(0.2)
     spec, state = _spec_and_state(solver._checkpoint())
     path = tmp_path / "tampered.ksv"

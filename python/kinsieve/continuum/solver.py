@@ -376,8 +376,8 @@ def _solver_from_checkpoint(data: bytes) -> Solver:
 def _checked_spec(text: str, core: _core.ContinuumSolver) -> dict[str, Any]:
     """The labels of a checkpoint's spec, refused (ValueError naming ``checkpoint``) unless
     they are the labels of this solver: the right keys and types, remixing as the solver has
-    it, and a phi0 that is a fraction and, for a uniform or array start, the mean the solver
-    still holds (the amount of each species is conserved)."""
+    it, and a phi0 that is a fraction and the mean the solver still holds (the amount of small
+    is conserved; a layered start under a velocity excepted, whose phi0 is a share of height)."""
     try:
         spec = json.loads(text)
     except (ValueError, RecursionError):
@@ -393,7 +393,9 @@ def _checked_spec(text: str, core: _core.ContinuumSolver) -> dict[str, Any]:
     if not 0.0 <= phi0 <= 1.0:  # also refuses NaN
         raise ValueError(f"checkpoint: the spec's phi0 = {phi0} is not a fraction in [0, 1]")
     mean = core.mass / core.length
-    if spec["init"] in ("uniform", "array") and not abs(mean - phi0) <= 1e-9:
+    # a layered start under a velocity has phi0 of the height, not of the conserved coordinate
+    conserved = spec["init"] in ("uniform", "array") or spec["velocity"] is None
+    if conserved and not abs(mean - phi0) <= 1e-9:
         raise ValueError(
             f"checkpoint: the spec's phi0 = {phi0} is not the solver's mean fraction {mean}"
         )

@@ -27,6 +27,10 @@ pub const MAGIC: &[u8; 8] = b"KINSIEVE";
 /// the state, stored once.)
 pub const FORMAT_VERSION: u32 = 2;
 
+/// What to reduce when a checkpoint being read does not fit in memory: nothing about the
+/// file is wrong, the memory is short.
+pub const LOAD_REDUCE: &str = "the memory in use, or load it where more is free";
+
 /// Bytes of the checksum that ends every checkpoint.
 const CRC_BYTES: usize = 4;
 
@@ -74,10 +78,11 @@ pub fn write_into(buf: &mut [u8], kind: &str, spec: &str, state: &dyn State) {
     crc.copy_from_slice(&crc32fast::hash(body).to_le_bytes());
 }
 
-/// The checkpoint of `kind` holding `spec` and `state` as a new vector, allocated fallibly.
-pub fn to_vec(kind: &str, spec: &str, state: &dyn State) -> Result<Vec<u8>> {
+/// The checkpoint of `kind` holding `spec` and `state` as a new vector, allocated fallibly
+/// (too large: [`Error::TooLarge`] naming `reduce`, the parameter behind the state's size).
+pub fn to_vec(kind: &str, spec: &str, state: &dyn State, reduce: &'static str) -> Result<Vec<u8>> {
     let len = encoded_len(kind, spec, state);
-    let mut bytes = crate::memory::zeroed_vec::<u8>("the checkpoint", "columns", len)?;
+    let mut bytes = crate::memory::zeroed_vec::<u8>("the checkpoint", reduce, len)?;
     write_into(&mut bytes, kind, spec, state);
     Ok(bytes)
 }
@@ -97,7 +102,7 @@ fn write_body(out: &mut StateWriter<'_>, kind: &str, spec: &str, state: &dyn Sta
 impl<'a> Checkpoint<'a> {
     /// The checkpoint as bytes, checksum included.
     pub fn to_bytes(&self) -> Vec<u8> {
-        to_vec(&self.kind, &self.spec, &self.state).expect("a checkpoint that fits in memory")
+        to_vec(&self.kind, &self.spec, &self.state, "the state").expect("a checkpoint in memory")
     }
 
     /// Read a checkpoint of kind `expected`, refusing a foreign, truncated, corrupted or
@@ -143,9 +148,26 @@ impl<'a> Checkpoint<'a> {
 
 fn utf8(bytes: &[u8], part: &str) -> Result<String> {
     let text = std::str::from_utf8(bytes).map_err(|_| bad(format!("the {part} is not UTF-8")))?;
-    let mut owned = crate::memory::empty_vec::<u8>("the checkpoint", "columns", text.len())?;
+    let mut owned =
+        crate::memory::empty_vec::<u8>("loading the checkpoint", LOAD_REDUCE, text.len())?;
     owned.extend_from_slice(text.as_bytes());
     Ok(String::from_utf8(owned).expect("checked UTF-8"))
+}
+
+/// A checkpoint being read that does not fit in memory, said as such: whatever part ran short
+/// ("the lattice", "the continuum state"), the file is not to be made smaller.
+pub fn loading(error: Error) -> Error {
+    match error {
+        Error::TooLarge {
+            bytes, available, ..
+        } => Error::TooLarge {
+            what: "loading the checkpoint",
+            reduce: LOAD_REDUCE,
+            bytes,
+            available,
+        },
+        other => other,
+    }
 }
 
 /// The error every unreadable checkpoint gives.
@@ -329,7 +351,8 @@ impl<'a> StateReader<'a> {
     /// The next length-prefixed slice of `u64`, allocated fallibly.
     pub fn u64s(&mut self) -> Result<Vec<u64>> {
         let raw = self.word_run()?;
-        let mut out = crate::memory::empty_vec("the checkpoint", "columns", raw.len() / 8)?;
+        let mut out =
+            crate::memory::empty_vec("loading the checkpoint", LOAD_REDUCE, raw.len() / 8)?;
         out.extend(words_of(raw));
         Ok(out)
     }
@@ -337,7 +360,8 @@ impl<'a> StateReader<'a> {
     /// The next length-prefixed slice of `f64`, allocated fallibly.
     pub fn f64s(&mut self) -> Result<Vec<f64>> {
         let raw = self.word_run()?;
-        let mut out = crate::memory::empty_vec("the checkpoint", "columns", raw.len() / 8)?;
+        let mut out =
+            crate::memory::empty_vec("loading the checkpoint", LOAD_REDUCE, raw.len() / 8)?;
         out.extend(words_of(raw).map(f64::from_bits));
         Ok(out)
     }
@@ -380,7 +404,7 @@ mod tests {
     }
 
     fn sample_bytes() -> Vec<u8> {
-        to_vec("automaton", r#"{"height": 4}"#, &Sample).unwrap()
+        to_vec("automaton", r#"{"height": 4}"#, &Sample, "the state").unwrap()
     }
 
     #[test]

@@ -37,7 +37,7 @@
 //! [`check_start`] checks a front end's start and seed against the state where that is cheap.
 
 use crate::automaton::{Automaton, Parts, WordParts};
-use crate::checkpoint::{self, bad, Checkpoint, State, StateReader, StateWriter};
+use crate::checkpoint::{self, bad, Checkpoint, State, StateReader, StateWriter, LOAD_REDUCE};
 use crate::error::{Error, Result};
 use crate::init::{balanced_total, count_for_fraction};
 use crate::init_mixture::cumulative_counts;
@@ -51,6 +51,9 @@ pub const KIND: &str = "automaton";
 
 /// Marks a column word that has not frozen.
 const NOT_FROZEN: u64 = u64::MAX;
+
+/// The parameters behind an automaton checkpoint's size.
+pub const SAVE_REDUCE: &str = "columns or height";
 
 /// Bytes of one column word's state in the encoding: 4 stream words, quiet half-steps, frozen at.
 const WORD_STATE_BYTES: usize = 48;
@@ -96,13 +99,13 @@ pub fn save_into(buf: &mut [u8], automaton: &Automaton, gates: Option<&Gates>, s
 
 /// The automaton's state, with the `gates` it times, as a checkpoint holding `spec`.
 pub fn save(automaton: &Automaton, gates: Option<&Gates>, spec: &str) -> Result<Vec<u8>> {
-    checkpoint::to_vec(KIND, spec, &Encoded { automaton, gates })
+    checkpoint::to_vec(KIND, spec, &Encoded { automaton, gates }, SAVE_REDUCE)
 }
 
 /// What a checkpoint of [`save`] holds.
 pub fn load(bytes: &[u8]) -> Result<Saved> {
     let checkpoint = Checkpoint::from_bytes(bytes, KIND)?;
-    let (automaton, gates) = decode(checkpoint.state)?;
+    let (automaton, gates) = decode(checkpoint.state).map_err(checkpoint::loading)?;
     Ok(Saved {
         automaton,
         gates,
@@ -115,7 +118,7 @@ pub fn encode(automaton: &Automaton, gates: Option<&Gates>) -> Result<Vec<u8>> {
     let state = Encoded { automaton, gates };
     let mut counter = StateWriter::counting();
     state.write(&mut counter);
-    let mut bytes = crate::memory::zeroed_vec("the checkpoint", "columns", counter.written())?;
+    let mut bytes = crate::memory::zeroed_vec("the checkpoint", SAVE_REDUCE, counter.written())?;
     state.write(&mut StateWriter::into_slice(&mut bytes));
     Ok(bytes)
 }
@@ -228,7 +231,7 @@ fn word_states(input: &mut StateReader<'_>, state_len: usize) -> Result<Vec<Word
     if count > state_len / WORD_STATE_BYTES {
         return Err(bad("the state ends early"));
     }
-    let mut words = crate::memory::empty_vec("the checkpoint", "columns", count)?;
+    let mut words = crate::memory::empty_vec("loading the checkpoint", LOAD_REDUCE, count)?;
     for _ in 0..count {
         words.push(word_parts(input)?);
     }

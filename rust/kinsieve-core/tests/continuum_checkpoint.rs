@@ -132,7 +132,7 @@ fn damaged_and_foreign_checkpoints_are_refused() {
         corrupted[i] ^= 0x01;
         assert!(Solver::from_checkpoint(&corrupted).is_err(), "byte {i}");
     }
-    let foreign = checkpoint::to_vec("automaton", "{}", &[].as_slice()).unwrap();
+    let foreign = checkpoint::to_vec("automaton", "{}", &[].as_slice(), "cells").unwrap();
     let err = Solver::from_checkpoint(&foreign).unwrap_err();
     assert!(err.to_string().contains("automaton state"), "{err}");
 }
@@ -190,7 +190,7 @@ impl Fields {
         out.put_f64s(&self.grid.edges);
         out.put_f64s(&self.grid.weights);
         let written = out.written();
-        checkpoint::to_vec(CHECKPOINT_KIND, "{}", &&state[..written]).unwrap()
+        checkpoint::to_vec(CHECKPOINT_KIND, "{}", &&state[..written], "cells").unwrap()
     }
 
     /// The error loading this checkpoint gives (it must give one).

@@ -581,7 +581,7 @@ impl PyAutomaton {
     fn to_bytes<'py>(&self, py: Python<'py>, spec: &str) -> PyResult<Bound<'py, PyBytes>> {
         let (automaton, gates) = (&self.inner, self.gates.as_ref());
         let len = resume::saved_len(automaton, gates, spec);
-        check_checkpoint_size(len)?;
+        check_checkpoint_size(len, resume::SAVE_REDUCE)?;
         PyBytes::new_with(py, len, |buf| {
             py.detach(|| resume::save_into(buf, automaton, gates, spec));
             Ok(())
@@ -637,11 +637,10 @@ impl PyAutomaton {
     }
 }
 
-/// Refuse a checkpoint of `len` bytes that the memory available cannot hold, before Python is
-/// asked for it (a failed request there would name no parameter).
-pub fn check_checkpoint_size(len: usize) -> PyResult<()> {
-    Ok(
-        kinsieve_core::memory::check_size("the checkpoint", "columns", len as u128)
-            .map_err(CoreError)?,
-    )
+/// Refuse a checkpoint of `len` bytes that the memory available cannot hold, naming the
+/// parameter `reduce` behind its size, before Python is asked for it (a failed request there
+/// would name no parameter).
+pub fn check_checkpoint_size(len: usize, reduce: &'static str) -> PyResult<()> {
+    let checked = kinsieve_core::memory::check_size("the checkpoint", reduce, len as u128);
+    Ok(checked.map_err(CoreError)?)
 }

@@ -169,7 +169,7 @@ impl ContinuumSolver {
         };
         let solver = &self.inner;
         let len = solver.checkpoint_len(spec, grid);
-        crate::automaton::check_checkpoint_size(len)?;
+        crate::automaton::check_checkpoint_size(len, "cells")?;
         PyBytes::new_with(py, len, |buf| {
             py.detach(|| solver.write_checkpoint(buf, spec, grid));
             Ok(())

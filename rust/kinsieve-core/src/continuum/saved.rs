@@ -166,13 +166,17 @@ impl Solver {
     /// The checkpoint of [`Solver::write_checkpoint`] as a new vector, allocated fallibly.
     pub fn to_checkpoint(&self, spec: &str, grid: &Grid) -> Result<Vec<u8>> {
         let grid = grid.view();
-        checkpoint::to_vec(KIND, spec, &Encoded { solver: self, grid })
+        checkpoint::to_vec(KIND, spec, &Encoded { solver: self, grid }, "cells")
     }
 
     /// Rebuild a solver and its grid from the bytes of a continuum checkpoint, with the front
     /// end's spec. A foreign, truncated, corrupted or impossible file is an error naming
     /// `checkpoint`; one too large for the memory available is [`Error::TooLarge`].
     pub fn from_checkpoint(bytes: &[u8]) -> Result<Saved> {
+        Solver::read_checkpoint(bytes).map_err(checkpoint::loading)
+    }
+
+    fn read_checkpoint(bytes: &[u8]) -> Result<Saved> {
         let checkpoint = Checkpoint::from_bytes(bytes, KIND)?;
         let mut state = StateReader::new(checkpoint.state);
         let scheme = Scheme::from_name(&name(&mut state)?).map_err(invalid)?;
