@@ -17,6 +17,8 @@
 //! [`StateWriter`] and [`StateReader`], whose reads are bounds-checked, so a truncated or
 //! corrupted file is an [`Error::InvalidParameter`] naming `checkpoint`, never a panic.
 
+use rayon::prelude::*;
+
 use crate::error::{Error, Result};
 
 /// The eight bytes every checkpoint starts with.
@@ -192,6 +194,9 @@ pub struct StateWriter<'a> {
     written: usize,
 }
 
+/// Words of a run below which [`StateWriter::put_word_rows`] writes on the calling thread.
+const PARALLEL_WORDS: usize = 1 << 16;
+
 /// Words a writer packs before copying them out at once.
 const WORD_BATCH: usize = 512;
 
@@ -276,6 +281,41 @@ impl<'a> StateWriter<'a> {
             8 * len,
             "the run has its stated length"
         );
+    }
+
+    /// Append a length-prefixed run of `rows × per_row` `u64`, row `r` being the `per_row`
+    /// words `row_words(r)` yields; large runs are written by several threads at once, each
+    /// row into its own place. A counting writer draws no words.
+    pub fn put_word_rows<I>(
+        &mut self,
+        rows: usize,
+        per_row: usize,
+        row_words: impl Fn(usize) -> I + Sync,
+    ) where
+        I: Iterator<Item = u64>,
+    {
+        let len = rows * per_row;
+        self.put_u64(len as u64);
+        if let Sink::Slice(buf) = &mut self.sink {
+            let out = &mut buf[self.written..self.written + 8 * len];
+            let fill = |(row, bytes): (usize, &mut [u8])| {
+                let mut words = 0;
+                for (place, word) in bytes.chunks_exact_mut(8).zip(row_words(row)) {
+                    place.copy_from_slice(&word.to_le_bytes());
+                    words += 1;
+                }
+                assert_eq!(words, per_row, "row {row} has its stated length");
+            };
+            let row_bytes = (8 * per_row).max(1);
+            if len < PARALLEL_WORDS {
+                out.chunks_exact_mut(row_bytes).enumerate().for_each(fill);
+            } else {
+                out.par_chunks_exact_mut(row_bytes)
+                    .enumerate()
+                    .for_each(fill);
+            }
+        }
+        self.written += 8 * len;
     }
 
     /// Append a length-prefixed slice of `u64`.

@@ -152,9 +152,8 @@ pub fn write_state(automaton: &Automaton, gates: Option<&Gates>, out: &mut State
 /// One cumulative plane of the lattice, row after row, read from the column words as it is
 /// written (a counting writer reads nothing).
 fn put_plane(out: &mut StateWriter<'_>, lattice: &Lattice, plane: usize) {
-    let words = lattice.height() * lattice.row_words_per_row();
-    let rows = (0..lattice.height()).flat_map(|row| lattice.row_words(row, plane));
-    out.put_word_run(words, rows);
+    let (rows, per_row) = (lattice.height(), lattice.row_words_per_row());
+    out.put_word_rows(rows, per_row, |row| lattice.row_words(row, plane));
 }
 
 /// The automaton and gates of a state [`write_state`] wrote; anything inconsistent is refused,
@@ -439,6 +438,21 @@ mod tests {
         // later the streams have moved on: only the amounts are checked
         let later = sample();
         check_start(&later, &Start::Balanced { phi0: 0.4 }, 99).unwrap();
+    }
+
+    #[test]
+    fn a_state_large_enough_to_be_written_in_parallel_round_trips_exactly() {
+        // 64 rows of 70,001 columns: 64 × 1094 row words, past the parallel threshold
+        let (height, columns) = (64, 70_001);
+        let lattice =
+            Lattice::from_fn(height, columns, |r, c| (r * 7919 + c * 104_729) % 3 == 0).unwrap();
+        let p = bond_probabilities(Shape::Bagnold, 0.7, height, BondRule::Centred);
+        let automaton = Automaton::new(lattice, &p, &[], 0, 5).unwrap();
+        let restored = load(&save(&automaton, None, "{}").unwrap())
+            .unwrap()
+            .automaton;
+        assert_eq!(restored.lattice(), automaton.lattice());
+        assert_eq!(restored.parts(), automaton.parts());
     }
 
     #[test]
