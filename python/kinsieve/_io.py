@@ -182,6 +182,20 @@ def read_toml_text(path: Path, kind: str, error: type[ValueError] = ValueError) 
         ) from None
 
 
+def read_checkpoint(path: str | os.PathLike[str]) -> bytes:
+    """The bytes of the checkpoint at ``path``; a file too large to read into the memory
+    available is a MemoryError that says so (Python's own has no message)."""
+    path = Path(path)
+    try:
+        return path.read_bytes()
+    except MemoryError:
+        size = path.stat().st_size
+        raise MemoryError(
+            f"reading the checkpoint {path} ({size / 2**20:.0f} MiB) needs more memory than is "
+            "available; free some, or load it where more is free"
+        ) from None
+
+
 def write_bytes_with(path: Path, writer: Writer) -> Path:
     """Write ``path`` atomically with ``writer(handle)`` (a group of one file)."""
     return write_group({Path(path): writer})[0]

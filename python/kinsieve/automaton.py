@@ -14,7 +14,7 @@ from typing import Any, NamedTuple, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _core, _validate
+from . import _core, _io, _validate
 from ._arrays import readonly
 from ._io import target_path, write_bytes_with
 from ._progress import progress_bar
@@ -581,7 +581,7 @@ class Automaton:
     @classmethod
     def load(cls, path: str | os.PathLike[str], *, threads: int | None = None) -> Automaton:
         """The automaton saved at ``path`` (see :meth:`from_bytes`)."""
-        return cls.from_bytes(Path(path).read_bytes(), threads=threads)
+        return cls.from_bytes(_io.read_checkpoint(path), threads=threads)
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (_from_checkpoint, (self.to_bytes(),))

@@ -331,7 +331,7 @@ class Solver:
         MemoryError
             The checkpoint is valid but its solver does not fit in the memory available.
         """
-        return _solver_from_checkpoint(Path(path).read_bytes())
+        return _solver_from_checkpoint(_io.read_checkpoint(path))
 
     def _checkpoint(self) -> bytes:
         labels = {name: self._spec[name] for name in _ALL_SPEC_KEYS if name in self._spec}
