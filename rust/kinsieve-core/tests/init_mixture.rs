@@ -308,3 +308,72 @@ fn bad_fractions_are_refused_by_name() {
     let err = balanced_mixture(1, 10, &[0.3, 0.3, 0.4], 0).unwrap_err();
     assert!(err.to_string().contains("height"), "{err}");
 }
+
+/// A digest of a start's species indices, site by site.
+fn fingerprint(lattice: &Lattice) -> u64 {
+    lattice
+        .try_to_species()
+        .unwrap()
+        .iter()
+        .fold(0u64, |h, &s| kinsieve_core::rng::mix64(h ^ u64::from(s)))
+}
+
+/// A start: height, columns, fractions, seed, trades per line.
+type Case = (usize, usize, &'static [f64], u64, usize);
+
+#[test]
+fn mixture_starts_stay_the_same_lattices() {
+    // Pinned by the implementation that kept each trade's disputed positions in one list per
+    // ordered pair of species and walked the pair graph by scanning those lists: small
+    // starts and starts traded on the pool, long rows and short columns, three to eight
+    // species, empty species and several numbers of trades must keep giving these lattices.
+    let pinned: [(Case, u64); 14] = [
+        (
+            (130, 1100, &[0.2, 0.5, 0.3], 5, 10),
+            4_747_029_056_578_517_254,
+        ),
+        ((7, 300, &[0.3, 0.3, 0.4], 1, 10), 2_215_706_246_948_126_420),
+        (
+            (101, 33, &[0.5, 0.25, 0.25], 2, 10),
+            11_337_940_565_230_965_824,
+        ),
+        ((9, 5, &[0.2; 5], 3, 10), 14_268_385_667_994_308_347),
+        ((16, 64, &[0.125; 8], 4, 10), 11_891_220_608_220_025_513),
+        (
+            (64, 129, &[0.0, 0.6, 0.0, 0.4], 0, 10),
+            9_651_569_828_019_064_875,
+        ),
+        ((3, 2, &[0.1, 0.1, 0.8], 1, 10), 3_395_174_496_088_036_919),
+        ((2, 5000, &[0.3, 0.3, 0.4], 9, 10), 827_355_132_092_565_732),
+        (
+            (32, 20_000, &[0.3, 0.3, 0.4], 7, 10),
+            4_617_736_415_774_296_790,
+        ),
+        (
+            (1500, 120, &[0.1, 0.2, 0.3, 0.4], 8, 10),
+            10_609_109_872_529_511_826,
+        ),
+        (
+            (40, 200, &[0.1, 0.2, 0.3, 0.4], 3, 0),
+            8_715_697_518_291_273_625,
+        ),
+        (
+            (40, 200, &[0.1, 0.2, 0.3, 0.4], 3, 1),
+            9_218_853_516_340_298_541,
+        ),
+        (
+            (33, 3000, &[0.05, 0.9, 0.05], 6, 3),
+            7_289_811_740_554_264_893,
+        ),
+        ((4, 4, &[0.25; 4], 11, 10), 3_165_917_197_696_490_993),
+    ];
+    for (case, expected) in pinned {
+        let (height, columns, fractions, seed, trades) = case;
+        let lattice =
+            balanced_mixture_with_progress(height, columns, fractions, seed, trades, |_| {
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+        assert_eq!(fingerprint(&lattice), expected, "{case:?}");
+    }
+}
