@@ -22,6 +22,15 @@ LONG = (400, 1 << 21)
 # LONG, with room for a busy machine.
 BOUND_S = 2.0
 
+# A mixture start of 4e8 cells whose rounds each run for seconds (100 trades of lines of 2^21
+# sites, then a million of 200): the initialiser must ask about Ctrl-C while they run.
+MIXTURE_LONG = (200, 1 << 21)
+MIXTURE = (0.3, 0.3, 0.4)
+
+# From the signal to the KeyboardInterrupt in a mixture start: a fraction of a second, with
+# room for a busy machine.
+MIXTURE_BOUND_S = 1.0
+
 
 def test_initial_lattice_reports_every_round():
     seen = []
@@ -35,6 +44,21 @@ def test_initial_lattice_reports_every_round():
     )
     assert seen == [(i, ROUNDS) for i in range(ROUNDS + 1)]
     np.testing.assert_array_equal(lattice, ks.initial_lattice(30, 200, phi0=0.3, seed=2))
+
+
+def test_the_mixture_initialiser_reports_every_round():
+    seen = []
+    lattice = _core.initial_lattice(
+        30,
+        200,
+        start="balanced",
+        fraction=0.3,
+        fractions=MIXTURE,
+        seed=2,
+        progress=lambda done, total: seen.append((done, total)),
+    )
+    assert seen == [(i, ROUNDS) for i in range(ROUNDS + 1)]
+    np.testing.assert_array_equal(lattice, ks.initial_lattice(30, 200, fractions=MIXTURE, seed=2))
 
 
 def test_a_progress_bar_changes_nothing():
@@ -82,3 +106,14 @@ def test_ctrl_c_interrupts_the_start_of_a_simulation():
         0.3, lambda: ks.simulate(*LONG, phi0=0.3, steps=1, seed=1, progress=False)
     )
     assert late < BOUND_S, f"KeyboardInterrupt {late:.2f} s after the signal"
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGINT"), reason="needs POSIX signals")
+def test_ctrl_c_interrupts_the_mixture_initialiser_within_a_round():
+    late = interrupted_after(
+        0.3,
+        lambda: _core.initial_lattice(
+            *MIXTURE_LONG, start="balanced", fraction=0.3, fractions=MIXTURE, seed=1
+        ),
+    )
+    assert late < MIXTURE_BOUND_S, f"KeyboardInterrupt {late:.2f} s after the signal"

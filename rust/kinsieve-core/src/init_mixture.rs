@@ -44,6 +44,8 @@
 //! gives the same lattice on any number of threads.
 
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 use rand::Rng;
 use rayon::prelude::*;
@@ -179,9 +181,12 @@ pub fn balanced_mixture_with_progress(
     }
     check_size(WHAT, "columns", peak_bytes(height, columns, species))?;
     let mut rng = stream(seed, Purpose::Init, 0);
-    let mut sites = band(height, columns, fractions, &mut rng)?;
     let directions = u64::from(height >= 2) + u64::from(columns >= 2);
     let mut rounds = Rounds::new(2 * trades_per_line as u64 * directions, &mut progress);
+    let cells = height * columns;
+    let mut sites = watch(cells, &mut rounds, |stop| {
+        band(height, columns, fractions, &mut rng, stop)
+    })?;
     rounds.report()?;
     trade_lines(
         &mut sites,
@@ -191,7 +196,9 @@ pub fn balanced_mixture_with_progress(
         &mut rng,
         &mut rounds,
     )?;
-    let mut transposed = transpose(&sites, height, columns)?;
+    let mut transposed = watch(cells, &mut rounds, |stop| {
+        transpose(&sites, height, columns, stop)
+    })?;
     drop(sites);
     trade_lines(
         &mut transposed,
@@ -201,7 +208,9 @@ pub fn balanced_mixture_with_progress(
         &mut rng,
         &mut rounds,
     )?;
-    let sites = transpose(&transposed, columns, height)?;
+    let sites = watch(cells, &mut rounds, |stop| {
+        transpose(&transposed, columns, height, stop)
+    })?;
     drop(transposed);
     Lattice::from_species(height, columns, species, &sites)
 }
@@ -222,7 +231,14 @@ pub fn peak_bytes(height: usize, columns: usize, species: usize) -> u128 {
 /// The permuted band: row `row_of[i]` lays the species in order at the cyclic positions from
 /// `⌊i · columns / height⌋`, and position p is column `column_of[p]` (both orders uniformly
 /// random). Row-major species indices.
-fn band(height: usize, columns: usize, fractions: &[f64], rng: &mut StreamRng) -> Result<Vec<u8>> {
+/// Stops with [`Error::Interrupted`] once `stop` is raised.
+fn band(
+    height: usize,
+    columns: usize,
+    fractions: &[f64],
+    rng: &mut StreamRng,
+    stop: &AtomicBool,
+) -> Result<Vec<u8>> {
     let counts = row_counts(fractions, columns);
     let mut row_of: Vec<usize> = (0..height).collect();
     shuffle(&mut row_of, rng);
@@ -235,6 +251,7 @@ fn band(height: usize, columns: usize, fractions: &[f64], rng: &mut StreamRng) -
     }
     let mut sites = zeroed_vec::<u8>(WHAT, "columns", height * columns)?;
     for (i, &row) in row_of.iter().enumerate() {
+        stopped(stop)?;
         let offset = (i as u128 * columns as u128 / height as u128) as usize;
         let line = &mut sites[row * columns..(row + 1) * columns];
         for (k, &species) in pattern.iter().enumerate() {
@@ -245,11 +262,13 @@ fn band(height: usize, columns: usize, fractions: &[f64], rng: &mut StreamRng) -
     Ok(sites)
 }
 
-/// `sites` (`rows × line` row-major) transposed to `line × rows`.
-fn transpose(sites: &[u8], rows: usize, line: usize) -> Result<Vec<u8>> {
+/// `sites` (`rows × line` row-major) transposed to `line × rows`; [`Error::Interrupted`]
+/// once `stop` is raised.
+fn transpose(sites: &[u8], rows: usize, line: usize, stop: &AtomicBool) -> Result<Vec<u8>> {
     let mut out = zeroed_vec::<u8>(WHAT, "columns", sites.len())?;
     const BLOCK: usize = 64;
     for r0 in (0..rows).step_by(BLOCK) {
+        stopped(stop)?;
         for c0 in (0..line).step_by(BLOCK) {
             for r in r0..(r0 + BLOCK).min(rows) {
                 for c in c0..(c0 + BLOCK).min(line) {
@@ -263,7 +282,8 @@ fn transpose(sites: &[u8], rows: usize, line: usize) -> Result<Vec<u8>> {
 
 /// `2 × trades_per_line` rounds of trades between the lines (each `line` sites long) of
 /// `sites`: each round shuffles the line order, and lines `order[2i]` and `order[2i + 1]`
-/// trade with stream `i` of the round's key.
+/// trade with stream `i` of the round's key. A round of many sites is [`watch`]ed, so that a
+/// stop is seen while it runs.
 fn trade_lines(
     sites: &mut [u8],
     line: usize,
@@ -276,39 +296,126 @@ fn trade_lines(
     if lines < 2 {
         return Ok(());
     }
-    let parallel = sites.len() >= PARALLEL_SITES;
+    let (cells, parallel) = (sites.len(), sites.len() >= PARALLEL_SITES);
     let mut order: Vec<usize> = (0..lines).collect();
     for _ in 0..2 * trades_per_line {
         shuffle(&mut order, rng);
         let key = rng.next_u64();
-        let mut slots: Vec<Option<&mut [u8]>> = sites.chunks_exact_mut(line).map(Some).collect();
-        let pairs: Vec<(&mut [u8], &mut [u8])> = order
-            .chunks_exact(2)
-            .map(|ab| {
-                let a = slots[ab[0]].take().expect("each line is paired once");
-                let b = slots[ab[1]].take().expect("each line is paired once");
-                (a, b)
-            })
-            .collect();
-        let trade_pair = |scratch: &mut Scratch, (i, (a, b)): (usize, (&mut [u8], &mut [u8]))| {
-            trade(a, b, scratch, &mut stream(key, Purpose::Init, i as u64));
-        };
-        if parallel {
-            pairs
-                .into_par_iter()
-                .enumerate()
-                .for_each_init(|| Scratch::new(species), trade_pair);
-        } else {
-            let mut scratch = Scratch::new(species);
-            pairs
-                .into_iter()
-                .enumerate()
-                .for_each(|pair| trade_pair(&mut scratch, pair));
-        }
+        let pairs = pair_lines(sites, line, &order);
+        watch(cells, rounds, |stop| {
+            trade_pairs(pairs, species, key, parallel, stop)
+        })?;
         rounds.done += 1;
         rounds.report()?;
     }
     Ok(())
+}
+
+/// Two lines that trade.
+type LinePair<'a> = (&'a mut [u8], &'a mut [u8]);
+
+/// The lines `order[2i]` and `order[2i + 1]` of `sites` (lines of `line` sites), pair by
+/// pair.
+fn pair_lines<'a>(sites: &'a mut [u8], line: usize, order: &[usize]) -> Vec<LinePair<'a>> {
+    let mut slots: Vec<Option<&mut [u8]>> = sites.chunks_exact_mut(line).map(Some).collect();
+    order
+        .chunks_exact(2)
+        .map(|ab| {
+            let a = slots[ab[0]].take().expect("each line is paired once");
+            let b = slots[ab[1]].take().expect("each line is paired once");
+            (a, b)
+        })
+        .collect()
+}
+
+/// Trade every pair, pair `i` with stream `i` of `key`, on the pool when `parallel`;
+/// [`Error::Interrupted`] once `stop` is raised (the lines are then part traded).
+fn trade_pairs(
+    pairs: Vec<LinePair<'_>>,
+    species: usize,
+    key: u64,
+    parallel: bool,
+    stop: &AtomicBool,
+) -> Result<()> {
+    let trade_pair = |scratch: &mut Scratch, (i, (a, b)): (usize, LinePair<'_>)| {
+        stopped(stop)?;
+        let traded = trade(
+            a,
+            b,
+            scratch,
+            &mut stream(key, Purpose::Init, i as u64),
+            stop,
+        );
+        traded.is_continue().then_some(()).ok_or(Error::Interrupted)
+    };
+    if parallel {
+        pairs
+            .into_par_iter()
+            .enumerate()
+            .try_for_each_init(|| Scratch::new(species), trade_pair)
+    } else {
+        let mut scratch = Scratch::new(species);
+        pairs
+            .into_iter()
+            .enumerate()
+            .try_for_each(|pair| trade_pair(&mut scratch, pair))
+    }
+}
+
+/// [`Error::Interrupted`] once `stop` is raised.
+fn stopped(stop: &AtomicBool) -> Result<()> {
+    if stop.load(Ordering::Relaxed) {
+        Err(Error::Interrupted)
+    } else {
+        Ok(())
+    }
+}
+
+/// Below this many sites a stage runs unwatched: it ends sooner than a stop would be seen,
+/// and the callback is then called exactly once per round.
+const WATCHED_SITES: usize = 1 << 20;
+
+/// How often the calling thread reports while a watched stage runs.
+const WATCH_INTERVAL: Duration = Duration::from_millis(20);
+
+/// Run `work` (a stage over `sites` sites that stops with [`Error::Interrupted`] once its
+/// flag is raised) on the pool while the calling thread reports where the rounds are every
+/// [`WATCH_INTERVAL`]: the progress callback needs the calling thread (Python sees Ctrl-C
+/// only on its main thread), and a stage of a large start runs for longer than a stop may
+/// wait. A report's error raises the flag and is returned once `work` has stopped. Small
+/// stages, and stages called on a worker of a pool (which may be its only thread), run in
+/// place, unwatched.
+fn watch<R: Send>(
+    sites: usize,
+    rounds: &mut Rounds<'_>,
+    work: impl FnOnce(&AtomicBool) -> Result<R> + Send,
+) -> Result<R> {
+    let stop = AtomicBool::new(false);
+    if sites < WATCHED_SITES || rayon::current_thread_index().is_some() {
+        return work(&stop);
+    }
+    let finished = AtomicBool::new(false);
+    let caller = std::thread::current();
+    let mut outcome = Err(Error::Interrupted);
+    let mut reported = Ok(());
+    rayon::in_place_scope(|scope| {
+        scope.spawn(|_| {
+            outcome = work(&stop);
+            finished.store(true, Ordering::Release);
+            caller.unpark();
+        });
+        while !finished.load(Ordering::Acquire) {
+            std::thread::park_timeout(WATCH_INTERVAL);
+            if !finished.load(Ordering::Acquire) {
+                reported = rounds.report();
+                if reported.is_err() {
+                    stop.store(true, Ordering::Relaxed);
+                    break;
+                }
+            }
+        }
+    });
+    reported.and(outcome)
 }
 
 /// The disputed positions of a trade, by ordered pair of species: `edges[x · S + y]` lists
@@ -330,6 +437,12 @@ impl Scratch {
             out_degree: vec![0; species],
             union: Vec::new(),
         }
+    }
+
+    /// Empty the lists for the next trade.
+    fn clear(&mut self) {
+        self.edges.iter_mut().for_each(Vec::clear);
+        self.out_degree.fill(0);
     }
 
     /// Edge `r` (below `out_degree[x]`) of those leaving `x`: its head and its index in its
@@ -362,8 +475,15 @@ impl Scratch {
 ///    share).
 ///
 /// Any two deals of the two lines with these counts differ by a set of such cycles, so the
-/// flips connect every deal of the pair.
-fn trade(a: &mut [u8], b: &mut [u8], scratch: &mut Scratch, rng: &mut StreamRng) {
+/// flips connect every deal of the pair. A `Break` once `stop` is raised (the lines are then
+/// left part traded).
+fn trade(
+    a: &mut [u8],
+    b: &mut [u8],
+    scratch: &mut Scratch,
+    rng: &mut StreamRng,
+    stop: &AtomicBool,
+) -> ControlFlow<()> {
     let s = scratch.species;
     let mut disputed = 0;
     for (p, (&x, &y)) in a.iter().zip(b.iter()).enumerate() {
@@ -374,7 +494,13 @@ fn trade(a: &mut [u8], b: &mut [u8], scratch: &mut Scratch, rng: &mut StreamRng)
         }
     }
     if disputed >= 2 {
-        for _ in 0..disputed {
+        for flip in 0..disputed {
+            if flip % FLIPS_PER_STOP_CHECK == FLIPS_PER_STOP_CHECK - 1
+                && stop.load(Ordering::Relaxed)
+            {
+                scratch.clear();
+                return ControlFlow::Break(());
+            }
             flip_cycle(scratch, disputed, rng);
         }
         for small in 0..s {
@@ -391,9 +517,13 @@ fn trade(a: &mut [u8], b: &mut [u8], scratch: &mut Scratch, rng: &mut StreamRng)
             }
         }
     }
-    scratch.edges.iter_mut().for_each(Vec::clear);
-    scratch.out_degree.fill(0);
+    scratch.clear();
+    ControlFlow::Continue(())
 }
+
+/// Flips between two looks at the stop flag in a long trade (a trade of a line of 10^8 sites
+/// flips for seconds).
+const FLIPS_PER_STOP_CHECK: usize = 1 << 14;
 
 /// One cycle flip of [`trade`] on the pair graph of `scratch` (`disputed` edges in all).
 fn flip_cycle(scratch: &mut Scratch, disputed: usize, rng: &mut StreamRng) {
@@ -506,6 +636,7 @@ mod tests {
         let (mut a, mut b) = (a0.clone(), b0.clone());
         let mut scratch = Scratch::new(5);
         let mut rng = stream(1, Purpose::Init, 0);
+        let go_on = AtomicBool::new(false);
         let mut seen = std::collections::HashSet::new();
         fn histogram(v: &[u8]) -> Vec<usize> {
             (0..5u8)
@@ -513,7 +644,8 @@ mod tests {
                 .collect()
         }
         for _ in 0..100 {
-            trade(&mut a, &mut b, &mut scratch, &mut rng);
+            let traded = trade(&mut a, &mut b, &mut scratch, &mut rng, &go_on);
+            assert!(traded.is_continue());
             assert_eq!(histogram(&a), histogram(&a0));
             assert_eq!(histogram(&b), histogram(&b0));
             for p in 0..200 {
