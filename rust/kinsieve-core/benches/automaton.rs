@@ -103,6 +103,21 @@ fn initialiser(c: &mut Criterion) {
             });
         }
     }
+    // The balanced start of three species beside the binary one of the same shape, in the
+    // same run: long rows (32 lines of 262,144 sites) and short columns, and a squarer shape.
+    for &(height, columns) in &[(200, 8192), (32, 262_144)] {
+        group.throughput(Throughput::Elements((height * columns) as u64));
+        group.bench_function(format!("mixture/{height}x{columns}"), |b| {
+            let start = Start::Mixture {
+                fractions: vec![0.3, 0.3, 0.4],
+            };
+            b.iter(|| initial_lattice(height, columns, start.clone(), black_box(1)))
+        });
+    }
+    group.throughput(Throughput::Elements(32 * 262_144));
+    group.bench_function("balanced/32x262144", |b| {
+        b.iter(|| initial_lattice(32, 262_144, Start::Balanced { phi0: 0.3 }, black_box(1)))
+    });
     group.finish();
 }
 
