@@ -110,8 +110,9 @@ def test_ctrl_c_interrupts_the_start_of_a_simulation():
 
 @pytest.mark.skipif(not hasattr(signal, "SIGINT"), reason="needs POSIX signals")
 def test_ctrl_c_interrupts_the_mixture_initialiser_within_a_round():
+    # after the band (under a second), in the first round of trades
     late = interrupted_after(
-        0.3,
+        1.5,
         lambda: _core.initial_lattice(
             *MIXTURE_LONG, start="balanced", fraction=0.3, fractions=MIXTURE, seed=1
         ),
