@@ -251,12 +251,15 @@ fn band(
     }
     let mut sites = zeroed_vec::<u8>(WHAT, "columns", height * columns)?;
     for (i, &row) in row_of.iter().enumerate() {
-        stopped(stop)?;
         let offset = (i as u128 * columns as u128 / height as u128) as usize;
         let line = &mut sites[row * columns..(row + 1) * columns];
-        for (k, &species) in pattern.iter().enumerate() {
-            let position = (offset + k) % columns;
-            line[column_of[position]] = species;
+        // a row may be long: the flag is looked at every STOP_SITES sites
+        for (chunk, laid) in pattern.chunks(STOP_SITES).enumerate() {
+            stopped(stop)?;
+            for (k, &species) in laid.iter().enumerate() {
+                let position = (offset + chunk * STOP_SITES + k) % columns;
+                line[column_of[position]] = species;
+            }
         }
     }
     Ok(sites)
@@ -268,8 +271,8 @@ fn transpose(sites: &[u8], rows: usize, line: usize, stop: &AtomicBool) -> Resul
     let mut out = zeroed_vec::<u8>(WHAT, "columns", sites.len())?;
     const BLOCK: usize = 64;
     for r0 in (0..rows).step_by(BLOCK) {
-        stopped(stop)?;
         for c0 in (0..line).step_by(BLOCK) {
+            stopped(stop)?;
             for r in r0..(r0 + BLOCK).min(rows) {
                 for c in c0..(c0 + BLOCK).min(line) {
                     out[c * rows + r] = sites[r * line + c];
@@ -374,6 +377,9 @@ fn stopped(stop: &AtomicBool) -> Result<()> {
 /// Below this many sites a stage runs unwatched: it ends sooner than a stop would be seen,
 /// and the callback is then called exactly once per round.
 const WATCHED_SITES: usize = 1 << 20;
+
+/// Sites laid by the band between two looks at the stop flag.
+const STOP_SITES: usize = 1 << 16;
 
 /// How often the calling thread reports while a watched stage runs.
 const WATCH_INTERVAL: Duration = Duration::from_millis(20);
@@ -505,6 +511,10 @@ fn trade(
         }
         for small in 0..s {
             for large in small + 1..s {
+                if stop.load(Ordering::Relaxed) {
+                    scratch.clear();
+                    return ControlFlow::Break(());
+                }
                 deal_pair(scratch, small, large, rng);
             }
         }

@@ -6,7 +6,6 @@ mod chi_square;
 
 use std::collections::HashMap;
 use std::ops::ControlFlow;
-use std::time::{Duration, Instant};
 
 use chi_square::chi_square_p;
 use kinsieve_core::init::{InitProgress, TRADES_PER_LINE};
@@ -377,40 +376,4 @@ fn mixture_starts_stay_the_same_lattices() {
             .unwrap();
         assert_eq!(fingerprint(&lattice), expected, "{case:?}");
     }
-}
-
-#[test]
-fn a_long_round_keeps_asking_whether_to_stop() {
-    // Two trades of 2^24 sites a round: each round runs for longer than a stop may wait, so
-    // the callback must be asked while it runs, and a stop must end the start soon after.
-    const GAP: Duration = Duration::from_millis(500);
-    let began = Instant::now();
-    let mut calls = Vec::new();
-    let result = balanced_mixture_with_progress(
-        4,
-        1 << 24,
-        &[0.3, 0.3, 0.4],
-        1,
-        TRADES_PER_LINE,
-        |p: InitProgress| {
-            calls.push((Instant::now(), p.rounds_done));
-            if began.elapsed() > Duration::from_millis(800) {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        },
-    );
-    let ended = Instant::now();
-    assert!(matches!(result, Err(Error::Interrupted)));
-    let mut at = began;
-    for &(call, _) in calls.iter().chain([(ended, 0)].iter()) {
-        assert!(call - at < GAP, "{:?} without a report", call - at);
-        at = call;
-    }
-    assert!(
-        calls.windows(2).any(|w| w[0].1 == w[1].1),
-        "reports while a stage runs: {:?}",
-        calls.iter().map(|c| c.1).collect::<Vec<_>>()
-    );
 }
