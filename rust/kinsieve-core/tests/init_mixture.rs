@@ -327,7 +327,7 @@ fn mixture_starts_stay_the_same_lattices() {
     // ordered pair of species and walked the pair graph by scanning those lists: small
     // starts and starts traded on the pool, long rows and short columns, three to eight
     // species, empty species and several numbers of trades must keep giving these lattices.
-    let pinned: [(Case, u64); 14] = [
+    let pinned: [(Case, u64); 15] = [
         (
             (130, 1100, &[0.2, 0.5, 0.3], 5, 10),
             4_747_029_056_578_517_254,
@@ -366,6 +366,11 @@ fn mixture_starts_stay_the_same_lattices() {
             7_289_811_740_554_264_893,
         ),
         ((4, 4, &[0.25; 4], 11, 10), 3_165_917_197_696_490_993),
+        // above the size from which stages run watched on the pool
+        (
+            (8, 140_000, &[0.3, 0.3, 0.4], 1, 10),
+            7_519_404_102_501_502_921,
+        ),
     ];
     for (case, expected) in pinned {
         let (height, columns, fractions, seed, trades) = case;
