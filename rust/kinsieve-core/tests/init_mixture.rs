@@ -323,10 +323,10 @@ type Case = (usize, usize, &'static [f64], u64, usize);
 
 #[test]
 fn mixture_starts_stay_the_same_lattices() {
-    // Pinned by the implementation that kept each trade's disputed positions in one list per
-    // ordered pair of species and walked the pair graph by scanning those lists: small
-    // starts and starts traded on the pool, long rows and short columns, three to eight
-    // species, empty species and several numbers of trades must keep giving these lattices.
+    // Pinned by the implementation that ran every round unwatched (on one thread and on
+    // two): small starts and starts traded on the pool, long rows and short columns, three
+    // to eight species, empty species, several numbers of trades and a start whose stages
+    // run watched must keep giving these lattices.
     let pinned: [(Case, u64); 15] = [
         (
             (130, 1100, &[0.2, 0.5, 0.3], 5, 10),
