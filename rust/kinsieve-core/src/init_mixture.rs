@@ -150,9 +150,10 @@ pub fn balanced_mixture(
 
 /// The balanced start of a `height × columns` lattice of `fractions.len()` species (see the
 /// module notes) with `2 × trades_per_line` rounds of trades along rows and as many along
-/// columns, calling `progress` before the first round and after every round (a `Break`
-/// stops the work with [`Error::Interrupted`]). Two species are [`crate::init::balanced`] at
-/// `phi0 = x_0`.
+/// columns, calling `progress` before the first round and after every round, and, in a
+/// start of 2^20 sites or more, every 20 ms while the band, a round or a transpose runs
+/// (with the rounds done so far); a `Break` stops the work with [`Error::Interrupted`]
+/// within a fraction of a second. Two species are [`crate::init::balanced`] at `phi0 = x_0`.
 ///
 /// # Errors
 /// Bad `fractions` (named), a bad shape, a start too large for the memory available, and
