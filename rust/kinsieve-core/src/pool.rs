@@ -100,6 +100,22 @@ pub fn parallel<R: Send>(section: impl FnOnce() -> R + Send) -> R {
     }
 }
 
+/// rayon's `in_place_scope` on the pool [`parallel`] would use: `op` runs on the calling
+/// thread (which may so keep reporting progress) and what it spawns runs on that pool.
+pub fn in_place_scope<'scope, R>(op: impl FnOnce(&rayon::Scope<'scope>) -> R) -> R {
+    if let Some(pool) = current_pool() {
+        return pool.in_place_scope(op);
+    }
+    match checkout(default_threads()) {
+        Ok(pool) => {
+            let result = pool.in_place_scope(op);
+            checkin(pool);
+            result
+        }
+        Err(_) => rayon::in_place_scope(op),
+    }
+}
+
 /// Worker threads of the pool the caller's parallel sections run in: its own pool on a worker
 /// thread, the enclosing [`with_threads`] pool, or the default count.
 pub fn current_threads() -> usize {
