@@ -11,8 +11,8 @@
 //! - **Callers at once run at once.** A pool is checked out for the length of one computation
 //!   and handed back after, so two runs started together from two threads each get their own
 //!   workers instead of queueing on one pool's.
-//! - **Starting threads is paid once.** Returned pools are kept (a few per thread count) for
-//!   the next computation.
+//! - **Starting threads is paid once.** Returned pools are kept (a few, of any thread counts)
+//!   for the next computation.
 //!
 //! An entry point runs its work with [`with_threads`]: the work itself stays on the calling
 //! thread (so a progress callback can handle the caller's signals there) and its parallel
@@ -85,35 +85,33 @@ pub fn parallel<R: Send>(section: impl FnOnce() -> R + Send) -> R {
     if rayon::current_thread_index().is_some() {
         return section();
     }
-    if let Some(pool) = current_pool() {
-        return pool.install(section);
-    }
-    match checkout(default_threads()) {
-        Ok(pool) => {
-            let result = pool.install(section);
-            checkin(pool);
-            result
-        }
+    let mut section = Some(section);
+    let take = |section: &mut Option<_>| section.take().expect("the section runs once");
+    on_callers_pool(|pool| pool.install(take(&mut section)))
         // No thread can be started: the section runs here, its parallel iterators in rayon's
         // own pool (correct, only not fork-safe).
-        Err(_) => section(),
-    }
+        .unwrap_or_else(|| take(&mut section)())
 }
 
 /// rayon's `in_place_scope` on the pool [`parallel`] would use: `op` runs on the calling
 /// thread (which may so keep reporting progress) and what it spawns runs on that pool.
 pub fn in_place_scope<'scope, R>(op: impl FnOnce(&rayon::Scope<'scope>) -> R) -> R {
+    let mut op = Some(op);
+    let take = |op: &mut Option<_>| op.take().expect("the scope runs once");
+    on_callers_pool(|pool| pool.in_place_scope(take(&mut op)))
+        .unwrap_or_else(|| rayon::in_place_scope(take(&mut op)))
+}
+
+/// `use_pool` on the enclosing [`with_threads`] pool, else on a pool of one worker per core
+/// checked out for this call; `None` (and `use_pool` not called) when no pool can be started.
+fn on_callers_pool<R>(use_pool: impl FnOnce(&ThreadPool) -> R) -> Option<R> {
     if let Some(pool) = current_pool() {
-        return pool.in_place_scope(op);
+        return Some(use_pool(&pool));
     }
-    match checkout(default_threads()) {
-        Ok(pool) => {
-            let result = pool.in_place_scope(op);
-            checkin(pool);
-            result
-        }
-        Err(_) => rayon::in_place_scope(op),
-    }
+    let pool = checkout(default_threads()).ok()?;
+    let result = use_pool(&pool);
+    checkin(pool);
+    Some(result)
 }
 
 /// Worker threads of the pool the caller's parallel sections run in: its own pool on a worker
@@ -138,7 +136,7 @@ fn current_pool() -> Option<Arc<Owned>> {
 }
 
 /// A pool and the process whose threads it has.
-pub struct Owned {
+struct Owned {
     pid: u32,
     threads: usize,
     pool: ThreadPool,
