@@ -93,6 +93,17 @@ pub fn filled_vec<T: Clone>(
     Ok(out)
 }
 
+/// A copy of `items`, checked and allocated like [`zeroed_vec`].
+pub fn copied_vec<T: Clone>(
+    what: &'static str,
+    reduce: &'static str,
+    items: &[T],
+) -> Result<Vec<T>> {
+    let mut out = empty_vec(what, reduce, items.len())?;
+    out.extend_from_slice(items);
+    Ok(out)
+}
+
 /// An empty vector with room for `len` values, checked and allocated like [`zeroed_vec`].
 pub fn empty_vec<T>(what: &'static str, reduce: &'static str, len: usize) -> Result<Vec<T>> {
     let bytes = len as u128 * std::mem::size_of::<T>() as u128;

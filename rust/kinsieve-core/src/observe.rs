@@ -7,7 +7,7 @@
 use crate::checkpoint::{bad, StateReader, StateWriter};
 use crate::error::{Error, Result};
 use crate::lattice::Lattice;
-use crate::memory::{check_size, empty_vec};
+use crate::memory::{check_size, copied_vec, empty_vec};
 
 /// Largest number of steps a run may take: record steps are handed out as signed 64-bit
 /// integers.
@@ -226,33 +226,16 @@ impl Gates {
     /// A copy of the gates, allocated fallibly: a million gates copied for a run cannot abort
     /// the process when memory is short.
     pub fn try_clone(&self) -> Result<Gates> {
-        let mut gates = empty_vec(
-            "a copy of the gates",
-            "the number of gates",
-            self.gates.len(),
-        )?;
-        gates.extend_from_slice(&self.gates);
-        let mut watched = empty_vec(
-            "a copy of the gates",
-            "the number of gates",
-            self.watched.len(),
-        )?;
-        watched.extend_from_slice(&self.watched);
-        let mut heights = empty_vec(
-            "a copy of the gates",
-            "the number of gates",
-            self.made_of.heights.len(),
-        )?;
-        heights.extend_from_slice(&self.made_of.heights);
-        let made_of = GateRequest {
-            species: self.made_of.species,
-            passed: self.made_of.passed,
-            heights,
-        };
+        const WHAT: &str = "a copy of the gates";
+        const REDUCE: &str = "the number of gates";
         Ok(Gates {
-            gates,
-            watched,
-            made_of,
+            gates: copied_vec(WHAT, REDUCE, &self.gates)?,
+            watched: copied_vec(WHAT, REDUCE, &self.watched)?,
+            made_of: GateRequest {
+                species: self.made_of.species,
+                passed: self.made_of.passed,
+                heights: copied_vec(WHAT, REDUCE, &self.made_of.heights)?,
+            },
         })
     }
 
