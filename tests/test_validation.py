@@ -169,6 +169,8 @@ def test_numbers_in_core_messages_are_short():
     assert len(message) < 150, message
     with pytest.raises(ValueError, match=r"cfl = -1e-300;"):
         ks.continuum.Solver(cells=8, cfl=-1e-300)
+    with pytest.raises(ValueError, match=r"passed must lie in \(0, 1\], got -1e-300$"):
+        ks.gate_times([0.5], passed=-1e-300, height=10, columns=64, seed=1)
 
 
 @pytest.mark.parametrize(

@@ -5,7 +5,7 @@
 //! particle crosses a bond and every swap moves a small particle down and a large one up.
 
 use crate::checkpoint::{bad, StateReader, StateWriter};
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::lattice::Lattice;
 use crate::memory::{check_size, copied_vec, empty_vec};
 
@@ -160,7 +160,7 @@ impl Gates {
         if !(passed.is_finite() && passed > 0.0 && passed <= 1.0) {
             return Err(Error::invalid(
                 "passed",
-                format!("must lie in (0, 1], got {passed}"),
+                format!("must lie in (0, 1], got {}", short(passed)),
             ));
         }
         check_size(
@@ -182,7 +182,7 @@ impl Gates {
                 if !(d.is_finite() && (0.0..=1.0).contains(&d)) {
                     return Err(Error::invalid(
                         "gates",
-                        format!("gate heights must lie in [0, 1], got {d}"),
+                        format!("gate heights must lie in [0, 1], got {}", short(d)),
                     ));
                 }
                 // `split` rows lie on the lower side of the gate; the bond just below row

@@ -16,7 +16,7 @@
 
 use super::{Closure, Config, Scheme, Solver};
 use crate::checkpoint::{self, bad, Checkpoint, State, StateReader, StateWriter};
-use crate::error::{Error, Result};
+use crate::error::{short, Error, Result};
 use crate::observe::MAX_STEPS;
 
 /// The checkpoint kind of a continuum solver.
@@ -59,7 +59,7 @@ impl Grid {
             ));
         }
         if let Some(j) = (0..=cells).find(|&j| !self.edges[j].is_finite()) {
-            return fault(format!("edge {j} is {}", self.edges[j]));
+            return fault(format!("edge {j} is {}", short(self.edges[j])));
         }
         if self.edges[0] != 0.0 || self.edges[cells] != 1.0 {
             return fault(format!(
@@ -79,7 +79,7 @@ impl Grid {
         }
         let bad_weight = |w: f64| !(w.is_finite() && w > 0.0);
         if let Some(j) = (0..cells).find(|&j| bad_weight(self.weights[j])) {
-            return fault(format!("weight {j} is {}", self.weights[j]));
+            return fault(format!("weight {j} is {}", short(self.weights[j])));
         }
         let total = super::compensated_sum(&self.weights);
         if (total - length).abs() > 1e-9 * length {
