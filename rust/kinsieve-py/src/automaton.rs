@@ -2,6 +2,8 @@
 //! (a one-shot run is an automaton built and advanced once). Each extracts, detaches, runs the
 //! core, and hands back a typed result.
 
+use std::borrow::Cow;
+
 use kinsieve_core::draw_count::count_draws;
 use kinsieve_core::init_mixture::check_fractions;
 use kinsieve_core::lattice::{self, species_row_counts};
@@ -13,6 +15,7 @@ use kinsieve_core::rule::Mixture;
 use kinsieve_core::run::{run, RunPlan, RunRecord, Stop};
 use kinsieve_core::simulate::initial_lattice_with_progress;
 use kinsieve_core::{Automaton as CoreAutomaton, Kernel, Lattice, Start};
+
 use ndarray::{Array2, Array3, Axis};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
@@ -22,20 +25,58 @@ use pyo3::types::PyBytes;
 use crate::error::{finish, CoreError};
 use crate::progress::Bridge;
 
+/// A start as the Python layer gives it, borrowing a given lattice's sites from its array, so
+/// that reading them (every site of a large lattice) happens without the GIL, in [`build`].
+///
+/// [`build`]: StartInput::build
+enum StartInput<'a> {
+    /// A start the core builds from its parameters.
+    Named(Start),
+    /// Sites, row-major: 0/1 for small and large, species indices for `species` > 2.
+    Sites {
+        sites: Cow<'a, [u8]>,
+        shape: (usize, usize),
+        species: Option<usize>,
+    },
+    /// Sites packed eight to a byte, as a RunSpec stores a binary array start.
+    Packed(&'a [u8]),
+}
+
+impl StartInput<'_> {
+    /// The core's start for a `height × columns` lattice.
+    fn build(self, height: usize, columns: usize) -> kinsieve_core::Result<Start> {
+        let lattice = match self {
+            StartInput::Named(start) => return Ok(start),
+            StartInput::Sites {
+                sites,
+                shape: (h, c),
+                species: None,
+            } => Lattice::from_bytes(h, c, &sites),
+            StartInput::Sites {
+                sites,
+                shape: (h, c),
+                species: Some(species),
+            } => Lattice::from_species(h, c, species, &sites),
+            StartInput::Packed(bits) => Lattice::from_packed(height, columns, bits),
+        };
+        Ok(Start::Given(lattice?))
+    }
+}
+
 /// How to build the start, as the Python layer names it: `fractions` (species shares,
 /// smallest first) makes it a mixture start, whose given `lattice` holds species indices.
-fn start_from(
+fn start_from<'a>(
     kind: &str,
     fraction: f64,
     fractions: Option<Vec<f64>>,
-    lattice: Option<PyReadonlyArray2<'_, u8>>,
-) -> PyResult<Start> {
+    lattice: Option<&'a PyReadonlyArray2<'_, u8>>,
+) -> PyResult<StartInput<'a>> {
     let binary_only = |name: &str| {
         pyo3::exceptions::PyValueError::new_err(format!(
             "init: the start {name:?} is one of small and large; it takes no fractions"
         ))
     };
-    Ok(match (kind, fractions) {
+    let named = match (kind, fractions) {
         ("balanced", None) => Start::Balanced { phi0: fraction },
         ("balanced", Some(fractions)) => Start::Mixture { fractions },
         ("layered", None) => Start::Layered { phi0: fraction },
@@ -53,28 +94,24 @@ fn start_from(
             let array = lattice.ok_or_else(|| {
                 pyo3::exceptions::PyValueError::new_err("init: an array start needs the array")
             })?;
-            let (h, c) = array.as_array().dim();
             // The Python layer passes a C-contiguous array: read it in place.
-            let copied;
             let sites = match array.as_slice() {
-                Ok(sites) => sites,
-                Err(_) => {
-                    copied = array.as_array().iter().copied().collect::<Vec<u8>>();
-                    &copied
-                }
+                Ok(sites) => Cow::Borrowed(sites),
+                Err(_) => Cow::Owned(array.as_array().iter().copied().collect()),
             };
-            let lattice = match fractions {
-                None => Lattice::from_bytes(h, c, sites),
-                Some(fractions) => Lattice::from_species(h, c, fractions.len(), sites),
-            };
-            Start::Given(lattice.map_err(CoreError)?)
+            return Ok(StartInput::Sites {
+                sites,
+                shape: array.as_array().dim(),
+                species: fractions.map(|f| f.len()),
+            });
         }
         (other, _) => {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
                 "init: unknown start {other:?}"
             )))
         }
-    })
+    };
+    Ok(StartInput::Named(named))
 }
 
 /// Build the start; `bridge` sees the balanced initialiser's rounds (Ctrl-C, progress).
@@ -323,10 +360,11 @@ pub fn initial_lattice<'py>(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let indices = fractions.is_some();
-    let start = start_from(start, fraction, fractions, lattice)?;
+    let start = start_from(start, fraction, fractions, lattice.as_ref())?;
     let mut bridge = Bridge::new(progress);
     let built = py.detach(|| {
         with_threads(threads, || {
+            let start = start.build(height, columns)?;
             build_lattice(height, columns, start, seed, &mut bridge)
         })
     });
@@ -391,7 +429,7 @@ impl PyAutomaton {
         let start = match packed {
             // the given binary start, as a RunSpec stores it: no byte lattice in between
             Some(bits) if start == "array" && fractions.is_none() && lattice.is_none() => {
-                Start::Given(Lattice::from_packed(height, columns, bits).map_err(CoreError)?)
+                StartInput::Packed(bits)
             }
             Some(_) => {
                 return Err(pyo3::exceptions::PyValueError::new_err(
@@ -399,11 +437,12 @@ impl PyAutomaton {
                      fractions, no lattice",
                 ))
             }
-            None => start_from(start, fraction, fractions, lattice)?,
+            None => start_from(start, fraction, fractions, lattice.as_ref())?,
         };
         let mut bridge = Bridge::new(progress);
         let built = py.detach(|| {
             with_threads(threads, || -> kinsieve_core::Result<CoreAutomaton> {
+                let start = start.build(height, columns)?;
                 let lattice = build_lattice(height, columns, start, seed, &mut bridge)?;
                 match mixture {
                     None => CoreAutomaton::remixing(
@@ -607,8 +646,10 @@ impl PyAutomaton {
     /// Refuse (ValueError naming `checkpoint`) a start and seed, given as to the constructor,
     /// that this automaton cannot have come from (see `_core.pyi`).
     #[pyo3(signature = (*, start, fraction, seed, fractions=None, lattice=None, packed=None))]
+    #[allow(clippy::too_many_arguments)]
     fn check_start(
         &self,
+        py: Python<'_>,
         start: &str,
         fraction: f64,
         seed: u64,
@@ -621,12 +662,15 @@ impl PyAutomaton {
             self.inner.lattice().columns(),
         );
         let start = match packed {
-            Some(bits) => {
-                Start::Given(Lattice::from_packed(height, columns, bits).map_err(CoreError)?)
-            }
-            None => start_from(start, fraction, fractions, lattice)?,
+            Some(bits) => StartInput::Packed(bits),
+            None => start_from(start, fraction, fractions, lattice.as_ref())?,
         };
-        Ok(resume::check_start(&self.inner, &start, seed).map_err(CoreError)?)
+        let inner = &self.inner;
+        let checked = py.detach(|| {
+            let start = start.build(height, columns)?;
+            resume::check_start(inner, &start, seed)
+        });
+        Ok(checked.map_err(CoreError)?)
     }
 
     /// What the watched gates were made of, `(heights, species, passed)`, or None.
