@@ -81,7 +81,7 @@ impl Lattice {
 
     /// Check that a `height × columns` lattice is possible at all: the domain of its sizes,
     /// which holds on every machine. Whether this one has the memory is asked where a lattice
-    /// is allocated ([`Lattice::check_shape`], [`crate::memory::check_run`]), so that a spec
+    /// is allocated ([`Lattice::check_shape`], [`crate::budget::check_run`]), so that a spec
     /// made on a small machine may describe a run for a bigger one.
     pub fn check_dimensions(height: usize, columns: usize) -> Result<()> {
         if height < 2 {

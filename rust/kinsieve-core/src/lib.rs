@@ -8,6 +8,7 @@
 pub mod automaton;
 pub mod bernoulli;
 pub mod bitmatrix;
+pub mod budget;
 pub mod checkpoint;
 pub mod continuum;
 pub mod draw_count;

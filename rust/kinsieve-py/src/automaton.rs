@@ -4,10 +4,10 @@
 
 use std::borrow::Cow;
 
+use kinsieve_core::budget::{check_run, RunSize};
 use kinsieve_core::draw_count::count_draws;
 use kinsieve_core::init_mixture::check_fractions;
 use kinsieve_core::lattice::{self, species_row_counts};
-use kinsieve_core::memory::{check_run, RunSize};
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::pool::with_threads;
 use kinsieve_core::resume;
