@@ -344,3 +344,25 @@ def test_an_array_start_checkpoint_loads_and_refuses_another_array(fractions):
     edited = with_spec_text(good, lambda s: s.update(init=other_init))
     with pytest.raises(ValueError, match="the spec's start gives"):
         ks.Automaton.from_bytes(edited)
+
+
+@pytest.mark.parametrize(
+    ("spec", "first", "second"),
+    [
+        # freezes at step 88, during the first advance: the second starts frozen
+        (ks.RunSpec(height=20, columns=64, seed=1, steps=1), 100, 100),
+        # still mixing after both advances
+        (ks.RunSpec(height=20, columns=4096, seed=1, steps=1, profile="bagnold"), 63, 100),
+    ],
+)
+def test_steps_taken_after_advances_is_the_straight_runs(spec, first, second):
+    automaton = ks.Automaton(spec)
+    automaton.advance(first, record_every=7)
+    run = automaton.advance(second, record_every=7)
+    straight = ks.simulate(run.spec)
+    assert run.steps_taken <= run.steps_planned == first + second
+    assert (run.steps_planned, run.steps_taken, run.stopped_early) == (
+        straight.steps_planned,
+        straight.steps_taken,
+        straight.stopped_early,
+    )

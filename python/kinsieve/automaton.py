@@ -474,13 +474,15 @@ class Automaton:
         columns = self._spec.columns
         realised = float(self._core.row_counts().sum()) / (self._spec.height * columns)
         probabilities = self._core.probabilities()  # the spec's, as the state holds them
+        # The Run is (the tail of) the straight run from step 0: it plans to reach this step.
+        planned = self.step + steps
 
         def run_of(result: _core.RunResult) -> Run:
             reached = _steps_reached(result, self.step)
             spec = self._spec_of(reached, record_every)
             lattice = self.lattice if keep_lattice and reached == self.step else None
             run = _run(
-                result, spec, label, began, self._threads, steps, realised, lattice, probabilities
+                result, spec, label, began, self._threads, planned, realised, lattice, probabilities
             )
             return self._with_gates(run)
 

@@ -63,9 +63,11 @@ class Run:
     record_every : int
         Steps between records.
     steps_planned : int
-        Steps the run was asked for.
+        Steps the run was asked to reach, counted from step 0 (a run continued by
+        ``Automaton.advance`` counts the steps before it too, as its straight run would).
     steps_taken : int
-        Steps actually computed.
+        The step by which the answer was known, counted from step 0: the end, the step at
+        which the lattice froze, or where the gates settled; at most ``steps_planned``.
     stopped_early : bool
         True when the run stopped because no column could change any more; the remaining
         records then repeat the final state, which is exact.

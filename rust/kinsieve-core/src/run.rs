@@ -200,9 +200,8 @@ fn run_in_pool(
         stop = Stop::Interrupted;
     }
     let steps_taken = match stop {
-        Stop::Frozen => automaton
-            .frozen_since()
-            .map_or(automaton.step(), |at| at.max(begin)),
+        // when the lattice froze, even before this run began: the straight run's answer
+        Stop::Frozen => automaton.frozen_since().unwrap_or(automaton.step()),
         _ => automaton.step(),
     };
     Ok(RunRecord {
