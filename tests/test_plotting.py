@@ -10,6 +10,7 @@ import pytest
 from matplotlib.collections import QuadMesh
 from matplotlib.colors import BoundaryNorm
 
+import kinsieve as ks
 from kinsieve import plotting
 
 
@@ -71,3 +72,17 @@ def test_a_signed_difference_is_centred_on_zero(axes):
 def test_shape_mismatch_is_a_value_error(axes):
     with pytest.raises(ValueError, match="shape"):
         plotting.phi_map(np.arange(3.0), np.arange(2.0), np.zeros((2, 3)), ax=axes)
+
+
+def _results():
+    yield "Run", ks.simulate(ks.RunSpec(height=10, columns=64, steps=20, seed=1))
+    yield "Solution", ks.continuum.solve(cells=20, tau=[0.0, 0.1])
+    mixture = ks.continuum.solve(cells=20, tau=[0.0, 0.1], fractions=(0.3, 0.3, 0.4))
+    yield "MixtureSolution", mixture
+    yield "GateResult", ks.gate_times([0.3, 0.6], height=10, columns=64, seed=1)
+
+
+@pytest.mark.parametrize(("name", "result"), list(_results()), ids=lambda v: str(v)[:16])
+def test_every_result_plots_on_the_axes_given_first(name, result, axes):
+    # one leading signature for every result: plot(ax=None, ...), so plot(ax) works everywhere
+    assert result.plot(axes) is axes, name

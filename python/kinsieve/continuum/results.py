@@ -180,15 +180,16 @@ class MixtureSolution:
         """(len(tau), S) ∫ x_i dζ of every species at each time."""
         return self.fractions @ self.weights
 
-    def plot(self, species: int = 0, ax: Axes | None = None, **kwargs: Any) -> Axes:
-        """One species' fraction over (τ, ζ) cell by cell.
+    def plot(self, ax: Axes | None = None, *, species: int = 0, **kwargs: Any) -> Axes:
+        """One species' fraction over (τ, ζ) cell by cell (``ax`` first, as every result's
+        ``plot``).
 
         Parameters
         ----------
-        species
-            Which species (0 = smallest).
         ax
             Axes to draw on; a new figure when None.
+        species
+            Which species (0 = smallest).
         **kwargs
             Passed to :func:`kinsieve.plotting.phi_map`.
 
