@@ -237,3 +237,12 @@ def test_plot_returns_labelled_axes():
     assert ax.get_ylabel().startswith("ζ")
     assert ax.get_title().startswith("continuum: shear band, ")  # the display name
     assert ax.figure.axes[-1].get_ylabel().startswith("φ")  # the colour bar
+
+
+@pytest.mark.parametrize(
+    ("profile", "end"),
+    [("simple", 1.5), ("linear", 2.5), ("shear_band", 2.5), ("bagnold", 3.0), ("plug", 3.0)],
+)
+def test_default_output_times_are_those_the_docstring_gives(profile, end):
+    sol = continuum.solve(profile=profile, cells=20)
+    np.testing.assert_array_equal(sol.tau, np.linspace(0.0, end, 61))

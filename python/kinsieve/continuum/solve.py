@@ -100,7 +100,9 @@ def solve(
         Number of cells, ≥ 1.
     tau
         Output times: ≥ 0, strictly increasing; a scalar is one output. None: 61 times on
-        [0, 3].
+        [0, T], T the seed script's run length of a named profile
+        (``kinsieve._core.seed_run_length``: 1.5 simple, 2.5 linear and shear band, 3
+        Bagnold), and 3 for plug flow, a shape function or an array.
     scheme
         ``"godunov"`` (first order), ``"muscl"`` (MUSCL–Hancock, MC limiter: second order
         in one stage per step) or ``"weno5"`` (WENO-Z, SSP-RK3). All are bound-preserving
