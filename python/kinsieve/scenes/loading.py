@@ -16,9 +16,9 @@ A scene file holds the scene's keys at the top level and up to three tables::
 
 ``[gates]`` (kind ``"gates"``) and ``[continuum]`` (kinds ``"continuum"``, ``"comparison"``,
 optionally ``"gates"``) take the fields of :class:`GateSpec` and :class:`ContinuumSpec`.
-Which keys each kind accepts and requires come from its entry in
-:data:`kinsieve.scenes.kinds.REGISTRY`, their types, defaults and meanings from the key fields of
-:mod:`kinsieve.scenes.model`; :func:`reference` and :func:`template` print both.
+Which keys each kind accepts and requires come from its schema in
+:data:`kinsieve.scenes.model.KIND_SCHEMAS`, their types, defaults and meanings from the key
+fields of :mod:`kinsieve.scenes.model`; :func:`reference` and :func:`template` print both.
 """
 
 from __future__ import annotations
@@ -29,8 +29,9 @@ from dataclasses import Field, fields
 from pathlib import Path
 from typing import Any
 
-from .kinds import KINDS, REGISTRY, scene_kind
 from .model import (
+    KIND_SCHEMAS,
+    KINDS,
     TABLE_KEYS,
     ContinuumSpec,
     GateSpec,
@@ -38,6 +39,7 @@ from .model import (
     Scene,
     SceneError,
     key_default,
+    kind_schema,
     scene_keys,
 )
 
@@ -49,7 +51,7 @@ KIND_KEYS: dict[str, tuple[str, ...]] = {
 _ALL_KEYS = tuple(f.name for f in fields(Scene))
 #: Keys every scene needs, whatever its kind (the kind decides the rest).
 _ALWAYS_REQUIRED = tuple(
-    name for name in _ALL_KEYS if all(name in kind.required for kind in REGISTRY.values())
+    name for name in _ALL_KEYS if all(name in kind.required for kind in KIND_SCHEMAS.values())
 )
 
 
@@ -93,7 +95,9 @@ def _key_problems(data: dict[str, Any]) -> list[str]:
     if "kind" in data and not known:
         problems.append(f"kind: must be one of {', '.join(map(repr, KINDS))}; got {kind!r}")
     allowed = KIND_KEYS[str(kind)] if known else _ALL_KEYS
-    required = [name for name in _ALL_KEYS if name in REGISTRY[str(kind)].required] if known else []
+    required = (
+        [name for name in _ALL_KEYS if name in KIND_SCHEMAS[str(kind)].required] if known else []
+    )
     missing = [k for k in (required if known else _ALWAYS_REQUIRED) if k not in data]
     if missing:
         names = ", ".join(f"{k!r} (a [{k}] table)" if k in _TABLES else repr(k) for k in missing)
@@ -216,7 +220,7 @@ def _toml_value(value: Any) -> str:
 
 def _required(entry: Field, kind: str) -> bool:
     """Whether a scene of ``kind`` must give ``entry`` (``kind`` "" for a table's keys)."""
-    return kind in REGISTRY and entry.name in REGISTRY[kind].required
+    return kind in KIND_SCHEMAS and entry.name in KIND_SCHEMAS[kind].required
 
 
 def _default_text(entry: Field, kind: str) -> str:
@@ -239,8 +243,8 @@ def _reference_rows(entries: tuple[Field, ...], kind: str) -> list[str]:
 def reference() -> str:
     """The key reference of every kind and table, as Markdown (the body of ``docs/scenes.md``).
 
-    Generated from the kinds' registry (:mod:`kinsieve.scenes.kinds`) and the key fields
-    (:mod:`kinsieve.scenes.model`), so it lists exactly the keys the loader accepts.
+    Generated from the kinds' schemas and the key fields (:mod:`kinsieve.scenes.model`), so it
+    lists exactly the keys the loader accepts.
     """
     lines: list[str] = []
     for kind in KINDS:
@@ -256,7 +260,7 @@ def template(kind: str) -> str:
     Required keys hold an example value, optional ones their default (commented out where the
     default cannot be written in TOML).
     """
-    scene_kind(kind)  # an unknown kind is a ValueError naming the kinds
+    kind_schema(kind)  # an unknown kind is a ValueError naming the kinds
     lines = [
         f"# A kinsieve scene of kind {kind!r}: every key it accepts, with its type and meaning.",
         "# Run it with: kinsieve run FILE --out DIR (reference: docs/scenes.md).",

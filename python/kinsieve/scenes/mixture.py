@@ -33,10 +33,8 @@ from ._layout import (
     overlay_exact_shocks,
     theory_legend,
 )
+from .model import MIXTURE_REPLICAS as REPLICAS  # the kind's rules check columns against it
 
-#: Independent automaton runs the ensemble is split into; the spread of their shock heights
-#: gives the standard error of the ensemble's. Each runs ``columns // REPLICAS`` columns.
-REPLICAS = 8
 #: The measurement time as a share of the closed form's first shock interaction: halfway, so
 #: that all four shocks are apart from each other and from the walls.
 MEASURE_AT = 0.5

@@ -1,4 +1,5 @@
-"""The scene model: one declared study, validated when it is built.
+"""The scene schema: one declared study, its keys and each kind's rules, checked when it is
+built (no renderer: those are paired with the kinds in :mod:`kinsieve.scenes.render`).
 
 A scene names what to model (profiles, φ0 values, sizes, run length) and, through its kind and
 kind-specific keys, what to measure (profiles at chosen τ, slices at chosen ζ, gate curves, a
@@ -7,7 +8,7 @@ its figure draws, at the plot's resolution, in runs that stop when the answer is
 
 Every key is a dataclass field below, whose metadata give its TOML type, its meaning and how
 to show its default; which kinds accept and require it, and every rule that depends on the kind,
-are the kind's entry in :data:`kinsieve.scenes.kinds.REGISTRY`. The loader, the key reference
+are the kind's entry in :data:`KIND_SCHEMAS`, below. The loader, the key reference
 (``docs/scenes.md``) and ``kinsieve scene template`` are all generated from the two. Each key's
 value is checked by the :mod:`kinsieve._validate` check of the API parameter it becomes.
 """
@@ -15,25 +16,31 @@ value is checked by the :mod:`kinsieve._validate` check of the API parameter it 
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import MISSING, Field, dataclass, field, fields
 from typing import Any
 
-from .. import _core, _validate
+import numpy as np
+
+from .. import _core, _validate, automaton, continuum, exact
 from ..continuum import CLOSURES, SCHEMES
 from ..profiles import PROFILE_NAMES
+from ..spec import RunSpec
 from . import _checks as check
 from ._checks import SceneError, fail
-from .kinds import KINDS, MIN_COMPARISON_HEIGHT, REGISTRY, SceneKind, scene_kind
 
 __all__ = [
     "KINDS",
+    "KIND_SCHEMAS",
     "ContinuumSpec",
     "GateSpec",
+    "KindSchema",
     "QuickSpec",
     "Scene",
     "SceneError",
     "key",
     "key_default",
+    "kind_schema",
     "scene_keys",
 ]
 
@@ -89,17 +96,17 @@ def key(
 
 def scene_keys(spec: type, kind: str | None = None) -> tuple[Field, ...]:
     """The key entries (fields) of ``spec``; for :class:`Scene` and a ``kind``, those that kind
-    accepts (:attr:`kinsieve.scenes.kinds.SceneKind.keys`), in field order."""
+    accepts (:attr:`KindSchema.keys`), in field order."""
     entries = fields(spec)
     if kind is None:
         return entries
-    accepted = scene_kind(kind).keys
+    accepted = kind_schema(kind).keys
     return tuple(f for f in entries if f.name in accepted)
 
 
-def scene_kind_checked(name: object) -> SceneKind:
-    """The registry entry of the ``kind`` key's value, or a SceneError naming the kinds."""
-    return check.checked("kind", lambda _, v: scene_kind(v), name)
+def scene_kind_checked(name: object) -> KindSchema:
+    """The schema of the ``kind`` key's value, or a SceneError naming the kinds."""
+    return check.checked("kind", lambda _, v: kind_schema(v), name)
 
 
 def key_default(entry: Field) -> Any:
@@ -220,9 +227,340 @@ class QuickSpec:
         check.size("quick.cells", self.cells, 4)
 
 
+# The scene kinds: what each declares (its keys) and the rules its scenes obey.
+
+#: Rows a comparison needs: two row pairs at least, so its maps are two-dimensional.
+MIN_COMPARISON_HEIGHT = 4
+
+#: Keys of every kind: what is drawn, from which profiles, at which k, for how long.
+_COMMON = ("name", "title", "kind", "profiles", "k", "tau_max", "records", "seed", "thesis")
+#: Keys of the kinds that draw one panel per (profile, φ0).
+_PANELS = ("phi0", "combine")
+#: Keys of the kinds that run the automaton.
+_AUTOMATON = ("height", "columns")
+_REQUIRED = ("name", "title", "kind", "profiles")
+#: Independent automaton runs a mixture ensemble is split into; the spread of their shock
+#: heights gives the standard error of the ensemble's. Each runs ``columns // MIXTURE_REPLICAS``
+#: columns.
+MIXTURE_REPLICAS = 8
+
+
+@dataclass(frozen=True)
+class KindSchema:
+    """What a scene of one kind declares and must satisfy (its renderer and report section are
+    paired with it in :data:`kinsieve.scenes.render.REGISTRY`).
+
+    Attributes
+    ----------
+    name : str
+        The ``kind`` value.
+    shows : str
+        What its figure shows (for the meaning of the ``kind`` key).
+    keys : tuple of str
+        Top-level keys it accepts (fields of :class:`Scene`); every other key must be left at
+        its default.
+    required : tuple of str
+        Those of ``keys`` that a scene must give.
+    checks : tuple of callables
+        Its own rules, each ``check(scene)`` raising a :class:`SceneError`, run after every key
+        has passed its own check.
+    """
+
+    name: str
+    shows: str
+    keys: tuple[str, ...]
+    required: tuple[str, ...]
+    checks: tuple[Callable[[Scene], None], ...]
+
+    @property
+    def runs_automaton(self) -> bool:
+        """Whether its scenes run the automaton (and so have a height and columns)."""
+        return "height" in self.keys
+
+    @property
+    def has_panels(self) -> bool:
+        """Whether it draws one panel per (profile, φ0)."""
+        return "phi0" in self.keys
+
+
+def _check_run_length(scene: Scene) -> None:
+    """Every profile's run fits in the steps a run can take (the bound and the τ-to-steps
+    rule are :func:`kinsieve.automaton.steps_for_length`'s)."""
+    for profile in scene.profiles:
+        try:
+            automaton.steps_for_length(scene.run_length(profile), scene.k, scene.height)
+        except ValueError:
+            raise fail(
+                "k",
+                f"k = {scene.k:g} makes a run of more than 2**63 - 1 steps for {profile!r} "
+                "(τ · 2 height / k), more than a run can take; raise k or lower tau_max",
+            ) from None
+
+
+def _check_remix(scene: Scene) -> None:
+    """``remix`` is what :class:`kinsieve.RunSpec` accepts for every profile at the full and
+    the quick height (q in [0, 1], f + q ≤ 1 at every bond; the core's check)."""
+    _check_remix_value(scene, "remix", scene.remix)
+
+
+def _check_remixes(scene: Scene) -> None:
+    """Each of ``remixes`` passes the check of ``remix``."""
+    for i, q in enumerate(scene.remixes):
+        _check_remix_value(scene, f"remixes[{i}]", q)
+
+
+def _check_remix_value(scene: Scene, name: str, q: float) -> None:
+    for height in sorted({scene.height, min(scene.height, scene.quick.height)}):
+        for profile in scene.profiles:
+            try:
+                RunSpec(height, 1, profile=profile, k=scene.k, remix=q)
+            except (TypeError, ValueError) as err:
+                reason = str(err).removeprefix("remix").lstrip(": ")
+                raise fail(name, f"{reason} (profile {profile!r}, height {height})") from None
+
+
+def _check_constant_f(scene: Scene) -> None:
+    """Gray & Chugunov's closed form is that of a constant f: simple shear only."""
+    if scene.profiles != ("simple",):
+        raise fail(
+            "profiles",
+            f"kind {scene.kind!r} draws the constant-f closed form and needs "
+            f"profiles = ['simple'], got {list(scene.profiles)}",
+        )
+
+
+def _check_pairs(scene: Scene) -> None:
+    """``combine = "pairs"`` needs one φ0 per profile."""
+    if scene.combine == "pairs" and len(scene.profiles) != len(scene.phi0):
+        raise fail(
+            "phi0",
+            f"has {len(scene.phi0)} entries for {len(scene.profiles)} profiles; combine = "
+            "'pairs' needs one per profile (or use combine = 'grid' for every combination)",
+        )
+
+
+def _check_one_panel(scene: Scene) -> None:
+    if len(scene.panels) != 1:
+        raise fail(
+            "phi0",
+            f"kind {scene.kind!r} draws one profile at one φ0; got {len(scene.panels)} "
+            "panels (give one profile and one phi0)",
+        )
+
+
+def _check_row_pairs(scene: Scene) -> None:
+    """A comparison averages row pairs: at least two of them, at full and quick sizes."""
+    for name, height in (("height", scene.height), ("quick.height", scene.quick.height)):
+        if height < MIN_COMPARISON_HEIGHT:
+            raise fail(
+                name,
+                f"kind 'comparison' averages row pairs and needs at least "
+                f"{MIN_COMPARISON_HEIGHT} rows, got {height}",
+            )
+
+
+def _check_replicas(scene: Scene) -> None:
+    """Each gate replica runs columns // replicas columns, at full and quick sizes."""
+    assert scene.gates is not None
+    replicas = scene.gates.replicas
+    for name, columns in (("columns", scene.columns), ("quick.columns", scene.quick.columns)):
+        if min(columns, scene.columns) < replicas:
+            raise fail(
+                name,
+                f"must be at least gates.replicas = {replicas} (each replica runs "
+                f"columns // replicas columns), got {min(columns, scene.columns)}",
+            )
+
+
+def _check_mixture_run(scene: Scene) -> None:
+    """``fractions``, ``sieve`` and ``remix`` are what :class:`kinsieve.RunSpec` accepts for
+    a mixture run at the full and the quick height (f · sieve + q ≤ 1 at every bond, and the
+    number of species: the core's checks)."""
+    for height in sorted({scene.height, min(scene.height, scene.quick.height)}):
+        for profile in scene.profiles:
+            try:
+                RunSpec(
+                    height,
+                    1,
+                    profile=profile,
+                    k=scene.k,
+                    remix=scene.remix,
+                    fractions=scene.fractions,
+                    sieve=scene.sieve,
+                )
+            except (TypeError, ValueError) as err:
+                reason = str(err)
+                name = next(
+                    (key for key in ("remix", "sieve") if reason.startswith(key)), "fractions"
+                )
+                reason = reason.removeprefix(name).lstrip(": ")
+                raise fail(name, f"{reason} (profile {profile!r}, height {height})") from None
+
+
+def _check_three_sizes(scene: Scene) -> None:
+    """The ternary closed form is that of three sizes."""
+    if len(scene.fractions) != 3:
+        raise fail(
+            "fractions",
+            f"kind {scene.kind!r} draws the ternary closed form and needs three fractions "
+            f"(smallest first), got {len(scene.fractions)}",
+        )
+
+
+def _check_closed_form(scene: Scene) -> None:
+    """Each closure's closed form exists for these fractions and this sieve (the checks of
+    :func:`kinsieve.exact.ternary_shocks`: the sieve all ones for the exact current, layers
+    that stay ordered, admissible shocks, a hyperbolic equation)."""
+    sieve = None if scene.sieve is None else np.array(scene.sieve)
+    for i, closure in enumerate(scene.continuum_spec.closures):
+        try:
+            exact.ternary_shocks(np.array(scene.fractions), sieve=sieve, closure=closure, k=scene.k)
+        except ValueError as err:
+            reason = str(err)
+            name = "sieve" if reason.startswith("sieve") else f"continuum.closures[{i}]"
+            raise fail(name, reason.removeprefix("sieve: ")) from None
+
+
+def _check_continuum_takes(scene: Scene) -> None:
+    """The continuum takes the scene's mixture (or φ0) and remixing with each closure and
+    scheme, at the full and the quick height (:func:`kinsieve.continuum.solve`'s own checks,
+    at τ = 0: remixing only with the mean-field closure, a sieve other than all ones only with
+    ``"godunov"``)."""
+    spec = scene.continuum_spec
+    if scene.fractions:
+        sieve = None if scene.sieve is None else np.array(scene.sieve)
+        given: dict[str, Any] = {"fractions": scene.fractions, "sieve": sieve}
+    elif scene.remix > 0.0:
+        given = {"phi0": scene.phi0[0]}
+    else:
+        return  # a binary column without remixing: nothing the continuum could refuse here
+    for height in sorted({scene.height, min(scene.height, scene.quick.height)}):
+        for i, closure in enumerate(spec.closures):
+            try:
+                continuum.solve(
+                    **given,
+                    remix=scene.remix,
+                    height=height if scene.remix > 0.0 else None,
+                    profile=scene.profiles[0],
+                    k=scene.k,
+                    cells=4,
+                    tau=0.0,
+                    scheme=spec.scheme,
+                    closure=closure,
+                )
+            except ValueError as err:
+                reason = str(err).removeprefix("closure: ")
+                raise fail(
+                    f"continuum.closures[{i}]",
+                    f"{reason} (scheme {spec.scheme!r}, height {height})",
+                ) from None
+
+
+def _check_mixture_replicas(scene: Scene) -> None:
+    """A mixture ensemble is split into replicas of columns // replicas columns, at full and
+    quick sizes."""
+    for name, columns in (("columns", scene.columns), ("quick.columns", scene.quick.columns)):
+        if min(columns, scene.columns) < MIXTURE_REPLICAS:
+            raise fail(
+                name,
+                f"kind {scene.kind!r} splits the ensemble into {MIXTURE_REPLICAS} replicas (their "
+                f"spread gives the standard errors) and needs at least {MIXTURE_REPLICAS} columns, "
+                f"got {min(columns, scene.columns)}",
+            )
+
+
+#: What each scene kind declares and must satisfy, by name, in the order of the reference.
+KIND_SCHEMAS: dict[str, KindSchema] = {
+    kind.name: kind
+    for kind in (
+        KindSchema(
+            name="evolution",
+            shows="automaton φ(τ, ζ) panels",
+            keys=(
+                *_COMMON,
+                *_PANELS,
+                *_AUTOMATON,
+                "remix",
+                "surfaces",
+                "slices_at",
+                "profiles_at",
+                "show_frequency",
+                "quick",
+            ),
+            required=(*_REQUIRED, "phi0"),
+            checks=(_check_pairs, _check_run_length, _check_remix),
+        ),
+        KindSchema(
+            name="gates",
+            shows="gate race",
+            keys=(*_COMMON, *_AUTOMATON, "gates", "continuum", "quick"),
+            required=(*_REQUIRED, "gates"),
+            checks=(_check_replicas, _check_run_length),
+        ),
+        KindSchema(
+            name="continuum",
+            shows="continuum solutions with the closed-form shocks",
+            keys=(*_COMMON, *_PANELS, "continuum", "quick"),
+            required=(*_REQUIRED, "phi0", "continuum"),
+            checks=(_check_pairs,),
+        ),
+        KindSchema(
+            name="comparison",
+            shows="automaton against continuum, and their difference",
+            keys=(*_COMMON, *_PANELS, "remix", *_AUTOMATON, "continuum", "quick"),
+            required=(*_REQUIRED, "phi0", "continuum"),
+            checks=(
+                _check_pairs,
+                _check_one_panel,
+                _check_row_pairs,
+                _check_run_length,
+                _check_remix,
+                _check_continuum_takes,
+            ),
+        ),
+        KindSchema(
+            name="remixing",
+            shows="steady remixing profiles against the exact stationary state and Gray–Chugunov",
+            keys=(*_COMMON, *_PANELS, "remixes", *_AUTOMATON, "quick"),
+            required=(*_REQUIRED, "phi0", "remixes"),
+            checks=(_check_constant_f, _check_one_panel, _check_run_length, _check_remixes),
+        ),
+        KindSchema(
+            name="mixture",
+            shows="three sizes under constant f: each fraction over (τ, ζ) with the ternary "
+            "closed-form shocks, and the final layering against the continuum",
+            keys=(*_COMMON, "fractions", "sieve", "remix", *_AUTOMATON, "continuum", "quick"),
+            required=(*_REQUIRED, "fractions"),
+            checks=(
+                _check_constant_f,
+                _check_three_sizes,
+                _check_mixture_replicas,
+                _check_run_length,
+                _check_mixture_run,
+                _check_closed_form,
+                _check_continuum_takes,
+            ),
+        ),
+    )
+}
+
+#: The kind names.
+KINDS = tuple(KIND_SCHEMAS)
+
+
+def kind_schema(name: str) -> KindSchema:
+    """The schema of kind ``name`` (a ValueError naming the kinds when unknown)."""
+    try:
+        return KIND_SCHEMAS[name]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"kind must be one of {', '.join(map(repr, KINDS))}; got {name!r}"
+        ) from None
+
+
 def _kinds_meaning() -> str:
     """The meaning of the ``kind`` key: every registered kind and what its figure shows."""
-    named = [f"{kind.name!r} ({kind.shows})" for kind in REGISTRY.values()]
+    named = [f"{kind.name!r} ({kind.shows})" for kind in KIND_SCHEMAS.values()]
     return f"What the figure shows: {', '.join(named[:-1])} or {named[-1]}."
 
 
@@ -232,7 +570,7 @@ class Scene:
 
     Each field is a top-level scene key; its meaning, TOML type and default are the field's
     metadata, and the kinds that accept and require it are in
-    :data:`kinsieve.scenes.kinds.REGISTRY` (:func:`kinsieve.scenes.reference` prints them all,
+    :data:`KIND_SCHEMAS` (:func:`kinsieve.scenes.reference` prints them all,
     as does ``docs/scenes.md``). ``gates``, ``continuum`` and ``quick`` hold a
     :class:`GateSpec`, :class:`ContinuumSpec` and :class:`QuickSpec`.
     """
@@ -474,7 +812,7 @@ class Scene:
         if not isinstance(self.quick, QuickSpec):
             raise fail("quick", "must be a QuickSpec")
 
-    def _check_keys_of(self, kind: SceneKind) -> None:
+    def _check_keys_of(self, kind: KindSchema) -> None:
         """The keys ``kind`` does not accept are at their defaults; those it requires are set."""
         for entry in fields(self):
             value = getattr(self, entry.name)
@@ -516,7 +854,7 @@ class Scene:
             )
         changes = {f.name: getattr(self, f.name) for f in fields(self)}
         changes.update(continuum=continuum)
-        if scene_kind(self.kind).runs_automaton:
+        if kind_schema(self.kind).runs_automaton:
             changes.update(
                 height=min(self.height, self.quick.height),
                 columns=min(self.columns, self.quick.columns),

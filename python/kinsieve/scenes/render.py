@@ -1,16 +1,19 @@
 """Run a scene and render it: a PNG, the numbers (``.npz``) and a JSON sidecar.
 
-Each scene kind has one renderer (its ``render`` in :mod:`kinsieve.scenes.kinds`). Renderers
-compute only what their figure shows (profiles at the plot's resolution, gate runs that stop
-when the gates are passed) and return the key numbers for the report with the points where the
-result differs from the thesis.
+Each scene kind's schema (:data:`kinsieve.scenes.model.KIND_SCHEMAS`) is paired here with its
+renderer, one module per kind, and its report section (:mod:`kinsieve.scenes.tables`), in
+:data:`REGISTRY`: the schema sits below the renderers, which import it, and this pairing above
+both. Renderers compute only what their figure shows (profiles at the plot's resolution, gate
+runs that stop when the gates are passed) and return the key numbers for the report with the
+points where the result differs from the thesis.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -19,9 +22,60 @@ import numpy as np
 from .. import _core, _validate
 from .._io import DEFAULT_DPI, FIGURE_FORMATS, figure_writer, json_writer, npz_writer, write_group
 from ._context import RunContext
-from .kinds import scene_kind
+from .comparison import render_comparison
+from .continuum_shocks import render_continuum
+from .evolution import render_evolution
+from .gate_race import render_gate_race
 from .loading import to_dict
-from .model import Scene
+from .mixture import render_mixture
+from .model import KIND_SCHEMAS, KindSchema, Scene, kind_schema
+from .remixing import render_remixing
+from .tables import comparison_table, gate_tables, mixture_table, panel_table, remixing_table
+
+
+@dataclass(frozen=True)
+class SceneKind(KindSchema):
+    """One scene kind: its schema with the renderer that draws it and its report section.
+
+    Attributes
+    ----------
+    render : callable
+        ``render(context)`` -> (figure, arrays, numbers, differences).
+    report : callable
+        ``report(numbers, defined)`` -> the Markdown lines of its section of ``report.md``
+        (``defined``: the table columns already defined in the report, extended).
+
+    The other attributes are the schema's (:class:`kinsieve.scenes.model.KindSchema`).
+    """
+
+    render: Callable[[RunContext], Any]
+    report: Callable[[dict[str, Any], set[str]], list[str]]
+
+
+#: Each kind's renderer and report section, by kind name.
+_DRAWN_BY = {
+    "evolution": (render_evolution, panel_table),
+    "gates": (render_gate_race, gate_tables),
+    "continuum": (render_continuum, panel_table),
+    "comparison": (render_comparison, comparison_table),
+    "remixing": (render_remixing, remixing_table),
+    "mixture": (render_mixture, mixture_table),
+}
+
+
+def _paired(schema: KindSchema) -> SceneKind:
+    render, report = _DRAWN_BY[schema.name]
+    declared = {f.name: getattr(schema, f.name) for f in fields(schema)}
+    return SceneKind(**declared, render=render, report=report)
+
+
+#: Every scene kind, by name, in the order of the reference: the schemas with their renderers.
+REGISTRY: dict[str, SceneKind] = {name: _paired(schema) for name, schema in KIND_SCHEMAS.items()}
+
+
+def scene_kind(name: str) -> SceneKind:
+    """The registry entry of kind ``name`` (a ValueError naming the kinds when unknown)."""
+    return REGISTRY[kind_schema(name).name]
 
 
 @dataclass(frozen=True)

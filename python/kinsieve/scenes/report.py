@@ -1,10 +1,11 @@
 """``report.md``: each figure with its key numbers and where it differs from the thesis.
 
-Each scene kind formats its own numbers (its ``report`` in :mod:`kinsieve.scenes.kinds`, with
-the tables and column definitions of :mod:`kinsieve.scenes.tables`). A report of the built-in
-thesis scenes is titled as the thesis's figures and quotes the thesis; the built-in scenes
-beyond the thesis (:data:`kinsieve.scenes.builtin.BEYOND_THESIS`) are marked as such in it. A
-report of other scenes is titled by their own titles and keeps only their numbers and notes.
+Each scene kind formats its own numbers (its ``report`` in
+:data:`kinsieve.scenes.render.REGISTRY`, with the tables and column definitions of
+:mod:`kinsieve.scenes.tables`). A report of the built-in thesis scenes is titled as the
+thesis's figures and quotes the thesis; the built-in scenes beyond the thesis
+(:data:`kinsieve.scenes.builtin.BEYOND_THESIS`) are marked as such in it. A report of other
+scenes is titled by their own titles and keeps only their numbers and notes.
 """
 
 from __future__ import annotations
@@ -16,8 +17,7 @@ from typing import Any
 from .. import _core
 from .._io import save_text
 from .builtin import BEYOND_THESIS, BUILTIN
-from .kinds import scene_kind
-from .render import Rendered
+from .render import Rendered, scene_kind
 from .tables import COLUMNS
 
 __all__ = ["COLUMNS", "is_beyond_thesis_scene", "is_thesis_scene", "write_report"]

@@ -2,7 +2,8 @@
 
 Tables use readable column headings; a short legend under each table defines its columns (one
 definition per key, in :data:`COLUMNS`). Each scene kind's report section is one function here
-(its ``report`` in :mod:`kinsieve.scenes.kinds`), from the numbers its renderer returned.
+(its ``report`` in :data:`kinsieve.scenes.render.REGISTRY`), from the numbers its renderer
+returned.
 """
 
 from __future__ import annotations
