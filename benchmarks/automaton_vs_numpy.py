@@ -12,7 +12,7 @@ import statistics
 import time
 
 import kinsieve as ks
-from kinsieve.baselines import numpy_automaton
+from kinsieve.bench.baselines import numpy_automaton
 from kinsieve.profiles import bond_probabilities
 
 CASES = [("simple", 200, 8192, 600), ("bagnold", 200, 8192, 600)]

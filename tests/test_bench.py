@@ -4,14 +4,15 @@ import contextlib
 import csv
 import io
 import itertools
+import subprocess
 import sys
 
 import numpy as np
 import pytest
 
 from kinsieve import bench
+from kinsieve.bench.peers import pyclaw as pyclaw_peer
 from kinsieve.cli import main
-from kinsieve.peers import pyclaw as pyclaw_peer
 
 CONVERGING = ("automaton", "numpy_automaton", "godunov", "muscl", "weno5")
 
@@ -223,3 +224,20 @@ def test_random_words_per_candidate_word_is_one_for_a_one_digit_p_and_more_for_b
     assert set(draws) == set(bench.SCENES)
     assert draws["constant"] == 1.0
     assert 2.0 < draws["bagnold"] < 8.0
+
+
+def test_the_former_paths_of_the_peer_and_the_baselines_hand_on_the_same_objects():
+    from kinsieve import baselines
+    from kinsieve.bench import baselines as bench_baselines
+    from kinsieve.peers import pyclaw as former_pyclaw
+
+    for name in former_pyclaw.__all__:
+        assert getattr(former_pyclaw, name) is getattr(pyclaw_peer, name)
+    for name in baselines.__all__:
+        assert getattr(baselines, name) is getattr(bench_baselines, name)
+
+
+def test_the_bench_package_runs_without_the_command_line():
+    # kinsieve.cli sits above kinsieve.bench: importing the bench must not load the command.
+    code = "import sys, kinsieve.bench; sys.exit('kinsieve.cli' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -186,6 +188,13 @@ def test_subcommands_are_listed():
     with pytest.raises(SystemExit) as info:
         cli.main(["--version"])
     assert info.value.code == 0
+
+
+def test_the_command_runs_as_a_module_too():
+    command = [sys.executable, "-m", "kinsieve.cli", "--version"]
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert done.returncode == 0
+    assert done.stdout.startswith("kinsieve ")
 
 
 def test_written_files_get_ordinary_permissions(tmp_path):

@@ -21,21 +21,23 @@ same process, so its seconds can be set against its error and against its peers'
   smearing of the automaton's ensemble mean.
 * ``pyclaw_classic1``, ``pyclaw_classic2_mc``, ``pyclaw_sharpclaw``: the optional peer,
   Clawpack's PyClaw on the same mean-field problem at the same cells, against the same
-  reference (:mod:`kinsieve.peers.pyclaw`); skipped, with a note in ``bench.md``, when
+  reference (:mod:`kinsieve.bench.peers.pyclaw`); skipped, with a note in ``bench.md``, when
   clawpack is not installed.
 
 Each time is the median of several repeats; the continuum solvers and PyClaw take turns at
 each grid, so their ratios are measured under the same load. Figures are comparable only
 within one run.
 
-The package keeps the jobs apart: :mod:`~kinsieve.bench.scene` (the two scenes, the methods,
-how far each is pushed, the row type), :mod:`~kinsieve.bench.measure` (timing and errors of
-every method), :mod:`~kinsieve.bench.outputs` (``speed_vs_error.csv``, ``pareto.png``,
-``bench.md``) and :mod:`~kinsieve.bench.cli` (``kinsieve bench``); every public name is
-importable from ``kinsieve.bench``.
+The package keeps the jobs apart: :mod:`~kinsieve.bench.measurement` (the row type, and what
+makes rows of continuum solvers), :mod:`~kinsieve.bench.scene` (the two scenes, the methods,
+how far each is pushed), :mod:`~kinsieve.bench.baselines` (the plain numpy automaton and the
+thesis's finite differences), :mod:`~kinsieve.bench.peers` (other people's solvers: PyClaw),
+:mod:`~kinsieve.bench.measure` (timing and errors of every method) and
+:mod:`~kinsieve.bench.outputs` (``speed_vs_error.csv``, ``pareto.png``, ``bench.md``); every
+public name is importable from ``kinsieve.bench``. The ``kinsieve bench`` subcommand is
+:mod:`kinsieve.cli.bench`, above this package: nothing here imports the command line.
 """
 
-from .cli import add_parser
 from .measure import (
     SceneBench,
     l1,
@@ -44,6 +46,7 @@ from .measure import (
     timed,
     timed_in_turns,
 )
+from .measurement import Measurement, SolverBench
 from .outputs import (
     COLOURS,
     DIVERGED_L1,
@@ -53,7 +56,7 @@ from .outputs import (
     to_csv,
     write_bench,
 )
-from .scene import CLOSURE_VARIANTS, METHODS, SCENES, SCHEMES, BenchScene, Measurement, Sizes
+from .scene import CLOSURE_VARIANTS, METHODS, SCENES, SCHEMES, BenchScene, Sizes
 
 __all__ = [
     "CLOSURE_VARIANTS",
@@ -66,7 +69,7 @@ __all__ = [
     "Measurement",
     "SceneBench",
     "Sizes",
-    "add_parser",
+    "SolverBench",
     "l1",
     "method_colour",
     "pareto_figure",

@@ -14,10 +14,11 @@ import numpy as np
 from .. import compare, continuum, exact
 from .._progress import progress_bar
 from ..automaton import initial_lattice, simulate
-from ..baselines import finite_difference, numpy_automaton
-from ..peers import pyclaw as pyclaw_peer
 from ..profiles import bond_probabilities, shape_values
-from .scene import CLOSURE_VARIANTS, SCENES, SCHEMES, Measurement, Sizes
+from .baselines import finite_difference, numpy_automaton
+from .measurement import Measurement
+from .peers import pyclaw as pyclaw_peer
+from .scene import CLOSURE_VARIANTS, SCENES, SCHEMES, Sizes
 
 
 def l1(a: np.ndarray, b: np.ndarray) -> float:
@@ -185,7 +186,8 @@ class SceneBench:
 
     def final_profile(self, method: str, cells: int) -> np.ndarray:
         """The mean-field φ at the scene's τ on ``cells`` cells by ``method``: one of our
-        schemes (:data:`SCHEMES`) or one of PyClaw's (:data:`kinsieve.peers.pyclaw.METHODS`)."""
+        schemes (:data:`SCHEMES`) or one of PyClaw's
+        (:data:`kinsieve.bench.peers.pyclaw.METHODS`)."""
         if method in SCHEMES:
             return self._solve(method, cells, "mean_field").phi[-1]
         return pyclaw_peer.final_profile(method, cells, self.profile, self.phi0, self.tau)

@@ -15,10 +15,11 @@ import numpy as np
 
 from .. import BUILD_PROFILE, __version__, plotting
 from .._io import save_figure, save_text
-from ..peers import pyclaw as pyclaw_peer
 from ..profiles import display_name
 from .measure import random_words_per_candidate_word, run_bench
-from .scene import METHODS, SCENES, SCHEMES, Measurement
+from .measurement import Measurement
+from .peers import pyclaw as pyclaw_peer
+from .scene import METHODS, SCENES, SCHEMES
 
 
 def to_csv(rows: list[Measurement]) -> str:

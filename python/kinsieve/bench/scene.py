@@ -1,13 +1,16 @@
-"""What the benchmark measures: its two scenes, the methods, how far each is pushed, and the
-row type of ``speed_vs_error.csv``."""
+"""What the benchmark measures: its two scenes, the methods and how far each is pushed (the row
+type of ``speed_vs_error.csv`` is :class:`~kinsieve.bench.measurement.Measurement`)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from ..continuum import SCHEMES
-from ..peers import pyclaw as pyclaw_peer
 from ..spec import steps_for_length
+
+# Measurement was defined here: the name stays, so older pickles of rows still load.
+from .measurement import Measurement as Measurement
+from .peers import pyclaw as pyclaw_peer
 
 
 @dataclass(frozen=True)
@@ -106,40 +109,3 @@ class Sizes:
             fd_cells=(50, 100, 200, 400, 800),
             repeats=3,
         )
-
-
-@dataclass(frozen=True)
-class Measurement:
-    """One row of ``speed_vs_error.csv``.
-
-    Attributes
-    ----------
-    scene : str
-        ``"constant"`` or ``"bagnold"``.
-    method : str
-        One of :data:`METHODS`.
-    setting : str
-        What was varied, e.g. ``"columns=4096"`` or ``"cells=400"``.
-    size : int
-        The varied number (columns or cells).
-    seconds : float
-        Median wall time of one solve over ``repeats``.
-    l1_error : float
-        ∫|φ - φ_ref| dζ at the final time (NaN where the method blew up).
-    reference : str
-        What the error is measured against.
-    repeats : int
-        Timed repeats.
-    note : str
-        How a failing method failed, or anything else worth reading.
-    """
-
-    scene: str
-    method: str
-    setting: str
-    size: int
-    seconds: float
-    l1_error: float
-    reference: str
-    repeats: int
-    note: str = ""

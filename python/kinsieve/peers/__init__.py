@@ -1,1 +1,1 @@
-"""Optional peers of the benchmark: other people's solvers of the same scenes."""
+"""Where the benchmark's peers used to live; they are now in :mod:`kinsieve.bench.peers`."""

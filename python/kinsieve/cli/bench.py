@@ -1,4 +1,5 @@
-"""``kinsieve bench``: the subcommand that writes the benchmark report."""
+"""``kinsieve bench``: the subcommand that writes the benchmark report of
+:mod:`kinsieve.bench`."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from .._progress import progress_flag
+from . import arguments
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -23,19 +25,16 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
+def add_bench(subparsers: argparse._SubParsersAction) -> None:
     """Register ``kinsieve bench``."""
-    # The command line's --seed rule, checked before anything is measured (kinsieve.cli
-    # imports this package, so the rule is looked up when the parser is built).
-    from ..cli import _seed
-
     p = subparsers.add_parser("bench", help="speed against error of every method, with peers")
     p.add_argument(
         "--out", required=True, help="folder for speed_vs_error.csv, pareto.png, bench.md"
     )
     p.add_argument("--quick", action="store_true", help="smaller sizes (a few minutes)")
+    # The command line's --seed rule, checked before anything is measured.
     p.add_argument(
-        "--seed", type=_seed, default=1, help="base seed of the automaton runs (default 1)"
+        "--seed", type=arguments.seed, default=1, help="base seed of the automaton runs (default 1)"
     )
     progress_flag(p)
     p.set_defaults(handler=_bench)

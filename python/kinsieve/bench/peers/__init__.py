@@ -1,0 +1,1 @@
+"""Optional peers of the benchmark: other people's solvers of the same scenes."""

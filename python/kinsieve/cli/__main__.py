@@ -1,0 +1,7 @@
+"""``python -m kinsieve.cli``: the ``kinsieve`` command."""
+
+import sys
+
+from .command import main
+
+sys.exit(main())
