@@ -1,6 +1,7 @@
 """Exact results for remixing and mixtures: the stationary state, Gray-Chugunov, ternary shocks."""
 
 import itertools
+import pickle
 
 import numpy as np
 import pytest
@@ -386,3 +387,30 @@ def test_ternary_arguments_are_checked():
         exact.ternary_shocks((0.7, 0.2, 0.1), sieve=uneven)
     with pytest.raises(ValueError, match="entropy condition"):
         exact.ternary_shocks((0.5, 0.45, 0.05), sieve=uneven)
+
+
+# --------------------------------------------------------------------------------------------
+# The former module path
+# --------------------------------------------------------------------------------------------
+
+
+def test_the_former_module_hands_on_the_same_objects():
+    from kinsieve import exact_mixture
+
+    assert set(exact_mixture.__all__) <= set(exact.__all__)
+    for name in exact_mixture.__all__:
+        assert getattr(exact_mixture, name) is getattr(exact, name)
+
+
+def test_a_ternary_solution_pickled_under_the_former_module_loads():
+    shocks = exact.ternary_shocks((0.3, 0.3, 0.4))
+    # Protocol 0 names the class as "module\nname": the path such a pickle held before.
+    data = pickle.dumps(shocks, protocol=0)
+    old = data.replace(
+        b"kinsieve.exact.mixture\nTernaryShocks", b"kinsieve.exact_mixture\nTernaryShocks"
+    )
+    assert old != data
+    loaded = pickle.loads(old)
+    assert isinstance(loaded, exact.TernaryShocks)
+    np.testing.assert_array_equal(loaded.speeds, shocks.speeds)
+    assert loaded.interaction_tau == shocks.interaction_tau

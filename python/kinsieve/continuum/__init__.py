@@ -15,8 +15,9 @@ is harmless), ``phi`` holds u-weighted cell averages and ∫ u φ dζ = Σ φ Δ
 
 Beyond the thesis, ``solve(fractions=..., sieve=..., remix=q, height=N)`` solves a mixture of
 S ≥ 2 sizes (Gray & Ancey 2011) with the remixing diffusion D = q/(kN) of Gray & Chugunov
-(2006), both derived from the automaton's rule (see :mod:`kinsieve.exact_mixture`), and
-returns a :class:`MixtureSolution` with the fractions of every species and the Péclet number.
+(2006), both derived from the automaton's rule (see :mod:`kinsieve.exact.mixture` and
+:mod:`kinsieve.exact.remix_continuum`), and returns a :class:`MixtureSolution` with the
+fractions of every species and the Péclet number.
 """
 
 from .grid import DEFAULT_TAU, INIT_NAMES, VELOCITY_NAMES, Velocity

@@ -407,7 +407,7 @@ def _remixing(
     remix: float, height: int | None, k: float, f: np.ndarray, s: np.ndarray
 ) -> tuple[float, float | None]:
     """The diffusion D and the Péclet number (0 and None without remixing)."""
-    from .. import exact_mixture
+    from ..exact import remix_continuum
 
     if remix == 0.0:
         if height is not None:
@@ -418,10 +418,10 @@ def _remixing(
     if height is None:
         raise ValueError("remix needs height=N: the remixing diffusion is D = q/(kN)")
     height = _validate.size("height", height, minimum=2)
-    diffusion = exact_mixture.remix_diffusivity(height, k=k, remix=remix)
+    diffusion = remix_continuum.remix_diffusivity(height, k=k, remix=remix)
     largest_sieve = float(np.max(s[np.triu_indices(s.shape[0], 1)]))
     largest_g = float(np.max(f, initial=0.0)) / k
     if largest_sieve * largest_g == 0.0:
         return diffusion, 0.0
-    pe = exact_mixture.peclet(height, k=k, remix=remix, sieve=largest_sieve, scale=largest_g)
+    pe = remix_continuum.peclet(height, k=k, remix=remix, sieve=largest_sieve, scale=largest_g)
     return diffusion, pe

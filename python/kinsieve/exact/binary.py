@@ -1,4 +1,4 @@
-"""Closed-form solutions of the continuum equation, usable as oracles and on their own.
+"""Closed forms of the binary (two-size) continuum equation, usable as oracles and on their own.
 
 All times are the model's τ = k t / (2N), in which the constant-profile equation reads
 ``∂φ/∂τ = ∂/∂ζ F(φ)`` with the mean-field flux ``F = φ(1-φ)`` (g = 1) or the automaton's
@@ -13,9 +13,6 @@ All times are the model's τ = k t / (2N), in which the constant-profile equatio
   ``τ = (√φ0 + √(1-φ0))²`` (:func:`layered_completion`). Mean field only.
 * :func:`gate_time`: when a fraction ``passed`` (90%) of the small particles of that layer is
   below a gate height d.
-* :func:`gray_thornton`: Gray & Thornton's steady chute solutions ``u φ_x = S_r ∂_z(φ(1-φ))``
-  for plug flow, linear shear with basal slip, simple shear and Bagnold flow, mapped onto the
-  homogeneous solution by the stream function ψ(z) = ∫₀^z u dz'.
 
 The ``*_mass`` functions give ∫₀^ζ φ dζ' exactly; differencing them at cell edges gives exact
 cell averages (the profiles are piecewise linear), which is how the solvers are tested.
@@ -27,12 +24,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from . import _core, _validate
-from ._search import bisect_increasing, bracket_increasing
+from .. import _core, _validate
+from .._search import bracket_increasing
+from ._checks import frequency_scale, heights_and_times, times, unit_interval
 
 #: The flux closures, as the core names them.
 CLOSURES: tuple[str, ...] = tuple(_core.closure_names())
-GT_VELOCITIES = ("plug", "linear", "simple", "bagnold")
 
 
 def tasep_current(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
@@ -54,7 +51,7 @@ def tasep_current(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
         J, broadcast over ``rho`` and ``p``.
     """
     # The core's current, the one the continuum solver's automaton closure uses.
-    return current_law(_core.tasep_current, _unit_interval("rho", rho), _unit_interval("p", p))
+    return current_law(_core.tasep_current, unit_interval("rho", rho), unit_interval("p", p))
 
 
 def current_law(
@@ -86,8 +83,8 @@ def flux(phi: np.ndarray | float, *, closure: str = "mean_field", k: float = 0.5
     numpy.ndarray
     """
     _validate.choice("closure", closure, CLOSURES)
-    phi = _unit_interval("phi", phi)
-    k = _k(k)
+    phi = unit_interval("phi", phi)
+    k = frequency_scale(k)
     if closure == "mean_field":
         return phi * (1.0 - phi)
     return tasep_current(phi, k) / k
@@ -139,7 +136,7 @@ def homogeneous_shocks(
     (bottom, top) : tuple of numpy.ndarray
         Shock heights, shaped like ``tau``.
     """
-    tau = _times(tau)
+    tau = times(tau)
     t_star, z_star = triple_point(phi0, closure=closure, k=k)
     if phi0 in (0.0, 1.0):
         edge = np.full(tau.shape, phi0)
@@ -177,7 +174,7 @@ def homogeneous(
         1 below the bottom shock, φ0 between the shocks, 0 above the top shock; shaped like
         ``zeta`` and ``tau`` broadcast together.
     """
-    zeta, tau = _heights_and_times(zeta, tau)
+    zeta, tau = heights_and_times(zeta, tau)
     bottom, top = homogeneous_shocks(tau, phi0, closure=closure, k=k)
     return np.where(zeta < bottom, 1.0, np.where(zeta < top, phi0, 0.0))
 
@@ -197,7 +194,7 @@ def homogeneous_mass(
     numpy.ndarray
         Shaped like ``zeta`` and ``tau`` broadcast together.
     """
-    zeta, tau = _heights_and_times(zeta, tau)
+    zeta, tau = heights_and_times(zeta, tau)
     bottom, top = homogeneous_shocks(tau, phi0, closure=closure, k=k)
     layer = np.maximum(top - bottom, 0.0)
     return np.minimum(zeta, bottom) + phi0 * np.clip(zeta - bottom, 0.0, layer)
@@ -229,7 +226,7 @@ def layered_shocks(tau: np.ndarray | float, thickness: float) -> tuple[np.ndarra
     (bottom, top) : tuple of numpy.ndarray
         Shaped like ``tau``.
     """
-    tau = _times(tau)
+    tau = times(tau)
     phi0 = _validate.fraction("thickness", thickness)
     done = tau >= layered_completion(phi0)
     z0 = 1.0 - phi0
@@ -281,7 +278,7 @@ def layered(zeta: np.ndarray | float, tau: np.ndarray | float, thickness: float)
         The fan, the pure regions and the shocks (see the module notes); shaped like
         ``zeta`` and ``tau`` broadcast together.
     """
-    zeta, tau = _heights_and_times(zeta, tau)
+    zeta, tau = heights_and_times(zeta, tau)
     phi0 = _validate.fraction("thickness", thickness)
     return _at_each_time(zeta, tau, lambda z, t: _layered_at(z, t, phi0))
 
@@ -303,7 +300,7 @@ def layered_mass(zeta: np.ndarray | float, tau: np.ndarray | float, thickness: f
     numpy.ndarray
         Shaped like ``zeta`` and ``tau`` broadcast together.
     """
-    zeta, tau = _heights_and_times(zeta, tau)
+    zeta, tau = heights_and_times(zeta, tau)
     phi0 = _validate.fraction("thickness", thickness)
     return _at_each_time(zeta, tau, lambda z, t: _layered_mass_at(z, t, phi0))
 
@@ -368,159 +365,6 @@ def gate_time(gate: np.ndarray | float, thickness: float, *, passed: float = 0.9
     return out
 
 
-def stream_function(
-    z: np.ndarray | float, velocity: str = "plug", *, slip: float = 0.5
-) -> np.ndarray:
-    """ψ(z) = ∫₀^z u dz' for Gray & Thornton's velocity profiles (depth-averaged u = 1).
-
-    Parameters
-    ----------
-    z
-        Heights in [0, 1].
-    velocity
-        ``"plug"`` (u = 1), ``"linear"`` (u = α + 2(1-α) z, basal slip α = ``slip``),
-        ``"simple"`` (u = 2z) or ``"bagnold"`` (u = (5/3)(1 - (1-z)^{3/2})).
-    slip
-        Basal slip α in [0, 1] of the linear profile (α = 1 is plug flow, 0 simple shear).
-
-    Returns
-    -------
-    numpy.ndarray
-        ψ in [0, 1], increasing, ψ(1) = 1.
-    """
-    _validate.choice("velocity", velocity, GT_VELOCITIES)
-    z = _unit_interval("z", z)
-    if velocity == "plug":
-        return z.copy()
-    if velocity == "linear":
-        alpha = _validate.fraction("slip", slip)
-        return alpha * z + (1.0 - alpha) * z * z
-    if velocity == "simple":
-        return z * z
-    return 5.0 / 3.0 * (z + 0.4 * ((1.0 - z) ** 2.5 - 1.0))
-
-
-def _inverse_stream_function(psi: np.ndarray, velocity: str, slip: float) -> np.ndarray:
-    """z(ψ) by bisection (ψ is increasing on [0, 1])."""
-    return bisect_increasing(lambda z: stream_function(z, velocity, slip=slip), psi)
-
-
-def gray_thornton(
-    x: np.ndarray | float,
-    z: np.ndarray | float,
-    phi0: float,
-    *,
-    velocity: str = "plug",
-    slip: float = 0.5,
-    sr: float = 1.0,
-) -> np.ndarray:
-    """Gray & Thornton's steady chute solution φ(x, z) of ``u φ_x = S_r ∂_z(φ(1-φ))``.
-
-    With ψ = ∫₀^z u dz' (depth-averaged u = 1) the equation becomes ``φ_x = S_r ∂_ψ(φ(1-φ))``
-    on ψ ∈ [0, 1]: the homogeneous solution with τ = S_r x, read at ψ(z). Every profile
-    segregates fully at x = 1/S_r.
-
-    Parameters
-    ----------
-    x
-        Downstream distance(s) ≥ 0 (the mixture φ0 enters at x = 0).
-    z
-        Height(s) in [0, 1]; broadcast against ``x``.
-    phi0
-        Inflow concentration in [0, 1].
-    velocity, slip
-        As in :func:`stream_function`.
-    sr
-        Segregation number S_r > 0.
-
-    Returns
-    -------
-    numpy.ndarray
-        φ, broadcast over ``x`` and ``z``.
-    """
-    phi0 = _validate.fraction("phi0", phi0)
-    sr = _positive("sr", sr)
-    x, z = np.broadcast_arrays(_distance(x, sr), np.asarray(z, dtype=np.float64))
-    psi = stream_function(z, velocity, slip=slip)
-    bottom, top = homogeneous_shocks(sr * x, phi0)
-    return np.where(psi < bottom, 1.0, np.where(psi < top, phi0, 0.0))
-
-
-def gray_thornton_shocks(
-    x: np.ndarray | float,
-    phi0: float,
-    *,
-    velocity: str = "plug",
-    slip: float = 0.5,
-    sr: float = 1.0,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Heights z of the lower and upper shocks of :func:`gray_thornton` at distance(s) ``x``.
-
-    Returns
-    -------
-    (bottom, top) : tuple of numpy.ndarray
-        The shocks ψ = φ0 S_r x and ψ = 1 - (1-φ0) S_r x mapped back to z; they meet at the
-        triple point x = 1/S_r, z = z(φ0).
-    """
-    phi0 = _validate.fraction("phi0", phi0)
-    sr = _positive("sr", sr)
-    _validate.choice("velocity", velocity, GT_VELOCITIES)
-    bottom, top = homogeneous_shocks(sr * _distance(x, sr), phi0)
-    return (
-        _inverse_stream_function(bottom, velocity, slip),
-        _inverse_stream_function(top, velocity, slip),
-    )
-
-
-def _distance(x: object, sr: float) -> np.ndarray:
-    """Downstream distances: finite, >= 0, and with S_r x finite."""
-    x = _validate.finite_array("x", x)
-    if np.any(x < 0.0):
-        raise ValueError("x must be >= 0")
-    with np.errstate(over="ignore"):
-        reach = sr * x
-    if not np.all(np.isfinite(reach)):
-        raise ValueError(f"x: S_r x overflows (S_r = {sr:g}); give smaller distances")
-    return x
-
-
-def _unit_interval(name: str, value: object) -> np.ndarray:
-    """``value`` as a float64 array whose every entry is finite and in [0, 1]."""
-    array = _validate.finite_array(name, value)
-    if np.any((array < 0.0) | (array > 1.0)):
-        bad = array[(array < 0.0) | (array > 1.0)].flat[0]
-        raise ValueError(f"{name} must lie in [0, 1], got {bad:g}")
-    return array
-
-
-def _times(tau: object) -> np.ndarray:
-    tau = _validate.finite_array("tau", tau)
-    if np.any(tau < 0.0):
-        raise ValueError("tau must be >= 0")
-    return tau
-
-
-def _time(tau: object) -> float:
-    """One time τ ≥ 0, for the solutions whose form changes with τ as a whole."""
-    times = _times(tau)
-    if times.ndim:
-        raise TypeError(f"tau must be one time here (a number >= 0), got shape {times.shape}")
-    return float(times)
-
-
-def _heights_and_times(zeta: object, tau: object) -> tuple[np.ndarray, np.ndarray]:
-    """Heights in [0, 1] and times >= 0 broadcast to one shape, for solutions evaluated
-    pointwise in (ζ, τ)."""
-    heights, times = _unit_interval("zeta", zeta), _times(tau)
-    try:
-        heights, times = np.broadcast_arrays(heights, times)
-    except ValueError:
-        raise ValueError(
-            f"zeta and tau must broadcast together, got shapes {heights.shape} and {times.shape}"
-        ) from None
-    return heights, times
-
-
 def _at_each_time(
     zeta: np.ndarray, tau: np.ndarray, at_time: Callable[[np.ndarray, float], np.ndarray]
 ) -> np.ndarray:
@@ -531,20 +375,3 @@ def _at_each_time(
         here = tau == t
         out[here] = at_time(zeta[here], float(t))
     return out
-
-
-def _k(k: float) -> float:
-    k = _validate.real("k", k)
-    if not 0.0 < k <= 1.0:
-        raise ValueError(f"k must lie in (0, 1] (a swap probability), got {k}")
-    return k
-
-
-def _positive(name: str, value: float) -> float:
-    value = _validate.real(name, value)
-    if value <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value}")
-    return value
-
-
-from .exact_mixture import *  # noqa: E402, F403  (mixtures and remixing, re-exported)
