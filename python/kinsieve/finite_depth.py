@@ -169,8 +169,8 @@ from .exact import current_law, tasep_current
 from .profiles import Profile
 
 if TYPE_CHECKING:
-    from . import continuum
-    from .continuum import Solution
+    from .continuum.results import Solution
+    from .continuum.solver import Solver
 
 #: Largest τ step between updates of the feet of the characteristics.
 _LABEL_STEP = 0.01
@@ -573,6 +573,24 @@ def _tracy_widom_excess(phi: np.ndarray, p: float, steps: float) -> np.ndarray:
     return _TW_MEAN_EXCESS * np.cbrt(kpz_gamma(phi, p) * steps)
 
 
+def _grid_at_start(
+    phi0: float,
+    profile: Profile | None,
+    k: float,
+    cells: int,
+    scheme: str,
+    init: str | np.ndarray,
+    cfl: float | None,
+) -> Solution:
+    """The N → ∞ (exact-current) solver's start at τ = 0: its grid, frequencies and φ, as
+    ``continuum.solve(..., tau=0.0, closure="automaton")`` gives them. Built from the
+    :class:`~kinsieve.continuum.Solver`, below ``continuum.solve``, which calls this module."""
+    from .continuum.solver import Solver
+
+    solver = Solver(phi0, profile, k, cells, scheme, "automaton", None, init, cfl=cfl)
+    return solver.record(np.zeros(1))
+
+
 def solve(
     phi0: float,
     profile: Profile | None,
@@ -594,12 +612,11 @@ def solve(
     kinsieve.continuum.Solution
         ``phi`` holds the predicted ensemble mean at each τ.
     """
-    from . import continuum
     from .continuum.grid import _output_times
 
     height = _validate.integer("height", height, minimum=2)
     began = time.perf_counter()
-    base = continuum.solve(phi0, profile, k, cells, 0.0, scheme, "automaton", init=init, cfl=cfl)
+    base = _grid_at_start(phi0, profile, k, cells, scheme, init, cfl)
     times = _output_times(tau, profile)
     f = np.asarray(base.frequencies)
     start = np.array(base.phi[0])
@@ -632,11 +649,11 @@ class _Setup:
     scheme: str
     cfl: float | None
 
-    def solver(self, start: np.ndarray) -> continuum.Solver:
+    def solver(self, start: np.ndarray) -> Solver:
         """The N → ∞ (exact-current) solver from ``start`` at τ = 0."""
-        from . import continuum
+        from .continuum.solver import Solver
 
-        return continuum.Solver(
+        return Solver(
             0.5, self.f, self.k, self.cells, self.scheme, "automaton", init=start, cfl=self.cfl
         )
 
@@ -721,13 +738,11 @@ def _random_start_on_rows(
     fraction of a row: on finer grids it pushes mass ahead of the shock into the pure layer
     (constant f, φ0 = 0.3, N = 200: 3200 cells land 0.007 (L1) from 800 without this cap).
     """
-    from . import continuum
-
     row_cells = _CELLS_PER_ROW * height
     if setup.cells <= row_cells:
         return _random_start(setup, start, times, base.phi0, height)
-    row_base = continuum.solve(
-        base.phi0, profile, setup.k, row_cells, 0.0, setup.scheme, "automaton", cfl=setup.cfl
+    row_base = _grid_at_start(
+        base.phi0, profile, setup.k, row_cells, setup.scheme, "uniform", setup.cfl
     )
     row_setup = dataclasses.replace(setup, f=np.asarray(row_base.frequencies), cells=row_cells)
     out = _random_start(row_setup, np.array(row_base.phi[0]), times, base.phi0, height)
