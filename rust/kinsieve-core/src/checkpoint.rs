@@ -102,9 +102,9 @@ fn write_body(out: &mut StateWriter<'_>, kind: &str, spec: &str, state: &dyn Sta
 }
 
 impl<'a> Checkpoint<'a> {
-    /// The checkpoint as bytes, checksum included.
-    pub fn to_bytes(&self) -> Vec<u8> {
-        to_vec(&self.kind, &self.spec, &self.state, "the state").expect("a checkpoint in memory")
+    /// The checkpoint as bytes, checksum included; [`Error::TooLarge`] when they do not fit.
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        to_vec(&self.kind, &self.spec, &self.state, "the state")
     }
 
     /// Read a checkpoint of kind `expected`, refusing a foreign, truncated, corrupted or
@@ -459,7 +459,7 @@ mod tests {
             (read.kind.as_str(), read.spec.as_str()),
             ("automaton", r#"{"height": 4}"#)
         );
-        assert_eq!(read.to_bytes(), bytes);
+        assert_eq!(read.to_bytes().unwrap(), bytes);
         let mut state = StateReader::new(read.state);
         assert_eq!(state.u64().unwrap(), 7);
         let values = state.f64s().unwrap();
