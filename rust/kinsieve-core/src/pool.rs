@@ -85,33 +85,53 @@ pub fn parallel<R: Send>(section: impl FnOnce() -> R + Send) -> R {
     if rayon::current_thread_index().is_some() {
         return section();
     }
-    let mut section = Some(section);
-    let take = |section: &mut Option<_>| section.take().expect("the section runs once");
-    on_callers_pool(|pool| pool.install(take(&mut section)))
+    match callers_pool() {
+        Some(pool) => pool.install(section),
         // No thread can be started: the section runs here, its parallel iterators in rayon's
         // own pool (correct, only not fork-safe).
-        .unwrap_or_else(|| take(&mut section)())
+        None => section(),
+    }
 }
 
 /// rayon's `in_place_scope` on the pool [`parallel`] would use: `op` runs on the calling
 /// thread (which may so keep reporting progress) and what it spawns runs on that pool.
 pub fn in_place_scope<'scope, R>(op: impl FnOnce(&rayon::Scope<'scope>) -> R) -> R {
-    let mut op = Some(op);
-    let take = |op: &mut Option<_>| op.take().expect("the scope runs once");
-    on_callers_pool(|pool| pool.in_place_scope(take(&mut op)))
-        .unwrap_or_else(|| rayon::in_place_scope(take(&mut op)))
+    match callers_pool() {
+        Some(pool) => pool.in_place_scope(op),
+        None => rayon::in_place_scope(op),
+    }
 }
 
-/// `use_pool` on the enclosing [`with_threads`] pool, else on a pool of one worker per core
-/// checked out for this call; `None` (and `use_pool` not called) when no pool can be started.
-fn on_callers_pool<R>(use_pool: impl FnOnce(&ThreadPool) -> R) -> Option<R> {
-    if let Some(pool) = current_pool() {
-        return Some(use_pool(&pool));
+/// The enclosing [`with_threads`] pool, else a pool of one worker per core checked out until
+/// the lease is dropped; `None` when no pool can be started.
+fn callers_pool() -> Option<Lease> {
+    match current_pool() {
+        Some(pool) => Some(Lease { pool, owned: false }),
+        None => checkout(default_threads())
+            .ok()
+            .map(|pool| Lease { pool, owned: true }),
     }
-    let pool = checkout(default_threads()).ok()?;
-    let result = use_pool(&pool);
-    checkin(pool);
-    Some(result)
+}
+
+/// A pool in use by one call, handed back to the cache on drop when the call checked it out.
+struct Lease {
+    pool: Arc<Owned>,
+    owned: bool,
+}
+
+impl std::ops::Deref for Lease {
+    type Target = ThreadPool;
+    fn deref(&self) -> &ThreadPool {
+        &self.pool
+    }
+}
+
+impl Drop for Lease {
+    fn drop(&mut self) {
+        if self.owned {
+            checkin(Arc::clone(&self.pool));
+        }
+    }
 }
 
 /// Worker threads of the pool the caller's parallel sections run in: its own pool on a worker
