@@ -314,7 +314,8 @@ pub fn peak_bytes(height: usize, columns: usize, threads: usize) -> u128 {
             + line_bits / 8
             + 8
             + group * (line_bits / 2) * 4
-            + SCRATCH_BYTES;
+            + SCRATCH_BYTES
+            + pool::WORKER_BYTES;
         2 * lines * index + pairing + threads as u128 * per_thread
     };
     // The band: row sums, column order, and one start position per task of rows.

@@ -225,7 +225,8 @@ pub fn peak_bytes(height: usize, columns: usize, species: usize) -> u128 {
     let sites = h * c;
     let lattice = Lattice::column_words_for(columns) as u128 * h * 8 * (species as u128 - 1);
     let threads = pool::current_threads() as u128;
-    let scratch = threads * (2 * h.max(c) * 8 + 64 * species as u128 * species as u128);
+    let scratch =
+        threads * (2 * h.max(c) * 8 + 64 * species as u128 * species as u128 + pool::WORKER_BYTES);
     let orders = (h + c) * 8 * 2;
     (2 * sites).max(sites + lattice) + scratch + orders
 }

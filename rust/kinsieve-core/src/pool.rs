@@ -31,6 +31,11 @@ use crate::error::{Error, Result};
 /// threads.
 pub const MAX_THREADS: usize = 1024;
 
+/// Resident memory a worker adds once it works, whatever the work: the first heap of its
+/// allocator arena and the stack pages it touches. Memory estimates of parallel work count it
+/// per worker.
+pub const WORKER_BYTES: u128 = 256 << 10;
+
 /// Idle pools kept for reuse, over all thread counts; the least recently returned go first.
 const KEPT_POOLS: usize = 4;
 

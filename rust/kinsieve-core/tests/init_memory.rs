@@ -17,10 +17,6 @@ fn peak_resident_bytes() -> u128 {
     kib * 1024
 }
 
-/// What the process's peak may exceed the estimate by whatever the size: the first heap of
-/// each worker's allocator arena and the pages its stack touches (a few hundred kB in all).
-const ALLOCATOR_SLACK: u128 = 512 << 10;
-
 /// Set in the child that measures.
 const MEASURING: &str = "KINSIEVE_MEASURING_INIT_MEMORY";
 
@@ -58,9 +54,6 @@ fn memory_of_a_short_wide_start_is_estimated_and_a_few_bytes_per_column() {
         per_column(used),
         per_column(estimate)
     );
-    assert!(
-        used <= estimate + ALLOCATOR_SLACK,
-        "used {used} > estimated {estimate}"
-    );
+    assert!(used <= estimate, "used {used} > estimated {estimate}");
     assert!(per_column(estimate) < 20.0, "{estimate}");
 }
