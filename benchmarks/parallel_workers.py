@@ -12,11 +12,11 @@ import argparse
 import concurrent.futures
 import dataclasses
 import multiprocessing
-import os
-import platform
 import statistics
 import time
 from collections.abc import Callable
+
+from _machine import machine_line
 
 import kinsieve as ks
 
@@ -38,15 +38,6 @@ def median_seconds(repeats: int, work: Callable[[], object]) -> float:
     return statistics.median(times)
 
 
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo") as info:
-            line = next(line for line in info if line.startswith("model name"))
-        return line.split(":", 1)[1].strip()
-    except (OSError, StopIteration):
-        return platform.processor() or "unknown CPU"
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
@@ -55,7 +46,7 @@ def main() -> None:
     if ks.BUILD_PROFILE != "release":
         raise SystemExit("refusing to time a debug build; install with pip install .")
     seeds = list(range(2 * args.workers))
-    print(f"kinsieve {ks.__version__}, {os.cpu_count()} cores ({cpu_name()})")
+    print(f"kinsieve {ks.__version__}, {machine_line()}")
     print(f"{len(seeds)} runs of {SPEC.height} × {SPEC.columns} × {SPEC.steps} steps, threads=1")
     task(0)  # warm-up: the first pool and the caches
     in_turn = median_seconds(args.repeats, lambda: [task(s) for s in seeds])
