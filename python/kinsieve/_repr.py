@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from html import escape
 from typing import Any
 
 import numpy as np
@@ -31,3 +32,17 @@ def summary(obj: Any, names: tuple[str, ...], *, times: str | None = "tau") -> s
     if times is not None:
         parts.append(f"{times}={_span(np.asarray(getattr(obj, times)))}")
     return f"{type(obj).__name__}({', '.join(parts)})"
+
+
+def html_summary(obj: Any, names: tuple[str, ...], *, times: str | None = "tau") -> str:
+    """The notebook form of :func:`summary`: the class name over a two-column table of the
+    same attributes (``_repr_html_`` of every result)."""
+    rows = [(name, _value(getattr(obj, name))) for name in names]
+    if times is not None:
+        rows.append((times, _span(np.asarray(getattr(obj, times)))))
+    cells = "".join(
+        f"<tr><th style='text-align:left'>{escape(name)}</th>"
+        f"<td style='text-align:left'><code>{escape(text)}</code></td></tr>"
+        for name, text in rows
+    )
+    return f"<div><strong>{escape(type(obj).__name__)}</strong><table>{cells}</table></div>"
