@@ -524,9 +524,10 @@ def test_bad_sweep_arguments_are_refused_before_anything_runs(grid, base, option
         ks.sweep(grid, base=base, seed=1, **options)
 
 
-def test_without_xarray_the_error_names_the_extra(monkeypatch):
+def test_without_xarray_the_error_says_to_install_it(monkeypatch):
+    # xarray is a base dependency, not part of the dask extra: the error names the package
     monkeypatch.setitem(sys.modules, "xarray", None)
-    with pytest.raises(ModuleNotFoundError, match=r'pip install "kinsieve\[dask\]"'):
+    with pytest.raises(ModuleNotFoundError, match=r"dependency of kinsieve.*pip install xarray$"):
         ks.sweep({}, base=BASE, seed=1)
 
 

@@ -14,8 +14,8 @@ count, and ``ds.seed`` reruns any task: ``simulate(replace(base, **point, seed=s
 ``store=`` writes each result to a Zarr folder as its task completes
 (:mod:`kinsieve.sweeps.store`); the same call again resumes it, running only what is missing
 (with ``seed=None`` too: the store records the seed drawn, and resuming reuses it).
-Needs xarray (and zarr for a store, dask.distributed for a cluster):
-``pip install "kinsieve[dask]"``.
+A store needs zarr and a cluster dask.distributed: ``pip install "kinsieve[dask]"`` (xarray
+comes with kinsieve).
 """
 
 from __future__ import annotations
@@ -32,7 +32,6 @@ from .._progress import progress_bar
 from .dataset import Layout, assemble, dataset_attrs, gate_layout, phi_layout
 from .grid import Grid, make_grid, task_seeds
 from .store import (
-    EXTRA_HINT,
     FORMAT,
     DamagedStoreError,
     Results,
@@ -146,7 +145,8 @@ def sweep(
     DamagedStoreError
         When ``store`` lost or garbled part of what it holds (see :func:`open_sweep`).
     ModuleNotFoundError
-        Without xarray (or zarr, with a store); the message says what to install.
+        Without zarr, with a store (or without xarray, a dependency of kinsieve); the message
+        says what to install.
     """
     _xarray()
     if seed is None and store is not None:
@@ -363,7 +363,8 @@ def _xarray() -> Any:
         import xarray
     except ImportError as err:
         raise ModuleNotFoundError(
-            f"kinsieve.sweep returns an xarray.Dataset and needs xarray: {EXTRA_HINT}",
+            "kinsieve.sweep returns an xarray.Dataset and needs xarray, a dependency of "
+            "kinsieve missing here: pip install xarray",
             name=err.name,
         ) from None
     return xarray
