@@ -1,5 +1,7 @@
 """Figures draw the data as they are: one cell per record and row, on a fixed [0, 1] scale."""
 
+import inspect
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -9,6 +11,7 @@ import numpy as np
 import pytest
 from matplotlib.collections import QuadMesh
 from matplotlib.colors import BoundaryNorm
+from matplotlib.figure import Figure
 
 import kinsieve as ks
 from kinsieve import plotting
@@ -75,7 +78,9 @@ def test_shape_mismatch_is_a_value_error(axes):
 
 
 def _results():
-    yield "Run", ks.simulate(ks.RunSpec(height=10, columns=64, steps=20, seed=1))
+    run = ks.simulate(ks.RunSpec(height=10, columns=64, steps=20, seed=1))
+    yield "Run", run
+    yield "Comparison", ks.compare.compare(run, ks.compare.continuum_for(run))
     yield "Solution", ks.continuum.solve(cells=20, tau=[0.0, 0.1])
     mixture = ks.continuum.solve(cells=20, tau=[0.0, 0.1], fractions=(0.3, 0.3, 0.4))
     yield "MixtureSolution", mixture
@@ -86,3 +91,50 @@ def _results():
 def test_every_result_plots_on_the_axes_given_first(name, result, axes):
     # one leading signature for every result: plot(ax=None, ...), so plot(ax) works everywhere
     assert result.plot(axes) is axes, name
+
+
+@pytest.mark.parametrize(("name", "result"), list(_results()), ids=lambda v: str(v)[:16])
+def test_every_result_plot_takes_ax_first_and_none_by_default(name, result):
+    parameters = list(inspect.signature(type(result).plot).parameters.values())
+    assert parameters[1].name == "ax", name
+    assert parameters[1].kind is inspect.Parameter.POSITIONAL_OR_KEYWORD, name
+    assert parameters[1].default is None, name
+
+
+@pytest.mark.parametrize(("name", "result"), list(_results()), ids=lambda v: str(v)[:16])
+def test_every_result_plots_on_a_new_figure_without_ax(name, result):
+    # one panel returns its Axes; a result of several panels (Comparison) returns their Figure
+    drawn = result.plot(ax=None)
+    figure = drawn if isinstance(drawn, Figure) else drawn.figure
+    try:
+        assert figure.axes, name
+        if not isinstance(drawn, Figure):
+            assert drawn in figure.axes, name
+    finally:
+        plt.close(figure)
+
+
+@pytest.mark.parametrize("panel", ks.compare.PANELS)
+def test_a_comparison_draws_any_one_of_its_panels_on_the_axes_given(panel, axes):
+    run = ks.simulate(ks.RunSpec(height=10, columns=64, steps=20, seed=1))
+    comparison = ks.compare.compare(run, ks.compare.continuum_for(run))
+    assert comparison.plot(axes, panel=panel) is axes
+    titles = {"difference": "automaton − continuum"}
+    assert axes.get_title() == titles.get(panel, panel)
+
+
+def test_a_comparison_on_one_axes_shows_the_difference_and_refuses_fig_or_unknown_panels(axes):
+    run = ks.simulate(ks.RunSpec(height=10, columns=64, steps=20, seed=1))
+    comparison = ks.compare.compare(run, ks.compare.continuum_for(run))
+    comparison.plot(axes)
+    assert axes.get_title() == "automaton − continuum"
+    with pytest.raises(ValueError, match="panel must be one of automaton, continuum"):
+        comparison.plot(axes, panel="map")
+    with pytest.raises(ValueError, match="fig= is for the four panels"):
+        comparison.plot(axes, fig=axes.figure)
+    figure = plt.figure()
+    try:
+        assert comparison.plot(fig=figure) is figure
+        assert len([ax for ax in figure.axes if ax.get_title()]) == 4
+    finally:
+        plt.close(figure)

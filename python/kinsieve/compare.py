@@ -16,18 +16,41 @@ linearly between pair centres; they are the two shocks of a constant profile.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+import json
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 
 from . import continuum, plotting
-from ._repr import summary
+from ._repr import html_summary, summary
+from ._xarray import spec_attrs, spec_from_attrs, xarray_module
 from .profiles import PROFILE_NAMES
 from .run import Run
+from .spec import RunSpec
 
 if TYPE_CHECKING:
+    import xarray
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+
+#: The panels of :meth:`Comparison.plot`, in the order of the four-panel figure.
+PANELS = ("automaton", "continuum", "difference", "fronts")
+#: What a printed Comparison shows (and its notebook table).
+_SUMMARY = ("height", "phi0", "mean_l1", "automaton")
+#: The fields of a continuum solution that say how it was solved (``Comparison.solution``).
+SOLUTION_LABELS = (
+    "profile",
+    "velocity",
+    "k",
+    "phi0",
+    "cells",
+    "scheme",
+    "closure",
+    "init",
+    "remix",
+    "peclet",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +75,11 @@ class Comparison:
         Mean fraction used for the front levels.
     height : int
         Rows of the run (one row is 1/height in ζ).
+    run_spec : RunSpec or None
+        The spec of the compared run (``kinsieve.simulate(run_spec)`` runs it again).
+    solution : dict
+        How the compared solution was solved: its fields named in :data:`SOLUTION_LABELS`
+        (profile label, closure, scheme, cells, ...).
     """
 
     tau: np.ndarray
@@ -64,46 +92,159 @@ class Comparison:
     fronts_continuum: np.ndarray
     phi0: float
     height: int
+    run_spec: RunSpec | None = None
+    solution: dict[str, Any] = field(default_factory=dict)
 
     def __repr__(self) -> str:
-        return summary(self, ("height", "phi0", "mean_l1", "automaton"))
+        return summary(self, _SUMMARY)
+
+    def _repr_html_(self) -> str:
+        return html_summary(self, _SUMMARY)
 
     @property
     def front_gap_rows(self) -> np.ndarray:
         """(n, 2) absolute difference of the fronts, in rows (bottom, top)."""
         return np.abs(self.fronts_automaton - self.fronts_continuum) * self.height
 
-    def plot(self, fig: Figure | None = None) -> Figure:
-        """Three panels like the thesis's Fig. 4.16: automaton, continuum, difference.
+    def to_xarray(self) -> xarray.Dataset:
+        """Both profiles on their common grid and the distances between them, as a labelled
+        :class:`xarray.Dataset` that holds everything the Comparison does.
 
-        Parameters
-        ----------
-        fig
-            Figure to draw on; a new one when None.
+        Variables: ``automaton`` and ``continuum`` (pair-averaged φ) over (``tau``, ``zeta``),
+        ``l1`` over ``tau``, ``fronts_automaton``, ``fronts_continuum`` and ``front_gap_rows``
+        over (``tau``, ``front``); coordinates ``tau``, ``zeta`` (row-pair centres) and
+        ``front`` (``"bottom"``, ``"top"``). Attributes: the run's spec (as
+        :func:`kinsieve._xarray.spec_attrs` writes it; absent for a Comparison made without
+        one), ``solution`` (JSON text of :attr:`solution`), ``mean_l1``, ``phi0`` and
+        ``height``. :meth:`from_xarray` turns the dataset, also one written to NetCDF and read
+        back, into this Comparison again.
 
         Returns
         -------
-        matplotlib.figure.Figure
+        xarray.Dataset
         """
+        xr = xarray_module()
+        grid = ("tau", "zeta")
+        by_front = ("tau", "front")
+        data = {
+            "automaton": (grid, self.automaton, {"long_name": "automaton φ, row pairs"}),
+            "continuum": (grid, self.continuum, {"long_name": "continuum φ, row pairs"}),
+            "l1": ("tau", self.l1, {"long_name": "∫ |automaton − continuum| dζ"}),
+            "fronts_automaton": (by_front, self.fronts_automaton),
+            "fronts_continuum": (by_front, self.fronts_continuum),
+            "front_gap_rows": (by_front, self.front_gap_rows, {"units": "rows"}),
+        }
+        coords = {"tau": self.tau, "zeta": self.zeta, "front": ["bottom", "top"]}
+        return xr.Dataset(data, coords=coords, attrs=self._attrs())  # type: ignore[no-any-return]
+
+    def _attrs(self) -> dict[str, str | int | float]:
+        """The dataset attributes: the scalars, the solution's labels and the run's spec."""
+        own: dict[str, str | int | float] = {
+            "solution": json.dumps(self.solution, sort_keys=True),
+            "mean_l1": self.mean_l1,
+            "phi0": self.phi0,
+            "height": self.height,
+        }
+        if self.run_spec is None:
+            return own
+        return spec_attrs(self.run_spec, **own)
+
+    @classmethod
+    def from_xarray(cls, dataset: xarray.Dataset) -> Comparison:
+        """The Comparison whose :meth:`to_xarray` is ``dataset``.
+
+        Raises
+        ------
+        ValueError
+            When the dataset carries a spec of another engine.
+        """
+        attrs = dataset.attrs
+        run_spec = spec_from_attrs(RunSpec, dataset) if "spec_kind" in attrs else None
+        return cls(
+            tau=_values(dataset, "tau"),
+            zeta=_values(dataset, "zeta"),
+            automaton=_values(dataset, "automaton"),
+            continuum=_values(dataset, "continuum"),
+            l1=_values(dataset, "l1"),
+            mean_l1=float(attrs["mean_l1"]),
+            fronts_automaton=_values(dataset, "fronts_automaton"),
+            fronts_continuum=_values(dataset, "fronts_continuum"),
+            phi0=float(attrs["phi0"]),
+            height=int(attrs["height"]),
+            run_spec=run_spec,
+            solution=json.loads(attrs["solution"]),
+        )
+
+    @overload
+    def plot(self, ax: None = None, *, panel: None = None, fig: Figure | None = None) -> Figure: ...
+    @overload
+    def plot(self, ax: Axes | None = None, *, panel: str, fig: None = None) -> Axes: ...
+    @overload
+    def plot(self, ax: Axes, *, panel: str | None = None, fig: None = None) -> Axes: ...
+
+    def plot(
+        self, ax: Axes | None = None, *, panel: str | None = None, fig: Figure | None = None
+    ) -> Axes | Figure:
+        """The thesis's Fig. 4.16 (automaton, continuum, difference, fronts), or one panel of it.
+
+        Parameters
+        ----------
+        ax
+            Axes to draw one panel on (``panel``, the difference map by default). When None
+            (and no ``panel``), the four panels on a 2 × 2 grid of ``fig``.
+        panel
+            One of :data:`PANELS`: ``"automaton"``, ``"continuum"``, ``"difference"``
+            (automaton − continuum) or ``"fronts"``; with ``ax=None`` it is drawn on a new
+            figure.
+        fig
+            Figure for the four panels; a new one when None.
+
+        Returns
+        -------
+        matplotlib.axes.Axes or matplotlib.figure.Figure
+            The Axes of the one panel drawn, or the Figure of the four.
+
+        Raises
+        ------
+        ValueError
+            For an unknown ``panel``, or ``fig`` given with ``ax`` or ``panel``.
+        """
+        if ax is None and panel is None:
+            return self._four_panels(fig)
+        if fig is not None:
+            raise ValueError("fig= is for the four panels; to draw one, pass ax= or panel= alone")
+        return self._panel(ax if ax is not None else _new_axes(), panel or "difference")
+
+    def _four_panels(self, fig: Figure | None) -> Figure:
         if fig is None:
             import matplotlib.pyplot as plt
 
             fig = plt.figure(figsize=(11, 7), layout="constrained")
-        axes = fig.subplots(2, 2).ravel()
-        plotting.phi_map(self.tau, self.zeta, self.automaton, ax=axes[0], title="automaton")
-        plotting.phi_map(self.tau, self.zeta, self.continuum, ax=axes[1], title="continuum")
-        diff = self.automaton - self.continuum
-        plotting.phi_map(
-            self.tau,
-            self.zeta,
-            diff,
-            ax=axes[2],
-            title="automaton − continuum",
-            cmap=plotting.DIFF_CMAP,
-            norm=plotting.difference_norm(diff),
-            label="Δφ",
-        )
-        ax = axes[3]
+        for ax, name in zip(fig.subplots(2, 2).ravel(), PANELS, strict=True):
+            self._panel(ax, name)
+        return fig
+
+    def _panel(self, ax: Axes, name: str) -> Axes:
+        if name == "fronts":
+            return self._fronts_panel(ax)
+        if name == "difference":
+            diff = self.automaton - self.continuum
+            return plotting.phi_map(
+                self.tau,
+                self.zeta,
+                diff,
+                ax=ax,
+                title="automaton − continuum",
+                cmap=plotting.DIFF_CMAP,
+                norm=plotting.difference_norm(diff),
+                label="Δφ",
+            )
+        if name not in PANELS:
+            raise ValueError(f"panel must be one of {', '.join(PANELS)}; got {name!r}")
+        phi = self.automaton if name == "automaton" else self.continuum
+        return plotting.phi_map(self.tau, self.zeta, phi, ax=ax, title=name)
+
+    def _fronts_panel(self, ax: Axes) -> Axes:
         for j, name in enumerate(("bottom", "top")):
             ax.plot(self.tau, self.fronts_automaton[:, j], "o", ms=3, label=f"{name}, automaton")
             ax.plot(self.tau, self.fronts_continuum[:, j], "-", label=f"{name}, continuum")
@@ -112,7 +253,19 @@ class Comparison:
         ax.set_ylim(0.0, 1.0)
         ax.legend(fontsize="small")
         ax.set_title("fronts")
-        return fig
+        return ax
+
+
+def _new_axes() -> Axes:
+    import matplotlib.pyplot as plt
+
+    _, ax = plt.subplots(figsize=(7, 4), layout="constrained")
+    return ax
+
+
+def _values(dataset: xarray.Dataset, name: str) -> np.ndarray:
+    """A variable or coordinate of ``dataset`` as a float64 array."""
+    return np.asarray(dataset[name].values, dtype=np.float64)
 
 
 def pair_rows(phi: np.ndarray) -> np.ndarray:
@@ -257,7 +410,20 @@ def compare(run: Run, sol: continuum.Solution) -> Comparison:
         fronts_continuum=fronts(zeta, cont, phi0),
         phi0=phi0,
         height=height,
+        run_spec=run.spec,
+        solution=solution_labels(sol),
     )
+
+
+def solution_labels(sol: continuum.Solution) -> dict[str, Any]:
+    """How ``sol`` was solved: its fields named in :data:`SOLUTION_LABELS`, as JSON-able
+    Python values (what :attr:`Comparison.solution` holds)."""
+    return {name: _plain(getattr(sol, name)) for name in SOLUTION_LABELS}
+
+
+def _plain(value: Any) -> Any:
+    """A NumPy scalar as the Python number it holds (json writes those, not NumPy's)."""
+    return value.item() if isinstance(value, np.generic) else value
 
 
 def continuum_for(run: Run, **kwargs: Any) -> continuum.Solution:
@@ -328,6 +494,8 @@ def _check_run(function: str, run: object) -> None:
 
 
 __all__ = [
+    "PANELS",
+    "SOLUTION_LABELS",
     "Comparison",
     "compare",
     "continuum_for",
@@ -336,4 +504,5 @@ __all__ = [
     "onto_pairs",
     "pair_centres",
     "pair_rows",
+    "solution_labels",
 ]

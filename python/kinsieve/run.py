@@ -7,14 +7,30 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import plotting
+from . import _core, plotting
 from ._arrays import readonly
-from ._repr import summary
+from ._repr import html_summary, summary
+from ._xarray import spec_attrs, xarray_module
 from .profiles import display_name
 from .spec import RunSpec
 
 if TYPE_CHECKING:
+    import xarray
     from matplotlib.axes import Axes
+
+#: What a printed Run shows (and its notebook table).
+_SUMMARY = (
+    "profile",
+    "height",
+    "columns",
+    "phi0_realised",
+    "k",
+    "init",
+    "seed",
+    "steps_taken",
+    "stopped_early",
+    "phi",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,21 +154,10 @@ class Run:
     __hash__ = None  # type: ignore[assignment]  # holds arrays
 
     def __repr__(self) -> str:
-        return summary(
-            self,
-            (
-                "profile",
-                "height",
-                "columns",
-                "phi0_realised",
-                "k",
-                "init",
-                "seed",
-                "steps_taken",
-                "stopped_early",
-                "phi",
-            ),
-        )
+        return summary(self, _SUMMARY)
+
+    def _repr_html_(self) -> str:
+        return html_summary(self, _SUMMARY)
 
     @property
     def fractions(self) -> np.ndarray:
@@ -163,11 +168,101 @@ class Run:
         return readonly(np.stack([self.phi, 1.0 - self.phi], axis=1))
 
     def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
-        """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style; returns the
-        Axes (accepts ``ax=``)."""
+        """φ over (τ, ζ) as recorded (:func:`kinsieve.plotting.phi_map`), thesis style.
+
+        Parameters
+        ----------
+        ax
+            Axes to draw on; a new figure when None.
+        **kwargs
+            Passed to :func:`kinsieve.plotting.phi_map` (``title``, ``cmap``, ...).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
         title = f"{display_name(self.profile)}, φ0 = {self.phi0_realised:.2f}, k = {self.k:g}"
         kwargs.setdefault("title", title)
         return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
+
+    def to_xarray(self) -> xarray.Dataset:
+        """The records as a labelled :class:`xarray.Dataset`, carrying the spec that made them.
+
+        Variables: ``phi`` over (``tau``, ``zeta``); ``probabilities`` over ``bond``; for a
+        mixture run (``spec.fractions`` given) ``fractions`` over (``tau``, ``species``,
+        ``zeta``); with ``keep_lattice=True`` the final ``lattice`` over (``zeta``,
+        ``column``); with watched gates ``gate_steps`` and ``gate_tau`` over ``gate``.
+        Coordinates: ``tau`` (the run's τ), ``step`` (the step of each record, on ``tau``),
+        ``zeta`` (row centres, row 0 the bottom), ``zeta_bond`` (the height at which each
+        bond's probability is evaluated, on ``bond``), and ``species`` and ``gate`` (the gate
+        heights) where those dimensions are. The variables share the run's read-only arrays
+        (``ds.copy(deep=True)`` to edit them).
+
+        The attributes hold the spec as JSON text (:func:`kinsieve._xarray.spec_attrs`), so
+        ``spec_from_attrs(RunSpec, ds) == run.spec``, also after ``ds.to_netcdf(path)`` and
+        ``xarray.open_dataset(path)``; and ``phi0_realised``, ``steps_taken``,
+        ``stopped_early`` (0 or 1), ``kernel`` and ``elapsed``.
+
+        Returns
+        -------
+        xarray.Dataset
+
+        Notes
+        -----
+        Writing NetCDF needs one of its engines (netCDF4, h5netcdf or scipy). NetCDF3 files
+        (the scipy engine) have no 64-bit or unsigned integers: xarray writes ``step`` as
+        int32 (so only runs of fewer than 2**31 steps) and ``lattice`` as int8, with the same
+        values; NetCDF4 keeps int64 and uint8.
+        """
+        xr = xarray_module()
+        attrs = spec_attrs(
+            self.spec,
+            phi0_realised=self.phi0_realised,
+            steps_taken=self.steps_taken,
+            stopped_early=int(self.stopped_early),  # NetCDF attributes hold no booleans
+            kernel=self.kernel,
+            elapsed=self.elapsed,
+        )
+        dataset = xr.Dataset(self._variables(), coords=self._coords(), attrs=attrs)
+        return dataset  # type: ignore[no-any-return]
+
+    def _variables(self) -> dict[str, tuple[Any, ...]]:
+        """The data variables of :meth:`to_xarray`: (dims, values[, attrs]) by name."""
+        variables: dict[str, tuple[Any, ...]] = {
+            "phi": (("tau", "zeta"), self.phi, {"long_name": "fraction of small particles"}),
+            "probabilities": ("bond", self.probabilities, {"long_name": "swap probability"}),
+        }
+        if self.spec.fractions is not None:
+            variables["fractions"] = (("tau", "species", "zeta"), self.fractions)
+        if self.lattice is not None:
+            variables["lattice"] = (("zeta", "column"), self.lattice, _lattice_attrs(self.spec))
+        if self.gates is not None:
+            variables["gate_steps"] = ("gate", self.gate_steps)
+            variables["gate_tau"] = ("gate", self.gate_tau)
+        return variables
+
+    def _coords(self) -> dict[str, tuple[Any, ...]]:
+        """The coordinates of :meth:`to_xarray`: (dim, values[, attrs]) by name."""
+        coords: dict[str, tuple[Any, ...]] = {
+            "tau": ("tau", self.tau, {"long_name": plotting.TAU_LABEL}),
+            "step": ("tau", self.steps, {"long_name": "step of the record"}),
+            "zeta": ("zeta", self.zeta, {"long_name": "row-centre height"}),
+            # where each bond's probability was evaluated (the seed script's heights with
+            # seed_compat)
+            "zeta_bond": ("bond", _core.bond_heights(self.height, self.seed_compat)),
+        }
+        if self.spec.fractions is not None:
+            coords["species"] = ("species", np.arange(self.spec.species))
+        if self.gates is not None:
+            coords["gate"] = ("gate", self.gates, {"long_name": "gate height"})
+        return coords
+
+
+def _lattice_attrs(spec: RunSpec) -> dict[str, str]:
+    """What a site of the final lattice holds."""
+    if spec.fractions is None:
+        return {"long_name": "final lattice", "meaning": "1 = small, 0 = large"}
+    return {"long_name": "final lattice", "meaning": "species index, 0 = smallest"}
 
 
 def _same_array(a: np.ndarray | None, b: np.ndarray | None) -> bool:
