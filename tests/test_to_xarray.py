@@ -1,23 +1,18 @@
 """Runs and comparisons as labelled Datasets that carry what made them, through NetCDF too."""
 
-import importlib.util
 from dataclasses import replace
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import kinsieve as ks
 from kinsieve import compare
 from kinsieve._xarray import spec_from_attrs
 
-xr = pytest.importorskip("xarray")
-
-#: The NetCDF engine of the round trips: scipy's NetCDF3 writer, the one the test extra brings.
+#: The NetCDF engine of the round trips: scipy's NetCDF3 writer, a dependency of kinsieve so
+#: that ``to_netcdf`` works in a plain install.
 NETCDF_ENGINE = "scipy"
-needs_netcdf = pytest.mark.skipif(
-    importlib.util.find_spec(NETCDF_ENGINE) is None,
-    reason="writing NetCDF needs an engine: scipy (in the test extra) is not installed",
-)
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +98,6 @@ def test_watched_gates_are_on_a_gate_dimension():
     assert "gate" not in ks.simulate(replace(spec, steps=2), progress=False).to_xarray().dims
 
 
-@needs_netcdf
 @pytest.mark.parametrize("which", ["run", "mixture"])
 def test_a_netcdf_round_trip_keeps_the_spec_and_the_data_bit_for_bit(which, request, tmp_path):
     result = request.getfixturevalue(which)
@@ -190,7 +184,6 @@ def test_a_dataset_of_another_engine_is_not_a_comparison(comparison):
         compare.Comparison.from_xarray(ds)
 
 
-@needs_netcdf
 def test_a_comparison_survives_netcdf(comparison, tmp_path):
     path = tmp_path / "comparison.nc"
     comparison.to_xarray().to_netcdf(path, engine=NETCDF_ENGINE)
