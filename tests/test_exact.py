@@ -82,18 +82,22 @@ def test_gate_time_edges():
         exact.gate_time(0.5, 0.0)
 
 
-@pytest.mark.parametrize("velocity", exact.GT_VELOCITIES)
-def test_gray_thornton_conserves_the_flux_and_segregates_at_x_one(velocity):
+@pytest.mark.parametrize(
+    ("velocity", "slip"),
+    [(name, 0.5 if name == "basal_slip" else None) for name in exact.GT_VELOCITIES],
+)
+def test_gray_thornton_conserves_the_flux_and_segregates_at_x_one(velocity, slip):
     z = (np.arange(20000) + 0.5) / 20000
-    psi = exact.stream_function(z, velocity)
+    psi = exact.stream_function(z, velocity, slip=slip)
     u = np.gradient(psi, z)
     for x in (0.0, 0.3, 0.7, 1.2):
-        phi = exact.gray_thornton(x, z, 0.3, velocity=velocity)
+        phi = exact.gray_thornton(x, z, 0.3, velocity=velocity, slip=slip)
         assert np.mean(u * phi) == pytest.approx(0.3, abs=2e-3)
-    bottom, top = exact.gray_thornton_shocks([0.5, 1.0, 2.0], 0.3, velocity=velocity)
+    bottom, top = exact.gray_thornton_shocks([0.5, 1.0, 2.0], 0.3, velocity=velocity, slip=slip)
     assert bottom[0] < top[0]
     assert bottom[1] == pytest.approx(top[1])
-    assert float(exact.stream_function(bottom[1], velocity)) == pytest.approx(0.3, abs=1e-9)
+    psi_triple = float(exact.stream_function(bottom[1], velocity, slip=slip))
+    assert psi_triple == pytest.approx(0.3, abs=1e-9)
 
 
 def test_gray_thornton_plug_and_simple_shear_by_hand():
@@ -104,7 +108,7 @@ def test_gray_thornton_plug_and_simple_shear_by_hand():
     bottom, _ = exact.gray_thornton_shocks(0.4, 0.5, velocity="simple")
     assert float(bottom) == pytest.approx(np.sqrt(0.2), abs=1e-12)
     # Basal slip α = 1 is plug flow.
-    np.testing.assert_allclose(exact.stream_function([0.3], "linear", slip=1.0), [0.3])
+    np.testing.assert_allclose(exact.stream_function([0.3], "basal_slip", slip=1.0), [0.3])
 
 
 @pytest.mark.parametrize(
@@ -188,7 +192,7 @@ def test_bad_input(call, match):
         (lambda: exact.triple_point(0.0, closure="automaton", k=5.0), "k"),
         (lambda: exact.stream_function(1.5, "simple"), "z"),
         (lambda: exact.stream_function(np.nan, "bagnold"), "z"),
-        (lambda: exact.stream_function(0.5, "linear", slip=2.0), "slip"),
+        (lambda: exact.stream_function(0.5, "basal_slip", slip=2.0), "slip"),
         (lambda: exact.gray_thornton(0.5, np.nan, 0.3), "z"),
         (lambda: exact.gray_thornton_shocks(-1.0, 0.3), "x"),
         (lambda: exact.gray_thornton_shocks(1e308, 0.3, sr=10.0), "overflows"),

@@ -9,7 +9,7 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 200
 """
 
-from . import compare, continuum, exact, plotting, profiles, scenes
+from . import compare, continuum, exact, plotting, profiles, scenes, velocity
 from ._core import BUILD_PROFILE, __version__
 from .automaton import Automaton, initial_lattice, simulate
 from .gates import GateResult, gate_times
@@ -40,4 +40,5 @@ __all__ = [
     "scenes",
     "simulate",
     "sweep",
+    "velocity",
 ]

@@ -9,9 +9,11 @@ import numpy as np
 from .. import _core, _validate
 from .._search import bisect_increasing
 from ..profiles import PROFILE_NAMES, Profile, describe, frequencies
+from ..velocity import PROFILE_VELOCITIES, VelocityProfile
 
-#: Named velocities, scaled so that u' is the same-named shape g (f = k u' = k g).
-VELOCITY_NAMES = ("plug", "simple", "linear", "bagnold", "shear_band")
+#: Named velocities: those named after a shear profile, normalised so that u' is the
+#: same-named shape g (f = k u' = k g; see :mod:`kinsieve.velocity`).
+VELOCITY_NAMES = PROFILE_VELOCITIES
 INIT_NAMES = ("uniform", "layered")
 #: Output times when none are given.
 DEFAULT_TAU = np.linspace(0.0, 3.0, 61)
@@ -50,25 +52,16 @@ def _interface_frequencies(profile: Profile, k: float, cells: int) -> np.ndarray
     return f
 
 
-def _named_velocity(name: str) -> tuple[Callable, Callable, Callable]:
-    """(u, u', ψ) of a named velocity, vectorised."""
-    if name == "plug":
-        return (np.ones_like, np.zeros_like, lambda z: z.copy())
-    if name == "simple":
-        return (lambda z: z.copy(), np.ones_like, lambda z: 0.5 * z * z)
-    if name == "linear":
-        return (lambda z: z - 0.5 * z * z, lambda z: 1.0 - z, lambda z: 0.5 * z * z - z**3 / 6.0)
-    if name == "bagnold":
-        return (
-            lambda z: 2.0 / 3.0 * (1.0 - (1.0 - z) ** 1.5),
-            lambda z: np.sqrt(1.0 - z),
-            lambda z: 2.0 / 3.0 * (z + 0.4 * ((1.0 - z) ** 2.5 - 1.0)),
+def _named_velocity(name: str) -> VelocityProfile:
+    """A named velocity in the continuum's normalisation, u' = g."""
+    if name == "basal_slip":
+        raise ValueError(
+            "velocity 'basal_slip' has a slip and no shear-profile normalisation, so it is not "
+            "named here: pass its u as a callable, velocity=kinsieve.velocity.VelocityProfile("
+            "'basal_slip', normalisation='depth_mean', slip=α).u"
         )
-    return (
-        lambda z: 0.5 * z * z - z**3 / 3.0,
-        lambda z: z * (1.0 - z),
-        lambda z: z**3 / 6.0 - z**4 / 12.0,
-    )
+    _validate.choice("velocity", name, VELOCITY_NAMES)
+    return VelocityProfile(name, normalisation="shear_rate")
 
 
 def _velocity_grid(
@@ -76,9 +69,9 @@ def _velocity_grid(
 ) -> tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Label, ψ edges (equal cells), ζ edges, interface frequencies f = k u', cell centres."""
     if isinstance(velocity, str):
-        _validate.choice("velocity", velocity, VELOCITY_NAMES)
-        _, du, psi = _named_velocity(velocity)
-        total = float(psi(np.array(1.0)))
+        named = _named_velocity(velocity)
+        du, psi = named.shear_rate, named.stream_function
+        total = named.depth_mean
         psi_edges = np.linspace(0.0, total, cells + 1)
         edges = bisect_increasing(psi, psi_edges)
         edges[0], edges[-1] = 0.0, 1.0

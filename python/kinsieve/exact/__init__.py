@@ -6,8 +6,8 @@ below each own one family:
 
 * :mod:`kinsieve.exact.binary`: two sizes under a constant profile: the homogeneous and
   layered starts, their shocks and gate times, the mean-field and automaton fluxes.
-* :mod:`kinsieve.exact.chute`: Gray & Thornton's steady chute solutions for plug, linear,
-  simple and Bagnold flow.
+* :mod:`kinsieve.exact.chute`: Gray & Thornton's steady chute solutions for every named
+  velocity of :mod:`kinsieve.velocity` (plug, basal slip, simple shear, Bagnold and more).
 * :mod:`kinsieve.exact.remix`: the remixing automaton's exact long-time state at any height.
 * :mod:`kinsieve.exact.remix_continuum`: the remixing continuum's diffusion and Péclet number
   derived from the rule, and Gray & Chugunov's steady profile and travelling wave.

@@ -1,8 +1,10 @@
 """Gray & Thornton's steady chute solutions of ``u φ_x = S_r ∂_z(φ(1-φ))``.
 
-Plug flow, linear shear with basal slip, simple shear and Bagnold flow, each mapped onto the
-binary homogeneous solution (:func:`kinsieve.exact.homogeneous`) by the stream function
-ψ(z) = ∫₀^z u dz' (:func:`stream_function`).
+Every named velocity of :mod:`kinsieve.velocity` (plug flow, Gray & Thornton's linear profile
+with basal slip, simple shear, Bagnold flow, and the flows of the linear and shear-band shear
+profiles), normalised to depth-mean velocity 1, mapped onto the binary homogeneous solution
+(:func:`kinsieve.exact.homogeneous`) by the stream function ψ(z) = ∫₀^z u dz'
+(:func:`stream_function`).
 """
 
 from __future__ import annotations
@@ -11,47 +13,49 @@ import numpy as np
 
 from .. import _validate
 from .._search import bisect_increasing
+from ..velocity import VELOCITY_NAMES, VelocityProfile
 from ._checks import positive, unit_interval
 from .binary import homogeneous_shocks
 
-GT_VELOCITIES = ("plug", "linear", "simple", "bagnold")
+#: The velocity names the chute solutions take: every name of :mod:`kinsieve.velocity`.
+GT_VELOCITIES = VELOCITY_NAMES
+
+
+def _chute_velocity(velocity: str, slip: float | None) -> VelocityProfile:
+    """The named velocity with depth-mean u = 1, the normalisation of the chute solutions."""
+    return VelocityProfile(velocity, normalisation="depth_mean", slip=slip)
 
 
 def stream_function(
-    z: np.ndarray | float, velocity: str = "plug", *, slip: float = 0.5
+    z: np.ndarray | float, velocity: str = "plug", *, slip: float | None = None
 ) -> np.ndarray:
-    """ψ(z) = ∫₀^z u dz' for Gray & Thornton's velocity profiles (depth-averaged u = 1).
+    """ψ(z) = ∫₀^z u dz' of a named velocity with depth-mean u = 1.
 
     Parameters
     ----------
     z
         Heights in [0, 1].
     velocity
-        ``"plug"`` (u = 1), ``"linear"`` (u = α + 2(1-α) z, basal slip α = ``slip``),
-        ``"simple"`` (u = 2z) or ``"bagnold"`` (u = (5/3)(1 - (1-z)^{3/2})).
+        One of :data:`GT_VELOCITIES` (:mod:`kinsieve.velocity`): ``"plug"`` (u = 1),
+        ``"basal_slip"`` (Gray & Thornton's linear profile u = α + 2(1-α) z, α = ``slip``),
+        ``"simple"`` (u = 2z), ``"bagnold"`` (u = (5/3)(1 - (1-z)^{3/2})), ``"linear"``
+        (the linear shear profile's flow, u = 3z - 3z²/2) or ``"shear_band"`` (u = 6z² - 4z³).
     slip
-        Basal slip α in [0, 1] of the linear profile (α = 1 is plug flow, 0 simple shear).
+        Basal slip α in [0, 1] of ``"basal_slip"`` (α = 1 is plug flow, 0 simple shear);
+        required there and refused for every other velocity.
 
     Returns
     -------
     numpy.ndarray
         ψ in [0, 1], increasing, ψ(1) = 1.
     """
-    _validate.choice("velocity", velocity, GT_VELOCITIES)
-    z = unit_interval("z", z)
-    if velocity == "plug":
-        return z.copy()
-    if velocity == "linear":
-        alpha = _validate.fraction("slip", slip)
-        return alpha * z + (1.0 - alpha) * z * z
-    if velocity == "simple":
-        return z * z
-    return 5.0 / 3.0 * (z + 0.4 * ((1.0 - z) ** 2.5 - 1.0))
+    profile = _chute_velocity(velocity, slip)
+    return profile.stream_function(unit_interval("z", z))
 
 
-def _inverse_stream_function(psi: np.ndarray, velocity: str, slip: float) -> np.ndarray:
+def _inverse_stream_function(psi: np.ndarray, profile: VelocityProfile) -> np.ndarray:
     """z(ψ) by bisection (ψ is increasing on [0, 1])."""
-    return bisect_increasing(lambda z: stream_function(z, velocity, slip=slip), psi)
+    return bisect_increasing(profile.stream_function, psi)
 
 
 def gray_thornton(
@@ -60,7 +64,7 @@ def gray_thornton(
     phi0: float,
     *,
     velocity: str = "plug",
-    slip: float = 0.5,
+    slip: float | None = None,
     sr: float = 1.0,
 ) -> np.ndarray:
     """Gray & Thornton's steady chute solution φ(x, z) of ``u φ_x = S_r ∂_z(φ(1-φ))``.
@@ -100,7 +104,7 @@ def gray_thornton_shocks(
     phi0: float,
     *,
     velocity: str = "plug",
-    slip: float = 0.5,
+    slip: float | None = None,
     sr: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Heights z of the lower and upper shocks of :func:`gray_thornton` at distance(s) ``x``.
@@ -113,11 +117,11 @@ def gray_thornton_shocks(
     """
     phi0 = _validate.fraction("phi0", phi0)
     sr = positive("sr", sr)
-    _validate.choice("velocity", velocity, GT_VELOCITIES)
+    profile = _chute_velocity(velocity, slip)
     bottom, top = homogeneous_shocks(sr * _distance(x, sr), phi0)
     return (
-        _inverse_stream_function(bottom, velocity, slip),
-        _inverse_stream_function(top, velocity, slip),
+        _inverse_stream_function(bottom, profile),
+        _inverse_stream_function(top, profile),
     )
 
 

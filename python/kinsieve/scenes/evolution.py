@@ -10,6 +10,7 @@ import numpy as np
 from .. import automaton, exact, plotting
 from .._search import first_crossing
 from ..profiles import display_name, shape_values
+from ..velocity import VelocityProfile
 from . import observe
 from ._context import RunContext
 from ._layout import (
@@ -25,9 +26,7 @@ from ._layout import (
 
 def _velocity(profile: str, zeta: np.ndarray) -> np.ndarray:
     """Downslope velocity u(ζ) with f = k u' (the final theory), scaled to u(1) = 1."""
-    g = shape_values(profile, zeta)
-    u = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(zeta))])
-    return u / u[-1] if u[-1] > 0 else np.ones_like(zeta)
+    return VelocityProfile(profile, normalisation="surface").u(zeta)
 
 
 #: Profiles whose φ maps carry a theory overlay: closed-form shocks for constant f, the
