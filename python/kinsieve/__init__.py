@@ -12,7 +12,7 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 from . import compare, continuum, exact, plotting, profiles, scenes
 from ._core import BUILD_PROFILE, __version__
 from .automaton import Automaton, initial_lattice, simulate
-from .gates import GateResult, gate_times
+from .gates import GateResult, GateSpec, gate_times
 from .profiles import PROFILE_NAMES
 from .run import Run
 from .spec import InitLattice, RunSpec
@@ -24,6 +24,7 @@ __all__ = [
     "Automaton",
     "DamagedStoreError",
     "GateResult",
+    "GateSpec",
     "InitLattice",
     "Run",
     "RunSpec",

@@ -4,6 +4,7 @@ and its JSON)."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -11,10 +12,34 @@ import numpy as np
 
 from .._progress import progress_flag
 from ..continuum import CLOSURES, SCHEMES
-from ..gates import METHODS, SPECIES
+from ..gates import GATE_RUN_LENGTH, METHODS, SPECIES, GateResult, GateSpec
 from ..profiles import PROFILE_NAMES
 from . import arguments
 from .boundary import cli_names
+
+#: The defaults of the options that are GateSpec fields: the spec's own, never restated.
+SPEC_DEFAULTS = {
+    field.name: field.default
+    for field in dataclasses.fields(GateSpec)
+    if field.default is not dataclasses.MISSING
+}
+#: The GateSpec fields the command sets from its options (``gates`` and ``species`` it sets
+#: itself: heights have no default in the spec, and the command times both species by default).
+SPEC_OPTIONS = (
+    "profile",
+    "k",
+    "height",
+    "columns",
+    "contaminant",
+    "passed",
+    "steps",
+    "seed",
+    "method",
+    "closure",
+    "cells",
+    "scheme",
+    "replicas",
+)
 
 
 def _heights(text: str) -> np.ndarray:
@@ -37,31 +62,11 @@ def _gates(args: argparse.Namespace) -> int:
     from .._io import save_figure, save_json
 
     species = gates.SPECIES if args.species == "both" else (args.species,)
+    fields = {name: getattr(args, name) for name in SPEC_OPTIONS}
     results = [
-        gates.gate_times(
-            args.gates,
-            species=sp,
-            profile=args.profile,
-            k=args.k,
-            height=args.height,
-            columns=args.columns,
-            contaminant=args.contaminant,
-            passed=args.passed,
-            steps=args.steps,
-            seed=args.seed,
-            method=args.method,
-            closure=args.closure,
-            cells=args.cells,
-            scheme=args.scheme,
-            progress=args.progress,
-        )
-        for sp in species
+        gates.gate_times(args.gates, species=sp, progress=args.progress, **fields) for sp in species
     ]
-    header = "d".rjust(6) + "".join(f"{r.species + ' τ':>14}{'steps':>10}" for r in results)
-    print(f"{args.passed:.0%} gate times, {args.profile}, k = {args.k:g}, method {args.method}")
-    print(header)
-    for i, d in enumerate(results[0].gates):
-        print(f"{d:6.3f}" + "".join(f"{r.tau[i]:14.4f}{r.steps[i]:10.0f}" for r in results))
+    _print_table(args, results)
     for r in results:
         for note in r.notes:
             print(f"note ({r.species}): {cli_names(note, args.cli_flags)}")
@@ -91,6 +96,8 @@ def _gates(args: argparse.Namespace) -> int:
                     "steps": [None if np.isnan(t) else float(t) for t in r.steps],
                     "reachable": r.reachable.tolist(),
                     "notes": list(r.notes),
+                    "tau_sem": [None if np.isnan(t) else float(t) for t in r.tau_sem],
+                    "replicas": r.replicas,
                     "seed": r.seed,
                     "stop": r.stop,
                     "elapsed_seconds": r.elapsed,
@@ -101,6 +108,25 @@ def _gates(args: argparse.Namespace) -> int:
         save_json(data, out / f"{stem}.json")
         print(json.dumps({"png": str(out / f"{stem}.png"), "json": str(out / f"{stem}.json")}))
     return 0
+
+
+def _print_table(args: argparse.Namespace, results: list[GateResult]) -> None:
+    """The times of each species at each gate (means, with their standard errors when there
+    are several replicas)."""
+    several = args.replicas > 1
+    error = "".join(f"{'± se':>10}" for _ in results) if several else ""
+    header = "d".rjust(6) + "".join(f"{r.species + ' τ':>14}{'steps':>10}" for r in results)
+    replicas = f", mean of {args.replicas} replicas" if several else ""
+    print(
+        f"{args.passed:.0%} gate times, {args.profile}, k = {args.k:g}, method {args.method}"
+        f"{replicas}"
+    )
+    print(header + error)
+    for i, d in enumerate(results[0].gates):
+        row = "".join(f"{r.tau[i]:14.4f}{r.steps[i]:10.0f}" for r in results)
+        if several:
+            row += "".join(f"{r.tau_sem[i]:10.4f}" for r in results)
+        print(f"{d:6.3f}{row}")
 
 
 def add_gates(subparsers: argparse._SubParsersAction) -> None:
@@ -115,7 +141,7 @@ def add_gates(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--profile",
         choices=PROFILE_NAMES,
-        default="simple",
+        default=SPEC_DEFAULTS["profile"],
         metavar="NAME",
         help=f"shear profile f = k g(ζ): {choices(PROFILE_NAMES)} (default %(default)s)",
     )
@@ -134,58 +160,78 @@ def add_gates(subparsers: argparse._SubParsersAction) -> None:
         "default 0.1:0.9:9)",
     )
     p.add_argument(
-        "--k", type=float, default=0.5, help="frequency scale k in (0, 1] (default %(default)s)"
+        "--k",
+        type=float,
+        default=SPEC_DEFAULTS["k"],
+        help="frequency scale k in (0, 1] (default %(default)s)",
     )
-    p.add_argument("--height", type=int, default=100, help="automaton rows (default %(default)s)")
+    p.add_argument(
+        "--height",
+        type=int,
+        default=SPEC_DEFAULTS["height"],
+        help="N, the rows of the automaton modelled (default %(default)s)",
+    )
     p.add_argument(
         "--columns",
         type=int,
-        default=10000,
+        default=SPEC_DEFAULTS["columns"],
         help="automaton columns, the ensemble (default %(default)s)",
     )
     p.add_argument(
         "--contaminant",
         type=float,
-        default=0.1,
+        default=SPEC_DEFAULTS["contaminant"],
         help="thickness of the layer, in (0, 1) (default %(default)s)",
     )
     p.add_argument(
         "--passed",
         type=float,
-        default=0.9,
+        default=SPEC_DEFAULTS["passed"],
         help="fraction of the layer past a gate that counts, in (0, 1] (default %(default)s)",
     )
     p.add_argument(
-        "--steps", type=int, default=None, help="step limit in half-steps (default 40 t_c)"
+        "--steps",
+        type=int,
+        default=SPEC_DEFAULTS["steps"],
+        help=f"step limit in half-steps (default {GATE_RUN_LENGTH:g} t_c)",
     )
     p.add_argument(
         "--seed",
         type=arguments.seed,
-        default=None,
-        help="seed in [0, 2**64) (default: a fresh one)",
+        default=SPEC_DEFAULTS["seed"],
+        help="seed in [0, 2**64) of replica 0 (default: a fresh one)",
+    )
+    p.add_argument(
+        "--replicas",
+        type=arguments.integer,
+        default=SPEC_DEFAULTS["replicas"],
+        help="independent automaton replicas; more than one adds standard errors "
+        "(default %(default)s)",
     )
     p.add_argument(
         "--method",
         choices=METHODS,
-        default="automaton",
+        default=SPEC_DEFAULTS["method"],
         help="automaton runs, or the continuum theory (default %(default)s)",
     )
     p.add_argument(
         "--closure",
         choices=CLOSURES,
-        default="mean_field",
+        default=SPEC_DEFAULTS["closure"],
         help=f"continuum flux closure: {choices(CLOSURES)} (default %(default)s)",
     )
     p.add_argument(
         "--cells",
         type=int,
-        default=None,
-        help="continuum cells (default: doubled until the gate times agree to 0.05%%)",
+        default=SPEC_DEFAULTS["cells"],
+        # argparse reads % in help as a format: the percentage's sign is doubled
+        help="continuum cells (default: doubled until the gate times agree to "
+        f"{SPEC_DEFAULTS['rtol']:.2%})".replace("%", "%%"),
     )
     p.add_argument(
         "--scheme",
         choices=SCHEMES,
-        default="godunov",
+        default=SPEC_DEFAULTS["scheme"],
         help=f"continuum scheme: {choices(SCHEMES)} (default %(default)s)",
     )
     p.add_argument("--out", default=None, help="also write a PNG and JSON into this folder")

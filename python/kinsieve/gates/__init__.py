@@ -11,8 +11,10 @@ stops as soon as every gate that can be passed has been, or when nothing can mov
 The continuum gives the same observable from the integrated profiles, interpolated in τ; one
 :class:`kinsieve.continuum.Solver` per grid walks the whole study.
 
-The package's parts: :mod:`.result` (:class:`GateResult`), :mod:`.automaton` and
-:mod:`.continuum` (the two drivers), :mod:`.notes` (why a gate has no time).
+The package's parts: :mod:`.spec` (:class:`GateSpec`, every input of a study),
+:mod:`.result` (:class:`GateResult`), :mod:`.automaton` and :mod:`.continuum` (the two
+drivers, one replica each), :mod:`.replicas` (a study of several automaton replicas),
+:mod:`.notes` (why a gate has no time, and when a standard error is finer than the times).
 
 Swapping the species and flipping the column (φ → 1 - φ, ζ → 1 - ζ) maps a profile f(ζ) to
 f(1 - ζ), so for a profile symmetric about ζ = 1/2 (constant f, the shear band) the large-rising
@@ -22,47 +24,30 @@ large start where f is largest, the small where it is smallest.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
-import numpy as np
-
-from .. import _core, _validate
+from .. import _validate
+from .._calling import spec_of
 from .._search import first_crossing
-from ..automaton import steps_for_length
-from ..profiles import Profile
 from .automaton import automaton_gates
 from .continuum import continuum_gates, fraction_past, layer_profile, max_past
+from .replicas import combine, replica_specs
 from .result import GateResult
+from .spec import GATE_RUN_LENGTH, METHODS, SPECIES, GateSpec, gate_heights, replica_seeds
 
-SPECIES = ("large", "small")
-METHODS = ("automaton", "continuum")
-#: Default cap on a gate run, in units of t_c = 2N/k (the seed's longest run is 3 t_c).
-GATE_RUN_LENGTH = 40.0
+#: The gate-height check under its former name, which the sweeps' gate observable imports.
+_gate_heights = gate_heights
 
 
 def gate_times(
-    gates: Any,
-    *,
-    species: str = "large",
-    profile: Profile = "simple",
-    k: float = 0.5,
-    height: int = 100,
-    columns: int = 10000,
-    contaminant: float = 0.1,
-    passed: float = 0.9,
-    steps: int | None = None,
-    seed: int | None = None,
-    threads: int | None = None,
-    seed_compat: bool = False,
-    method: str = "automaton",
-    closure: str = "mean_field",
-    cells: int | None = None,
-    scheme: str = "godunov",
-    rtol: float = 5e-4,
-    progress: bool | None = None,
-    finite_height: bool = False,
+    *args: Any, threads: int | None = None, progress: bool | None = None, **fields: Any
 ) -> GateResult:
     """Time for a fraction ``passed`` of a contaminant layer to get past each gate height.
+
+    Takes a :class:`GateSpec`, or its fields (``gates`` may be given positionally), or a spec
+    and fields to replace (the package's calling convention): ``gate_times(spec)``,
+    ``gate_times([0.3, 0.6], height=100)`` and ``gate_times(spec, replicas=4)``.
 
     Parameters
     ----------
@@ -73,11 +58,13 @@ def gate_times(
         top, sinking.
     profile
         Shear profile, as for :func:`kinsieve.simulate` (name, callable shape g(ζ), or an array
-        of per-bond probabilities for the automaton / per-interface values for the continuum).
+        of per-bond probabilities for the automaton / per-interface values for the continuum;
+        a callable is sampled when the spec is made, see :class:`GateSpec`).
     k
         Frequency scale in [0, 1]; τ = k t / (2 height).
     height, columns
-        Lattice size of the automaton. The continuum uses ``height`` only to express τ in steps.
+        Lattice size of the automaton: ``height`` is the N of the automaton modelled, which
+        the continuum uses to express τ in steps.
     contaminant
         Layer thickness as a fraction of the column, in (0, 1); the automaton uses
         ``round(contaminant * height)`` rows.
@@ -88,10 +75,7 @@ def gate_times(
         passed, or when nothing can move). None allows 40 t_c = 80 height / k, far longer than
         any gate needs under the built-in profiles.
     seed
-        Automaton seed (drawn when None, recorded in the result).
-    threads
-        Automaton worker threads, 1 to ``kinsieve._core.MAX_THREADS`` = 1024 (None = all
-        cores); results do not depend on it.
+        Automaton seed (drawn when None, recorded in ``result.spec``); the seed of replica 0.
     seed_compat
         Use the seed script's variant of the rule (automaton).
     method
@@ -106,11 +90,20 @@ def gate_times(
         at every gate, or the grid reaches 12,800 cells (``GateResult.cells`` then says so).
         Measured, the default 5e-4 puts the times within 0.05% of the closed form (constant
         f) and of a 3200/6400-cell extrapolation (Bagnold).
-    progress
-        Progress bar for runs longer than a second (None: when standard error is a terminal).
     finite_height
         Continuum with ``closure="automaton"`` only: predict the automaton of ``height`` rows
         (:mod:`kinsieve.finite_depth`) instead of the N → ∞ limit.
+    replicas
+        Independent automaton runs (default 1). Replica 0 is seeded with ``seed``, replica
+        r ≥ 1 with the 64-bit word of ``numpy.random.SeedSequence(seed).spawn(replicas)[r]``
+        (:func:`replica_seeds`); one replica is the single run of ``seed``, bit for bit. The
+        result's ``steps``/``tau`` are then the means, with standard errors ``steps_sem``/
+        ``tau_sem``. The continuum is deterministic: more than one replica is a ValueError.
+    threads
+        Automaton worker threads, 1 to ``kinsieve._core.MAX_THREADS`` = 1024 (None = all
+        cores); results do not depend on it.
+    progress
+        Progress bar for runs longer than a second (None: when standard error is a terminal).
 
     Returns
     -------
@@ -122,78 +115,21 @@ def gate_times(
     >>> g = gate_times([0.3, 0.5], species="small", height=50, columns=512, seed=1)
     >>> bool(g.tau[0] < g.tau[1])
     True
+    >>> gate_times(g.spec) == g
+    True
     """
-    gates_arr = _gate_heights(gates)
-    species = _validate.choice("species", species, SPECIES)
-    method = _validate.choice("method", method, METHODS)
-    k = _validate.fraction("k", k)
-    height = _validate.size("height", height)
-    columns = _validate.size("columns", columns)
-    _core.check_shape(height, columns)
-    contaminant = _validate.fraction("contaminant", contaminant, open_low=True, open_high=True)
-    passed = _validate.fraction("passed", passed, open_low=True)
-    seed_compat = _validate.flag("seed_compat", seed_compat)
-    progress = _validate.optional_flag("progress", progress)
-    finite_height = _validate.flag("finite_height", finite_height)
-    if finite_height and (method != "continuum" or closure != "automaton"):
-        raise ValueError(
-            'finite_height=True needs method="continuum" and closure="automaton" (the '
-            "finite-depth model corrects the automaton's own current; the automaton itself "
-            f'has {height} rows already); got method="{method}", closure="{closure}"'
-        )
+    spec = spec_of(GateSpec, args, fields).concrete()
     n_threads = _validate.threads(threads)
-    if steps is None:
-        steps_limit = steps_for_length(GATE_RUN_LENGTH, k, height)
+    progress = _validate.optional_flag("progress", progress)
+    began = time.perf_counter()
+    if spec.method == "continuum":
+        runs = [continuum_gates(spec, progress=progress)]
     else:
-        steps_limit = _validate.steps(steps)
-    if method == "automaton":
-        return automaton_gates(
-            gates_arr,
-            species=species,
-            profile=profile,
-            k=k,
-            height=height,
-            columns=columns,
-            contaminant=contaminant,
-            passed=passed,
-            steps_limit=steps_limit,
-            seed=_validate.seed(seed),
-            threads=n_threads,
-            seed_compat=seed_compat,
-            progress=progress,
-        )
-    if k == 0.0:
-        raise ValueError("the continuum needs k > 0 (τ = k t / 2N sets its time)")
-    if cells is not None:
-        cells = _validate.integer("cells", cells, minimum=2)
-    rtol = _validate.fraction("rtol", rtol, open_low=True, open_high=True)
-    return continuum_gates(
-        gates_arr,
-        species=species,
-        profile=profile,
-        k=k,
-        height=height,
-        columns=columns,
-        contaminant=contaminant,
-        passed=passed,
-        steps_limit=steps_limit,
-        closure=closure,
-        cells=cells,
-        scheme=scheme,
-        rtol=rtol,
-        progress=progress,
-        model_height=height if finite_height else None,
-    )
-
-
-def _gate_heights(gates: Any) -> np.ndarray:
-    array = _validate.finite_array("gates", np.atleast_1d(gates))
-    if array.ndim != 1 or array.size == 0:
-        raise ValueError(f"gates must be a number or a non-empty 1-D sequence, got {array.shape}")
-    bad = np.flatnonzero((array < 0.0) | (array > 1.0))
-    if bad.size:
-        raise ValueError(f"gate heights must lie in [0, 1]; gates[{bad[0]}] = {array[bad[0]]:g}")
-    return array
+        runs = [
+            automaton_gates(one, threads=n_threads, progress=progress)
+            for one in replica_specs(spec)
+        ]
+    return combine(spec, runs, time.perf_counter() - began)
 
 
 __all__ = [
@@ -201,9 +137,11 @@ __all__ = [
     "METHODS",
     "SPECIES",
     "GateResult",
+    "GateSpec",
     "first_crossing",
     "fraction_past",
     "gate_times",
     "layer_profile",
     "max_past",
+    "replica_seeds",
 ]

@@ -9,29 +9,23 @@ import numpy as np
 
 from .. import _core
 from .._progress import progress_bar
-from ..profiles import Profile, bond_probabilities, describe
+from ..profiles import bond_probabilities, describe
 from .result import GateResult, build_result
+from .spec import GateSpec
 
 #: The core's start of each contaminant species.
 _START = {"large": "large_bottom", "small": "small_top"}
 
 
-def automaton_gates(
-    gates: np.ndarray,
-    *,
-    species: str,
-    profile: Profile,
-    k: float,
-    height: int,
-    columns: int,
-    contaminant: float,
-    passed: float,
-    steps_limit: int,
-    seed: int,
-    threads: int | None,
-    seed_compat: bool,
-    progress: bool | None,
-) -> GateResult:
+def automaton_gates(spec: GateSpec, *, threads: int | None, progress: bool | None) -> GateResult:
+    """The gate times of one automaton run: ``spec`` of one replica, its seed filled in."""
+    if spec.seed is None or spec.replicas != 1:
+        raise ValueError("automaton_gates runs one replica of a given seed")
+    gates = spec.gates_array()
+    species, profile, k = spec.species, spec.profile_argument(), spec.k
+    height, columns, contaminant = spec.height, spec.columns, spec.contaminant
+    passed, seed, seed_compat = spec.passed, spec.seed, spec.seed_compat
+    steps_limit = spec.steps_limit()
     _core.check_run_memory(
         height,
         columns,
@@ -76,6 +70,7 @@ def automaton_gates(
         stop="gates_settled" if settled else out.stop,
         limit_text=f"{steps_limit} steps (τ = {k * steps_limit / (2 * height):.3g})",
         layer_text=f"a layer of {layer_rows} of {height} rows",
+        spec=spec,
         species=species,
         profile=describe(profile),
         k=k,

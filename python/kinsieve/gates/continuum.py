@@ -15,15 +15,13 @@ from .._progress import progress_bar
 from .._search import first_crossing
 from ..profiles import Profile, describe
 from .result import GateResult, build_result
+from .spec import FIRST_CELLS, MAX_CELLS, GateSpec, interface_subset
 
 #: τ samples per continuum chunk, and per refinement of a bracketed crossing.
 _CHUNK_SAMPLES = 200
 _REFINE_SAMPLES = 64
 #: First continuum chunk length in τ; later chunks double.
 _FIRST_CHUNK = 1.0
-#: Coarsest and finest grids of the converged continuum gate times.
-_FIRST_CELLS = 400
-_MAX_CELLS = 12_800
 
 
 def max_past(species: str, gates: np.ndarray, contaminant: float) -> np.ndarray:
@@ -88,33 +86,36 @@ def fraction_past(phi: np.ndarray, gates: np.ndarray, species: str) -> np.ndarra
         return np.where(total > 0, past / total, 0.0)
 
 
-def continuum_gates(
-    gates: np.ndarray, *, cells: int | None, rtol: float, **options: Any
-) -> GateResult:
-    """Continuum gate times on ``cells`` cells, or converged to ``rtol`` when it is None.
+def continuum_gates(spec: GateSpec, *, progress: bool | None) -> GateResult:
+    """Continuum gate times on ``spec.cells`` cells, or converged to ``spec.rtol`` when it is
+    None.
 
     The gate time's error is first order in the cell width (measured: it halves with every
     doubling of the grid), so ``2 t(2n) - t(n)`` removes it; the grid doubles until two
     successive extrapolations agree within ``rtol`` everywhere (NaN gates must agree too).
     """
-    if cells is not None:
-        return _continuum_on(gates, cells=cells, **options)
+    gates, rtol = spec.gates_array(), spec.rtol
+    if spec.cells is not None:
+        return _continuum_on(gates, spec, cells=spec.cells, progress=progress)
     began = time.perf_counter()
-    coarse = _continuum_on(gates, cells=_FIRST_CELLS, **options)
+    coarse = _continuum_on(gates, spec, cells=FIRST_CELLS, progress=progress)
     previous = None
-    n = _FIRST_CELLS
+    n = FIRST_CELLS
     while True:
         n *= 2
-        fine = _continuum_on(gates, cells=n, **options)
+        fine = _continuum_on(gates, spec, cells=n, progress=progress)
         estimate = 2.0 * fine.tau - coarse.tau
-        if previous is not None and (_agree(estimate, previous, rtol) or n >= _MAX_CELLS):
+        if previous is not None and (_agree(estimate, previous, rtol) or n >= MAX_CELLS):
             break
         previous, coarse = estimate, fine
-    tau = np.maximum(estimate, 0.0)
+    tau = readonly(np.maximum(estimate, 0.0))
+    steps = readonly(tau * 2.0 * fine.height / fine.k)
     return dataclasses.replace(
         fine,
-        tau=readonly(tau),
-        steps=readonly(tau * 2.0 * fine.height / fine.k),
+        tau=tau,
+        steps=steps,
+        replica_tau=readonly(tau[np.newaxis]),
+        replica_steps=readonly(steps[np.newaxis]),
         elapsed=time.perf_counter() - began,
     )
 
@@ -126,23 +127,23 @@ def _agree(a: np.ndarray, b: np.ndarray, rtol: float) -> bool:
     return same_nan and bool(np.all(np.abs(a[ok] - b[ok]) <= rtol * np.abs(a[ok])))
 
 
+def _grid_profile(spec: GateSpec, cells: int) -> Profile:
+    """The profile of the ``cells``-cell grid: a name, or the spec's values (of the finest grid
+    when the study converges the grid, of which this grid takes its own interfaces)."""
+    if isinstance(spec.profile, str):
+        return spec.profile
+    if spec.cells is None:
+        return interface_subset(spec.profile, cells)
+    return spec.profile_argument()
+
+
 def _continuum_on(
-    gates: np.ndarray,
-    *,
-    species: str,
-    profile: Profile,
-    k: float,
-    height: int,
-    columns: int,
-    contaminant: float,
-    passed: float,
-    steps_limit: int,
-    closure: str,
-    cells: int,
-    scheme: str,
-    progress: bool | None,
-    model_height: int | None,
+    gates: np.ndarray, spec: GateSpec, *, cells: int, progress: bool | None
 ) -> GateResult:
+    species, profile, k = spec.species, _grid_profile(spec, cells), spec.k
+    height, columns, contaminant, passed = spec.height, spec.columns, spec.contaminant, spec.passed
+    steps_limit, closure, scheme = spec.steps_limit(), spec.closure, spec.scheme
+    model_height = height if spec.finite_height else None
     start = layer_profile(species, contaminant, cells)
     options: dict[str, Any] = {
         "phi0": contaminant,
@@ -191,6 +192,7 @@ def _continuum_on(
         stop=stop,
         limit_text=f"τ = {tau_limit:.3g} ({steps_limit} steps)",
         layer_text=f"a layer of thickness {contaminant:g}",
+        spec=spec,
         species=species,
         profile=describe(profile),
         k=k,

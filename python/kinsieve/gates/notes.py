@@ -40,3 +40,26 @@ def notes(
 
 def _list(values: np.ndarray) -> str:
     return ", ".join(f"{v:g}" for v in values)
+
+
+def resolution_note(gates: np.ndarray, steps_sem: np.ndarray, replicas: int) -> tuple[str, ...]:
+    """A sentence on the gates whose standard error is below the times' resolution.
+
+    Automaton gate times are whole steps (half-steps of the rule), so replicas that agree to
+    the step have a standard error of 0, and one below a step says more about rounding than
+    about the spread of the times: quote such a time to ±0.5 steps instead.
+    """
+    fine = np.isfinite(steps_sem) & (steps_sem < 1.0)
+    if not np.any(fine):
+        return ()
+    zero = fine & (steps_sem == 0.0)
+    what = (
+        f"the {replicas} replicas agree to the half-step, so the standard error is 0"
+        if np.all(zero[fine])
+        else f"the standard error over {replicas} replicas (at most "
+        f"{float(np.max(steps_sem[fine])):.3g} steps) is below the half-step"
+    )
+    return (
+        f"gate(s) d = {_list(gates[fine])}: {what} resolution of the times (whole steps); "
+        "quote these times to ±0.5 steps, or use more columns or replicas",
+    )
