@@ -113,10 +113,12 @@ def gate_times(
     Examples
     --------
     >>> g = gate_times([0.3, 0.5], species="small", height=50, columns=512, seed=1)
-    >>> bool(g.tau[0] < g.tau[1])
+    >>> bool(g.tau[1] < g.tau[0])  # sinking from the top, the small pass 0.5 first
     True
     >>> gate_times(g.spec) == g
     True
+    >>> gate_times(g.spec, replicas=4).tau_sem.shape
+    (2,)
     """
     spec = spec_of(GateSpec, args, fields).concrete()
     n_threads = _validate.threads(threads)

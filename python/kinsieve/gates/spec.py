@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 
 from .. import _core, _spec, _validate
+from ..automaton import steps_for_length
 from ..continuum import CLOSURES, SCHEMES
 from ..profiles import PROFILE_NAMES, bond_probabilities, frequencies
-from ..spec import steps_for_length
 
 SPECIES = ("large", "small")
 METHODS = ("automaton", "continuum")
