@@ -216,13 +216,25 @@ def test_to_xarray_carries_the_times_and_the_spec():
     np.testing.assert_array_equal(ds["time"], study.replica_tau)
     np.testing.assert_array_equal(ds["steps"], study.replica_steps)
     np.testing.assert_array_equal(ds["sem_steps"], study.steps_sem)
-    np.testing.assert_array_equal(ds["seed"], np.array(study.spec.replica_seeds(), np.uint64))
+    assert [int(s) for s in ds["seed"].values] == list(study.spec.replica_seeds())
     assert ds.attrs["spec_kind"] == "GateSpec"
     assert spec_from_attrs(ks.GateSpec, ds) == study.spec
     assert ks.gate_times(spec_from_attrs(ks.GateSpec, ds)) == study
     continuum = ks.gate_times(HEIGHTS, method="continuum", cells=100).to_xarray()
     assert continuum.sizes == {"replica": 1, "gate": 3}
     assert "seed" not in continuum.coords
+
+
+def test_a_study_round_trips_through_netcdf(tmp_path):
+    import xarray as xr
+
+    study = ks.gate_times(HEIGHTS, height=40, columns=64, replicas=3, seed=9)
+    path = tmp_path / "study.nc"
+    study.to_xarray().to_netcdf(path)
+    with xr.open_dataset(path) as back:
+        assert spec_from_attrs(ks.GateSpec, back) == study.spec
+        np.testing.assert_array_equal(back["time"], study.replica_tau)
+        assert [int(s) for s in back["seed"].values] == list(study.spec.replica_seeds())
 
 
 def test_plot_draws_error_bars_and_html_summarises():

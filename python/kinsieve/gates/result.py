@@ -169,14 +169,16 @@ class GateResult:
         Variables: ``time`` and ``steps`` (replica, gate), each replica's τ and steps;
         ``mean``, ``sem`` (gate), the mean τ and its standard error; ``mean_steps``,
         ``sem_steps`` the same in steps; ``reachable`` (gate). Coordinates: ``gate`` (the
-        heights d), ``replica`` and, for the automaton, each replica's ``seed``. The
+        heights d), ``replica`` and, for the automaton, each replica's ``seed`` as decimal text
+        (seeds reach 2**64 - 1, which NetCDF3 cannot hold as a number; text keeps
+        ``to_netcdf`` one call with every engine). The
         attributes carry the spec (:func:`kinsieve._xarray.spec_from_attrs` reads it back),
         ``stop`` and the ``notes`` (one per line).
         """
         xr = xarray_module()
         coords: dict[str, Any] = {"gate": ("gate", self.gates), "replica": np.arange(self.replicas)}
         if self.method == "automaton":
-            coords["seed"] = ("replica", np.array(self.spec.replica_seeds(), dtype=np.uint64))
+            coords["seed"] = ("replica", np.array([str(s) for s in self.spec.replica_seeds()]))
         pair, gate = ("replica", "gate"), ("gate",)
         data = {
             "time": (pair, self.replica_tau, {"long_name": "τ = k t / 2N at which d is passed"}),
