@@ -26,7 +26,11 @@ FUZZ = settings(
     suppress_health_check=[HealthCheck.too_slow],
 )
 
-_TABLES = {"gates": scenes.GateSpec, "continuum": scenes.ContinuumSpec, "quick": scenes.QuickSpec}
+_TABLES = {
+    "gates": scenes.GatesTable,
+    "continuum": scenes.ContinuumTable,
+    "quick": scenes.QuickTable,
+}
 _WORDS = (*model.KINDS, *PROFILE_NAMES, *model.COMBINES, "godunov", "weno5", "automaton", "x")
 
 scalars = st.one_of(

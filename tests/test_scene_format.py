@@ -45,15 +45,15 @@ def test_docs_list_exactly_the_registry_keys():
     for kind in model.KINDS:
         assert documented[f'kind = "{kind}"'] == list(loading.KIND_KEYS[kind])
     for table, spec in (
-        ("gates", scenes.GateSpec),
-        ("continuum", scenes.ContinuumSpec),
-        ("quick", scenes.QuickSpec),
+        ("gates", scenes.GatesTable),
+        ("continuum", scenes.ContinuumTable),
+        ("quick", scenes.QuickTable),
     ):
         assert documented[f"[{table}]"] == [f.name for f in model.scene_keys(spec)]
 
 
 def test_every_registry_key_has_a_meaning_and_a_type():
-    for spec in (scenes.Scene, scenes.GateSpec, scenes.ContinuumSpec, scenes.QuickSpec):
+    for spec in (scenes.Scene, scenes.GatesTable, scenes.ContinuumTable, scenes.QuickTable):
         for entry in model.scene_keys(spec):
             assert entry.metadata["doc"].strip(), entry.name
             assert entry.metadata["type"].strip(), entry.name

@@ -68,8 +68,8 @@ def test_a_key_of_another_kind_names_the_kind_in_files_and_in_python(name):
         "slices_at": (0.5,),
         "profiles_at": (0.5,),
         "show_frequency": True,
-        "gates": scenes.GateSpec(),
-        "continuum": scenes.ContinuumSpec(),
+        "gates": scenes.GatesTable(),
+        "continuum": scenes.ContinuumTable(),
     }
     others = [key for key in foreign if key not in kind.keys]
     assert others, name  # every kind leaves out some key of another

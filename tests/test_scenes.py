@@ -56,7 +56,7 @@ def test_round_trip_of_every_optional_key(tmp_path):
         profiles_at=(0.1,),
         surfaces=True,
         show_frequency=True,
-        quick=scenes.QuickSpec(height=10, columns=8, cells=16),
+        quick=scenes.QuickTable(height=10, columns=8, cells=16),
     )
     path = tmp_path / "s.toml"
     path.write_text(scenes.dumps(scene), encoding="utf-8")

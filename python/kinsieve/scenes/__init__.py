@@ -9,7 +9,7 @@ the thesis) as built-ins.
 
 from .builtin import BEYOND_THESIS, BUILTIN, builtin
 from .loading import dumps, from_dict, load, loads, reference, template, to_dict
-from .model import KINDS, ContinuumSpec, GateSpec, QuickSpec, Scene, SceneError
+from .model import KINDS, ContinuumTable, GatesTable, QuickTable, Scene, SceneError
 from .render import Rendered, render
 from .report import write_report
 
@@ -17,9 +17,9 @@ __all__ = [
     "BEYOND_THESIS",
     "BUILTIN",
     "KINDS",
-    "ContinuumSpec",
-    "GateSpec",
-    "QuickSpec",
+    "ContinuumTable",
+    "GatesTable",
+    "QuickTable",
     "Rendered",
     "Scene",
     "SceneError",

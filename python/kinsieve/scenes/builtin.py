@@ -10,7 +10,7 @@ thesis, and ``report.md`` marks their sections.
 
 from __future__ import annotations
 
-from .model import ContinuumSpec, GateSpec, QuickSpec, Scene
+from .model import ContinuumTable, GatesTable, QuickTable, Scene
 
 _THREE = (0.3, 0.5, 0.8)
 #: How the titles of the scenes beyond the thesis begin.
@@ -107,10 +107,10 @@ BUILTIN: dict[str, Scene] = {
             profiles=("bagnold", "simple", "shear_band", "linear"),
             height=100,
             columns=40000,
-            gates=GateSpec(),
-            quick=QuickSpec(height=100, columns=4000),
+            gates=GatesTable(),
+            quick=QuickTable(height=100, columns=4000),
             # cells unset: each gate time on a converged grid
-            continuum=ContinuumSpec(closures=("automaton", "mean_field")),
+            continuum=ContinuumTable(closures=("automaton", "mean_field")),
             thesis=(
                 "For any distance moved, the small particles take longer to reach the gate: "
                 "'large particles segregate faster'."
@@ -124,7 +124,7 @@ BUILTIN: dict[str, Scene] = {
             phi0=_THREE,
             k=1.0,
             tau_max=1.5,
-            continuum=ContinuumSpec(cells=400, closures=("mean_field", "automaton")),
+            continuum=ContinuumTable(cells=400, closures=("mean_field", "automaton")),
             thesis=(
                 "Shocks split the domain into three regions and meet at a triple point; "
                 "with the thesis's flux φ(1 - φ) the meeting is at τ = 1, height φ0."
@@ -138,7 +138,7 @@ BUILTIN: dict[str, Scene] = {
             phi0=(0.5,),
             k=1.0,
             columns=20000,
-            continuum=ContinuumSpec(cells=400, closures=("automaton", "mean_field")),
+            continuum=ContinuumTable(cells=400, closures=("automaton", "mean_field")),
             thesis=(
                 "Agreement within 5% until a discontinuity forms near (ζ = 1/2, τ = 1), "
                 "where the finite-difference solver failed."
@@ -155,7 +155,7 @@ BUILTIN: dict[str, Scene] = {
             height=100,
             columns=4000,
             tau_max=3.0,
-            quick=QuickSpec(height=20, columns=1024),
+            quick=QuickTable(height=20, columns=1024),
         ),
         Scene(
             name="mixture",
@@ -167,8 +167,8 @@ BUILTIN: dict[str, Scene] = {
             height=400,
             columns=16384,
             tau_max=1.2,
-            continuum=ContinuumSpec(cells=400, closures=("automaton", "mean_field")),
-            quick=QuickSpec(height=100, columns=2048, cells=100),
+            continuum=ContinuumTable(cells=400, closures=("automaton", "mean_field")),
+            quick=QuickTable(height=100, columns=2048, cells=100),
         ),
     )
 }

@@ -15,7 +15,7 @@ A scene file holds the scene's keys at the top level and up to three tables::
     columns = 1000
 
 ``[gates]`` (kind ``"gates"``) and ``[continuum]`` (kinds ``"continuum"``, ``"comparison"``,
-optionally ``"gates"``) take the fields of :class:`GateSpec` and :class:`ContinuumSpec`.
+optionally ``"gates"``) take the fields of :class:`GatesTable` and :class:`ContinuumTable`.
 Which keys each kind accepts and requires come from its schema in
 :data:`kinsieve.scenes.model.KIND_SCHEMAS`, their types, defaults and meanings from the key
 fields of :mod:`kinsieve.scenes.model`; :func:`reference` and :func:`template` print both.
@@ -33,9 +33,9 @@ from .model import (
     KIND_SCHEMAS,
     KINDS,
     TABLE_KEYS,
-    ContinuumSpec,
-    GateSpec,
-    QuickSpec,
+    ContinuumTable,
+    GatesTable,
+    QuickTable,
     Scene,
     SceneError,
     key_default,
@@ -43,7 +43,9 @@ from .model import (
     scene_keys,
 )
 
-_TABLES: dict[str, type] = dict(zip(TABLE_KEYS, (GateSpec, ContinuumSpec, QuickSpec), strict=True))
+_TABLES: dict[str, type] = dict(
+    zip(TABLE_KEYS, (GatesTable, ContinuumTable, QuickTable), strict=True)
+)
 #: Top-level keys each kind accepts, in the reference's order (field order).
 KIND_KEYS: dict[str, tuple[str, ...]] = {
     kind: tuple(f.name for f in scene_keys(Scene, kind)) for kind in KINDS

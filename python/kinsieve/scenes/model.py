@@ -32,10 +32,10 @@ from ._checks import SceneError, fail
 __all__ = [
     "KINDS",
     "KIND_SCHEMAS",
-    "ContinuumSpec",
-    "GateSpec",
+    "ContinuumTable",
+    "GatesTable",
     "KindSchema",
-    "QuickSpec",
+    "QuickTable",
     "Scene",
     "SceneError",
     "key",
@@ -55,7 +55,7 @@ MAX_NAME_LENGTH = 80
 #: ``[continuum]`` table leaves ``cells`` unset.
 MAP_CELLS = 400
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_]*$")
-#: Keys that hold a table (a GateSpec, ContinuumSpec or QuickSpec).
+#: Keys that hold a table (a GatesTable, ContinuumTable or QuickTable).
 TABLE_KEYS = ("gates", "continuum", "quick")
 
 
@@ -117,7 +117,7 @@ def key_default(entry: Field) -> Any:
 
 
 @dataclass(frozen=True)
-class GateSpec:
+class GatesTable:
     """Gate curves of a scene, thesis Fig. 4.12 (the ``[gates]`` table; keys in the metadata)."""
 
     heights: tuple[float, ...] = key(
@@ -159,7 +159,7 @@ class GateSpec:
 
 
 @dataclass(frozen=True)
-class ContinuumSpec:
+class ContinuumTable:
     """The continuum solutions a scene needs (the ``[continuum]`` table; keys in the metadata)."""
 
     cells: int | None = key(
@@ -201,7 +201,7 @@ class ContinuumSpec:
 
 
 @dataclass(frozen=True)
-class QuickSpec:
+class QuickTable:
     """Smaller sizes for ``--quick`` runs (same physics, a smaller ensemble)."""
 
     height: int = key(
@@ -572,7 +572,7 @@ class Scene:
     metadata, and the kinds that accept and require it are in
     :data:`KIND_SCHEMAS` (:func:`kinsieve.scenes.reference` prints them all,
     as does ``docs/scenes.md``). ``gates``, ``continuum`` and ``quick`` hold a
-    :class:`GateSpec`, :class:`ContinuumSpec` and :class:`QuickSpec`.
+    :class:`GatesTable`, :class:`ContinuumTable` and :class:`QuickTable`.
     """
 
     name: str = key(
@@ -688,22 +688,22 @@ class Scene:
         "boolean",
         default=False,
     )
-    gates: GateSpec | None = key(  # noqa: RUF009 (key is dataclasses.field)
+    gates: GatesTable | None = key(  # noqa: RUF009 (key is dataclasses.field)
         "Gate curves: a [gates] table (keys below).",
         "table",
         default=None,
     )
-    continuum: ContinuumSpec | None = key(  # noqa: RUF009 (key is dataclasses.field)
+    continuum: ContinuumTable | None = key(  # noqa: RUF009 (key is dataclasses.field)
         "Continuum solutions: a [continuum] table (keys below); optional for 'gates', where "
         "it sets the continuum gate curves.",
         "table",
         default=None,
         default_text="none (for 'gates': the [continuum] defaults)",
     )
-    quick: QuickSpec = key(  # noqa: RUF009 (key is dataclasses.field)
+    quick: QuickTable = key(  # noqa: RUF009 (key is dataclasses.field)
         "Sizes for --quick runs: a [quick] table (keys below).",
         "table",
-        default_factory=QuickSpec,
+        default_factory=QuickTable,
         default_text="the [quick] defaults",
     )
 
@@ -805,12 +805,12 @@ class Scene:
         return check.listed(name, getattr(self, name))
 
     def _check_tables(self) -> None:
-        for name, spec in (("gates", GateSpec), ("continuum", ContinuumSpec)):
+        for name, spec in (("gates", GatesTable), ("continuum", ContinuumTable)):
             value = getattr(self, name)
             if value is not None and not isinstance(value, spec):
                 raise fail(name, f"must be a {spec.__name__}")
-        if not isinstance(self.quick, QuickSpec):
-            raise fail("quick", "must be a QuickSpec")
+        if not isinstance(self.quick, QuickTable):
+            raise fail("quick", "must be a QuickTable")
 
     def _check_keys_of(self, kind: KindSchema) -> None:
         """The keys ``kind`` does not accept are at their defaults; those it requires are set."""
@@ -836,10 +836,10 @@ class Scene:
         return tuple((p, phi0) for p in self.profiles for phi0 in self.phi0)
 
     @property
-    def continuum_spec(self) -> ContinuumSpec:
+    def continuum_spec(self) -> ContinuumTable:
         """The ``[continuum]`` table, or its defaults where the scene has none (optional for
         kind ``"gates"``)."""
-        return self.continuum if self.continuum is not None else ContinuumSpec()
+        return self.continuum if self.continuum is not None else ContinuumTable()
 
     def sized(self, quick: bool) -> Scene:
         """This scene at ``--quick`` sizes (itself when ``quick`` is False)."""
@@ -847,7 +847,7 @@ class Scene:
             return self
         continuum = self.continuum
         if continuum is not None:
-            continuum = ContinuumSpec(
+            continuum = ContinuumTable(
                 cells=min(continuum.map_cells, self.quick.cells),
                 scheme=continuum.scheme,
                 closures=continuum.closures,
