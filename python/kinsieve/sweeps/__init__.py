@@ -44,6 +44,7 @@ from .tasks import (
     GateObserver,
     Observer,
     PhiObserver,
+    StudyObserver,
     SweepError,
     Task,
     TaskFailure,
@@ -53,6 +54,7 @@ from .tasks import (
 if TYPE_CHECKING:
     import xarray
 
+    from ..gates import GateSpec
     from ..spec import RunSpec
 
 __all__ = ["OBSERVABLES", "DamagedStoreError", "SweepError", "TaskFailure", "open_sweep", "sweep"]
@@ -75,10 +77,10 @@ _UNUSED_BY_GATES = {
 def sweep(
     grid: dict[str, Any],
     *,
-    base: RunSpec,
+    base: RunSpec | GateSpec,
     replicas: int = 1,
     seed: int | None = None,
-    observe: str = "phi",
+    observe: str | None = None,
     gates: Any = None,
     species: str = "large",
     executor: Any = None,
@@ -91,11 +93,14 @@ def sweep(
     Parameters
     ----------
     grid
-        ``{field: [values]}`` over :class:`kinsieve.RunSpec` fields (any but ``seed``), in the
-        order the Dataset's dimensions take; values are names or numbers, each checked by the
-        spec. ``{}`` runs ``base`` alone, ``replicas`` times.
+        ``{field: [values]}`` over the base spec's fields (any but ``seed``), in the order the
+        Dataset's dimensions take; values are names or numbers, each checked by the spec.
+        ``{}`` runs ``base`` alone, ``replicas`` times.
     base
-        The spec every point starts from (``base.seed`` must be None: the sweep seeds tasks).
+        The spec every point starts from, of any engine: a :class:`kinsieve.RunSpec`
+        (automaton runs) or a :class:`kinsieve.GateSpec` (gate studies: each task one study
+        with ``replicas=1``, the sweep's replicas its replicas; ``gates`` and ``replicas``
+        are not grid keys). ``base.seed`` must be None: the sweep seeds tasks.
     replicas
         Runs per grid point, each with its own seed.
     seed
@@ -103,14 +108,16 @@ def sweep(
         recorded in ``ds.attrs["seed"]`` and in the store: with ``store=``, the same call
         (``seed=None``) again resumes that store with the seed it recorded.
     observe
-        ``"phi"``: φ per row at the records (:func:`kinsieve.simulate`). ``"gates"``: 90% gate
-        times of a contaminant layer (:func:`kinsieve.gate_times` with the spec's size,
-        profile, k, seed, rule and ``steps`` as the step limit; ``phi0``, ``init``,
-        ``record_every``, ``remix``, ``fractions`` and ``sieve`` do not apply and must keep
-        their defaults: a mixture base is a ValueError naming ``fractions``).
+        None: the base's own observable (``"phi"`` for a RunSpec, ``"gates"`` for a
+        GateSpec). ``"phi"``: φ per row at the records (:func:`kinsieve.simulate`).
+        ``"gates"``: 90% gate times; of a GateSpec's study, or, for a RunSpec, of a
+        contaminant layer (:func:`kinsieve.gate_times` with the spec's size, profile, k,
+        seed, rule and ``steps`` as the step limit; ``phi0``, ``init``, ``record_every``,
+        ``remix``, ``fractions`` and ``sieve`` do not apply and must keep their defaults: a
+        mixture base is a ValueError naming ``fractions``).
     gates, species
-        ``observe="gates"`` only: gate heights in [0, 1] and the contaminant, ``"large"``
-        (rising) or ``"small"`` (sinking).
+        ``observe="gates"`` with a RunSpec base only: gate heights in [0, 1] and the
+        contaminant, ``"large"`` (rising) or ``"small"`` (sinking).
     executor
         None (this process), a :class:`concurrent.futures.Executor`, or a
         ``dask.distributed.Client``.
@@ -237,14 +244,13 @@ def open_sweep(store: str | os.PathLike[str], *, partial: bool = False) -> xarra
 def _stored_plan(store: str | os.PathLike[str]) -> _Plan:
     """The plan of the sweep a store describes; a description that does not make one is
     damage."""
-    from ..spec import RunSpec
-
     description = read_description(store)
     try:
         grid = {key: description["grid"][key] for key in description["grid_keys"]}
+        kind = _kinds()[description.get("base_kind", "RunSpec")]
         return _plan(
             grid,
-            RunSpec.from_dict(description["base"]),
+            kind.spec.from_dict(description["base"]),
             description["replicas"],
             description["seed"],
             description["observe"],
@@ -261,7 +267,7 @@ class _Plan:
     """Everything a sweep decides before running: grid, point specs, seeds, layout."""
 
     grid: Grid
-    specs: tuple[RunSpec, ...]
+    specs: tuple[RunSpec | GateSpec, ...]
     seeds: np.ndarray
     observer: Observer
     layout: Layout
@@ -297,42 +303,123 @@ def _plan(
     gates: object,
     species: object,
 ) -> _Plan:
-    from ..spec import RunSpec
-
-    if not isinstance(base, RunSpec):
-        raise TypeError(f"base must be a kinsieve.RunSpec, got {type(base).__name__}")
-    if base.seed is not None:
+    kind = _base_kind(base)
+    seeded = getattr(base, "seed", None)
+    if seeded is not None:
         raise ValueError(
-            f"base.seed is {base.seed}; the sweep gives every task its own seed from seed=, "
+            f"base.seed is {seeded}; the sweep gives every task its own seed from seed=, "
             "so leave base.seed None"
         )
     replicas = _validate.integer("replicas", replicas, minimum=1)
     root = _validate.seed(seed)
-    observe = _validate.choice("observe", observe, OBSERVABLES)
+    observe = _validate.choice(
+        "observe", kind.observable if observe is None else observe, OBSERVABLES
+    )
     checked = make_grid(grid, base)
-    specs = tuple(replace(base, **point) for _, point in checked.points())
+    specs: tuple[Any, ...] = tuple(replace(base, **point) for _, point in checked.points())  # type: ignore[type-var]
     seeds = task_seeds(root, checked.size, replicas)
-    observer: Observer
-    if observe == "gates":
-        observer = _gate_observer(base, checked, gates, species)
-        layout = gate_layout(checked, replicas, np.asarray(observer.gates))
-    else:
-        if gates is not None:
-            raise ValueError('gates= is for observe="gates"; pass observe="gates" to time them')
-        observer = PhiObserver()
-        layout = phi_layout(checked, replicas, specs)
+    observer, layout = kind.plan(base, checked, specs, replicas, observe, gates, species)
     description = {
         "format": FORMAT,
         "observe": observe,
         "grid_keys": list(checked.keys),
         "grid": checked.to_dict(),
-        "base": base.to_dict(),
+        "base": base.to_dict(),  # type: ignore[attr-defined]
         "replicas": replicas,
         "seed": root,
         "gates": list(observer.gates) if isinstance(observer, GateObserver) else None,
         "species": observer.species if isinstance(observer, GateObserver) else None,
     }
+    if kind.name != "RunSpec":
+        # stores of RunSpec sweeps, written before other bases were possible, have no kind
+        description["base_kind"] = kind.name
     return _Plan(checked, specs, seeds, observer, layout, description)
+
+
+@dataclass(frozen=True)
+class _Kind:
+    """What a sweep does with one engine's spec as its base: the observable it records by
+    default and how it lays out and observes its tasks."""
+
+    name: str
+    observable: str
+    plan: Any  # (base, grid, specs, replicas, observe, gates, species) -> (observer, layout)
+    spec: Any  # the spec class
+
+
+def _kinds() -> dict[str, _Kind]:
+    """Every engine a sweep can run, by the name of its spec class."""
+    from ..gates import GateSpec
+    from ..spec import RunSpec
+
+    return {
+        "RunSpec": _Kind("RunSpec", "phi", _run_plan, RunSpec),
+        "GateSpec": _Kind("GateSpec", "gates", _study_plan, GateSpec),
+    }
+
+
+def _base_kind(base: object) -> _Kind:
+    kinds = _kinds()
+    kind = kinds.get(type(base).__name__)
+    if kind is None or not isinstance(base, kind.spec):
+        names = ", ".join(f"kinsieve.{name}" for name in kinds)
+        raise TypeError(f"base must be a spec of an engine ({names}), got {type(base).__name__}")
+    return kind
+
+
+def _run_plan(
+    base: RunSpec,
+    grid: Grid,
+    specs: tuple[RunSpec, ...],
+    replicas: int,
+    observe: str,
+    gates: object,
+    species: object,
+) -> tuple[Observer, Layout]:
+    """Automaton runs: φ records, or the gate times of a contaminant layer."""
+    if observe == "gates":
+        observer = _gate_observer(base, grid, gates, species)
+        return observer, gate_layout(grid, replicas, np.asarray(observer.gates))
+    if gates is not None:
+        raise ValueError('gates= is for observe="gates"; pass observe="gates" to time them')
+    return PhiObserver(), phi_layout(grid, replicas, specs)
+
+
+def _study_plan(
+    base: GateSpec,
+    grid: Grid,
+    specs: tuple[GateSpec, ...],
+    replicas: int,
+    observe: str,
+    gates: object,
+    species: object,
+) -> tuple[Observer, Layout]:
+    """Gate studies: each task one study of the base's gates, the sweep's replicas its
+    replicas (so each has its own seed, as every sweep task has)."""
+    if observe != "gates":
+        raise ValueError(f'observe={observe!r}: a GateSpec base times gates; pass observe="gates"')
+    if gates is not None or species != "large":
+        raise ValueError(
+            "gates= and species= are for a RunSpec base; a GateSpec holds its own gates and "
+            "species: set them in base"
+        )
+    for key in ("gates", "replicas"):
+        if key in grid.keys:
+            raise ValueError(
+                f"grid: {key!r} cannot be a grid key of a GateSpec sweep; "
+                + ("it is the gate axis" if key == "gates" else "use the sweep's replicas=")
+            )
+    if base.replicas != 1:
+        raise ValueError(
+            f"base.replicas is {base.replicas}; the sweep runs replicas itself (each task its own "
+            "seed): pass replicas= to the sweep and leave base.replicas 1"
+        )
+    if base.method == "continuum" and replicas != 1:
+        raise ValueError(
+            f"replicas={replicas}: a continuum gate study is deterministic, so every replica "
+            "would repeat the first; pass replicas=1"
+        )
+    return StudyObserver(), gate_layout(grid, replicas, np.asarray(base.gates))
 
 
 def _gate_observer(base: RunSpec, grid: Grid, gates: object, species: object) -> GateObserver:

@@ -23,7 +23,7 @@ import numpy as np
 from .. import _validate
 
 if TYPE_CHECKING:
-    from ..spec import RunSpec
+    pass
 
 #: Types a grid value may have once its spec has normalised it: values label coordinates.
 _LABEL_TYPES = (str, int, float, bool)
@@ -31,7 +31,7 @@ _LABEL_TYPES = (str, int, float, bool)
 
 @dataclass(frozen=True)
 class Grid:
-    """Grid keys (``RunSpec`` fields) and the values each takes, in the order given."""
+    """Grid keys (fields of the base spec) and the values each takes, in the order given."""
 
     keys: tuple[str, ...]
     values: tuple[tuple[Any, ...], ...]
@@ -66,7 +66,7 @@ class Grid:
         return {key: list(values) for key, values in zip(self.keys, self.values, strict=True)}
 
 
-def make_grid(grid: object, base: RunSpec) -> Grid:
+def make_grid(grid: object, base: Any) -> Grid:
     """Check ``grid`` against ``base`` and normalise its values through the spec.
 
     Every value is applied to ``base`` with :func:`dataclasses.replace`, so the spec's own
@@ -74,7 +74,9 @@ def make_grid(grid: object, base: RunSpec) -> Grid:
     holds. Values must be names or numbers (they label coordinates), distinct within a key.
     """
     if not isinstance(grid, Mapping):
-        raise TypeError(f"grid must be a mapping of RunSpec fields to lists, got {grid!r}")
+        raise TypeError(
+            f"grid must be a mapping of {type(base).__name__} fields to lists, got {grid!r}"
+        )
     allowed = [f.name for f in fields(base) if f.name != "seed"]
     keys, values = [], []
     for key, given in grid.items():
@@ -84,13 +86,15 @@ def make_grid(grid: object, base: RunSpec) -> Grid:
                 "(use replicas= for more runs of each point)"
             )
         if key not in allowed:
-            raise ValueError(f"grid: unknown key {key!r}; grid keys are RunSpec fields: {allowed}")
+            raise ValueError(
+                f"grid: unknown key {key!r}; grid keys are {type(base).__name__} fields: {allowed}"
+            )
         keys.append(key)
         values.append(_key_values(key, given, base))
     return Grid(tuple(keys), tuple(values))
 
 
-def _key_values(key: str, given: object, base: RunSpec) -> tuple[Any, ...]:
+def _key_values(key: str, given: object, base: Any) -> tuple[Any, ...]:
     if isinstance(given, str | bytes) or not hasattr(given, "__iter__"):
         raise TypeError(f"grid[{key!r}] must be a list of values, got {given!r}")
     normalised = tuple(_normalised(key, value, base) for value in given)  # type: ignore[attr-defined]
@@ -104,7 +108,7 @@ def _key_values(key: str, given: object, base: RunSpec) -> tuple[Any, ...]:
     return normalised
 
 
-def _normalised(key: str, value: object, base: RunSpec) -> Any:
+def _normalised(key: str, value: object, base: Any) -> Any:
     """``value`` as the spec holds it; the spec's checks name the field."""
     changed: dict[str, Any] = {key: value}
     held = getattr(replace(base, **changed), key)

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
+    from ..gates import GateSpec
     from ..spec import RunSpec
 
 #: What a task hands back: one array per stored variable.
@@ -64,7 +65,19 @@ class GateObserver:
         return {"steps": result.steps, "tau": result.tau}
 
 
-Observer = PhiObserver | GateObserver
+@dataclass(frozen=True)
+class StudyObserver:
+    """A :class:`kinsieve.GateSpec` base: the study's mean gate times
+    (:func:`kinsieve.gate_times` of the task's spec)."""
+
+    def __call__(self, spec: GateSpec, threads: int | None) -> Result:
+        from .. import gate_times
+
+        result = gate_times(spec, threads=threads, progress=False)
+        return {"steps": result.steps, "tau": result.tau}
+
+
+Observer = PhiObserver | GateObserver | StudyObserver
 
 
 @dataclass(frozen=True)
@@ -74,13 +87,13 @@ class Task:
 
     point: tuple[int, ...]
     replica: int
-    spec: RunSpec
+    spec: RunSpec | GateSpec
     observer: Observer
     threads: int | None
 
     def run(self) -> Result:
         """Compute the task (this is what an executor's worker calls)."""
-        return self.observer(self.spec, self.threads)
+        return self.observer(self.spec, self.threads)  # type: ignore[arg-type]  # planned together
 
 
 def run_task(task: Task) -> Result:
