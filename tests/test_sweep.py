@@ -678,3 +678,49 @@ def test_cli_refuses_workers_and_scheduler_together(tmp_path, capsys):
         main(["sweep", "g.toml", "--out", str(tmp_path), "--workers", "2", "--scheduler", "x"])
     assert caught.value.code == 2
     assert "not allowed with argument" in capsys.readouterr().err
+
+
+GATE_STUDY = ks.GateSpec(gates=(0.3, 0.6), height=12, columns=64, steps=400)
+
+
+def test_a_gate_study_is_a_sweeps_base_and_each_task_reruns_from_its_seed():
+    ds = ks.sweep({"k": [0.25, 0.5]}, base=GATE_STUDY, replicas=2, seed=3)
+    assert ds["tau"].dims == ("k", "replica", "gate")
+    assert ds.attrs["observe"] == "gates"
+    for i, k in enumerate(ds["k"].values):
+        for r in range(2):
+            seed = int(ds["seed"][i, r])
+            alone = ks.gate_times(GATE_STUDY, k=float(k), seed=seed)
+            np.testing.assert_array_equal(ds["tau"][i, r], alone.tau)
+
+
+def test_a_gate_study_sweep_resumes_from_its_store(tmp_path):
+    store = tmp_path / "study"
+    first = ks.sweep({"columns": [32, 64]}, base=GATE_STUDY, seed=5, store=store)
+    again = ks.sweep({"columns": [32, 64]}, base=GATE_STUDY, seed=5, store=store)
+    xr.testing.assert_identical(first, again)
+    xr.testing.assert_identical(ks.open_sweep(store), first)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"grid": {"replicas": [1, 2]}}, "cannot be a grid key"),
+        ({"base": replace(GATE_STUDY, replicas=2)}, "base.replicas is 2"),
+        ({"gates": [0.5]}, "a GateSpec holds its own gates"),
+        ({"observe": "phi"}, 'a GateSpec base times gates; pass observe="gates"'),
+        (
+            {"base": replace(GATE_STUDY, method="continuum", cells=50), "replicas": 2},
+            "deterministic",
+        ),
+    ],
+)
+def test_a_gate_study_sweep_refuses_what_its_spec_holds(change, message):
+    arguments = {"grid": {}, "base": GATE_STUDY, "seed": 1, **change}
+    with pytest.raises(ValueError, match=message):
+        ks.sweep(**arguments)
+
+
+def test_a_base_of_no_engine_is_a_type_error():
+    with pytest.raises(TypeError, match="spec of an engine"):
+        ks.sweep({}, base={"height": 10})
