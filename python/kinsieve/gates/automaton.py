@@ -10,6 +10,7 @@ import numpy as np
 from .. import _core
 from .._progress import progress_bar
 from ..profiles import bond_probabilities, describe
+from ..timescale import tau_of_steps
 from .result import GateResult, build_result
 from .spec import GateSpec
 
@@ -65,10 +66,10 @@ def automaton_gates(spec: GateSpec, *, threads: int | None, progress: bool | Non
     return build_result(
         gates,
         step_times,
-        k * step_times / (2.0 * height),
+        tau_of_steps(step_times, k, height),
         reachable,
         stop="gates_settled" if settled else out.stop,
-        limit_text=f"{steps_limit} steps (τ = {k * steps_limit / (2 * height):.3g})",
+        limit_text=f"{steps_limit} steps (τ = {tau_of_steps(steps_limit, k, height):.3g})",
         layer_text=f"a layer of {layer_rows} of {height} rows",
         spec=spec,
         species=species,

@@ -14,6 +14,7 @@ from .._arrays import readonly
 from .._progress import progress_bar
 from .._search import first_crossing
 from ..profiles import Profile, describe
+from ..timescale import steps_of_tau, tau_of_steps
 from .result import GateResult, build_result
 from .spec import FIRST_CELLS, MAX_CELLS, GateSpec, interface_subset
 
@@ -158,7 +159,7 @@ def _continuum_on(
     else:
         sampler = _FromStart(start, model_height, closure, options)
     began = time.perf_counter()
-    tau_limit = k * steps_limit / (2.0 * height)
+    tau_limit = tau_of_steps(steps_limit, k, height)
     reachable = max_past(species, gates, contaminant) >= passed * (1.0 - 1e-12)
     tau_hit = np.full(gates.shape, np.nan)
     start_past = fraction_past(start, gates, species)[0]
@@ -177,9 +178,9 @@ def _continuum_on(
                 tau_hit[g] = _refined_crossing(taus, past[:, g], gates[g], species, passed, sampler)
             now, chunk = end, 2.0 * chunk
             if callback is not None:
-                callback(min(steps_limit, round(now * 2 * height / k)), steps_limit)
+                callback(min(steps_limit, round(steps_of_tau(now, k, height))), steps_limit)
     elapsed = time.perf_counter() - began
-    step_times = tau_hit * 2.0 * height / k
+    step_times = steps_of_tau(tau_hit, k, height)
     if not np.any(reachable & np.isnan(tau_hit)):
         stop = "gates_settled"
     else:
@@ -207,7 +208,7 @@ def _continuum_on(
         seed=None,
         seed_compat=False,
         steps_limit=steps_limit,
-        steps_taken=now * 2.0 * height / k,
+        steps_taken=steps_of_tau(now, k, height),
         elapsed=elapsed,
         threads=None,
         kernel=None,
