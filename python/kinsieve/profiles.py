@@ -22,6 +22,9 @@ import numpy as np
 
 from . import _core, _validate
 
+#: The frequency scale k of f = k g(ζ) where none is given: the thesis's scenes run at 1/2.
+#: Every signature with a default k takes it from here.
+DEFAULT_K = 0.5
 #: Names of the built-in shapes.
 PROFILE_NAMES: tuple[str, ...] = tuple(_core.shape_names())
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from .. import _core, _validate
 from .._search import bracket_increasing
+from ..profiles import DEFAULT_K
 from ._checks import frequency_scale, heights_and_times, times, unit_interval
 
 #: The flux closures, as the core names them.
@@ -65,7 +66,9 @@ def current_law(
     return law(np.array(rho, order="C"), np.array(p, order="C"))
 
 
-def flux(phi: np.ndarray | float, *, closure: str = "mean_field", k: float = 0.5) -> np.ndarray:
+def flux(
+    phi: np.ndarray | float, *, closure: str = "mean_field", k: float = DEFAULT_K
+) -> np.ndarray:
     """Downward flux F(φ) of the constant profile (g = 1, f = k) in τ units.
 
     Parameters
@@ -91,7 +94,7 @@ def flux(phi: np.ndarray | float, *, closure: str = "mean_field", k: float = 0.5
 
 
 def triple_point(
-    phi0: float, *, closure: str = "mean_field", k: float = 0.5
+    phi0: float, *, closure: str = "mean_field", k: float = DEFAULT_K
 ) -> tuple[float, float]:
     """Where and when the two shocks of the homogeneous solution meet.
 
@@ -115,7 +118,7 @@ def triple_point(
 
 
 def homogeneous_shocks(
-    tau: np.ndarray | float, phi0: float, *, closure: str = "mean_field", k: float = 0.5
+    tau: np.ndarray | float, phi0: float, *, closure: str = "mean_field", k: float = DEFAULT_K
 ) -> tuple[np.ndarray, np.ndarray]:
     """Heights of the bottom and top shocks of the homogeneous solution.
 
@@ -153,7 +156,7 @@ def homogeneous(
     phi0: float,
     *,
     closure: str = "mean_field",
-    k: float = 0.5,
+    k: float = DEFAULT_K,
 ) -> np.ndarray:
     """φ(ζ, τ) from a uniform start φ0 under a constant profile.
 
@@ -185,7 +188,7 @@ def homogeneous_mass(
     phi0: float,
     *,
     closure: str = "mean_field",
-    k: float = 0.5,
+    k: float = DEFAULT_K,
 ) -> np.ndarray:
     """∫₀^ζ φ dζ' of :func:`homogeneous` (exact; difference it for cell averages).
 

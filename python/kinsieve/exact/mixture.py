@@ -28,6 +28,7 @@ import numpy as np
 
 from .. import _core, _validate
 from .._arrays import readonly
+from ..profiles import DEFAULT_K
 from ._checks import frequency_scale, one_time, times, unit_interval
 from .binary import CLOSURES, homogeneous
 
@@ -40,7 +41,7 @@ def mixture_flux(
     sieve: np.ndarray | None = None,
     *,
     closure: str = "mean_field",
-    k: float = 0.5,
+    k: float = DEFAULT_K,
 ) -> np.ndarray:
     r"""Mean-field downward flux of each species of a mixture, constant profile (g = 1).
 
@@ -157,7 +158,7 @@ def ternary_shocks(
     *,
     sieve: np.ndarray | None = None,
     closure: str = "mean_field",
-    k: float = 0.5,
+    k: float = DEFAULT_K,
 ) -> TernaryShocks:
     r"""States and shock speeds of three species mixed homogeneously, constant f.
 
@@ -245,7 +246,7 @@ def ternary(
     *,
     sieve: np.ndarray | None = None,
     closure: str = "mean_field",
-    k: float = 0.5,
+    k: float = DEFAULT_K,
 ) -> np.ndarray:
     """Fractions (x0, x1, x2)(ζ, τ) of a homogeneous ternary start, constant f.
 

@@ -28,7 +28,7 @@ def remix_stationary(
     *,
     phi0: float,
     profile: profiles.Profile = "simple",
-    k: float = 0.5,
+    k: float = profiles.DEFAULT_K,
     remix: float,
     sieve: float | np.ndarray = 1.0,
 ) -> np.ndarray:

@@ -17,7 +17,7 @@ import numpy as np
 from .. import _core, _spec, _validate
 from ..automaton import steps_for_length
 from ..continuum import CLOSURES, SCHEMES
-from ..profiles import PROFILE_NAMES, bond_probabilities, frequencies
+from ..profiles import DEFAULT_K, PROFILE_NAMES, bond_probabilities, frequencies
 
 SPECIES = ("large", "small")
 METHODS = ("automaton", "continuum")
@@ -88,7 +88,7 @@ class GateSpec:
     gates: tuple[float, ...]
     species: str = "large"
     profile: str | tuple[float, ...] = "simple"
-    k: float = 0.5
+    k: float = DEFAULT_K
     height: int = 100
     columns: int = 10000
     contaminant: float = 0.1
