@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import compare, continuum, exact
 from .._progress import progress_bar
+from .._seeds import derived_seed
 from ..automaton import initial_lattice, simulate
 from ..profiles import bond_probabilities, shape_values
 from .baselines import finite_difference, numpy_automaton
@@ -60,7 +61,8 @@ class SceneBench:
         self.height, self.tau = scene.height, scene.tau
         self.steps = scene.steps
         self.reference_columns = 4 * max(sizes.columns)
-        reference_seed = seed + 10**6
+        # the package's seed scheme: stream (1,) for the reference, (0, i) for repeat i
+        reference_seed = derived_seed(seed, 1)
         self.automaton_reference = self._automaton_pairs(
             self._start(self.reference_columns, reference_seed), reference_seed
         )
@@ -121,10 +123,9 @@ class SceneBench:
     def _automaton_rows(self) -> Iterator[Measurement]:
         reference = f"automaton, {self.reference_columns} columns"
         for i, columns in enumerate(self.sizes.columns):
-            start = self._start(columns, self.seed + i)
-            seconds, pairs = timed(
-                self.sizes.repeats, partial(self._automaton_pairs, start, self.seed + i)
-            )
+            seed = derived_seed(self.seed, 0, i)
+            start = self._start(columns, seed)
+            seconds, pairs = timed(self.sizes.repeats, partial(self._automaton_pairs, start, seed))
             yield self.row(
                 "automaton",
                 "columns",
@@ -139,12 +140,11 @@ class SceneBench:
         p = bond_probabilities(self.profile, self.k, self.height, False)
         for i, columns in enumerate(self.sizes.numpy_columns):
             # the automaton's own start, so only the rule's speed differs
-            start = self._start(columns, self.seed + i)
+            seed = derived_seed(self.seed, 0, i)
+            start = self._start(columns, seed)
 
-            def peer(start: np.ndarray = start, i: int = i) -> np.ndarray:
-                _, phi = numpy_automaton(
-                    start, p, self.steps, seed=self.seed + i, record_every=self.steps
-                )
+            def peer(start: np.ndarray = start, seed: int = seed) -> np.ndarray:
+                _, phi = numpy_automaton(start, p, self.steps, seed=seed, record_every=self.steps)
                 return compare.pair_rows(phi[-1])[0]
 
             seconds, pairs = timed(self.sizes.repeats, peer)

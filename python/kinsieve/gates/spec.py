@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core, _spec, _validate
+from .._seeds import derived_seed
 from ..automaton import steps_for_length
 from ..continuum import CLOSURES, SCHEMES
 from ..profiles import DEFAULT_K, PROFILE_NAMES, bond_probabilities, frequencies
@@ -210,9 +211,7 @@ def replica_seeds(seed: int, replicas: int) -> tuple[int, ...]:
     ``seed`` and its index r, so a study of more replicas repeats the replicas of a smaller one
     and adds new ones.
     """
-    children = np.random.SeedSequence(seed).spawn(replicas)
-    words = [int(child.generate_state(1, dtype=np.uint64)[0]) for child in children[1:]]
-    return (seed, *words)
+    return (seed, *(derived_seed(seed, r) for r in range(1, replicas)))
 
 
 def gate_heights(gates: object) -> tuple[float, ...]:

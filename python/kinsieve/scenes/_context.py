@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import automaton
+from .._seeds import derived_seed
+from ..timescale import tau_of_steps
 
 if TYPE_CHECKING:
     from .model import Scene
@@ -25,10 +27,7 @@ class RunContext:
 
     def seed(self, label: str) -> int:
         """A seed for the run ``label``, independent of every other run of every scene."""
-        sequence = np.random.SeedSequence(
-            self.base_seed, spawn_key=(self._salt, zlib.crc32(label.encode()))
-        )
-        value = int(sequence.generate_state(1, np.uint64)[0])
+        value = derived_seed(self.base_seed, self._salt, zlib.crc32(label.encode()))
         self.seeds[label] = value
         return value
 
@@ -36,7 +35,7 @@ class RunContext:
         s = self.scene
         if s.tau_max is not None:
             return s.tau_max
-        return automaton.default_steps(profile, s.k, s.height) * s.k / (2.0 * s.height)
+        return tau_of_steps(automaton.default_steps(profile, s.k, s.height), s.k, s.height)
 
     def steps_for(self, tau: float) -> int:
         return max(1, automaton.steps_for_length(tau, self.scene.k, self.scene.height))

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import _validate
+from .._seeds import derived_seed
 
 if TYPE_CHECKING:
     pass
@@ -125,9 +126,9 @@ def _normalised(key: str, value: object, base: Any) -> Any:
 def task_seeds(seed: int, points: int, replicas: int) -> np.ndarray:
     """Seed of every task, ``(points, replicas)`` uint64, spawned from ``seed`` in C order
     (see the module docstring)."""
-    root = np.random.SeedSequence(_validate.seed(seed))
+    root = _validate.seed(seed)
     seeds = np.empty((points, replicas), dtype=np.uint64)
-    for p, child in enumerate(root.spawn(points)):
-        for r, grandchild in enumerate(child.spawn(replicas)):
-            seeds[p, r] = grandchild.generate_state(1, dtype=np.uint64)[0]
+    for p in range(points):
+        for r in range(replicas):
+            seeds[p, r] = derived_seed(root, p, r)
     return seeds
