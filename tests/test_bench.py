@@ -72,7 +72,7 @@ def test_progress_flags_reach_the_bench(monkeypatch, tmp_path, flags, progress):
 
 
 def test_every_method_is_measured_on_both_scenes(rows):
-    ours = set(bench.METHODS) - set(pyclaw_peer.METHODS)
+    ours = set(bench.BENCH_METHODS) - set(pyclaw_peer.PYCLAW_METHODS)
     for scene in bench.SCENES:
         assert {r["method"] for r in rows if r["scene"] == scene} == ours
     assert all(float(r["seconds"]) > 0 for r in rows)
@@ -86,8 +86,8 @@ def test_a_missing_pyclaw_is_skipped_with_how_to_install_it(bench_run):
 
 
 def test_every_method_has_its_own_colour():
-    colours = [bench.method_colour(m) for m in bench.METHODS]
-    assert len(set(colours)) == len(bench.METHODS)
+    colours = [bench.method_colour(m) for m in bench.BENCH_METHODS]
+    assert len(set(colours)) == len(bench.BENCH_METHODS)
 
 
 def test_pyclaw_first_order_converges_like_our_godunov():

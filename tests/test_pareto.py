@@ -17,7 +17,7 @@ def _rows(fd_error: float) -> list[bench.Measurement]:
     their largest size on the Bagnold scene."""
     rows = []
     for scene in bench.SCENES:
-        for m, method in enumerate(bench.METHODS):
+        for m, method in enumerate(bench.BENCH_METHODS):
             for i, size in enumerate((100, 200, 400)):
                 error = 10.0 ** (-2 - 0.1 * m - 0.3 * i)
                 if method == "finite_difference" and scene == "bagnold" and size == 400:
@@ -80,8 +80,8 @@ def test_every_method_in_the_legend_with_one_colour_in_both_panels(figures):
     fig = figures(_rows(3e201))
     (legend,) = fig.legends
     labels = [text.get_text() for text in legend.get_texts()]
-    assert [label.split(" ")[0] for label in labels] == list(bench.METHODS)
-    assert "diverged" in labels[bench.METHODS.index("finite_difference")]
+    assert [label.split(" ")[0] for label in labels] == list(bench.BENCH_METHODS)
+    assert "diverged" in labels[bench.BENCH_METHODS.index("finite_difference")]
     assert sum("diverged" in label for label in labels) == 1
     handles = dict(zip(labels, legend.legend_handles, strict=True))
     for label, handle in handles.items():
@@ -92,7 +92,7 @@ def test_every_method_in_the_legend_with_one_colour_in_both_panels(figures):
             lines = _lines(ax, method)
             assert lines, (method, ax.get_title())
             assert all(to_rgba(line.get_color()) == colour for line in lines)
-    assert len({bench.method_colour(m) for m in bench.METHODS}) == len(bench.METHODS)
+    assert len({bench.method_colour(m) for m in bench.BENCH_METHODS}) == len(bench.BENCH_METHODS)
 
 
 def test_the_legend_is_outside_the_panels(figures):

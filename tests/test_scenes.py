@@ -212,7 +212,7 @@ def test_fronts_and_triple_point_on_the_closed_form():
         # find each within the one cell whose average the shock splits
         np.testing.assert_allclose(bottom[early], phi0 * tau[early] / meeting, atol=1 / 400)
         np.testing.assert_allclose(top[early], 1 - (1 - phi0) * tau[early] / meeting, atol=1 / 400)
-        assert observe.triple_point(tau, phi, phi0) == pytest.approx(meeting, rel=1e-9)
+        assert observe.measured_triple_point(tau, phi, phi0) == pytest.approx(meeting, rel=1e-9)
         degree = observe.segregation_degree(phi)
         assert degree[0] == pytest.approx(0.0, abs=1e-12)
         assert degree[-1] == pytest.approx(1.0, abs=1e-9)

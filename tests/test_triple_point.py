@@ -40,7 +40,7 @@ def test_triple_point_is_exact_on_the_continuum_with_the_exact_current(scheme, p
     )
     expected = 0.5 * phi0 * (1 - phi0) / float(exact.tasep_current(phi0, 0.5))
     assert expected == pytest.approx(exact.triple_point(phi0, closure="automaton")[0])
-    measured = observe.triple_point(sol.tau, sol.phi, phi0)
+    measured = observe.measured_triple_point(sol.tau, sol.phi, phi0)
     assert measured == pytest.approx(expected, rel=1e-9)
 
 
@@ -54,17 +54,17 @@ def test_triple_point_is_unbiased_on_noisy_profiles_and_its_se_is_calibrated():
     replicas = clean + rng.normal(0.0, 0.03, size=(200, *clean.shape))
     z = []
     for group in replicas.reshape(10, 20, *clean.shape):
-        estimate = observe.triple_point(TAU, group.mean(axis=0), phi0)
-        z.append((estimate - truth) / observe.triple_point_se(TAU, group, phi0))
+        estimate = observe.measured_triple_point(TAU, group.mean(axis=0), phi0)
+        z.append((estimate - truth) / observe.measured_triple_point_se(TAU, group, phi0))
     chi2 = float(np.sum(np.square(z)))
     # 10 degrees of freedom: two-sided p = 2e-3 bounds 1.48 and 29.6.
     assert 1.48 < chi2 < 29.6, chi2
-    all_se = observe.triple_point_se(TAU, replicas, phi0)
-    pooled = observe.triple_point(TAU, replicas.mean(axis=0), phi0)
+    all_se = observe.measured_triple_point_se(TAU, replicas, phi0)
+    pooled = observe.measured_triple_point(TAU, replicas.mean(axis=0), phi0)
     assert abs(pooled - truth) < 4 * all_se
     assert all_se < 2e-3  # the estimator is precise, not merely unbiased
 
 
 def test_triple_point_se_needs_two_replicas():
     with pytest.raises(ValueError, match="replicas"):
-        observe.triple_point_se(TAU, _exact_profiles(0.4, 20)[None], 0.4)
+        observe.measured_triple_point_se(TAU, _exact_profiles(0.4, 20)[None], 0.4)

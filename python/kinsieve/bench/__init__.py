@@ -56,13 +56,13 @@ from .outputs import (
     to_csv,
     write_bench,
 )
-from .scene import CLOSURE_VARIANTS, METHODS, SCENES, SCHEMES, BenchScene, Sizes
+from .scene import BENCH_METHODS, CLOSURE_VARIANTS, SCENES, SCHEMES, BenchScene, Sizes
 
 __all__ = [
+    "BENCH_METHODS",
     "CLOSURE_VARIANTS",
     "COLOURS",
     "DIVERGED_L1",
-    "METHODS",
     "SCENES",
     "SCHEMES",
     "BenchScene",

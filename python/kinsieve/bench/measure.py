@@ -72,7 +72,7 @@ class SceneBench:
         it takes turns with our continuum solvers, see :meth:`solver_rows`)."""
         yield from self._automaton_rows()
         yield from self._numpy_rows()
-        peer = pyclaw_peer.METHODS if pyclaw_peer.missing() is None else ()
+        peer = pyclaw_peer.PYCLAW_METHODS if pyclaw_peer.missing() is None else ()
         solvers = self.solver_rows((*SCHEMES, *peer))
         yield from (r for r in solvers if r.method in SCHEMES)
         yield from self._finite_difference_rows()
@@ -187,7 +187,7 @@ class SceneBench:
     def final_profile(self, method: str, cells: int) -> np.ndarray:
         """The mean-field φ at the scene's τ on ``cells`` cells by ``method``: one of our
         schemes (:data:`SCHEMES`) or one of PyClaw's
-        (:data:`kinsieve.bench.peers.pyclaw.METHODS`)."""
+        (:data:`kinsieve.bench.peers.pyclaw.PYCLAW_METHODS`)."""
         if method in SCHEMES:
             return self._solve(method, cells, "mean_field").phi[-1]
         return pyclaw_peer.final_profile(method, cells, self.profile, self.phi0, self.tau)

@@ -17,7 +17,7 @@ class Measurement:
     scene : str
         ``"constant"`` or ``"bagnold"``.
     method : str
-        One of :data:`METHODS`.
+        One of :data:`BENCH_METHODS`.
     setting : str
         What was varied, e.g. ``"columns=4096"`` or ``"cells=400"``.
     size : int

@@ -19,7 +19,7 @@ from ..profiles import display_name
 from .measure import random_words_per_candidate_word, run_bench
 from .measurement import Measurement
 from .peers import pyclaw as pyclaw_peer
-from .scene import METHODS, SCENES, SCHEMES
+from .scene import BENCH_METHODS, SCENES, SCHEMES
 
 
 def to_csv(rows: list[Measurement]) -> str:
@@ -39,13 +39,13 @@ def to_csv(rows: list[Measurement]) -> str:
 DIVERGED_L1 = 1.0
 
 
-#: One colour per method of :data:`METHODS`, in order: matplotlib's ten, then two more.
+#: One colour per method of :data:`BENCH_METHODS`, in order: matplotlib's ten, then two more.
 COLOURS = (*(f"C{i}" for i in range(10)), "black", "darkgoldenrod")
 
 
 def method_colour(method: str) -> str:
-    """The one colour of ``method`` in every panel (fixed by its place in :data:`METHODS`)."""
-    return COLOURS[METHODS.index(method)]
+    """The one colour of ``method`` in every panel (fixed by its place in :data:`BENCH_METHODS`)."""
+    return COLOURS[BENCH_METHODS.index(method)]
 
 
 def _diverged(row: Measurement) -> bool:
@@ -83,9 +83,9 @@ def _pareto_panel(ax: Any, rows: list[Measurement], scene: str) -> set[str]:
 
 
 def _methods(rows: list[Measurement]) -> list[str]:
-    """Methods present in ``rows``, in :data:`METHODS` order."""
+    """Methods present in ``rows``, in :data:`BENCH_METHODS` order."""
     seen = {r.method for r in rows}
-    return [m for m in METHODS if m in seen]
+    return [m for m in BENCH_METHODS if m in seen]
 
 
 def pareto_figure(rows: list[Measurement]) -> Any:
@@ -187,7 +187,7 @@ def _against_pyclaw(rows: list[Measurement], scene: str) -> list[str]:
     ]
     out = []
     for peer in rows:
-        if peer.scene != scene or peer.method not in pyclaw_peer.METHODS or _diverged(peer):
+        if peer.scene != scene or peer.method not in pyclaw_peer.PYCLAW_METHODS or _diverged(peer):
             continue
         enough = [r for r in ours if r.l1_error <= peer.l1_error]
         head = f"- {peer.method} {peer.setting}: L1 {peer.l1_error:.3g} in {peer.seconds:.3g} s"

@@ -48,7 +48,7 @@ SCENES = {
     "constant": BenchScene(profile="simple", k=0.5, phi0=0.3, height=200, tau=0.5),
     "bagnold": BenchScene(profile="bagnold", k=0.5, phi0=0.3, height=200, tau=0.5),
 }
-METHODS = (
+BENCH_METHODS = (
     "automaton",
     "numpy_automaton",
     *SCHEMES,
@@ -56,7 +56,7 @@ METHODS = (
     "continuum_mean_field",
     "continuum_automaton",
     "continuum_finite_depth",
-    *pyclaw_peer.METHODS,
+    *pyclaw_peer.PYCLAW_METHODS,
 )
 #: The price of the closure: (method, closure, at the automaton's finite depth?). Each
 #: closure's N → ∞ limit, and the exact current at the scene's own number of rows.
@@ -86,7 +86,11 @@ class Sizes:
             + len(SCHEMES) * len(self.cells)
             + len(self.fd_cells)
             + len(CLOSURE_VARIANTS) * len(self.closure_cells)
-            + (len(pyclaw_peer.METHODS) * len(self.cells) if pyclaw_peer.missing() is None else 0)
+            + (
+                len(pyclaw_peer.PYCLAW_METHODS) * len(self.cells)
+                if pyclaw_peer.missing() is None
+                else 0
+            )
         )
 
     @classmethod

@@ -63,7 +63,7 @@ def render_continuum(context: RunContext):
             arrays["zeta"] = np.asarray(sol.zeta)
             entry: dict[str, Any] = {"profile": profile, "phi0": phi0, "closure": closure}
             if profile == "simple" and 0 < phi0 < 1:
-                measured = observe.triple_point(np.asarray(sol.tau), phi, phi0)
+                measured = observe.measured_triple_point(np.asarray(sol.tau), phi, phi0)
                 predicted = exact.triple_point(phi0, closure=closure, k=s.k)
                 overlay_exact_shocks(ax, phi0, s.k, float(tau[-1]), (closure,))
                 drawn.add(closure)

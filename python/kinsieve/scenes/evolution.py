@@ -184,7 +184,7 @@ def _evolution_numbers(run: automaton.Run, profile: str, k: float) -> dict[str, 
         "tau_fully_segregated": frozen_tau,
     }
     if profile == "simple" and 0 < run.phi0_realised < 1:
-        tau_meet = observe.triple_point(run.tau, pairs, run.phi0_realised)
+        tau_meet = observe.measured_triple_point(run.tau, pairs, run.phi0_realised)
         predicted, _ = exact.triple_point(run.phi0_realised, closure="automaton", k=k)
         entry.update(
             triple_point_tau=tau_meet,

@@ -41,7 +41,7 @@ MEASURE_AT = 0.5
 #: How the report names the five layers, from the base up (species 0 is the smallest).
 LAYERS = ("0", "0+1", "mix", "1+2", "2")
 #: How the figure names the three species.
-SPECIES = ("smallest", "middle", "largest")
+SPECIES_LABELS = ("smallest", "middle", "largest")
 #: Colour of each species' lines in the layering panel.
 SPECIES_COLOURS = ("tab:blue", "tab:green", "tab:orange")
 
@@ -252,7 +252,7 @@ def _draw(
         f"dotted: τ = {tau[at]:.3g}, where the report gives the shock heights"
     )
     axes = []
-    for i, name in enumerate(SPECIES):
+    for i, name in enumerate(SPECIES_LABELS):
         ax = figure.add_subplot(grid[0, i])
         plotting.phi_map(
             tau, zeta, mean[:, i], ax=ax, colorbar=False, title=f"x{i} ({name}), automaton"
@@ -321,7 +321,7 @@ def _layering_legend(solutions: dict[str, Any]) -> list[Any]:
     grey = "0.3"
     handles = [
         Line2D([], [], color=colour, lw=2.4, label=f"x{i} ({name})")
-        for i, (colour, name) in enumerate(zip(SPECIES_COLOURS, SPECIES, strict=True))
+        for i, (colour, name) in enumerate(zip(SPECIES_COLOURS, SPECIES_LABELS, strict=True))
     ]
     handles.append(Line2D([], [], color=grey, lw=2.4, alpha=0.55, label="automaton"))
     for c in solutions:

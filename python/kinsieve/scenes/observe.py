@@ -58,7 +58,7 @@ def mass_below(phi: np.ndarray, height: float) -> np.ndarray:
 _TRIPLE_POINT_WINDOW = 0.75
 
 
-def triple_point(tau: np.ndarray, phi: np.ndarray, phi0: float) -> float:
+def measured_triple_point(tau: np.ndarray, phi: np.ndarray, phi0: float) -> float:
     """Time τ* at which the two shocks of a homogeneous start meet, linear in φ.
 
     Until the shocks arrive at ζ = φ0 the mixture there is uniform, so the flux F(φ0) through
@@ -73,7 +73,7 @@ def triple_point(tau: np.ndarray, phi: np.ndarray, phi0: float) -> float:
     excess such as ``(φ - φ0)₊``), and the intercept absorbs a start-up transient. For the exact
     solution, and for a finite-volume solution (whether ζ = φ0 is a cell interface or falls
     inside a cell), the result is exact to round-off. Standard error from replicas:
-    :func:`triple_point_se`.
+    :func:`measured_triple_point_se`.
 
     Parameters
     ----------
@@ -110,8 +110,8 @@ def _line_crossing(tau: np.ndarray, mass: np.ndarray, use: np.ndarray, level: fl
     return float((level - intercept) / slope)
 
 
-def triple_point_se(tau: np.ndarray, replicas: np.ndarray, phi0: float) -> float:
-    """Standard error of :func:`triple_point` on the mean profile of independent replicas.
+def measured_triple_point_se(tau: np.ndarray, replicas: np.ndarray, phi0: float) -> float:
+    """Standard error of :func:`measured_triple_point` on the mean profile of independent replicas.
 
     The estimator is applied to each replica's profiles and the SE is their sample standard
     deviation over √R (R replicas). Because the estimator is linear in φ up to the ratio that
@@ -138,7 +138,7 @@ def triple_point_se(tau: np.ndarray, replicas: np.ndarray, phi0: float) -> float
         raise ValueError(
             f"replicas must have shape (R, n_records, cells) with R >= 2, got {replicas.shape}"
         )
-    estimates = np.array([triple_point(tau, r, phi0) for r in replicas])
+    estimates = np.array([measured_triple_point(tau, r, phi0) for r in replicas])
     return float(estimates.std(ddof=1) / math.sqrt(len(estimates)))
 
 

@@ -25,7 +25,7 @@ from ...profiles import shape_values
 from ..measurement import Measurement, SolverBench
 
 #: The peer's methods (rows of ``speed_vs_error.csv``), each with its solver settings.
-METHODS = ("pyclaw_classic1", "pyclaw_classic2_mc", "pyclaw_sharpclaw")
+PYCLAW_METHODS = ("pyclaw_classic1", "pyclaw_classic2_mc", "pyclaw_sharpclaw")
 
 #: How to install the peer, for the report's skip note.
 INSTALL = 'apt-get install gfortran, then pip install "kinsieve[peers]" (clawpack)'
@@ -74,7 +74,7 @@ def final_profile(method: str, cells: int, profile: str, phi0: float, tau: float
     Parameters
     ----------
     method
-        One of :data:`METHODS`.
+        One of :data:`PYCLAW_METHODS`.
     cells
         Number of cells.
     profile
@@ -103,7 +103,7 @@ def _solver(method: str) -> Any:
             solver.order = 2
             solver.limiters = pyclaw.limiters.tvd.MC
         else:
-            raise ValueError(f"method must be one of {METHODS}; got {method!r}")
+            raise ValueError(f"method must be one of {PYCLAW_METHODS}; got {method!r}")
     solver.bc_lower[0] = solver.bc_upper[0] = pyclaw.BC.extrap
     solver.aux_bc_lower[0] = solver.aux_bc_upper[0] = pyclaw.BC.custom
     solver.user_aux_bc_lower = solver.user_aux_bc_upper = _still_beyond_the_walls
@@ -141,4 +141,4 @@ def _controller(solver: Any, cells: int, profile: str, phi0: float, tau: float) 
 def rows(bench: SolverBench) -> Iterator[Measurement]:
     """PyClaw's rows for one scene, at the cells of our schemes, timed and measured like them
     (:meth:`kinsieve.bench.SceneBench.solver_rows`)."""
-    yield from bench.solver_rows(METHODS)
+    yield from bench.solver_rows(PYCLAW_METHODS)
