@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import kinsieve as ks
-from kinsieve import compare, finite_depth
+from kinsieve import compare
+from kinsieve.continuum import finite_depth
 
 GATES = np.linspace(0.1, 0.9, 5)
 

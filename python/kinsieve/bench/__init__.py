@@ -17,8 +17,8 @@ same process, so its seconds can be set against its error and against its peers'
   automaton reference. Mean field leaves an error floor no resolution removes; the automaton's
   exact current removes most of it;
 * ``continuum_finite_depth``: the exact-current continuum at the scene's 200 rows
-  (``height=``, :mod:`kinsieve.finite_depth`), which predicts what is left: the finite-depth
-  smearing of the automaton's ensemble mean.
+  (``height=``, :mod:`kinsieve.continuum.finite_depth`), which predicts what is left: the
+  finite-depth smearing of the automaton's ensemble mean.
 * ``pyclaw_classic1``, ``pyclaw_classic2_mc``, ``pyclaw_sharpclaw``: the optional peer,
   Clawpack's PyClaw on the same mean-field problem at the same cells, against the same
   reference (:mod:`kinsieve.bench.peers.pyclaw`); skipped, with a note in ``bench.md``, when

@@ -295,7 +295,7 @@ def _finite_depth(
     height: int,
 ) -> Solution:
     """Delegate ``height=N`` to :mod:`kinsieve.finite_depth` (automaton closure only)."""
-    from .. import finite_depth
+    from . import finite_depth
 
     if closure != "automaton" or velocity is not None:
         raise ValueError(

@@ -17,8 +17,9 @@ def _continuum_entries(
     closures: tuple[str, ...], height: int, remix: float = 0.0
 ) -> dict[str, dict[str, Any]]:
     """The continua drawn against the automaton, by key: the N → ∞ limit of each closure and,
-    after the exact current's, the same at the automaton's depth N (:mod:`kinsieve.finite_depth`:
-    the ensemble mean of an automaton with N rows). Values are ``continuum.solve`` arguments.
+    after the exact current's, the same at the automaton's depth N
+    (:mod:`kinsieve.continuum.finite_depth`: the ensemble mean of an automaton with N rows).
+    Values are ``continuum.solve`` arguments.
     With remixing (q > 0, mean field only) the continuum diffuses with D = q/(kN)."""
     entries: dict[str, dict[str, Any]] = {}
     for closure in closures:

@@ -23,7 +23,7 @@ COLUMNS: dict[str, tuple[str, str]] = {
         "the continuum's flux: mean field φ(1 - φ) (the thesis's) or the "
         "automaton's exact current J(φ; k)/k, both in the limit of infinite depth; "
         "exact current, finite depth: the ensemble mean of an automaton of the scene's "
-        "height N (kinsieve.finite_depth)",
+        "height N (kinsieve.continuum.finite_depth)",
     ),
     "tau_end": ("τ end", "length of the run"),
     "segregation_at_end": (

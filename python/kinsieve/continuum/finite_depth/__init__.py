@@ -42,7 +42,7 @@ at a wall).
    ``δX = [δh₀(a⁺) - δh₀(a⁻)] / (ρ⁻ - ρ⁺)``, where a^± are the initial heights (feet) of the
    characteristics that reach the shock from either side: the shock's position is set by the
    initial number of particles between the two feet, which it has swallowed. Hence
-   ``Var X = d(1-d) φ0(1-φ0) / ((N-1)(ρ⁻-ρ⁺)²)``, d = |a⁺ - a⁻|. For constant f this is the
+   ``Var X = d(1-d) φ0(1-φ0) / ((N-1)(ρ⁻-ρ⁺)²)``, ``d = |a⁺ - a⁻|``. For constant f this is the
    Ferrari–Fontes result Σ χ|c - V| t/(ρ⁺-ρ⁻)² (χ = φ0(1-φ0) on the mixed side, 0 on a pure
    side), with the hypergeometric factor (1 - d) that makes a column's final interface exact:
    when all characteristics have been swallowed, d = 1 and X = φ0 without error. The feet are
@@ -80,7 +80,7 @@ at a wall).
    w(10) = 1, w(01) = 1-p (Schütz 1993; Rajewsky, Santen, Schadschneider & Schreckenberg 1998);
    its number variance per site is χ(ρ, p) (:func:`pair_compressibility`). The balanced start
    has two excesses. (a) The fixed count: its covariance χ0/(N-1) [δ(ζ-ζ') - 1] holds -χ0/(N-1)
-   between every two heights, a uniform E, so a column's current is J + χ |J''| / (2N)
+   between every two heights, a uniform E, so a column's current is ``J + χ |J''| / (2N)``
    (Lebowitz, Percus & Verlet 1967), at ρ = ½ exactly J (1 + 1/N) for every p
    (:func:`canonical_current_gain`). (b) The flow: the start's noise is carried along the
    characteristics (item 1), and where they converge (a compression wave) a stretch of the
@@ -122,7 +122,7 @@ carried noise (item 3 relaxes it diffusively), non-Gaussian shock statistics, a 
 with a random count per column (i.i.d. sites), and the deterministic k = 1 rule (p = 1: jams).
 Propagating the start's noise exactly, by averaging the deterministic continuum over sampled
 hypergeometric starts, is not item 3: without the hopping noise the start's fluctuations at
-every scale drive a Burgers-turbulence drift of h, of order (χ² |J''| t)^{1/3}/N like the fan
+every scale drive a Burgers-turbulence drift of h, of order ``(χ² |J''| t)^{1/3}/N`` like the fan
 excess, which in the automaton the hopping noise cancels (Baik–Rains); item 3 keeps the
 start's noise at second order and lets the rule's noise relax it. On Fig. 4.16's scene such
 an average (200 antithetic pairs) is 0.011–0.016 (L1) from the automaton at 25–200 cells.
@@ -163,14 +163,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import _core, _validate
-from ._arrays import readonly
-from .exact import current_law, tasep_current
-from .profiles import Profile
+from ... import _core, _validate
+from ..._arrays import readonly
+from ...exact import current_law, tasep_current
+from ...profiles import Profile
 
 if TYPE_CHECKING:
-    from .continuum.results import Solution
-    from .continuum.solver import Solver
+    from ..results import Solution
+    from ..solver import Solver
 
 #: Largest τ step between updates of the feet of the characteristics.
 _LABEL_STEP = 0.01
@@ -261,13 +261,13 @@ def current_curvature(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndar
 def canonical_current_gain(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
     """Relative current gain ε of a column with a fixed particle count: J_N = J (1 + ε/N).
 
-    ε = χ |J''| / (2J) (Lebowitz–Percus–Verlet); exactly 1 at ρ = ½ for every p.
+    ``ε = χ |J''| / (2J)`` (Lebowitz–Percus–Verlet); exactly 1 at ρ = ½ for every p.
     """
     return pair_compressibility(rho, p) * -current_curvature(rho, p) / (2.0 * tasep_current(rho, p))
 
 
 def kpz_gamma(rho: np.ndarray | float, p: np.ndarray | float) -> np.ndarray:
-    """KPZ scaling constant Γ = ½ |J''| χ² (particles³ per full step) of the rule."""
+    """KPZ scaling constant ``Γ = ½ |J''| χ²`` (particles³ per full step) of the rule."""
     return 0.5 * np.abs(current_curvature(rho, p)) * pair_compressibility(rho, p) ** 2
 
 
@@ -585,7 +585,7 @@ def _grid_at_start(
     """The N → ∞ (exact-current) solver's start at τ = 0: its grid, frequencies and φ, as
     ``continuum.solve(..., tau=0.0, closure="automaton")`` gives them. Built from the
     :class:`~kinsieve.continuum.Solver`, below ``continuum.solve``, which calls this module."""
-    from .continuum.solver import Solver
+    from ..solver import Solver
 
     solver = Solver(phi0, profile, k, cells, scheme, "automaton", None, init, cfl=cfl)
     return solver.record(np.zeros(1))
@@ -612,7 +612,7 @@ def solve(
     kinsieve.continuum.Solution
         ``phi`` holds the predicted ensemble mean at each τ.
     """
-    from .continuum.grid import _output_times
+    from ..grid import _output_times
 
     height = _validate.integer("height", height, minimum=2)
     began = time.perf_counter()
@@ -651,7 +651,7 @@ class _Setup:
 
     def solver(self, start: np.ndarray) -> Solver:
         """The N → ∞ (exact-current) solver from ``start`` at τ = 0."""
-        from .continuum.solver import Solver
+        from ..solver import Solver
 
         return Solver(
             0.5, self.f, self.k, self.cells, self.scheme, "automaton", init=start, cfl=self.cfl
