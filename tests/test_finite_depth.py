@@ -11,6 +11,9 @@ import pytest
 import kinsieve as ks
 from kinsieve import compare
 from kinsieve.continuum import finite_depth
+from kinsieve.continuum.finite_depth.balanced import _carry
+from kinsieve.continuum.finite_depth.noise import _interface_mean, _Tridiagonal
+from kinsieve.continuum.finite_depth.sharp import _Setup
 
 GATES = np.linspace(0.1, 0.9, 5)
 
@@ -354,11 +357,11 @@ def test_lone_particle_diffusivity_matches_the_automaton():
 def _carried_noise(profile, k, height, phi0, taus, cells=400):
     """The carried noise of a balanced start (module internals) at each of ``taus``."""
     base = ks.continuum.solve(phi0, profile, k, cells, 0.0, "weno5", "automaton")
-    setup = finite_depth._Setup(np.asarray(base.frequencies), k, cells, "weno5", None)
+    setup = _Setup(np.asarray(base.frequencies), k, cells, "weno5", None)
     start = np.array(base.phi[0])
     return [
         (evolution.phi.copy(), noise.cov.copy(), noise.excess(evolution.phi))
-        for evolution, noise in finite_depth._carry(setup, start, np.asarray(taus), phi0, height)
+        for evolution, noise in _carry(setup, start, np.asarray(taus), phi0, height)
     ]
 
 
@@ -445,11 +448,11 @@ def test_carried_noise_bands_equal_the_dense_divergence_of_interface_fluxes():
     mean = np.zeros((m - 1, m))
     mean[np.arange(m - 1), np.arange(m - 1)] = 0.5
     mean[np.arange(m - 1), np.arange(1, m)] = 0.5
-    flow = finite_depth._Tridiagonal.flow(slope, nu, dz)
+    flow = _Tridiagonal.flow(slope, nu, dz)
     dense_flow = div @ (slope[:, None] * mean - nu[:, None] * div.T)
     np.testing.assert_allclose(flow.dense(), dense_flow, rtol=1e-13, atol=1e-12)
     cov = rng.normal(size=(m, m))
     np.testing.assert_allclose(flow.times(cov), dense_flow @ cov, rtol=1e-13, atol=1e-12)
-    forcing = finite_depth._Tridiagonal.forcing(strength, dz).dense()
+    forcing = _Tridiagonal.forcing(strength, dz).dense()
     np.testing.assert_allclose(forcing, (div * strength) @ div.T, rtol=1e-13, atol=1e-12)
-    np.testing.assert_allclose(finite_depth._interface_mean(cov[0]), mean @ cov[0])
+    np.testing.assert_allclose(_interface_mean(cov[0]), mean @ cov[0])
