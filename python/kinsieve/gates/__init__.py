@@ -92,7 +92,7 @@ def gate_times(
         f) and of a 3200/6400-cell extrapolation (Bagnold).
     finite_height
         Continuum with ``closure="automaton"`` only: predict the automaton of ``height`` rows
-        (:mod:`kinsieve.finite_depth`) instead of the N → ∞ limit.
+        (:mod:`kinsieve.continuum.finite_depth`) instead of the N → ∞ limit.
     replicas
         Independent automaton runs (default 1). Replica 0 is seeded with ``seed``, replica
         r ≥ 1 with the 64-bit word of ``numpy.random.SeedSequence(seed).spawn(replicas)[r]``
