@@ -110,7 +110,7 @@ def continuum_gates(spec: GateSpec, *, progress: bool | None) -> GateResult:
             break
         previous, coarse = estimate, fine
     tau = readonly(np.maximum(estimate, 0.0))
-    steps = readonly(tau * 2.0 * fine.height / fine.k)
+    steps = readonly(steps_of_tau(tau, fine.k, fine.height))
     return dataclasses.replace(
         fine,
         tau=tau,

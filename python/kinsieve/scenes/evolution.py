@@ -10,6 +10,7 @@ import numpy as np
 from .. import automaton, exact, plotting
 from .._search import first_crossing
 from ..profiles import display_name, shape_values
+from ..timescale import tau_of_steps
 from ..velocity import VelocityProfile
 from . import observe
 from ._context import RunContext
@@ -174,7 +175,7 @@ def _slice_notes(run: automaton.Run, profile: str, heights: tuple[float, ...]) -
 def _evolution_numbers(run: automaton.Run, profile: str, k: float) -> dict[str, Any]:
     pairs, _ = observe.pair_average(run.phi)
     degree = observe.segregation_degree(pairs)
-    frozen_tau = run.k * run.steps_taken / (2.0 * run.height) if run.stopped_early else None
+    frozen_tau = tau_of_steps(run.steps_taken, run.k, run.height) if run.stopped_early else None
     entry: dict[str, Any] = {
         "profile": profile,
         "phi0": run.phi0_realised,

@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import _core, gates
 from ..profiles import display_name, shape_values
+from ..timescale import tau_of_steps
 from ._context import RunContext
 from ._layout import THEORY_STYLE, add_colorbar, closure_name, figure_grid
 
@@ -58,8 +59,8 @@ def _gate_curves(
     )
     mean = steps.mean(axis=0)
     se = steps.std(axis=0, ddof=1) / math.sqrt(spec.replicas)
-    scale = s.k / (2.0 * s.height)
-    return {"steps": steps, "tau": mean * scale, "tau_se": se * scale}
+    tau, tau_se = (tau_of_steps(value, s.k, s.height) for value in (mean, se))
+    return {"steps": steps, "tau": tau, "tau_se": tau_se}
 
 
 def _continuum_curves(context: RunContext, profile: str, species: str, closure: str) -> np.ndarray:

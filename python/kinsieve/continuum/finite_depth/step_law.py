@@ -14,6 +14,7 @@ import numpy as np
 from ... import _core
 from ..._arrays import readonly
 from ...exact import current_law, tasep_current
+from ...timescale import steps_of_tau
 from .meixner import _NEGLIGIBLE, _leading_minors, _meixner_edge, _meixner_lanczos, _meixner_tail
 
 #: Work (floating-point operations, roughly) above which a step start takes the fan model.
@@ -167,7 +168,7 @@ def _exact_step(
     averages of ``cells`` equal cells (φ constant on each row). OverflowError when its
     estimated work (Lanczos bases and factorisations, about ``_EXACT_BUDGET`` floating-point
     operations or more: a thick layer in a deep column) or its precision is out of reach."""
-    half_steps = times * 2.0 * height / k
+    half_steps = steps_of_tau(times, k, height)
     cap = min(small, height - small)
     support = _meixner_edge(1, 1.0 - p, cap)
     work = (height + 1) * (2.0 * cap * cap * support + 2.0 * times.size * cap**3)
