@@ -14,7 +14,8 @@ pub mod continuum;
 pub mod draw_count;
 pub mod error;
 pub mod init;
-pub mod init_mixture;
+// The mixture starts live with the other starts; their 1.0 path stays.
+pub use init::mixture as init_mixture;
 pub mod kernel;
 pub mod lattice;
 pub mod memory;

@@ -50,10 +50,12 @@ use std::time::Duration;
 use rand::Rng;
 use rayon::prelude::*;
 
+use super::binary::{balanced_with_progress, TRADES_PER_LINE};
+use super::layered::layered;
+use super::margins::count_for_fraction;
+use super::progress::{InitProgress, Rounds};
+use super::random::{below, shuffle};
 use crate::error::{short, Error, Result};
-use crate::init::{
-    balanced_with_progress, below, count_for_fraction, layered, shuffle, InitProgress, Rounds,
-};
 use crate::lattice::Lattice;
 use crate::memory::{check_size, zeroed_vec};
 use crate::pool;
@@ -139,14 +141,9 @@ pub fn balanced_mixture(
     fractions: &[f64],
     seed: u64,
 ) -> Result<Lattice> {
-    balanced_mixture_with_progress(
-        height,
-        columns,
-        fractions,
-        seed,
-        crate::init::TRADES_PER_LINE,
-        |_| ControlFlow::Continue(()),
-    )
+    balanced_mixture_with_progress(height, columns, fractions, seed, TRADES_PER_LINE, |_| {
+        ControlFlow::Continue(())
+    })
 }
 
 /// The balanced start of a `height × columns` lattice of `fractions.len()` species (see the

@@ -1,0 +1,214 @@
+//! The balanced start of two species: its entry points, the checks of their inputs, and the
+//! most memory it holds at once.
+
+use std::ops::ControlFlow;
+
+use super::band::{band, BAND_ROWS_PER_TASK};
+use super::curveball::{curveball_with_progress, PHYSICAL_MAX_WORDS};
+use super::lines::{fits_u32, identity, LineIndex, WHAT};
+use super::margins::{balanced_total, even_share};
+use super::progress::InitProgress;
+use super::random::shuffle;
+use super::trade::SCRATCH_BYTES;
+use crate::bitmatrix::BitMatrix;
+use crate::error::{short, Error, Result};
+use crate::kernel::Kernel;
+use crate::memory::{check_size, filled_vec};
+use crate::pool;
+use crate::rng::{stream, Purpose};
+use crate::simd::MAX_WIDTH;
+
+/// Default number of Curveball trades per line, applied along rows (`trades_per_line × height`
+/// trades) and then along columns (`trades_per_line × columns` trades).
+///
+/// Every trade involves two lines, so each line takes part in `2 × trades_per_line` trades per
+/// direction. On the exactly enumerated small cases (6 × 6 with all sums 2 has
+/// 67,950 matrices) the chi-square test already rejects one trade per line but accepts two;
+/// ten leaves a wide margin for larger lattices at a cost of tens of milliseconds for
+/// 200 × 8192.
+pub const TRADES_PER_LINE: usize = 10;
+
+/// A balanced start with the default [`TRADES_PER_LINE`]; see [`balanced_with_trades`].
+pub fn balanced(height: usize, columns: usize, phi0: f64, seed: u64) -> Result<BitMatrix> {
+    balanced_with_trades(height, columns, phi0, seed, TRADES_PER_LINE)
+}
+
+/// A `height × columns` lattice drawn uniformly among the 0/1 matrices whose row sums and
+/// column sums are [`balanced_margins`] up to which rows and columns take the larger sums.
+///
+/// Deterministic in `seed` (the [`Purpose::Init`] stream). `trades_per_line` sets the length
+/// of the Curveball randomisation (see [`TRADES_PER_LINE`]); 0 leaves the permuted band start.
+/// The trades' random draws are made by the kernel `KINSIEVE_KERNEL` asks for (see
+/// [`Kernel::from_env`]), else the fastest; every kernel gives the same lattice.
+///
+/// # Errors
+/// `phi0` not finite or outside `[0, 1]`, `height` or `columns` 0, a lattice too large to
+/// allocate, or a `KINSIEVE_KERNEL` that names no kernel this CPU runs.
+///
+/// [`balanced_margins`]: super::balanced_margins
+pub fn balanced_with_trades(
+    height: usize,
+    columns: usize,
+    phi0: f64,
+    seed: u64,
+    trades_per_line: usize,
+) -> Result<BitMatrix> {
+    balanced_with_progress(height, columns, phi0, seed, trades_per_line, |_| {
+        ControlFlow::Continue(())
+    })
+}
+
+/// [`balanced_with_trades`], calling `progress` before the first Curveball round and after
+/// every round; a `Break` stops the work with [`Error::Interrupted`].
+///
+/// # Errors
+/// Those of [`balanced_with_trades`], and [`Error::Interrupted`].
+pub fn balanced_with_progress(
+    height: usize,
+    columns: usize,
+    phi0: f64,
+    seed: u64,
+    trades_per_line: usize,
+    mut progress: impl FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<BitMatrix> {
+    validate(height, columns, phi0)?;
+    let kernel = Kernel::from_env()?;
+    balanced_on_kernel(
+        height,
+        columns,
+        phi0,
+        seed,
+        trades_per_line,
+        kernel,
+        &mut progress,
+    )
+}
+
+/// [`balanced_with_trades`] with the trades' draws made by `kernel` (the lattice is the same
+/// for every kernel; only the speed differs), reporting to `progress` as
+/// [`balanced_with_progress`] does.
+///
+/// # Errors
+/// Those of [`balanced_with_progress`] except the kernel's.
+pub fn balanced_on_kernel(
+    height: usize,
+    columns: usize,
+    phi0: f64,
+    seed: u64,
+    trades_per_line: usize,
+    kernel: Kernel,
+    progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<BitMatrix> {
+    validate(height, columns, phi0)?;
+    if fits_u32(height, columns) {
+        build::<u32>(
+            height,
+            columns,
+            phi0,
+            seed,
+            trades_per_line,
+            kernel,
+            progress,
+        )
+    } else {
+        build::<usize>(
+            height,
+            columns,
+            phi0,
+            seed,
+            trades_per_line,
+            kernel,
+            progress,
+        )
+    }
+}
+
+/// The balanced start with line indices stored as `I` (`u32` whenever they fit: half the
+/// memory and cache traffic of `usize`, the same numbers).
+fn build<I: LineIndex>(
+    height: usize,
+    columns: usize,
+    phi0: f64,
+    seed: u64,
+    trades_per_line: usize,
+    kernel: Kernel,
+    progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<BitMatrix> {
+    let total = balanced_total(height, columns, phi0);
+    let mut rng = stream(seed, Purpose::Init, 0);
+    let mut row_sums = filled_vec(WHAT, "columns", height, I::new(0))?;
+    for (i, sum) in row_sums.iter_mut().enumerate() {
+        *sum = I::new(even_share(total, height, i));
+    }
+    shuffle(&mut row_sums, &mut rng);
+    let mut column_of = identity::<I>(columns)?;
+    shuffle(&mut column_of, &mut rng);
+    let mut m = band(&row_sums, &column_of)?;
+    drop((row_sums, column_of));
+    curveball_with_progress::<I>(&mut m, trades_per_line, &mut rng, kernel, progress)?;
+    Ok(m)
+}
+
+fn validate(height: usize, columns: usize, phi0: f64) -> Result<()> {
+    if !phi0.is_finite() || !(0.0..=1.0).contains(&phi0) {
+        return Err(Error::invalid(
+            "phi0",
+            format!("must be a finite number in [0, 1], got {}", short(phi0)),
+        ));
+    }
+    if height == 0 {
+        return Err(Error::invalid("height", "must be at least 1, got 0"));
+    }
+    if columns == 0 {
+        return Err(Error::invalid("columns", "must be at least 1, got 0"));
+    }
+    check_size(
+        WHAT,
+        "columns",
+        peak_bytes(height, columns, pool::current_threads()),
+    )
+}
+
+/// The most memory the balanced initialiser holds at once for a `height × columns` start
+/// traded on `threads` threads: the largest sum over the allocations alive together in any
+/// of its phases.
+pub fn peak_bytes(height: usize, columns: usize, threads: usize) -> u128 {
+    let index = if fits_u32(height, columns) { 4 } else { 8 };
+    let (h, c) = (height as u128, columns as u128);
+    // The row-major lattice and its transpose, in bytes.
+    let matrix = 8 * h * columns.div_ceil(64) as u128;
+    let transpose = 8 * c * height.div_ceil(64) as u128;
+    // Trading `lines` lines of `line_words` words: their order (and its inverse afterwards);
+    // the pairing of rows that are traded where they lie, or, for lines of several words
+    // moved with the order, a second copy of the lines and two round permutations; and per
+    // thread one line's disputed positions or ranks (with the drawn ranks as bits) and the
+    // draws of one group of pairs.
+    let trading = |lines: u128, line_words: usize, line_bits: u128| {
+        let pairing = if line_words > PHYSICAL_MAX_WORDS {
+            lines * 16 + lines / 2 * 32
+        } else if line_words >= 2 {
+            lines * 8 * line_words as u128 + 2 * lines * index
+        } else {
+            0
+        };
+        let group = (MAX_WIDTH as u128).min(lines / 2);
+        let per_thread = (line_bits + 8) * index.max(4)
+            + line_bits / 8
+            + 8
+            + group * (line_bits / 2) * 4
+            + SCRATCH_BYTES
+            + pool::WORKER_BYTES;
+        2 * lines * index + pairing + threads as u128 * per_thread
+    };
+    // The band: row sums, column order, and one start position per task of rows.
+    let band = matrix + (h + c) * index + h / BAND_ROWS_PER_TASK as u128 * 8 + 8;
+    let rows = matrix + trading(h, columns.div_ceil(64), c);
+    let columns_phase = transpose + trading(c, height.div_ceil(64), h);
+    // Each transpose holds the source (and its line order) and the result.
+    let to_columns = matrix + 2 * h * index + transpose;
+    let back = transpose + 2 * c * index + matrix;
+    [band, rows, columns_phase, to_columns, back]
+        .into_iter()
+        .max()
+        .unwrap_or(0)
+}
