@@ -57,11 +57,10 @@
 //! it holds whenever s02 ≥ max(s01, s12). For four species and more only a sieve with all its
 //! entries equal (a rescaled all-ones sieve, hyperbolic like it) is accepted.
 
+use super::advance::{CELL_UPDATES_PER_CHECK, MAX_CELL_UPDATES, STEADY_SEARCH_UPDATES};
+use super::config::{validate_tau, Config, Scheme};
 use super::flux::{tasep_current, Closure};
-use super::{
-    validate_tau, Config, Scheme, Solver, CELL_UPDATES_PER_CHECK, MAX_CELL_UPDATES,
-    STEADY_SEARCH_UPDATES,
-};
+use super::solver::Solver;
 use crate::error::{short, Error, Result};
 use crate::memory::{check_size, zeroed_vec};
 use ndarray::{Array2, Array3, ArrayView2};
@@ -606,7 +605,7 @@ impl<'a> Rusanov<'a> {
                 }
                 previous.copy_from_slice(&x);
                 self.step(&mut x, &mut transfer, species, dt / self.h);
-                let changed = super::differs(&previous, &x);
+                let changed = super::stage::differs(&previous, &x);
                 // Only an unchanged full step proves a fixed point of every later step.
                 steady = !changed && dt == self.dt_max;
                 now = next;
@@ -677,7 +676,7 @@ impl<'a> Rusanov<'a> {
         }
         // The update is a non-negative combination, so only round-off can leave [0, 1];
         // negligible tails are flushed to 0 as in the binary schemes.
-        x.iter_mut().for_each(|v| *v = super::settle(*v));
+        x.iter_mut().for_each(|v| *v = super::rounding::settle(*v));
     }
 }
 
@@ -705,7 +704,7 @@ mod tests {
             .with_diffusion(d)
             .unwrap();
         solver.advance_to(0.3).unwrap();
-        let grid = crate::continuum::Grid::uniform(40, 1.0);
+        let grid = super::super::saved::Grid::uniform(40, 1.0);
         let bytes = solver.to_checkpoint("", &grid).unwrap();
         let mut loaded = Solver::from_checkpoint(&bytes).unwrap().solver;
         assert_eq!(loaded.diffusion(), d);

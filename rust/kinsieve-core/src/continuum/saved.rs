@@ -14,7 +14,9 @@
 //! taking the full step it claims changes nothing; so a file that passes the checksum but
 //! holds impossible values is refused too.
 
-use super::{Closure, Config, Scheme, Solver};
+use super::config::{Config, Scheme};
+use super::flux::Closure;
+use super::solver::Solver;
 use crate::checkpoint::{self, bad, Checkpoint, State, StateReader, StateWriter};
 use crate::error::{short, Error, Result};
 use crate::observe::MAX_STEPS;
@@ -81,7 +83,7 @@ impl Grid {
         if let Some(j) = (0..cells).find(|&j| bad_weight(self.weights[j])) {
             return fault(format!("weight {j} is {}", short(self.weights[j])));
         }
-        let total = super::compensated_sum(&self.weights);
+        let total = super::sums::compensated_sum(&self.weights);
         if (total - length).abs() > 1e-9 * length {
             return fault(format!(
                 "the weights sum to {total}, not to the length {length}"
