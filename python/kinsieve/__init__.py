@@ -9,9 +9,10 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 200
 """
 
-from . import compare, continuum, exact, plotting, profiles, scenes
+from . import compare, continuum, errors, exact, plotting, profiles, scenes
 from ._core import BUILD_PROFILE, __version__
 from .automaton import Automaton, initial_lattice, simulate
+from .errors import CheckpointError, ParameterError
 from .gates import GateResult, gate_times
 from .profiles import PROFILE_NAMES
 from .run import Run
@@ -22,15 +23,18 @@ __all__ = [
     "BUILD_PROFILE",
     "PROFILE_NAMES",
     "Automaton",
+    "CheckpointError",
     "DamagedStoreError",
     "GateResult",
     "InitLattice",
+    "ParameterError",
     "Run",
     "RunSpec",
     "SweepError",
     "__version__",
     "compare",
     "continuum",
+    "errors",
     "exact",
     "gate_times",
     "initial_lattice",

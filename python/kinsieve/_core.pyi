@@ -12,8 +12,10 @@ __all__ = [
     "MAX_STEPS",
     "MAX_THREADS",
     "Automaton",
+    "CheckpointError",
     "ContinuumSolver",
     "ContinuumState",
+    "ParameterError",
     "RunResult",
     "__version__",
     "available_kernels",
@@ -50,6 +52,15 @@ MAX_THREADS: int
 MAX_STEPS: int
 #: Most species a mixture run may hold.
 MAX_SPECIES: int
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be read (see :mod:`kinsieve.errors`)."""
+
+class ParameterError(ValueError):
+    """A parameter out of its domain; ``parameter`` is its name (see :mod:`kinsieve.errors`)."""
+
+    #: The parameter's name as the caller spells it (set on each instance).
+    parameter: str
 
 @final
 class RunResult:
@@ -145,7 +156,7 @@ class Automaton:
         lattice: npt.NDArray[np.uint8] | None = None,
         packed: bytes | None = None,
     ) -> None:
-        """Refuse (ValueError naming ``checkpoint``) a start (arguments as to the constructor)
+        """Refuse (CheckpointError) a start (arguments as to the constructor)
         and seed this automaton cannot have come from: the amount of every species is
         conserved, and at step 0 the streams are the seed's."""
     def gate_request(self) -> tuple[list[float], str, float] | None:
@@ -188,7 +199,7 @@ class Automaton:
         bytes (MemoryError when they do not fit)."""
     @staticmethod
     def from_bytes(data: bytes) -> tuple[Automaton, str]:
-        """The automaton and the spec a checkpoint holds; ValueError naming the problem for a
+        """The automaton and the spec a checkpoint holds; CheckpointError naming the problem for a
         foreign, truncated, corrupted, incompatible or impossible one, MemoryError for a valid
         one that does not fit in memory."""
 
@@ -218,12 +229,12 @@ def initial_lattice(
     """
 
 def check_sites(sites: npt.NDArray[np.uint8], *, species: int = 2) -> None:
-    """Raise ValueError naming ``init`` and the first bad site if ``sites`` holds anything but
+    """Raise ParameterError naming ``init`` and the first bad site if ``sites`` holds anything but
     0 (large) and 1 (small), or for ``species`` > 2 anything but species indices 0 to
     ``species - 1``."""
 
 def check_remix(probabilities: npt.NDArray[np.float64], remix: float) -> None:
-    """Raise ValueError naming ``remix`` if q is not in [0, 1] or f + q > 1 at some bond of
+    """Raise ParameterError naming ``remix`` if q is not in [0, 1] or f + q > 1 at some bond of
     ``probabilities`` (a binary run's remixing rule)."""
 
 def check_mixture(
@@ -233,7 +244,7 @@ def check_mixture(
     sieve: npt.NDArray[np.float64] | None = None,
     remix: float = 0.0,
 ) -> None:
-    """Raise ValueError naming the parameter if the mixture rule of ``species`` sizes is
+    """Raise ParameterError naming the parameter if the mixture rule of ``species`` sizes is
     impossible: ``species`` not 2 to ``MAX_SPECIES`` (``fractions``), ``sieve`` not
     ``(species, species)`` or its entries [u, l], u < l, outside [0, 1] or others not finite,
     ``remix`` outside [0, 1], or f · sieve[u, l] + remix > 1 at some bond of
@@ -336,8 +347,8 @@ class ContinuumSolver:
         npt.NDArray[np.float64],
         npt.NDArray[np.float64],
     ]:
-        """``(spec, solver, zeta, edges, weights)`` from checkpoint bytes; ValueError for a bad
-        or impossible file, MemoryError for a valid one that does not fit in memory."""
+        """``(spec, solver, zeta, edges, weights)`` from checkpoint bytes; CheckpointError for a
+        bad or impossible file, MemoryError for a valid one that does not fit in memory."""
 
 def scheme_names() -> list[str]:
     """Names of the continuum schemes."""

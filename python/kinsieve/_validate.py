@@ -1,4 +1,6 @@
-"""Argument checks shared by the public functions: one place for every error message."""
+"""Argument checks shared by the public functions: one place for every error message. A value
+of the wrong type is a TypeError; one out of its domain a :class:`~kinsieve.ParameterError`
+naming the parameter."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ import secrets
 import numpy as np
 
 from . import _core
+from .errors import parameter_error
 
 UINT64_MAX = 2**64 - 1
 #: Largest size (rows, columns, cells) the core can address.
@@ -27,9 +30,9 @@ def integer(
         raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
     result = operator.index(value)
     if minimum is not None and result < minimum:
-        raise ValueError(f"{name} must be at least {minimum}, got {result}")
+        raise parameter_error(name, f"{name} must be at least {minimum}, got {result}")
     if maximum is not None and result > maximum:
-        raise ValueError(f"{name} must be at most {maximum}, got {result}")
+        raise parameter_error(name, f"{name} must be at most {maximum}, got {result}")
     return result
 
 
@@ -38,9 +41,9 @@ def size(name: str, value: object, *, minimum: int = 0) -> int:
     minimums (2 rows, 1 column) are the core's: ``_core.check_shape`` names them."""
     result = integer(name, value, maximum=SIZE_MAX)
     if result < 0 <= minimum:
-        raise ValueError(f"{name} must not be negative, got {result}")
+        raise parameter_error(name, f"{name} must not be negative, got {result}")
     if result < minimum:
-        raise ValueError(f"{name} must be at least {minimum}, got {result}")
+        raise parameter_error(name, f"{name} must be at least {minimum}, got {result}")
     return result
 
 
@@ -69,7 +72,7 @@ def fraction(name: str, value: object, *, open_low: bool = False, open_high: boo
     high_ok = number < 1.0 if open_high else number <= 1.0
     if not (low_ok and high_ok):
         interval = f"{'(' if open_low else '['}0, 1{')' if open_high else ']'}"
-        raise ValueError(f"{name} must lie in {interval}, got {number}")
+        raise parameter_error(name, f"{name} must lie in {interval}, got {number}")
     return number
 
 
@@ -77,7 +80,7 @@ def positive(name: str, value: object, *, strict: bool = True) -> float:
     """Return ``value`` as a finite float above 0 (at least 0 when ``strict`` is False)."""
     number = real(name, value)
     if not (number > 0.0 if strict else number >= 0.0):
-        raise ValueError(f"{name} must be {'>' if strict else '>='} 0, got {number}")
+        raise parameter_error(name, f"{name} must be {'>' if strict else '>='} 0, got {number}")
     return number
 
 
@@ -87,7 +90,7 @@ def real(name: str, value: object) -> float:
         raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
     number = float(value)
     if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {number}")
+        raise parameter_error(name, f"{name} must be finite, got {number}")
     return number
 
 
@@ -97,7 +100,7 @@ def seed(value: object) -> int:
         return secrets.randbits(64)
     result = integer("seed", value, minimum=0)
     if result > UINT64_MAX:
-        raise ValueError(f"seed must be below 2**64, got {result}")
+        raise parameter_error("seed", f"seed must be below 2**64, got {result}")
     return result
 
 
@@ -111,7 +114,9 @@ def threads(value: object) -> int | None:
 def choice(name: str, value: object, allowed: tuple[str, ...]) -> str:
     """Return ``value`` if it is one of ``allowed``."""
     if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
+        raise parameter_error(
+            name, f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}"
+        )
     return value
 
 
@@ -124,9 +129,9 @@ def finite_array(name: str, value: object, *, ndim: int | None = None) -> np.nda
         raise TypeError(f"{name} must be an array of numbers: {err}") from None
     array = real_values(name, given).astype(np.float64)
     if ndim is not None and array.ndim != ndim:
-        raise ValueError(f"{name} must be {ndim}-dimensional, got shape {array.shape}")
+        raise parameter_error(name, f"{name} must be {ndim}-dimensional, got shape {array.shape}")
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must not contain NaN or infinity")
+        raise parameter_error(name, f"{name} must not contain NaN or infinity")
     return array
 
 
@@ -147,9 +152,10 @@ def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
     """
     array = np.asarray(value)
     if array.shape != (height, columns):
-        raise ValueError(
+        raise parameter_error(
+            "init",
             f"init array must have shape (height, columns) = ({height}, {columns}), "
-            f"got {array.shape}"
+            f"got {array.shape}",
         )
     if array.dtype.kind not in "b" + _NUMBER_KINDS:
         # complex values would be cast with a warning, dropping their imaginary part
@@ -158,7 +164,7 @@ def binary_lattice(value: object, height: int, columns: int) -> np.ndarray:
             f"{array.dtype}"
         )
     if array.dtype != np.uint8 and not np.all((array == 0) | (array == 1)):
-        raise ValueError("init array must hold only 0 (large) and 1 (small)")
+        raise parameter_error("init", "init array must hold only 0 (large) and 1 (small)")
     return np.ascontiguousarray(array, dtype=np.uint8)
 
 
@@ -172,16 +178,17 @@ def species_lattice(value: object, height: int, columns: int) -> np.ndarray:
     """
     array = np.asarray(value)
     if array.shape != (height, columns):
-        raise ValueError(
+        raise parameter_error(
+            "init",
             f"init array must have shape (height, columns) = ({height}, {columns}), "
-            f"got {array.shape}"
+            f"got {array.shape}",
         )
     if not np.issubdtype(array.dtype, np.number) or array.dtype.kind == "c":
         raise TypeError(f"init array must hold species indices, got dtype {array.dtype}")
     if array.dtype != np.uint8 and not np.all((array == np.round(array)) & (array >= 0)):
-        raise ValueError("init array must hold species indices 0 (smallest), 1, ...")
+        raise parameter_error("init", "init array must hold species indices 0 (smallest), 1, ...")
     if array.dtype != np.uint8 and array.size and array.max() > 255:
-        raise ValueError(f"init array holds species index {array.max()}; at most 255")
+        raise parameter_error("init", f"init array holds species index {array.max()}; at most 255")
     return np.ascontiguousarray(array, dtype=np.uint8)
 
 
@@ -190,13 +197,19 @@ def fractions(value: object, species: int | None = None) -> np.ndarray:
     within 1e-12."""
     x = finite_array("fractions", value, ndim=1)
     if species is not None and x.shape != (species,):
-        raise ValueError(f"fractions must hold {species} values, got {x.shape[0]}")
+        raise parameter_error(
+            "fractions", f"fractions must hold {species} values, got {x.shape[0]}"
+        )
     if x.size < 2:
-        raise ValueError(f"fractions must hold at least 2 values (one per size), got {x.size}")
+        raise parameter_error(
+            "fractions", f"fractions must hold at least 2 values (one per size), got {x.size}"
+        )
     if np.any((x < 0.0) | (x > 1.0)):
-        raise ValueError(f"fractions must lie in [0, 1], got {x.tolist()}")
+        raise parameter_error("fractions", f"fractions must lie in [0, 1], got {x.tolist()}")
     if abs(x.sum() - 1.0) > 1e-12:
-        raise ValueError(f"fractions must sum to 1 (to 1e-12), got sum {x.sum():.17g}")
+        raise parameter_error(
+            "fractions", f"fractions must sum to 1 (to 1e-12), got sum {x.sum():.17g}"
+        )
     return x
 
 
@@ -206,8 +219,8 @@ def sieve(value: object, species: int) -> np.ndarray:
         return np.ones((species, species))
     s = finite_array("sieve", value, ndim=2)
     if s.shape != (species, species):
-        raise ValueError(f"sieve must be {species} × {species}, got shape {s.shape}")
+        raise parameter_error("sieve", f"sieve must be {species} × {species}, got shape {s.shape}")
     used = s[np.triu_indices(species, 1)]
     if np.any((used < 0.0) | (used > 1.0)):
-        raise ValueError("sieve entries [u, l] with u < l must lie in [0, 1]")
+        raise parameter_error("sieve", "sieve entries [u, l] with u < l must lie in [0, 1]")
     return s

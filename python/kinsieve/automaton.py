@@ -544,13 +544,14 @@ class Automaton:
         """The automaton a checkpoint holds; a foreign, truncated, corrupted or incompatible
         checkpoint, or one whose spec disagrees with its state (sizes, bond probabilities,
         seed_compat, remix; the amount of each species its start gives; at step 0 the random
-        streams its seed gives), or whose gates disagree with its lattice, is a ValueError
-        that says which. A valid checkpoint that does not fit in memory is a MemoryError."""
+        streams its seed gives), or whose gates disagree with its lattice, is a
+        :class:`~kinsieve.CheckpointError` (a ValueError) that says which. A valid checkpoint
+        that does not fit in memory is a MemoryError."""
         core, spec_text = _core.Automaton.from_bytes(bytes(data))
         try:
             spec = RunSpec.from_dict(json.loads(spec_text))
         except (AttributeError, TypeError, ValueError, RecursionError) as err:
-            raise ValueError(f"checkpoint: its spec is not a RunSpec: {err}") from None
+            raise _core.CheckpointError(f"checkpoint: its spec is not a RunSpec: {err}") from None
         request = core.gate_request()
         watch = None
         if request is not None:
@@ -558,7 +559,9 @@ class Automaton:
             watch = _GateWatch(tuple(heights), species, passed)
         disagreement = _disagreement(spec, core)
         if disagreement:
-            raise ValueError(f"checkpoint: its spec and its state disagree: {disagreement}")
+            raise _core.CheckpointError(
+                f"checkpoint: its spec and its state disagree: {disagreement}"
+            )
         core.check_start(**spec.start_arguments(), seed=cast(int, spec.seed))
         automaton = cls.__new__(cls)
         automaton._spec = spec

@@ -13,6 +13,7 @@ import numpy as np
 from .. import _core, _io, _validate
 from .._arrays import readonly
 from .._repr import summary
+from ..errors import CheckpointError
 from ..profiles import Profile, describe
 from .grid import Velocity, _initial, _interface_frequencies, _output_times, _velocity_grid
 from .results import Solution
@@ -323,11 +324,11 @@ class Solver:
 
         Raises
         ------
-        ValueError
-            The file is not a kinsieve checkpoint, holds another kind of state, comes from an
-            incompatible version (checkpoints of format version 1, whose grid was JSON, are
-            refused naming the version), is truncated or corrupted, or holds values no solver
-            has (the message says which).
+        kinsieve.CheckpointError
+            A ValueError: the file is not a kinsieve checkpoint, holds another kind of state,
+            comes from an incompatible version (checkpoints of format version 1, whose grid
+            was JSON, are refused naming the version), is truncated or corrupted, or holds
+            values no solver has (the message says which).
         MemoryError
             The checkpoint is valid but its solver does not fit in the memory available.
         """
@@ -375,29 +376,33 @@ def _solver_from_checkpoint(data: bytes) -> Solver:
 
 
 def _checked_spec(text: str, core: _core.ContinuumSolver) -> dict[str, Any]:
-    """The labels of a checkpoint's spec, refused (ValueError naming ``checkpoint``) unless
+    """The labels of a checkpoint's spec, refused (:class:`~kinsieve.CheckpointError`) unless
     they are the labels of this solver: the right keys and types, remixing as the solver has
     it, and a phi0 that is a fraction and the mean the solver still holds (the amount of small
     is conserved; a layered start under a velocity excepted, whose phi0 is a share of height)."""
     try:
         spec = json.loads(text)
     except (ValueError, RecursionError):
-        raise ValueError("checkpoint: the spec is not valid JSON (or nests too deeply)") from None
+        raise CheckpointError(
+            "checkpoint: the spec is not valid JSON (or nests too deeply)"
+        ) from None
     if not isinstance(spec, dict) or not set(_SPEC_KEYS) <= set(spec) <= set(_ALL_SPEC_KEYS):
-        raise ValueError(f"checkpoint: the spec must hold exactly the keys {sorted(_SPEC_KEYS)}")
+        raise CheckpointError(
+            f"checkpoint: the spec must hold exactly the keys {sorted(_SPEC_KEYS)}"
+        )
     if ("remix" in spec) != ("peclet" in spec) or ("remix" in spec) != (core.diffusion > 0.0):
-        raise ValueError("checkpoint: the spec's remixing does not match the saved solver")
+        raise CheckpointError("checkpoint: the spec's remixing does not match the saved solver")
     for name, types in _ALL_SPEC_KEYS.items():
         if name in spec and (not isinstance(spec[name], types) or isinstance(spec[name], bool)):
-            raise ValueError(f"checkpoint: the spec's {name} has the wrong type")
+            raise CheckpointError(f"checkpoint: the spec's {name} has the wrong type")
     phi0 = spec["phi0"]
     if not 0.0 <= phi0 <= 1.0:  # also refuses NaN
-        raise ValueError(f"checkpoint: the spec's phi0 = {phi0} is not a fraction in [0, 1]")
+        raise CheckpointError(f"checkpoint: the spec's phi0 = {phi0} is not a fraction in [0, 1]")
     mean = core.mass / core.length
     # a layered start under a velocity has phi0 of the height, not of the conserved coordinate
     conserved = spec["init"] in ("uniform", "array") or spec["velocity"] is None
     if conserved and not abs(mean - phi0) <= 1e-9:
-        raise ValueError(
+        raise CheckpointError(
             f"checkpoint: the spec's phi0 = {phi0} is not the solver's mean fraction {mean}"
         )
     return spec

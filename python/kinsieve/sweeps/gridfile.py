@@ -112,7 +112,11 @@ def from_dict(data: dict[str, Any], *, source: str = "grid file") -> GridFile:
     try:
         base = RunSpec(**values["base"])
     except (ValueError, TypeError) as err:
-        raise type(err)(f"{source}: [base] {err}") from None
+        # the same kind of error with the file and table in front; its attributes (the
+        # ParameterError's parameter) are kept, since the constructor takes only the message
+        again = type(err)(f"{source}: [base] {err}")
+        again.__dict__.update(err.__dict__)
+        raise again from None
     return GridFile(
         grid=values["grid"],
         base=base,

@@ -579,7 +579,7 @@ impl Automaton {
                 Rule::Mixture(mixture, bonds)
             }
         };
-        let bad = |why: String| Error::invalid("checkpoint", why);
+        let bad = crate::checkpoint::bad;
         if parts.words.len() != lattice.column_words() {
             return Err(bad(format!(
                 "{} column word states for a lattice of {} column words",

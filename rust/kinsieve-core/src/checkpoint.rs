@@ -15,7 +15,7 @@
 //! The spec is opaque to the core: it is whatever the front end needs to rebuild the object
 //! (for Python, the `RunSpec` as JSON). The state is written and read field by field with
 //! [`StateWriter`] and [`StateReader`], whose reads are bounds-checked, so a truncated or
-//! corrupted file is an [`Error::InvalidParameter`] naming `checkpoint`, never a panic.
+//! corrupted file is an [`Error::Checkpoint`], never a panic.
 
 use rayon::prelude::*;
 
@@ -174,7 +174,9 @@ pub fn loading(error: Error) -> Error {
 
 /// The error every unreadable checkpoint gives.
 pub fn bad(reason: impl Into<String>) -> Error {
-    Error::invalid("checkpoint", reason)
+    Error::Checkpoint {
+        reason: reason.into(),
+    }
 }
 
 /// Where a [`StateWriter`] puts its bytes.
@@ -472,7 +474,8 @@ mod tests {
         let bytes = sample_bytes();
         for n in 0..bytes.len() {
             let err = Checkpoint::from_bytes(&bytes[..n], "automaton").unwrap_err();
-            assert!(err.to_string().starts_with("checkpoint:"), "{n}: {err}");
+            assert!(matches!(err, Error::Checkpoint { .. }), "{n}: {err}");
+            assert!(err.to_string().starts_with("checkpoint: "), "{n}: {err}");
         }
     }
 

@@ -12,6 +12,13 @@ pub enum Error {
         /// What is wrong and what would be accepted.
         reason: String,
     },
+    /// A checkpoint cannot be read: not one, another version or kind, truncated, corrupted,
+    /// or holding a state no run can have; `reason` says which. Shown as `checkpoint: …`,
+    /// the name the front ends give the saved state.
+    Checkpoint {
+        /// What is wrong with the checkpoint.
+        reason: String,
+    },
     /// The request would need more memory than is available (see [`crate::memory`]).
     TooLarge {
         /// What would be allocated.
@@ -41,6 +48,7 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::InvalidParameter { name, reason } => write!(f, "{name}: {reason}"),
+            Error::Checkpoint { reason } => write!(f, "checkpoint: {reason}"),
             Error::TooLarge {
                 what,
                 reduce,

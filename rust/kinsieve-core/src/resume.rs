@@ -156,8 +156,8 @@ fn put_plane(out: &mut StateWriter<'_>, lattice: &Lattice, plane: usize) {
     out.put_word_rows(rows, per_row, |row| lattice.row_words(row, plane));
 }
 
-/// The automaton and gates of a state [`write_state`] wrote; anything inconsistent is refused,
-/// naming `checkpoint`; a state too large for the memory available is [`Error::TooLarge`].
+/// The automaton and gates of a state [`write_state`] wrote; anything inconsistent is an
+/// [`Error::Checkpoint`]; a state too large for the memory available is [`Error::TooLarge`].
 pub fn decode(state: &[u8]) -> Result<(Automaton, Option<Gates>)> {
     let mut input = StateReader::new(state);
     let (height, columns) = (input.usize()?, input.usize()?);
@@ -241,9 +241,7 @@ fn word_states(input: &mut StateReader<'_>, state_len: usize) -> Result<Vec<Word
 /// memory stays [`Error::TooLarge`], since the file is not at fault.
 fn named(error: Error) -> Error {
     match error {
-        Error::InvalidParameter { name, reason } if name != "checkpoint" => {
-            bad(format!("its {name}: {reason}"))
-        }
+        Error::InvalidParameter { name, reason } => bad(format!("its {name}: {reason}")),
         other => other,
     }
 }
@@ -467,6 +465,7 @@ mod tests {
             parts,
         )
         .unwrap_err();
+        assert!(matches!(err, Error::Checkpoint { .. }), "{err}");
         assert!(err.to_string().contains("checkpoint"), "{err}");
         let mut parts = automaton.parts();
         parts.words.pop();

@@ -22,7 +22,7 @@ use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
-use crate::error::{finish, CoreError};
+use crate::error::{finish, parameter_error, CoreError};
 use crate::progress::Bridge;
 
 /// A start as the Python layer gives it, borrowing a given lattice's sites from its array, so
@@ -72,9 +72,10 @@ fn start_from<'a>(
     lattice: Option<&'a PyReadonlyArray2<'_, u8>>,
 ) -> PyResult<StartInput<'a>> {
     let binary_only = |name: &str| {
-        pyo3::exceptions::PyValueError::new_err(format!(
-            "init: the start {name:?} is one of small and large; it takes no fractions"
-        ))
+        parameter_error(
+            "init",
+            format!("init: the start {name:?} is one of small and large; it takes no fractions"),
+        )
     };
     let named = match (kind, fractions) {
         ("balanced", None) => Start::Balanced { phi0: fraction },
@@ -91,9 +92,8 @@ fn start_from<'a>(
         },
         (name @ ("large_bottom" | "small_top"), Some(_)) => return Err(binary_only(name)),
         ("array", fractions) => {
-            let array = lattice.ok_or_else(|| {
-                pyo3::exceptions::PyValueError::new_err("init: an array start needs the array")
-            })?;
+            let array = lattice
+                .ok_or_else(|| parameter_error("init", "init: an array start needs the array"))?;
             // The Python layer passes a C-contiguous array: read it in place.
             let sites = match array.as_slice() {
                 Ok(sites) => Cow::Borrowed(sites),
@@ -106,9 +106,10 @@ fn start_from<'a>(
             });
         }
         (other, _) => {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "init: unknown start {other:?}"
-            )))
+            return Err(parameter_error(
+                "init",
+                format!("init: unknown start {other:?}"),
+            ))
         }
     };
     Ok(StartInput::Named(named))
@@ -414,7 +415,8 @@ impl PyAutomaton {
                 None
             }
             (None, Some(_)) => {
-                return Err(pyo3::exceptions::PyValueError::new_err(
+                return Err(parameter_error(
+                    "sieve",
                     "sieve: a sieve needs a mixture run (fractions)",
                 ))
             }
@@ -432,7 +434,8 @@ impl PyAutomaton {
                 StartInput::Packed(bits)
             }
             Some(_) => {
-                return Err(pyo3::exceptions::PyValueError::new_err(
+                return Err(parameter_error(
+                    "init",
                     "init: packed sites are a binary array start: start=\"array\", no \
                      fractions, no lattice",
                 ))
@@ -643,7 +646,7 @@ impl PyAutomaton {
         })
     }
 
-    /// Refuse (ValueError naming `checkpoint`) a start and seed, given as to the constructor,
+    /// Refuse (CheckpointError) a start and seed, given as to the constructor,
     /// that this automaton cannot have come from (see `_core.pyi`).
     #[pyo3(signature = (*, start, fraction, seed, fractions=None, lattice=None, packed=None))]
     #[allow(clippy::too_many_arguments)]

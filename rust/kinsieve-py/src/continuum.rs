@@ -6,11 +6,10 @@ use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArrayDyn,
 };
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
-use crate::error::{finish, CoreError};
+use crate::error::{finish, parameter_error, CoreError};
 use crate::progress::Bridge;
 
 /// The core's continuum solver (see `_core.pyi`).
@@ -221,9 +220,10 @@ fn sieve(sieve: &PyReadonlyArray2<'_, f64>) -> PyResult<Sieve> {
     let s = sieve.as_array();
     let (rows, columns) = s.dim();
     if rows != columns {
-        return Err(PyValueError::new_err(format!(
-            "sieve must be a square array, got shape ({rows}, {columns})"
-        )));
+        return Err(parameter_error(
+            "sieve",
+            format!("sieve must be a square array, got shape ({rows}, {columns})"),
+        ));
     }
     let entries: Vec<f64> = s.iter().copied().collect();
     Ok(Sieve::new(rows, &entries).map_err(CoreError)?)
@@ -346,11 +346,11 @@ fn elementwise<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let (rho, p) = (rho.as_array(), p.as_array());
     if rho.shape() != p.shape() {
-        return Err(PyValueError::new_err(format!(
-            "rho and p must have one shape, got {:?} and {:?}",
-            rho.shape(),
-            p.shape()
-        )));
+        let (rho, p) = (rho.shape(), p.shape());
+        return Err(parameter_error(
+            "p",
+            format!("rho and p must have one shape, got {rho:?} and {p:?}"),
+        ));
     }
     let mut out = rho.to_owned();
     out.zip_mut_with(&p, |r, &q| *r = law(*r, q));

@@ -24,6 +24,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_THREADS", kinsieve_core::pool::MAX_THREADS)?;
     m.add("MAX_STEPS", kinsieve_core::observe::MAX_STEPS)?;
     m.add("MAX_SPECIES", kinsieve_core::rule::MAX_SPECIES)?;
+    m.add(
+        "CheckpointError",
+        m.py().get_type::<error::CheckpointError>(),
+    )?;
+    m.add("ParameterError", m.py().get_type::<error::ParameterError>())?;
     m.add_class::<automaton::PyAutomaton>()?;
     m.add_class::<automaton::RunResult>()?;
     m.add_function(wrap_pyfunction!(automaton::initial_lattice, m)?)?;

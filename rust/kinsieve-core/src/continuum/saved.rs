@@ -170,8 +170,8 @@ impl Solver {
     }
 
     /// Rebuild a solver and its grid from the bytes of a continuum checkpoint, with the front
-    /// end's spec. A foreign, truncated, corrupted or impossible file is an error naming
-    /// `checkpoint`; one too large for the memory available is [`Error::TooLarge`].
+    /// end's spec. A foreign, truncated, corrupted or impossible file is an
+    /// [`Error::Checkpoint`]; one too large for the memory available is [`Error::TooLarge`].
     pub fn from_checkpoint(bytes: &[u8]) -> Result<Saved> {
         Solver::read_checkpoint(bytes).map_err(checkpoint::loading)
     }
