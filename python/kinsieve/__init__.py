@@ -9,9 +9,10 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 200
 """
 
-from . import compare, continuum, exact, plotting, profiles, scenes, velocity
+from . import compare, continuum, errors, exact, plotting, profiles, scenes, velocity
 from ._core import BUILD_PROFILE, __version__
 from .automaton import Automaton, initial_lattice, simulate
+from .errors import CheckpointError, ParameterError
 from .gates import GateResult, GateSpec, gate_times
 from .profiles import PROFILE_NAMES
 from .run import Run
@@ -22,16 +23,19 @@ __all__ = [
     "BUILD_PROFILE",
     "PROFILE_NAMES",
     "Automaton",
+    "CheckpointError",
     "DamagedStoreError",
     "GateResult",
     "GateSpec",
     "InitLattice",
+    "ParameterError",
     "Run",
     "RunSpec",
     "SweepError",
     "__version__",
     "compare",
     "continuum",
+    "errors",
     "exact",
     "gate_times",
     "initial_lattice",
