@@ -29,7 +29,7 @@ def test_solution_fields_and_zero_copy():
         "bagnold",
         "weno5",
         "mean_field",
-        "uniform",
+        "balanced",
         None,
     )
     with pytest.raises(dataclasses.FrozenInstanceError):

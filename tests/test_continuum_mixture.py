@@ -42,7 +42,7 @@ def test_every_species_is_conserved_and_bounded(fractions, sieve, scheme, remix)
     )
     species = len(fractions)
     assert sol.fractions.shape == (3, species, 120)
-    assert np.abs(sol.mass - np.asarray(fractions)).max() < 1e-14
+    assert np.abs(sol.masses - np.asarray(fractions)).max() < 1e-14
     assert np.abs(sol.fractions.sum(axis=1) - 1.0).max() < 1e-14
     # First order keeps every fraction in [0, 1] exactly; the high-order partial sums are
     # each in [0, 1] and their differences may fall below 0 by round-off only.

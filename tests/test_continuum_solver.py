@@ -271,7 +271,7 @@ def _spec_and_state(checkpoint: bytes) -> tuple[dict, bytes]:
         (lambda s: s.update(phi0=True), "wrong type"),
     ],
 )
-@pytest.mark.parametrize("init", ["uniform", "layered"])
+@pytest.mark.parametrize("init", ["balanced", "layered"])
 def test_a_tampered_continuum_spec_is_refused(tmp_path, edit, message, init):
     solver = continuum.Solver(phi0=0.4, profile="bagnold", cells=16, init=init)
     solver.advance_to(0.2)
@@ -298,7 +298,7 @@ def test_continuum_checkpoints_keep_the_grid_binary_and_refuse_version_1(tmp_pat
     solver = continuum.Solver(phi0=0.4, velocity="bagnold", cells=2000)
     data = solver._checkpoint()
     spec, _ = _spec_and_state(data)
-    assert set(spec) == {"phi0", "profile", "velocity", "init"}
+    assert set(spec) == {"phi0", "profile", "velocity", "init", "solve_spec"}
     # three grid arrays and φ, f as raw float64: the file is about 5 × 8 bytes per cell
     assert len(data) < 5 * 8 * 2000 + 1000
     loaded = continuum.Solver.load(solver.save(tmp_path / "grid.ksv"))

@@ -352,7 +352,7 @@ def test_lone_particle_diffusivity_matches_the_automaton():
 
 def _carried_noise(profile, k, height, phi0, taus, cells=400):
     """The carried noise of a balanced start (module internals) at each of ``taus``."""
-    base = ks.continuum.solve(phi0, profile, k, cells, 0.0, "weno5", "automaton")
+    base = ks.continuum.solve(phi0, profile, k, cells, "weno5", "automaton", tau=0.0)
     setup = finite_depth._Setup(np.asarray(base.frequencies), k, cells, "weno5", None)
     start = np.array(base.phi[0])
     return [

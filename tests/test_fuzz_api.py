@@ -262,7 +262,10 @@ def test_continuum_solve_gives_a_result_or_a_clean_error(data):
             ),
             "scheme": (st.sampled_from(["godunov", "muscl", "weno5"]), st.just("spectral")),
             "closure": (st.sampled_from(["mean_field", "automaton"]), st.just("exact")),
-            "init": (st.sampled_from(["uniform", "layered"]), st.just("random")),
+            "init": (
+                st.sampled_from(["balanced", "layered"]),
+                st.sampled_from(["random", "uniform"]),
+            ),
             "cfl": (
                 st.one_of(st.none(), st.floats(0.1, 1)),
                 st.sampled_from([0.0, 2.0, "0.5", True]),

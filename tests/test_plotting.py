@@ -78,7 +78,7 @@ def _results():
     yield "Run", ks.simulate(ks.RunSpec(height=10, columns=64, steps=20, seed=1))
     yield "Solution", ks.continuum.solve(cells=20, tau=[0.0, 0.1])
     mixture = ks.continuum.solve(cells=20, tau=[0.0, 0.1], fractions=(0.3, 0.3, 0.4))
-    yield "MixtureSolution", mixture
+    yield "Solution (mixture)", mixture
     yield "GateResult", ks.gate_times([0.3, 0.6], height=10, columns=64, seed=1)
 
 

@@ -12,6 +12,7 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 from . import compare, continuum, exact, plotting, profiles, scenes
 from ._core import BUILD_PROFILE, __version__
 from .automaton import Automaton, initial_lattice, simulate
+from .continuum import SolveSpec
 from .gates import GateResult, gate_times
 from .profiles import PROFILE_NAMES
 from .run import Run
@@ -27,6 +28,7 @@ __all__ = [
     "InitLattice",
     "Run",
     "RunSpec",
+    "SolveSpec",
     "SweepError",
     "__version__",
     "compare",

@@ -298,7 +298,7 @@ def continuum_for(run: Run, **kwargs: Any) -> continuum.Solution:
                 "a run with a callable or array profile can only be matched cell for row: "
                 "leave cells at the run's height or pass profile="
             )
-    kwargs.setdefault("init", "layered" if run.init == "layered" else "uniform")
+    kwargs.setdefault("init", "layered" if run.init == "layered" else "balanced")
     kwargs.setdefault("phi0", float(np.mean(run.phi[0])))
     return continuum.solve(k=run.k, tau=run.tau, **kwargs)
 

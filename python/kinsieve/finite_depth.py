@@ -622,7 +622,7 @@ def solve(
     start = np.array(base.phi[0])
     setup = _Setup(f, k, cells, scheme, cfl)
     small = _step_small_count(start, f, height)
-    if base.init == "uniform":
+    if base.init == "balanced":
         out = _random_start_on_rows(setup, start, base, profile, times, height)
     else:
         try:
@@ -742,7 +742,7 @@ def _random_start_on_rows(
     if setup.cells <= row_cells:
         return _random_start(setup, start, times, base.phi0, height)
     row_base = _grid_at_start(
-        base.phi0, profile, setup.k, row_cells, setup.scheme, "uniform", setup.cfl
+        base.phi0, profile, setup.k, row_cells, setup.scheme, "balanced", setup.cfl
     )
     row_setup = dataclasses.replace(setup, f=np.asarray(row_base.frequencies), cells=row_cells)
     out = _random_start(row_setup, np.array(row_base.phi[0]), times, base.phi0, height)

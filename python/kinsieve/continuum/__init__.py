@@ -16,20 +16,23 @@ is harmless), ``phi`` holds u-weighted cell averages and ∫ u φ dζ = Σ φ Δ
 Beyond the thesis, ``solve(fractions=..., sieve=..., remix=q, height=N)`` solves a mixture of
 S ≥ 2 sizes (Gray & Ancey 2011) with the remixing diffusion D = q/(kN) of Gray & Chugunov
 (2006), both derived from the automaton's rule (see :mod:`kinsieve.exact.mixture` and
-:mod:`kinsieve.exact.remix_continuum`), and returns a :class:`MixtureSolution` with the
-fractions of every species and the Péclet number.
+:mod:`kinsieve.exact.remix_continuum`). Every solve returns one :class:`Solution`, with a
+species axis (small and large for a binary column), the Péclet number of any remixing, and
+the :class:`SolveSpec` that reproduces it.
 """
 
-from .grid import DEFAULT_TAU, INIT_NAMES, VELOCITY_NAMES, Velocity
-from .results import MixtureSolution, Solution
+from ..spec import INIT_NAMES
+from .grid import DEFAULT_TAU, VELOCITY_NAMES, Velocity
+from .results import Solution
 from .solve import solve
-from .solver import CLOSURES, SCHEMES, Solver, _solver_from_checkpoint
+from .solver import Solver, _solver_from_checkpoint
+from .spec import CLOSURES, SCHEMES, SampledVelocity, SolveSpec, default_scheme, default_tau
 
 # Pickles name a result class, and the function that rebuilds a Solver, by module and name:
 # give them the public path, so that pickles do not depend on which submodule defines them.
 # (The Solver class itself never appears in a pickle, so it keeps its module, and with it
 # autodoc's source order of its members.)
-for _public in (Solution, MixtureSolution, _solver_from_checkpoint):
+for _public in (Solution, SolveSpec, SampledVelocity, _solver_from_checkpoint):
     _public.__module__ = __name__
 del _public
 
@@ -41,8 +44,11 @@ __all__ = [  # noqa: RUF022
     "INIT_NAMES",
     "DEFAULT_TAU",
     "Velocity",
+    "SolveSpec",
+    "SampledVelocity",
+    "default_scheme",
+    "default_tau",
     "Solution",
-    "MixtureSolution",
     "solve",
     "Solver",
 ]

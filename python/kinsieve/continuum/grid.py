@@ -9,10 +9,10 @@ import numpy as np
 from .. import _core, _validate
 from .._search import bisect_increasing
 from ..profiles import PROFILE_NAMES, Profile, describe, frequencies
+from ..spec import INIT_NAMES
 
 #: Named velocities, scaled so that u' is the same-named shape g (f = k u' = k g).
 VELOCITY_NAMES = ("plug", "simple", "linear", "bagnold", "shear_band")
-INIT_NAMES = ("uniform", "layered")
 #: Output times when none are given.
 DEFAULT_TAU = np.linspace(0.0, 3.0, 61)
 #: Points of the table from which ψ(ζ) of a callable velocity is integrated and inverted.
@@ -125,7 +125,7 @@ def _initial(
     """Initial cell averages, the init label and the initial mean fraction."""
     if isinstance(init, str):
         _validate.choice("init", init, INIT_NAMES)
-        if init == "uniform":
+        if init == "balanced":
             return np.full(cells, phi0), init, phi0
         # Pure small above ζ = 1 - phi0: the fraction of each cell's ψ range above it.
         cut = float(np.interp(1.0 - phi0, edges, psi_edges))

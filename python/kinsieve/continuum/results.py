@@ -1,29 +1,59 @@
-"""The results of :func:`kinsieve.continuum.solve`: a binary column and a mixture."""
+"""The result of :func:`kinsieve.continuum.solve`: one :class:`Solution` for every column."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import _validate, plotting
-from .._repr import summary
+from .._arrays import readonly
+from .._repr import html_summary, summary
+from .._xarray import spec_attrs, xarray_module
 from ..profiles import display_name
+from .spec import SampledVelocity, SolveSpec
 
 if TYPE_CHECKING:
+    import xarray
     from matplotlib.axes import Axes
+
+#: What the printed and the notebook summaries show.
+_SUMMARY = (
+    "profile",
+    "velocity",
+    "closure",
+    "scheme",
+    "cells",
+    "species",
+    "phi0",
+    "k",
+    "init",
+    "height",
+    "remix",
+    "phi",
+)
+#: The arrays two equal solutions hold bit for bit.
+_ARRAYS = ("phi", "fractions", "tau", "zeta", "edges", "weights", "frequencies")
 
 
 @dataclass(frozen=True, eq=False)
 class Solution:
-    """A continuum solution on ``cells`` cells.
+    """A continuum solution on ``cells`` cells: a binary column, a mixture of S sizes, a
+    column with remixing or one of finite depth, all with a species axis.
+
+    ``continuum.solve(sol.spec) == sol``: equal specs and bit-identical arrays (the wall
+    time aside; for a :meth:`Solver.record` see there).
 
     Attributes
     ----------
+    spec : SolveSpec
+        What reproduces this solution: the inputs, with the output times and the scheme
+        filled in.
     phi : (len(tau), cells) float64
-        Cell averages of the small-particle fraction (u-weighted with a velocity), row 0 of
-        each record is the bottom cell. Zero copy from the core.
+        Cell averages of the smallest species' fraction (φ of the small particles; u-weighted
+        with a velocity), row 0 of each record the bottom cell. Zero copy from the core.
     tau : (len(tau),) float64
         Output times τ = k t / (2N), exactly as requested.
     zeta : (cells,) float64
@@ -37,25 +67,17 @@ class Solution:
     frequencies : (cells - 1,) float64
         Swap frequency f on each interior interface, as given to the solver.
     phi0 : float
-        Initial fraction (for ``init="uniform"``/``"layered"``; the mean of an array start).
-    profile : str
-        Profile label (name, callable's name, ``"array"``), or ``"velocity"``.
-    velocity : str or None
-        Velocity label, None without one.
-    k : float
-        Frequency scale.
-    cells : int
-        Number of cells.
-    scheme, closure, init : str
-        Scheme, closure and kind of start used.
+        Initial fraction of the smallest species (the mean of an array start; the thickness
+        of the small top layer of a layered start).
     elapsed : float
         Wall time of the solve in seconds.
-    remix : float
-        q of the rule (0 without remixing: :class:`Solver` with ``remix``).
+    diffusion : float
+        The remixing diffusion D = q/(kN) in ζ, τ units (0 without remixing).
     peclet : float or None
-        The Péclet number of the remixing diffusion (None without).
+        The Péclet number of the remixing (None without): Pe = max(s)·max(g)/D.
     """
 
+    spec: SolveSpec
     phi: np.ndarray
     tau: np.ndarray
     zeta: np.ndarray
@@ -63,34 +85,171 @@ class Solution:
     weights: np.ndarray
     frequencies: np.ndarray
     phi0: float
-    profile: str
-    velocity: str | None
-    k: float
-    cells: int
-    scheme: str
-    closure: str
-    init: str
     elapsed: float
-    remix: float = 0.0
+    diffusion: float = 0.0
     peclet: float | None = None
+    #: The mixture solver's ``(len(tau), species, cells)`` fractions; None for a binary
+    #: column solved as one (whose large fraction is 1 - φ).
+    species_fractions: np.ndarray | None = field(default=None, repr=False)
 
-    def __repr__(self) -> str:
-        return summary(
-            self, ("profile", "velocity", "closure", "scheme", "cells", "phi0", "k", "init", "phi")
-        )
+    # --- what was solved -------------------------------------------------------------------
+
+    @property
+    def species(self) -> int:
+        """Number of species S (2 for small and large)."""
+        return self.spec.species
+
+    @property
+    def species_labels(self) -> tuple[str, ...]:
+        """A name for each species: ``("small", "large")``, or ``("x0", "x1", …)``."""
+        if self.species == 2:
+            return ("small", "large")
+        return tuple(f"x{i}" for i in range(self.species))
+
+    @cached_property
+    def fractions(self) -> np.ndarray:
+        """(len(tau), species, cells) every species' fraction, smallest first (as
+        ``Run.fractions``); each cell's fractions sum to 1 (to round-off)."""
+        if self.species_fractions is not None:
+            return self.species_fractions
+        return readonly(np.stack([self.phi, 1.0 - self.phi], axis=1))
+
+    @property
+    def concentrations(self) -> np.ndarray:
+        """(species, len(tau), cells) every species' fraction, species 0 the smallest (a
+        view of :attr:`fractions`); ``concentrations[0]`` is :attr:`phi`."""
+        return self.fractions.transpose(1, 0, 2)
+
+    @property
+    def profile(self) -> str:
+        """Profile label: its name (``"simple"`` for constant f), ``"array"``, or
+        ``"velocity"``."""
+        if self.spec.velocity is not None:
+            return "velocity"
+        if isinstance(self.spec.profile, tuple):
+            return "array"
+        return "simple" if self.spec.profile is None else self.spec.profile
+
+    @property
+    def velocity(self) -> str | None:
+        """Velocity label (a name or the callable's name), None without one."""
+        if isinstance(self.spec.velocity, SampledVelocity):
+            return self.spec.velocity.label
+        return self.spec.velocity
+
+    @property
+    def init(self) -> str:
+        """Kind of start: ``"balanced"``, ``"layered"`` or ``"array"``."""
+        return self.spec.init if isinstance(self.spec.init, str) else "array"
+
+    @property
+    def k(self) -> float:
+        """Frequency scale."""
+        return self.spec.k
+
+    @property
+    def cells(self) -> int:
+        """Number of cells."""
+        return self.spec.cells
+
+    @property
+    def scheme(self) -> str:
+        """The scheme used (with a sieve other than all ones the first-order scheme is the
+        local Lax–Friedrichs one)."""
+        return self.spec.chosen_scheme()
+
+    @property
+    def closure(self) -> str:
+        """Flux closure."""
+        return self.spec.closure
+
+    @property
+    def remix(self) -> float:
+        """Remixing q (0 without)."""
+        return self.spec.remix
+
+    @property
+    def height(self) -> int | None:
+        """Rows N of the column (finite depth, or the depth of the remixing); None for the
+        N → ∞ limit."""
+        return self.spec.height
+
+    @property
+    def sieve(self) -> np.ndarray:
+        """(species, species) the sieve used (all ones but for a mixture given one)."""
+        return readonly(self.spec.sieve_argument())
 
     @property
     def mass(self) -> np.ndarray:
-        """(len(tau),) conserved amount ∫ u φ dζ (∫ φ dζ without a velocity) at each time."""
+        """(len(tau),) conserved amount ∫ u φ dζ of the smallest species (∫ φ dζ without a
+        velocity) at each time."""
         return self.phi @ self.weights
 
-    def plot(self, ax: Axes | None = None, **kwargs: Any) -> Axes:
-        """φ over (τ, ζ) cell by cell: τ across, ζ up, labelled colour bar.
+    @property
+    def masses(self) -> np.ndarray:
+        """(len(tau), species) ∫ x_i dζ of every species at each time."""
+        return self.fractions @ self.weights
+
+    # --- comparing and showing -------------------------------------------------------------
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Solution):
+            return NotImplemented
+        return (
+            self.spec == other.spec
+            and all(_same_bits(getattr(self, n), getattr(other, n)) for n in _ARRAYS)
+            and _same_bits(
+                np.array([self.phi0, self.diffusion]), np.array([other.phi0, other.diffusion])
+            )
+            and _same_bits(np.array(self.peclet, dtype=float), np.array(other.peclet, dtype=float))
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return summary(self, _SUMMARY)
+
+    def _repr_html_(self) -> str:
+        return html_summary(self, _SUMMARY)
+
+    def to_xarray(self) -> xarray.Dataset:
+        """The solution as an :class:`xarray.Dataset`.
+
+        ``concentration`` has dims ``("species", "tau", "zeta")`` (species 0 the smallest;
+        ``species_label`` names each); ``edges`` (dim ``"edge"``), ``weights`` (``"zeta"``) and
+        ``frequencies`` (``"interface"``) are variables; the attributes hold the spec
+        (``kinsieve._xarray.spec_from_attrs(SolveSpec, ds) == sol.spec``), ``phi0``,
+        ``diffusion`` and, with remixing, ``peclet``.
+        """
+        xr = xarray_module()
+        extra: dict[str, float] = {"phi0": self.phi0, "diffusion": self.diffusion}
+        if self.peclet is not None:
+            extra["peclet"] = self.peclet
+        return xr.Dataset(
+            {
+                "concentration": (("species", "tau", "zeta"), np.asarray(self.concentrations)),
+                "edges": (("edge",), np.asarray(self.edges)),
+                "weights": (("zeta",), np.asarray(self.weights)),
+                "frequencies": (("interface",), np.asarray(self.frequencies)),
+            },
+            coords={
+                "species": np.arange(self.species),
+                "species_label": (("species",), list(self.species_labels)),
+                "tau": np.asarray(self.tau),
+                "zeta": np.asarray(self.zeta),
+            },
+            attrs=spec_attrs(self.spec, **extra),
+        )
+
+    def plot(self, ax: Axes | None = None, *, species: int = 0, **kwargs: Any) -> Axes:
+        """One species' fraction over (τ, ζ) cell by cell: τ across, ζ up, labelled colour bar.
 
         Parameters
         ----------
         ax
             Axes to draw on; a new figure when None.
+        species
+            Which species (0 = the smallest: φ).
         **kwargs
             Passed to :func:`kinsieve.plotting.phi_map` (``title``, ``cmap``, ...).
 
@@ -98,105 +257,16 @@ class Solution:
         -------
         matplotlib.axes.Axes
         """
-        title = f"continuum: {display_name(self.profile)}, {self.closure}, {self.scheme}"
-        kwargs.setdefault("title", f"{title}, {self.cells} cells")
-        return plotting.phi_map(self.tau, self.zeta, self.phi, ax=ax, **kwargs)
-
-
-@dataclass(frozen=True, eq=False)
-class MixtureSolution:
-    """A continuum solution of a mixture of S ≥ 2 sizes, or of a binary column with remixing.
-
-    Attributes
-    ----------
-    fractions : (len(tau), S, cells) float64
-        Cell averages of every species' fraction, smallest species first; each cell's
-        fractions sum to 1 (to round-off). Row 0 of each record is the bottom cell.
-    tau : (len(tau),) float64
-        Output times, exactly as requested.
-    zeta, edges, weights, frequencies
-        As in :class:`Solution` (no velocity: equal cells in ζ).
-    sieve : (S, S) float64
-        The sieve used (entries [u, l], u < l).
-    profile : str
-        Profile label.
-    k : float
-        Frequency scale.
-    cells : int
-        Number of cells.
-    scheme, closure, init : str
-        Scheme, closure and kind of start (``"uniform"`` or ``"array"``). With a sieve other
-        than all ones the first-order scheme is the local Lax–Friedrichs one.
-    remix : float
-        q of the rule (0 without remixing).
-    height : int or None
-        N, which sets the diffusion (None without remixing).
-    diffusion : float
-        D = q/(kN) in ζ, τ units (:func:`kinsieve.exact.remix_diffusivity`); 0 without.
-    peclet : float or None
-        Pe = max(s)·max(g)/D (:func:`kinsieve.exact.peclet` with the largest sieve entry
-        and the largest g = f/k); None without remixing.
-    elapsed : float
-        Wall time of the solve in seconds.
-    """
-
-    fractions: np.ndarray
-    tau: np.ndarray
-    zeta: np.ndarray
-    edges: np.ndarray
-    weights: np.ndarray
-    frequencies: np.ndarray
-    sieve: np.ndarray
-    profile: str
-    k: float
-    cells: int
-    scheme: str
-    closure: str
-    init: str
-    remix: float
-    height: int | None
-    diffusion: float
-    peclet: float | None
-    elapsed: float
-
-    def __repr__(self) -> str:
-        return summary(
-            self,
-            ("profile", "closure", "scheme", "cells", "k", "remix", "height", "peclet", "init"),
-        )
-
-    @property
-    def species(self) -> int:
-        """Number of species S."""
-        return int(self.fractions.shape[1])
-
-    @property
-    def phi(self) -> np.ndarray:
-        """(len(tau), cells) fraction of the smallest species (φ of a binary column)."""
-        return self.fractions[:, 0]
-
-    @property
-    def mass(self) -> np.ndarray:
-        """(len(tau), S) ∫ x_i dζ of every species at each time."""
-        return self.fractions @ self.weights
-
-    def plot(self, ax: Axes | None = None, *, species: int = 0, **kwargs: Any) -> Axes:
-        """One species' fraction over (τ, ζ) cell by cell (``ax`` first, as every result's
-        ``plot``).
-
-        Parameters
-        ----------
-        ax
-            Axes to draw on; a new figure when None.
-        species
-            Which species (0 = smallest).
-        **kwargs
-            Passed to :func:`kinsieve.plotting.phi_map`.
-
-        Returns
-        -------
-        matplotlib.axes.Axes
-        """
         species = _validate.integer("species", species, minimum=0, maximum=self.species - 1)
-        kwargs.setdefault("title", f"continuum mixture: species {species}, {self.closure}")
-        return plotting.phi_map(self.tau, self.zeta, self.fractions[:, species], ax=ax, **kwargs)
+        title = f"continuum: {display_name(self.profile)}, {self.closure}, {self.scheme}"
+        title += f", {self.cells} cells"
+        if species > 0:
+            title += f", species {species} ({self.species_labels[species]})"
+        kwargs.setdefault("title", title)
+        return plotting.phi_map(self.tau, self.zeta, self.concentrations[species], ax=ax, **kwargs)
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two arrays hold the same values bit for bit (NaN equal to itself)."""
+    a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()

@@ -12,33 +12,43 @@ import numpy as np
 
 from .. import _core, _io, _validate
 from .._arrays import readonly
+from .._calling import spec_of
 from .._repr import summary
-from ..profiles import Profile, describe
-from .grid import Velocity, _initial, _interface_frequencies, _output_times, _velocity_grid
+from ..profiles import describe
+from .grid import _initial, _interface_frequencies, _output_times, _velocity_grid
 from .results import Solution
+from .spec import CLOSURES, SCHEMES, SampledVelocity, SolveSpec
 
-#: Names of the schemes and of the flux closures, as the core defines them.
-SCHEMES: tuple[str, ...] = tuple(_core.scheme_names())
-CLOSURES: tuple[str, ...] = tuple(_core.closure_names())
+__all__ = ["CLOSURES", "SCHEMES", "Solver"]
 
 
 class Solver:
     """A continuum solver that keeps its state: advance it, read it, save it, go on later.
 
-    Takes the keywords of :func:`solve` except ``tau`` (the solver starts at τ = 0 and goes
-    where it is told), ``fractions`` and ``sieve``, and ``height`` other than with ``remix``
-    (the finite-depth model is a mean over the whole history, not a state to continue from).
+    ``Solver(spec)``, ``Solver(spec, field=value)``, ``Solver(phi0, profile, ...)`` and
+    ``Solver(field=value, ...)`` take a :class:`SolveSpec` or its fields, as :func:`solve`
+    does (one field order: ``phi0, profile, k, cells, scheme, closure, velocity, init, cfl,
+    height, fractions, sieve, remix, tau``). The solver starts at τ = 0 and goes where it is
+    told, so it ignores ``tau``; it holds a binary column, so ``fractions`` and ``sieve``
+    are a TypeError (mixtures: :func:`solve`), and so is ``height`` without ``remix`` (the
+    finite-depth model is a mean over the whole history, not a state to continue from).
+    The default scheme is :func:`~kinsieve.continuum.default_scheme`'s, as in :func:`solve`.
     Advancing in any pieces gives the φ of one straight :func:`solve` at the same output
     times, bit for bit, and so does saving, loading and going on; :func:`solve` is this
-    solver recording every output.
+    solver recording every output, and ``solve(Solver(spec).record(tau).spec)`` is that
+    record (see :meth:`record`).
 
     Parameters
     ----------
-    phi0, profile, k, cells, scheme, closure, velocity, init, cfl
-        As in :func:`solve`.
-    remix, height
-        Remixing q and the rows N that set its diffusion D = q/(kN), as in :func:`solve`
-        (mean field, no velocity); a binary column only (mixtures: :func:`solve`).
+    *args, **fields
+        A :class:`SolveSpec`, or its fields (as in :func:`solve`); ``remix`` and ``height``
+        are the remixing q and the rows N that set its diffusion D = q/(kN) (mean field, no
+        velocity).
+
+    Attributes
+    ----------
+    spec : SolveSpec
+        The spec the solver was made from (its ``tau`` ignored).
 
     Examples
     --------
@@ -49,65 +59,35 @@ class Solver:
     >>> later = s.record([1.0, 2.0])   # a Solution at τ = 1 and 2
     """
 
-    def __init__(
-        self,
-        phi0: float = 0.5,
-        profile: Profile | None = None,
-        k: float = 0.5,
-        cells: int = 400,
-        scheme: str = "weno5",
-        closure: str = "mean_field",
-        velocity: Velocity | None = None,
-        init: str | np.ndarray = "uniform",
-        *,
-        cfl: float | None = None,
-        remix: float = 0.0,
-        height: int | None = None,
-    ) -> None:
-        cells = _validate.integer("cells", cells, minimum=1)
-        _core.check_cells(cells)
-        phi0 = _validate.fraction("phi0", phi0)
-        k = _validate.positive("k", k)
-        _validate.choice("scheme", scheme, SCHEMES)
-        _validate.choice("closure", closure, CLOSURES)
-        if cfl is not None:
-            cfl = _validate.real("cfl", cfl)
-        if velocity is None:
-            label = describe("simple" if profile is None else profile)
-            edges = np.linspace(0.0, 1.0, cells + 1)
-            psi_edges = edges
-            f = _interface_frequencies("simple" if profile is None else profile, k, cells)
-            velocity_label = None
-            centres = 0.5 * (edges[:-1] + edges[1:])
-        else:
-            if profile is not None:
-                raise ValueError(
-                    "give either profile or velocity: with a velocity the profile is f = k u'"
-                )
-            label = "velocity"
-            velocity_label, psi_edges, edges, f, centres = _velocity_grid(velocity, k, cells)
-        start, init_label, phi0 = _initial(init, phi0, psi_edges, edges, cells)
-        remix = _validate.fraction("remix", remix)
-        if height is not None and remix == 0.0:
+    def __init__(self, *args: Any, **fields: Any) -> None:
+        spec = spec_of(SolveSpec, args, fields)
+        if spec.fractions is not None:
+            raise TypeError(
+                "Solver() holds a binary column: solve a mixture (fractions, sieve) with "
+                "continuum.solve(fractions=...)"
+            )
+        if spec.finite_depth:
             # As for an unknown keyword: the finite-depth model is not a state to continue.
             raise TypeError(
                 "Solver() takes height only with remix > 0 (it sets the remixing diffusion); "
                 "the finite-depth model is continuum.solve(height=...)"
             )
-        if remix > 0.0 and velocity is not None:
-            raise ValueError("velocity: remixing is solved without a velocity (f = k g)")
-        diffusion, peclet = _remixing(remix, height, k, f, np.ones((2, 2)))
+        label, velocity_label, psi_edges, edges, f, centres = _grid(spec)
+        start, init_label, phi0 = _initial(
+            spec.init_argument(), spec.phi0, psi_edges, edges, spec.cells
+        )
+        diffusion, peclet = _remixing(spec.remix, spec.height, spec.k, f, np.ones((2, 2)))
         core = _core.ContinuumSolver(
             np.ascontiguousarray(f),
             np.ascontiguousarray(start),
-            scheme=scheme,
-            closure=closure,
-            k=k,
+            scheme=spec.chosen_scheme(),
+            closure=spec.closure,
+            k=spec.k,
             length=float(psi_edges[-1]),
-            cfl=cfl,
+            cfl=spec.cfl,
             diffusion=diffusion,
         )
-        spec = {
+        labels: dict[str, Any] = {
             "phi0": phi0,
             "profile": label,
             "velocity": velocity_label,
@@ -115,21 +95,24 @@ class Solver:
             "zeta": centres,
             "edges": edges,
             "weights": np.diff(psi_edges),
+            "solve_spec": spec.to_dict(),
         }
-        if remix > 0.0:  # only then, so that files without remixing keep their spec
-            spec.update(remix=remix, peclet=peclet)
-        self._attach(core, spec)
+        if spec.remix > 0.0:  # only then, so that files without remixing keep their labels
+            labels.update(remix=spec.remix, peclet=peclet)
+        self._attach(core, labels, spec)
 
-    def _attach(self, core: _core.ContinuumSolver, spec: dict[str, Any]) -> None:
-        """Hold ``core`` and the grid and labels of ``spec`` (shared by build and load)."""
+    def _attach(self, core: _core.ContinuumSolver, labels: dict[str, Any], spec: SolveSpec) -> None:
+        """Hold ``core``, the grid and labels of ``labels`` and the ``spec`` (shared by build
+        and load)."""
         self._core = core
-        self._spec = spec
+        self._labels = labels
+        self.spec: SolveSpec = spec
         #: (cells,) cell-centre heights, as :attr:`Solution.zeta`.
-        self.zeta: np.ndarray = readonly(np.array(spec["zeta"], dtype=np.float64))
+        self.zeta: np.ndarray = readonly(np.array(labels["zeta"], dtype=np.float64))
         #: (cells + 1,) cell edges in ζ.
-        self.edges: np.ndarray = readonly(np.array(spec["edges"], dtype=np.float64))
+        self.edges: np.ndarray = readonly(np.array(labels["edges"], dtype=np.float64))
         #: (cells,) ∫ u dζ over each cell (the cell width without a velocity).
-        self.weights: np.ndarray = readonly(np.array(spec["weights"], dtype=np.float64))
+        self.weights: np.ndarray = readonly(np.array(labels["weights"], dtype=np.float64))
         #: (cells - 1,) swap frequency f on each interior interface.
         self.frequencies: np.ndarray = readonly(core.frequencies)
 
@@ -138,22 +121,22 @@ class Solver:
     @property
     def phi0(self) -> float:
         """Initial fraction (the mean of an array start)."""
-        return float(self._spec["phi0"])
+        return float(self._labels["phi0"])
 
     @property
     def profile(self) -> str:
         """Profile label (name, callable's name, ``"array"``), or ``"velocity"``."""
-        return str(self._spec["profile"])
+        return str(self._labels["profile"])
 
     @property
     def velocity(self) -> str | None:
         """Velocity label, None without one."""
-        return self._spec["velocity"]
+        return self._labels["velocity"]
 
     @property
     def init(self) -> str:
-        """Kind of start: ``"uniform"``, ``"layered"`` or ``"array"``."""
-        return str(self._spec["init"])
+        """Kind of start: ``"balanced"``, ``"layered"`` or ``"array"``."""
+        return str(self._labels["init"])
 
     @property
     def cells(self) -> int:
@@ -183,7 +166,7 @@ class Solver:
     @property
     def remix(self) -> float:
         """Remixing q (0 without)."""
-        return float(self._spec.get("remix", 0.0))
+        return float(self._labels.get("remix", 0.0))
 
     @property
     def diffusion(self) -> float:
@@ -193,7 +176,7 @@ class Solver:
     @property
     def peclet(self) -> float | None:
         """The Péclet number of the remixing (None without)."""
-        return self._spec.get("peclet")
+        return self._labels.get("peclet")
 
     # --- where it is -----------------------------------------------------------------------
 
@@ -257,13 +240,19 @@ class Solver:
         Returns
         -------
         Solution
-            ``phi`` at each of ``tau``, with this solver's grid and labels.
+            ``phi`` at each of ``tau``, with this solver's grid and labels; its ``spec`` is
+            :attr:`spec` with ``tau`` and the scheme filled in. Every stop changes the last
+            time step before it, so ``solve(record.spec) == record`` when the solver went
+            from τ = 0 to ``tau`` by this record alone; after other stops (``advance_to``,
+            earlier records, a restore) the solve whose ``tau`` holds those stops too gives
+            this ``phi`` bit for bit.
         """
         times = _output_times(tau, None)
         began = time.perf_counter()
         phi = self._core.record(np.ascontiguousarray(times))
         elapsed = time.perf_counter() - began
         return Solution(
+            spec=self.spec.concrete(times),
             phi=readonly(phi),
             tau=readonly(times),
             zeta=self.zeta,
@@ -271,16 +260,9 @@ class Solver:
             weights=self.weights,
             frequencies=self.frequencies,
             phi0=self.phi0,
-            profile=self.profile,
-            velocity=self.velocity,
-            k=self.k,
-            cells=self.cells,
-            scheme=self.scheme,
-            closure=self.closure,
-            init=self.init,
             elapsed=elapsed,
-            remix=float(self._spec.get("remix", 0.0)),
-            peclet=self._spec.get("peclet"),
+            diffusion=self.diffusion,
+            peclet=self.peclet,
         )
 
     def snapshot(self) -> _core.ContinuumState:
@@ -334,25 +316,26 @@ class Solver:
         return _solver_from_checkpoint(_io.read_checkpoint(path))
 
     def _checkpoint(self) -> bytes:
-        labels = {name: self._spec[name] for name in _ALL_SPEC_KEYS if name in self._spec}
+        labels = {name: self._labels[name] for name in _ALL_SPEC_KEYS if name in self._labels}
         return self._core.to_checkpoint(
             json.dumps(labels, allow_nan=False),
-            self._spec["zeta"],
-            self._spec["edges"],
-            self._spec["weights"],
+            self._labels["zeta"],
+            self._labels["edges"],
+            self._labels["weights"],
         )
 
     def __reduce__(self) -> tuple[Callable[[bytes], Solver], tuple[bytes]]:
         return (_solver_from_checkpoint, (self._checkpoint(),))
 
 
-#: The keys of a continuum checkpoint's spec (its labels; the grid is binary in the state),
-#: with the type each value must have.
+#: The keys of a continuum checkpoint's spec (its labels and the SolveSpec it was made from;
+#: the grid is binary in the state), with the type each value must have.
 _SPEC_KEYS: dict[str, tuple[type, ...]] = {
     "phi0": (float, int),
     "profile": (str,),
     "velocity": (str, type(None)),
     "init": (str,),
+    "solve_spec": (dict,),
 }
 
 
@@ -367,57 +350,90 @@ _ALL_SPEC_KEYS: dict[str, tuple[type, ...]] = {
 def _solver_from_checkpoint(data: bytes) -> Solver:
     """Rebuild a :class:`Solver` from checkpoint bytes (also what unpickling calls)."""
     text, core, zeta, edges, weights = _core.ContinuumSolver.from_checkpoint(bytes(data))
-    spec = _checked_spec(text, core)
-    spec.update(zeta=zeta, edges=edges, weights=weights)
+    labels = _checked_labels(text, core)
+    spec = _checked_solve_spec(labels["solve_spec"], core)
+    labels.update(zeta=zeta, edges=edges, weights=weights)
     solver = Solver.__new__(Solver)
-    solver._attach(core, spec)
+    solver._attach(core, labels, spec)
     return solver
 
 
-def _checked_spec(text: str, core: _core.ContinuumSolver) -> dict[str, Any]:
+def _checked_labels(text: str, core: _core.ContinuumSolver) -> dict[str, Any]:
     """The labels of a checkpoint's spec, refused (ValueError naming ``checkpoint``) unless
     they are the labels of this solver: the right keys and types, remixing as the solver has
     it, and a phi0 that is a fraction and the mean the solver still holds (the amount of small
     is conserved; a layered start under a velocity excepted, whose phi0 is a share of height)."""
     try:
-        spec = json.loads(text)
+        labels = json.loads(text)
     except (ValueError, RecursionError):
         raise ValueError("checkpoint: the spec is not valid JSON (or nests too deeply)") from None
-    if not isinstance(spec, dict) or not set(_SPEC_KEYS) <= set(spec) <= set(_ALL_SPEC_KEYS):
+    old = isinstance(labels, dict) and set(_SPEC_KEYS) - {"solve_spec"} <= set(labels)
+    if old and "solve_spec" not in labels:
+        raise ValueError(
+            "checkpoint: written by a kinsieve before 1.0, which kept no SolveSpec; make the "
+            "solver again with continuum.Solver(...)"
+        )
+    if not isinstance(labels, dict) or not set(_SPEC_KEYS) <= set(labels) <= set(_ALL_SPEC_KEYS):
         raise ValueError(f"checkpoint: the spec must hold exactly the keys {sorted(_SPEC_KEYS)}")
-    if ("remix" in spec) != ("peclet" in spec) or ("remix" in spec) != (core.diffusion > 0.0):
+    if ("remix" in labels) != ("peclet" in labels) or ("remix" in labels) != (core.diffusion > 0.0):
         raise ValueError("checkpoint: the spec's remixing does not match the saved solver")
     for name, types in _ALL_SPEC_KEYS.items():
-        if name in spec and (not isinstance(spec[name], types) or isinstance(spec[name], bool)):
+        value = labels.get(name)
+        if name in labels and (not isinstance(value, types) or isinstance(value, bool)):
             raise ValueError(f"checkpoint: the spec's {name} has the wrong type")
-    phi0 = spec["phi0"]
+    phi0 = labels["phi0"]
     if not 0.0 <= phi0 <= 1.0:  # also refuses NaN
         raise ValueError(f"checkpoint: the spec's phi0 = {phi0} is not a fraction in [0, 1]")
     mean = core.mass / core.length
     # a layered start under a velocity has phi0 of the height, not of the conserved coordinate
-    conserved = spec["init"] in ("uniform", "array") or spec["velocity"] is None
+    conserved = labels["init"] in ("balanced", "array") or labels["velocity"] is None
     if conserved and not abs(mean - phi0) <= 1e-9:
         raise ValueError(
             f"checkpoint: the spec's phi0 = {phi0} is not the solver's mean fraction {mean}"
         )
+    return labels
+
+
+def _checked_solve_spec(data: dict[str, Any], core: _core.ContinuumSolver) -> SolveSpec:
+    """The checkpoint's SolveSpec, refused (ValueError naming ``checkpoint``) unless it is a
+    spec and names the saved solver's cells, scheme, closure and k."""
+    try:
+        spec = SolveSpec.from_dict(data)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"checkpoint: the spec's solve_spec is not a SolveSpec: {err}") from None
+    held = (core.phi.size, core.scheme, core.closure, core.k)
+    if (spec.cells, spec.chosen_scheme(), spec.closure, spec.k) != held:
+        raise ValueError("checkpoint: the spec's solve_spec does not match the saved solver")
     return spec
+
+
+def _grid(
+    spec: SolveSpec,
+) -> tuple[str, str | None, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Profile label, velocity label, ψ edges, ζ edges, interface frequencies f and cell
+    centres of ``spec`` (ψ = ζ without a velocity)."""
+    if spec.velocity is None:
+        profile = spec.profile_argument()
+        profile = "simple" if profile is None else profile
+        edges = np.linspace(0.0, 1.0, spec.cells + 1)
+        f = _interface_frequencies(profile, spec.k, spec.cells)
+        return describe(profile), None, edges, edges, f, 0.5 * (edges[:-1] + edges[1:])
+    if isinstance(spec.velocity, SampledVelocity):
+        velocity, psi_edges, edges, f, centres = spec.velocity.grid(spec.k)
+    else:
+        velocity, psi_edges, edges, f, centres = _velocity_grid(spec.velocity, spec.k, spec.cells)
+    return "velocity", velocity, psi_edges, edges, f, centres
 
 
 def _remixing(
     remix: float, height: int | None, k: float, f: np.ndarray, s: np.ndarray
 ) -> tuple[float, float | None]:
-    """The diffusion D and the Péclet number (0 and None without remixing)."""
+    """The diffusion D and the Péclet number (0 and None without remixing; the spec has
+    checked that remixing comes with a height)."""
     from ..exact import remix_continuum
 
-    if remix == 0.0:
-        if height is not None:
-            raise ValueError(
-                "height sets the remixing diffusion of a mixture; give remix > 0 or drop height"
-            )
+    if remix == 0.0 or height is None:
         return 0.0, None
-    if height is None:
-        raise ValueError("remix needs height=N: the remixing diffusion is D = q/(kN)")
-    height = _validate.size("height", height, minimum=2)
     diffusion = remix_continuum.remix_diffusivity(height, k=k, remix=remix)
     largest_sieve = float(np.max(s[np.triu_indices(s.shape[0], 1)]))
     largest_g = float(np.max(f, initial=0.0)) / k

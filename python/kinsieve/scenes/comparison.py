@@ -76,7 +76,7 @@ def render_comparison(context: RunContext):
             cells=bins * factor,
             tau=np.asarray(run.tau),
             scheme=spec.scheme,
-            init="uniform",
+            init="balanced",
             **which,
         )
         conts[key] = compare.block_average(np.asarray(sol.phi), factor)

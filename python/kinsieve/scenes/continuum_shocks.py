@@ -45,7 +45,7 @@ def render_continuum(context: RunContext):
                 tau=tau,
                 scheme=spec.scheme,
                 closure=closure,
-                init="uniform",
+                init="balanced",
             )
             phi = np.asarray(sol.phi)
             ax = figure.add_subplot(grid[r, c])
