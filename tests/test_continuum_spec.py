@@ -64,6 +64,10 @@ def test_a_sampled_velocity_and_a_mixture_start_round_trip_through_json():
     assert velocity.velocity.label == "_speed"
     with pytest.raises(ValueError, match="unknown keys"):
         SolveSpec.from_dict({**mixture.to_dict(), "gridd": 3})
+    cut = velocity.to_dict()
+    cut["velocity"]["slopes"] = cut["velocity"]["slopes"][:-1]
+    with pytest.raises(ValueError, match="needs 17 edges and 15 slopes"):
+        SolveSpec.from_dict(cut)
 
 
 def test_a_spec_is_exported_at_the_top_level():
@@ -308,3 +312,9 @@ def test_a_loaded_solver_keeps_its_spec(tmp_path):
     later = solver.record([0.2, 0.4])
     assert loaded.record([0.2, 0.4]) == later
     assert continuum.solve(later.spec) == later
+
+
+@pytest.mark.parametrize("case", ["binary", "mixture", "finite_depth"])
+def test_a_solution_pickles_to_an_equal_one(case):
+    sol = continuum.solve(**CASES[case])
+    assert pickle.loads(pickle.dumps(sol)) == sol

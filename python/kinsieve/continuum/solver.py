@@ -95,7 +95,6 @@ class Solver:
             "zeta": centres,
             "edges": edges,
             "weights": np.diff(psi_edges),
-            "solve_spec": spec.to_dict(),
         }
         if spec.remix > 0.0:  # only then, so that files without remixing keep their labels
             labels.update(remix=spec.remix, peclet=peclet)
@@ -317,6 +316,7 @@ class Solver:
 
     def _checkpoint(self) -> bytes:
         labels = {name: self._labels[name] for name in _ALL_SPEC_KEYS if name in self._labels}
+        labels["solve_spec"] = self.spec.to_dict()
         return self._core.to_checkpoint(
             json.dumps(labels, allow_nan=False),
             self._labels["zeta"],
@@ -351,7 +351,7 @@ def _solver_from_checkpoint(data: bytes) -> Solver:
     """Rebuild a :class:`Solver` from checkpoint bytes (also what unpickling calls)."""
     text, core, zeta, edges, weights = _core.ContinuumSolver.from_checkpoint(bytes(data))
     labels = _checked_labels(text, core)
-    spec = _checked_solve_spec(labels["solve_spec"], core)
+    spec = _checked_solve_spec(labels.pop("solve_spec"), core)
     labels.update(zeta=zeta, edges=edges, weights=weights)
     solver = Solver.__new__(Solver)
     solver._attach(core, labels, spec)

@@ -10,6 +10,7 @@ data and back exactly.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -52,6 +53,16 @@ class SampledVelocity:
     slopes: tuple[float, ...]
     centres: tuple[float, ...]
 
+    def __post_init__(self) -> None:
+        cells = len(self.centres)
+        lengths = (len(self.psi_edges), len(self.edges), len(self.slopes))
+        if lengths != (cells + 1, cells + 1, max(cells - 1, 0)):
+            raise ValueError(
+                f"velocity: a sampled grid of {cells} cells needs {cells + 1} edges and "
+                f"{max(cells - 1, 0)} slopes, got {lengths[0]} ψ edges, {lengths[1]} ζ edges "
+                f"and {lengths[2]} slopes"
+            )
+
     @classmethod
     def of(cls, velocity: object, cells: int) -> SampledVelocity:
         """The grid of the callable ``velocity`` on ``cells`` cells (checked as the solver
@@ -91,8 +102,8 @@ class SampledVelocity:
         return _spec.from_dict(cls, data)
 
 
-Velocity = str | SampledVelocity
-Init = str | tuple[float, ...] | tuple[tuple[float, ...], ...]
+_Velocity = str | SampledVelocity
+_Init = str | tuple[float, ...] | tuple[tuple[float, ...], ...]
 
 
 @dataclass(frozen=True)
@@ -154,8 +165,8 @@ class SolveSpec:
     cells: int = 400
     scheme: str | None = None
     closure: str = "mean_field"
-    velocity: Velocity | None = None
-    init: Init = "balanced"
+    velocity: str | SampledVelocity | None = None
+    init: str | tuple[float, ...] | tuple[tuple[float, ...], ...] = "balanced"
     cfl: float | None = None
     height: int | None = None
     fractions: tuple[float, ...] | None = None
@@ -178,20 +189,16 @@ class SolveSpec:
             "profile": _profile(self.profile, k, cells, velocity),
             "k": k,
             "cells": cells,
-            "scheme": None
-            if self.scheme is None
-            else _validate.choice("scheme", self.scheme, SCHEMES),
+            "scheme": _unless_none(self.scheme, lambda v: _validate.choice("scheme", v, SCHEMES)),
             "closure": _validate.choice("closure", self.closure, CLOSURES),
             "velocity": velocity,
             "init": _init(self.init, cells, None if fractions is None else len(fractions)),
-            "cfl": None if self.cfl is None else _validate.real("cfl", self.cfl),
-            "height": None
-            if self.height is None
-            else _validate.size("height", self.height, minimum=2),
+            "cfl": _unless_none(self.cfl, lambda v: _validate.real("cfl", v)),
+            "height": _unless_none(self.height, lambda v: _validate.size("height", v, minimum=2)),
             "fractions": fractions,
             "sieve": sieve,
             "remix": _validate.fraction("remix", self.remix),
-            "tau": None if self.tau is None else tuple(_output_times(self.tau, None).tolist()),
+            "tau": _unless_none(self.tau, lambda v: tuple(_output_times(v, None).tolist())),
         }
         for name, value in normal.items():
             object.__setattr__(self, name, value)
@@ -293,7 +300,12 @@ def default_tau(profile: object) -> np.ndarray:
     return _output_times(None, profile)
 
 
-def _velocity(velocity: object, cells: int) -> Velocity | None:
+def _unless_none(value: object, check: Callable[[Any], Any]) -> Any:
+    """None, or ``value`` checked and normalised by ``check``."""
+    return None if value is None else check(value)
+
+
+def _velocity(velocity: object, cells: int) -> _Velocity | None:
     """A velocity name (checked), a sampled velocity of ``cells`` cells, or None."""
     if velocity is None:
         return None
@@ -310,7 +322,7 @@ def _velocity(velocity: object, cells: int) -> Velocity | None:
 
 
 def _profile(
-    profile: object, k: float, cells: int, velocity: Velocity | None
+    profile: object, k: float, cells: int, velocity: _Velocity | None
 ) -> str | tuple[float, ...] | None:
     """A name (checked), None, or the interface frequencies as a tuple (a callable sampled)."""
     if velocity is not None and profile is not None:
@@ -324,7 +336,7 @@ def _profile(
     return tuple(_interface_frequencies(profile, k, cells).tolist())  # type: ignore[arg-type]
 
 
-def _init(init: object, cells: int, species: int | None) -> Init:
+def _init(init: object, cells: int, species: int | None) -> _Init:
     """A start name (checked), or the start's cell averages as a tuple (of tuples for a
     mixture of ``species`` sizes). Their values are the solver's check."""
     if isinstance(init, str):
