@@ -318,3 +318,9 @@ def test_a_loaded_solver_keeps_its_spec(tmp_path):
 def test_a_solution_pickles_to_an_equal_one(case):
     sol = continuum.solve(**CASES[case])
     assert pickle.loads(pickle.dumps(sol)) == sol
+
+
+@pytest.mark.parametrize("cells", [2**64, 2**70])
+def test_a_cell_count_beyond_any_size_is_a_value_error(cells):
+    with pytest.raises(ValueError, match="cells must be at most"):
+        continuum.solve(cells=cells)

@@ -176,7 +176,7 @@ class SolveSpec:
 
     def __post_init__(self) -> None:
         # Every field that builds a grid needs `cells` first: refuse one that cannot fit.
-        cells = _validate.integer("cells", self.cells, minimum=1)
+        cells = _validate.size("cells", self.cells, minimum=1)
         _core.check_cells(cells)
         k = _validate.positive("k", self.k)
         phi0 = _validate.fraction("phi0", self.phi0)
