@@ -324,3 +324,12 @@ def test_a_solution_pickles_to_an_equal_one(case):
 def test_a_cell_count_beyond_any_size_is_a_value_error(cells):
     with pytest.raises(ValueError, match="cells must be at most"):
         continuum.solve(cells=cells)
+
+
+def test_a_spec_prints_long_tuples_as_their_length():
+    spec = SolveSpec(profile=_ramp, cells=30, tau=np.linspace(0, 1, 4), velocity=None)
+    assert "profile=<29 values>" in repr(spec)
+    assert "tau=(0.0, 0.3333333333333333, 0.6666666666666666, 1.0)" in repr(spec)
+    mixture = SolveSpec(fractions=(0.5, 0.5), cells=12, init=np.full((2, 12), 0.5))
+    assert "init=<2 × 12 values>" in repr(mixture)
+    assert repr(SolveSpec(velocity=_speed, cells=16)).count("SampledVelocity(label='_speed'") == 1

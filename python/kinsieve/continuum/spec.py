@@ -82,6 +82,9 @@ class SampledVelocity:
         """Number of cells the grid has."""
         return len(self.centres)
 
+    def __repr__(self) -> str:
+        return f"SampledVelocity(label={self.label!r}, cells={self.cells})"
+
     def grid(self, k: float) -> tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Label, ψ edges, ζ edges, interface frequencies f = k u' and cell centres."""
         return (
@@ -220,6 +223,14 @@ class SolveSpec:
                 "height sets the remixing diffusion of a mixture; give remix > 0 or drop height"
             )
 
+    def __repr__(self) -> str:
+        # a sampled profile or an array start is hundreds of numbers: say how many instead
+        parts = [
+            f"{field.name}={_short(getattr(self, field.name))}"
+            for field in dataclasses.fields(self)
+        ]
+        return f"SolveSpec({', '.join(parts)})"
+
     # --- what the fields imply -------------------------------------------------------------
 
     @property
@@ -298,6 +309,22 @@ def default_tau(profile: object) -> np.ndarray:
     ``"plug"``, a profile array, and every velocity (whose profile is None).
     """
     return _output_times(None, profile)
+
+
+#: Tuples longer than this print as their length in a spec's repr.
+_REPR_VALUES = 8
+
+
+def _short(value: object) -> str:
+    """``repr(value)``, or ``<n values>`` for a tuple longer than :data:`_REPR_VALUES`
+    (``<rows × columns values>`` for a tuple of tuples with a long row or many rows)."""
+    if not isinstance(value, tuple) or not value:
+        return repr(value)
+    if isinstance(value[0], tuple):
+        if len(value) > _REPR_VALUES or any(len(row) > _REPR_VALUES for row in value):
+            return f"<{len(value)} × {len(value[0])} values>"
+        return repr(value)
+    return f"<{len(value)} values>" if len(value) > _REPR_VALUES else repr(value)
 
 
 def _unless_none(value: object, check: Callable[[Any], Any]) -> Any:
