@@ -308,3 +308,25 @@ def test_continuum_checkpoints_keep_the_grid_binary_and_refuse_version_1(tmp_pat
     old.write_bytes(_checkpoint_bytes(b"continuum", b"{}", b"", version=1))
     with pytest.raises(ValueError, match="format version 1; this kinsieve reads version 2"):
         continuum.Solver.load(old)
+
+
+def test_a_checkpoint_without_its_solve_spec_is_refused_naming_the_version(tmp_path):
+    solver = continuum.Solver(phi0=0.4, profile="bagnold", cells=16)
+    spec, state = _spec_and_state(solver._checkpoint())
+    assert continuum.SolveSpec.from_dict(spec["solve_spec"]) == solver.spec
+    del spec["solve_spec"]  # what a kinsieve before 1.0 wrote
+    path = tmp_path / "old.ksv"
+    path.write_bytes(_checkpoint_bytes(b"continuum", json.dumps(spec).encode(), state))
+    with pytest.raises(ValueError, match=r"checkpoint: written by a kinsieve before 1\.0"):
+        continuum.Solver.load(path)
+
+
+def test_a_checkpoint_whose_solve_spec_names_another_solver_is_refused(tmp_path):
+    solver = continuum.Solver(phi0=0.4, profile="bagnold", cells=16)
+    spec, state = _spec_and_state(solver._checkpoint())
+    path = tmp_path / "other.ksv"
+    for change in ({"cells": 17}, {"scheme": "godunov"}, {"k": 0.25}, {"cells": "16"}):
+        edited = {**spec, "solve_spec": {**spec["solve_spec"], **change}}
+        path.write_bytes(_checkpoint_bytes(b"continuum", json.dumps(edited).encode(), state))
+        with pytest.raises(ValueError, match="checkpoint: the spec's solve_spec"):
+            continuum.Solver.load(path)

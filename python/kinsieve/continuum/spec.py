@@ -145,8 +145,9 @@ class SolveSpec:
     velocity : str, SampledVelocity or None
         A velocity name, a sampled callable velocity, or None.
     init : str or tuple
-        ``"balanced"`` (φ0 everywhere), ``"layered"`` (the names of :data:`kinsieve.spec.
-        INIT_NAMES`), or the start's cell averages (``(species, cells)`` for a mixture).
+        ``"balanced"`` (φ0 everywhere) or ``"layered"`` (the automaton's start names,
+        :data:`kinsieve.spec.INIT_NAMES`), or the start's cell averages (``(species,
+        cells)`` for a mixture).
     cfl : float or None
         CFL number; None is the scheme's own.
     height : int or None
