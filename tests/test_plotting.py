@@ -83,7 +83,7 @@ def _results():
     yield "Comparison", ks.compare.compare(run, ks.compare.continuum_for(run))
     yield "Solution", ks.continuum.solve(cells=20, tau=[0.0, 0.1])
     mixture = ks.continuum.solve(cells=20, tau=[0.0, 0.1], fractions=(0.3, 0.3, 0.4))
-    yield "MixtureSolution", mixture
+    yield "Solution (mixture)", mixture
     yield "GateResult", ks.gate_times([0.3, 0.6], height=10, columns=64, seed=1)
 
 

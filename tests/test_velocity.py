@@ -108,7 +108,7 @@ def test_basal_slip_ends_are_plug_flow_and_simple_shear_exactly(normalisation):
             )
 
 
-@pytest.mark.parametrize("name", continuum.VELOCITY_NAMES)
+@pytest.mark.parametrize("name", continuum.PROFILE_VELOCITIES)
 def test_each_name_is_one_flow_in_the_continuum_and_in_exact(name):
     # The continuum's cells are equal in ψ; exact's ψ (depth mean 1) of their edges must then
     # be equally spaced. (Exact's old "linear", u = α + 2(1 - α)z, missed by up to 0.07.)
@@ -138,7 +138,7 @@ def test_unknown_names_list_the_known_ones():
     for err, names in (
         (owner, VELOCITY_NAMES),
         (chute, VELOCITY_NAMES),
-        (solved, continuum.VELOCITY_NAMES),
+        (solved, continuum.PROFILE_VELOCITIES),
     ):
         assert all(repr(name) in str(err.value) for name in names)
     with pytest.raises(ValueError, match="normalisation must be one of") as err:

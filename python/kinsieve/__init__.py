@@ -12,6 +12,7 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 from . import compare, continuum, errors, exact, plotting, profiles, scenes, velocity
 from ._core import BUILD_PROFILE, __version__
 from .automaton import Automaton, initial_lattice, simulate
+from .continuum import SolveSpec
 from .errors import CheckpointError, ParameterError
 from .gates import GateResult, GateSpec, gate_times
 from .profiles import PROFILE_NAMES
@@ -31,6 +32,7 @@ __all__ = [
     "ParameterError",
     "Run",
     "RunSpec",
+    "SolveSpec",
     "SweepError",
     "__version__",
     "compare",

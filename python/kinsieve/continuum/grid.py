@@ -9,12 +9,12 @@ import numpy as np
 from .. import _core, _validate
 from .._search import bisect_increasing
 from ..profiles import PROFILE_NAMES, Profile, describe, frequencies
+from ..spec import INIT_NAMES
+
+# Named velocities are those named after a shear profile, normalised so that u' is the
+# same-named shape g (f = k u' = k g; see kinsieve.velocity).
 from ..velocity import PROFILE_VELOCITIES, VelocityProfile
 
-#: Named velocities: those named after a shear profile, normalised so that u' is the
-#: same-named shape g (f = k u' = k g; see :mod:`kinsieve.velocity`).
-VELOCITY_NAMES = PROFILE_VELOCITIES
-INIT_NAMES = ("uniform", "layered")
 #: Output times when none are given.
 DEFAULT_TAU = np.linspace(0.0, 3.0, 61)
 #: Points of the table from which ψ(ζ) of a callable velocity is integrated and inverted.
@@ -60,7 +60,7 @@ def _named_velocity(name: str) -> VelocityProfile:
             "named here: pass its u as a callable, velocity=kinsieve.velocity.VelocityProfile("
             "'basal_slip', normalisation='depth_mean', slip=α).u"
         )
-    _validate.choice("velocity", name, VELOCITY_NAMES)
+    _validate.choice("velocity", name, PROFILE_VELOCITIES)
     return VelocityProfile(name, normalisation="shear_rate")
 
 
@@ -80,7 +80,7 @@ def _velocity_grid(
         return velocity, psi_edges, edges, np.clip(f, 0.0, None), centres
     if not callable(velocity):
         raise ValueError(
-            f"velocity must be None, one of {VELOCITY_NAMES} or a callable u(zeta); "
+            f"velocity must be None, one of {PROFILE_VELOCITIES} or a callable u(zeta); "
             f"got {type(velocity).__name__} {velocity!r}"
         )
     table = np.linspace(0.0, 1.0, _VELOCITY_TABLE + 1)
@@ -118,7 +118,7 @@ def _initial(
     """Initial cell averages, the init label and the initial mean fraction."""
     if isinstance(init, str):
         _validate.choice("init", init, INIT_NAMES)
-        if init == "uniform":
+        if init == "balanced":
             return np.full(cells, phi0), init, phi0
         # Pure small above ζ = 1 - phi0: the fraction of each cell's ψ range above it.
         cut = float(np.interp(1.0 - phi0, edges, psi_edges))

@@ -1,4 +1,4 @@
-"""The balanced start (``init="uniform"``, a fixed count per column, uniformly arranged).
+"""The balanced start (``init="balanced"``, a fixed count per column, uniformly arranged).
 
 The sharp flow corrected every ``_LABEL_STEP`` of τ by the excess current of the carried noise
 (item 3 of :mod:`kinsieve.continuum.finite_depth`) where the column is mixed, and each shock
@@ -48,7 +48,7 @@ def _random_start_on_rows(
     if setup.cells <= row_cells:
         return _random_start(setup, start, times, base.phi0, height)
     row_base = _grid_at_start(
-        base.phi0, profile, setup.k, row_cells, setup.scheme, "uniform", setup.cfl
+        base.phi0, profile, setup.k, row_cells, setup.scheme, "balanced", setup.cfl
     )
     row_setup = dataclasses.replace(setup, f=np.asarray(row_base.frequencies), cells=row_cells)
     out = _random_start(row_setup, np.array(row_base.phi[0]), times, base.phi0, height)

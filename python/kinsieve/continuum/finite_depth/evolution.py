@@ -58,7 +58,7 @@ def solve(
     start = np.array(base.phi[0])
     setup = _Setup(f, k, cells, scheme, cfl)
     small = _step_small_count(start, f, height)
-    if base.init == "uniform":
+    if base.init == "balanced":
         out = _random_start_on_rows(setup, start, base, profile, times, height)
     else:
         try:
