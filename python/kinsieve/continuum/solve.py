@@ -86,8 +86,8 @@ def solve(*args: Any, **fields: Any) -> Solution:
     height
         None: the N → ∞ limit. An integer N ≥ 2 (``closure="automaton"``, no velocity): the
         ensemble mean of an automaton with N rows, with the finite-depth corrections of
-        :mod:`kinsieve.finite_depth` (shock wandering, the fans' excess current, the start's
-        noise carried by the flow).
+        :mod:`kinsieve.continuum.finite_depth` (shock wandering, the fans' excess current, the
+        start's noise carried by the flow).
 
     Returns
     -------
@@ -196,7 +196,7 @@ def _mixture_start(spec: SolveSpec, x: np.ndarray) -> np.ndarray:
 
 
 def _finite_depth(spec: SolveSpec) -> Solution:
-    """Delegate ``height=N`` to :mod:`kinsieve.finite_depth` (automaton closure only)."""
+    """Delegate ``height=N`` to :mod:`kinsieve.continuum.finite_depth` (automaton closure only)."""
     from . import finite_depth
 
     if spec.closure != "automaton" or spec.velocity is not None:
@@ -206,7 +206,7 @@ def _finite_depth(spec: SolveSpec) -> Solution:
         )
     assert spec.height is not None  # a finite depth is a height without remixing
     times = spec.output_times()
-    sol = finite_depth.solve(
+    sol = finite_depth.evolve(
         spec.phi0,
         spec.profile_argument(),
         spec.k,

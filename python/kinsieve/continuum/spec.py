@@ -20,8 +20,7 @@ from .. import _core, _spec, _validate
 from ..exact.binary import CLOSURES
 from ..profiles import PROFILE_NAMES
 from ..spec import INIT_NAMES, mixture_fields
-from ..velocity import PROFILE_VELOCITIES
-from .grid import _interface_frequencies, _output_times, _velocity_grid
+from .grid import _interface_frequencies, _named_velocity, _output_times, _velocity_grid
 
 #: Names of the schemes, as the core defines them (the closures' names are the exact
 #: currents', :data:`kinsieve.exact.CLOSURES`).
@@ -340,7 +339,7 @@ def _velocity(velocity: object, cells: int) -> _Velocity | None:
     if velocity is None:
         return None
     if isinstance(velocity, str):
-        return _validate.choice("velocity", velocity, PROFILE_VELOCITIES)
+        return _named_velocity(velocity).name  # the owner's check, and its advice
     if isinstance(velocity, SampledVelocity):
         if velocity.cells != cells:
             raise ValueError(

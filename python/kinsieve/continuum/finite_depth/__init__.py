@@ -15,7 +15,7 @@ at a wall).
 The package is laid out by job, one module each: ``stationary`` (the rule's χ, D, J'', Γ),
 ``meixner`` and ``step_law`` (item 0), ``sharp`` (the N → ∞ flow and the feet of its
 characteristics), ``fans`` (item 2), ``shocks`` (item 1), ``noise`` (item 3), ``balanced``
-(the balanced start: items 3 and 1 together) and ``evolution`` (:func:`solve`, which takes each
+(the balanced start: items 3 and 1 together) and ``evolution`` (:func:`evolve`, which takes each
 start to its model).
 
 0. The exact law of a step at constant f (:func:`column_step_mean`). From a step (small
@@ -157,7 +157,7 @@ linear, k = ½, φ0 = ½, N = 100: 0.0130 / 0.0013 / 0.0016; Bagnold, k = ½, φ
 N = 100: 0.0096 / 0.0030 / 0.0039.
 """
 
-from .evolution import solve
+from .evolution import evolve
 from .fans import step_excess
 from .shocks import shock_spread
 from .stationary import (
@@ -173,11 +173,11 @@ __all__ = [
     "canonical_current_gain",
     "column_step_mean",
     "current_curvature",
+    "evolve",
     "kpz_gamma",
     "lone_particle_diffusivity",
     "pair_compressibility",
     "shock_spread",
-    "solve",
     "step_excess",
     "step_mean_crossed",
 ]

@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     from ..results import Solution
 
 
-def solve(
+def evolve(
     phi0: float,
     profile: Profile | None,
     k: float,
