@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .._progress import progress_flag
-from ..continuum import CLOSURES, SCHEMES
+from ..continuum import CLOSURES, SCHEMES, default_scheme
 from ..gates import GATE_RUN_LENGTH, METHODS, SPECIES, GateResult, GateSpec
 from ..profiles import PROFILE_NAMES
 from . import arguments
@@ -232,7 +232,8 @@ def add_gates(subparsers: argparse._SubParsersAction) -> None:
         "--scheme",
         choices=SCHEMES,
         default=SPEC_DEFAULTS["scheme"],
-        help=f"continuum scheme: {choices(SCHEMES)} (default %(default)s)",
+        help=f"continuum scheme: {choices(SCHEMES)} (default: the continuum's own, "
+        f"{default_scheme()} for two species)",
     )
     p.add_argument("--out", default=None, help="also write a PNG and JSON into this folder")
     progress_flag(p)

@@ -143,7 +143,7 @@ def _continuum_on(
 ) -> GateResult:
     species, profile, k = spec.species, _grid_profile(spec, cells), spec.k
     height, columns, contaminant, passed = spec.height, spec.columns, spec.contaminant, spec.passed
-    steps_limit, closure, scheme = spec.steps_limit(), spec.closure, spec.scheme
+    steps_limit, closure, scheme = spec.steps_limit(), spec.closure, spec.chosen_scheme()
     model_height = height if spec.finite_height else None
     start = layer_profile(species, contaminant, cells)
     options: dict[str, Any] = {

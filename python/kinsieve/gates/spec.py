@@ -17,7 +17,7 @@ import numpy as np
 from .. import _core, _spec, _validate
 from .._seeds import derived_seed
 from ..automaton import steps_for_length
-from ..continuum import CLOSURES, SCHEMES
+from ..continuum import CLOSURES, SCHEMES, default_scheme
 from ..profiles import DEFAULT_K, PROFILE_NAMES, bond_probabilities, frequencies
 
 SPECIES = ("large", "small")
@@ -71,8 +71,11 @@ class GateSpec:
         The seed script's rule (automaton).
     method : str
         ``"automaton"`` or ``"continuum"``.
-    closure, scheme : str
-        Continuum flux closure and scheme.
+    closure : str
+        Continuum flux closure.
+    scheme : str or None
+        Continuum scheme; None is the continuum's own default
+        (:func:`kinsieve.continuum.default_scheme`), as for :func:`kinsieve.continuum.solve`.
     cells : int or None
         Continuum cells; None converges the grid to ``rtol``.
     rtol : float
@@ -100,7 +103,7 @@ class GateSpec:
     method: str = "automaton"
     closure: str = "mean_field"
     cells: int | None = None
-    scheme: str = "godunov"
+    scheme: str | None = None
     rtol: float = 5e-4
     finite_height: bool = False
     replicas: int = 1
@@ -137,7 +140,9 @@ class GateSpec:
             "method": method,
             "closure": _validate.choice("closure", self.closure, CLOSURES),
             "cells": cells,
-            "scheme": _validate.choice("scheme", self.scheme, SCHEMES),
+            "scheme": None
+            if self.scheme is None
+            else _validate.choice("scheme", self.scheme, SCHEMES),
             "rtol": _validate.fraction("rtol", self.rtol, open_low=True, open_high=True),
             "finite_height": finite_height,
             "replicas": _validate.integer("replicas", self.replicas, minimum=1),
@@ -163,6 +168,10 @@ class GateSpec:
             )
         if self.method == "continuum" and self.k == 0.0:
             raise ValueError("the continuum needs k > 0 (τ = k t / 2N sets its time)")
+
+    def chosen_scheme(self) -> str:
+        """``scheme``, or the continuum's default scheme of a binary column."""
+        return default_scheme() if self.scheme is None else self.scheme
 
     def steps_limit(self) -> int:
         """Largest number of steps of the study: ``steps``, or 40 t_c = 80 height / k."""

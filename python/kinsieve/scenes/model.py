@@ -170,8 +170,13 @@ class ContinuumTable:
         default_text=f"unset ({MAP_CELLS} for maps, converged for gates)",
         example=MAP_CELLS,
     )
-    scheme: str = key(
-        f"Finite-volume scheme: {', '.join(map(repr, SCHEMES))}.", "string", default="godunov"
+    scheme: str | None = key(
+        f"Finite-volume scheme: {', '.join(map(repr, SCHEMES))}. Unset: the continuum's own "
+        "default (kinsieve.continuum.default_scheme), as for kinsieve.continuum.solve.",
+        "string",
+        default=None,
+        default_text="unset (the continuum's default)",
+        example="weno5",
     )
     closures: tuple[str, ...] = key(
         "Flux closures, each drawn in its own row: 'mean_field' (the thesis's φ(1-φ)) and/or "
@@ -189,7 +194,8 @@ class ContinuumTable:
     def __post_init__(self) -> None:
         if self.cells is not None:
             check.size("continuum.cells", self.cells, 4)
-        check.choice("continuum.scheme", self.scheme, SCHEMES)
+        if self.scheme is not None:
+            check.choice("continuum.scheme", self.scheme, SCHEMES)
         closures = check.listed("continuum.closures", self.closures)
         if not closures:
             raise fail("continuum.closures", f"needs at least one of {CLOSURES}")
