@@ -724,3 +724,42 @@ def test_a_gate_study_sweep_refuses_what_its_spec_holds(change, message):
 def test_a_base_of_no_engine_is_a_type_error():
     with pytest.raises(TypeError, match="spec of an engine"):
         ks.sweep({}, base={"height": 10})
+
+
+SOLVE = ks.SolveSpec(phi0=0.3, profile="simple", cells=40, tau=(0.0, 0.2, 0.4))
+
+
+def test_a_continuum_solve_is_a_sweeps_base_and_each_point_is_its_solve():
+    ds = ks.sweep({"k": [0.25, 0.5], "closure": ["mean_field", "automaton"]}, base=SOLVE)
+    assert ds["phi"].dims == ("k", "closure", "replica", "tau", "zeta")
+    assert "seed" not in ds
+    np.testing.assert_array_equal(ds["tau"], SOLVE.tau)
+    for i, k in enumerate(ds["k"].values):
+        for j, closure in enumerate(ds["closure"].values):
+            alone = ks.continuum.solve(SOLVE, k=float(k), closure=str(closure))
+            np.testing.assert_array_equal(ds["phi"][i, j, 0], alone.phi)
+            np.testing.assert_array_equal(ds["zeta"], alone.zeta)
+
+
+def test_a_solve_sweep_over_cells_pads_each_column_and_resumes(tmp_path):
+    store = tmp_path / "cells"
+    ds = ks.sweep({"cells": [20, 40]}, base=SOLVE, store=store)
+    assert ds["phi"].dims == ("cells", "replica", "tau", "cell")
+    coarse = ks.continuum.solve(SOLVE, cells=20)
+    np.testing.assert_array_equal(ds["phi"][0, 0, :, :20], coarse.phi)
+    assert np.isnan(ds["phi"][0, 0, :, 20:]).all()
+    np.testing.assert_array_equal(ds["zeta"][0, :20], coarse.zeta)
+    xr.testing.assert_identical(ks.open_sweep(store), ds)
+    xr.testing.assert_identical(ks.sweep({"cells": [20, 40]}, base=SOLVE, store=store), ds)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"replicas": 2}, "deterministic"),
+        ({"observe": "gates"}, "a SolveSpec base records φ"),
+    ],
+)
+def test_a_solve_sweep_refuses_what_does_not_apply(change, message):
+    with pytest.raises(ValueError, match=message):
+        ks.sweep({}, base=SOLVE, **change)

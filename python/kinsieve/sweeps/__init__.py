@@ -29,7 +29,14 @@ import numpy as np
 
 from .. import _validate
 from .._progress import progress_bar
-from .dataset import Layout, assemble, dataset_attrs, gate_layout, phi_layout
+from .dataset import (
+    Layout,
+    assemble,
+    dataset_attrs,
+    gate_layout,
+    phi_layout,
+    solution_layout,
+)
 from .grid import Grid, make_grid, task_seeds
 from .store import (
     FORMAT,
@@ -44,6 +51,7 @@ from .tasks import (
     GateObserver,
     Observer,
     PhiObserver,
+    SolutionObserver,
     StudyObserver,
     SweepError,
     Task,
@@ -54,6 +62,7 @@ from .tasks import (
 if TYPE_CHECKING:
     import xarray
 
+    from ..continuum import SolveSpec
     from ..gates import GateSpec
     from ..spec import RunSpec
 
@@ -77,7 +86,7 @@ _UNUSED_BY_GATES = {
 def sweep(
     grid: dict[str, Any],
     *,
-    base: RunSpec | GateSpec,
+    base: RunSpec | SolveSpec | GateSpec,
     replicas: int = 1,
     seed: int | None = None,
     observe: str | None = None,
@@ -98,9 +107,11 @@ def sweep(
         ``{}`` runs ``base`` alone, ``replicas`` times.
     base
         The spec every point starts from, of any engine: a :class:`kinsieve.RunSpec`
-        (automaton runs) or a :class:`kinsieve.GateSpec` (gate studies: each task one study
-        with ``replicas=1``, the sweep's replicas its replicas; ``gates`` and ``replicas``
-        are not grid keys). ``base.seed`` must be None: the sweep seeds tasks.
+        (automaton runs), a :class:`kinsieve.SolveSpec` (continuum solves: deterministic, so
+        one replica and no seed; ``tau`` is the time axis, not a grid key) or a
+        :class:`kinsieve.GateSpec` (gate studies: each task one study with ``replicas=1``,
+        the sweep's replicas its replicas; ``gates`` and ``replicas`` are not grid keys).
+        ``base.seed`` must be None: the sweep seeds tasks.
     replicas
         Runs per grid point, each with its own seed.
     seed
@@ -108,8 +119,8 @@ def sweep(
         recorded in ``ds.attrs["seed"]`` and in the store: with ``store=``, the same call
         (``seed=None``) again resumes that store with the seed it recorded.
     observe
-        None: the base's own observable (``"phi"`` for a RunSpec, ``"gates"`` for a
-        GateSpec). ``"phi"``: φ per row at the records (:func:`kinsieve.simulate`).
+        None: the base's own observable (``"phi"`` for a RunSpec or a SolveSpec, ``"gates"``
+        for a GateSpec). ``"phi"``: φ per row at the records (:func:`kinsieve.simulate`).
         ``"gates"``: 90% gate times; of a GateSpec's study, or, for a RunSpec, of a
         contaminant layer (:func:`kinsieve.gate_times` with the spec's size, profile, k,
         seed, rule and ``steps`` as the step limit; ``phi0``, ``init``, ``record_every``,
@@ -267,7 +278,7 @@ class _Plan:
     """Everything a sweep decides before running: grid, point specs, seeds, layout."""
 
     grid: Grid
-    specs: tuple[RunSpec | GateSpec, ...]
+    specs: tuple[RunSpec | SolveSpec | GateSpec, ...]
     seeds: np.ndarray
     observer: Observer
     layout: Layout
@@ -279,7 +290,9 @@ class _Plan:
         for p, (index, _) in enumerate(self.grid.points()):
             for r, seed in enumerate(self.seeds[p]):
                 if not done[(*index, r)]:
-                    spec = replace(self.specs[p], seed=int(seed))
+                    spec = self.specs[p]
+                    if self.layout.seeded:
+                        spec = replace(spec, seed=int(seed))  # type: ignore[arg-type]
                     out.append(Task(index, r, spec, self.observer, threads))
         return out
 
@@ -349,11 +362,13 @@ class _Kind:
 
 def _kinds() -> dict[str, _Kind]:
     """Every engine a sweep can run, by the name of its spec class."""
+    from ..continuum import SolveSpec
     from ..gates import GateSpec
     from ..spec import RunSpec
 
     return {
         "RunSpec": _Kind("RunSpec", "phi", _run_plan, RunSpec),
+        "SolveSpec": _Kind("SolveSpec", "phi", _solution_plan, SolveSpec),
         "GateSpec": _Kind("GateSpec", "gates", _study_plan, GateSpec),
     }
 
@@ -383,6 +398,36 @@ def _run_plan(
     if gates is not None:
         raise ValueError('gates= is for observe="gates"; pass observe="gates" to time them')
     return PhiObserver(), phi_layout(grid, replicas, specs)
+
+
+def _solution_plan(
+    base: SolveSpec,
+    grid: Grid,
+    specs: tuple[SolveSpec, ...],
+    replicas: int,
+    observe: str,
+    gates: object,
+    species: object,
+) -> tuple[Observer, Layout]:
+    """Continuum solves: φ (of species 0, the smallest) at the spec's output times. A solve
+    is deterministic, so it has no seed and one replica."""
+    if observe != "phi":
+        raise ValueError(
+            f'observe={observe!r}: a SolveSpec base records φ; pass observe="phi" (gate times '
+            "of the continuum are a GateSpec base with method='continuum')"
+        )
+    if gates is not None:
+        raise ValueError('gates= is for observe="gates" with a RunSpec base')
+    if replicas != 1:
+        raise ValueError(
+            f"replicas={replicas}: a continuum solve is deterministic, so every replica would "
+            "repeat the first; pass replicas=1"
+        )
+    if "tau" in grid.keys:
+        raise ValueError(
+            "grid: 'tau' cannot be a grid key of a SolveSpec sweep; it is the time axis"
+        )
+    return SolutionObserver(), solution_layout(grid, specs)
 
 
 def _study_plan(

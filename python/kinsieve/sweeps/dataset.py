@@ -30,10 +30,13 @@ from .grid import Grid
 if TYPE_CHECKING:
     import xarray
 
+    from ..continuum import SolveSpec
     from ..spec import RunSpec
 
 #: Grid keys on which a run's τ axis depends (τ = k t / 2N).
 TAU_KEYS = ("k", "height")
+#: Grid keys on which a solution's cell heights depend.
+ZETA_KEYS = ("cells", "velocity")
 
 
 @dataclass(frozen=True)
@@ -73,8 +76,11 @@ class Layout:
     variables: tuple[Variable, ...]
     #: Coordinates of the trailing axes: ``step`` on ``record``, or ``gate``.
     axis_coords: dict[str, tuple[str, np.ndarray]]
-    #: Per grid point (C order): the record positions of its runs and its height.
+    #: Per grid point (C order): the record positions of its runs and its height (its cells,
+    #: for a solution).
     schedules: tuple[tuple[np.ndarray, int], ...] = ()
+    #: Whether tasks take seeds (a continuum solve is deterministic and takes none).
+    seeded: bool = True
 
     def placement(self, name: str, point: tuple[int, ...]) -> Any:
         """Where a task's ``name`` values go within its block."""
@@ -113,6 +119,26 @@ def phi_layout(grid: Grid, replicas: int, specs: Sequence[RunSpec]) -> Layout:
     return Layout(grid, replicas, "phi", variables, {"step": ("record", steps)}, placed)
 
 
+def solution_layout(grid: Grid, specs: Sequence[SolveSpec]) -> Layout:
+    """The layout of continuum solutions ``specs`` (C order): φ over the union of their
+    output times (NaN where a solve has no output) and their cells. Cells are ``zeta`` when
+    every solve has the same cells and velocity, otherwise ``cell`` (NaN beyond a solve's
+    cells), with ``zeta`` a variable over the grid keys among ``cells`` and ``velocity``."""
+    times = [np.asarray(spec.output_times()) for spec in specs]
+    tau = np.unique(np.concatenate(times))
+    cells = max(spec.cells for spec in specs)
+    zeta_keys = tuple(k for k in grid.keys if k in ZETA_KEYS)
+    row_axis = ("cell" if zeta_keys else "zeta", cells)
+    variables = (
+        Variable("phi", grid.keys, True, (("tau", tau.size), row_axis)),
+        Variable("zeta", zeta_keys, False, (row_axis,)),
+    )
+    placed = tuple(
+        (np.searchsorted(tau, t), spec.cells) for t, spec in zip(times, specs, strict=True)
+    )
+    return Layout(grid, 1, "solution", variables, {"tau": ("tau", tau)}, placed, seeded=False)
+
+
 def gate_layout(grid: Grid, replicas: int, gates: np.ndarray) -> Layout:
     """The layout of gate times at ``gates``."""
     axes = (("gate", gates.size),)
@@ -144,7 +170,8 @@ def assemble(
     for v in layout.variables:
         target = coords if not v.keys and not v.per_replica else data
         target[v.name] = (v.dims(), arrays[v.name])
-    data["seed"] = ((*grid.keys, "replica"), seeds.reshape(*grid.shape, layout.replicas))
+    if layout.seeded:
+        data["seed"] = ((*grid.keys, "replica"), seeds.reshape(*grid.shape, layout.replicas))
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
+    from ..continuum import SolveSpec
     from ..gates import GateSpec
     from ..spec import RunSpec
 
@@ -77,7 +78,19 @@ class StudyObserver:
         return {"steps": result.steps, "tau": result.tau}
 
 
-Observer = PhiObserver | GateObserver | StudyObserver
+@dataclass(frozen=True)
+class SolutionObserver:
+    """A :class:`kinsieve.SolveSpec` base: φ of species 0 (the smallest) at the spec's output
+    times, and the cells' heights (:func:`kinsieve.continuum.solve`)."""
+
+    def __call__(self, spec: SolveSpec, threads: int | None) -> Result:
+        from ..continuum import solve
+
+        solution = solve(spec)
+        return {"phi": solution.phi, "zeta": solution.zeta}
+
+
+Observer = PhiObserver | GateObserver | StudyObserver | SolutionObserver
 
 
 @dataclass(frozen=True)
@@ -87,7 +100,7 @@ class Task:
 
     point: tuple[int, ...]
     replica: int
-    spec: RunSpec | GateSpec
+    spec: RunSpec | SolveSpec | GateSpec
     observer: Observer
     threads: int | None
 
