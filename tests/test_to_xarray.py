@@ -146,10 +146,13 @@ def test_a_comparison_dataset_puts_both_profiles_and_the_errors_on_one_grid(comp
     assert spec_from_attrs(ks.RunSpec, ds) == run.spec
 
 
-def test_a_comparison_records_how_its_solution_was_solved(comparison):
-    assert comparison.solution["closure"] == "automaton"
-    assert comparison.solution["cells"] == 12
-    assert comparison.solution["k"] == comparison.run_spec.k
+def test_a_comparison_carries_the_specs_that_make_it_again(comparison):
+    assert comparison.solve_spec.closure == "automaton"
+    assert comparison.solve_spec.cells == 12
+    again = compare.compare(
+        ks.simulate(comparison.run_spec), ks.continuum.solve(comparison.solve_spec)
+    )
+    _assert_same_comparison(again, comparison)
 
 
 def _assert_same_comparison(back, comparison):
@@ -163,7 +166,7 @@ def _assert_same_comparison(back, comparison):
         comparison.height,
     )
     assert back.run_spec == comparison.run_spec
-    assert back.solution == comparison.solution
+    assert back.solve_spec == comparison.solve_spec
 
 
 def test_a_comparison_dataset_gives_the_comparison_back(comparison):

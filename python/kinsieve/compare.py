@@ -17,7 +17,7 @@ linearly between pair centres; they are the two shocks of a constant profile.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
@@ -25,6 +25,7 @@ import numpy as np
 from . import continuum, plotting
 from ._repr import html_summary, summary
 from ._xarray import spec_attrs, spec_from_attrs, xarray_module
+from .continuum import SolveSpec
 from .profiles import PROFILE_NAMES
 from .run import Run
 from .spec import RunSpec
@@ -38,19 +39,6 @@ if TYPE_CHECKING:
 PANELS = ("automaton", "continuum", "difference", "fronts")
 #: What a printed Comparison shows (and its notebook table).
 _SUMMARY = ("height", "phi0", "mean_l1", "automaton")
-#: The fields of a continuum solution that say how it was solved (``Comparison.solution``).
-SOLUTION_LABELS = (
-    "profile",
-    "velocity",
-    "k",
-    "phi0",
-    "cells",
-    "scheme",
-    "closure",
-    "init",
-    "remix",
-    "peclet",
-)
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,9 +65,10 @@ class Comparison:
         Rows of the run (one row is 1/height in ζ).
     run_spec : RunSpec or None
         The spec of the compared run (``kinsieve.simulate(run_spec)`` runs it again).
-    solution : dict
-        How the compared solution was solved: its fields named in :data:`SOLUTION_LABELS`
-        (profile label, closure, scheme, cells, ...).
+    solve_spec : SolveSpec or None
+        The spec of the compared solution (``kinsieve.continuum.solve(solve_spec)`` solves it
+        again), so ``compare(simulate(c.run_spec), continuum.solve(c.solve_spec))`` makes the
+        Comparison ``c`` again.
     """
 
     tau: np.ndarray
@@ -93,7 +82,7 @@ class Comparison:
     phi0: float
     height: int
     run_spec: RunSpec | None = None
-    solution: dict[str, Any] = field(default_factory=dict)
+    solve_spec: SolveSpec | None = None
 
     def __repr__(self) -> str:
         return summary(self, _SUMMARY)
@@ -115,9 +104,9 @@ class Comparison:
         over (``tau``, ``front``); coordinates ``tau``, ``zeta`` (row-pair centres) and
         ``front`` (``"bottom"``, ``"top"``). Attributes: the run's spec (as
         :func:`kinsieve._xarray.spec_attrs` writes it; absent for a Comparison made without
-        one), ``solution`` (JSON text of :attr:`solution`), ``mean_l1``, ``phi0`` and
-        ``height``. :meth:`from_xarray` turns the dataset, also one written to NetCDF and read
-        back, into this Comparison again.
+        one), ``solve_spec`` (JSON text of :attr:`solve_spec`'s ``to_dict``, absent without
+        one), ``mean_l1``, ``phi0`` and ``height``. :meth:`from_xarray` turns the dataset,
+        also one written to NetCDF and read back, into this Comparison again.
 
         Returns
         -------
@@ -138,13 +127,14 @@ class Comparison:
         return xr.Dataset(data, coords=coords, attrs=self._attrs())  # type: ignore[no-any-return]
 
     def _attrs(self) -> dict[str, str | int | float]:
-        """The dataset attributes: the scalars, the solution's labels and the run's spec."""
+        """The dataset attributes: the scalars and the specs of the run and the solution."""
         own: dict[str, str | int | float] = {
-            "solution": json.dumps(self.solution, sort_keys=True),
             "mean_l1": self.mean_l1,
             "phi0": self.phi0,
             "height": self.height,
         }
+        if self.solve_spec is not None:
+            own["solve_spec"] = json.dumps(self.solve_spec.to_dict(), sort_keys=True)
         if self.run_spec is None:
             return own
         return spec_attrs(self.run_spec, **own)
@@ -172,7 +162,7 @@ class Comparison:
             phi0=float(attrs["phi0"]),
             height=int(attrs["height"]),
             run_spec=run_spec,
-            solution=json.loads(attrs["solution"]),
+            solve_spec=_solve_spec(attrs),
         )
 
     @overload
@@ -411,19 +401,14 @@ def compare(run: Run, sol: continuum.Solution) -> Comparison:
         phi0=phi0,
         height=height,
         run_spec=run.spec,
-        solution=solution_labels(sol),
+        solve_spec=sol.spec,
     )
 
 
-def solution_labels(sol: continuum.Solution) -> dict[str, Any]:
-    """How ``sol`` was solved: its fields named in :data:`SOLUTION_LABELS`, as JSON-able
-    Python values (what :attr:`Comparison.solution` holds)."""
-    return {name: _plain(getattr(sol, name)) for name in SOLUTION_LABELS}
-
-
-def _plain(value: Any) -> Any:
-    """A NumPy scalar as the Python number it holds (json writes those, not NumPy's)."""
-    return value.item() if isinstance(value, np.generic) else value
+def _solve_spec(attrs: dict[str, Any]) -> SolveSpec | None:
+    """The SolveSpec a Comparison dataset's attributes carry (None where they carry none)."""
+    text = attrs.get("solve_spec")
+    return None if text is None else SolveSpec.from_dict(json.loads(text))
 
 
 def continuum_for(run: Run, **kwargs: Any) -> continuum.Solution:
@@ -495,7 +480,6 @@ def _check_run(function: str, run: object) -> None:
 
 __all__ = [
     "PANELS",
-    "SOLUTION_LABELS",
     "Comparison",
     "compare",
     "continuum_for",
@@ -504,5 +488,4 @@ __all__ = [
     "onto_pairs",
     "pair_centres",
     "pair_rows",
-    "solution_labels",
 ]
