@@ -150,7 +150,6 @@ def test_gate_times_refuse_integers_too_big():
         ({"profile": lambda z: "1"}, TypeError, "shape function's result"),
         ({"profile": lambda z: [[1], [1, 2]]}, ValueError, "result is not an array"),
         ({"phi0": True}, TypeError, "phi0"),
-        ({"phi0": None}, TypeError, "phi0"),
         ({"k": np.True_}, TypeError, "k must"),
         ({"k": None}, TypeError, "k must"),
         ({"height": True}, TypeError, "height"),

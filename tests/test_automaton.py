@@ -55,8 +55,8 @@ def test_records_count_steps_from_the_start():
     assert auto.advance(0).steps.size == 0
     np.testing.assert_array_equal(auto.phi, second.phi[-1])
     assert auto.spec.seed == 1
-    with pytest.raises(TypeError, match="not both"):
-        ks.Automaton(auto.spec, height=10)
+    # fields given with a spec replace its fields
+    assert ks.Automaton(auto.spec, height=10).spec == dataclasses.replace(auto.spec, height=10)
 
 
 def test_a_frozen_automaton_lands_on_the_end_step():

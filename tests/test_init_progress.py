@@ -35,11 +35,7 @@ MIXTURE_BOUND_S = 1.0
 def test_initial_lattice_reports_every_round():
     seen = []
     lattice = _core.initial_lattice(
-        30,
-        200,
-        start="balanced",
-        fraction=0.3,
-        seed=2,
+        ks.RunSpec(30, 200, phi0=0.3, seed=2).core_spec,
         progress=lambda done, total: seen.append((done, total)),
     )
     assert seen == [(i, ROUNDS) for i in range(ROUNDS + 1)]
@@ -49,12 +45,7 @@ def test_initial_lattice_reports_every_round():
 def test_the_mixture_initialiser_reports_every_round():
     seen = []
     lattice = _core.initial_lattice(
-        30,
-        200,
-        start="balanced",
-        fraction=0.3,
-        fractions=MIXTURE,
-        seed=2,
+        ks.RunSpec(30, 200, fractions=MIXTURE, seed=2).core_spec,
         progress=lambda done, total: seen.append((done, total)),
     )
     assert seen == [(i, ROUNDS) for i in range(ROUNDS + 1)]
@@ -71,9 +62,7 @@ def test_an_exception_in_the_init_callback_stops_the_simulation():
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        _core.Automaton(
-            10, 64, np.full(9, 0.5), start="balanced", fraction=0.5, seed=1, progress=stop
-        )
+        _core.Automaton(ks.RunSpec(10, 64, seed=1).core_spec, progress=stop)
 
 
 def interrupted_after(delay_s, call):
@@ -95,7 +84,7 @@ def test_ctrl_c_interrupts_the_balanced_initialiser():
     # Straight to the extension: the Python wrapper would first reserve room for the
     # (never built) uint8 array of 8e8 bytes.
     late = interrupted_after(
-        0.3, lambda: _core.initial_lattice(*LONG, start="balanced", fraction=0.3, seed=1)
+        0.3, lambda: _core.initial_lattice(ks.RunSpec(*LONG, phi0=0.3, seed=1).core_spec)
     )
     assert late < BOUND_S, f"KeyboardInterrupt {late:.2f} s after the signal"
 
@@ -114,7 +103,7 @@ def test_ctrl_c_interrupts_the_mixture_initialiser_within_a_round():
     late = interrupted_after(
         1.5,
         lambda: _core.initial_lattice(
-            *MIXTURE_LONG, start="balanced", fraction=0.3, fractions=MIXTURE, seed=1
+            ks.RunSpec(*MIXTURE_LONG, fractions=MIXTURE, seed=1).core_spec
         ),
     )
     assert late < MIXTURE_BOUND_S, f"KeyboardInterrupt {late:.2f} s after the signal"

@@ -247,12 +247,19 @@ def test_the_core_refuses_a_sieve_that_lifts_a_swap_above_one():
     p = np.full(9, 0.9)
     sieve = np.full((3, 3), 0.5)
     sieve[0, 2] = 1.0  # only species 0 above 2: 0.9 · 1 + 0.2 > 1
+
+    def core_spec(fractions, sieve):
+        return _core.RunSpec(
+            10, 16, p, init="balanced", phi0=None, fractions=fractions, sieve=sieve,
+            remix=0.2, seed=1, seed_compat=False,
+        )  # fmt: skip
+
     with pytest.raises(ValueError, match=r"remix: at bond 0 species 0 above 2 .* = 1\.1 > 1"):
-        _core.check_mixture(p, species=3, sieve=sieve, remix=0.2)
+        core_spec([0.3, 0.3, 0.4], sieve)
     sieve[0, 2] = 0.5
-    _core.check_mixture(p, species=3, sieve=sieve, remix=0.2)  # 0.9 · 0.5 + 0.2 ≤ 1
+    core_spec([0.3, 0.3, 0.4], sieve)  # 0.9 · 0.5 + 0.2 ≤ 1
     with pytest.raises(ValueError, match="fractions"):
-        _core.check_mixture(p, species=_core.MAX_SPECIES + 1)
+        core_spec([0.1] * (_core.MAX_SPECIES + 1), None)
 
 
 def test_initial_lattice_refuses_bad_fractions_by_name():
@@ -260,5 +267,6 @@ def test_initial_lattice_refuses_bad_fractions_by_name():
         ks.initial_lattice(10, 10, fractions=(0.5, 0.6))
     with pytest.raises(ValueError, match="fractions replace phi0"):
         ks.initial_lattice(10, 10, fractions=(0.5, 0.5), phi0=0.2)
-    with pytest.raises(ValueError, match="fractions: a mixture holds 2 to 8"):
+    # the one check of the spec, as simulate and Automaton make it
+    with pytest.raises(ValueError, match="fractions: a mixture needs 2 to 8"):
         ks.initial_lattice(10, 10, fractions=(0.1,) * 10)

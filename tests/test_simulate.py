@@ -139,7 +139,7 @@ def test_segregated_run_stops_early_with_exact_records():
 
 def core_run(steps=5, record_every=1, **options):
     """A small run straight through the extension, with ``options`` for the advance."""
-    automaton = _core.Automaton(10, 64, np.full(9, 0.5), start="balanced", fraction=0.5, seed=1)
+    automaton = _core.Automaton(ks.RunSpec(10, 64, profile=np.full(9, 0.5), seed=1).core_spec)
     return automaton.advance(steps, record_every=record_every, **options)
 
 

@@ -98,8 +98,8 @@ def test_the_keyword_form_makes_the_same_spec():
     assert run.spec == ks.RunSpec(10, 64, phi0=0.3, profile=shear, k=0.5, steps=20, seed=4)
     assert run.profile == "shear"
     assert ks.simulate(run.spec) == run
-    with pytest.raises(TypeError, match=r"dataclasses\.replace"):
-        ks.simulate(run.spec, phi0=0.4)
+    # fields given with a spec replace its fields
+    assert ks.simulate(run.spec, phi0=0.4) == ks.simulate(dataclasses.replace(run.spec, phi0=0.4))
 
 
 @pytest.mark.parametrize("shape", [(3, 5), (7, 129), (203, 1301)])
@@ -113,12 +113,18 @@ def test_a_given_start_reaches_the_core_packed_site_for_site(shape):
     assert np.array_equal(ks.Automaton(spec).lattice, sites)
     p = np.ascontiguousarray(spec.probabilities())
     packed = spec.init.bits
-    start = {"start": "array", "fraction": 0.0, "seed": 1}
+
+    def core_spec(init, fractions=None):
+        return _core.RunSpec(
+            height, columns, p, init=init, phi0=None, fractions=fractions, sieve=None,
+            remix=0.0, seed=1, seed_compat=False,
+        )  # fmt: skip
+
     with pytest.raises(ValueError, match="packed bytes do not hold"):
-        _core.Automaton(height, columns, p, **start, packed=packed[:-1])
+        core_spec(packed[:-1])
     if (height * columns) % 8:
         padded = packed[:-1] + bytes([packed[-1] | 1])  # bit 0 of the last byte is padding
         with pytest.raises(ValueError, match="past the last site"):
-            _core.Automaton(height, columns, p, **start, packed=padded)
-    with pytest.raises(ValueError, match="binary array start"):
-        _core.Automaton(height, columns, p, **start, packed=packed, fractions=[0.5, 0.5])
+            core_spec(padded)
+    with pytest.raises(ValueError, match="2 species but the rule has 3"):
+        core_spec(packed, fractions=[0.2, 0.3, 0.5])

@@ -15,14 +15,13 @@ __all__ = [
     "ContinuumSolver",
     "ContinuumState",
     "RunResult",
+    "RunSpec",
     "__version__",
     "available_kernels",
     "balanced_margins",
     "bond_heights",
     "bond_probabilities",
     "check_cells",
-    "check_mixture",
-    "check_remix",
     "check_run_memory",
     "check_shape",
     "check_sites",
@@ -81,8 +80,9 @@ class RunResult:
         """The kernel that ran: ``"scalar"``, ``"avx2"`` or ``"avx512"``."""
 
 @final
-class Automaton:
-    """An automaton that keeps its lattice, step and random streams between calls."""
+class RunSpec:
+    """Every input of an automaton run, checked once, when it is made: the core's spec that
+    :class:`kinsieve.RunSpec` makes and the engines take as it is."""
 
     def __new__(
         cls,
@@ -90,30 +90,63 @@ class Automaton:
         columns: int,
         probabilities: npt.NDArray[np.float64],
         *,
-        start: str,
-        fraction: float,
-        seed: int,
-        parity_offset: int = 0,
-        remix: float = 0.0,
-        fractions: list[float] | None = None,
-        sieve: npt.NDArray[np.float64] | None = None,
-        lattice: npt.NDArray[np.uint8] | None = None,
-        packed: bytes | None = None,
+        init: str | bytes | npt.NDArray[np.uint8],
+        phi0: float | None,
+        fractions: list[float] | None,
+        sieve: npt.NDArray[np.float64] | None,
+        remix: float,
+        seed: int | None,
+        seed_compat: bool,
+    ) -> RunSpec:
+        """The spec of a ``height × columns`` run with one swap probability per bond.
+        ``init`` is a start's name, ``"balanced"``, ``"layered"`` (of ``phi0`` small, or of
+        the species shares ``fractions``, smallest first, which replace ``phi0``) or a
+        contaminant layer filling a share ``phi0`` of the rows, ``"large_bottom"`` or
+        ``"small_top"`` (the only starts gates accept); or a given lattice: for small and large
+        the sites as ``numpy.packbits(lattice, axis=None)`` packs them (bytes) or as a 0/1
+        array, for a mixture run an array of species indices. ``fractions`` makes it a mixture
+        run: a smaller species u above a larger l swaps with probability f · sieve[u, l] +
+        remix, a larger above a smaller with ``remix`` (``sieve`` ``(S, S)``, None: all ones);
+        without, a small particle above a large one swaps with f + ``remix``, a large one above
+        a small one with ``remix``. ``seed`` None is still to be drawn (:meth:`with_seed`);
+        ``seed_compat`` uses the seed script's column/step parity.
+
+        ValueError naming the parameter when the shape is no lattice's (fewer than 2 rows or
+        1 column, or more words than memory can address), a bond's probability is outside
+        [0, 1] or there are not ``height - 1`` of them, the sieve's entries [u, l], u < l,
+        are outside [0, 1] or others not finite, ``remix`` is outside [0, 1], some pair would
+        swap with probability above 1 at some bond, the fractions are not 2 to
+        ``MAX_SPECIES`` shares in [0, 1] summing to 1, ``phi0`` is outside [0, 1], or the
+        start does not fit the shape or the species."""
+    def with_seed(self, seed: int) -> RunSpec:
+        """The same spec with the master seed ``seed`` (nothing else is checked again)."""
+    def probabilities(self) -> npt.NDArray[np.float64]:
+        """Swap probability of each bond."""
+    @property
+    def seed(self) -> int | None:
+        """The master seed, or None while it is still to be drawn."""
+    @property
+    def species(self) -> int:
+        """Number of species of the run (2 for small and large)."""
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(height, columns)`` of the lattice."""
+
+@final
+class Automaton:
+    """An automaton that keeps its lattice, step and random streams between calls."""
+
+    def __new__(
+        cls,
+        spec: RunSpec,
+        *,
         threads: int | None = None,
         progress: Callable[[int, int], Any] | None = None,
     ) -> Automaton:
-        """The automaton at step 0. ``start`` is ``"balanced"``, ``"layered"``, ``"array"``
-        (with ``lattice``, or for small and large with ``packed``: the sites as
-        ``numpy.packbits(lattice, axis=None)`` packs them) or a contaminant layer,
-        ``"large_bottom"`` or ``"small_top"`` (a share ``fraction`` of the rows; the only
-        starts gates accept). ``remix`` > 0 runs the
-        two-species mixture rule with remixing q (see :func:`check_remix`). ``fractions``
-        (shares of S species, smallest first) makes it a mixture run under the rule of
-        :func:`check_mixture` with ``sieve`` (``(S, S)``, None: all ones): ``"balanced"`` and
-        ``"layered"`` build mixture starts and a given ``lattice`` holds species indices.
-        ``progress(rounds_done, rounds)`` is called between the balanced initialiser's
-        Curveball rounds, where Ctrl-C is noticed; ``threads`` workers build the start (None:
-        one per core), which does not depend on it."""
+        """The automaton of ``spec`` at step 0 (its seed must be drawn), nothing checked
+        again. ``progress(rounds_done, rounds)`` is called between the balanced
+        initialiser's Curveball rounds, where Ctrl-C is noticed; ``threads`` workers build
+        the start (None: one per core), which does not depend on it."""
     def advance(
         self,
         steps: int,
@@ -135,19 +168,10 @@ class Automaton:
         """Step each watched gate was passed at, -1 where not yet (None without gates)."""
     def gate_reachable(self) -> npt.NDArray[np.bool_] | None:
         """Whether each watched gate can be passed at all (None without gates)."""
-    def check_start(
-        self,
-        *,
-        start: str,
-        fraction: float,
-        seed: int,
-        fractions: list[float] | None = None,
-        lattice: npt.NDArray[np.uint8] | None = None,
-        packed: bytes | None = None,
-    ) -> None:
-        """Refuse (ValueError naming ``checkpoint``) a start (arguments as to the constructor)
-        and seed this automaton cannot have come from: the amount of every species is
-        conserved, and at step 0 the streams are the seed's."""
+    def check_start(self, spec: RunSpec) -> None:
+        """Refuse (ValueError naming ``checkpoint``) a ``spec`` whose start and seed this
+        automaton cannot have come from: the amount of every species is conserved, and at
+        step 0 the streams are the seed's."""
     def gate_request(self) -> tuple[list[float], str, float] | None:
         """What the watched gates were made of, ``(heights, species, passed)``, or None."""
     @property
@@ -197,20 +221,13 @@ def available_kernels() -> list[str]:
     ``KINSIEVE_KERNEL`` may name any of them, or ``"auto"``."""
 
 def initial_lattice(
-    height: int,
-    columns: int,
+    spec: RunSpec,
     *,
-    start: str,
-    fraction: float,
-    seed: int,
-    fractions: list[float] | None = None,
-    lattice: npt.NDArray[np.uint8] | None = None,
     threads: int | None = None,
     progress: Callable[[int, int], Any] | None = None,
 ) -> npt.NDArray[np.uint8]:
-    """The starting lattice, ``(height, columns)`` uint8, row 0 at the bottom, 1 = small; with
-    ``fractions`` (shares of S species, smallest first) a mixture start of species indices
-    (0 = smallest), whose given ``lattice`` holds species indices too.
+    """The start of ``spec`` (its seed must be drawn), ``(height, columns)`` uint8, row 0 at
+    the bottom, 1 = small; for a mixture run species indices (0 = smallest).
 
     ``progress(rounds_done, rounds)`` is called between the balanced initialiser's Curveball
     rounds, where Ctrl-C is noticed. ``threads`` workers trade (None: one per core); the
@@ -221,23 +238,6 @@ def check_sites(sites: npt.NDArray[np.uint8], *, species: int = 2) -> None:
     """Raise ValueError naming ``init`` and the first bad site if ``sites`` holds anything but
     0 (large) and 1 (small), or for ``species`` > 2 anything but species indices 0 to
     ``species - 1``."""
-
-def check_remix(probabilities: npt.NDArray[np.float64], remix: float) -> None:
-    """Raise ValueError naming ``remix`` if q is not in [0, 1] or f + q > 1 at some bond of
-    ``probabilities`` (a binary run's remixing rule)."""
-
-def check_mixture(
-    probabilities: npt.NDArray[np.float64],
-    *,
-    species: int,
-    sieve: npt.NDArray[np.float64] | None = None,
-    remix: float = 0.0,
-) -> None:
-    """Raise ValueError naming the parameter if the mixture rule of ``species`` sizes is
-    impossible: ``species`` not 2 to ``MAX_SPECIES`` (``fractions``), ``sieve`` not
-    ``(species, species)`` or its entries [u, l], u < l, outside [0, 1] or others not finite,
-    ``remix`` outside [0, 1], or f · sieve[u, l] + remix > 1 at some bond of
-    ``probabilities`` (``remix``)."""
 
 def check_shape(height: int, columns: int) -> None:
     """Raise ValueError if no lattice can be ``height × columns`` (fewer than 2 rows or 1
@@ -404,13 +404,14 @@ def balanced_margins(
     uniformly random lines)."""
 
 def bond_heights(height: int, seed_compat: bool) -> npt.NDArray[np.float64]:
-    """Height ζ at which each of the ``height - 1`` bonds is evaluated."""
+    """Height ζ at which each of the ``height - 1`` bonds is evaluated (MemoryError naming
+    ``height`` when they cannot fit in memory)."""
 
 def bond_probabilities(
     name: str, k: float, height: int, seed_compat: bool
 ) -> npt.NDArray[np.float64]:
     """Swap probability ``k g(ζ)`` of each bond of a named shape (top bond 0 with
-    ``seed_compat``)."""
+    ``seed_compat``; MemoryError naming ``height`` when they cannot fit in memory)."""
 
 def seed_run_length(name: str) -> float:
     """The seed script's run length of a named profile, in units of t_c = 2N/k."""

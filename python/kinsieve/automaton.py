@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 
 from . import _core, _io, _validate
 from ._arrays import readonly
+from ._calling import spec_of
 from ._io import target_path, write_bytes_with
 from ._progress import progress_bar
 from .profiles import describe
@@ -25,7 +26,6 @@ from .spec import (
     INIT_NAMES,
     RunSpec,
     default_steps,
-    mixture_fields,
     steps_for_length,
 )
 
@@ -43,33 +43,38 @@ __all__ = [
 
 
 def initial_lattice(
-    height: int,
-    columns: int,
-    *,
-    phi0: float = 0.5,
-    init: str = "balanced",
-    seed: int | None = None,
+    *spec: Any,
+    threads: int | None = None,
     progress: bool | None = None,
-    fractions: ArrayLike | None = None,
+    **fields: Any,
 ) -> np.ndarray:
-    """The starting lattice as a ``(height, columns)`` uint8 array (row 0 = bottom, 1 = small;
-    with ``fractions``, species indices, 0 = smallest): the start :func:`simulate` builds
-    from the same arguments.
+    """The starting lattice of a run as a ``(height, columns)`` uint8 array (row 0 = bottom,
+    1 = small; for a mixture run, species indices, 0 = smallest): the start :func:`simulate`
+    builds for the same spec.
+
+    ``initial_lattice(spec)``, ``initial_lattice(spec, seed=3)``,
+    ``initial_lattice(20, 64, phi0=0.3)`` and ``initial_lattice(height=20, columns=64,
+    phi0=0.3)`` are the same call (see :mod:`kinsieve._calling`): a
+    :class:`~kinsieve.RunSpec`, or its fields. Only the start's fields (``height``,
+    ``columns``, ``phi0``, ``init``, ``seed``, ``fractions``) make the lattice; the others are
+    checked as every spec's are.
 
     Ctrl-C stops a long balanced initialiser (KeyboardInterrupt).
 
     Parameters
     ----------
+    spec
+        A RunSpec, or its fields positionally (``height, columns, phi0, ...``).
     height, columns
         Lattice size (height ≥ 2, columns ≥ 1).
     phi0
-        Fraction of small particles, in [0, 1].
+        Fraction of small particles, in [0, 1] (None: 0.5).
     init
         ``"balanced"``: every row holds exactly ``round(phi0 * columns)`` small particles and
         every column ``round(phi0 * height)`` (when these totals agree; otherwise the nearest
         margins with equal totals: rows and columns differ by at most one), otherwise uniformly
         random (Curveball trades). ``"layered"``: pure small in the top ``round(phi0 * height)``
-        rows, pure large below.
+        rows, pure large below. A given lattice is returned as it is.
         With ``fractions`` (a mixture of S sizes, smallest first), ``"balanced"`` puts exactly
         ``n_j`` of species j in every row (``n_j`` from rounding the cumulative shares over the
         columns) and ``floor`` or ``ceil`` of ``height * n_j / columns`` in every column
@@ -79,40 +84,36 @@ def initial_lattice(
         the start of ``phi0=a`` (with species indices: 0 = small).
     seed
         Seed of the balanced initialiser (drawn when None).
-    progress
-        Show a progress bar of the Curveball rounds when they take longer than a second
-        (None: when stderr is a terminal).
     fractions
         Shares of S species, smallest first, summing to 1 (replaces ``phi0``; see
         :class:`~kinsieve.RunSpec`).
+    threads
+        Worker threads of the balanced initialiser (None = all cores); the lattice does not
+        depend on it.
+    progress
+        Show a progress bar of the Curveball rounds when they take longer than a second
+        (None: when stderr is a terminal).
     """
-    height = _validate.size("height", height)
-    columns = _validate.size("columns", columns)
-    phi0 = _validate.fraction("phi0", phi0)
-    mixture, _ = mixture_fields(fractions, None, phi0)
-    kind = _validate.choice("init", init, INIT_NAMES)
+    run = spec_of(RunSpec, spec, fields)
+    threads = _validate.threads(threads)
     progress = _validate.optional_flag("progress", progress)
-    _core.check_shape(height, columns)
-    species = 2 if mixture is None else len(mixture)
+    run = _seeded(run)
     _core.check_run_memory(
-        height, columns, steps=0, record_every=1, keep_lattice=True, species=species
+        run.height, run.columns, steps=0, record_every=1, keep_lattice=True, species=run.species
     )
     with progress_bar(None, "initial lattice", progress, unit="round") as callback:
-        return _core.initial_lattice(
-            height,
-            columns,
-            start=kind,
-            fraction=phi0,
-            seed=_validate.seed(seed),
-            fractions=None if mixture is None else list(mixture),
-            progress=callback,
-        )
+        return _core.initial_lattice(run.core_spec, threads=threads, progress=callback)
+
+
+def _seeded(spec: RunSpec) -> RunSpec:
+    """``spec`` with its seed drawn if it has none."""
+    return (
+        spec if spec.seed is not None else spec.filled(seed=_validate.seed(None), steps=spec.steps)
+    )
 
 
 def simulate(
-    spec: RunSpec | int,
-    columns: int | None = None,
-    *,
+    *spec: Any,
     threads: int | None = None,
     keep_lattice: bool = False,
     progress: bool | None = None,
@@ -120,10 +121,13 @@ def simulate(
 ) -> Run:
     """Run the half-step checkerboard segregation automaton.
 
-    ``simulate(spec)`` runs a :class:`~kinsieve.RunSpec`; ``simulate(height, columns, **fields)``
-    makes the spec from the same keywords (``phi0``, ``profile``, ``k``, ``steps``, ``init``,
-    ``seed``, ``record_every``, ``seed_compat``, ``remix``, ``fractions``, ``sieve``) and runs
-    it.
+    ``simulate(spec)`` runs a :class:`~kinsieve.RunSpec`; ``simulate(spec, steps=5)`` runs it
+    with those fields replaced (checked again); ``simulate(20, 64, **fields)`` and
+    ``simulate(height=20, columns=64, **fields)`` make the spec from its fields (positionally
+    in the spec's field order, or by keyword: ``phi0``, ``profile``, ``k``, ``init``,
+    ``seed``, ``steps``, ``record_every``, ``seed_compat``, ``remix``, ``fractions``,
+    ``sieve``) and run it (see :mod:`kinsieve._calling`). ``threads``, ``keep_lattice`` and
+    ``progress`` are no part of the spec: they are keywords of ``simulate`` only.
 
     Every column is an independent 1-D system. At step t, column x tries the row pairs
     (2i, 2i+1) when x + t is even and (2i+1, 2i+2) otherwise; a small particle above a large
@@ -131,11 +135,13 @@ def simulate(
 
     Parameters
     ----------
-    spec, columns
-        A RunSpec, or rows per column (≥ 2) and number of columns (≥ 1, the ensemble size).
+    spec
+        A RunSpec, or its fields positionally (``height, columns, phi0, profile, ...``).
+    height, columns
+        Rows per column (≥ 2) and number of columns (≥ 1, the ensemble size).
     phi0
-        Fraction of small particles in [0, 1] (ignored for an array ``init``; a mixture run
-        gives ``fractions`` instead).
+        Fraction of small particles in [0, 1] (None: 0.5; ignored for an array ``init``; a
+        mixture run gives ``fractions`` instead, and giving both is a ValueError).
     profile
         ``"plug"``, ``"simple"``, ``"linear"``, ``"bagnold"``, ``"shear_band"``, a vectorised
         shape ``g(zeta)`` (f = k g), or an array of ``height - 1`` bond probabilities.
@@ -168,7 +174,8 @@ def simulate(
         species 0 the smallest: the share of each, summing to 1 (to 1e-12); replaces
         ``phi0``. A smaller species u above a larger l swaps with probability
         f · sieve[u][l] + q, a larger above a smaller with q. ``Run.fractions`` holds each
-        species' row fractions, ``Run.lattice`` and an array ``init`` species indices.
+        species' row fractions, ``Run.lattice`` and an array ``init`` species indices, and
+        ``Run.phi0`` is ``fractions[0]``, the share of the smallest species.
         ``fractions=(a, 1 - a)`` gives the φ records of ``phi0=a`` bit for bit. Gates time
         small and large only: with S > 2 they are a ValueError.
     sieve
@@ -189,35 +196,40 @@ def simulate(
     the last step recorded), so ``simulate(exc.partial.spec) == exc.partial``. It holds the
     lattice (``keep_lattice``) only when the run stopped on that record.
     """
-    label = describe(fields.get("profile", "simple"))
-    if isinstance(spec, RunSpec):
-        if columns is not None or fields:
-            raise TypeError(
-                "simulate(spec) takes no run fields besides threads, keep_lattice and "
-                "progress; change the spec with dataclasses.replace(spec, ...)"
-            )
-        label = describe(spec.profile_argument())
-    else:
-        spec = RunSpec(spec, columns, **fields)  # type: ignore[arg-type]
+    run_spec = spec_of(RunSpec, spec, fields)
+    label = _profile_label(run_spec, spec, fields)
     keep_lattice = _validate.flag("keep_lattice", keep_lattice)
     progress = _validate.optional_flag("progress", progress)
     n_threads = _validate.threads(threads)
-    spec = spec.concrete()
-    steps = spec.run_steps()
+    run_spec = run_spec.concrete()
+    steps = run_spec.run_steps()
     _core.check_run_memory(
-        spec.height,
-        spec.columns,
+        run_spec.height,
+        run_spec.columns,
         steps=steps,
-        record_every=spec.record_every,
+        record_every=run_spec.record_every,
         keep_lattice=keep_lattice,
         threads=n_threads,
-        species=spec.species,
+        species=run_spec.species,
     )
     began = time.perf_counter()
-    automaton = Automaton._start(spec, n_threads, progress)
+    automaton = Automaton._start(run_spec, n_threads, progress)
     return automaton._advance(
-        steps, spec.record_every, label=label, began=began, keep_lattice=keep_lattice
+        steps, run_spec.record_every, label=label, began=began, keep_lattice=keep_lattice
     )
+
+
+#: Where ``profile`` is among a RunSpec's positional fields.
+_PROFILE_POSITION = [f.name for f in dataclasses.fields(RunSpec)].index("profile")
+
+
+def _profile_label(spec: RunSpec, args: tuple[Any, ...], fields: dict[str, Any]) -> str:
+    """The run's profile label: the name of the profile as the call gave it (a callable's
+    name survives, though the spec keeps its bond probabilities)."""
+    given = fields.get("profile")
+    if given is None and len(args) > _PROFILE_POSITION:
+        given = args[_PROFILE_POSITION]
+    return describe(spec.profile_argument() if given is None else given)
 
 
 def _run(
@@ -246,7 +258,7 @@ def _run(
         probabilities=readonly(probabilities),
         height=height,
         columns=columns,
-        phi0=spec.phi0 if spec.fractions is None else spec.fractions[0],
+        phi0=spec.small_fraction(),
         phi0_realised=realised,
         profile=label,
         k=k,
@@ -281,20 +293,21 @@ def _partial_runs(convert: Callable[[_core.RunResult], Run]) -> Iterator[None]:
 class Automaton:
     """An automaton that keeps its state: advance it in parts, save it, load it, go on.
 
-    ``Automaton(spec)`` or ``Automaton(height=..., columns=..., **fields)`` (the fields of a
-    :class:`~kinsieve.RunSpec`) builds the start; a seed of None is drawn now and recorded in
-    :attr:`spec`. The spec's ``steps`` and ``record_every`` play no part: :meth:`advance` says
-    how far to go. Advancing in parts gives, bit for bit, the lattice and records of one
-    straight run (see :meth:`advance`), on any number of threads, across :meth:`save` and
-    :meth:`load`, and across pickling.
+    ``Automaton(spec)``, ``Automaton(spec, seed=3)``, ``Automaton(20, 64, **fields)`` and
+    ``Automaton(height=20, columns=64, **fields)`` (a :class:`~kinsieve.RunSpec`, or its
+    fields; see :mod:`kinsieve._calling`) build the start; a seed of None is drawn now and
+    recorded in :attr:`spec`. The spec's ``steps`` and ``record_every`` play no part:
+    :meth:`advance` says how far to go. Advancing in parts gives, bit for bit, the lattice and
+    records of one straight run (see :meth:`advance`), on any number of threads, across
+    :meth:`save` and :meth:`load`, and across pickling.
 
     Parameters
     ----------
     spec
-        The run's spec, or None to make it from ``fields``.
+        The run's spec, or its fields positionally (``height, columns, phi0, ...``).
     threads
-        Worker threads for :meth:`advance` (None = all cores); not part of the state, since
-        results do not depend on it.
+        Worker threads for the start and :meth:`advance` (None = all cores); not part of the
+        state, since results do not depend on it.
     progress
         Progress bars for the balanced initialiser and for long advances (None: when stderr
         is a terminal).
@@ -302,24 +315,19 @@ class Automaton:
 
     def __init__(
         self,
-        spec: RunSpec | None = None,
-        *,
+        *spec: Any,
         threads: int | None = None,
         progress: bool | None = None,
         **fields: Any,
     ) -> None:
-        if spec is None:
-            spec = RunSpec(**fields)
-        elif not isinstance(spec, RunSpec) or fields:
-            raise TypeError("Automaton takes a RunSpec or the RunSpec fields as keywords, not both")
+        run = spec_of(RunSpec, spec, fields)
         threads = _validate.threads(threads)
         progress = _validate.optional_flag("progress", progress)
-        if spec.seed is None:
-            spec = dataclasses.replace(spec, seed=_validate.seed(None))
+        run = _seeded(run)
         _core.check_run_memory(
-            spec.height, spec.columns, steps=0, record_every=1, species=spec.species
+            run.height, run.columns, steps=0, record_every=1, species=run.species
         )
-        self._build(spec, threads, progress)
+        self._build(run, threads, progress)
 
     @classmethod
     def _start(cls, spec: RunSpec, threads: int | None, progress: bool | None) -> Automaton:
@@ -334,18 +342,7 @@ class Automaton:
         self._spec, self._threads, self._progress = spec, threads, progress
         self._watching: _GateWatch | None = None
         with progress_bar(None, "initial lattice", progress, unit="round") as callback:
-            self._core = _core.Automaton(
-                spec.height,
-                spec.columns,
-                np.ascontiguousarray(spec.probabilities()),
-                **spec.start_arguments(),
-                seed=cast(int, spec.seed),
-                parity_offset=1 if spec.seed_compat else 0,
-                remix=spec.remix,
-                sieve=spec.sieve_argument(),
-                threads=threads,
-                progress=callback,
-            )
+            self._core = _core.Automaton(spec.core_spec, threads=threads, progress=callback)
 
     @property
     def spec(self) -> RunSpec:
@@ -559,7 +556,7 @@ class Automaton:
         disagreement = _disagreement(spec, core)
         if disagreement:
             raise ValueError(f"checkpoint: its spec and its state disagree: {disagreement}")
-        core.check_start(**spec.start_arguments(), seed=cast(int, spec.seed))
+        core.check_start(spec.core_spec)
         automaton = cls.__new__(cls)
         automaton._spec = spec
         automaton._threads = _validate.threads(threads)

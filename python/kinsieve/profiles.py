@@ -138,7 +138,7 @@ def bond_probabilities(profile: Profile, k: float, height: int, seed_compat: boo
         raise ValueError(
             f"{what} must lie in [0, 1] on every bond; bond {bad[0]} has {p[bad[0]]:.6g}"
         )
-    if seed_compat:
+    if seed_compat and p.size:  # a column too short to have bonds is the spec's to refuse
         p[-1] = 0.0
     return p
 

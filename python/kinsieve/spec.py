@@ -12,11 +12,11 @@ import base64
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
-from . import _core, _validate
+from . import _core, _spec, _validate
 from ._arrays import readonly
 from .profiles import PROFILE_NAMES, bond_probabilities
 
@@ -89,14 +89,21 @@ class RunSpec:
 
     Validated and normalised when made (``dataclasses.replace`` validates too): a callable
     ``profile`` becomes its ``height - 1`` bond probabilities, an array ``profile`` a tuple of
-    floats, an array ``init`` an :class:`InitLattice`.
+    floats, an array ``init`` an :class:`InitLattice`. Making it also makes the core's spec
+    (``kinsieve._core.RunSpec``), which checks every field against the others once; the
+    engines take that as it is, so a run checks nothing again. It is no field: equality,
+    hashing, the repr and pickling leave it out (unpickling makes it again from the fields).
 
     Attributes
     ----------
     height, columns : int
         Lattice size (height ≥ 2, columns ≥ 1).
-    phi0 : float
-        Fraction of small particles of a generated start.
+    phi0 : float or None
+        Fraction of small particles of a generated start of small and large; None (the
+        default) is "not given", which is 0.5. A mixture run's ``fractions`` replace it:
+        giving both is a ValueError, whatever their values. :meth:`small_fraction` is the
+        share a start holds, ``phi0`` or 0.5, or for a mixture run the share of species 0,
+        the smallest, ``fractions[0]``; ``run.phi0`` holds it.
     profile : str or tuple of float
         A profile name, or the bond probabilities (bond i joins rows i and i + 1).
     k : float
@@ -121,8 +128,9 @@ class RunSpec:
     fractions : tuple of float or None
         A mixture run of ``len(fractions)`` = S sizes (2 to ``kinsieve._core.MAX_SPECIES``),
         species 0 the smallest: the share of each, each in [0, 1], summing to 1 within 1e-12.
-        Replaces ``phi0`` (giving both is a ValueError); ``(a, 1 - a)`` is the run of
-        ``phi0=a`` bit for bit. Lattices of a mixture run hold species indices.
+        Replaces ``phi0`` (giving both is a ValueError, whatever their values);
+        ``(a, 1 - a)`` is the run of ``phi0=a`` bit for bit. Lattices of a mixture run hold
+        species indices.
         For an array ``init`` only the number of fractions counts.
     sieve : tuple of tuple of float or None
         S × S: entry [u][l] with u < l (in [0, 1]) scales the swap probability of species u
@@ -132,7 +140,7 @@ class RunSpec:
 
     height: int
     columns: int
-    phi0: float = 0.5
+    phi0: float | None = None
     profile: str | tuple[float, ...] = "simple"
     k: float = 0.5
     init: str | InitLattice = "balanced"
@@ -147,17 +155,16 @@ class RunSpec:
     def __post_init__(self) -> None:
         height = _validate.size("height", self.height)
         columns = _validate.size("columns", self.columns)
-        _core.check_shape(height, columns)
         k = _validate.fraction("k", self.k)
         seed_compat = _validate.flag("seed_compat", self.seed_compat)
-        phi0 = _validate.fraction("phi0", self.phi0)
-        fractions, sieve = mixture_fields(self.fractions, self.sieve, phi0)
+        fractions, sieve = mixture_fields(self.fractions, self.sieve, self.phi0)
         species = None if fractions is None else len(fractions)
+        profile, probabilities = _profile(self.profile, k, height, seed_compat)
         normal = {
             "height": height,
             "columns": columns,
-            "phi0": phi0,
-            "profile": _profile(self.profile, k, height, seed_compat),
+            "phi0": _phi0(self.phi0),
+            "profile": profile,
             "k": k,
             "init": _init(self.init, height, columns, species),
             "seed": None if self.seed is None else _validate.seed(self.seed),
@@ -172,16 +179,42 @@ class RunSpec:
         }
         for name, value in normal.items():
             object.__setattr__(self, name, value)
-        # the rule's owner checks q, the sieve and f · sieve + q ≤ 1 at every bond
-        if species is not None:
-            _core.check_mixture(
-                np.ascontiguousarray(self.probabilities()),
-                species=species,
-                sieve=self.sieve_argument(),
-                remix=self.remix,
-            )
-        elif self.remix != 0.0:
-            _core.check_remix(np.ascontiguousarray(self.probabilities()), self.remix)
+        # The core checks the shape, the bonds, the rule (q, the sieve, f · sieve + q ≤ 1 at
+        # every bond) and the start against each other, once; the engines take its spec as is.
+        self.__dict__["_core_spec"] = self._make_core_spec(probabilities)
+
+    @property
+    def core_spec(self) -> _core.RunSpec:
+        """The core's spec of this one (``kinsieve._core.RunSpec``), made and checked once
+        when this spec was made: what the engines take."""
+        return cast(_core.RunSpec, self.__dict__["_core_spec"])
+
+    def _make_core_spec(self, probabilities: np.ndarray) -> _core.RunSpec:
+        """The core's spec of these (normalised) fields with bond probabilities
+        ``probabilities``."""
+        return _core.RunSpec(
+            self.height,
+            self.columns,
+            np.ascontiguousarray(probabilities, dtype=np.float64),
+            init=self._init_argument(),
+            phi0=None if self.fractions is not None else self.small_fraction(),
+            fractions=None if self.fractions is None else list(self.fractions),
+            sieve=self.sieve_argument(),
+            remix=self.remix,
+            seed=self.seed,
+            seed_compat=self.seed_compat,
+        )
+
+    def _init_argument(self) -> str | bytes | np.ndarray:
+        """The start as the core takes it: a name, a binary lattice packed as it is stored,
+        or the species indices of a mixture lattice."""
+        if not isinstance(self.init, InitLattice):
+            return self.init
+        return self.init.bits if self.init.species is None else self.init.array()
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # the core's spec is made again from the fields
+        return (RunSpec, tuple(getattr(self, f.name) for f in dataclasses.fields(self)))
 
     @property
     def species(self) -> int:
@@ -200,28 +233,18 @@ class RunSpec:
 
     def probabilities(self) -> np.ndarray:
         """The swap probability of each bond, ``(height - 1,)`` float64."""
-        return bond_probabilities(self.profile_argument(), self.k, self.height, self.seed_compat)
+        return self.core_spec.probabilities()
 
     def start_name(self) -> str:
         """The start as the core names it: ``"balanced"``, ``"layered"`` or ``"array"``."""
         return "array" if isinstance(self.init, InitLattice) else self.init
 
-    def start_arguments(self) -> dict[str, Any]:
-        """The core's ``start``, ``fraction``, ``fractions`` and ``lattice`` (or, for a given
-        binary start, ``packed``) arguments for this start."""
-        fractions = None if self.fractions is None else list(self.fractions)
-        arguments: dict[str, Any] = {
-            "start": self.start_name(),
-            "fraction": self.phi0,
-            "fractions": fractions,
-        }
-        if isinstance(self.init, InitLattice):
-            # a binary start goes to the core packed, as it is stored
-            if self.init.species is None:
-                arguments["packed"] = self.init.bits
-            else:
-                arguments["lattice"] = self.init.array()
-        return arguments
+    def small_fraction(self) -> float:
+        """Share of the small particles (of species 0, the smallest, in a mixture run) a
+        generated start holds: ``phi0`` (0.5 when not given), or ``fractions[0]``."""
+        if self.fractions is not None:
+            return self.fractions[0]
+        return PHI0_DEFAULT if self.phi0 is None else self.phi0
 
     def run_steps(self) -> int:
         """Steps of the run: ``steps``, or the seed script's run length for the profile."""
@@ -231,17 +254,24 @@ class RunSpec:
 
     def concrete(self) -> RunSpec:
         """This spec with the seed drawn (if None) and the run length filled in (if None)."""
-        return dataclasses.replace(self, seed=_validate.seed(self.seed), steps=self.run_steps())
+        return self.filled(seed=_validate.seed(self.seed), steps=self.run_steps())
+
+    def filled(self, *, seed: int, steps: int | None) -> RunSpec:
+        """This spec with ``seed`` (checked) and ``steps`` (a checked run length) set, its
+        other fields not checked again: they are the same."""
+        if (seed, steps) == (self.seed, self.steps):
+            return self
+        spec = object.__new__(RunSpec)
+        spec.__dict__.update(self.__dict__)
+        object.__setattr__(spec, "seed", seed)
+        object.__setattr__(spec, "steps", steps)
+        if seed != self.seed:
+            spec.__dict__["_core_spec"] = self.core_spec.with_seed(seed)
+        return spec
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as JSON-able data (:meth:`from_dict` is its exact inverse)."""
-        data = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
-        if isinstance(self.profile, tuple):
-            data["profile"] = list(self.profile)
-        if self.fractions is not None:
-            data["fractions"] = list(self.fractions)
-        if self.sieve is not None:
-            data["sieve"] = [list(row) for row in self.sieve]
+        data = _spec.to_dict(self)
         if isinstance(self.init, InitLattice):
             data["init"] = {
                 "height": self.init.height,
@@ -254,16 +284,12 @@ class RunSpec:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> RunSpec:
-        """The spec :meth:`to_dict` gave ``data``; unknown or missing keys are a ValueError."""
-        names = {field.name for field in dataclasses.fields(cls)}
-        if not isinstance(data, dict):
-            raise TypeError(f"a RunSpec dict must be a dict, got {type(data).__name__}")
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ValueError(f"RunSpec: unknown keys {unknown}; known are {sorted(names)}")
-        fields = dict(data)
-        if isinstance(fields.get("profile"), list):
-            fields["profile"] = tuple(fields["profile"])
+        """The spec :meth:`to_dict` gave ``data``; unknown or missing keys are a ValueError.
+        Also reads the specs of checkpoints written before phi0 could be None, which keep a
+        mixture run's phi0 at the then default 0.5."""
+        fields = _spec.checked_fields(cls, data)
+        if fields.get("fractions") is not None and fields.get("phi0") == _OLD_PHI0_DEFAULT:
+            fields["phi0"] = None
         if isinstance(fields.get("init"), dict):
             init = fields["init"]
             try:
@@ -275,38 +301,48 @@ class RunSpec:
                 )
             except (KeyError, TypeError, ValueError) as err:
                 raise ValueError(f"RunSpec: init is not a stored lattice: {err}") from None
-        try:
-            return cls(**fields)
-        except TypeError as err:
-            if "required positional argument" in str(err):
-                raise ValueError(f"RunSpec: {err}") from None
-            raise
+        return cls(**fields)
 
 
-def _profile(profile: object, k: float, height: int, seed_compat: bool) -> str | tuple[float, ...]:
-    """A name (checked), or bond probabilities as a tuple: a callable is sampled once."""
+#: phi0's default before it could be None: stored mixture specs of then hold it.
+_OLD_PHI0_DEFAULT = 0.5
+#: phi0 of a start of small and large when it is not given.
+PHI0_DEFAULT = 0.5
+
+
+def _phi0(phi0: object) -> float | None:
+    """phi0 as the spec keeps it: None when not given, else the given share."""
+    return None if phi0 is None else _validate.fraction("phi0", phi0)
+
+
+def _profile(
+    profile: object, k: float, height: int, seed_compat: bool
+) -> tuple[str | tuple[float, ...], np.ndarray]:
+    """The profile as a spec keeps it (a checked name, or bond probabilities as a tuple: a
+    callable is sampled once) and the bond probabilities it gives, computed once."""
     if isinstance(profile, str):
-        return _validate.choice("profile", profile, PROFILE_NAMES)
+        name = _validate.choice("profile", profile, PROFILE_NAMES)
+        return name, bond_probabilities(name, k, height, seed_compat)
+    probabilities = bond_probabilities(profile, k, height, seed_compat)  # type: ignore[arg-type]
     if callable(profile):
-        return tuple(bond_probabilities(profile, k, height, seed_compat).tolist())
-    bond_probabilities(profile, k, height, seed_compat)  # type: ignore[arg-type]  # checks it
-    return tuple(_validate.finite_array("profile", profile, ndim=1).tolist())
+        return tuple(probabilities.tolist()), probabilities
+    return tuple(_validate.finite_array("profile", profile, ndim=1).tolist()), probabilities
 
 
 def mixture_fields(
-    fractions: object, sieve: object, phi0: float
+    fractions: object, sieve: object, phi0: object
 ) -> tuple[tuple[float, ...] | None, tuple[tuple[float, ...], ...] | None]:
     """``fractions`` and ``sieve`` as tuples (None where not given), checked: fractions
-    replace a ``phi0`` left at its default, and a sieve needs fractions. (How many species a
-    mixture may have is the core's check.)"""
+    replace ``phi0``, which must not be given (None) with them, and a sieve needs fractions.
+    (How many species a mixture may have is the core's check.)"""
     if fractions is None:
         if sieve is not None:
             raise ValueError("sieve needs a mixture run: pass fractions= too")
         return None, None
-    if phi0 != _PHI0_DEFAULT:
+    if phi0 is not None:
         raise ValueError(
-            f"fractions replace phi0 in a mixture run; give one of them (phi0={phi0:g}, "
-            f"fractions={fractions!r})"
+            f"fractions replace phi0 in a mixture run; give one of them (phi0={phi0!r}, "
+            f"fractions={fractions!r}); the share of the smallest species is fractions[0]"
         )
     x = _validate.fractions(fractions)
     checked = tuple(x.tolist())
@@ -314,10 +350,6 @@ def mixture_fields(
         return checked, None
     rows = _validate.sieve(sieve, len(checked))
     return checked, tuple(tuple(row) for row in rows.tolist())
-
-
-#: phi0's default: a mixture run leaves it there.
-_PHI0_DEFAULT = 0.5
 
 
 def _init(init: object, height: int, columns: int, species: int | None) -> str | InitLattice:

@@ -42,16 +42,19 @@ def automaton_gates(
     )
     probabilities = bond_probabilities(profile, k, height, seed_compat)
     began = time.perf_counter()
-    automaton = _core.Automaton(
+    spec = _core.RunSpec(
         height,
         columns,
         np.ascontiguousarray(probabilities),
-        start=_START[species],
-        fraction=contaminant,
+        init=_START[species],
+        phi0=contaminant,
+        fractions=None,
+        sieve=None,
+        remix=0.0,
         seed=seed,
-        parity_offset=1 if seed_compat else 0,
-        threads=threads,
+        seed_compat=seed_compat,
     )
+    automaton = _core.Automaton(spec, threads=threads)
     automaton.watch_gates(np.ascontiguousarray(gates), species=species, passed=passed)
     reached = cast(np.ndarray, automaton.gate_steps())  # gates are watched: not None
     reachable = cast(np.ndarray, automaton.gate_reachable())

@@ -83,6 +83,23 @@ def _continuum_curves(context: RunContext, profile: str, species: str, closure: 
     ).tau
 
 
+def _contaminant_start(height: int, columns: int, start: str, gate_spec: Any) -> _core.RunSpec:
+    """The core's spec of the gate race's start ``start`` (no bond swaps: only the start is
+    built from it)."""
+    return _core.RunSpec(
+        height,
+        columns,
+        np.zeros(height - 1),
+        init=start,
+        phi0=gate_spec.contaminant,
+        fractions=None,
+        sieve=None,
+        remix=0.0,
+        seed=0,
+        seed_compat=False,
+    )
+
+
 def _mirror_pairs(heights: tuple[float, ...]) -> list[tuple[int, int]]:
     """Index pairs (i, j) with heights[j] = 1 - heights[i]."""
     h = np.asarray(heights)
@@ -121,9 +138,7 @@ def render_gate_race(context: RunContext):
         finite = curves[first][species]["tau"][np.isfinite(curves[first][species]["tau"])]
         tau_end = 1.15 * float(finite.max()) if finite.size else context.tau_max(first)
         start = "large_bottom" if species == "large" else "small_top"
-        lattice = _core.initial_lattice(
-            s.height, s.columns, start=start, fraction=spec.contaminant, seed=0
-        )
+        lattice = _core.initial_lattice(_contaminant_start(s.height, s.columns, start, spec))
         evolutions[species] = context.simulate(
             f"evolution/{species}", first, 0.5, tau_end, init=lattice
         )

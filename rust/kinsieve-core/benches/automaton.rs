@@ -20,7 +20,7 @@ use kinsieve_core::draw_count::count_draws;
 use kinsieve_core::init::{balanced_on_kernel, TRADES_PER_LINE};
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::rng::{stream, Purpose, StreamRng};
-use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, Start};
+use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, RuleSpec, RunSpec, Start};
 
 fn start(height: usize, columns: usize) -> Lattice {
     initial_lattice(height, columns, Start::Balanced { phi0: 0.5 }, 1).unwrap()
@@ -38,9 +38,11 @@ fn half_steps(c: &mut Criterion) {
         for shape in [Shape::Simple, Shape::Bagnold] {
             let p = probabilities(shape, height);
             for kernel in Kernel::available() {
-                let automaton = Automaton::new(lattice.clone(), &p, &[], 0, 7)
-                    .unwrap()
-                    .with_kernel(kernel);
+                let automaton = Automaton::from_spec(
+                    &RunSpec::given(lattice.clone(), RuleSpec::THESIS, &p, 0, 7).unwrap(),
+                )
+                .unwrap()
+                .with_kernel(kernel);
                 group.throughput(Throughput::Elements((height * columns) as u64 * steps));
                 let id = BenchmarkId::new(
                     format!("{}/{}", shape.name(), kernel.name()),
@@ -63,8 +65,17 @@ fn random_words(_: &mut Criterion) {
     let (height, columns, steps) = (200, 8192, 600);
     let lattice = start(height, columns);
     for shape in [Shape::Simple, Shape::Bagnold] {
-        let automaton =
-            Automaton::new(lattice.clone(), &probabilities(shape, height), &[], 0, 7).unwrap();
+        let automaton = Automaton::from_spec(
+            &RunSpec::given(
+                lattice.clone(),
+                RuleSpec::THESIS,
+                &probabilities(shape, height),
+                0,
+                7,
+            )
+            .unwrap(),
+        )
+        .unwrap();
         let ratio = count_draws(&automaton, steps)
             .unwrap()
             .words_per_candidate();

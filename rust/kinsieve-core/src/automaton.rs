@@ -222,6 +222,18 @@ enum Rule {
 }
 
 impl Rule {
+    /// The rule `mixture` (None: the thesis's rule) over bonds of `probabilities`, watching
+    /// none.
+    fn new(mixture: Option<Mixture>, probabilities: &[f64]) -> Result<Rule> {
+        Ok(match mixture {
+            None => Rule::Binary(active_bonds(probabilities, &[])),
+            Some(mixture) => {
+                let bonds = mixture.bonds(probabilities, &[])?;
+                Rule::Mixture(mixture, bonds)
+            }
+        })
+    }
+
     /// The same rule over bonds of probabilities `probabilities`, watching `watched`.
     fn watching(&self, probabilities: &[f64], watched: &[usize]) -> Result<Rule> {
         Ok(match self {
@@ -248,126 +260,17 @@ pub struct Automaton {
 }
 
 impl Automaton {
-    /// An automaton over `lattice` with one swap probability per bond (`height - 1` values in
-    /// [0, 1]). Swaps across the bonds listed in `watched` are tallied per step.
-    /// `parity_offset` 1 reproduces the seed script's column/step parity. The kernel is the
-    /// one `KINSIEVE_KERNEL` asks for (see [`Kernel::from_env`]), else the fastest.
-    pub fn new(
+    /// The automaton at step 0 over its start `lattice` under `mixture` (None: the thesis's
+    /// rule) with the bond probabilities of a checked spec, every column word's stream fresh
+    /// from `seed` (what [`Automaton::from_spec`] builds).
+    pub(crate) fn at_start(
         lattice: Lattice,
         probabilities: &[f64],
-        watched: &[usize],
+        mixture: Option<Mixture>,
         parity_offset: usize,
         seed: u64,
     ) -> Result<Automaton> {
-        check_bonds(probabilities, watched, lattice.height())?;
-        if lattice.species() != 2 {
-            return Err(Error::invalid(
-                "init",
-                format!(
-                    "the lattice holds {} species; this rule needs small and large",
-                    lattice.species()
-                ),
-            ));
-        }
-        let rule = Rule::Binary(active_bonds(probabilities, watched));
-        Automaton::with_rule(
-            lattice,
-            probabilities,
-            rule,
-            watched.len(),
-            parity_offset,
-            seed,
-        )
-    }
-
-    /// An automaton over a lattice of small and large, as [`Automaton::new`], with remixing
-    /// `remix` = q: a large particle above a small one swaps with probability q and a small one
-    /// above a large one with f + q (see [`Mixture::remixing_pair`]; f + q > 1 at some bond is
-    /// refused, naming `remix`). With q = 0 this is [`Automaton::new`], bit for bit.
-    pub fn remixing(
-        lattice: Lattice,
-        probabilities: &[f64],
-        watched: &[usize],
-        parity_offset: usize,
-        seed: u64,
-        remix: f64,
-    ) -> Result<Automaton> {
-        match Mixture::remixing_pair(remix)? {
-            None => Automaton::new(lattice, probabilities, watched, parity_offset, seed),
-            Some(rule) => {
-                Automaton::mixture(lattice, rule, probabilities, watched, parity_offset, seed)
-            }
-        }
-    }
-
-    /// An automaton over a lattice of several species under the mixture rule (see [`Mixture`];
-    /// this is what mixture runs will be built on), with the bond probabilities f of
-    /// [`Automaton::new`]. The lattice must hold `mixture.species()` species.
-    pub fn mixture(
-        lattice: Lattice,
-        mixture: Mixture,
-        probabilities: &[f64],
-        watched: &[usize],
-        parity_offset: usize,
-        seed: u64,
-    ) -> Result<Automaton> {
-        check_bonds(probabilities, watched, lattice.height())?;
-        check_species(&lattice, &mixture)?;
-        let bonds = mixture.bonds(probabilities, watched)?;
-        let rule = Rule::Mixture(mixture, bonds);
-        Automaton::with_rule(
-            lattice,
-            probabilities,
-            rule,
-            watched.len(),
-            parity_offset,
-            seed,
-        )
-    }
-
-    /// The automaton of a mixture run: the cheapest rule that makes the same draws as
-    /// `mixture` would. Two species with sieve 1 are [`Automaton::remixing`] (the thesis's rule
-    /// itself without remixing, so such a run is a binary run bit for bit); anything else is
-    /// [`Automaton::mixture`].
-    pub fn for_mixture(
-        lattice: Lattice,
-        mixture: Mixture,
-        probabilities: &[f64],
-        watched: &[usize],
-        parity_offset: usize,
-        seed: u64,
-    ) -> Result<Automaton> {
-        // entry [0, 1] is the only one two species use
-        if mixture.species() == 2 && mixture.sieve()[1] == 1.0 {
-            let remix = mixture.remix();
-            return Automaton::remixing(
-                lattice,
-                probabilities,
-                watched,
-                parity_offset,
-                seed,
-                remix,
-            );
-        }
-        Automaton::mixture(
-            lattice,
-            mixture,
-            probabilities,
-            watched,
-            parity_offset,
-            seed,
-        )
-    }
-
-    /// The automaton at step 0, every column word's stream fresh from `seed`.
-    fn with_rule(
-        lattice: Lattice,
-        probabilities: &[f64],
-        rule: Rule,
-        watched: usize,
-        parity_offset: usize,
-        seed: u64,
-    ) -> Result<Automaton> {
+        let rule = Rule::new(mixture, probabilities)?;
         let words = (0..lattice.column_words() as u64)
             .map(|w| WordState {
                 rng: stream(seed, Purpose::Swaps, w),
@@ -375,14 +278,27 @@ impl Automaton {
                 frozen_at: None,
             })
             .collect();
+        Automaton::assemble(lattice, probabilities, rule, parity_offset, words, 0)
+    }
+
+    /// The automaton of these parts, watching no bond, advanced by the kernel
+    /// `KINSIEVE_KERNEL` asks for (the one place an automaton asks).
+    fn assemble(
+        lattice: Lattice,
+        probabilities: &[f64],
+        rule: Rule,
+        parity_offset: usize,
+        words: Vec<WordState>,
+        step: u64,
+    ) -> Result<Automaton> {
         Ok(Automaton {
             probabilities: probabilities.to_vec(),
             rule,
-            watched,
+            watched: 0,
             parity_offset: parity_offset & 1,
             lattice,
             words,
-            step: 0,
+            step,
             kernel: Kernel::from_env()?,
         })
     }
@@ -460,12 +376,6 @@ impl Automaton {
         self.step += steps.steps;
         tally
     }
-}
-
-/// Check bond probabilities for a lattice of `height` rows and the bonds to watch.
-fn check_bonds(probabilities: &[f64], watched: &[usize], height: usize) -> Result<()> {
-    validate_bond_probabilities(probabilities, height)?;
-    check_watched(watched, height)
 }
 
 /// Refuse a lattice that does not hold the species of `mixture`.
@@ -571,14 +481,10 @@ impl Automaton {
         parts: Parts,
     ) -> Result<Automaton> {
         validate_bond_probabilities(probabilities, lattice.height())?;
-        let rule = match mixture {
-            None => Rule::Binary(active_bonds(probabilities, &[])),
-            Some(mixture) => {
-                check_species(&lattice, &mixture)?;
-                let bonds = mixture.bonds(probabilities, &[])?;
-                Rule::Mixture(mixture, bonds)
-            }
-        };
+        if let Some(mixture) = &mixture {
+            check_species(&lattice, mixture)?;
+        }
+        let rule = Rule::new(mixture, probabilities)?;
         let bad = |why: String| Error::invalid("checkpoint", why);
         if parts.words.len() != lattice.column_words() {
             return Err(bad(format!(
@@ -612,16 +518,8 @@ impl Automaton {
                 })
             })
             .collect::<Result<Vec<WordState>>>()?;
-        Ok(Automaton {
-            probabilities: probabilities.to_vec(),
-            rule,
-            watched: 0,
-            parity_offset: parts.parity_offset,
-            lattice,
-            words,
-            step: parts.step,
-            kernel: Kernel::from_env()?,
-        })
+        let (parity_offset, step) = (parts.parity_offset, parts.step);
+        Automaton::assemble(lattice, probabilities, rule, parity_offset, words, step)
     }
 
     /// Refuse timing gates where they would not count crossings: gates time small and

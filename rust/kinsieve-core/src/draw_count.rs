@@ -117,10 +117,12 @@ impl TryRng for Counting {
 mod tests {
     use super::*;
     use crate::simulate::{initial_lattice, Start};
+    use crate::spec::{RuleSpec, RunSpec};
 
     fn automaton(p: f64) -> Automaton {
         let lattice = initial_lattice(40, 256, Start::Balanced { phi0: 0.5 }, 3).unwrap();
-        Automaton::new(lattice, &[p; 39], &[], 0, 11).unwrap()
+        Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &[p; 39], 0, 11).unwrap())
+            .unwrap()
     }
 
     #[test]
@@ -153,7 +155,9 @@ mod tests {
         // decided, P(R > r) = 1 - (1 - 2^-r)^64.
         let words = 4096;
         let lattice = initial_lattice(2, 64 * words, Start::Layered { phi0: 0.5 }, 1).unwrap();
-        let a = Automaton::new(lattice, &[0.3], &[], 0, 5).unwrap();
+        let a =
+            Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &[0.3], 0, 5).unwrap())
+                .unwrap();
         let count = count_draws(&a, 2).unwrap();
         assert_eq!(count.candidate_words, words as u64);
         let above = |r: i32| 1.0 - (1.0 - 0.5f64.powi(r)).powi(64);

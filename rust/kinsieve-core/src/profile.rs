@@ -129,6 +129,14 @@ pub enum BondRule {
     SeedCompat,
 }
 
+/// Refuse (naming `height`) a column of `height` rows whose bond values would not fit in the
+/// memory available, before they are made: a run's spec checks its lattice's size, but its
+/// bond probabilities are made first.
+pub fn check_bond_count(height: usize) -> Result<()> {
+    let bytes = height.saturating_sub(1) as u128 * std::mem::size_of::<f64>() as u128;
+    crate::memory::check_size("the bond probabilities", "height", bytes)
+}
+
 /// The height ζ at which bond `i` of an `height`-row column is evaluated, for every bond.
 pub fn bond_heights(height: usize, rule: BondRule) -> Vec<f64> {
     let denom = match rule {

@@ -44,6 +44,7 @@ use crate::init_mixture::cumulative_counts;
 use crate::lattice::{Lattice, RowWordsError};
 use crate::observe::Gates;
 use crate::rule::Mixture;
+use crate::sieve::Sieve;
 use crate::{Species, Start};
 
 /// The checkpoint kind of an automaton.
@@ -326,7 +327,7 @@ fn put_rule(out: &mut StateWriter<'_>, mixture: Option<&Mixture>) {
         None => out.put_u64(0),
         Some(rule) => {
             out.put_u64(rule.species() as u64);
-            out.put_f64s(rule.sieve());
+            out.put_f64s(rule.sieve().entries());
             out.put_f64(rule.remix());
         }
     }
@@ -338,7 +339,7 @@ fn rule(input: &mut StateReader<'_>) -> Result<Option<Mixture>> {
         0 => Ok(None),
         species => {
             let sieve = input.f64s()?;
-            Mixture::new(species, &sieve, input.f64()?).map(Some)
+            Mixture::new(Sieve::new(species, &sieve)?, input.f64()?).map(Some)
         }
     }
 }
@@ -358,12 +359,15 @@ fn word_parts(input: &mut StateReader<'_>) -> Result<WordParts> {
 mod tests {
     use super::*;
     use crate::profile::{bond_probabilities, BondRule, Shape};
+    use crate::spec::{RuleSpec, RunSpec};
     use crate::{initial_lattice, Species, Start};
 
     fn sample() -> Automaton {
         let lattice = initial_lattice(9, 300, Start::Balanced { phi0: 0.4 }, 3).unwrap();
         let p = bond_probabilities(Shape::Bagnold, 0.7, 9, BondRule::Centred);
-        let mut automaton = Automaton::new(lattice, &p, &[], 1, 5).unwrap();
+        let mut automaton =
+            Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &p, 1, 5).unwrap())
+                .unwrap();
         automaton.advance(13, &[]);
         automaton
     }
@@ -429,7 +433,9 @@ mod tests {
     fn a_start_or_seed_the_state_did_not_come_from_is_refused() {
         let lattice = initial_lattice(9, 300, Start::Balanced { phi0: 0.4 }, 3).unwrap();
         let p = bond_probabilities(Shape::Bagnold, 0.7, 9, BondRule::Centred);
-        let fresh = Automaton::new(lattice, &p, &[], 1, 5).unwrap();
+        let fresh =
+            Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &p, 1, 5).unwrap())
+                .unwrap();
         check_start(&fresh, &Start::Balanced { phi0: 0.4 }, 5).unwrap();
         let err = check_start(&fresh, &Start::Balanced { phi0: 0.5 }, 5).unwrap_err();
         assert!(err.to_string().contains("the spec's start gives"), "{err}");
@@ -447,7 +453,9 @@ mod tests {
         let lattice =
             Lattice::from_fn(height, columns, |r, c| (r * 7919 + c * 104_729) % 3 == 0).unwrap();
         let p = bond_probabilities(Shape::Bagnold, 0.7, height, BondRule::Centred);
-        let automaton = Automaton::new(lattice, &p, &[], 0, 5).unwrap();
+        let automaton =
+            Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &p, 0, 5).unwrap())
+                .unwrap();
         let restored = load(&save(&automaton, None, "{}").unwrap())
             .unwrap()
             .automaton;

@@ -19,6 +19,7 @@
 
 use crate::bernoulli::Threshold;
 use crate::error::{short, Error, Result};
+use crate::sieve::Sieve;
 use crate::simd::Lanes;
 
 /// Most species a lattice may hold (bit planes per row: one fewer).
@@ -224,42 +225,20 @@ impl RuleBond for MixtureBond {
 /// smaller on top) and with probability q when u > l.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mixture {
-    species: usize,
-    /// `species × species`, row-major; only the entries above the diagonal are used.
-    sieve: Vec<f64>,
+    sieve: Sieve,
     remix: f64,
 }
 
 impl Mixture {
-    /// A rule of `species` sizes (2 to [`MAX_SPECIES`]); `sieve` is `species × species`
-    /// row-major, its entries [u, l] with u < l in [0, 1] and the others finite; `remix` in
+    /// The rule of `sieve.species()` sizes (2 to [`MAX_SPECIES`]) with remixing `remix` in
     /// [0, 1].
-    pub fn new(species: usize, sieve: &[f64], remix: f64) -> Result<Mixture> {
-        if !(2..=MAX_SPECIES).contains(&species) {
+    pub fn new(sieve: Sieve, remix: f64) -> Result<Mixture> {
+        let species = sieve.species();
+        if species > MAX_SPECIES {
             return Err(Error::invalid(
                 "fractions",
                 format!("a mixture needs 2 to {MAX_SPECIES} species, got {species}"),
             ));
-        }
-        if sieve.len() != species * species {
-            return Err(Error::invalid(
-                "sieve",
-                format!(
-                    "must be {species} × {species} (one entry per pair of species), got {} values",
-                    sieve.len()
-                ),
-            ));
-        }
-        for (i, &v) in sieve.iter().enumerate() {
-            let (u, l) = (i / species, i % species);
-            let used = u < l;
-            if !v.is_finite() || (used && !(0.0..=1.0).contains(&v)) {
-                let allowed = if used { "in [0, 1]" } else { "finite" };
-                return Err(Error::invalid(
-                    "sieve",
-                    format!("entry [{u}, {l}] is {}; it must be {allowed}", short(v)),
-                ));
-            }
         }
         if !(remix.is_finite() && (0.0..=1.0).contains(&remix)) {
             return Err(Error::invalid(
@@ -267,28 +246,24 @@ impl Mixture {
                 format!("must lie in [0, 1], got {}", short(remix)),
             ));
         }
-        Ok(Mixture {
-            species,
-            sieve: sieve.to_vec(),
-            remix,
-        })
+        Ok(Mixture { sieve, remix })
     }
 
     /// The rule of a binary run with remixing `remix` (checked as [`Mixture::new`] checks it):
     /// None for `remix` 0, which is the thesis's rule ([`Binary`], bit for bit the same draws
     /// and cheaper), else two species with sieve 1.
     pub fn remixing_pair(remix: f64) -> Result<Option<Mixture>> {
-        let rule = Mixture::new(2, &[1.0; 4], remix)?;
+        let rule = Mixture::new(Sieve::ones(2)?, remix)?;
         Ok((remix != 0.0).then_some(rule))
     }
 
     /// Number of species.
     pub fn species(&self) -> usize {
-        self.species
+        self.sieve.species()
     }
 
-    /// The sieve, `species × species` row-major.
-    pub fn sieve(&self) -> &[f64] {
+    /// The sieve.
+    pub fn sieve(&self) -> &Sieve {
         &self.sieve
     }
 
@@ -322,12 +297,12 @@ impl Mixture {
 
     /// The pairs that may swap at a bond of probability `f`, upper species first, then lower.
     fn pairs_at(&self, bond: usize, f: f64) -> Result<Vec<Pair>> {
-        let s = self.species;
+        let s = self.species();
         let mut pairs = Vec::new();
         for upper in 0..s {
             for lower in (0..s).filter(|&l| l != upper) {
                 let p = if upper < lower {
-                    f * self.sieve[upper * s + lower] + self.remix
+                    f * self.sieve.get(upper, lower) + self.remix
                 } else {
                     self.remix
                 };
@@ -358,7 +333,7 @@ impl Mixture {
     /// The lanes of each species in one row, from its planes (items `first..first + planes`).
     #[inline(always)]
     fn species_lanes<V: Lanes>(&self, window: &[u64], first: usize) -> [V; MAX_SPECIES] {
-        let planes = self.species - 1;
+        let planes = self.species() - 1;
         let mut lanes = [V::zero(); MAX_SPECIES];
         let mut below = V::zero();
         for (s, lane) in lanes.iter_mut().enumerate().take(planes) {
@@ -376,7 +351,7 @@ impl SwapRule for Mixture {
 
     #[inline(always)]
     fn planes(&self) -> usize {
-        self.species - 1
+        self.species() - 1
     }
 
     #[inline(always)]
@@ -448,7 +423,7 @@ mod tests {
                 window[2 + p] |= up[p] << lane;
             }
         }
-        let rule = Mixture::new(3, &[1.0; 9], 0.25).unwrap();
+        let rule = Mixture::new(Sieve::ones(3).unwrap(), 0.25).unwrap();
         let bonds = rule.bonds(&[0.5], &[]).unwrap();
         let mut record = Record::default();
         let offers: Offers<u64> = rule.offer_pairs(&bonds[0][0], &window, &mut record);
@@ -479,18 +454,13 @@ mod tests {
 
     #[test]
     fn mixture_refuses_bad_parameters() {
-        assert!(Mixture::new(1, &[1.0], 0.0).is_err());
-        assert!(Mixture::new(3, &[1.0; 4], 0.0).is_err());
+        let nine = Sieve::ones(MAX_SPECIES + 1).unwrap();
+        assert!(Mixture::new(nine, 0.0).is_err());
         let mut sieve = [1.0; 9];
-        sieve[1] = 1.5;
-        assert!(Mixture::new(3, &sieve, 0.0).is_err());
-        sieve[1] = 1.0;
-        sieve[3] = f64::NAN;
-        assert!(Mixture::new(3, &sieve, 0.0).is_err());
         sieve[3] = 7.0; // below the diagonal: ignored
-        let rule = Mixture::new(3, &sieve, 0.5).unwrap();
+        let rule = Mixture::new(Sieve::new(3, &sieve).unwrap(), 0.5).unwrap();
         let err = rule.bonds(&[0.6], &[]).unwrap_err().to_string();
         assert!(err.starts_with("remix:") && err.contains("> 1"), "{err}");
-        assert!(Mixture::new(2, &[1.0; 4], -0.1).is_err());
+        assert!(Mixture::new(Sieve::ones(2).unwrap(), -0.1).is_err());
     }
 }

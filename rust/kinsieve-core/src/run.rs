@@ -11,9 +11,11 @@ use std::ops::ControlFlow;
 use crate::automaton::Automaton;
 use crate::error::Result;
 use crate::kernel::Kernel;
+use crate::lattice::Lattice;
 use crate::memory::empty_vec;
 use crate::observe::{record_steps_from, Gates};
 use crate::pool;
+use crate::spec::RunSpec;
 
 /// Work per chunk, in site updates, for a kernel that advances one column word at a time
 /// (lockstep kernels get as many times more as they advance words at once); a chunk takes
@@ -254,6 +256,26 @@ fn chunk_steps(
 pub fn tally_bytes(steps: u64, height: usize, watched: usize, record_every: u64) -> u128 {
     let records = steps / record_every.max(1) + 1;
     8 * (steps as u128 * watched as u128 + records as u128 * height as u128)
+}
+
+/// Everything one automaton run needs.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    /// The start, rule, bond probabilities, seed and parity.
+    pub spec: RunSpec,
+    /// Steps, records, gates, threads.
+    pub plan: RunPlan,
+}
+
+/// Run a simulation; returns the record and the final lattice.
+pub fn simulate(
+    simulation: Simulation,
+    progress: impl FnMut(Progress) -> ControlFlow<()>,
+) -> Result<(RunRecord, Lattice)> {
+    // `run` makes the automaton watch the bonds of the plan's gates.
+    let mut automaton = Automaton::from_spec(&simulation.spec)?;
+    let record = run(&mut automaton, simulation.plan, progress)?;
+    Ok((record, automaton.into_lattice()))
 }
 
 #[cfg(test)]

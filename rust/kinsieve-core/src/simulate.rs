@@ -1,8 +1,8 @@
-//! From a description of a run to its record: the one entry point a front end needs.
+//! How a run starts: the starts a front end names and the lattices they build (a run from
+//! its spec to its record is [`crate::run::simulate`]).
 
 use std::ops::ControlFlow;
 
-use crate::automaton::Automaton;
 use crate::bitmatrix::BitMatrix;
 use crate::error::{short, Error, Result};
 use crate::init::{
@@ -11,7 +11,6 @@ use crate::init::{
 use crate::init_mixture::{balanced_mixture_with_progress, layered_mixture};
 use crate::lattice::Lattice;
 use crate::observe::Species;
-use crate::run::{run, Progress, RunPlan, RunRecord};
 
 /// How the lattice starts.
 #[derive(Debug, Clone)]
@@ -152,36 +151,4 @@ pub fn contaminant_layer(
         Species::Large => height - rows,
     };
     lattice_from_matrix(&layered(height, columns, small_rows_on_top))
-}
-
-/// Everything one automaton run needs.
-#[derive(Debug, Clone)]
-pub struct Simulation {
-    /// The starting lattice.
-    pub lattice: Lattice,
-    /// Swap probability of each bond (`height - 1` values).
-    pub probabilities: Vec<f64>,
-    /// 1 for the seed script's parity, else 0.
-    pub parity_offset: usize,
-    /// Master seed of the swap streams.
-    pub seed: u64,
-    /// Steps, records, gates, threads.
-    pub plan: RunPlan,
-}
-
-/// Run a simulation; returns the record and the final lattice.
-pub fn simulate(
-    simulation: Simulation,
-    progress: impl FnMut(Progress) -> ControlFlow<()>,
-) -> Result<(RunRecord, Lattice)> {
-    // `run` makes the automaton watch the bonds of the plan's gates.
-    let mut automaton = Automaton::new(
-        simulation.lattice,
-        &simulation.probabilities,
-        &[],
-        simulation.parity_offset,
-        simulation.seed,
-    )?;
-    let record = run(&mut automaton, simulation.plan, progress)?;
-    Ok((record, automaton.into_lattice()))
 }

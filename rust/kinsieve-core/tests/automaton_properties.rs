@@ -6,7 +6,18 @@ use kinsieve_core::automaton::{active_bonds, bond_parity, half_step};
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::rng::mix64;
 use kinsieve_core::{simulate, Automaton, Lattice, RunPlan, Simulation, Stop};
+use kinsieve_core::{RuleSpec, RunSpec};
 use proptest::prelude::*;
+
+/// The automaton of `spec`, tallying the swaps across `watched`.
+fn watching(
+    spec: kinsieve_core::Result<RunSpec>,
+    watched: &[usize],
+) -> kinsieve_core::Result<Automaton> {
+    let mut automaton = Automaton::from_spec(&spec?)?;
+    automaton.watch(watched)?;
+    Ok(automaton)
+}
 
 fn random_lattice(height: usize, columns: usize, fill: f64, seed: u64) -> Lattice {
     Lattice::from_fn(height, columns, |r, c| {
@@ -50,7 +61,7 @@ proptest! {
     ) {
         let lattice = random_lattice(height, columns, fill, seed);
         let before = lattice.column_counts();
-        let mut automaton = Automaton::new(lattice, &p, &[], offset, seed).unwrap();
+        let mut automaton = Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &p, offset, seed).unwrap()).unwrap();
         let mut depth = small_height_sum(automaton.lattice());
         for _ in 0..12 {
             automaton.advance(3, &[]);
@@ -70,10 +81,14 @@ proptest! {
     ) {
         let record = |stop_when_frozen| {
             let simulation = Simulation {
-                lattice: random_lattice(height, columns, 0.5, seed),
-                probabilities: bond_probabilities(Shape::Simple, k, height, BondRule::Centred),
-                parity_offset: 0,
-                seed,
+                spec: RunSpec::given(
+                    random_lattice(height, columns, 0.5, seed),
+                    RuleSpec::THESIS,
+                    &bond_probabilities(Shape::Simple, k, height, BondRule::Centred),
+                    0,
+                    seed,
+                )
+                .unwrap(),
                 plan: RunPlan { steps: 2000, record_every: 37, gates: None, stop_when_frozen, threads: Some(1) },
             };
             simulate(simulation, |_| ControlFlow::Continue(())).unwrap()
@@ -138,9 +153,17 @@ fn write_word(lattice: &mut Lattice, word: usize, rows: &[u64]) {
 fn watched_bonds_beyond_the_lattice_are_refused() {
     let lattice = Lattice::new(4, 10).unwrap();
     let p = [0.5; 3];
-    assert!(Automaton::new(lattice.clone(), &p, &[0, 2], 0, 1).is_ok());
+    assert!(watching(
+        RunSpec::given(lattice.clone(), RuleSpec::THESIS, &p, 0, 1),
+        &[0, 2]
+    )
+    .is_ok());
     for bad in [3, usize::MAX] {
-        let err = Automaton::new(lattice.clone(), &p, &[bad], 0, 1).unwrap_err();
+        let err = watching(
+            RunSpec::given(lattice.clone(), RuleSpec::THESIS, &p, 0, 1),
+            &[bad],
+        )
+        .unwrap_err();
         assert!(err.to_string().contains("watched"), "{err}");
     }
 }

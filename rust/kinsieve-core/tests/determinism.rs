@@ -8,6 +8,7 @@ use kinsieve_core::run::run as run_plan;
 use kinsieve_core::{
     initial_lattice, simulate, Automaton, Kernel, Lattice, RunPlan, Simulation, Start,
 };
+use kinsieve_core::{RuleSpec, RunSpec};
 
 fn fingerprint(lattice: &Lattice) -> u64 {
     lattice
@@ -20,10 +21,14 @@ fn fingerprint(lattice: &Lattice) -> u64 {
 fn golden_simulation(threads: usize) -> Simulation {
     let (height, columns) = (40, 700);
     Simulation {
-        lattice: initial_lattice(height, columns, Start::Balanced { phi0: 0.37 }, 5).unwrap(),
-        probabilities: bond_probabilities(Shape::Bagnold, 0.8, height, BondRule::Centred),
-        parity_offset: 0,
-        seed: 11,
+        spec: RunSpec::given(
+            initial_lattice(height, columns, Start::Balanced { phi0: 0.37 }, 5).unwrap(),
+            RuleSpec::THESIS,
+            &bond_probabilities(Shape::Bagnold, 0.8, height, BondRule::Centred),
+            0,
+            11,
+        )
+        .unwrap(),
         plan: RunPlan {
             steps: 150,
             record_every: 10,
@@ -43,8 +48,8 @@ fn run(threads: usize) -> (Vec<u64>, Lattice) {
 /// The golden run with `kernel` forced.
 fn run_with(kernel: Kernel) -> (Vec<u64>, Lattice) {
     let s = golden_simulation(2);
-    let automaton = Automaton::new(s.lattice, &s.probabilities, &[], s.parity_offset, s.seed);
-    let mut automaton = automaton.unwrap().with_kernel(kernel);
+    let automaton = Automaton::from_spec(&s.spec).unwrap();
+    let mut automaton = automaton.with_kernel(kernel);
     let record = run_plan(&mut automaton, s.plan, |_| ControlFlow::Continue(())).unwrap();
     (record.row_counts, automaton.into_lattice())
 }
@@ -101,8 +106,12 @@ const GOLDEN_MIDDLE_ROWS: [u64; 6] = [520, 4, 5, 7, 7, 10];
 fn chunking_does_not_change_the_result() {
     let lattice = initial_lattice(30, 200, Start::Balanced { phi0: 0.5 }, 1).unwrap();
     let p = bond_probabilities(Shape::Linear, 0.6, 30, BondRule::Centred);
-    let mut whole = Automaton::new(lattice.clone(), &p, &[], 0, 9).unwrap();
-    let mut pieces = Automaton::new(lattice, &p, &[], 0, 9).unwrap();
+    let mut whole =
+        Automaton::from_spec(&RunSpec::given(lattice.clone(), RuleSpec::THESIS, &p, 0, 9).unwrap())
+            .unwrap();
+    let mut pieces =
+        Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &p, 0, 9).unwrap())
+            .unwrap();
     whole.advance(90, &[]);
     for n in [1, 7, 30, 52] {
         pieces.advance(n, &[]);

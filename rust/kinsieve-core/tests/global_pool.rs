@@ -8,6 +8,7 @@ use std::ops::ControlFlow;
 use kinsieve_core::draw_count::count_draws;
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::{initial_lattice, simulate, Automaton, Lattice, RunPlan, Simulation, Start};
+use kinsieve_core::{RuleSpec, RunSpec};
 
 /// Large enough for every parallel path: initialiser trades and transposes, lattice packing,
 /// the automaton's word groups.
@@ -34,15 +35,22 @@ fn no_entry_point_starts_rayons_global_pool() {
     let probabilities = bond_probabilities(Shape::Bagnold, 0.5, HEIGHT, BondRule::Centred);
     for threads in [None, Some(1), Some(2)] {
         let simulation = Simulation {
-            lattice: lattice.clone(),
-            probabilities: probabilities.clone(),
-            parity_offset: 0,
-            seed: 3,
+            spec: RunSpec::given(
+                lattice.clone(),
+                RuleSpec::THESIS,
+                &probabilities.clone(),
+                0,
+                3,
+            )
+            .unwrap(),
             plan: plan(threads),
         };
         simulate(simulation, |_| ControlFlow::Continue(())).unwrap();
     }
-    let mut automaton = Automaton::new(lattice, &probabilities, &[], 0, 4).unwrap();
+    let mut automaton = Automaton::from_spec(
+        &RunSpec::given(lattice, RuleSpec::THESIS, &probabilities, 0, 4).unwrap(),
+    )
+    .unwrap();
     automaton.advance(4, &[]);
     count_draws(&automaton, 4).unwrap();
     assert!(

@@ -14,6 +14,17 @@ use kinsieve_core::run::{run, RunPlan};
 use kinsieve_core::simd::MAX_WIDTH;
 use kinsieve_core::simulate::contaminant_layer;
 use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, RunRecord, Start};
+use kinsieve_core::{RuleSpec, RunSpec};
+
+/// The automaton of `spec`, tallying the swaps across `watched`.
+fn watching(
+    spec: kinsieve_core::Result<RunSpec>,
+    watched: &[usize],
+) -> kinsieve_core::Result<Automaton> {
+    let mut automaton = Automaton::from_spec(&spec?)?;
+    automaton.watch(watched)?;
+    Ok(automaton)
+}
 
 /// Everything one run leaves behind.
 #[derive(Debug, PartialEq)]
@@ -42,12 +53,15 @@ fn outcome(case: &Case, kernel: Kernel) -> Outcome {
         .as_ref()
         .map(Gates::watched_bonds)
         .unwrap_or_default();
-    let automaton = Automaton::new(
-        case.lattice.clone(),
-        &case.probabilities,
+    let automaton = watching(
+        RunSpec::given(
+            case.lattice.clone(),
+            RuleSpec::THESIS,
+            &case.probabilities,
+            case.parity_offset,
+            17,
+        ),
         &watched,
-        case.parity_offset,
-        17,
     )
     .unwrap();
     let mut automaton = automaton.with_kernel(kernel);
@@ -196,7 +210,11 @@ fn flux_tallies_and_chunking() {
     let p = bond_probabilities(Shape::Linear, 0.7, 26, BondRule::Centred);
     let watched = [0, 5, 12, 24];
     let tallies = |kernel: Kernel, pieces: &[u64]| {
-        let automaton = Automaton::new(lattice.clone(), &p, &watched, 0, 4).unwrap();
+        let automaton = watching(
+            RunSpec::given(lattice.clone(), RuleSpec::THESIS, &p, 0, 4),
+            &watched,
+        )
+        .unwrap();
         let mut automaton = automaton.with_kernel(kernel);
         let mut flux = Vec::new();
         let mut counts = Vec::new();

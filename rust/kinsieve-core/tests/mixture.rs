@@ -8,6 +8,7 @@ use kinsieve_core::rng::mix64;
 use kinsieve_core::rule::Mixture;
 use kinsieve_core::simd::MAX_WIDTH;
 use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, Start};
+use kinsieve_core::{RuleSpec, RunSpec, Sieve};
 
 /// A lattice whose sites hold hashed species in 0..species.
 fn scrambled(height: usize, columns: usize, species: usize, salt: u64) -> Lattice {
@@ -57,10 +58,16 @@ fn two_species_under_the_mixture_rule_are_the_binary_automaton() {
     let (height, columns) = (30, 2 * LANES * MAX_WIDTH + 300);
     let lattice = initial_lattice(height, columns, Start::Balanced { phi0: 0.4 }, 3).unwrap();
     let p = bond_probabilities(Shape::Bagnold, 0.8, height, BondRule::Centred);
-    let rule = Mixture::new(2, &sieve(2, &[]), 0.0).unwrap();
+    let rule = Mixture::new(Sieve::new(2, &sieve(2, &[])).unwrap(), 0.0).unwrap();
     for kernel in Kernel::available() {
-        let binary = Automaton::new(lattice.clone(), &p, &[], 0, 9).unwrap();
-        let mixture = Automaton::mixture(lattice.clone(), rule.clone(), &p, &[], 0, 9).unwrap();
+        let binary = Automaton::from_spec(
+            &RunSpec::given(lattice.clone(), RuleSpec::THESIS, &p, 0, 9).unwrap(),
+        )
+        .unwrap();
+        let mixture = Automaton::from_spec(
+            &RunSpec::given(lattice.clone(), RuleSpec::Mixture(rule.clone()), &p, 0, 9).unwrap(),
+        )
+        .unwrap();
         let (a, b) = (run(binary, kernel, 120), run(mixture, kernel, 120));
         assert!(
             a == b,
@@ -76,8 +83,15 @@ fn every_kernel_agrees_and_every_column_keeps_its_species() {
     let (height, columns, species) = (21, 2 * LANES * MAX_WIDTH + 100, 4);
     let lattice = scrambled(height, columns, species, 1);
     let p = bond_probabilities(Shape::Bagnold, 0.7, height, BondRule::Centred);
-    let rule = Mixture::new(species, &sieve(species, &[(1, 2, 0.3)]), 0.1).unwrap();
-    let automaton = Automaton::mixture(lattice.clone(), rule, &p, &[], 0, 5).unwrap();
+    let rule = Mixture::new(
+        Sieve::new(species, &sieve(species, &[(1, 2, 0.3)])).unwrap(),
+        0.1,
+    )
+    .unwrap();
+    let automaton = Automaton::from_spec(
+        &RunSpec::given(lattice.clone(), RuleSpec::Mixture(rule), &p, 0, 5).unwrap(),
+    )
+    .unwrap();
     let scalar = run(automaton.clone(), Kernel::Scalar, 80);
     assert_ne!(scalar.0, lattice, "nothing moved");
     assert_eq!(column_histograms(&scalar.0), column_histograms(&lattice));
@@ -91,9 +105,11 @@ fn every_kernel_agrees_and_every_column_keeps_its_species() {
 fn records_count_every_plane_of_every_row() {
     let (height, columns, species) = (9, 200, 3);
     let p = vec![0.6; height - 1];
-    let rule = Mixture::new(species, &sieve(species, &[]), 0.2).unwrap();
+    let rule = Mixture::new(Sieve::new(species, &sieve(species, &[])).unwrap(), 0.2).unwrap();
     let start = scrambled(height, columns, species, 2);
-    let mut automaton = Automaton::mixture(start, rule, &p, &[], 1, 3).unwrap();
+    let mut automaton =
+        Automaton::from_spec(&RunSpec::given(start, RuleSpec::Mixture(rule), &p, 1, 3).unwrap())
+            .unwrap();
     let tally = automaton.advance(25, &[25]);
     let lattice = automaton.lattice();
     assert_eq!(tally.row_counts, lattice.row_counts());
@@ -115,9 +131,15 @@ fn without_remixing_a_long_run_ends_sorted_by_size() {
     let (height, columns, species) = (16, 300, 3);
     let lattice = scrambled(height, columns, species, 3);
     let before = column_histograms(&lattice);
-    let rule = Mixture::new(species, &sieve(species, &[(0, 2, 0.5)]), 0.0).unwrap();
+    let rule = Mixture::new(
+        Sieve::new(species, &sieve(species, &[(0, 2, 0.5)])).unwrap(),
+        0.0,
+    )
+    .unwrap();
     let p = vec![0.5; height - 1];
-    let mut automaton = Automaton::mixture(lattice, rule, &p, &[], 0, 8).unwrap();
+    let mut automaton =
+        Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::Mixture(rule), &p, 0, 8).unwrap())
+            .unwrap();
     while !automaton.is_frozen() && automaton.step() < 20_000 {
         automaton.advance(500, &[]);
     }
@@ -143,11 +165,12 @@ fn without_remixing_a_long_run_ends_sorted_by_size() {
 fn a_rule_and_a_lattice_must_agree_on_the_species() {
     let p = vec![0.5; 7];
     let three = scrambled(8, 10, 3, 4);
-    let rule = Mixture::new(4, &sieve(4, &[]), 0.0).unwrap();
-    let err = Automaton::mixture(three.clone(), rule, &p, &[], 0, 1).unwrap_err();
+    let rule = Mixture::new(Sieve::new(4, &sieve(4, &[])).unwrap(), 0.0).unwrap();
+    // the spec refuses them where it is made
+    let err = RunSpec::given(three.clone(), RuleSpec::Mixture(rule), &p, 0, 1).unwrap_err();
     assert!(err.to_string().contains("3 species"), "{err}");
-    let err = Automaton::new(three, &p, &[], 0, 1).unwrap_err();
-    assert!(err.to_string().contains("small and large"), "{err}");
+    let err = RunSpec::given(three, RuleSpec::THESIS, &p, 0, 1).unwrap_err();
+    assert!(err.to_string().contains("the rule has 2"), "{err}");
 }
 
 #[test]
@@ -155,13 +178,24 @@ fn binary_remixing_is_the_two_species_mixture_rule_and_zero_is_the_thesis_rule()
     let (height, columns) = (30, LANES * MAX_WIDTH + 70);
     let lattice = initial_lattice(height, columns, Start::Balanced { phi0: 0.4 }, 3).unwrap();
     let p = bond_probabilities(Shape::Bagnold, 0.8, height, BondRule::Centred);
-    let thesis = Automaton::new(lattice.clone(), &p, &[], 0, 9).unwrap();
-    let zero = Automaton::remixing(lattice.clone(), &p, &[], 0, 9, 0.0).unwrap();
+    let thesis =
+        Automaton::from_spec(&RunSpec::given(lattice.clone(), RuleSpec::THESIS, &p, 0, 9).unwrap())
+            .unwrap();
+    let zero = Automaton::from_spec(
+        &RunSpec::given(lattice.clone(), RuleSpec::binary(0.0).unwrap(), &p, 0, 9).unwrap(),
+    )
+    .unwrap();
     assert!(zero.mixture_rule().is_none());
     assert!(run(zero, Kernel::Scalar, 90) == run(thesis, Kernel::Scalar, 90));
-    let rule = Mixture::new(2, &sieve(2, &[]), 0.15).unwrap();
-    let mixture = Automaton::mixture(lattice.clone(), rule.clone(), &p, &[], 0, 9).unwrap();
-    let remixing = Automaton::remixing(lattice.clone(), &p, &[], 0, 9, 0.15).unwrap();
+    let rule = Mixture::new(Sieve::new(2, &sieve(2, &[])).unwrap(), 0.15).unwrap();
+    let mixture = Automaton::from_spec(
+        &RunSpec::given(lattice.clone(), RuleSpec::Mixture(rule.clone()), &p, 0, 9).unwrap(),
+    )
+    .unwrap();
+    let remixing = Automaton::from_spec(
+        &RunSpec::given(lattice.clone(), RuleSpec::binary(0.15).unwrap(), &p, 0, 9).unwrap(),
+    )
+    .unwrap();
     assert_eq!(remixing.mixture_rule(), Some(&rule));
     let (a, b) = (
         run(remixing, Kernel::Scalar, 90),
@@ -170,7 +204,7 @@ fn binary_remixing_is_the_two_species_mixture_rule_and_zero_is_the_thesis_rule()
     assert!(a == b, "remixing departs from the two-species mixture rule");
     // remixing lets large particles above small ones swap back: the lattice never sorts
     assert_eq!(column_histograms(&a.0), column_histograms(&lattice));
-    let err = Automaton::remixing(lattice, &p, &[], 0, 9, 0.3).unwrap_err();
+    let err = RunSpec::given(lattice, RuleSpec::binary(0.3).unwrap(), &p, 0, 9).unwrap_err();
     let text = err.to_string();
     assert!(
         text.starts_with("remix:") && text.contains("bond"),
@@ -181,12 +215,18 @@ fn binary_remixing_is_the_two_species_mixture_rule_and_zero_is_the_thesis_rule()
 #[test]
 fn gates_are_refused_with_more_than_two_species_but_not_for_two_without_remixing() {
     let p = vec![0.5; 7];
-    let rule = Mixture::new(3, &sieve(3, &[]), 0.0).unwrap();
-    let three = Automaton::mixture(scrambled(8, 10, 3, 4), rule, &p, &[], 0, 1).unwrap();
+    let rule = Mixture::new(Sieve::new(3, &sieve(3, &[])).unwrap(), 0.0).unwrap();
+    let three = Automaton::from_spec(
+        &RunSpec::given(scrambled(8, 10, 3, 4), RuleSpec::Mixture(rule), &p, 0, 1).unwrap(),
+    )
+    .unwrap();
     let err = three.check_gates_allowed().unwrap_err();
     assert!(err.to_string().contains("3 species"), "{err}");
-    let rule = Mixture::new(2, &sieve(2, &[]), 0.0).unwrap();
-    let two = Automaton::mixture(scrambled(8, 10, 2, 4), rule, &p, &[], 0, 1).unwrap();
+    let rule = Mixture::new(Sieve::new(2, &sieve(2, &[])).unwrap(), 0.0).unwrap();
+    let two = Automaton::from_spec(
+        &RunSpec::given(scrambled(8, 10, 2, 4), RuleSpec::Mixture(rule), &p, 0, 1).unwrap(),
+    )
+    .unwrap();
     assert!(two.check_gates_allowed().is_ok());
 }
 
@@ -197,7 +237,10 @@ fn gates_are_refused_under_remixing() {
     use kinsieve_core::run::{run as run_plan, RunPlan};
     let lattice = initial_lattice(20, 64, Start::Balanced { phi0: 0.5 }, 1).unwrap();
     let gates = Gates::new(Species::Large, &[0.5], 0.9, &lattice).unwrap();
-    let mut automaton = Automaton::remixing(lattice, &[0.5; 19], &[], 0, 2, 0.1).unwrap();
+    let mut automaton = Automaton::from_spec(
+        &RunSpec::given(lattice, RuleSpec::binary(0.1).unwrap(), &[0.5; 19], 0, 2).unwrap(),
+    )
+    .unwrap();
     assert!(automaton.check_gates_allowed().is_err());
     let plan = RunPlan {
         steps: 10,

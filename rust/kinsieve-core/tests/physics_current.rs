@@ -7,6 +7,17 @@
 use kinsieve_core::continuum::tasep_current;
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::{initial_lattice, Automaton, Start};
+use kinsieve_core::{RuleSpec, RunSpec};
+
+/// The automaton of `spec`, tallying the swaps across `watched`.
+fn watching(
+    spec: kinsieve_core::Result<RunSpec>,
+    watched: &[usize],
+) -> kinsieve_core::Result<Automaton> {
+    let mut automaton = Automaton::from_spec(&spec?)?;
+    automaton.watch(watched)?;
+    Ok(automaton)
+}
 
 /// The closure the continuum solver uses, checked against the textbook form of the formula.
 fn exact_current(rho: f64, p: f64) -> f64 {
@@ -165,7 +176,11 @@ fn bulk_swap_rates(phi0: f64, p: f64, seeds: u64) -> Vec<f64> {
         .map(|seed| {
             let lattice =
                 initial_lattice(height, columns, Start::Balanced { phi0 }, 100 + seed).unwrap();
-            let mut automaton = Automaton::new(lattice, &probabilities, &watched, 0, seed).unwrap();
+            let mut automaton = watching(
+                RunSpec::given(lattice, RuleSpec::THESIS, &probabilities, 0, seed),
+                &watched,
+            )
+            .unwrap();
             automaton.advance(40, &[]); // relax to the pair-correlated stationary state
             let steps = 160;
             let tally = automaton.advance(steps, &[]);
@@ -209,7 +224,9 @@ fn bottom_layer_grows_at_the_shock_speed() {
     let (height, columns, k, phi0) = (400, 4096, 0.5, 0.5);
     let lattice = initial_lattice(height, columns, Start::Balanced { phi0 }, 3).unwrap();
     let p = bond_probabilities(Shape::Simple, k, height, BondRule::Centred);
-    let mut automaton = Automaton::new(lattice, &p, &[], 0, 4).unwrap();
+    let mut automaton =
+        Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &p, 0, 4).unwrap())
+            .unwrap();
     let record_after: Vec<u64> = (1..=12).map(|i| 100 + 50 * i).collect();
     automaton.advance(100, &[]);
     let tally = automaton.advance(600, &record_after);

@@ -10,6 +10,7 @@ use kinsieve_core::resume::{load, save};
 use kinsieve_core::run::{run, RunPlan};
 use kinsieve_core::simulate::contaminant_layer;
 use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, RunRecord, Start, Stop};
+use kinsieve_core::{RuleSpec, RunSpec};
 
 const SEED: u64 = 23;
 const RECORD_EVERY: u64 = 5;
@@ -34,9 +35,11 @@ fn joined(head: &[u64], tail: &[u64]) -> Vec<u64> {
 }
 
 fn fresh(lattice: &Lattice, p: &[f64], parity: usize, kernel: Kernel) -> Automaton {
-    Automaton::new(lattice.clone(), p, &[], parity, SEED)
-        .unwrap()
-        .with_kernel(kernel)
+    Automaton::from_spec(
+        &RunSpec::given(lattice.clone(), RuleSpec::THESIS, p, parity, SEED).unwrap(),
+    )
+    .unwrap()
+    .with_kernel(kernel)
 }
 
 /// The saved automaton and its gates, restored and set to `kernel`.
@@ -201,9 +204,12 @@ fn a_remixing_automaton_resumes_bit_for_bit() {
     let (lattice, p) = bagnold(0);
     for kernel in Kernel::available() {
         let remixing = || {
-            Automaton::remixing(lattice.clone(), &p, &[], 0, SEED, 0.2)
-                .unwrap()
-                .with_kernel(kernel)
+            Automaton::from_spec(
+                &RunSpec::given(lattice.clone(), RuleSpec::binary(0.2).unwrap(), &p, 0, SEED)
+                    .unwrap(),
+            )
+            .unwrap()
+            .with_kernel(kernel)
         };
         let mut straight = remixing();
         let whole = go(&mut straight, plan(120, None, 2));
@@ -236,7 +242,9 @@ fn gated_checkpoint() -> (Vec<u8>, Gates) {
     let lattice = contaminant_layer(height, columns, Species::Large, 0.1).unwrap();
     let p = bond_probabilities(Shape::Simple, 0.5, height, BondRule::Centred);
     let gates = Gates::new(Species::Large, &[0.2, 0.5, 0.8], 0.9, &lattice).unwrap();
-    let mut automaton = Automaton::new(lattice, &p, &[], 0, SEED).unwrap();
+    let mut automaton =
+        Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &p, 0, SEED).unwrap())
+            .unwrap();
     let record = go(&mut automaton, plan(40, Some(gates), 1));
     let gates = record.gates.unwrap();
     (save(&automaton, Some(&gates), "{}").unwrap(), gates)

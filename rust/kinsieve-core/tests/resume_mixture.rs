@@ -8,6 +8,7 @@ use kinsieve_core::resume::{decode, encode, load, save};
 use kinsieve_core::rule::Mixture;
 use kinsieve_core::run::{run, RunPlan};
 use kinsieve_core::{initial_lattice, Automaton, Kernel, Start};
+use kinsieve_core::{RuleSpec, RunSpec, Sieve};
 
 const HEIGHT: usize = 13;
 const COLUMNS: usize = 700;
@@ -26,8 +27,9 @@ fn ternary() -> Automaton {
     let p = bond_probabilities(Shape::Bagnold, 0.6, HEIGHT, BondRule::Centred);
     let mut sieve = vec![1.0; 9];
     sieve[5] = 0.5; // [1, 2]
-    let rule = Mixture::new(3, &sieve, 0.05).unwrap();
-    Automaton::for_mixture(lattice, rule, &p, &[], 0, 11).unwrap()
+    let rule = Mixture::new(Sieve::new(3, &sieve).unwrap(), 0.05).unwrap();
+    Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::Mixture(rule), &p, 0, 11).unwrap())
+        .unwrap()
 }
 
 fn plan(steps: u64, threads: usize) -> RunPlan {
@@ -126,8 +128,12 @@ fn two_species_states_keep_their_encoding() {
     )
     .unwrap();
     let p = vec![0.5; HEIGHT - 1];
-    let binary = Automaton::new(lattice, &p, &[], 0, 2).unwrap();
-    let rule = Mixture::new(2, &[1.0; 4], 0.0).unwrap();
-    let two = Automaton::for_mixture(mixture, rule, &p, &[], 0, 2).unwrap();
+    let binary =
+        Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::THESIS, &p, 0, 2).unwrap())
+            .unwrap();
+    let rule = Mixture::new(Sieve::new(2, &[1.0; 4]).unwrap(), 0.0).unwrap();
+    let two =
+        Automaton::from_spec(&RunSpec::given(mixture, RuleSpec::Mixture(rule), &p, 0, 2).unwrap())
+            .unwrap();
     assert_eq!(encode(&binary, None).unwrap(), encode(&two, None).unwrap());
 }

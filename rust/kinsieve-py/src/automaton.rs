@@ -1,12 +1,10 @@
-//! The automaton: `initial_lattice` and the stateful `Automaton`, the one driver of every run
-//! (a one-shot run is an automaton built and advanced once). Each extracts, detaches, runs the
-//! core, and hands back a typed result.
-
-use std::borrow::Cow;
+//! The automaton: the run spec, `initial_lattice` and the stateful `Automaton`, the one
+//! driver of every run (a one-shot run is an automaton built and advanced once). Each
+//! converts its Python values into the core's, detaches, runs the core, and hands back a typed
+//! result; every check is the core's, made once, where the spec is made.
 
 use kinsieve_core::budget::{check_run, RunSize};
 use kinsieve_core::draw_count::count_draws;
-use kinsieve_core::init_mixture::check_fractions;
 use kinsieve_core::lattice::{self, species_row_counts};
 use kinsieve_core::observe::{Gates, Species};
 use kinsieve_core::pool::with_threads;
@@ -14,7 +12,8 @@ use kinsieve_core::resume;
 use kinsieve_core::rule::Mixture;
 use kinsieve_core::run::{run, RunPlan, RunRecord, Stop};
 use kinsieve_core::simulate::initial_lattice_with_progress;
-use kinsieve_core::{Automaton as CoreAutomaton, Kernel, Lattice, Start};
+use kinsieve_core::spec::{named_start, RuleSpec, RunSpec};
+use kinsieve_core::{Automaton as CoreAutomaton, Kernel, Lattice, Sieve, Start};
 
 use ndarray::{Array2, Array3, Axis};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
@@ -25,105 +24,148 @@ use pyo3::types::PyBytes;
 use crate::error::{finish, CoreError};
 use crate::progress::Bridge;
 
-/// A start as the Python layer gives it, borrowing a given lattice's sites from its array, so
-/// that reading them (every site of a large lattice) happens without the GIL, in [`build`].
-///
-/// [`build`]: StartInput::build
-enum StartInput<'a> {
-    /// A start the core builds from its parameters.
-    Named(Start),
-    /// Sites, row-major: 0/1 for small and large, species indices for `species` > 2.
-    Sites {
-        sites: Cow<'a, [u8]>,
-        shape: (usize, usize),
-        species: Option<usize>,
-    },
-    /// Sites packed eight to a byte, as a RunSpec stores a binary array start.
-    Packed(&'a [u8]),
+/// A start as Python gives it: a start's name, a binary lattice packed eight sites to a byte
+/// (as a RunSpec stores it), or a lattice of sites (species indices for a mixture run).
+#[derive(FromPyObject)]
+enum InitArgument<'py> {
+    Name(String),
+    Packed(Bound<'py, PyBytes>),
+    Sites(PyReadonlyArray2<'py, u8>),
 }
 
-impl StartInput<'_> {
-    /// The core's start for a `height × columns` lattice.
-    fn build(self, height: usize, columns: usize) -> kinsieve_core::Result<Start> {
-        let lattice = match self {
-            StartInput::Named(start) => return Ok(start),
-            StartInput::Sites {
-                sites,
-                shape: (h, c),
-                species: None,
-            } => Lattice::from_bytes(h, c, &sites),
-            StartInput::Sites {
-                sites,
-                shape: (h, c),
-                species: Some(species),
-            } => Lattice::from_species(h, c, species, &sites),
-            StartInput::Packed(bits) => Lattice::from_packed(height, columns, bits),
-        };
-        Ok(Start::Given(lattice?))
+/// The core's start of a `height × columns` run of `phi0` or `fractions` from `init`: the
+/// sites of a given lattice are read without the GIL.
+fn start_of(
+    py: Python<'_>,
+    init: &InitArgument<'_>,
+    shape: (usize, usize),
+    phi0: Option<f64>,
+    fractions: Option<Vec<f64>>,
+) -> kinsieve_core::Result<Start> {
+    let (height, columns) = shape;
+    let species = fractions.as_ref().map(Vec::len);
+    let lattice = match init {
+        InitArgument::Name(name) => return named_start(name, phi0, fractions),
+        InitArgument::Packed(bits) => {
+            let bits = bits.as_bytes();
+            py.detach(|| Lattice::from_packed(height, columns, bits))
+        }
+        InitArgument::Sites(array) => {
+            let (h, c) = array.as_array().dim();
+            let copied: Vec<u8>;
+            let sites = match array.as_slice() {
+                Ok(sites) => sites,
+                Err(_) => {
+                    copied = array.as_array().iter().copied().collect();
+                    &copied
+                }
+            };
+            py.detach(|| match species {
+                None => Lattice::from_bytes(h, c, sites),
+                Some(species) => Lattice::from_species(h, c, species, sites),
+            })
+        }
+    };
+    Ok(Start::Given(lattice?))
+}
+
+/// The core's sieve of a `(S, S)` array.
+fn sieve_of(sieve: &PyReadonlyArray2<'_, f64>) -> kinsieve_core::Result<Sieve> {
+    let entries: Vec<f64> = sieve.as_array().iter().copied().collect();
+    Sieve::new(sieve.as_array().dim().0, &entries)
+}
+
+/// Every input of an automaton run, checked by the core once, when it is made (see
+/// `_core.pyi`).
+#[pyclass(module = "kinsieve._core", name = "RunSpec", frozen)]
+pub struct PyRunSpec {
+    inner: RunSpec,
+}
+
+#[pymethods]
+impl PyRunSpec {
+    #[new]
+    #[pyo3(signature = (
+        height, columns, probabilities, *, init, phi0, fractions, sieve, remix, seed, seed_compat
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        height: usize,
+        columns: usize,
+        probabilities: PyReadonlyArray1<'_, f64>,
+        init: InitArgument<'_>,
+        phi0: Option<f64>,
+        fractions: Option<Vec<f64>>,
+        sieve: Option<PyReadonlyArray2<'_, f64>>,
+        remix: f64,
+        seed: Option<u64>,
+        seed_compat: bool,
+    ) -> PyResult<PyRunSpec> {
+        let probabilities = probabilities.as_array().to_vec();
+        let species = fractions.as_ref().map(Vec::len);
+        let made = (|| {
+            let sieve = sieve.as_ref().map(sieve_of).transpose()?;
+            let rule = RuleSpec::new(species, sieve, remix)?;
+            let start = start_of(py, &init, (height, columns), phi0, fractions)?;
+            RunSpec::new(
+                height,
+                columns,
+                start,
+                rule,
+                probabilities,
+                seed,
+                seed_compat,
+            )
+        })();
+        Ok(PyRunSpec {
+            inner: made.map_err(CoreError)?,
+        })
+    }
+
+    /// The same spec with the master seed `seed`.
+    fn with_seed(&self, seed: u64) -> PyRunSpec {
+        PyRunSpec {
+            inner: self.inner.with_seed(seed),
+        }
+    }
+
+    /// Swap probability of every bond.
+    fn probabilities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.inner.probabilities())
+    }
+
+    /// The master seed, or None while it is still to be drawn.
+    #[getter]
+    fn seed(&self) -> Option<u64> {
+        self.inner.seed()
+    }
+
+    /// Number of species of the run (2 for small and large).
+    #[getter]
+    fn species(&self) -> usize {
+        self.inner.species()
+    }
+
+    /// `(height, columns)` of the lattice.
+    #[getter]
+    fn shape(&self) -> (usize, usize) {
+        (self.inner.height(), self.inner.columns())
     }
 }
 
-/// How to build the start, as the Python layer names it: `fractions` (species shares,
-/// smallest first) makes it a mixture start, whose given `lattice` holds species indices.
-fn start_from<'a>(
-    kind: &str,
-    fraction: f64,
-    fractions: Option<Vec<f64>>,
-    lattice: Option<&'a PyReadonlyArray2<'_, u8>>,
-) -> PyResult<StartInput<'a>> {
-    let binary_only = |name: &str| {
-        pyo3::exceptions::PyValueError::new_err(format!(
-            "init: the start {name:?} is one of small and large; it takes no fractions"
-        ))
-    };
-    let named = match (kind, fractions) {
-        ("balanced", None) => Start::Balanced { phi0: fraction },
-        ("balanced", Some(fractions)) => Start::Mixture { fractions },
-        ("layered", None) => Start::Layered { phi0: fraction },
-        ("layered", Some(fractions)) => Start::MixtureLayered { fractions },
-        ("large_bottom", None) => Start::Contaminant {
-            species: Species::Large,
-            rows: fraction,
-        },
-        ("small_top", None) => Start::Contaminant {
-            species: Species::Small,
-            rows: fraction,
-        },
-        (name @ ("large_bottom" | "small_top"), Some(_)) => return Err(binary_only(name)),
-        ("array", fractions) => {
-            let array = lattice.ok_or_else(|| {
-                pyo3::exceptions::PyValueError::new_err("init: an array start needs the array")
-            })?;
-            // The Python layer passes a C-contiguous array: read it in place.
-            let sites = match array.as_slice() {
-                Ok(sites) => Cow::Borrowed(sites),
-                Err(_) => Cow::Owned(array.as_array().iter().copied().collect()),
-            };
-            return Ok(StartInput::Sites {
-                sites,
-                shape: array.as_array().dim(),
-                species: fractions.map(|f| f.len()),
-            });
-        }
-        (other, _) => {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "init: unknown start {other:?}"
-            )))
-        }
-    };
-    Ok(StartInput::Named(named))
-}
-
-/// Build the start; `bridge` sees the balanced initialiser's rounds (Ctrl-C, progress).
+/// Build the start of `spec` on `threads` workers; `bridge` sees the balanced initialiser's
+/// rounds (Ctrl-C, progress).
 fn build_lattice(
-    height: usize,
-    columns: usize,
-    start: Start,
-    seed: u64,
+    spec: &RunSpec,
+    threads: Option<usize>,
     bridge: &mut Bridge,
 ) -> kinsieve_core::Result<Lattice> {
-    initial_lattice_with_progress(height, columns, start, seed, |p| {
-        bridge.check(p.rounds_done, p.rounds)
+    let (height, columns, seed) = (spec.height(), spec.columns(), spec.run_seed()?);
+    with_threads(threads, || {
+        initial_lattice_with_progress(height, columns, spec.start().clone(), seed, |p| {
+            bridge.check(p.rounds_done, p.rounds)
+        })
     })
 }
 
@@ -296,80 +338,21 @@ pub fn check_sites(
     Ok(())
 }
 
-/// Refuse a remixing probability `remix` of a binary run over bonds of `probabilities`
-/// (see `_core.pyi`).
+/// The start of `spec` as a `(height, columns)` uint8 array: 1 = small, or species indices
+/// for a mixture run.
 #[pyfunction]
-pub fn check_remix(probabilities: PyReadonlyArray1<'_, f64>, remix: f64) -> PyResult<()> {
-    remix_checked(probabilities.as_slice()?, remix)
-}
-
-/// Refuse a mixture rule of `species` sizes (sieve `species × species`, None: all ones) and
-/// remixing `remix` over bonds of `probabilities` (see `_core.pyi`).
-#[pyfunction]
-#[pyo3(signature = (probabilities, *, species, sieve=None, remix=0.0))]
-pub fn check_mixture(
-    probabilities: PyReadonlyArray1<'_, f64>,
-    species: usize,
-    sieve: Option<PyReadonlyArray2<'_, f64>>,
-    remix: f64,
-) -> PyResult<()> {
-    let rule = mixture_rule(species, sieve, remix)?;
-    rule.check_probabilities(probabilities.as_slice()?)
-        .map_err(CoreError)?;
-    Ok(())
-}
-
-/// The mixture rule of `species` sizes: sieve (None: all ones) flattened row-major.
-fn mixture_rule(
-    species: usize,
-    sieve: Option<PyReadonlyArray2<'_, f64>>,
-    remix: f64,
-) -> PyResult<Mixture> {
-    let sieve: Vec<f64> = match sieve {
-        None => vec![1.0; species * species],
-        Some(sieve) => sieve.as_array().iter().copied().collect(),
-    };
-    Ok(Mixture::new(species, &sieve, remix).map_err(CoreError)?)
-}
-
-fn remix_checked(probabilities: &[f64], remix: f64) -> PyResult<()> {
-    if let Some(rule) = Mixture::remixing_pair(remix).map_err(CoreError)? {
-        rule.check_probabilities(probabilities).map_err(CoreError)?;
-    }
-    Ok(())
-}
-
-/// The starting lattice as a `(height, columns)` uint8 array: 1 = small, or species indices
-/// for a mixture start (`fractions` given).
-#[pyfunction]
-#[pyo3(signature = (
-    height, columns, *, start, fraction, seed, fractions=None, lattice=None, threads=None,
-    progress=None
-))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (spec, *, threads=None, progress=None))]
 pub fn initial_lattice<'py>(
     py: Python<'py>,
-    height: usize,
-    columns: usize,
-    start: &str,
-    fraction: f64,
-    seed: u64,
-    fractions: Option<Vec<f64>>,
-    lattice: Option<PyReadonlyArray2<'py, u8>>,
+    spec: &Bound<'py, PyRunSpec>,
     threads: Option<usize>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
-    let indices = fractions.is_some();
-    let start = start_from(start, fraction, fractions, lattice.as_ref())?;
+    let spec = &spec.get().inner;
     let mut bridge = Bridge::new(progress);
-    let built = py.detach(|| {
-        with_threads(threads, || {
-            let start = start.build(height, columns)?;
-            build_lattice(height, columns, start, seed, &mut bridge)
-        })
-    });
+    let built = py.detach(|| build_lattice(spec, threads, &mut bridge));
     let built = finish(built, bridge.raised.take())?;
-    lattice_array(py, &built, indices)
+    lattice_array(py, &built, spec.is_mixture())
 }
 
 /// An automaton that keeps its state between calls (see `_core.pyi`).
@@ -383,85 +366,18 @@ pub struct PyAutomaton {
 #[pymethods]
 impl PyAutomaton {
     #[new]
-    #[pyo3(signature = (
-        height, columns, probabilities, *, start, fraction, seed, parity_offset=0,
-        remix=0.0, fractions=None, sieve=None, lattice=None, packed=None, threads=None,
-        progress=None
-    ))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (spec, *, threads=None, progress=None))]
     fn new(
         py: Python<'_>,
-        height: usize,
-        columns: usize,
-        probabilities: PyReadonlyArray1<'_, f64>,
-        start: &str,
-        fraction: f64,
-        seed: u64,
-        parity_offset: usize,
-        remix: f64,
-        fractions: Option<Vec<f64>>,
-        sieve: Option<PyReadonlyArray2<'_, f64>>,
-        lattice: Option<PyReadonlyArray2<'_, u8>>,
-        packed: Option<&[u8]>,
+        spec: &Bound<'_, PyRunSpec>,
         threads: Option<usize>,
         progress: Option<Py<PyAny>>,
     ) -> PyResult<PyAutomaton> {
-        let probabilities = probabilities.as_array().to_vec();
-        // refused before the (possibly long) balanced initialiser runs
-        let mixture = match (&fractions, sieve) {
-            (None, None) => {
-                remix_checked(&probabilities, remix)?;
-                None
-            }
-            (None, Some(_)) => {
-                return Err(pyo3::exceptions::PyValueError::new_err(
-                    "sieve: a sieve needs a mixture run (fractions)",
-                ))
-            }
-            (Some(fractions), sieve) => {
-                check_fractions(fractions).map_err(CoreError)?;
-                let rule = mixture_rule(fractions.len(), sieve, remix)?;
-                rule.check_probabilities(&probabilities)
-                    .map_err(CoreError)?;
-                Some(rule)
-            }
-        };
-        let start = match packed {
-            // the given binary start, as a RunSpec stores it: no byte lattice in between
-            Some(bits) if start == "array" && fractions.is_none() && lattice.is_none() => {
-                StartInput::Packed(bits)
-            }
-            Some(_) => {
-                return Err(pyo3::exceptions::PyValueError::new_err(
-                    "init: packed sites are a binary array start: start=\"array\", no \
-                     fractions, no lattice",
-                ))
-            }
-            None => start_from(start, fraction, fractions, lattice.as_ref())?,
-        };
+        let spec = &spec.get().inner;
         let mut bridge = Bridge::new(progress);
         let built = py.detach(|| {
-            with_threads(threads, || -> kinsieve_core::Result<CoreAutomaton> {
-                let start = start.build(height, columns)?;
-                let lattice = build_lattice(height, columns, start, seed, &mut bridge)?;
-                match mixture {
-                    None => CoreAutomaton::remixing(
-                        lattice,
-                        &probabilities,
-                        &[],
-                        parity_offset,
-                        seed,
-                        remix,
-                    ),
-                    Some(rule) => CoreAutomaton::for_mixture(
-                        lattice,
-                        rule,
-                        &probabilities,
-                        &[],
-                        parity_offset,
-                        seed,
-                    ),
-                }
+            CoreAutomaton::from_spec_with_progress(spec, threads, |p| {
+                bridge.check(p.rounds_done, p.rounds)
             })
         });
         let inner = finish(built, bridge.raised.take())?;
@@ -612,7 +528,7 @@ impl PyAutomaton {
     fn sieve<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
         self.inner.mixture_rule().map(|rule| {
             let s = rule.species();
-            Array2::from_shape_vec((s, s), rule.sieve().to_vec())
+            Array2::from_shape_vec((s, s), rule.sieve().entries().to_vec())
                 .expect("species × species entries")
                 .into_pyarray(py)
         })
@@ -643,33 +559,11 @@ impl PyAutomaton {
         })
     }
 
-    /// Refuse (ValueError naming `checkpoint`) a start and seed, given as to the constructor,
-    /// that this automaton cannot have come from (see `_core.pyi`).
-    #[pyo3(signature = (*, start, fraction, seed, fractions=None, lattice=None, packed=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn check_start(
-        &self,
-        py: Python<'_>,
-        start: &str,
-        fraction: f64,
-        seed: u64,
-        fractions: Option<Vec<f64>>,
-        lattice: Option<PyReadonlyArray2<'_, u8>>,
-        packed: Option<&[u8]>,
-    ) -> PyResult<()> {
-        let (height, columns) = (
-            self.inner.lattice().height(),
-            self.inner.lattice().columns(),
-        );
-        let start = match packed {
-            Some(bits) => StartInput::Packed(bits),
-            None => start_from(start, fraction, fractions, lattice.as_ref())?,
-        };
-        let inner = &self.inner;
-        let checked = py.detach(|| {
-            let start = start.build(height, columns)?;
-            resume::check_start(inner, &start, seed)
-        });
+    /// Refuse (ValueError naming `checkpoint`) the start and seed of a `spec` that this
+    /// automaton cannot have come from (see `_core.pyi`).
+    fn check_start(&self, py: Python<'_>, spec: &Bound<'_, PyRunSpec>) -> PyResult<()> {
+        let (spec, inner) = (&spec.get().inner, &self.inner);
+        let checked = py.detach(|| resume::check_start(inner, spec.start(), spec.run_seed()?));
         Ok(checked.map_err(CoreError)?)
     }
 

@@ -25,13 +25,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_STEPS", kinsieve_core::observe::MAX_STEPS)?;
     m.add("MAX_SPECIES", kinsieve_core::rule::MAX_SPECIES)?;
     m.add_class::<automaton::PyAutomaton>()?;
+    m.add_class::<automaton::PyRunSpec>()?;
     m.add_class::<automaton::RunResult>()?;
     m.add_function(wrap_pyfunction!(automaton::initial_lattice, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_shape, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_run_memory, m)?)?;
-    m.add_function(wrap_pyfunction!(automaton::check_remix, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_sites, m)?)?;
-    m.add_function(wrap_pyfunction!(automaton::check_mixture, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::available_kernels, m)?)?;
     m.add_class::<continuum::ContinuumSolver>()?;
     m.add_class::<continuum::ContinuumState>()?;

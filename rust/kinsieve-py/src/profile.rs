@@ -1,8 +1,8 @@
 //! Shear profile shapes and bond heights, so Python uses the core's single definition.
 
 use kinsieve_core::profile::{
-    bond_heights as core_bond_heights, bond_probabilities as core_bond_probabilities, BondRule,
-    Shape,
+    bond_heights as core_bond_heights, bond_probabilities as core_bond_probabilities,
+    check_bond_count, BondRule, Shape,
 };
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -31,8 +31,13 @@ fn bond_rule(seed_compat: bool) -> BondRule {
 
 /// Heights at which the bonds of a `height`-row column are evaluated.
 #[pyfunction]
-pub fn bond_heights(py: Python<'_>, height: usize, seed_compat: bool) -> Bound<'_, PyArray1<f64>> {
-    core_bond_heights(height, bond_rule(seed_compat)).into_pyarray(py)
+pub fn bond_heights(
+    py: Python<'_>,
+    height: usize,
+    seed_compat: bool,
+) -> PyResult<Bound<'_, PyArray1<f64>>> {
+    check_bond_count(height).map_err(CoreError)?;
+    Ok(core_bond_heights(height, bond_rule(seed_compat)).into_pyarray(py))
 }
 
 /// Swap probability k g(ζ) of every bond of the named shape (the top bond off under
@@ -46,6 +51,7 @@ pub fn bond_probabilities<'py>(
     seed_compat: bool,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let shape = Shape::from_name(name).map_err(CoreError)?;
+    check_bond_count(height).map_err(CoreError)?;
     let p = core_bond_probabilities(shape, k, height, bond_rule(seed_compat));
     Ok(p.into_pyarray(py))
 }

@@ -64,6 +64,7 @@ use super::{
 };
 use crate::error::{short, Error, Result};
 use crate::memory::{check_size, zeroed_vec};
+pub use crate::sieve::Sieve;
 use ndarray::{Array2, Array3, ArrayView2};
 
 /// How far the fractions of a cell may sum from 1.
@@ -106,83 +107,7 @@ pub fn remix_diffusivity(height: u64, k: f64, remix: f64) -> Result<f64> {
     Ok(remix / (k * height as f64))
 }
 
-/// The S × S sieve: entry [u, l], u < l, scales the swap of the smaller u above the larger l.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Sieve {
-    species: usize,
-    /// Row-major S × S entries, as given (only those above the diagonal are used).
-    entries: Vec<f64>,
-}
-
 impl Sieve {
-    /// A sieve from `species` × `species` row-major entries: all finite, those above the
-    /// diagonal in [0, 1].
-    pub fn new(species: usize, entries: &[f64]) -> Result<Sieve> {
-        if species < 2 {
-            return Err(Error::invalid(
-                "fractions",
-                format!("a mixture needs at least 2 species, got {species}"),
-            ));
-        }
-        if entries.len() != species * species {
-            return Err(Error::invalid(
-                "sieve",
-                format!(
-                    "the sieve of {species} species needs {species} × {species} entries, got {}",
-                    entries.len()
-                ),
-            ));
-        }
-        if let Some(v) = entries.iter().find(|v| !v.is_finite()) {
-            return Err(Error::invalid(
-                "sieve",
-                format!("an entry is {}; every entry must be finite", short(*v)),
-            ));
-        }
-        let sieve = Sieve {
-            species,
-            entries: entries.to_vec(),
-        };
-        if let Some((u, l)) = sieve
-            .pairs()
-            .find(|&(u, l)| !(0.0..=1.0).contains(&sieve.get(u, l)))
-        {
-            return Err(Error::invalid(
-                "sieve",
-                format!(
-                    "entry [{u}, {l}] is {}; the entries [u, l] with u < l must lie in [0, 1]",
-                    short(sieve.get(u, l))
-                ),
-            ));
-        }
-        Ok(sieve)
-    }
-
-    /// The sieve of `species` sizes with every entry 1.
-    pub fn ones(species: usize) -> Result<Sieve> {
-        Sieve::new(species, &vec![1.0; species * species])
-    }
-
-    /// Number of species S.
-    pub fn species(&self) -> usize {
-        self.species
-    }
-
-    /// Entry [u, l] (meaningful for u < l).
-    pub fn get(&self, u: usize, l: usize) -> f64 {
-        self.entries[u * self.species + l]
-    }
-
-    /// Every pair (u, l), u < l.
-    fn pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        (0..self.species).flat_map(move |u| (u + 1..self.species).map(move |l| (u, l)))
-    }
-
-    /// True when every used entry is 1 (the partial sums are then binary problems).
-    pub fn all_ones(&self) -> bool {
-        self.pairs().all(|(u, l)| self.get(u, l) == 1.0)
-    }
-
     /// The largest used entry.
     fn max(&self) -> f64 {
         self.pairs()
@@ -206,13 +131,13 @@ impl Sieve {
         if self.pairs().all(|(u, l)| self.get(u, l) == first) {
             return Ok(());
         }
-        if self.species > 3 {
+        if self.species() > 3 {
             return Err(Error::invalid(
                 "sieve",
                 format!(
                     "for {} species only a sieve with every entry equal is accepted: whether an \
                      uneven sieve keeps the equation hyperbolic is checked for three species only",
-                    self.species
+                    self.species()
                 ),
             ));
         }
@@ -260,14 +185,16 @@ impl Sieve {
     /// Mean-field `F_i = x_i Σ_j A_ij x_j` at one state (g = 1).
     fn mean_field(&self, x: &[f64], out: &mut [f64]) {
         for (i, o) in out.iter_mut().enumerate() {
-            let drift: f64 = (0..self.species).map(|j| self.coupling(i, j) * x[j]).sum();
+            let drift: f64 = (0..self.species())
+                .map(|j| self.coupling(i, j) * x[j])
+                .sum();
             *o = x[i] * drift;
         }
     }
 
     /// Gershgorin bound on the flux Jacobian's eigenvalues at `x` (g = 1); also ≥ |(Ax)_i|.
     fn speed_bound(&self, x: &[f64]) -> f64 {
-        (0..self.species)
+        (0..self.species())
             .map(|i| {
                 let (mut drift, mut row) = (0.0, 0.0);
                 for (j, &xj) in x.iter().enumerate() {
