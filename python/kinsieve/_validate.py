@@ -35,7 +35,8 @@ def integer(
 
 def size(name: str, value: object, *, minimum: int = 0) -> int:
     """Return a size (rows, columns) as an ``int`` the core can address. A lattice's own
-    minimums (2 rows, 1 column) are the core's: ``_core.check_shape`` names them."""
+    minimums (2 rows, 1 column) are the core's: its run spec (``_core.RunSpec``) and
+    ``_core.check_shape`` name them."""
     result = integer(name, value, maximum=SIZE_MAX)
     if result < 0 <= minimum:
         raise ValueError(f"{name} must not be negative, got {result}")

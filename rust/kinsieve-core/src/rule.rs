@@ -258,6 +258,7 @@ impl Mixture {
     }
 
     /// Number of species.
+    #[inline]
     pub fn species(&self) -> usize {
         self.sieve.species()
     }

@@ -63,6 +63,7 @@ impl Sieve {
     }
 
     /// Number of species S.
+    #[inline]
     pub fn species(&self) -> usize {
         self.species
     }
