@@ -1,9 +1,9 @@
 //! kinsieve-core: the kinetic-sieving segregation automaton of the thesis, bit-packed and
 //! parallel, with an exact balanced initialiser, and continuum solvers that survive shocks.
 //!
-//! Data flow: a [`profile`] gives every bond its swap probability, an [`init`] routine builds
-//! the starting [`lattice`], [`automaton`] advances it in half-steps while [`observe`] records
-//! only what was asked for.
+//! Data flow: a [`profile`] gives every bond its swap probability, a [`spec`] checks a run's
+//! inputs against each other once, an [`init`] routine builds the starting [`lattice`],
+//! [`automaton`] advances it in half-steps while [`observe`] records only what was asked for.
 
 pub mod automaton;
 pub mod bernoulli;
