@@ -1,9 +1,9 @@
 //! kinsieve-core: the kinetic-sieving segregation automaton of the thesis, bit-packed and
 //! parallel, with an exact balanced initialiser, and continuum solvers that survive shocks.
 //!
-//! Data flow: a [`profile`] gives every bond its swap probability, an [`init`] routine builds
-//! the starting [`lattice`], [`automaton`] advances it in half-steps while [`observe`] records
-//! only what was asked for.
+//! Data flow: a [`profile`] gives every bond its swap probability, a [`spec`] checks a run's
+//! inputs against each other once, an [`init`] routine builds the starting [`lattice`],
+//! [`automaton`] advances it in half-steps while [`observe`] records only what was asked for.
 
 pub mod automaton;
 pub mod bernoulli;
@@ -26,8 +26,10 @@ pub mod resume;
 pub mod rng;
 pub mod rule;
 pub mod run;
+pub mod sieve;
 pub mod simd;
 pub mod simulate;
+pub mod spec;
 
 pub use automaton::Automaton;
 pub use error::{Error, Result};
@@ -35,5 +37,7 @@ pub use kernel::Kernel;
 pub use lattice::Lattice;
 pub use observe::{Gates, Species};
 pub use profile::{BondRule, Shape};
-pub use run::{Progress, RunPlan, RunRecord, Stop};
-pub use simulate::{initial_lattice, initial_lattice_with_progress, simulate, Simulation, Start};
+pub use run::{simulate, Progress, RunPlan, RunRecord, Simulation, Stop};
+pub use sieve::Sieve;
+pub use simulate::{initial_lattice, initial_lattice_with_progress, Start};
+pub use spec::{RuleSpec, RunSpec};
