@@ -28,6 +28,7 @@ from .spec import (
     default_steps,
     steps_for_length,
 )
+from .timescale import tau_of_steps
 
 __all__ = [
     "CUSTOM_RUN_LENGTH",
@@ -252,7 +253,7 @@ def _run(
         # a mixture's φ is its smallest species' fraction, as recorded
         phi=readonly(result.row_counts / columns) if fractions is None else fractions[:, 0],
         steps=readonly(record_steps),
-        tau=readonly(k * record_steps / (2.0 * height)),
+        tau=readonly(tau_of_steps(record_steps, k, height)),
         zeta=readonly((np.arange(height) + 0.5) / height),
         lattice=None if lattice is None else readonly(lattice),
         probabilities=readonly(probabilities),
@@ -523,7 +524,7 @@ class Automaton:
         if reached is None:
             return run
         heights = None if self._watching is None else np.array(self._watching.gates)
-        tau = self._spec.k * reached / (2.0 * self._spec.height)
+        tau = tau_of_steps(reached, self._spec.k, self._spec.height)
         return dataclasses.replace(
             run,
             gates=None if heights is None else readonly(heights),

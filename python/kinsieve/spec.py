@@ -19,6 +19,7 @@ import numpy as np
 from . import _core, _spec, _validate
 from ._arrays import readonly
 from .profiles import PROFILE_NAMES, bond_probabilities
+from .timescale import steps_of_tau
 
 #: Names of the generated starts (any other start is a given lattice).
 INIT_NAMES = ("balanced", "layered")
@@ -385,7 +386,7 @@ def steps_for_length(length: float, k: float, height: int) -> int:
     names ``k`` and ``steps`` when that is beyond the 2**63 - 1 steps a run can take."""
     if k == 0.0:
         raise ValueError("k = 0 sets no time scale; pass steps= explicitly")
-    steps = length * 2 * height / k
+    steps = steps_of_tau(length, k, height)
     if not steps < _core.MAX_STEPS:
         raise ValueError(
             f"k = {k:g} makes the default run of {length:g} t_c {steps:.3g} steps long, more "

@@ -137,7 +137,8 @@ def solve(*args: Any, **fields: Any) -> Solution:
 
 def _mixture(spec: SolveSpec) -> Solution:
     """Solve a mixture (or a binary column with remixing: the mixture of two) in the core."""
-    shares = (spec.phi0, 1.0 - spec.phi0) if spec.fractions is None else spec.fractions
+    phi0 = spec.small_fraction()
+    shares = (phi0, 1.0 - phi0) if spec.fractions is None else spec.fractions
     x = np.array(shares, dtype=np.float64)
     s = spec.sieve_argument()
     scheme = _core.mixture_scheme(np.ascontiguousarray(s), spec.scheme)
@@ -207,7 +208,7 @@ def _finite_depth(spec: SolveSpec) -> Solution:
     assert spec.height is not None  # a finite depth is a height without remixing
     times = spec.output_times()
     sol = finite_depth.evolve(
-        spec.phi0,
+        spec.small_fraction(),
         spec.profile_argument(),
         spec.k,
         spec.cells,

@@ -75,7 +75,7 @@ class Solver:
             )
         label, velocity_label, psi_edges, edges, f, centres = _grid(spec)
         start, init_label, phi0 = _initial(
-            spec.init_argument(), spec.phi0, psi_edges, edges, spec.cells
+            spec.init_argument(), spec.small_fraction(), psi_edges, edges, spec.cells
         )
         diffusion, peclet = _remixing(spec.remix, spec.height, spec.k, f, np.ones((2, 2)))
         core = _core.ContinuumSolver(

@@ -19,7 +19,7 @@ import numpy as np
 from .. import _core, _spec, _validate
 from ..exact.binary import CLOSURES
 from ..profiles import PROFILE_NAMES
-from ..spec import INIT_NAMES, mixture_fields
+from ..spec import INIT_NAMES, PHI0_DEFAULT, mixture_fields
 from .grid import _interface_frequencies, _named_velocity, _output_times, _velocity_grid
 
 #: Names of the schemes, as the core defines them (the closures' names are the exact
@@ -129,9 +129,11 @@ class SolveSpec:
 
     Attributes
     ----------
-    phi0 : float
+    phi0 : float or None
         Fraction of small particles of a balanced start, or the thickness of the small top
-        layer of a layered one.
+        layer of a layered one; None (not given) is 0.5 for a binary column and must stay
+        None with ``fractions`` (as for :class:`kinsieve.RunSpec`; :meth:`small_fraction`
+        gives the share either way).
     profile : str, tuple of float or None
         A profile name, the f on the interior interfaces, or None: constant f (``"simple"``,
         but see ``tau``), and the only choice with a velocity.
@@ -164,7 +166,7 @@ class SolveSpec:
         Output times; None is :func:`default_tau`.
     """
 
-    phi0: float = 0.5
+    phi0: float | None = None
     profile: str | tuple[float, ...] | None = None
     k: float = 0.5
     cells: int = 400
@@ -184,7 +186,7 @@ class SolveSpec:
         cells = _validate.size("cells", self.cells, minimum=1)
         _core.check_cells(cells)
         k = _validate.positive("k", self.k)
-        phi0 = _validate.fraction("phi0", self.phi0)
+        phi0 = None if self.phi0 is None else _validate.fraction("phi0", self.phi0)
         if self.fractions is None and self.sieve is not None:
             raise ValueError("sieve needs fractions=(x_0, …): give the mixture it acts on")
         fractions, sieve = mixture_fields(self.fractions, self.sieve, phi0)
@@ -249,6 +251,13 @@ class SolveSpec:
     def finite_depth(self) -> bool:
         """Whether this is the finite-depth model (a height without remixing)."""
         return self.height is not None and self.remix == 0.0
+
+    def small_fraction(self) -> float:
+        """Share of species 0 (the small, or the smallest): ``phi0`` (0.5 when not given), or
+        ``fractions[0]`` of a mixture."""
+        if self.fractions is not None:
+            return self.fractions[0]
+        return PHI0_DEFAULT if self.phi0 is None else self.phi0
 
     def chosen_scheme(self) -> str:
         """``scheme``, or :func:`default_scheme` of this spec's species and sieve."""

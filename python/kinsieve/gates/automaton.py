@@ -37,7 +37,7 @@ def automaton_gates(spec: GateSpec, *, threads: int | None, progress: bool | Non
     )
     probabilities = bond_probabilities(profile, k, height, seed_compat)
     began = time.perf_counter()
-    spec = _core.RunSpec(
+    run_spec = _core.RunSpec(
         height,
         columns,
         np.ascontiguousarray(probabilities),
@@ -49,7 +49,7 @@ def automaton_gates(spec: GateSpec, *, threads: int | None, progress: bool | Non
         seed=seed,
         seed_compat=seed_compat,
     )
-    automaton = _core.Automaton(spec, threads=threads)
+    automaton = _core.Automaton(run_spec, threads=threads)
     automaton.watch_gates(np.ascontiguousarray(gates), species=species, passed=passed)
     reached = cast(np.ndarray, automaton.gate_steps())  # gates are watched: not None
     reachable = cast(np.ndarray, automaton.gate_reachable())
