@@ -9,7 +9,7 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, NamedTuple, cast
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -257,17 +257,8 @@ def _run(
         zeta=readonly((np.arange(height) + 0.5) / height),
         lattice=None if lattice is None else readonly(lattice),
         probabilities=readonly(probabilities),
-        height=height,
-        columns=columns,
-        phi0=spec.small_fraction(),
         phi0_realised=realised,
         profile=label,
-        k=k,
-        init=spec.start_name(),
-        seed=cast(int, spec.seed),
-        seed_compat=spec.seed_compat,
-        remix=spec.remix,
-        record_every=spec.record_every,
         steps_planned=steps,
         steps_taken=int(result.steps_taken),
         stopped_early=result.stop == "frozen",

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -57,27 +57,20 @@ class Run:
         the species index (0 = smallest) for a mixture run (``spec.fractions`` given).
     probabilities : (height - 1,) float64
         Swap probability of each bond (bond i joins rows i and i + 1).
-    height, columns : int
-        Lattice size.
-    phi0 : float
-        Requested fraction of small particles (``fractions[0]`` of a mixture run).
     phi0_realised : float
         Fraction of small particles (species 0) actually placed (the initialiser keeps
         margins exact, see the README).
     profile : str
         Profile name, or the callable's name, or ``"array"``.
-    k : float
-        Frequency scale; sets τ.
+    height, columns, k, seed, seed_compat, remix, record_every : read from :attr:`spec`
+        The lattice size, frequency scale, seed used (drawn when None was passed), the seed
+        script's rule, the remixing q and the steps between records: properties that read
+        the spec, which is their one owner.
+    phi0 : float
+        The requested share of small particles (``fractions[0]`` of a mixture run, 0.5 when
+        not given): ``spec.small_fraction()``.
     init : str
-        ``"balanced"``, ``"layered"`` or ``"array"``.
-    seed : int
-        Seed used (drawn when ``None`` was passed).
-    seed_compat : bool
-        Whether the seed script's rule was used.
-    remix : float
-        Remixing probability q of the rule (0: the thesis's rule).
-    record_every : int
-        Steps between records.
+        ``"balanced"``, ``"layered"`` or ``"array"``: ``spec.start_name()``.
     steps_planned : int
         Steps the run was asked to reach, counted from step 0 (a run continued by
         ``Automaton.advance`` counts the steps before it too, as its straight run would).
@@ -115,17 +108,8 @@ class Run:
     zeta: np.ndarray
     lattice: np.ndarray | None
     probabilities: np.ndarray
-    height: int
-    columns: int
-    phi0: float
     phi0_realised: float
     profile: str
-    k: float
-    init: str
-    seed: int
-    seed_compat: bool
-    remix: float
-    record_every: int
     steps_planned: int
     steps_taken: int
     stopped_early: bool
@@ -158,6 +142,52 @@ class Run:
 
     def _repr_html_(self) -> str:
         return html_summary(self, _SUMMARY)
+
+    @property
+    def height(self) -> int:
+        """Rows per column (``spec.height``)."""
+        return self.spec.height
+
+    @property
+    def columns(self) -> int:
+        """Columns (``spec.columns``)."""
+        return self.spec.columns
+
+    @property
+    def k(self) -> float:
+        """Frequency scale (``spec.k``); sets τ."""
+        return self.spec.k
+
+    @property
+    def phi0(self) -> float:
+        """Requested share of small particles, of species 0 in a mixture run
+        (``spec.small_fraction()``)."""
+        return self.spec.small_fraction()
+
+    @property
+    def init(self) -> str:
+        """``"balanced"``, ``"layered"`` or ``"array"`` (``spec.start_name()``)."""
+        return self.spec.start_name()
+
+    @property
+    def seed(self) -> int:
+        """Seed used, drawn when None was passed (``spec.seed``)."""
+        return cast(int, self.spec.seed)
+
+    @property
+    def seed_compat(self) -> bool:
+        """Whether the seed script's rule was used (``spec.seed_compat``)."""
+        return self.spec.seed_compat
+
+    @property
+    def remix(self) -> float:
+        """Remixing probability q of the rule, 0 for the thesis's (``spec.remix``)."""
+        return self.spec.remix
+
+    @property
+    def record_every(self) -> int:
+        """Steps between records (``spec.record_every``)."""
+        return self.spec.record_every
 
     @property
     def fractions(self) -> np.ndarray:
