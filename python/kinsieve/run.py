@@ -37,6 +37,10 @@ _SUMMARY = (
 class Run:
     """The record of one automaton run.
 
+    Its size, frequency scale, seed, rule and start (``height``, ``columns``, ``k``,
+    ``phi0``, ``init``, ``seed``, ``seed_compat``, ``remix``, ``record_every``) are properties
+    that read :attr:`spec`, their one owner.
+
     Attributes
     ----------
     phi : (n_records, height) float64
@@ -62,15 +66,6 @@ class Run:
         margins exact, see the README).
     profile : str
         Profile name, or the callable's name, or ``"array"``.
-    height, columns, k, seed, seed_compat, remix, record_every : read from :attr:`spec`
-        The lattice size, frequency scale, seed used (drawn when None was passed), the seed
-        script's rule, the remixing q and the steps between records: properties that read
-        the spec, which is their one owner.
-    phi0 : float
-        The requested share of small particles (``fractions[0]`` of a mixture run, 0.5 when
-        not given): ``spec.small_fraction()``.
-    init : str
-        ``"balanced"``, ``"layered"`` or ``"array"``: ``spec.start_name()``.
     steps_planned : int
         Steps the run was asked to reach, counted from step 0 (a run continued by
         ``Automaton.advance`` counts the steps before it too, as its straight run would).
