@@ -231,9 +231,7 @@ def _gate_times_rebuilding_every_chunk(gate, *, species, cells, passed=0.9, cont
 
 @pytest.mark.parametrize(("species", "gate"), [("small", 0.3), ("large", 0.75)])
 def test_the_walk_gives_the_gate_times_of_rebuilding_every_chunk(species, gate):
-    walked = ks.gate_times(
-        gate, species=species, method="continuum", cells=200, scheme="godunov"
-    )
+    walked = ks.gate_times(gate, species=species, method="continuum", cells=200, scheme="godunov")
     rebuilt = _gate_times_rebuilding_every_chunk(gate, species=species, cells=200)
     # Only the rounding of τ differs (absolute against chunk-relative times).
     assert walked.tau[0] == pytest.approx(rebuilt, rel=1e-11)

@@ -279,3 +279,14 @@ def test_the_command_runs_replicas(tmp_path, capsys):
     assert data["results"][0]["tau_sem"] == study.tau_sem.tolist()
     assert data["results"][0]["replicas"] == 4
     assert cli.main(["gates", "--replicas", "0", "--no-progress"]) == 2
+
+
+def test_an_unset_scheme_is_the_continuums_default_in_every_engine():
+    from kinsieve.scenes import ContinuumTable
+
+    assert ks.GateSpec([0.5]).scheme is None
+    assert ks.SolveSpec().scheme is None
+    assert ContinuumTable().scheme is None
+    assert ks.GateSpec([0.5]).chosen_scheme() == ks.SolveSpec().chosen_scheme()
+    study = ks.gate_times([0.5], method="continuum", cells=50)
+    assert study.scheme == ks.continuum.default_scheme()

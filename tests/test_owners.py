@@ -105,3 +105,59 @@ def test_the_time_scale_check_finds_a_copy():
     assert _TIME_SCALE.search("tau = k * steps / (2.0 * height)")
     assert _TIME_SCALE.search("steps = tau * 2 * spec.height / k")
     assert not _TIME_SCALE.search("tau_of_steps(steps, k, height)")
+
+
+CORE = PACKAGE.parents[1] / "rust" / "kinsieve-core" / "src"
+
+
+def test_the_default_frequency_scale_is_written_once():
+    """Every signature with a default k takes it from ``profiles.DEFAULT_K``: no function of
+    the package gives ``k`` a number of its own as its default."""
+    literal = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                continue
+            arguments = node.args
+            positional = [*arguments.posonlyargs, *arguments.args]
+            pairs = list(
+                zip(
+                    positional[len(positional) - len(arguments.defaults) :],
+                    arguments.defaults,
+                    strict=True,
+                )
+            )
+            pairs += [
+                (a, d)
+                for a, d in zip(arguments.kwonlyargs, arguments.kw_defaults, strict=True)
+                if d is not None
+            ]
+            for argument, default in pairs:
+                if argument.arg == "k" and isinstance(default, ast.Constant):
+                    literal.append(f"{path.relative_to(PACKAGE)}:{node.lineno} {node.name}")
+    # dataclass fields: ``k: float = 0.5`` at class level
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ClassDef):
+                for item in node.body:
+                    if (
+                        isinstance(item, ast.AnnAssign)
+                        and isinstance(item.target, ast.Name)
+                        and item.target.id == "k"
+                        and isinstance(item.value, ast.Constant)
+                    ):
+                        literal.append(f"{path.relative_to(PACKAGE)}:{item.lineno} {node.name}.k")
+    assert literal == [], f"k defaults not taken from profiles.DEFAULT_K: {literal}"
+
+
+def test_the_kernel_variable_is_read_in_one_place():
+    """``KINSIEVE_KERNEL`` is read by ``Kernel::from_env`` alone; the rest of the core asks it."""
+    read = re.compile(r"env::var(_os)?\s*\(\s*(KERNEL_VARIABLE|\"KINSIEVE_KERNEL\")")
+    readers = [
+        f"{path.relative_to(CORE)}:{number}"
+        for path in sorted(CORE.rglob("*.rs"))
+        for number, line in enumerate(path.read_text().splitlines(), 1)
+        if read.search(line.split("//", 1)[0])
+    ]
+    assert len(readers) == 1, readers
+    assert readers[0].startswith("kernel.rs:"), readers

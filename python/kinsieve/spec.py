@@ -18,7 +18,7 @@ import numpy as np
 
 from . import _core, _spec, _validate
 from ._arrays import readonly
-from .profiles import PROFILE_NAMES, bond_probabilities
+from .profiles import DEFAULT_K, PROFILE_NAMES, bond_probabilities
 from .timescale import steps_of_tau
 
 #: Names of the generated starts (any other start is a given lattice).
@@ -143,7 +143,7 @@ class RunSpec:
     columns: int
     phi0: float | None = None
     profile: str | tuple[float, ...] = "simple"
-    k: float = 0.5
+    k: float = DEFAULT_K
     init: str | InitLattice = "balanced"
     seed: int | None = None
     steps: int | None = None

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import _core, _spec, _validate
 from ..exact.binary import CLOSURES
-from ..profiles import PROFILE_NAMES
+from ..profiles import DEFAULT_K, PROFILE_NAMES
 from ..spec import INIT_NAMES, PHI0_DEFAULT, mixture_fields
 from .grid import _interface_frequencies, _named_velocity, _output_times, _velocity_grid
 
@@ -168,7 +168,7 @@ class SolveSpec:
 
     phi0: float | None = None
     profile: str | tuple[float, ...] | None = None
-    k: float = 0.5
+    k: float = DEFAULT_K
     cells: int = 400
     scheme: str | None = None
     closure: str = "mean_field"
