@@ -10,17 +10,17 @@
 //! words, each owned by one thread for a whole chunk of steps. Lanes past the last column hold
 //! large particles (0 bits) and therefore never move.
 //!
-//! A lattice of S species keeps S − 1 bit planes per row (see [`crate::rule`] for the
-//! cumulative encoding: plane `s` is 1 where the species index is at most `s`). The planes of a
-//! row are stored next to each other: word `(w, row, plane)` is at index
+//! A lattice of S species keeps S − 1 bit planes per row (see [`crate::automaton::rule`] for
+//! the cumulative encoding: plane `s` is 1 where the species index is at most `s`). The planes
+//! of a row are stored next to each other: word `(w, row, plane)` is at index
 //! `(w · height + row) · planes + plane`, so a bond's two rows are one contiguous run of words.
 //! Two species need one plane (1 = small), which is the layout above word for word.
 
+use crate::automaton::rule::MAX_SPECIES;
 use crate::bitmatrix::BitMatrix;
 use crate::error::{Error, Result};
 use crate::memory::{check_size, zeroed_vec};
 use crate::pool;
-use crate::rule::MAX_SPECIES;
 use rayon::prelude::*;
 
 /// Lanes per column word.

@@ -24,7 +24,8 @@ pub mod pool;
 pub mod profile;
 pub mod resume;
 pub mod rng;
-pub mod rule;
+// The swap rules live with the automaton; their crate-level path stays.
+pub use automaton::rule;
 pub mod run;
 pub mod sieve;
 pub mod simd;

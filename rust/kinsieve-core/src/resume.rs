@@ -36,6 +36,7 @@
 //! through the memory guard: a valid state too large for memory is [`Error::TooLarge`].
 //! [`check_start`] checks a front end's start and seed against the state where that is cheap.
 
+use crate::automaton::rule::Mixture;
 use crate::automaton::{Automaton, Parts, WordParts};
 use crate::checkpoint::{self, bad, Checkpoint, State, StateReader, StateWriter, LOAD_REDUCE};
 use crate::error::{Error, Result};
@@ -43,7 +44,6 @@ use crate::init::{balanced_total, count_for_fraction};
 use crate::init_mixture::cumulative_counts;
 use crate::lattice::{Lattice, RowWordsError};
 use crate::observe::Gates;
-use crate::rule::Mixture;
 use crate::sieve::Sieve;
 use crate::{Species, Start};
 

@@ -1,5 +1,5 @@
 //! The sieve of a mixture: how much each pair of sizes percolates, shared by the automaton's
-//! mixture rule ([`crate::rule::Mixture`]) and the continuum's mixture equation
+//! mixture rule ([`crate::automaton::rule::Mixture`]) and the continuum's mixture equation
 //! ([`crate::continuum`], which adds the methods of its flux).
 
 use crate::error::{short, Error, Result};

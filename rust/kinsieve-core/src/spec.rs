@@ -8,6 +8,7 @@
 
 use std::ops::ControlFlow;
 
+use crate::automaton::rule::Mixture;
 use crate::automaton::Automaton;
 use crate::error::{Error, Result};
 use crate::init::InitProgress;
@@ -16,7 +17,6 @@ use crate::lattice::Lattice;
 use crate::observe::Species;
 use crate::pool;
 use crate::profile::validate_bond_probabilities;
-use crate::rule::Mixture;
 use crate::sieve::Sieve;
 use crate::simulate::{check_fraction, initial_lattice, initial_lattice_with_progress, Start};
 

@@ -55,12 +55,12 @@ use super::layered::layered;
 use super::margins::count_for_fraction;
 use super::progress::{InitProgress, Rounds};
 use super::random::{below, shuffle};
+use crate::automaton::rule::MAX_SPECIES;
 use crate::error::{short, Error, Result};
 use crate::lattice::Lattice;
 use crate::memory::{check_size, zeroed_vec};
 use crate::pool;
 use crate::rng::{stream, Purpose, StreamRng};
-use crate::rule::MAX_SPECIES;
 
 /// How far the fractions may sum from 1.
 pub const FRACTION_SUM_TOLERANCE: f64 = 1e-12;

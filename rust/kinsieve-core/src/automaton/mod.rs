@@ -21,8 +21,10 @@
 //! Every kernel runs one generic half-step ([`half_step_rule`]) over a [`SwapRule`], with a
 //! plain `u64` as the scalar kernel's one-lane vector. The rule says, per bond, which lanes hold
 //! an ordered pair of species that may swap and with which threshold, and how a swap moves the
-//! bits of all the lattice's planes (see [`crate::rule`]); monomorphised for the binary rule it
+//! bits of all the lattice's planes (see [`rule`]); monomorphised for the binary rule it
 //! is the loop above. Several species ([`Mixture`]) run through the same kernels.
+
+pub mod rule;
 
 use rayon::prelude::*;
 
@@ -33,9 +35,9 @@ use crate::lattice::{add_row_counts, Lattice};
 use crate::pool;
 use crate::profile::validate_bond_probabilities;
 use crate::rng::{stream, LaneStreams, Purpose, StreamRng};
-pub use crate::rule::{active_bonds, ActiveBond};
-use crate::rule::{Binary, Decisions, Mixture, MixtureBond, RuleBond, SwapRule};
 use crate::simd::{Lanes, LockstepJob, MAX_WIDTH};
+pub use rule::{active_bonds, ActiveBond};
+use rule::{Binary, Decisions, Mixture, MixtureBond, RuleBond, SwapRule};
 
 /// One half-step of one column word over `bonds` (all of one parity) under the binary rule.
 ///
