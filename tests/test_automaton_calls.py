@@ -182,3 +182,22 @@ def test_the_binding_takes_the_core_spec_as_it_is():
         _core.Automaton(ks.RunSpec(10, 64).core_spec)  # its seed is still to be drawn
     with pytest.raises(TypeError):
         _core.Automaton(spec)
+
+
+def test_the_shares_and_the_sieve_of_a_run_are_checked_by_its_core_spec_alone(monkeypatch):
+    """The value checks the core spec makes (phi0 in [0, 1], shares summing to 1, sieve
+    entries in [0, 1]) are not made again in Python first."""
+    from kinsieve import _validate
+
+    calls = []
+    for name in ("fraction", "fractions", "sieve"):
+        original = getattr(_validate, name)
+
+        def spy(*args, _original=original, _name=name, **kwargs):
+            calls.append((_name, args[0] if args else None))
+            return _original(*args, **kwargs)
+
+        monkeypatch.setattr(_validate, name, spy)
+    ks.simulate(20, 64, steps=4, phi0=0.3, seed=1)
+    ks.simulate(20, 64, steps=4, fractions=(0.3, 0.3, 0.4), sieve=np.ones((3, 3)), seed=1)
+    assert [call for call in calls if call[0] != "fraction" or call[1] == "phi0"] == []

@@ -94,7 +94,7 @@ def test_the_helper_names_the_parameter_on_the_instance():
 @pytest.mark.parametrize(
     ("call", "parameter", "message"),
     [
-        (lambda: ks.simulate(10, 64, phi0=1.5, seed=1), "phi0", "phi0 must lie in [0, 1], got 1.5"),
+        (lambda: ks.continuum.Solver(phi0=1.5), "phi0", "phi0 must lie in [0, 1], got 1.5"),
         (lambda: continuum.Solver(cells=0), "cells", "cells must be at least 1, got 0"),
         (lambda: continuum.Solver(k=-1), "k", "k must be > 0, got -1.0"),
         (
@@ -103,7 +103,7 @@ def test_the_helper_names_the_parameter_on_the_instance():
             "init must be one of 'balanced', 'layered'; got 'nope'",
         ),
         (
-            lambda: ks.simulate(10, 64, fractions=[0.5, 0.6], seed=1),
+            lambda: ks.continuum.solve(fractions=[0.5, 0.6], cells=10),
             "fractions",
             "fractions must sum to 1 (to 1e-12), got sum 1.1000000000000001",
         ),
@@ -129,6 +129,17 @@ def test_a_bad_parameter_from_the_python_checks_names_it(call, parameter, messag
             "init",
             "init: site (row 0, column 1) holds 2; sites must be 0 (large) or 1 (small)",
         ),
+        # an automaton run's shares are checked once, by its core spec
+        (
+            lambda: ks.simulate(10, 64, phi0=1.5, seed=1),
+            "phi0",
+            "phi0: must be a number in [0, 1], got 1.5",
+        ),
+        (
+            lambda: ks.simulate(10, 64, fractions=[0.5, 0.6], seed=1),
+            "fractions",
+            "fractions: must sum to 1 (to 1e-12), got sum 1.10000000000000009",
+        ),
     ],
 )
 def test_a_bad_parameter_from_the_core_names_it(call, parameter, message):
@@ -139,7 +150,7 @@ def test_a_bad_parameter_from_the_core_names_it(call, parameter, message):
 
 
 def test_a_parameter_error_is_still_caught_as_a_value_error():
-    with pytest.raises(ValueError, match="phi0 must lie in"):
+    with pytest.raises(ValueError, match=r"phi0: must be a number in \[0, 1\]"):
         ks.simulate(10, 64, phi0=-0.5, seed=1)
 
 
@@ -231,4 +242,4 @@ def test_a_grid_file_keeps_the_parameter_its_base_names():
     with pytest.raises(ks.ParameterError) as caught:
         gridfile.loads(text, source="grid.toml")
     assert caught.value.parameter == "phi0"
-    assert str(caught.value) == "grid.toml: [base] phi0 must lie in [0, 1], got 1.5"
+    assert str(caught.value) == "grid.toml: [base] phi0: must be a number in [0, 1], got 1.5"

@@ -211,17 +211,25 @@ def test_gates_are_refused_with_more_than_two_species():
 @pytest.mark.parametrize(
     ("fields", "error", "words"),
     [
-        ({"fractions": (0.3, 0.3, 0.3)}, ValueError, "fractions must sum to 1"),
-        ({"fractions": (1.2, -0.2)}, ValueError, "fractions must lie in"),
-        ({"fractions": (1.0,)}, ValueError, "fractions must hold at least 2"),
+        ({"fractions": (0.3, 0.3, 0.3)}, ValueError, "fractions: must sum to 1"),
+        (
+            {"fractions": (1.2, -0.2)},
+            ValueError,
+            r"fractions: fraction 0 is 1.2; each must lie in \[0, 1\]",
+        ),
+        ({"fractions": (1.0,)}, ValueError, "fractions: a mixture needs at least 2 species"),
         ({"fractions": (0.1,) * 10}, ValueError, "fractions: a mixture needs 2 to 8"),
         ({"fractions": (0.5, float("nan"), 0.5)}, ValueError, "fractions must not contain NaN"),
         ({"fractions": ("a", "b")}, TypeError, "fractions"),
         ({"fractions": TERNARY, "phi0": 0.3}, ValueError, "fractions replace phi0"),
         ({"sieve": ((1, 1), (1, 1))}, ValueError, "sieve needs a mixture run"),
-        ({"fractions": TERNARY, "sieve": ((1, 1), (1, 1))}, ValueError, r"sieve must be 3 × 3"),
+        ({"fractions": TERNARY, "sieve": ((1, 1), (1, 1))}, ValueError, r"sieve: must be 3 × 3"),
         ({"fractions": TERNARY, "sieve": np.full((3, 3), np.nan)}, ValueError, "sieve must not"),
-        ({"fractions": TERNARY, "sieve": np.full((3, 3), 1.5)}, ValueError, r"sieve entries"),
+        (
+            {"fractions": TERNARY, "sieve": np.full((3, 3), 1.5)},
+            ValueError,
+            r"sieve: entry \[0, 1\] is 1.5",
+        ),
         ({"fractions": TERNARY, "remix": 0.6, "k": 0.5}, ValueError, r"remix: at bond \d+.*> 1"),
         ({"fractions": TERNARY, "remix": -0.1}, ValueError, "remix"),
         (
@@ -263,7 +271,7 @@ def test_the_core_refuses_a_sieve_that_lifts_a_swap_above_one():
 
 
 def test_initial_lattice_refuses_bad_fractions_by_name():
-    with pytest.raises(ValueError, match="fractions must sum to 1"):
+    with pytest.raises(ValueError, match="fractions: must sum to 1"):
         ks.initial_lattice(10, 10, fractions=(0.5, 0.6))
     with pytest.raises(ValueError, match="fractions replace phi0"):
         ks.initial_lattice(10, 10, fractions=(0.5, 0.5), phi0=0.2)

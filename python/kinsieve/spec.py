@@ -158,7 +158,10 @@ class RunSpec:
         columns = _validate.size("columns", self.columns)
         k = _validate.fraction("k", self.k)
         seed_compat = _validate.flag("seed_compat", self.seed_compat)
-        fractions, sieve = mixture_fields(self.fractions, self.sieve, self.phi0)
+        # the core spec made below checks the shares' and the sieve's values (once)
+        fractions, sieve = mixture_fields(
+            self.fractions, self.sieve, self.phi0, values_checked_by_core=True
+        )
         species = None if fractions is None else len(fractions)
         profile, probabilities = _profile(self.profile, k, height, seed_compat)
         normal = {
@@ -312,8 +315,9 @@ PHI0_DEFAULT = 0.5
 
 
 def _phi0(phi0: object) -> float | None:
-    """phi0 as the spec keeps it: None when not given, else the given share."""
-    return None if phi0 is None else _validate.fraction("phi0", phi0)
+    """phi0 as the spec keeps it: None when not given, else the given share as a number (the
+    core spec checks that it lies in [0, 1])."""
+    return None if phi0 is None else _validate.real("phi0", phi0)
 
 
 def _profile(
@@ -331,11 +335,15 @@ def _profile(
 
 
 def mixture_fields(
-    fractions: object, sieve: object, phi0: object
+    fractions: object, sieve: object, phi0: object, *, values_checked_by_core: bool = False
 ) -> tuple[tuple[float, ...] | None, tuple[tuple[float, ...], ...] | None]:
     """``fractions`` and ``sieve`` as tuples (None where not given), checked: fractions
     replace ``phi0``, which must not be given (None) with them, and a sieve needs fractions.
-    (How many species a mixture may have is the core's check.)"""
+    (How many species a mixture may have is the core's check.)
+
+    ``values_checked_by_core``: only convert the values (finite numbers of the right
+    dimension), for a spec whose core spec checks their domain (shares in [0, 1] summing to
+    1, sieve entries in [0, 1]) right after, so that each check runs once."""
     if fractions is None:
         if sieve is not None:
             raise ValueError("sieve needs a mixture run: pass fractions= too")
@@ -345,11 +353,17 @@ def mixture_fields(
             f"fractions replace phi0 in a mixture run; give one of them (phi0={phi0!r}, "
             f"fractions={fractions!r}); the share of the smallest species is fractions[0]"
         )
-    x = _validate.fractions(fractions)
+    if values_checked_by_core:
+        x = _validate.finite_array("fractions", fractions, ndim=1)
+    else:
+        x = _validate.fractions(fractions)
     checked = tuple(x.tolist())
     if sieve is None:
         return checked, None
-    rows = _validate.sieve(sieve, len(checked))
+    if values_checked_by_core:
+        rows = _validate.finite_array("sieve", sieve, ndim=2)
+    else:
+        rows = _validate.sieve(sieve, len(checked))
     return checked, tuple(tuple(row) for row in rows.tolist())
 
 
