@@ -102,11 +102,6 @@ def test_the_helper_names_the_parameter_on_the_instance():
             "init",
             "init must be one of 'balanced', 'layered'; got 'nope'",
         ),
-        (
-            lambda: ks.continuum.solve(fractions=[0.5, 0.6], cells=10),
-            "fractions",
-            "fractions must sum to 1 (to 1e-12), got sum 1.1000000000000001",
-        ),
     ],
 )
 def test_a_bad_parameter_from_the_python_checks_names_it(call, parameter, message):
@@ -137,6 +132,12 @@ def test_a_bad_parameter_from_the_python_checks_names_it(call, parameter, messag
         ),
         (
             lambda: ks.simulate(10, 64, fractions=[0.5, 0.6], seed=1),
+            "fractions",
+            "fractions: must sum to 1 (to 1e-12), got sum 1.10000000000000009",
+        ),
+        # the continuum's shares follow the same rule, from the same owner
+        (
+            lambda: ks.continuum.solve(fractions=[0.5, 0.6], cells=10),
             "fractions",
             "fractions: must sum to 1 (to 1e-12), got sum 1.10000000000000009",
         ),

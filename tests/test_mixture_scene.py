@@ -46,7 +46,10 @@ def _mf_only() -> str:
     [
         ("fractions = [0.5, 0.5]", r"fractions: kind 'mixture' .* needs three fractions"),
         ("fractions = [0.2, 0.5, 0.4]", r"fractions: must sum to 1"),
-        ("fractions = [0.2, 1.2, -0.4]", r"fractions: must lie in \[0, 1\]"),
+        (
+            "fractions = [0.2, 1.2, -0.4]",
+            r"fractions: fraction 1 is 1.2; each must lie in \[0, 1\]",
+        ),
         ("fractions = []", r"fractions: kind 'mixture' needs a value"),
         ('fractions = ["a", "b", "c"]', r"fractions: must hold real numbers"),
         ("sieve = [[1, 1], [1, 1]]", r"sieve: must be 3 × 3"),

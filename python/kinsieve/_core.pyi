@@ -24,6 +24,7 @@ __all__ = [
     "bond_heights",
     "bond_probabilities",
     "check_cells",
+    "check_fractions",
     "check_run_memory",
     "check_shape",
     "check_sites",
@@ -244,6 +245,10 @@ def initial_lattice(
     rounds, where Ctrl-C is noticed. ``threads`` workers trade (None: one per core); the
     lattice does not depend on it.
     """
+
+def check_fractions(fractions: list[float]) -> None:
+    """Raise ParameterError naming ``fractions`` unless there are 2 to ``MAX_SPECIES`` shares,
+    each in [0, 1], summing to 1 within 1e-12 (the one rule of a mixture's shares)."""
 
 def check_sites(sites: npt.NDArray[np.uint8], *, species: int = 2) -> None:
     """Raise ParameterError naming ``init`` and the first bad site if ``sites`` holds anything but

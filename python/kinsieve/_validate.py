@@ -194,23 +194,15 @@ def species_lattice(value: object, height: int, columns: int) -> np.ndarray:
 
 
 def fractions(value: object, species: int | None = None) -> np.ndarray:
-    """Fractions of ``species`` sizes (None: any number from 2): each in [0, 1], summing to 1
-    within 1e-12."""
+    """Fractions of ``species`` sizes (None: any number the core allows): finite numbers here,
+    and the core's rule of a mixture's shares (2 to ``MAX_SPECIES`` of them, each in [0, 1],
+    summing to 1 within 1e-12; :func:`kinsieve._core.check_fractions`), its one owner."""
     x = finite_array("fractions", value, ndim=1)
     if species is not None and x.shape != (species,):
         raise parameter_error(
             "fractions", f"fractions must hold {species} values, got {x.shape[0]}"
         )
-    if x.size < 2:
-        raise parameter_error(
-            "fractions", f"fractions must hold at least 2 values (one per size), got {x.size}"
-        )
-    if np.any((x < 0.0) | (x > 1.0)):
-        raise parameter_error("fractions", f"fractions must lie in [0, 1], got {x.tolist()}")
-    if abs(x.sum() - 1.0) > 1e-12:
-        raise parameter_error(
-            "fractions", f"fractions must sum to 1 (to 1e-12), got sum {x.sum():.17g}"
-        )
+    _core.check_fractions(x.tolist())
     return x
 
 

@@ -31,7 +31,8 @@ def checked(key: str, check: Callable[..., T], value: object, **options: object)
     try:
         return check(key, value, **options)
     except (TypeError, ValueError) as err:
-        raise fail(key, str(err).removeprefix(f"{key} ")) from None
+        # the package's messages start "key ...", the core's "key: ..."
+        raise fail(key, str(err).removeprefix(f"{key}: ").removeprefix(f"{key} ")) from None
 
 
 def integer(key: str, value: object, minimum: int) -> int:

@@ -338,6 +338,14 @@ pub fn check_sites(
     Ok(())
 }
 
+/// Refuse the shares of a mixture unless there are 2 to `MAX_SPECIES`, each in [0, 1],
+/// summing to 1 (the core's rule, `init_mixture::check_fractions`; see `_core.pyi`).
+#[pyfunction]
+pub fn check_fractions(fractions: Vec<f64>) -> PyResult<()> {
+    kinsieve_core::init_mixture::check_fractions(&fractions).map_err(CoreError)?;
+    Ok(())
+}
+
 /// The start of `spec` as a `(height, columns)` uint8 array: 1 = small, or species indices
 /// for a mixture run.
 #[pyfunction]
