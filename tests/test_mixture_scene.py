@@ -53,7 +53,7 @@ def _mf_only() -> str:
         ("fractions = []", r"fractions: kind 'mixture' needs a value"),
         ('fractions = ["a", "b", "c"]', r"fractions: must hold real numbers"),
         ("sieve = [[1, 1], [1, 1]]", r"sieve: must be 3 × 3"),
-        ("sieve = [[1, 1.5, 1], [1, 1, 1], [1, 1, 1]]", r"sieve: entries \[u, l\].*\[0, 1\]"),
+        ("sieve = [[1, 1.5, 1], [1, 1, 1], [1, 1, 1]]", r"sieve: entry \[0, 1\] is 1.5"),
         # the exact current is the closed form of the sieve all ones only
         ("sieve = [[1, 1, 1], [1, 1, 0.5], [1, 1, 1]]", r"continuum.closures\[0\]: .*all ones"),
         # the continuum solves remixing with the mean-field closure only

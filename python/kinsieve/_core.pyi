@@ -27,6 +27,7 @@ __all__ = [
     "check_fractions",
     "check_run_memory",
     "check_shape",
+    "check_sieve",
     "check_sites",
     "closure_names",
     "initial_lattice",
@@ -249,6 +250,11 @@ def initial_lattice(
 def check_fractions(fractions: list[float]) -> None:
     """Raise ParameterError naming ``fractions`` unless there are 2 to ``MAX_SPECIES`` shares,
     each in [0, 1], summing to 1 within 1e-12 (the one rule of a mixture's shares)."""
+
+def check_sieve(sieve: npt.NDArray[np.float64], *, species: int) -> None:
+    """Raise ParameterError naming ``sieve`` (or ``fractions`` for fewer than 2 species) unless
+    ``sieve`` is ``species × species``, finite, with the entries [u, l], u < l, in [0, 1] (the
+    one rule of a sieve, as a run spec checks it)."""
 
 def check_sites(sites: npt.NDArray[np.uint8], *, species: int = 2) -> None:
     """Raise ParameterError naming ``init`` and the first bad site if ``sites`` holds anything but

@@ -207,13 +207,11 @@ def fractions(value: object, species: int | None = None) -> np.ndarray:
 
 
 def sieve(value: object, species: int) -> np.ndarray:
-    """The S × S sieve (None: all ones); the entries [u, l], u < l, must lie in [0, 1]."""
+    """The S × S sieve (None: all ones): finite numbers here, and the core's rule of a sieve
+    (``species × species``, the entries [u, l], u < l, in [0, 1];
+    :func:`kinsieve._core.check_sieve`), its one owner."""
     if value is None:
         return np.ones((species, species))
     s = finite_array("sieve", value, ndim=2)
-    if s.shape != (species, species):
-        raise parameter_error("sieve", f"sieve must be {species} × {species}, got shape {s.shape}")
-    used = s[np.triu_indices(species, 1)]
-    if np.any((used < 0.0) | (used > 1.0)):
-        raise parameter_error("sieve", "sieve entries [u, l] with u < l must lie in [0, 1]")
+    _core.check_sieve(np.ascontiguousarray(s), species=species)
     return s

@@ -346,6 +346,17 @@ pub fn check_fractions(fractions: Vec<f64>) -> PyResult<()> {
     Ok(())
 }
 
+/// Refuse a mixture's `(S, S)` sieve unless it is `species × species`, finite, with the
+/// entries [u, l], u < l, in [0, 1] (the core's rule, as a run spec checks it; see
+/// `_core.pyi`).
+#[pyfunction]
+#[pyo3(signature = (sieve, *, species))]
+pub fn check_sieve(sieve: PyReadonlyArray2<'_, f64>, species: usize) -> PyResult<()> {
+    let built = sieve_of(&sieve).map_err(CoreError)?;
+    RuleSpec::new(Some(species), Some(built), 0.0).map_err(CoreError)?;
+    Ok(())
+}
+
 /// The start of `spec` as a `(height, columns)` uint8 array: 1 = small, or species indices
 /// for a mixture run.
 #[pyfunction]

@@ -37,6 +37,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(automaton::check_run_memory, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_sites, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::check_fractions, m)?)?;
+    m.add_function(wrap_pyfunction!(automaton::check_sieve, m)?)?;
     m.add_function(wrap_pyfunction!(automaton::available_kernels, m)?)?;
     m.add_class::<continuum::ContinuumSolver>()?;
     m.add_class::<continuum::ContinuumState>()?;
