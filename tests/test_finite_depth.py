@@ -456,3 +456,22 @@ def test_carried_noise_bands_equal_the_dense_divergence_of_interface_fluxes():
     forcing = _Tridiagonal.forcing(strength, dz).dense()
     np.testing.assert_allclose(forcing, (div * strength) @ div.T, rtol=1e-13, atol=1e-12)
     np.testing.assert_allclose(_interface_mean(cov[0]), mean @ cov[0])
+
+
+def test_a_sampled_profile_solves_on_grids_finer_than_the_row_cap():
+    # the model solves a balanced start on 4 cells per row; a callable is sampled on the
+    # solve's own 200 cells and interpolated onto those 80 (exact for a constant profile)
+    times = [0.0, 0.5]
+    given = ks.continuum.solve(
+        phi0=0.3,
+        profile=lambda z: 1.0 + 0.0 * z,
+        cells=200,
+        closure="automaton",
+        height=20,
+        tau=times,
+    )
+    named = ks.continuum.solve(
+        phi0=0.3, profile="simple", cells=200, closure="automaton", height=20, tau=times
+    )
+    np.testing.assert_array_equal(given.phi, named.phi)
+    assert ks.continuum.solve(given.spec) == given

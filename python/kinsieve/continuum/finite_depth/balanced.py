@@ -48,11 +48,31 @@ def _random_start_on_rows(
     if setup.cells <= row_cells:
         return _random_start(setup, start, times, base.phi0, height)
     row_base = _grid_at_start(
-        base.phi0, profile, setup.k, row_cells, setup.scheme, "balanced", setup.cfl
+        base.phi0,
+        _on_cells(profile, row_cells),
+        setup.k,
+        row_cells,
+        setup.scheme,
+        "balanced",
+        setup.cfl,
     )
     row_setup = dataclasses.replace(setup, f=np.asarray(row_base.frequencies), cells=row_cells)
     out = _random_start(row_setup, np.array(row_base.phi[0]), times, base.phi0, height)
     return np.stack([_remap(row, setup.cells) for row in out])
+
+
+def _on_cells(profile: Profile | None, cells: int) -> Profile | None:
+    """``profile`` for a grid of ``cells`` cells: a name as it is, values given on another
+    grid's interior interfaces (a sampled callable, or an array) interpolated linearly onto
+    this grid's (exact where the interfaces coincide)."""
+    if profile is None or isinstance(profile, str) or callable(profile):
+        return profile
+    values = np.asarray(profile, dtype=np.float64)
+    if values.size == cells - 1:
+        return values
+    given = np.arange(1, values.size + 1) / (values.size + 1)
+    wanted = np.arange(1, cells) / cells
+    return np.interp(wanted, given, values)
 
 
 def _remap(phi: np.ndarray, cells: int) -> np.ndarray:
