@@ -140,7 +140,7 @@ def test_every_solve_gives_one_solution_with_a_species_axis(case):
     sol = continuum.solve(**CASES[case])
     assert type(sol) is Solution
     species = 3 if case == "mixture" else 2
-    assert sol.species == species
+    assert sol.n_species == species
     assert sol.concentrations.shape == (species, len(TAU), 40)
     assert sol.fractions.shape == (len(TAU), species, 40)
     np.testing.assert_array_equal(sol.concentrations[0], sol.phi)
@@ -216,10 +216,10 @@ def test_plot_draws_on_the_given_axes_any_species(case):
     figure, axes = plt.subplots()
     try:
         assert sol.plot(axes) is axes
-        assert sol.plot(axes, species=sol.species - 1) is axes
+        assert sol.plot(axes, species=sol.n_species - 1) is axes
         assert "species" in axes.get_title()
         with pytest.raises(ValueError, match="species"):
-            sol.plot(axes, species=sol.species)
+            sol.plot(axes, species=sol.n_species)
     finally:
         plt.close(figure)
 

@@ -193,25 +193,25 @@ def species_lattice(value: object, height: int, columns: int) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=np.uint8)
 
 
-def fractions(value: object, species: int | None = None) -> np.ndarray:
-    """Fractions of ``species`` sizes (None: any number the core allows): finite numbers here,
-    and the core's rule of a mixture's shares (2 to ``MAX_SPECIES`` of them, each in [0, 1],
+def fractions(value: object, n_species: int | None = None) -> np.ndarray:
+    """Fractions of ``n_species`` sizes (None: any number the core allows): finite numbers
+    here, and the core's rule of a mixture's shares (2 to ``MAX_SPECIES`` of them, each in [0, 1],
     summing to 1 within 1e-12; :func:`kinsieve._core.check_fractions`), its one owner."""
     x = finite_array("fractions", value, ndim=1)
-    if species is not None and x.shape != (species,):
+    if n_species is not None and x.shape != (n_species,):
         raise parameter_error(
-            "fractions", f"fractions must hold {species} values, got {x.shape[0]}"
+            "fractions", f"fractions must hold {n_species} values, got {x.shape[0]}"
         )
     _core.check_fractions(x.tolist())
     return x
 
 
-def sieve(value: object, species: int) -> np.ndarray:
+def sieve(value: object, n_species: int) -> np.ndarray:
     """The S × S sieve (None: all ones): finite numbers here, and the core's rule of a sieve
-    (``species × species``, the entries [u, l], u < l, in [0, 1];
+    (``n_species × n_species``, the entries [u, l], u < l, in [0, 1];
     :func:`kinsieve._core.check_sieve`), its one owner."""
     if value is None:
-        return np.ones((species, species))
+        return np.ones((n_species, n_species))
     s = finite_array("sieve", value, ndim=2)
-    _core.check_sieve(np.ascontiguousarray(s), species=species)
+    _core.check_sieve(np.ascontiguousarray(s), species=n_species)
     return s

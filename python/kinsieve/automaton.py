@@ -100,7 +100,7 @@ def initial_lattice(
     progress = _validate.optional_flag("progress", progress)
     run = _seeded(run)
     _core.check_run_memory(
-        run.height, run.columns, steps=0, record_every=1, keep_lattice=True, species=run.species
+        run.height, run.columns, steps=0, record_every=1, keep_lattice=True, species=run.n_species
     )
     with progress_bar(None, "initial lattice", progress, unit="round") as callback:
         return _core.initial_lattice(run.core_spec, threads=threads, progress=callback)
@@ -211,7 +211,7 @@ def simulate(
         record_every=run_spec.record_every,
         keep_lattice=keep_lattice,
         threads=n_threads,
-        species=run_spec.species,
+        species=run_spec.n_species,
     )
     began = time.perf_counter()
     automaton = Automaton._start(run_spec, n_threads, progress)
@@ -317,7 +317,7 @@ class Automaton:
         progress = _validate.optional_flag("progress", progress)
         run = _seeded(run)
         _core.check_run_memory(
-            run.height, run.columns, steps=0, record_every=1, species=run.species
+            run.height, run.columns, steps=0, record_every=1, species=run.n_species
         )
         self._build(run, threads, progress)
 
@@ -598,13 +598,13 @@ def _disagreement(spec: RunSpec, core: _core.Automaton) -> str:
         return "the spec has no seed"
     if core.parity_offset != (1 if spec.seed_compat else 0):
         return f"the spec has seed_compat={spec.seed_compat}, the state the other parity"
-    if core.species != spec.species:
-        return f"the spec has {spec.species} species, the state's lattice {core.species}"
-    species = spec.species
-    used = np.triu_indices(species, 1)
+    if core.species != spec.n_species:
+        return f"the spec has {spec.n_species} species, the state's lattice {core.species}"
+    n_species = spec.n_species
+    used = np.triu_indices(n_species, 1)
     state_sieve = core.sieve()
     spec_sieve = spec.sieve_argument()
-    ones = np.ones((species, species))
+    ones = np.ones((n_species, n_species))
     if not np.array_equal(
         (ones if state_sieve is None else state_sieve)[used],
         (ones if spec_sieve is None else spec_sieve)[used],

@@ -277,7 +277,7 @@ class Run:
             "zeta_bond": ("bond", _core.bond_heights(self.height, self.seed_compat)),
         }
         if self.spec.fractions is not None:
-            coords["species"] = ("species", np.arange(self.spec.species))
+            coords["species"] = ("species", np.arange(self.spec.n_species))
         if self.gates is not None:
             coords["gate"] = ("gate", self.gates, {"long_name": "gate height"})
         return coords

@@ -31,10 +31,10 @@ CUSTOM_RUN_LENGTH = 3.0
 class InitLattice:
     """A given starting lattice, frozen and hashable.
 
-    For a run of small and large (``species`` None) the ``height × columns`` sites (1 = small)
-    are packed eight to a byte (row-major, as :func:`numpy.packbits` packs them); for a
-    mixture run of ``species`` sizes ``bits`` holds one species index (0 = smallest) per site,
-    row-major.
+    For a run of small and large (``n_species`` None) the ``height × columns`` sites
+    (1 = small) are packed eight to a byte (row-major, as :func:`numpy.packbits` packs them);
+    for a mixture run of ``n_species`` sizes ``bits`` holds one species index (0 = smallest)
+    per site, row-major.
 
     Use :meth:`from_array` to make one and :meth:`array` to get the sites back.
     """
@@ -42,11 +42,12 @@ class InitLattice:
     height: int
     columns: int
     bits: bytes
-    species: int | None = None
+    #: Number of species of a mixture lattice; None for small and large.
+    n_species: int | None = None
 
     def __post_init__(self) -> None:
         sites = self.height * self.columns
-        expected = math.ceil(sites / 8) if self.species is None else sites
+        expected = math.ceil(sites / 8) if self.n_species is None else sites
         if len(self.bits) != expected:
             raise ValueError(
                 f"init: {len(self.bits)} stored bytes do not hold {self.height} × "
@@ -55,33 +56,33 @@ class InitLattice:
 
     @classmethod
     def from_array(
-        cls, array: object, height: int, columns: int, species: int | None = None
+        cls, array: object, height: int, columns: int, n_species: int | None = None
     ) -> InitLattice:
         """The lattice of a ``(height, columns)`` array: of 0 (large) and 1 (small) when
-        ``species`` is None, else of species indices 0 (smallest) to ``species - 1``."""
-        if species is None:
+        ``n_species`` is None, else of species indices 0 (smallest) to ``n_species - 1``."""
+        if n_species is None:
             sites = _validate.binary_lattice(array, height, columns)
         else:
             sites = _validate.species_lattice(array, height, columns)
         # The core owns the site check (it names a bad site); packbits would read every
         # non-zero site as small.
-        _core.check_sites(sites, species=2 if species is None else species)
-        if species is None:
+        _core.check_sites(sites, species=2 if n_species is None else n_species)
+        if n_species is None:
             return cls(height, columns, np.packbits(sites, axis=None).tobytes())
-        return cls(height, columns, np.ascontiguousarray(sites).tobytes(), species)
+        return cls(height, columns, np.ascontiguousarray(sites).tobytes(), n_species)
 
     def array(self) -> np.ndarray:
         """The sites as a read-only ``(height, columns)`` uint8 array (1 = small, or species
         indices for a mixture)."""
         packed = np.frombuffer(self.bits, dtype=np.uint8)
-        if self.species is not None:
+        if self.n_species is not None:
             return readonly(packed.reshape(self.height, self.columns))
         sites = np.unpackbits(packed, count=self.height * self.columns)
         return readonly(sites.reshape(self.height, self.columns))
 
     def __repr__(self) -> str:
-        species = "" if self.species is None else f", species={self.species}"
-        return f"InitLattice(height={self.height}, columns={self.columns}{species})"
+        n_species = "" if self.n_species is None else f", n_species={self.n_species}"
+        return f"InitLattice(height={self.height}, columns={self.columns}{n_species})"
 
 
 @dataclass(frozen=True)
@@ -162,7 +163,7 @@ class RunSpec:
         fractions, sieve = mixture_fields(
             self.fractions, self.sieve, self.phi0, values_checked_by_core=True
         )
-        species = None if fractions is None else len(fractions)
+        n_species = None if fractions is None else len(fractions)
         profile, probabilities = _profile(self.profile, k, height, seed_compat)
         normal = {
             "height": height,
@@ -170,7 +171,7 @@ class RunSpec:
             "phi0": _phi0(self.phi0),
             "profile": profile,
             "k": k,
-            "init": _init(self.init, height, columns, species),
+            "init": _init(self.init, height, columns, n_species),
             "seed": None if self.seed is None else _validate.seed(self.seed),
             "steps": None if self.steps is None else _validate.steps(self.steps),
             "record_every": _validate.integer(
@@ -214,14 +215,14 @@ class RunSpec:
         or the species indices of a mixture lattice."""
         if not isinstance(self.init, InitLattice):
             return self.init
-        return self.init.bits if self.init.species is None else self.init.array()
+        return self.init.bits if self.init.n_species is None else self.init.array()
 
     def __reduce__(self) -> tuple[Any, ...]:
         # the core's spec is made again from the fields
         return (RunSpec, tuple(getattr(self, f.name) for f in dataclasses.fields(self)))
 
     @property
-    def species(self) -> int:
+    def n_species(self) -> int:
         """Number of species: ``len(fractions)`` for a mixture run, else 2."""
         return 2 if self.fractions is None else len(self.fractions)
 
@@ -282,15 +283,16 @@ class RunSpec:
                 "columns": self.init.columns,
                 "bits": base64.b64encode(self.init.bits).decode("ascii"),
             }
-            if self.init.species is not None:
-                data["init"]["species"] = self.init.species
+            if self.init.n_species is not None:
+                data["init"]["n_species"] = self.init.n_species
         return data
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> RunSpec:
         """The spec :meth:`to_dict` gave ``data``; unknown or missing keys are a ValueError.
         Also reads the specs of checkpoints written before phi0 could be None, which keep a
-        mixture run's phi0 at the then default 0.5."""
+        mixture run's phi0 at the then default 0.5, and stored lattices that name their
+        number of species ``species`` (as written before it was ``n_species``)."""
         fields = _spec.checked_fields(cls, data)
         if fields.get("fractions") is not None and fields.get("phi0") == _OLD_PHI0_DEFAULT:
             fields["phi0"] = None
@@ -301,7 +303,7 @@ class RunSpec:
                     init["height"],
                     init["columns"],
                     base64.b64decode(init["bits"]),
-                    init.get("species"),
+                    _stored_n_species(init),
                 )
             except (KeyError, TypeError, ValueError) as err:
                 raise ValueError(f"RunSpec: init is not a stored lattice: {err}") from None
@@ -367,9 +369,17 @@ def mixture_fields(
     return checked, tuple(tuple(row) for row in rows.tolist())
 
 
-def _init(init: object, height: int, columns: int, species: int | None) -> str | InitLattice:
-    """The start: a name (checked), or a given lattice of ``species`` sizes (None: small and
-    large)."""
+def _stored_n_species(init: dict[str, Any]) -> int | None:
+    """A stored lattice's number of species: ``n_species``, or ``species`` as written before
+    (None: small and large)."""
+    if "n_species" in init and "species" in init:
+        raise ValueError("a stored lattice names both n_species and species")
+    return init.get("n_species", init.get("species"))
+
+
+def _init(init: object, height: int, columns: int, n_species: int | None) -> str | InitLattice:
+    """The start: a name (checked), or a given lattice of ``n_species`` sizes (None: small
+    and large)."""
     if isinstance(init, str):
         return _validate.choice("init", init, INIT_NAMES)
     if isinstance(init, InitLattice):
@@ -378,14 +388,14 @@ def _init(init: object, height: int, columns: int, species: int | None) -> str |
                 f"init lattice is {init.height} × {init.columns}, expected height × columns "
                 f"= {height} × {columns}"
             )
-        if init.species != species:
-            held = "small and large" if init.species is None else f"{init.species} species"
-            wanted = "small and large" if species is None else f"{species} species"
+        if init.n_species != n_species:
+            held = "small and large" if init.n_species is None else f"{init.n_species} species"
+            wanted = "small and large" if n_species is None else f"{n_species} species"
             raise ValueError(f"init lattice holds {held}, the run {wanted}")
         return init
     if init is None:
         raise TypeError("init must be 'balanced', 'layered' or a (height, columns) array")
-    return InitLattice.from_array(init, height, columns, species)
+    return InitLattice.from_array(init, height, columns, n_species)
 
 
 def default_steps(profile: str | object, k: float, height: int) -> int:

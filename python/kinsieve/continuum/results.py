@@ -26,7 +26,7 @@ _SUMMARY = (
     "closure",
     "scheme",
     "cells",
-    "species",
+    "n_species",
     "phi0",
     "k",
     "init",
@@ -95,16 +95,16 @@ class Solution:
     # --- what was solved -------------------------------------------------------------------
 
     @property
-    def species(self) -> int:
+    def n_species(self) -> int:
         """Number of species S (2 for small and large)."""
-        return self.spec.species
+        return self.spec.n_species
 
     @property
     def species_labels(self) -> tuple[str, ...]:
         """A name for each species: ``("small", "large")``, or ``("x0", "x1", …)``."""
-        if self.species == 2:
+        if self.n_species == 2:
             return ("small", "large")
-        return tuple(f"x{i}" for i in range(self.species))
+        return tuple(f"x{i}" for i in range(self.n_species))
 
     @cached_property
     def fractions(self) -> np.ndarray:
@@ -233,7 +233,7 @@ class Solution:
                 "frequencies": (("interface",), np.asarray(self.frequencies)),
             },
             coords={
-                "species": np.arange(self.species),
+                "species": np.arange(self.n_species),
                 "species_label": (("species",), list(self.species_labels)),
                 "tau": np.asarray(self.tau),
                 "zeta": np.asarray(self.zeta),
@@ -241,7 +241,7 @@ class Solution:
             attrs=spec_attrs(self.spec, **extra),
         )
 
-    def plot(self, ax: Axes | None = None, *, species: int = 0, **kwargs: Any) -> Axes:
+    def plot(self, ax: Axes | None = None, *, species: int | str = 0, **kwargs: Any) -> Axes:
         """One species' fraction over (τ, ζ) cell by cell: τ across, ζ up, labelled colour bar.
 
         Parameters
@@ -249,7 +249,9 @@ class Solution:
         ax
             Axes to draw on; a new figure when None.
         species
-            Which species (0 = the smallest: φ).
+            Which species, as ``sel``/``isel`` pick one on the ``species`` axis of
+            :meth:`to_xarray`: a label of :attr:`species_labels` (``"small"``/``"large"``
+            for a binary column) or an index (0 = the smallest: φ).
         **kwargs
             Passed to :func:`kinsieve.plotting.phi_map` (``title``, ``cmap``, ...).
 
@@ -257,7 +259,11 @@ class Solution:
         -------
         matplotlib.axes.Axes
         """
-        species = _validate.integer("species", species, minimum=0, maximum=self.species - 1)
+        if isinstance(species, str):
+            species = self.species_labels.index(
+                _validate.choice("species", species, self.species_labels)
+            )
+        species = _validate.integer("species", species, minimum=0, maximum=self.n_species - 1)
         title = f"continuum: {display_name(self.profile)}, {self.closure}, {self.scheme}"
         title += f", {self.cells} cells"
         if species > 0:

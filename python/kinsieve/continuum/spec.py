@@ -27,15 +27,15 @@ from .grid import _interface_frequencies, _named_velocity, _output_times, _veloc
 SCHEMES: tuple[str, ...] = tuple(_core.scheme_names())
 
 
-def default_scheme(species: int = 2, sieve: object = None) -> str:
-    """The scheme of a solve that names none: the core's choice for ``species`` sizes.
+def default_scheme(n_species: int = 2, sieve: object = None) -> str:
+    """The scheme of a solve that names none: the core's choice for ``n_species`` sizes.
 
     ``"weno5"`` for a binary column (with or without remixing, at any depth), ``"muscl"``
     for three or more species, ``"godunov"`` (local Lax–Friedrichs) with a sieve other than
     all ones. The same rule serves :func:`kinsieve.continuum.solve` and
     :class:`kinsieve.continuum.Solver` (which holds a binary column: always ``"weno5"``).
     """
-    s = _validate.sieve(sieve, species)
+    s = _validate.sieve(sieve, n_species)
     return str(_core.mixture_scheme(np.ascontiguousarray(s), None))
 
 
@@ -238,7 +238,7 @@ class SolveSpec:
     # --- what the fields imply -------------------------------------------------------------
 
     @property
-    def species(self) -> int:
+    def n_species(self) -> int:
         """Number of species: ``len(fractions)`` for a mixture, else 2."""
         return 2 if self.fractions is None else len(self.fractions)
 
@@ -260,10 +260,11 @@ class SolveSpec:
         return PHI0_DEFAULT if self.phi0 is None else self.phi0
 
     def chosen_scheme(self) -> str:
-        """``scheme``, or :func:`default_scheme` of this spec's species and sieve."""
+        """``scheme``, or :func:`default_scheme` of this spec's number of species and
+        sieve."""
         if self.scheme is not None:
             return self.scheme
-        return default_scheme(self.species, self.sieve)
+        return default_scheme(self.n_species, self.sieve)
 
     def output_times(self) -> np.ndarray:
         """``tau`` as an array, or :func:`default_tau` of this spec."""
@@ -283,7 +284,7 @@ class SolveSpec:
 
     def sieve_argument(self) -> np.ndarray:
         """The sieve as the core takes it: ``(S, S)`` float64 (all ones when None)."""
-        return _validate.sieve(self.sieve, self.species)
+        return _validate.sieve(self.sieve, self.n_species)
 
     def concrete(self, times: np.ndarray) -> SolveSpec:
         """This spec with the output times ``times`` and the scheme filled in."""
@@ -374,16 +375,16 @@ def _profile(
     return tuple(_interface_frequencies(profile, k, cells).tolist())  # type: ignore[arg-type]
 
 
-def _init(init: object, cells: int, species: int | None) -> _Init:
+def _init(init: object, cells: int, n_species: int | None) -> _Init:
     """A start name (checked), or the start's cell averages as a tuple (of tuples for a
-    mixture of ``species`` sizes). Their values are the solver's check."""
+    mixture of ``n_species`` sizes). Their values are the solver's check."""
     if isinstance(init, str):
         if init == "uniform":
             raise ValueError(
                 "init: 'uniform' is now called 'balanced', as in the automaton; use init='balanced'"
             )
         return _validate.choice("init", init, INIT_NAMES)
-    if species is None:
+    if n_species is None:
         start = _validate.finite_array("init", init, ndim=1)
         if start.shape != (cells,):
             raise ValueError(
@@ -391,9 +392,9 @@ def _init(init: object, cells: int, species: int | None) -> _Init:
             )
         return tuple(start.tolist())
     start = _validate.finite_array("init", init, ndim=2)
-    if start.shape != (species, cells):
+    if start.shape != (n_species, cells):
         raise ValueError(
             f"init: a mixture's start array must have shape (species, cells) = "
-            f"({species}, {cells}), got {start.shape}"
+            f"({n_species}, {cells}), got {start.shape}"
         )
     return tuple(tuple(row) for row in start.tolist())

@@ -379,12 +379,25 @@ def _check_format(folder: Path, stored: Any) -> None:
 def _check_description(folder: Path, stored: Any, description: dict[str, Any]) -> None:
     _check_format(folder, stored)
     current = json.loads(json.dumps(description))
-    differences = _differences(stored, current)
+    differences = _differences(_in_current_words(stored), current)
     if differences:
         raise ValueError(
             f"store {str(folder)!r} holds a different sweep: {'; '.join(differences)}. Pass "
             "the stored sweep's arguments to resume it, or another store= path"
         )
+
+
+def _in_current_words(stored: dict[str, Any]) -> dict[str, Any]:
+    """A stored description as this version writes it: a base's stored lattice names its
+    number of species ``n_species``, where stores written before named it ``species``."""
+    base = stored.get("base")
+    if not isinstance(base, dict):
+        return stored
+    init = base.get("init")
+    if not isinstance(init, dict) or "species" not in init or "n_species" in init:
+        return stored
+    renamed = {("n_species" if key == "species" else key): value for key, value in init.items()}
+    return {**stored, "base": {**base, "init": renamed}}
 
 
 def _differences(stored: dict[str, Any], current: dict[str, Any], prefix: str = "") -> list[str]:
