@@ -17,11 +17,18 @@ if TYPE_CHECKING:
 SpecT = TypeVar("SpecT")
 
 
-def xarray_module() -> Any:
-    """The xarray module (a dependency of kinsieve; imported only when a result is converted,
-    since importing it costs more than importing kinsieve)."""
-    import xarray
-
+def xarray_module(needed_by: str = "to_xarray()") -> Any:
+    """The xarray module (a dependency of kinsieve; imported only when a result is converted
+    or a sweep assembled, since importing it costs more than importing kinsieve). Where it is
+    missing, a ModuleNotFoundError names ``needed_by`` and says what to install."""
+    try:
+        import xarray
+    except ImportError as err:
+        raise ModuleNotFoundError(
+            f"{needed_by} returns an xarray.Dataset and needs xarray, a dependency of "
+            "kinsieve missing here: pip install xarray",
+            name=err.name,
+        ) from None
     return xarray
 
 

@@ -247,9 +247,7 @@ class RunSpec:
     def small_fraction(self) -> float:
         """Share of the small particles (of species 0, the smallest, in a mixture run) a
         generated start holds: ``phi0`` (0.5 when not given), or ``fractions[0]``."""
-        if self.fractions is not None:
-            return self.fractions[0]
-        return PHI0_DEFAULT if self.phi0 is None else self.phi0
+        return small_fraction(self.phi0, self.fractions)
 
     def run_steps(self) -> int:
         """Steps of the run: ``steps``, or the seed script's run length for the profile."""
@@ -314,6 +312,14 @@ class RunSpec:
 _OLD_PHI0_DEFAULT = 0.5
 #: phi0 of a start of small and large when it is not given.
 PHI0_DEFAULT = 0.5
+
+
+def small_fraction(phi0: float | None, fractions: tuple[float, ...] | None) -> float:
+    """Share of species 0 (the small, or the smallest) of a start: ``fractions[0]`` of a
+    mixture, else ``phi0``, :data:`PHI0_DEFAULT` when not given (every spec's one rule)."""
+    if fractions is not None:
+        return fractions[0]
+    return PHI0_DEFAULT if phi0 is None else phi0
 
 
 def _phi0(phi0: object) -> float | None:

@@ -19,7 +19,7 @@ import numpy as np
 from .. import _core, _spec, _validate
 from ..exact.binary import CLOSURES
 from ..profiles import DEFAULT_K, PROFILE_NAMES
-from ..spec import INIT_NAMES, PHI0_DEFAULT, mixture_fields
+from ..spec import INIT_NAMES, mixture_fields, small_fraction
 from .grid import _interface_frequencies, _named_velocity, _output_times, _velocity_grid
 
 #: Names of the schemes, as the core defines them (the closures' names are the exact
@@ -255,9 +255,7 @@ class SolveSpec:
     def small_fraction(self) -> float:
         """Share of species 0 (the small, or the smallest): ``phi0`` (0.5 when not given), or
         ``fractions[0]`` of a mixture."""
-        if self.fractions is not None:
-            return self.fractions[0]
-        return PHI0_DEFAULT if self.phi0 is None else self.phi0
+        return small_fraction(self.phi0, self.fractions)
 
     def chosen_scheme(self) -> str:
         """``scheme``, or :func:`default_scheme` of this spec's number of species and

@@ -29,6 +29,7 @@ import numpy as np
 
 from .. import _validate
 from .._progress import progress_bar
+from .._xarray import xarray_module
 from .dataset import (
     Layout,
     assemble,
@@ -166,7 +167,7 @@ def sweep(
         Without zarr, with a store (or without xarray, a dependency of kinsieve); the message
         says what to install.
     """
-    _xarray()
+    xarray_module("kinsieve.sweep")
     if seed is None and store is not None:
         seed = stored_seed(store)  # None where no store is yet: a seed is drawn
     plan = _plan(grid, base, replicas, seed, observe, gates, species)
@@ -239,7 +240,7 @@ def open_sweep(store: str | os.PathLike[str], *, partial: bool = False) -> xarra
         When the store lost or garbled part of what it holds (a chunk of a finished task, an
         array's metadata, the description); the message names the store and the part.
     """
-    _xarray()
+    xarray_module("kinsieve.sweep")
     partial = _validate.flag("partial", partial)
     plan = _stored_plan(store)
     results = open_store(store, plan.layout, plan.description)
@@ -418,11 +419,7 @@ def _solution_plan(
         )
     if gates is not None:
         raise ValueError('gates= is for observe="gates" with a RunSpec base')
-    if replicas != 1:
-        raise ValueError(
-            f"replicas={replicas}: a continuum solve is deterministic, so every replica would "
-            "repeat the first; pass replicas=1"
-        )
+    _one_replica(replicas, "a continuum solve")
     if "tau" in grid.keys:
         raise ValueError(
             "grid: 'tau' cannot be a grid key of a SolveSpec sweep; it is the time axis"
@@ -459,12 +456,18 @@ def _study_plan(
             f"base.replicas is {base.replicas}; the sweep runs replicas itself (each task its own "
             "seed): pass replicas= to the sweep and leave base.replicas 1"
         )
-    if base.method == "continuum" and replicas != 1:
-        raise ValueError(
-            f"replicas={replicas}: a continuum gate study is deterministic, so every replica "
-            "would repeat the first; pass replicas=1"
-        )
+    if base.method == "continuum":
+        _one_replica(replicas, "a continuum gate study")
     return StudyObserver(), gate_layout(grid, replicas, np.asarray(base.gates))
+
+
+def _one_replica(replicas: int, what: str) -> None:
+    """Refuse replicas of a deterministic task: each would repeat the first."""
+    if replicas != 1:
+        raise ValueError(
+            f"replicas={replicas}: {what} is deterministic, so every replica would repeat the "
+            "first; pass replicas=1"
+        )
 
 
 def _gate_observer(base: RunSpec, grid: Grid, gates: object, species: object) -> GateObserver:
@@ -488,15 +491,3 @@ def _gate_observer(base: RunSpec, grid: Grid, gates: object, species: object) ->
         )
     heights = tuple(float(d) for d in _gate_heights(gates))
     return GateObserver(heights, _validate.choice("species", species, SPECIES))
-
-
-def _xarray() -> Any:
-    try:
-        import xarray
-    except ImportError as err:
-        raise ModuleNotFoundError(
-            "kinsieve.sweep returns an xarray.Dataset and needs xarray, a dependency of "
-            "kinsieve missing here: pip install xarray",
-            name=err.name,
-        ) from None
-    return xarray

@@ -104,19 +104,25 @@ pub fn initial_lattice_with_progress(
         Start::MixtureLayered { fractions } => layered_mixture(height, columns, &fractions),
         Start::Contaminant { species, rows } => contaminant_layer(height, columns, species, rows),
         Start::Given(lattice) => {
-            if (lattice.height(), lattice.columns()) != (height, columns) {
-                return Err(Error::invalid(
-                    "init",
-                    format!(
-                        "the lattice is {} × {}, expected height × columns = {height} × {columns}",
-                        lattice.height(),
-                        lattice.columns()
-                    ),
-                ));
-            }
+            check_given(&lattice, height, columns)?;
             Ok(lattice)
         }
     }
+}
+
+/// Refuse a given start lattice that is not `height × columns`.
+pub(crate) fn check_given(lattice: &Lattice, height: usize, columns: usize) -> Result<()> {
+    if (lattice.height(), lattice.columns()) != (height, columns) {
+        return Err(Error::invalid(
+            "init",
+            format!(
+                "the lattice is {} × {}, expected height × columns = {height} × {columns}",
+                lattice.height(),
+                lattice.columns()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn lattice_from_matrix(matrix: &BitMatrix) -> Result<Lattice> {

@@ -18,7 +18,9 @@ use crate::observe::Species;
 use crate::pool;
 use crate::profile::validate_bond_probabilities;
 use crate::sieve::Sieve;
-use crate::simulate::{check_fraction, initial_lattice, initial_lattice_with_progress, Start};
+use crate::simulate::{
+    check_fraction, check_given, initial_lattice, initial_lattice_with_progress, Start,
+};
 
 /// The swap rule of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -342,16 +344,7 @@ fn check_start(start: &Start, height: usize, columns: usize, species: usize) -> 
             fractions.len()
         }
         Start::Given(lattice) => {
-            if (lattice.height(), lattice.columns()) != (height, columns) {
-                return Err(Error::invalid(
-                    "init",
-                    format!(
-                        "the lattice is {} × {}, expected height × columns = {height} × {columns}",
-                        lattice.height(),
-                        lattice.columns()
-                    ),
-                ));
-            }
+            check_given(lattice, height, columns)?;
             lattice.species()
         }
     };
