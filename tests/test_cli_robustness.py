@@ -225,7 +225,7 @@ def test_two_scenes_with_one_name_are_an_error(tmp_path, capsys, no_rendering):
     _one_line_error(capsys, "2 scenes are named 'tiny'", "a.toml", "b.toml")
     assert cli.main(["figures", "--only", "fig4_14", "fig4_14", "--out", str(out)]) == 2
     _one_line_error(capsys, "2 scenes are named 'fig4_14'")
-    assert list(out.iterdir()) == []
+    assert not out.exists()  # nothing written, and the folder made for it removed again
 
 
 def test_interrupt_while_writing_a_group_leaves_the_old_group(tmp_path, monkeypatch):
@@ -309,3 +309,42 @@ def test_ctrl_c_during_the_renames_of_a_group_is_delivered_after_them(tmp_path, 
         _io.write_group({first: lambda h: h.write(b"new"), second: lambda h: h.write(b"new")})
     assert (first.read_bytes(), second.read_bytes()) == (b"new", b"new")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
+
+
+@pytest.mark.parametrize("command", ["figures", "run"])
+def test_a_failed_command_leaves_no_output_folder_it_created(command, tmp_path, capsys):
+    # --only names no scene / the scene file is absent: both fail after --out was checked
+    out = tmp_path / "new" / "out"
+    args = ["--only", "no_such_scene"] if command == "figures" else [str(tmp_path / "a.toml")]
+    assert cli.main([command, *args, "--out", str(out)]) == 2
+    _one_line_error(capsys, f"kinsieve {command}: ")
+    assert not (tmp_path / "new").exists()
+
+
+def test_a_failed_render_removes_the_new_output_folder_but_not_an_old_one(
+    tmp_path, capsys, monkeypatch
+):
+    def render(*args, **kwargs):
+        raise ValueError("columns must be at least 1")
+
+    monkeypatch.setattr(scenes, "render", render)
+    scene = _scene_file(tmp_path, TINY)
+    assert cli.main(["run", scene, "--out", str(tmp_path / "fresh")]) == 2
+    assert not (tmp_path / "fresh").exists()
+    old = tmp_path / "old"
+    old.mkdir()
+    assert cli.main(["run", scene, "--out", str(old)]) == 2
+    assert old.is_dir()
+    capsys.readouterr()
+
+
+def test_a_failed_command_keeps_an_output_folder_it_wrote_into(tmp_path, capsys, monkeypatch):
+    def render(scene, out, **kwargs):
+        (Path(out) / "first.png").write_bytes(b"")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(scenes, "render", render)
+    out = tmp_path / "out"
+    assert cli.main(["run", _scene_file(tmp_path, TINY), "--out", str(out)]) == 130
+    assert (out / "first.png").exists()
+    capsys.readouterr()

@@ -534,8 +534,24 @@ def test_without_xarray_the_error_says_to_install_it(monkeypatch):
 def test_without_zarr_a_sweep_runs_in_process_and_a_store_names_the_extra(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "zarr", None)
     assert ks.sweep({}, base=BASE, seed=1).phi.dims == ("replica", "record", "zeta")
-    with pytest.raises(ModuleNotFoundError, match=r'needs zarr: pip install "kinsieve\[dask\]"'):
+    # both spellings: the package from an index, and a source tree (pip install ".[dask]")
+    hint = r'pip install "kinsieve\[dask\]" \(in a source tree: pip install "\.\[dask\]"\)'
+    with pytest.raises(ModuleNotFoundError, match=r"needs zarr: " + hint):
         ks.sweep({}, base=BASE, seed=1, store=tmp_path / "s.zarr")
+
+
+def test_without_distributed_the_sweep_command_names_both_ways_to_install_it(
+    monkeypatch, tmp_path, capsys
+):
+    from kinsieve.cli import main
+
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    grid = tmp_path / "grid.toml"
+    grid.write_text(GRID_FILE, encoding="utf-8")
+    assert main(["sweep", str(grid), "--out", str(tmp_path / "out"), "--workers", "2"]) == 2
+    err = capsys.readouterr().err
+    assert 'pip install "kinsieve[dask]"' in err
+    assert 'pip install ".[dask]"' in err
 
 
 GRID_FILE = """

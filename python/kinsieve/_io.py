@@ -162,6 +162,40 @@ def ensure_writable_folder(path: str | Path, *, flag: str = "--out") -> Path:
     return folder
 
 
+@contextmanager
+def output_folder(path: str | Path, *, flag: str = "--out") -> Iterator[Path]:
+    """:func:`ensure_writable_folder`, undone when the work in the ``with`` block fails.
+
+    The folders this call creates (``path`` and any missing parents) are removed again, innermost
+    first, if the block raises while they are still empty, so a failed command leaves no empty
+    output folder behind. A folder that existed before is never removed.
+    """
+    created = _missing_folders(Path(path)) if str(path) else []
+    try:
+        yield ensure_writable_folder(path, flag=flag)
+    except BaseException:
+        _remove_if_empty(created)
+        raise
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """``folder`` and its ancestors that do not exist yet, innermost first."""
+    missing = []
+    while not folder.exists() and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    return missing
+
+
+def _remove_if_empty(folders: list[Path]) -> None:
+    """Remove each folder while it is empty, innermost first; stop at the first that is not."""
+    for folder in folders:
+        try:
+            folder.rmdir()
+        except OSError:
+            return
+
+
 def _umask() -> int:
     """The process's file-creation mask (reading it means setting it, so set it back)."""
     mask = os.umask(0o022)

@@ -8,7 +8,7 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
-from .._io import ensure_writable_folder
+from .._io import output_folder
 from .bench import add_bench
 from .boundary import BAD_INPUT, EXIT_INTERRUPTED, EXIT_USAGE, flag_names, one_line
 from .figures import add_figures
@@ -56,12 +56,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (2 for bad input, 130 after Ctrl-C)."""
     args = parser().parse_args(argv)
     try:
-        if getattr(args, "out", None) is not None:
-            ensure_writable_folder(args.out)
-        return int(args.handler(args))
+        return _run_with_output(args)
+    except _Failed as failed:
+        return failed.status
     except KeyboardInterrupt:
         print("kinsieve: interrupted; no partial files were left", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BAD_INPUT as err:
         print(f"kinsieve {args.command}: {one_line(err, args.cli_flags)}", file=sys.stderr)
         return EXIT_USAGE
+
+
+def _run_with_output(args: argparse.Namespace) -> int:
+    """Run the subcommand; its ``--out`` folder is made and proven writable first, and removed
+    again if this call made it and the command fails before writing anything into it."""
+    out = getattr(args, "out", None)
+    if out is None:
+        return int(args.handler(args))
+    with output_folder(out):
+        status = int(args.handler(args))
+        if status != 0:
+            raise _Failed(status)
+        return status
+
+
+class _Failed(Exception):
+    """A subcommand that returned a failing exit status (its message is already printed)."""
+
+    def __init__(self, status: int) -> None:
+        super().__init__(status)
+        self.status = status

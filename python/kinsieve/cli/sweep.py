@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import _validate
+from .._extras import install_hint
 from .._progress import progress_flag
 from . import arguments
 from .boundary import EXIT_USAGE
@@ -66,7 +67,7 @@ def _sweep_executor(args: argparse.Namespace) -> Iterator[Any]:
         from distributed import Client, LocalCluster
     except ImportError:
         raise ModuleNotFoundError(
-            'running on Dask workers needs dask.distributed: pip install "kinsieve[dask]"'
+            f"running on Dask workers needs dask.distributed: {install_hint('dask')}"
         ) from None
     if args.scheduler is not None:
         with Client(args.scheduler) as client:

@@ -14,8 +14,8 @@ count, and ``ds.seed`` reruns any task: ``simulate(replace(base, **point, seed=s
 ``store=`` writes each result to a Zarr folder as its task completes
 (:mod:`kinsieve.sweeps.store`); the same call again resumes it, running only what is missing
 (with ``seed=None`` too: the store records the seed drawn, and resuming reuses it).
-A store needs zarr and a cluster dask.distributed: ``pip install "kinsieve[dask]"`` (xarray
-comes with kinsieve).
+A store needs zarr and a cluster dask.distributed, both in the ``dask`` extra (xarray comes
+with kinsieve); the messages that say so name both ways to install it.
 """
 
 from __future__ import annotations

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from .._extras import install_hint
 from .dataset import Layout, Variable
 from .tasks import Result, Task
 
@@ -42,7 +43,7 @@ DESCRIPTION = "kinsieve_sweep"
 #: missing or changed is damage (format 1 left all-NaN chunks out).
 FORMAT = 2
 #: What to install for stores and Dask.
-EXTRA_HINT = 'pip install "kinsieve[dask]"'
+EXTRA_HINT = install_hint("dask")
 
 
 #: Errors of reading a store that say nothing of what it holds: passed on as they are.

@@ -5,8 +5,9 @@ traffic equation ``q_t + (u q(1-q))_x = 0`` with u(x) = g(1 - x), which Clawpack
 Riemann solver handles (u in each cell's aux). The walls need no flux: the ghost cells copy the
 interior state and carry u = 0, so every Riemann problem at a wall has zero flux and no wave.
 
-Clawpack is optional (``pip install "kinsieve[peers]"``, which compiles Fortran: it needs
-``apt-get install gfortran`` first); :func:`missing` says why it cannot run.
+Clawpack is optional (the ``peers`` extra, which compiles Fortran: it needs
+``apt-get install gfortran`` first); :func:`missing` says why it cannot run and
+:data:`INSTALL` how to add it.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._extras import install_hint
 from ...profiles import shape_values
 from ..measurement import Measurement, SolverBench
 
@@ -28,7 +30,7 @@ from ..measurement import Measurement, SolverBench
 PYCLAW_METHODS = ("pyclaw_classic1", "pyclaw_classic2_mc", "pyclaw_sharpclaw")
 
 #: How to install the peer, for the report's skip note.
-INSTALL = 'apt-get install gfortran, then pip install "kinsieve[peers]" (clawpack)'
+INSTALL = f"apt-get install gfortran, then {install_hint('peers')} (clawpack)"
 
 
 def missing() -> str | None:
