@@ -14,7 +14,7 @@ from kinsieve.scenes import gate_race, kinds, loading, model
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples" / "scenes").glob("*.toml"))
-DOCS = ROOT / "docs" / "scenes.md"
+DOCS_CONF = ROOT / "docs" / "conf.py"
 
 GATES = """
 name = "g"
@@ -29,16 +29,22 @@ replicas = 8
 """
 
 
-def _generated_part(text: str) -> str:
-    begin, end = "<!-- begin generated key reference -->\n", "<!-- end generated key reference -->"
-    return text[text.index(begin) + len(begin) : text.index(end)]
+def _docs_conf():
+    """The documentation's configuration module, which generates the scene key page."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("kinsieve_docs_conf", DOCS_CONF)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def test_docs_list_exactly_the_registry_keys():
-    text = DOCS.read_text(encoding="utf-8")
-    assert _generated_part(text) == scenes.reference()
+    text = scenes.reference()
+    # the documentation's key page is generated from the reference at build time
+    assert _docs_conf().scene_keys_page().endswith(text)
     # and, read back from the tables, the keys are those the loader accepts, kind by kind
-    sections = re.split(r"^### ", _generated_part(text), flags=re.M)[1:]
+    sections = re.split(r"^### ", text, flags=re.M)[1:]
     documented = {
         head.splitlines()[0]: re.findall(r"^\| `(\w+)` \|", head, flags=re.M) for head in sections
     }

@@ -243,7 +243,8 @@ def _reference_rows(entries: tuple[Field, ...], kind: str) -> list[str]:
 
 
 def reference() -> str:
-    """The key reference of every kind and table, as Markdown (the body of ``docs/scenes.md``).
+    """The key reference of every kind and table, as Markdown (the body of the documentation's
+    scene key page).
 
     Generated from the kinds' schemas and the key fields (:mod:`kinsieve.scenes.model`), so it
     lists exactly the keys the loader accepts.
@@ -265,7 +266,7 @@ def template(kind: str) -> str:
     kind_schema(kind)  # an unknown kind is a ValueError naming the kinds
     lines = [
         f"# A kinsieve scene of kind {kind!r}: every key it accepts, with its type and meaning.",
-        "# Run it with: kinsieve run FILE --out DIR (reference: docs/scenes.md).",
+        "# Run it with: kinsieve run FILE --out DIR (every key: kinsieve scene reference).",
     ]
     tables = []
     for entry in scene_keys(Scene, kind):

@@ -9,8 +9,9 @@ its figure draws, at the plot's resolution, in runs that stop when the answer is
 Every key is a dataclass field below, whose metadata give its TOML type, its meaning and how
 to show its default; which kinds accept and require it, and every rule that depends on the kind,
 are the kind's entry in :data:`KIND_SCHEMAS`, below. The loader, the key reference
-(``docs/scenes.md``) and ``kinsieve scene template`` are all generated from the two. Each key's
-value is checked by the :mod:`kinsieve._validate` check of the API parameter it becomes.
+(``kinsieve scene reference``, and the documentation's scene key page) and
+``kinsieve scene template`` are all generated from the two. Each key's value is checked by
+the :mod:`kinsieve._validate` check of the API parameter it becomes.
 """
 
 from __future__ import annotations
@@ -577,7 +578,7 @@ class Scene:
     Each field is a top-level scene key; its meaning, TOML type and default are the field's
     metadata, and the kinds that accept and require it are in
     :data:`KIND_SCHEMAS` (:func:`kinsieve.scenes.reference` prints them all,
-    as does ``docs/scenes.md``). ``gates``, ``continuum`` and ``quick`` hold a
+    as does the documentation's scene key page). ``gates``, ``continuum`` and ``quick`` hold a
     :class:`GatesTable`, :class:`ContinuumTable` and :class:`QuickTable`.
     """
 
