@@ -4,7 +4,7 @@ The 90% gate race
 
 Large particles rising from the bottom against small particles sinking from the top under
 simple shear: mirror images, an exact symmetry of the rule. Gate heights are measured from the
-bottom for both; the bars are ± 1 standard error over four replicas.
+bottom for both; the ± 1 standard-error bars over four replicas are smaller than the markers.
 """
 
 import matplotlib.pyplot as plt
