@@ -524,8 +524,9 @@ class Automaton:
         )
 
     def to_bytes(self) -> bytes:
-        """The checkpoint of the whole state (see the README for the format). The watched
-        gates are part of the state, which keeps their heights, species and share once."""
+        """The checkpoint of the whole state (its format: the reference page "The checkpoint
+        format"). The watched gates are part of the state, which keeps their heights, species and
+        share once."""
         return self._core.to_bytes(json.dumps(self._spec.to_dict()))
 
     @classmethod

@@ -63,7 +63,7 @@ class Run:
         Swap probability of each bond (bond i joins rows i and i + 1).
     phi0_realised : float
         Fraction of small particles (species 0) actually placed (the initialiser keeps
-        margins exact, see the README).
+        margins exact, see the explanation page "The model and its conventions").
     profile : str
         Profile name, or the callable's name, or ``"array"``.
     steps_planned : int

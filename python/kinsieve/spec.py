@@ -120,7 +120,8 @@ class RunSpec:
     record_every : int
         Steps between records.
     seed_compat : bool
-        The seed script's rule (see the README).
+        The seed script's rule (the explanation page "The model and its conventions" lists where it
+        differs).
     remix : float
         Remixing probability q in [0, 1]: on a tried bond a large particle above a small one
         swaps with probability q, a small one above a large one with f + q (f + q ≤ 1 on every

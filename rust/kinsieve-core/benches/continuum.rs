@@ -1,4 +1,4 @@
-//! Continuum solver speed: the README's table (homogeneous start φ0 = 0.3, constant f, k = 0.5,
+//! Continuum solver speed: the table of docs/explanation/performance.md (homogeneous start φ0 = 0.3, constant f, k = 0.5,
 //! to τ = 0.5) for every scheme and several grids, plus the automaton closure and a velocity.
 //!
 //! Each configuration also prints its L1 error against the closed form and its time steps
