@@ -1,5 +1,6 @@
-//! Continuum solver speed: the table of docs/explanation/performance.md (homogeneous start φ0 = 0.3, constant f, k = 0.5,
-//! to τ = 0.5) for every scheme and several grids, plus the automaton closure and a velocity.
+//! Continuum solver speed: the table of docs/explanation/performance.md (homogeneous start
+//! φ0 = 0.3, constant f, k = 0.5, to τ = 0.5) for every scheme and several grids, plus the
+//! automaton closure and a velocity.
 //!
 //! Each configuration also prints its L1 error against the closed form and its time steps
 //! once, so one run gives the columns of the table and the cost per cell and step (the
