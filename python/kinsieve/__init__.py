@@ -12,6 +12,7 @@ initialiser, and the observables researchers ask of it (φ profiles, 90% gate ti
 from . import compare, continuum, errors, exact, plotting, profiles, scenes, velocity
 from ._core import BUILD_PROFILE, __version__
 from .automaton import Automaton, initial_lattice, simulate
+from .chute import ChuteResult, ChuteSpec, chute
 from .continuum import SolveSpec
 from .errors import CheckpointError, ParameterError
 from .gates import GateResult, GateSpec, gate_times
@@ -25,6 +26,8 @@ __all__ = [
     "PROFILE_NAMES",
     "Automaton",
     "CheckpointError",
+    "ChuteResult",
+    "ChuteSpec",
     "DamagedStoreError",
     "GateResult",
     "GateSpec",
@@ -35,6 +38,7 @@ __all__ = [
     "SolveSpec",
     "SweepError",
     "__version__",
+    "chute",
     "compare",
     "continuum",
     "errors",

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate
+from ._search import bisect_increasing
 
 #: Velocities named after a shear profile (u′ has the profile's shape g), in its order.
 PROFILE_VELOCITIES: tuple[str, ...] = ("plug", "simple", "linear", "bagnold", "shear_band")
@@ -194,6 +195,14 @@ class VelocityProfile:
         """ψ(1) = ∫₀¹ u dζ, the volume flux through the depth (1 when normalised by it)."""
         return float(self.stream_function(np.array(1.0)))
 
+    def height_of(self, psi_hat: np.ndarray | float) -> np.ndarray:
+        """The height ζ(ψ̂) below which the share ``psi_hat`` of the volume flux passes.
+
+        The inverse of ψ̂(ζ) = ψ(ζ)/ψ(1), by bisection (ψ increases); ``psi_hat`` in [0, 1]
+        (not checked: callers check shares). Plug flow, ψ̂ = ζ, returns ζ itself to the bit.
+        """
+        return _height_of(self, psi_hat)
+
     def __repr__(self) -> str:
         slip = "" if self._slip is None else f", slip={self._slip!r}"
         return f"VelocityProfile({self._name!r}, normalisation={self._normalisation!r}{slip})"
@@ -224,3 +233,109 @@ def _checked_slip(name: str, slip: object) -> float | None:
 def _heights(zeta: np.ndarray | float) -> np.ndarray:
     # A float64 array passes through as it is, so the formulas see the caller's own values.
     return np.asarray(zeta, dtype=np.float64)
+
+
+class TabulatedVelocity:
+    """A user's velocity u(ζ) as its values at equally spaced heights, linear between them.
+
+    The factor of u is the user's own (the ``"given"`` normalisation): u′ is the slope of
+    each segment and ψ(ζ) = ∫₀^ζ u dζ′ is integrated exactly (trapezoids, and a partial
+    one). A chute spec samples a callable into one so that the spec reproduces its run.
+
+    Parameters
+    ----------
+    values
+        u at ζ = j/(n - 1), j = 0..n-1 (n ≥ 2): finite, ≥ 0, positive somewhere.
+    label
+        What figures and reports call it (the callable's name).
+
+    Raises
+    ------
+    ValueError
+        Fewer than two values, a value not finite or negative, or u = 0 everywhere (no flux
+        goes down the chute).
+    """
+
+    __slots__ = ("_label", "_psi_knots", "_values", "_zeta")
+
+    #: What fixes this velocity's factor: the user's values as given.
+    normalisation = "given"
+    #: A tabulated velocity has no slip.
+    slip = None
+
+    def __init__(self, values: object, *, label: str = "callable") -> None:
+        u = _validate.finite_array("velocity", values, ndim=1)
+        if u.size < 2:
+            raise ValueError(f"velocity: a table needs at least 2 values of u, got {u.size}")
+        if np.any(u < 0.0):
+            raise ValueError("velocity: u(zeta) must be >= 0 (the flow goes down the chute)")
+        self._values = u.copy()
+        self._zeta = np.linspace(0.0, 1.0, u.size)
+        steps = np.diff(self._zeta) * 0.5 * (u[1:] + u[:-1])
+        self._psi_knots = np.concatenate([[0.0], np.cumsum(steps)])
+        if not self._psi_knots[-1] > 0.0:
+            raise ValueError("velocity: u must be positive somewhere in [0, 1]")
+        self._label = str(label)
+
+    @classmethod
+    def of(cls, velocity: Callable[[np.ndarray], np.ndarray], samples: int) -> TabulatedVelocity:
+        """The table of the callable ``velocity`` at ``samples`` equally spaced heights."""
+        zeta = np.linspace(0.0, 1.0, samples)
+        values = np.broadcast_to(np.asarray(velocity(zeta), dtype=np.float64), zeta.shape)
+        return cls(np.array(values), label=getattr(velocity, "__name__", "callable"))
+
+    @property
+    def name(self) -> str:
+        """The label of the tabulated velocity."""
+        return self._label
+
+    @property
+    def values(self) -> tuple[float, ...]:
+        """u at the table's heights, as a spec keeps them."""
+        return tuple(self._values.tolist())
+
+    def u(self, zeta: np.ndarray | float) -> np.ndarray:
+        """u at heights ``zeta``, linear between the table's heights."""
+        return np.interp(_heights(zeta), self._zeta, self._values)
+
+    def shear_rate(self, zeta: np.ndarray | float) -> np.ndarray:
+        """u′: the slope of the segment holding each height (the upper one at a knot)."""
+        segment = self._segment(_heights(zeta))
+        slopes = np.diff(self._values) / np.diff(self._zeta)
+        return slopes[segment]
+
+    def stream_function(self, zeta: np.ndarray | float) -> np.ndarray:
+        """ψ(ζ) = ∫₀^ζ u dζ′, exact for the piecewise linear u."""
+        z = _heights(zeta)
+        segment = self._segment(z)
+        start = self._zeta[segment]
+        part = z - start
+        slope = (self._values[segment + 1] - self._values[segment]) / np.diff(self._zeta)[segment]
+        return self._psi_knots[segment] + part * (self._values[segment] + 0.5 * slope * part)
+
+    @property
+    def depth_mean(self) -> float:
+        """ψ(1) = ∫₀¹ u dζ."""
+        return float(self._psi_knots[-1])
+
+    def height_of(self, psi_hat: np.ndarray | float) -> np.ndarray:
+        """The height ζ(ψ̂) below which the share ``psi_hat`` of the volume flux passes."""
+        return _height_of(self, psi_hat)
+
+    def _segment(self, zeta: np.ndarray) -> np.ndarray:
+        last = self._values.size - 2
+        return np.clip(np.searchsorted(self._zeta, zeta, side="right") - 1, 0, last)
+
+    def __repr__(self) -> str:
+        return f"TabulatedVelocity({self._label!r}, {self._values.size} values)"
+
+
+def _height_of(
+    profile: VelocityProfile | TabulatedVelocity, psi_hat: np.ndarray | float
+) -> np.ndarray:
+    """ζ(ψ̂) of ``profile`` (ψ̂ = ψ/ψ(1)); ζ = ψ̂ exactly for plug flow."""
+    shares = _heights(psi_hat)
+    if profile.name == "plug":
+        return shares.copy()
+    total = profile.depth_mean
+    return bisect_increasing(lambda z: profile.stream_function(z) / total, shares)

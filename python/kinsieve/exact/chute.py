@@ -1,10 +1,12 @@
-"""Gray & Thornton's steady chute solutions of ``u φ_x = S_r ∂_z(φ(1-φ))``.
+"""Gray & Thornton's steady chute solutions of ``u φ_x = S_r ∂_z F(φ)``.
 
 Every named velocity of :mod:`kinsieve.velocity` (plug flow, Gray & Thornton's linear profile
 with basal slip, simple shear, Bagnold flow, and the flows of the linear and shear-band shear
 profiles), normalised to depth-mean velocity 1, mapped onto the binary homogeneous solution
 (:func:`kinsieve.exact.homogeneous`) by the stream function ψ(z) = ∫₀^z u dz'
-(:func:`stream_function`).
+(:func:`stream_function`). Each comes in Gray & Thornton's mean-field form, F = φ(1-φ), and
+with the automaton's exact current, F = J(φ; k)/k (the closed form an automaton on rows of
+equal volume flux reaches; see :mod:`kinsieve.chute`).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validate
-from .._search import bisect_increasing
+from ..profiles import DEFAULT_K
 from ..velocity import VELOCITY_NAMES, VelocityProfile
 from ._checks import positive, unit_interval
 from .binary import homogeneous_shocks
@@ -53,11 +55,6 @@ def stream_function(
     return profile.stream_function(unit_interval("z", z))
 
 
-def _inverse_stream_function(psi: np.ndarray, profile: VelocityProfile) -> np.ndarray:
-    """z(ψ) by bisection (ψ is increasing on [0, 1])."""
-    return bisect_increasing(profile.stream_function, psi)
-
-
 def gray_thornton(
     x: np.ndarray | float,
     z: np.ndarray | float,
@@ -66,12 +63,17 @@ def gray_thornton(
     velocity: str = "plug",
     slip: float | None = None,
     sr: float = 1.0,
+    closure: str = "mean_field",
+    k: float = DEFAULT_K,
 ) -> np.ndarray:
-    """Gray & Thornton's steady chute solution φ(x, z) of ``u φ_x = S_r ∂_z(φ(1-φ))``.
+    """Gray & Thornton's steady chute solution φ(x, z) of ``u φ_x = S_r ∂_z F(φ)``.
 
-    With ψ = ∫₀^z u dz' (depth-averaged u = 1) the equation becomes ``φ_x = S_r ∂_ψ(φ(1-φ))``
-    on ψ ∈ [0, 1]: the homogeneous solution with τ = S_r x, read at ψ(z). Every profile
-    segregates fully at x = 1/S_r.
+    With ψ = ∫₀^z u dz' (depth-averaged u = 1) the equation becomes ``φ_x = S_r ∂_ψ F(φ)``
+    on ψ ∈ [0, 1]: the homogeneous solution (:func:`kinsieve.exact.homogeneous`) with
+    τ = S_r x, read at ψ(z). In mean field (F = φ(1-φ), Gray & Thornton's form) every
+    profile segregates fully at x = 1/S_r; with the automaton's exact current
+    (F = J(φ; k)/k, the steady state of an automaton whose bond probability is k on rows of
+    equal volume flux) at x = τ*/S_r, τ* the triple point of :func:`triple_point`.
 
     Parameters
     ----------
@@ -85,6 +87,10 @@ def gray_thornton(
         As in :func:`stream_function`.
     sr
         Segregation number S_r > 0.
+    closure
+        ``"mean_field"`` (F = φ(1-φ)) or ``"automaton"`` (F = J(φ; k)/k).
+    k
+        The automaton's bond probability, in (0, 1]; only the automaton closure depends on it.
 
     Returns
     -------
@@ -95,7 +101,7 @@ def gray_thornton(
     sr = positive("sr", sr)
     x, z = np.broadcast_arrays(_distance(x, sr), np.asarray(z, dtype=np.float64))
     psi = stream_function(z, velocity, slip=slip)
-    bottom, top = homogeneous_shocks(sr * x, phi0)
+    bottom, top = homogeneous_shocks(sr * x, phi0, closure=closure, k=k)
     return np.where(psi < bottom, 1.0, np.where(psi < top, phi0, 0.0))
 
 
@@ -106,23 +112,28 @@ def gray_thornton_shocks(
     velocity: str = "plug",
     slip: float | None = None,
     sr: float = 1.0,
+    closure: str = "mean_field",
+    k: float = DEFAULT_K,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Heights z of the lower and upper shocks of :func:`gray_thornton` at distance(s) ``x``.
+
+    Parameters
+    ----------
+    x, phi0, velocity, slip, sr, closure, k
+        As in :func:`gray_thornton`.
 
     Returns
     -------
     (bottom, top) : tuple of numpy.ndarray
-        The shocks ψ = φ0 S_r x and ψ = 1 - (1-φ0) S_r x mapped back to z; they meet at the
-        triple point x = 1/S_r, z = z(φ0).
+        The shocks ψ = F(φ0) S_r x/(1-φ0) and ψ = 1 - F(φ0) S_r x/φ0 mapped back to z (in
+        mean field ψ = φ0 S_r x and 1 - (1-φ0) S_r x); they meet at the triple point,
+        z = z(φ0).
     """
     phi0 = _validate.fraction("phi0", phi0)
     sr = positive("sr", sr)
     profile = _chute_velocity(velocity, slip)
-    bottom, top = homogeneous_shocks(sr * _distance(x, sr), phi0)
-    return (
-        _inverse_stream_function(bottom, profile),
-        _inverse_stream_function(top, profile),
-    )
+    bottom, top = homogeneous_shocks(sr * _distance(x, sr), phi0, closure=closure, k=k)
+    return profile.height_of(bottom), profile.height_of(top)
 
 
 def _distance(x: object, sr: float) -> np.ndarray:

@@ -1,0 +1,254 @@
+"""The :class:`ChuteResult`: a steady chute's maps φ(x, z) from the automaton and the continuum,
+with its shock lines, outflow and segregation length, and the spec that reproduces it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import plotting
+from .._repr import html_summary, summary
+from .._search import first_crossing
+from .._xarray import spec_attrs, xarray_module
+from .spec import ChuteSpec
+
+if TYPE_CHECKING:
+    import xarray
+    from matplotlib.axes import Axes
+
+#: The share of the way from the inflow to full segregation that the segregation length marks.
+SEGREGATED = 0.9
+#: Axis labels of a chute map.
+X_LABEL = "x (downslope, inlet at 0)"
+Z_LABEL = "z (height)"
+_SUMMARY = ("spec", "phi", "continuum", "segregation_length")
+
+
+@dataclass(frozen=True)
+class SegregationLength:
+    """The downslope distance at which the flow is :data:`SEGREGATED` (90%) of the way from its
+    inflow to full segregation (see :func:`segregation`): the automaton's replica mean and its
+    standard error (NaN with one replica), and the continuum's. NaN where not reached."""
+
+    automaton: float
+    sem: float
+    continuum: float
+
+
+@dataclass(frozen=True, eq=False)
+class ChuteResult:
+    """A steady chute flow (see :func:`kinsieve.chute`).
+
+    Attributes
+    ----------
+    spec : ChuteSpec
+        What reproduces this result (seed filled in): ``kinsieve.chute(res.spec)``.
+    phi : (len(x), height) float64
+        The automaton's φ, the replica mean, row i (of equal volume flux) at height ``z[i]``.
+    phi_sem : (len(x), height) float64
+        Its standard error over the replicas (NaN with one).
+    x : (len(x),) float64
+        Downslope distances of the records (x = 0 the inflow).
+    z : (height,) float64
+        Height of each row, z(ψ̂ᵢ) with ψ̂ᵢ = (i + ½)/N.
+    continuum : (len(x), cells) float64
+        The continuum's φ at the same distances, cell j at ``continuum_z[j]``.
+    continuum_z : (cells,) float64
+        Height of each cell centre, z((j + ½)/cells).
+    shocks : (2, len(x)) float64
+        Heights of the lower and upper shock lines of the automaton (replica mean): where φ
+        falls below (1 + φ0)/2 above the bed, and the highest φ above φ0/2.
+    shocks_sem : (2, len(x)) float64
+        Their standard errors (NaN with one replica), in z.
+    continuum_shocks : (2, len(x)) float64
+        The same lines of the continuum.
+    small_counts : (replicas, len(x)) int64
+        Small particles in each cross-section of each replica: the small-particle flux in
+        units of one row's flux per column, the inflow's at every x.
+    segregation_length : SegregationLength
+        Distance to 90% segregation, automaton (with its standard error) and continuum.
+    elapsed : float
+        Wall time in seconds.
+    """
+
+    spec: ChuteSpec
+    phi: np.ndarray
+    phi_sem: np.ndarray
+    x: np.ndarray
+    z: np.ndarray
+    continuum: np.ndarray
+    continuum_z: np.ndarray
+    shocks: np.ndarray
+    shocks_sem: np.ndarray
+    continuum_shocks: np.ndarray
+    small_counts: np.ndarray
+    segregation_length: SegregationLength
+    elapsed: float
+
+    @property
+    def outflow(self) -> np.ndarray:
+        """The automaton's φ(z) leaving the chute (the last record), one value per row."""
+        return self.phi[-1]
+
+    @property
+    def continuum_outflow(self) -> np.ndarray:
+        """The continuum's φ(z) leaving the chute, one value per cell."""
+        return self.continuum[-1]
+
+    def plot(
+        self,
+        ax: Axes | None = None,
+        *,
+        source: str = "automaton",
+        shocks: bool = True,
+        **kwargs: Any,
+    ) -> Axes:
+        """φ over (x, z), the inlet on the left, with the shock lines drawn over it.
+
+        Parameters
+        ----------
+        ax
+            Axes to draw on; a new figure when None.
+        source
+            ``"automaton"`` or ``"continuum"``.
+        shocks
+            Draw that source's shock lines (white).
+        **kwargs
+            Passed to :func:`kinsieve.plotting.phi_map` (``title``, ``cmap``, ...).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
+        if source not in ("automaton", "continuum"):
+            raise ValueError(f"source must be 'automaton' or 'continuum', got {source!r}")
+        automaton = source == "automaton"
+        phi, z = (self.phi, self.z) if automaton else (self.continuum, self.continuum_z)
+        lines = self.shocks if automaton else self.continuum_shocks
+        kwargs.setdefault("title", _title(self.spec, source))
+        ax = plotting.phi_map(self.x, z, phi, ax=ax, **kwargs)
+        ax.set_xlabel(X_LABEL)
+        ax.set_ylabel(Z_LABEL)
+        if shocks:
+            for line in lines:
+                ax.plot(self.x, line, color="white", linewidth=0.8)
+        return ax
+
+    def to_xarray(self) -> xarray.Dataset:
+        """The maps, shock lines and counts as an ``xarray.Dataset`` carrying the spec."""
+        xr = xarray_module()
+        side = ("bottom", "top")
+        return xr.Dataset(
+            {
+                "phi": (("x", "z"), self.phi),
+                "phi_sem": (("x", "z"), self.phi_sem),
+                "continuum": (("x", "z_continuum"), self.continuum),
+                "shocks": (("shock", "x"), self.shocks),
+                "shocks_sem": (("shock", "x"), self.shocks_sem),
+                "continuum_shocks": (("shock", "x"), self.continuum_shocks),
+                "small_counts": (("replica", "x"), self.small_counts),
+            },
+            coords={"x": self.x, "z": self.z, "z_continuum": self.continuum_z, "shock": list(side)},
+            attrs=spec_attrs(
+                self.spec,
+                segregation_length=self.segregation_length.automaton,
+                segregation_length_sem=self.segregation_length.sem,
+                continuum_segregation_length=self.segregation_length.continuum,
+            ),
+        )
+
+    def __repr__(self) -> str:
+        return summary(self, _SUMMARY, times="x")
+
+    def _repr_html_(self) -> str:
+        return html_summary(self, _SUMMARY, times="x")
+
+
+def _title(spec: ChuteSpec, source: str) -> str:
+    law = "S = k u′" if spec.law == "shear" else f"S_r = {spec.sr:g}"
+    name = spec.profile.name
+    return f"chute, {source}: {name}, {law}, φ0 = {spec.small_fraction():g}"
+
+
+def shock_shares(phi: np.ndarray, phi0: float) -> np.ndarray:
+    """The flux shares ψ̂ of the lower and upper shock lines of maps on equal rows in ψ̂.
+
+    The lower line is where φ first falls below (1 + φ0)/2 going up from the bed (0 when
+    the bottom row is already below it), the upper the highest φ above φ0/2 (0 when none
+    is); linear between row centres. For a homogeneous inflow they are the two shocks.
+
+    Parameters
+    ----------
+    phi : (n, rows) array
+        φ at each distance (rows of the array) on rows of equal flux.
+    phi0
+        The inflow's small share.
+
+    Returns
+    -------
+    (2, n) numpy.ndarray
+    """
+    rows = phi.shape[1]
+    centres = (np.arange(rows) + 0.5) / rows
+    bottom = [_lower_line(centres, line, 0.5 * (1.0 + phi0)) for line in phi]
+    top = [_upper_line(centres, line, 0.5 * phi0) for line in phi]
+    return np.array([bottom, top])
+
+
+def _lower_line(centres: np.ndarray, values: np.ndarray, level: float) -> float:
+    """Where ``values`` first falls below ``level`` going up: the bed when the bottom row is
+    below it, the surface when no row is, else linear between the two row centres."""
+    hit = np.flatnonzero(values < level)
+    if hit.size == 0:
+        return 1.0
+    i = int(hit[0])
+    if i == 0:
+        return 0.0
+    return _between(centres[i - 1], centres[i], values[i - 1], values[i], level)
+
+
+def _upper_line(centres: np.ndarray, values: np.ndarray, level: float) -> float:
+    """Where ``values`` last lies above ``level`` going up: the surface when the top row is
+    above it, the bed when no row is, else linear between the two row centres."""
+    hit = np.flatnonzero(values > level)
+    if hit.size == 0:
+        return 0.0
+    j = int(hit[-1])
+    if j == values.size - 1:
+        return 1.0
+    return _between(centres[j], centres[j + 1], values[j], values[j + 1], level)
+
+
+def _between(lo: float, hi: float, v_lo: float, v_hi: float, level: float) -> float:
+    """The position in [lo, hi] at which the line from v_lo to v_hi crosses ``level``."""
+    return float(lo + (level - v_lo) / (v_hi - v_lo) * (hi - lo))
+
+
+def segregation(phi: np.ndarray, phi0: float) -> np.ndarray:
+    """How far each cross-section is from its inflow to full segregation, on equal rows in ψ̂.
+
+    ``s = (M − M₀)/(φ0 − M₀)`` with M = ∫₀^{φ0} φ dψ̂ the small flux in the bottom share φ0 of
+    the flow (φ0 when fully segregated) and M₀ its value at the inflow (φ0² for a
+    homogeneous inflow, 0 for small on top): 0 at the inlet, 1 when every small particle
+    flows in the bottom share φ0.
+
+    Returns
+    -------
+    (n,) numpy.ndarray
+        NaN throughout when φ0 is 0 or 1 (nothing to segregate).
+    """
+    rows = phi.shape[1]
+    edges = np.arange(rows + 1) / rows
+    cumulative = np.concatenate([np.zeros((phi.shape[0], 1)), np.cumsum(phi, axis=1) / rows], 1)
+    below = np.array([np.interp(phi0, edges, line) for line in cumulative])
+    span = phi0 - below[0]
+    if span <= 0.0:
+        return np.full(phi.shape[0], np.nan)
+    return (below - below[0]) / span
+
+
+def segregation_length(x: np.ndarray, phi: np.ndarray, phi0: float) -> float:
+    """The first x at which :func:`segregation` reaches :data:`SEGREGATED`; NaN if never."""
+    return first_crossing(x, segregation(phi, phi0), SEGREGATED)
