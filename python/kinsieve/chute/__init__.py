@@ -10,5 +10,6 @@
 from .driver import chute
 from .result import ChuteResult, SegregationLength
 from .spec import LAWS, ChuteSpec
+from .units import ChuteUnits
 
-__all__ = ["LAWS", "ChuteResult", "ChuteSpec", "SegregationLength", "chute"]
+__all__ = ["LAWS", "ChuteResult", "ChuteSpec", "ChuteUnits", "SegregationLength", "chute"]
