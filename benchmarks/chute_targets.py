@@ -4,9 +4,9 @@
   with the automaton's exact current, for plug flow, basal slip (α = ½), simple shear and
   Bagnold at φ0 = 0.5 and 0.3, over 0 ≤ x ≤ 1.5 (beyond the triple point);
 - the small-particle flux through every cross-section equal to the inflow's, exactly;
-- the segregation length (90%) of the automaton (4 replicas of 4096 columns, fixed seed 1)
-  against the closed form 0.9 τ*/S_r, in standard errors, and Gray & Thornton's mean-field
-  1/S_r-scaled length 0.9/S_r beside it.
+- the segregation length (degree of segregation 0.9) of the automaton (4 replicas of 4096
+  columns, fixed seed 1) against the closed form (1 - √0.1) τ*/S_r, in standard errors, and
+  Gray & Thornton's mean-field (1 - √0.1)/S_r beside it.
 
 The rows off are measured in ψ̂ (rows of equal flux), where the maps of all four profiles are
 the same automaton run (the constant law's bond probability is k on every row): the four
@@ -24,7 +24,7 @@ import numpy as np
 
 import kinsieve as ks
 from kinsieve import exact
-from kinsieve.chute.result import SEGREGATED, shock_shares
+from kinsieve.chute.result import shock_shares
 
 PROFILES = [("plug", None), ("basal_slip", 0.5), ("simple", None), ("bagnold", None)]
 HEIGHT = 200
@@ -53,13 +53,15 @@ def check(velocity: str, slip: float | None, phi0: float, threads: int) -> str:
     exact_counts = bool(np.all(res.small_counts == res.small_counts[:, :1]))
     tau_star, _ = exact.triple_point(phi0, closure="automaton", k=spec.k)
     length = res.segregation_length
-    target = SEGREGATED * tau_star / spec.sr
+    # s = 1 - (1 - τ/τ*)² reaches 0.9 at τ = (1 - √0.1) τ*; x = τ/S_r
+    reach = 1.0 - np.sqrt(0.1)
+    target = reach * tau_star / spec.sr
     in_se = (length.automaton - target) / length.sem
     verdict = "met" if rows_off <= 2.0 and exact_counts else "MISSED"
     return (
         f"{velocity:10s} {phi0:4.1f} {rows_off:9.2f} {exact_counts!s:>7s} "
         f"{length.automaton:8.4f} ± {length.sem:.4f} {target:8.4f} {in_se:+6.1f} SE "
-        f"{length.continuum:8.4f} {SEGREGATED / spec.sr:6.2f}  {verdict}"
+        f"{length.continuum:8.4f} {reach / spec.sr:6.4f}  {verdict}"
     )
 
 

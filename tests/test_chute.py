@@ -10,7 +10,8 @@ import pytest
 
 import kinsieve as ks
 from kinsieve import exact
-from kinsieve.chute.result import SEGREGATED, segregation, shock_shares
+from kinsieve.chute.result import shock_shares
+from kinsieve.compare import SEGREGATED, segregation_degree
 from kinsieve.velocity import TabulatedVelocity, VelocityProfile
 
 #: Gray & Thornton's four profiles of Fig. 2.8 (velocity, slip).
@@ -154,28 +155,50 @@ def _rows_between(profile, z_a, z_b, height):
     return np.abs(profile.stream_function(z_a) - profile.stream_function(z_b)) / total * height
 
 
+def _segregated_at(tau_star, sr):
+    """x of 90% segregation of the homogeneous closed form: s = 1 - (1 - τ/τ*)² = 0.9."""
+    return (1.0 - np.sqrt(1.0 - SEGREGATED)) * tau_star / sr
+
+
 def test_plug_flow_under_the_constant_law_has_the_mean_field_closed_form_in_the_continuum():
     res = _small(velocity="plug", law="constant", phi0=0.4, closure="mean_field", cells=400)
     bottom, top = exact.gray_thornton_shocks(res.x, 0.4, velocity="plug")
     # WENO5 smears a shock over about 2 cells: allow 3 cells of 1/400
     np.testing.assert_allclose(res.continuum_shocks[0], bottom, atol=3 / 400)
     np.testing.assert_allclose(res.continuum_shocks[1], top, atol=3 / 400)
-    # 90% segregated at S_r x = 0.9 in mean field (s = ψ̂_b / φ0 = S_r x)
-    assert res.segregation_length.continuum == pytest.approx(0.9, abs=3 / 400 / 0.4)
+    # 90% segregated at S_r x = 1 - √0.1 in mean field (τ* = 1); a cell's worth of distance
+    assert res.segregation_length.continuum == pytest.approx(_segregated_at(1.0, 1.0), abs=0.01)
 
 
 def test_the_segregation_length_of_the_automaton_is_the_closed_forms():
-    # 90% at τ = 0.9 τ* (exact current), x = τ / S_r. Allowed: 4 standard errors of 8
-    # replicas plus one row's worth of distance (a row of the bottom layer: (1 - φ0)/(N F)).
+    # Allowed: 4 standard errors of 8 replicas plus one row's worth of distance (the bottom
+    # shock crosses a row, 1/N of the flux, in x = (1 - φ0)/(N F S_r)).
     phi0, sr, height = 0.3, 2.0, 64
     res = _small(velocity="bagnold", law="constant", phi0=phi0, sr=sr, height=height, replicas=8)
     tau_star, _ = exact.triple_point(phi0, closure="automaton", k=res.spec.k)
-    closed = SEGREGATED * tau_star / sr
+    closed = _segregated_at(tau_star, sr)
     flux = float(exact.flux(phi0, closure="automaton", k=res.spec.k))
     one_row = (1 - phi0) / (height * flux * sr)
     length = res.segregation_length
     assert abs(length.automaton - closed) <= 4 * length.sem + one_row
     assert length.continuum == pytest.approx(closed, abs=one_row)
+
+
+def test_the_closed_form_degree_of_segregation_is_the_measured_one_of_its_cells():
+    # exact cell averages of the homogeneous solution, measured as every map is measured
+    cells, phi0, k = 2000, 0.3, 0.5
+    edges = np.linspace(0.0, 1.0, cells + 1)
+    tau = np.linspace(0.0, 1.2, 13)
+    averages = np.stack(
+        [
+            np.diff(exact.homogeneous_mass(edges, t, phi0, closure="automaton", k=k)) * cells
+            for t in tau
+        ]
+    )
+    measured = segregation_degree(averages)
+    np.testing.assert_allclose(
+        measured, exact.homogeneous_segregation(tau, phi0, closure="automaton", k=k), atol=1e-5
+    )
 
 
 def test_gray_thornton_segregates_fully_at_the_triple_point_of_its_closure():
@@ -188,12 +211,9 @@ def test_gray_thornton_segregates_fully_at_the_triple_point_of_its_closure():
     assert float(exact.triple_point(0.3)[0]) == 1.0
 
 
-def test_segregation_measure_is_zero_at_the_inlet_and_one_when_sorted():
+def test_the_shock_lines_are_the_fronts_of_the_rows_of_equal_flux():
     phi0, rows = 0.25, 8
-    mixed = np.full(rows, phi0)
     sorted_ = (np.arange(rows) < phi0 * rows).astype(float)
-    s = segregation(np.stack([mixed, sorted_]), phi0)
-    np.testing.assert_allclose(s, [0.0, 1.0])
     np.testing.assert_allclose(shock_shares(sorted_[None], phi0)[:, 0], [0.25, 0.25], atol=1 / rows)
 
 

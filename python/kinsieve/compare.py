@@ -37,6 +37,8 @@ if TYPE_CHECKING:
 
 #: The panels of :meth:`Comparison.plot`, in the order of the four-panel figure.
 PANELS = ("automaton", "continuum", "difference", "fronts")
+#: The degree of segregation (:func:`segregation_degree`) at which a column counts as segregated.
+SEGREGATED = 0.9
 #: What a printed Comparison shows (and its notebook table).
 _SUMMARY = ("height", "phi0", "mean_l1", "automaton")
 
@@ -336,6 +338,25 @@ def fronts(zeta: np.ndarray, phi: np.ndarray, phi0: float) -> np.ndarray:
     return out
 
 
+def segregation_degree(phi: np.ndarray) -> np.ndarray:
+    """Degree of segregation s(τ) in [0, 1]: 0 at the start, 1 when fully segregated
+    (:data:`SEGREGATED` marks "segregated").
+
+    Uses the mean height of the small particles m(τ) = ∫ ζ φ dζ / ∫ φ dζ: s = (m(0) - m) /
+    (m(0) - φ̄/2), with φ̄ the mean fraction (a fully segregated column has its small in the
+    bottom φ̄, mean height φ̄/2).
+    """
+    phi = np.atleast_2d(np.asarray(phi, dtype=np.float64))
+    zeta = (np.arange(phi.shape[1]) + 0.5) / phi.shape[1]
+    mass = phi.sum(axis=1)
+    mean_height = (phi @ zeta) / np.where(mass > 0, mass, 1.0)
+    mean_fraction = mass[0] / phi.shape[1]
+    span = mean_height[0] - mean_fraction / 2.0
+    if span <= 0:
+        return np.ones_like(mean_height)
+    return (mean_height[0] - mean_height) / span
+
+
 def _crossing(
     zeta: np.ndarray, row: np.ndarray, level: float, *, from_top: bool, default: float
 ) -> float:
@@ -480,6 +501,7 @@ def _check_run(function: str, run: object) -> None:
 
 __all__ = [
     "PANELS",
+    "SEGREGATED",
     "Comparison",
     "compare",
     "continuum_for",
@@ -488,4 +510,5 @@ __all__ = [
     "onto_pairs",
     "pair_centres",
     "pair_rows",
+    "segregation_degree",
 ]

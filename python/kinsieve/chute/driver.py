@@ -67,12 +67,12 @@ def _result(
     phi0 = spec.small_fraction()
     profile = spec.profile
     replica_shocks = np.stack([profile.height_of(shock_shares(m, phi0)) for m in maps])
-    replica_lengths = np.array([segregation_length(x, m, phi0) for m in maps])
+    replica_lengths = np.array([segregation_length(x, m) for m in maps])
     cells = spec.cells
     length = SegregationLength(
         automaton=float(replica_lengths.mean()),
         sem=_sem(replica_lengths),
-        continuum=segregation_length(x, continuum, phi0),
+        continuum=segregation_length(x, continuum),
     )
     return ChuteResult(
         spec=spec,

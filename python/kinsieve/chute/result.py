@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .. import plotting
+from .. import compare, plotting
 from .._repr import html_summary, summary
 from .._search import first_crossing
 from .._xarray import spec_attrs, xarray_module
@@ -18,8 +18,6 @@ if TYPE_CHECKING:
     import xarray
     from matplotlib.axes import Axes
 
-#: The share of the way from the inflow to full segregation that the segregation length marks.
-SEGREGATED = 0.9
 #: Axis labels of a chute map.
 X_LABEL = "x (downslope, inlet at 0)"
 Z_LABEL = "z (height)"
@@ -28,9 +26,10 @@ _SUMMARY = ("spec", "phi", "continuum", "segregation_length")
 
 @dataclass(frozen=True)
 class SegregationLength:
-    """The downslope distance at which the flow is :data:`SEGREGATED` (90%) of the way from its
-    inflow to full segregation (see :func:`segregation`): the automaton's replica mean and its
-    standard error (NaN with one replica), and the continuum's. NaN where not reached."""
+    """The downslope distance at which the degree of segregation of the small grains' flux
+    (:func:`kinsieve.compare.segregation_degree`) reaches 0.9 (:data:`kinsieve.compare.
+    SEGREGATED`): the automaton's replica mean and its standard error (NaN with one replica),
+    and the continuum's. NaN where not reached."""
 
     automaton: float
     sem: float
@@ -58,8 +57,8 @@ class ChuteResult:
     continuum_z : (cells,) float64
         Height of each cell centre, z((j + ½)/cells).
     shocks : (2, len(x)) float64
-        Heights of the lower and upper shock lines of the automaton (replica mean): where φ
-        falls below (1 + φ0)/2 above the bed, and the highest φ above φ0/2.
+        Heights of the lower and upper shock lines of the automaton (replica mean): its fronts
+        (:func:`kinsieve.compare.fronts`) on the rows of equal flux, drawn at their heights.
     shocks_sem : (2, len(x)) float64
         Their standard errors (NaN with one replica), in z.
     continuum_shocks : (2, len(x)) float64
@@ -173,82 +172,19 @@ def _title(spec: ChuteSpec, source: str) -> str:
 
 
 def shock_shares(phi: np.ndarray, phi0: float) -> np.ndarray:
-    """The flux shares ψ̂ of the lower and upper shock lines of maps on equal rows in ψ̂.
-
-    The lower line is where φ first falls below (1 + φ0)/2 going up from the bed (0 when
-    the bottom row is already below it), the upper the highest φ above φ0/2 (0 when none
-    is); linear between row centres. For a homogeneous inflow they are the two shocks.
-
-    Parameters
-    ----------
-    phi : (n, rows) array
-        φ at each distance (rows of the array) on rows of equal flux.
-    phi0
-        The inflow's small share.
+    """The flux shares ψ̂ of the lower and upper shock lines of maps on equal rows in ψ̂: the
+    fronts of :func:`kinsieve.compare.fronts` (for a homogeneous inflow, the two shocks).
 
     Returns
     -------
     (2, n) numpy.ndarray
     """
     rows = phi.shape[1]
-    centres = (np.arange(rows) + 0.5) / rows
-    bottom = [_lower_line(centres, line, 0.5 * (1.0 + phi0)) for line in phi]
-    top = [_upper_line(centres, line, 0.5 * phi0) for line in phi]
-    return np.array([bottom, top])
+    return compare.fronts((np.arange(rows) + 0.5) / rows, phi, phi0).T
 
 
-def _lower_line(centres: np.ndarray, values: np.ndarray, level: float) -> float:
-    """Where ``values`` first falls below ``level`` going up: the bed when the bottom row is
-    below it, the surface when no row is, else linear between the two row centres."""
-    hit = np.flatnonzero(values < level)
-    if hit.size == 0:
-        return 1.0
-    i = int(hit[0])
-    if i == 0:
-        return 0.0
-    return _between(centres[i - 1], centres[i], values[i - 1], values[i], level)
-
-
-def _upper_line(centres: np.ndarray, values: np.ndarray, level: float) -> float:
-    """Where ``values`` last lies above ``level`` going up: the surface when the top row is
-    above it, the bed when no row is, else linear between the two row centres."""
-    hit = np.flatnonzero(values > level)
-    if hit.size == 0:
-        return 0.0
-    j = int(hit[-1])
-    if j == values.size - 1:
-        return 1.0
-    return _between(centres[j], centres[j + 1], values[j], values[j + 1], level)
-
-
-def _between(lo: float, hi: float, v_lo: float, v_hi: float, level: float) -> float:
-    """The position in [lo, hi] at which the line from v_lo to v_hi crosses ``level``."""
-    return float(lo + (level - v_lo) / (v_hi - v_lo) * (hi - lo))
-
-
-def segregation(phi: np.ndarray, phi0: float) -> np.ndarray:
-    """How far each cross-section is from its inflow to full segregation, on equal rows in ψ̂.
-
-    ``s = (M − M₀)/(φ0 − M₀)`` with M = ∫₀^{φ0} φ dψ̂ the small flux in the bottom share φ0 of
-    the flow (φ0 when fully segregated) and M₀ its value at the inflow (φ0² for a
-    homogeneous inflow, 0 for small on top): 0 at the inlet, 1 when every small particle
-    flows in the bottom share φ0.
-
-    Returns
-    -------
-    (n,) numpy.ndarray
-        NaN throughout when φ0 is 0 or 1 (nothing to segregate).
-    """
-    rows = phi.shape[1]
-    edges = np.arange(rows + 1) / rows
-    cumulative = np.concatenate([np.zeros((phi.shape[0], 1)), np.cumsum(phi, axis=1) / rows], 1)
-    below = np.array([np.interp(phi0, edges, line) for line in cumulative])
-    span = phi0 - below[0]
-    if span <= 0.0:
-        return np.full(phi.shape[0], np.nan)
-    return (below - below[0]) / span
-
-
-def segregation_length(x: np.ndarray, phi: np.ndarray, phi0: float) -> float:
-    """The first x at which :func:`segregation` reaches :data:`SEGREGATED`; NaN if never."""
-    return first_crossing(x, segregation(phi, phi0), SEGREGATED)
+def segregation_length(x: np.ndarray, phi: np.ndarray) -> float:
+    """The first x at which the degree of segregation (:func:`kinsieve.compare.
+    segregation_degree`, on rows of equal flux: the mean flux share of the small grains)
+    reaches :data:`kinsieve.compare.SEGREGATED`; NaN if never."""
+    return first_crossing(x, compare.segregation_degree(phi), compare.SEGREGATED)

@@ -150,6 +150,39 @@ def homogeneous_shocks(
     return bottom, top
 
 
+def homogeneous_segregation(
+    tau: np.ndarray | float, phi0: float, *, closure: str = "mean_field", k: float = DEFAULT_K
+) -> np.ndarray:
+    """Degree of segregation s(τ) of the homogeneous solution (that of
+    :func:`kinsieve.compare.segregation_degree`, from the small particles' mean height).
+
+    With the shocks at ζ_b = φ0 T and ζ_t = 1 - (1-φ0) T, T = τ/τ* (τ* of
+    :func:`triple_point`), the small particles' mean height is (1 - 2(1-φ0)T + (1-φ0)T²)/2, so
+    ``s = 1 - (1 - T)²`` until the triple point and 1 after, whatever φ0 in (0, 1) and the
+    closure (which sets τ* only): s reaches 0.9 at τ = (1 - √0.1) τ*.
+
+    Parameters
+    ----------
+    tau
+        Time(s) ≥ 0.
+    phi0
+        Initial concentration in (0, 1).
+    closure, k
+        As in :func:`flux`.
+
+    Returns
+    -------
+    numpy.ndarray
+        s, shaped like ``tau``.
+    """
+    tau = times(tau)
+    t_star, _ = triple_point(phi0, closure=closure, k=k)
+    if phi0 in (0.0, 1.0):
+        raise ValueError(f"phi0 = {phi0:g} leaves nothing to segregate; give phi0 in (0, 1)")
+    reach = np.minimum(tau / t_star, 1.0)
+    return 1.0 - (1.0 - reach) ** 2
+
+
 def homogeneous(
     zeta: np.ndarray | float,
     tau: np.ndarray | float,

@@ -2,7 +2,8 @@
 
 These work on ensemble-averaged profiles φ(τ, ζ) of the automaton (after averaging adjacent
 rows) and on continuum cell averages alike. The shock fronts of a profile are
-:func:`kinsieve.compare.fronts`.
+:func:`kinsieve.compare.fronts`, its degree of segregation
+:func:`kinsieve.compare.segregation_degree` (kept importable here).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import math
 import numpy as np
 
 from .. import compare
+from ..compare import segregation_degree  # noqa: F401 (kept importable here)
 
 
 def pair_average(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -140,21 +142,3 @@ def measured_triple_point_se(tau: np.ndarray, replicas: np.ndarray, phi0: float)
         )
     estimates = np.array([measured_triple_point(tau, r, phi0) for r in replicas])
     return float(estimates.std(ddof=1) / math.sqrt(len(estimates)))
-
-
-def segregation_degree(phi: np.ndarray) -> np.ndarray:
-    """Degree of segregation s(τ) in [0, 1]: 0 at the start, 1 when fully segregated.
-
-    Uses the mean height of the small particles m(τ) = ∫ ζ φ dζ / ∫ φ dζ: s = (m(0) - m) /
-    (m(0) - φ̄/2), with φ̄ the mean fraction (a fully segregated column has its small in the
-    bottom φ̄, mean height φ̄/2).
-    """
-    phi = np.atleast_2d(np.asarray(phi, dtype=np.float64))
-    zeta = (np.arange(phi.shape[1]) + 0.5) / phi.shape[1]
-    mass = phi.sum(axis=1)
-    mean_height = (phi @ zeta) / np.where(mass > 0, mass, 1.0)
-    mean_fraction = mass[0] / phi.shape[1]
-    span = mean_height[0] - mean_fraction / 2.0
-    if span <= 0:
-        return np.ones_like(mean_height)
-    return (mean_height[0] - mean_height) / span
