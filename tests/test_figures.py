@@ -13,6 +13,7 @@ from kinsieve import profiles
 from kinsieve.scenes._context import RunContext
 from kinsieve.scenes.builtin import builtin
 from kinsieve.scenes.kinds import scene_kind
+from kinsieve.velocity import VELOCITY_NAMES
 
 
 def _draw(name: str):
@@ -39,8 +40,8 @@ def _texts(figure) -> list[str]:
     return out
 
 
-def test_every_profile_has_a_display_name():
-    assert set(profiles.DISPLAY_NAMES) == set(profiles.PROFILE_NAMES)
+def test_every_profile_and_velocity_has_a_display_name():
+    assert set(profiles.DISPLAY_NAMES) == set(profiles.PROFILE_NAMES) | set(VELOCITY_NAMES)
     assert profiles.display_name("shear_band") == "shear band"
     assert profiles.display_name("bagnold") == "Bagnold"
 

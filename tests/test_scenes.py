@@ -24,7 +24,13 @@ columns = 64
 def test_builtin_scenes_cover_the_thesis_figures():
     names = set(scenes.BUILTIN)
     expected = {"fig4_05", "fig4_06", "fig4_07", "fig4_08", "fig4_09", "fig4_10", "fig4_11"}
-    assert expected | {"fig4_12", "fig4_14", "fig4_16"} | set(scenes.BEYOND_THESIS) == names
+    chutes = {
+        "fig2_08",
+        *(f"{name}_chute" for name in ("fig4_05", "fig4_06", "fig4_07", "fig4_08", "fig4_09")),
+    }
+    assert (
+        expected | {"fig4_12", "fig4_14", "fig4_16"} | chutes | set(scenes.BEYOND_THESIS) == names
+    )
     assert scenes.BEYOND_THESIS == ("remixing", "mixture")
     for name in scenes.BEYOND_THESIS:
         assert scenes.builtin(name).title.startswith("Beyond the thesis: ")
@@ -120,7 +126,7 @@ def test_bad_keys_name_the_key_and_the_allowed_values(edit, pattern):
             'kind = "evolution"',
             'kind = "movie"',
             r"kind: must be one of 'evolution', 'gates', 'continuum', 'comparison', "
-            r"'remixing', 'mixture'; got 'movie'",
+            r"'remixing', 'mixture', 'chute'; got 'movie'",
         ),
         ("height = 20", "height = 21", r"height: must be even"),
         ("height = 20", 'height = "20"', r"height: must be an integer, got str '20'"),

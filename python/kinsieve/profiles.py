@@ -35,6 +35,7 @@ DISPLAY_NAMES: dict[str, str] = {
     "linear": "linear shear",
     "bagnold": "Bagnold",
     "shear_band": "shear band",
+    "basal_slip": "basal slip",  # a velocity (kinsieve.velocity), drawn beside the profiles
 }
 
 #: What ``profile=`` accepts: a name, a vectorised shape g(ζ), or explicit values.

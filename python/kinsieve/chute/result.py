@@ -12,7 +12,7 @@ from .. import compare, plotting
 from .._repr import html_summary, summary
 from .._search import first_crossing
 from .._xarray import spec_attrs, xarray_module
-from .spec import ChuteSpec
+from .spec import ChuteSpec, ChuteVelocity
 
 if TYPE_CHECKING:
     import xarray
@@ -124,12 +124,10 @@ class ChuteResult:
         if source not in ("automaton", "continuum"):
             raise ValueError(f"source must be 'automaton' or 'continuum', got {source!r}")
         automaton = source == "automaton"
-        phi, z = (self.phi, self.z) if automaton else (self.continuum, self.continuum_z)
+        phi = self.phi if automaton else self.continuum
         lines = self.shocks if automaton else self.continuum_shocks
         kwargs.setdefault("title", _title(self.spec, source))
-        ax = plotting.phi_map(self.x, z, phi, ax=ax, **kwargs)
-        ax.set_xlabel(X_LABEL)
-        ax.set_ylabel(Z_LABEL)
+        ax = chute_map(self.x, self.spec.profile, phi, ax=ax, **kwargs)
         if shocks:
             for line in lines:
                 ax.plot(self.x, line, color="white", linewidth=0.8)
@@ -163,6 +161,59 @@ class ChuteResult:
 
     def _repr_html_(self) -> str:
         return html_summary(self, _SUMMARY, times="x")
+
+
+def chute_map(
+    x: np.ndarray,
+    profile: ChuteVelocity,
+    phi: np.ndarray,
+    *,
+    ax: Axes | None = None,
+    title: str | None = None,
+    colorbar: bool = True,
+    cmap: str = plotting.CMAP,
+) -> Axes:
+    """φ over (x, z) as it is, one cell per record and per row of equal flux.
+
+    Each row is drawn over the heights it holds, z(i/n) to z((i + 1)/n) (so the map reaches
+    the bed and the surface however unequal the rows are in z), each record from halfway to
+    its neighbours; the colour scale is :func:`kinsieve.plotting.phi_norm`'s.
+
+    Parameters
+    ----------
+    x : (n_x,) array
+        Distances of the records, increasing.
+    profile
+        The chute's velocity (``spec.profile``), which places the rows.
+    phi : (n_x, n) array
+        φ on ``n`` rows (or cells) of equal flux.
+    ax, title, colorbar, cmap
+        As for :func:`kinsieve.plotting.phi_map`.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(7, 4), layout="constrained")
+    rows = phi.shape[1]
+    z_edges = profile.height_of(np.arange(rows + 1) / rows)
+    mids = 0.5 * (x[1:] + x[:-1])
+    x_edges = np.concatenate([[x[0]], mids, [x[-1]]])
+    mesh = ax.pcolormesh(
+        x_edges, z_edges, np.asarray(phi).T, cmap=cmap, norm=plotting.phi_norm(), rasterized=True
+    )
+    ax.set_xlabel(X_LABEL)
+    ax.set_ylabel(Z_LABEL)
+    ax.set_xlim(float(x[0]), float(x[-1]))
+    ax.set_ylim(0.0, 1.0)
+    if title:
+        ax.set_title(title)
+    if colorbar:
+        ax.figure.colorbar(mesh, ax=ax, label=plotting.PHI_LABEL)
+    return ax
 
 
 def _title(spec: ChuteSpec, source: str) -> str:

@@ -145,6 +145,60 @@ BUILTIN: dict[str, Scene] = {
             ),
         ),
         Scene(
+            name="fig2_08",
+            title="Fig. 2.8 redone: Gray & Thornton's steady chute solutions, S_r = 1, "
+            "φ0 = 50, 30%",
+            kind="chute",
+            profiles=("plug", "basal_slip", "simple", "bagnold"),
+            phi0=(0.5, 0.3),
+            law="constant",
+            sr=1.0,
+            slip=0.5,
+            length=1.5,
+            k=0.5,
+            columns=16384,
+            continuum=ContinuumTable(cells=400, closures=("automaton", "mean_field")),
+            quick=QuickTable(height=100, columns=2048, cells=100),
+            thesis=(
+                "Plug flow, linear with basal slip, simple shear and Bagnold: every profile "
+                "segregates fully at x = 1 for S_r = 1."
+            ),
+        ),
+        *(
+            Scene(
+                name=f"{figure}_chute",
+                title=f"{label} as a chute: {title}, inlet on the left",
+                kind="chute",
+                profiles=(velocity,),
+                phi0=phi0,
+                law="shear",
+                length=length,
+                k=0.5,
+                columns=16384,
+                continuum=ContinuumTable(cells=400, closures=("automaton", "mean_field")),
+                quick=QuickTable(height=100, columns=2048, cells=100),
+                thesis=(
+                    "Bulk flow is from left to right; at the inlet more of the mixture enters "
+                    "the chute and flows downslope."
+                ),
+            )
+            # lengths: the Lagrangian figures' τ end times ψ(1)/k (x = τ ψ(1)/k, u′ = g)
+            for figure, label, title, velocity, phi0, length in (
+                ("fig4_05", "Fig. 4.5C", "Bagnold shear, φ0 = 32%", "bagnold", (0.32,), 2.4),
+                ("fig4_06", "Fig. 4.6", "simple shear, φ0 = 30, 50, 80%", "simple", _THREE, 1.5),
+                ("fig4_07", "Fig. 4.7", "linear shear, φ0 = 30, 50, 80%", "linear", _THREE, 5 / 3),
+                (
+                    "fig4_08",
+                    "Fig. 4.8",
+                    "shear band, φ0 = 30, 50, 80%",
+                    "shear_band",
+                    _THREE,
+                    5 / 12,
+                ),
+                ("fig4_09", "Fig. 4.9", "Bagnold shear, φ0 = 30, 50, 80%", "bagnold", _THREE, 2.4),
+            )
+        ),
+        Scene(
             name="remixing",
             title=BEYOND_PREFIX + "steady remixing profiles, simple shear, φ0 = 40%",
             kind="remixing",

@@ -23,9 +23,11 @@ from typing import Any
 import numpy as np
 
 from .. import _core, _validate, automaton, continuum, exact
+from ..chute import LAWS, ChuteSpec
 from ..continuum import CLOSURES, SCHEMES
 from ..profiles import PROFILE_NAMES
 from ..spec import RunSpec
+from ..velocity import VELOCITY_NAMES
 from . import _checks as check
 from ._checks import SceneError, fail
 
@@ -475,6 +477,33 @@ def _check_mixture_replicas(scene: Scene) -> None:
             )
 
 
+def _check_chute(scene: Scene) -> None:
+    """Every panel is a :class:`kinsieve.ChuteSpec` at the full and the quick height (its
+    own checks: the law's fields, the slip, bond probabilities at most 1)."""
+    for height in sorted({scene.height, min(scene.height, scene.quick.height)}):
+        for profile, phi0 in scene.panels:
+            try:
+                ChuteSpec(**chute_fields(scene, profile, phi0), height=height, columns=1)
+            except (TypeError, ValueError) as err:
+                name = getattr(err, "parameter", None) or "profiles"
+                name = {"velocity": "profiles"}.get(name, name)
+                raise fail(name, f"{err} (velocity {profile!r}, height {height})") from None
+
+
+def chute_fields(scene: Scene, profile: str, phi0: float) -> dict[str, Any]:
+    """The :class:`kinsieve.ChuteSpec` fields a chute scene's panel (``profile``, ``phi0``)
+    sets (its size, seed and continuum added by the renderer)."""
+    return {
+        "velocity": profile,
+        "law": scene.law,
+        "k": scene.k,
+        "sr": scene.sr,
+        "phi0": phi0,
+        "length": scene.length,
+        "slip": scene.slip if profile == "basal_slip" else None,
+    }
+
+
 #: What each scene kind declares and must satisfy, by name, in the order of the reference.
 KIND_SCHEMAS: dict[str, KindSchema] = {
     kind.name: kind
@@ -546,6 +575,24 @@ KIND_SCHEMAS: dict[str, KindSchema] = {
                 _check_closed_form,
                 _check_continuum_takes,
             ),
+        ),
+        KindSchema(
+            name="chute",
+            shows="steady chute maps φ(x, z) of the automaton on rows of equal flux and of the "
+            "continuum, with Gray & Thornton's closed-form shocks",
+            keys=(
+                *(key for key in _COMMON if key != "tau_max"),
+                *_PANELS,
+                *_AUTOMATON,
+                "law",
+                "sr",
+                "slip",
+                "length",
+                "continuum",
+                "quick",
+            ),
+            required=(*_REQUIRED, "phi0", "length"),
+            checks=(_check_pairs, _check_chute),
         ),
     )
 }
@@ -694,6 +741,34 @@ class Scene:
         "boolean",
         default=False,
     )
+    law: str = key(
+        "A 'chute' scene's percolation law (kinsieve.ChuteSpec's law): 'shear' (the thesis's "
+        "S = k u′) or 'constant' (Gray & Thornton's S_r). A chute's profiles are velocity "
+        f"names, from {', '.join(map(repr, VELOCITY_NAMES))}.",
+        "string",
+        default="shear",
+    )
+    sr: float | None = key(
+        "Gray & Thornton's segregation number S_r > 0 of a 'chute' scene under the constant law.",
+        "float > 0",
+        default=None,
+        default_text="unset (1 under the constant law)",
+        example=1.0,
+    )
+    slip: float | None = key(
+        "Basal slip α in [0, 1] of the velocity 'basal_slip' in a 'chute' scene.",
+        "float",
+        default=None,
+        default_text="unset (needed with 'basal_slip')",
+        example=0.5,
+    )
+    length: float | None = key(
+        "Chute length in x, > 0 (kinsieve.ChuteSpec's length; the inlet at x = 0).",
+        "float > 0",
+        default=None,
+        default_text="unset (a 'chute' scene needs it)",
+        example=1.5,
+    )
     gates: GatesTable | None = key(  # noqa: RUF009 (key is dataclasses.field)
         "Gate curves: a [gates] table (keys below).",
         "table",
@@ -735,10 +810,12 @@ class Scene:
         check.text("title", self.title)
         check.text("thesis", self.thesis)
         profiles = check.listed("profiles", self.profiles)
+        # a chute's profiles are its velocities (kinsieve.velocity), shear profiles' flows and more
+        names = VELOCITY_NAMES if self.kind == "chute" else PROFILE_NAMES
         if not profiles:
-            raise fail("profiles", f"needs at least one of {', '.join(PROFILE_NAMES)}")
+            raise fail("profiles", f"needs at least one of {', '.join(names)}")
         for i, p in enumerate(profiles):
-            check.choice(f"profiles[{i}]", p, PROFILE_NAMES)
+            check.choice(f"profiles[{i}]", p, names)
         self._set("profiles", profiles)
 
     def _check_panels(self) -> None:
@@ -777,6 +854,12 @@ class Scene:
         check.integer("records", self.records, 2)
         if self.seed is not None:
             check.seed("seed", self.seed)
+        check.choice("law", self.law, LAWS)
+        for name in ("sr", "length"):
+            if getattr(self, name) is not None:
+                self._set(name, check.positive(name, getattr(self, name)))
+        if self.slip is not None:
+            self._set("slip", check.fraction("slip", self.slip))
 
     def _check_drawing(self) -> None:
         """The extra panels of an evolution figure."""

@@ -22,6 +22,7 @@ import numpy as np
 from .. import _core, _validate
 from .._io import DEFAULT_DPI, FIGURE_FORMATS, figure_writer, json_writer, npz_writer, write_group
 from ._context import RunContext
+from .chute import render_chute
 from .comparison import render_comparison
 from .continuum_shocks import render_continuum
 from .evolution import render_evolution
@@ -60,6 +61,7 @@ _DRAWN_BY = {
     "comparison": (render_comparison, comparison_table),
     "remixing": (render_remixing, remixing_table),
     "mixture": (render_mixture, mixture_table),
+    "chute": (render_chute, panel_table),
 }
 
 

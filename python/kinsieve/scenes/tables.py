@@ -16,6 +16,35 @@ from .gate_race import MIRROR_SE
 
 #: Heading and definition of every column a report table can have, by key.
 COLUMNS: dict[str, tuple[str, str]] = {
+    "velocity": ("velocity", "the chute's velocity profile (kinsieve.velocity)"),
+    "law": ("law", "the chute's percolation law: shear (S = k u′) or constant (S_r)"),
+    "segregation_length_automaton": (
+        "x (s = 0.9)",
+        "downslope distance at which the small flux's degree of segregation reaches 0.9, "
+        "automaton (replica mean)",
+    ),
+    "segregation_length_se": ("SE", "its standard error over the replicas"),
+    "segregation_length_closed_form": (
+        "x (s = 0.9), closed form",
+        "Gray & Thornton's solution with the automaton's exact current, (1 - √0.1) τ*/S_r",
+    ),
+    "segregation_length_automaton_closure": (
+        "x (s = 0.9), continuum, exact current",
+        "the continuum's, with the automaton's exact current",
+    ),
+    "segregation_length_mean_field": (
+        "x (s = 0.9), continuum, mean field",
+        "the continuum's, with the mean-field flux φ(1 - φ)",
+    ),
+    "shock_rows_off": (
+        "rows off",
+        "largest distance of the automaton's shock lines from the closed form with the exact "
+        "current, in rows of equal flux",
+    ),
+    "flux_exact": (
+        "flux exact",
+        "the small particles through every cross-section equal the inflow's, in every replica",
+    ),
     "profile": ("shear", "the shear profile, f = k g(ζ)"),
     "phi0": ("φ0", "fraction of small particles placed"),
     "closure": (
