@@ -125,15 +125,20 @@ def _overlay_closed_form(ax: Any, spec: ChuteSpec, x: np.ndarray) -> None:
     if spec.law != "constant" or spec.init != "balanced":
         return
     phi0, sr = spec.small_fraction(), spec.segregation_number()
+    velocity = str(spec.velocity)
     for closure in CLOSED_FORMS:
-        given = dict(velocity=str(spec.velocity), slip=spec.slip, sr=sr, closure=closure, k=spec.k)
-        style = THEORY_STYLE[closure]
-        for line in exact.gray_thornton_shocks(x, phi0, **given):
-            ax.plot(x, line, color=style["color"], ls=style["ls"], lw=style["lw"])
         tau_star, _ = exact.triple_point(phi0, closure=closure, k=spec.k)
+        meet = min(tau_star / sr, float(x[-1]))
+        distances = np.union1d(x, [meet])
+        lines = exact.gray_thornton_shocks(
+            distances, phi0, velocity=velocity, slip=spec.slip, sr=sr, closure=closure, k=spec.k
+        )
+        style = THEORY_STYLE[closure]
+        for line in lines:
+            ax.plot(distances, line, color=style["color"], ls=style["ls"], lw=style["lw"])
         if tau_star / sr <= x[-1]:
-            meet = exact.gray_thornton_shocks(tau_star / sr, phi0, **given)[0]
-            ax.plot([tau_star / sr], [meet], "o", ms=5, mfc=style["color"], mec="white")
+            at = int(np.searchsorted(distances, meet))
+            ax.plot([meet], [lines[0][at]], "o", ms=5, mfc=style["color"], mec="white")
 
 
 def _differences(s: Scene) -> list[str]:
