@@ -485,9 +485,18 @@ def _check_chute(scene: Scene) -> None:
             try:
                 ChuteSpec(**chute_fields(scene, profile, phi0), height=height, columns=1)
             except (TypeError, ValueError) as err:
-                name = getattr(err, "parameter", None) or "profiles"
-                name = {"velocity": "profiles"}.get(name, name)
+                name = _chute_key(err)
                 raise fail(name, f"{err} (velocity {profile!r}, height {height})") from None
+
+
+def _chute_key(err: Exception) -> str:
+    """The scene key a :class:`kinsieve.ChuteSpec` error is about: the parameter it names,
+    as the scene spells it (a chute's velocities are its ``profiles``)."""
+    named = getattr(err, "parameter", None)
+    if named is None:
+        text = str(err)
+        named = "slip" if "slip" in text else "sr" if "sr " in text or "S_r" in text else None
+    return {"velocity": "profiles", None: "profiles"}.get(named, named)  # type: ignore[arg-type]
 
 
 def chute_fields(scene: Scene, profile: str, phi0: float) -> dict[str, Any]:
