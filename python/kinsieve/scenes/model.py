@@ -496,7 +496,9 @@ def _chute_key(err: Exception) -> str:
     if named is None:
         text = str(err)
         named = "slip" if "slip" in text else "sr" if "sr " in text or "S_r" in text else None
-    return {"velocity": "profiles", None: "profiles"}.get(named, named)  # type: ignore[arg-type]
+    if named is None or named == "velocity":
+        return "profiles"
+    return str(named)
 
 
 def chute_fields(scene: Scene, profile: str, phi0: float) -> dict[str, Any]:
