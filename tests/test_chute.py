@@ -50,6 +50,8 @@ def test_the_constant_law_fills_in_its_segregation_number():
         (dict(law="steady"), "law"),
         (dict(length=0.0), "length"),
         (dict(k=0.0), "k"),
+        (dict(velocity=lambda z: 1.0 - z), "must not decrease"),
+        (dict(velocity=lambda z: 0.0 * z), "positive somewhere"),
     ],
 )
 def test_bad_fields_are_value_errors_that_say_what_to_change(fields, words):

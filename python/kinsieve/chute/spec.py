@@ -304,6 +304,11 @@ def _velocity_profile(velocity: str | tuple[float, ...], law: str, slip: object)
             raise ValueError("slip applies only to velocity 'basal_slip'")
         table = TabulatedVelocity(velocity)
         if law == "shear":
+            if np.any(np.diff(velocity) < 0.0):
+                raise ValueError(
+                    "velocity: under the shear law u must not decrease with height "
+                    "(the bond probability k u′ cannot be negative)"
+                )
             return table
         return TabulatedVelocity(np.array(velocity) / table.depth_mean)
     normalisation = (
