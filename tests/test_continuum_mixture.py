@@ -197,7 +197,10 @@ def test_exact_mixture_flux_is_the_core_flux():
             dict(fractions=TERNARY, sieve=UNEVEN, closure="automaton", scheme="godunov"),
             "sieve all ones",
         ),
-        (dict(phi0=0.4, remix=0.2, height=20, closure="automaton"), "without remixing"),
+        (
+            dict(phi0=0.4, remix=0.6, k=0.5, height=20, closure="automaton"),
+            r"f \+ q must be <= 1",
+        ),
         (dict(fractions=TERNARY, sieve=UNEVEN, scheme="muscl"), "Lax-Friedrichs"),
         (dict(fractions=TERNARY, scheme="weno5"), "WENO5 does not keep"),
         (dict(phi0=0.4, sieve=np.ones((2, 2))), "sieve needs fractions"),
@@ -235,5 +238,5 @@ def test_a_remixing_solver_continues_and_reloads_bit_for_bit(tmp_path):
     assert later.remix == 0.2
     with pytest.raises(ValueError, match="remix needs height"):
         continuum.Solver(0.35, remix=0.2)
-    with pytest.raises(ValueError, match="without remixing"):
-        continuum.Solver(0.35, remix=0.2, height=40, closure="automaton")
+    with pytest.raises(ValueError, match=r"f \+ q must be <= 1"):
+        continuum.Solver(0.35, k=0.5, remix=0.6, height=40, closure="automaton")

@@ -56,8 +56,6 @@ def _mf_only() -> str:
         ("sieve = [[1, 1.5, 1], [1, 1, 1], [1, 1, 1]]", r"sieve: entry \[0, 1\] is 1.5"),
         # the exact current is the closed form of the sieve all ones only
         ("sieve = [[1, 1, 1], [1, 1, 0.5], [1, 1, 1]]", r"continuum.closures\[0\]: .*all ones"),
-        # the continuum solves remixing with the mean-field closure only
-        ("remix = 0.2", r"continuum.closures\[0\]: .*remix > 0 use closure='mean_field'"),
         ("remix = 0.6", r"remix: at bond \d+ .* > 1"),
         ('profiles = ["bagnold"]', r"profiles: kind 'mixture' .* needs profiles = \['simple'\]"),
         ("phi0 = [0.5]", r"phi0: not used by kind 'mixture'"),
@@ -111,12 +109,11 @@ def test_shock_heights_of_the_closed_form_lie_within_half_a_row_of_its_shocks():
             assert both.shape == (2, 4)
 
 
-def test_comparison_scenes_remix_with_the_mean_field_continuum():
+def test_comparison_scenes_remix_with_either_closure():
     base = scenes.dumps(scenes.builtin("fig4_16"))
-    with pytest.raises(
-        scenes.SceneError, match=r"continuum.closures\[0\]: .*remix > 0 use closure='mean_field'"
-    ):
-        scenes.loads(base.replace("remix = 0.0", "remix = 0.1"))
+    both = scenes.loads(base.replace("remix = 0.0", "remix = 0.1"))
+    assert both.remix == 0.1
+    assert "automaton" in both.continuum_spec.closures
     mean_field = base.replace('closures = ["automaton", "mean_field"]', 'closures = ["mean_field"]')
     scene = scenes.loads(mean_field.replace("remix = 0.0", "remix = 0.1"))
     assert scene.remix == 0.1

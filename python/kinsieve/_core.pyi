@@ -34,6 +34,8 @@ __all__ = [
     "mixture_flux",
     "mixture_scheme",
     "record_steps",
+    "remix_current",
+    "remix_diffusion",
     "remix_diffusivity",
     "scheme_names",
     "seed_run_length",
@@ -304,6 +306,8 @@ class ContinuumSolver:
         length: float = 1.0,
         cfl: float | None = None,
         diffusion: float = 0.0,
+        remix: float = 0.0,
+        height: int | None = None,
     ) -> ContinuumSolver: ...
     def advance_to(self, tau: float) -> None:
         """Advance to exactly ``tau``; Ctrl-C is noticed every few million cell updates."""
@@ -377,7 +381,8 @@ def solve_mixture(
     closure: str,
     k: float,
     cfl: float | None = None,
-    diffusion: float = 0.0,
+    remix: float = 0.0,
+    height: int | None = None,
 ) -> npt.NDArray[np.float64]:
     """The fractions ``(len(tau), S, cells)`` of a mixture started at ``start`` (S × cells)."""
 
@@ -404,6 +409,16 @@ def tasep_current(
     rho: npt.NDArray[np.float64], p: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.float64]:
     """The exact TASEP current J(ρ, p) elementwise (arrays of one shape)."""
+
+def remix_current(
+    rho: npt.NDArray[np.float64], f: npt.NDArray[np.float64], *, remix: float
+) -> npt.NDArray[np.float64]:
+    """The exact current J(ρ; f, q) of the remixing rule elementwise (arrays of one shape)."""
+
+def remix_diffusion(
+    rho: npt.NDArray[np.float64], f: npt.NDArray[np.float64], *, remix: float
+) -> npt.NDArray[np.float64]:
+    """The remixing rule's collective diffusion D(ρ; f, q) in rows² per full step."""
 
 def tasep_current_slope(
     rho: npt.NDArray[np.float64], p: npt.NDArray[np.float64]

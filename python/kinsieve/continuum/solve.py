@@ -144,7 +144,7 @@ def _mixture(spec: SolveSpec) -> Solution:
     scheme = _core.mixture_scheme(np.ascontiguousarray(s), spec.scheme)
     profile = spec.profile_argument()
     f = _interface_frequencies("simple" if profile is None else profile, spec.k, spec.cells)
-    diffusion, peclet = _remixing(spec.remix, spec.height, spec.k, f, s)
+    diffusion, peclet = _remixing(spec, f, s)
     start = _mixture_start(spec, x)
     edges = np.linspace(0.0, 1.0, spec.cells + 1)
     weights = np.diff(edges)
@@ -159,7 +159,8 @@ def _mixture(spec: SolveSpec) -> Solution:
         closure=spec.closure,
         k=spec.k,
         cfl=spec.cfl,
-        diffusion=diffusion,
+        remix=spec.remix,
+        height=spec.height,
     )
     elapsed = time.perf_counter() - began
     fractions_out = readonly(fractions_out)

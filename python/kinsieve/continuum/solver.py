@@ -77,7 +77,7 @@ class Solver:
         start, init_label, phi0 = _initial(
             spec.init_argument(), spec.small_fraction(), psi_edges, edges, spec.cells
         )
-        diffusion, peclet = _remixing(spec.remix, spec.height, spec.k, f, np.ones((2, 2)))
+        diffusion, peclet = _remixing(spec, f, np.ones((2, 2)))
         core = _core.ContinuumSolver(
             np.ascontiguousarray(f),
             np.ascontiguousarray(start),
@@ -86,7 +86,8 @@ class Solver:
             k=spec.k,
             length=float(psi_edges[-1]),
             cfl=spec.cfl,
-            diffusion=diffusion,
+            remix=spec.remix,
+            height=spec.height,
         )
         labels: dict[str, Any] = {
             "phi0": phi0,
@@ -100,6 +101,7 @@ class Solver:
         if spec.remix > 0.0:  # only then, so that files without remixing keep their labels
             labels.update(remix=spec.remix, peclet=peclet)
         self._attach(core, labels, spec)
+        self._diffusion = diffusion
 
     def _attach(self, core: _core.ContinuumSolver, labels: dict[str, Any], spec: SolveSpec) -> None:
         """Hold ``core``, the grid and labels of ``labels`` and the ``spec`` (shared by build
@@ -107,6 +109,8 @@ class Solver:
         self._core = core
         self._labels = labels
         self.spec: SolveSpec = spec
+        # A loaded checkpoint is of a constant diffusion (the core's), if any.
+        self._diffusion = core.diffusion
         #: (cells,) cell-centre heights, as :attr:`Solution.zeta`.
         self.zeta: np.ndarray = readonly(np.array(labels["zeta"], dtype=np.float64))
         #: (cells + 1,) cell edges in ζ.
@@ -170,8 +174,9 @@ class Solver:
 
     @property
     def diffusion(self) -> float:
-        """The remixing diffusion D = q/(kN) in ζ, τ units (0 without)."""
-        return self._core.diffusion
+        """The remixing diffusion in ζ, τ units (0 without): D = q/(kN) for mean field, the
+        rule's collective diffusion at φ = ½ (its largest) for the automaton's closure."""
+        return self._diffusion
 
     @property
     def peclet(self) -> float | None:
@@ -432,15 +437,23 @@ def _grid(
     return "velocity", velocity, psi_edges, edges, f, centres
 
 
-def _remixing(
-    remix: float, height: int | None, k: float, f: np.ndarray, s: np.ndarray
-) -> tuple[float, float | None]:
-    """The diffusion D and the Péclet number (0 and None without remixing; the spec has
-    checked that remixing comes with a height)."""
+def _remixing(spec: SolveSpec, f: np.ndarray, s: np.ndarray) -> tuple[float, float | None]:
+    """The diffusion D the solve reports and the Péclet number (0 and None without
+    remixing; the spec has checked that remixing comes with a height).
+
+    Mean field: D = q/(kN). The automaton's closure: the rule's collective diffusion at
+    φ = ½ (:func:`kinsieve.exact.remix_rule_diffusivity`, its largest value; the solver
+    evaluates it at every interface and state), and Pe = max g / D with it.
+    """
     from ..exact import remix_continuum
 
+    remix, height, k = spec.remix, spec.height, spec.k
     if remix == 0.0 or height is None:
         return 0.0, None
+    if spec.closure == "automaton":
+        largest_f = float(np.max(f, initial=0.0))
+        rule = remix_continuum.remix_rule_diffusivity(0.5, largest_f, height, k=k, remix=remix)
+        return float(rule), (largest_f / k / float(rule) if largest_f > 0.0 else 0.0)
     diffusion = remix_continuum.remix_diffusivity(height, k=k, remix=remix)
     largest_sieve = float(np.max(s[np.triu_indices(s.shape[0], 1)]))
     largest_g = float(np.max(f, initial=0.0)) / k

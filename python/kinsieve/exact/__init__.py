@@ -41,7 +41,9 @@ from .remix_continuum import (
     gray_chugunov_wave,
     gray_chugunov_wave_speed,
     peclet,
+    remix_current,
     remix_diffusivity,
+    remix_rule_diffusivity,
 )
 
 __all__ = [
@@ -67,7 +69,9 @@ __all__ = [
     "layered_shocks",
     "mixture_flux",
     "peclet",
+    "remix_current",
     "remix_diffusivity",
+    "remix_rule_diffusivity",
     "remix_stationary",
     "stream_function",
     "tasep_current",

@@ -72,6 +72,81 @@ def remix_diffusivity(height: int, *, k: float, remix: float) -> float:
     return _core.remix_diffusivity(height, k=k, remix=q)
 
 
+def remix_current(rho: np.ndarray | float, f: np.ndarray | float, *, remix: float) -> np.ndarray:
+    """Exact stationary current of the remixing rule per bond per full step.
+
+    A tried bond swaps a small particle down with probability p = f + q and up with q: a
+    sublattice-parallel ASEP. Its stationary state is a product over the pairs of a
+    half-step with weights w(10) = 1, w(01) = r = (1 - p)/(1 - q), w(00)·w(11) = r; the pair
+    probability c = P(10) is the smaller root of (h² - r)c² - hc + ρ(1 - ρ) = 0, h = (1 + r)/2,
+    and J = c(p - qr). Since 1 - r = p - qr = f/(1 - q), J is
+    :func:`kinsieve.exact.tasep_current` at the drift f/(1 - q) (the core's one formula; at
+    q = 0 it is that current bit for bit). The continuum's ``closure="automaton"`` with
+    ``remix`` uses it.
+
+    Parameters
+    ----------
+    rho
+        Density of small particles, in [0, 1].
+    f
+        Swap frequency, in [0, 1 - q].
+    remix
+        q in [0, 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        J, broadcast over ``rho`` and ``f``.
+    """
+    rho, f = _broadcast(unit_interval("rho", rho), unit_interval("f", f))
+    return _core.remix_current(rho, f, remix=_validate.real("remix", remix))
+
+
+def remix_rule_diffusivity(
+    phi: np.ndarray | float, f: np.ndarray | float, height: int, *, k: float, remix: float
+) -> np.ndarray:
+    r"""The remixing rule's own collective diffusion in ζ, τ units at concentration ``phi``.
+
+    ``D(φ) = J(φ; f, q) / (φ(1-φ) ln(1 + f/q) k N)`` with J of :func:`remix_current`: the one
+    diffusion with which the continuum's zero-flux state is the exact stationary state of a
+    column (its logit falls by ln(1 + f/q) per row, :func:`kinsieve.exact.remix_stationary`).
+    At f → 0 it tends to q/((1 - q) kN), the exact diffusion of the rule's stirring part (a
+    persistent walk on the brick-wall lattice), which :func:`remix_diffusivity`'s mean field
+    q/(kN) underestimates by 1/(1 - q). The core owns it (the solver of
+    ``closure="automaton"`` evaluates it at every interface). Derived, not measured: the
+    benchmark ``benchmarks/remix_targets.py`` compares the resulting continuum with the
+    automaton.
+
+    Parameters
+    ----------
+    phi
+        Concentration in [0, 1].
+    f
+        Swap frequency, in [0, 1 - q].
+    height
+        Rows N ≥ 2.
+    k
+        Frequency scale in (0, 1] (sets τ).
+    remix
+        q in (0, 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        D, broadcast over ``phi`` and ``f``.
+    """
+    height = _validate.size("height", height, minimum=2)
+    k = frequency_scale(k)
+    q = _positive_remix(remix)
+    phi, f = _broadcast(unit_interval("phi", phi), unit_interval("f", f))
+    return _core.remix_diffusion(phi, f, remix=q) / (k * height)
+
+
+def _broadcast(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    a, b = np.broadcast_arrays(a, b)
+    return np.array(a, order="C"), np.array(b, order="C")
+
+
 def peclet(height: int, *, k: float, remix: float, sieve: float = 1.0, scale: float = 1.0) -> float:
     """Péclet number Pe = s·k·ĝ·N/q of the remixing continuum.
 

@@ -1,7 +1,9 @@
 //! `ContinuumSolver`: the core's stateful continuum solver as a Python object; the scheme and
 //! closure names and the exact TASEP current, so Python restates none of them.
 
-use kinsieve_core::continuum::{self, Closure, Config, GridView, Scheme, Sieve, Solver, State};
+use kinsieve_core::continuum::{
+    self, flux, Closure, Config, GridView, Scheme, Sieve, Solver, State,
+};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArrayDyn,
@@ -37,7 +39,7 @@ impl ContinuumState {
 impl ContinuumSolver {
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (f, phi0, *, scheme, closure, k, length=1.0, cfl=None, diffusion=0.0))]
+    #[pyo3(signature = (f, phi0, *, scheme, closure, k, length=1.0, cfl=None, diffusion=0.0, remix=0.0, height=None))]
     fn new(
         f: PyReadonlyArray1<'_, f64>,
         phi0: PyReadonlyArray1<'_, f64>,
@@ -47,10 +49,13 @@ impl ContinuumSolver {
         length: f64,
         cfl: Option<f64>,
         diffusion: f64,
+        remix: f64,
+        height: Option<u64>,
     ) -> PyResult<ContinuumSolver> {
         let config = config(scheme, closure, k, length, cfl)?;
         let inner = Solver::new(f.as_slice()?, phi0.as_slice()?, &config)
             .and_then(|solver| solver.with_diffusion(diffusion))
+            .and_then(|solver| solver.with_remixing(remix, height))
             .map_err(CoreError)?;
         Ok(ContinuumSolver { inner })
     }
@@ -167,6 +172,7 @@ impl ContinuumSolver {
             weights: weights.as_slice()?,
         };
         let solver = &self.inner;
+        solver.check_checkpointable().map_err(CoreError)?;
         let len = solver.checkpoint_len(spec, grid);
         crate::automaton::check_checkpoint_size(len, "cells")?;
         PyBytes::new_with(py, len, |buf| {
@@ -232,7 +238,7 @@ fn sieve(sieve: &PyReadonlyArray2<'_, f64>) -> PyResult<Sieve> {
 /// The mixture's fractions at every output time, `(len(tau), S, cells)`, detached.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (f, start, sieve_entries, tau, *, scheme, closure, k, cfl=None, diffusion=0.0))]
+#[pyo3(signature = (f, start, sieve_entries, tau, *, scheme, closure, k, cfl=None, remix=0.0, height=None))]
 pub fn solve_mixture<'py>(
     py: Python<'py>,
     f: PyReadonlyArray1<'py, f64>,
@@ -243,14 +249,15 @@ pub fn solve_mixture<'py>(
     closure: &str,
     k: f64,
     cfl: Option<f64>,
-    diffusion: f64,
+    remix: f64,
+    height: Option<u64>,
 ) -> PyResult<Bound<'py, PyArray3<f64>>> {
     let config = config(scheme, closure, k, 1.0, cfl)?;
     let sieve = sieve(&sieve_entries)?;
     let (f, tau, start) = (f.as_slice()?, tau.as_slice()?, start.as_array());
     let mut bridge = Bridge::new(None);
     let result = py.detach(|| {
-        continuum::solve_mixture(f, start, &sieve, tau, &config, diffusion, &mut |_| {
+        continuum::solve_mixture(f, start, &sieve, tau, &config, remix, height, &mut |_| {
             bridge.check(0, 0).is_continue()
         })
     });
@@ -337,12 +344,46 @@ pub fn tasep_current_curvature<'py>(
     elementwise(py, rho, p, continuum::tasep_current_curvature)
 }
 
+/// The exact current of the remixing rule `J(rho; f, q)`, elementwise over `rho` and `f`.
+#[pyfunction]
+#[pyo3(signature = (rho, f, *, remix))]
+pub fn remix_current<'py>(
+    py: Python<'py>,
+    rho: PyReadonlyArrayDyn<'py, f64>,
+    f: PyReadonlyArrayDyn<'py, f64>,
+    remix: f64,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    check_remix(&f, remix)?;
+    elementwise(py, rho, f, |r, f| flux::remix_current(r, f, remix))
+}
+
+/// The remixing rule's collective diffusion `D(rho; f, q)` in rows² per full step,
+/// elementwise over `rho` and `f`.
+#[pyfunction]
+#[pyo3(signature = (rho, f, *, remix))]
+pub fn remix_diffusion<'py>(
+    py: Python<'py>,
+    rho: PyReadonlyArrayDyn<'py, f64>,
+    f: PyReadonlyArrayDyn<'py, f64>,
+    remix: f64,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    check_remix(&f, remix)?;
+    elementwise(py, rho, f, |r, f| flux::remix_diffusion(r, f, remix))
+}
+
+/// The core's check of `remix` against every frequency of `f`.
+fn check_remix(f: &PyReadonlyArrayDyn<'_, f64>, remix: f64) -> PyResult<()> {
+    let f: Vec<f64> = f.as_array().iter().copied().collect();
+    flux::check_remix(&f, remix).map_err(CoreError)?;
+    Ok(())
+}
+
 /// `law(rho, p)` at every element of two arrays of one shape.
 fn elementwise<'py>(
     py: Python<'py>,
     rho: PyReadonlyArrayDyn<'py, f64>,
     p: PyReadonlyArrayDyn<'py, f64>,
-    law: fn(f64, f64) -> f64,
+    law: impl Fn(f64, f64) -> f64,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let (rho, p) = (rho.as_array(), p.as_array());
     if rho.shape() != p.shape() {

@@ -44,6 +44,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(continuum::scheme_names, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::closure_names, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::tasep_current, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::remix_current, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::remix_diffusion, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::solve_mixture, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::mixture_flux, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::mixture_scheme, m)?)?;

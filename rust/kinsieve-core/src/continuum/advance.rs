@@ -247,6 +247,10 @@ impl Solver {
                 scheme: self.config.scheme,
                 lambda: dt / self.h,
                 diffusion_over_h: self.diffusion / self.h,
+                rule: self
+                    .rule_diffusion
+                    .as_ref()
+                    .map(|rule| (rule, 1.0 / self.h)),
             },
             phi: &mut self.phi,
             work: &mut self.work,

@@ -28,6 +28,14 @@
 //!   form `J/k = 4 g s / [(2-p) + √((2-p)² - 4p²s)]`, `s = ρ(1-ρ)`, `p = k g`, which has no
 //!   cancellation for small p and tends to the mean-field `g s` as k → 0.
 //!
+//! * Automaton with remixing `q`: a tried bond swaps a small particle down with `p = f + q` and
+//!   up with `q`, a sublattice-parallel ASEP. Its stationary pair measure has `w(10) = 1`,
+//!   `w(01) = r = (1-p)/(1-q)`, `w(00) w(11) = r`, and with `h = (1+r)/2` the pair probability
+//!   `c = P(10)` is the smaller root of `(h² - r)c² - h c + ρ(1-ρ) = 0`; the current is
+//!   `J = c (p - q r)`. Since `1 - r = p - q r = f/(1-q)` and `h² - r = ((1-r)/2)²`, this is
+//!   the TASEP current above at the drift `f/(1-q)` ([`remix_drift`]): one formula, and at
+//!   `q = 0` the very same floating-point operations.
+//!
 //! Both fluxes depend on φ only through `s = φ(1-φ)`, increase with s, and are concave in φ with
 //! their maximum at φ = ½; the Godunov flux relies on that.
 
@@ -79,6 +87,81 @@ pub fn tasep_current(rho: f64, p: f64) -> f64 {
     4.0 * p * s / (2.0 - p + tasep_root(s, p))
 }
 
+/// The drift `p_eff = f/(1-q)` at which the TASEP current [`tasep_current`] is the exact
+/// current of the remixing rule (forward `p = f + q`, backward `q`): `1 - r` and `p - q r`
+/// with `r = (1-p)/(1-q)` are both `f/(1-q)`. It is `f` itself, bit for bit, at `q = 0`.
+/// Needs `f + q <= 1` and `q < 1` ([`check_remix`]).
+#[inline]
+pub fn remix_drift(f: f64, q: f64) -> f64 {
+    f / (1.0 - q)
+}
+
+/// The exact stationary current, per bond per full step, of the remixing rule at density
+/// `rho`, swap frequency `f` and remixing `q`: [`tasep_current`] at [`remix_drift`].
+pub fn remix_current(rho: f64, f: f64, q: f64) -> f64 {
+    tasep_current(rho, remix_drift(f, q))
+}
+
+/// The collective diffusion of the remixing rule, in rows² per full step, at density `rho`:
+/// `D(ρ) = J(ρ; f, q) / (ρ(1-ρ) ln(1 + f/q))`.
+///
+/// Two exact facts fix it. A closed column's stationary state is the product measure whose
+/// logit falls by `ln(1 + f/q)` per row (detailed balance of each bond), so its zero-flux
+/// condition `J(φ) = D(φ) |∂_h φ|` with `∂_h φ = -φ(1-φ) ln(1 + f/q)` holds at every φ
+/// only with this D; the continuum's steady state is then that logistic exactly. At `f = 0`
+/// the rule swaps every tried pair with probability `q` whatever it holds (a stirring), so
+/// the density follows one particle's walk exactly: a persistent walk (after a swap the next
+/// tried bond is further on, after none it is behind) with `D = q/(1-q)`, which is the
+/// limit of the formula as `f → 0` (and twice the mean field's `q` at `q = ½`). 0 at `q = 0`:
+/// the lattice's own diffusion of the thesis's rule is the finite-depth model's business.
+/// `D` depends on ρ through `s = ρ(1-ρ)` alone, `4 b / ((2 - b + √((2-b)² - 4b²s)) L)`
+/// with `b` = [`remix_drift`] and `L = ln(1 + f/q)`.
+pub fn remix_diffusion(rho: f64, f: f64, q: f64) -> f64 {
+    if q == 0.0 {
+        return 0.0;
+    }
+    let b = remix_drift(f, q);
+    let a = 2.0 - b;
+    let root = (a * a - 4.0 * b * b * rho * (1.0 - rho)).max(0.0).sqrt();
+    4.0 * drift_per_logit(f, q) / (a + root)
+}
+
+/// `b / ln(1 + f/q)` with `b = f/(1-q)` ([`remix_drift`]), and its limit `q/(1-q)` at `f = 0`.
+#[inline]
+fn drift_per_logit(f: f64, q: f64) -> f64 {
+    if f == 0.0 {
+        return q / (1.0 - q);
+    }
+    remix_drift(f, q) / (f / q).ln_1p()
+}
+
+/// Refuse a remixing `q` that the rule's current cannot take: `q` in [0, 1), and `f + q <= 1`
+/// at every interface (the forward swap is a probability), naming `remix`.
+pub fn check_remix(f: &[f64], q: f64) -> Result<()> {
+    if !(q.is_finite() && (0.0..1.0).contains(&q)) {
+        return Err(Error::invalid(
+            "remix",
+            format!(
+                "remix = {}; the automaton's closure needs q in [0, 1) (at q = 1 every tried \
+                 pair swaps and particles travel ballistically, with no diffusion limit)",
+                short(q)
+            ),
+        ));
+    }
+    if let Some((i, v)) = f.iter().enumerate().find(|(_, v)| **v + q > 1.0) {
+        return Err(Error::invalid(
+            "remix",
+            format!(
+                "interface {i} has f = {} and q = {}: f + q must be <= 1 (the forward swap \
+                 is a probability); lower remix or k",
+                short(*v),
+                short(q)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// `∂J/∂ρ = 2p(1 - 2ρ) / √((2-p)² - 4p²ρ(1-ρ))`: the characteristic speed of the automaton's
 /// hydrodynamics is `-∂J/∂ρ / k` upwards (J counts downward crossings).
 pub fn tasep_current_slope(rho: f64, p: f64) -> f64 {
@@ -121,6 +204,8 @@ pub struct Flux {
     automaton: AutomatonConstants,
     /// Largest `|∂F/∂φ|` over all interfaces and all φ in [0, 1].
     max_speed: f64,
+    /// The remixing q of the automaton's current.
+    remix: f64,
 }
 
 impl Flux {
@@ -130,6 +215,20 @@ impl Flux {
     /// `f` must be finite and non-negative, and at most 1 for the automaton closure (it is a
     /// probability there); `k` must be finite and positive.
     pub fn new(f: &[f64], k: f64, closure: Closure) -> Result<Flux> {
+        Flux::remixing(f, k, closure, 0.0)
+    }
+
+    /// [`Flux::new`] for the rule with remixing `q`: the automaton closure's current is then
+    /// [`remix_current`] (at `q = 0` the same bits as without). The mean field's flux does not
+    /// depend on `q` (remixing only diffuses there), so `q` must be 0 with it.
+    pub fn remixing(f: &[f64], k: f64, closure: Closure, q: f64) -> Result<Flux> {
+        if closure == Closure::MeanField && q != 0.0 {
+            return Err(Error::invalid(
+                "remix",
+                "the mean-field flux does not depend on remix (it only diffuses); build it \
+                 with q = 0 and add the diffusion",
+            ));
+        }
         if !(k.is_finite() && k > 0.0) {
             return Err(Error::invalid(
                 "k",
@@ -171,9 +270,16 @@ impl Flux {
                 ),
             ));
         }
-        let max_speed = f
+        if closure == Closure::Automaton {
+            check_remix(f, q)?;
+        }
+        // The automaton's current at remixing q is the TASEP's at the drift f/(1-q) (q is 0
+        // for mean field, where the drift is f and g_drift is g, bit for bit).
+        let p: Vec<f64> = f.iter().map(|&v| remix_drift(v, q)).collect();
+        let g_drift: Vec<f64> = p.iter().map(|&v| v / k).collect();
+        let max_speed = p
             .iter()
-            .zip(&g)
+            .zip(&g_drift)
             .map(|(&p, &g)| match closure {
                 Closure::MeanField => g,
                 // F is concave, so |F'| peaks at φ = 0 (and 1): J'(0)/k = 2g/(2-p).
@@ -182,7 +288,7 @@ impl Flux {
             .fold(0.0, f64::max);
         let automaton = match closure {
             Closure::MeanField => AutomatonConstants::default(),
-            Closure::Automaton => AutomatonConstants::new(&g, f),
+            Closure::Automaton => AutomatonConstants::new(&g_drift, &p),
         };
         Ok(Flux {
             closure,
@@ -190,7 +296,13 @@ impl Flux {
             p: f.to_vec(),
             automaton,
             max_speed,
+            remix: q,
         })
+    }
+
+    /// The remixing q of the automaton's current (0 for the thesis's rule and mean field).
+    pub fn remix(&self) -> f64 {
+        self.remix
     }
 
     /// Number of interior interfaces.
@@ -415,6 +527,71 @@ impl AutomatonConstants {
     }
 }
 
+/// The remixing rule's collective diffusion [`remix_diffusion`] of every interior interface,
+/// in ζ² per τ (rows² per full step over `kN`), as the automaton closure's solver adds it:
+/// `D_i(s) = w_i / (a_i + √(a_i² - 4 b_i² s))` with the drift `b_i` of [`remix_drift`],
+/// `a_i = 2 - b_i` and `w_i = 4 b_i / (ln(1 + f_i/q) k N)`.
+#[derive(Debug, Clone)]
+pub struct RemixDiffusion {
+    w: Vec<f64>,
+    a: Vec<f64>,
+    a_sq: Vec<f64>,
+    four_b_sq: Vec<f64>,
+    /// The rows N it was built for.
+    height: u64,
+}
+
+impl RemixDiffusion {
+    /// The diffusion of the remixing rule `q` (> 0) with the interface frequencies `f` of a
+    /// column of `height` rows N ≥ 2, in the τ of the frequency scale `k`.
+    pub fn new(f: &[f64], k: f64, q: f64, height: u64) -> Result<RemixDiffusion> {
+        check_remix(f, q)?;
+        if q == 0.0 {
+            return Err(Error::invalid(
+                "remix",
+                "remix = 0 has no remixing diffusion; build the solver without it",
+            ));
+        }
+        if height < 2 {
+            return Err(Error::invalid(
+                "height",
+                format!("height = {height}; remixing needs the column's rows N >= 2"),
+            ));
+        }
+        let scale = k * height as f64;
+        let b: Vec<f64> = f.iter().map(|&v| remix_drift(v, q)).collect();
+        let a: Vec<f64> = b.iter().map(|&b| 2.0 - b).collect();
+        Ok(RemixDiffusion {
+            w: f.iter()
+                .map(|&v| 4.0 * drift_per_logit(v, q) / scale)
+                .collect(),
+            a_sq: a.iter().map(|&a| a * a).collect(),
+            four_b_sq: b.iter().map(|&b| 4.0 * b * b).collect(),
+            a,
+            height,
+        })
+    }
+
+    /// The rows N the diffusion is of.
+    pub fn height(&self) -> u64 {
+        self.height
+    }
+
+    /// `D_i` at mobility `s` = φ(1-φ) ([`mobility`]) on interface `i`.
+    #[inline(always)]
+    pub fn at(&self, i: usize, s: f64) -> f64 {
+        let root = (self.a_sq[i] - self.four_b_sq[i] * s).max(0.0).sqrt();
+        self.w[i] / (self.a[i] + root)
+    }
+
+    /// The largest `D_i` over the interfaces and all φ (at φ = ½, where the root is least).
+    pub fn max(&self) -> f64 {
+        (0..self.w.len())
+            .map(|i| self.at(i, 0.25))
+            .fold(0.0, f64::max)
+    }
+}
+
 impl Law for &Flux {
     #[inline]
     fn at(self, i: usize, s: f64) -> f64 {
@@ -514,6 +691,88 @@ mod tests {
                 assert_eq!(flux.eval(i, phi).to_bits(), direct.to_bits(), "{p} {phi}");
             }
         }
+    }
+
+    /// `c (p - q r)` with `c` the smaller root of `(h² - r)c² - h c + s = 0`, as the pair
+    /// measure gives it (no rewriting into the TASEP form).
+    fn remix_current_from_the_pair_measure(rho: f64, f: f64, q: f64) -> f64 {
+        let p = f + q;
+        let r = (1.0 - p) / (1.0 - q);
+        let h = 0.5 * (1.0 + r);
+        let (a2, s) = (h * h - r, rho * (1.0 - rho));
+        let c = if a2 == 0.0 {
+            s / h
+        } else {
+            (h - (h * h - 4.0 * a2 * s).sqrt()) / (2.0 * a2)
+        };
+        c * (p - q * r)
+    }
+
+    #[test]
+    fn remix_current_is_the_pair_measures_current() {
+        for &(f, q) in &[(0.1, 0.2), (0.1, 0.5), (0.1, 0.8), (0.4, 0.3), (0.05, 0.9)] {
+            for &rho in &[0.0, 0.1, 0.3, 0.5, 0.77, 1.0] {
+                let direct = remix_current_from_the_pair_measure(rho, f, q);
+                let ours = remix_current(rho, f, q);
+                assert!(
+                    (ours - direct).abs() < 1e-13,
+                    "{f} {q} {rho}: {ours} {direct}"
+                );
+            }
+        }
+        // 2.23x the mean field (p - q) ρ(1-ρ) at ρ = ½, f = 0.1, q = 0.5.
+        let ratio = remix_current(0.5, 0.1, 0.5) / (0.1 * 0.25);
+        assert!((ratio - 2.2291).abs() < 1e-4, "{ratio}");
+    }
+
+    #[test]
+    fn remix_current_at_q_zero_is_the_tasep_current_bit_for_bit() {
+        for &p in &[0.0, 0.05, 0.1, 0.33, 0.5, 0.91, 1.0] {
+            for &rho in &[0.0, 1e-9, 0.1, 0.3, 0.5, 0.77, 1.0] {
+                let (ours, tasep) = (remix_current(rho, p, 0.0), tasep_current(rho, p));
+                assert_eq!(ours.to_bits(), tasep.to_bits(), "{p} {rho}");
+            }
+        }
+        let (k, f) = (0.7, [0.05, 0.33, 0.5, 0.91, 1.0]);
+        let (plain, remixing) = (
+            Flux::new(&f, k, Closure::Automaton).unwrap(),
+            Flux::remixing(&f, k, Closure::Automaton, 0.0).unwrap(),
+        );
+        for i in 0..f.len() {
+            for phi in [0.0, 0.1, 0.5, 0.9] {
+                assert_eq!(
+                    plain.eval(i, phi).to_bits(),
+                    remixing.eval(i, phi).to_bits()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn remix_diffusion_balances_the_current_on_the_stationary_logit_slope() {
+        for &(f, q) in &[(0.1, 0.2), (0.1, 0.5), (0.1, 0.8), (0.3, 0.6)] {
+            for &rho in &[0.01, 0.3, 0.5, 0.8] {
+                let slope = rho * (1.0 - rho) * f64::ln(1.0 + f / q);
+                let balance = remix_diffusion(rho, f, q) * slope - remix_current(rho, f, q);
+                assert!(balance.abs() < 1e-15, "{f} {q} {rho}: {balance}");
+            }
+        }
+        // The stirring limit f → 0: q/(1-q), twice the mean field's q at q = ½.
+        for &q in &[0.2, 0.5, 0.8] {
+            let limit = q / (1.0 - q);
+            assert!((remix_diffusion(0.3, 0.0, q) - limit).abs() < 1e-15);
+            assert!((remix_diffusion(0.3, 1e-7, q) - limit).abs() < 1e-6 * limit);
+        }
+        assert_eq!(remix_diffusion(0.3, 0.1, 0.0), 0.0);
+        let rule = RemixDiffusion::new(&[0.1, 0.0], 0.1, 0.5, 100).unwrap();
+        for phi in [0.0, 0.3, 0.5] {
+            let expected = remix_diffusion(phi, 0.1, 0.5) / (0.1 * 100.0);
+            assert!((rule.at(0, mobility(phi)) - expected).abs() < 1e-15);
+        }
+        assert!((rule.at(1, 0.2) - 1.0 / 10.0).abs() < 1e-15);
+        assert!(RemixDiffusion::new(&[0.6], 0.5, 0.5, 100).is_err());
+        assert!(RemixDiffusion::new(&[0.1], 0.5, 1.0, 100).is_err());
+        assert!(Flux::remixing(&[0.1], 0.5, Closure::MeanField, 0.2).is_err());
     }
 
     #[test]

@@ -24,8 +24,10 @@
 //! it moves species i down at the mean rate `q Σ_{j≠i}(x_i⁺ x_j - x_j⁺ x_i) = q (x_i⁺ - x_i)`
 //! (the fractions sum to one), i.e. `q ∂_h x_i` per full step; with a full step `Δτ = k/N` and
 //! `∂_h = ∂_ζ / N`, every species diffuses with the same [`remix_diffusivity`]
-//! `D = q/(kN)` in ζ, τ units, which is why `height` enters. (The q = 0 automaton's exact
-//! current is not the current of the rule with q > 0, so remixing goes with the mean field.)
+//! `D = q/(kN)` in ζ, τ units, which is why `height` enters. That is the mean field's
+//! diffusion. With the sieve all ones and `closure = automaton` each partial sum is a binary
+//! ASEP of the remixing rule and takes its exact current and collective diffusion instead
+//! ([`Solver::with_remixing`]); with another sieve remixing goes with the mean field.
 //!
 //! # Schemes
 //!
@@ -75,6 +77,14 @@ const HYPERBOLICITY_GRID: usize = 200;
 /// How far below zero a fraction from the high-order partial sums may fall (round-off of the
 /// differences) before the ordering counts as broken.
 const ORDER_TOLERANCE: f64 = 1e-15;
+
+/// The refusal of remixing without a column's rows N.
+pub(super) fn missing_height() -> Error {
+    Error::invalid(
+        "height",
+        "remix > 0 needs height=N: the remixing diffusion is O(1/N)",
+    )
+}
 
 /// Diffusion coefficient `D = q/(kN)` of the remixing continuum in ζ, τ units (see the
 /// module notes): `height` N ≥ 2, `k` in (0, 1], `remix` q in (0, 1].
@@ -313,16 +323,19 @@ pub fn mixture_scheme(sieve: &Sieve, requested: Option<Scheme>) -> Result<Scheme
 }
 
 /// Solve the mixture from `start` (S × cells fractions, each cell summing to 1) with the
-/// interface frequencies `f` (cells − 1), the `sieve` and the diffusion `diffusion`
-/// ([`remix_diffusivity`], 0 without remixing); the fractions at every output time,
-/// `(tau.len(), S, cells)`. `progress` as for [`Solver::advance_to_with`].
+/// interface frequencies `f` (cells − 1), the `sieve` and the remixing `remix` (q) of a
+/// column of `height` rows N (needed when q > 0; [`Solver::with_remixing`] says what each
+/// closure makes of them); the fractions at every output time, `(tau.len(), S, cells)`.
+/// `progress` as for [`Solver::advance_to_with`].
+#[allow(clippy::too_many_arguments)]
 pub fn solve_mixture(
     f: &[f64],
     start: ArrayView2<'_, f64>,
     sieve: &Sieve,
     tau: &[f64],
     config: &Config,
-    diffusion: f64,
+    remix: f64,
+    height: Option<u64>,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Array3<f64>> {
     validate_tau(tau)?;
@@ -336,9 +349,14 @@ pub fn solve_mixture(
     )?;
     mixture_scheme(sieve, Some(config.scheme))?;
     if sieve.all_ones() {
-        partial_sums(f, start, tau, config, diffusion, progress)
+        partial_sums(f, start, tau, config, (remix, height), progress)
     } else {
         sieve.check_hyperbolic()?;
+        let diffusion = if remix == 0.0 {
+            0.0
+        } else {
+            remix_diffusivity(height.ok_or_else(missing_height)?, config.k, remix)?
+        };
         Rusanov::new(f, sieve, config, diffusion, cells)?.solve(start, tau, progress)
     }
 }
@@ -381,7 +399,7 @@ fn partial_sums(
     start: ArrayView2<'_, f64>,
     tau: &[f64],
     config: &Config,
-    diffusion: f64,
+    (remix, height): (f64, Option<u64>),
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Array3<f64>> {
     let (species, cells) = start.dim();
@@ -393,7 +411,7 @@ fn partial_sums(
             // The smallest species itself, bit for bit; later sums clamped against round-off.
             *p = if i == 0 { x } else { (*p + x).min(1.0) };
         }
-        let solver = Solver::new(f, &partial, config)?.with_diffusion(diffusion)?;
+        let solver = Solver::new(f, &partial, config)?.with_remixing(remix, height)?;
         let mut solver = solver;
         sums.push(solver.record_with(tau, progress)?);
     }
@@ -689,14 +707,15 @@ mod tests {
                 scheme: Scheme::Godunov,
                 ..Config::default()
             };
-            let diffusion = if trial % 2 == 0 { 0.0 } else { 0.01 };
+            let remix = if trial % 2 == 0 { 0.0 } else { 0.01 };
             let out = solve_mixture(
                 &f,
                 start.view(),
                 &sieve,
                 &[0.3, 1.0],
                 &config,
-                diffusion,
+                remix,
+                Some(2),
                 &mut |_| true,
             )
             .unwrap();

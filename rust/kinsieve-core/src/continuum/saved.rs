@@ -165,8 +165,22 @@ impl Solver {
         checkpoint::write_into(buf, KIND, spec, &Encoded { solver: self, grid });
     }
 
+    /// Refuse to checkpoint a solver this format cannot rebuild: the automaton closure with
+    /// remixing (its q and N are not in the encoding, which holds one constant diffusion).
+    pub fn check_checkpointable(&self) -> Result<()> {
+        if self.remix_height().is_some() {
+            return Err(Error::invalid(
+                "remix",
+                "a checkpoint of the automaton closure with remixing cannot be written yet \
+                 (the format holds a constant diffusion only); solve it again from its spec",
+            ));
+        }
+        Ok(())
+    }
+
     /// The checkpoint of [`Solver::write_checkpoint`] as a new vector, allocated fallibly.
     pub fn to_checkpoint(&self, spec: &str, grid: &Grid) -> Result<Vec<u8>> {
+        self.check_checkpointable()?;
         let grid = grid.view();
         checkpoint::to_vec(KIND, spec, &Encoded { solver: self, grid }, "cells")
     }

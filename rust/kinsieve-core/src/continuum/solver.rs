@@ -2,7 +2,8 @@
 //! snapshots to put back; and the solves of one call.
 
 use super::config::{check_cells, validate_tau, Config};
-use super::flux::{Closure, Flux};
+use super::flux::{Closure, Flux, RemixDiffusion};
+use super::mixture::{missing_height, remix_diffusivity};
 use super::stage::Work;
 use super::sums::{compensated_sum, same_amount};
 use crate::error::{short, Error, Result};
@@ -46,6 +47,8 @@ pub struct Solver {
     pub(super) dt_max: f64,
     /// Diffusion coefficient D of `D ∂ψψ φ` (remixing), 0 without.
     pub(super) diffusion: f64,
+    /// The remixing rule's own diffusion (the automaton closure with remixing), None without.
+    pub(super) rule_diffusion: Option<RemixDiffusion>,
     pub(super) phi: Vec<f64>,
     pub(super) tau: f64,
     pub(super) steps: u64,
@@ -122,6 +125,7 @@ impl Solver {
             h,
             dt_max,
             diffusion: 0.0,
+            rule_diffusion: None,
             phi: phi0.to_vec(),
             tau: 0.0,
             steps: 0,
@@ -134,8 +138,8 @@ impl Solver {
 
     /// The same solver with a diffusion `D ∂ψψ φ` added (remixing: D from
     /// [`remix_diffusivity`]), `diffusion` finite and ≥ 0; 0 leaves it unchanged, bit for bit.
-    /// The automaton closure is refused with diffusion: it is the current of the rule
-    /// without remixing.
+    /// The automaton closure is refused with a constant diffusion: it takes the remixing
+    /// rule's own ([`Solver::with_remixing`]).
     ///
     /// The diffusive flux `D (φ_{j+1} - φ_j)/h` is added to the first-order and the high-order
     /// interface fluxes alike, so the limiter still blends two conservative fluxes, and the
@@ -157,8 +161,8 @@ impl Solver {
         if diffusion > 0.0 && self.flux.closure() == Closure::Automaton {
             return Err(Error::invalid(
                 "closure",
-                "closure='automaton' is the exact current of the rule without remixing; with \
-                 remix > 0 use closure='mean_field'",
+                "closure='automaton' takes the remixing rule's own diffusion: give it remix \
+                 and height (with_remixing), not a diffusion coefficient",
             ));
         }
         if diffusion > 0.0 {
@@ -166,6 +170,56 @@ impl Solver {
             self.dt_max = self.cfl() * self.h / (self.flux.max_speed() + 2.0 * diffusion / self.h);
         }
         Ok(self)
+    }
+
+    /// The same solver for the rule with remixing `remix` (q) in a column of `height` rows N:
+    /// the closure's own current and diffusion. Mean field: its flux with the diffusion
+    /// [`remix_diffusivity`] `q/(kN)` ([`Solver::with_diffusion`]). Automaton: the exact
+    /// current of the remixing rule ([`remix_current`]) and its collective diffusion
+    /// ([`remix_diffusion`], which depends on φ) at every interface, added as the constant
+    /// diffusion is, at the mean of the two cells; the time step shrinks to
+    /// `cfl h / (max|F'| + 2 max D / h)`. `remix` 0 leaves the solver unchanged, bit for bit;
+    /// otherwise `height` is needed (≥ 2) and, for the automaton, `f + q <= 1` and `q < 1`.
+    ///
+    /// [`remix_current`]: super::flux::remix_current
+    /// [`remix_diffusion`]: super::flux::remix_diffusion
+    pub fn with_remixing(mut self, remix: f64, height: Option<u64>) -> Result<Solver> {
+        if remix == 0.0 {
+            return Ok(self);
+        }
+        let height = height.ok_or_else(missing_height)?;
+        if self.flux.closure() == Closure::MeanField {
+            let diffusion = remix_diffusivity(height, self.config.k, remix)?;
+            return self.with_diffusion(diffusion);
+        }
+        if self.diffusion > 0.0 {
+            return Err(Error::invalid(
+                "remix",
+                "the solver already has a diffusion; remixing sets its own",
+            ));
+        }
+        let f = self.flux.frequencies().to_vec();
+        let rule = RemixDiffusion::new(&f, self.config.k, remix, height)?;
+        self.flux = Flux::remixing(&f, self.config.k, Closure::Automaton, remix)?;
+        let rate = self.flux.max_speed() + 2.0 * rule.max() / self.h;
+        self.dt_max = if rate > 0.0 {
+            self.cfl() * self.h / rate
+        } else {
+            f64::INFINITY
+        };
+        self.rule_diffusion = Some(rule);
+        Ok(self)
+    }
+
+    /// The remixing q of the automaton closure's current and diffusion (0 without, and for
+    /// mean field, whose remixing is its [`Solver::diffusion`]).
+    pub fn remix(&self) -> f64 {
+        self.flux.remix()
+    }
+
+    /// The rows N of the automaton closure's remixing diffusion (None without).
+    pub fn remix_height(&self) -> Option<u64> {
+        self.rule_diffusion.as_ref().map(RemixDiffusion::height)
     }
 
     /// The same solver stepping with `kernel`'s vector width (by default the one
@@ -260,6 +314,8 @@ impl Solver {
             self.config.length,
             self.cfl(),
             self.diffusion,
+            self.flux.remix(),
+            self.remix_height().map_or(0.0, |n| n as f64),
         ];
         let words = names
             .iter()

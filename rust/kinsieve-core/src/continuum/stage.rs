@@ -3,7 +3,7 @@
 
 use super::bounds;
 use super::config::Scheme;
-use super::flux::{Flux, FluxLaw, Law};
+use super::flux::{mobility, Flux, FluxLaw, Law, RemixDiffusion};
 use super::godunov;
 use super::muscl;
 use super::rounding::{representable, settle};
@@ -114,6 +114,9 @@ pub(super) struct Stage<'a> {
     pub(super) lambda: f64,
     /// D / h: the diffusive flux is `D/h (φ_{j+1} - φ_j)` (0 without remixing).
     pub(super) diffusion_over_h: f64,
+    /// The remixing rule's own diffusion `D_i(φ̄)` and `1/h` (the automaton closure with
+    /// remixing; `diffusion_over_h` is 0 then).
+    pub(super) rule: Option<(&'a RemixDiffusion, f64)>,
 }
 
 /// One forward-Euler stage `dst = src + λ (D_{j+½} - D_{j-½})` with limited fluxes (for
@@ -136,12 +139,18 @@ fn euler_with<L: Law>(
     dst: &mut [f64],
     w: &mut Work,
 ) -> bool {
-    let (scheme, lambda, d) = (stage.scheme, stage.lambda, stage.diffusion_over_h);
+    let (scheme, lambda, d, rule) = (
+        stage.scheme,
+        stage.lambda,
+        stage.diffusion_over_h,
+        stage.rule,
+    );
     godunov::fluxes(law, src, &mut w.low);
     add_diffusion(src, d, &mut w.low);
+    add_rule_diffusion(src, rule, &mut w.low);
     let limited = match scheme {
         Scheme::Godunov => &w.low,
-        Scheme::Muscl if d == 0.0 => {
+        Scheme::Muscl if d == 0.0 && rule.is_none() => {
             muscl::reconstruct(src, &mut w.bottom, &mut w.top);
             muscl::predicted_fluxes(
                 law,
@@ -167,8 +176,15 @@ fn euler_with<L: Law>(
                 &mut w.up,
             );
             godunov::fluxes_from_faces(law, &w.bottom, &w.top, &mut w.high);
-            // The diffusive flux of the predicted averages (midpoint in time).
+            // The diffusive flux of the predicted averages (midpoint in time). The rule's
+            // own diffusion is left out of the predictor (first order in time, on a term
+            // O(1/N)) and added here at the predicted averages.
             add_diffusion_at_half_step(src, &w.half, d, &mut w.high);
+            if let Some((rule, inverse_h)) = rule {
+                add_rule_diffusion_with(rule, inverse_h, &mut w.high, |i| {
+                    (src[i - 1] + w.half[i - 1], src[i] + w.half[i])
+                });
+            }
             bounds::limit(src, lambda, &w.low, &mut w.high, &mut w.up, &mut w.down);
             &w.high
         }
@@ -176,6 +192,7 @@ fn euler_with<L: Law>(
             weno5::reconstruct(src, &mut w.bottom, &mut w.top);
             godunov::fluxes_from_faces(law, &w.bottom, &w.top, &mut w.high);
             add_diffusion(src, d, &mut w.high);
+            add_rule_diffusion(src, rule, &mut w.high);
             return finish_limited(src, dst, lambda, w);
         }
     };
@@ -245,5 +262,29 @@ fn add_diffusion(src: &[f64], diffusion_over_h: f64, fluxes: &mut [f64]) {
     }
     for i in 1..src.len() {
         fluxes[i] += diffusion_over_h * (src[i] - src[i - 1]);
+    }
+}
+
+/// Add the remixing rule's downward diffusive flux `D_i(φ̄) (φ_{i} - φ_{i-1}) / h` to every
+/// interior interface `i` of `fluxes`, `φ̄` the mean of the two cells; nothing without it.
+#[inline(always)]
+fn add_rule_diffusion(src: &[f64], rule: Option<(&RemixDiffusion, f64)>, fluxes: &mut [f64]) {
+    if let Some((rule, inverse_h)) = rule {
+        add_rule_diffusion_with(rule, inverse_h, fluxes, |i| (src[i - 1], src[i]));
+    }
+}
+
+/// [`add_rule_diffusion`] at the cell pairs `(below, above) = pair(i)` of interface `i`.
+#[inline(always)]
+fn add_rule_diffusion_with(
+    rule: &RemixDiffusion,
+    inverse_h: f64,
+    fluxes: &mut [f64],
+    pair: impl Fn(usize) -> (f64, f64),
+) {
+    for i in 1..fluxes.len() - 1 {
+        let (below, above) = pair(i);
+        let s = mobility(0.5 * (below + above));
+        fluxes[i] += rule.at(i - 1, s) * inverse_h * (above - below);
     }
 }
