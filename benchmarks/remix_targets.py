@@ -9,7 +9,8 @@ with D = q/(kN)) the table gives
 - L1 at τ = 0.5, unshifted (targets for the exact current: ≤ 0.006 at N = 100, ≤ 0.004 at
   N = 400);
 - the continuum τ that best matches the automaton at τ = 0.5 (target: within 3% of 0.5), and
-  the L1 there;
+  the L1 there; "flat" where L1 varies by less than the noise from τ = 0.5 on (the column
+  is steady by then and no best τ is defined);
 - the sampling noise of the automaton mean: ∫ √(2/π) σ(ζ) dζ, σ the standard error of the
   mean row-pair profile from the spread of the 8 replicas (the L1 a perfect continuum would
   show on average).
@@ -93,7 +94,14 @@ def continuum_row(
     at = float(l1[int(np.searchsorted(times, TAU))])
     in_search = np.isin(times, SEARCH)
     found = best_tau(l1[in_search])
-    return {"l1": at, "best_tau": found, "l1_best": float(l1[in_search].min()), "D": sol.diffusion}
+    later = l1[in_search][SEARCH >= TAU]
+    return {
+        "l1": at,
+        "best_tau": found,
+        "l1_best": float(l1[in_search].min()),
+        "rise": float(later.max() - later.min()),
+        "D": sol.diffusion,
+    }
 
 
 def main() -> None:
@@ -109,7 +117,7 @@ def main() -> None:
     )
     header = (
         f"{'N':>4} {'q':>4} {'closure':>10} {'D(1/2)':>9} {'L1 @0.5':>8} {'target':>7} "
-        f"{'best tau':>8} {'dev %':>6} {'L1 best':>8} {'noise':>7} {'secs':>5}"
+        f"{'best tau':>8} {'dev %':>6} {'3%':>6} {'L1 best':>8} {'noise':>7} {'secs':>5}"
     )
     print(header)
     for height in heights:
@@ -121,11 +129,17 @@ def main() -> None:
             for closure in ("automaton", "mean_field"):
                 row = continuum_row(closure, height, remix, auto, phi0)
                 deviation = 100.0 * (row["best_tau"] / TAU - 1.0)
-                met = row["l1"] <= target and abs(deviation) <= 3.0
-                mark = ("met" if met else "MISSED") if closure == "automaton" else "-"
+                # L1 flat (rising by less than the noise) from τ = 0.5 on: the column is
+                # steady by then, no clock is left to match and the best τ is not defined
+                clock = (
+                    "flat" if row["rise"] < noise else ("met" if abs(deviation) <= 3 else "MISSED")
+                )
+                l1_mark = "met" if row["l1"] <= target else "MISSED"
+                if closure != "automaton":
+                    clock = l1_mark = "-"
                 print(
                     f"{height:>4} {remix:>4} {closure:>10} {row['D']:>9.5f} {row['l1']:>8.4f} "
-                    f"{mark:>7} {row['best_tau']:>8.4f} {deviation:>6.1f} "
+                    f"{l1_mark:>7} {row['best_tau']:>8.4f} {deviation:>6.1f} {clock:>6} "
                     f"{row['l1_best']:>8.4f} {noise:>7.4f} {time.perf_counter() - began:>5.1f}"
                 )
 

@@ -43,6 +43,17 @@ def test_quick_example_matches_the_exact_profile_within_sampling_noise(tmp_path)
         assert entry["l1_gray_chugunov_vs_exact"] == pytest.approx(
             np.mean(np.abs(closed - expected)), rel=1e-3
         )
+        # the continuum of the remixing rule: its steady column within a few rows' rounding
+        # of the exact profile (N·L1 is about 0.27 at fixed k and q, see test_remix_current)
+        solved = arrays[f"continuum_{i}"]
+        assert entry["l1_continuum_vs_exact"] == pytest.approx(
+            np.mean(np.abs(solved - expected)), rel=1e-3
+        )
+        assert entry["l1_continuum_vs_exact"] < 0.5 / sized.height
+        assert entry["continuum_diffusion"] == pytest.approx(
+            exact.remix_rule_diffusivity(0.5, scene.k, sized.height, k=scene.k, remix=q),
+            rel=1e-3,
+        )
     report = scenes.write_report([result], tmp_path / "report.md", quick=True, seed=3, elapsed=1)
     text = report.read_text(encoding="utf-8")
     assert "| q | Pe | records | L1 automaton | L1 noise bound | L1 Gray–Chugunov |" in text
@@ -66,3 +77,35 @@ def test_a_bad_remixing_scene_names_the_key(change, words):
     ]
     with pytest.raises(scenes.SceneError, match=words):
         scenes.loads("\n".join(lines))
+
+
+def test_comparison_and_evolution_scenes_state_the_remixing_closure_and_its_diffusion(tmp_path):
+    """With remix set, the comparison scene's exact-current continuum and the evolution
+    scene's overlay are the remixing rule's (its current and diffusion), and their reports
+    say which closure and what D."""
+    q = 0.1
+    comparison = scenes.loads(
+        scenes.dumps(scenes.builtin("fig4_16")).replace("remix = 0.0", f"remix = {q}")
+    )
+    result = scenes.render(comparison, tmp_path, quick=True, seed=3, progress=False, dpi=40)
+    height = comparison.sized(quick=True).height
+    closures = result.numbers["closures"]
+    automaton_entry, mean_field_entry = closures["automaton"], closures["mean_field"]
+    assert automaton_entry["closure"] == "automaton"
+    assert automaton_entry["height"] == height
+    # shear band: the largest f is k/4
+    expected = exact.remix_rule_diffusivity(0.5, 0.25, height, k=1.0, remix=q)
+    assert automaton_entry["diffusion"] == pytest.approx(float(expected), rel=1e-3)
+    assert mean_field_entry["diffusion"] == pytest.approx(q / height, rel=1e-3)
+    assert any('closure "automaton"' in line for line in result.differences)
+    # the exact current with its diffusion is closer to the automaton than the mean field
+    assert automaton_entry["l1_mean_over_tau"] < mean_field_entry["l1_mean_over_tau"]
+
+    evolution = scenes.loads(
+        scenes.dumps(scenes.builtin("fig4_05")).replace("remix = 0.0", f"remix = {q}")
+    )
+    result = scenes.render(evolution, tmp_path, quick=True, seed=3, progress=False, dpi=40)
+    entries = result.numbers["continuum"]
+    assert entries
+    assert all(e["closure"] == "automaton" and e["remix"] == q for e in entries)
+    assert any("its own collective diffusion" in line for line in result.differences)

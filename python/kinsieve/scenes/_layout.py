@@ -104,16 +104,59 @@ def overlay_exact_shocks(
             ax.plot([t_meet], [z_meet], "o", ms=6, mfc=colour, mec="white", zorder=5)
 
 
+def remixing_continuum(sol: continuum.Solution) -> dict[str, Any]:
+    """What a scene's report says of a continuum ``sol`` it draws with remixing: its closure,
+    q, N and the diffusion it reports (for closure ``"automaton"`` the remixing rule's own at
+    φ = ½ and the profile's largest f, :func:`kinsieve.exact.remix_rule_diffusivity`; it
+    depends on φ and f), beside the mean field's D = q/(kN)."""
+    spec = sol.spec
+    assert spec.height is not None  # remixing comes with a height
+    return {
+        "closure": spec.closure,
+        "remix": spec.remix,
+        "height": spec.height,
+        "diffusion": sol.diffusion,
+        "diffusion_mean_field": exact.remix_diffusivity(spec.height, k=spec.k, remix=spec.remix),
+    }
+
+
+def remixing_note(entry: dict[str, Any]) -> str:
+    """The report's sentence on :func:`remixing_continuum`'s ``entry``."""
+    return (
+        f'With remixing q = {entry["remix"]:g} the continuum (closure "automaton") takes the '
+        "remixing rule's exact current and its own collective diffusion, "
+        f"D = {entry['diffusion']:.4g} at φ = ½ and the largest f (N = {entry['height']}; the "
+        f"mean field's q/(kN) would be {entry['diffusion_mean_field']:.4g})."
+    )
+
+
 def overlay_continuum_bottom_shock(
-    ax: Any, profile: str, phi0: float, k: float, tau: np.ndarray, cells: int = 400
-) -> None:
+    ax: Any,
+    profile: str,
+    phi0: float,
+    k: float,
+    tau: np.ndarray,
+    cells: int = 400,
+    remix: float = 0.0,
+    height: int | None = None,
+) -> continuum.Solution:
     """The bottom shock of the continuum with the automaton's exact current (where φ, going
-    up from the base, first falls below (1 + φ0)/2), for profiles without a closed form."""
+    up from the base, first falls below (1 + φ0)/2), for profiles without a closed form and
+    for every profile with remixing (``remix`` q of a column of ``height`` rows: the current
+    and diffusion of the remixing rule)."""
     sol = continuum.solve(
-        phi0=phi0, profile=profile, k=k, cells=cells, tau=np.asarray(tau), closure="automaton"
+        phi0=phi0,
+        profile=profile,
+        k=k,
+        cells=cells,
+        tau=np.asarray(tau),
+        closure="automaton",
+        remix=remix,
+        height=height if remix > 0.0 else None,
     )
     bottom = compare.fronts(np.asarray(sol.zeta), np.asarray(sol.phi), phi0)[:, 0]
     _theory_line(ax, np.asarray(sol.tau), np.where(bottom > 0, bottom, np.nan), "automaton")
+    return sol
 
 
 def theory_legend(

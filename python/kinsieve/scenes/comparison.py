@@ -10,7 +10,15 @@ import numpy as np
 from .. import compare, continuum, plotting
 from . import observe
 from ._context import RunContext
-from ._layout import FINITE_DEPTH, THEORY_STYLE, add_colorbar, closure_name, figure_grid
+from ._layout import (
+    FINITE_DEPTH,
+    THEORY_STYLE,
+    add_colorbar,
+    closure_name,
+    figure_grid,
+    remixing_continuum,
+    remixing_note,
+)
 
 
 def _continuum_entries(
@@ -20,7 +28,9 @@ def _continuum_entries(
     after the exact current's, the same at the automaton's depth N
     (:mod:`kinsieve.continuum.finite_depth`: the ensemble mean of an automaton with N rows).
     Values are ``continuum.solve`` arguments.
-    With remixing (q > 0, mean field only) the continuum diffuses with D = q/(kN)."""
+    With remixing (q > 0) each closure solves the rule with remixing at the automaton's depth
+    N: the exact current of the remixing rule with its own collective diffusion, and the mean
+    field with D = q/(kN)."""
     entries: dict[str, dict[str, Any]] = {}
     for closure in closures:
         entries[closure] = {"closure": closure}
@@ -69,6 +79,7 @@ def render_comparison(context: RunContext):
     }
     differences: list[str] = []
     conts = {}
+    solutions: dict[str, continuum.Solution] = {}
     for key, which in entries.items():
         sol = continuum.solve(
             phi0=run.phi0_realised,
@@ -81,6 +92,7 @@ def render_comparison(context: RunContext):
             **which,
         )
         conts[key] = compare.block_average(np.asarray(sol.phi), factor)
+        solutions[key] = sol
     diff_norm = plotting.difference_norm(np.stack([auto - c for c in conts.values()]))
     phi_axes = [figure.add_subplot(grid[0, 0])]
     plotting.phi_map(run.tau, zeta_pairs, auto, ax=phi_axes[0], colorbar=False, title="automaton")
@@ -166,6 +178,10 @@ def render_comparison(context: RunContext):
             "by the diffusive wandering of each column's shock, which the N → ∞ continuum "
             "does not have."
         )
+    if s.remix > 0.0:
+        for closure in c:
+            c[closure].update(remixing_continuum(solutions[closure]))
+            differences.append(remixing_note(c[closure]))
     if FINITE_DEPTH in c:
         f = c[FINITE_DEPTH]
         differences.append(

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import automaton, exact, plotting
+from .. import automaton, continuum, exact, plotting
 from .._search import first_crossing
 from ..profiles import display_name, shape_values
 from ..timescale import tau_of_steps
@@ -20,6 +20,8 @@ from ._layout import (
     overlay_continuum_bottom_shock,
     overlay_exact_shocks,
     panel_label,
+    remixing_continuum,
+    remixing_note,
     theory_legend,
     unique,
 )
@@ -55,12 +57,13 @@ def render_evolution(context: RunContext):
     if s.show_frequency:
         _frequency_panels(figure, grid, panels[0][0], s.k)
     map_axes = []
+    overlaid: list[continuum.Solution] = []
     overlays: set[str] = set()
     for i, (run, (profile, phi0)) in enumerate(zip(runs, panels, strict=True)):
         ax = figure.add_subplot(grid[0, extra_left + i])
         letter = "C: " if s.show_frequency else ""
         run.plot(ax=ax, colorbar=False, title=letter + panel_label(profile, phi0))
-        overlays |= _overlay_theory(ax, run, profile, s.k)
+        overlays |= _overlay_theory(ax, run, profile, s.k, s.remix, overlaid)
         for z in s.slices_at:
             ax.axhline(z, color="white", lw=0.8, ls=":")
         map_axes.append(ax)
@@ -88,6 +91,9 @@ def render_evolution(context: RunContext):
         arrays[f"phi_{i}"] = np.asarray(run.phi, dtype=np.float32)
         numbers["panels"].append(_evolution_numbers(run, profile, s.k))
     differences += _evolution_differences(numbers["panels"], s.height, s.k)
+    if s.remix > 0.0:
+        numbers["continuum"] = [remixing_continuum(sol) for sol in overlaid]
+        differences.extend(remixing_note(entry) for entry in numbers["continuum"])
     for run, (profile, _) in zip(runs, panels, strict=True):
         differences.extend(_slice_notes(run, profile, s.slices_at))
     return figure, arrays, numbers, unique(differences)
@@ -105,11 +111,29 @@ def _frequency_panels(figure: Any, grid: Any, profile: str, k: float) -> None:
     ax.set_xlim(0.0, max(k * 1.05, 1e-3))
 
 
-def _overlay_theory(ax: Any, run: automaton.Run, profile: str, k: float) -> set[str]:
-    """Draw the theory the thesis reasons with over a φ map; returns what was drawn."""
+def _overlay_theory(
+    ax: Any,
+    run: automaton.Run,
+    profile: str,
+    k: float,
+    remix: float = 0.0,
+    overlaid: list[continuum.Solution] | None = None,
+) -> set[str]:
+    """Draw the theory the thesis reasons with over a φ map; returns what was drawn. With
+    remixing the closed-form shocks (of q = 0) do not apply: the bottom shock of the
+    continuum with the remixing rule's current and diffusion is drawn instead, and its
+    solution appended to ``overlaid``."""
     phi0 = run.phi0_realised
     if not 0.0 < phi0 < 1.0:
         return set()
+    if remix > 0.0:
+        height = int(np.asarray(run.phi).shape[1])
+        sol = overlay_continuum_bottom_shock(
+            ax, profile, phi0, k, run.tau, remix=remix, height=height
+        )
+        if overlaid is not None:
+            overlaid.append(sol)
+        return {"bottom"}
     if profile in _EXACT_SHOCKS:
         overlay_exact_shocks(ax, phi0, k, float(run.tau[-1]), ("automaton", "mean_field"))
         return {"exact"}

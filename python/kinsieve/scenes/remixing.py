@@ -1,5 +1,6 @@
-"""Steady profiles of the remixing automaton against its exact stationary state and the
-Gray–Chugunov closed form (kind ``"remixing"``)."""
+"""Steady profiles of the remixing automaton against its exact stationary state, the
+Gray–Chugunov closed form and the continuum with the remixing rule's current and diffusion
+(kind ``"remixing"``)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import automaton, exact, plotting
+from .. import automaton, continuum, exact, plotting
 from ._context import RunContext
-from ._layout import figure_grid, panel_label
+from ._layout import figure_grid, panel_label, remixing_continuum
 
 #: Share of the run left out of the time average: the first half is the burn-in. From the
 #: balanced start the simple-shear row fractions reach their noise floor by τ = 0.7 and then
@@ -67,7 +68,29 @@ def _steady_profile(run: automaton.Run, k: float, q: float):
         "l1_noise_bound": noise_bound(expected, columns),
         "l1_gray_chugunov_vs_exact": float(np.mean(np.abs(closed - expected))),
     }
-    curves = {"automaton": measured, "exact": expected, "gray_chugunov": closed}
+    # The continuum with the rule's current and diffusion at the run's end, one cell per row
+    # (the row fractions themselves).
+    sol = continuum.solve(
+        phi0=run.phi0_realised,
+        profile=run.profile,
+        k=k,
+        cells=height,
+        closure="automaton",
+        remix=q,
+        height=height,
+        tau=float(run.tau[-1]),
+    )
+    solved = np.asarray(sol.phi)[-1]
+    entry.update(
+        continuum_diffusion=remixing_continuum(sol)["diffusion"],
+        l1_continuum_vs_exact=float(np.mean(np.abs(solved - expected))),
+    )
+    curves = {
+        "automaton": measured,
+        "exact": expected,
+        "gray_chugunov": closed,
+        "continuum": solved,
+    }
     return entry, curves
 
 
@@ -82,4 +105,5 @@ def _draw(ax: Any, zeta: np.ndarray, curves: dict[str, np.ndarray], title: str) 
     ax.plot(curves["automaton"], zeta, "o", ms=3, label="automaton (late mean)")
     ax.plot(curves["exact"], zeta, "-", label="exact stationary")
     ax.plot(curves["gray_chugunov"], zeta, "--", label="Gray–Chugunov")
+    ax.plot(curves["continuum"], zeta, ":", label="continuum, exact current")
     ax.set(xlabel="φ", ylabel=plotting.ZETA_LABEL, title=title, xlim=(0, 1), ylim=(0, 1))

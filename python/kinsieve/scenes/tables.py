@@ -89,6 +89,17 @@ COLUMNS: dict[str, tuple[str, str]] = {
         "L1 Gray–Chugunov",
         "∫ abs(φ Gray–Chugunov - φ exact) dζ, row averages of the closed form at the same Pe",
     ),
+    "continuum_diffusion": (
+        "D continuum",
+        "collective diffusion of the remixing rule at φ = ½ and f = k, in ζ² per τ "
+        "(kinsieve.exact.remix_rule_diffusivity), with which the continuum of closure "
+        '"automaton" solves the column',
+    ),
+    "l1_continuum_vs_exact": (
+        "L1 continuum",
+        '∫ abs(φ continuum - φ exact) dζ, row by row, the continuum of closure "automaton" '
+        "(the remixing rule's exact current and diffusion) at the run's end, one cell a row",
+    ),
     "shock": (
         "shock",
         "the two layers it separates, from the base up: 0 pure smallest, 0+1 the two smaller "
