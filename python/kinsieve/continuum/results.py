@@ -72,7 +72,10 @@ class Solution:
     elapsed : float
         Wall time of the solve in seconds.
     diffusion : float
-        The remixing diffusion D = q/(kN) in ζ, τ units (0 without remixing).
+        The remixing diffusion in ζ, τ units (0 without remixing): D = q/(kN) in mean
+        field; for ``closure="automaton"`` the rule's collective diffusion at φ = ½ and the
+        largest f (:func:`kinsieve.exact.remix_rule_diffusivity`; the solver evaluates it
+        at every interface and state).
     peclet : float or None
         The Péclet number of the remixing (None without): Pe = max(s)·max(g)/D.
     """

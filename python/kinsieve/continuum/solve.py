@@ -28,8 +28,13 @@ def solve(*args: Any, **fields: Any) -> Solution:
 
     With ``fractions`` (a mixture of S ≥ 2 sizes) or ``remix > 0`` it solves Gray & Ancey's
     multi-component equation ``∂_τ x_i = ∂_ζ (g F_i(x) + D ∂_ζ x_i)`` with the flux of the
-    automaton's rule (:func:`kinsieve.exact.mixture_flux`) and the remixing diffusion
-    D = q/(kN) (:func:`kinsieve.exact.remix_diffusivity`). With the sieve all ones the partial
+    automaton's rule (:func:`kinsieve.exact.mixture_flux`) and, in mean field, the remixing
+    diffusion D = q/(kN) (:func:`kinsieve.exact.remix_diffusivity`). With
+    ``closure="automaton"`` and remixing (binary, or the sieve all ones) each partial sum
+    takes the remixing rule's exact current (:func:`kinsieve.exact.remix_current`) and its
+    own collective diffusion D(φ) (:func:`kinsieve.exact.remix_rule_diffusivity`, about
+    1/(1 - q) times the mean field's), whose zero-flux column is the rule's exact stationary
+    logistic. With the sieve all ones the partial
     sums x_0 + … + x_i are each solved as a binary column (so the smallest species is, bit for
     bit, the binary solution from ``phi0 = x_0``); with another sieve a first-order local
     Lax–Friedrichs scheme on the fractions (``scheme="godunov"``) keeps every fraction ≥ 0 and
@@ -108,7 +113,7 @@ def solve(*args: Any, **fields: Any) -> Solution:
         (use ``"balanced"``).
         ``remix > 0`` without ``height``; a mixture or remixing with a velocity; a sieve
         whose ternary equation is not hyperbolic; ``closure="automaton"`` with a sieve other
-        than all ones or with remixing.
+        than all ones, or with remixing where f + q > 1 or q = 1.
 
     Other Parameters
     ----------------
@@ -123,9 +128,13 @@ def solve(*args: Any, **fields: Any) -> Solution:
         for three species one that keeps the equation hyperbolic (it is whenever
         s02 ≥ max(s01, s12)); for four or more, every entry equal.
     remix
-        q in [0, 1] of the rule: adds the diffusion D = q/(kN), N = ``height`` (required),
-        with the mean-field closure and no velocity; the result states the Péclet number.
-        A binary column with remixing (``phi0``, no ``fractions``) is the mixture of two.
+        q in [0, 1] of the rule, with N = ``height`` (required) and no velocity: the mean
+        field adds the diffusion D = q/(kN); ``closure="automaton"`` takes the remixing
+        rule's current and collective diffusion (q < 1, f + q ≤ 1). The result states D
+        (for the automaton's closure its value at φ = ½ and the largest f) and the Péclet
+        number. A binary column with remixing (``phi0``, no ``fractions``) is the mixture of
+        two. With remixing ``height`` sets the diffusion only: the finite-depth corrections
+        of ``height`` without remixing are not added.
     """
     spec = spec_of(SolveSpec, args, fields)
     if spec.mixture:

@@ -43,8 +43,9 @@ class Solver:
     ----------
     *args, **fields
         A :class:`SolveSpec`, or its fields (as in :func:`solve`); ``remix`` and ``height``
-        are the remixing q and the rows N that set its diffusion D = q/(kN) (mean field, no
-        velocity).
+        are the remixing q and the rows N that set its diffusion (no velocity): D = q/(kN)
+        in mean field, the remixing rule's own with its exact current for
+        ``closure="automaton"`` (whose checkpoint :meth:`save` cannot write yet).
 
     Attributes
     ----------

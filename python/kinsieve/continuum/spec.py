@@ -120,7 +120,7 @@ class SolveSpec:
     tuple of them, a callable ``velocity`` a :class:`SampledVelocity`, an array ``init`` a
     tuple (of tuples for a mixture), ``tau`` a tuple of floats. What only the engine can
     judge (a CFL number, a sieve that keeps the equation hyperbolic, f a probability for the
-    automaton's closure, remixing with another closure, a finite depth with the mean-field
+    automaton's closure, and f + q one with remixing, a finite depth with the mean-field
     closure or a velocity) is checked when the spec is solved.
 
     The fields, in the order positional arguments fill them: ``phi0, profile, k, cells,

@@ -60,7 +60,10 @@ def remix_diffusivity(height: int, *, k: float, remix: float) -> float:
     remix
         q in (0, 1].
 
-    The core computes it, and :func:`kinsieve.continuum.solve` diffuses with the same value.
+    The core computes it, and :func:`kinsieve.continuum.solve` diffuses with the same value
+    in mean field. It is not the rule's collective diffusion: the stirring part alone
+    (f = 0) diffuses with q/(1 - q) rows² per full step, and ``closure="automaton"`` uses
+    :func:`remix_rule_diffusivity`.
 
     Returns
     -------

@@ -430,8 +430,8 @@ def _check_closed_form(scene: Scene) -> None:
 def _check_continuum_takes(scene: Scene) -> None:
     """The continuum takes the scene's mixture (or φ0) and remixing with each closure and
     scheme, at the full and the quick height (:func:`kinsieve.continuum.solve`'s own checks,
-    at τ = 0: remixing only with the mean-field closure, a sieve other than all ones only with
-    ``"godunov"``)."""
+    at τ = 0: the automaton's closure with remixing only where f + q ≤ 1, a sieve other than
+    all ones only with ``"godunov"``)."""
     spec = scene.continuum_spec
     if scene.fractions:
         sieve = None if scene.sieve is None else np.array(scene.sieve)
@@ -614,8 +614,10 @@ class Scene:
     remix: float = key(
         "Diffusive remixing q in [0, 1] (kinsieve.simulate's remix): a large particle above "
         "a small one swaps with probability q, a small one above a large one with f + q "
-        "(f + q ≤ 1 on every bond); 0 is the thesis's rule. A 'comparison' or 'mixture' "
-        "solves its continuum with the remixing diffusion D = q/(kN), mean field only.",
+        "(f + q ≤ 1 on every bond); 0 is the thesis's rule. A 'comparison', 'evolution', "
+        "'remixing' or 'mixture' "
+        "scene solves its continuum with remixing: the rule's exact current and its own "
+        "diffusion for the 'automaton' closure, D = q/(kN) for 'mean_field'.",
         "float",
         default=0.0,
     )
