@@ -208,3 +208,35 @@ def test_the_steady_logit_slope_is_the_stationary_measures():
     slope = np.polyfit(np.asarray(sol.zeta)[middle], logit, 1)[0]
     expected = -height * np.log1p(k / q)
     assert abs(slope / expected - 1.0) < 1e-3, (slope, expected)
+
+
+def test_a_solver_of_the_remixing_rule_continues_bit_for_bit_and_refuses_a_checkpoint(tmp_path):
+    fields = dict(k=0.1, cells=80, closure="automaton", remix=0.5, height=40)
+    solver = continuum.Solver(0.3, **fields)
+    solver.advance_to(0.2)
+    later = solver.record([0.5])
+    straight = continuum.solve(0.3, tau=[0.2, 0.5], **fields)
+    np.testing.assert_array_equal(straight.phi[1:], later.phi)
+    assert later.diffusion == straight.diffusion > 0.0
+    with pytest.raises(ValueError, match="checkpoint of the automaton closure with remixing"):
+        solver.save(tmp_path / "remix.ksv")
+
+
+def test_a_mixture_with_remixing_takes_the_rule_in_each_partial_sum():
+    """With the sieve all ones the smallest species is, bit for bit, the binary column of the
+    remixing rule, and every species is conserved."""
+    fields = dict(
+        k=0.1,
+        cells=60,
+        closure="automaton",
+        remix=0.4,
+        height=30,
+        tau=[0.3, 0.8],
+        scheme="muscl",
+        cfl=0.8,
+    )
+    mixture = continuum.solve(fractions=(0.3, 0.3, 0.4), **fields)
+    binary = continuum.solve(phi0=0.3, **fields)
+    np.testing.assert_array_equal(mixture.phi, binary.phi)
+    totals = np.asarray(mixture.concentrations).mean(axis=-1)
+    np.testing.assert_allclose(totals, [[0.3] * 2, [0.3] * 2, [0.4] * 2], rtol=0, atol=1e-13)
