@@ -57,11 +57,13 @@ fn outcome(
         }
     });
     let cfg = config(scheme, closure, k);
-    let mut solver = Solver::new(&f, &start(cells, kind), &cfg)
-        .unwrap()
-        .with_diffusion(diffusion)
-        .unwrap()
-        .with_kernel(kernel);
+    // Mean field: `diffusion` is D; the automaton's closure: the remixing q of its rule.
+    let solver = Solver::new(&f, &start(cells, kind), &cfg).unwrap();
+    let solver = match closure {
+        Closure::MeanField => solver.with_diffusion(diffusion),
+        Closure::Automaton => solver.with_remixing(diffusion, Some(40)),
+    };
+    let mut solver = solver.unwrap().with_kernel(kernel);
     let tau = [0.013, 0.2, 0.9];
     let out = solver.record_with(&tau, &mut |_| true).unwrap();
     Outcome {
@@ -84,7 +86,7 @@ fn every_width_gives_the_scalar_values_bit_for_bit() {
         for closure in Closure::ALL {
             let diffusions: &[f64] = match closure {
                 Closure::MeanField => &[0.0, 0.003],
-                Closure::Automaton => &[0.0],
+                Closure::Automaton => &[0.0, 0.2],
             };
             for &diffusion in diffusions {
                 for cells in [1, 2, 3, 4, 5, 6, 7, 9, 16, 17, 31, 64, 101, 203] {
@@ -110,7 +112,8 @@ fn every_width_gives_the_scalar_values_bit_for_bit() {
         }
     }
     // On a CPU without AVX2 only the scalar path runs; it is still exercised above.
-    assert_eq!(compared, (kernels.len() - 1) * 3 * 3 * 14 * 4);
+    // schemes × (closure, diffusion or remixing) pairs × cell counts × starts
+    assert_eq!(compared, (kernels.len() - 1) * 3 * 4 * 14 * 4);
 }
 
 #[test]
