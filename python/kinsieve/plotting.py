@@ -1,7 +1,16 @@
-"""Every figure of kinsieve. Functions take ``ax=None`` and return what they drew on."""
+"""Every figure of kinsieve. Functions take ``ax=None`` and return what they drew on.
+
+This module owns the figure styles (:data:`STYLES`: the ``"screen"`` default and the
+``"journal"`` preset), the curve palette (:func:`curve_colours`) and the legend placement
+(:func:`legend_outside`) that every figure of the package uses.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -18,6 +27,180 @@ DIFF_CMAP = "RdBu_r"
 PHI_LABEL = "φ (fraction of small particles)"
 TAU_LABEL = "τ = k t / 2N"
 ZETA_LABEL = "ζ (height)"
+
+
+@dataclass(frozen=True)
+class FigureStyle:
+    """How figures are sized and lettered.
+
+    Attributes
+    ----------
+    name : str
+        The preset's name (``--style`` of ``kinsieve figures`` and ``kinsieve run``).
+    rc : dict
+        matplotlib settings applied while a figure is drawn.
+    widths : tuple of float or None
+        (single column, double column) print widths in inches; None sizes figures for
+        screens, :data:`SCREEN_PANEL_WIDTH` inches per panel.
+    formats : tuple of str
+        Figure formats written when none are asked for (vector formats beside PNG for print).
+    min_text_pt : float
+        Smallest text size of a figure at its drawn (= print) size, in points.
+    """
+
+    name: str
+    rc: dict[str, Any] = field(default_factory=dict)
+    widths: tuple[float, float] | None = None
+    formats: tuple[str, ...] = ("png",)
+    min_text_pt: float = 0.0
+
+
+#: Inches per panel of a screen figure, and its smallest width.
+SCREEN_PANEL_WIDTH = 3.8
+_SCREEN_MIN_WIDTH = 7.0
+#: Smallest panel height of a print figure, in inches (titles and labels need the room).
+_PRINT_MIN_PANEL_HEIGHT = 1.9
+
+_SCREEN = FigureStyle("screen", rc={"legend.fontsize": "small"})
+_JOURNAL_TEXT_PT = 7.0
+_JOURNAL = FigureStyle(
+    "journal",
+    rc={
+        "font.size": 8.0,
+        "axes.titlesize": 8.0,
+        "axes.labelsize": 8.0,
+        "figure.titlesize": 8.5,
+        "xtick.labelsize": _JOURNAL_TEXT_PT,
+        "ytick.labelsize": _JOURNAL_TEXT_PT,
+        "legend.fontsize": _JOURNAL_TEXT_PT,
+        "legend.title_fontsize": _JOURNAL_TEXT_PT,
+        "lines.linewidth": 1.0,
+        "lines.markersize": 3.0,
+        "axes.linewidth": 0.6,
+        "xtick.major.width": 0.6,
+        "ytick.major.width": 0.6,
+        "errorbar.capsize": 1.5,
+        # Text stays text in vector formats (editable, searchable, embedded as TrueType).
+        "pdf.fonttype": 42,
+        "svg.fonttype": "none",
+    },
+    widths=(3.5, 7.2),
+    formats=("png", "pdf"),
+    min_text_pt=_JOURNAL_TEXT_PT,
+)
+#: The figure styles, by name: ``"screen"`` (the default) and ``"journal"`` (single and
+#: double column widths of 3.5 and 7.2 in, text of at least 7 pt at print size, PDF beside
+#: PNG).
+STYLES: dict[str, FigureStyle] = {s.name: s for s in (_SCREEN, _JOURNAL)}
+#: The style of figures drawn outside :func:`use_style`.
+DEFAULT_STYLE = "screen"
+_CURRENT: ContextVar[FigureStyle] = ContextVar("figure_style", default=_SCREEN)
+
+
+def figure_style(name: str) -> FigureStyle:
+    """The style ``name`` (one of :data:`STYLES`); a ParameterError naming ``style`` when
+    unknown."""
+    from . import _validate
+
+    return STYLES[_validate.choice("style", name, tuple(STYLES))]
+
+
+def current_style() -> FigureStyle:
+    """The style figures are drawn in now (see :func:`use_style`)."""
+    return _CURRENT.get()
+
+
+@contextmanager
+def use_style(name: str) -> Iterator[FigureStyle]:
+    """Draw the figures made inside the ``with`` block in the style ``name``."""
+    import matplotlib
+
+    chosen = figure_style(name)
+    token = _CURRENT.set(chosen)
+    try:
+        settings: Any = chosen.rc  # matplotlib's stub lists keys as literals
+        with matplotlib.rc_context(settings):
+            yield chosen
+    finally:
+        _CURRENT.reset(token)
+
+
+def figure_size(widths: Sequence[float], nrows: int, panel_height: float) -> tuple[float, float]:
+    """Width and height in inches of a figure of panels of relative ``widths`` in a row and
+    ``nrows`` rows, ``panel_height`` inches high each on a screen.
+
+    On a screen each unit of width is :data:`SCREEN_PANEL_WIDTH` inches. In a print style the
+    figure takes the single-column width when it is one panel wide, else the double-column
+    width, and the panels keep their screen proportions down to a smallest height.
+    """
+    style = current_style()
+    screen_width = max(sum(widths) * SCREEN_PANEL_WIDTH, _SCREEN_MIN_WIDTH - 1.0) + 1.0
+    screen_height = panel_height * nrows + 0.6
+    if style.widths is None:
+        return screen_width, screen_height
+    single, double = style.widths
+    width = single if sum(widths) <= 1.25 else double
+    row = max(panel_height * width / screen_width, _PRINT_MIN_PANEL_HEIGHT)
+    return width, row * nrows + 0.4
+
+
+#: Curve colours for up to six curves: the Okabe–Ito colours without red and black, which
+#: :data:`kinsieve.scenes._layout.THEORY_STYLE` keeps for theory lines.
+CURVE_COLOURS = ("#0072B2", "#E69F00", "#009E73", "#56B4E9", "#CC79A7", "#8C564B")
+#: The colour map sampled for more curves (it has no red and ends before its pale yellow).
+_MANY_CURVES_CMAP = "viridis"
+_MANY_CURVES_RANGE = (0.0, 0.88)
+
+
+def curve_colours(n: int) -> list[Any]:
+    """``n`` distinct colours, one per curve: :data:`CURVE_COLOURS` when they suffice, else
+    ``n`` evenly spaced samples of a perceptually uniform colour map (never a repeated
+    cycle)."""
+    if n <= len(CURVE_COLOURS):
+        return list(CURVE_COLOURS[:n])
+    import matplotlib
+
+    cmap = matplotlib.colormaps[_MANY_CURVES_CMAP]
+    return [cmap(x) for x in np.linspace(*_MANY_CURVES_RANGE, n)]
+
+
+def legend_outside(ax: Axes, *, where: str = "right", **kwargs: Any) -> Any:
+    """A legend of ``ax`` outside its axes, so it covers no data: to the right of the panel
+    (``where="right"``) or under its x label (``"below"``). Returns the Legend."""
+    if where == "right":
+        kwargs.setdefault("loc", "center left")
+        kwargs.setdefault("bbox_to_anchor", (1.02, 0.5))
+    elif where == "below":
+        from matplotlib.transforms import ScaledTranslation
+
+        kwargs.setdefault("loc", "upper center")
+        kwargs.setdefault("bbox_to_anchor", (0.5, 0.0))
+        drop = ScaledTranslation(0.0, -_below_labels_pt() / 72.0, ax.figure.dpi_scale_trans)
+        kwargs.setdefault("bbox_transform", ax.transAxes + drop)
+    else:
+        raise ValueError(f"where must be 'right' or 'below', got {where!r}")
+    kwargs.setdefault("borderaxespad", 0.0)
+    return ax.legend(**kwargs)
+
+
+def legend_columns(wanted: int) -> int:
+    """Columns of a legend under one panel: ``wanted`` on screens, one in print, where a
+    panel is too narrow for more."""
+    return wanted if current_style().widths is None else 1
+
+
+def _below_labels_pt() -> float:
+    """How far the tick labels and the x label of an Axes reach below it, in points."""
+    import matplotlib
+    from matplotlib.font_manager import FontProperties
+
+    rc: Any = matplotlib.rcParams
+
+    def size(key: str) -> float:
+        return FontProperties(size=rc[key]).get_size_in_points()
+
+    ticks = rc["xtick.major.size"] + rc["xtick.major.pad"] + 1.2 * size("xtick.labelsize")
+    return ticks + rc["axes.labelpad"] + 1.3 * size("axes.labelsize") + 2.0
 
 
 def _axes(ax: Axes | None) -> Axes:
@@ -131,15 +314,16 @@ def profile_lines(
 ) -> Axes:
     """φ(ζ) curves on one Axes, φ across and ζ up, one line per entry of ``curves``."""
     ax = _axes(ax)
-    for name, phi in curves.items():
-        ax.plot(phi, zeta, label=name, **style)
+    colours = curve_colours(len(curves))
+    for (name, phi), colour in zip(curves.items(), colours, strict=True):
+        ax.plot(phi, zeta, label=name, **{"color": colour, **style})
     ax.set_xlabel(PHI_LABEL)
     ax.set_ylabel(ZETA_LABEL)
     ax.set_xlim(-0.02, 1.02)
     ax.set_ylim(0.0, 1.0)
     if title:
         ax.set_title(title)
-    ax.legend()
+    legend_outside(ax)
     return ax
 
 

@@ -12,6 +12,7 @@ from typing import Any
 
 from .. import _validate
 from .._io import DEFAULT_DPI, FIGURE_FORMATS
+from ..plotting import DEFAULT_STYLE, STYLES
 
 
 def integer(text: str) -> int:
@@ -50,15 +51,24 @@ dpi = from_check(lambda text: _validate.integer("dpi", integer(text), minimum=1)
 
 
 def output_flags(parser: argparse.ArgumentParser) -> None:
-    """``--format`` and ``--dpi`` of the commands that draw scenes."""
+    """``--format``, ``--dpi`` and ``--style`` of the commands that draw scenes."""
     parser.add_argument(
         "--format",
         type=formats,
-        default=("png",),
+        default=None,
         dest="formats",
         metavar="FMT[,FMT]",
         help=f"figure formats, comma-separated, from {', '.join(FIGURE_FORMATS)} (pdf and "
-        "svg are vector formats for papers; default png)",
+        "svg are vector formats for papers; default: the style's, "
+        + "; ".join(f"{s.name}: {','.join(s.formats)}" for s in STYLES.values())
+        + ")",
+    )
+    parser.add_argument(
+        "--style",
+        choices=tuple(STYLES),
+        default=DEFAULT_STYLE,
+        help=f"figure style (default {DEFAULT_STYLE}): journal sizes figures for a "
+        "single or double column (3.5 or 7.2 in) with text of at least 7 pt",
     )
     parser.add_argument(
         "--dpi",

@@ -47,6 +47,7 @@ def render_all(scenes: Sequence, args: argparse.Namespace) -> int:
                 progress=args.progress,
                 formats=args.formats,
                 dpi=args.dpi,
+                style=args.style,
             )
             results.append(rendered)
             bar.update()

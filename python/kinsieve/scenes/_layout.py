@@ -27,20 +27,20 @@ _SHORT_NAMES = {
 
 
 class TheoryStyle(TypedDict):
-    """How one theory overlay is drawn: matplotlib colour, line style and width, outline."""
+    """How one theory overlay is drawn: matplotlib colour, line style and width."""
 
     color: str
-    ls: Literal["-", "--", "-.", ":"]
+    ls: Literal["-", "--", "-.", ":"] | tuple[float, tuple[float, ...]]
     lw: float
-    outline: str
 
 
-#: Line style of each theory overlay, by closure (readable on every colour of the φ map: a
-#: contrasting outline around each line).
+#: Line style of each theory overlay, by closure: thin and broken, so the data under a line
+#: show between its dashes, in colours no data curve uses (:data:`kinsieve.plotting.CURVE_COLOURS`
+#: has no red, black or magenta).
 THEORY_STYLE: dict[str, TheoryStyle] = {
-    "automaton": {"color": "tab:red", "ls": "-", "lw": 1.4, "outline": "white"},
-    "mean_field": {"color": "black", "ls": "--", "lw": 1.2, "outline": "white"},
-    FINITE_DEPTH: {"color": "tab:blue", "ls": "-.", "lw": 1.4, "outline": "white"},
+    "automaton": {"color": "#D62728", "ls": (0, (4.0, 2.5)), "lw": 0.9},
+    "mean_field": {"color": "black", "ls": (0, (1.2, 1.8)), "lw": 1.0},
+    FINITE_DEPTH: {"color": "#E0218A", "ls": (0, (5.0, 1.5, 1.2, 1.5)), "lw": 0.9},
 }
 
 
@@ -72,20 +72,14 @@ def closure_name(closure: str, *, short: bool = False) -> str:
     return CLOSURE_NAMES.get(closure, closure)
 
 
-def _theory_line(ax: Any, tau: Any, zeta: Any, closure: str, **extra: Any) -> None:
-    from matplotlib import patheffects
-
+def theory_kwargs(closure: str) -> dict[str, Any]:
+    """The matplotlib line keywords of ``closure``'s theory lines (:data:`THEORY_STYLE`)."""
     style = THEORY_STYLE[closure]
-    effects = [patheffects.withStroke(linewidth=style["lw"] + 1.6, foreground=style["outline"])]
-    ax.plot(
-        tau,
-        zeta,
-        path_effects=effects,
-        color=style["color"],
-        ls=style["ls"],
-        lw=style["lw"],
-        **extra,
-    )
+    return {"color": style["color"], "ls": style["ls"], "lw": style["lw"]}
+
+
+def _theory_line(ax: Any, tau: Any, zeta: Any, closure: str, **extra: Any) -> None:
+    ax.plot(tau, zeta, **theory_kwargs(closure), **extra)
 
 
 def overlay_exact_shocks(
@@ -101,69 +95,105 @@ def overlay_exact_shocks(
         _theory_line(ax, tau[tau <= t_meet], top[tau <= t_meet], closure)
         if t_meet <= tau_end:
             colour = THEORY_STYLE[closure]["color"]
-            ax.plot([t_meet], [z_meet], "o", ms=6, mfc=colour, mec="white", zorder=5)
+            # Hollow: the data at the meeting stay visible inside the ring.
+            ax.plot([t_meet], [z_meet], "o", ms=5, mfc="none", mec=colour, mew=1.0, zorder=5)
 
 
 def overlay_continuum_bottom_shock(
-    ax: Any, profile: str, phi0: float, k: float, tau: np.ndarray, cells: int = 400
+    ax: Any,
+    profile: str,
+    phi0: float,
+    k: float,
+    tau: np.ndarray,
+    cells: int = 400,
+    *,
+    top: bool = False,
 ) -> None:
     """The bottom shock of the continuum with the automaton's exact current (where φ, going
-    up from the base, first falls below (1 + φ0)/2), for profiles without a closed form."""
+    up from the base, first falls below (1 + φ0)/2), for profiles without a closed form;
+    ``top`` adds the top front (where φ, going down from the surface, first rises above
+    φ0/2), for profiles under which neither front is a shock leaving a wall."""
     sol = continuum.solve(
         phi0=phi0, profile=profile, k=k, cells=cells, tau=np.asarray(tau), closure="automaton"
     )
-    bottom = compare.fronts(np.asarray(sol.zeta), np.asarray(sol.phi), phi0)[:, 0]
+    both = compare.fronts(np.asarray(sol.zeta), np.asarray(sol.phi), phi0)
+    bottom, upper = both[:, 0], both[:, 1]
     _theory_line(ax, np.asarray(sol.tau), np.where(bottom > 0, bottom, np.nan), "automaton")
+    if top:
+        _theory_line(ax, np.asarray(sol.tau), np.where(upper < 1, upper, np.nan), "automaton")
 
 
 def theory_legend(
-    figure: Any, drawn: set[str], closures: tuple[str, ...] = ("automaton", "mean_field")
+    figure: Any,
+    drawn: set[str],
+    closures: tuple[str, ...] = ("automaton", "mean_field"),
+    *,
+    ax: Any = None,
 ) -> None:
-    """A figure legend (below the panels, off the data) naming each overlay in ``drawn``:
-    ``"exact"`` (:func:`overlay_exact_shocks` of ``closures``) and ``"bottom"``
-    (:func:`overlay_continuum_bottom_shock`)."""
+    """A legend naming each overlay in ``drawn``: ``"exact"`` (:func:`overlay_exact_shocks`
+    of ``closures``), ``"bottom"`` and ``"fronts"`` (:func:`overlay_continuum_bottom_shock`
+    without and with ``top``). One entry per line style: the closed-form shocks and the
+    continuum's fronts of the exact current share one. Below the panels (a figure legend),
+    or below ``ax`` when the overlays are on that panel alone; off the data either way."""
     from matplotlib.lines import Line2D
 
-    def line(closure: str, label: str) -> Line2D:
-        style = THEORY_STYLE[closure]
-        return Line2D(
-            [],
-            [],
-            color=style["color"],
-            ls=style["ls"],
-            lw=style["lw"],
-            label=f"{label}, {closure_name(closure)}",
-        )
-
-    def point(closure: str) -> Line2D:
-        colour = THEORY_STYLE[closure]["color"]
-        return Line2D(
-            [],
-            [],
-            ls="",
-            marker="o",
-            mfc=colour,
-            mec="white",
-            label=f"triple point, {closure_name(closure)}",
-        )
-
-    handles = []
+    what: dict[str, list[str]] = {}
     if "exact" in drawn:
         for closure in closures:
-            handles += [line(closure, "closed-form shocks"), point(closure)]
+            what.setdefault(closure, []).append("closed-form shocks")
     if "bottom" in drawn:
-        handles.append(line("automaton", "continuum bottom shock"))
-    if handles:
-        ncol = 2 if figure.get_figwidth() < 10 else len(handles)
-        figure.legend(handles=handles, loc="outside lower center", ncol=ncol, fontsize="small")
+        what.setdefault("automaton", []).append("continuum bottom shock")
+    if "fronts" in drawn:
+        what.setdefault("automaton", []).append("continuum fronts ((1 + φ0)/2 and φ0/2)")
+    handles = [
+        Line2D([], [], **theory_kwargs(c), label=f"{closure_name(c)}: {' and '.join(kinds)}")
+        for c, kinds in what.items()
+    ]
+    if "exact" in drawn:
+        handles += [
+            Line2D(
+                [],
+                [],
+                ls="",
+                marker="o",
+                mfc="none",
+                mec=THEORY_STYLE[closure]["color"],
+                label=f"triple point, {closure_name(closure, short=True)}",
+            )
+            for closure in closures
+        ]
+    if not handles:
+        return
+    if ax is not None:
+        plotting.legend_outside(ax, where="below", handles=handles)
+        return
+    ncol = min(len(handles), 2 if figure.get_figwidth() < 10 else 4)
+    figure.legend(handles=handles, loc="outside lower center", ncol=ncol)
 
 
 def figure_grid(ncols: int, nrows: int, *, wide: list[float] | None = None, height: float = 3.6):
-    """An empty figure sized for ``nrows × ncols`` panels (``wide``: relative column widths)."""
+    """An empty figure sized for ``nrows × ncols`` panels (``wide``: relative column widths)
+    in the current style (:func:`kinsieve.plotting.figure_size`)."""
     import matplotlib.pyplot as plt
 
-    width = sum(wide) * 3.8 if wide else ncols * 3.8
-    return plt.figure(figsize=(max(width, 6.0) + 1.0, height * nrows + 0.6), layout="constrained")
+    size = plotting.figure_size(wide or [1.0] * ncols, nrows, height)
+    return plt.figure(figsize=size, layout="constrained")
+
+
+def wrapped_title(figure: Any, text: str) -> None:
+    """A figure title broken into lines that fit the figure's width (a long subtitle would
+    otherwise be clipped at the edges of a narrow figure)."""
+    import textwrap
+
+    import matplotlib
+
+    points = matplotlib.font_manager.FontProperties(
+        size=matplotlib.rcParams["figure.titlesize"]
+    ).get_size_in_points()
+    # An average glyph is about half as wide as the font is high.
+    per_line = max(20, int(figure.get_figwidth() * 72 / (0.55 * points)))
+    lines = [textwrap.fill(part, per_line) for part in text.split("\n")]
+    figure.suptitle("\n".join(lines))
 
 
 def unique(items: list[str]) -> list[str]:

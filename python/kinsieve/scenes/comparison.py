@@ -10,7 +10,14 @@ import numpy as np
 from .. import compare, continuum, plotting
 from . import observe
 from ._context import RunContext
-from ._layout import FINITE_DEPTH, THEORY_STYLE, add_colorbar, closure_name, figure_grid
+from ._layout import (
+    FINITE_DEPTH,
+    add_colorbar,
+    closure_name,
+    figure_grid,
+    theory_kwargs,
+    wrapped_title,
+)
 
 
 def _continuum_entries(
@@ -51,10 +58,12 @@ def render_comparison(context: RunContext):
     ncols = 1 + len(entries)
     figure = figure_grid(ncols, 2)
     grid = figure.add_gridspec(2, ncols)
-    figure.suptitle(
+    scheme = spec.scheme or continuum.default_scheme()
+    wrapped_title(
+        figure,
         f"{s.title}\nk = {s.k:g}{f', remix q = {s.remix:g}' if s.remix else ''}; automaton "
-        f"{s.height} × {s.columns} (rows paired) and the "
-        f"continuum ({spec.scheme}) with each closure; bottom: their differences"
+        f"{s.height} × {s.columns} (rows paired) and the continuum ({scheme}) with each "
+        "closure; bottom: their differences",
     )
     arrays: dict[str, np.ndarray] = {
         "tau": np.asarray(run.tau),
@@ -95,7 +104,7 @@ def render_comparison(context: RunContext):
             cont,
             ax=ax,
             colorbar=False,
-            title=f"continuum, {_label(closure, s.height)}",
+            title=f"continuum:\n{_label(closure, s.height)}",
         )
         phi_axes.append(ax)
         ax = figure.add_subplot(grid[1, c])
@@ -113,13 +122,9 @@ def render_comparison(context: RunContext):
         l1 = compare.l1_distance(auto, cont)
         # Binomial scatter of a row-pair mean over 2 × columns sites, for scale.
         noise = np.sqrt(2.0 / np.pi * np.clip(cont * (1.0 - cont), 0.0, None) / (2 * s.columns))
-        l1_ax.plot(
-            run.tau,
-            l1,
-            color=THEORY_STYLE[closure]["color"],
-            ls=THEORY_STYLE[closure]["ls"],
-            label=_label(closure, s.height),
-        )
+        # The closures' colours and dashes, a little heavier: here they are the data.
+        drawn = {**theory_kwargs(closure), "lw": 1.3}
+        l1_ax.plot(run.tau, l1, **drawn, label=_label(closure, s.height))
         numbers["closures"][closure] = {
             "noise_floor_l1": float(noise.mean()),
             "l1_mean_over_tau": float(l1.mean()),
@@ -138,7 +143,7 @@ def render_comparison(context: RunContext):
         xlim=(float(run.tau[0]), float(run.tau[-1])),
     )
     l1_ax.set_ylim(bottom=0.0)
-    l1_ax.legend(fontsize="small", loc="upper left")
+    plotting.legend_outside(l1_ax, where="below")
     add_colorbar(figure, phi_axes)
     add_colorbar(
         figure,

@@ -22,6 +22,7 @@ from ._layout import (
     panel_label,
     theory_legend,
     unique,
+    wrapped_title,
 )
 
 
@@ -31,11 +32,16 @@ def _velocity(profile: str, zeta: np.ndarray) -> np.ndarray:
 
 
 #: Profiles whose φ maps carry a theory overlay: closed-form shocks for constant f, the
-#: continuum's bottom shock where f has no closed form but one shock at the base.
+#: continuum's bottom shock where f has no closed form but one shock at the base, and both of
+#: the continuum's fronts where f vanishes at both walls (no shock leaves either).
 _EXACT_SHOCKS = ("simple",)
 _BOTTOM_SHOCK = ("bagnold", "linear")
-#: Times of the φ(ζ) profiles of the second row (Fig. 4.10), as fractions of the τ range.
-_PROFILE_FRACTIONS = (0.05, 0.15, 0.3, 0.6)
+_BOTH_FRONTS = ("shear_band",)
+#: Segregation degrees at which the φ(ζ) profiles of the second row (Fig. 4.10) are taken:
+#: each run's own times, so every profile shows a different state, none the final one.
+_PROFILE_DEGREES = (0.2, 0.45, 0.7, 0.9)
+#: Room beyond [0, 1] on a φ axis, so segregated layers (φ = 0 or 1) are off the spines.
+_PHI_MARGIN = 0.04
 
 
 def render_evolution(context: RunContext):
@@ -51,33 +57,36 @@ def render_evolution(context: RunContext):
     widths = [0.6] * extra_left + [1.0] * (ncols - extra_left)
     figure = figure_grid(ncols, rows, wide=widths)
     grid = figure.add_gridspec(rows, ncols, width_ratios=widths)
-    figure.suptitle(s.title)
+    wrapped_title(figure, s.title + _remix_note(s.remix))
     if s.show_frequency:
         _frequency_panels(figure, grid, panels[0][0], s.k)
     map_axes = []
     overlays: set[str] = set()
     for i, (run, (profile, phi0)) in enumerate(zip(runs, panels, strict=True)):
         ax = figure.add_subplot(grid[0, extra_left + i])
-        letter = "C: " if s.show_frequency else ""
+        # Panels A and B are the frequency panels; the maps go on from C.
+        letter = f"{chr(ord('C') + i)}: " if s.show_frequency else ""
         run.plot(ax=ax, colorbar=False, title=letter + panel_label(profile, phi0))
-        overlays |= _overlay_theory(ax, run, profile, s.k)
+        if not s.remix:
+            # The theory is that of the remix-free model: it is no prediction when q > 0.
+            overlays |= _overlay_theory(ax, run, profile, s.k)
         for z in s.slices_at:
-            ax.axhline(z, color="white", lw=0.8, ls=":")
+            _slice_marks(ax, z)
         map_axes.append(ax)
     add_colorbar(figure, map_axes)
-    theory_legend(figure, overlays)
+    theory_legend(figure, overlays, ax=map_axes[0] if len(map_axes) == 1 else None)
     col = extra_left + len(runs)
     if s.slices_at:
         _slice_panel(figure.add_subplot(grid[0, col]), runs, panels, s.slices_at)
         col += 1
     if s.profiles_at:
         ax = figure.add_subplot(grid[0, col])
-        _profile_panel(ax, runs, panels, s.profiles_at, "profiles")
+        _profile_panel(ax, runs, panels, [s.profiles_at] * len(runs), "profiles")
     if s.surfaces:
-        times = tuple(round(f * tau_end, 2) for f in _PROFILE_FRACTIONS)
         for i, (run, panel) in enumerate(zip(runs, panels, strict=True)):
+            times = _profile_times(run, tau_end)
             ax = figure.add_subplot(grid[1, extra_left + i])
-            _profile_panel(ax, [run], [panel], times, f"{panel_label(*panel)}: φ(ζ) at fixed τ")
+            _profile_panel(ax, [run], [panel], [times], f"{panel_label(*panel)}: φ(ζ) at fixed τ")
             for t in times:
                 map_axes[i].axvline(t, color="white", lw=0.7, ls=":")
     arrays: dict[str, np.ndarray] = {"zeta": np.asarray(runs[0].zeta)}
@@ -86,22 +95,64 @@ def render_evolution(context: RunContext):
     for i, (run, (profile, _)) in enumerate(zip(runs, panels, strict=True)):
         arrays[f"tau_{i}"] = np.asarray(run.tau)
         arrays[f"phi_{i}"] = np.asarray(run.phi, dtype=np.float32)
-        numbers["panels"].append(_evolution_numbers(run, profile, s.k))
+        numbers["panels"].append(_evolution_numbers(run, profile, s.k, s.remix))
     differences += _evolution_differences(numbers["panels"], s.height, s.k)
     for run, (profile, _) in zip(runs, panels, strict=True):
         differences.extend(_slice_notes(run, profile, s.slices_at))
     return figure, arrays, numbers, unique(differences)
 
 
+def _remix_note(remix: float) -> str:
+    """What a title adds for a remixing run: q, and that no theory line is drawn."""
+    if not remix:
+        return ""
+    return f" (remix q = {remix:g}; the remix-free shocks are not drawn)"
+
+
+def _profile_times(run: automaton.Run, tau_end: float) -> tuple[float, ...]:
+    """The record times of the φ(ζ) profiles of ``run``: where its segregation degree first
+    reaches each of :data:`_PROFILE_DEGREES` (a share of ``tau_end`` where it never does)."""
+    pairs, _ = observe.pair_average(run.phi)
+    degree = observe.segregation_degree(pairs)
+    times = []
+    for level in _PROFILE_DEGREES:
+        crossed = first_crossing(run.tau, degree, level)
+        times.append(round(crossed if crossed is not None else level * tau_end, 2))
+    return tuple(times)
+
+
+def _slice_marks(ax: Any, z: float) -> None:
+    """Mark the slice height ``z`` with triangles outside both sides of a φ map, where no line
+    of the map can hide them, and a faint line across."""
+    ax.axhline(z, color="white", lw=0.6, ls=":", zorder=1.5)
+    for x, marker in ((0.0, ">"), (1.0, "<")):
+        ax.plot(
+            [x],
+            [z],
+            marker=marker,
+            ms=5,
+            color="black",
+            transform=ax.get_yaxis_transform(),
+            clip_on=False,
+            zorder=6,
+        )
+
+
 def _frequency_panels(figure: Any, grid: Any, profile: str, k: float) -> None:
-    """Fig. 4.5 A and B: the velocity and the percolation frequency of ``profile``."""
+    """Fig. 4.5 A and B: the velocity and the percolation frequency of ``profile``.
+
+    u is scaled to u(1) = 1, so its slope is not the shape g of f = k g(ζ): g = u'/max u'.
+    """
     z = np.linspace(0.0, 1.0, 201)
+    (colour,) = plotting.curve_colours(1)
     ax = figure.add_subplot(grid[0, 0])
-    ax.plot(_velocity(profile, z), z)
+    ax.plot(_velocity(profile, z), z, color=colour)
     ax.set(xlabel="u / u(1)", ylabel=plotting.ZETA_LABEL, title="A: velocity", ylim=(0, 1))
     ax = figure.add_subplot(grid[0, 1])
-    ax.plot(k * shape_values(profile, z), z)
-    ax.set(xlabel="f = k u'", ylabel=plotting.ZETA_LABEL, title="B: frequency", ylim=(0, 1))
+    ax.plot(k * shape_values(profile, z), z, color=colour)
+    ax.set(
+        xlabel="f = k u′ / max u′", ylabel=plotting.ZETA_LABEL, title="B: frequency", ylim=(0, 1)
+    )
     ax.set_xlim(0.0, max(k * 1.05, 1e-3))
 
 
@@ -116,6 +167,9 @@ def _overlay_theory(ax: Any, run: automaton.Run, profile: str, k: float) -> set[
     if profile in _BOTTOM_SHOCK:
         overlay_continuum_bottom_shock(ax, profile, phi0, k, run.tau)
         return {"bottom"}
+    if profile in _BOTH_FRONTS:
+        overlay_continuum_bottom_shock(ax, profile, phi0, k, run.tau, top=True)
+        return {"fronts"}
     return set()
 
 
@@ -125,30 +179,40 @@ def _slice_panel(
     panels: Sequence[tuple[str, float]],
     heights: tuple[float, ...],
 ) -> None:
+    colours = iter(plotting.curve_colours(len(runs) * len(heights)))
     for run, (profile, phi0) in zip(runs, panels, strict=True):
         for z in heights:
-            ax.plot(run.tau, _slice(run, z), label=f"{panel_label(profile, phi0)}, ζ = {z:g}")
+            label = f"{panel_label(profile, phi0)}, ζ = {z:g}"
+            ax.plot(run.tau, _slice(run, z), color=next(colours), label=label)
     ax.set(xlabel=plotting.TAU_LABEL, ylabel="φ", title="φ(τ) at fixed height", ylim=(0, 1))
-    ax.legend(fontsize="small")
+    plotting.legend_outside(ax, where="below")
 
 
 def _profile_panel(
     ax: Any,
     runs: Sequence[automaton.Run],
     panels: Sequence[tuple[str, float]],
-    times: tuple[float, ...],
+    times: Sequence[tuple[float, ...]],
     title: str,
 ) -> None:
-    """φ(ζ) (rows paired) at the records nearest to ``times``, one line per run and time."""
+    """φ(ζ) (rows paired) at the records nearest to ``times`` (one tuple per run), one line
+    per run and time, each in its own colour."""
     several = len(runs) > 1
-    for run, (profile, phi0) in zip(runs, panels, strict=True):
-        for t in times:
+    colours = iter(plotting.curve_colours(sum(len(t) for t in times)))
+    for run, (profile, phi0), at in zip(runs, panels, times, strict=True):
+        for t in at:
             j = int(np.argmin(np.abs(run.tau - t)))
             pairs, zp = observe.pair_average(run.phi[j : j + 1])
             name = f"{panel_label(profile, phi0)}, " if several else ""
-            ax.plot(pairs[0], zp, label=f"{name}τ = {run.tau[j]:.2f}")
-    ax.set(xlabel="φ", ylabel=plotting.ZETA_LABEL, title=title, xlim=(0, 1), ylim=(0, 1))
-    ax.legend(fontsize="small")
+            ax.plot(pairs[0], zp, color=next(colours), label=f"{name}τ = {run.tau[j]:.2f}")
+    ax.set(
+        xlabel="φ",
+        ylabel=plotting.ZETA_LABEL,
+        title=title,
+        xlim=(-_PHI_MARGIN, 1 + _PHI_MARGIN),
+        ylim=(0, 1),
+    )
+    plotting.legend_outside(ax)
 
 
 def _slice(run: automaton.Run, z: float) -> np.ndarray:
@@ -172,7 +236,9 @@ def _slice_notes(run: automaton.Run, profile: str, heights: tuple[float, ...]) -
     return notes
 
 
-def _evolution_numbers(run: automaton.Run, profile: str, k: float) -> dict[str, Any]:
+def _evolution_numbers(
+    run: automaton.Run, profile: str, k: float, remix: float = 0.0
+) -> dict[str, Any]:
     pairs, _ = observe.pair_average(run.phi)
     degree = observe.segregation_degree(pairs)
     frozen_tau = tau_of_steps(run.steps_taken, run.k, run.height) if run.stopped_early else None
@@ -184,7 +250,9 @@ def _evolution_numbers(run: automaton.Run, profile: str, k: float) -> dict[str, 
         "tau_90_segregated": first_crossing(run.tau, degree, 0.9),
         "tau_fully_segregated": frozen_tau,
     }
-    if profile == "simple" and 0 < run.phi0_realised < 1:
+    if remix:
+        entry["remix"] = remix
+    elif profile == "simple" and 0 < run.phi0_realised < 1:
         tau_meet = observe.measured_triple_point(run.tau, pairs, run.phi0_realised)
         predicted, _ = exact.triple_point(run.phi0_realised, closure="automaton", k=k)
         entry.update(

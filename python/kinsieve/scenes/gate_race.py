@@ -7,11 +7,18 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core, gates
+from .. import _core, gates, plotting
 from ..profiles import display_name, shape_values
 from ..timescale import tau_of_steps
 from ._context import RunContext
-from ._layout import THEORY_STYLE, add_colorbar, closure_name, figure_grid
+from ._layout import (
+    FINITE_DEPTH,
+    THEORY_STYLE,
+    add_colorbar,
+    closure_name,
+    figure_grid,
+    wrapped_title,
+)
 
 #: Stated tolerance of the mirror test in the report, in standard errors.
 MIRROR_SE = 4.0
@@ -63,7 +70,12 @@ def _gate_curves(
     return {"steps": steps, "tau": tau, "tau_se": tau_se}
 
 
-def _continuum_curves(context: RunContext, profile: str, species: str, closure: str) -> np.ndarray:
+def _continuum_curves(
+    context: RunContext, profile: str, species: str, closure: str, finite_height: bool = False
+) -> np.ndarray:
+    """The continuum's gate times of ``closure``: its N → ∞ limit, or with ``finite_height``
+    its prediction for the automaton of the scene's N rows
+    (:mod:`kinsieve.continuum.finite_depth`)."""
     s = context.scene
     spec = s.gates
     cont = s.continuum_spec
@@ -80,6 +92,7 @@ def _continuum_curves(context: RunContext, profile: str, species: str, closure: 
         closure=closure,
         cells=cont.cells,
         scheme=cont.scheme,
+        finite_height=finite_height,
         progress=context.progress,
     ).tau
 
@@ -127,6 +140,12 @@ def render_gate_race(context: RunContext):
                 entry[f"continuum_{closure}"] = _continuum_curves(
                     context, profile, species, closure
                 )
+            if "automaton" in closures and profile == s.profiles[0]:
+                # The finite-depth prediction takes minutes per curve: drawn for the profile
+                # of the gate-time panel only.
+                entry[f"continuum_{FINITE_DEPTH}"] = _continuum_curves(
+                    context, profile, species, "automaton", finite_height=True
+                )
             curves[profile][species] = entry
         if not _symmetric(profile):
             curves[profile]["small_flipped"] = _gate_curves(
@@ -145,7 +164,7 @@ def render_gate_race(context: RunContext):
         )
     figure = figure_grid(2, 2, wide=[1.6, 1.6], height=4.2)
     grid = figure.add_gridspec(2, 2)
-    figure.suptitle(s.title)
+    wrapped_title(figure, s.title)
     top_axes = []
     for col, species in enumerate(gates.SPECIES):
         ax = figure.add_subplot(grid[0, col])
@@ -153,7 +172,8 @@ def render_gate_race(context: RunContext):
         run.plot(
             ax=ax,
             colorbar=False,
-            title=f"{_MOTION[species]}, {display_name(first)} (dots: {spec.passed:.0%} past d)",
+            title=f"{_MOTION[species]}, {display_name(first)}\n(dots: {spec.passed:.0%} past "
+            "gate height d)",
         )
         ax.plot(curves[first][species]["tau"], heights, "o", ms=4, mfc="white", mec="black")
         top_axes.append(ax)
@@ -176,6 +196,10 @@ def render_gate_race(context: RunContext):
         if gap is not None:
             numbers["continuum_gap"] = gap
             differences.append(_gap_sentence(gap))
+        finite = _continuum_gap({first: curves[first]}, FINITE_DEPTH, s.height, cells)
+        if finite is not None:
+            numbers["finite_depth_gap"] = finite
+            differences.append(_finite_depth_sentence(finite))
     _mirror_panel(ax, curves, mirror, heights)
     arrays: dict[str, np.ndarray] = {"heights": heights}
     for profile, by_species in curves.items():
@@ -190,69 +214,99 @@ def render_gate_race(context: RunContext):
 
 
 _MOTION = {"large": "large rising", "small": "small sinking"}
-_SPECIES_COLOURS = {"large": "tab:blue", "small": "tab:orange"}
+_SPECIES_COLOURS = dict(zip(gates.SPECIES, plotting.curve_colours(len(gates.SPECIES)), strict=True))
+#: The gate axis of every panel of the figure: the gate height d, up (as ζ on the φ maps and
+#: in the figure of ``kinsieve gates``, :meth:`kinsieve.gates.GateResult.plot`).
+_GATE_LABEL = "gate height d"
 
 
 def _gate_time_panel(ax: Any, curves: dict, heights: np.ndarray, closures, spec) -> None:
-    """The thesis's layout: τ to pass each gate against its height, both species, with the
-    continuum of each closure as labelled lines."""
+    """τ to pass each gate (across) against its height d (up), as on the φ maps above: the
+    automaton's means with ± 1 SE bars, and the continuum of each closure (the N → ∞ limits,
+    and the prediction at the automaton's depth where it was computed) as broken lines."""
+    keys = [*closures, FINITE_DEPTH]
     for species in gates.SPECIES:
         c = curves[species]
         colour = _SPECIES_COLOURS[species]
+        largest_se = float(np.nanmax(c["tau_se"])) if np.any(np.isfinite(c["tau_se"])) else 0.0
         ax.errorbar(
-            heights,
             c["tau"],
-            yerr=c["tau_se"],
+            heights,
+            xerr=c["tau_se"],
             fmt="o",
-            ms=4,
+            ms=3.5,
+            mfc="none",
+            capsize=2.0,
             color=colour,
-            label=f"{species}, automaton (± SE)",
+            label=f"{species}, automaton (± SE ≤ {largest_se:.2g})",
         )
-        for closure in closures:
+        for key in keys:
+            if f"continuum_{key}" not in c:
+                continue
+            style = THEORY_STYLE[key]
+            name = closure_name(key, short=True)
             ax.plot(
+                c[f"continuum_{key}"],
                 heights,
-                c[f"continuum_{closure}"],
-                THEORY_STYLE[closure]["ls"],
+                ls=style["ls"],
+                lw=style["lw"] + 0.3,
                 color=colour,
-                label=f"{species}, continuum ({closure_name(closure, short=True)})",
+                label=f"{species}, {name}",
             )
     ax.set(
-        xlabel="gate height d",
-        ylabel=f"τ for {spec.passed:.0%} past d",
-        xlim=(0, 1),
-        title=f"{spec.passed:.0%} gate times (thesis layout)",
+        xlabel=f"τ for {spec.passed:.0%} past d",
+        ylabel=_GATE_LABEL,
+        ylim=(0, 1),
+        title=f"{spec.passed:.0%} gate times",
     )
-    ax.legend(fontsize="small", ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
+    plotting.legend_outside(ax, where="below", ncol=plotting.legend_columns(2))
 
 
-def _relative(first: dict, second: dict, mirror) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Distance, (τ₁(d) − τ₂(1 − d)) / τ₂(1 − d) and its standard error, at mirror pairs."""
+def _in_se(first: dict, second: dict, mirror) -> tuple[np.ndarray, np.ndarray]:
+    """Gate indices i and (τ₁(d_i) − τ₂(1 − d_i)) / SE of the difference, at mirror pairs."""
     i, j = (np.array(idx, dtype=int) for idx in zip(*mirror, strict=True))
-    a, b = first["tau"][i], second["tau"][j]
-    se = np.hypot(first["tau_se"][i], second["tau_se"][j]) / b
-    return i, (a - b) / b, se
+    se = np.hypot(first["tau_se"][i], second["tau_se"][j])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return i, (first["tau"][i] - second["tau"][j]) / se
 
 
 def _mirror_panel(ax: Any, curves: dict, mirror, heights: np.ndarray) -> None:
-    """The symmetry test of every shear in one panel: how much later the small sinking a
-    distance reach it than the large rising the same distance (0: mirror images)."""
-    ax.axhline(0.0, color="0.4", lw=0.8)
-    for n, (profile, by_species) in enumerate(curves.items()):
-        colour = f"C{n + 2}"
-        series = [("small", {"fmt": "o-", "ms": 4}, display_name(profile))]
+    """The symmetry test of every shear in one panel, in standard errors: how much sooner the
+    large rising to a gate d get there than the small sinking the same distance, to 1 − d
+    (0: mirror images). Linear within ± 2 × the tolerance, logarithmic beyond, so the ties
+    of the symmetric shears and the gaps of the others both show."""
+    ax.axvspan(-MIRROR_SE, MIRROR_SE, color="0.9", lw=0, label=f"± {MIRROR_SE:g} SE (tolerance)")
+    ax.axvline(0.0, color="0.4", lw=0.8)
+    colours = iter(plotting.curve_colours(sum(1 + ("small_flipped" in c) for c in curves.values())))
+    for profile, by_species in curves.items():
+        series = [("small", {"marker": "o", "ls": "-"}, display_name(profile))]
         if "small_flipped" in by_species:
             flipped_label = f"{display_name(profile)}, small under f(1 − ζ)"
-            series.append(("small_flipped", {"fmt": "s--", "ms": 5, "mfc": "none"}, flipped_label))
+            series.append(("small_flipped", {"marker": "s", "ls": "--"}, flipped_label))
         for key, style, label in series:
-            i, rel, se = _relative(by_species["large"], by_species[key], mirror)
-            ax.errorbar(heights[i], 100 * rel, yerr=100 * se, color=colour, label=label, **style)
+            i, z = _in_se(by_species["large"], by_species[key], mirror)
+            ax.plot(z, heights[i], color=next(colours), ms=3.5, label=label, **style)
+    ax.set_xscale("symlog", linthresh=2 * MIRROR_SE, linscale=2.0)
+    _se_ticks(ax)
     ax.set(
-        xlabel="distance from the starting wall",
-        ylabel="(τ large − τ small) / τ small, %\n(hollow: small under the flipped f)",
-        xlim=(0, 1),
-        title="mirror test: large rising a distance against small sinking it",
+        xlabel="(τ large at d − τ small at 1 − d) / SE",
+        ylabel=f"{_GATE_LABEL} (the small: 1 − d)",
+        ylim=(0, 1),
+        title="mirror test: large rising to d against small sinking as far",
     )
-    ax.legend(fontsize="small", ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16))
+    plotting.legend_outside(ax, where="below", ncol=plotting.legend_columns(2))
+
+
+def _se_ticks(ax: Any) -> None:
+    """Plain-number ticks on the symmetric-log SE axis: the tolerance, then decades."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter
+
+    lo, hi = ax.get_xlim()
+    decades = [10.0**n for n in range(2, 6)]
+    ticks = [0.0, MIRROR_SE, -MIRROR_SE] + [sign * d for d in decades for sign in (1, -1)]
+    ax.xaxis.set_major_locator(FixedLocator([t for t in sorted(ticks) if lo <= t <= hi]))
+    ax.xaxis.set_minor_locator(FixedLocator([]))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
 
 
 def _mirror_rows(first, second, mirror, heights):
@@ -354,6 +408,18 @@ def _continuum_gap(curves, closure: str, height: int, cells: int | None) -> dict
     ranges = {p: (min(g), max(g)) for p, g in gaps.items() if g}
     grid = "converged" if cells is None else cells
     return {"closure": closure, "height": height, "cells": grid, "relative_gap": ranges}
+
+
+def _finite_depth_sentence(gap: dict[str, Any]) -> str:
+    parts = ", ".join(
+        f"{display_name(p)} {100 * lo:+.1f}% to {100 * hi:+.1f}%"
+        for p, (lo, hi) in gap["relative_gap"].items()
+    )
+    return (
+        f"The continuum's prediction at the automaton's depth N = {gap['height']} "
+        "(:mod:`kinsieve.continuum.finite_depth`, no fitted parameter) against the "
+        f"automaton's gate times, (τ automaton − τ continuum) / τ continuum: {parts}."
+    )
 
 
 def _gap_sentence(gap: dict[str, Any]) -> str:

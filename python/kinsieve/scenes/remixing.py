@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import automaton, exact, plotting
 from ._context import RunContext
-from ._layout import figure_grid, panel_label
+from ._layout import figure_grid, panel_label, wrapped_title
 
 #: Share of the run left out of the time average: the first half is the burn-in. From the
 #: balanced start the simple-shear row fractions reach their noise floor by τ = 0.7 and then
@@ -19,26 +19,34 @@ BURN_IN_SHARE = 0.5
 
 
 def render_remixing(context: RunContext):
-    """One panel per q: the automaton's time-averaged rows, the exact profile, Gray–Chugunov."""
+    """One column per q: the automaton's time-averaged rows, the exact profile and
+    Gray–Chugunov (top), and each one's difference from the exact profile (bottom)."""
     s = context.scene
     ((profile, phi0),) = s.panels
     tau_end = context.tau_max(profile)
-    figure = figure_grid(len(s.remixes), 1)
-    axes = figure.subplots(1, len(s.remixes), squeeze=False)[0]
-    figure.suptitle(s.title)
+    figure = figure_grid(len(s.remixes), 2, height=3.0)
+    axes = figure.subplots(2, len(s.remixes), squeeze=False, sharey=True)
+    wrapped_title(
+        figure,
+        f"{s.title}\nk = {s.k:g}, N = {s.height} rows × {s.columns} columns; bottom: "
+        "difference from the exact stationary profile, grey: ± one record's sampling "
+        "deviation",
+    )
     arrays: dict[str, np.ndarray] = {}
     entries = []
     for i, q in enumerate(s.remixes):
         run = context.simulate(f"remix{i}", profile, phi0, tau_end, remix=q)
         entry, curves = _steady_profile(run, s.k, q)
-        _draw(
-            axes[i], np.asarray(run.zeta), curves, f"{panel_label(profile, phi0)}, {_label(entry)}"
-        )
+        title = f"{panel_label(profile, phi0)}\n{_label(entry)}"
+        _draw(axes[0, i], np.asarray(run.zeta), curves, title)
+        _draw_residuals(axes[1, i], np.asarray(run.zeta), curves, run.columns)
         arrays["zeta"] = np.asarray(run.zeta)
         for name, values in curves.items():
             arrays[f"{name}_{i}"] = values
         entries.append(entry)
-    axes[0].legend(fontsize="small")
+    figure.legend(
+        handles=axes[0, 0].get_lines(), loc="outside lower center", ncol=len(curves_styles())
+    )
     numbers = {"profile": profile, "phi0": phi0, "tau_end": tau_end, "remixes": entries}
     return figure, arrays, numbers, []
 
@@ -78,8 +86,39 @@ def noise_bound(expected: np.ndarray, columns: int) -> float:
     return float(np.mean(np.sqrt(expected * (1.0 - expected) / columns)))
 
 
+def curves_styles() -> dict[str, dict[str, Any]]:
+    """How each curve of the figure is drawn, by name: the automaton as points, the exact
+    profile as a line under them, Gray–Chugunov dashed, each in its own colour."""
+    automaton_colour, exact_colour, gray_colour = plotting.curve_colours(3)
+    return {
+        "automaton": {
+            "marker": "o",
+            "ls": "",
+            "ms": 3,
+            "mfc": "none",
+            "color": automaton_colour,
+            "label": "automaton (late mean)",
+            "zorder": 3,
+        },
+        "exact": {"ls": "-", "lw": 1.0, "color": exact_colour, "label": "exact stationary"},
+        "gray_chugunov": {"ls": "--", "lw": 1.0, "color": gray_colour, "label": "Gray–Chugunov"},
+    }
+
+
 def _draw(ax: Any, zeta: np.ndarray, curves: dict[str, np.ndarray], title: str) -> None:
-    ax.plot(curves["automaton"], zeta, "o", ms=3, label="automaton (late mean)")
-    ax.plot(curves["exact"], zeta, "-", label="exact stationary")
-    ax.plot(curves["gray_chugunov"], zeta, "--", label="Gray–Chugunov")
+    for name, style in curves_styles().items():
+        ax.plot(curves[name], zeta, **style)
     ax.set(xlabel="φ", ylabel=plotting.ZETA_LABEL, title=title, xlim=(0, 1), ylim=(0, 1))
+
+
+def _draw_residuals(ax: Any, zeta: np.ndarray, curves: dict[str, np.ndarray], columns: int) -> None:
+    """The automaton and Gray–Chugunov minus the exact profile, with the binomial deviation
+    of one record's row fraction (a time average scatters less) shaded."""
+    expected = curves["exact"]
+    spread = np.sqrt(expected * (1.0 - expected) / columns)
+    ax.fill_betweenx(zeta, -spread, spread, color="0.88", lw=0)
+    ax.axvline(0.0, color="0.5", lw=0.6)
+    styles = curves_styles()
+    for name in ("automaton", "gray_chugunov"):
+        ax.plot(curves[name] - expected, zeta, **styles[name])
+    ax.set(xlabel="φ − φ exact", ylabel=plotting.ZETA_LABEL, ylim=(0, 1))

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core, _validate
+from .. import _core, _validate, plotting
 from .._io import DEFAULT_DPI, FIGURE_FORMATS, figure_writer, json_writer, npz_writer, write_group
 from ._context import RunContext
 from .comparison import render_comparison
@@ -95,10 +95,15 @@ class Rendered:
     differences : tuple of str
         Where the result differs from the thesis.
     elapsed : float
-        Wall-clock seconds, the drawing and writing of the files included (the sidecar's
-        ``elapsed_seconds`` stops before them).
+        Wall-clock seconds, the drawing and writing of the files included.
     figures : tuple of Path
         Every figure file, one per format asked for.
+    seed : int or None
+        The base seed the scene's runs derived theirs from (the scene's own seed when it
+        sets one, else the one given to :func:`render`).
+    run_seconds : float or None
+        Wall-clock seconds of the runs and the figure's construction, before the files are
+        written: the sidecar's ``elapsed_seconds``.
     """
 
     scene: Scene
@@ -109,6 +114,8 @@ class Rendered:
     differences: tuple[str, ...]
     elapsed: float
     figures: tuple[Path, ...] = ()
+    seed: int | None = None
+    run_seconds: float | None = None
 
 
 def render(
@@ -118,8 +125,9 @@ def render(
     quick: bool = False,
     seed: int = 1,
     progress: bool | None = None,
-    formats: tuple[str, ...] = ("png",),
+    formats: tuple[str, ...] | None = None,
     dpi: int = DEFAULT_DPI,
+    style: str = plotting.DEFAULT_STYLE,
 ) -> Rendered:
     """Run ``scene`` and write ``<name>.png``, ``<name>.npz`` and ``<name>.json`` into ``out``.
 
@@ -139,9 +147,12 @@ def render(
         Progress bars (None: when standard error is a terminal).
     formats
         Figure formats, from :data:`kinsieve._io.FIGURE_FORMATS` (``"pdf"`` and ``"svg"`` are
-        vector formats for papers).
+        vector formats for papers); None: the style's (PNG on screens, PNG and PDF in print).
     dpi
-        Resolution of raster formats.
+        Resolution of raster formats (PNG is written in full colour, losslessly).
+    style
+        Figure style, one of :data:`kinsieve.plotting.STYLES`: ``"screen"`` or ``"journal"``
+        (single- and double-column widths, text of at least 7 pt at print size).
 
     Returns
     -------
@@ -151,12 +162,14 @@ def render(
 
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
-    formats = figure_formats(formats)
+    chosen = plotting.figure_style(style)
+    formats = figure_formats(chosen.formats if formats is None else formats)
     began = time.perf_counter()
     sized = scene.sized(quick)
     base = scene.seed if scene.seed is not None else seed
     context = RunContext(sized, base, progress)
-    figure, arrays, numbers, differences = scene_kind(sized.kind).render(context)
+    with plotting.use_style(chosen.name):
+        figure, arrays, numbers, differences = scene_kind(sized.kind).render(context)
     out = Path(out)
     figures = tuple(out / f"{sized.name}.{fmt}" for fmt in formats)
     npz = out / f"{sized.name}.npz"
@@ -168,6 +181,7 @@ def render(
         "scene": to_dict(sized),
         "quick": quick,
         "seed": base,
+        "style": chosen.name,
         "run_seeds": context.seeds,
         "version": _core.__version__,
         "build": _core.BUILD_PROFILE,
@@ -179,14 +193,18 @@ def render(
         "numbers": numbers,
         "differences_from_thesis": list(differences),
     }
+    run_seconds = elapsed
     writers = {f: figure_writer(figure, f.suffix[1:], dpi) for f in figures}
     writers.update({npz: npz_writer(arrays), js: json_writer(sidecar)})
     try:
-        write_group(writers)
+        with plotting.use_style(chosen.name):
+            write_group(writers)
     finally:
         plt.close(figure)
     elapsed = time.perf_counter() - began  # now with the drawing and writing of the files
-    return Rendered(sized, shown, npz, js, numbers, tuple(differences), elapsed, figures)
+    return Rendered(
+        sized, shown, npz, js, numbers, tuple(differences), elapsed, figures, base, run_seconds
+    )
 
 
 def figure_formats(formats: object) -> tuple[str, ...]:
