@@ -99,3 +99,181 @@ def test_fig4_16_sets_the_finite_depth_continuum_beside_the_limits(fig4_16):
     finite = closures["automaton_finite_depth"]["l1_mean_over_tau"]
     assert np.isfinite(finite)
     assert finite < closures["mean_field"]["l1_mean_over_tau"]
+
+
+# -- what issue-free figures look like: legends off the data, a colour per curve, styles -----
+
+from matplotlib.colors import to_rgba  # noqa: E402
+
+from kinsieve import plotting, scenes  # noqa: E402
+from kinsieve.scenes._layout import THEORY_STYLE  # noqa: E402
+from test_plotting import legend_overlaps  # noqa: E402
+
+
+def _labelled_lines(ax):
+    return [line for line in ax.get_lines() if not line.get_label().startswith("_")]
+
+
+def test_no_legend_covers_data(drawn):
+    _, figure, _, _ = drawn
+    assert legend_overlaps(figure) == []
+
+
+def test_no_theory_line_is_solid_or_haloed(drawn):
+    _, figure, _, _ = drawn
+    theory = {to_rgba(style["color"]) for style in THEORY_STYLE.values()}
+    for ax in figure.axes:
+        for line in ax.get_lines():
+            if to_rgba(line.get_color()) in theory and line.get_marker() in ("None", "", None):
+                assert line.get_linestyle() != "-", ax.get_title()
+                assert not line.get_path_effects(), ax.get_title()
+
+
+def test_legend_entries_are_unique(drawn):
+    _, figure, _, _ = drawn
+    legends = [ax.get_legend() for ax in figure.axes if ax.get_legend()] + list(figure.legends)
+    for legend in legends:
+        labels = [t.get_text() for t in legend.get_texts()]
+        assert len(labels) == len(set(labels)), labels
+
+
+def _render(scene, quick=True, style="screen"):
+    figure, _arrays, numbers, differences = None, None, None, None
+    with plotting.use_style(style):
+        sized = scene.sized(quick)
+        figure, _arrays, numbers, differences = scene_kind(sized.kind).render(
+            RunContext(sized, 1, False)
+        )
+    return figure, numbers, differences
+
+
+def test_fig4_10_profiles_are_distinct_states_off_the_spines_in_data_colours():
+    figure, _, _ = _render(builtin("fig4_10"))
+    profile_axes = [ax for ax in figure.axes if ax.get_title().endswith("φ(ζ) at fixed τ")]
+    assert len(profile_axes) == 2
+    theory = {to_rgba(style["color"]) for style in THEORY_STYLE.values()}
+    for ax in profile_axes:
+        lines = _labelled_lines(ax)
+        assert len(lines) == 4
+        colours = [to_rgba(line.get_color()) for line in lines]
+        assert len(set(colours)) == 4
+        assert not theory & set(colours)
+        states = [np.asarray(line.get_xdata()) for line in lines]
+        for a in range(4):
+            for b in range(a + 1, 4):
+                assert np.abs(states[a] - states[b]).max() > 0.1
+        low, high = ax.get_xlim()
+        assert low < 0.0
+        assert high > 1.0
+    plt.close(figure)
+
+
+def test_a_twelve_curve_scene_has_twelve_colours_and_its_legend_off_the_data():
+    scene = scenes.Scene(
+        name="twelve",
+        title="twelve",
+        kind="evolution",
+        profiles=("simple",),
+        phi0=(0.3, 0.5, 0.8),
+        profiles_at=(0.1, 0.3, 0.5, 0.7),
+        height=20,
+        columns=256,
+    )
+    figure, _, _ = _render(scene, quick=False)
+    (ax,) = [ax for ax in figure.axes if ax.get_title() == "profiles"]
+    colours = [to_rgba(line.get_color()) for line in _labelled_lines(ax)]
+    assert len(colours) == 12
+    assert len(set(colours)) == 12
+    assert legend_overlaps(figure) == []
+    plt.close(figure)
+
+
+def test_frequency_panels_are_lettered_once_each_and_f_is_scaled_by_max_u_prime():
+    scene = scenes.Scene(
+        name="letters",
+        title="letters",
+        kind="evolution",
+        profiles=("bagnold",),
+        phi0=(0.3, 0.6),
+        show_frequency=True,
+        height=20,
+        columns=256,
+    )
+    figure, _, _ = _render(scene, quick=False)
+    letters = [ax.get_title().split(":")[0] for ax in figure.axes if ":" in ax.get_title()]
+    assert letters == ["A", "B", "C", "D"]
+    (b,) = [ax for ax in figure.axes if ax.get_title() == "B: frequency"]
+    assert b.get_xlabel() == "f = k u′ / max u′"
+    plt.close(figure)
+
+
+def test_a_remixing_evolution_names_q_and_draws_no_remix_free_theory():
+    scene = scenes.Scene(
+        name="remixed",
+        title="remixed",
+        kind="evolution",
+        profiles=("simple",),
+        phi0=(0.5,),
+        remix=0.3,
+        height=20,
+        columns=256,
+    )
+    figure, numbers, _ = _render(scene, quick=False)
+    assert "q = 0.3" in figure.get_suptitle()
+    theory = {to_rgba(style["color"]) for style in THEORY_STYLE.values()}
+    for ax in figure.axes:
+        assert not any(to_rgba(line.get_color()) in theory for line in ax.get_lines())
+    assert not figure.legends
+    assert numbers["panels"][0]["remix"] == 0.3
+    assert "triple_point_tau" not in numbers["panels"][0]
+    plt.close(figure)
+
+
+@pytest.mark.parametrize("drawn", ["fig4_12"], indirect=True)
+def test_fig4_12_mirror_test_is_in_standard_errors_with_one_gate_axis(drawn):
+    name, figure, _arrays, numbers = drawn
+    assert name == "fig4_12"
+    for ax in figure.axes:
+        assert "gate height" not in ax.get_xlabel()
+        assert "distance" not in ax.get_xlabel()
+    (mirror,) = [ax for ax in figure.axes if ax.get_title().startswith("mirror test")]
+    assert mirror.get_xlabel().endswith("/ SE")
+    bagnold = numbers["profiles"]["bagnold"]["mirror"]
+    (line,) = [line for line in mirror.get_lines() if line.get_label() == "Bagnold"]
+    np.testing.assert_allclose(
+        line.get_xdata(), [row["difference_in_se"] for row in bagnold], rtol=1e-12
+    )
+    np.testing.assert_allclose(line.get_ydata(), [row["distance"] for row in bagnold])
+    # the symmetric shears' ties are drawn on the linear part of the axis, where they show
+    assert mirror.get_xscale() == "symlog"
+
+
+@pytest.mark.parametrize("drawn", ["fig4_12"], indirect=True)
+def test_fig4_12_draws_the_finite_depth_prediction(drawn):
+    name, figure, arrays, numbers = drawn
+    assert name == "fig4_12"
+    (times,) = [ax for ax in figure.axes if ax.get_title().endswith("gate times")]
+    labels = [line.get_label() for line in times.get_lines()]
+    assert "large, exact current, finite depth" in labels
+    assert "small, exact current, finite depth" in labels
+    finite = arrays["bagnold/large/continuum_automaton_finite_depth"]
+    assert np.isfinite(finite).all()
+    assert "finite_depth_gap" in numbers
+
+
+def test_journal_figures_fit_a_column_with_text_of_7_pt_or_more(tmp_path):
+    scene = builtin("fig4_10")
+    result = scenes.render(scene, tmp_path, quick=True, progress=False, style="journal")
+    assert {f.suffix for f in result.figures} == {".png", ".pdf"}
+    figure, _, _ = _render(scene, style="journal")
+    journal = plotting.figure_style("journal")
+    assert figure.get_figwidth() <= journal.widths[1] + 1e-9
+    figure.canvas.draw()
+    sizes = [
+        text.get_fontsize()
+        for text in figure.findobj(matplotlib.text.Text)
+        if text.get_visible() and text.get_text().strip()
+    ]
+    assert sizes
+    assert min(sizes) >= journal.min_text_pt
+    plt.close(figure)

@@ -102,3 +102,24 @@ def test_the_legend_is_outside_the_panels(figures):
     box = fig.legends[0].get_window_extent(renderer)
     for ax in fig.axes:
         assert not box.overlaps(ax.get_window_extent(renderer))
+
+
+def test_errors_against_different_references_are_on_different_axes(figures):
+    rows = []
+    pairs = (("automaton", "automaton, 4096 columns"), ("weno5", "closed form"))
+    for scene in bench.SCENES:
+        for method, reference in pairs:
+            for i, size in enumerate((100, 200)):
+                rows.append(
+                    bench.Measurement(
+                        scene, method, f"n={size}", size, 1e-3 * 2**i, 1e-2 / (i + 1), reference, 3
+                    )
+                )
+    fig = figures(rows)
+    assert len(fig.axes) == 2 * len(bench.SCENES)
+    for ax in fig.axes:
+        methods = {line.get_gid() for line in ax.get_lines()}
+        assert len(methods) == 1, ax.get_title()
+        (method,) = methods
+        reference = "automaton, 4096 columns" if method == "automaton" else "closed form"
+        assert ax.get_ylabel().endswith(f"against {reference}")

@@ -138,3 +138,101 @@ def test_a_comparison_on_one_axes_shows_the_difference_and_refuses_fig_or_unknow
         assert len([ax for ax in figure.axes if ax.get_title()]) == 4
     finally:
         plt.close(figure)
+
+
+# -- styles, palette, legends --------------------------------------------------------------
+
+
+def test_the_journal_preset_takes_a_column_and_letters_at_7_pt_or_more():
+    journal = plotting.figure_style("journal")
+    single, double = journal.widths
+    assert (single, double) == pytest.approx((3.5, 7.2))
+    assert {"png", "pdf"} <= set(journal.formats)
+    with plotting.use_style("journal"):
+        assert plotting.figure_size([1.0], 1, 3.6)[0] == single
+        assert plotting.figure_size([1.0, 1.0, 1.0], 2, 3.6)[0] == double
+        rc = matplotlib.rcParams
+        for key in ("font.size", "xtick.labelsize", "ytick.labelsize", "legend.fontsize"):
+            assert rc[key] >= journal.min_text_pt, key
+    # the screen default is back, as it was
+    assert plotting.current_style().name == plotting.DEFAULT_STYLE
+    assert plotting.figure_size([1.0, 1.0], 1, 3.6) == (2 * plotting.SCREEN_PANEL_WIDTH + 1.0, 4.2)
+
+
+def test_an_unknown_style_names_the_parameter():
+    with pytest.raises(ks.ParameterError, match="style must be one of 'screen', 'journal'"):
+        plotting.figure_style("poster")
+
+
+@pytest.mark.parametrize("n", [1, 2, 6, 7, 12, 30])
+def test_every_curve_gets_its_own_colour_and_none_is_a_theory_colour(n):
+    from matplotlib.colors import to_rgba
+
+    from kinsieve.scenes._layout import THEORY_STYLE
+
+    colours = [to_rgba(c) for c in plotting.curve_colours(n)]
+    assert len(colours) == n
+    assert len(set(colours)) == n
+    theory = {to_rgba(style["color"]) for style in THEORY_STYLE.values()}
+    assert not theory & set(colours)
+
+
+def _data_boxes(figure, renderer):
+    """Window extents of every line and collection of the figure's panels, clipped to them."""
+    boxes = []
+    for ax in figure.axes:
+        if ax.get_label() == "<colorbar>":
+            continue
+        frame = ax.get_window_extent(renderer)
+        for artist in [*ax.get_lines(), *ax.collections]:
+            box = artist.get_window_extent(renderer)
+            clipped = box.intersection(box, frame) if artist.get_clip_on() else box
+            if clipped is not None and clipped.width > 0 and clipped.height > 0:
+                boxes.append(clipped)
+    return boxes
+
+
+def legend_overlaps(figure) -> list[str]:
+    """Labels of the legends whose frame covers a data artist of any panel."""
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    data = _data_boxes(figure, renderer)
+    legends = [ax.get_legend() for ax in figure.axes if ax.get_legend()] + list(figure.legends)
+    bad = []
+    for legend in legends:
+        frame = legend.get_window_extent(renderer)
+        if any(frame.overlaps(box) for box in data):
+            bad.append(legend.get_texts()[0].get_text())
+    return bad
+
+
+@pytest.mark.parametrize("where", ["right", "below"])
+def test_a_legend_outside_covers_no_data(where):
+    figure, ax = plt.subplots(figsize=(4, 3), layout="constrained")
+    zeta = np.linspace(0, 1, 50)
+    for i in range(5):
+        ax.plot(np.linspace(0, 1, 50) ** (i + 1), zeta, label=f"curve {i}")
+    plotting.legend_outside(ax, where=where)
+    assert legend_overlaps(figure) == []
+    plt.close(figure)
+    # the check can fail: a legend in the middle of the curves is caught
+    figure, ax = plt.subplots(figsize=(4, 3))
+    ax.plot(zeta, zeta, label="diagonal")
+    ax.legend(loc="center")
+    assert legend_overlaps(figure) == ["diagonal"]
+    plt.close(figure)
+
+
+def test_png_figures_are_written_in_full_colour(tmp_path):
+    from PIL import Image
+
+    from kinsieve._io import save_figure
+
+    figure, ax = plt.subplots(figsize=(3, 3))
+    ramp = np.linspace(-1, 1, 300)[None, :] * np.linspace(-1, 1, 300)[:, None]
+    ax.imshow(ramp, cmap=plotting.DIFF_CMAP)
+    path = save_figure(figure, tmp_path / "ramp.png")
+    plt.close(figure)
+    with Image.open(path) as image:
+        assert image.mode in ("RGB", "RGBA")  # not "P", a palette of at most 256 colours
+        assert len(image.getcolors(maxcolors=1 << 20)) > 256

@@ -98,3 +98,37 @@ def test_every_table_key_has_a_definition():
         assert heading
         assert definition
         assert "|" not in heading + definition  # would break a Markdown table
+
+
+def test_the_report_gives_each_scene_s_own_seed_and_says_what_its_times_measure(tmp_path):
+    import json
+
+    seeded = scenes.Scene(
+        name="seeded",
+        title="A scene with its own seed",
+        kind="evolution",
+        profiles=("simple",),
+        phi0=(0.5,),
+        height=20,
+        columns=128,
+        seed=5,
+    )
+    result = scenes.render(seeded, tmp_path, seed=3, progress=False)
+    assert result.seed == 5
+    text = scenes.write_report(
+        [result], tmp_path / "report.md", quick=False, seed=3, elapsed=1.0
+    ).read_text(encoding="utf-8")
+    assert "base seed 5." in text
+    assert "base seed 3," not in text.splitlines()[2]  # the header does not claim 3 for it
+    sidecar = json.loads(result.json.read_text(encoding="utf-8"))
+    assert sidecar["seed"] == 5
+    assert f"{result.run_seconds:.1f} s to run the scene and build its figure" in text
+    assert "`elapsed_seconds`" in text
+    assert sidecar["elapsed_seconds"] == pytest.approx(result.run_seconds, abs=1e-3)
+    assert result.run_seconds <= result.elapsed
+
+
+def test_a_report_of_scenes_on_the_given_seed_names_it_once(reports):
+    header = reports["mine"].splitlines()[2]
+    assert "base seed 3," in header
+    assert "where a scene sets none" not in header

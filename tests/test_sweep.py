@@ -763,3 +763,27 @@ def test_a_solve_sweep_over_cells_pads_each_column_and_resumes(tmp_path):
 def test_a_solve_sweep_refuses_what_does_not_apply(change, message):
     with pytest.raises(ValueError, match=message):
         ks.sweep({}, base=SOLVE, **change)
+
+
+def test_the_summary_figure_bands_one_standard_error_and_names_profile_and_n(reference):
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
+
+    from kinsieve.sweeps.plot import summary
+
+    ax = summary(reference)
+    title = ax.get_title()
+    assert "profile by point" in title
+    assert f"N = {BASE.height}" in title
+    assert "mean of 2 replicas" in title
+    bands = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    assert len(bands) == len(ax.get_lines()) == 4
+    point = reference.phi.sel(phi0=0.3, profile="bagnold")
+    se = point.std("replica", ddof=1).values[-1] / np.sqrt(2)
+    x_edges = bands[1].get_paths()[0].vertices[:, 0]
+    mean = point.mean("replica").values[-1]
+    assert x_edges.max() == pytest.approx(float(np.max(mean + se)))
+    widths = [line.get_linewidth() for line in ax.get_lines()]
+    assert widths == sorted(widths, reverse=True)
+    assert len(set(widths)) == 4  # coinciding curves still show, one inside the other
+    plt.close(ax.figure)

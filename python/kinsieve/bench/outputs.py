@@ -52,8 +52,22 @@ def _diverged(row: Measurement) -> bool:
     return not (np.isfinite(row.l1_error) and row.l1_error <= DIVERGED_L1)
 
 
+def _reference_family(row: Measurement) -> str:
+    """What a row's error is measured against, in the words of a panel: a larger automaton
+    run, or a mean-field solution (closed form or a finer grid). Errors against different
+    references never share an axis."""
+    return "automaton" if row.reference.startswith("automaton") else "mean field"
+
+
+def _families(rows: list[Measurement]) -> list[str]:
+    """The reference families of ``rows``, the automaton's first."""
+    seen = {_reference_family(r) for r in rows}
+    return [f for f in ("automaton", "mean field") if f in seen]
+
+
 def _pareto_panel(ax: Any, rows: list[Measurement], scene: str) -> set[str]:
-    """One scene's methods on ``ax``; returns the methods that diverged somewhere."""
+    """One scene's methods on ``ax`` (rows of one reference family); returns the methods that
+    diverged somewhere."""
     diverged: set[str] = set()
     edge = ax.get_xaxis_transform()  # x in seconds, y in axes fractions
     for method in _methods(rows):
@@ -91,22 +105,31 @@ def _methods(rows: list[Measurement]) -> list[str]:
 def pareto_figure(rows: list[Measurement]) -> Any:
     """Log seconds against log error, one line per method, one panel per scene.
 
-    Each method keeps one colour in every panel (:func:`method_colour`). A measurement whose
+    Errors measured against different references are never on one axis: one row of panels
+    per reference family (a larger automaton run; the mean-field solution), each panel's
+    error axis naming its reference. Each method keeps one colour in every panel
+    (:func:`method_colour`). A measurement whose
     error is not finite or above :data:`DIVERGED_L1` is drawn as a triangle on the top edge at
     its cost and marked "diverged" in the legend; the error axis is set by the others only.
     The legend sits outside the panels.
     """
     from matplotlib.lines import Line2D
 
-    fig, axes = plotting.new_figure(1, len(SCENES), figsize=(13, 4.5))
+    families = _families(rows)
+    fig, axes = plotting.new_figure(
+        len(families), len(SCENES), figsize=(13, 4.2 * len(families)), squeeze=False
+    )
     diverged: set[str] = set()
-    for ax, scene in zip(np.atleast_1d(axes), SCENES, strict=True):
-        diverged |= _pareto_panel(ax, rows, scene)
-        ax.set_xlabel("seconds (median)")
-        ax.set_ylabel("L1 error at τ = 0.5")
-        setup = SCENES[scene]
-        ax.set_title(f"{display_name(setup.profile)}, φ0 = {setup.phi0}")
-        ax.grid(True, which="both", alpha=0.3)
+    for family, row_axes in zip(families, axes, strict=True):
+        mine = [r for r in rows if _reference_family(r) == family]
+        for ax, scene in zip(row_axes, SCENES, strict=True):
+            diverged |= _pareto_panel(ax, mine, scene)
+            references = sorted({r.reference for r in mine if r.scene == scene})
+            ax.set_xlabel("seconds (median)")
+            ax.set_ylabel(f"L1 error at τ = 0.5\nagainst {'; '.join(references)}")
+            setup = SCENES[scene]
+            ax.set_title(f"{display_name(setup.profile)}, φ0 = {setup.phi0}: against {family}")
+            ax.grid(True, which="both", alpha=0.3)
     handles = [
         Line2D([], [], color=method_colour(m), marker="o", ms=4, label=m) for m in _methods(rows)
     ]

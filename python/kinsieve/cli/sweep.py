@@ -44,7 +44,8 @@ def _sweep(args: argparse.Namespace) -> int:
         return 1
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
+    # Wider than tall: the legend sits to the right of the curves.
+    fig, ax = plt.subplots(figsize=(8, 4), layout="constrained")
     try:
         summary(ds, ax=ax)
         figure = save_figure(fig, out / "sweep.png")

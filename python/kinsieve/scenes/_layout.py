@@ -129,12 +129,14 @@ def theory_legend(
     closures: tuple[str, ...] = ("automaton", "mean_field"),
     *,
     ax: Any = None,
+    point: str = "triple point",
 ) -> None:
     """A legend naming each overlay in ``drawn``: ``"exact"`` (:func:`overlay_exact_shocks`
     of ``closures``), ``"bottom"`` and ``"fronts"`` (:func:`overlay_continuum_bottom_shock`
     without and with ``top``). One entry per line style: the closed-form shocks and the
     continuum's fronts of the exact current share one. Below the panels (a figure legend),
-    or below ``ax`` when the overlays are on that panel alone; off the data either way."""
+    or below ``ax`` when the overlays are on that panel alone; off the data either way.
+    ``point`` names the marks where two shocks meet."""
     from matplotlib.lines import Line2D
 
     what: dict[str, list[str]] = {}
@@ -158,7 +160,7 @@ def theory_legend(
                 marker="o",
                 mfc="none",
                 mec=THEORY_STYLE[closure]["color"],
-                label=f"triple point, {closure_name(closure, short=True)}",
+                label=f"{point}, {closure_name(closure, short=True)}",
             )
             for closure in closures
         ]

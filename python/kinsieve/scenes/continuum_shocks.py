@@ -89,7 +89,7 @@ def render_continuum(context: RunContext):
         differences.append(
             "Shocks captured by a finite-volume scheme (no breakdown at the first shock, "
             "unlike the thesis's finite differences); lines: the closed-form shocks of each "
-            "panel's closure, dots: their triple point."
+            "panel's closure, rings: their triple point."
         )
     return figure, arrays, numbers, differences
 

@@ -292,7 +292,7 @@ def _mirror_panel(ax: Any, curves: dict, mirror, heights: np.ndarray) -> None:
         xlabel="(τ large at d − τ small at 1 − d) / SE",
         ylabel=f"{_GATE_LABEL} (the small: 1 − d)",
         ylim=(0, 1),
-        title="mirror test: large rising to d against small sinking as far",
+        title="mirror test, in standard errors",
     )
     plotting.legend_outside(ax, where="below", ncol=plotting.legend_columns(2))
 

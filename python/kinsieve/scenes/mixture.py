@@ -32,6 +32,7 @@ from ._layout import (
     figure_grid,
     overlay_exact_shocks,
     theory_legend,
+    wrapped_title,
 )
 from .model import MIXTURE_REPLICAS as REPLICAS  # the kind's rules check columns against it
 
@@ -42,8 +43,10 @@ MEASURE_AT = 0.5
 LAYERS = ("0", "0+1", "mix", "1+2", "2")
 #: How the figure names the three species.
 SPECIES_LABELS = ("smallest", "middle", "largest")
-#: Colour of each species' lines in the layering panel.
-SPECIES_COLOURS = ("tab:blue", "tab:green", "tab:orange")
+#: Colour of each species' lines in the layering panel (none of them a theory colour).
+SPECIES_COLOURS = tuple(plotting.curve_colours(3))
+#: Room beyond [0, 1] on the fraction axis, so pure layers (0 or 1) are off the spines.
+_FRACTION_MARGIN = 0.1
 
 
 def shock_heights(
@@ -247,9 +250,10 @@ def _draw(
     widths = [1.0, 1.0, 1.0, 0.8, 0.8]
     figure = figure_grid(5, 1, wide=widths)
     grid = figure.add_gridspec(1, 5, width_ratios=widths)
-    figure.suptitle(
+    wrapped_title(
+        figure,
         f"{s.title}\nautomaton {s.height} × {s.columns} ({REPLICAS} replicas), k = {s.k:g}; "
-        f"dotted: τ = {tau[at]:.3g}, where the report gives the shock heights"
+        f"white dotted: τ = {tau[at]:.3g}, where the report gives the shock heights",
     )
     axes = []
     for i, name in enumerate(SPECIES_LABELS):
@@ -261,13 +265,16 @@ def _draw(
         ax.axvline(float(tau[at]), color="white", lw=0.7, ls=":")
         axes.append(ax)
     add_colorbar(figure, axes, label="fraction of the species")
-    theory_legend(figure, {"exact"}, closures=tuple(shocks))
+    # Three sizes have no triple point: the marks are where two shocks of one partial sum meet.
+    theory_legend(figure, {"exact"}, closures=tuple(shocks), point="shocks meet")
+    any_closed: dict[str, np.ndarray | None] = {}
     for column, record, what in ((3, at, "layers"), (4, len(tau) - 1, "final layering")):
         closed = _closed_at(zeta, float(tau[record]), x, s.k, shocks)
+        any_closed.update({c: v for c, v in closed.items() if v is not None})
         ax = figure.add_subplot(grid[0, column])
         _layering_panel(ax, zeta, mean[record], record, solutions, closed)
         ax.set_title(f"{what} at τ = {tau[record]:.3g}")
-    ax.legend(handles=_layering_legend(solutions), fontsize="x-small", loc="center")
+    plotting.legend_outside(ax, handles=_layering_legend(solutions, any_closed))
     return figure
 
 
@@ -289,8 +296,10 @@ def _overlay_shocks(
             _theory_line(ax, times, path, closure)
 
 
-#: The closed form's line style in the layering panels (the continua use their closure's).
-_CLOSED_STYLE = ":"
+#: The closed form's line in the layering panels (the continua use their closure's dashes).
+_CLOSED_STYLE = {"ls": "-", "lw": 0.7}
+#: The automaton's line in the layering panels: broad and pale, under the others.
+_AUTOMATON_STYLE = {"lw": 2.4, "alpha": 0.45}
 
 
 def _layering_panel(
@@ -305,17 +314,18 @@ def _layering_panel(
     style) and the first closure's closed form where it reaches that time (dotted)."""
     shown = [v for v in closed.values() if v is not None][:1]
     for i, colour in enumerate(SPECIES_COLOURS):
-        ax.plot(fractions[i], zeta, color=colour, lw=2.4, alpha=0.55)
+        ax.plot(fractions[i], zeta, color=colour, **_AUTOMATON_STYLE)
         for c, sol in solutions.items():
-            ax.plot(
-                sol.fractions[record][i], sol.zeta, color=colour, ls=THEORY_STYLE[c]["ls"], lw=1
-            )
+            ax.plot(sol.fractions[record][i], sol.zeta, color=colour, ls=THEORY_STYLE[c]["ls"])
         for form in shown:
-            ax.plot(form[i], zeta, color=colour, ls=_CLOSED_STYLE, lw=1.2)
-    ax.set(xlabel="fraction", ylabel=plotting.ZETA_LABEL, xlim=(-0.03, 1.03), ylim=(0, 1))
+            ax.plot(form[i], zeta, color=colour, **_CLOSED_STYLE)
+    margin = _FRACTION_MARGIN
+    ax.set(xlabel="fraction", ylabel=plotting.ZETA_LABEL, xlim=(-margin, 1 + margin), ylim=(0, 1))
 
 
-def _layering_legend(solutions: dict[str, Any]) -> list[Any]:
+def _layering_legend(solutions: dict[str, Any], closed: dict[str, np.ndarray | None]) -> list[Any]:
+    """One entry per species colour and per line drawn in the layering panels: the automaton,
+    every continuum (each closure) and the closed form where one is drawn."""
     from matplotlib.lines import Line2D
 
     grey = "0.3"
@@ -323,12 +333,14 @@ def _layering_legend(solutions: dict[str, Any]) -> list[Any]:
         Line2D([], [], color=colour, lw=2.4, label=f"x{i} ({name})")
         for i, (colour, name) in enumerate(zip(SPECIES_COLOURS, SPECIES_LABELS, strict=True))
     ]
-    handles.append(Line2D([], [], color=grey, lw=2.4, alpha=0.55, label="automaton"))
+    handles.append(Line2D([], [], color=grey, **_AUTOMATON_STYLE, label="automaton"))
     for c in solutions:
         label = f"continuum, {closure_name(c, short=True)}"
-        handles.append(Line2D([], [], color=grey, ls=THEORY_STYLE[c]["ls"], lw=1, label=label))
-    label = f"closed form, {closure_name(next(iter(solutions)), short=True)}"
-    handles.append(Line2D([], [], color=grey, ls=_CLOSED_STYLE, lw=1.2, label=label))
+        handles.append(Line2D([], [], color=grey, ls=THEORY_STYLE[c]["ls"], label=label))
+    drawn = [c for c, v in closed.items() if v is not None][:1]
+    for c in drawn:
+        label = f"closed form, {closure_name(c, short=True)}"
+        handles.append(Line2D([], [], color=grey, **_CLOSED_STYLE, label=label))
     return handles
 
 

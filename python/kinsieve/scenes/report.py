@@ -36,6 +36,34 @@ def _sizes(scene: Any) -> str:
     return f"lattice {scene.height} × {scene.columns}"
 
 
+def _seed_of(result: Rendered, given: int) -> int:
+    """The base seed the scene's runs derived theirs from: its own, or the one given."""
+    if result.seed is not None:
+        return result.seed
+    return result.scene.seed if result.scene.seed is not None else given
+
+
+def _seed_words(results: Sequence[Rendered], given: int) -> str:
+    """The header's seed: one base seed when every scene used it, else each scene's own."""
+    used = {_seed_of(r, given) for r in results}
+    if used == {given}:
+        return f"base seed {given}"
+    return (
+        f"base seed {given} where a scene sets none (each section names the base seed its "
+        "runs used)"
+    )
+
+
+def _times(result: Rendered) -> str:
+    """What each recorded time measures (wall clock)."""
+    if result.run_seconds is None:
+        return f"{result.elapsed:.1f} s to run, draw and write."
+    return (
+        f"{result.run_seconds:.1f} s to run the scene and build its figure (the sidecar's "
+        f"`elapsed_seconds`), {result.elapsed:.1f} s with the files drawn and written."
+    )
+
+
 def _is_builtin(scene: Any) -> bool:
     builtin = BUILTIN.get(scene.name)
     return builtin is not None and (builtin.title, builtin.thesis) == (scene.title, scene.thesis)
@@ -90,7 +118,8 @@ def write_report(
         f"# {_title(results, thesis)}",
         "",
         f"kinsieve {_core.__version__} ({_core.BUILD_PROFILE} build), "
-        f"{'quick' if quick else 'full'} sizes, base seed {seed}, {elapsed:.1f} s in all. "
+        f"{'quick' if quick else 'full'} sizes, {_seed_words(results, seed)}, "
+        f"{elapsed:.1f} s in all (wall clock, every scene with its files). "
         "τ = k t / 2N (t in half-steps); ζ is the height, row 0 at the bottom; "
         "φ is the fraction of small particles. Each figure `NAME.png` comes with its numbers "
         "(`NAME.npz`) and a sidecar (`NAME.json`: parameters, seeds, version).",
@@ -104,7 +133,8 @@ def write_report(
             "",
             f"![{s.name}]({result.png.name})",
             "",
-            f"{_sizes(s).capitalize()}, k = {s.k:g}, {result.elapsed:.1f} s.",
+            f"{_sizes(s).capitalize()}, k = {s.k:g}, base seed {_seed_of(result, seed)}. "
+            f"{_times(result)}",
             "",
         ]
         beyond = is_beyond_thesis_scene(s)
