@@ -297,9 +297,9 @@ def _overlay_shocks(
 
 
 #: The closed form's line in the layering panels (the continua use their closure's dashes).
-_CLOSED_STYLE = {"ls": "-", "lw": 0.7}
+_CLOSED_STYLE: dict[str, Any] = {"ls": "-", "lw": 0.7}
 #: The automaton's line in the layering panels: broad and pale, under the others.
-_AUTOMATON_STYLE = {"lw": 2.4, "alpha": 0.45}
+_AUTOMATON_STYLE: dict[str, Any] = {"lw": 2.4, "alpha": 0.45}
 
 
 def _layering_panel(
