@@ -277,3 +277,30 @@ def test_journal_figures_fit_a_column_with_text_of_7_pt_or_more(tmp_path):
     assert sizes
     assert min(sizes) >= journal.min_text_pt
     plt.close(figure)
+
+
+def test_a_two_column_comparison_keeps_its_whole_subtitle_on_the_figure():
+    from kinsieve.scenes.model import ContinuumTable
+
+    scene = scenes.Scene(
+        name="two_columns",
+        title="Automaton against the remixing continuum under a shear band, φ0 = 50%",
+        kind="comparison",
+        profiles=("shear_band",),
+        phi0=(0.5,),
+        k=1.0,
+        remix=0.2,
+        height=20,
+        columns=256,
+        continuum=ContinuumTable(cells=40, closures=("mean_field",)),
+    )
+    figure, _, _ = _render(scene, quick=False)
+    assert len([ax for ax in figure.axes if ax.get_title() == "L1 distance"]) == 1
+    figure.canvas.draw()
+    renderer = figure.canvas.get_renderer()
+    title = figure._suptitle
+    assert "(None)" not in title.get_text()
+    box, page = title.get_window_extent(renderer), figure.bbox
+    assert box.x0 >= page.x0
+    assert box.x1 <= page.x1
+    plt.close(figure)

@@ -74,7 +74,8 @@ def _gates(args: argparse.Namespace) -> int:
         out = Path(args.out)
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
+        # Wider than tall: the legend sits to the right of the curves.
+        fig, ax = plt.subplots(figsize=(7.5, 4), layout="constrained")
         for r in results:
             r.plot(ax=ax)
         stem = f"gates_{args.profile}_{args.method}"

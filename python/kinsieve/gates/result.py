@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import plotting
 from .._arrays import readonly
 from .._repr import html_summary, summary
 from .._xarray import spec_attrs, xarray_module
@@ -195,15 +196,19 @@ class GateResult:
     def plot(self, ax: Axes | None = None, *, n_se: float = 1.0, **style: Any) -> Axes:
         """Gate curve: τ at which each gate is passed (across) against the gate height d (up).
 
-        Thesis-style axes (τ across, height up), so the curve can be drawn over a φ map.
-        Gates never passed are left out. With several replicas each time has an error bar of
-        ± ``n_se`` standard errors (0 draws none). Returns the Axes (accepts ``ax=``).
+        Thesis-style axes (τ across, height up), so the curve can be drawn over a φ map; the
+        gate axis of every gate figure of the package (Fig. 4.12 included) is the same. Gates
+        never passed are left out; the legend sits outside the Axes, off the curves. With
+        several replicas each time has an error bar of ± ``n_se`` standard errors (0 draws
+        none). Returns the Axes (accepts ``ax=``).
         """
         if ax is None:
             import matplotlib.pyplot as plt
 
             _, ax = plt.subplots(figsize=(6, 4), layout="constrained")
         style.setdefault("marker", "o")
+        # Each species in its colour of Fig. 4.12: large first, small second.
+        style.setdefault("color", plotting.curve_colours(2)[self.species != "large"])
         style.setdefault(
             "label", f"{self.species} {'rising' if self.species == 'large' else 'sinking'}"
         )
@@ -216,7 +221,7 @@ class GateResult:
         ax.set_ylabel("gate height d")
         ax.set_ylim(0.0, 1.0)
         ax.set_title(f"{self.passed:.0%} gate times, {self.profile}, k = {self.k:g}")
-        ax.legend()
+        plotting.legend_outside(ax)
         return ax
 
 
