@@ -92,8 +92,8 @@ def test_fig4_16_sets_the_finite_depth_continuum_beside_the_limits(fig4_16):
     assert list(closures) == ["automaton", "automaton_finite_depth", "mean_field"]
     height = builtin("fig4_16").sized(True).height
     assert any(ax.get_title().endswith(f"finite depth N = {height}") for ax in figure.axes)
-    (l1_ax,) = [ax for ax in figure.axes if ax.get_title() == "L1 distance"]
-    labels = [t.get_text() for t in l1_ax.get_legend().get_texts()]
+    assert [ax.get_title() for ax in figure.axes].count("L1 distance") == 1
+    labels = [t.get_text() for legend in figure.legends for t in legend.get_texts()]
     assert f"exact current, finite depth N = {height}" in labels
     assert arrays["continuum_automaton_finite_depth"].shape == arrays["automaton"].shape
     finite = closures["automaton_finite_depth"]["l1_mean_over_tau"]

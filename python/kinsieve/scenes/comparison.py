@@ -38,6 +38,11 @@ def _continuum_entries(
     return entries
 
 
+def _broken(title: str) -> str:
+    """A panel title in lines short enough for a panel of a print figure."""
+    return title.replace(", finite", ",\nfinite")
+
+
 def _label(key: str, height: int, *, short: bool = False) -> str:
     """A continuum's display name; the finite-depth one names its N."""
     name = closure_name(key, short=short)
@@ -104,7 +109,7 @@ def render_comparison(context: RunContext):
             cont,
             ax=ax,
             colorbar=False,
-            title=f"continuum:\n{_label(closure, s.height)}",
+            title=f"continuum:\n{_broken(_label(closure, s.height, short=True))}",
         )
         phi_axes.append(ax)
         ax = figure.add_subplot(grid[1, c])
@@ -116,7 +121,7 @@ def render_comparison(context: RunContext):
             colorbar=False,
             cmap=plotting.DIFF_CMAP,
             norm=diff_norm,
-            title=f"automaton − continuum,\n{_label(closure, s.height, short=True)}",
+            title=f"automaton − continuum:\n{_broken(_label(closure, s.height, short=True))}",
         )
         diff_axes.append(ax)
         l1 = compare.l1_distance(auto, cont)
@@ -138,17 +143,24 @@ def render_comparison(context: RunContext):
     l1_ax.axhline(floor, color="0.5", lw=0.8, ls=":", label="sampling noise (binomial)")
     l1_ax.set(
         xlabel=plotting.TAU_LABEL,
-        ylabel="∫|φ automaton − φ continuum| dζ",
+        ylabel="∫ |φ automaton − φ continuum| dζ"
+        if plotting.current_style().widths is None
+        else "∫ |Δφ| dζ",
         title="L1 distance",
         xlim=(float(run.tau[0]), float(run.tau[-1])),
     )
     l1_ax.set_ylim(bottom=0.0)
-    plotting.legend_outside(l1_ax, where="below")
+    # Under the whole figure: a panel's width is too narrow for these names in print.
+    figure.legend(
+        handles=l1_ax.get_lines(),
+        loc="outside lower center",
+        ncol=len(l1_ax.get_lines()) if plotting.current_style().widths is None else 2,
+    )
     add_colorbar(figure, phi_axes)
     add_colorbar(
         figure,
         diff_axes,
-        label="φ automaton − φ continuum",
+        label="automaton − continuum",
         cmap=plotting.DIFF_CMAP,
         norm=diff_norm,
     )

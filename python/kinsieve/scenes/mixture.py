@@ -259,7 +259,7 @@ def _draw(
     for i, name in enumerate(SPECIES_LABELS):
         ax = figure.add_subplot(grid[0, i])
         plotting.phi_map(
-            tau, zeta, mean[:, i], ax=ax, colorbar=False, title=f"x{i} ({name}), automaton"
+            tau, zeta, mean[:, i], ax=ax, colorbar=False, title=f"x{i} ({name}),\nautomaton"
         )
         _overlay_shocks(ax, shocks, s.k, float(tau[-1]))
         ax.axvline(float(tau[at]), color="white", lw=0.7, ls=":")
@@ -273,7 +273,7 @@ def _draw(
         any_closed.update({c: v for c, v in closed.items() if v is not None})
         ax = figure.add_subplot(grid[0, column])
         _layering_panel(ax, zeta, mean[record], record, solutions, closed)
-        ax.set_title(f"{what} at τ = {tau[record]:.3g}")
+        ax.set_title(f"{what}\nat τ = {tau[record]:.3g}")
     plotting.legend_outside(ax, handles=_layering_legend(solutions, any_closed))
     return figure
 
