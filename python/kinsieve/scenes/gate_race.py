@@ -20,6 +20,11 @@ from ._layout import (
     wrapped_title,
 )
 
+#: Cells of the finite-depth prediction where the scene leaves the grid to convergence: the
+#: converged grid takes minutes per curve at N = 100 (doubling to 12,800 cells), and at
+#: 400 cells the Bagnold gate times at N = 100 are within 0.16% of it (largest gap, the
+#: large at d = 0.9: 2.0493 against 2.0526).
+FINITE_DEPTH_CELLS = 400
 #: Stated tolerance of the mirror test in the report, in standard errors.
 MIRROR_SE = 4.0
 
@@ -80,6 +85,9 @@ def _continuum_curves(
     spec = s.gates
     cont = s.continuum_spec
     assert spec is not None
+    cells = cont.cells
+    if finite_height and cells is None:
+        cells = FINITE_DEPTH_CELLS
     return gates.gate_times(
         spec.heights,
         species=species,
@@ -90,7 +98,7 @@ def _continuum_curves(
         passed=spec.passed,
         method="continuum",
         closure=closure,
-        cells=cont.cells,
+        cells=cells,
         scheme=cont.scheme,
         finite_height=finite_height,
         progress=context.progress,
@@ -196,7 +204,8 @@ def render_gate_race(context: RunContext):
         if gap is not None:
             numbers["continuum_gap"] = gap
             differences.append(_gap_sentence(gap))
-        finite = _continuum_gap({first: curves[first]}, FINITE_DEPTH, s.height, cells)
+        finite_cells = cells if cells is not None else FINITE_DEPTH_CELLS
+        finite = _continuum_gap({first: curves[first]}, FINITE_DEPTH, s.height, finite_cells)
         if finite is not None:
             numbers["finite_depth_gap"] = finite
             differences.append(_finite_depth_sentence(finite))
