@@ -426,7 +426,7 @@ def _finite_depth_sentence(gap: dict[str, Any]) -> str:
     )
     return (
         f"The continuum's prediction at the automaton's depth N = {gap['height']} "
-        "(:mod:`kinsieve.continuum.finite_depth`, no fitted parameter) against the "
+        "(`kinsieve.continuum.finite_depth`, no fitted parameter) against the "
         f"automaton's gate times, (τ automaton − τ continuum) / τ continuum: {parts}."
     )
 
