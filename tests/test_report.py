@@ -132,3 +132,26 @@ def test_a_report_of_scenes_on_the_given_seed_names_it_once(reports):
     header = reports["mine"].splitlines()[2]
     assert "base seed 3," in header
     assert "where a scene sets none" not in header
+
+
+def test_a_remixing_evolution_reports_q_and_no_remix_free_triple_point(tmp_path):
+    remixed = scenes.Scene(
+        name="remixed",
+        title="Remixing under simple shear",
+        kind="evolution",
+        profiles=("simple",),
+        phi0=(0.5,),
+        remix=0.3,
+        height=20,
+        columns=128,
+    )
+    result = scenes.render(remixed, tmp_path, seed=3, progress=False)
+    text = scenes.write_report(
+        [result], tmp_path / "report.md", quick=False, seed=3, elapsed=1.0
+    ).read_text(encoding="utf-8")
+    header = next(line for line in text.splitlines() if line.startswith("| shear"))
+    heading, _ = report.COLUMNS["remix"]
+    assert f"| {heading} |" in header
+    assert "| 0.3 |" in text
+    assert "triple point" not in text.lower()
+    assert "q = 0.3" in text  # the title says it too

@@ -36,6 +36,11 @@ def _sizes(scene: Any) -> str:
     return f"lattice {scene.height} × {scene.columns}"
 
 
+def _remix_words(scene: Any) -> str:
+    """The scene's remixing q, where it has one (a remix-free scene says nothing)."""
+    return f", remix q = {scene.remix:g}" if scene.remix else ""
+
+
 def _seed_of(result: Rendered, given: int) -> int:
     """The base seed the scene's runs derived theirs from: its own, or the one given."""
     if result.seed is not None:
@@ -133,7 +138,8 @@ def write_report(
             "",
             f"![{s.name}]({result.png.name})",
             "",
-            f"{_sizes(s).capitalize()}, k = {s.k:g}, base seed {_seed_of(result, seed)}. "
+            f"{_sizes(s).capitalize()}, k = {s.k:g}{_remix_words(s)}, "
+            f"base seed {_seed_of(result, seed)}. "
             f"{_times(result)}",
             "",
         ]
