@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kinsieve import PROFILE_NAMES, _io, cli, continuum, plotting, scenes
+from kinsieve import PROFILE_NAMES, _io, cli, continuum, scenes
 
 TINY = """
 name = "tiny"
@@ -309,17 +309,3 @@ def test_ctrl_c_during_the_renames_of_a_group_is_delivered_after_them(tmp_path, 
         _io.write_group({first: lambda h: h.write(b"new"), second: lambda h: h.write(b"new")})
     assert (first.read_bytes(), second.read_bytes()) == (b"new", b"new")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
-
-
-def test_the_journal_style_writes_a_pdf_beside_a_double_column_png(tmp_path, capsys):
-    scene = _scene_file(tmp_path, TINY)
-    out = tmp_path / "out"
-    assert cli.main(["run", scene, "--out", str(out), "--no-progress", "--style", "journal"]) == 0
-    assert (out / "tiny.pdf").read_bytes().startswith(b"%PDF")
-    width, _ = _png_size(out / "tiny.png")
-    single, double = plotting.figure_style("journal").widths
-    assert width / _io.DEFAULT_DPI in (pytest.approx(single), pytest.approx(double))
-    capsys.readouterr()
-    with pytest.raises(SystemExit):
-        cli.main(["run", scene, "--out", str(out), "--style", "poster"])
-    assert "invalid choice: 'poster'" in capsys.readouterr().err

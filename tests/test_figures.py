@@ -304,3 +304,22 @@ def test_a_two_column_comparison_keeps_its_whole_subtitle_on_the_figure():
     assert box.x0 >= page.x0
     assert box.x1 <= page.x1
     plt.close(figure)
+
+
+def test_the_journal_style_option_writes_a_pdf_beside_a_double_column_png(tmp_path, capsys):
+    from PIL import Image
+
+    from kinsieve import _io, cli
+
+    out = tmp_path / "out"
+    args = ["figures", "--only", "fig4_05", "--quick", "--no-progress", "--out", str(out)]
+    assert cli.main([*args, "--style", "journal"]) == 0
+    assert (out / "fig4_05.pdf").read_bytes().startswith(b"%PDF")
+    with Image.open(out / "fig4_05.png") as image:
+        width = image.size[0]
+        assert image.mode in ("RGB", "RGBA")
+    assert width / _io.DEFAULT_DPI == pytest.approx(plotting.figure_style("journal").widths[1])
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        cli.main([*args, "--style", "poster"])
+    assert "invalid choice: 'poster'" in capsys.readouterr().err
