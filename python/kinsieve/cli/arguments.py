@@ -63,12 +63,15 @@ def output_flags(parser: argparse.ArgumentParser) -> None:
         + "; ".join(f"{s.name}: {','.join(s.formats)}" for s in STYLES.values())
         + ")",
     )
+    journal = STYLES["journal"]
+    single, double = journal.widths or (0.0, 0.0)
     parser.add_argument(
         "--style",
         choices=tuple(STYLES),
         default=DEFAULT_STYLE,
         help=f"figure style (default {DEFAULT_STYLE}): journal sizes figures for a "
-        "single or double column (3.5 or 7.2 in) with text of at least 7 pt",
+        f"single or double column ({single:g} or {double:g} in) with text of at least "
+        f"{journal.min_text_pt:g} pt",
     )
     parser.add_argument(
         "--dpi",
