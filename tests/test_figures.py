@@ -21,7 +21,19 @@ def _draw(name: str):
     return figure, arrays, numbers
 
 
-@pytest.fixture(scope="module", params=["fig4_10", "fig4_12", "fig4_16", "mixture"])
+@pytest.fixture(
+    scope="module",
+    params=[
+        "fig4_05",
+        "fig4_08",
+        "fig4_10",
+        "fig4_11",
+        "fig4_12",
+        "fig4_16",
+        "remixing",
+        "mixture",
+    ],
+)
 def drawn(request):
     figure, arrays, numbers = _draw(request.param)
     yield request.param, figure, arrays, numbers
