@@ -121,4 +121,8 @@ def _draw_residuals(ax: Any, zeta: np.ndarray, curves: dict[str, np.ndarray], co
     styles = curves_styles()
     for name in ("automaton", "gray_chugunov"):
         ax.plot(curves[name] - expected, zeta, **styles[name])
+    from matplotlib.ticker import MaxNLocator
+
     ax.set(xlabel="φ − φ exact", ylabel=plotting.ZETA_LABEL, ylim=(0, 1))
+    # Few ticks, centred on 0: small differences have long tick labels.
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=4, symmetric=True))
