@@ -273,8 +273,9 @@ def test_fig4_12_draws_the_finite_depth_prediction(drawn):
     assert "finite_depth_gap" in numbers
 
 
-def test_journal_figures_fit_a_column_with_text_of_7_pt_or_more(tmp_path):
-    scene = builtin("fig4_10")
+@pytest.mark.parametrize("name", ["fig4_05", "fig4_10", "fig4_16", "remixing", "mixture"])
+def test_journal_figures_fit_a_column_with_text_of_7_pt_or_more(name, tmp_path):
+    scene = builtin(name)
     result = scenes.render(scene, tmp_path, quick=True, progress=False, style="journal")
     assert {f.suffix for f in result.figures} == {".png", ".pdf"}
     figure, _, _ = _render(scene, style="journal")
