@@ -12,12 +12,13 @@ from . import observe
 from ._context import RunContext
 from ._layout import (
     FINITE_DEPTH,
-    THEORY_STYLE,
     add_colorbar,
     closure_name,
     figure_grid,
     remixing_continuum,
     remixing_note,
+    theory_kwargs,
+    wrapped_title,
 )
 
 
@@ -41,6 +42,11 @@ def _continuum_entries(
     return entries
 
 
+def _broken(title: str) -> str:
+    """A panel title in lines short enough for a panel of a print figure."""
+    return title.replace(", finite", ",\nfinite")
+
+
 def _label(key: str, height: int, *, short: bool = False) -> str:
     """A continuum's display name; the finite-depth one names its N."""
     name = closure_name(key, short=short)
@@ -61,10 +67,12 @@ def render_comparison(context: RunContext):
     ncols = 1 + len(entries)
     figure = figure_grid(ncols, 2)
     grid = figure.add_gridspec(2, ncols)
-    figure.suptitle(
+    scheme = spec.scheme or continuum.default_scheme()
+    wrapped_title(
+        figure,
         f"{s.title}\nk = {s.k:g}{f', remix q = {s.remix:g}' if s.remix else ''}; automaton "
-        f"{s.height} × {s.columns} (rows paired) and the "
-        f"continuum ({spec.scheme}) with each closure; bottom: their differences"
+        f"{s.height} × {s.columns} (rows paired) and the continuum ({scheme}) with each "
+        "closure; bottom: their differences",
     )
     arrays: dict[str, np.ndarray] = {
         "tau": np.asarray(run.tau),
@@ -107,7 +115,7 @@ def render_comparison(context: RunContext):
             cont,
             ax=ax,
             colorbar=False,
-            title=f"continuum, {_label(closure, s.height)}",
+            title=f"continuum:\n{_broken(_label(closure, s.height, short=True))}",
         )
         phi_axes.append(ax)
         ax = figure.add_subplot(grid[1, c])
@@ -119,19 +127,15 @@ def render_comparison(context: RunContext):
             colorbar=False,
             cmap=plotting.DIFF_CMAP,
             norm=diff_norm,
-            title=f"automaton − continuum,\n{_label(closure, s.height, short=True)}",
+            title=f"automaton − continuum:\n{_broken(_label(closure, s.height, short=True))}",
         )
         diff_axes.append(ax)
         l1 = compare.l1_distance(auto, cont)
         # Binomial scatter of a row-pair mean over 2 × columns sites, for scale.
         noise = np.sqrt(2.0 / np.pi * np.clip(cont * (1.0 - cont), 0.0, None) / (2 * s.columns))
-        l1_ax.plot(
-            run.tau,
-            l1,
-            color=THEORY_STYLE[closure]["color"],
-            ls=THEORY_STYLE[closure]["ls"],
-            label=_label(closure, s.height),
-        )
+        # The closures' colours and dashes, a little heavier: here they are the data.
+        drawn = {**theory_kwargs(closure), "lw": 1.3}
+        l1_ax.plot(run.tau, l1, **drawn, label=_label(closure, s.height))
         numbers["closures"][closure] = {
             "noise_floor_l1": float(noise.mean()),
             "l1_mean_over_tau": float(l1.mean()),
@@ -145,17 +149,24 @@ def render_comparison(context: RunContext):
     l1_ax.axhline(floor, color="0.5", lw=0.8, ls=":", label="sampling noise (binomial)")
     l1_ax.set(
         xlabel=plotting.TAU_LABEL,
-        ylabel="∫|φ automaton − φ continuum| dζ",
+        ylabel="∫ |φ automaton − φ continuum| dζ"
+        if plotting.current_style().widths is None
+        else "∫ |Δφ| dζ",
         title="L1 distance",
         xlim=(float(run.tau[0]), float(run.tau[-1])),
     )
     l1_ax.set_ylim(bottom=0.0)
-    l1_ax.legend(fontsize="small", loc="upper left")
+    # Under the whole figure: a panel's width is too narrow for these names in print.
+    figure.legend(
+        handles=l1_ax.get_lines(),
+        loc="outside lower center",
+        ncol=len(l1_ax.get_lines()) if plotting.current_style().widths is None else 2,
+    )
     add_colorbar(figure, phi_axes)
     add_colorbar(
         figure,
         diff_axes,
-        label="φ automaton − φ continuum",
+        label="automaton − continuum",
         cmap=plotting.DIFF_CMAP,
         norm=diff_norm,
     )
