@@ -119,7 +119,7 @@ def test_fig4_16_sets_the_finite_depth_continuum_beside_the_limits(fig4_16):
 from matplotlib.colors import to_rgba  # noqa: E402
 
 from kinsieve import plotting, scenes  # noqa: E402
-from kinsieve.scenes._layout import THEORY_STYLE  # noqa: E402
+from kinsieve.scenes._layout import FINITE_DEPTH, THEORY_STYLE  # noqa: E402
 from test_plotting import legend_overlaps  # noqa: E402
 
 
@@ -220,7 +220,7 @@ def test_frequency_panels_are_lettered_once_each_and_f_is_scaled_by_max_u_prime(
     plt.close(figure)
 
 
-def test_a_remixing_evolution_names_q_and_draws_no_remix_free_theory():
+def test_a_remixing_evolution_names_q_and_draws_the_remixing_continuum_only():
     scene = scenes.Scene(
         name="remixed",
         title="remixed",
@@ -233,12 +233,24 @@ def test_a_remixing_evolution_names_q_and_draws_no_remix_free_theory():
     )
     figure, numbers, _ = _render(scene, quick=False)
     assert "q = 0.3" in figure.get_suptitle()
-    theory = {to_rgba(style["color"]) for style in THEORY_STYLE.values()}
+    # The q = 0 closed forms (mean field, finite depth) are no prediction with remixing: the
+    # one theory line is the bottom shock of the remixing rule's own continuum.
+    remix_free = {to_rgba(THEORY_STYLE[name]["color"]) for name in ("mean_field", FINITE_DEPTH)}
+    drawn = [
+        line
+        for ax in figure.axes
+        for line in ax.get_lines()
+        if to_rgba(line.get_color()) == to_rgba(THEORY_STYLE["automaton"]["color"])
+    ]
+    assert drawn
     for ax in figure.axes:
-        assert not any(to_rgba(line.get_color()) in theory for line in ax.get_lines())
-    assert not figure.legends
+        assert not any(to_rgba(line.get_color()) in remix_free for line in ax.get_lines())
     assert numbers["panels"][0]["remix"] == 0.3
     assert "triple_point_tau" not in numbers["panels"][0]
+    (entry,) = numbers["continuum"]
+    assert entry["closure"] == "automaton"
+    assert entry["remix"] == 0.3
+    assert entry["diffusion"] > entry["diffusion_mean_field"]
     plt.close(figure)
 
 
