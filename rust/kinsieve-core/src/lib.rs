@@ -23,6 +23,7 @@ pub mod observe;
 pub mod pool;
 pub mod profile;
 pub mod resume;
+pub mod ring;
 pub mod rng;
 // The swap rules live with the automaton; their crate-level path stays.
 pub use automaton::rule;

@@ -21,6 +21,9 @@ pub enum Purpose {
     Swaps = 1,
     /// The balanced initialiser.
     Init = 2,
+    /// The periodic rings that measure the stationary current ([`crate::ring`]), one stream
+    /// per composition and column word.
+    Ring = 3,
 }
 
 /// SplitMix64's output function: a bijective 64-bit mixer with full avalanche.
