@@ -23,6 +23,7 @@ __all__ = [
     "balanced_margins",
     "bond_heights",
     "bond_probabilities",
+    "canonical_ring_current",
     "check_cells",
     "check_fractions",
     "check_run_memory",
@@ -30,16 +31,21 @@ __all__ = [
     "check_sieve",
     "check_sites",
     "closure_names",
+    "current_table",
     "initial_lattice",
+    "measured_flux",
     "mixture_flux",
     "mixture_scheme",
     "record_steps",
     "remix_diffusivity",
+    "ring_current",
     "scheme_names",
     "seed_run_length",
     "shape_names",
     "shape_values",
+    "sieve_all_ones",
     "solve_mixture",
+    "solve_mixture_measured",
     "tasep_current",
     "tasep_current_curvature",
     "tasep_current_slope",
@@ -389,6 +395,70 @@ def mixture_flux(
     k: float,
 ) -> npt.NDArray[np.float64]:
     """The constant-profile mixture flux of every species at the states ``(S, points)``."""
+
+def ring_current(
+    counts: list[int],
+    sieve_entries: npt.NDArray[np.float64],
+    *,
+    remix: float,
+    f: float,
+    length: int,
+    words: int,
+    burn_in: int,
+    steps: int,
+    seed: int,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """The current of every partial sum per bond per full step on periodic rings of
+    ``counts`` sites of each species, and its standard error over the words."""
+
+def current_table(
+    sieve_entries: npt.NDArray[np.float64],
+    *,
+    remix: float,
+    f: float,
+    grid: int,
+    length: int,
+    words: int,
+    burn_in: int,
+    steps: int,
+    seed: int,
+    progress: Callable[[int, int], object] | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Fractions ``(nodes, S)``, current and standard error ``(nodes, S - 1)`` of the rings
+    at every composition of the grid of the simplex in steps of ``1/grid``."""
+
+def solve_mixture_measured(
+    f: npt.NDArray[np.float64],
+    start: npt.NDArray[np.float64],
+    sieve_entries: npt.NDArray[np.float64],
+    tau: npt.NDArray[np.float64],
+    *,
+    grid: int,
+    levels: list[float],
+    current: npt.NDArray[np.float64],
+    k: float,
+    cfl: float | None = None,
+    diffusion: float = 0.0,
+) -> npt.NDArray[np.float64]:
+    """The fractions ``(len(tau), S, cells)`` of a mixture with the measured current
+    ``(levels, nodes, S - 1)`` interpolated (local Lax–Friedrichs)."""
+
+def sieve_all_ones(sieve_entries: npt.NDArray[np.float64]) -> bool:
+    """Whether every used entry of the sieve is 1."""
+
+def canonical_ring_current(length: int, particles: int, p: float) -> float:
+    """The exact binary current per bond per full step on one ring at fixed count."""
+
+def measured_flux(
+    fractions: npt.NDArray[np.float64],
+    sieve_entries: npt.NDArray[np.float64],
+    *,
+    grid: int,
+    levels: list[float],
+    current: npt.NDArray[np.float64],
+    f: float,
+) -> npt.NDArray[np.float64]:
+    """The interpolated species fluxes over f of a measured table at ``(S, points)``."""
 
 def mixture_scheme(sieve_entries: npt.NDArray[np.float64], scheme: str | None = None) -> str:
     """The scheme a mixture is solved with: ``scheme`` checked, or the sieve's default."""

@@ -1,10 +1,14 @@
 //! `ContinuumSolver`: the core's stateful continuum solver as a Python object; the scheme and
 //! closure names and the exact TASEP current, so Python restates none of them.
 
-use kinsieve_core::continuum::{self, Closure, Config, GridView, Scheme, Sieve, Solver, State};
+use kinsieve_core::continuum::{
+    self, Closure, Config, GridView, MeasuredCurrent, Scheme, Sieve, Solver, State,
+};
+use kinsieve_core::ring;
+use ndarray::Array2;
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyReadonlyArray1, PyReadonlyArray2,
-    PyReadonlyArrayDyn,
+    PyReadonlyArray3, PyReadonlyArrayDyn,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -363,4 +367,170 @@ fn elementwise<'py>(
 pub fn check_cells(cells: usize) -> PyResult<()> {
     continuum::check_cells(cells).map_err(CoreError)?;
     Ok(())
+}
+
+/// A mean and its standard error, one value per partial sum.
+type MeanAndError<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
+/// The measured current of every partial sum on rings of `counts`, `(mean, stderr)`.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (counts, sieve_entries, *, remix, f, length, words, burn_in, steps, seed))]
+pub fn ring_current<'py>(
+    py: Python<'py>,
+    counts: Vec<usize>,
+    sieve_entries: PyReadonlyArray2<'py, f64>,
+    remix: f64,
+    f: f64,
+    length: usize,
+    words: usize,
+    burn_in: u64,
+    steps: u64,
+    seed: u64,
+) -> PyResult<MeanAndError<'py>> {
+    let sieve = sieve(&sieve_entries)?;
+    let plan = ring_plan(length, words, burn_in, steps, seed);
+    let current = py.detach(|| ring::ring_current(&counts, &sieve, remix, f, &plan));
+    let current = current.map_err(CoreError)?;
+    Ok((
+        current.mean.into_pyarray(py),
+        current.stderr.into_pyarray(py),
+    ))
+}
+
+/// The measured current at every node of the table, `(fractions, mean, stderr)`, shaped
+/// `(nodes, S)`, `(nodes, S - 1)`, `(nodes, S - 1)`.
+#[pyfunction]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+#[pyo3(signature = (sieve_entries, *, remix, f, grid, length, words, burn_in, steps, seed, progress=None))]
+pub fn current_table<'py>(
+    py: Python<'py>,
+    sieve_entries: PyReadonlyArray2<'py, f64>,
+    remix: f64,
+    f: f64,
+    grid: usize,
+    length: usize,
+    words: usize,
+    burn_in: u64,
+    steps: u64,
+    seed: u64,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+)> {
+    let sieve = sieve(&sieve_entries)?;
+    let plan = ring_plan(length, words, burn_in, steps, seed);
+    let species = sieve.species();
+    let nodes = ring::table_nodes(species, grid.max(1));
+    let total = nodes.len() as u64;
+    let mut bridge = Bridge::new(progress);
+    let result = py.detach(|| {
+        ring::current_table(&sieve, remix, f, grid, &plan, &mut |done| {
+            bridge.check(done as u64, total).is_continue()
+        })
+    });
+    let (mean, stderr) = finish(result, bridge.raised.take())?;
+    let fractions: Vec<f64> = nodes
+        .iter()
+        .flat_map(|c| ring::node_fractions(c, grid))
+        .collect();
+    let shaped = |values: Vec<f64>, width: usize| {
+        Array2::from_shape_vec((nodes.len(), width), values).expect("one row per node")
+    };
+    Ok((
+        shaped(fractions, species).into_pyarray(py),
+        shaped(mean, species - 1).into_pyarray(py),
+        shaped(stderr, species - 1).into_pyarray(py),
+    ))
+}
+
+/// The mixture solved with the measured current `current` (`(levels, nodes, S - 1)`, at the
+/// bond probabilities `levels`), detached.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (f, start, sieve_entries, tau, *, grid, levels, current, k, cfl=None, diffusion=0.0))]
+pub fn solve_mixture_measured<'py>(
+    py: Python<'py>,
+    f: PyReadonlyArray1<'py, f64>,
+    start: PyReadonlyArray2<'py, f64>,
+    sieve_entries: PyReadonlyArray2<'py, f64>,
+    tau: PyReadonlyArray1<'py, f64>,
+    grid: usize,
+    levels: Vec<f64>,
+    current: PyReadonlyArray3<'py, f64>,
+    k: f64,
+    cfl: Option<f64>,
+    diffusion: f64,
+) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let config = config("godunov", "automaton", k, 1.0, cfl)?;
+    let sieve = sieve(&sieve_entries)?;
+    let table = measured(&sieve, grid, &levels, &current)?;
+    let (f, tau, start) = (f.as_slice()?, tau.as_slice()?, start.as_array());
+    let mut bridge = Bridge::new(None);
+    let result = py.detach(|| {
+        continuum::solve_mixture_measured(f, start, &table, tau, &config, diffusion, &mut |_| {
+            bridge.check(0, 0).is_continue()
+        })
+    });
+    Ok(finish(result, bridge.raised.take())?.into_pyarray(py))
+}
+
+/// The core's ring plan from its five numbers.
+fn ring_plan(length: usize, words: usize, burn_in: u64, steps: u64, seed: u64) -> ring::RingPlan {
+    ring::RingPlan {
+        length,
+        words,
+        burn_in,
+        steps,
+        seed,
+    }
+}
+
+/// Whether every used entry of the sieve is 1 (the core's rule).
+#[pyfunction]
+pub fn sieve_all_ones(sieve_entries: PyReadonlyArray2<'_, f64>) -> PyResult<bool> {
+    Ok(sieve(&sieve_entries)?.all_ones())
+}
+
+/// The exact current per bond per full step of the binary rule on one ring at fixed count.
+#[pyfunction]
+#[pyo3(signature = (length, particles, p))]
+pub fn canonical_ring_current(length: usize, particles: usize, p: f64) -> PyResult<f64> {
+    Ok(ring::canonical_ring_current(length, particles, p).map_err(CoreError)?)
+}
+
+/// The interpolated species fluxes over f of the measured current at the states `fractions`
+/// (`(S, points)`), bond probability `f`.
+#[pyfunction]
+#[pyo3(signature = (fractions, sieve_entries, *, grid, levels, current, f))]
+pub fn measured_flux<'py>(
+    py: Python<'py>,
+    fractions: PyReadonlyArray2<'py, f64>,
+    sieve_entries: PyReadonlyArray2<'py, f64>,
+    grid: usize,
+    levels: Vec<f64>,
+    current: PyReadonlyArray3<'py, f64>,
+    f: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let sieve = sieve(&sieve_entries)?;
+    let table = measured(&sieve, grid, &levels, &current)?;
+    let flux = table.flux_at(fractions.as_array(), f).map_err(CoreError)?;
+    Ok(flux.into_pyarray(py))
+}
+
+/// The core's interpolant of a `(levels, nodes, S - 1)` table.
+fn measured(
+    sieve: &Sieve,
+    grid: usize,
+    levels: &[f64],
+    current: &PyReadonlyArray3<'_, f64>,
+) -> PyResult<MeasuredCurrent> {
+    let per_level: Vec<Vec<f64>> = current
+        .as_array()
+        .outer_iter()
+        .map(|level| level.iter().copied().collect())
+        .collect();
+    Ok(MeasuredCurrent::new(sieve, grid, levels, &per_level).map_err(CoreError)?)
 }

@@ -46,6 +46,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(continuum::tasep_current, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::solve_mixture, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::mixture_flux, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::ring_current, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::current_table, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::solve_mixture_measured, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::sieve_all_ones, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::canonical_ring_current, m)?)?;
+    m.add_function(wrap_pyfunction!(continuum::measured_flux, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::mixture_scheme, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::remix_diffusivity, m)?)?;
     m.add_function(wrap_pyfunction!(continuum::check_cells, m)?)?;

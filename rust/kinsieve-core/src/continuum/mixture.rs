@@ -60,6 +60,7 @@
 use super::advance::{CELL_UPDATES_PER_CHECK, MAX_CELL_UPDATES, STEADY_SEARCH_UPDATES};
 use super::config::{validate_tau, Config, Scheme};
 use super::flux::{tasep_current, Closure};
+use super::measured::MeasuredCurrent;
 use super::solver::Solver;
 use crate::error::{short, Error, Result};
 use crate::memory::{check_size, zeroed_vec};
@@ -182,7 +183,7 @@ impl Sieve {
     }
 
     /// Mean-field `F_i = x_i Σ_j A_ij x_j` at one state (g = 1).
-    fn mean_field(&self, x: &[f64], out: &mut [f64]) {
+    pub(super) fn mean_field(&self, x: &[f64], out: &mut [f64]) {
         for (i, o) in out.iter_mut().enumerate() {
             let drift: f64 = (0..self.species())
                 .map(|j| self.coupling(i, j) * x[j])
@@ -339,8 +340,40 @@ pub fn solve_mixture(
         partial_sums(f, start, tau, config, diffusion, progress)
     } else {
         sieve.check_hyperbolic()?;
-        Rusanov::new(f, sieve, config, diffusion, cells)?.solve(start, tau, progress)
+        Rusanov::new(f, sieve, None, config, diffusion, cells)?.solve(start, tau, progress)
     }
+}
+
+/// Solve the mixture of `current`'s sieve as [`solve_mixture`] does, with the automaton's
+/// current measured on rings ([`MeasuredCurrent`]) in place of the mean field: the closure
+/// `automaton` of a sieve other than all ones, by the local Lax–Friedrichs scheme.
+pub fn solve_mixture_measured(
+    f: &[f64],
+    start: ArrayView2<'_, f64>,
+    current: &MeasuredCurrent,
+    tau: &[f64],
+    config: &Config,
+    diffusion: f64,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<Array3<f64>> {
+    validate_tau(tau)?;
+    let sieve = current.sieve();
+    check_start(start, sieve)?;
+    let (species, cells) = start.dim();
+    check_size(
+        "the mixture output",
+        "len(tau), cells or species",
+        (tau.len() as u128) * (species as u128) * (cells as u128) * 8,
+    )?;
+    if config.scheme != Scheme::Godunov {
+        return Err(Error::invalid(
+            "scheme",
+            "the measured current is solved by the first-order local Lax-Friedrichs scheme \
+             only; pass scheme=\"godunov\" or none",
+        ));
+    }
+    sieve.check_hyperbolic()?;
+    Rusanov::new(f, sieve, Some(current), config, diffusion, cells)?.solve(start, tau, progress)
 }
 
 /// Every value in [0, 1] and every cell's fractions summing to 1 (to [`SUM_TOLERANCE`]).
@@ -449,6 +482,8 @@ fn check_order(out: &Array3<f64>, scheme: Scheme) -> Result<()> {
 /// The first-order local Lax–Friedrichs scheme on the fractions of a general sieve.
 struct Rusanov<'a> {
     sieve: &'a Sieve,
+    /// The measured current and every interface's place among its levels; None: mean field.
+    measured: Option<(&'a MeasuredCurrent, Vec<(usize, f64)>)>,
     /// g = f/k per interior interface.
     g: Vec<f64>,
     /// Δτ of a full step.
@@ -462,6 +497,7 @@ impl<'a> Rusanov<'a> {
     fn new(
         f: &[f64],
         sieve: &'a Sieve,
+        measured: Option<&'a MeasuredCurrent>,
         config: &Config,
         diffusion: f64,
         cells: usize,
@@ -471,15 +507,27 @@ impl<'a> Rusanov<'a> {
         let binary = Solver::new(f, &phi, config)?.with_diffusion(diffusion)?;
         let h = config.length / cells as f64;
         let g: Vec<f64> = f.iter().map(|&v| v / config.k).collect();
-        let speed = 2.0 * g.iter().copied().fold(0.0, f64::max) * sieve.max();
+        let g_max = g.iter().copied().fold(0.0, f64::max);
+        let speed = 2.0 * g_max * sieve.max() + g_max * measured.map_or(0.0, |m| m.slope_bound());
         let rate = speed + 2.0 * diffusion / h;
         let dt_max = if rate > 0.0 {
             binary.cfl() * h / rate
         } else {
             f64::INFINITY
         };
+        let measured = match measured {
+            None => None,
+            Some(table) => {
+                let levels = f
+                    .iter()
+                    .map(|&v| table.level_of(v))
+                    .collect::<Result<_>>()?;
+                Some((table, levels))
+            }
+        };
         Ok(Rusanov {
             sieve,
+            measured,
             g,
             dt_max,
             h,
@@ -581,12 +629,22 @@ impl<'a> Rusanov<'a> {
             let lower = &x[m * species..(m + 1) * species];
             let upper = &x[(m + 1) * species..(m + 2) * species];
             let g = self.g[m];
-            self.sieve.mean_field(lower, &mut lower_flux);
-            self.sieve.mean_field(upper, &mut upper_flux);
-            let alpha = g * self
+            let bound = self
                 .sieve
                 .speed_bound(lower)
                 .max(self.sieve.speed_bound(upper));
+            let alpha = match &self.measured {
+                None => {
+                    self.sieve.mean_field(lower, &mut lower_flux);
+                    self.sieve.mean_field(upper, &mut upper_flux);
+                    g * bound
+                }
+                Some((table, levels)) => {
+                    table.fluxes(lower, levels[m], &mut lower_flux);
+                    table.fluxes(upper, levels[m], &mut upper_flux);
+                    g * (bound + table.slope_bound())
+                }
+            };
             for i in 0..species {
                 let jump = upper[i] - lower[i];
                 let flux = 0.5 * g * (lower_flux[i] + upper_flux[i])

@@ -52,6 +52,7 @@ pub mod bounds;
 mod config;
 pub mod flux;
 pub mod godunov;
+pub mod measured;
 pub mod mixture;
 pub mod muscl;
 mod rounding;
@@ -66,7 +67,10 @@ pub use config::{check_cells, validate_tau, Config, Scheme, BYTES_PER_CELL};
 pub use flux::{
     tasep_current, tasep_current_curvature, tasep_current_slope, Closure, Flux, FluxLaw, Law,
 };
-pub use mixture::{mixture_flux, mixture_scheme, remix_diffusivity, solve_mixture, Sieve};
+pub use measured::MeasuredCurrent;
+pub use mixture::{
+    mixture_flux, mixture_scheme, remix_diffusivity, solve_mixture, solve_mixture_measured, Sieve,
+};
 pub use saved::{Grid, GridView, Saved, KIND as CHECKPOINT_KIND};
 pub use solver::{solve, solve_with, Solver, State};
 pub use sums::compensated_sum;
