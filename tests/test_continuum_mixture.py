@@ -194,8 +194,8 @@ def test_exact_mixture_flux_is_the_core_flux():
         ),
         (dict(phi0=0.4, remix=0.2), "remix needs height"),
         (
-            dict(fractions=TERNARY, sieve=UNEVEN, closure="automaton", scheme="godunov"),
-            "sieve all ones",
+            dict(fractions=TERNARY, sieve=UNEVEN, closure="automaton", remix=0.2, height=20),
+            "measured without remixing",
         ),
         (dict(phi0=0.4, remix=0.2, height=20, closure="automaton"), "without remixing"),
         (dict(fractions=TERNARY, sieve=UNEVEN, scheme="muscl"), "Lax-Friedrichs"),

@@ -68,6 +68,9 @@ def solve(*args: Any, **fields: Any) -> Solution:
         with a sieve other than all ones.
     closure
         ``"mean_field"`` (g φ(1-φ)) or ``"automaton"`` (J(φ; f)/k, the automaton's own flux).
+        For a mixture whose sieve is not all ones the automaton's current is measured on
+        periodic rings and interpolated (:mod:`kinsieve.continuum.current_table`; the tables
+        are computed once per sieve and level of f and cached, about a minute each).
     velocity
         None, a name (``"plug"`` u = 1, ``"simple"`` u = ζ, ``"linear"`` u = ζ - ζ²/2,
         ``"bagnold"`` u = ⅔(1 - (1-ζ)^{3/2}), ``"shear_band"`` u = ζ²/2 - ζ³/3: scaled so
@@ -107,8 +110,7 @@ def solve(*args: Any, **fields: Any) -> Solution:
         with another closure or with a velocity (without remixing). ``init="uniform"``
         (use ``"balanced"``).
         ``remix > 0`` without ``height``; a mixture or remixing with a velocity; a sieve
-        whose ternary equation is not hyperbolic; ``closure="automaton"`` with a sieve other
-        than all ones or with remixing.
+        whose ternary equation is not hyperbolic; ``closure="automaton"`` with remixing.
 
     Other Parameters
     ----------------
@@ -150,17 +152,20 @@ def _mixture(spec: SolveSpec) -> Solution:
     weights = np.diff(edges)
     times = spec.output_times()
     began = time.perf_counter()
-    fractions_out = _core.solve_mixture(
-        np.ascontiguousarray(f),
-        start,
-        np.ascontiguousarray(s),
-        np.ascontiguousarray(times),
-        scheme=scheme,
-        closure=spec.closure,
-        k=spec.k,
-        cfl=spec.cfl,
-        diffusion=diffusion,
-    )
+    if spec.closure == "automaton" and not _core.sieve_all_ones(np.ascontiguousarray(s)):
+        fractions_out = _measured_mixture(spec, f, start, s, times)
+    else:
+        fractions_out = _core.solve_mixture(
+            np.ascontiguousarray(f),
+            start,
+            np.ascontiguousarray(s),
+            np.ascontiguousarray(times),
+            scheme=scheme,
+            closure=spec.closure,
+            k=spec.k,
+            cfl=spec.cfl,
+            diffusion=diffusion,
+        )
     elapsed = time.perf_counter() - began
     fractions_out = readonly(fractions_out)
     # the initial mean as the binary solver takes it, so that both give one phi0
@@ -178,6 +183,32 @@ def _mixture(spec: SolveSpec) -> Solution:
         diffusion=diffusion,
         peclet=peclet,
         species_fractions=fractions_out,
+    )
+
+
+def _measured_mixture(
+    spec: SolveSpec, f: np.ndarray, start: np.ndarray, s: np.ndarray, times: np.ndarray
+) -> np.ndarray:
+    """A sieve other than all ones with ``closure="automaton"``: the current measured on rings
+    (:mod:`kinsieve.continuum.current_table`, cached), interpolated by the core."""
+    from . import current_table
+
+    if spec.remix > 0.0:
+        raise ValueError(
+            'remix: closure="automaton" with a sieve other than all ones takes the current '
+            'measured without remixing; pass remix=0 or closure="mean_field"'
+        )
+    tables = current_table.tables_for(s, f)
+    return _core.solve_mixture_measured(
+        np.ascontiguousarray(f),
+        start,
+        np.ascontiguousarray(s),
+        np.ascontiguousarray(times),
+        grid=tables[0].spec.grid,
+        levels=[table.spec.f for table in tables],
+        current=np.ascontiguousarray(np.stack([table.current for table in tables])),
+        k=spec.k,
+        cfl=spec.cfl,
     )
 
 
