@@ -112,6 +112,46 @@ def solve_shifted(start_x: np.ndarray, tau: np.ndarray, sign: float) -> np.ndarr
     return onto_pairs(np.asarray(out), np.linspace(0.0, 1.0, cells + 1))
 
 
+def held_out_error(table: current_table.CurrentTable) -> tuple[float, float, int]:
+    """Largest |interpolated − measured| species flux over f at compositions between the
+    nodes (shares in steps of half the table's, every seventh of those off the grid),
+    measured by rings with the table's plan and their own streams; also in standard errors."""
+    spec = table.spec
+    fine = 2 * spec.grid
+    points = [(a, b) for a in range(fine + 1) for b in range(fine + 1 - a) if a % 2 or b % 2][::7]
+    burn_in, steps = spec.plan()
+    unit = spec.length // fine
+    worst, worst_se = 0.0, 0.0
+    x = np.array([[a / fine, b / fine, 1.0 - (a + b) / fine] for a, b in points]).T
+    interpolated = _core.measured_flux(
+        np.ascontiguousarray(x),
+        np.ascontiguousarray(SIEVE, dtype=np.float64),
+        grid=spec.grid,
+        levels=[spec.f],
+        current=np.ascontiguousarray(table.current[None]),
+        f=spec.f,
+    )
+    for p, (a, b) in enumerate(points):
+        counts = [a * unit, b * unit, spec.length - (a + b) * unit]
+        mean, err = _core.ring_current(
+            counts,
+            np.ascontiguousarray(SIEVE, dtype=np.float64),
+            remix=spec.remix,
+            f=spec.f,
+            length=spec.length,
+            words=spec.words,
+            burn_in=burn_in,
+            steps=steps,
+            seed=spec.seed + 1000 + p,
+        )
+        k = np.concatenate([[0.0], mean, [0.0]]) / spec.f
+        se = (np.concatenate([err, [0.0]]) + np.concatenate([[0.0], err])) / spec.f
+        gap = np.abs(interpolated[:, p] - (k[1:] - k[:-1]))
+        worst = max(worst, float(gap.max()))
+        worst_se = max(worst_se, float((gap / np.maximum(se, 1e-300))[se > 0].max(initial=0.0)))
+    return worst, worst_se, len(points)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", type=int, default=2)
@@ -126,6 +166,11 @@ def main() -> None:
         f"{table.spec.burn_in} + {table.spec.steps} full steps, seed {table.spec.seed}; "
         f"largest standard error {table.stderr.max():.2e}; built in {table.elapsed:.1f} s "
         f"(ready in {time.perf_counter() - began:.1f} s now)"
+    )
+    error, error_se, held = held_out_error(table)
+    print(
+        f"interpolation on {held} held-out compositions: largest |error| of a species flux "
+        f"over f {error:.2e} ({error_se:.1f} standard errors of the measurement there)"
     )
     tau, each, start = automaton(args.columns, args.threads)
     mean = each.mean(axis=0)
@@ -149,8 +194,12 @@ def main() -> None:
     )
     for sign in (-1.0, 1.0):
         model = solve_shifted(x, tau, sign)
-        change = l1_per_species(model, mean)[window].max(axis=1)
-        print(f"  table {sign:+.0f} SE: L1 {change.min():.4f}–{change.max():.4f}")
+        shifted = l1_per_species(model, mean)[window]
+        moved = np.abs(shifted - results["automaton"][window]).max()
+        print(
+            f"  table {sign:+.0f} SE at every node: L1 {shifted.max(axis=1).min():.4f}–"
+            f"{shifted.max(axis=1).max():.4f} (largest change {moved:.1e})"
+        )
     met = bool(results["automaton"][window].max() <= 0.03)
     print(
         f"target L1 ≤ 0.03 at every record and species: {'met' if met else 'missed'} "

@@ -151,6 +151,7 @@ def test_solve_takes_the_measured_current_for_a_general_sieve(tmp_path, monkeypa
     mean_field = ks.continuum.solve(closure="mean_field", **fields)
     assert measured.spec.scheme == "godunov"
     np.testing.assert_allclose(np.asarray(measured.fractions).sum(axis=1), 1.0, atol=1e-12)
+    assert np.all(np.asarray(measured.fractions) >= 0.0)
     # the automaton's current exceeds the mean field: the pure small layer at the base grows
     # faster
     assert measured.fractions[0, 0, 0] >= mean_field.fractions[0, 0, 0]

@@ -47,6 +47,9 @@
 //!   conserved to round-off) and they sum to zero over the species (the sum stays 1).
 //!   α is the Gershgorin bound `max_i |(Ax)_i| + x_i Σ_j |A_ij|` of the flux Jacobian's
 //!   eigenvalues at the two states, and the time step uses its global bound `2 g max s`.
+//! * The automaton's current of any sieve, measured on rings ([`super::measured`]), goes
+//!   through the same scheme ([`solve_mixture_measured`]): its flux in place of the mean
+//!   field, α and the time step's bound raised by the table's largest slope.
 //!
 //! # Hyperbolicity
 //!
