@@ -152,9 +152,13 @@ def test_solve_takes_the_measured_current_for_a_general_sieve(tmp_path, monkeypa
     assert measured.spec.scheme == "godunov"
     np.testing.assert_allclose(np.asarray(measured.fractions).sum(axis=1), 1.0, atol=1e-12)
     assert np.all(np.asarray(measured.fractions) >= 0.0)
-    # the automaton's current exceeds the mean field: the pure small layer at the base grows
-    # faster
-    assert measured.fractions[0, 0, 0] >= mean_field.fractions[0, 0, 0]
+    # the automaton's current exceeds the mean field: the smallest species sinks faster and
+    # the largest rises faster (mean heights at τ = 0.4: 0.085 against 0.096, 0.281 against
+    # 0.267)
+    zeta = np.asarray(measured.zeta)
+    heights = [np.asarray(sol.fractions)[0] @ zeta / 100 for sol in (measured, mean_field)]
+    assert heights[0][0] < heights[1][0] - 0.005
+    assert heights[0][2] > heights[1][2] + 0.005
     assert not np.allclose(measured.fractions, mean_field.fractions)
     with pytest.raises(ValueError, match="remix"):
         ks.continuum.solve(closure="automaton", remix=0.2, height=100, **fields)
