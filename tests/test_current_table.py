@@ -162,3 +162,13 @@ def test_solve_takes_the_measured_current_for_a_general_sieve(tmp_path, monkeypa
     assert not np.allclose(measured.fractions, mean_field.fractions)
     with pytest.raises(ValueError, match="remix"):
         ks.continuum.solve(closure="automaton", remix=0.2, height=100, **fields)
+
+
+def test_one_composition_is_measured_with_the_table_plan():
+    spec = small_spec(ONES3, 0.5, words=16)
+    mean, se = ct.measure(spec, (0.25, 0.25, 0.5))
+    for i, y in enumerate((0.25, 0.5)):
+        exact = _core.canonical_ring_current(200, round(200 * y), 0.5)
+        assert abs(mean[i] - exact) <= 5 * se[i]
+    with pytest.raises(ValueError, match="whole counts"):
+        ct.measure(spec, (0.3333, 0.3333, 0.3334))

@@ -222,6 +222,48 @@ def build(spec: TableSpec, progress: Callable[[int, int], object] | None = None)
     return CurrentTable(spec, readonly(fractions), readonly(current), readonly(stderr), elapsed)
 
 
+def measure(spec: TableSpec, fractions: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """The current of every partial sum at one composition, with the rings of ``spec``.
+
+    Parameters
+    ----------
+    spec
+        The plan (sieve, f, remix, length, words, steps, seed; ``grid`` is not used).
+    fractions
+        The shares ``(x_0, …, x_{S-1})``; each ``x_i · length`` must be a whole number.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The ``S - 1`` currents per bond per full step and their standard errors.
+
+    Raises
+    ------
+    ValueError
+        Shares that do not fill a ring of ``length`` sites with whole counts.
+    """
+    x = _validate.fractions(fractions, spec.n_species)
+    counts = np.rint(x * spec.length)
+    if not np.allclose(counts, x * spec.length, rtol=0, atol=1e-9):
+        raise ValueError(
+            f"fractions: {x.tolist()} of a ring of {spec.length} sites are not whole counts; "
+            f"give shares in steps of 1/{spec.length}"
+        )
+    burn_in, steps = spec.plan()
+    mean, stderr = _core.ring_current(
+        [int(c) for c in counts],
+        np.ascontiguousarray(spec.sieve, dtype=np.float64),
+        remix=spec.remix,
+        f=spec.f,
+        length=spec.length,
+        words=spec.words,
+        burn_in=burn_in,
+        steps=steps,
+        seed=spec.seed,
+    )
+    return readonly(mean), readonly(stderr)
+
+
 def cache_folder() -> Path:
     """Where tables are cached: ``$KINSIEVE_CACHE_DIR``, else ``$XDG_CACHE_HOME/kinsieve``,
     else ``~/.cache/kinsieve``."""
