@@ -475,3 +475,30 @@ def test_a_sampled_profile_solves_on_grids_finer_than_the_row_cap():
     )
     np.testing.assert_array_equal(given.phi, named.phi)
     assert ks.continuum.solve(given.spec) == given
+
+
+@pytest.mark.parametrize(("profile", "phi0"), [("simple", 0.5), ("bagnold", 0.5), ("bagnold", 0.3)])
+def test_balanced_start_ends_in_the_automatons_exact_step(profile, phi0):
+    # Once every column has segregated the automaton's mean is the exact step (the round(φ0 N)
+    # small in the bottom rows). The model's shocks have then swallowed every characteristic
+    # (spread zero) and it must end on that step, not on a smeared one (it used to keep an L1
+    # of 0.115/N).
+    height, k, tau_end = 50, 0.5, 6.0
+    run = ks.simulate(
+        height,
+        4096,
+        phi0=phi0,
+        profile=profile,
+        k=k,
+        seed=3,
+        record_every=100,
+        steps=round(tau_end * 2 * height / k),
+    )
+    small = round(phi0 * height)
+    step = (np.arange(height) < small).astype(np.float64)
+    assert np.array_equal(run.phi[-1], step)  # every column has segregated
+    sol = ks.continuum.solve(
+        phi0, profile, k, cells=2 * height, tau=run.tau[-1:], closure="automaton", height=height
+    )
+    rows = compare.block_average(sol.phi[-1], 2)
+    assert np.abs(rows - step).mean() <= 1e-6, np.abs(rows - step).mean()

@@ -23,6 +23,8 @@ _STEEP = 4.0
 _SHOCK = 0.05
 #: Distance from φ = 0 or 1 within which a cell is pure (no noise, a shock's pure side).
 _PURE = 1e-3
+#: A shock whose spread (σ) is below this many cells is a step already and is left as it is.
+_SHARP = 1e-9
 #: Distance in ζ (at least three cells) kept on either side of a detected shock, where its
 #: side states and the feet of its characteristics are read.
 _MARGIN = 0.0075
@@ -50,6 +52,9 @@ def _average_shocks(
     A shock between ρ⁻ and ρ⁺ at X becomes ``ρ⁺ + (ρ⁻ - ρ⁺) P(X' > ζ)`` with X' ~ N(X, σ²);
     X keeps the mass of the numerical shock, σ² adds the numerical shock's own width to the
     spread of :func:`shock_spread`. What falls beyond a wall is reflected back into the column.
+    A shock that has swallowed every characteristic (d = 1) and is one jump between two cells
+    has σ = 0 and stays as it is: a column whose shocks have merged is an exact step, so the
+    ensemble mean of segregated columns is exact, with no smear of its own added.
     """
     cells = phi.size
     dz = 1.0 / cells
@@ -68,7 +73,9 @@ def _average_shocks(
         own = float(np.sum(weights * ((np.arange(lo, hi) + 1) * dz - x) ** 2))
         distance = abs(evolution.labels[hi] - evolution.labels[lo])
         spread = float(shock_spread(distance, jump, phi0, height))
-        sigma = np.sqrt(spread * spread + max(own, dz * dz / 12.0))
+        sigma = math.sqrt(spread * spread + own)
+        if sigma <= _SHARP * dz:
+            continue
         # The numerical shock's normalised shape (1 below, 0 above), and its average.
         shape = np.zeros(3 * cells)
         shape[: cells + lo] = 1.0
