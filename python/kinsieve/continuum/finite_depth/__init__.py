@@ -14,9 +14,10 @@ at a wall).
 
 The package is laid out by job, one module each: ``stationary`` (the rule's χ, D, J'', Γ),
 ``meixner`` and ``step_law`` (item 0), ``sharp`` (the N → ∞ flow and the feet of its
-characteristics), ``fans`` (item 2), ``shocks`` (item 1), ``noise`` (item 3), ``balanced``
-(the balanced start: items 3 and 1 together) and ``evolution`` (:func:`evolve`, which takes each
-start to its model).
+characteristics), ``fans`` (item 2), ``shocks`` (item 1's spread, and the Gaussian average of
+a shock), ``segregation`` (item 1: the shocks onto pure layers, column by column), ``noise``
+(item 3), ``balanced`` (the balanced start: items 3 and 1 together) and ``evolution``
+(:func:`evolve`, which takes each start to its model).
 
 0. The exact law of a step at constant f (:func:`column_step_mean`). From a step (small
    above, large below: ``init="layered"``, or a gate's contaminant layer) the brick-wall
@@ -53,12 +54,25 @@ start to its model).
    side), with the hypergeometric factor (1 - d) that makes a column's final interface exact:
    when all characteristics have been swallowed, d = 1 and X = φ0 without error. The feet are
    computed by transporting a label field a(ζ, τ) (a = ζ at τ = 0, a = 0 and 1 at the walls)
-   along the characteristics of the sharp solution; X is placed by the mass of the numerical
-   shock and its own width is added to the spread. The ensemble mean replaces each shock by
-   its Gaussian average (mass reflected at a wall). This is done for the shocks onto a pure
-   layer (one side within ``_PURE`` of φ = 0 or 1); a shock between two mixed states wanders
+   along the characteristics. The shocks onto a pure layer at a wall are placed column by
+   column (:mod:`.segregation`): a column's h rises with slope in [0, 1] from 0 to φ0, so it
+   lies between L = max(0, ζ - (1 - φ0)) and U = min(ζ, φ0), reaching U on a pure small layer
+   at the base (h = ζ) and under a pure large layer at the top (h = φ0). The sharp solution
+   is h = clamp(H, L, U) with H the free flow, the same start's flow without the walls' pure
+   layers (the column extended by one height on either side, empty below and full above, so
+   that nothing flows back in; the characteristics a shock onto a pure layer swallows go on
+   past it). A column's start moves H by δh₀(a), a the foot of the free flow's characteristic
+   through ζ, of variance a(1-a) φ0(1-φ0)/(N-1); the ensemble mean is the closed form of
+   E[clamp(H̄ + δh₀(a), L, U)] for Gaussian δh₀, with H̄ moved by item 3's excess current as
+   the flow is (the corrected flow less the sharp one). So each shock is averaged over its
+   wandering (the Ferrari–Fontes variance above, from the same a), the two shocks of a column
+   merge at a random time, and a column whose shocks have merged is an exact step: once
+   every column has segregated (H̄ - U many σ above zero everywhere) the mean is the exact
+   segregated step. Only a wall whose cell is pure in the sharp solution bounds h this way:
+   where the mixed flow merely approaches a wall (f → 0 at it) the counts are bounded too,
+   but not with the carried start's Gaussian law. A shock between two mixed states wanders
    by the same swallowed noise, which item 3 carries up to and into it. Approximate:
-   Gaussian, linear in the initial noise, and overlapping shocks are averaged one at a time.
+   Gaussian and linear in the initial noise.
 
 2. The mean excess current of a fan (dynamic noise), for a deterministic start that item 0
    does not cover (f not constant, or a start other than one step). Along every ray of a
@@ -74,8 +88,17 @@ start to its model).
    pure regions, and where a fan ends on a shock (a pure layer growing at a wall) it is
    handed to the shock, which moves by excess/jump (mass pushed above φ = 1 moves up, a
    deficit below 0 moves down). A random start gets no such term: for stationary-like initial
-   data the KPZ mean shift is zero (Baik–Rains). Approximate: local in ρ and p, and the
-   excess of an infinite step is used after the fans have met the walls.
+   data the KPZ mean shift is zero (Baik–Rains). The same fluctuation makes such a shock
+   wander: h is continuous across it and fixed on its pure side, so it moves by δh/(ρ⁻ - ρ⁺)
+   with δh the fan's fluctuation of h at the shock, of standard deviation
+   ``√Var[ξ_GUE] (Γ t)^{1/3}`` (variance 0.8132; Γ at the fan's side state and the local p),
+   and the mean averages each shock onto a pure layer over that Gaussian spread (mass
+   reflected at a wall). Checked against item 0 at constant f (forced onto this model): the
+   mid-depth gate lead at k = ½ is within 0.21 points of the exact law at N = 50 and 0.17 at
+   N = 100, where without the wandering it was 3.3 and 1.1 points ahead; Bagnold's leads come
+   from the same model at the local p. Approximate: local in ρ and p, Gaussian at the
+   Tracy–Widom variance, and the excess of an infinite step is used after the fans have met
+   the walls.
 
 3. The start's noise carried by the flow, to second order (balanced start). J is the current of
    the stationary state, which averages its equilibrium fluctuations at every scale. Where the
@@ -123,7 +146,8 @@ Not modelled: the free diffusion of a lone particle as a viscous term of the mea
 a species is dilute: a random walk with velocity 2p/(2-p) and diffusivity 4p(1-p)/(2-p)³ sites²
 per full step; it double counts the KPZ excess of item 2 and overshoots the gate leads, and
 on the balanced start it adds to the carried noise's own smoothing), the KPZ t^{2/3} variance
-that the dynamic noise adds to a shock's position, the superdiffusive relaxation of the
+that the dynamic noise adds to a shock's position on the balanced start (item 2 gives it to
+the shocks of a deterministic start), the superdiffusive relaxation of the
 carried noise (item 3 relaxes it diffusively), non-Gaussian shock statistics, a random start
 with a random count per column (i.i.d. sites), and the deterministic k = 1 rule (p = 1: jams).
 Propagating the start's noise exactly, by averaging the deterministic continuum over sampled

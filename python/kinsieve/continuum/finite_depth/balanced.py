@@ -16,8 +16,9 @@ import numpy as np
 
 from ...profiles import Profile
 from .noise import _CarriedNoise
+from .segregation import _FreeFlow, _segregated_mean
 from .sharp import _LABEL_STEP, _Evolution, _grid_at_start, _Setup
-from .shocks import _average_shocks, _pure_layers
+from .shocks import _pure_layers
 
 if TYPE_CHECKING:
     from ..results import Solution
@@ -90,18 +91,19 @@ def _random_start(
     averaged over its spread (item 1)."""
     column_phi0 = round(phi0 * height) / height
     out = np.empty((times.size, setup.cells))
-    for i, (evolution, _) in enumerate(_carry(setup, start, times, column_phi0, height)):
-        out[i] = evolution.phi
-        if 0.0 < column_phi0 < 1.0:
-            out[i] = _average_shocks(evolution.phi, evolution, column_phi0, height, pure=True)
+    free = _FreeFlow(setup, start)
+    for i, (evolution, _, sharp) in enumerate(_carry(setup, start, times, column_phi0, height)):
+        free.advance_to(evolution.now)
+        out[i] = _segregated_mean(evolution.phi, sharp, free, column_phi0, height)
     return out
 
 
 def _carry(
     setup: _Setup, start: np.ndarray, times: np.ndarray, phi0: float, height: int
-) -> Iterator[tuple[_Evolution, _CarriedNoise]]:
-    """The flow from a balanced start with the excess current of its carried noise, and that
-    noise, at each of ``times`` (``phi0`` the column's realised fraction)."""
+) -> Iterator[tuple[_Evolution, _CarriedNoise, np.ndarray]]:
+    """The flow from a balanced start with the excess current of its carried noise, that
+    noise, and the sharp flow's φ, at each of ``times`` (``phi0`` the column's realised
+    fraction)."""
     evolution = _Evolution(setup, start)
     # The sharp solution alongside marks the pure layers and the shocks onto them.
     sharp = setup.solver(start.astype(np.float64))
@@ -114,4 +116,4 @@ def _carry(
             sharp.advance_to(evolution.now)
             layers = _pure_layers(sharp.phi, evolution.speeds)
             evolution.correct(step * noise.divergence(evolution.phi, layers))
-        yield evolution, noise
+        yield evolution, noise, np.array(sharp.phi)

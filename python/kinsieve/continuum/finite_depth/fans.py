@@ -15,12 +15,15 @@ import numpy as np
 from ... import _core
 from ..._arrays import readonly
 from ...exact import current_law, tasep_current
-from .sharp import _push_into_range, _Setup, cell_frequencies
+from .sharp import _push_into_range, _Setup, cell_frequencies, characteristic_speed
+from .shocks import _average_shocks, _shock_windows
 from .stationary import kpz_gamma
 from .step_law import _fan_density, step_mean_crossed
 
 #: -E[ξ] of the GUE Tracy–Widom distribution.
 _TW_MEAN_EXCESS = 1.7710868074
+#: √Var[ξ] of the GUE Tracy–Widom distribution (variance 0.8131947928).
+_TW_STD = 0.9017731382
 #: Densities (rays) of a step's fan at which its exact excess is computed.
 _FAN_RAYS = 17
 #: Half-steps at which the exact excess is computed (interpolated between), up to t = 200.
@@ -127,10 +130,33 @@ def _fan_shift(phi: np.ndarray, p: np.ndarray, k: float, height: int, tau: float
     return _push_into_range(shifted)
 
 
+def _fan_wandering(phi: np.ndarray, p: np.ndarray, k: float, height: int, tau: float) -> np.ndarray:
+    """Average each shock between a fan and a pure layer over its wandering.
+
+    h is continuous across such a shock and fixed on the pure side, so the shock moves by
+    ``δh / (ρ⁻ - ρ⁺)`` with δh the fluctuation of the fan's h at the shock, of standard
+    deviation ``√Var[ξ_GUE] (Γ t)^{1/3}`` particles (Johansson 2000: the fluctuation whose
+    mean is the excess of :func:`step_excess`), Γ (:func:`kpz_gamma`) at the fan's side state
+    and the local p, t in full steps."""
+    steps = tau * height / k
+    windows = _shock_windows(phi, characteristic_speed(phi, p, k), pure=True)
+    spreads = np.zeros(len(windows))
+    for i, (lo, hi) in enumerate(windows):
+        below, above = phi[lo], phi[hi]
+        side, at = (above, hi) if min(below, 1.0 - below) < min(above, 1.0 - above) else (below, lo)
+        wandering = _TW_STD * np.cbrt(kpz_gamma(side, p[at]) * steps)
+        spreads[i] = float(wandering) / (height * abs(below - above))
+    return _average_shocks(phi, windows, spreads)
+
+
 def _sharp_start(setup: _Setup, start: np.ndarray, times: np.ndarray, height: int) -> np.ndarray:
-    """A deterministic start: the sharp solution plus the mean KPZ excess of its fans."""
+    """A deterministic start: the sharp solution plus the mean KPZ excess of its fans, each
+    shock onto a pure layer averaged over the fan's fluctuation at it."""
     sharp = setup.sharp(start, times)
     p = cell_frequencies(setup.f)
     return np.stack(
-        [_fan_shift(row, p, setup.k, height, t) for row, t in zip(sharp, times, strict=True)]
+        [
+            _fan_wandering(_fan_shift(row, p, setup.k, height, t), p, setup.k, height, t)
+            for row, t in zip(sharp, times, strict=True)
+        ]
     )

@@ -9,13 +9,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from .sharp import _Evolution
-
 
 #: A shock is a run of compressive interfaces, each steeper than this (|∂φ/∂ζ|)...
 _STEEP = 4.0
@@ -23,7 +18,9 @@ _STEEP = 4.0
 _SHOCK = 0.05
 #: Distance from φ = 0 or 1 within which a cell is pure (no noise, a shock's pure side).
 _PURE = 1e-3
-#: A shock whose spread (σ) is below this many cells is a step already and is left as it is.
+#: Standard deviations beyond which a shock's Gaussian average is its step (to 1e-30).
+_REACH = 12.0
+#: A shock whose spread (σ) is below this many cells is left as it is.
 _SHARP = 1e-9
 #: Distance in ζ (at least three cells) kept on either side of a detected shock, where its
 #: side states and the feet of its characteristics are read.
@@ -45,16 +42,14 @@ def shock_spread(
 
 
 def _average_shocks(
-    phi: np.ndarray, evolution: _Evolution, phi0: float, height: int, pure: bool = False
+    phi: np.ndarray, windows: list[tuple[int, int]], spreads: np.ndarray
 ) -> np.ndarray:
-    """Replace every shock of ``phi`` by its average over the random shock displacement.
+    """Replace the shock of each window of ``phi`` by its average over a Gaussian displacement.
 
     A shock between ρ⁻ and ρ⁺ at X becomes ``ρ⁺ + (ρ⁻ - ρ⁺) P(X' > ζ)`` with X' ~ N(X, σ²);
     X keeps the mass of the numerical shock, σ² adds the numerical shock's own width to the
-    spread of :func:`shock_spread`. What falls beyond a wall is reflected back into the column.
-    A shock that has swallowed every characteristic (d = 1) and is one jump between two cells
-    has σ = 0 and stays as it is: a column whose shocks have merged is an exact step, so the
-    ensemble mean of segregated columns is exact, with no smear of its own added.
+    window's entry of ``spreads`` (a standard deviation in ζ). What falls beyond a wall is
+    reflected back into the column. A shock with σ = 0 stays as it is.
     """
     cells = phi.size
     dz = 1.0 / cells
@@ -62,7 +57,7 @@ def _average_shocks(
     # Correction on the column and one column's worth of cells beyond each wall.
     correction = np.zeros(3 * cells)
     edges = np.arange(-cells, 2 * cells + 1) * dz
-    for lo, hi in _shock_windows(phi, evolution.speeds(phi), pure):
+    for (lo, hi), spread in zip(windows, spreads, strict=True):
         below, above = phi[lo], phi[hi]
         jump = below - above
         # The step position that keeps the window's mass, and the numerical shock's width.
@@ -71,16 +66,19 @@ def _average_shocks(
         x = (mass - above * z_hi + below * z_lo) / jump
         weights = drop[lo:hi] / jump
         own = float(np.sum(weights * ((np.arange(lo, hi) + 1) * dz - x) ** 2))
-        distance = abs(evolution.labels[hi] - evolution.labels[lo])
-        spread = float(shock_spread(distance, jump, phi0, height))
-        sigma = math.sqrt(spread * spread + own)
+        sigma = math.sqrt(float(spread) ** 2 + own)
         if sigma <= _SHARP * dz:
             continue
-        # The numerical shock's normalised shape (1 below, 0 above), and its average.
+        # The numerical shock's normalised shape (1 below, 0 above), and its average, on the
+        # cells within _REACH standard deviations of x or in the window (the same outside).
+        first = max(0, min(cells + lo, math.floor((x - _REACH * sigma) / dz) + cells))
+        last = min(3 * cells, max(cells + hi + 1, math.ceil((x + _REACH * sigma) / dz) + cells))
         shape = np.zeros(3 * cells)
         shape[: cells + lo] = 1.0
         shape[cells + lo : cells + hi + 1] = (phi[lo : hi + 1] - above) / jump
-        correction += jump * (_gaussian_step_average(edges, x, sigma) - shape)
+        near = slice(first, last)
+        average = _gaussian_step_average(edges[first : last + 1], x, sigma)
+        correction[near] += jump * (average - shape[near])
     inside = (
         correction[cells : 2 * cells] + correction[:cells][::-1] + correction[2 * cells :][::-1]
     )
