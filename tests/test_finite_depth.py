@@ -361,7 +361,7 @@ def _carried_noise(profile, k, height, phi0, taus, cells=400):
     start = np.array(base.phi[0])
     return [
         (evolution.phi.copy(), noise.cov.copy(), noise.excess(evolution.phi))
-        for evolution, noise in _carry(setup, start, np.asarray(taus), phi0, height)
+        for evolution, noise, _ in _carry(setup, start, np.asarray(taus), phi0, height)
     ]
 
 
@@ -502,3 +502,74 @@ def test_balanced_start_ends_in_the_automatons_exact_step(profile, phi0):
     )
     rows = compare.block_average(sol.phi[-1], 2)
     assert np.abs(rows - step).mean() <= 1e-6, np.abs(rows - step).mean()
+
+
+def _mid_gate_lead(profile, height, k, seeds, **model):
+    """The automaton's mid-depth (d = ½) large-rising gate lead over the N → ∞ continuum, per
+    seed (20000 columns each), and the model's, in %."""
+    common = {"height": height, "k": k, "profile": profile}
+    infinite = ks.gate_times([0.5], method="continuum", closure="automaton", **common).tau[0]
+    runs = np.array(
+        [ks.gate_times([0.5], columns=20000, seed=s, threads=2, **common).tau[0] for s in seeds]
+    )
+    finite = ks.gate_times(
+        [0.5], method="continuum", closure="automaton", finite_height=True, **common, **model
+    ).tau[0]
+    return _lead(runs, infinite), _lead(finite, infinite)
+
+
+@pytest.mark.parametrize("height", [50, 100])
+def test_fan_model_with_shock_wandering_matches_the_exact_step_law(height, monkeypatch):
+    # An independent check of the deterministic-start model (items 2 and 1 for a step) at
+    # constant f, where the exact step law is known: forced onto the fan model, its mid-depth
+    # gate lead (k = ½) is within 0.5 points of the exact law's (measured 0.21 at N = 50 and
+    # 0.17 at N = 100; without the shock's wandering it was 3.3 and 1.1 points ahead).
+    common = {"height": height, "k": 0.5, "method": "continuum", "closure": "automaton"}
+    infinite = ks.gate_times([0.5], **common).tau[0]
+    exact = _lead(ks.gate_times([0.5], finite_height=True, **common).tau[0], infinite)
+    monkeypatch.setattr(finite_depth.evolution, "_step_small_count", lambda *args: None)
+    fan = _lead(ks.gate_times([0.5], finite_height=True, **common).tau[0], infinite)
+    assert abs(fan - exact) < 0.5, (fan, exact)
+
+
+def test_bagnold_mid_gate_lead_at_n50_within_one_point():
+    # Bagnold, k = ½, N = 50, large rising past d = ½: the automaton (four seeds of 20000
+    # columns) runs 13.5% ahead of the N → ∞ continuum; the model is within the 1-point target
+    # plus three standard errors of the seeds' mean (it was 17.7% before the shock's wandering).
+    measured, predicted = _mid_gate_lead("bagnold", 50, 0.5, range(1, 5))
+    lead, error = measured.mean(), measured.std(ddof=1) / np.sqrt(measured.size)
+    assert lead > 10.0
+    assert abs(predicted - lead) <= 1.0 + 3.0 * error, (predicted, lead, error)
+
+
+def test_bagnold_balanced_start_is_never_worse_than_the_infinite_limit():
+    # Bagnold, k = ½, φ0 = ½, N = 100, four runs of 20000 columns to τ = 2: at every record the
+    # model is no farther (L1) from the automaton's mean than the N → ∞ continuum, up to three
+    # times the mean's own noise there. Around τ = 1.4, where the two shocks onto the pure
+    # layers merge, it used to be 0.0147 from it where N → ∞ was 0.0120.
+    height, k, seeds = 100, 0.5, range(1, 5)
+    runs = [
+        ks.simulate(
+            height,
+            20000,
+            phi0=0.5,
+            profile="bagnold",
+            k=k,
+            seed=s,
+            record_every=10,
+            steps=round(2.0 * 2 * height / k),
+        )
+        for s in seeds
+    ]
+    each = np.array([compare.pair_rows(r.phi) for r in runs])
+    pairs = each.mean(axis=0)
+    noise = np.abs(each[:2].mean(axis=0) - each[2:].mean(axis=0)).sum(1) / height
+
+    def l1(**kwargs):
+        sol = ks.continuum.solve(
+            0.5, "bagnold", k, cells=2 * height, tau=runs[0].tau, closure="automaton", **kwargs
+        )
+        return np.abs(pairs - compare.onto_pairs(sol, height)).sum(1) * 2 / height
+
+    infinite, finite = l1(), l1(height=height)
+    assert np.all(finite <= infinite + 3.0 * noise + 1e-9), np.max(finite - infinite)

@@ -66,7 +66,8 @@ def _average_shocks(
         x = (mass - above * z_hi + below * z_lo) / jump
         weights = drop[lo:hi] / jump
         own = float(np.sum(weights * ((np.arange(lo, hi) + 1) * dz - x) ** 2))
-        sigma = math.sqrt(float(spread) ** 2 + own)
+        # A numerical shock with an undershoot can have a negative second moment: no width.
+        sigma = math.sqrt(float(spread) ** 2 + max(own, 0.0))
         if sigma <= _SHARP * dz:
             continue
         # The numerical shock's normalised shape (1 below, 0 above), and its average, on the
