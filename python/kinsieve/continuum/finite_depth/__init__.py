@@ -173,6 +173,17 @@ Fig. 4.16's scene (shear band, k = 1, N = 200, to τ = 2.5): 0.0009 to an 8-run 
 whose noise is 0.0002), 0.0003 before the shock forms (τ ≤ 2) and 0.0017 after it; with
 the canonical time rescaling in place of item 3 it was 0.0034. The same scene at N = 100 and
 400 (8-run means, noise 0.0005 and 0.0006): 0.0011 and 0.0011 (N → ∞: 0.0050 and 0.0028).
+At τ = 2.5 alone it is 0.0023, 0.0034 and 0.0043 at N = 100, 200 and 400 (N → ∞: 0.0202,
+0.0155, 0.0115): the shock between two mixed states that forms after τ = 2 is smeared more
+than the automaton's as N grows (by the carried noise's Taylor term, whose second order does
+not hold for a shock's wandering). Once every column has segregated the mean is the exact
+step (constant f and Bagnold, φ0 = ½, N = 200, τ = 3, 6, 12: L1 below 1e-15). Bagnold,
+k = ½, φ0 = ½, N = 100, to τ = 2 (4-run mean): at no record farther from the automaton than
+N → ∞; at τ = 1.4, where the two shocks onto the pure layers merge, 0.0048 (N → ∞: 0.0120;
+0.0147 when overlapping shocks were averaged one at a time). Bagnold mid-depth gate leads
+(d = ½, large rising, 4 seeds of 20000 columns): k = ½, N = 50 measured 13.5%, predicted
+14.3%; N = 100 9.9% and 10.5%; k = 0.1, N = 50 13.5% and 14.2% (17.7% and 11.9% at k = ½
+before the shocks' wandering of item 2).
 Other balanced starts, L1 to
 4-run means (N → ∞ / canonical time rescaling / item 3): shear band, k = 1, φ0 = 0.3,
 N = 200: 0.0029 / 0.0028 / 0.0009; where pure layers grow from the walls item 3 is a little
