@@ -30,6 +30,8 @@ _FAN_RAYS = 17
 _FAN_NODES = np.unique(np.round(2.0 * 1.4 ** np.arange(17)).astype(np.int64))
 #: Hop probabilities at which the excess is computed when f varies (interpolated between).
 _FAN_PROBABILITIES = 5
+#: The largest of those nodes is the largest p rounded up to a multiple of 1/this.
+_FAN_P_ROUNDING = 64
 
 
 def step_excess(rho: np.ndarray | float, p: float, steps: float) -> np.ndarray:
@@ -70,12 +72,16 @@ def _excess_nodes(p: float, half_steps: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _excess_at(phi: np.ndarray, p: np.ndarray, steps: float) -> np.ndarray:
     """:func:`step_excess` at each cell's density and hop probability (linear in p between
-    at most ``_FAN_PROBABILITIES`` nodes when p varies), on a fixed grid of times."""
+    ``_FAN_PROBABILITIES`` nodes from 0 to the largest p when p varies), on a fixed grid of
+    times."""
     if steps <= 0.0:
         return np.zeros_like(phi)
     lo, hi = float(p.min()), float(p.max())
     if hi - lo < 1e-12:
         return _excess_in_time(phi, lo, steps)
+    # Nodes from p = 0 (no excess) to the largest p rounded up to 1/_FAN_P_ROUNDING: the same on
+    # every grid of a profile, so that a refined grid reuses the cached exact excess.
+    lo, hi = 0.0, min(1.0, math.ceil(hi * _FAN_P_ROUNDING - 1e-9) / _FAN_P_ROUNDING)
     nodes = np.linspace(lo, hi, _FAN_PROBABILITIES)
     table = np.stack([_excess_in_time(phi, float(q), steps) for q in nodes])
     position = (p - lo) / (hi - lo) * (_FAN_PROBABILITIES - 1)
