@@ -200,15 +200,16 @@ def never_worse(threads: int) -> None:
     )
 
 
-def bagnold_leads(threads: int) -> None:
+def bagnold_leads(threads: int, scales: tuple[float, ...] = (0.1, 0.5, 1.0)) -> None:
     """Print the Bagnold mid-depth gate leads of the automaton and the prediction."""
     print("Bagnold mid-depth (d = 0.5) gate leads (%), large rising, 4 seeds of 20000 columns:")
     worst = 0.0
-    for k in (0.1, 0.5, 1.0):
+    for k in scales:
         for height in (50, 100, 200, 400):
             r = mid_gate_lead("bagnold", k, height, 20000, range(1, 5), threads)
             gap = r["predicted"] - r["measured"]
-            worst = max(worst, abs(gap))
+            # A gate the prediction never passes (NaN) is a miss, not a gap to leave out.
+            worst = max(worst, abs(gap)) if np.isfinite(gap) else float("inf")
             print(
                 f"  k = {k}, N = {height}: automaton {r['measured']:.2f} ± {r['error']:.2f}, "
                 f"predicted {r['predicted']:.2f} ({gap:+.2f})"
@@ -253,6 +254,9 @@ def main() -> None:
         "--largest", type=int, default=1600, help="deepest column of the convergence table"
     )
     parser.add_argument(
+        "--k", default="0.1,0.5,1", help="comma-separated k of the Bagnold gate leads"
+    )
+    parser.add_argument(
         "--parts",
         default=",".join(PARTS),
         help=f"comma-separated parts to run, of {', '.join(PARTS)} (default all)",
@@ -269,7 +273,7 @@ def main() -> None:
     if "never" in parts:
         never_worse(args.threads)
     if "bagnold" in parts:
-        bagnold_leads(args.threads)
+        bagnold_leads(args.threads, tuple(float(k) for k in args.k.split(",")))
     if "convergence" in parts:
         convergence(args.largest, args.threads)
     print(f"total {time.perf_counter() - began:.0f} s")

@@ -80,8 +80,10 @@ def _excess_at(phi: np.ndarray, p: np.ndarray, steps: float) -> np.ndarray:
     if hi - lo < 1e-12:
         return _excess_in_time(phi, lo, steps)
     # Nodes from p = 0 (no excess) to the largest p rounded up to 1/_FAN_P_ROUNDING: the same on
-    # every grid of a profile, so that a refined grid reuses the cached exact excess.
-    lo, hi = 0.0, min(1.0, math.ceil(hi * _FAN_P_ROUNDING - 1e-9) / _FAN_P_ROUNDING)
+    # every grid of a profile, so that a refined grid reuses the cached exact excess. Not up to
+    # p = 1, the deterministic rule, whose Tracy–Widom limit does not exist (χ = 0).
+    rounded = math.ceil(hi * _FAN_P_ROUNDING - 1e-9) / _FAN_P_ROUNDING
+    lo, hi = 0.0, rounded if rounded < 1.0 else hi
     nodes = np.linspace(lo, hi, _FAN_PROBABILITIES)
     table = np.stack([_excess_in_time(phi, float(q), steps) for q in nodes])
     position = (p - lo) / (hi - lo) * (_FAN_PROBABILITIES - 1)
