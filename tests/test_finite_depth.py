@@ -573,3 +573,16 @@ def test_bagnold_balanced_start_is_never_worse_than_the_infinite_limit():
 
     infinite, finite = l1(), l1(height=height)
     assert np.all(finite <= infinite + 3.0 * noise + 1e-9), np.max(finite - infinite)
+
+
+def test_fan_excess_is_finite_up_to_nearly_deterministic_hops():
+    # Bagnold at k = 1 has p → 1 at the base; past t = 200 full steps the excess follows the
+    # Tracy–Widom mean, which has no limit at p = 1 (χ = 0), so no node may sit there (a node
+    # at p = 1 left Bagnold's N = 400 gate without a time).
+    from kinsieve.continuum.finite_depth.fans import _excess_at
+
+    phi = np.linspace(0.05, 0.95, 40)
+    p = np.linspace(0.3, 0.9994, 40)
+    excess = _excess_at(phi, p, steps=800.0)
+    assert np.all(np.isfinite(excess)), excess
+    assert np.all(excess > 0.0), excess
