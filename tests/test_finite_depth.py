@@ -534,8 +534,9 @@ def test_fan_model_with_shock_wandering_matches_the_exact_step_law(height, monke
 
 def test_bagnold_mid_gate_lead_at_n50_within_one_point():
     # Bagnold, k = ½, N = 50, large rising past d = ½: the automaton (four seeds of 20000
-    # columns) runs 13.5% ahead of the N → ∞ continuum; the model is within the 1-point target
-    # plus three standard errors of the seeds' mean (it was 17.7% before the shock's wandering).
+    # columns) runs 13.40 ± 0.13% ahead of the N → ∞ continuum, the model 14.30%: within the
+    # 1-point target plus three standard errors of the seeds' mean (17.7% before the shocks'
+    # wandering).
     measured, predicted = _mid_gate_lead("bagnold", 50, 0.5, range(1, 5))
     lead, error = measured.mean(), measured.std(ddof=1) / np.sqrt(measured.size)
     assert lead > 10.0

@@ -181,9 +181,10 @@ step (constant f and Bagnold, φ0 = ½, N = 200, τ = 3, 6, 12: L1 below 1e-15).
 k = ½, φ0 = ½, N = 100, to τ = 2 (4-run mean): at no record farther from the automaton than
 N → ∞; at τ = 1.4, where the two shocks onto the pure layers merge, 0.0048 (N → ∞: 0.0120;
 0.0147 when overlapping shocks were averaged one at a time). Bagnold mid-depth gate leads
-(d = ½, large rising, 4 seeds of 20000 columns): k = ½, N = 50 measured 13.5%, predicted
-14.3%; N = 100 9.9% and 10.5%; k = 0.1, N = 50 13.5% and 14.2% (17.7% and 11.9% at k = ½
-before the shocks' wandering of item 2).
+(d = ½, large rising, 4 seeds of 20000 columns), measured / predicted at N = 50, 100, 200,
+400: k = 0.1 13.5/14.4, 10.2/10.7, 7.2/7.6, 4.9/5.2%; k = ½ 13.4/14.3, 9.9/10.5, 7.2/7.6,
+4.9/5.2%; k = 1 13.1/14.0, 9.9/10.6, 7.0/7.6% at N ≤ 200: within 0.90 points, always a little
+ahead (17.7, 11.9, 8.0 and 5.2% at k = ½ before the shocks' wandering of item 2).
 Other balanced starts, L1 to
 4-run means (N → ∞ / canonical time rescaling / item 3): shear band, k = 1, φ0 = 0.3,
 N = 200: 0.0029 / 0.0028 / 0.0009; where pure layers grow from the walls item 3 is a little
