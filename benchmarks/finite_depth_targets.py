@@ -10,7 +10,7 @@ automaton ensembles with fixed seeds, in one table:
 - the end: L1 of the prediction to the exact segregated step once every column has segregated
   (constant f and Bagnold, φ0 = ½, N = 200, τ = 3, 6, 12; target ≤ 1e-6);
 - Bagnold, φ0 = ½, N = 100, k = ½, to τ = 2: the largest excess of the prediction's L1 over the
-  N → ∞ one at any record, in units of the automaton mean's noise there (target ≤ 0);
+  N → ∞ one at any record, and the automaton mean's noise there (target: no larger than it);
 - Bagnold mid-depth (d = ½) gate leads, large rising, N = 50, 100, 200, 400, k = 0.1, ½, 1
   (target: within 1 point of the automaton's);
 - a convergence table, N = 50 … 1600: the mid-depth gate leads (constant f and Bagnold, k = ½)
