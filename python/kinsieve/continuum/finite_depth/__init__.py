@@ -185,6 +185,12 @@ N → ∞; at τ = 1.4, where the two shocks onto the pure layers merge, 0.0048 
 400: k = 0.1 13.5/14.4, 10.2/10.7, 7.2/7.6, 4.9/5.2%; k = ½ 13.4/14.3, 9.9/10.5, 7.2/7.6,
 4.9/5.2%; k = 1 13.1/14.0, 9.9/10.6, 7.0/7.6% at N ≤ 200: within 0.90 points, always a little
 ahead (17.7, 11.9, 8.0 and 5.2% at k = ½ before the shocks' wandering of item 2).
+In N (k = ½, d = ½, N = 50 … 1600) the automaton's lead is not a power law: its local
+exponent between successive doublings is 0.37, 0.50, 0.56, 0.63, 0.63 at constant f (leads
+12.7 … 1.96%, predicted 13.2 … 2.00%) and 0.44, 0.47, 0.56, 0.61, 0.64 for Bagnold (13.4 …
+2.03%, predicted 14.3 … 2.18%). Fig. 4.16's mean L1 at N = 50 … 1600 is 0.0028, 0.0011,
+0.0009, 0.0013, 0.0017, 0.0016 (N → ∞: 0.0070 … 0.0020; the automaton means' noise 0.0003 …
+0.0012, 16 runs at N = 50 down to 2 at N ≥ 800).
 Other balanced starts, L1 to
 4-run means (N → ∞ / canonical time rescaling / item 3): shear band, k = 1, φ0 = 0.3,
 N = 200: 0.0029 / 0.0028 / 0.0009; where pure layers grow from the walls item 3 is a little
