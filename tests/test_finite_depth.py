@@ -587,3 +587,20 @@ def test_fan_excess_is_finite_up_to_nearly_deterministic_hops():
     excess = _excess_at(phi, p, steps=800.0)
     assert np.all(np.isfinite(excess)), excess
     assert np.all(excess > 0.0), excess
+
+
+def test_a_step_without_hops_stays_as_it_started():
+    # Plug flow (f = 0): no bond can swap, so the exact step law is the start at every τ (its
+    # cost estimate used to divide by p = 0).
+    sol = ks.continuum.solve(
+        0.5,
+        "plug",
+        0.5,
+        cells=100,
+        tau=[0.0, 1.0],
+        closure="automaton",
+        height=50,
+        init="layered",
+    )
+    np.testing.assert_array_equal(sol.phi[1], sol.phi[0])
+    assert sol.phi[0].sum() == pytest.approx(50.0)

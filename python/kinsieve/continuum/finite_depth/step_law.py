@@ -170,7 +170,8 @@ def _exact_step(
     operations or more: a thick layer in a deep column) or its precision is out of reach."""
     half_steps = steps_of_tau(times, k, height)
     cap = min(small, height - small)
-    support = _meixner_edge(1, 1.0 - p, cap)
+    # Without hops (p = 0) nothing moves and the law is the start's: no Meixner support.
+    support = _meixner_edge(1, 1.0 - p, cap) if p > 0.0 else 0
     work = (height + 1) * (2.0 * cap * cap * support + 2.0 * times.size * cap**3)
     if work > _EXACT_BUDGET:
         raise OverflowError("the exact step law would cost more than the budget")
