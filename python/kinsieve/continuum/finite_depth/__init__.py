@@ -4,9 +4,10 @@ leading finite-N corrections, each derived from the rule (nothing is fitted to a
 :func:`kinsieve.continuum.solve` with ``closure="automaton", height=N`` uses it. One module per
 job: ``stationary`` (the rule's χ, D, J'', Γ), ``meixner`` and ``step_law`` (the exact law of a
 step), ``sharp`` (the N → ∞ flow and the feet of its characteristics), ``fans`` (the excess
-current of a fan), ``shocks`` (shock wandering), ``noise`` (the start's noise carried by the
-flow), ``balanced`` (the balanced start) and ``evolution`` (:func:`evolve`, which takes each
-start to its model). The theory, its derivations and references, what it leaves out and how
+current of a fan), ``shocks`` (shock wandering and a shock's Gaussian average),
+``segregation`` (the shocks onto pure layers, column by column, so that a column ends as an
+exact step), ``noise`` (the start's noise carried by the flow), ``balanced`` (the balanced
+start) and ``evolution`` (:func:`evolve`, which takes each start to its model). The theory, its derivations and references, what it leaves out and how
 close it comes to the automaton are the documentation's explanation page "Finite depth"
 (``docs/explanation/finite-depth.md``).
 """
