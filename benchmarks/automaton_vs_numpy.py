@@ -1,21 +1,27 @@
 """Whole-run speed of kinsieve's automaton against the plain numpy implementation of the rule.
 
 Both run in this process on the same lattice and profile; the ratio is what to compare across
-machines. Usage:  python benchmarks/automaton_vs_numpy.py [--repeats 3]
+machines. A second table times the balanced initialiser and whole runs that include it, the
+cost a user sees for a large lattice. Usage:  python benchmarks/automaton_vs_numpy.py
+[--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import time
+
+from _machine import machine_line
 
 import kinsieve as ks
 from kinsieve.bench.baselines import numpy_automaton
 from kinsieve.profiles import bond_probabilities
 
 CASES = [("simple", 200, 8192, 600), ("bagnold", 200, 8192, 600)]
+
+# The large lattice of the whole-run table: height, columns, steps.
+WHOLE_RUN = (200, 262144, 600)
 
 
 def best_of(repeats: int, run, *, warm_up: bool = True) -> float:
@@ -37,7 +43,7 @@ def main() -> None:
     args = parser.parse_args()
     if ks.BUILD_PROFILE != "release":
         raise SystemExit("refusing to time a debug build; install with pip install .")
-    print(f"kinsieve {ks.__version__}, {os.cpu_count()} cores, median of {args.repeats}")
+    print(f"kinsieve {ks.__version__}, {machine_line()}, median of {args.repeats}")
     print(
         "| profile | height × columns × steps | kernel | kinsieve s | updates/s | numpy s | ratio |"
     )
@@ -69,6 +75,33 @@ def main() -> None:
         print(
             f"| {profile} | {height} × {columns} × {steps} | {kernel} | {t_ours:.3f} | "
             f"{updates / t_ours:.2e} | {t_numpy:.2f} | {t_numpy / t_ours:.0f}× |"
+        )
+    whole_runs(args.repeats)
+
+
+def whole_runs(repeats: int) -> None:
+    """The balanced initialiser alone, and whole runs from a seed (initialiser included), on
+    the large lattice."""
+    height, columns, steps = WHOLE_RUN
+    cells = height * columns
+    t_init = best_of(repeats, lambda: ks.initial_lattice(height, columns, phi0=0.5, seed=1))
+    print()
+    print(
+        f"balanced initialiser, {height} × {columns}: {t_init:.3f} s, {cells / t_init:.2e} cells/s"
+    )
+    print("| whole run | kernel | seconds | of which initialiser |")
+    print("|---|---|---|---|")
+    for profile in ("simple", "bagnold"):
+
+        def whole(profile=profile):
+            return ks.simulate(
+                height, columns, phi0=0.5, profile=profile, steps=steps, progress=False
+            )
+
+        t_whole = best_of(repeats, whole, warm_up=False)
+        print(
+            f"| `ks.simulate({height}, {columns}, phi0=0.5, profile={profile!r}, "
+            f"steps={steps})` | {whole().kernel} | {t_whole:.3f} | {t_init / t_whole:.0%} |"
         )
 
 
