@@ -9,6 +9,9 @@
 //! Before timing, an instrumented scalar pass counts the random words each profile draws per
 //! candidate word. That count is fixed by the exact, bit-identical algorithm (a lane is decided
 //! by the first digit of its own uniform that differs from p's), so no kernel can change it.
+//!
+//! The `whole` group times runs from a seed at 200 × 262144 × 600, the balanced initialiser
+//! included, since on a lattice that large the initialiser is a large share of the run.
 
 use std::hint::black_box;
 
@@ -20,7 +23,10 @@ use kinsieve_core::draw_count::count_draws;
 use kinsieve_core::init::{balanced_on_kernel, TRADES_PER_LINE};
 use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::rng::{stream, Purpose, StreamRng};
-use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, RuleSpec, RunSpec, Start};
+use kinsieve_core::{
+    initial_lattice, simulate, Automaton, Kernel, Lattice, RuleSpec, RunPlan, RunSpec, Simulation,
+    Start,
+};
 
 fn start(height: usize, columns: usize) -> Lattice {
     initial_lattice(height, columns, Start::Balanced { phi0: 0.5 }, 1).unwrap()
@@ -145,5 +151,51 @@ fn masks(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, random_words, half_steps, initialiser, masks);
+/// Whole runs from a seed, the balanced initialiser included: what a user waits for on a large
+/// lattice (`ks.simulate(200, 262144, phi0=0.5, profile=..., steps=600)` from Python).
+fn whole_runs(c: &mut Criterion) {
+    let mut group = c.benchmark_group("whole");
+    group.sample_size(10);
+    let (height, columns, steps) = (200, 262_144, 600);
+    for shape in [Shape::Simple, Shape::Bagnold] {
+        let spec = RunSpec::new(
+            height,
+            columns,
+            Start::Balanced { phi0: 0.5 },
+            RuleSpec::THESIS,
+            probabilities(shape, height),
+            Some(1),
+            false,
+        )
+        .unwrap();
+        let plan = RunPlan {
+            steps,
+            record_every: steps,
+            gates: None,
+            stop_when_frozen: true,
+            threads: None,
+        };
+        group.throughput(Throughput::Elements((height * columns) as u64 * steps));
+        let id = format!("{}/{height}x{columns}x{steps}", shape.name());
+        group.bench_function(id, |b| {
+            b.iter(|| {
+                let simulation = Simulation {
+                    spec: spec.clone(),
+                    plan: plan.clone(),
+                };
+                simulate(simulation, |_| ControlFlow::Continue(())).unwrap()
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    random_words,
+    half_steps,
+    initialiser,
+    masks,
+    whole_runs
+);
 criterion_main!(benches);
