@@ -87,7 +87,8 @@ def test_the_standard_error_is_well_below_one_row(measured):
 def test_automaton_shocks_are_within_one_row_of_the_exact_current_closed_form(measured):
     """Tolerance: one row, at least 5 standard errors (previous test). Measured (seeds
     8100–8115): 0.004–0.27 rows, with a standard error of 0.02–0.16 rows; the offsets of up
-    to 4 SE are the automaton's finite depth, a quarter of a row at most."""
+    to 4 SE are the automaton's finite depth: with 80 replicas
+    (``benchmarks/mixture_shock_offsets.py``) they reach 0.31 ± 0.06 rows, about a third."""
     _, pooled, se, closed, _ = measured
     off = pooled - closed["automaton"]
     assert np.abs(off).max() < WITHIN_ROWS, f"rows off: {off.round(3)}, SE {se.round(3)}"

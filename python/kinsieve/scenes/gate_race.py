@@ -450,5 +450,6 @@ def _gap_sentence(gap: dict[str, Any]) -> str:
         "the sharp continuum solution smeared over the spread of shock positions (a width "
         "∝ N^(-1/2) in ζ). A 90% mark is reached when the leading tail of that spread gets "
         "there, so the automaton passes gates early, by an amount that depends on the gate and "
-        "shrinks as N^(-1/2); the continuum is the N → ∞ limit."
+        "shrinks with N, though not as a power law (its local exponent rises from about 0.4 "
+        "at N = 50 to about 0.63 at N = 1600); the continuum is the N → ∞ limit."
     )
