@@ -115,8 +115,21 @@ def remixing_continuum(sol: continuum.Solution) -> dict[str, Any]:
     }
 
 
+def remixing_label(entry: dict[str, Any]) -> str:
+    """:func:`remixing_continuum`'s ``entry`` in a few words, for a title or a table cell:
+    q, the closure and the D it reports."""
+    remix, closure, diffusion = entry["remix"], entry["closure"], entry["diffusion"]
+    return f'remix q = {remix:g}, closure "{closure}", D = {diffusion:.4g}'
+
+
 def remixing_note(entry: dict[str, Any]) -> str:
-    """The report's sentence on :func:`remixing_continuum`'s ``entry``."""
+    """The report's sentence on :func:`remixing_continuum`'s ``entry`` (either closure)."""
+    if entry["closure"] == "mean_field":
+        return (
+            f'With remixing q = {entry["remix"]:g} the continuum (closure "mean_field") adds '
+            f"the mean field's diffusion to the thesis's current, D = q/(kN) = "
+            f"{entry['diffusion']:.4g} (N = {entry['height']})."
+        )
     return (
         f'With remixing q = {entry["remix"]:g} the continuum (closure "automaton") takes the '
         "remixing rule's exact current and its own collective diffusion, "
