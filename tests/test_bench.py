@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from kinsieve import bench
+from kinsieve import bench, exact
 from kinsieve.bench.peers import pyclaw as pyclaw_peer
 from kinsieve.cli import main
 
@@ -61,14 +61,16 @@ def test_progress_bar_counts_every_measurement(bench_run, monkeypatch):
 def test_progress_flags_reach_the_bench(monkeypatch, tmp_path, flags, progress):
     seen = {}
 
-    def record(out, quick, *, seed, progress):
-        seen["progress"] = progress
+    def record(out, quick, *, seed, progress, remix):
+        seen.update(progress=progress, remix=remix)
         return []
 
     monkeypatch.setattr(bench, "write_bench", record)
     assert main(["bench", "--quick", "--out", str(tmp_path), *flags]) == 0
-    # None: the bar shows exactly when standard error is a terminal
-    assert seen == {"progress": progress}
+    # None: the bar shows exactly when standard error is a terminal; no remixing by default
+    assert seen == {"progress": progress, "remix": 0.0}
+    assert main(["bench", "--quick", "--out", str(tmp_path), "--remix", "0.25"]) == 0
+    assert seen["remix"] == 0.25
 
 
 def test_every_method_is_measured_on_both_scenes(rows):
@@ -241,3 +243,161 @@ def test_the_bench_package_runs_without_the_command_line():
     # kinsieve.cli sits above kinsieve.bench: importing the bench must not load the command.
     code = "import sys, kinsieve.bench; sys.exit('kinsieve.cli' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+# -- with remixing ---------------------------------------------------------------------------
+REMIX = 0.2
+#: Small enough for the fast suite: a 4096-column reference, one grid of each kind.
+SMALL = bench.Sizes(
+    columns=(2**10,),
+    numpy_columns=(2**8,),
+    cells=(100, 200),
+    closure_cells=(100, 200),
+    fd_cells=(50,),
+    repeats=1,
+)
+
+
+@pytest.fixture(scope="module")
+def remixing_benches():
+    """Each scene measured at the small sizes with remixing q = REMIX: its bench and rows."""
+    benches = {name: bench.SceneBench(name, SMALL, seed=1, remix=REMIX) for name in bench.SCENES}
+    return {name: (b, list(b.measurements())) for name, b in benches.items()}
+
+
+def _errors(rows, method):
+    return [r.l1_error for r in rows if r.method == method]
+
+
+def test_with_remix_the_reference_is_the_remixing_automaton(remixing_benches):
+    from kinsieve import compare
+    from kinsieve._seeds import derived_seed
+    from kinsieve.automaton import initial_lattice, simulate
+
+    scene_bench, rows = remixing_benches["constant"]
+    scene = bench.SCENES["constant"]
+    seed = derived_seed(1, 1)  # the reference's stream
+    columns = 4 * max(SMALL.columns)
+    start = initial_lattice(scene.height, columns, phi0=scene.phi0, seed=seed)
+
+    def pairs(remix):
+        run = simulate(
+            scene.height,
+            columns,
+            init=start,
+            profile=scene.profile,
+            k=scene.k,
+            steps=scene.steps,
+            seed=seed,
+            record_every=scene.steps,
+            remix=remix,
+            progress=False,
+        )
+        return compare.pair_rows(run.phi[-1])[0]
+
+    np.testing.assert_array_equal(scene_bench.automaton_reference, pairs(REMIX))
+    # the rule matters: the remix-free run is far outside the sampling noise (a 1024-column
+    # ensemble's distance from the reference)
+    noise = _errors(rows, "automaton")[0]
+    assert bench.l1(pairs(0.0), scene_bench.automaton_reference) > 10 * noise
+    assert all(f"remix q = {REMIX:g}" in r.reference for r in rows if "automaton," in r.reference)
+
+
+def test_the_numpy_peer_runs_the_same_remixing_rule(remixing_benches):
+    for _, rows in remixing_benches.values():
+        ours, peer = _errors(rows, "automaton")[0], _errors(rows, "numpy_automaton")[0]
+        # a quarter of the columns: twice the sampling error, if the rule is the same
+        assert 1.3 < peer / ours < 3.0, (peer, ours)
+
+
+def test_with_remix_the_automatons_closure_beats_mean_field(remixing_benches):
+    for _, rows in remixing_benches.values():
+        noise = _errors(rows, "automaton")[0]
+        exact_current = _errors(rows, "continuum_automaton")
+        mean_field = _errors(rows, "continuum_mean_field")
+        assert len(exact_current) == len(mean_field) == len(SMALL.closure_cells)
+        # the gap is many times the sampling noise at every grid
+        assert min(mean_field) - max(exact_current) > 10 * noise, (mean_field, exact_current)
+
+
+def test_with_remix_the_methods_without_remixing_are_left_out(remixing_benches):
+    for scene_bench, rows in remixing_benches.values():
+        methods = {r.method for r in rows}
+        assert not methods & set(bench.WITHOUT_REMIXING)
+        assert {"automaton", "numpy_automaton", *bench.SCHEMES} <= methods
+        assert len(rows) == SMALL.measurements_per_scene(REMIX)
+        # every continuum solves the remixing problem: no closed form to measure against
+        assert all(r.reference.startswith("weno5") for r in rows if r.method in bench.SCHEMES)
+        assert scene_bench.skipped == dict(bench.WITHOUT_REMIXING)
+
+
+def test_with_remix_every_output_names_q_the_closure_and_d(remixing_benches):
+    rows = [r for _, (_, mine) in remixing_benches.items() for r in mine]
+    remixing = bench.remixing_entries(True, REMIX)
+    # constant f: the rule's diffusion at φ = ½ and f = k, and the mean field's q/(kN)
+    scene = bench.SCENES["constant"]
+    rule = float(exact.remix_rule_diffusivity(0.5, scene.k, scene.height, k=scene.k, remix=REMIX))
+    expected = {"automaton": f"D = {rule:.4g}", "mean_field": f"D = {REMIX / (scene.k * 200):.4g}"}
+    assert expected["mean_field"] == "D = 0.002"
+    for r in rows:
+        if r.method.startswith("continuum_") or r.method in bench.SCHEMES:
+            closure = "automaton" if r.method == "continuum_automaton" else "mean_field"
+            assert f'remix q = 0.2, closure "{closure}", D = ' in r.note, r
+    constant_notes = {r.method: r.note for r in remixing_benches["constant"][1]}
+    assert constant_notes["continuum_automaton"].endswith(expected["automaton"])
+    assert constant_notes["continuum_mean_field"].endswith(expected["mean_field"])
+
+    draws = dict.fromkeys(bench.SCENES, 1.0)
+    report = bench.report_markdown(rows, True, 1.0, draws, remixing)
+    assert "a 200-row column, remix q = 0.2, error" in report
+    assert '(closure "automaton") takes the remixing rule\'s exact current' in report
+    assert f"{expected['automaton']} at φ = ½" in report
+    assert '(closure "mean_field") adds the mean field\'s diffusion' in report
+    assert "D = q/(kN) = 0.002 (N = 200)" in report
+    for method, reason in bench.WITHOUT_REMIXING.items():
+        assert f"- {method}: {reason}." in report
+    assert "PyClaw was not run: it solves the remix-free equation only" in report
+    table = list(csv.DictReader(io.StringIO(bench.to_csv(rows))))
+    assert [r["note"] for r in table] == [r.note for r in rows]
+
+    figure = bench.pareto_figure(rows, remixing)
+    titles = [ax.get_title() for ax in figure.axes]
+    assert titles
+    assert all("remix q = 0.2" in t for t in titles)
+    assert any(f'closure "automaton", {expected["automaton"]}' in t for t in titles)
+    assert all('closure "mean_field", D = 0.002' in t for t in titles)
+
+
+def test_without_remix_the_outputs_say_nothing_of_remixing(bench_run):
+    table, _, report = bench_run
+    assert "remix" not in report
+    assert not any("remix" in r["note"] or "remix" in r["reference"] for r in table)
+
+
+@pytest.mark.parametrize(
+    ("value", "words"),
+    [
+        ("0.6", "f · sieve + remix = 1.1 > 1"),
+        ("1", "f · sieve + remix = 1.5 > 1"),
+        ("-0.1", "must lie in [0, 1], got -0.1"),
+        ("nan", "must be finite"),
+        ("much", "must be a number, got 'much'"),
+    ],
+)
+def test_a_bad_remix_is_refused_before_anything_runs(tmp_path, capsys, value, words):
+    with pytest.raises(SystemExit) as info:
+        main(["bench", "--quick", "--out", str(tmp_path), "--remix", value])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --remix: remix: " in err
+    assert words in err, err
+    assert not list(tmp_path.iterdir())
+
+
+def test_the_api_refuses_a_bad_remix_naming_it_and_the_scene():
+    from kinsieve import ParameterError
+
+    with pytest.raises(ParameterError) as caught:
+        bench.run_bench(True, remix=0.6)
+    assert caught.value.parameter == "remix"
+    assert "bench scene 'constant': profile 'simple', k = 0.5, 200 rows" in str(caught.value)

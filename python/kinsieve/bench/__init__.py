@@ -24,6 +24,14 @@ same process, so its seconds can be set against its error and against its peers'
   reference (:mod:`kinsieve.bench.peers.pyclaw`); skipped, with a note in ``bench.md``, when
   clawpack is not installed.
 
+With ``remix`` q > 0 (``kinsieve bench --remix q``) the automaton, its reference and the
+numpy peer run the remixing rule and every continuum solves it at the column's depth: the
+schemes and ``continuum_mean_field`` in mean field (D = q/(kN)), ``continuum_automaton`` with
+the rule's exact current and its own diffusion; the report states q, each closure and its D.
+The methods that cannot solve the remixing rule (``finite_difference``,
+``continuum_finite_depth``, PyClaw: :data:`~kinsieve.bench.scene.WITHOUT_REMIXING`) are not
+run, and ``bench.md`` says why.
+
 Each time is the median of several repeats; the continuum solvers and PyClaw take turns at
 each grid, so their ratios are measured under the same load. Figures are comparable only
 within one run.
@@ -42,6 +50,8 @@ from .measure import (
     SceneBench,
     l1,
     random_words_per_candidate_word,
+    remixing_entries,
+    remixing_entry,
     run_bench,
     timed,
     timed_in_turns,
@@ -56,7 +66,18 @@ from .outputs import (
     to_csv,
     write_bench,
 )
-from .scene import BENCH_METHODS, CLOSURE_VARIANTS, SCENES, SCHEMES, BenchScene, Sizes
+from .scene import (
+    BENCH_METHODS,
+    CLOSURE_VARIANTS,
+    SCENES,
+    SCHEMES,
+    WITHOUT_REMIXING,
+    BenchScene,
+    Sizes,
+    bench_scene,
+    check_remix,
+    skipped,
+)
 
 __all__ = [
     "BENCH_METHODS",
@@ -65,17 +86,23 @@ __all__ = [
     "DIVERGED_L1",
     "SCENES",
     "SCHEMES",
+    "WITHOUT_REMIXING",
     "BenchScene",
     "Measurement",
     "SceneBench",
     "Sizes",
     "SolverBench",
+    "bench_scene",
+    "check_remix",
     "l1",
     "method_colour",
     "pareto_figure",
     "random_words_per_candidate_word",
+    "remixing_entries",
+    "remixing_entry",
     "report_markdown",
     "run_bench",
+    "skipped",
     "timed",
     "timed_in_turns",
     "to_csv",

@@ -12,15 +12,24 @@ import numpy as np
 
 
 def numpy_automaton(
-    lattice: np.ndarray, probabilities: np.ndarray, steps: int, seed: int, record_every: int = 1
+    lattice: np.ndarray,
+    probabilities: np.ndarray,
+    steps: int,
+    seed: int,
+    record_every: int = 1,
+    remix: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Run the default rule (every bond tried, column x updates bond parity (x + t) % 2).
 
-    Returns the record steps and φ per row at each, like :func:`kinsieve.simulate`.
+    With ``remix`` q > 0 a tried bond also swaps a small particle up with probability q,
+    and down with f + q (:func:`kinsieve.simulate`'s remixing rule; the caller has checked
+    f + q ≤ 1). Returns the record steps and φ per row at each, like
+    :func:`kinsieve.simulate`.
     """
     sites = np.array(lattice, dtype=bool)
     height = sites.shape[0]
     p = np.asarray(probabilities, dtype=np.float64)
+    forward = p + remix  # a small particle above a large one swaps with f + q
     rng = np.random.default_rng(seed)
     record_steps = [0]
     phi = [sites.mean(axis=1)]
@@ -30,7 +39,12 @@ def numpy_automaton(
             bonds = np.arange(parity, height - 1, 2)
             sub = sites[:, column_class::2]
             down, up = sub[bonds], sub[bonds + 1]
-            swap = up & ~down & (rng.random(up.shape) < p[bonds, None])
+            draws = rng.random(up.shape)
+            swap = up & ~down & (draws < forward[bonds, None])
+            if remix > 0.0:  # only then: the remix-free peer's time stays what it was
+                # one draw decides the bond: the two swaps need opposite pairs, never both
+                back = down & ~up & (draws < remix)
+                down, up = down & ~back, up | back
             sub[bonds] = down | swap
             sub[bonds + 1] = up & ~swap
         if (t + 1) % record_every == 0 or t + 1 == steps:

@@ -16,10 +16,20 @@ from .._progress import progress_bar
 from .._seeds import derived_seed
 from ..automaton import initial_lattice, simulate
 from ..profiles import bond_probabilities, shape_values
+from ..scenes._layout import remixing_continuum, remixing_label
 from .baselines import finite_difference, numpy_automaton
 from .measurement import Measurement
 from .peers import pyclaw as pyclaw_peer
-from .scene import CLOSURE_VARIANTS, SCENES, SCHEMES, Sizes
+from .scene import (
+    CLOSURE_VARIANTS,
+    SCENES,
+    SCHEMES,
+    BenchScene,
+    Sizes,
+    bench_scene,
+    check_remix,
+    skipped,
+)
 
 
 def l1(a: np.ndarray, b: np.ndarray) -> float:
@@ -50,17 +60,26 @@ def timed_in_turns(
 
 
 class SceneBench:
-    """The measurements of one scene."""
+    """The measurements of one scene, with remixing q = ``remix`` (checked by
+    :func:`~kinsieve.bench.scene.bench_scene`): the automaton and its reference then run the
+    remixing rule and every continuum solves it; the methods of
+    :func:`~kinsieve.bench.scene.skipped` are not run."""
 
-    def __init__(self, name: str, sizes: Sizes, seed: int) -> None:
+    def __init__(self, name: str, sizes: Sizes, seed: int, remix: float = BenchScene.remix) -> None:
         self.name = name
         self.sizes = sizes
         self.seed = seed
-        scene = SCENES[name]
+        scene = bench_scene(name, remix)
         self.profile, self.k, self.phi0 = scene.profile, scene.k, scene.phi0
         self.height, self.tau = scene.height, scene.tau
         self.steps = scene.steps
+        self.remix = scene.remix
+        self.scene = scene
+        self.skipped = skipped(self.remix)
         self.reference_columns = 4 * max(sizes.columns)
+        self.automaton_reference_name = f"automaton, {self.reference_columns} columns" + (
+            f", remix q = {self.remix:g}" if self.remix > 0.0 else ""
+        )
         # the package's seed scheme: stream (1,) for the reference, (0, i) for repeat i
         reference_seed = derived_seed(seed, 1)
         self.automaton_reference = self._automaton_pairs(
@@ -72,10 +91,12 @@ class SceneBench:
         it takes turns with our continuum solvers, see :meth:`solver_rows`)."""
         yield from self._automaton_rows()
         yield from self._numpy_rows()
-        peer = pyclaw_peer.PYCLAW_METHODS if pyclaw_peer.missing() is None else ()
+        installed = pyclaw_peer.PYCLAW_METHODS if pyclaw_peer.missing() is None else ()
+        peer = tuple(m for m in installed if m not in self.skipped)
         solvers = self.solver_rows((*SCHEMES, *peer))
         yield from (r for r in solvers if r.method in SCHEMES)
-        yield from self._finite_difference_rows()
+        if "finite_difference" not in self.skipped:
+            yield from self._finite_difference_rows()
         yield from self._closure_rows()
         yield from (r for r in solvers if r.method in peer)
 
@@ -94,6 +115,7 @@ class SceneBench:
             steps=self.steps,
             seed=seed,
             record_every=self.steps,
+            remix=self.remix,
             progress=False,
         )
         return compare.pair_rows(run.phi[-1])[0]
@@ -108,6 +130,7 @@ class SceneBench:
         reference: str,
         note: str = "",
     ) -> Measurement:
+        """One row of this scene; ``name=size`` is its setting."""
         return Measurement(
             self.name,
             method,
@@ -121,7 +144,7 @@ class SceneBench:
         )
 
     def _automaton_rows(self) -> Iterator[Measurement]:
-        reference = f"automaton, {self.reference_columns} columns"
+        reference = self.automaton_reference_name
         for i, columns in enumerate(self.sizes.columns):
             seed = derived_seed(self.seed, 0, i)
             start = self._start(columns, seed)
@@ -136,7 +159,7 @@ class SceneBench:
             )
 
     def _numpy_rows(self) -> Iterator[Measurement]:
-        reference = f"automaton, {self.reference_columns} columns"
+        reference = self.automaton_reference_name
         p = bond_probabilities(self.profile, self.k, self.height, False)
         for i, columns in enumerate(self.sizes.numpy_columns):
             # the automaton's own start, so only the rule's speed differs
@@ -144,7 +167,9 @@ class SceneBench:
             start = self._start(columns, seed)
 
             def peer(start: np.ndarray = start, seed: int = seed) -> np.ndarray:
-                _, phi = numpy_automaton(start, p, self.steps, seed=seed, record_every=self.steps)
+                _, phi = numpy_automaton(
+                    start, p, self.steps, seed=seed, record_every=self.steps, remix=self.remix
+                )
                 return compare.pair_rows(phi[-1])[0]
 
             seconds, pairs = timed(self.sizes.repeats, peer)
@@ -160,8 +185,9 @@ class SceneBench:
     # -- continuum against the closed form -------------------------------------------------
     def continuum_reference(self, cells: int) -> tuple[np.ndarray, str]:
         """The mean-field solution on ``cells`` cells: exact cell averages where a closed form
-        exists (constant f), else a WENO5 solution 4× finer than the finest grid."""
-        if self.profile == "simple":
+        exists (constant f without remixing), else a WENO5 solution 4× finer than the finest
+        grid."""
+        if self.profile == "simple" and self.remix == 0.0:
             edges = np.linspace(0.0, 1.0, cells + 1)
             mass = exact.homogeneous_mass(edges, self.tau, self.phi0, k=self.k)
             return np.diff(mass) * cells, "closed form"
@@ -173,6 +199,10 @@ class SceneBench:
     def _solve(
         self, scheme: str, cells: int, closure: str, height: int | None = None
     ) -> continuum.Solution:
+        """The continuum at the scene's τ; with remixing at the column's depth (where
+        ``height`` sets the diffusion only), else at ``height`` (None: N → ∞)."""
+        if self.remix > 0.0:
+            height = self.height
         return continuum.solve(
             phi0=self.phi0,
             profile=self.profile,
@@ -182,6 +212,7 @@ class SceneBench:
             scheme=scheme,
             closure=closure,
             height=height,
+            remix=self.remix,
         )
 
     def final_profile(self, method: str, cells: int) -> np.ndarray:
@@ -206,8 +237,16 @@ class SceneBench:
             for cells in self.sizes.cells:
                 seconds, phi = measured[method, cells]
                 target, reference = self.continuum_reference(cells)
-                rows.append(self.row(method, "cells", cells, seconds, l1(phi, target), reference))
+                error = l1(phi, target)
+                note = self._remixing_label("mean_field", cells) if method in SCHEMES else ""
+                rows.append(self.row(method, "cells", cells, seconds, error, reference, note))
         return rows
+
+    def _remixing_label(self, closure: str, cells: int) -> str:
+        """What a continuum row's note says of remixing: q, the closure and D ('' without)."""
+        if self.remix == 0.0:
+            return ""
+        return remixing_label(remixing_entry(self.scene, closure, cells))
 
     def _finite_difference_rows(self) -> Iterator[Measurement]:
         for cells in self.sizes.fd_cells:
@@ -227,14 +266,17 @@ class SceneBench:
 
     # -- the price of the closure ----------------------------------------------------------
     def _closure_rows(self) -> Iterator[Measurement]:
-        reference = f"automaton, {self.reference_columns} columns"
+        reference = self.automaton_reference_name
         for method, closure, finite_depth in CLOSURE_VARIANTS:
+            if method in self.skipped:
+                continue
             height = self.height if finite_depth else None
             for cells in self.sizes.closure_cells:
                 seconds, sol = timed(
                     self.sizes.repeats, partial(self._solve, "weno5", cells, closure, height)
                 )
                 pairs = compare.onto_pairs(sol, self.height)[-1]
+                note = remixing_label(remixing_continuum(sol)) if self.remix > 0.0 else ""
                 yield self.row(
                     method,
                     "cells",
@@ -242,7 +284,38 @@ class SceneBench:
                     seconds,
                     l1(pairs, self.automaton_reference),
                     reference,
+                    note,
                 )
+
+
+def remixing_entry(scene: BenchScene, closure: str, cells: int) -> dict[str, Any]:
+    """What the reports say of the remixing continuum of ``scene`` with ``closure`` on
+    ``cells`` cells (:func:`kinsieve.scenes._layout.remixing_continuum`: q, N and D; solved
+    at τ = 0, since D depends on the grid's f only)."""
+    sol = continuum.solve(
+        phi0=scene.phi0,
+        profile=scene.profile,
+        k=scene.k,
+        cells=cells,
+        tau=0.0,
+        closure=closure,
+        remix=scene.remix,
+        height=scene.height,
+    )
+    return remixing_continuum(sol)
+
+
+def remixing_entries(quick: bool, remix: float) -> dict[str, list[dict[str, Any]]]:
+    """For each scene, :func:`remixing_entry` of each closure the bench runs, on the
+    finest grid of its closure rows ({} without remixing)."""
+    if remix == 0.0:
+        return {}
+    cells = max(Sizes.for_mode(quick).closure_cells)
+    closures = [closure for method, closure, _ in CLOSURE_VARIANTS if method not in skipped(remix)]
+    return {
+        name: [remixing_entry(bench_scene(name, remix), closure, cells) for closure in closures]
+        for name in SCENES
+    }
 
 
 def _final_profile(start: np.ndarray, g: np.ndarray, tau: float) -> np.ndarray:
@@ -262,7 +335,8 @@ def _failure(phi: np.ndarray) -> str:
 
 def random_words_per_candidate_word(quick: bool = False, *, seed: int = 1) -> dict[str, float]:
     """For each scene, the random words its automaton draws per candidate word over the
-    scene's steps, from the balanced start of the bench's widest automaton run."""
+    scene's steps, from the balanced start of the bench's widest automaton run (the core
+    counts them for the thesis's rule only, without remixing)."""
     from ..automaton import Automaton
 
     columns = max(Sizes.for_mode(quick).columns)
@@ -282,18 +356,25 @@ def random_words_per_candidate_word(quick: bool = False, *, seed: int = 1) -> di
 
 
 def run_bench(
-    quick: bool = False, *, seed: int = 1, progress: bool | None = False
+    quick: bool = False,
+    *,
+    seed: int = 1,
+    progress: bool | None = False,
+    remix: float = BenchScene.remix,
 ) -> list[Measurement]:
     """Measure every method on both scenes; returns the rows of ``speed_vs_error.csv``.
 
     ``progress``: a bar over the measurements (``None``: when standard error is a terminal).
+    ``remix``: the remixing q of every scene (:class:`SceneBench`), checked before anything
+    is measured.
     """
+    check_remix(remix)
     sizes = Sizes.for_mode(quick)
-    total = len(SCENES) * sizes.measurements_per_scene()
+    total = len(SCENES) * sizes.measurements_per_scene(remix)
     rows: list[Measurement] = []
     with progress_bar(total, "bench", progress, unit="measurement", leave=True) as callback:
         for name in SCENES:
-            for row in SceneBench(name, sizes, seed).measurements():
+            for row in SceneBench(name, sizes, seed, remix).measurements():
                 rows.append(row)
                 if callback:
                     callback(len(rows), total)

@@ -7,6 +7,7 @@ import io
 import os
 import platform
 import time
+from collections.abc import Mapping
 from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
@@ -16,10 +17,15 @@ import numpy as np
 from .. import BUILD_PROFILE, __version__, plotting
 from .._io import save_figure, save_text
 from ..profiles import display_name
-from .measure import random_words_per_candidate_word, run_bench
+from ..scenes._layout import remixing_label, remixing_note
+from .measure import random_words_per_candidate_word, remixing_entries, run_bench
 from .measurement import Measurement
 from .peers import pyclaw as pyclaw_peer
-from .scene import BENCH_METHODS, SCENES, SCHEMES
+from .scene import BENCH_METHODS, SCENES, SCHEMES, BenchScene, skipped
+
+#: What :func:`kinsieve.bench.measure.remixing_entries` gives: by scene, what the reports
+#: say of each closure's remixing continuum.
+Remixing = Mapping[str, list[dict[str, Any]]]
 
 
 def to_csv(rows: list[Measurement]) -> str:
@@ -102,7 +108,7 @@ def _methods(rows: list[Measurement]) -> list[str]:
     return [m for m in BENCH_METHODS if m in seen]
 
 
-def pareto_figure(rows: list[Measurement]) -> Any:
+def pareto_figure(rows: list[Measurement], remixing: Remixing | None = None) -> Any:
     """Log seconds against log error, one line per method, one panel per scene.
 
     Errors measured against different references are never on one axis: one row of panels
@@ -111,7 +117,8 @@ def pareto_figure(rows: list[Measurement]) -> Any:
     (:func:`method_colour`). A measurement whose
     error is not finite or above :data:`DIVERGED_L1` is drawn as a triangle on the top edge at
     its cost and marked "diverged" in the legend; the error axis is set by the others only.
-    The legend sits outside the panels.
+    The legend sits outside the panels. With ``remixing`` (:func:`remixing_entries` of a
+    bench with remixing) each panel's title states q and each closure's D.
     """
     from matplotlib.lines import Line2D
 
@@ -128,7 +135,10 @@ def pareto_figure(rows: list[Measurement]) -> Any:
             ax.set_xlabel("seconds (median)")
             ax.set_ylabel(f"L1 error at τ = 0.5\nagainst {'; '.join(references)}")
             setup = SCENES[scene]
-            ax.set_title(f"{display_name(setup.profile)}, φ0 = {setup.phi0}: against {family}")
+            ax.set_title(
+                f"{display_name(setup.profile)}, φ0 = {setup.phi0}: against {family}"
+                + "".join(f"\n{remixing_label(e)}" for e in (remixing or {}).get(scene, []))
+            )
             ax.grid(True, which="both", alpha=0.3)
     handles = [
         Line2D([], [], color=method_colour(m), marker="o", ms=4, label=m) for m in _methods(rows)
@@ -141,10 +151,18 @@ def pareto_figure(rows: list[Measurement]) -> Any:
 
 
 def report_markdown(
-    rows: list[Measurement], quick: bool, elapsed: float, draws: dict[str, float]
+    rows: list[Measurement],
+    quick: bool,
+    elapsed: float,
+    draws: dict[str, float],
+    remixing: Remixing | None = None,
 ) -> str:
     """``bench.md``: the machine, the scene, one table per scene, and how to read it;
-    ``draws`` the random words per candidate word of each scene's automaton."""
+    ``draws`` the random words per candidate word of each scene's automaton (a scene without
+    one: not counted); ``remixing``
+    (:func:`remixing_entries` of a bench with remixing) adds q, each closure's D and the
+    methods not run with remixing."""
+    remix = _remix_of(remixing)
     lines = [
         "# kinsieve: speed against error",
         "",
@@ -153,8 +171,11 @@ def report_markdown(
         f"{elapsed:.0f} s in all. Times are medians of repeats, all measured in this one run: "
         "compare them with each other, not with another machine's.",
         "",
-        "Scenes: k = 0.5, φ0 = 0.3, a 200-row column, error = ∫|φ - φ_ref| dζ at τ = 0.5.",
+        "Scenes: k = 0.5, φ0 = 0.3, a 200-row column"
+        + (f", remix q = {remix:g}" if remix > 0.0 else "")
+        + ", error = ∫|φ - φ_ref| dζ at τ = 0.5.",
         "",
+        *_skipped_note(remix),
     ]
     for scene in SCENES:
         lines += [
@@ -170,17 +191,52 @@ def report_markdown(
             )
         lines += [
             "",
-            f"- The automaton draws {draws[scene]:.3f} random words per candidate word "
-            "(the price of its exact Bernoulli masks; 1 for a p of one binary digit).",
+            _draws_line(draws.get(scene)),
             *_speedups(rows, scene),
             *_against_pyclaw(rows, scene),
+            *(f"- {remixing_note(e)}" for e in (remixing or {}).get(scene, [])),
             "",
         ]
-    return "\n".join([*lines, *_peer_note()]) + "\n"
+    return "\n".join([*lines, *_peer_note(remix)]) + "\n"
 
 
-def _peer_note() -> list[str]:
+def _draws_line(draws: float | None) -> str:
+    """What the automaton's random words per candidate word cost (None: not counted)."""
+    if draws is None:
+        return (
+            "- Random words per candidate word are not counted with remixing (the core "
+            "counts them for the thesis's rule only)."
+        )
+    return (
+        f"- The automaton draws {draws:.3f} random words per candidate word "
+        "(the price of its exact Bernoulli masks; 1 for a p of one binary digit)."
+    )
+
+
+def _remix_of(remixing: Remixing | None) -> float:
+    """The q of :func:`remixing_entries`'s ``remixing`` (the bench's default without)."""
+    for entries in (remixing or {}).values():
+        return float(entries[0]["remix"])
+    return BenchScene.remix
+
+
+def _skipped_note(remix: float) -> list[str]:
+    """The methods a bench with remixing q = ``remix`` did not run, and why ([] without)."""
+    reasons = skipped(remix)
+    if not reasons:
+        return []
+    return [
+        "Not run with remixing (they cannot solve the remixing rule):",
+        "",
+        *(f"- {method}: {reason}." for method, reason in reasons.items()),
+        "",
+    ]
+
+
+def _peer_note(remix: float = BenchScene.remix) -> list[str]:
     """Whether the optional PyClaw peer ran, and how to add it when it did not."""
+    if any(method in skipped(remix) for method in pyclaw_peer.PYCLAW_METHODS):
+        return ["PyClaw was not run: it solves the remix-free equation only (see above)."]
     reason = pyclaw_peer.missing()
     if reason is None:
         return ["PyClaw ran as a peer: the same mean-field problem in x = 1 - ζ (traffic_vc)."]
@@ -226,18 +282,25 @@ def _against_pyclaw(rows: list[Measurement], scene: str) -> list[str]:
 
 
 def write_bench(
-    out: Path, quick: bool = False, *, seed: int = 1, progress: bool | None = False
+    out: Path,
+    quick: bool = False,
+    *,
+    seed: int = 1,
+    progress: bool | None = False,
+    remix: float = BenchScene.remix,
 ) -> list[Measurement]:
     """Run the benchmark and write ``speed_vs_error.csv``, ``pareto.png`` and ``bench.md``
-    (``progress`` as in :func:`run_bench`)."""
+    (``progress`` and ``remix`` as in :func:`run_bench`)."""
     if BUILD_PROFILE != "release":
         raise RuntimeError("refusing to time a debug build of kinsieve; install with pip install .")
     began = time.perf_counter()
-    rows = run_bench(quick, seed=seed, progress=progress)
-    draws = random_words_per_candidate_word(quick, seed=seed)
+    rows = run_bench(quick, seed=seed, progress=progress, remix=remix)
+    # counted for the thesis's rule only: a bench with remixing reports none
+    draws = random_words_per_candidate_word(quick, seed=seed) if remix == 0.0 else {}
+    remixing = remixing_entries(quick, remix)
     out = Path(out)
     save_text(to_csv(rows), out / "speed_vs_error.csv")
-    save_figure(pareto_figure(rows), out / "pareto.png")
-    report = report_markdown(rows, quick, time.perf_counter() - began, draws)
+    save_figure(pareto_figure(rows, remixing), out / "pareto.png")
+    report = report_markdown(rows, quick, time.perf_counter() - began, draws, remixing)
     save_text(report, out / "bench.md")
     return rows

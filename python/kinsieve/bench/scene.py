@@ -3,10 +3,12 @@ type of ``speed_vs_error.csv`` is :class:`~kinsieve.bench.measurement.Measuremen
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+from .. import continuum
 from ..continuum import SCHEMES
-from ..spec import steps_for_length
+from ..errors import parameter_error
+from ..spec import RunSpec, steps_for_length
 
 # Measurement was defined here: the name stays, so older pickles of rows still load.
 from .measurement import Measurement as Measurement
@@ -29,6 +31,11 @@ class BenchScene:
         Rows of the automaton's column.
     tau : float
         Final dimensionless time.
+    remix : float
+        Diffusive remixing q of the automaton (:func:`kinsieve.simulate`'s ``remix``); with
+        q > 0 every continuum solves the remixing rule at the column's depth (mean field:
+        D = q/(kN); closure ``"automaton"``: the rule's exact current and its own
+        diffusion). This field's default, 0 (the thesis's rule), is the bench's.
     """
 
     profile: str
@@ -36,6 +43,7 @@ class BenchScene:
     phi0: float
     height: int
     tau: float
+    remix: float = 0.0
 
     @property
     def steps(self) -> int:
@@ -48,6 +56,73 @@ SCENES = {
     "constant": BenchScene(profile="simple", k=0.5, phi0=0.3, height=200, tau=0.5),
     "bagnold": BenchScene(profile="bagnold", k=0.5, phi0=0.3, height=200, tau=0.5),
 }
+
+
+def bench_scene(name: str, remix: float = BenchScene.remix) -> BenchScene:
+    """The scene ``name`` of :data:`SCENES` with remixing q = ``remix``, checked.
+
+    Raises
+    ------
+    kinsieve.ParameterError
+        Naming ``remix`` where the automaton refuses q (outside [0, 1], or f + q > 1 at
+        some bond) or the continuum's closure ``"automaton"`` does (q = 1), with the scene.
+    """
+    scene = replace(SCENES[name], remix=remix)
+    try:
+        RunSpec(scene.height, 1, profile=scene.profile, k=scene.k, remix=remix)
+        if remix > 0.0:
+            _solve_nothing(scene)
+    except ValueError as err:
+        reason = str(err).removeprefix("remix").lstrip(": ")
+        raise parameter_error(
+            "remix",
+            f"remix: {reason} (bench scene {name!r}: profile {scene.profile!r}, k = "
+            f"{scene.k:g}, {scene.height} rows)",
+        ) from None
+    return scene
+
+
+def check_remix(remix: float) -> float:
+    """``remix`` as every scene of :data:`SCENES` takes it (:func:`bench_scene`'s checks)."""
+    for name in SCENES:
+        bench_scene(name, remix)
+    return float(remix)
+
+
+def _solve_nothing(scene: BenchScene) -> None:
+    """The continuum's own checks of the scene's remixing, at τ = 0 on a few cells."""
+    continuum.solve(
+        phi0=scene.phi0,
+        profile=scene.profile,
+        k=scene.k,
+        cells=4,
+        tau=0.0,
+        closure="automaton",
+        remix=scene.remix,
+        height=scene.height,
+    )
+
+
+#: The methods that cannot solve the remixing rule, and why: with remix > 0 they are not
+#: run, and ``bench.md`` says so with this reason.
+WITHOUT_REMIXING = {
+    "finite_difference": "the thesis's centred differences have no diffusion term: they "
+    "solve the remix-free equation only",
+    "continuum_finite_depth": "with remixing the height sets the diffusion only (the "
+    "finite-depth corrections are not added), so it would repeat continuum_automaton",
+    **{
+        method: "PyClaw's traffic_vc Riemann solver has no diffusion term: it solves the "
+        "remix-free equation only"
+        for method in pyclaw_peer.PYCLAW_METHODS
+    },
+}
+
+
+def skipped(remix: float) -> dict[str, str]:
+    """The methods a bench with remixing q = ``remix`` does not run, each with the reason."""
+    return dict(WITHOUT_REMIXING) if remix > 0.0 else {}
+
+
 BENCH_METHODS = (
     "automaton",
     "numpy_automaton",
@@ -78,20 +153,20 @@ class Sizes:
     fd_cells: tuple[int, ...]
     repeats: int
 
-    def measurements_per_scene(self) -> int:
-        """How many rows :meth:`SceneBench.measurements` yields with these sizes."""
-        return (
-            len(self.columns)
-            + len(self.numpy_columns)
-            + len(SCHEMES) * len(self.cells)
-            + len(self.fd_cells)
-            + len(CLOSURE_VARIANTS) * len(self.closure_cells)
-            + (
-                len(pyclaw_peer.PYCLAW_METHODS) * len(self.cells)
-                if pyclaw_peer.missing() is None
-                else 0
-            )
-        )
+    def measurements_per_scene(self, remix: float = BenchScene.remix) -> int:
+        """How many rows :meth:`SceneBench.measurements` yields with these sizes and
+        remixing q = ``remix`` (the methods of :func:`skipped` yield none)."""
+        rows = {
+            "automaton": len(self.columns),
+            "numpy_automaton": len(self.numpy_columns),
+            **{scheme: len(self.cells) for scheme in SCHEMES},
+            "finite_difference": len(self.fd_cells),
+            **{method: len(self.closure_cells) for method, _, _ in CLOSURE_VARIANTS},
+        }
+        if pyclaw_peer.missing() is None:
+            rows.update({method: len(self.cells) for method in pyclaw_peer.PYCLAW_METHODS})
+        left_out = skipped(remix)
+        return sum(count for method, count in rows.items() if method not in left_out)
 
     @classmethod
     def for_mode(cls, quick: bool) -> Sizes:

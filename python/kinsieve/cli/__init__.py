@@ -13,7 +13,7 @@
 ``kinsieve sweep GRID.toml --out DIR [--workers N | --scheduler ADDRESS]``
     A parameter sweep, stored in ``DIR/sweep.zarr`` as it runs (rerun to resume), with a
     summary figure.
-``kinsieve bench --out DIR [--quick] [--seed N]``
+``kinsieve bench --out DIR [--quick] [--seed N] [--remix Q]``
     Speed against error of every method, with peers (:mod:`kinsieve.bench`).
 
 Bad input never shows a traceback: :func:`main` turns the errors of bad input (ValueError,

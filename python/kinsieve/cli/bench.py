@@ -20,9 +20,21 @@ def _bench(args: argparse.Namespace) -> int:
         args.quick,
         seed=args.seed,
         progress=args.progress,
+        remix=args.remix,
     )
     print(f"kinsieve bench: {len(rows)} measurements written to {args.out}")
     return 0
+
+
+def _remix(text: str) -> float:
+    """``--remix``: a number every bench scene takes (:func:`kinsieve.bench.check_remix`)."""
+    from ..bench.scene import check_remix
+
+    try:
+        q = float(text)
+    except ValueError:
+        raise ValueError(f"remix: must be a number, got {text!r}") from None
+    return check_remix(q)
 
 
 def add_bench(subparsers: argparse._SubParsersAction) -> None:
@@ -35,6 +47,16 @@ def add_bench(subparsers: argparse._SubParsersAction) -> None:
     # The command line's --seed rule, checked before anything is measured.
     p.add_argument(
         "--seed", type=arguments.seed, default=1, help="base seed of the automaton runs (default 1)"
+    )
+    from ..bench.scene import BenchScene
+
+    p.add_argument(
+        "--remix",
+        type=arguments.from_check(_remix),
+        default=BenchScene.remix,
+        metavar="Q",
+        help="diffusive remixing q of the automaton, which every continuum then solves "
+        f"(default {BenchScene.remix:g}: the thesis's rule)",
     )
     progress_flag(p)
     p.set_defaults(handler=_bench)
