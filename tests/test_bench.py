@@ -253,7 +253,7 @@ SMALL = bench.Sizes(
     numpy_columns=(2**8,),
     cells=(100, 200),
     closure_cells=(100, 200),
-    fd_cells=(50,),
+    fd_cells=(100, 200),
     repeats=1,
 )
 
@@ -320,6 +320,16 @@ def test_with_remix_the_automatons_closure_beats_mean_field(remixing_benches):
         assert min(mean_field) - max(exact_current) > 10 * noise, (mean_field, exact_current)
 
 
+def test_with_remix_the_thesis_method_takes_the_diffusion_and_converges(remixing_benches):
+    for _, rows in remixing_benches.values():
+        errors = _errors(rows, "finite_difference")
+        assert len(errors) == len(SMALL.fd_cells)
+        assert np.isfinite(errors).all()
+        # the remixing diffusion smooths the shocks the centred differences break at: once a
+        # cell is narrow against D / g (cell Péclet near 2) the error falls faster than first order
+        assert errors[0] > 3 * errors[1], errors
+
+
 def test_with_remix_the_methods_without_remixing_are_left_out(remixing_benches):
     for scene_bench, rows in remixing_benches.values():
         methods = {r.method for r in rows}
@@ -340,7 +350,7 @@ def test_with_remix_every_output_names_q_the_closure_and_d(remixing_benches):
     expected = {"automaton": f"D = {rule:.4g}", "mean_field": f"D = {REMIX / (scene.k * 200):.4g}"}
     assert expected["mean_field"] == "D = 0.002"
     for r in rows:
-        if r.method.startswith("continuum_") or r.method in bench.SCHEMES:
+        if r.method.startswith("continuum_") or r.method in (*bench.SCHEMES, "finite_difference"):
             closure = "automaton" if r.method == "continuum_automaton" else "mean_field"
             assert f'remix q = 0.2, closure "{closure}", D = ' in r.note, r
     constant_notes = {r.method: r.note for r in remixing_benches["constant"][1]}

@@ -28,9 +28,9 @@ With ``remix`` q > 0 (``kinsieve bench --remix q``) the automaton, its reference
 numpy peer run the remixing rule and every continuum solves it at the column's depth: the
 schemes and ``continuum_mean_field`` in mean field (D = q/(kN)), ``continuum_automaton`` with
 the rule's exact current and its own diffusion; the report states q, each closure and its D.
-The methods that cannot solve the remixing rule (``finite_difference``,
-``continuum_finite_depth``, PyClaw: :data:`~kinsieve.bench.scene.WITHOUT_REMIXING`) are not
-run, and ``bench.md`` says why.
+``finite_difference`` adds the mean field's diffusion, centred like its current. The methods
+that cannot solve the remixing rule (``continuum_finite_depth``, PyClaw:
+:data:`~kinsieve.bench.scene.WITHOUT_REMIXING`) are not run, and ``bench.md`` says why.
 
 Each time is the median of several repeats; the continuum solvers and PyClaw take turns at
 each grid, so their ratios are measured under the same load. Figures are comparable only

@@ -54,19 +54,28 @@ def numpy_automaton(
 
 
 def finite_difference(
-    phi0: np.ndarray, g_interfaces: np.ndarray, tau: np.ndarray, cfl: float = 0.4
+    phi0: np.ndarray,
+    g_interfaces: np.ndarray,
+    tau: np.ndarray,
+    cfl: float = 0.4,
+    diffusion: float = 0.0,
 ) -> np.ndarray:
     """The thesis's approach: centred differences of ∂φ/∂τ = ∂/∂ζ(g φ(1-φ)), forward Euler.
 
     ``g_interfaces`` holds g at the ``cells - 1`` interior interfaces; the walls carry no flux.
     Nothing keeps φ in [0, 1] or damps the oscillations a shock excites, which is how the
-    method fails. Returns φ at each requested τ (NaN once the solution has blown up).
+    method fails. ``diffusion`` D > 0 adds the remixing flux D ∂φ/∂ζ (centred too; the mean
+    field's D = q/(kN), :func:`kinsieve.exact.remix_diffusivity`), with the time step kept
+    below the explicit limit dz²/(2D). Returns φ at each requested τ (NaN once the solution
+    has blown up).
     """
     phi = np.array(phi0, dtype=np.float64)
     cells = phi.size
     dz = 1.0 / cells
     g = np.asarray(g_interfaces, dtype=np.float64)
     dt_max = cfl * dz / max(float(np.max(np.abs(g))), 1e-300)
+    if diffusion > 0.0:
+        dt_max = min(dt_max, cfl * dz * dz / diffusion)
     out = np.empty((len(tau), cells))
     now = 0.0
     # the method overflows once it has blown up; that is the result, not an accident
@@ -77,6 +86,8 @@ def finite_difference(
                 # centred flux at each interface from the average of the two cells
                 mid = 0.5 * (phi[1:] + phi[:-1])
                 flux = np.concatenate(([0.0], g * mid * (1.0 - mid), [0.0]))
+                if diffusion > 0.0:  # only then: the remix-free method stays bit for bit
+                    flux[1:-1] += diffusion * np.diff(phi) / dz
                 phi = phi + dt / dz * (flux[1:] - flux[:-1])
                 now += dt
             out[i] = phi if np.all(np.isfinite(phi)) else np.nan

@@ -252,7 +252,8 @@ class SceneBench:
         for cells in self.sizes.fd_cells:
             g = shape_values(self.profile, np.arange(1, cells) / cells)
             start = np.full(cells, self.phi0)
-            seconds, phi = timed(self.sizes.repeats, partial(_final_profile, start, g, self.tau))
+            solve = partial(_final_profile, start, g, self.tau, self._mean_field_diffusion())
+            seconds, phi = timed(self.sizes.repeats, solve)
             target, reference = self.continuum_reference(cells)
             yield self.row(
                 "finite_difference",
@@ -261,8 +262,16 @@ class SceneBench:
                 seconds,
                 l1(phi, target),
                 reference,
-                _failure(phi),
+                "; ".join(
+                    n for n in (_failure(phi), self._remixing_label("mean_field", cells)) if n
+                ),
             )
+
+    def _mean_field_diffusion(self) -> float:
+        """The mean field's remixing D = q/(kN) of the scene (0 without remixing)."""
+        if self.remix == 0.0:
+            return 0.0
+        return exact.remix_diffusivity(self.height, k=self.k, remix=self.remix)
 
     # -- the price of the closure ----------------------------------------------------------
     def _closure_rows(self) -> Iterator[Measurement]:
@@ -318,9 +327,10 @@ def remixing_entries(quick: bool, remix: float) -> dict[str, list[dict[str, Any]
     }
 
 
-def _final_profile(start: np.ndarray, g: np.ndarray, tau: float) -> np.ndarray:
-    """The finite-difference profile at ``tau`` (the timed call of that method)."""
-    return finite_difference(start, g, np.array([tau]))[0]
+def _final_profile(start: np.ndarray, g: np.ndarray, tau: float, diffusion: float) -> np.ndarray:
+    """The finite-difference profile at ``tau`` with the remixing ``diffusion`` (0: none; the
+    timed call of that method)."""
+    return finite_difference(start, g, np.array([tau]), diffusion=diffusion)[0]
 
 
 def _failure(phi: np.ndarray) -> str:

@@ -106,8 +106,6 @@ def _solve_nothing(scene: BenchScene) -> None:
 #: The methods that cannot solve the remixing rule, and why: with remix > 0 they are not
 #: run, and ``bench.md`` says so with this reason.
 WITHOUT_REMIXING = {
-    "finite_difference": "the thesis's centred differences have no diffusion term: they "
-    "solve the remix-free equation only",
     "continuum_finite_depth": "with remixing the height sets the diffusion only (the "
     "finite-depth corrections are not added), so it would repeat continuum_automaton",
     **{
