@@ -71,7 +71,7 @@ def bench_scene(name: str, remix: float = BenchScene.remix) -> BenchScene:
     try:
         RunSpec(scene.height, 1, profile=scene.profile, k=scene.k, remix=remix)
         if remix > 0.0:
-            _solve_nothing(scene)
+            _check_the_continuum_takes(scene)
     except ValueError as err:
         reason = str(err).removeprefix("remix").lstrip(": ")
         raise parameter_error(
@@ -89,7 +89,7 @@ def check_remix(remix: float) -> float:
     return float(remix)
 
 
-def _solve_nothing(scene: BenchScene) -> None:
+def _check_the_continuum_takes(scene: BenchScene) -> None:
     """The continuum's own checks of the scene's remixing, at τ = 0 on a few cells."""
     continuum.solve(
         phi0=scene.phi0,
