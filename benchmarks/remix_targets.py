@@ -3,8 +3,10 @@ automaton ensembles with fixed seeds, in one table.
 
 Scene: binary, φ0 = 0.3, simple shear, k = 0.1, 16384 columns (8 replicas of 2048 with their
 own seeds), N = 100 and 400, q = 0.2, 0.5 and 0.8, compared at τ = 0.5 on the automaton's row
-pairs. For each closure (the exact current with the rule's own diffusion, and the mean field
-with D = q/(kN)) the table gives
+pairs. For each continuum ("automaton": the exact current with the rule's own diffusion and
+its shocks averaged over their wandering from the balanced start's noise,
+:mod:`kinsieve.continuum.finite_depth.remixing`; "no wander": the same from a deterministic
+start of φ0 in every cell, without that wandering; "mean_field": D = q/(kN)) the table gives
 
 - L1 at τ = 0.5, unshifted (targets for the exact current: ≤ 0.006 at N = 100, ≤ 0.004 at
   N = 400);
@@ -75,16 +77,28 @@ def best_tau(l1: np.ndarray) -> float:
     return float(SEARCH[i] + shift * (SEARCH[1] - SEARCH[0]))
 
 
+#: The continua compared: (label, closure, whether the start is the balanced (random) one).
+#: The exact current from a deterministic start of φ0 in every cell is the same continuum
+#: without the shocks' wandering from the start's noise.
+VARIANTS = (
+    ("automaton", "automaton", True),
+    ("no wander", "automaton", False),
+    ("mean_field", "mean_field", True),
+)
+
+
 def continuum_row(
-    closure: str, height: int, remix: float, auto: np.ndarray, phi0: float
+    closure: str, balanced: bool, height: int, remix: float, auto: np.ndarray, phi0: float
 ) -> dict[str, float]:
     """L1 at τ = 0.5, the best-matching τ and the L1 there, and the reported D."""
     times = np.union1d(SEARCH, [TAU])
+    cells = 4 * height
     sol = ks.continuum.solve(
         phi0=phi0,
         k=K,
-        cells=4 * height,
+        cells=cells,
         closure=closure,
+        init="balanced" if balanced else np.full(cells, phi0),
         remix=remix,
         height=height,
         tau=times,
@@ -116,7 +130,7 @@ def main() -> None:
         f"({REPLICAS} replicas), tau = {TAU}, row pairs"
     )
     header = (
-        f"{'N':>4} {'q':>4} {'closure':>10} {'D(1/2)':>9} {'L1 @0.5':>8} {'target':>7} "
+        f"{'N':>4} {'q':>4} {'continuum':>10} {'D(1/2)':>9} {'L1 @0.5':>8} {'target':>7} "
         f"{'best tau':>8} {'dev %':>6} {'3%':>6} {'L1 best':>8} {'noise':>7} {'secs':>5}"
     )
     print(header)
@@ -126,8 +140,8 @@ def main() -> None:
             began = time.perf_counter()
             auto, error, phi0 = automaton_pairs(height, remix, args.threads)
             noise = float(np.mean(np.sqrt(2.0 / np.pi) * error))
-            for closure in ("automaton", "mean_field"):
-                row = continuum_row(closure, height, remix, auto, phi0)
+            for label, closure, balanced in VARIANTS:
+                row = continuum_row(closure, balanced, height, remix, auto, phi0)
                 deviation = 100.0 * (row["best_tau"] / TAU - 1.0)
                 # L1 flat (rising by less than the noise) from τ = 0.5 on: the column is
                 # steady by then, no clock is left to match and the best τ is not defined
@@ -135,10 +149,10 @@ def main() -> None:
                     "flat" if row["rise"] < noise else ("met" if abs(deviation) <= 3 else "MISSED")
                 )
                 l1_mark = "met" if row["l1"] <= target else "MISSED"
-                if closure != "automaton":
+                if label != "automaton":
                     clock = l1_mark = "-"
                 print(
-                    f"{height:>4} {remix:>4} {closure:>10} {row['D']:>9.5f} {row['l1']:>8.4f} "
+                    f"{height:>4} {remix:>4} {label:>10} {row['D']:>9.5f} {row['l1']:>8.4f} "
                     f"{l1_mark:>7} {row['best_tau']:>8.4f} {deviation:>6.1f} {clock:>6} "
                     f"{row['l1_best']:>8.4f} {noise:>7.4f} {time.perf_counter() - began:>5.1f}"
                 )

@@ -211,12 +211,17 @@ def test_the_steady_logit_slope_is_the_stationary_measures():
 
 
 def test_a_solver_of_the_remixing_rule_continues_bit_for_bit_and_refuses_a_checkpoint(tmp_path):
+    """From a deterministic start (φ0 in every cell) the solver continues solve bit for bit;
+    from the balanced start solve also averages the shocks over their wandering, a mean over
+    the history that the stepping solver does not hold."""
     fields = dict(k=0.1, cells=80, closure="automaton", remix=0.5, height=40)
-    solver = continuum.Solver(0.3, **fields)
+    solver = continuum.Solver(0.3, init=np.full(80, 0.3), **fields)
     solver.advance_to(0.2)
     later = solver.record([0.5])
-    straight = continuum.solve(0.3, tau=[0.2, 0.5], **fields)
+    straight = continuum.solve(0.3, init=np.full(80, 0.3), tau=[0.2, 0.5], **fields)
     np.testing.assert_array_equal(straight.phi[1:], later.phi)
+    balanced = continuum.solve(0.3, tau=[0.2, 0.5], **fields)
+    assert np.abs(np.asarray(balanced.phi) - np.asarray(straight.phi)).max() > 1e-6
     assert later.diffusion == straight.diffusion > 0.0
     with pytest.raises(ValueError, match="checkpoint of the automaton closure with remixing"):
         solver.save(tmp_path / "remix.ksv")

@@ -136,8 +136,13 @@ def solve(*args: Any, **fields: Any) -> Solution:
         rule's current and collective diffusion (q < 1, f + q ≤ 1). The result states D
         (for the automaton's closure its value at φ = ½ and the largest f) and the Péclet
         number. A binary column with remixing (``phi0``, no ``fractions``) is the mixture of
-        two. With remixing ``height`` sets the diffusion only: the finite-depth corrections
-        of ``height`` without remixing are not added.
+        two. With remixing ``height`` sets the diffusion and, for ``closure="automaton"``
+        from the balanced start, the shocks' wandering: each shock of the column (of each
+        partial sum of a mixture) is averaged over the spread of its position that the
+        start's hypergeometric count between the feet of the characteristics it swallowed
+        gives (:mod:`kinsieve.continuum.finite_depth.remixing`). The other finite-depth
+        corrections of ``height`` without remixing (the carried noise's and the fans'
+        excess currents) are not added.
     """
     spec = spec_of(SolveSpec, args, fields)
     if spec.mixture:
@@ -177,6 +182,8 @@ def _mixture(spec: SolveSpec) -> Solution:
             remix=spec.remix,
             height=spec.height,
         )
+        if _wanders(spec):
+            fractions_out = _with_shock_wandering(spec, f, fractions_out, times, scheme)
     elapsed = time.perf_counter() - began
     fractions_out = readonly(fractions_out)
     # the initial mean as the binary solver takes it, so that both give one phi0
@@ -195,6 +202,40 @@ def _mixture(spec: SolveSpec) -> Solution:
         peclet=peclet,
         species_fractions=fractions_out,
     )
+
+
+def _wanders(spec: SolveSpec) -> bool:
+    """Whether the remixing rule's shocks wander from the start's noise in this solve: its
+    exact current (``closure="automaton"``, so the sieve is all ones) from a balanced start."""
+    return spec.closure == "automaton" and spec.remix > 0.0 and spec.init == "balanced"
+
+
+def _with_shock_wandering(
+    spec: SolveSpec, f: np.ndarray, fractions: np.ndarray, times: np.ndarray, scheme: str
+) -> np.ndarray:
+    """The ``(times, species, cells)`` fractions with each shock of every partial sum
+    x_0 + … + x_i (a binary column of the remixing rule, balanced at its own share) averaged
+    over its wandering (:mod:`kinsieve.continuum.finite_depth.remixing`)."""
+    from .finite_depth.remixing import remix_wandering
+
+    assert spec.height is not None  # remixing comes with a height (the spec checks)
+    phi0 = spec.small_fraction()
+    shares = (phi0, 1.0 - phi0) if spec.fractions is None else spec.fractions
+    partial = np.cumsum(fractions, axis=1)
+    for i, share in enumerate(np.cumsum(shares)[:-1]):
+        partial[:, i] = remix_wandering(
+            partial[:, i],
+            times,
+            f,
+            spec.k,
+            spec.remix,
+            float(share),
+            spec.height,
+            scheme,
+            spec.cfl,
+        )
+    partial[:, -1] = 1.0
+    return np.diff(partial, axis=1, prepend=0.0)
 
 
 def _measured_mixture(

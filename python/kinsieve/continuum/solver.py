@@ -45,7 +45,10 @@ class Solver:
         A :class:`SolveSpec`, or its fields (as in :func:`solve`); ``remix`` and ``height``
         are the remixing q and the rows N that set its diffusion (no velocity): D = q/(kN)
         in mean field, the remixing rule's own with its exact current for
-        ``closure="automaton"`` (whose checkpoint :meth:`save` cannot write yet).
+        ``closure="automaton"`` (whose checkpoint :meth:`save` cannot write yet). From a
+        balanced start :func:`solve` then also averages the shocks over their wandering
+        (:mod:`kinsieve.continuum.finite_depth.remixing`), a mean over the history that this
+        solver does not hold: it continues :func:`solve` bit for bit from an array start.
 
     Attributes
     ----------

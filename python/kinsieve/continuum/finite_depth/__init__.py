@@ -7,7 +7,9 @@ step), ``sharp`` (the N → ∞ flow and the feet of its characteristics), ``fan
 current of a fan), ``shocks`` (shock wandering and a shock's Gaussian average),
 ``segregation`` (the shocks onto pure layers, column by column, so that a column ends as an
 exact step), ``noise`` (the start's noise carried by the flow), ``balanced`` (the balanced
-start) and ``evolution`` (:func:`evolve`, which takes each start to its model). The theory,
+start), ``evolution`` (:func:`evolve`, which takes each start to its model) and
+``remixing`` (the shocks' wandering in the remixing rule's continuum, which
+:func:`kinsieve.continuum.solve` adds with ``remix`` and ``height``). The theory,
 its derivations and references, what it leaves out and how close it comes to the automaton
 are the documentation's explanation page "Finite depth" (``docs/explanation/finite-depth.md``).
 """

@@ -42,7 +42,10 @@ def shock_spread(
 
 
 def _average_shocks(
-    phi: np.ndarray, windows: list[tuple[int, int]], spreads: np.ndarray
+    phi: np.ndarray,
+    windows: list[tuple[int, int]],
+    spreads: np.ndarray,
+    keep_shape: bool = False,
 ) -> np.ndarray:
     """Replace the shock of each window of ``phi`` by its average over a Gaussian displacement.
 
@@ -50,6 +53,10 @@ def _average_shocks(
     X keeps the mass of the numerical shock, σ² adds the numerical shock's own width to the
     window's entry of ``spreads`` (a standard deviation in ζ). What falls beyond a wall is
     reflected back into the column. A shock with σ = 0 stays as it is.
+
+    With ``keep_shape`` the shock's own profile is a column's (a diffused shock of a rule with
+    remixing), not a numerical artefact: it is kept and averaged over the displacement of
+    standard deviation ``spreads`` alone (each of its steps becomes a Gaussian step).
     """
     cells = phi.size
     dz = 1.0 / cells
@@ -67,18 +74,24 @@ def _average_shocks(
         weights = drop[lo:hi] / jump
         own = float(np.sum(weights * ((np.arange(lo, hi) + 1) * dz - x) ** 2))
         # A numerical shock with an undershoot can have a negative second moment: no width.
-        sigma = math.sqrt(float(spread) ** 2 + max(own, 0.0))
+        sigma = float(spread) if keep_shape else math.sqrt(float(spread) ** 2 + max(own, 0.0))
         if sigma <= _SHARP * dz:
             continue
         # The numerical shock's normalised shape (1 below, 0 above), and its average, on the
         # cells within _REACH standard deviations of x or in the window (the same outside).
-        first = max(0, min(cells + lo, math.floor((x - _REACH * sigma) / dz) + cells))
-        last = min(3 * cells, max(cells + hi + 1, math.ceil((x + _REACH * sigma) / dz) + cells))
+        # A kept shape's steps span the window, a replaced shock's is the one at x.
+        low, high = (z_lo, z_hi) if keep_shape else (x, x)
+        first = max(0, min(cells + lo, math.floor((low - _REACH * sigma) / dz) + cells))
+        last = min(3 * cells, max(cells + hi + 1, math.ceil((high + _REACH * sigma) / dz) + cells))
         shape = np.zeros(3 * cells)
         shape[: cells + lo] = 1.0
         shape[cells + lo : cells + hi + 1] = (phi[lo : hi + 1] - above) / jump
         near = slice(first, last)
-        average = _gaussian_step_average(edges[first : last + 1], x, sigma)
+        if keep_shape:
+            steps = np.arange(lo, hi) + 1 + cells
+            average = _shape_average(first, last, steps, weights, sigma, dz)
+        else:
+            average = _gaussian_step_average(edges[first : last + 1], x, sigma)
         correction[near] += jump * (average - shape[near])
     inside = (
         correction[cells : 2 * cells] + correction[:cells][::-1] + correction[2 * cells :][::-1]
@@ -129,6 +142,20 @@ def _runs(indices: np.ndarray) -> list[tuple[int, int]]:
         else:
             runs.append((int(i), int(i)))
     return runs
+
+
+def _shape_average(
+    first: int, last: int, steps: np.ndarray, weights: np.ndarray, sigma: float, dz: float
+) -> np.ndarray:
+    """Averages on cells ``first`` to ``last - 1`` (cell j spans edges j and j + 1) of a shape
+    that falls by ``weights`` at the consecutive edges ``steps`` (from 1 to 0), each step
+    averaged over a displacement X ~ N(0, σ²): one Gaussian step's cell averages at every
+    offset, convolved with the weights."""
+    lowest = first - int(steps[-1])
+    offsets = np.arange(lowest, last - int(steps[0]) + 1) * dz
+    kernel = _gaussian_step_average(offsets, 0.0, sigma)
+    averaged = np.convolve(weights, kernel)
+    return averaged[steps.size - 1 : steps.size - 1 + last - first]
 
 
 def _gaussian_step_average(edges: np.ndarray, x: float, sigma: float) -> np.ndarray:
