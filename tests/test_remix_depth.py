@@ -70,9 +70,9 @@ def test_wandering_shocks_match_the_automaton_within_standard_errors():
 def test_small_remixing_tends_to_the_finite_depth_model():
     """q → 0 (N = 100, k = 0.1, τ = 0.25 and 0.5): the wandering shocks come within L1 0.006
     of the q = 0 finite-depth model, which averages the same shocks over the same spread
-    (measured 0.0052–0.0057; the rest is that model's excess current of the carried noise,
-    which the remixing continuum leaves out), at least three times closer than the same
-    continuum without the wandering (0.021–0.029)."""
+    (measured 0.0052–0.0057; what remains includes that model's excess current of the
+    carried noise, which the remixing continuum leaves out), at least three times closer
+    than the same continuum without the wandering (0.021–0.029)."""
     height, times = 100, [0.25, 0.5]
     depth = np.asarray(
         continuum.solve(
