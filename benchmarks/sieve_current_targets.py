@@ -18,6 +18,7 @@ error at every node.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -119,8 +120,6 @@ def held_out_error(table: current_table.CurrentTable) -> tuple[float, float, int
     spec = table.spec
     fine = 2 * spec.grid
     points = [(a, b) for a in range(fine + 1) for b in range(fine + 1 - a) if a % 2 or b % 2][::7]
-    burn_in, steps = spec.plan()
-    unit = spec.length // fine
     worst, worst_se = 0.0, 0.0
     x = np.array([[a / fine, b / fine, 1.0 - (a + b) / fine] for a, b in points]).T
     interpolated = _core.measured_flux(
@@ -132,18 +131,8 @@ def held_out_error(table: current_table.CurrentTable) -> tuple[float, float, int
         f=spec.f,
     )
     for p, (a, b) in enumerate(points):
-        counts = [a * unit, b * unit, spec.length - (a + b) * unit]
-        mean, err = _core.ring_current(
-            counts,
-            np.ascontiguousarray(SIEVE, dtype=np.float64),
-            remix=spec.remix,
-            f=spec.f,
-            length=spec.length,
-            words=spec.words,
-            burn_in=burn_in,
-            steps=steps,
-            seed=spec.seed + 1000 + p,
-        )
+        held_out = dataclasses.replace(spec, seed=spec.seed + 1000 + p)
+        mean, err = current_table.measure(held_out, (a / fine, b / fine, 1.0 - (a + b) / fine))
         k = np.concatenate([[0.0], mean, [0.0]]) / spec.f
         se = (np.concatenate([err, [0.0]]) + np.concatenate([[0.0], err])) / spec.f
         gap = np.abs(interpolated[:, p] - (k[1:] - k[:-1]))

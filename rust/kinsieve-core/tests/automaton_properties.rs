@@ -9,15 +9,8 @@ use kinsieve_core::{simulate, Automaton, Lattice, RunPlan, Simulation, Stop};
 use kinsieve_core::{RuleSpec, RunSpec};
 use proptest::prelude::*;
 
-/// The automaton of `spec`, tallying the swaps across `watched`.
-fn watching(
-    spec: kinsieve_core::Result<RunSpec>,
-    watched: &[usize],
-) -> kinsieve_core::Result<Automaton> {
-    let mut automaton = Automaton::from_spec(&spec?)?;
-    automaton.watch(watched)?;
-    Ok(automaton)
-}
+mod automaton_common;
+use automaton_common::watching;
 
 fn random_lattice(height: usize, columns: usize, fill: f64, seed: u64) -> Lattice {
     Lattice::from_fn(height, columns, |r, c| {

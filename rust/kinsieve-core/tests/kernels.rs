@@ -13,18 +13,11 @@ use kinsieve_core::rng::mix64;
 use kinsieve_core::run::{run, RunPlan};
 use kinsieve_core::simd::MAX_WIDTH;
 use kinsieve_core::simulate::contaminant_layer;
-use kinsieve_core::{initial_lattice, Automaton, Kernel, Lattice, RunRecord, Start};
+use kinsieve_core::{initial_lattice, Kernel, Lattice, RunRecord, Start};
 use kinsieve_core::{RuleSpec, RunSpec};
 
-/// The automaton of `spec`, tallying the swaps across `watched`.
-fn watching(
-    spec: kinsieve_core::Result<RunSpec>,
-    watched: &[usize],
-) -> kinsieve_core::Result<Automaton> {
-    let mut automaton = Automaton::from_spec(&spec?)?;
-    automaton.watch(watched)?;
-    Ok(automaton)
-}
+mod automaton_common;
+use automaton_common::watching;
 
 /// Everything one run leaves behind.
 #[derive(Debug, PartialEq)]

@@ -9,15 +9,8 @@ use kinsieve_core::profile::{bond_probabilities, BondRule, Shape};
 use kinsieve_core::{initial_lattice, Automaton, Start};
 use kinsieve_core::{RuleSpec, RunSpec};
 
-/// The automaton of `spec`, tallying the swaps across `watched`.
-fn watching(
-    spec: kinsieve_core::Result<RunSpec>,
-    watched: &[usize],
-) -> kinsieve_core::Result<Automaton> {
-    let mut automaton = Automaton::from_spec(&spec?)?;
-    automaton.watch(watched)?;
-    Ok(automaton)
-}
+mod automaton_common;
+use automaton_common::watching;
 
 /// The closure the continuum solver uses, checked against the textbook form of the formula.
 fn exact_current(rho: f64, p: f64) -> f64 {

@@ -342,15 +342,8 @@ pub fn solve_mixture(
     height: Option<u64>,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Array3<f64>> {
-    validate_tau(tau)?;
-    check_start(start, sieve)?;
+    let cells = check_inputs(start, sieve, tau)?;
     check_closure(config.closure, sieve)?;
-    let (species, cells) = start.dim();
-    check_size(
-        "the mixture output",
-        "len(tau), cells or species",
-        (tau.len() as u128) * (species as u128) * (cells as u128) * 8,
-    )?;
     mixture_scheme(sieve, Some(config.scheme))?;
     if sieve.all_ones() {
         partial_sums(f, start, tau, config, (remix, height), progress)
@@ -377,15 +370,8 @@ pub fn solve_mixture_measured(
     diffusion: f64,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<Array3<f64>> {
-    validate_tau(tau)?;
     let sieve = current.sieve();
-    check_start(start, sieve)?;
-    let (species, cells) = start.dim();
-    check_size(
-        "the mixture output",
-        "len(tau), cells or species",
-        (tau.len() as u128) * (species as u128) * (cells as u128) * 8,
-    )?;
+    let cells = check_inputs(start, sieve, tau)?;
     if config.scheme != Scheme::Godunov {
         return Err(Error::invalid(
             "scheme",
@@ -395,6 +381,20 @@ pub fn solve_mixture_measured(
     }
     sieve.check_hyperbolic()?;
     Rusanov::new(f, sieve, Some(current), config, diffusion, cells)?.solve(start, tau, progress)
+}
+
+/// What both mixture solves check first: the output times, the start against the sieve and
+/// the size of the output; the number of cells.
+fn check_inputs(start: ArrayView2<'_, f64>, sieve: &Sieve, tau: &[f64]) -> Result<usize> {
+    validate_tau(tau)?;
+    check_start(start, sieve)?;
+    let (species, cells) = start.dim();
+    check_size(
+        "the mixture output",
+        "len(tau), cells or species",
+        (tau.len() as u128) * (species as u128) * (cells as u128) * 8,
+    )?;
+    Ok(cells)
 }
 
 /// Every value in [0, 1] and every cell's fractions summing to 1 (to [`SUM_TOLERANCE`]).
