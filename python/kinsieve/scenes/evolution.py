@@ -9,6 +9,7 @@ import numpy as np
 
 from .. import automaton, continuum, exact, plotting
 from .._search import first_crossing
+from ..compare import SEGREGATED
 from ..profiles import display_name, shape_values
 from ..timescale import tau_of_steps
 from ..velocity import VelocityProfile
@@ -269,7 +270,7 @@ def _evolution_numbers(
         "phi0": run.phi0_realised,
         "tau_end": float(run.tau[-1]),
         "segregation_at_end": float(degree[-1]),
-        "tau_90_segregated": first_crossing(run.tau, degree, 0.9),
+        "tau_90_segregated": first_crossing(run.tau, degree, SEGREGATED),
         "tau_fully_segregated": frozen_tau,
     }
     if remix:
