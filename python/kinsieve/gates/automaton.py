@@ -18,6 +18,29 @@ from .spec import GateSpec
 _START = {"large": "large_bottom", "small": "small_top"}
 
 
+def core_spec(spec: GateSpec) -> _core.RunSpec:
+    """The core's spec of one replica's run: its contaminant layer (``round(contaminant *
+    height)`` rows at the species' wall), the profile's bond probabilities and the seed.
+
+    ``_core.initial_lattice(core_spec(spec))`` is the start every replica of ``spec`` runs
+    from.
+    """
+    return _core.RunSpec(
+        spec.height,
+        spec.columns,
+        np.ascontiguousarray(
+            bond_probabilities(spec.profile_argument(), spec.k, spec.height, spec.seed_compat)
+        ),
+        init=_START[spec.species],
+        phi0=spec.contaminant,
+        fractions=None,
+        sieve=None,
+        remix=0.0,
+        seed=spec.seed,
+        seed_compat=spec.seed_compat,
+    )
+
+
 def automaton_gates(spec: GateSpec, *, threads: int | None, progress: bool | None) -> GateResult:
     """The gate times of one automaton run: ``spec`` of one replica, its seed filled in."""
     if spec.seed is None or spec.replicas != 1:
@@ -35,21 +58,8 @@ def automaton_gates(spec: GateSpec, *, threads: int | None, progress: bool | Non
         gates=gates.size,
         threads=threads,
     )
-    probabilities = bond_probabilities(profile, k, height, seed_compat)
     began = time.perf_counter()
-    run_spec = _core.RunSpec(
-        height,
-        columns,
-        np.ascontiguousarray(probabilities),
-        init=_START[species],
-        phi0=contaminant,
-        fractions=None,
-        sieve=None,
-        remix=0.0,
-        seed=seed,
-        seed_compat=seed_compat,
-    )
-    automaton = _core.Automaton(run_spec, threads=threads)
+    automaton = _core.Automaton(core_spec(spec), threads=threads)
     automaton.watch_gates(np.ascontiguousarray(gates), species=species, passed=passed)
     reached = cast(np.ndarray, automaton.gate_steps())  # gates are watched: not None
     reachable = cast(np.ndarray, automaton.gate_reachable())
