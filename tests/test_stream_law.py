@@ -1,0 +1,140 @@
+"""The law of the automaton and of its balanced start does not depend on the random stream.
+
+Every ensemble of :mod:`stream_law` is run by the current build with seeds of its own, and each
+statistic (band fractions, triple points, gate times, whole-lattice statistics of balanced
+starts) is compared, as a pooled two-sample z, with the same ensemble run by the independent
+numpy automaton and with the fixture of random stream version 1. No |z| may exceed
+:data:`stream_law.TOLERANCE` (4.5 standard errors; its module says why). A new stream changes
+every seeded value but must pass these unchanged.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+
+import numpy as np
+import pytest
+
+from kinsieve.gates import replica_seeds
+from stream_law import (
+    ENSEMBLES,
+    FIXTURE,
+    NUMPY_REPLICAS,
+    STREAM_VERSION,
+    TEST_REPLICAS,
+    TOLERANCE,
+    Ensemble,
+    Summary,
+    current_seed,
+    fixture_seed,
+    load_fixture,
+    measure,
+    measure_numpy,
+    numpy_seed,
+    statistic_names,
+    table,
+    z_scores,
+)
+
+BY_NAME = {e.name: (i, e) for i, e in enumerate(ENSEMBLES)}
+DYNAMICS = [e.name for e in ENSEMBLES if e.kind != "start"]
+
+
+@functools.cache
+def _now(name: str) -> Summary:
+    index, ensemble = BY_NAME[name]
+    return Summary.of(measure(ensemble, current_seed(index), TEST_REPLICAS))
+
+
+@functools.cache
+def _numpy(name: str) -> Summary:
+    index, ensemble = BY_NAME[name]
+    return Summary.of(measure_numpy(ensemble, numpy_seed(index), NUMPY_REPLICAS))
+
+
+@functools.cache
+def _stream_1() -> dict[str, dict]:
+    return load_fixture()
+
+
+def _assert_same_law(ensemble: Ensemble, a: Summary, b: Summary, labels: tuple[str, str]):
+    # NaN (a gate never passed) fails too
+    assert np.all(np.abs(z_scores(a, b)) <= TOLERANCE), table(ensemble, a, b, labels)
+
+
+def test_the_fixture_holds_every_ensemble_as_defined_and_other_seeds():
+    document = _stream_1()
+    assert [e["name"] for e in document.values()] == [e.name for e in ENSEMBLES]
+    for index, ensemble in enumerate(ENSEMBLES):
+        stored = document[ensemble.name]
+        assert stored["spec"] == ensemble.spec.to_dict(), ensemble.name
+        assert stored["statistics"] == statistic_names(ensemble), ensemble.name
+        assert stored["seed"] == fixture_seed(index)
+        assert len(stored["mean"]) == len(stored["se"]) == len(stored["statistics"])
+        fixture_seeds = set(replica_seeds(fixture_seed(index), stored["replicas"]))
+        ours = set(replica_seeds(current_seed(index), TEST_REPLICAS))
+        peers = set(replica_seeds(numpy_seed(index), 2 * NUMPY_REPLICAS))
+        assert not fixture_seeds & ours
+        assert not fixture_seeds & peers
+        assert not ours & peers
+
+
+def test_the_fixture_says_what_drew_it():
+    document = json.loads(FIXTURE.read_text(encoding="utf-8"))
+    assert document["stream_version"] == STREAM_VERSION == 1
+    assert document["kinsieve_version"] == "0.1.0"
+    assert document["command"].endswith("tests/stream_law.py")
+
+
+def test_the_pooled_z_finds_a_shift_and_passes_a_sample_of_the_same_law():
+    rng = np.random.default_rng(4)
+    same = Summary.of(rng.normal(0.0, 1.0, (400, 3)))
+    other = Summary.of(rng.normal(0.0, 1.0, (100, 3)))
+    shifted = Summary.of(rng.normal([0.0, 0.0, 0.7], 1.0, (100, 3)))
+    assert np.max(np.abs(z_scores(same, other))) < 3.0
+    z = z_scores(same, shifted)
+    assert abs(z[2]) > 5.0 > np.max(np.abs(z[:2]))
+    # a statistic held at one value: equal is no difference, unequal is an infinite one
+    fixed = Summary(np.array([1.0, 1.0]), np.zeros(2), 10)
+    moved = Summary(np.array([1.0, 0.5]), np.zeros(2), 10)
+    assert z_scores(fixed, moved).tolist() == [0.0, math.inf]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", DYNAMICS)
+def test_the_automaton_samples_the_numpy_automaton_s_law(name):
+    _, ensemble = BY_NAME[name]
+    _assert_same_law(ensemble, _now(name), _numpy(name), ("now", "numpy"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [e.name for e in ENSEMBLES])
+def test_the_automaton_and_its_start_sample_the_law_of_stream_1(name):
+    _, ensemble = BY_NAME[name]
+    stream_1 = Summary.from_dict(_stream_1()[name])
+    _assert_same_law(ensemble, _now(name), stream_1, ("now", "stream 1"))
+
+
+@pytest.mark.slow
+def test_balanced_starts_hold_the_exact_mean_of_small_neighbours_in_a_row():
+    # Every pair of columns is alike under the uniform law: a row of r small among L columns
+    # holds r (r - 1) / L side-by-side small pairs on average, exactly.
+    name = "balanced start 200x8192"
+    _, ensemble = BY_NAME[name]
+    spec = ensemble.spec
+    r = round(spec.phi0 * spec.columns)
+    exact = r * (r - 1) / spec.columns**2
+    now = _now(name)
+    column = statistic_names(ensemble).index("row neighbours per site")
+    z = (now.mean[column] - exact) / now.se[column]
+    assert abs(z) <= TOLERANCE, (now.mean[column], exact, z)
+
+
+def test_the_ensembles_read_bands_at_recorded_steps():
+    for ensemble in ENSEMBLES:
+        if ensemble.kind in ("profile", "mixture"):
+            spec = ensemble.spec
+            assert all(t % spec.record_every == 0 or t == spec.steps for t in ensemble.at)
+            assert max(ensemble.at) <= spec.steps
