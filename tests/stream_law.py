@@ -10,8 +10,9 @@ The statistics, one value per replica:
 
 * ``profile`` ensembles (balanced binary starts; constant f at k = 0.3, 0.5, 0.7, Bagnold, and
   one with remixing): the small-particle fraction of three row bands (bottom, middle, top
-  eighth) at three record steps, and for constant f the triple point
-  (:func:`kinsieve.scenes.observe.measured_triple_point`);
+  quarter) at three record steps, and for constant f the triple point
+  (:func:`kinsieve.scenes.observe.measured_triple_point`) and the time at which the degree of
+  segregation reaches :data:`kinsieve.compare.SEGREGATED` (90%);
 * ``mixture`` (three sizes, Bagnold): the same bands of the smallest species and of the two
   smaller ones together;
 * ``gates``: the step at which 90% of a contaminant layer (large rising, small sinking) is past
@@ -49,9 +50,9 @@ from typing import Any
 import numpy as np
 
 import kinsieve as ks
-from kinsieve import _core
+from kinsieve import _core, compare
 from kinsieve.bench.baselines import numpy_automaton
-from kinsieve.gates import replica_seeds
+from kinsieve.gates import first_crossing, replica_seeds
 from kinsieve.gates.automaton import core_spec
 from kinsieve.scenes.observe import measured_triple_point
 from kinsieve.timescale import tau_of_steps
@@ -164,7 +165,8 @@ def statistic_names(ensemble: Ensemble) -> list[str]:
     bands = [f"phi rows {lo}-{hi - 1} at step {t}" for t in ensemble.at for lo, hi in BANDS]
     if ensemble.kind == "mixture":
         return [f"species 0 {b}" for b in bands] + [f"species 0+1 {b}" for b in bands]
-    return bands + (["triple point tau"] if _has_triple_point(ensemble.spec) else [])
+    triple = ["triple point tau", "tau at 90% segregated"]
+    return bands + (triple if _has_triple_point(ensemble.spec) else [])
 
 
 def _has_triple_point(spec: ks.RunSpec) -> bool:
@@ -190,6 +192,7 @@ def _profile_values(
     if _has_triple_point(spec):
         tau = tau_of_steps(steps, spec.k, spec.height)
         values.append(measured_triple_point(tau, phi, float(phi[0].mean())))
+        values.append(first_crossing(tau, compare.segregation_degree(phi), compare.SEGREGATED))
     return values
 
 
