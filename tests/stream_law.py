@@ -17,15 +17,20 @@ The statistics, one value per replica:
   smaller ones together;
 * ``gates``: the step at which 90% of a contaminant layer (large rising, small sinking) is past
   each gate (:func:`kinsieve.gate_times`);
+* ``lanes``: how far the columns of one 64-column block (the lanes of one word) vary
+  together: the excess variance of the block sums of each band's per-column counts after a
+  run, ``Var(block sum) / (64 Var(column)) - 1``, 0 for independent columns (and about
+  ``-63 / (L - 1)`` from the balanced start's fixed row sums); a scheme whose lanes share
+  random bits moves it, whatever it does to the means;
 * ``start``: whole-lattice statistics of large balanced starts (the spread of the overlap of
   neighbouring rows and of neighbouring columns, the density of 2 × 2 checkerboards and of
   small neighbours along a row).
 
 Three measurements of each: kinsieve (:func:`measure`), the independent numpy automaton
 (:func:`measure_numpy`, :func:`kinsieve.bench.baselines.numpy_automaton` run from starts the
-package's initialiser draws, as it has no initialiser of its own) and the fixture
-:data:`FIXTURE`, kinsieve under random stream version 1 with other seeds. :func:`z_scores`
-compares two.
+package's initialiser draws, as it has no initialiser of its own; it returns no lattice, so
+it measures the kinds in :data:`NUMPY_KINDS` only) and the fixture :data:`FIXTURE`, kinsieve
+under random stream version 1 with other seeds. :func:`z_scores` compares two.
 
 Write the fixture (with the release before random stream version 2), or print the tests'
 comparisons with their z-scores::
@@ -88,11 +93,13 @@ class Ensemble:
         return dataclasses.replace(self.spec, seed=seed)
 
 
-def _run(profile: str, k: float, steps: int, record_every: int, **fields: Any) -> ks.RunSpec:
+def _run(
+    profile: str, k: float, steps: int, record_every: int, columns: int = COLUMNS, **fields: Any
+) -> ks.RunSpec:
     fields.setdefault("phi0", 0.3)
     return ks.RunSpec(
         HEIGHT,
-        COLUMNS,
+        columns,
         profile=profile,
         k=k,
         steps=steps,
@@ -144,8 +151,15 @@ ENSEMBLES = (
     ),
     Ensemble("gates large simple k=0.3", "gates", _gates("large", "simple", 0.3, 540)),
     Ensemble("gates small simple k=0.7", "gates", _gates("small", "simple", 0.7, 180)),
+    # 8192 columns: 128 blocks per replica estimate each block variance to 13%
+    Ensemble("lanes simple k=0.7", "lanes", _run("simple", 0.7, 42, 42, 8192, phi0=0.5), (42,)),
+    Ensemble("lanes bagnold k=0.5", "lanes", _run("bagnold", 0.5, 80, 80, 8192), (80,)),
     Ensemble("balanced start 200x8192", "start", ks.RunSpec(200, 8192, phi0=0.3, steps=0)),
 )
+#: The kinds the numpy automaton measures too.
+NUMPY_KINDS = ("profile", "mixture", "gates")
+#: Columns of one word of the bit-packed lattice: the lanes that one random word decides.
+LANES = 64
 
 #: Names of the statistics of a start, in the order :func:`start_statistics` gives them.
 START_STATISTICS = (
@@ -162,6 +176,8 @@ def statistic_names(ensemble: Ensemble) -> list[str]:
         return [f"steps to d={d:g}" for d in ensemble.spec.gates]
     if ensemble.kind == "start":
         return list(START_STATISTICS)
+    if ensemble.kind == "lanes":
+        return [f"block excess variance rows {lo}-{hi - 1}" for lo, hi in BANDS]
     bands = [f"phi rows {lo}-{hi - 1} at step {t}" for t in ensemble.at for lo, hi in BANDS]
     if ensemble.kind == "mixture":
         return [f"species 0 {b}" for b in bands] + [f"species 0+1 {b}" for b in bands]
@@ -224,10 +240,23 @@ def start_statistics(lattice: np.ndarray) -> list[float]:
     ]
 
 
+def lane_statistics(lattice: np.ndarray) -> list[float]:
+    """The excess variance of the :data:`LANES`-column block sums of each band's per-column
+    small counts (:data:`BANDS`): ``Var(block sum) / (LANES Var(column)) - 1``."""
+    out = []
+    for lo, hi in BANDS:
+        counts = np.asarray(lattice[lo:hi], dtype=np.int64).sum(axis=0)
+        blocks = counts.reshape(-1, LANES).sum(axis=1)
+        out.append(float(blocks.var(ddof=1) / (LANES * counts.var(ddof=1)) - 1.0))
+    return out
+
+
 def _kinsieve_replica(ensemble: Ensemble, seed: int) -> list[float]:
     spec = ensemble.seeded(seed)
     if ensemble.kind == "start":
         return start_statistics(ks.initial_lattice(spec))
+    if ensemble.kind == "lanes":
+        return lane_statistics(ks.simulate(spec, keep_lattice=True).lattice)
     run = ks.simulate(spec)
     mixture = None
     if ensemble.kind == "mixture":
@@ -378,7 +407,7 @@ def compare_all() -> None:
         now = Summary.of(measure(ensemble, current_seed(index), TEST_REPLICAS))
         middle = time.perf_counter()
         print(table(ensemble, now, Summary.from_dict(fixture[ensemble.name]), ("now", "stream 1")))
-        if ensemble.kind != "start":
+        if ensemble.kind in NUMPY_KINDS:
             peer = Summary.of(measure_numpy(ensemble, numpy_seed(index), NUMPY_REPLICAS))
             print(table(ensemble, now, peer, ("now", "numpy")))
         print(f"  (kinsieve {middle - began:.1f} s, numpy {time.perf_counter() - middle:.1f} s)")

@@ -21,6 +21,7 @@ from kinsieve.gates import replica_seeds
 from stream_law import (
     ENSEMBLES,
     FIXTURE,
+    NUMPY_KINDS,
     NUMPY_REPLICAS,
     STREAM_VERSION,
     TEST_REPLICAS,
@@ -29,6 +30,7 @@ from stream_law import (
     Summary,
     current_seed,
     fixture_seed,
+    lane_statistics,
     load_fixture,
     measure,
     measure_numpy,
@@ -39,7 +41,7 @@ from stream_law import (
 )
 
 BY_NAME = {e.name: (i, e) for i, e in enumerate(ENSEMBLES)}
-DYNAMICS = [e.name for e in ENSEMBLES if e.kind != "start"]
+DYNAMICS = [e.name for e in ENSEMBLES if e.kind in NUMPY_KINDS]
 
 
 @functools.cache
@@ -100,6 +102,16 @@ def test_the_pooled_z_finds_a_shift_and_passes_a_sample_of_the_same_law():
     fixed = Summary(np.array([1.0, 1.0]), np.zeros(2), 10)
     moved = Summary(np.array([1.0, 0.5]), np.zeros(2), 10)
     assert z_scores(fixed, moved).tolist() == [0.0, math.inf]
+
+
+def test_the_lane_statistic_sees_columns_that_vary_together():
+    # independent columns: no excess; each column copied to its neighbour: about 1 (the
+    # block sum of pairs has twice the variance of independent columns)
+    rng = np.random.default_rng(1)
+    sites = rng.random((64, 8192)) < 0.3
+    assert np.max(np.abs(lane_statistics(sites))) < 0.5
+    sites[:, 1::2] = sites[:, ::2]
+    assert np.min(lane_statistics(sites)) > 0.5
 
 
 @pytest.mark.slow
