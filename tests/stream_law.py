@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import json
 import math
 import subprocess
@@ -305,8 +306,10 @@ def _numpy_replica(ensemble: Ensemble, start_seed: int, seed: int) -> list[float
         )
 
     if ensemble.kind == "mixture":
-        # with an all-ones sieve the smallest species alone, and the two smaller together,
-        # evolve exactly as small particles among large (physics notes, section 7)
+        # With an all-ones sieve the smallest species alone, and the two smaller together,
+        # evolve exactly as small particles among large: a particle swaps down past every
+        # larger one with f, whatever their sizes. One numpy stream drives both projections;
+        # each is a run of the binary rule.
         steps, phi = run(start == 0)
         _, smaller_two = run(start <= 1)
         return _profile_values(ensemble, steps, phi, smaller_two)
@@ -315,9 +318,10 @@ def _numpy_replica(ensemble: Ensemble, start_seed: int, seed: int) -> list[float
 
 
 def measure_numpy(ensemble: Ensemble, seed: int, replicas: int) -> np.ndarray:
-    """The numpy automaton's statistics of ``replicas`` replicas from starts kinsieve draws
-    (seeds ``replica_seeds(seed, replicas)``; the numpy streams are seeded with their
-    successors), ``(replicas, n_statistics)``."""
+    """The numpy automaton's statistics of ``replicas`` replicas, ``(replicas,
+    n_statistics)``: replica r starts from the lattice kinsieve draws with seed
+    ``replica_seeds(seed, 2 * replicas)[2 r]`` and runs on the numpy stream seeded with the
+    next one."""
     seeds = replica_seeds(seed, 2 * replicas)
     return np.array(
         [_numpy_replica(ensemble, seeds[2 * r], seeds[2 * r + 1]) for r in range(replicas)]
@@ -366,12 +370,12 @@ def z_scores(a: Summary, b: Summary) -> np.ndarray:
 
 
 #: Largest |z| a statistic may show, in standard errors. A law that moved shows in many
-#: statistics at once (a 2% change of p moves every gate time by about 2%, tens of SEs), while
-#: about 160 statistics are compared (against the numpy automaton and the fixture): at 4.5 SE
-#: a correct stream fails one of them with probability about 1e-3 (normal tails, 160 × 6.8e-6;
-#: with the pooled SE's 78 or more degrees of freedom, 160 × 2.3e-5 ≈ 4e-3). A χ² over the set
-#: would need the statistics independent, and they are not (bands of one run share its
-#: columns, gate times of one replica its history).
+#: statistics at once (a 2% change of p moves the gate times and triple points by about 2%,
+#: tens of SEs), while about 170 statistics are compared: at 4.5 SE a correct stream fails one
+#: of them with probability under 3e-3 (the pooled SE has 78 degrees of freedom against the
+#: numpy automaton, 302 against the fixture: 80 × 2.3e-5 + 90 × 9.7e-6; with normal tails it
+#: would be 170 × 6.8e-6 = 1.2e-3). A χ² over the set would need the statistics independent,
+#: and they are not (bands of one run share its columns, gate times of one replica its history).
 TOLERANCE = 4.5
 
 #: Replicas the tests run of each ensemble: kinsieve's (fast), the numpy automaton's (slow).
@@ -428,6 +432,14 @@ def fixture_seed(index: int) -> int:
     return 1_000_000 + index
 
 
+def stream_fingerprint() -> str:
+    """SHA-256 of a short seeded run's records and of a seeded balanced start: it changes
+    with the random stream (of the automaton or of the initialiser), not with the law."""
+    run = ks.simulate(16, 192, phi0=0.3, profile="bagnold", k=0.7, steps=12, seed=5)
+    start = ks.initial_lattice(12, 130, phi0=0.3, seed=5)
+    return hashlib.sha256(run.phi.tobytes() + start.tobytes()).hexdigest()
+
+
 def write_fixture(path: Path, replicas: int) -> None:
     """Measure every ensemble with ``replicas`` replicas and write the fixture to ``path``."""
     ensembles = []
@@ -453,6 +465,7 @@ def write_fixture(path: Path, replicas: int) -> None:
         "stream_version": STREAM_VERSION,
         "git_commit": _git_commit(),
         "kernel": _core.available_kernels()[0],
+        "stream_fingerprint": stream_fingerprint(),
         "command": COMMAND,
         "ensembles": ensembles,
     }
@@ -478,8 +491,20 @@ def main() -> None:
         raise SystemExit("build the release extension first: the ensembles take minutes in debug")
     if args.compare:
         compare_all()
-    else:
-        write_fixture(args.out, args.replicas)
+        return
+    if args.out.resolve() == FIXTURE and _fixture_stream() not in (None, stream_fingerprint()):
+        raise SystemExit(
+            "this build draws another random stream than the fixture's (stream version "
+            f"{STREAM_VERSION}); the fixture keeps that stream's law: write elsewhere (--out)"
+        )
+    write_fixture(args.out, args.replicas)
+
+
+def _fixture_stream() -> str | None:
+    """The stream fingerprint the committed fixture was drawn with (None: no fixture yet)."""
+    if not FIXTURE.exists():
+        return None
+    return json.loads(FIXTURE.read_text(encoding="utf-8")).get("stream_fingerprint")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
 """The law of the automaton and of its balanced start does not depend on the random stream.
 
 Every ensemble of :mod:`stream_law` is run by the current build with seeds of its own, and each
-statistic (band fractions, triple points, gate times, whole-lattice statistics of balanced
-starts) is compared, as a pooled two-sample z, with the same ensemble run by the independent
-numpy automaton and with the fixture of random stream version 1. No |z| may exceed
+statistic (band fractions, triple points, 90% segregation times, gate times, the variation of
+64-column blocks, whole-lattice statistics of balanced starts) is compared, as a pooled
+two-sample z, with the fixture of random stream version 1 and, for the kinds the numpy
+automaton can measure, with the same ensemble run by it. No |z| may exceed
 :data:`stream_law.TOLERANCE` (4.5 standard errors; its module says why). A new stream changes
 every seeded value but must pass these unchanged.
 """
