@@ -24,7 +24,8 @@ The statistics, one value per replica:
   random bits moves it, whatever it does to the means;
 * ``start``: whole-lattice statistics of large balanced starts (the spread of the overlap of
   neighbouring rows and of neighbouring columns, the density of 2 × 2 checkerboards and of
-  small neighbours along a row).
+  small neighbours along a row), of small and large, and of a three-size mixture (its
+  smallest species, and its two smaller ones together, against the rest).
 
 Three measurements of each: kinsieve (:func:`measure`), the independent numpy automaton
 (:func:`measure_numpy`, :func:`kinsieve.bench.baselines.numpy_automaton` run from starts the
@@ -156,6 +157,11 @@ ENSEMBLES = (
     Ensemble("lanes simple k=0.7", "lanes", _run("simple", 0.7, 42, 42, 8192, phi0=0.5), (42,)),
     Ensemble("lanes bagnold k=0.5", "lanes", _run("bagnold", 0.5, 80, 80, 8192), (80,)),
     Ensemble("balanced start 200x8192", "start", ks.RunSpec(200, 8192, phi0=0.3, steps=0)),
+    Ensemble(
+        "mixture start 64x2048",
+        "start",
+        ks.RunSpec(64, 2048, fractions=(0.25, 0.25, 0.5), phi0=None, steps=0),
+    ),
 )
 #: The kinds the numpy automaton measures too.
 NUMPY_KINDS = ("profile", "mixture", "gates")
@@ -175,6 +181,8 @@ def statistic_names(ensemble: Ensemble) -> list[str]:
     """The names of an ensemble's statistics, in the order of its values."""
     if ensemble.kind == "gates":
         return [f"steps to d={d:g}" for d in ensemble.spec.gates]
+    if ensemble.kind == "start" and ensemble.spec.fractions is not None:
+        return [f"species {s} {name}" for s in ("0", "0+1") for name in START_STATISTICS]
     if ensemble.kind == "start":
         return list(START_STATISTICS)
     if ensemble.kind == "lanes":
@@ -254,6 +262,9 @@ def lane_statistics(lattice: np.ndarray) -> list[float]:
 
 def _kinsieve_replica(ensemble: Ensemble, seed: int) -> list[float]:
     spec = ensemble.seeded(seed)
+    if ensemble.kind == "start" and spec.fractions is not None:
+        start = ks.initial_lattice(spec)  # species indices, 0 the smallest
+        return start_statistics(start == 0) + start_statistics(start <= 1)
     if ensemble.kind == "start":
         return start_statistics(ks.initial_lattice(spec))
     if ensemble.kind == "lanes":

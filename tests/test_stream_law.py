@@ -131,18 +131,25 @@ def test_the_automaton_and_its_start_sample_the_law_of_stream_1(name):
 
 
 @pytest.mark.slow
-def test_balanced_starts_hold_the_exact_mean_of_small_neighbours_in_a_row():
-    # Every pair of columns is alike under the uniform law: a row of r small among L columns
-    # holds r (r - 1) / L side-by-side small pairs on average, exactly.
-    name = "balanced start 200x8192"
+@pytest.mark.parametrize(
+    ("name", "species", "share"),
+    [
+        ("balanced start 200x8192", "", 0.3),
+        ("mixture start 64x2048", "species 0 ", 0.25),
+        ("mixture start 64x2048", "species 0+1 ", 0.5),
+    ],
+)
+def test_balanced_starts_hold_the_exact_mean_of_small_neighbours_in_a_row(name, species, share):
+    # With equal margins every pair of columns is alike under the uniform law: a row of r
+    # small among L columns holds r (r - 1) / L side-by-side small pairs on average, exactly.
     _, ensemble = BY_NAME[name]
-    spec = ensemble.spec
-    r = round(spec.phi0 * spec.columns)
-    exact = r * (r - 1) / spec.columns**2
+    columns = ensemble.spec.columns
+    r = round(share * columns)
+    exact = r * (r - 1) / columns**2
     now = _now(name)
-    column = statistic_names(ensemble).index("row neighbours per site")
-    z = (now.mean[column] - exact) / now.se[column]
-    assert abs(z) <= TOLERANCE, (now.mean[column], exact, z)
+    statistic = statistic_names(ensemble).index(f"{species}row neighbours per site")
+    z = (now.mean[statistic] - exact) / now.se[statistic]
+    assert abs(z) <= TOLERANCE, (now.mean[statistic], exact, z)
 
 
 def test_the_ensembles_read_bands_at_recorded_steps():
