@@ -50,6 +50,7 @@ import math
 import subprocess
 import sys
 import time
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -394,14 +395,14 @@ TEST_REPLICAS = 48
 NUMPY_REPLICAS = 32
 
 
-def current_seed(index: int) -> int:
-    """Seed of the tests' kinsieve replicas of ensemble ``index`` (not the fixture's)."""
-    return 2_000_000 + index
+#: Who draws with a seed: the fixture, the tests' kinsieve runs, the tests' numpy runs.
+SEED_ROLES = ("fixture", "current", "numpy")
 
 
-def numpy_seed(index: int) -> int:
-    """Seed of the tests' numpy replicas (their starts and streams) of ensemble ``index``."""
-    return 3_000_000 + index
+def seed_of(ensemble: Ensemble, role: str) -> int:
+    """The seed of one role's replicas of ``ensemble``, from its name (so that adding an
+    ensemble changes no other's seeds) and the role (so that no two roles share a seed)."""
+    return zlib.crc32(ensemble.name.encode()) * len(SEED_ROLES) + SEED_ROLES.index(role)
 
 
 def table(ensemble: Ensemble, a: Summary, b: Summary, labels: tuple[str, str]) -> str:
@@ -417,13 +418,13 @@ def table(ensemble: Ensemble, a: Summary, b: Summary, labels: tuple[str, str]) -
 def compare_all() -> None:
     """Print every comparison the tests make, with the run time of each measurement."""
     fixture = load_fixture()
-    for index, ensemble in enumerate(ENSEMBLES):
+    for ensemble in ENSEMBLES:
         began = time.perf_counter()
-        now = Summary.of(measure(ensemble, current_seed(index), TEST_REPLICAS))
+        now = Summary.of(measure(ensemble, seed_of(ensemble, "current"), TEST_REPLICAS))
         middle = time.perf_counter()
         print(table(ensemble, now, Summary.from_dict(fixture[ensemble.name]), ("now", "stream 1")))
         if ensemble.kind in NUMPY_KINDS:
-            peer = Summary.of(measure_numpy(ensemble, numpy_seed(index), NUMPY_REPLICAS))
+            peer = Summary.of(measure_numpy(ensemble, seed_of(ensemble, "numpy"), NUMPY_REPLICAS))
             print(table(ensemble, now, peer, ("now", "numpy")))
         print(f"  (kinsieve {middle - began:.1f} s, numpy {time.perf_counter() - middle:.1f} s)")
 
@@ -438,11 +439,6 @@ def _git_commit() -> str:
     return out.stdout.strip()
 
 
-def fixture_seed(index: int) -> int:
-    """Seed of the fixture's replicas of ensemble ``index``."""
-    return 1_000_000 + index
-
-
 def stream_fingerprint() -> str:
     """SHA-256 of a short seeded run's records and of a seeded balanced start: it changes
     with the random stream (of the automaton or of the initialiser), not with the law."""
@@ -454,9 +450,9 @@ def stream_fingerprint() -> str:
 def write_fixture(path: Path, replicas: int) -> None:
     """Measure every ensemble with ``replicas`` replicas and write the fixture to ``path``."""
     ensembles = []
-    for index, ensemble in enumerate(ENSEMBLES):
+    for ensemble in ENSEMBLES:
         began = time.perf_counter()
-        summary = Summary.of(measure(ensemble, fixture_seed(index), replicas))
+        summary = Summary.of(measure(ensemble, seed_of(ensemble, "fixture"), replicas))
         print(f"{ensemble.name}: {time.perf_counter() - began:.1f} s", file=sys.stderr)
         ensembles.append(
             {
@@ -464,7 +460,7 @@ def write_fixture(path: Path, replicas: int) -> None:
                 "kind": ensemble.kind,
                 "spec": ensemble.spec.to_dict(),
                 "at": list(ensemble.at),
-                "seed": fixture_seed(index),
+                "seed": seed_of(ensemble, "fixture"),
                 "statistics": statistic_names(ensemble),
                 **summary.to_dict(),
             }

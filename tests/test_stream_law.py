@@ -29,32 +29,30 @@ from stream_law import (
     TOLERANCE,
     Ensemble,
     Summary,
-    current_seed,
-    fixture_seed,
     lane_statistics,
     load_fixture,
     measure,
     measure_numpy,
-    numpy_seed,
+    seed_of,
     statistic_names,
     table,
     z_scores,
 )
 
-BY_NAME = {e.name: (i, e) for i, e in enumerate(ENSEMBLES)}
+BY_NAME = {e.name: e for e in ENSEMBLES}
 DYNAMICS = [e.name for e in ENSEMBLES if e.kind in NUMPY_KINDS]
 
 
 @functools.cache
 def _now(name: str) -> Summary:
-    index, ensemble = BY_NAME[name]
-    return Summary.of(measure(ensemble, current_seed(index), TEST_REPLICAS))
+    ensemble = BY_NAME[name]
+    return Summary.of(measure(ensemble, seed_of(ensemble, "current"), TEST_REPLICAS))
 
 
 @functools.cache
 def _numpy(name: str) -> Summary:
-    index, ensemble = BY_NAME[name]
-    return Summary.of(measure_numpy(ensemble, numpy_seed(index), NUMPY_REPLICAS))
+    ensemble = BY_NAME[name]
+    return Summary.of(measure_numpy(ensemble, seed_of(ensemble, "numpy"), NUMPY_REPLICAS))
 
 
 @functools.cache
@@ -70,18 +68,23 @@ def _assert_same_law(ensemble: Ensemble, a: Summary, b: Summary, labels: tuple[s
 def test_the_fixture_holds_every_ensemble_as_defined_and_other_seeds():
     document = _stream_1()
     assert [e["name"] for e in document.values()] == [e.name for e in ENSEMBLES]
-    for index, ensemble in enumerate(ENSEMBLES):
+    drawn: set[int] = set()
+    for ensemble in ENSEMBLES:
         stored = document[ensemble.name]
         assert stored["spec"] == ensemble.spec.to_dict(), ensemble.name
         assert stored["statistics"] == statistic_names(ensemble), ensemble.name
-        assert stored["seed"] == fixture_seed(index)
+        assert stored["seed"] == seed_of(ensemble, "fixture")
         assert len(stored["mean"]) == len(stored["se"]) == len(stored["statistics"])
-        fixture_seeds = set(replica_seeds(fixture_seed(index), stored["replicas"]))
-        ours = set(replica_seeds(current_seed(index), TEST_REPLICAS))
-        peers = set(replica_seeds(numpy_seed(index), 2 * NUMPY_REPLICAS))
-        assert not fixture_seeds & ours
-        assert not fixture_seeds & peers
-        assert not ours & peers
+        # no replica seed is used twice, within an ensemble's roles or across ensembles
+        for role, replicas in (
+            ("fixture", stored["replicas"]),
+            ("current", TEST_REPLICAS),
+            ("numpy", 2 * NUMPY_REPLICAS),
+        ):
+            seeds = set(replica_seeds(seed_of(ensemble, role), replicas))
+            assert len(seeds) == replicas
+            assert not drawn & seeds, (ensemble.name, role)
+            drawn |= seeds
 
 
 def test_the_fixture_says_what_drew_it():
@@ -118,14 +121,14 @@ def test_the_lane_statistic_sees_columns_that_vary_together():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", DYNAMICS)
 def test_the_automaton_samples_the_numpy_automaton_s_law(name):
-    _, ensemble = BY_NAME[name]
+    ensemble = BY_NAME[name]
     _assert_same_law(ensemble, _now(name), _numpy(name), ("now", "numpy"))
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", [e.name for e in ENSEMBLES])
 def test_the_automaton_and_its_start_sample_the_law_of_stream_1(name):
-    _, ensemble = BY_NAME[name]
+    ensemble = BY_NAME[name]
     stream_1 = Summary.from_dict(_stream_1()[name])
     _assert_same_law(ensemble, _now(name), stream_1, ("now", "stream 1"))
 
@@ -142,7 +145,7 @@ def test_the_automaton_and_its_start_sample_the_law_of_stream_1(name):
 def test_balanced_starts_hold_the_exact_mean_of_small_neighbours_in_a_row(name, species, share):
     # With equal margins every pair of columns is alike under the uniform law: a row of r
     # small among L columns holds r (r - 1) / L side-by-side small pairs on average, exactly.
-    _, ensemble = BY_NAME[name]
+    ensemble = BY_NAME[name]
     columns = ensemble.spec.columns
     r = round(share * columns)
     exact = r * (r - 1) / columns**2
