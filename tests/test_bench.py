@@ -306,8 +306,13 @@ def test_with_remix_the_reference_is_the_remixing_automaton(remixing_benches):
 def test_the_numpy_peer_runs_the_same_remixing_rule(remixing_benches):
     for _, rows in remixing_benches.values():
         ours, peer = _errors(rows, "automaton")[0], _errors(rows, "numpy_automaton")[0]
-        # a quarter of the columns: twice the sampling error, if the rule is the same
-        assert 1.3 < peer / ours < 3.0, (peer, ours)
+        # A quarter of the columns: twice the sampling error, if the rule is the same. One
+        # draw of the ratio spreads widely (over seeds 1 to 60 it is 1.9 with a standard
+        # deviation of 0.5, below 1.3 or above 3.0 for one seed in seven), so a single run
+        # bounds it only from above, 4 standard deviations out; a peer running another rule
+        # errs systematically and lands far beyond. The rules' laws are compared within a
+        # stated number of standard errors by tests/test_stream_law.py.
+        assert peer / ours < 1.9 + 4 * 0.5, (peer, ours)
 
 
 def test_with_remix_the_automatons_closure_beats_mean_field(remixing_benches):

@@ -11,8 +11,10 @@ import pytest
 import kinsieve as ks
 from kinsieve import _core
 
-# Row rounds and column rounds: 2 per trade per line in each direction.
-ROUNDS = 2 * 2 * 10
+# Row rounds and column rounds: 2 per trade per line in each direction, at the core's
+# TRADES_PER_LINE (4) for a binary start and MIXTURE_TRADES_PER_LINE (10) for three species.
+ROUNDS = 2 * 2 * 4
+MIXTURE_ROUNDS = 2 * 2 * 10
 
 # A start of 8e8 cells, many seconds of work (about 20 ns per cell of CPU time); only an
 # interrupt ends it within the bound below.
@@ -48,7 +50,7 @@ def test_the_mixture_initialiser_reports_every_round():
         ks.RunSpec(30, 200, fractions=MIXTURE, seed=2).core_spec,
         progress=lambda done, total: seen.append((done, total)),
     )
-    assert seen == [(i, ROUNDS) for i in range(ROUNDS + 1)]
+    assert seen == [(i, MIXTURE_ROUNDS) for i in range(MIXTURE_ROUNDS + 1)]
     np.testing.assert_array_equal(lattice, ks.initial_lattice(30, 200, fractions=MIXTURE, seed=2))
 
 

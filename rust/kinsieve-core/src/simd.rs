@@ -1,4 +1,5 @@
-//! Vector lanes for the lockstep kernels: the only module of the crate that may use `unsafe`.
+//! Vector lanes for the lockstep kernels: with [`crate::init`]'s bit-instruction entry point
+//! (`init/bits.rs`), the only code of the crate that may use `unsafe`.
 //!
 //! A [`Lanes`] value holds one `u64` per lane, and each lane belongs to a different column word:
 //! the lockstep kernel runs [`Lanes::WIDTH`] column words through the same bonds at once, every

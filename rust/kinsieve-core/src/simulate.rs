@@ -8,7 +8,9 @@ use crate::error::{short, Error, Result};
 use crate::init::{
     balanced_with_progress, count_for_fraction, layered, InitProgress, TRADES_PER_LINE,
 };
-use crate::init_mixture::{balanced_mixture_with_progress, layered_mixture};
+use crate::init_mixture::{
+    balanced_mixture_with_progress, layered_mixture, mixture_trades_per_line,
+};
 use crate::lattice::Lattice;
 use crate::observe::Species;
 
@@ -98,7 +100,7 @@ pub fn initial_lattice_with_progress(
             columns,
             &fractions,
             seed,
-            TRADES_PER_LINE,
+            mixture_trades_per_line(fractions.len()),
             progress,
         ),
         Start::MixtureLayered { fractions } => layered_mixture(height, columns, &fractions),

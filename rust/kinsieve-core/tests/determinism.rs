@@ -99,8 +99,8 @@ fn golden_values_hold_for_every_kernel() {
     }
 }
 
-const GOLDEN_FINGERPRINT: u64 = 2999953253486410065;
-const GOLDEN_MIDDLE_ROWS: [u64; 6] = [520, 4, 5, 7, 7, 10];
+const GOLDEN_FINGERPRINT: u64 = 3303435644847479613;
+const GOLDEN_MIDDLE_ROWS: [u64; 6] = [497, 18, 8, 16, 11, 3];
 
 #[test]
 fn chunking_does_not_change_the_result() {

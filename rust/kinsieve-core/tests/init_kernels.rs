@@ -3,8 +3,10 @@
 //! The scalar kernel defines the results (and must reproduce the pinned lattices of the
 //! releases); each lockstep kernel must give the lattice the scalar kernel gives, for shapes
 //! that take every trading path: long rows traded in place, lines of one word moved in place,
-//! lines of a few words gathered from a second copy, disputes above and below the flag-byte
-//! limit, odd line counts, tiny shapes and margins that differ by one.
+//! lines of a few words gathered from a second copy, corrections choosing among at most 64
+//! positions and among more, uneven splits (small `phi0`), odd line counts, tiny shapes and
+//! margins that differ by one. The lockstep kernels draw their fair words in vector lanes and
+//! count bits with POPCNT; the scalar kernel does neither.
 
 use std::ops::ControlFlow;
 
@@ -36,11 +38,11 @@ fn every_kernel_reproduces_the_pinned_lattices() {
     // The values of `lattices_stay_the_same_across_releases` and
     // `lattices_stay_the_same_on_every_trading_path` (init_uniformity), on each kernel.
     let pinned = [
-        ((6, 70, 0.3, 7), 6_783_193_279_040_079_010u64),
-        ((200, 8192, 0.3, 17), 11_821_934_535_230_785_071),
-        ((20, 70000, 0.3, 17), 11_460_887_457_552_656_192),
-        ((1000, 70, 0.3, 17), 7_015_204_595_299_461_974),
-        ((129, 4097, 0.3, 17), 4_671_262_975_620_935_447),
+        ((6, 70, 0.3, 7), 13_049_300_817_920_483_274u64),
+        ((200, 8192, 0.3, 17), 12_945_350_407_075_840_233),
+        ((20, 70000, 0.3, 17), 14_633_399_805_269_629_535),
+        ((1000, 70, 0.3, 17), 10_180_645_671_510_668_644),
+        ((129, 4097, 0.3, 17), 8_308_758_961_073_080_166),
     ];
     for kernel in Kernel::available() {
         for ((height, columns, phi0, seed), expected) in pinned {
@@ -72,7 +74,7 @@ fn every_kernel_gives_the_scalar_lattice() {
         (130, 67),
         (200, 1001),
         (257, 515),
-        // lines of more than four words, disputes above the flag-byte limit
+        // lines of more than four words, more than 64 positions to choose from
         (700, 301),
         (2048, 97),
         // long rows traded in place, few of them

@@ -348,20 +348,21 @@ fn lattices_stay_the_same_across_releases() {
         .words()
         .iter()
         .fold(0u64, |h, &w| kinsieve_core::rng::mix64(h ^ w));
-    assert_eq!(fingerprint, 6_783_193_279_040_079_010);
+    assert_eq!(fingerprint, 13_049_300_817_920_483_274);
 }
 
 #[test]
 fn lattices_stay_the_same_on_every_trading_path() {
-    // Pinned by the implementation that traded rows through a list of slices and transposed
-    // bit by bit: long rows traded in place, short lines moved with their order, each on the
-    // calling thread and on the pool, must keep giving these lattices.
+    // Pinned at four trades per line with the fair-bit deals (re-pinned when the measured
+    // mixing set the default down from ten, and again when the deals changed how they draw):
+    // long rows traded in place, short lines moved with their order, each on the calling
+    // thread and on the pool, must keep giving these lattices.
     let pinned = [
-        ((200, 8192), 11_821_934_535_230_785_071u64),
-        ((20, 70000), 11_460_887_457_552_656_192),
-        ((3, 200_000), 16_347_772_785_285_903_302),
-        ((1000, 70), 7_015_204_595_299_461_974),
-        ((129, 4097), 4_671_262_975_620_935_447),
+        ((200, 8192), 12_945_350_407_075_840_233u64),
+        ((20, 70000), 14_633_399_805_269_629_535),
+        ((3, 200_000), 10_221_516_020_023_048_075),
+        ((1000, 70), 10_180_645_671_510_668_644),
+        ((129, 4097), 8_308_758_961_073_080_166),
     ];
     for ((height, columns), expected) in pinned {
         let m = balanced(height, columns, 0.3, 17).unwrap();

@@ -9,14 +9,14 @@ use crate::error::Result;
 use crate::memory::filled_vec;
 use crate::pool;
 
-/// The band construction: row `i` holds `row_sums[i]` ones at consecutive cyclic positions
-/// starting where row `i - 1` ended, and position `p` is column `column_of[p]`.
+/// The band construction: row `i` holds `row_sums[i]` ones at consecutive cyclic columns
+/// starting where row `i - 1` ended.
 ///
-/// The band wraps around the positions `total / columns` times and covers the first
-/// `total mod columns` once more, so position sums are the even split of the total.
-/// Requires every `row_sums[i] <= column_of.len()` (a row never meets a position twice).
-pub(super) fn band<I: LineIndex>(row_sums: &[I], column_of: &[I]) -> Result<BitMatrix> {
-    let columns = column_of.len();
+/// The band wraps around the columns `total / columns` times and covers the first
+/// `total mod columns` once more, so column sums are the even split of the total, the larger
+/// ones first (the caller relabels the columns at random). Requires every
+/// `row_sums[i] <= columns` (a row never meets a column twice).
+pub(super) fn band<I: LineIndex>(row_sums: &[I], columns: usize) -> Result<BitMatrix> {
     let mut m = BitMatrix::try_new(row_sums.len(), columns, WHAT)?;
     let w = m.words_per_row();
     // Where each task's first row starts: the ones before it, counted cyclically.
@@ -36,15 +36,14 @@ pub(super) fn band<I: LineIndex>(row_sums: &[I], column_of: &[I]) -> Result<BitM
     let fill = |((rows, sums), &start): ((&mut [u64], &[I]), &usize)| {
         let mut position = start;
         for (row, &count) in rows.chunks_exact_mut(w).zip(sums) {
-            for _ in 0..count.get() {
-                let column = column_of[position].get();
-                row[column / 64] |= 1 << (column % 64);
-                position = if position + 1 == columns {
-                    0
-                } else {
-                    position + 1
-                };
+            let end = position + count.get();
+            if end <= columns {
+                set_run(row, position, end);
+            } else {
+                set_run(row, position, columns);
+                set_run(row, 0, end - columns);
             }
+            position = end % columns;
         }
     };
     let task_words = w * BAND_ROWS_PER_TASK;
@@ -66,6 +65,24 @@ pub(super) fn band<I: LineIndex>(row_sums: &[I], column_of: &[I]) -> Result<BitM
     Ok(m)
 }
 
+/// Set bits `from..to` of `row`, a word at a time.
+fn set_run(row: &mut [u64], from: usize, to: usize) {
+    if from >= to {
+        return;
+    }
+    let (first, last) = (from / 64, (to - 1) / 64);
+    // Ones from bit `from % 64` up in the first word, up to bit `(to - 1) % 64` in the last.
+    let head = u64::MAX << (from % 64);
+    let tail = u64::MAX >> (63 - (to - 1) % 64);
+    if first == last {
+        row[first] |= head & tail;
+        return;
+    }
+    row[first] |= head;
+    row[first + 1..last].fill(u64::MAX);
+    row[last] |= tail;
+}
+
 /// Rows of the band built per parallel task; each task needs its start position stored.
 pub(super) const BAND_ROWS_PER_TASK: usize = 64;
 
@@ -74,17 +91,41 @@ mod tests {
     use super::*;
 
     #[test]
-    fn band_realises_even_column_sums_under_any_column_order() {
+    fn band_realises_even_column_sums() {
         let row_sums = [5, 4, 5, 4, 5];
-        let column_of = [3, 0, 6, 1, 5, 2, 4];
-        let m = band::<usize>(&row_sums, &column_of).unwrap();
+        let m = band::<usize>(&row_sums, 7).unwrap();
         for (r, &s) in row_sums.iter().enumerate() {
             assert_eq!(m.row_count(r), s);
         }
-        // 23 ones over 7 positions: the first two positions get 4, the rest 3.
-        let counts = m.col_counts();
-        for (p, &col) in column_of.iter().enumerate() {
-            assert_eq!(counts[col], if p < 2 { 4 } else { 3 });
+        // 23 ones over 7 columns: the first two get 4, the rest 3.
+        assert_eq!(m.col_counts(), vec![4, 4, 3, 3, 3, 3, 3]);
+        // Row 1 starts where row 0 ended (column 5) and wraps.
+        let row1: Vec<bool> = (0..7).map(|j| m.get(1, j)).collect();
+        assert_eq!(row1, [true, true, false, false, false, true, true]);
+    }
+
+    #[test]
+    fn runs_are_set_a_word_at_a_time_bit_for_bit() {
+        for (from, to) in [
+            (0, 0),
+            (0, 1),
+            (3, 64),
+            (0, 64),
+            (63, 65),
+            (5, 200),
+            (64, 128),
+            (70, 71),
+        ] {
+            let mut row = [0u64; 4];
+            set_run(&mut row, from, to);
+            for bit in 0..256 {
+                let want = (from..to).contains(&bit);
+                assert_eq!(
+                    row[bit / 64] >> (bit % 64) & 1 == 1,
+                    want,
+                    "{from}..{to} bit {bit}"
+                );
+            }
         }
     }
 }

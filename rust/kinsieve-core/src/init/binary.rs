@@ -9,24 +9,31 @@ use super::lines::{fits_u32, identity, LineIndex, WHAT};
 use super::margins::{balanced_total, even_share};
 use super::progress::InitProgress;
 use super::random::shuffle;
-use super::trade::SCRATCH_BYTES;
+use super::trade::Scratch;
 use crate::bitmatrix::BitMatrix;
 use crate::error::{short, Error, Result};
 use crate::kernel::Kernel;
 use crate::memory::{check_size, filled_vec};
 use crate::pool;
 use crate::rng::{stream, Purpose};
-use crate::simd::MAX_WIDTH;
 
 /// Default number of Curveball trades per line, applied along rows (`trades_per_line × height`
 /// trades) and then along columns (`trades_per_line × columns` trades).
 ///
 /// Every trade involves two lines, so each line takes part in `2 × trades_per_line` trades per
-/// direction. On the exactly enumerated small cases (6 × 6 with all sums 2 has
-/// 67,950 matrices) the chi-square test already rejects one trade per line but accepts two;
-/// ten leaves a wide margin for larger lattices at a cost of tens of milliseconds for
-/// 200 × 8192.
-pub const TRADES_PER_LINE: usize = 10;
+/// direction. The count is set by measured mixing: on the exactly enumerated small cases (6 × 6
+/// with all sums 2 has 67,950 matrices) the chi-square test rejects one trade per line but
+/// accepts two; on large lattices the sum over row pairs of their squared overlap (which equals
+/// the same sum over column pairs, so it watches both directions) and the number of vertically
+/// adjacent small pairs, averaged over seeds, differ from a 20-trade reference by 13 and 8
+/// standard errors at two trades per line (200 × 8192 and 200 × 262144) and by less than 2.5 at
+/// three and four (200 × 8192, 200 × 65536, 200 × 262144; `tests/init_mixing.rs` keeps the
+/// 200 × 8192 case). Four is the first passing count plus one, for lattices larger than those
+/// measured. How a trade draws its bits does not enter (every trade deals its disputed
+/// positions exactly uniformly); measured again with the fair-bit deals at 200 × 262144 over
+/// 16 seeds, the two statistics are 28 and 17 standard errors off at one trade per line, 19
+/// and 0.7 at two, 0.2 and 0.1 at three, 2.0 and 1.3 at four.
+pub const TRADES_PER_LINE: usize = 4;
 
 /// A balanced start with the default [`TRADES_PER_LINE`]; see [`balanced_with_trades`].
 pub fn balanced(height: usize, columns: usize, phi0: f64, seed: u64) -> Result<BitMatrix> {
@@ -143,9 +150,19 @@ fn build<I: LineIndex>(
     shuffle(&mut row_sums, &mut rng);
     let mut column_of = identity::<I>(columns)?;
     shuffle(&mut column_of, &mut rng);
-    let mut m = band(&row_sums, &column_of)?;
-    drop((row_sums, column_of));
-    curveball_with_progress::<I>(&mut m, trades_per_line, &mut rng, kernel, progress)?;
+    let mut m = band(&row_sums, columns)?;
+    drop(row_sums);
+    // Band column `p` becomes column `column_of[p]`: the relabelling rides on the column
+    // phase's line order (it commutes in law with the trades, which treat every column alike).
+    let columns_at = Some(column_of);
+    curveball_with_progress(
+        &mut m,
+        trades_per_line,
+        &mut rng,
+        kernel,
+        columns_at,
+        progress,
+    )?;
     Ok(m)
 }
 
@@ -181,8 +198,7 @@ pub fn peak_bytes(height: usize, columns: usize, threads: usize) -> u128 {
     // Trading `lines` lines of `line_words` words: their order (and its inverse afterwards);
     // the pairing of rows that are traded where they lie, or, for lines of several words
     // moved with the order, a second copy of the lines and two round permutations; and per
-    // thread one line's disputed positions or ranks (with the drawn ranks as bits) and the
-    // draws of one group of pairs.
+    // thread the ranks a trade moves, as bits of one line.
     let trading = |lines: u128, line_words: usize, line_bits: u128| {
         let pairing = if line_words > PHYSICAL_MAX_WORDS {
             lines * 16 + lines / 2 * 32
@@ -191,13 +207,7 @@ pub fn peak_bytes(height: usize, columns: usize, threads: usize) -> u128 {
         } else {
             0
         };
-        let group = (MAX_WIDTH as u128).min(lines / 2);
-        let per_thread = (line_bits + 8) * index.max(4)
-            + line_bits / 8
-            + 8
-            + group * (line_bits / 2) * 4
-            + SCRATCH_BYTES
-            + pool::WORKER_BYTES;
+        let per_thread = Scratch::bytes_for(line_bits) + pool::WORKER_BYTES;
         2 * lines * index + pairing + threads as u128 * per_thread
     };
     // The band: row sums, column order, and one start position per task of rows.

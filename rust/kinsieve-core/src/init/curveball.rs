@@ -6,15 +6,16 @@ use std::ops::ControlFlow;
 use rand::Rng;
 use rayon::prelude::*;
 
+use super::bits::{prefetch, with_bits, BitInstructions, BitJob};
 use super::lines::{fits_u32, identity, inverse, LineIndex, WHAT};
 use super::progress::{InitProgress, Rounds};
 use super::random::{fisher_yates, shuffle};
-use super::trade::{trade, Scratch};
+use super::trade::{trade, trade_group, Scratch};
 use crate::bitmatrix::BitMatrix;
 use crate::error::Result;
 use crate::kernel::Kernel;
 use crate::pool;
-use crate::rng::StreamRng;
+use crate::rng::{stream, Purpose, StreamRng};
 
 /// Randomise `m` in place keeping every row and column sum: `trades_per_line × rows`
 /// Curveball trades between rows, then `trades_per_line × cols` between columns.
@@ -38,18 +39,21 @@ pub fn curveball(m: &mut BitMatrix, trades_per_line: usize, rng: &mut StreamRng)
     let mut go_on = |_| ControlFlow::Continue(());
     let kernel = Kernel::from_env()?;
     if fits_u32(m.rows(), m.cols()) {
-        curveball_with_progress::<u32>(m, trades_per_line, rng, kernel, &mut go_on)
+        curveball_with_progress::<u32>(m, trades_per_line, rng, kernel, None, &mut go_on)
     } else {
-        curveball_with_progress::<usize>(m, trades_per_line, rng, kernel, &mut go_on)
+        curveball_with_progress::<usize>(m, trades_per_line, rng, kernel, None, &mut go_on)
     }
 }
 
-/// [`curveball`] with progress reports between rounds.
+/// [`curveball`] with progress reports between rounds, and with the columns relabelled on the
+/// way: column `p` of `m` ends as column `columns_at[p]` (`None`: stays column `p`), moved
+/// with the column phase's line order at no extra cost.
 pub(super) fn curveball_with_progress<I: LineIndex>(
     m: &mut BitMatrix,
     trades_per_line: usize,
     rng: &mut StreamRng,
     kernel: Kernel,
+    columns_at: Option<Vec<I>>,
     progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<()> {
     let rounds_per_direction = 2 * trades_per_line as u64;
@@ -57,13 +61,24 @@ pub(super) fn curveball_with_progress<I: LineIndex>(
     let mut rounds = Rounds::new(rounds_per_direction * directions, progress);
     rounds.report()?;
     if trades_per_line == 0 {
+        if columns_at.is_some() {
+            let mut t = m.transpose_rows_in_order(|r| r, WHAT)?;
+            *m = transpose_in_line_order(&mut t, columns_at)?;
+        }
         return Ok(());
     }
-    let row_order = trade_lines::<I>(m, trades_per_line, rng, kernel, &mut rounds)?;
+    let row_order = trade_lines::<I>(m, None, trades_per_line, rng, kernel, &mut rounds)?;
     // With fewer than two columns the transpose has nothing to trade, but it still puts the
     // rows back in their order on the way back.
     let mut t = transpose_in_line_order(m, row_order)?;
-    let column_order = trade_lines::<I>(&mut t, trades_per_line, rng, kernel, &mut rounds)?;
+    let column_order = trade_lines(
+        &mut t,
+        columns_at,
+        trades_per_line,
+        rng,
+        kernel,
+        &mut rounds,
+    )?;
     *m = transpose_in_line_order(&mut t, column_order)?;
     Ok(())
 }
@@ -93,14 +108,16 @@ pub(super) const PHYSICAL_MAX_WORDS: usize = 32;
 /// Pairs of rows traded per parallel task when the rows lie in pair order.
 const PAIRS_PER_TASK: usize = 1024;
 
-/// `2 × trades_per_line` global rounds of Curveball trades between the rows of `m`.
+/// `2 × trades_per_line` global rounds of Curveball trades between the rows of `m`, row `p`
+/// holding line `placed[p]` (`None`: line `p`).
 ///
-/// Round by round the line order is shuffled and the lines at positions `2i` and `2i + 1`
-/// trade with stream `i` of the round's key. Short rows are moved with the order, so that row
-/// `p` holds line `order[p]` and every pair is adjacent in memory; the returned order says
-/// where each line ended up (`None`: rows were traded in place and are still in order).
+/// Round by round the lines are put in a random order and the lines at positions `2i` and
+/// `2i + 1` trade with stream `i` of the round's key. Short rows are moved with the order, so
+/// that every pair is adjacent in memory; the returned placement says which line each row
+/// holds at the end (`None`: the rows hold their lines in order).
 fn trade_lines<I: LineIndex>(
     m: &mut BitMatrix,
+    placed: Option<Vec<I>>,
     trades_per_line: usize,
     rng: &mut StreamRng,
     kernel: Kernel,
@@ -108,23 +125,28 @@ fn trade_lines<I: LineIndex>(
 ) -> Result<Option<Vec<I>>> {
     let (lines, line_words) = (m.rows(), m.words_per_row());
     if lines < 2 {
-        return Ok(None);
+        return Ok(placed);
     }
-    let mut order = identity::<I>(lines)?;
     if line_words > PHYSICAL_MAX_WORDS {
+        // Long rows trade where they lie: a fresh random order each round pairs them.
+        let mut order = identity::<I>(lines)?;
         for _ in 0..2 * trades_per_line {
             shuffle(&mut order, rng);
             trade_pairs_in_place(m, &order, rng.next_u64(), kernel);
             rounds.finish_one()?;
         }
-        return Ok(None);
+        return Ok(placed);
     }
+    let mut order = match placed {
+        Some(order) => order,
+        None => identity::<I>(lines)?,
+    };
     if line_words == 1 {
         // One word per line: swapping the words in place is as cheap as any gather, and it
         // needs no second copy of the lattice.
         for _ in 0..2 * trades_per_line {
             shuffle_rows(m, &mut order, rng);
-            trade_adjacent_pairs::<I>(m, rng.next_u64(), kernel);
+            trade_adjacent_pairs(m, rng.next_u64(), kernel);
             rounds.finish_one()?;
         }
         return Ok(Some(order));
@@ -205,23 +227,32 @@ fn trade_gathered_pairs<I: LineIndex>(
     parallel: bool,
 ) {
     let w = dst.words_per_row();
-    let task = |scratch: &mut Scratch<I>, (t, rows): (usize, &mut [u64])| {
-        let first_line = t * 2 * PAIRS_PER_TASK;
+    let task = |scratch: &mut Scratch, (t, rows): (usize, &mut [u64])| {
+        let lines = &pi[t * 2 * PAIRS_PER_TASK..];
+        let count = rows.len() / w;
         for (p, row) in rows.chunks_exact_mut(w).enumerate() {
-            copy_row(row, src.row_words(pi[first_line + p].get()));
+            // The source rows lie anywhere in a lattice far larger than the cache: ask for a
+            // row well before it is copied, so that many of the reads are in flight at once.
+            if p + GATHER_AHEAD < count {
+                prefetch(src.row_words(lines[p + GATHER_AHEAD].get()));
+            }
+            copy_row(row, src.row_words(lines[p].get()));
         }
         trade_rows_in_groups(rows, w, t * PAIRS_PER_TASK, round_key, kernel, scratch);
     };
     for_each_chunk(dst.words_mut(), 2 * w * PAIRS_PER_TASK, parallel, task);
 }
 
+/// How many rows ahead of its copy a gathered row is prefetched.
+const GATHER_AHEAD: usize = 16;
+
 /// `task(scratch, (i, chunk))` for every chunk `i` of `items` of `size` items, on the rayon
 /// pool with one [`Scratch`] per worker when `parallel`, else in order with one.
-fn for_each_chunk<I: LineIndex, T: Send>(
+fn for_each_chunk<T: Send>(
     items: &mut [T],
     size: usize,
     parallel: bool,
-    task: impl Fn(&mut Scratch<I>, (usize, &mut [T])) + Send + Sync,
+    task: impl Fn(&mut Scratch, (usize, &mut [T])) + Send + Sync,
 ) {
     if parallel {
         pool::parallel(|| {
@@ -253,28 +284,77 @@ fn copy_row(dst: &mut [u64], src: &[u64]) {
 
 /// Trade the adjacent rows of `rows` (rows of `w` words; a last unpaired row stays), pair `k`
 /// with stream `first_pair + k` of `round_key`, a group of one vector's width at a time.
-fn trade_rows_in_groups<I: LineIndex>(
+fn trade_rows_in_groups(
     rows: &mut [u64],
     w: usize,
     first_pair: usize,
     round_key: u64,
     kernel: Kernel,
-    scratch: &mut Scratch<I>,
+    scratch: &mut Scratch,
 ) {
-    let width = kernel.width();
-    for (g, group) in rows.chunks_mut(2 * w * width).enumerate() {
-        let first = first_pair + g * width;
-        let pairs = group.chunks_exact(2 * w).map(|pair| pair.split_at(w));
-        if !scratch.plan(pairs, first, round_key, kernel) {
-            for (k, pair) in group.chunks_exact_mut(2 * w).enumerate() {
-                let (a, b) = pair.split_at_mut(w);
-                trade(a, b, &mut scratch.positions, &mut scratch.streams[k]);
-            }
-            continue;
+    let job = GroupsJob {
+        rows,
+        w,
+        first_pair,
+        round_key,
+        kernel,
+        scratch,
+    };
+    with_bits(BitInstructions::for_kernel(kernel), job);
+}
+
+/// The work of [`trade_rows_in_groups`], to be compiled with the bit instructions.
+struct GroupsJob<'a> {
+    rows: &'a mut [u64],
+    w: usize,
+    first_pair: usize,
+    round_key: u64,
+    kernel: Kernel,
+    scratch: &'a mut Scratch,
+}
+
+impl BitJob for GroupsJob<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let width = self.kernel.width();
+        for (g, group) in self.rows.chunks_mut(2 * self.w * width).enumerate() {
+            let first = self.first_pair + g * width;
+            trade_group(
+                group,
+                self.w,
+                first,
+                self.round_key,
+                self.kernel,
+                self.scratch,
+            );
         }
-        for (k, pair) in group.chunks_exact_mut(2 * w).enumerate() {
-            let (a, b) = pair.split_at_mut(w);
-            scratch.finish(k, a, b);
+    }
+}
+
+/// Long rows that trade where they lie, pair `k` with stream `first + k` of `round_key`, to be
+/// compiled with the bit instructions.
+struct InPlaceJob<'a, 'r> {
+    pairs: &'a mut [RowPair<'r>],
+    first: usize,
+    round_key: u64,
+    scratch: &'a mut Scratch,
+}
+
+impl BitJob for InPlaceJob<'_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        for (k, (a, b)) in self.pairs.iter_mut().enumerate() {
+            let index = (self.first + k) as u64;
+            trade(
+                a,
+                b,
+                &mut stream(self.round_key, Purpose::Init, index),
+                self.scratch,
+            );
         }
     }
 }
@@ -284,17 +364,18 @@ fn trade_rows_in_groups<I: LineIndex>(
 pub(super) const PARALLEL_WORDS: usize = 1 << 14;
 
 /// Trade rows `2i` and `2i + 1` of `m` for every `i`, pair `i` with stream `i` of `round_key`.
-fn trade_adjacent_pairs<I: LineIndex>(m: &mut BitMatrix, round_key: u64, kernel: Kernel) {
+fn trade_adjacent_pairs(m: &mut BitMatrix, round_key: u64, kernel: Kernel) {
     let w = m.words_per_row();
     let parallel = m.words().len() >= PARALLEL_WORDS;
-    let trade_task = |scratch: &mut Scratch<I>, (task, rows): (usize, &mut [u64])| {
+    let trade_task = |scratch: &mut Scratch, (task, rows): (usize, &mut [u64])| {
         trade_rows_in_groups(rows, w, task * PAIRS_PER_TASK, round_key, kernel, scratch);
     };
     for_each_chunk(m.words_mut(), 2 * w * PAIRS_PER_TASK, parallel, trade_task);
 }
 
 /// Trade rows `order[2i]` and `order[2i + 1]` of `m` where they lie, pair `i` with stream `i`
-/// of `round_key`, a group of one vector's width at a time.
+/// of `round_key`: long rows, each trade thousands of words of work, so the fair words are
+/// drawn by the scalar [`trade`] (the same words as a lockstep group would draw).
 fn trade_pairs_in_place<I: LineIndex>(
     m: &mut BitMatrix,
     order: &[I],
@@ -302,7 +383,7 @@ fn trade_pairs_in_place<I: LineIndex>(
     kernel: Kernel,
 ) {
     let parallel = m.words().len() >= PARALLEL_WORDS;
-    let width = kernel.width();
+    let bits = BitInstructions::for_kernel(kernel);
     let mut lines: Vec<Option<&mut [u64]>> = m.rows_mut().map(Some).collect();
     let mut pairs: Vec<(&mut [u64], &mut [u64])> = order
         .chunks_exact(2)
@@ -312,20 +393,20 @@ fn trade_pairs_in_place<I: LineIndex>(
             (a, b)
         })
         .collect();
-    let trade_group = |scratch: &mut Scratch<I>, (g, group): (usize, &mut [RowPair<'_>])| {
-        let pairs = group.iter().map(|(a, b)| (&**a, &**b));
-        if !scratch.plan(pairs, g * width, round_key, kernel) {
-            for (k, (a, b)) in group.iter_mut().enumerate() {
-                trade(a, b, &mut scratch.positions, &mut scratch.streams[k]);
-            }
-            return;
-        }
-        for (k, (a, b)) in group.iter_mut().enumerate() {
-            scratch.finish(k, a, b);
-        }
+    let trade_group = |scratch: &mut Scratch, (g, group): (usize, &mut [RowPair<'_>])| {
+        let job = InPlaceJob {
+            pairs: group,
+            first: g * PAIRS_IN_PLACE_PER_TASK,
+            round_key,
+            scratch,
+        };
+        with_bits(bits, job);
     };
-    for_each_chunk(&mut pairs, width, parallel, trade_group);
+    for_each_chunk(&mut pairs, PAIRS_IN_PLACE_PER_TASK, parallel, trade_group);
 }
+
+/// Pairs of long rows traded per parallel task: each pair is thousands of words of work.
+const PAIRS_IN_PLACE_PER_TASK: usize = 1;
 
 /// Two rows that trade.
 type RowPair<'a> = (&'a mut [u64], &'a mut [u64]);
@@ -349,7 +430,6 @@ fn shuffle_rows<I: LineIndex>(m: &mut BitMatrix, order: &mut [I], rng: &mut Stre
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::{stream, Purpose};
 
     #[test]
     fn shuffled_rows_follow_their_order() {

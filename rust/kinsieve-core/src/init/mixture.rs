@@ -37,7 +37,7 @@
 //! proved here, but on every class enumerated in `tests/init_mixture.rs` (3 × 3, 4 × 3 and
 //! 3 × 6 of three species, the 576 Latin squares of order 4) the starts are uniform by
 //! chi-square. Rows are traded `2 × trades_per_line` rounds, then columns as many, as the
-//! binary initialiser does.
+//! binary initialiser does, but more of them by default ([`mixture_trades_per_line`]).
 //!
 //! All random integers come from the [`Purpose::Init`] stream by explicit code (Lemire's
 //! method, Fisher–Yates), and every pair of a round trades with its own stream, so a seed
@@ -133,15 +133,31 @@ pub fn row_counts(fractions: &[f64], columns: usize) -> Vec<usize> {
         .collect()
 }
 
-/// A balanced start of the species `fractions` describe, with the default number of trades;
-/// see [`balanced_mixture_with_progress`].
+/// Default Curveball trades per line for a start of `species` species: the binary count for
+/// two (a start of two species is the binary start), [`MIXTURE_TRADES_PER_LINE`] for more.
+pub fn mixture_trades_per_line(species: usize) -> usize {
+    if species == 2 {
+        TRADES_PER_LINE
+    } else {
+        MIXTURE_TRADES_PER_LINE
+    }
+}
+
+/// Default Curveball trades per line for three species or more. The pair deals and cycle flips
+/// mix slower than the binary trades: at the binary count (four) the chi-square test rejects
+/// uniformity over the 576 Latin squares of order 4; ten passes every enumerated class.
+pub const MIXTURE_TRADES_PER_LINE: usize = 10;
+
+/// A balanced start of the species `fractions` describe, with the default number of trades
+/// ([`mixture_trades_per_line`]); see [`balanced_mixture_with_progress`].
 pub fn balanced_mixture(
     height: usize,
     columns: usize,
     fractions: &[f64],
     seed: u64,
 ) -> Result<Lattice> {
-    balanced_mixture_with_progress(height, columns, fractions, seed, TRADES_PER_LINE, |_| {
+    let trades_per_line = mixture_trades_per_line(fractions.len());
+    balanced_mixture_with_progress(height, columns, fractions, seed, trades_per_line, |_| {
         ControlFlow::Continue(())
     })
 }

@@ -10,16 +10,19 @@
 //! uniform stationary distribution by Carstens 2015) randomise it along rows and columns.
 //!
 //! All random integers are drawn here from the raw 64-bit output of the init stream with
-//! explicit code (Lemire's multiply-and-reject, Fisher–Yates), not through `rand`'s
-//! distribution helpers, so a seed keeps giving the same lattice across `rand` releases.
+//! explicit code (fair bits from whole words, Lemire's multiply-and-reject, Fisher–Yates,
+//! Floyd's subset sampling), not through `rand`'s distribution helpers, so a seed keeps giving
+//! the same lattice across `rand` releases.
 //!
 //! The parts, each in its own file: the `margins` of the start, the `band` that
-//! realises them, the `curveball` rounds and the `trade` of one pair (with its `lockstep`
-//! draws), the `random` integers they draw, the `progress` they report, the `binary` start's
-//! entry points, the `layered` starts, and the starts of several species ([`mixture`]).
+//! realises them, the `curveball` rounds and the `trade` of one pair (with the `lockstep`
+//! draws of its fair bits and the `bits` instructions it is compiled for), the `random`
+//! integers they draw, the `progress` they report, the `binary` start's entry points, the
+//! `layered` starts, and the starts of several species ([`mixture`]).
 
 mod band;
 mod binary;
+mod bits;
 mod curveball;
 mod layered;
 mod lines;
