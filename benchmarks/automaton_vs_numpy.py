@@ -1,15 +1,20 @@
 """Whole-run speed of kinsieve's automaton against the plain numpy implementation of the rule.
 
 Both run in this process on the same lattice and profile; the ratio is what to compare across
-machines. A second table times the balanced initialiser and whole runs that include it, the
-cost a user sees for a large lattice. Usage:  python benchmarks/automaton_vs_numpy.py
-[--repeats 3]
+machines. The core's count of random words per candidate word follows. A second table times
+the balanced initialiser and whole runs that include it, the cost a user sees for a large
+lattice; with ``--peer DIR`` (a directory holding another build's ``kinsieve`` package, e.g. a
+release unpacked beside this one) each is timed with that build too, in the same run, and the
+ratio printed. Usage:  python benchmarks/automaton_vs_numpy.py [--repeats 3] [--peer DIR]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
+import subprocess
+import sys
 import time
 
 from _machine import machine_line
@@ -40,7 +45,14 @@ def best_of(repeats: int, run, *, warm_up: bool = True) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--peer",
+        metavar="DIR",
+        help="a directory holding another build's kinsieve package, timed beside this one",
+    )
     args = parser.parse_args()
+    if args.peer and not os.path.isdir(os.path.join(args.peer, "kinsieve")):
+        raise SystemExit(f"--peer {args.peer}: no kinsieve package in that directory")
     if ks.BUILD_PROFILE != "release":
         raise SystemExit("refusing to time a debug build; install with pip install .")
     print(f"kinsieve {ks.__version__}, {machine_line()}, median of {args.repeats}")
@@ -76,33 +88,89 @@ def main() -> None:
             f"| {profile} | {height} × {columns} × {steps} | {kernel} | {t_ours:.3f} | "
             f"{updates / t_ours:.2e} | {t_numpy:.2f} | {t_numpy / t_ours:.0f}× |"
         )
-    whole_runs(args.repeats)
+    draws_per_candidate()
+    whole_runs(args.repeats, args.peer)
 
 
-def whole_runs(repeats: int) -> None:
+def draws_per_candidate() -> None:
+    """The core's count of random words per candidate word over the cases above."""
+    print()
+    for profile, height, columns, steps in CASES:
+        start = ks.initial_lattice(height, columns, phi0=0.5, seed=1)
+        automaton = ks.Automaton(height, columns, profile=profile, k=0.5, init=start, seed=2)
+        words = automaton.random_words_per_candidate_word(steps)
+        shape = f"{height} × {columns} × {steps}"
+        print(f"random words per candidate word, {profile} {shape}: {words:.2f}")
+
+
+# The whole-run commands, timed in this process and, with --peer, in a process of the peer.
+INIT_CALL = "ks.initial_lattice({height}, {columns}, phi0=0.5, seed=1)"
+WHOLE_CALL = (
+    "ks.simulate({height}, {columns}, phi0=0.5, profile={profile!r}, steps={steps}, progress=False)"
+)
+
+
+def peer_seconds(peer: str, call: str, repeats: int) -> float:
+    """Median wall time of ``call`` over ``repeats`` runs in a fresh process importing the
+    kinsieve of ``peer`` (after one untimed run, as :func:`best_of` does)."""
+    code = (
+        "import statistics, time\n"
+        "import kinsieve as ks\n"
+        f"{call}\n"
+        "times = []\n"
+        f"for _ in range({repeats}):\n"
+        "    began = time.perf_counter()\n"
+        f"    {call}\n"
+        "    times.append(time.perf_counter() - began)\n"
+        "print(statistics.median(times))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": peer}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
+    )
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def whole_runs(repeats: int, peer: str | None) -> None:
     """The balanced initialiser alone, and whole runs from a seed (initialiser included), on
-    the large lattice."""
+    the large lattice; each beside the peer build when there is one."""
     height, columns, steps = WHOLE_RUN
     cells = height * columns
-    t_init = best_of(repeats, lambda: ks.initial_lattice(height, columns, phi0=0.5, seed=1))
-    print()
-    print(
-        f"balanced initialiser, {height} × {columns}: {t_init:.3f} s, {cells / t_init:.2e} cells/s"
-    )
-    print("| whole run | kernel | seconds | of which initialiser |")
-    print("|---|---|---|---|")
-    for profile in ("simple", "bagnold"):
-
-        def whole(profile=profile):
-            return ks.simulate(
-                height, columns, phi0=0.5, profile=profile, steps=steps, progress=False
-            )
-
-        t_whole = best_of(repeats, whole, warm_up=False)
-        print(
-            f"| `ks.simulate({height}, {columns}, phi0=0.5, profile={profile!r}, "
-            f"steps={steps})` | {whole().kernel} | {t_whole:.3f} | {t_init / t_whole:.0%} |"
+    calls = [
+        (
+            "balanced initialiser",
+            INIT_CALL.format(height=height, columns=columns),
+            lambda: ks.initial_lattice(height, columns, phi0=0.5, seed=1),
         )
+    ]
+    for profile in ("simple", "bagnold"):
+        call = WHOLE_CALL.format(height=height, columns=columns, profile=profile, steps=steps)
+        calls.append(
+            (
+                f"`{call}`",
+                call,
+                lambda profile=profile: ks.simulate(
+                    height, columns, phi0=0.5, profile=profile, steps=steps, progress=False
+                ),
+            )
+        )
+    print()
+    print(f"{height} × {columns}, {steps} steps, kernel {ks.simulate(20, 64, steps=1).kernel}")
+    header = "| command | seconds | cells/s or initialiser share |"
+    print(header + (" peer s | speed-up |" if peer else ""))
+    print("|---|---|---|" + ("---|---|" if peer else ""))
+    t_init = None
+    for name, call, run in calls:
+        seconds = best_of(repeats, run)
+        if t_init is None:
+            t_init, share = seconds, f"{cells / seconds:.2e} cells/s"
+        else:
+            share = f"{t_init / seconds:.0%} initialiser"
+        row = f"| {name} | {seconds:.3f} | {share} |"
+        if peer:
+            theirs = peer_seconds(peer, call, repeats)
+            row += f" {theirs:.3f} | {theirs / seconds:.2f}× |"
+        print(row)
 
 
 if __name__ == "__main__":
