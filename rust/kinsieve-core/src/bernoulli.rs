@@ -157,16 +157,33 @@ impl Threshold {
         let mut undecided = lanes;
         let mut success = V::zero();
         let mut digits = self.head;
-        for _ in 0..self.last.min(64) {
+        let rounds = self.last.min(64);
+        let mut round = 0;
+        // Two digits per pass where two are left: the generator's two steps do not wait for
+        // the first digit's masks, and the loop branches half as often.
+        while round < rounds {
             let drawing = undecided.nonzero();
             if !V::any(drawing) {
                 return success;
             }
-            let u = streams.next_where(drawing);
             let one = V::splat(((digits as i64) >> 63) as u64);
-            digits <<= 1;
+            if round + 1 == rounds {
+                let u = streams.next_where(drawing);
+                success = success.or(undecided.and_not(u).and(one));
+                undecided = undecided.and_not(u.xor(one));
+                break;
+            }
+            let next_one = V::splat(((digits << 1) as i64 >> 63) as u64);
+            digits <<= 2;
+            let mut after_first = undecided;
+            let (u, v) = streams.next_two_where(drawing, |u| {
+                after_first = undecided.and_not(u.xor(one));
+                after_first.nonzero()
+            });
             success = success.or(undecided.and_not(u).and(one));
-            undecided = undecided.and_not(u.xor(one));
+            success = success.or(after_first.and_not(v).and(next_one));
+            undecided = after_first.and_not(v.xor(next_one));
+            round += 2;
         }
         if self.last > 64 && !undecided.is_zero() {
             success = self.past_64th_digit_lanes(undecided, success, streams);

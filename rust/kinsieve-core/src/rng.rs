@@ -171,6 +171,26 @@ impl<V: Lanes> LaneStreams<V> {
         result
     }
 
+    /// Two outputs in a row: the first from every lane in `drawing`, the second from the
+    /// lanes that `then(first)` names, which must be among `drawing`. A lane's stream moves
+    /// once per output it gives, exactly as two calls of [`LaneStreams::next_where`] move it;
+    /// both steps of the generator are computed before the masks are known, so they overlap
+    /// with the work that decides the second mask.
+    #[inline(always)]
+    pub(crate) fn next_two_where(
+        &mut self,
+        drawing: V::Mask,
+        then: impl FnOnce(V) -> V::Mask,
+    ) -> (V, V) {
+        let (first, once) = xoshiro_step(self.s);
+        let (second, twice) = xoshiro_step(once);
+        let again = then(first);
+        self.s = std::array::from_fn(|k| {
+            V::select(drawing, V::select(again, twice[k], once[k]), self.s[k])
+        });
+        (first, second)
+    }
+
     /// The next output of every lane (every stream moves).
     #[inline(always)]
     pub(crate) fn next(&mut self) -> V {
