@@ -13,6 +13,9 @@ use rand::Rng;
 use crate::rng::LaneStreams;
 use crate::simd::Lanes;
 
+/// Digits of p a pass of the lockstep masks' rounds compares (see [`Threshold::mask_lanes`]).
+const DIGITS_AHEAD: usize = 4;
+
 /// A swap probability prepared for digit-by-digit comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Threshold {
@@ -157,33 +160,37 @@ impl Threshold {
         let mut undecided = lanes;
         let mut success = V::zero();
         let mut digits = self.head;
-        let rounds = self.last.min(64);
+        let rounds = self.last.min(64) as usize;
         let mut round = 0;
-        // Two digits per pass where two are left: the generator's two steps do not wait for
-        // the first digit's masks, and the loop branches half as often.
+        // DIGITS_AHEAD digits per pass where that many are left: the generator's steps do not
+        // wait for the digits' masks, and the loop branches once per pass.
         while round < rounds {
             let drawing = undecided.nonzero();
             if !V::any(drawing) {
                 return success;
             }
-            let one = V::splat(((digits as i64) >> 63) as u64);
-            if round + 1 == rounds {
+            if round + DIGITS_AHEAD > rounds {
+                let one = V::splat(((digits as i64) >> 63) as u64);
+                digits <<= 1;
                 let u = streams.next_where(drawing);
                 success = success.or(undecided.and_not(u).and(one));
                 undecided = undecided.and_not(u.xor(one));
-                break;
+                round += 1;
+                continue;
             }
-            let next_one = V::splat(((digits << 1) as i64 >> 63) as u64);
-            digits <<= 2;
-            let mut after_first = undecided;
-            let (u, v) = streams.next_two_where(drawing, |u| {
-                after_first = undecided.and_not(u.xor(one));
-                after_first.nonzero()
+            let ones: [V; DIGITS_AHEAD] =
+                std::array::from_fn(|i| V::splat(((digits << i) as i64 >> 63) as u64));
+            digits <<= DIGITS_AHEAD;
+            let (mut left, mut won) = (undecided, success);
+            let u = streams.next_ahead::<DIGITS_AHEAD>(drawing, |i, u| {
+                won = won.or(left.and_not(u).and(ones[i]));
+                left = left.and_not(u.xor(ones[i]));
+                left.nonzero()
             });
-            success = success.or(undecided.and_not(u).and(one));
-            success = success.or(after_first.and_not(v).and(next_one));
-            undecided = after_first.and_not(v.xor(next_one));
-            round += 2;
+            let last = DIGITS_AHEAD - 1;
+            success = won.or(left.and_not(u[last]).and(ones[last]));
+            undecided = left.and_not(u[last].xor(ones[last]));
+            round += DIGITS_AHEAD;
         }
         if self.last > 64 && !undecided.is_zero() {
             success = self.past_64th_digit_lanes(undecided, success, streams);

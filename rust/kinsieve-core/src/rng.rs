@@ -89,6 +89,9 @@ pub(crate) struct LaneStreams<V: Lanes> {
     s: [V; 4],
 }
 
+/// Most outputs [`LaneStreams::next_ahead`] computes ahead.
+pub(crate) const MAX_AHEAD: usize = 8;
+
 /// One xoshiro256++ step in every lane, step for step as its reference implementation: the
 /// output and the next state.
 #[inline(always)]
@@ -171,24 +174,35 @@ impl<V: Lanes> LaneStreams<V> {
         result
     }
 
-    /// Two outputs in a row: the first from every lane in `drawing`, the second from the
-    /// lanes that `then(first)` names, which must be among `drawing`. A lane's stream moves
-    /// once per output it gives, exactly as two calls of [`LaneStreams::next_where`] move it;
-    /// both steps of the generator are computed before the masks are known, so they overlap
-    /// with the work that decides the second mask.
+    /// `N` outputs in a row (`N` at most [`MAX_AHEAD`]): the first from every lane in
+    /// `drawing`, output `i + 1` from the lanes that `then(i, output i)` names (called for
+    /// `i = 0, 1, …, N − 2` in turn, each mask among the one before). A lane's stream moves
+    /// once per output it gives, exactly as `N` calls of [`LaneStreams::next_where`] would
+    /// move it; but the generator's `N` steps are computed before any mask is known, so they
+    /// overlap with the work that decides the masks.
     #[inline(always)]
-    pub(crate) fn next_two_where(
+    pub(crate) fn next_ahead<const N: usize>(
         &mut self,
         drawing: V::Mask,
-        then: impl FnOnce(V) -> V::Mask,
-    ) -> (V, V) {
-        let (first, once) = xoshiro_step(self.s);
-        let (second, twice) = xoshiro_step(once);
-        let again = then(first);
-        self.s = std::array::from_fn(|k| {
-            V::select(drawing, V::select(again, twice[k], once[k]), self.s[k])
-        });
-        (first, second)
+        mut then: impl FnMut(usize, V) -> V::Mask,
+    ) -> [V; N] {
+        assert!(N >= 1 && N <= MAX_AHEAD);
+        let mut states = [self.s; MAX_AHEAD + 1];
+        let mut outputs = [V::zero(); N];
+        for i in 0..N {
+            (outputs[i], states[i + 1]) = xoshiro_step(states[i]);
+        }
+        let mut masks = [drawing; MAX_AHEAD];
+        for i in 1..N {
+            masks[i] = then(i - 1, outputs[i - 1]);
+        }
+        // a lane that drew k outputs ends at state k
+        let mut end = states[N];
+        for i in (0..N).rev() {
+            end = std::array::from_fn(|k| V::select(masks[i], end[k], states[i][k]));
+        }
+        self.s = end;
+        outputs
     }
 
     /// The next output of every lane (every stream moves).
