@@ -60,6 +60,7 @@ def main() -> None:
         "| profile | height × columns × steps | kernel | kinsieve s | updates/s | numpy s | ratio |"
     )
     print("|---|---|---|---|---|---|---|")
+    counts = []
     for profile, height, columns, steps in CASES:
         start = ks.initial_lattice(height, columns, phi0=0.5, seed=1)
         p = bond_probabilities(profile, 0.5, height, False)
@@ -88,19 +89,17 @@ def main() -> None:
             f"| {profile} | {height} × {columns} × {steps} | {kernel} | {t_ours:.3f} | "
             f"{updates / t_ours:.2e} | {t_numpy:.2f} | {t_numpy / t_ours:.0f}× |"
         )
-    draws_per_candidate()
+        counts.append(draws_per_candidate(profile, height, columns, steps, start))
+    print()
+    print("\n".join(counts))
     whole_runs(args.repeats, args.peer)
 
 
-def draws_per_candidate() -> None:
-    """The core's count of random words per candidate word over the cases above."""
-    print()
-    for profile, height, columns, steps in CASES:
-        start = ks.initial_lattice(height, columns, phi0=0.5, seed=1)
-        automaton = ks.Automaton(height, columns, profile=profile, k=0.5, init=start, seed=2)
-        words = automaton.random_words_per_candidate_word(steps)
-        shape = f"{height} × {columns} × {steps}"
-        print(f"random words per candidate word, {profile} {shape}: {words:.2f}")
+def draws_per_candidate(profile: str, height: int, columns: int, steps: int, start: object) -> str:
+    """The core's count of random words per candidate word over one case, from its start."""
+    automaton = ks.Automaton(height, columns, profile=profile, k=0.5, init=start, seed=2)
+    words = automaton.random_words_per_candidate_word(steps)
+    return f"random words per candidate word, {profile} {height} × {columns} × {steps}: {words:.2f}"
 
 
 # The whole-run commands, timed in this process and, with --peer, in a process of the peer.

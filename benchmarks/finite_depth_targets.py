@@ -99,7 +99,7 @@ def profile_l1(
         )
         out[key + "_seconds"] = time.perf_counter() - began
         model = compare.onto_pairs(sol, height)
-        out[key] = float(np.mean(np.abs(pairs - model).sum(1) * 2 / height))
+        out[key] = float(np.mean(compare.l1_distance(pairs, model)))
     return out
 
 
@@ -188,7 +188,7 @@ def never_worse(threads: int) -> None:
             closure="automaton",
             height=depth,
         )
-        l1[key] = np.abs(pairs - compare.onto_pairs(sol, height)).sum(1) * 2 / height
+        l1[key] = compare.l1_distance(pairs, compare.onto_pairs(sol, height))
     excess = l1["finite"] - l1["infinite"]
     worst = int(np.argmax(excess))
     near = int(np.argmin(np.abs(sims[0].tau - 1.4)))

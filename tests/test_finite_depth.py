@@ -267,7 +267,7 @@ def _automaton_mean_l1(profile, k, height, columns, seeds, tau_end, record):
         sol = ks.continuum.solve(
             0.5, profile, k, cells=2 * height, tau=runs[0].tau, closure="automaton", **kwargs
         )
-        return float(np.mean(np.abs(pairs - compare.onto_pairs(sol, height)).sum(1) * 2 / height))
+        return float(np.mean(compare.l1_distance(pairs, compare.onto_pairs(sol, height))))
 
     return l1(), l1(height=height)
 
@@ -570,7 +570,7 @@ def test_bagnold_balanced_start_is_never_worse_than_the_infinite_limit():
         sol = ks.continuum.solve(
             0.5, "bagnold", k, cells=2 * height, tau=runs[0].tau, closure="automaton", **kwargs
         )
-        return np.abs(pairs - compare.onto_pairs(sol, height)).sum(1) * 2 / height
+        return compare.l1_distance(pairs, compare.onto_pairs(sol, height))
 
     infinite, finite = l1(), l1(height=height)
     assert np.all(finite <= infinite + 3.0 * noise + 1e-9), np.max(finite - infinite)
