@@ -18,10 +18,14 @@ use crate::pool;
 use crate::spec::RunSpec;
 
 /// Work per chunk, in site updates, for a kernel that advances one column word at a time
-/// (lockstep kernels get as many times more as they advance words at once); a chunk takes
-/// about 10 ms, short enough for Ctrl-C and progress bars, long enough that a column word
-/// stays in cache for many steps and the per-chunk costs stay small.
-const CHUNK_SITE_UPDATES: u64 = 1 << 27;
+/// (lockstep kernels get as many times more as they advance words at once). On a lattice
+/// larger than the cache each chunk streams the whole lattice through memory once, to put
+/// each lockstep group's words side by side and back, so fewer chunks stream less: measured
+/// from Python on 200 × 262144 × 600 under the constant-f rule (AVX-512, 2 threads),
+/// `1 << 29` takes 5–10% less time than `1 << 27`, and `1 << 30` no less than `1 << 29`.
+/// A chunk then takes some 20 ms under the constant-f rule and 80 ms under Bagnold's (whose
+/// exact decisions draw more), short enough for Ctrl-C and progress bars.
+const CHUNK_SITE_UPDATES: u64 = 1 << 29;
 
 /// Largest chunk in steps when gates are watched: bounds the per-chunk flux tally and how far a
 /// run overshoots the step at which its gates settled.
@@ -293,7 +297,7 @@ mod tests {
         assert_eq!(chunk_steps(10_000_000, 1, Kernel::Scalar, 9_999_999, 1), 1);
         // ordinary lattices keep the chunk the work asks for, at most 256 steps with gates
         assert_eq!(chunk_steps(200, 1024, Kernel::Scalar, 199, 1), 256);
-        assert_eq!(chunk_steps(200, 1024, Kernel::Scalar, 0, 1000), 655);
+        assert_eq!(chunk_steps(200, 1024, Kernel::Scalar, 0, 1000), 2621);
         // without gates a tiny lattice still comes back between chunks
         assert_eq!(
             chunk_steps(2, 1, Kernel::Scalar, 0, 1 << 20),
