@@ -21,7 +21,7 @@ const PARALLEL_WORDS: usize = 1 << 14;
 ///
 /// Six rounds swap the off-diagonal halves of ever smaller sub-blocks (32, 16, …, 1 bits),
 /// the recursive block transpose done on whole words at once.
-fn transpose_64(block: &mut [u64; WORD]) {
+pub(crate) fn transpose_64(block: &mut [u64; WORD]) {
     let mut size = WORD / 2;
     let mut low = u64::MAX >> 32;
     while size != 0 {

@@ -17,7 +17,7 @@
 //! Two species need one plane (1 = small), which is the layout above word for word.
 
 use crate::automaton::rule::MAX_SPECIES;
-use crate::bitmatrix::BitMatrix;
+use crate::bitmatrix::{transpose_64, BitMatrix};
 use crate::error::{Error, Result};
 use crate::memory::{check_size, zeroed_vec};
 use crate::pool;
@@ -341,6 +341,64 @@ impl Lattice {
         let mut lattice = Lattice::new(matrix.rows(), matrix.cols())?;
         for row in 0..matrix.rows() {
             lattice.place_row(row, 0, matrix.row_words(row).iter().copied());
+        }
+        Ok(lattice)
+    }
+
+    /// The two-species lattice whose column `x` is row `line_at(x)` of `lines`, a
+    /// `columns × height` bit matrix (bit `r` of a line = row `r` of its column): the lattice a
+    /// column-by-column builder ends with, transposed straight into column words, one 64 × 64
+    /// block at a time, rather than into a row-major matrix first.
+    ///
+    /// `line_at` must map every column to a row of `lines`.
+    ///
+    /// # Errors
+    /// Those of [`Lattice::new`].
+    pub fn from_column_lines(
+        lines: &BitMatrix,
+        line_at: impl Fn(usize) -> usize + Sync,
+    ) -> Result<Lattice> {
+        let (columns, height) = (lines.rows(), lines.cols());
+        let mut lattice = Lattice::new(height, columns)?;
+        let even_words = lattice.even_words;
+        // Column word `word`: `height` words, row 0 first (one plane).
+        let fill_word = |(word, rows): (usize, &mut [u64])| {
+            let (class, first) = if word < even_words {
+                (0, word)
+            } else {
+                (1, word - even_words)
+            };
+            let mut block = [0u64; LANES];
+            for band in 0..lines.words_per_row() {
+                // lane i of the word is column 2 · (64 · first + i) + class
+                for (lane, slot) in block.iter_mut().enumerate() {
+                    let column = 2 * (first * LANES + lane) + class;
+                    *slot = if column < columns {
+                        lines.row_words(line_at(column))[band]
+                    } else {
+                        0
+                    };
+                }
+                transpose_64(&mut block);
+                for (row, &bits) in rows[band * LANES..].iter_mut().zip(&block) {
+                    *row = bits;
+                }
+            }
+        };
+        if height * columns < PARALLEL_SITES {
+            lattice
+                .data
+                .chunks_mut(height)
+                .enumerate()
+                .for_each(fill_word);
+        } else {
+            pool::parallel(|| {
+                lattice
+                    .data
+                    .par_chunks_mut(height)
+                    .enumerate()
+                    .for_each(fill_word)
+            });
         }
         Ok(lattice)
     }
@@ -822,6 +880,25 @@ mod tests {
             let direct = Lattice::from_bitmatrix(&matrix).unwrap();
             let site_by_site = Lattice::from_fn(7, columns, |r, c| matrix.get(r, c)).unwrap();
             assert_eq!(direct, site_by_site, "columns = {columns}");
+        }
+    }
+
+    #[test]
+    fn column_lines_convert_column_for_column_through_their_map() {
+        // heights across a 64-row block boundary; both paths, serial and on the pool
+        for (height, columns) in [(2usize, 1usize), (7, 65), (64, 129), (65, 300), (130, 2101)] {
+            let site = |r: usize, c: usize| (r * 31 + c * 7 + c / 5).is_multiple_of(3);
+            // column c is line 7c mod columns: a permutation, as no column count is a
+            // multiple of 7
+            let line_of = |c: usize| (c * 7) % columns;
+            let mut column_at_line = vec![0; columns];
+            for c in 0..columns {
+                column_at_line[line_of(c)] = c;
+            }
+            let lines = BitMatrix::from_fn(columns, height, |p, r| site(r, column_at_line[p]));
+            let direct = Lattice::from_column_lines(&lines, line_of).unwrap();
+            let site_by_site = Lattice::from_fn(height, columns, site).unwrap();
+            assert_eq!(direct, site_by_site, "{height} × {columns}");
         }
     }
 

@@ -6,7 +6,7 @@ use std::ops::ControlFlow;
 use crate::bitmatrix::BitMatrix;
 use crate::error::{short, Error, Result};
 use crate::init::{
-    balanced_with_progress, count_for_fraction, layered, InitProgress, TRADES_PER_LINE,
+    balanced_lattice_with_progress, count_for_fraction, layered, InitProgress, TRADES_PER_LINE,
 };
 use crate::init_mixture::{
     balanced_mixture_with_progress, layered_mixture, mixture_trades_per_line,
@@ -85,9 +85,7 @@ pub fn initial_lattice_with_progress(
 ) -> Result<Lattice> {
     match start {
         Start::Balanced { phi0 } => {
-            let matrix =
-                balanced_with_progress(height, columns, phi0, seed, TRADES_PER_LINE, progress)?;
-            lattice_from_matrix(&matrix)
+            balanced_lattice_with_progress(height, columns, phi0, seed, TRADES_PER_LINE, progress)
         }
         Start::Layered { phi0 } => {
             check_fraction("phi0", phi0)?;

@@ -4,7 +4,7 @@
 use std::ops::ControlFlow;
 
 use super::band::{band, BAND_ROWS_PER_TASK};
-use super::curveball::{curveball_with_progress, PHYSICAL_MAX_WORDS};
+use super::curveball::{curveball_to_columns, ColumnLines, PHYSICAL_MAX_WORDS};
 use super::lines::{fits_u32, identity, LineIndex, WHAT};
 use super::margins::{balanced_total, even_share};
 use super::progress::InitProgress;
@@ -13,6 +13,7 @@ use super::trade::Scratch;
 use crate::bitmatrix::BitMatrix;
 use crate::error::{short, Error, Result};
 use crate::kernel::Kernel;
+use crate::lattice::Lattice;
 use crate::memory::{check_size, filled_vec};
 use crate::pool;
 use crate::rng::{stream, Purpose};
@@ -106,64 +107,104 @@ pub fn balanced_on_kernel(
     kernel: Kernel,
     progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<BitMatrix> {
-    validate(height, columns, phi0)?;
-    if fits_u32(height, columns) {
-        build::<u32>(
-            height,
-            columns,
-            phi0,
-            seed,
-            trades_per_line,
-            kernel,
-            progress,
-        )
-    } else {
-        build::<usize>(
-            height,
-            columns,
-            phi0,
-            seed,
-            trades_per_line,
-            kernel,
-            progress,
-        )
-    }
+    let start = Traded {
+        height,
+        columns,
+        phi0,
+        seed,
+        trades_per_line,
+        kernel,
+    };
+    start.finish(progress, ColumnLines::into_matrix, ColumnLines::into_matrix)
 }
 
-/// The balanced start with line indices stored as `I` (`u32` whenever they fit: half the
-/// memory and cache traffic of `usize`, the same numbers).
-fn build<I: LineIndex>(
+/// [`balanced_with_progress`] as the automaton's [`Lattice`]: the same sites as
+/// `Lattice::from_bitmatrix` of that matrix, put in column words straight from the column
+/// trades' lines, without the row-major matrix in between.
+///
+/// # Errors
+/// Those of [`balanced_with_progress`], and those of [`Lattice::new`].
+pub fn balanced_lattice_with_progress(
+    height: usize,
+    columns: usize,
+    phi0: f64,
+    seed: u64,
+    trades_per_line: usize,
+    mut progress: impl FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<Lattice> {
+    validate(height, columns, phi0)?;
+    let start = Traded {
+        height,
+        columns,
+        phi0,
+        seed,
+        trades_per_line,
+        kernel: Kernel::from_env()?,
+    };
+    start.finish(
+        &mut progress,
+        ColumnLines::into_lattice,
+        ColumnLines::into_lattice,
+    )
+}
+
+/// The inputs of one balanced start.
+struct Traded {
     height: usize,
     columns: usize,
     phi0: f64,
     seed: u64,
     trades_per_line: usize,
     kernel: Kernel,
-    progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
-) -> Result<BitMatrix> {
-    let total = balanced_total(height, columns, phi0);
-    let mut rng = stream(seed, Purpose::Init, 0);
-    let mut row_sums = filled_vec(WHAT, "columns", height, I::new(0))?;
-    for (i, sum) in row_sums.iter_mut().enumerate() {
-        *sum = I::new(even_share(total, height, i));
+}
+
+impl Traded {
+    /// Check the inputs, trade, and hand the column lines to `narrow` when line indices fit
+    /// in `u32` (see [`fits_u32`]), else to `wide`.
+    fn finish<T>(
+        &self,
+        progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+        narrow: impl FnOnce(ColumnLines<u32>) -> Result<T>,
+        wide: impl FnOnce(ColumnLines<usize>) -> Result<T>,
+    ) -> Result<T> {
+        validate(self.height, self.columns, self.phi0)?;
+        if fits_u32(self.height, self.columns) {
+            narrow(self.build::<u32>(progress)?)
+        } else {
+            wide(self.build::<usize>(progress)?)
+        }
     }
-    shuffle(&mut row_sums, &mut rng);
-    let mut column_of = identity::<I>(columns)?;
-    shuffle(&mut column_of, &mut rng);
-    let mut m = band(&row_sums, columns)?;
-    drop(row_sums);
-    // Band column `p` becomes column `column_of[p]`: the relabelling rides on the column
-    // phase's line order (it commutes in law with the trades, which treat every column alike).
-    let columns_at = Some(column_of);
-    curveball_with_progress(
-        &mut m,
-        trades_per_line,
-        &mut rng,
-        kernel,
-        columns_at,
-        progress,
-    )?;
-    Ok(m)
+
+    /// The balanced start with line indices stored as `I` (`u32` whenever they fit: half the
+    /// memory and cache traffic of `usize`, the same numbers), as its traded column lines.
+    fn build<I: LineIndex>(
+        &self,
+        progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+    ) -> Result<ColumnLines<I>> {
+        let (height, columns) = (self.height, self.columns);
+        let total = balanced_total(height, columns, self.phi0);
+        let mut rng = stream(self.seed, Purpose::Init, 0);
+        let mut row_sums = filled_vec(WHAT, "columns", height, I::new(0))?;
+        for (i, sum) in row_sums.iter_mut().enumerate() {
+            *sum = I::new(even_share(total, height, i));
+        }
+        shuffle(&mut row_sums, &mut rng);
+        let mut column_of = identity::<I>(columns)?;
+        shuffle(&mut column_of, &mut rng);
+        let mut m = band(&row_sums, columns)?;
+        drop(row_sums);
+        // Band column `p` becomes column `column_of[p]`: the relabelling rides on the column
+        // phase's line order (it commutes in law with the trades, which treat every column
+        // alike).
+        curveball_to_columns(
+            &mut m,
+            self.trades_per_line,
+            &mut rng,
+            self.kernel,
+            Some(column_of),
+            progress,
+        )
+    }
 }
 
 fn validate(height: usize, columns: usize, phi0: f64) -> Result<()> {

@@ -14,6 +14,7 @@ use super::trade::{trade, trade_group, Scratch};
 use crate::bitmatrix::BitMatrix;
 use crate::error::Result;
 use crate::kernel::Kernel;
+use crate::lattice::Lattice;
 use crate::pool;
 use crate::rng::{stream, Purpose, StreamRng};
 
@@ -56,31 +57,77 @@ pub(super) fn curveball_with_progress<I: LineIndex>(
     columns_at: Option<Vec<I>>,
     progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<()> {
+    let traded = curveball_to_columns(m, trades_per_line, rng, kernel, columns_at, progress)?;
+    *m = traded.into_matrix()?;
+    Ok(())
+}
+
+/// The traded matrix as its column lines: row `p` of `lines` holds column `order[p]`
+/// (`None`: column `p`), the form the column trades leave it in.
+pub(super) struct ColumnLines<I> {
+    lines: BitMatrix,
+    order: Option<Vec<I>>,
+}
+
+impl<I: LineIndex> ColumnLines<I> {
+    /// The row-major matrix, its columns in order.
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`](crate::Error::TooLarge) when the matrix cannot be allocated.
+    pub(super) fn into_matrix(mut self) -> Result<BitMatrix> {
+        transpose_in_line_order(&mut self.lines, self.order)
+    }
+
+    /// The automaton's lattice, built from the lines without a row-major matrix in between.
+    ///
+    /// # Errors
+    /// Those of [`Lattice::from_column_lines`].
+    pub(super) fn into_lattice(self) -> Result<Lattice> {
+        match self.order {
+            Some(order) => {
+                let position_of = inverse(&order)?;
+                drop(order);
+                Lattice::from_column_lines(&self.lines, |x| position_of[x].get())
+            }
+            None => Lattice::from_column_lines(&self.lines, |x| x),
+        }
+    }
+}
+
+/// The trades of [`curveball_with_progress`], stopping before the columns go back into a
+/// row-major matrix; `m`'s storage is freed.
+pub(super) fn curveball_to_columns<I: LineIndex>(
+    m: &mut BitMatrix,
+    trades_per_line: usize,
+    rng: &mut StreamRng,
+    kernel: Kernel,
+    columns_at: Option<Vec<I>>,
+    progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
+) -> Result<ColumnLines<I>> {
     let rounds_per_direction = 2 * trades_per_line as u64;
     let directions = u64::from(m.rows() >= 2) + u64::from(m.cols() >= 2);
     let mut rounds = Rounds::new(rounds_per_direction * directions, progress);
     rounds.report()?;
     if trades_per_line == 0 {
-        if columns_at.is_some() {
-            let mut t = m.transpose_rows_in_order(|r| r, WHAT)?;
-            *m = transpose_in_line_order(&mut t, columns_at)?;
-        }
-        return Ok(());
+        let lines = transpose_in_line_order::<I>(m, None)?;
+        return Ok(ColumnLines {
+            lines,
+            order: columns_at,
+        });
     }
     let row_order = trade_lines::<I>(m, None, trades_per_line, rng, kernel, &mut rounds)?;
     // With fewer than two columns the transpose has nothing to trade, but it still puts the
     // rows back in their order on the way back.
-    let mut t = transpose_in_line_order(m, row_order)?;
-    let column_order = trade_lines(
-        &mut t,
+    let mut lines = transpose_in_line_order(m, row_order)?;
+    let order = trade_lines(
+        &mut lines,
         columns_at,
         trades_per_line,
         rng,
         kernel,
         &mut rounds,
     )?;
-    *m = transpose_in_line_order(&mut t, column_order)?;
-    Ok(())
+    Ok(ColumnLines { lines, order })
 }
 
 /// The transpose of `m` with its rows put back in line order (`order[p]` is the line held in

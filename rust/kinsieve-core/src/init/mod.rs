@@ -34,8 +34,8 @@ mod random;
 mod trade;
 
 pub use binary::{
-    balanced, balanced_on_kernel, balanced_with_progress, balanced_with_trades, peak_bytes,
-    TRADES_PER_LINE,
+    balanced, balanced_lattice_with_progress, balanced_on_kernel, balanced_with_progress,
+    balanced_with_trades, peak_bytes, TRADES_PER_LINE,
 };
 pub use curveball::curveball;
 pub use layered::{layered, layered_small_bottom};
