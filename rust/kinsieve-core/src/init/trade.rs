@@ -169,8 +169,10 @@ pub(super) fn trade_group(
         let dealt = deal_first(a, b, first_deal(disputed, k), |word| {
             words[word * MAX_WIDTH + i]
         });
-        let rng = &mut scratch.streams[i];
-        correct(a, b, k, disputed, dealt, rng, &mut scratch.chosen);
+        // The stream in a local, as in `trade`: the correction's draws keep its state in
+        // registers (the stream is not needed after the trade).
+        let mut rng = scratch.streams[i].clone();
+        correct(a, b, k, disputed, dealt, &mut rng, &mut scratch.chosen);
     }
 }
 
