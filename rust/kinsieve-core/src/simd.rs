@@ -59,6 +59,14 @@ pub trait Lanes: Copy {
     fn select(mask: Self::Mask, if_set: Self, otherwise: Self) -> Self;
     /// Whether every lane is 0.
     fn is_zero(self) -> bool;
+    /// The ones in all lanes (POPCNT in the lockstep kernels, which are compiled with it).
+    #[inline(always)]
+    fn count_ones(self) -> u64 {
+        self.to_array()
+            .iter()
+            .map(|w| u64::from(w.count_ones()))
+            .sum()
+    }
 }
 
 /// Work that runs generically over the lanes of whichever vector the CPU has.
@@ -151,48 +159,57 @@ mod x86 {
 
     use super::{DrawLanes, DrawingJob, Lanes, LockstepJob, MAX_WIDTH};
 
-    /// Proof that the CPU has AVX-512F: only [`Avx512::detect`] makes one.
+    /// Proof that the CPU has AVX-512F and POPCNT: only [`Avx512::detect`] makes one.
+    ///
+    /// POPCNT counts the particles each swap moves between rows, which keeps the profiles a
+    /// run records (at every step by default) up to date; the baseline x86-64 target counts
+    /// with a dozen shifts and masks per word. Every CPU with AVX-512F or AVX2 has it, and a
+    /// CPU without it would run the scalar kernel.
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     pub struct Avx512(());
 
-    /// Proof that the CPU has AVX2: only [`Avx2::detect`] makes one.
+    /// Proof that the CPU has AVX2 and POPCNT (see [`Avx512`]): only [`Avx2::detect`] makes
+    /// one.
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     pub struct Avx2(());
 
     impl Avx512 {
-        /// The token, if this CPU has AVX-512F.
+        /// The token, if this CPU has AVX-512F and POPCNT.
         pub fn detect() -> Option<Avx512> {
-            is_x86_feature_detected!("avx512f").then_some(Avx512(()))
+            let present = is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("popcnt");
+            present.then_some(Avx512(()))
         }
 
         /// Run `job` with 8-lane AVX-512 vectors.
         pub fn run<J: LockstepJob>(self, job: J) {
-            // SAFETY: `self` exists, so `detect` saw AVX-512F on this CPU.
+            // SAFETY: `self` exists, so `detect` saw AVX-512F and POPCNT on this CPU.
             unsafe { run_avx512(job) }
         }
     }
 
     impl Avx2 {
-        /// The token, if this CPU has AVX2.
+        /// The token, if this CPU has AVX2 and POPCNT.
         pub fn detect() -> Option<Avx2> {
-            is_x86_feature_detected!("avx2").then_some(Avx2(()))
+            let present = is_x86_feature_detected!("avx2") && is_x86_feature_detected!("popcnt");
+            present.then_some(Avx2(()))
         }
 
         /// Run `job` with 4-lane AVX2 vectors.
         pub fn run<J: LockstepJob>(self, job: J) {
-            // SAFETY: `self` exists, so `detect` saw AVX2 on this CPU.
+            // SAFETY: `self` exists, so `detect` saw AVX2 and POPCNT on this CPU.
             unsafe { run_avx2(job) }
         }
     }
 
-    /// Compiles the job with AVX-512F enabled, so the lane operations inline into it.
-    #[target_feature(enable = "avx512f")]
+    /// Compiles the job with AVX-512F and POPCNT enabled, so the lane operations inline into
+    /// it and the particles that swaps move are counted with POPCNT.
+    #[target_feature(enable = "avx512f,popcnt")]
     fn run_avx512<J: LockstepJob>(job: J) {
         job.run::<V512>();
     }
 
-    /// Compiles the job with AVX2 enabled, so the lane operations inline into it.
-    #[target_feature(enable = "avx2")]
+    /// Compiles the job with AVX2 and POPCNT enabled (see [`run_avx512`]).
+    #[target_feature(enable = "avx2,popcnt")]
     fn run_avx2<J: LockstepJob>(job: J) {
         job.run::<V256>();
     }

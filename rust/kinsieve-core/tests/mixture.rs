@@ -102,6 +102,38 @@ fn every_kernel_agrees_and_every_column_keeps_its_species() {
 }
 
 #[test]
+fn records_at_every_step_are_the_scalar_kernels_recounts() {
+    // The lockstep kernels follow the swaps to keep a chunk's row counts; the scalar kernel
+    // recounts every row at every record. Four sizes with remixing move ones of every plane
+    // up and down.
+    let (height, columns, species) = (21, 2 * LANES * MAX_WIDTH + 100, 4);
+    let lattice = scrambled(height, columns, species, 4);
+    let p = bond_probabilities(Shape::Bagnold, 0.7, height, BondRule::Centred);
+    let rule = Mixture::new(
+        Sieve::new(species, &sieve(species, &[(1, 2, 0.3)])).unwrap(),
+        0.1,
+    )
+    .unwrap();
+    let automaton =
+        Automaton::from_spec(&RunSpec::given(lattice, RuleSpec::Mixture(rule), &p, 0, 6).unwrap())
+            .unwrap();
+    let every_step: Vec<u64> = (1..=40).collect();
+    let records = |kernel| {
+        let mut automaton = automaton.clone().with_kernel(kernel);
+        automaton.advance(40, &every_step).row_counts
+    };
+    let scalar = records(Kernel::Scalar);
+    assert_eq!(scalar.len(), 40 * (species - 1) * height);
+    for kernel in Kernel::available() {
+        assert!(
+            records(kernel) == scalar,
+            "{} differs from scalar",
+            kernel.name()
+        );
+    }
+}
+
+#[test]
 fn records_count_every_plane_of_every_row() {
     let (height, columns, species) = (9, 200, 3);
     let p = vec![0.6; height - 1];

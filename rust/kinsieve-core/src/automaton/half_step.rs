@@ -61,11 +61,34 @@ pub fn half_step_rule<V: Lanes, R: SwapRule, D: Decisions<R::Bond, V>>(
         let offers = rule.offer_pairs(bond, window, decisions);
         any_candidate = any_candidate.or(offers.candidates);
         if !offers.swap.is_zero() {
+            if let Some(counts) = decisions.running_counts() {
+                keep_counts(rule, bond.row(), window, offers.swap, counts);
+            }
             rule.exchange(window, offers.swap);
             decisions.swapped(bond, offers.swap);
         }
     }
     any_candidate
+}
+
+/// Move the particles that exchanging `swap` across the bond above row `row` brings down
+/// from row `row + 1`'s counts to row `row`'s, plane by plane (before the exchange).
+#[inline(always)]
+fn keep_counts<V: Lanes, R: SwapRule>(
+    rule: &R,
+    row: usize,
+    window: &[u64],
+    swap: V,
+    counts: &mut [u64],
+) {
+    let planes = rule.planes();
+    let height = counts.len() / planes;
+    for plane in 0..planes {
+        let gain = rule.lower_gain(window, swap, plane);
+        let at = plane * height + row;
+        counts[at] = counts[at].wrapping_add_signed(gain);
+        counts[at + 1] = counts[at + 1].wrapping_add_signed(-gain);
+    }
 }
 
 /// The scalar kernel's decisions: one word's stream, and the flux row of the current step.
@@ -85,11 +108,13 @@ impl<B: RuleBond> Decisions<B, u64> for WordDecisions<'_> {
     }
 }
 
-/// The lockstep kernels' decisions: every word's stream in its lane, and the flux row of the
-/// current step (swaps of all the words added up).
+/// The lockstep kernels' decisions: every word's stream in its lane, the flux row of the
+/// current step (swaps of all the words added up), and, in a chunk that records profiles, the
+/// group's row counts, kept up to date through the swaps.
 pub(super) struct LaneDecisions<'a, V: Lanes> {
     pub(super) streams: &'a mut LaneStreams<V>,
     pub(super) flux: &'a mut [u64],
+    pub(super) counts: Option<&'a mut [u64]>,
 }
 
 impl<B: RuleBond, V: Lanes> Decisions<B, V> for LaneDecisions<'_, V> {
@@ -100,6 +125,10 @@ impl<B: RuleBond, V: Lanes> Decisions<B, V> for LaneDecisions<'_, V> {
     #[inline(always)]
     fn swapped(&mut self, bond: &B, swap: V) {
         tally_swaps(self.flux, bond, swap);
+    }
+    #[inline(always)]
+    fn running_counts(&mut self) -> Option<&mut [u64]> {
+        self.counts.as_deref_mut()
     }
 }
 

@@ -44,6 +44,13 @@ pub trait Decisions<B, V> {
     fn decide(&mut self, bond: &B, threshold: &Threshold, candidates: V) -> V;
     /// See the lanes that swapped across `bond` (not empty).
     fn swapped(&mut self, bond: &B, swap: V);
+    /// The row counts to keep up to date through the swaps, when the kernel keeps them (see
+    /// [`half_step_rule`](super::half_step::half_step_rule)): `planes × height`, laid out as
+    /// [`Lattice::row_counts`](crate::lattice::Lattice::row_counts).
+    #[inline(always)]
+    fn running_counts(&mut self) -> Option<&mut [u64]> {
+        None
+    }
 }
 
 /// What a rule's offers at one bond came to.
@@ -79,6 +86,12 @@ pub trait SwapRule: Sync {
 
     /// Exchange the two rows' sites in the lanes of `swap` (a union of offered candidates).
     fn exchange<V: Lanes>(&self, window: &mut [u64], swap: V);
+
+    /// What [`SwapRule::exchange`] of `swap` on `window` will add to the lower row's count of
+    /// plane `plane` (sites whose species is at most `plane`), which the upper row loses: the
+    /// lanes of `swap` where only the upper row has a one in that plane, less those where only
+    /// the lower row has one.
+    fn lower_gain<V: Lanes>(&self, window: &[u64], swap: V, plane: usize) -> i64;
 }
 
 /// Item `k` of a window.
@@ -190,6 +203,12 @@ impl SwapRule for Binary {
         let (down, up): (V, V) = (item(window, 0), item(window, 1));
         set_item(window, 0, down.xor(swap));
         set_item(window, 1, up.xor(swap));
+    }
+
+    #[inline(always)]
+    fn lower_gain<V: Lanes>(&self, _: &[u64], swap: V, _: usize) -> i64 {
+        // every swapping lane moves a small particle down
+        swap.count_ones() as i64
     }
 }
 
@@ -388,6 +407,14 @@ impl SwapRule for Mixture {
             set_item(window, p, down.xor(differ));
             set_item(window, planes + p, up.xor(differ));
         }
+    }
+
+    #[inline(always)]
+    fn lower_gain<V: Lanes>(&self, window: &[u64], swap: V, plane: usize) -> i64 {
+        let (down, up): (V, V) = (item(window, plane), item(window, self.planes() + plane));
+        let comes_down = up.and_not(down).and(swap).count_ones();
+        let goes_up = down.and_not(up).and(swap).count_ones();
+        comes_down as i64 - goes_up as i64
     }
 }
 

@@ -182,6 +182,13 @@ impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
             record_after,
         } = *steps;
         let mut records = record_after.iter().enumerate().peekable();
+        // A chunk that records counts its rows once and then follows the swaps: a bond's
+        // swaps are counted once, where a recount would count both its rows at every record.
+        let mut running = Vec::new();
+        if !record_after.is_empty() {
+            running = vec![0u64; span];
+            add_row_counts(&interleaved, V::WIDTH, planes, &mut running);
+        }
         for t in start..start + steps {
             if !words.iter().all(WordState::is_frozen) {
                 let bonds = &context.bonds[bond_parity(context.class, t, context.offset)];
@@ -189,6 +196,7 @@ impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
                 let mut decisions = LaneDecisions {
                     streams: &mut streams,
                     flux,
+                    counts: (!running.is_empty()).then_some(&mut running[..]),
                 };
                 let had_candidate: [u64; MAX_WIDTH] =
                     half_step_rule(context.rule, &mut interleaved, bonds, &mut decisions)
@@ -201,7 +209,9 @@ impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
             }
             while let Some((r, _)) = records.next_if(|(_, &s)| s == t + 1) {
                 let counts = &mut tally.row_counts[r * span..(r + 1) * span];
-                add_row_counts(&interleaved, V::WIDTH, planes, counts);
+                for (count, &now) in counts.iter_mut().zip(&running) {
+                    *count += now;
+                }
             }
         }
         streams.store(words.iter_mut().map(|w| &mut w.rng));
