@@ -4,8 +4,9 @@ Both run in this process on the same lattice and profile; the ratio is what to c
 machines. The core's count of random words per candidate word follows. A second table times
 the balanced initialiser and whole runs that include it, the cost a user sees for a large
 lattice; with ``--peer DIR`` (a directory holding another build's ``kinsieve`` package, e.g. a
-release unpacked beside this one) each is timed with that build too, in the same run, and the
-ratio printed. Usage:  python benchmarks/automaton_vs_numpy.py [--repeats 3] [--peer DIR]
+release unpacked beside this one) each is timed with that build too, its runs alternating with
+ours, and the ratio printed.
+Usage:  python benchmarks/automaton_vs_numpy.py [--repeats 3] [--peer DIR]
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import time
 from _machine import machine_line
 
 import kinsieve as ks
+from kinsieve.bench import timed_in_turns
 from kinsieve.bench.baselines import numpy_automaton
 from kinsieve.profiles import bond_probabilities
 
@@ -109,25 +111,48 @@ WHOLE_CALL = (
 )
 
 
-def peer_seconds(peer: str, call: str, repeats: int) -> float:
-    """Median wall time of ``call`` over ``repeats`` runs in a fresh process importing the
-    kinsieve of ``peer`` (after one untimed run, as :func:`best_of` does)."""
-    code = (
-        "import statistics, time\n"
+class PeerProcess:
+    """A process importing the kinsieve of another build (``peer``, a directory) that runs
+    ``call`` each time :meth:`run` asks, so that its runs can take turns with ours: on a shared
+    machine the load then falls on both builds alike, and the ratio of the medians holds even
+    when the medians themselves drift."""
+
+    CODE = (
+        "import sys\n"
         "import kinsieve as ks\n"
-        f"{call}\n"
-        "times = []\n"
-        f"for _ in range({repeats}):\n"
-        "    began = time.perf_counter()\n"
-        f"    {call}\n"
-        "    times.append(time.perf_counter() - began)\n"
-        "print(statistics.median(times))\n"
+        "call = sys.stdin.readline()\n"
+        "for _ in sys.stdin:\n"
+        "    exec(call)\n"
+        "    print('done', flush=True)\n"
     )
-    env = {**os.environ, "PYTHONPATH": peer}
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
-    )
-    return float(out.stdout.strip().splitlines()[-1])
+
+    def __init__(self, peer: str, call: str) -> None:
+        env = {**os.environ, "PYTHONPATH": peer}
+        self._process = subprocess.Popen(
+            [sys.executable, "-c", self.CODE],
+            env=env,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        self._send(call)
+
+    def _send(self, line: str) -> None:
+        assert self._process.stdin is not None
+        self._process.stdin.write(line + "\n")
+        self._process.stdin.flush()
+
+    def run(self) -> None:
+        """One run of the call in the peer, returning when it is done."""
+        self._send("run")
+        assert self._process.stdout is not None
+        if self._process.stdout.readline() != "done\n":
+            raise SystemExit(f"the peer build stopped (exit code {self._process.wait()})")
+
+    def close(self) -> None:
+        assert self._process.stdin is not None
+        self._process.stdin.close()
+        self._process.wait()
 
 
 def whole_runs(repeats: int, peer: str | None) -> None:
@@ -160,14 +185,23 @@ def whole_runs(repeats: int, peer: str | None) -> None:
     print("|---|---|---|" + ("---|---|" if peer else ""))
     t_init = None
     for name, call, run in calls:
-        seconds = best_of(repeats, run)
+        if peer:
+            # one untimed run of each first, as best_of warms up; the peer's time is taken
+            # here, around its answer (the pipe adds microseconds to a run of a second)
+            process = PeerProcess(peer, call)
+            run()
+            process.run()
+            both = timed_in_turns(repeats, {"ours": run, "peer": process.run})
+            process.close()
+            seconds, theirs = both["ours"][0], both["peer"][0]
+        else:
+            seconds = best_of(repeats, run)
         if t_init is None:
             t_init, share = seconds, f"{cells / seconds:.2e} cells/s"
         else:
             share = f"{t_init / seconds:.0%} initialiser"
         row = f"| {name} | {seconds:.3f} | {share} |"
         if peer:
-            theirs = peer_seconds(peer, call, repeats)
             row += f" {theirs:.3f} | {theirs / seconds:.2f}× |"
         print(row)
 
