@@ -182,10 +182,11 @@ impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
             record_after,
         } = *steps;
         let mut records = record_after.iter().enumerate().peekable();
-        // A chunk that records counts its rows once and then follows the swaps: a bond's
-        // swaps are counted once, where a recount would count both its rows at every record.
+        // A chunk that records at least every other step counts its rows once and then
+        // follows the swaps (a half-step's swaps touch each row once, a recount counts every
+        // row); sparser records recount the rows when they fall due.
         let mut running = Vec::new();
-        if !record_after.is_empty() {
+        if 2 * record_after.len() as u64 >= steps {
             running = vec![0u64; span];
             add_row_counts(&interleaved, V::WIDTH, planes, &mut running);
         }
@@ -209,8 +210,12 @@ impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
             }
             while let Some((r, _)) = records.next_if(|(_, &s)| s == t + 1) {
                 let counts = &mut tally.row_counts[r * span..(r + 1) * span];
-                for (count, &now) in counts.iter_mut().zip(&running) {
-                    *count += now;
+                if running.is_empty() {
+                    add_row_counts(&interleaved, V::WIDTH, planes, counts);
+                } else {
+                    for (count, &now) in counts.iter_mut().zip(&running) {
+                        *count += now;
+                    }
                 }
             }
         }
