@@ -1,11 +1,11 @@
 """Whole-run speed of kinsieve's automaton against the plain numpy implementation of the rule.
 
-Both run in this process on the same lattice and profile; the ratio is what to compare across
-machines. The core's count of random words per candidate word follows. A second table times
-the balanced initialiser and whole runs that include it, the cost a user sees for a large
-lattice; with ``--peer DIR`` (a directory holding another build's ``kinsieve`` package, e.g. a
-release unpacked beside this one) each is timed with that build too, its runs alternating with
-ours, and the ratio printed.
+Both run in this process on the same lattice and profile, in turns (the ratio is the median of
+the turns'); the ratio is what to compare across machines. The core's count of random words per
+candidate word follows. A second table times the balanced initialiser and whole runs that
+include it, the cost a user sees for a large lattice; with ``--peer DIR`` (a directory holding
+another build's ``kinsieve`` package, e.g. a release unpacked beside this one) each is timed
+with that build too, its runs alternating with ours, and the ratio printed.
 Usage:  python benchmarks/automaton_vs_numpy.py [--repeats 3] [--peer DIR]
 """
 
@@ -26,6 +26,10 @@ from kinsieve.bench.baselines import numpy_automaton
 from kinsieve.profiles import bond_probabilities
 
 CASES = [("simple", 200, 8192, 600), ("bagnold", 200, 8192, 600)]
+
+# Turns of ours and the numpy automaton per case; the table gives the median of each side and
+# of the turns' ratios.
+NUMPY_TURNS = 3
 
 # The large lattice of the whole-run table: height, columns, steps.
 WHOLE_RUN = (200, 262144, 600)
@@ -83,13 +87,19 @@ def main() -> None:
         def numpy_peer(start=start, p=p, steps=steps):
             numpy_automaton(start, p, steps, seed=2, record_every=steps)
 
-        t_ours = best_of(args.repeats, ours)
+        # Turns of a short warm spell of ours (median of `repeats`) and one numpy run: a slow
+        # spell of the shared machine then falls on both sides of a turn's ratio.
+        turns = [
+            (best_of(args.repeats, ours), best_of(1, numpy_peer, warm_up=False))
+            for _ in range(NUMPY_TURNS)
+        ]
+        t_ours, t_numpy = (statistics.median(side) for side in zip(*turns, strict=True))
+        ratio = statistics.median(theirs / mine for mine, theirs in turns)
         kernel = ours().kernel
-        t_numpy = best_of(1, numpy_peer, warm_up=False)
         updates = height * columns * steps
         print(
             f"| {profile} | {height} × {columns} × {steps} | {kernel} | {t_ours:.3f} | "
-            f"{updates / t_ours:.2e} | {t_numpy:.2f} | {t_numpy / t_ours:.0f}× |"
+            f"{updates / t_ours:.2e} | {t_numpy:.2f} | {ratio:.0f}× |"
         )
         counts.append(draws_per_candidate(profile, height, columns, steps, start))
     print()

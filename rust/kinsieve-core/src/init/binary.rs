@@ -107,7 +107,7 @@ pub fn balanced_on_kernel(
     kernel: Kernel,
     progress: &mut dyn FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<BitMatrix> {
-    let start = Traded {
+    let start = BalancedStart {
         height,
         columns,
         phi0,
@@ -133,7 +133,7 @@ pub fn balanced_lattice_with_progress(
     mut progress: impl FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<Lattice> {
     validate(height, columns, phi0)?;
-    let start = Traded {
+    let start = BalancedStart {
         height,
         columns,
         phi0,
@@ -149,7 +149,7 @@ pub fn balanced_lattice_with_progress(
 }
 
 /// The inputs of one balanced start.
-struct Traded {
+struct BalancedStart {
     height: usize,
     columns: usize,
     phi0: f64,
@@ -158,7 +158,7 @@ struct Traded {
     kernel: Kernel,
 }
 
-impl Traded {
+impl BalancedStart {
     /// Check the inputs, trade, and hand the column lines to `narrow` when line indices fit
     /// in `u32` (see [`fits_u32`]), else to `wide`.
     fn finish<T>(
