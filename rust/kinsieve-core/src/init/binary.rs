@@ -79,16 +79,11 @@ pub fn balanced_with_progress(
     trades_per_line: usize,
     mut progress: impl FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<BitMatrix> {
-    validate(height, columns, phi0)?;
-    let kernel = Kernel::from_env()?;
-    balanced_on_kernel(
-        height,
-        columns,
-        phi0,
-        seed,
-        trades_per_line,
-        kernel,
+    let start = BalancedStart::on_env_kernel(height, columns, phi0, seed, trades_per_line)?;
+    start.finish(
         &mut progress,
+        ColumnLines::into_matrix,
+        ColumnLines::into_matrix,
     )
 }
 
@@ -132,15 +127,7 @@ pub fn balanced_lattice_with_progress(
     trades_per_line: usize,
     mut progress: impl FnMut(InitProgress) -> ControlFlow<()>,
 ) -> Result<Lattice> {
-    validate(height, columns, phi0)?;
-    let start = BalancedStart {
-        height,
-        columns,
-        phi0,
-        seed,
-        trades_per_line,
-        kernel: Kernel::from_env()?,
-    };
+    let start = BalancedStart::on_env_kernel(height, columns, phi0, seed, trades_per_line)?;
     start.finish(
         &mut progress,
         ColumnLines::into_lattice,
@@ -159,6 +146,26 @@ struct BalancedStart {
 }
 
 impl BalancedStart {
+    /// The start with its trades' draws made by the kernel `KINSIEVE_KERNEL` asks for, its
+    /// inputs checked first (so that a bad `phi0` is reported before a bad kernel name).
+    fn on_env_kernel(
+        height: usize,
+        columns: usize,
+        phi0: f64,
+        seed: u64,
+        trades_per_line: usize,
+    ) -> Result<BalancedStart> {
+        validate(height, columns, phi0)?;
+        Ok(BalancedStart {
+            height,
+            columns,
+            phi0,
+            seed,
+            trades_per_line,
+            kernel: Kernel::from_env()?,
+        })
+    }
+
     /// Check the inputs, trade, and hand the column lines to `narrow` when line indices fit
     /// in `u32` (see [`fits_u32`]), else to `wide`.
     fn finish<T>(
