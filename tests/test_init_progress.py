@@ -11,10 +11,10 @@ import pytest
 import kinsieve as ks
 from kinsieve import _core
 
-# Row rounds and column rounds: 2 per trade per line in each direction, at the core's
-# TRADES_PER_LINE (4) for a binary start and MIXTURE_TRADES_PER_LINE (10) for three species.
-ROUNDS = 2 * 2 * 4
-MIXTURE_ROUNDS = 2 * 2 * 10
+# Row rounds and column rounds: 2 per trade per line in each direction, at the core's trades
+# per line for a binary start and for three species.
+ROUNDS = 2 * 2 * _core.TRADES_PER_LINE
+MIXTURE_ROUNDS = 2 * 2 * _core.MIXTURE_TRADES_PER_LINE
 
 # A start of 8e8 cells, many seconds of work (about 20 ns per cell of CPU time); only an
 # interrupt ends it within the bound below.

@@ -11,6 +11,8 @@ __all__ = [
     "MAX_SPECIES",
     "MAX_STEPS",
     "MAX_THREADS",
+    "MIXTURE_TRADES_PER_LINE",
+    "TRADES_PER_LINE",
     "Automaton",
     "CheckpointError",
     "ContinuumSolver",
@@ -61,6 +63,10 @@ MAX_THREADS: int
 MAX_STEPS: int
 #: Most species a mixture run may hold.
 MAX_SPECIES: int
+#: Curveball trades per line of a balanced start of two species.
+TRADES_PER_LINE: int
+#: Curveball trades per line of a balanced start of three species or more.
+MIXTURE_TRADES_PER_LINE: int
 
 class CheckpointError(ValueError):
     """A checkpoint that cannot be read (see :mod:`kinsieve.errors`)."""

@@ -24,6 +24,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_THREADS", kinsieve_core::pool::MAX_THREADS)?;
     m.add("MAX_STEPS", kinsieve_core::observe::MAX_STEPS)?;
     m.add("MAX_SPECIES", kinsieve_core::rule::MAX_SPECIES)?;
+    m.add("TRADES_PER_LINE", kinsieve_core::init::TRADES_PER_LINE)?;
+    m.add(
+        "MIXTURE_TRADES_PER_LINE",
+        kinsieve_core::init_mixture::MIXTURE_TRADES_PER_LINE,
+    )?;
     m.add(
         "CheckpointError",
         m.py().get_type::<error::CheckpointError>(),

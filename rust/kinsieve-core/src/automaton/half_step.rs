@@ -136,11 +136,7 @@ impl<B: RuleBond, V: Lanes> Decisions<B, V> for LaneDecisions<'_, V> {
 #[inline(always)]
 fn tally_swaps<B: RuleBond, V: Lanes>(flux: &mut [u64], bond: &B, swap: V) {
     if let Some(slot) = bond.watch_slot() {
-        let swapped = swap.to_array();
-        flux[slot] += swapped
-            .iter()
-            .map(|w| u64::from(w.count_ones()))
-            .sum::<u64>();
+        flux[slot] += swap.count_ones();
     }
 }
 

@@ -185,11 +185,11 @@ impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
         // A chunk that records at least every other step counts its rows once and then
         // follows the swaps (a half-step's swaps touch each row once, a recount counts every
         // row); sparser records recount the rows when they fall due.
-        let mut running = Vec::new();
-        if 2 * record_after.len() as u64 >= steps {
-            running = vec![0u64; span];
-            add_row_counts(&interleaved, V::WIDTH, planes, &mut running);
-        }
+        let mut running = (2 * record_after.len() as u64 >= steps).then(|| {
+            let mut counts = vec![0u64; span];
+            add_row_counts(&interleaved, V::WIDTH, planes, &mut counts);
+            counts
+        });
         for t in start..start + steps {
             if !words.iter().all(WordState::is_frozen) {
                 let bonds = &context.bonds[bond_parity(context.class, t, context.offset)];
@@ -197,7 +197,7 @@ impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
                 let mut decisions = LaneDecisions {
                     streams: &mut streams,
                     flux,
-                    counts: (!running.is_empty()).then_some(&mut running[..]),
+                    counts: running.as_deref_mut(),
                 };
                 let had_candidate: [u64; MAX_WIDTH] =
                     half_step_rule(context.rule, &mut interleaved, bonds, &mut decisions)
@@ -210,12 +210,9 @@ impl<R: SwapRule> LockstepJob for Lockstep<'_, R> {
             }
             while let Some((r, _)) = records.next_if(|(_, &s)| s == t + 1) {
                 let counts = &mut tally.row_counts[r * span..(r + 1) * span];
-                if running.is_empty() {
-                    add_row_counts(&interleaved, V::WIDTH, planes, counts);
-                } else {
-                    for (count, &now) in counts.iter_mut().zip(&running) {
-                        *count += now;
-                    }
+                match &running {
+                    Some(now) => counts.iter_mut().zip(now).for_each(|(c, &n)| *c += n),
+                    None => add_row_counts(&interleaved, V::WIDTH, planes, counts),
                 }
             }
         }
